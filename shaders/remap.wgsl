@@ -1,0 +1,122 @@
+// Fisheye to latitude-longitude remap (SPEC §3, the paper's flow chart run target to source).
+//
+// One invocation per output pixel: output pixel -> unit direction (output projection) ->
+// polar angle theta and azimuth phi -> normalised fisheye radius r (lens model) -> source
+// position -> sample. Lens models and output projections are plain functions selected by the
+// `lens` and `projection` codes in `Params`; adding one is a new function and a new case.
+
+// Keep in sync with `GpuParams` in src/gpu/params.rs (byte offsets on the left).
+struct Params {
+    circle: vec4<f32>, //  0: cx, cy, radius (px), field of view (radians)
+    view: vec4<f32>,   // 16: output width, output height, longitude span, latitude span
+    fill: vec4<f32>,   // 32: colour outside the circle, in sample levels
+    src: vec4<u32>,    // 48: source width, source height, interpolation, lens model
+    dst: vec4<u32>,    // 64: output width, output height, output projection, unused
+}
+
+const PI: f32 = 3.14159265358979;
+
+const INTERP_NEAREST: u32 = 0u;
+const INTERP_BILINEAR: u32 = 1u;
+const LENS_EQUIDISTANT: u32 = 0u;
+const PROJECTION_LATLONG: u32 = 0u;
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var src_tex: texture_2d<u32>;
+@group(0) @binding(2) var dst8: texture_storage_2d<rgba8uint, write>;
+@group(0) @binding(3) var dst16: texture_storage_2d<rgba16uint, write>;
+
+// ---- output projections: output position (continuous pixels) -> unit direction ----
+
+// Inverse of the paper's eq. 5 (SPEC §3): longitude 0 on the optical axis, negative to the left;
+// colatitude 0 straight up.
+fn latlong_direction(p: vec2<f32>) -> vec3<f32> {
+    let lambda = (p.x / params.view.x - 0.5) * params.view.z;
+    let colat = p.y / params.view.y * params.view.w;
+    let s = sin(colat);
+    return vec3<f32>(s * sin(lambda), cos(colat), s * cos(lambda));
+}
+
+fn output_direction(p: vec2<f32>) -> vec3<f32> {
+    switch params.dst.z {
+        default: { return latlong_direction(p); } // PROJECTION_LATLONG
+    }
+}
+
+// ---- lens models: polar angle theta -> normalised fisheye radius (1 on the rim) ----
+
+// Equidistant lens, eq. 3 inverted: r = 2 theta / alpha.
+fn equidistant_radius(theta: f32) -> f32 {
+    return 2.0 * theta / params.circle.w;
+}
+
+fn lens_radius(theta: f32) -> f32 {
+    switch params.src.w {
+        default: { return equidistant_radius(theta); } // LENS_EQUIDISTANT
+    }
+}
+
+// Direction -> source position (xy) and normalised radius (z). theta = acos(d.z) is computed as
+// atan2(|d.xy|, d.z), which keeps its digits near the optical axis where acos loses them in f32;
+// cos phi and sin phi are d.x and d.y over sin theta = |d.xy| (eq. 2 inverted).
+fn source_position(d: vec3<f32>) -> vec3<f32> {
+    let sin_theta = length(d.xy);
+    let theta = atan2(sin_theta, d.z);
+    let r = lens_radius(theta);
+    var cs = vec2<f32>(1.0, 0.0); // on the axis phi is arbitrary and r is 0
+    if sin_theta > 0.0 {
+        cs = d.xy / sin_theta;
+    }
+    let rr = params.circle.z * r;
+    return vec3<f32>(params.circle.x + rr * cs.x, params.circle.y - rr * cs.y, r);
+}
+
+// ---- sampling (SPEC §4): pixel (i, j) is centred at (i + 0.5, j + 0.5); edges clamp ----
+
+fn texel(i: vec2<i32>) -> vec4<f32> {
+    let last = vec2<i32>(params.src.xy) - vec2<i32>(1);
+    return vec4<f32>(textureLoad(src_tex, clamp(i, vec2<i32>(0), last), 0));
+}
+
+fn sample_nearest(p: vec2<f32>) -> vec4<f32> {
+    return texel(vec2<i32>(floor(p)));
+}
+
+fn sample_bilinear(p: vec2<f32>) -> vec4<f32> {
+    let q = p - vec2<f32>(0.5);
+    let q0 = floor(q);
+    let f = q - q0;
+    let i = vec2<i32>(q0);
+    let top = mix(texel(i), texel(i + vec2<i32>(1, 0)), f.x);
+    let bottom = mix(texel(i + vec2<i32>(0, 1)), texel(i + vec2<i32>(1, 1)), f.x);
+    return mix(top, bottom, f.y);
+}
+
+// The whole chain for output pixel `id`, in sample levels, rounded (halves up).
+fn remap(id: vec2<u32>) -> vec4<u32> {
+    let s = source_position(output_direction(vec2<f32>(id) + vec2<f32>(0.5)));
+    var v = params.fill;
+    if s.z <= 1.0 {
+        switch params.src.z {
+            case INTERP_NEAREST: { v = sample_nearest(s.xy); }
+            default: { v = sample_bilinear(s.xy); } // INTERP_BILINEAR
+        }
+    }
+    return vec4<u32>(floor(v + vec4<f32>(0.5)));
+}
+
+@compute @workgroup_size(8, 8)
+fn remap_u8(@builtin(global_invocation_id) id: vec3<u32>) {
+    if any(id.xy >= params.dst.xy) {
+        return;
+    }
+    textureStore(dst8, id.xy, remap(id.xy));
+}
+
+@compute @workgroup_size(8, 8)
+fn remap_u16(@builtin(global_invocation_id) id: vec3<u32>) {
+    if any(id.xy >= params.dst.xy) {
+        return;
+    }
+    textureStore(dst16, id.xy, remap(id.xy));
+}

@@ -1,0 +1,316 @@
+//! The geometry of SPEC §2–3 in f64: the fisheye model (the paper's equations 2–4), the
+//! latitude-longitude output (equation 5) and the chain from an output pixel back to a source
+//! position. This is the independent reference that the WGSL shader is tested against; it is
+//! written the way the paper writes it, not the way the shader computes it.
+//!
+//! Coordinates follow SPEC §1: continuous image coordinates with the origin at the top-left
+//! corner, `x` right, `y` down, pixel `(i, j)` centred at `(i + 0.5, j + 0.5)`.
+
+use std::f64::consts::PI;
+
+use glam::{DVec2, DVec3};
+
+/// The image circle of a fisheye photograph, in SPEC §1 coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Circle {
+    /// Centre, x (column direction).
+    pub cx: f64,
+    /// Centre, y (row direction, down).
+    pub cy: f64,
+    /// Radius in pixels: the rim of the picture is at normalised radius `r = 1`.
+    pub radius: f64,
+}
+
+impl Circle {
+    /// A circle with centre `(cx, cy)` and radius `radius`.
+    pub fn new(cx: f64, cy: f64, radius: f64) -> Self {
+        Self { cx, cy, radius }
+    }
+
+    /// Whether any part of the disc lies inside a `width × height` image.
+    pub fn meets_image(&self, width: u32, height: u32) -> bool {
+        let nx = self.cx.clamp(0.0, f64::from(width));
+        let ny = self.cy.clamp(0.0, f64::from(height));
+        (nx - self.cx).hypot(ny - self.cy) < self.radius
+    }
+}
+
+/// Normalised polar position of a fisheye point: eq. 2, with `phi` in the paper's branch form.
+///
+/// Returns `(r, phi)` with `r = 1` on the rim and `phi` in `(-pi, pi]`, measured from `+x`
+/// towards `+y` (up).
+pub fn fisheye_polar(circle: &Circle, p: DVec2) -> (f64, f64) {
+    let u = (p.x - circle.cx) / circle.radius;
+    let v = (circle.cy - p.y) / circle.radius;
+    let r = (u * u + v * v).sqrt();
+    (r, phi_branch_form(u, v, r))
+}
+
+/// The paper's eq. 2 for the polar angle: `arcsin(v / r)` on the right half, `pi - arcsin(v / r)`
+/// on the left half (written here with the lower-left quadrant taken into `(-pi, -pi/2)` so that
+/// the range matches `atan2`).
+pub fn phi_branch_form(u: f64, v: f64, r: f64) -> f64 {
+    if r == 0.0 {
+        return 0.0;
+    }
+    let s = (v / r).clamp(-1.0, 1.0).asin();
+    if u >= 0.0 {
+        s
+    } else if v >= 0.0 {
+        PI - s
+    } else {
+        -PI - s
+    }
+}
+
+/// Forward model, eqs. 2–4: a fisheye point to its unit direction in the camera frame
+/// (`+x` right, `+y` up, `+z` along the optical axis). `fov` is the lens field of view in radians.
+pub fn fisheye_to_direction(circle: &Circle, fov: f64, p: DVec2) -> DVec3 {
+    let (r, phi) = fisheye_polar(circle, p);
+    let theta = r * fov / 2.0; // eq. 3, equidistant lens
+    DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos()) // eq. 4
+}
+
+/// Inverse of [`fisheye_to_direction`]: the fisheye point a direction is imaged at, and its
+/// normalised radius `r` (the point is inside the picture only where `r <= 1`).
+pub fn direction_to_fisheye(circle: &Circle, fov: f64, d: DVec3) -> (DVec2, f64) {
+    let d = d.normalize();
+    let theta = d.z.clamp(-1.0, 1.0).acos();
+    let phi = d.y.atan2(d.x);
+    let r = 2.0 * theta / fov;
+    let p = DVec2::new(
+        circle.cx + circle.radius * r * phi.cos(),
+        circle.cy - circle.radius * r * phi.sin(),
+    );
+    (p, r)
+}
+
+/// A latitude-longitude output image (SPEC §3): `width × height` pixels spanning `lon_span`
+/// radians of longitude and `pi` of colatitude.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LatLong {
+    /// Output width in pixels.
+    pub width: u32,
+    /// Output height in pixels.
+    pub height: u32,
+    /// Horizontal span in radians, `min(fov, 2 pi)`.
+    pub lon_span: f64,
+}
+
+impl LatLong {
+    /// Output position (continuous coordinates) to direction: the inverse of eq. 5.
+    pub fn direction(&self, p: DVec2) -> DVec3 {
+        let lambda = (p.x / f64::from(self.width) - 0.5) * self.lon_span;
+        let colat = p.y / f64::from(self.height) * PI;
+        DVec3::new(
+            colat.sin() * lambda.sin(),
+            colat.cos(),
+            colat.sin() * lambda.cos(),
+        )
+    }
+
+    /// Direction to output position, eq. 5 forward, with the longitude measured from the optical
+    /// axis (the paper's `Φ' - pi/2`, see SPEC §3).
+    pub fn position(&self, d: DVec3) -> DVec2 {
+        let d = d.normalize();
+        let lambda = d.x.atan2(d.z);
+        let colat = d.y.clamp(-1.0, 1.0).acos();
+        DVec2::new(
+            (lambda / self.lon_span + 0.5) * f64::from(self.width),
+            colat / PI * f64::from(self.height),
+        )
+    }
+}
+
+/// Everything that decides where an output pixel comes from: the circle, the lens field of view
+/// and the output image. Build it with [`Mapping::new`], which checks the values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mapping {
+    /// The image circle in the source.
+    pub circle: Circle,
+    /// Lens field of view in radians, in `(0, 2 pi]`.
+    pub fov: f64,
+    /// The output image.
+    pub output: LatLong,
+}
+
+/// Why a set of correction parameters was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// The field of view is outside (0, 360] degrees.
+    #[error("field of view {0}° is outside (0, 360]")]
+    Fov(f64),
+    /// The circle radius is not a positive finite number.
+    #[error("circle radius {0} must be a positive number of pixels")]
+    Radius(f64),
+    /// The circle centre is not finite.
+    #[error("circle centre ({0}, {1}) is not a finite position")]
+    Centre(f64, f64),
+    /// The output size has a zero side.
+    #[error("output size {0}x{1} has a zero side")]
+    ZeroSize(u32, u32),
+}
+
+impl Mapping {
+    /// Checks the parameters and fills in the default output size of SPEC §3 when `size` is
+    /// `None`: `H = round(2R)`, `W = round(H · LON / pi)`.
+    pub fn new(circle: Circle, fov_deg: f64, size: Option<(u32, u32)>) -> Result<Self, ParamError> {
+        if !(fov_deg > 0.0 && fov_deg <= 360.0) {
+            return Err(ParamError::Fov(fov_deg));
+        }
+        if !(circle.radius > 0.0 && circle.radius.is_finite()) {
+            return Err(ParamError::Radius(circle.radius));
+        }
+        if !(circle.cx.is_finite() && circle.cy.is_finite()) {
+            return Err(ParamError::Centre(circle.cx, circle.cy));
+        }
+        let fov = fov_deg.to_radians();
+        let lon_span = fov.min(2.0 * PI);
+        let (width, height) = match size {
+            Some(s) => s,
+            None => Self::default_size(circle.radius, lon_span),
+        };
+        if width == 0 || height == 0 {
+            return Err(ParamError::ZeroSize(width, height));
+        }
+        Ok(Self { circle, fov, output: LatLong { width, height, lon_span } })
+    }
+
+    /// SPEC §3's default output size for a circle of radius `radius` and a longitude span.
+    pub fn default_size(radius: f64, lon_span: f64) -> (u32, u32) {
+        let h = (2.0 * radius).round().max(1.0);
+        let w = (h * lon_span / PI).round().max(1.0);
+        (w as u32, h as u32)
+    }
+
+    /// The chain of SPEC §3 for one output position (continuous coordinates): the source position
+    /// it samples and the normalised fisheye radius there (`r > 1` means outside the picture).
+    pub fn source_position(&self, out: DVec2) -> (DVec2, f64) {
+        direction_to_fisheye(&self.circle, self.fov, self.output.direction(out))
+    }
+
+    /// The source position for the centre of output pixel `(col, row)`, or `None` where it falls
+    /// outside the image circle and the pixel gets the fill colour.
+    pub fn source_of_pixel(&self, col: u32, row: u32) -> Option<DVec2> {
+        let (p, r) =
+            self.source_position(DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5));
+        (r <= 1.0).then_some(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn circle() -> impl Strategy<Value = Circle> {
+        (-500.0..3000.0f64, -500.0..3000.0f64, 5.0..2000.0f64)
+            .prop_map(|(cx, cy, r)| Circle::new(cx, cy, r))
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// eq. 2's arcsin branches give the same angle as atan2 in every quadrant.
+        #[test]
+        fn branch_form_equals_atan2(u in -2.0..2.0f64, v in -2.0..2.0f64) {
+            let r = (u * u + v * v).sqrt();
+            prop_assume!(r > 1e-12);
+            let a = phi_branch_form(u, v, r);
+            let b = v.atan2(u);
+            // atan2 returns pi for (u<0, v=+0) and the branch form gives pi as well; compare on
+            // the circle so that -pi and pi are the same angle.
+            let diff = (a - b).rem_euclid(2.0 * PI);
+            prop_assert!(diff.min(2.0 * PI - diff) < 1e-9, "u={u} v={v}: {a} vs {b}");
+        }
+
+        /// The fisheye model and its inverse undo each other inside the picture.
+        #[test]
+        fn fisheye_round_trip(c in circle(), fov_deg in 10.0..360.0f64,
+                              r in 0.0..1.0f64, phi in -PI..PI) {
+            let fov = fov_deg.to_radians();
+            let p = DVec2::new(c.cx + c.radius * r * phi.cos(), c.cy - c.radius * r * phi.sin());
+            let d = fisheye_to_direction(&c, fov, p);
+            prop_assert!((d.length() - 1.0).abs() < 1e-12);
+            let (q, rr) = direction_to_fisheye(&c, fov, d);
+            prop_assert!((rr - r).abs() < 1e-9);
+            // acos loses digits where theta is near 0 or pi (the pole); measure in pixels.
+            prop_assert!((q - p).length() < 1e-9 * c.radius.max(1.0) * 10.0,
+                         "{p} -> {d} -> {q}");
+        }
+
+        /// The latitude-longitude mapping and its inverse undo each other.
+        #[test]
+        fn latlong_round_trip(w in 1u32..20000, h in 1u32..20000, fov_deg in 10.0..360.0f64,
+                              fx in 0.001..0.999f64, fy in 0.001..0.999f64) {
+            let view = LatLong { width: w, height: h, lon_span: fov_deg.to_radians().min(2.0 * PI) };
+            let p = DVec2::new(fx * f64::from(w), fy * f64::from(h));
+            let q = view.position(view.direction(p));
+            prop_assert!((q - p).length() < 1e-9 * f64::from(w.max(h)), "{p} -> {q}");
+        }
+
+        /// An output pixel's centre maps to a source position whose forward image (fisheye model,
+        /// then eq. 5) is that same pixel centre.
+        #[test]
+        fn pixel_centre_round_trip(c in circle(), fov_deg in 90.0..270.0f64,
+                                   w in 16u32..4000, h in 16u32..4000,
+                                   fx in 0.0..1.0f64, fy in 0.0..1.0f64) {
+            let m = Mapping::new(c, fov_deg, Some((w, h))).unwrap();
+            let col = ((fx * f64::from(w)) as u32).min(w - 1);
+            let row = ((fy * f64::from(h)) as u32).min(h - 1);
+            let centre = DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5);
+            let (src, r) = m.source_position(centre);
+            prop_assume!(r <= 1.0);
+            // Keep away from the poles of the output (top and bottom rows), where longitude is
+            // undefined and the forward image of a point is the whole row.
+            prop_assume!(row > 0 && row < h - 1);
+            let back = m.output.position(fisheye_to_direction(&m.circle, m.fov, src));
+            prop_assert!((back - centre).length() < 1e-6, "{centre} -> {src} -> {back}");
+        }
+    }
+
+    #[test]
+    fn axis_maps_to_centre_and_rim_to_edge() {
+        let c = Circle::new(700.0, 400.0, 300.0);
+        let m = Mapping::new(c, 180.0, None).unwrap();
+        assert_eq!((m.output.width, m.output.height), (600, 600));
+        // The optical axis (output centre) lands on the circle centre.
+        let (p, r) = m.source_position(DVec2::new(300.0, 300.0));
+        assert!(r < 1e-12 && (p - DVec2::new(700.0, 400.0)).length() < 1e-9);
+        // 90° to the right on the horizon is the right end of the rim: x = cx + R.
+        let (p, r) = m.source_position(DVec2::new(600.0, 300.0));
+        assert!((r - 1.0).abs() < 1e-12 && (p - DVec2::new(1000.0, 400.0)).length() < 1e-9);
+        // Straight up is the top of the rim (v points up, y down).
+        let (p, _) = m.source_position(DVec2::new(300.0, 0.0));
+        assert!((p - DVec2::new(700.0, 100.0)).length() < 1e-9);
+    }
+
+    #[test]
+    fn default_size_follows_the_span() {
+        let c = Circle::new(0.0, 0.0, 100.0);
+        let o = |fov| Mapping::new(c, fov, None).unwrap().output;
+        assert_eq!((o(180.0).width, o(180.0).height), (200, 200));
+        assert_eq!((o(270.0).width, o(270.0).height), (300, 200));
+        assert_eq!((o(360.0).width, o(360.0).height), (400, 200));
+    }
+
+    #[test]
+    fn refuses_bad_parameters() {
+        let c = Circle::new(10.0, 10.0, 5.0);
+        assert_eq!(Mapping::new(c, 0.0, None), Err(ParamError::Fov(0.0)));
+        assert_eq!(Mapping::new(c, 360.5, None), Err(ParamError::Fov(360.5)));
+        assert!(Mapping::new(c, 360.0, None).is_ok());
+        assert!(Mapping::new(Circle::new(1.0, 1.0, 0.0), 180.0, None).is_err());
+        assert!(Mapping::new(Circle::new(1.0, 1.0, -3.0), 180.0, None).is_err());
+        assert!(Mapping::new(c, 180.0, Some((0, 10))).is_err());
+    }
+
+    #[test]
+    fn circle_meets_image() {
+        assert!(Circle::new(50.0, 50.0, 10.0).meets_image(100, 100));
+        assert!(Circle::new(-5.0, 50.0, 10.0).meets_image(100, 100));
+        assert!(!Circle::new(-15.0, 50.0, 10.0).meets_image(100, 100));
+        // Off the corner: the box overlaps but the disc does not.
+        assert!(!Circle::new(-8.0, -8.0, 10.0).meets_image(100, 100));
+    }
+}

@@ -1,0 +1,238 @@
+//! The `defish` command line: a thin layer over the library (SPEC §6).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use defish::geometry::{Circle, Mapping};
+use defish::{still, AdapterPreference, Context, Interp, Remapper};
+
+/// Fisheye to latitude-longitude correction on the GPU (Vulkan, or lavapipe without a GPU).
+#[derive(Parser)]
+#[command(version, about, propagate_version = true)]
+struct Cli {
+    /// Print what is being done (adapter, circle, sizes, timings) on stderr.
+    #[arg(short, long, global = true)]
+    verbose: bool,
+    /// Which GPU adapter to use: the best one (auto) or a software one (cpu).
+    #[arg(long, global = true, value_enum, default_value_t = AdapterArg::Auto)]
+    adapter: AdapterArg,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Correct a fisheye still image into a latitude-longitude image.
+    Correct(CorrectArgs),
+    /// Render a synthetic fisheye picture of a procedural scene with a known circle (demo and
+    /// test input).
+    Synth(SynthArgs),
+}
+
+#[derive(clap::Args)]
+struct SynthArgs {
+    /// Where to write it (.png, .jpg, .tif).
+    output: PathBuf,
+    /// Canvas size.
+    #[arg(long, value_parser = parse_size, value_name = "WxH", default_value = "1600x1200")]
+    canvas: (u32, u32),
+    /// The image circle as CX,CY,R; default: centred, touching the shorter side.
+    #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R")]
+    circle: Option<Circle>,
+    /// Lens field of view in degrees.
+    #[arg(long, default_value_t = 180.0, value_parser = parse_fov)]
+    fov: f64,
+}
+
+#[derive(clap::Args)]
+struct CorrectArgs {
+    /// The fisheye image (PNG, JPEG or TIFF; 8 or 16 bits a channel).
+    input: PathBuf,
+    /// Where to write the result; the extension names the format (.png, .jpg, .tif).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Lens field of view in degrees, in (0, 360].
+    #[arg(long, default_value_t = 180.0, value_parser = parse_fov)]
+    fov: f64,
+    /// The image circle as CX,CY,R in pixels (origin at the top-left corner of the image).
+    #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R")]
+    circle: Option<Circle>,
+    /// Output size; default: height 2R, width 2R·min(fov, 360°)/180°.
+    #[arg(long, value_parser = parse_size, value_name = "WxH")]
+    size: Option<(u32, u32)>,
+    /// How the fisheye image is sampled.
+    #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
+    interp: InterpArg,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum InterpArg {
+    Nearest,
+    Bilinear,
+}
+
+impl From<InterpArg> for Interp {
+    fn from(a: InterpArg) -> Self {
+        match a {
+            InterpArg::Nearest => Interp::Nearest,
+            InterpArg::Bilinear => Interp::Bilinear,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum AdapterArg {
+    Auto,
+    Cpu,
+}
+
+fn parse_fov(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number of degrees"))?;
+    if v > 0.0 && v <= 360.0 {
+        Ok(v)
+    } else {
+        Err(format!("{v}° is outside (0, 360]"))
+    }
+}
+
+fn parse_circle(s: &str) -> Result<Circle, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("'{s}' is not CX,CY,R (three numbers)"))?;
+    let [cx, cy, r] = v[..] else { return Err(format!("'{s}' is not CX,CY,R (three numbers)")) };
+    if !(cx.is_finite() && cy.is_finite()) {
+        return Err(format!("centre ({cx}, {cy}) is not finite"));
+    }
+    if !(r > 0.0 && r.is_finite()) {
+        return Err(format!("radius {r} must be a positive number of pixels"));
+    }
+    Ok(Circle::new(cx, cy, r))
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("'{s}' is not WxH (for example 2048x2048)");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if w == 0 || h == 0 {
+        return Err(format!("{w}x{h} has a zero side"));
+    }
+    Ok((w, h))
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(&cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let mut line = format!("error: {e}");
+            for cause in e.chain().skip(1) {
+                line.push_str(&format!(": {cause}"));
+            }
+            eprintln!("{line}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+struct Log {
+    on: bool,
+    start: Instant,
+}
+
+impl Log {
+    fn say(&self, msg: impl FnOnce() -> String) {
+        if self.on {
+            eprintln!("[{:7.1} ms] {}", self.start.elapsed().as_secs_f64() * 1e3, msg());
+        }
+    }
+}
+
+fn open_gpu(cli: &Cli, log: &Log) -> anyhow::Result<Remapper> {
+    let pref = match cli.adapter {
+        AdapterArg::Auto => AdapterPreference::Auto,
+        AdapterArg::Cpu => AdapterPreference::Cpu,
+    };
+    let ctx = Context::new(pref)?;
+    log.say(|| format!("adapter: {}", ctx.describe()));
+    Ok(Remapper::new(&ctx)?)
+}
+
+fn run(cli: &Cli) -> anyhow::Result<()> {
+    let log = Log { on: cli.verbose, start: Instant::now() };
+    match &cli.command {
+        Command::Correct(a) => correct(cli, a, &log),
+        Command::Synth(a) => synth(a, &log),
+    }
+}
+
+fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
+    // Cheap checks first, from the arguments and the input's header; decoding comes last.
+    let head = still::probe(&a.input)?;
+    let format = still::check_output(&a.input, &a.output, head.color)?;
+    let (w, h) = (head.width, head.height);
+    let Some(circle) = a.circle else {
+        anyhow::bail!(
+            "no --circle given for {} ({w}x{h}); pass the image circle as --circle CX,CY,R \
+             (automatic detection is not available yet)",
+            a.input.display()
+        );
+    };
+    if !circle.meets_image(w, h) {
+        return Err(defish::Error::CircleOutside {
+            cx: circle.cx,
+            cy: circle.cy,
+            radius: circle.radius,
+            width: w,
+            height: h,
+        }
+        .into());
+    }
+    let mapping = Mapping::new(circle, a.fov, a.size)?;
+    let remapper = open_gpu(cli, log)?;
+    let max = remapper.context().max_side();
+    let (ow, oh) = (mapping.output.width, mapping.output.height);
+    for (what, w, h) in [("input image", w, h), ("output", ow, oh)] {
+        if w > max || h > max {
+            return Err(defish::Error::TooLarge { what, width: w, height: h, max }.into());
+        }
+    }
+    let img = still::load(&a.input)?;
+    log.say(|| format!("read {} ({w}x{h}, {:?})", a.input.display(), img.color()));
+    log.say(|| {
+        format!(
+            "circle ({}, {}) r {}, fov {}°, output {ow}x{oh}",
+            circle.cx, circle.cy, circle.radius, a.fov
+        )
+    });
+    let out = still::correct(&remapper, &img, &mapping, a.interp.into())?;
+    log.say(|| "corrected on the GPU".into());
+    still::save_as(&out, &a.output, format)?;
+    log.say(|| format!("wrote {}", a.output.display()));
+    Ok(())
+}
+
+fn synth(a: &SynthArgs, log: &Log) -> anyhow::Result<()> {
+    let (w, h) = a.canvas;
+    let circle = a.circle.unwrap_or_else(|| {
+        Circle::new(f64::from(w) / 2.0, f64::from(h) / 2.0, f64::from(w.min(h)) / 2.0)
+    });
+    let format = still::output_format(&a.output)?;
+    let img = defish::synth::fisheye(w, h, &circle, a.fov);
+    still::save_as(&img.into(), &a.output, format)?;
+    log.say(|| {
+        format!(
+            "wrote {} ({w}x{h}, circle {},{},{}, fov {}°)",
+            a.output.display(),
+            circle.cx,
+            circle.cy,
+            circle.radius,
+            a.fov
+        )
+    });
+    Ok(())
+}

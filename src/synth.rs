@@ -1,0 +1,84 @@
+//! Synthetic fisheye pictures: a procedural scene (sky, skyline, tiled floor) seen through the
+//! forward model of SPEC §2, with a known circle. They are the demo input, the benchmark's
+//! frames and test content whose true geometry is known exactly.
+
+use std::f64::consts::PI;
+
+use glam::{DVec2, DVec3};
+use image::{Rgb, RgbImage};
+
+use crate::geometry::{fisheye_to_direction, Circle};
+
+/// The colour of the scene in direction `d` (camera frame: x right, y up, z forward), each
+/// channel in [0, 1].
+pub fn scene(d: DVec3) -> DVec3 {
+    let d = d.normalize();
+    let lon = d.x.atan2(d.z);
+    let elev = d.y.clamp(-1.0, 1.0).asin();
+    // Skyline: 24 blocks round the horizon, heights and colours from a fixed hash.
+    let block = ((lon + PI) / (2.0 * PI) * 24.0).floor() as u32 % 24;
+    let h = hash(block);
+    let top = 0.08 + 0.3 * (h & 0xff) as f64 / 255.0;
+    if d.y < 0.0 {
+        // Floor plane one unit below the camera, 1-unit tiles, fading into haze far away.
+        let t = -1.0 / d.y;
+        let p = d * t;
+        let checker = ((p.x.floor() + p.z.floor()) as i64).rem_euclid(2) == 0;
+        let tile = if checker { DVec3::new(0.85, 0.8, 0.7) } else { DVec3::new(0.25, 0.3, 0.35) };
+        let haze = (1.0 - (-t / 12.0).exp()).clamp(0.0, 1.0);
+        return tile.lerp(DVec3::splat(0.6), haze);
+    }
+    if elev < top {
+        let base = DVec3::new(
+            0.3 + 0.6 * ((h >> 8) & 0xff) as f64 / 255.0,
+            0.2 + 0.5 * ((h >> 16) & 0xff) as f64 / 255.0,
+            0.2 + 0.6 * ((h >> 24) & 0xff) as f64 / 255.0,
+        );
+        // Windows: a grid of lighter cells on each block.
+        let wx = ((lon + PI) / (2.0 * PI) * 24.0 * 6.0).fract();
+        let wy = (elev / 0.04).fract();
+        let window = wx > 0.25 && wx < 0.75 && wy > 0.3 && wy < 0.8;
+        return if window { base * 0.5 + DVec3::splat(0.45) } else { base * 0.8 };
+    }
+    // Sky: darker blue towards the zenith, and a sun.
+    let sky = DVec3::new(0.55, 0.75, 0.95).lerp(DVec3::new(0.15, 0.3, 0.7), d.y);
+    let sun = DVec3::new(0.5, 0.6, 0.62).normalize();
+    if d.dot(sun) > 0.998 {
+        return DVec3::new(1.0, 0.95, 0.7);
+    }
+    sky
+}
+
+fn hash(mut x: u32) -> u32 {
+    x = x.wrapping_mul(0x9E37_79B9) ^ 0x5bd1_e995;
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x2c1b_3c6d);
+    x ^= x >> 12;
+    x = x.wrapping_mul(0x297a_2d39);
+    x ^ (x >> 15)
+}
+
+/// Renders `scene` as an equidistant fisheye of field of view `fov_deg` on a `width × height`
+/// black canvas, 3×3 samples a pixel; the rim pixels are covered partially, as a real sensor
+/// integrates them.
+pub fn fisheye(width: u32, height: u32, circle: &Circle, fov_deg: f64) -> RgbImage {
+    const N: u32 = 3;
+    let fov = fov_deg.to_radians();
+    RgbImage::from_fn(width, height, |i, j| {
+        let mut acc = DVec3::ZERO;
+        for sy in 0..N {
+            for sx in 0..N {
+                let p = DVec2::new(
+                    f64::from(i) + (f64::from(sx) + 0.5) / f64::from(N),
+                    f64::from(j) + (f64::from(sy) + 0.5) / f64::from(N),
+                );
+                let inside = (p - DVec2::new(circle.cx, circle.cy)).length() <= circle.radius;
+                if inside {
+                    acc += scene(fisheye_to_direction(circle, fov, p));
+                }
+            }
+        }
+        let c = acc / f64::from(N * N) * 255.0;
+        Rgb([c.x, c.y, c.z].map(|v| (v + 0.5).clamp(0.0, 255.0) as u8))
+    })
+}
