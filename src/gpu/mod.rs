@@ -9,6 +9,8 @@ pub use params::GpuParams;
 
 use std::sync::mpsc;
 
+use wgpu::util::DeviceExt;
+
 use crate::geometry::Mapping;
 use crate::raster::{Channel, View};
 use crate::{Error, Interp};
@@ -160,7 +162,6 @@ struct Pipeline {
 pub struct Remapper {
     ctx: Context,
     pipelines: [Pipeline; 2],
-    uniforms: wgpu::Buffer,
 }
 
 impl Remapper {
@@ -179,13 +180,7 @@ impl Remapper {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(format!("building the remap pipeline: {e}")));
         }
-        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("params"),
-            size: std::mem::size_of::<GpuParams>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        Ok(Self { ctx: ctx.clone(), pipelines, uniforms })
+        Ok(Self { ctx: ctx.clone(), pipelines })
     }
 
     fn pipeline(
@@ -305,8 +300,14 @@ impl Remapper {
             usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         });
+        // A uniform buffer per call, so that remaps from several threads cannot see each
+        // other's parameters.
         let params = GpuParams::new(mapping, interp, src.width, src.height);
-        queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&params));
+        let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("params"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
 
         let p = &self.pipelines[T::INDEX];
         let src_view = src_tex.create_view(&Default::default());
@@ -315,7 +316,7 @@ impl Remapper {
             label: Some("remap"),
             layout: &p.layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: self.uniforms.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
                 wgpu::BindGroupEntry {
                     binding: 1,
                     resource: wgpu::BindingResource::TextureView(&src_view),

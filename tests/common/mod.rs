@@ -1,0 +1,121 @@
+//! Helpers shared by the integration tests: one GPU device for all tests, random inputs,
+//! image comparison and failure artefacts.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use defish::{AdapterPreference, Context, Remapper};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The remapper on the adapter the tests run on (lavapipe in CI), made once.
+pub fn gpu() -> &'static Remapper {
+    static GPU: OnceLock<Remapper> = OnceLock::new();
+    GPU.get_or_init(|| {
+        let ctx = Context::new(AdapterPreference::Auto).expect("a GPU adapter (make test installs lavapipe)");
+        Remapper::new(&ctx).expect("remap pipeline")
+    })
+}
+
+/// A fresh seed, printed so that a failure can be replayed with `DEFISH_SEED`.
+pub fn rng(test: &str) -> ChaCha8Rng {
+    let seed = std::env::var("DEFISH_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| rand::rng().random::<u64>());
+    eprintln!("{test}: seed {seed} (replay with DEFISH_SEED={seed})");
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// Random content: smooth gradients with per-pixel noise on top, every channel independent.
+pub fn random_image<T: Copy>(
+    rng: &mut impl Rng,
+    w: u32,
+    h: u32,
+    channels: usize,
+    max: f64,
+    cast: impl Fn(f64) -> T,
+) -> Vec<T> {
+    let freq: Vec<(f64, f64, f64)> = (0..channels)
+        .map(|_| (rng.random_range(0.01..0.2), rng.random_range(0.01..0.2), rng.random_range(0.0..6.3)))
+        .collect();
+    let mut out = Vec::with_capacity(w as usize * h as usize * channels);
+    for j in 0..h {
+        for i in 0..w {
+            for &(fx, fy, ph) in freq.iter() {
+                let smooth = 0.5 + 0.35 * (f64::from(i) * fx + f64::from(j) * fy + ph).sin();
+                let noise: f64 = rng.random_range(-0.15..0.15);
+                out.push(cast(((smooth + noise).clamp(0.0, 1.0) * max).round()));
+            }
+        }
+    }
+    out
+}
+
+/// How two images of the same shape differ, sample by sample.
+#[derive(Debug)]
+pub struct Diff {
+    /// Pixels (all channels) that are identical, as a fraction.
+    pub identical: f64,
+    /// Pixels whose every channel is within `tol`, as a fraction.
+    pub within: f64,
+    /// The largest difference of any sample.
+    pub max: f64,
+}
+
+pub fn diff<T: Copy + Into<f64>>(a: &[T], b: &[T], channels: usize, tol: f64) -> Diff {
+    assert_eq!(a.len(), b.len());
+    let (mut same, mut within, mut max) = (0usize, 0usize, 0f64);
+    let n = a.len() / channels;
+    for (pa, pb) in a.chunks_exact(channels).zip(b.chunks_exact(channels)) {
+        let d = pa
+            .iter()
+            .zip(pb)
+            .map(|(&x, &y)| (x.into() - y.into()).abs())
+            .fold(0.0, f64::max);
+        same += usize::from(d == 0.0);
+        within += usize::from(d <= tol);
+        max = max.max(d);
+    }
+    Diff { identical: same as f64 / n as f64, within: within as f64 / n as f64, max }
+}
+
+/// Peak signal-to-noise ratio of `a` against `b` over the samples where `mask` holds.
+pub fn psnr(a: &[f64], b: &[f64], mask: &[bool], peak: f64) -> f64 {
+    let (mut se, mut n) = (0.0, 0usize);
+    for ((x, y), &m) in a.iter().zip(b).zip(mask) {
+        if m {
+            se += (x - y) * (x - y);
+            n += 1;
+        }
+    }
+    assert!(n > 0, "empty mask");
+    let mse = se / n as f64;
+    if mse == 0.0 { f64::INFINITY } else { 10.0 * (peak * peak / mse).log10() }
+}
+
+/// A folder for a test's artefacts (written only on failure), under target/.
+pub fn artefacts(test: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(test);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Writes the actual, expected and difference images (8-bit RGBA) next to each other.
+pub fn dump_rgba8(test: &str, w: u32, h: u32, actual: &[u8], expected: &[u8]) -> PathBuf {
+    let dir = artefacts(test);
+    let diff: Vec<u8> = actual
+        .iter()
+        .zip(expected)
+        .enumerate()
+        .map(|(i, (&a, &e))| if i % 4 == 3 { 255 } else { (a.abs_diff(e)).saturating_mul(32) })
+        .collect();
+    for (name, data) in [("actual", actual), ("expected", expected), ("diff", &diff[..])] {
+        image::RgbaImage::from_raw(w, h, data.to_vec())
+            .unwrap()
+            .save(dir.join(format!("{name}.png")))
+            .unwrap();
+    }
+    dir
+}

@@ -1,0 +1,140 @@
+//! The GPU shader against the f64 CPU reference (SPEC §3–4) on random fisheye content, random
+//! circles, fields of view (90°–270°) and output sizes.
+
+mod common;
+
+use common::{diff, dump_rgba8, gpu, random_image, rng};
+use defish::geometry::{Circle, Mapping};
+use defish::raster::View;
+use defish::{reference, Interp};
+use glam::DVec2;
+use rand::Rng;
+
+/// A random case: source size, circle (anywhere that leaves most of it in the picture), fov and
+/// output size.
+fn random_mapping(rng: &mut impl Rng) -> (u32, u32, Mapping) {
+    let (w, h) = (rng.random_range(64..420), rng.random_range(64..420));
+    let r = rng.random_range(20.0..f64::from(w.max(h)) * 0.6);
+    let cx = rng.random_range(0.0..f64::from(w));
+    let cy = rng.random_range(0.0..f64::from(h));
+    let fov = rng.random_range(90.0..270.0);
+    let size = (rng.random_range(16..360), rng.random_range(16..360));
+    (w, h, Mapping::new(Circle::new(cx, cy, r), fov, Some(size)).unwrap())
+}
+
+const CASES: usize = 12;
+
+/// 8-bit: nearest is identical on ≥ 99.9 % of pixels over all cases, and every pixel that
+/// differs is explained: its f64 source position lies within 1e-3 px of a pixel boundary or of
+/// the rim, where f32 rounding (about 1e-4 px at these sizes) may pick the other side.
+#[test]
+fn nearest_u8_matches_reference() {
+    let mut rng = rng("nearest_u8");
+    let (mut total, mut same) = (0usize, 0usize);
+    for case in 0..CASES {
+        let (w, h, m) = random_mapping(&mut rng);
+        let src = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
+        let view = View { width: w, height: h, channels: 4, data: &src };
+        let want = reference::render(view, &m, Interp::Nearest);
+        let got = gpu().remap(view, &m, Interp::Nearest).unwrap();
+        let ow = m.output.width;
+        for (k, (g, e)) in got.chunks_exact(4).zip(want.chunks_exact(4)).enumerate() {
+            total += 1;
+            if g == e {
+                same += 1;
+                continue;
+            }
+            let (col, row) = (k as u32 % ow, k as u32 / ow);
+            let (p, r) = m.source_position(DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5));
+            let to_edge = |v: f64| (v - v.round()).abs();
+            let explained = to_edge(p.x) < 1e-3
+                || to_edge(p.y) < 1e-3
+                || (r - 1.0).abs() * m.circle.radius < 1e-3;
+            if !explained {
+                let dir = dump_rgba8("nearest_u8", ow, m.output.height, &got, &want);
+                panic!(
+                    "case {case} {m:?}: pixel ({col}, {row}) is {g:?}, reference {e:?}, source {p} \
+                     r {r} is not near a boundary; images in {}",
+                    dir.display()
+                );
+            }
+        }
+    }
+    let identical = same as f64 / total as f64;
+    assert!(identical >= 0.999, "identical on {identical} of {total} pixels");
+}
+
+/// 8-bit: bilinear within 1 level on ≥ 99.9 % of pixels over all cases and never more than 2
+/// off inside the circle. Position errors of 1e-4 px times gradients of up to ~100 levels a
+/// pixel move a value by ~0.01, which turns the rounding of values near a half either way:
+/// 1 level. Pixels within 0.01 px of the rim may flip between fill and content.
+#[test]
+fn bilinear_u8_matches_reference() {
+    let mut rng = rng("bilinear_u8");
+    let (mut total, mut within) = (0.0, 0.0);
+    for case in 0..CASES {
+        let (w, h, m) = random_mapping(&mut rng);
+        let src = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
+        let view = View { width: w, height: h, channels: 4, data: &src };
+        let want = reference::render(view, &m, Interp::Bilinear);
+        let got = gpu().remap(view, &m, Interp::Bilinear).unwrap();
+        let d = diff(&got, &want, 4, 1.0);
+        let n = f64::from(m.output.width * m.output.height);
+        total += n;
+        within += d.within * n;
+        let interior_max = interior_max_diff(&got, &want, &m);
+        if interior_max > 2.0 {
+            let dir = dump_rgba8("bilinear_u8", m.output.width, m.output.height, &got, &want);
+            panic!("case {case} {m:?}: {d:?}, interior max {interior_max}; images in {}", dir.display());
+        }
+    }
+    assert!(within / total >= 0.999, "within 1 level on {} of {total} pixels", within / total);
+}
+
+/// 16-bit: the same budgets in 16-bit levels (1 level of 8 bits = 257), and the output carries
+/// more than 8 bits: the low bytes are not just copies of the high ones.
+#[test]
+fn bilinear_u16_matches_reference() {
+    let mut rng = rng("bilinear_u16");
+    let (mut total, mut within) = (0.0, 0.0);
+    for case in 0..CASES / 2 {
+        let (w, h, m) = random_mapping(&mut rng);
+        let src = random_image(&mut rng, w, h, 4, 65535.0, |v| v as u16);
+        let view = View { width: w, height: h, channels: 4, data: &src };
+        let want = reference::render(view, &m, Interp::Bilinear);
+        let got = gpu().remap(view, &m, Interp::Bilinear).unwrap();
+        let d = diff(&got, &want, 4, 257.0);
+        let n = f64::from(m.output.width * m.output.height);
+        total += n;
+        within += d.within * n;
+        let interior_max = interior_max_diff(&got, &want, &m);
+        assert!(interior_max <= 514.0, "case {case} {m:?}: {d:?}, interior max {interior_max}");
+        // Random 16-bit content hits a multiple of 257 once in 257 samples.
+        let content: Vec<u16> = got.chunks_exact(4).filter(|p| p[3] != 0).flatten().copied().collect();
+        let not_8bit = content.iter().filter(|&&v| v % 257 != 0).count();
+        assert!(
+            not_8bit as f64 > 0.9 * content.len() as f64,
+            "16-bit output looks 8-bit: {not_8bit} of {} samples",
+            content.len()
+        );
+    }
+    assert!(within / total >= 0.999, "within 257 levels on {} of {total} pixels", within / total);
+}
+
+/// The largest difference over pixels whose source lies clearly inside the circle.
+fn interior_max_diff<T: Copy + Into<f64>>(got: &[T], want: &[T], m: &Mapping) -> f64 {
+    let mut max = 0f64;
+    for row in 0..m.output.height {
+        for col in 0..m.output.width {
+            let (_, r) = m.source_position(DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5));
+            if (1.0 - r) * m.circle.radius < 1e-2 {
+                continue;
+            }
+            let i = (row * m.output.width + col) as usize * 4;
+            for c in 0..4 {
+                max = max.max((got[i + c].into() - want[i + c].into()).abs());
+            }
+        }
+    }
+    max
+}
