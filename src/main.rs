@@ -57,7 +57,7 @@ struct CorrectArgs {
     #[arg(long, default_value_t = 180.0, value_parser = parse_fov)]
     fov: f64,
     /// The image circle as CX,CY,R in pixels (origin at the top-left corner of the image).
-    #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R")]
+    #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R", allow_hyphen_values = true)]
     circle: Option<Circle>,
     /// Output size; default: height 2R, width 2R·min(fov, 360°)/180°.
     #[arg(long, value_parser = parse_size, value_name = "WxH")]
@@ -131,7 +131,11 @@ fn main() -> ExitCode {
         Err(e) => {
             let mut line = format!("error: {e}");
             for cause in e.chain().skip(1) {
-                line.push_str(&format!(": {cause}"));
+                // Some errors (the image crate's) repeat their source in their own message.
+                let cause = cause.to_string();
+                if !line.contains(&cause) {
+                    line.push_str(&format!(": {cause}"));
+                }
             }
             eprintln!("{line}");
             ExitCode::FAILURE

@@ -42,16 +42,19 @@ fn reader(path: &Path) -> Result<ImageReader<std::io::BufReader<fs::File>>, Erro
     if meta.len() == 0 {
         return Err(Error::Unsupported(format!("input {} is empty", path.display())));
     }
-    let mut reader = ImageReader::open(path)
-        .map_err(io("cannot open input"))?
-        .with_guessed_format()
+    // The format comes from the content, never from the extension alone.
+    let mut magic = [0u8; 16];
+    let n = fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read(&mut f, &mut magic))
         .map_err(io("cannot read input"))?;
-    if reader.format().is_none() {
-        return Err(Error::Unsupported(format!(
+    let format = image::guess_format(&magic[..n]).map_err(|_| {
+        Error::Unsupported(format!(
             "input {} is not an image in a format defish reads (PNG, JPEG, TIFF)",
             path.display()
-        )));
-    }
+        ))
+    })?;
+    let mut reader = ImageReader::open(path).map_err(io("cannot open input"))?;
+    reader.set_format(format);
     // The image crate's default allocation cap (512 MiB) is below a 16384² 16-bit RGBA image;
     // the size is checked against the GPU's limit from the header before decoding instead.
     reader.limits(Limits::no_limits());
@@ -101,6 +104,12 @@ pub fn check_output(input: &Path, output: &Path, color: image::ColorType) -> Res
         let what = if sixteen_bit { "16 bits a channel" } else { "an alpha channel" };
         return Err(Error::Unsupported(format!(
             "the input has {what}, which JPEG cannot hold; write {} as .png or .tif instead",
+            output.display()
+        )));
+    }
+    if format == ImageFormat::Tiff && color.channel_count() == 2 {
+        return Err(Error::Unsupported(format!(
+            "the input is gray with alpha, which defish cannot write as TIFF; write {} as .png",
             output.display()
         )));
     }

@@ -1,0 +1,237 @@
+//! The `defish correct` command as SPEC §6 fixes it: results against the f64 reference through
+//! real files, channels and bit depth kept, and every bad input refused with an `error:` line,
+//! exit status 1 or 2 and no output file left behind.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use common::{psnr, random_image, rng};
+use defish::geometry::{Circle, Mapping};
+use defish::raster::View;
+use defish::{reference, synth, Interp};
+use glam::DVec2;
+use image::DynamicImage;
+
+fn defish(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_defish")).args(args).output().expect("run defish")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn p(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+/// Interior PSNR of the CLI's output against the f64 reference rendered from the same input
+/// file: the outside check's measure. Interior = source at least 1 px inside the rim.
+fn interior_psnr(input: &DynamicImage, output: &DynamicImage, m: &Mapping) -> f64 {
+    let src = input.to_rgb8();
+    let view = View { width: src.width(), height: src.height(), channels: 3, data: src.as_raw() };
+    let want = reference::render(view, m, Interp::Bilinear);
+    let got = output.to_rgb8();
+    assert_eq!((got.width(), got.height()), (m.output.width, m.output.height));
+    let mut mask = Vec::new();
+    for row in 0..m.output.height {
+        for col in 0..m.output.width {
+            let (_, r) = m.source_position(DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5));
+            mask.extend([(1.0 - r) * m.circle.radius >= 1.0; 3]);
+        }
+    }
+    let a: Vec<f64> = got.as_raw().iter().map(|&v| f64::from(v)).collect();
+    let b: Vec<f64> = want.iter().map(|&v| f64::from(v)).collect();
+    psnr(&a, &b, &mask, 255.0)
+}
+
+/// An off-centre circle on a non-square canvas at 180° and 200°, with an explicit output size:
+/// interior PSNR ≥ 48 dB against the reference (a half-pixel slip scores about 45), and nothing
+/// on stderr.
+#[test]
+fn correct_matches_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let circle = Circle::new(352.3, 228.7, 214.6);
+    for fov in [180.0, 200.0] {
+        let input = dir.path().join(format!("fish{fov}.png"));
+        let output = dir.path().join(format!("out{fov}.png"));
+        let img: DynamicImage = synth::fisheye(700, 480, &circle, fov).into();
+        img.save(&input).unwrap();
+        let o = defish(&[
+            "correct", p(&input), "-o", p(&output), "--fov", &fov.to_string(),
+            "--circle", "352.3,228.7,214.6", "--interp", "bilinear", "--size", "520x410",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(stderr(&o), "", "stderr must stay quiet");
+        let m = Mapping::new(circle, fov, Some((520, 410))).unwrap();
+        let score = interior_psnr(&img, &image::open(&output).unwrap(), &m);
+        assert!(score >= 48.0, "fov {fov}: interior PSNR {score:.1} dB");
+    }
+}
+
+/// Gray, gray+alpha, RGB and RGBA at 8 and 16 bits come out with the same channels and depth,
+/// match the reference (1 level of 8 bits), carry 16 bits where the input has them, and are
+/// transparent outside the circle where they have alpha.
+#[test]
+fn channels_and_depth_are_kept() {
+    use image::ColorType as C;
+    let dir = tempfile::tempdir().unwrap();
+    let mut rng = rng("channels_and_depth");
+    let (w, h) = (160, 120);
+    let circle = Circle::new(78.5, 61.0, 55.0);
+    let m = Mapping::new(circle, 160.0, None).unwrap();
+    for (color, ext) in [
+        (C::L8, "png"), (C::La8, "png"), (C::Rgb8, "tif"), (C::Rgba8, "png"),
+        (C::L16, "png"), (C::La16, "png"), (C::Rgb16, "png"), (C::Rgba16, "tif"),
+    ] {
+        let channels = usize::from(color.channel_count());
+        let sixteen = color.bytes_per_pixel() > color.channel_count();
+        let max = if sixteen { 65535.0 } else { 255.0 };
+        let data = random_image(&mut rng, w, h, channels, max, |v| v as u16);
+        let img = make_image(color, w, h, &data);
+        let input = dir.path().join(format!("in-{color:?}.{ext}"));
+        let output = dir.path().join(format!("out-{color:?}.{ext}"));
+        img.save(&input).unwrap();
+        let o = defish(&["correct", p(&input), "-o", p(&output), "--fov", "160", "--circle", "78.5,61,55"]);
+        assert!(o.status.success(), "{color:?}: {}", stderr(&o));
+        let out = image::open(&output).unwrap();
+        assert_eq!(out.color(), color, "{color:?} in, {:?} out", out.color());
+        let got = samples(&out);
+        let view = View { width: w, height: h, channels, data: &data };
+        let want = reference::render(view, &m, Interp::Bilinear);
+        let tol = max / 255.0;
+        let within = got.iter().zip(&want).filter(|(a, b)| (f64::from(**a) - f64::from(**b)).abs() <= tol).count();
+        assert!(within as f64 >= 0.999 * got.len() as f64, "{color:?}: {within} of {} within {tol}", got.len());
+        if sixteen {
+            let low = got.iter().filter(|&&v| v != 0 && v % 257 != 0).count();
+            assert!(low as f64 > 0.5 * got.len() as f64, "{color:?}: output carries 8 bits only");
+        }
+        if color.has_alpha() {
+            // The corner of the output looks straight up, 90° off the axis of a 160° lens.
+            assert_eq!(got[channels - 1], 0, "{color:?}: fill must be transparent");
+        }
+    }
+}
+
+fn make_image(color: image::ColorType, w: u32, h: u32, d: &[u16]) -> DynamicImage {
+    use image::{ColorType as C, ImageBuffer as B};
+    let d8 = || d.iter().map(|&v| v as u8).collect::<Vec<u8>>();
+    match color {
+        C::L8 => B::from_raw(w, h, d8()).map(DynamicImage::ImageLuma8),
+        C::La8 => B::from_raw(w, h, d8()).map(DynamicImage::ImageLumaA8),
+        C::Rgb8 => B::from_raw(w, h, d8()).map(DynamicImage::ImageRgb8),
+        C::Rgba8 => B::from_raw(w, h, d8()).map(DynamicImage::ImageRgba8),
+        C::L16 => B::from_raw(w, h, d.to_vec()).map(DynamicImage::ImageLuma16),
+        C::La16 => B::from_raw(w, h, d.to_vec()).map(DynamicImage::ImageLumaA16),
+        C::Rgb16 => B::from_raw(w, h, d.to_vec()).map(DynamicImage::ImageRgb16),
+        _ => B::from_raw(w, h, d.to_vec()).map(DynamicImage::ImageRgba16),
+    }
+    .unwrap()
+}
+
+fn samples(img: &DynamicImage) -> Vec<u16> {
+    match img {
+        DynamicImage::ImageLuma8(b) => b.as_raw().iter().map(|&v| u16::from(v)).collect(),
+        DynamicImage::ImageLumaA8(b) => b.as_raw().iter().map(|&v| u16::from(v)).collect(),
+        DynamicImage::ImageRgb8(b) => b.as_raw().iter().map(|&v| u16::from(v)).collect(),
+        DynamicImage::ImageRgba8(b) => b.as_raw().iter().map(|&v| u16::from(v)).collect(),
+        DynamicImage::ImageLuma16(b) => b.as_raw().clone(),
+        DynamicImage::ImageLumaA16(b) => b.as_raw().clone(),
+        DynamicImage::ImageRgb16(b) => b.as_raw().clone(),
+        DynamicImage::ImageRgba16(b) => b.as_raw().clone(),
+        other => panic!("unexpected {:?}", other.color()),
+    }
+}
+
+/// Runs a failing command and checks SPEC §6's failure contract: exit 1 or 2 as expected, one
+/// `error:` line first, no panic, no output file and no temporary file left in the folder.
+fn assert_refused(name: &str, args: &[&str], code: i32, needle: &str, dir: &Path, output: &Path) {
+    let before: Vec<PathBuf> = listing(dir);
+    let o = defish(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(code), "{name}: exit status; stderr: {err}");
+    assert!(err.starts_with("error:"), "{name}: stderr must start with 'error:': {err}");
+    assert!(!err.contains("panicked"), "{name}: panicked: {err}");
+    assert!(err.to_lowercase().contains(needle), "{name}: message should mention '{needle}': {err}");
+    assert!(!output.exists(), "{name}: left an output file");
+    assert_eq!(listing(dir), before, "{name}: left files behind");
+}
+
+fn listing(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn bad_input_is_refused_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let good = d.join("good.png");
+    let img: DynamicImage = synth::fisheye(200, 150, &Circle::new(100.0, 75.0, 70.0), 180.0).into();
+    img.save(&good).unwrap();
+    let bytes = std::fs::read(&good).unwrap();
+    std::fs::write(d.join("empty.png"), b"").unwrap();
+    std::fs::write(d.join("truncated.png"), &bytes[..bytes.len() / 2]).unwrap();
+    std::fs::write(d.join("text.png"), b"this is not an image\n").unwrap();
+    let img16 = DynamicImage::ImageLuma16(image::ImageBuffer::from_pixel(64, 64, image::Luma([40000u16])));
+    img16.save(d.join("deep.png")).unwrap();
+    DynamicImage::ImageLumaA8(image::ImageBuffer::from_pixel(64, 64, image::LumaA([9u8, 200])))
+        .save(d.join("ga.png"))
+        .unwrap();
+    let out = d.join("out.png");
+    let (g, o) = (p(&good), p(&out));
+    let c = "100,75,70";
+    let cases: Vec<(&str, Vec<String>, i32, &str)> = vec![
+        ("missing input", vec!["correct", p(&d.join("nope.png")), "-o", o, "--circle", c].into_iter().map(String::from).collect(), 1, "nope.png"),
+        ("empty input", args(&["correct", p(&d.join("empty.png")), "-o", o, "--circle", c]), 1, "empty"),
+        ("truncated input", args(&["correct", p(&d.join("truncated.png")), "-o", o, "--circle", c]), 1, "truncated.png"),
+        ("not an image", args(&["correct", p(&d.join("text.png")), "-o", o, "--circle", c]), 1, "not an image"),
+        ("unknown output extension", args(&["correct", g, "-o", p(&d.join("out.xyz")), "--circle", c]), 1, ".xyz"),
+        ("output is the input", args(&["correct", g, "-o", g, "--circle", c]), 1, "is the input"),
+        ("fov zero", args(&["correct", g, "-o", o, "--circle", c, "--fov", "0"]), 2, "fov"),
+        ("fov too wide", args(&["correct", g, "-o", o, "--circle", c, "--fov", "361"]), 2, "fov"),
+        ("fov not a number", args(&["correct", g, "-o", o, "--circle", c, "--fov", "wide"]), 2, "fov"),
+        ("radius zero", args(&["correct", g, "-o", o, "--circle", "100,75,0"]), 2, "radius"),
+        ("radius negative", args(&["correct", g, "-o", o, "--circle", "100,75,-4"]), 2, "radius"),
+        ("circle malformed", args(&["correct", g, "-o", o, "--circle", "100,75"]), 2, "circle"),
+        ("circle outside", args(&["correct", g, "-o", o, "--circle", "-500,75,70"]), 1, "outside"),
+        ("size zero", args(&["correct", g, "-o", o, "--circle", c, "--size", "0x100"]), 2, "size"),
+        ("size beyond the device", args(&["correct", g, "-o", o, "--circle", c, "--size", "100000x100"]), 1, "at most"),
+        ("no circle", args(&["correct", g, "-o", o]), 1, "--circle"),
+        ("16-bit to JPEG", args(&["correct", p(&d.join("deep.png")), "-o", p(&d.join("out.jpg")), "--circle", "32,32,30"]), 1, "jpeg"),
+        ("gray+alpha to TIFF", args(&["correct", p(&d.join("ga.png")), "-o", p(&d.join("out.tif")), "--circle", "32,32,30"]), 1, "tiff"),
+        ("output folder missing", args(&["correct", g, "-o", p(&d.join("no/such/dir/out.png")), "--circle", c]), 1, "out.png"),
+    ];
+    for (name, a, code, needle) in &cases {
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        assert_refused(name, &a, *code, needle, d, &out);
+    }
+    // A failure does not touch an output file that already exists.
+    std::fs::write(&out, b"keep me").unwrap();
+    let o2 = defish(&["correct", g, "-o", o, "--circle", "-500,75,70"]);
+    assert_eq!(o2.status.code(), Some(1));
+    assert_eq!(std::fs::read(&out).unwrap(), b"keep me");
+}
+
+fn args(a: &[&str]) -> Vec<String> {
+    a.iter().map(|s| s.to_string()).collect()
+}
+
+/// `-v` names the adapter; without it a successful run prints nothing at all.
+#[test]
+fn verbose_names_the_adapter() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in.png");
+    let img: DynamicImage = synth::fisheye(120, 100, &Circle::new(60.0, 50.0, 45.0), 180.0).into();
+    img.save(&input).unwrap();
+    let out = dir.path().join("out.jpg");
+    let o = defish(&["-v", "correct", p(&input), "-o", p(&out), "--circle", "60,50,45"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("adapter:"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("XDG_RUNTIME_DIR"), "driver noise: {}", stderr(&o));
+    let o = defish(&["correct", p(&input), "-o", p(&out), "--circle", "60,50,45"]);
+    assert!(o.status.success());
+    assert!(o.stdout.is_empty() && o.stderr.is_empty(), "{}", stderr(&o));
+}
