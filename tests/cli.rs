@@ -180,6 +180,9 @@ fn bad_input_is_refused_cleanly() {
     DynamicImage::ImageLumaA8(image::ImageBuffer::from_pixel(64, 64, image::LumaA([9u8, 200])))
         .save(d.join("ga.png"))
         .unwrap();
+    let max = common::gpu().context().max_side();
+    let wide = d.join("wide.png");
+    DynamicImage::ImageLuma8(image::ImageBuffer::new(max + 1, 2)).save(&wide).unwrap();
     let out = d.join("out.png");
     let (g, o) = (p(&good), p(&out));
     let c = "100,75,70";
@@ -199,6 +202,7 @@ fn bad_input_is_refused_cleanly() {
         ("circle outside", args(&["correct", g, "-o", o, "--circle", "-500,75,70"]), 1, "outside"),
         ("size zero", args(&["correct", g, "-o", o, "--circle", c, "--size", "0x100"]), 2, "size"),
         ("size beyond the device", args(&["correct", g, "-o", o, "--circle", c, "--size", "100000x100"]), 1, "at most"),
+        ("input beyond the device", args(&["correct", p(&wide), "-o", o, "--circle", "100,1,50"]), 1, "at most"),
         ("no circle", args(&["correct", g, "-o", o]), 1, "--circle"),
         ("16-bit to JPEG", args(&["correct", p(&d.join("deep.png")), "-o", p(&d.join("out.jpg")), "--circle", "32,32,30"]), 1, "jpeg"),
         ("gray+alpha to TIFF", args(&["correct", p(&d.join("ga.png")), "-o", p(&d.join("out.tif")), "--circle", "32,32,30"]), 1, "tiff"),
@@ -234,4 +238,22 @@ fn verbose_names_the_adapter() {
     let o = defish(&["correct", p(&input), "-o", p(&out), "--circle", "60,50,45"]);
     assert!(o.status.success());
     assert!(o.stdout.is_empty() && o.stderr.is_empty(), "{}", stderr(&o));
+}
+
+/// An input exactly as wide as the device allows is corrected.
+#[test]
+fn input_at_the_device_limit_works() {
+    let dir = tempfile::tempdir().unwrap();
+    let max = common::gpu().context().max_side();
+    let input = dir.path().join("wide.png");
+    let circle = Circle::new(f64::from(max) / 2.0, 8.0, 6.0);
+    let img: DynamicImage = synth::fisheye(max, 16, &circle, 180.0).into();
+    img.save(&input).unwrap();
+    let out = dir.path().join("out.png");
+    let c = format!("{},8,6", f64::from(max) / 2.0);
+    let o = defish(&["correct", p(&input), "-o", p(&out), "--circle", &c, "--size", "48x32"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m = Mapping::new(circle, 180.0, Some((48, 32))).unwrap();
+    let score = interior_psnr(&img, &image::open(&out).unwrap(), &m);
+    assert!(score >= 48.0, "interior PSNR {score:.1} dB");
 }
