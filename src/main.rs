@@ -26,9 +26,24 @@ struct Cli {
 enum Command {
     /// Correct a fisheye still image into a latitude-longitude image.
     Correct(CorrectArgs),
+    /// Find the image circle of a fisheye picture and print it.
+    Detect(DetectArgs),
     /// Render a synthetic fisheye picture of a procedural scene with a known circle (demo and
     /// test input).
     Synth(SynthArgs),
+}
+
+#[derive(clap::Args)]
+struct DetectArgs {
+    /// The fisheye image (PNG, JPEG or TIFF).
+    input: PathBuf,
+    /// Print one JSON object: cx, cy, radius, confidence, rim_visible, width, height.
+    #[arg(long)]
+    json: bool,
+    /// Also write a picture of what was found: the circle, its centre and the rim points used
+    /// (cyan) and rejected (red).
+    #[arg(long, value_name = "OUT.png")]
+    overlay: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -170,6 +185,7 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
     let log = Log { on: cli.verbose, start: Instant::now() };
     match &cli.command {
         Command::Correct(a) => correct(cli, a, &log),
+        Command::Detect(a) => detect(a, &log),
         Command::Synth(a) => synth(a, &log),
     }
 }
@@ -179,12 +195,16 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
     let head = still::probe(&a.input)?;
     let format = still::check_output(&a.input, &a.output, head.color)?;
     let (w, h) = (head.width, head.height);
-    let Some(circle) = a.circle else {
-        anyhow::bail!(
-            "no --circle given for {} ({w}x{h}); pass the image circle as --circle CX,CY,R \
-             (automatic detection is not available yet)",
-            a.input.display()
-        );
+    // With --circle the GPU opens before the decode; detection needs the pixels first.
+    let mut img = None;
+    let circle = match a.circle {
+        Some(c) => c,
+        None => {
+            let decoded = still::load(&a.input)?;
+            let found = find_circle(&decoded, &a.input, log)?;
+            img = Some(decoded);
+            found
+        }
     };
     if !circle.meets_image(w, h) {
         return Err(defish::Error::CircleOutside {
@@ -205,7 +225,10 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
             return Err(defish::Error::TooLarge { what, width: w, height: h, max }.into());
         }
     }
-    let img = still::load(&a.input)?;
+    let img = match img {
+        Some(i) => i,
+        None => still::load(&a.input)?,
+    };
     log.say(|| format!("read {} ({w}x{h}, {:?})", a.input.display(), img.color()));
     log.say(|| {
         format!(
@@ -238,5 +261,58 @@ fn synth(a: &SynthArgs, log: &Log) -> anyhow::Result<()> {
             a.fov
         )
     });
+    Ok(())
+}
+
+/// Detects the circle for a command that was not given one, saying what it found under `-v`.
+fn find_circle(img: &image::DynamicImage, path: &std::path::Path, log: &Log) -> anyhow::Result<Circle> {
+    let t = Instant::now();
+    let d = defish::detect::detect(img).map_err(|e| no_circle(path, e))?;
+    log.say(|| {
+        format!(
+            "detected circle ({:.2}, {:.2}) r {:.2}, confidence {:.2}, in {:.1} ms",
+            d.circle.cx,
+            d.circle.cy,
+            d.circle.radius,
+            d.confidence,
+            t.elapsed().as_secs_f64() * 1e3
+        )
+    });
+    Ok(d.circle)
+}
+
+fn no_circle(path: &std::path::Path, e: defish::detect::NoCircle) -> anyhow::Error {
+    anyhow::anyhow!(
+        "no image circle found in {}: {e}; pass it with --circle CX,CY,R",
+        path.display()
+    )
+}
+
+fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
+    let overlay_format = a.overlay.as_deref().map(still::output_format).transpose()?;
+    let img = still::load(&a.input)?;
+    log.say(|| format!("read {} ({}x{})", a.input.display(), img.width(), img.height()));
+    let t = Instant::now();
+    let d = defish::detect::detect(&img).map_err(|e| no_circle(&a.input, e))?;
+    let ms = t.elapsed().as_secs_f64() * 1e3;
+    log.say(|| format!("detected in {ms:.1} ms; seed from the tangents {:?}", d.seed));
+    let c = d.circle;
+    if a.json {
+        println!(
+            "{{\"cx\": {:.3}, \"cy\": {:.3}, \"radius\": {:.3}, \"confidence\": {:.3}, \"rim_visible\": {:.3}, \"width\": {}, \"height\": {}}}",
+            c.cx, c.cy, c.radius, d.confidence, d.rim_visible, img.width(), img.height()
+        );
+    } else {
+        println!(
+            "centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in the frame supports it, {:.0} % of the circle is in the frame",
+            c.cx, c.cy, c.radius, d.confidence * 100.0, d.rim_visible * 100.0
+        );
+        println!("use: --circle {:.2},{:.2},{:.2}", c.cx, c.cy, c.radius);
+    }
+    if let (Some(path), Some(format)) = (&a.overlay, overlay_format) {
+        let pic = defish::detect::overlay(&img, &d);
+        still::save_as(&pic.into(), path, format)?;
+        log.say(|| format!("wrote {}", path.display()));
+    }
     Ok(())
 }

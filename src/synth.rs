@@ -5,7 +5,7 @@
 use std::f64::consts::PI;
 
 use glam::{DVec2, DVec3};
-use image::{Rgb, RgbImage};
+use image::RgbImage;
 
 use crate::geometry::{fisheye_to_direction, Circle};
 
@@ -58,27 +58,58 @@ fn hash(mut x: u32) -> u32 {
     x ^ (x >> 15)
 }
 
-/// Renders `scene` as an equidistant fisheye of field of view `fov_deg` on a `width × height`
+/// Renders [`scene`] as an equidistant fisheye of field of view `fov_deg` on a `width × height`
 /// black canvas, 3×3 samples a pixel; the rim pixels are covered partially, as a real sensor
 /// integrates them.
 pub fn fisheye(width: u32, height: u32, circle: &Circle, fov_deg: f64) -> RgbImage {
+    render(width, height, circle, fov_deg, &scene, DVec3::ZERO)
+}
+
+/// Renders any scene (direction to RGB in 0–1) as an equidistant fisheye on a canvas of colour
+/// `surround`, 3×3 samples a pixel.
+pub fn render(
+    width: u32,
+    height: u32,
+    circle: &Circle,
+    fov_deg: f64,
+    scene: &(dyn Fn(DVec3) -> DVec3 + Sync),
+    surround: DVec3,
+) -> RgbImage {
     const N: u32 = 3;
     let fov = fov_deg.to_radians();
-    RgbImage::from_fn(width, height, |i, j| {
-        let mut acc = DVec3::ZERO;
-        for sy in 0..N {
-            for sx in 0..N {
-                let p = DVec2::new(
-                    f64::from(i) + (f64::from(sx) + 0.5) / f64::from(N),
-                    f64::from(j) + (f64::from(sy) + 0.5) / f64::from(N),
-                );
-                let inside = (p - DVec2::new(circle.cx, circle.cy)).length() <= circle.radius;
-                if inside {
-                    acc += scene(fisheye_to_direction(circle, fov, p));
+    let mut img = RgbImage::new(width, height);
+    let row_bytes = width as usize * 3;
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let rows_per = (height as usize).div_ceil(threads).max(1);
+    std::thread::scope(|s| {
+        for (t, chunk) in img.chunks_mut(rows_per * row_bytes).enumerate() {
+            s.spawn(move || {
+                for (r, row) in chunk.chunks_mut(row_bytes).enumerate() {
+                    let j = (t * rows_per + r) as u32;
+                    for (i, px) in row.chunks_exact_mut(3).enumerate() {
+                        let mut acc = DVec3::ZERO;
+                        for sy in 0..N {
+                            for sx in 0..N {
+                                let p = DVec2::new(
+                                    i as f64 + (f64::from(sx) + 0.5) / f64::from(N),
+                                    f64::from(j) + (f64::from(sy) + 0.5) / f64::from(N),
+                                );
+                                let r = (p - DVec2::new(circle.cx, circle.cy)).length();
+                                acc += if r <= circle.radius {
+                                    scene(fisheye_to_direction(circle, fov, p))
+                                } else {
+                                    surround
+                                };
+                            }
+                        }
+                        let c = acc / f64::from(N * N) * 255.0;
+                        for (o, v) in px.iter_mut().zip([c.x, c.y, c.z]) {
+                            *o = (v + 0.5).clamp(0.0, 255.0) as u8;
+                        }
+                    }
                 }
-            }
+            });
         }
-        let c = acc / f64::from(N * N) * 255.0;
-        Rgb([c.x, c.y, c.z].map(|v| (v + 0.5).clamp(0.0, 255.0) as u8))
-    })
+    });
+    img
 }

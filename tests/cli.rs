@@ -180,6 +180,13 @@ fn bad_input_is_refused_cleanly() {
     DynamicImage::ImageLumaA8(image::ImageBuffer::from_pixel(64, 64, image::LumaA([9u8, 200])))
         .save(d.join("ga.png"))
         .unwrap();
+    // An ordinary photo (a perspective view): there is no image circle to find.
+    let photo = image::RgbImage::from_fn(240, 160, |i, j| {
+        let d = glam::DVec3::new((f64::from(i) - 120.0) / 150.0, (80.0 - f64::from(j)) / 150.0, 1.0);
+        let c = synth::scene(d) * 255.0;
+        image::Rgb([c.x as u8, c.y as u8, c.z as u8])
+    });
+    photo.save(d.join("photo.png")).unwrap();
     let max = common::gpu().context().max_side();
     let wide = d.join("wide.png");
     DynamicImage::ImageLuma8(image::ImageBuffer::new(max + 1, 2)).save(&wide).unwrap();
@@ -203,7 +210,7 @@ fn bad_input_is_refused_cleanly() {
         ("size zero", args(&["correct", g, "-o", o, "--circle", c, "--size", "0x100"]), 2, "size"),
         ("size beyond the device", args(&["correct", g, "-o", o, "--circle", c, "--size", "100000x100"]), 1, "at most"),
         ("input beyond the device", args(&["correct", p(&wide), "-o", o, "--circle", "100,1,50"]), 1, "at most"),
-        ("no circle", args(&["correct", g, "-o", o]), 1, "--circle"),
+        ("no circle in the picture", args(&["correct", p(&d.join("photo.png")), "-o", o]), 1, "--circle"),
         ("16-bit to JPEG", args(&["correct", p(&d.join("deep.png")), "-o", p(&d.join("out.jpg")), "--circle", "32,32,30"]), 1, "jpeg"),
         ("gray+alpha to TIFF", args(&["correct", p(&d.join("ga.png")), "-o", p(&d.join("out.tif")), "--circle", "32,32,30"]), 1, "tiff"),
         ("output folder missing", args(&["correct", g, "-o", p(&d.join("no/such/dir/out.png")), "--circle", c]), 1, "out.png"),

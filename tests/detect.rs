@@ -1,0 +1,215 @@
+//! Circle detection (SPEC §5) on fisheye pictures drawn through the forward model with a known
+//! circle: exact where the input is exact, statistical (several seeds, a bound on the worst)
+//! where noise is involved, and a refusal where there is no circle.
+
+use defish::detect::{detect, Detection, NoCircle};
+use defish::geometry::Circle;
+use defish::synth;
+use glam::DVec3;
+use image::{DynamicImage, RgbImage};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn err(d: &Detection, truth: &Circle) -> (f64, f64) {
+    let c = d.circle;
+    ((c.cx - truth.cx).hypot(c.cy - truth.cy), (c.radius - truth.radius).abs())
+}
+
+fn check(name: &str, img: &DynamicImage, truth: &Circle, centre_tol: f64, radius_tol: f64) -> (f64, f64) {
+    let d = detect(img).unwrap_or_else(|e| panic!("{name}: no circle found: {e}"));
+    let (ec, er) = err(&d, truth);
+    eprintln!("{name}: centre off {ec:.3}, radius off {er:.3}, confidence {:.2}", d.confidence);
+    assert!(
+        ec <= centre_tol && er <= radius_tol,
+        "{name}: found {:?} (confidence {:.2}), true {truth:?}: centre off {ec:.3} px, radius off {er:.3} px",
+        d.circle, d.confidence
+    );
+    (ec, er)
+}
+
+fn rngs(n: u64) -> impl Iterator<Item = ChaCha8Rng> {
+    (0..n).map(|s| ChaCha8Rng::seed_from_u64(0xdef1_5000 + s))
+}
+
+/// A random off-centre circle on a non-square canvas, wholly inside it.
+fn random_circle(rng: &mut impl Rng, w: u32, h: u32) -> Circle {
+    let r = rng.random_range(0.3..0.45) * f64::from(w.min(h));
+    let cx = rng.random_range(r + 3.0..f64::from(w) - r - 3.0);
+    let cy = rng.random_range(r + 3.0..f64::from(h) - r - 3.0);
+    Circle::new(cx, cy, r)
+}
+
+/// An ideal disc drawn pixel by pixel (a pixel is white when its centre is inside) gives the
+/// centre and radius to ±0.5 px.
+#[test]
+fn exact_disc() {
+    for mut rng in rngs(6) {
+        let (w, h) = (rng.random_range(300..700), rng.random_range(260..500));
+        let c = random_circle(&mut rng, w, h);
+        let img = RgbImage::from_fn(w, h, |i, j| {
+            let d = (f64::from(i) + 0.5 - c.cx).hypot(f64::from(j) + 0.5 - c.cy);
+            image::Rgb(if d <= c.radius { [255; 3] } else { [0; 3] })
+        });
+        check("exact disc", &img.into(), &c, 0.5, 0.5);
+    }
+}
+
+/// Case 1: a full fisheye picture on black, off-centre on a non-square canvas: within 0.5 px.
+#[test]
+fn full_circle_on_black() {
+    for mut rng in rngs(4) {
+        let (w, h) = (rng.random_range(400..720), rng.random_range(300..480));
+        let c = random_circle(&mut rng, w, h);
+        let img = synth::fisheye(w, h, &c, rng.random_range(160.0..220.0));
+        check("full circle", &img.into(), &c, 0.5, 0.5);
+    }
+}
+
+fn add_noise(img: &mut RgbImage, rng: &mut impl Rng, sigma: f64) {
+    for v in img.iter_mut() {
+        // Box-Muller.
+        let (u1, u2): (f64, f64) = (rng.random_range(1e-12..1.0), rng.random());
+        let n = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+        *v = (f64::from(*v) + n * sigma * 255.0).round().clamp(0.0, 255.0) as u8;
+    }
+}
+
+fn jpeg_round_trip(img: &RgbImage, quality: u8) -> DynamicImage {
+    let mut bytes = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, quality).encode_image(img).unwrap();
+    image::load_from_memory(&bytes).unwrap()
+}
+
+/// Case 2: sensor noise (σ = 8/255) and JPEG artefacts: within 1 px on every seed.
+#[test]
+fn noise_and_jpeg() {
+    let mut worst = (0f64, 0f64);
+    for mut rng in rngs(6) {
+        let (w, h) = (rng.random_range(400..720), rng.random_range(300..480));
+        let c = random_circle(&mut rng, w, h);
+        let mut img = synth::fisheye(w, h, &c, 185.0);
+        add_noise(&mut img, &mut rng, 8.0 / 255.0);
+        let (ec, er) = check("noise+jpeg", &jpeg_round_trip(&img, 80), &c, 1.0, 1.0);
+        worst = (worst.0.max(ec), worst.1.max(er));
+    }
+    eprintln!("noise+jpeg: worst centre {:.3} px, radius {:.3} px", worst.0, worst.1);
+}
+
+/// Case 3: strong vignetting, the rim at 30 % of the centre's brightness: within 1.5 px.
+#[test]
+fn vignetting() {
+    for mut rng in rngs(4) {
+        let (w, h) = (rng.random_range(400..720), rng.random_range(300..480));
+        let c = random_circle(&mut rng, w, h);
+        let mut img = synth::fisheye(w, h, &c, 180.0);
+        for (i, j, p) in img.enumerate_pixels_mut() {
+            let r = (f64::from(i) + 0.5 - c.cx).hypot(f64::from(j) + 0.5 - c.cy) / c.radius;
+            let g = 1.0 - 0.7 * r.min(1.0).powi(2);
+            p.0 = p.0.map(|v| (f64::from(v) * g).round() as u8);
+        }
+        add_noise(&mut img, &mut rng, 2.0 / 255.0);
+        check("vignetting", &img.into(), &c, 1.5, 1.5);
+    }
+}
+
+/// Case 4: dark content touching the rim (a black floor filling the lower part of the circle):
+/// within 2 px, resting on the rim that is visible.
+#[test]
+fn dark_floor_at_the_rim() {
+    let floor = |d: DVec3| if d.y < -0.35 { DVec3::ZERO } else { synth::scene(d) };
+    for mut rng in rngs(4) {
+        let (w, h) = (rng.random_range(400..720), rng.random_range(300..480));
+        let c = random_circle(&mut rng, w, h);
+        let mut img = synth::render(w, h, &c, 180.0, &floor, DVec3::ZERO);
+        add_noise(&mut img, &mut rng, 3.0 / 255.0);
+        check("dark floor", &img.into(), &c, 2.0, 2.0);
+    }
+}
+
+/// Case 5: a circle clipped by the frame at top and bottom, and at all four sides: centre within
+/// 1 px, radius within 1 %.
+#[test]
+fn clipped_by_the_frame() {
+    for mut rng in rngs(4) {
+        // Top and bottom.
+        let (w, h) = (rng.random_range(640..760), rng.random_range(380..460));
+        let r = f64::from(h) * rng.random_range(0.58..0.66);
+        let c = Circle::new(f64::from(w) / 2.0 + rng.random_range(-20.0..20.0), f64::from(h) / 2.0 + rng.random_range(-8.0..8.0), r);
+        let img = synth::fisheye(w, h, &c, 190.0);
+        check("clipped top+bottom", &img.into(), &c, 1.0, 0.01 * r);
+        // All four sides, corners still outside.
+        let (w, h) = (rng.random_range(500..560), rng.random_range(440..480));
+        let r = f64::from(w) * rng.random_range(0.53..0.58);
+        let c = Circle::new(f64::from(w) / 2.0 + rng.random_range(-5.0..5.0), f64::from(h) / 2.0 + rng.random_range(-5.0..5.0), r);
+        let img = synth::fisheye(w, h, &c, 190.0);
+        check("clipped four sides", &img.into(), &c, 1.0, 0.01 * r);
+    }
+}
+
+/// Case 6: a white or bright surround instead of black: within 1 px.
+#[test]
+fn bright_surround() {
+    for (mut rng, level) in rngs(4).zip([1.0, 0.92, 1.0, 0.85]) {
+        let (w, h) = (rng.random_range(400..720), rng.random_range(300..480));
+        let c = random_circle(&mut rng, w, h);
+        let mut img = synth::render(w, h, &c, 180.0, &synth::scene, DVec3::splat(level));
+        add_noise(&mut img, &mut rng, 2.0 / 255.0);
+        check("bright surround", &img.into(), &c, 1.0, 1.0);
+    }
+}
+
+/// Case 7: bright specks and a burnt-in timestamp outside the circle: within 1 px.
+#[test]
+fn specks_and_timestamp() {
+    for mut rng in rngs(4) {
+        let (w, h) = (rng.random_range(560..720), rng.random_range(360..480));
+        let r = f64::from(h) * 0.4;
+        let c = Circle::new(f64::from(w) * 0.42, f64::from(h) * 0.47, r);
+        let mut img = synth::fisheye(w, h, &c, 180.0);
+        let outside = |x: f64, y: f64| (x - c.cx).hypot(y - c.cy) > c.radius + 4.0;
+        for _ in 0..60 {
+            let (x, y) = (rng.random_range(0..w - 3), rng.random_range(0..h - 3));
+            if outside(f64::from(x), f64::from(y)) && outside(f64::from(x + 2), f64::from(y + 2)) {
+                for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    img.put_pixel(x + dx, y + dy, image::Rgb([255, 255, 240]));
+                }
+            }
+        }
+        // A timestamp: eight blocky orange digits near the bottom-right corner.
+        let (x0, y0) = (w - 150, h - 30);
+        for k in 0..8u32 {
+            for (dx, dy) in [(0, 0), (1, 0), (2, 0), (0, 1), (2, 1), (0, 2), (1, 2), (2, 2), (0, 3), (2, 3), (0, 4), (1, 4), (2, 4)] {
+                if (k + dx + dy) % 3 == 0 && dx == 1 {
+                    continue;
+                }
+                for yy in 0..3 {
+                    for xx in 0..3 {
+                        img.put_pixel(x0 + k * 16 + dx * 3 + xx, y0 + dy * 3 + yy, image::Rgb([255, 160, 40]));
+                    }
+                }
+            }
+        }
+        check("specks+timestamp", &img.into(), &c, 1.0, 1.0);
+    }
+}
+
+/// Case 8: no circle at all: an ordinary photo (a perspective view of the same scene) and a
+/// full-frame fisheye (the circle larger than the frame's diagonal) are refused.
+#[test]
+fn no_circle_is_not_invented() {
+    let (w, h) = (640u32, 480u32);
+    let photo = RgbImage::from_fn(w, h, |i, j| {
+        let d = DVec3::new((f64::from(i) - 320.0) / 400.0, (240.0 - f64::from(j)) / 400.0, 1.0);
+        let c = synth::scene(d) * 255.0;
+        image::Rgb([c.x as u8, c.y as u8, c.z as u8])
+    });
+    let full_frame = synth::fisheye(w, h, &Circle::new(320.0, 240.0, 420.0), 180.0);
+    for (name, img) in [("photo", photo), ("full-frame fisheye", full_frame)] {
+        match detect(&img.into()) {
+            Ok(d) => panic!("{name}: invented a circle {:?} (confidence {:.2})", d.circle, d.confidence),
+            Err(e) => eprintln!("{name}: refused: {e}"),
+        }
+    }
+    let black = DynamicImage::ImageLuma8(image::GrayImage::new(300, 200));
+    assert_eq!(detect(&black).unwrap_err(), NoCircle::NoContent);
+}
