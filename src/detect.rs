@@ -7,8 +7,9 @@
 //!    rim stays bright (never below 5σ of the surround noise). This runs on a reduced copy
 //!    (at most [`COARSE_SIDE`] px a side); the largest connected region is the disc, which drops
 //!    specks and burnt-in text outside it.
-//! 3. **Tangents (eq. 1).** For [`DIRECTIONS`] scan directions `θ = m·180°/M` the two outermost
-//!    disc pixels along the direction give two tangent lines `n·c ± R = t`. Turning the scan
+//! 3. **Tangents (eq. 1).** In each of [`ROTATIONS`] scan frames turned by `θ = m·90°/M`, the
+//!    outermost disc pixels along the frame's x' and y' axes give four tangent lines
+//!    `n·c ± R = t`. Turning the scan
 //!    direction instead of the image, each tangent is already in image coordinates; tangents
 //!    that touch the frame are not tangents (the disc is clipped there) and are dropped. The
 //!    least-squares solution of the rest is the paper's average of the M estimates when none is
@@ -27,12 +28,13 @@ use image::DynamicImage;
 
 use crate::geometry::Circle;
 
-/// Scan directions for the tangent estimate (the paper's M): 16 directions, 11.25° apart.
-/// Measured on synthetic discs (see `tests/detect.rs`), the seed's error falls from about
-/// 0.35 px with M = 1 to 0.15 px at M = 8 and does not improve beyond 16; the rim fit then
-/// refines it, so M only has to be good enough to start from and cheap (it costs 2M passes over
-/// the disc's boundary pixels, a few hundred microseconds).
-pub const DIRECTIONS: usize = 16;
+/// Scan frames for the tangent estimate (the paper's M), each turned 90°/M from the last: 2M
+/// scan directions 5.625° apart. Chosen by measurement on 12 random synthetic discs
+/// (`cargo test --release --test detect more_scan -- --nocapture`): the seed centre's mean
+/// error falls from 0.19 px with M = 1 to 0.04 px at M = 8 and 0.03 px at M = 16, and gains
+/// under 0.01 px beyond; the cost, 2M passes over the disc's row ends, stays far below a
+/// millisecond.
+pub const ROTATIONS: usize = 16;
 /// Rays cast from the seed centre for the rim fit.
 pub const RAYS: usize = 720;
 /// The binarised copy's longest side.
@@ -111,6 +113,38 @@ impl<'a> Pixels<'a> {
         Self { width: img.width(), height: img.height(), data, channels }
     }
 
+    /// Adds the RGB (0–1) of pixels `x0..x1` of row `y` to `acc`; the layout is matched once
+    /// a row, not once a sample.
+    fn add_row(&self, y: u32, x0: u32, x1: u32, acc: &mut [f32; 3]) {
+        fn sum<T: Copy + Into<f32>>(row: &[T], ch: usize, scale: f32, acc: &mut [f32; 3]) {
+            let mut a = [0f32; 3];
+            for p in row.chunks_exact(ch) {
+                if ch < 3 {
+                    a[0] += p[0].into();
+                } else {
+                    a[0] += p[0].into();
+                    a[1] += p[1].into();
+                    a[2] += p[2].into();
+                }
+            }
+            if ch < 3 {
+                a[1] = a[0];
+                a[2] = a[0];
+            }
+            for c in 0..3 {
+                acc[c] += a[c] * scale;
+            }
+        }
+        let ch = self.channels;
+        let range = (y as usize * self.width as usize + x0 as usize) * ch
+            ..(y as usize * self.width as usize + x1 as usize) * ch;
+        match &self.data {
+            Samples::U8(d) => sum(&d[range], ch, 1.0 / 255.0, acc),
+            Samples::U16(d) => sum(&d[range], ch, 1.0 / 65535.0, acc),
+            Samples::F32(d) => sum(&d[range], ch, 1.0, acc),
+        }
+    }
+
     #[inline]
     fn rgb(&self, i: u32, j: u32) -> [f32; 3] {
         let k = (j as usize * self.width as usize + i as usize) * self.channels;
@@ -148,6 +182,7 @@ impl Coarse {
         // Rows of blocks are independent: two threads share them (the machine has 2 cores and
         // this pass reads every pixel once, most of detection's time on a large photo).
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(4);
+        let stride = if factor >= 4 { 2 } else { 1 };
         let rows_per = (ch as usize).div_ceil(threads).max(1);
         std::thread::scope(|s| {
             for (t, chunk) in rgb.chunks_mut(rows_per * cw as usize).enumerate() {
@@ -158,16 +193,15 @@ impl Coarse {
                         for (bx, out) in row.iter_mut().enumerate() {
                             let bx = bx as u32;
                             let (x0, x1) = (bx * factor, ((bx + 1) * factor).min(px.width));
+                            // Every row of small blocks; every other row of large ones (the
+                            // copy only has to find the disc, the rim fit reads every pixel).
                             let mut acc = [0f32; 3];
-                            for y in y0..y1 {
-                                for x in x0..x1 {
-                                    let c = px.rgb(x, y);
-                                    acc[0] += c[0];
-                                    acc[1] += c[1];
-                                    acc[2] += c[2];
-                                }
+                            let mut rows = 0;
+                            for y in (y0..y1).step_by(stride) {
+                                px.add_row(y, x0, x1, &mut acc);
+                                rows += 1;
                             }
-                            let n = ((y1 - y0) * (x1 - x0)) as f32;
+                            let n = (rows * (x1 - x0)) as f32;
                             *out = acc.map(|a| a / n);
                         }
                     }
@@ -279,51 +313,73 @@ fn otsu(values: impl Iterator<Item = f32>) -> f32 {
     (best_t as f32 + 1.0) / 255.0
 }
 
-/// The largest 4-connected region of `mask` (w × h), as a mask.
+/// The largest 4-connected region of `mask` (w × h), as a mask. Works on runs of set pixels
+/// (a disc is one or two runs a row): runs that overlap in consecutive rows are joined in a
+/// union-find.
 fn largest_region(mask: &[bool], w: u32, h: u32) -> Vec<bool> {
-    let (w, h) = (w as usize, h as usize);
-    let mut label = vec![0u32; w * h];
-    let mut sizes = vec![0usize];
-    let mut stack = Vec::new();
-    for start in 0..w * h {
-        if !mask[start] || label[start] != 0 {
-            continue;
-        }
-        let id = sizes.len() as u32;
-        let mut size = 0;
-        label[start] = id;
-        stack.push(start);
-        while let Some(k) = stack.pop() {
-            size += 1;
-            let (x, y) = (k % w, k / w);
-            let mut visit = |n: usize| {
-                if mask[n] && label[n] == 0 {
-                    label[n] = id;
-                    stack.push(n);
+    let w = w as usize;
+    // (row, start, end) of each run, and the index of each row's first run.
+    let mut runs: Vec<(usize, usize, usize)> = Vec::new();
+    let mut row_start = Vec::with_capacity(h as usize + 1);
+    for (j, row) in mask.chunks_exact(w).enumerate() {
+        row_start.push(runs.len());
+        let mut i = 0;
+        while i < w {
+            if row[i] {
+                let a = i;
+                while i < w && row[i] {
+                    i += 1;
                 }
-            };
-            if x > 0 {
-                visit(k - 1);
-            }
-            if x + 1 < w {
-                visit(k + 1);
-            }
-            if y > 0 {
-                visit(k - w);
-            }
-            if y + 1 < h {
-                visit(k + w);
+                runs.push((j, a, i));
+            } else {
+                i += 1;
             }
         }
-        sizes.push(size);
     }
-    let best = (1..sizes.len()).max_by_key(|&i| sizes[i]).unwrap_or(0) as u32;
-    label.iter().map(|&l| l != 0 && l == best).collect()
+    row_start.push(runs.len());
+    let mut parent: Vec<usize> = (0..runs.len()).collect();
+    fn find(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    for j in 1..h as usize {
+        let (mut p, p_end) = (row_start[j - 1], row_start[j]);
+        let (mut q, q_end) = (row_start[j], row_start[j + 1]);
+        while p < p_end && q < q_end {
+            let (a, b) = ((runs[p].1, runs[p].2), (runs[q].1, runs[q].2));
+            if a.0 < b.1 && b.0 < a.1 {
+                let (ra, rb) = (find(&mut parent, p), find(&mut parent, q));
+                parent[ra.max(rb)] = ra.min(rb);
+            }
+            if a.1 < b.1 {
+                p += 1;
+            } else {
+                q += 1;
+            }
+        }
+    }
+    let mut size = vec![0usize; runs.len()];
+    for k in 0..runs.len() {
+        let r = find(&mut parent, k);
+        size[r] += runs[k].2 - runs[k].1;
+    }
+    let mut out = vec![false; mask.len()];
+    let Some(best) = (0..runs.len()).max_by_key(|&k| size[k]) else { return out };
+    for k in 0..runs.len() {
+        if find(&mut parent, k) == best {
+            let (j, a, b) = runs[k];
+            out[j * w + a..j * w + b].fill(true);
+        }
+    }
+    out
 }
 
 /// Step 3: the tangent estimate from the region's outermost pixels in M directions. Returns
 /// `None` when fewer than three tangents are unclipped.
-fn tangent_estimate(region: &[bool], coarse: &Coarse) -> Option<Circle> {
+fn tangent_estimate(region: &[bool], coarse: &Coarse, rotations: usize) -> Option<Circle> {
     let (w, h) = (coarse.width, coarse.height);
     let f = f64::from(coarse.factor);
     // Each row's outermost pixels hold every extreme the scans can meet (the extremes of a set
@@ -345,24 +401,26 @@ fn tangent_estimate(region: &[bool], coarse: &Coarse) -> Option<Circle> {
     let on_frame = |i: u32, j: u32| i == 0 || j == 0 || i + 1 == w || j + 1 == h;
     let mut rows: Vec<[f64; 3]> = Vec::new();
     let mut rhs: Vec<f64> = Vec::new();
-    for m in 0..DIRECTIONS {
-        let th = m as f64 * std::f64::consts::PI / DIRECTIONS as f64;
+    // Rotation m turns the scan frame by m·90°/M; its x' and y' scans are two directions.
+    for k in 0..2 * rotations {
+        let (m, quarter) = (k / 2, k % 2);
+        let th = (m as f64 / rotations as f64 + quarter as f64) * std::f64::consts::FRAC_PI_2;
         let n = DVec2::new(th.cos(), th.sin());
-        // A tangent touches the disc at the outer edge of its outermost pixel: take the pixel
-        // corner furthest along ±n (for θ = 0 this is SPEC §5's x2 + 1 and x1).
         let (mut hi, mut lo) = ((f64::MIN, (0, 0)), (f64::MAX, (0, 0)));
         for &(i, j) in &ends {
-            for (dx, dy) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
-                let p = DVec2::new(f64::from(i) + dx, f64::from(j) + dy) * f;
-                let t = n.dot(p);
-                if t > hi.0 {
-                    hi = (t, (i, j));
-                }
-                if t < lo.0 {
-                    lo = (t, (i, j));
-                }
+            let p = (DVec2::new(f64::from(i), f64::from(j)) + 0.5) * f;
+            let t = n.dot(p);
+            if t > hi.0 {
+                hi = (t, (i, j));
+            }
+            if t < lo.0 {
+                lo = (t, (i, j));
             }
         }
+        // A tangent touches the disc at the outer edge of its outermost pixel, half a pixel
+        // beyond that pixel's centre (for θ = 0 this is SPEC §5's x2 + 1 and x1).
+        hi.0 += 0.5 * f;
+        lo.0 -= 0.5 * f;
         if !on_frame(hi.1 .0, hi.1 .1) {
             rows.push([n.x, n.y, 1.0]);
             rhs.push(hi.0);
@@ -417,11 +475,32 @@ fn distance_at(px: &Pixels<'_>, bg: [f32; 3], p: DVec2) -> f32 {
     top * (1.0 - fy) + bottom * fy
 }
 
+/// The first of three consecutive samples above `tau`, marching inward from `start` to `lo`.
+fn march(at: impl Fn(f64) -> f32, tau: f32, start: f64, lo: f64, step: f64) -> Option<f64> {
+    let mut t = start;
+    let mut run = 0;
+    while t > lo {
+        if at(t) > tau {
+            run += 1;
+            if run == 3 {
+                return Some(t + 2.0 * step);
+            }
+        } else {
+            run = 0;
+        }
+        t -= step;
+    }
+    None
+}
+
 /// Step 4 on one ray: the rim point along direction `u` from `c`, searching radii `lo..hi`.
-/// `None` when the ray leaves the frame while still inside the picture (clipped), or finds no
+/// The march finds the rim on the binarised copy first (in steps of half its pixel), then to a
+/// pixel at full resolution in a window around that, then to a fraction of a pixel. `None`
+/// when the ray leaves the frame while still inside the picture (clipped), or finds no
 /// crossing.
-fn rim_on_ray(px: &Pixels<'_>, bg: [f32; 3], tau: f32, c: DVec2, u: DVec2, lo: f64, hi: f64) -> Option<f64> {
+fn rim_on_ray(px: &Pixels<'_>, b: &Binarised, tau: f32, c: DVec2, u: DVec2, lo: f64, hi: f64) -> Option<f64> {
     let (w, h) = (f64::from(px.width), f64::from(px.height));
+    let bg = b.bg;
     // How far the ray stays inside the frame (with a pixel's margin for the bilinear sample).
     let mut exit = f64::INFINITY;
     for (uc, cc, size) in [(u.x, c.x, w), (u.y, c.y, h)] {
@@ -436,25 +515,22 @@ fn rim_on_ray(px: &Pixels<'_>, bg: [f32; 3], tau: f32, c: DVec2, u: DVec2, lo: f
         return None;
     }
     let at = |t: f64| distance_at(px, bg, c + u * t);
-    // Coarse march inward, 1 px steps: the first of three consecutive samples above tau.
-    let mut t = start;
-    let mut run = 0;
-    let mut found = None;
-    while t > lo {
-        if at(t) > tau {
-            run += 1;
-            if run == 3 {
-                found = Some(t + 2.0);
-                break;
-            }
-        } else {
-            run = 0;
-        }
-        t -= 1.0;
+    let f = f64::from(b.coarse.factor);
+    let (from, to) = if b.coarse.factor > 1 {
+        let at_coarse = |t: f64| b.coarse_distance(c + u * t);
+        let tcc = march(at_coarse, b.coarse_tau, start, lo, f / 2.0)?;
+        ((tcc + 2.0 * f).min(start), (tcc - 2.0 * f - 4.0).max(lo))
+    } else {
+        (start, lo)
+    };
+    let mut tc = march(at, tau, from, to, 0.5)?;
+    if tc >= from - 0.25 && from < start {
+        // Bright already where the window starts: the coarse guess was short; search the
+        // whole ray.
+        tc = march(at, tau, start, lo, 0.5)?;
     }
-    let tc = found?;
-    if tc >= start - 0.5 {
-        // Bright already where the ray leaves the frame: the rim is beyond it.
+    if tc >= start - 0.25 {
+        // Bright already where the ray leaves the frame: the rim is beyond it (clipped).
         return None;
     }
     // The local mid level between the two sides, then the crossing of it, to 1/8 px.
@@ -588,45 +664,98 @@ fn visible_fraction(c: &Circle, w: u32, h: u32) -> f64 {
     inside as f64 / n as f64
 }
 
-/// Finds the image circle of a fisheye picture.
-pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
+/// Steps 1–2 on a picture: the surround, the threshold and the disc region.
+struct Binarised {
+    coarse: Coarse,
+    /// The coarse copy's distance from the surround, and the threshold the rays use on it.
+    distance: Vec<f32>,
+    coarse_tau: f32,
+    bg: [f32; 3],
+    full_sigma: f32,
+    otsu: f32,
+    region: Vec<bool>,
+    area: usize,
+}
+
+/// `img` itself when the detector reads its layout directly, else an f32 RGB copy.
+fn readable(img: &DynamicImage) -> std::borrow::Cow<'_, DynamicImage> {
     use DynamicImage as D;
-    let converted;
-    let img = match img {
+    match img {
         D::ImageLuma8(_) | D::ImageLumaA8(_) | D::ImageRgb8(_) | D::ImageRgba8(_)
         | D::ImageLuma16(_) | D::ImageLumaA16(_) | D::ImageRgb16(_) | D::ImageRgba16(_)
-        | D::ImageRgb32F(_) | D::ImageRgba32F(_) => img,
-        other => {
-            converted = D::ImageRgb32F(other.to_rgb32f());
-            &converted
-        }
-    };
-    let px = Pixels::new(img);
+        | D::ImageRgb32F(_) | D::ImageRgba32F(_) => std::borrow::Cow::Borrowed(img),
+        other => std::borrow::Cow::Owned(D::ImageRgb32F(other.to_rgb32f())),
+    }
+}
+
+impl Binarised {
+    /// The coarse distance map at full-resolution position `p`, bilinear.
+    fn coarse_distance(&self, p: DVec2) -> f32 {
+        let (w, h) = (self.coarse.width, self.coarse.height);
+        let q = p / f64::from(self.coarse.factor) - DVec2::splat(0.5);
+        let (x0, y0) = (q.x.floor(), q.y.floor());
+        let (fx, fy) = ((q.x - x0) as f32, (q.y - y0) as f32);
+        let clampi = |v: f64, n: u32| (v.max(0.0) as u32).min(n - 1);
+        let (i0, j0) = (clampi(x0, w), clampi(y0, h));
+        let (i1, j1) = (clampi(x0 + 1.0, w), clampi(y0 + 1.0, h));
+        let d = |i: u32, j: u32| self.distance[(j * w + i) as usize];
+        let top = d(i0, j0) * (1.0 - fx) + d(i1, j0) * fx;
+        let bottom = d(i0, j1) * (1.0 - fx) + d(i1, j1) * fx;
+        top * (1.0 - fy) + bottom * fy
+    }
+}
+
+fn floor(sigma: f32) -> f32 {
+    5.0 * sigma + 0.02
+}
+
+fn binarise(px: &Pixels<'_>) -> Result<Binarised, NoCircle> {
     if px.width < 16 || px.height < 16 {
         return Err(NoCircle::TooSmall(px.width, px.height));
     }
-    let coarse = Coarse::new(&px);
-    let (bg, coarse_sigma, full_sigma) = surround(&px, &coarse)?;
-
-    // Step 2: binarise on the distance from the surround.
+    let coarse = Coarse::new(px);
+    let (bg, coarse_sigma, full_sigma) = surround(px, &coarse)?;
+    // Otsu on the distance from the surround, lowered towards the noise floor so that a
+    // vignetted rim stays above it.
     let dist: Vec<f32> = coarse.rgb.iter().map(|&c| distance(c, bg)).collect();
     let t_otsu = otsu(dist.iter().copied());
-    let floor = |sigma: f32| 5.0 * sigma + 0.02;
-    let tau_coarse = t_otsu.min(floor(coarse_sigma).max(0.3 * t_otsu));
-    let mask: Vec<bool> = dist.iter().map(|&d| d > tau_coarse).collect();
+    let tau = t_otsu.min(floor(coarse_sigma).max(0.3 * t_otsu));
+    let mask: Vec<bool> = dist.iter().map(|&d| d > tau).collect();
+    // The rays look for the outermost content, above the noise floor alone.
+    let march_tau = t_otsu.min(floor(coarse_sigma));
     let region = largest_region(&mask, coarse.width, coarse.height);
     let area = region.iter().filter(|&&m| m).count();
     if area < (coarse.width * coarse.height / 50) as usize {
         return Err(NoCircle::NoContent);
     }
+    Ok(Binarised { coarse, distance: dist, coarse_tau: march_tau, bg, full_sigma, otsu: t_otsu, region, area })
+}
 
-    // Step 3: the paper's tangents.
-    let seed = tangent_estimate(&region, &coarse)
-        .ok_or_else(|| NoCircle::NoRim("the bright region has too few tangents inside the frame".into()))?;
+fn seed_of(b: &Binarised, rotations: usize) -> Result<Circle, NoCircle> {
+    tangent_estimate(&b.region, &b.coarse, rotations)
+        .ok_or_else(|| NoCircle::NoRim("the bright region has too few tangents inside the frame".into()))
+}
+
+/// The paper's estimate alone (steps 1–3): the four tangents of the disc in each of
+/// `rotations` scan frames (the paper's M, turned by 90°/M each), turned back and averaged,
+/// with no rim fit. [`detect`] starts from it with [`ROTATIONS`].
+pub fn tangent_seed(img: &DynamicImage, rotations: usize) -> Result<Circle, NoCircle> {
+    let img = readable(img);
+    let px = Pixels::new(&img);
+    seed_of(&binarise(&px)?, rotations.max(1))
+}
+
+/// Finds the image circle of a fisheye picture.
+pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
+    let img = readable(img);
+    let px = Pixels::new(&img);
+    let b = binarise(&px)?;
+    let seed = seed_of(&b, ROTATIONS)?;
+    let (coarse, bg, region, area) = (&b.coarse, b.bg, &b.region, b.area);
 
     // Step 4: rim points at full resolution, then a robust fit.
     // On the rays the rim is the outermost content that stands out from the surround's noise.
-    let tau = t_otsu.min(floor(full_sigma));
+    let tau = b.otsu.min(floor(b.full_sigma));
     let centre = DVec2::new(seed.cx, seed.cy);
     let margin = 0.2 * seed.radius + 3.0 * f64::from(coarse.factor);
     let (lo, hi) = ((seed.radius - margin).max(1.0), seed.radius + margin);
@@ -641,7 +770,7 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
             continue;
         }
         in_frame += 1;
-        if let Some(t) = rim_on_ray(&px, bg, tau, centre, u, lo, hi) {
+        if let Some(t) = rim_on_ray(&px, &b, tau, centre, u, lo, hi) {
             points.push(centre + u * t);
         }
     }
@@ -728,4 +857,32 @@ pub fn overlay(img: &DynamicImage, d: &Detection) -> image::RgbImage {
         dot(p, thick * 1.2, [255, 40, 40]);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn largest_region_joins_overlapping_runs_only() {
+        // Two regions: a U shape (joined only through its bottom row) and a larger bar that
+        // touches the U diagonally, which 4-connectivity does not join.
+        let rows = [
+            "#..#......",
+            "#..#......",
+            "####......",
+            "....######",
+            "....######",
+        ];
+        let mask: Vec<bool> = rows.iter().flat_map(|r| r.chars().map(|c| c == '#')).collect();
+        let got = largest_region(&mask, 10, 5);
+        let want: Vec<bool> = rows
+            .iter()
+            .enumerate()
+            .flat_map(|(j, r)| r.chars().map(move |c| c == '#' && j >= 3))
+            .collect();
+        assert_eq!(got, want);
+        let u_only: Vec<bool> = mask.iter().enumerate().map(|(k, &m)| m && k < 30).collect();
+        assert_eq!(largest_region(&u_only, 10, 5), u_only);
+    }
 }

@@ -264,3 +264,47 @@ fn input_at_the_device_limit_works() {
     let score = interior_psnr(&img, &image::open(&out).unwrap(), &m);
     assert!(score >= 48.0, "interior PSNR {score:.1} dB");
 }
+
+/// `detect --json` prints SPEC §6's object; `--overlay` writes a picture the input's size;
+/// `correct` without `--circle` uses the detected circle and says so under `-v`.
+#[test]
+fn detect_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in.png");
+    let circle = Circle::new(301.5, 218.25, 190.0);
+    let img: DynamicImage = synth::fisheye(640, 440, &circle, 185.0).into();
+    img.save(&input).unwrap();
+    let overlay = dir.path().join("overlay.png");
+    let o = defish(&["detect", p(&input), "--json", "--overlay", p(&overlay)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json = String::from_utf8(o.stdout).unwrap();
+    let field = |k: &str| -> f64 {
+        let at = json.find(&format!("\"{k}\": ")).unwrap_or_else(|| panic!("{k} in {json}")) + k.len() + 4;
+        json[at..].split([',', '}']).next().unwrap().trim().parse().unwrap()
+    };
+    assert!((field("cx") - 301.5).abs() < 0.5 && (field("cy") - 218.25).abs() < 0.5, "{json}");
+    assert!((field("radius") - 190.0).abs() < 0.5, "{json}");
+    assert!(field("confidence") > 0.9, "{json}");
+    let pic = image::open(&overlay).unwrap();
+    assert_eq!((pic.width(), pic.height()), (640, 440));
+
+    // correct without --circle: same result as with the true circle, to the detection's error.
+    let out = dir.path().join("out.png");
+    let o = defish(&["-v", "correct", p(&input), "-o", p(&out), "--fov", "185", "--size", "300x300"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("detected circle"), "{}", stderr(&o));
+    let m = Mapping::new(circle, 185.0, Some((300, 300))).unwrap();
+    let score = interior_psnr(&img, &image::open(&out).unwrap(), &m);
+    assert!(score > 40.0, "PSNR with the detected circle {score:.1} dB");
+
+    // No circle: exit 1, an error line that says so and how to go on.
+    let photo = dir.path().join("photo.png");
+    DynamicImage::ImageLuma8(image::GrayImage::from_fn(200, 150, |i, j| image::Luma([((i * 7 + j * 13) % 256) as u8])))
+        .save(&photo)
+        .unwrap();
+    let o = defish(&["detect", p(&photo), "--overlay", p(&dir.path().join("no.png"))]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(err.starts_with("error: no image circle found") && err.contains("--circle"), "{err}");
+    assert!(!dir.path().join("no.png").exists());
+}

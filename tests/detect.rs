@@ -213,3 +213,79 @@ fn no_circle_is_not_invented() {
     let black = DynamicImage::ImageLuma8(image::GrayImage::new(300, 200));
     assert_eq!(detect(&black).unwrap_err(), NoCircle::NoContent);
 }
+
+/// The paper's estimate (eq. 1) improves with more scan frames: on random synthetic discs the
+/// centre error of the seed with the chosen M ([`ROTATIONS`]) is below that with one frame (the
+/// four axis-aligned tangents) in the mean and in the worst case, and within half a pixel. Run
+/// with `--nocapture` for the table that chose M.
+#[test]
+fn more_scan_frames_help_the_seed() {
+    use defish::detect::{tangent_seed, ROTATIONS};
+    let ms = [1usize, 2, 4, 8, 16, 32];
+    let n = 12;
+    let cases: Vec<(DynamicImage, Circle)> = rngs(n)
+        .map(|mut rng| {
+            let (w, h) = (rng.random_range(500..720), rng.random_range(380..480));
+            let c = random_circle(&mut rng, w, h);
+            let mut img = synth::fisheye(w, h, &c, 180.0);
+            add_noise(&mut img, &mut rng, 2.0 / 255.0);
+            (img.into(), c)
+        })
+        .collect();
+    let mut table = Vec::new();
+    for &m in &ms {
+        let (mut mean, mut worst, mut radius) = (0f64, 0f64, 0f64);
+        for (img, c) in &cases {
+            let s = tangent_seed(img, m).unwrap();
+            let e = (s.cx - c.cx).hypot(s.cy - c.cy);
+            mean += e / n as f64;
+            worst = worst.max(e);
+            radius += (s.radius - c.radius) / n as f64;
+        }
+        eprintln!(
+            "M = {m:2} (step {:5.2}°): centre error mean {mean:.3} px, worst {worst:.3} px; radius bias {radius:+.3} px",
+            90.0 / m as f64
+        );
+        table.push((m, mean, worst));
+    }
+    let (_, mean1, worst1) = table[0];
+    let &(_, mean, worst) = table.iter().find(|t| t.0 == ROTATIONS).unwrap();
+    assert!(mean < mean1 && worst < worst1, "M = {ROTATIONS} does not beat M = 1: {table:?}");
+    assert!(worst < 0.5, "seed centre error with M = {ROTATIONS}: {table:?}");
+}
+
+/// The real photographs in ../shared/fixtures/real (skipped where the folder is absent; their
+/// licences keep them out of the repository).
+fn fixture(name: &str) -> Option<DynamicImage> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/real").join(name);
+    if !path.exists() {
+        eprintln!("skipped: {} is absent", path.display());
+        return None;
+    }
+    Some(image::open(&path).unwrap())
+}
+
+/// The station hall: the known circle (1762, 1790) r 1695 is itself a threshold fit good to
+/// ±1 % (17 px); the detection must agree with it within that.
+#[test]
+fn real_station_photo() {
+    let Some(img) = fixture("circ_full_black_station_3479x3510.jpg") else { return };
+    let d = detect(&img).unwrap();
+    let c = d.circle;
+    eprintln!("station: {c:?}, confidence {:.2}", d.confidence);
+    let off = (c.cx - 1762.0).hypot(c.cy - 1790.0);
+    assert!(off < 17.0 && (c.radius - 1695.0).abs() < 17.0, "station: {c:?}");
+}
+
+/// The 190° chessboard: clipped at top and bottom; the circle centre agrees with the optical
+/// centre of the OCamCalib calibration (359.83, 243.61) to 2 px, and the radius is in the
+/// 285–295 px the fixture notes give.
+#[test]
+fn real_chessboard_photo() {
+    let Some(img) = fixture("ocam190_chessboard_752x480.jpg") else { return };
+    let d = detect(&img).unwrap();
+    let c = d.circle;
+    eprintln!("chessboard: {c:?}, confidence {:.2}, rim visible {:.2}", d.confidence, d.rim_visible);
+    assert!((c.cx - 359.83).hypot(c.cy - 243.61) < 2.0, "chessboard: {c:?}");
+    assert!((285.0..=295.0).contains(&c.radius), "chessboard: {c:?}");
+}
