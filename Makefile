@@ -16,17 +16,23 @@ vulkan:
 build:
 	$(CARGO) build --release
 
+# The circle is found by the detector; -v prints it next to the true one above.
 demo: vulkan build
 	@mkdir -p out
-	$(DEFISH) -v correct assets/demo-fisheye.png -o out/demo-latlong.png \
-		--circle $(DEMO_CIRCLE) --fov $(DEMO_FOV)
-	@echo "wrote out/demo-latlong.png"
+	$(DEFISH) -v correct assets/demo-fisheye.png -o out/demo-latlong.png --fov $(DEMO_FOV)
+	$(DEFISH) detect assets/demo-fisheye.png --overlay out/demo-overlay.jpg
+	@echo "wrote out/demo-latlong.png and out/demo-overlay.jpg (true circle: $(DEMO_CIRCLE))"
 
 test: vulkan
 	$(CARGO) test
 
-# Re-renders the demo input and the corrected picture the README shows.
+# Re-renders the pictures in assets/ that the README shows.
+HARD_CIRCLE := 655.5,392,470
 assets: vulkan build
 	$(DEFISH) synth assets/demo-fisheye.png --canvas 1600x1200 --circle $(DEMO_CIRCLE) --fov $(DEMO_FOV)
 	$(DEFISH) correct assets/demo-fisheye.png -o assets/demo-latlong.png \
 		--circle $(DEMO_CIRCLE) --fov $(DEMO_FOV)
+	$(DEFISH) detect assets/demo-fisheye.png --overlay assets/demo-overlay.jpg
+	$(DEFISH) synth assets/hard-fisheye.jpg --canvas 1280x800 --circle $(HARD_CIRCLE) --fov 190 \
+		--dark-floor --vignette 0.6 --noise 6
+	$(DEFISH) detect assets/hard-fisheye.jpg --overlay assets/hard-overlay.jpg

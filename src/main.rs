@@ -59,6 +59,18 @@ struct SynthArgs {
     /// Lens field of view in degrees.
     #[arg(long, default_value_t = 180.0, value_parser = parse_fov)]
     fov: f64,
+    /// Paint the floor black up to the rim (dark content touching the rim).
+    #[arg(long)]
+    dark_floor: bool,
+    /// Vignetting: the rim at (1 - K) of the centre's brightness.
+    #[arg(long, value_name = "K", default_value_t = 0.0)]
+    vignette: f64,
+    /// Gaussian sensor noise, standard deviation in 8-bit levels.
+    #[arg(long, value_name = "SIGMA", default_value_t = 0.0)]
+    noise: f64,
+    /// Gray level (0-255) of the canvas around the circle.
+    #[arg(long, value_name = "LEVEL", default_value_t = 0)]
+    surround: u8,
 }
 
 #[derive(clap::Args)]
@@ -249,7 +261,16 @@ fn synth(a: &SynthArgs, log: &Log) -> anyhow::Result<()> {
         Circle::new(f64::from(w) / 2.0, f64::from(h) / 2.0, f64::from(w.min(h)) / 2.0)
     });
     let format = still::output_format(&a.output)?;
-    let img = defish::synth::fisheye(w, h, &circle, a.fov);
+    let scene: &(dyn Fn(glam::DVec3) -> glam::DVec3 + Sync) =
+        if a.dark_floor { &defish::synth::dark_floor_scene } else { &defish::synth::scene };
+    let surround = glam::DVec3::splat(f64::from(a.surround) / 255.0);
+    let mut img = defish::synth::render(w, h, &circle, a.fov, scene, surround);
+    if a.vignette > 0.0 {
+        defish::synth::vignette(&mut img, &circle, a.vignette);
+    }
+    if a.noise > 0.0 {
+        defish::synth::add_noise(&mut img, a.noise / 255.0, 1);
+    }
     still::save_as(&img.into(), &a.output, format)?;
     log.say(|| {
         format!(

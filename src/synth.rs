@@ -113,3 +113,40 @@ pub fn render(
     });
     img
 }
+
+/// [`scene`] with the floor painted black from 20° below the horizon: dark content that
+/// touches the rim, the hard case for circle detection.
+pub fn dark_floor_scene(d: DVec3) -> DVec3 {
+    if d.normalize().y < -0.35 {
+        DVec3::ZERO
+    } else {
+        scene(d)
+    }
+}
+
+/// Darkens the picture towards the rim: brightness `1 - strength · r²` at normalised radius
+/// `r` (so the rim is at `1 - strength` of the centre).
+pub fn vignette(img: &mut RgbImage, circle: &Circle, strength: f64) {
+    for (i, j, p) in img.enumerate_pixels_mut() {
+        let r = (f64::from(i) + 0.5 - circle.cx).hypot(f64::from(j) + 0.5 - circle.cy) / circle.radius;
+        let g = 1.0 - strength * r.min(1.0).powi(2);
+        p.0 = p.0.map(|v| (f64::from(v) * g).round() as u8);
+    }
+}
+
+/// Adds Gaussian noise of standard deviation `sigma` (in 0–1 units) to every sample, from a
+/// fixed-seed generator so that the same call gives the same picture.
+pub fn add_noise(img: &mut RgbImage, sigma: f64, seed: u64) {
+    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    let mut uniform = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    for v in img.iter_mut() {
+        // Box-Muller.
+        let n = (-2.0 * uniform().ln()).sqrt() * (std::f64::consts::TAU * uniform()).cos();
+        *v = (f64::from(*v) + n * sigma * 255.0).round().clamp(0.0, 255.0) as u8;
+    }
+}

@@ -66,12 +66,7 @@ fn full_circle_on_black() {
 }
 
 fn add_noise(img: &mut RgbImage, rng: &mut impl Rng, sigma: f64) {
-    for v in img.iter_mut() {
-        // Box-Muller.
-        let (u1, u2): (f64, f64) = (rng.random_range(1e-12..1.0), rng.random());
-        let n = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
-        *v = (f64::from(*v) + n * sigma * 255.0).round().clamp(0.0, 255.0) as u8;
-    }
+    synth::add_noise(img, sigma, rng.random());
 }
 
 fn jpeg_round_trip(img: &RgbImage, quality: u8) -> DynamicImage {
@@ -102,11 +97,7 @@ fn vignetting() {
         let (w, h) = (rng.random_range(400..720), rng.random_range(300..480));
         let c = random_circle(&mut rng, w, h);
         let mut img = synth::fisheye(w, h, &c, 180.0);
-        for (i, j, p) in img.enumerate_pixels_mut() {
-            let r = (f64::from(i) + 0.5 - c.cx).hypot(f64::from(j) + 0.5 - c.cy) / c.radius;
-            let g = 1.0 - 0.7 * r.min(1.0).powi(2);
-            p.0 = p.0.map(|v| (f64::from(v) * g).round() as u8);
-        }
+        synth::vignette(&mut img, &c, 0.7);
         add_noise(&mut img, &mut rng, 2.0 / 255.0);
         check("vignetting", &img.into(), &c, 1.5, 1.5);
     }
@@ -116,11 +107,10 @@ fn vignetting() {
 /// within 2 px, resting on the rim that is visible.
 #[test]
 fn dark_floor_at_the_rim() {
-    let floor = |d: DVec3| if d.y < -0.35 { DVec3::ZERO } else { synth::scene(d) };
     for mut rng in rngs(4) {
         let (w, h) = (rng.random_range(400..720), rng.random_range(300..480));
         let c = random_circle(&mut rng, w, h);
-        let mut img = synth::render(w, h, &c, 180.0, &floor, DVec3::ZERO);
+        let mut img = synth::render(w, h, &c, 180.0, &synth::dark_floor_scene, DVec3::ZERO);
         add_noise(&mut img, &mut rng, 3.0 / 255.0);
         check("dark floor", &img.into(), &c, 2.0, 2.0);
     }
