@@ -11,7 +11,8 @@ struct Params {
     view: vec4<f32>,   // 16: output width, output height, longitude span, latitude span
     fill: vec4<f32>,   // 32: colour outside the circle, in sample levels
     src: vec4<u32>,    // 48: source width, source height, interpolation, lens model
-    dst: vec4<u32>,    // 64: output width, output height, output projection, unused
+    dst: vec4<u32>,    // 64: output plane width, height, output projection, unused
+    plane: vec4<f32>,  // 80: plane to frame coordinates: frame = plane * xy + zw
 }
 
 const PI: f32 = 3.14159265358979;
@@ -92,14 +93,19 @@ fn sample_bilinear(p: vec2<f32>) -> vec4<f32> {
     return mix(top, bottom, f.y);
 }
 
-// The whole chain for output pixel `id`, in sample levels, rounded (halves up).
+// The whole chain for pixel `id` of the output plane, in sample levels, rounded (halves up).
+// A plane's samples sit on the frame's grid at `plane * xy + zw` (1 and 0 for full resolution;
+// subsampled chroma by its siting): the chain runs in frame coordinates, and the source position
+// goes back to the plane's own before sampling.
 fn remap(id: vec2<u32>) -> vec4<u32> {
-    let s = source_position(output_direction(vec2<f32>(id) + vec2<f32>(0.5)));
+    let p = (vec2<f32>(id) + vec2<f32>(0.5)) * params.plane.xy + params.plane.zw;
+    let s = source_position(output_direction(p));
     var v = params.fill;
     if s.z <= 1.0 {
+        let q = (s.xy - params.plane.zw) / params.plane.xy;
         switch params.src.z {
-            case INTERP_NEAREST: { v = sample_nearest(s.xy); }
-            default: { v = sample_bilinear(s.xy); } // INTERP_BILINEAR
+            case INTERP_NEAREST: { v = sample_nearest(q); }
+            default: { v = sample_bilinear(q); } // INTERP_BILINEAR
         }
     }
     return vec4<u32>(floor(v + vec4<f32>(0.5)));
@@ -119,4 +125,20 @@ fn remap_u16(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     textureStore(dst16, id.xy, remap(id.xy));
+}
+
+// One 8-bit plane: four horizontal neighbours packed into one RGBA8 texel.
+@compute @workgroup_size(8, 8)
+fn remap_plane8(@builtin(global_invocation_id) id: vec3<u32>) {
+    let x0 = id.x * 4u;
+    if x0 >= params.dst.x || id.y >= params.dst.y {
+        return;
+    }
+    var v = vec4<u32>(0u);
+    for (var k = 0u; k < 4u; k++) {
+        if x0 + k < params.dst.x {
+            v[k] = remap(vec2<u32>(x0 + k, id.y)).x;
+        }
+    }
+    textureStore(dst8, id.xy, v);
 }

@@ -135,7 +135,11 @@ pub fn correct(
     let alpha = img.color().has_alpha();
     use DynamicImage as D;
     Ok(match img {
-        D::ImageLuma8(_) | D::ImageLumaA8(_) | D::ImageRgb8(_) | D::ImageRgba8(_) => {
+        D::ImageLuma8(gray) => {
+            let view = View { width: w, height: h, channels: 1, data: gray.as_raw() };
+            D::ImageLuma8(buffer(ow, oh, remapper.remap_gray8(view, mapping, interp)?))
+        }
+        D::ImageLumaA8(_) | D::ImageRgb8(_) | D::ImageRgba8(_) => {
             let rgba = remap_rgba::<u8>(remapper, &img.to_rgba8(), mapping, interp)?;
             let data = select_channels(rgba, channels, alpha);
             match channels {

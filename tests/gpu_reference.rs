@@ -138,3 +138,64 @@ fn interior_max_diff<T: Copy + Into<f64>>(got: &[T], want: &[T], m: &Mapping) ->
     }
     max
 }
+
+/// Single 8-bit planes, full resolution and subsampled with each chroma siting (4:2:0 centred,
+/// left and top-left, 4:2:2 left), against the f64 reference of the same plane geometry:
+/// within 1 level on ≥ 99.9 % of pixels over all cases, never more than 2 off inside the
+/// circle, and the fill outside.
+#[test]
+fn planes_match_reference() {
+    use defish::gpu::{PlaneFormat, PlaneSpec};
+    let mut rng = rng("planes");
+    let sitings: [([f32; 2], [f32; 2]); 5] = [
+        ([1.0, 1.0], [0.0, 0.0]),
+        ([2.0, 2.0], [0.0, 0.0]),
+        ([2.0, 2.0], [-0.5, 0.0]),
+        ([2.0, 2.0], [-0.5, -0.5]),
+        ([2.0, 1.0], [-0.5, 0.0]),
+    ];
+    let (mut total, mut within) = (0usize, 0usize);
+    for case in 0..CASES {
+        let (w, h, m) = random_mapping(&mut rng);
+        let (scale, offset) = sitings[case % sitings.len()];
+        let (sx, sy) = (scale[0] as u32, scale[1] as u32);
+        let spec = PlaneSpec {
+            format: PlaneFormat::Gray8,
+            width: w.div_ceil(sx),
+            height: h.div_ceil(sy),
+            out_width: m.output.width.div_ceil(sx),
+            out_height: m.output.height.div_ceil(sy),
+            scale,
+            offset,
+            fill: [128.0; 4],
+        };
+        let src = random_image(&mut rng, spec.width, spec.height, 1, 255.0, |v| v as u8);
+        let plan = gpu().plan(&m, Interp::Bilinear, &[spec]).unwrap();
+        let mut got = vec![0u8; spec.output_len()];
+        gpu().run(&plan, &[&src], &mut [&mut got]).unwrap();
+        let view = View { width: spec.width, height: spec.height, channels: 1, data: &src };
+        let to64 = |a: [f32; 2]| DVec2::new(f64::from(a[0]), f64::from(a[1]));
+        let want = reference::render_plane(
+            view,
+            &m,
+            Interp::Bilinear,
+            (spec.out_width, spec.out_height),
+            to64(scale),
+            to64(offset),
+            128u8,
+        );
+        for (k, (&g, &e)) in got.iter().zip(&want).enumerate() {
+            total += 1;
+            within += usize::from(g.abs_diff(e) <= 1);
+            let (col, row) = (k as u32 % spec.out_width, k as u32 / spec.out_width);
+            let frame = (DVec2::new(f64::from(col), f64::from(row)) + 0.5) * to64(scale) + to64(offset);
+            let (_, r) = m.source_position(frame);
+            let interior = (1.0 - r) * m.circle.radius > 1e-2;
+            assert!(
+                !interior || g.abs_diff(e) <= 2,
+                "case {case} siting {scale:?} {offset:?}: pixel ({col}, {row}) {g} vs {e}"
+            );
+        }
+    }
+    assert!(within as f64 >= 0.999 * total as f64, "within 1 level on {within} of {total}");
+}

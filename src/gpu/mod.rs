@@ -130,26 +130,108 @@ async fn pick_adapter(pref: AdapterPreference) -> Option<wgpu::Adapter> {
     None
 }
 
-/// A channel type the GPU path handles, with its texture format and entry point.
+/// How one plane's samples are laid out, on the host and on the GPU.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlaneFormat {
+    /// 4 × 8 bits a pixel (RGB and gray images go through as RGBA).
+    Rgba8,
+    /// 4 × 16 bits a pixel, native endian.
+    Rgba16,
+    /// 1 × 8 bits a pixel: a gray image or one plane of a YUV frame. The shader writes four
+    /// horizontal neighbours into one RGBA8 texel (8-bit single-channel storage textures are not
+    /// in WebGPU's core).
+    Gray8,
+}
+
+impl PlaneFormat {
+    fn texture(self) -> wgpu::TextureFormat {
+        match self {
+            PlaneFormat::Rgba8 => wgpu::TextureFormat::Rgba8Uint,
+            PlaneFormat::Rgba16 => wgpu::TextureFormat::Rgba16Uint,
+            PlaneFormat::Gray8 => wgpu::TextureFormat::R8Uint,
+        }
+    }
+
+    /// Bytes a pixel on the host.
+    pub fn bytes_per_pixel(self) -> u32 {
+        match self {
+            PlaneFormat::Rgba8 => 4,
+            PlaneFormat::Rgba16 => 8,
+            PlaneFormat::Gray8 => 1,
+        }
+    }
+
+    /// Output pixels a storage texel.
+    fn pixels_per_texel(self) -> u32 {
+        if self == PlaneFormat::Gray8 { 4 } else { 1 }
+    }
+
+    fn pipeline(self) -> usize {
+        self as usize
+    }
+}
+
+/// A channel type [`Remapper::remap`] takes: 8 or 16 bits.
 pub trait GpuChannel: Channel + bytemuck::Pod {
-    /// The 4-channel unsigned-integer texture format holding it.
-    const FORMAT: wgpu::TextureFormat;
-    /// The shader entry point that writes it.
-    const ENTRY: &'static str;
-    /// Which of the pipelines in [`Remapper`] serves it.
-    const INDEX: usize;
+    /// The RGBA plane format holding it.
+    const FORMAT: PlaneFormat;
 }
 
 impl GpuChannel for u8 {
-    const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Uint;
-    const ENTRY: &'static str = "remap_u8";
-    const INDEX: usize = 0;
+    const FORMAT: PlaneFormat = PlaneFormat::Rgba8;
 }
 
 impl GpuChannel for u16 {
-    const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Uint;
-    const ENTRY: &'static str = "remap_u16";
-    const INDEX: usize = 1;
+    const FORMAT: PlaneFormat = PlaneFormat::Rgba16;
+}
+
+/// One plane of a frame: its format, its size and the output's, where its samples sit on the
+/// frame's pixel grid, and the colour outside the circle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlaneSpec {
+    /// Sample layout.
+    pub format: PlaneFormat,
+    /// Source plane size.
+    pub width: u32,
+    /// Source plane height.
+    pub height: u32,
+    /// Output plane size.
+    pub out_width: u32,
+    /// Output plane height.
+    pub out_height: u32,
+    /// Plane to frame coordinates, per axis: `frame = plane · scale + offset` (1 and 0 for a
+    /// full-resolution plane; 2 and 0 or −0.5 for subsampled chroma, by its siting).
+    pub scale: [f32; 2],
+    /// See `scale`.
+    pub offset: [f32; 2],
+    /// The colour outside the image circle, in sample levels.
+    pub fill: [f32; 4],
+}
+
+impl PlaneSpec {
+    /// A full-resolution plane: the whole image, source and output at the mapping's sizes.
+    pub fn full(format: PlaneFormat, width: u32, height: u32, mapping: &Mapping) -> Self {
+        Self {
+            format,
+            width,
+            height,
+            out_width: mapping.output.width,
+            out_height: mapping.output.height,
+            scale: [1.0, 1.0],
+            offset: [0.0, 0.0],
+            fill: [0.0; 4],
+        }
+    }
+
+    /// Bytes of one source plane on the host.
+    pub fn input_len(&self) -> usize {
+        self.width as usize * self.height as usize * self.format.bytes_per_pixel() as usize
+    }
+
+    /// Bytes of one output plane on the host.
+    pub fn output_len(&self) -> usize {
+        self.out_width as usize * self.out_height as usize * self.format.bytes_per_pixel() as usize
+    }
 }
 
 struct Pipeline {
@@ -161,11 +243,36 @@ struct Pipeline {
 /// The compiled remap shader on one device, ready to correct any number of images.
 pub struct Remapper {
     ctx: Context,
-    pipelines: [Pipeline; 2],
+    pipelines: [Pipeline; 3],
+}
+
+/// The GPU resources for remapping frames of one shape: textures, parameters, bind groups and
+/// readback buffers, made once by [`Remapper::plan`] and used for every frame.
+pub struct Plan {
+    passes: Vec<Pass>,
+}
+
+struct Pass {
+    spec: PlaneSpec,
+    src: wgpu::Texture,
+    dst: wgpu::Texture,
+    bind: wgpu::BindGroup,
+    staging: wgpu::Buffer,
+    /// Output texels a row, and bytes a row in the staging buffer (padded to 256).
+    texels: u32,
+    padded: u32,
+    band_rows: u32,
+}
+
+impl Plan {
+    /// The planes, in the order [`Remapper::run`] takes them.
+    pub fn planes(&self) -> impl Iterator<Item = &PlaneSpec> {
+        self.passes.iter().map(|p| &p.spec)
+    }
 }
 
 impl Remapper {
-    /// Compiles the shader and builds the pipelines for 8- and 16-bit images.
+    /// Compiles the shader and builds the pipelines for every [`PlaneFormat`].
     pub fn new(ctx: &Context) -> Result<Self, Error> {
         let device = &ctx.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -174,8 +281,9 @@ impl Remapper {
             source: wgpu::ShaderSource::Wgsl(REMAP_WGSL.into()),
         });
         let pipelines = [
-            Self::pipeline(device, &module, u8::FORMAT, u8::ENTRY, 2),
-            Self::pipeline(device, &module, u16::FORMAT, u16::ENTRY, 3),
+            Self::pipeline(device, &module, PlaneFormat::Rgba8, "remap_u8", 2),
+            Self::pipeline(device, &module, PlaneFormat::Rgba16, "remap_u16", 3),
+            Self::pipeline(device, &module, PlaneFormat::Gray8, "remap_plane8", 2),
         ];
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(format!("building the remap pipeline: {e}")));
@@ -186,10 +294,14 @@ impl Remapper {
     fn pipeline(
         device: &wgpu::Device,
         module: &wgpu::ShaderModule,
-        format: wgpu::TextureFormat,
+        format: PlaneFormat,
         entry: &str,
         out_binding: u32,
     ) -> Pipeline {
+        let out_format = match format {
+            PlaneFormat::Rgba16 => wgpu::TextureFormat::Rgba16Uint,
+            _ => wgpu::TextureFormat::Rgba8Uint,
+        };
         let entries = [
             wgpu::BindGroupLayoutEntry {
                 binding: 0,
@@ -216,7 +328,7 @@ impl Remapper {
                 visibility: wgpu::ShaderStages::COMPUTE,
                 ty: wgpu::BindingType::StorageTexture {
                     access: wgpu::StorageTextureAccess::WriteOnly,
-                    format,
+                    format: out_format,
                     view_dimension: wgpu::TextureViewDimension::D2,
                 },
                 count: None,
@@ -247,174 +359,237 @@ impl Remapper {
         &self.ctx
     }
 
-    /// Remaps an RGBA image (`src.channels == 4`) through `mapping` on the GPU and returns the
-    /// output, `mapping.output.width × height` RGBA pixels. Outside the circle the output is 0
-    /// in every channel (transparent black).
-    pub fn remap<T: GpuChannel>(
-        &self,
-        src: View<'_, T>,
-        mapping: &Mapping,
-        interp: Interp,
-    ) -> Result<Vec<T>, Error> {
-        assert_eq!(src.channels, 4, "the GPU path takes RGBA data");
-        let (ow, oh) = (mapping.output.width, mapping.output.height);
+    /// Makes the GPU resources for frames whose planes are `planes`, remapped through
+    /// `mapping` (whose output size is the frame's; each plane's output size is its own).
+    pub fn plan(&self, mapping: &Mapping, interp: Interp, planes: &[PlaneSpec]) -> Result<Plan, Error> {
         let max = self.ctx.max_side();
-        for (what, w, h) in [("input image", src.width, src.height), ("output", ow, oh)] {
-            if w > max || h > max {
-                return Err(Error::TooLarge { what, width: w, height: h, max });
+        for p in planes {
+            for (what, w, h) in [("input image", p.width, p.height), ("output", p.out_width, p.out_height)] {
+                if w > max || h > max {
+                    return Err(Error::TooLarge { what, width: w, height: h, max });
+                }
             }
         }
         let device = &self.ctx.device;
-        let queue = &self.ctx.queue;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-
-        let texel = 4 * std::mem::size_of::<T>() as u32;
-        let src_tex = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("fisheye"),
-            size: wgpu::Extent3d { width: src.width, height: src.height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: T::FORMAT,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
-        queue.write_texture(
-            src_tex.as_image_copy(),
-            bytemuck::cast_slice(src.data),
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(src.width * texel),
-                rows_per_image: Some(src.height),
-            },
-            src_tex.size(),
-        );
-        let dst_tex = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("latlong"),
-            size: wgpu::Extent3d { width: ow, height: oh, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: T::FORMAT,
-            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        // A uniform buffer per call, so that remaps from several threads cannot see each
-        // other's parameters.
-        let params = GpuParams::new(mapping, interp, src.width, src.height);
-        let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("params"),
-            contents: bytemuck::bytes_of(&params),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-
-        let p = &self.pipelines[T::INDEX];
-        let src_view = src_tex.create_view(&Default::default());
-        let dst_view = dst_tex.create_view(&Default::default());
-        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("remap"),
-            layout: &p.layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&src_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: p.out_binding,
-                    resource: wgpu::BindingResource::TextureView(&dst_view),
-                },
-            ],
-        });
-        let mut enc = device.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_compute_pass(&Default::default());
-            pass.set_pipeline(&p.pipeline);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(ow.div_ceil(WORKGROUP), oh.div_ceil(WORKGROUP), 1);
-        }
-        queue.submit([enc.finish()]);
-
-        let out = self.read_back::<T>(&dst_tex, ow, oh)?;
+        let passes = planes.iter().map(|spec| self.pass(mapping, interp, spec)).collect();
         if let Some(e) = pollster::block_on(oom.pop()) {
             return Err(Error::Gpu(format!("out of GPU memory: {e}")));
         }
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(e.to_string()));
         }
-        Ok(out)
+        Ok(Plan { passes })
     }
 
-    /// Copies `tex` back to the host in bands of rows, stripping the 256-byte row padding.
-    fn read_back<T: GpuChannel>(
-        &self,
-        tex: &wgpu::Texture,
-        width: u32,
-        height: u32,
-    ) -> Result<Vec<T>, Error> {
+    fn pass(&self, mapping: &Mapping, interp: Interp, spec: &PlaneSpec) -> Pass {
         let device = &self.ctx.device;
-        let texel = 4 * std::mem::size_of::<T>() as u32;
-        let row = width * texel;
-        let padded = row.next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-        let band_rows = ((BAND_BYTES / u64::from(padded)) as u32).clamp(1, height);
+        let pipe = &self.pipelines[spec.format.pipeline()];
+        let texture = |label, width, height, format, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let src = texture(
+            "fisheye",
+            spec.width,
+            spec.height,
+            spec.format.texture(),
+            wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        );
+        let (texel_bytes, out_format) = match spec.format {
+            PlaneFormat::Rgba16 => (8, wgpu::TextureFormat::Rgba16Uint),
+            _ => (4, wgpu::TextureFormat::Rgba8Uint),
+        };
+        let texels = spec.out_width.div_ceil(spec.format.pixels_per_texel());
+        let dst = texture(
+            "latlong",
+            texels,
+            spec.out_height,
+            out_format,
+            wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        );
+        let params = GpuParams::new(mapping, interp, spec);
+        let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("params"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let src_view = src.create_view(&Default::default());
+        let dst_view = dst.create_view(&Default::default());
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("remap"),
+            layout: &pipe.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&src_view) },
+                wgpu::BindGroupEntry {
+                    binding: pipe.out_binding,
+                    resource: wgpu::BindingResource::TextureView(&dst_view),
+                },
+            ],
+        });
+        let padded = (texels * texel_bytes).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let band_rows = ((BAND_BYTES / u64::from(padded)) as u32).clamp(1, spec.out_height);
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size: u64::from(padded) * u64::from(band_rows),
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let mut out = vec![T::default(); width as usize * height as usize * 4];
-        let out_bytes: &mut [u8] = bytemuck::cast_slice_mut(&mut out);
-        let mut y0 = 0;
-        while y0 < height {
-            let rows = band_rows.min(height - y0);
-            let mut enc = device.create_command_encoder(&Default::default());
-            enc.copy_texture_to_buffer(
-                wgpu::TexelCopyTextureInfo {
-                    texture: tex,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d { x: 0, y: y0, z: 0 },
-                    aspect: wgpu::TextureAspect::All,
+        Pass { spec: *spec, src, dst, bind, staging, texels, padded, band_rows }
+    }
+
+    /// Remaps one frame: `inputs[i]` holds plane `i` as [`PlaneSpec::input_len`] bytes, and
+    /// `outputs[i]` receives its [`PlaneSpec::output_len`] bytes.
+    pub fn run(&self, plan: &Plan, inputs: &[&[u8]], outputs: &mut [&mut [u8]]) -> Result<(), Error> {
+        assert_eq!(inputs.len(), plan.passes.len(), "one input a plane");
+        assert_eq!(outputs.len(), plan.passes.len(), "one output a plane");
+        let device = &self.ctx.device;
+        let queue = &self.ctx.queue;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        for ((pass, input), output) in plan.passes.iter().zip(inputs).zip(outputs.iter()) {
+            assert_eq!(input.len(), pass.spec.input_len(), "input plane size");
+            assert_eq!(output.len(), pass.spec.output_len(), "output plane size");
+            queue.write_texture(
+                pass.src.as_image_copy(),
+                input,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(pass.spec.width * pass.spec.format.bytes_per_pixel()),
+                    rows_per_image: Some(pass.spec.height),
                 },
-                wgpu::TexelCopyBufferInfo {
-                    buffer: &staging,
-                    layout: wgpu::TexelCopyBufferLayout {
-                        offset: 0,
-                        bytes_per_row: Some(padded),
-                        rows_per_image: Some(rows),
-                    },
-                },
-                wgpu::Extent3d { width, height: rows, depth_or_array_layers: 1 },
+                pass.src.size(),
             );
-            self.ctx.queue.submit([enc.finish()]);
-            let used = u64::from(padded) * u64::from(rows);
-            let slice = staging.slice(..used);
-            let (tx, rx) = mpsc::channel();
-            slice.map_async(wgpu::MapMode::Read, move |r| {
+        }
+        // All planes in one submission; planes that fit one band are copied out with it.
+        let mut enc = device.create_command_encoder(&Default::default());
+        for pass in &plan.passes {
+            let pipe = &self.pipelines[pass.spec.format.pipeline()];
+            let mut cp = enc.begin_compute_pass(&Default::default());
+            cp.set_pipeline(&pipe.pipeline);
+            cp.set_bind_group(0, &pass.bind, &[]);
+            cp.dispatch_workgroups(pass.texels.div_ceil(WORKGROUP), pass.spec.out_height.div_ceil(WORKGROUP), 1);
+        }
+        for pass in plan.passes.iter().filter(|p| p.band_rows == p.spec.out_height) {
+            pass.copy_band(&mut enc, 0, pass.spec.out_height);
+        }
+        queue.submit([enc.finish()]);
+        let single: Vec<usize> =
+            (0..plan.passes.len()).filter(|&i| plan.passes[i].band_rows == plan.passes[i].spec.out_height).collect();
+        self.read_bands(&plan.passes, &single, 0, outputs)?;
+        // Planes too large for one band: a copy, a wait and a read for each band.
+        for (i, pass) in plan.passes.iter().enumerate().filter(|(i, _)| !single.contains(i)) {
+            let mut y0 = 0;
+            while y0 < pass.spec.out_height {
+                let rows = pass.band_rows.min(pass.spec.out_height - y0);
+                let mut enc = device.create_command_encoder(&Default::default());
+                pass.copy_band(&mut enc, y0, rows);
+                queue.submit([enc.finish()]);
+                self.read_bands(&plan.passes, &[i], y0, outputs)?;
+                y0 += rows;
+            }
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(e.to_string()));
+        }
+        Ok(())
+    }
+
+    /// Maps the staging buffers of passes `which` (holding rows from `y0`), waits, and copies
+    /// the pixels out, without the row padding and the packing's slack.
+    fn read_bands(&self, passes: &[Pass], which: &[usize], y0: u32, outputs: &mut [&mut [u8]]) -> Result<(), Error> {
+        if which.is_empty() {
+            return Ok(());
+        }
+        let (tx, rx) = mpsc::channel();
+        for &i in which {
+            let p = &passes[i];
+            let rows = p.band_rows.min(p.spec.out_height - y0);
+            let tx = tx.clone();
+            p.staging.slice(..u64::from(p.padded) * u64::from(rows)).map_async(wgpu::MapMode::Read, move |r| {
                 let _ = tx.send(r);
             });
-            device
-                .poll(wgpu::PollType::wait_indefinitely())
-                .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))?;
-            rx.recv()
-                .map_err(|_| Error::Gpu("readback was cancelled".into()))?
-                .map_err(|e| Error::Gpu(format!("mapping the readback buffer: {e}")))?;
+        }
+        drop(tx);
+        self.ctx
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))?;
+        for r in rx.iter() {
+            r.map_err(|e| Error::Gpu(format!("mapping the readback buffer: {e}")))?;
+        }
+        for &i in which {
+            let p = &passes[i];
+            let rows = p.band_rows.min(p.spec.out_height - y0);
+            let line = (p.spec.out_width * p.spec.format.bytes_per_pixel()) as usize;
             {
+                let slice = p.staging.slice(..u64::from(p.padded) * u64::from(rows));
                 let view = slice
                     .get_mapped_range()
                     .map_err(|e| Error::Gpu(format!("reading the readback buffer: {e}")))?;
-                let dst_rows = out_bytes
-                    [y0 as usize * row as usize..(y0 + rows) as usize * row as usize]
-                    .chunks_exact_mut(row as usize);
-                for (dst, src) in dst_rows.zip(view.chunks(padded as usize)) {
-                    dst.copy_from_slice(&src[..row as usize]);
+                let out = &mut outputs[i][y0 as usize * line..(y0 + rows) as usize * line];
+                for (dst, src) in out.chunks_exact_mut(line).zip(view.chunks(p.padded as usize)) {
+                    dst.copy_from_slice(&src[..line]);
                 }
             }
-            staging.unmap();
-            y0 += rows;
+            p.staging.unmap();
         }
+        Ok(())
+    }
+
+    /// Remaps a whole RGBA image (`src.channels == 4`) through `mapping` and returns the output,
+    /// `mapping.output.width × height` RGBA pixels, transparent black outside the circle.
+    pub fn remap<T: GpuChannel>(&self, src: View<'_, T>, mapping: &Mapping, interp: Interp) -> Result<Vec<T>, Error> {
+        assert_eq!(src.channels, 4, "remap takes RGBA data");
+        let spec = PlaneSpec::full(T::FORMAT, src.width, src.height, mapping);
+        let mut out = vec![T::default(); spec.output_len() / std::mem::size_of::<T>()];
+        self.run_once(spec, mapping, interp, bytemuck::cast_slice(src.data), bytemuck::cast_slice_mut(&mut out))?;
         Ok(out)
+    }
+
+    /// Remaps a single-channel 8-bit image; black (0) outside the circle.
+    pub fn remap_gray8(&self, src: View<'_, u8>, mapping: &Mapping, interp: Interp) -> Result<Vec<u8>, Error> {
+        assert_eq!(src.channels, 1, "remap_gray8 takes one channel");
+        let spec = PlaneSpec::full(PlaneFormat::Gray8, src.width, src.height, mapping);
+        let mut out = vec![0u8; spec.output_len()];
+        self.run_once(spec, mapping, interp, src.data, &mut out)?;
+        Ok(out)
+    }
+
+    fn run_once(&self, spec: PlaneSpec, mapping: &Mapping, interp: Interp, input: &[u8], output: &mut [u8]) -> Result<(), Error> {
+        let plan = self.plan(mapping, interp, &[spec])?;
+        self.run(&plan, &[input], &mut [output])
+    }
+}
+
+impl Pass {
+    fn copy_band(&self, enc: &mut wgpu::CommandEncoder, y0: u32, rows: u32) {
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.dst,
+                mip_level: 0,
+                origin: wgpu::Origin3d { x: 0, y: y0, z: 0 },
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.staging,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded),
+                    rows_per_image: Some(rows),
+                },
+            },
+            wgpu::Extent3d { width: self.texels, height: rows, depth_or_array_layers: 1 },
+        );
     }
 }
 

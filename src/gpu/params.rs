@@ -6,6 +6,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{UVec4, Vec4};
 
+use super::PlaneSpec;
 use crate::geometry::Mapping;
 use crate::Interp;
 
@@ -26,14 +27,15 @@ pub struct GpuParams {
     pub fill: Vec4,
     /// Offset 48: source width, source height, interpolation code, lens model code.
     pub src: UVec4,
-    /// Offset 64: output width, output height, projection code, unused.
+    /// Offset 64: output plane width, output plane height, projection code, unused.
     pub dst: UVec4,
+    /// Offset 80: plane to frame coordinates, `frame = plane · xy + zw` (chroma siting).
+    pub plane: Vec4,
 }
 
 impl GpuParams {
-    /// The uniform block for remapping a `src_width × src_height` source through `mapping`.
-    /// Outside the circle the output is transparent black.
-    pub fn new(mapping: &Mapping, interp: Interp, src_width: u32, src_height: u32) -> Self {
+    /// The uniform block for remapping plane `spec` through `mapping`.
+    pub fn new(mapping: &Mapping, interp: Interp, spec: &PlaneSpec) -> Self {
         let c = &mapping.circle;
         let o = &mapping.output;
         Self {
@@ -44,9 +46,10 @@ impl GpuParams {
                 o.lon_span as f32,
                 std::f32::consts::PI,
             ),
-            fill: Vec4::ZERO,
-            src: UVec4::new(src_width, src_height, interp.shader_code(), LENS_EQUIDISTANT),
-            dst: UVec4::new(o.width, o.height, PROJECTION_LATLONG, 0),
+            fill: Vec4::from_array(spec.fill),
+            src: UVec4::new(spec.width, spec.height, interp.shader_code(), LENS_EQUIDISTANT),
+            dst: UVec4::new(spec.out_width, spec.out_height, PROJECTION_LATLONG, 0),
+            plane: Vec4::new(spec.scale[0], spec.scale[1], spec.offset[0], spec.offset[1]),
         }
     }
 }
@@ -60,7 +63,7 @@ mod tests {
     #[test]
     fn layout_matches_wgsl() {
         let module = naga::front::wgsl::parse_str(crate::gpu::REMAP_WGSL).unwrap();
-        let (ty, span, members) = module
+        let (_, span, members) = module
             .types
             .iter()
             .find_map(|(_, t)| match (&t.name, &t.inner) {
@@ -70,13 +73,13 @@ mod tests {
                 _ => None,
             })
             .expect("struct Params in remap.wgsl");
-        let _ = ty;
         let rust = [
             ("circle", offset_of!(GpuParams, circle)),
             ("view", offset_of!(GpuParams, view)),
             ("fill", offset_of!(GpuParams, fill)),
             ("src", offset_of!(GpuParams, src)),
             ("dst", offset_of!(GpuParams, dst)),
+            ("plane", offset_of!(GpuParams, plane)),
         ];
         let wgsl: Vec<(String, usize)> = members
             .iter()
