@@ -24,6 +24,7 @@ pub mod gpu;
 pub mod raster;
 pub mod reference;
 pub mod still;
+pub mod stream;
 pub mod synth;
 
 pub use error::Error;

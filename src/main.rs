@@ -28,6 +28,8 @@ enum Command {
     Correct(CorrectArgs),
     /// Find the image circle of a fisheye picture and print it.
     Detect(DetectArgs),
+    /// Correct video frame by frame: raw frames or YUV4MPEG2 from stdin to stdout.
+    Stream(StreamArgs),
     /// Render a synthetic fisheye picture of a procedural scene with a known circle (demo and
     /// test input).
     Synth(SynthArgs),
@@ -44,6 +46,50 @@ struct DetectArgs {
     /// (cyan) and rejected (red).
     #[arg(long, value_name = "OUT.png")]
     overlay: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+#[command(after_help = "Examples:\n  \
+  ffmpeg -i in.mp4 -f rawvideo -pix_fmt rgb24 - | defish stream --size 1920x1920 --pix-fmt rgb24 \\\n    \
+  | ffmpeg -f rawvideo -pix_fmt rgb24 -s 1920x1920 -i - out.mp4\n  \
+  ffmpeg -i in.mp4 -f yuv4mpegpipe - | defish stream --format y4m | ffmpeg -f yuv4mpegpipe -i - out.mp4")]
+struct StreamArgs {
+    /// The input container: raw frames (give --size and --pix-fmt) or YUV4MPEG2.
+    #[arg(long, value_enum, default_value_t = FormatArg::Raw)]
+    format: FormatArg,
+    /// Raw input frame size.
+    #[arg(long, value_parser = parse_size, value_name = "WxH")]
+    size: Option<(u32, u32)>,
+    /// Raw pixel format, as ffmpeg names it.
+    #[arg(long, value_enum)]
+    pix_fmt: Option<PixFmtArg>,
+    /// Lens field of view in degrees, in (0, 360].
+    #[arg(long, default_value_t = 180.0, value_parser = parse_fov)]
+    fov: f64,
+    /// The image circle as CX,CY,R; without it, it is detected on the first frame and kept.
+    #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R", allow_hyphen_values = true)]
+    circle: Option<Circle>,
+    /// Output frame size; default: height 2R, width 2R·min(fov, 360°)/180°.
+    #[arg(long, value_parser = parse_size, value_name = "WxH")]
+    out_size: Option<(u32, u32)>,
+    /// How the fisheye frames are sampled.
+    #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
+    interp: InterpArg,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum FormatArg {
+    Raw,
+    Y4m,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum PixFmtArg {
+    Rgb24,
+    Rgba,
+    Gray,
+    Gray16le,
+    Rgb48le,
 }
 
 #[derive(clap::Args)]
@@ -198,6 +244,7 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
     match &cli.command {
         Command::Correct(a) => correct(cli, a, &log),
         Command::Detect(a) => detect(a, &log),
+        Command::Stream(a) => stream(cli, a, &log),
         Command::Synth(a) => synth(a, &log),
     }
 }
@@ -336,4 +383,74 @@ fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
         log.say(|| format!("wrote {}", path.display()));
     }
     Ok(())
+}
+
+fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
+    use defish::stream::{self, Input, Options, RawFormat, StreamError};
+    use std::io::IsTerminal;
+    let input = match a.format {
+        FormatArg::Y4m => Input::Y4m,
+        FormatArg::Raw => {
+            let (Some((width, height)), Some(pix_fmt)) = (a.size, a.pix_fmt) else {
+                use clap::CommandFactory;
+                Cli::command()
+                    .error(
+                        clap::error::ErrorKind::MissingRequiredArgument,
+                        "raw frames need --size WxH and --pix-fmt (or use --format y4m)",
+                    )
+                    .exit()
+            };
+            let format = match pix_fmt {
+                PixFmtArg::Rgb24 => RawFormat::Rgb24,
+                PixFmtArg::Rgba => RawFormat::Rgba,
+                PixFmtArg::Gray => RawFormat::Gray,
+                PixFmtArg::Gray16le => RawFormat::Gray16le,
+                PixFmtArg::Rgb48le => RawFormat::Rgb48le,
+            };
+            Input::Raw { width, height, format }
+        }
+    };
+    let opts = Options { circle: a.circle, fov_deg: a.fov, out_size: a.out_size, interp: a.interp.into() };
+    let remapper = open_gpu(cli, log)?;
+    let tty = std::io::stderr().is_terminal();
+    let mut last = 0.0;
+    let show = |frames: u64, secs: f64| eprint!("\r{frames} frames, {:.1} frames/s ", frames as f64 / secs.max(1e-9));
+    let result = stream::run(&remapper, input, &opts, std::io::stdin(), std::io::stdout(), |frames, secs| {
+        if tty && secs - last >= 0.25 {
+            last = secs;
+            show(frames, secs);
+        }
+    });
+    match result {
+        Ok(r) => {
+            if tty && r.frames > 0 {
+                show(r.frames, r.seconds);
+                eprintln!();
+            }
+            log.say(|| {
+                let circle = r.circle.map_or("none (no frames)".to_string(), |c| {
+                    format!("({:.2}, {:.2}) r {:.2}{}", c.cx, c.cy, c.radius, if r.detected { ", detected on frame 1" } else { "" })
+                });
+                format!(
+                    "{} frames {}x{} -> {}x{}, circle {circle}, {:.2} s, {:.1} frames/s",
+                    r.frames,
+                    r.in_size.0,
+                    r.in_size.1,
+                    r.out_size.0,
+                    r.out_size.1,
+                    r.seconds,
+                    r.frames as f64 / r.seconds.max(1e-9)
+                )
+            });
+            Ok(())
+        }
+        // The reader of our output went away (`| head`): stop quietly, as other filters do.
+        Err(StreamError::Closed) => Ok(()),
+        Err(e) => {
+            if tty {
+                eprintln!();
+            }
+            Err(e.into())
+        }
+    }
 }

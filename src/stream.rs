@@ -1,0 +1,660 @@
+//! Video frame by frame through pipes: raw frames (as `ffmpeg -f rawvideo` reads and writes
+//! them) or YUV4MPEG2, corrected with one GPU [`Plan`] made for the stream's shape.
+//!
+//! Three stages overlap: a reader thread fills frame buffers, the calling thread converts and
+//! remaps them on the GPU, a writer thread writes the results. Buffers go round a small ring
+//! (three a side), so memory stays flat however long the stream is.
+//!
+//! YUV stays YUV: each plane is remapped at its own resolution, with its chroma siting, and the
+//! output keeps the input's header (chroma format, frame rate, aspect, interlacing, comments)
+//! with only the size changed. The container is read with the `y4m` crate; the output header is
+//! written here because the crate's encoder drops the interlace and comment fields, and a frame
+//! cut short reaches the caller as a plain end of stream, so a counting reader tells the two
+//! apart.
+
+use std::cell::Cell;
+use std::io::{self, Read, Write};
+use std::rc::Rc;
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::time::Instant;
+
+use image::{DynamicImage, GrayImage, ImageBuffer, RgbImage, RgbaImage};
+
+use crate::detect::{detect, NoCircle};
+use crate::geometry::{Circle, Mapping, ParamError};
+use crate::gpu::{Plan, PlaneFormat, PlaneSpec, Remapper};
+use crate::{Error, Interp};
+
+/// Frame buffers in flight on each side of the GPU stage.
+const RING: usize = 3;
+
+/// Raw pixel formats, named as ffmpeg names them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RawFormat {
+    /// 8-bit RGB.
+    Rgb24,
+    /// 8-bit RGBA.
+    Rgba,
+    /// 8-bit gray.
+    Gray,
+    /// 16-bit gray, little endian.
+    Gray16le,
+    /// 16-bit RGB, little endian.
+    Rgb48le,
+}
+
+impl RawFormat {
+    /// Bytes a pixel.
+    pub fn bytes_per_pixel(self) -> usize {
+        match self {
+            RawFormat::Rgb24 => 3,
+            RawFormat::Rgba => 4,
+            RawFormat::Gray => 1,
+            RawFormat::Gray16le => 2,
+            RawFormat::Rgb48le => 6,
+        }
+    }
+
+    fn plane_format(self) -> PlaneFormat {
+        match self {
+            RawFormat::Rgb24 | RawFormat::Rgba => PlaneFormat::Rgba8,
+            RawFormat::Gray => PlaneFormat::Gray8,
+            RawFormat::Gray16le | RawFormat::Rgb48le => PlaneFormat::Rgba16,
+        }
+    }
+}
+
+/// What the input stream is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Input {
+    /// Raw frames of a size and pixel format given on the command line.
+    Raw {
+        /// Frame width.
+        width: u32,
+        /// Frame height.
+        height: u32,
+        /// Pixel format.
+        format: RawFormat,
+    },
+    /// A YUV4MPEG2 stream, whose header gives the size and chroma format (8-bit).
+    Y4m,
+}
+
+/// How to correct the stream.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// The image circle; `None` detects it on the first frame (luma for YUV) and keeps it.
+    pub circle: Option<Circle>,
+    /// Lens field of view in degrees.
+    pub fov_deg: f64,
+    /// Output frame size; `None` for SPEC §3's default.
+    pub out_size: Option<(u32, u32)>,
+    /// Sampling.
+    pub interp: Interp,
+}
+
+/// What a finished stream did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// Frames corrected and written.
+    pub frames: u64,
+    /// The circle used, and whether it was detected.
+    pub circle: Option<Circle>,
+    /// Whether `circle` came from detection.
+    pub detected: bool,
+    /// Input and output frame sizes.
+    pub in_size: (u32, u32),
+    /// Output frame size.
+    pub out_size: (u32, u32),
+    /// Wall time from the first byte to the last frame written, seconds.
+    pub seconds: f64,
+}
+
+/// Why a stream stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum StreamError {
+    /// The input ended part way through a frame; every frame before it was written.
+    #[error("input ended inside frame {frame} (got {got} of {expected} bytes)")]
+    Truncated {
+        /// The frame's number, counting from 1.
+        frame: u64,
+        /// Bytes of it that arrived.
+        got: usize,
+        /// Bytes a frame has.
+        expected: usize,
+    },
+    /// The YUV4MPEG2 header is malformed or asks for something defish does not do.
+    #[error("bad YUV4MPEG2 stream: {0}")]
+    Header(String),
+    /// The reader of the output went away (`| head`): not an error for the user.
+    #[error("the output was closed")]
+    Closed,
+    /// Reading the input failed.
+    #[error("cannot read the input stream")]
+    Read(#[source] io::Error),
+    /// Writing the output failed.
+    #[error("cannot write the output stream")]
+    Write(#[source] io::Error),
+    /// No circle on the first frame.
+    #[error("no image circle found on the first frame: {0}; pass it with --circle CX,CY,R")]
+    NoCircle(#[from] NoCircle),
+    /// Bad parameters.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// A GPU or size problem.
+    #[error(transparent)]
+    Gpu(#[from] Error),
+}
+
+/// The shape of the stream: frame sizes, planes, the output header.
+struct Shape {
+    in_size: (u32, u32),
+    /// Bytes of an input frame (planes back to back).
+    frame_len: usize,
+    kind: Kind,
+}
+
+#[derive(Clone)]
+enum Kind {
+    Raw(RawFormat),
+    Y4m { chroma: Chroma, raw_params: Vec<u8> },
+}
+
+/// A YUV4MPEG2 chroma format: subsampling and siting.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Chroma {
+    /// Chroma planes (0 for mono, else 2).
+    planes: usize,
+    /// Luma pixels a chroma sample, per axis.
+    sub: (u32, u32),
+    /// Where a chroma sample sits, in luma pixels from the centre of its block (SPEC §1 axes).
+    offset: [f32; 2],
+}
+
+impl Chroma {
+    fn of(c: y4m::Colorspace) -> Result<Self, StreamError> {
+        use y4m::Colorspace as C;
+        // Siting as ffmpeg reads these tags: 420 and 420jpeg centred, 420mpeg2 left (co-sited
+        // horizontally with the even luma column), 420paldv top-left; 4:2:2 co-sited left.
+        Ok(match c {
+            C::Cmono => Self { planes: 0, sub: (1, 1), offset: [0.0, 0.0] },
+            C::C420 | C::C420jpeg => Self { planes: 2, sub: (2, 2), offset: [0.0, 0.0] },
+            C::C420mpeg2 => Self { planes: 2, sub: (2, 2), offset: [-0.5, 0.0] },
+            C::C420paldv => Self { planes: 2, sub: (2, 2), offset: [-0.5, -0.5] },
+            C::C422 => Self { planes: 2, sub: (2, 1), offset: [-0.5, 0.0] },
+            C::C444 => Self { planes: 2, sub: (1, 1), offset: [0.0, 0.0] },
+            other => {
+                return Err(StreamError::Header(format!(
+                    "colour format {other:?} has more than 8 bits a sample; defish streams 8-bit YUV"
+                )))
+            }
+        })
+    }
+
+    fn plane_size(&self, (w, h): (u32, u32)) -> (u32, u32) {
+        (w.div_ceil(self.sub.0), h.div_ceil(self.sub.1))
+    }
+}
+
+impl Shape {
+    /// The GPU planes and, for each, its offset and length in the input and output frames.
+    fn planes(&self, mapping: &Mapping) -> Vec<PlaneSpec> {
+        let out = (mapping.output.width, mapping.output.height);
+        match &self.kind {
+            Kind::Raw(f) => vec![PlaneSpec::full(f.plane_format(), self.in_size.0, self.in_size.1, mapping)],
+            Kind::Y4m { chroma, .. } => {
+                let mut v = vec![PlaneSpec { fill: [16.0; 4], ..PlaneSpec::full(PlaneFormat::Gray8, self.in_size.0, self.in_size.1, mapping) }];
+                for _ in 0..chroma.planes {
+                    let (w, h) = chroma.plane_size(self.in_size);
+                    let (ow, oh) = chroma.plane_size(out);
+                    v.push(PlaneSpec {
+                        format: PlaneFormat::Gray8,
+                        width: w,
+                        height: h,
+                        out_width: ow,
+                        out_height: oh,
+                        scale: [chroma.sub.0 as f32, chroma.sub.1 as f32],
+                        // A block's centre is at (sub/2) on the luma grid; the siting moves it.
+                        offset: [
+                            if chroma.sub.0 > 1 { chroma.offset[0] } else { 0.0 },
+                            if chroma.sub.1 > 1 { chroma.offset[1] } else { 0.0 },
+                        ],
+                        fill: [128.0; 4],
+                    });
+                }
+                v
+            }
+        }
+    }
+
+    /// Bytes of an output frame.
+    fn out_len(&self, mapping: &Mapping) -> usize {
+        match &self.kind {
+            Kind::Raw(f) => mapping.output.width as usize * mapping.output.height as usize * f.bytes_per_pixel(),
+            Kind::Y4m { .. } => self.planes(mapping).iter().map(|p| p.output_len()).sum(),
+        }
+    }
+
+    /// The output stream's header, if it has one: the input's fields with the new size.
+    fn out_header(&self, out: (u32, u32)) -> Option<Vec<u8>> {
+        let Kind::Y4m { raw_params, .. } = &self.kind else { return None };
+        let mut h = b"YUV4MPEG2".to_vec();
+        for field in raw_params.split(|&b| b == b' ').filter(|f| !f.is_empty()) {
+            h.push(b' ');
+            match field[0] {
+                b'W' => h.extend_from_slice(format!("W{}", out.0).as_bytes()),
+                b'H' => h.extend_from_slice(format!("H{}", out.1).as_bytes()),
+                _ => h.extend_from_slice(field),
+            }
+        }
+        h.push(b'\n');
+        Some(h)
+    }
+
+    /// The first frame as an image, for detection (luma alone for YUV).
+    fn first_image(&self, frame: &[u8]) -> DynamicImage {
+        let (w, h) = self.in_size;
+        let luma = || GrayImage::from_raw(w, h, frame[..(w * h) as usize].to_vec()).expect("frame size");
+        match &self.kind {
+            Kind::Y4m { .. } | Kind::Raw(RawFormat::Gray) => luma().into(),
+            Kind::Raw(RawFormat::Rgb24) => RgbImage::from_raw(w, h, frame.to_vec()).expect("frame size").into(),
+            Kind::Raw(RawFormat::Rgba) => RgbaImage::from_raw(w, h, frame.to_vec()).expect("frame size").into(),
+            Kind::Raw(RawFormat::Gray16le) => {
+                DynamicImage::ImageLuma16(ImageBuffer::from_raw(w, h, le16(frame)).expect("frame size"))
+            }
+            Kind::Raw(RawFormat::Rgb48le) => {
+                DynamicImage::ImageRgb16(ImageBuffer::from_raw(w, h, le16(frame)).expect("frame size"))
+            }
+        }
+    }
+}
+
+fn le16(b: &[u8]) -> Vec<u16> {
+    b.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect()
+}
+
+/// Counts the bytes that pass, so that a frame cut short can be told from the end, and keeps
+/// the first line (the stream header) for messages about it.
+struct Counting<R> {
+    inner: R,
+    count: Rc<Cell<u64>>,
+    head: Rc<std::cell::RefCell<Vec<u8>>>,
+}
+
+impl<R: Read> Read for Counting<R> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.count.set(self.count.get() + n as u64);
+        let mut head = self.head.borrow_mut();
+        if head.len() < 1024 && !head.contains(&b'\n') {
+            let room = 1024 - head.len();
+            head.extend_from_slice(&buf[..n.min(room)]);
+        }
+        Ok(n)
+    }
+}
+
+/// The value of header field `tag` (`W`, `H`, `C`, ...) in a YUV4MPEG2 header line.
+fn header_field(head: &[u8], tag: u8) -> Option<String> {
+    let line = head.split(|&b| b == b'\n').next()?;
+    line.split(|&b| b == b' ')
+        .skip(1)
+        .find(|f| f.first() == Some(&tag))
+        .map(|f| String::from_utf8_lossy(&f[1..]).into_owned())
+}
+
+/// Where frames come from.
+enum Source<R: Read> {
+    Raw { reader: R, frame_len: usize },
+    Y4m { decoder: y4m::Decoder<Counting<R>>, count: Rc<Cell<u64>>, frame_len: usize },
+}
+
+impl<R: Read> Source<R> {
+    /// Fills `buf` with the next frame; `Ok(false)` at a clean end of the stream.
+    fn next(&mut self, buf: &mut [u8], index: u64) -> Result<bool, StreamError> {
+        match self {
+            Source::Raw { reader, frame_len } => {
+                let mut got = 0;
+                while got < *frame_len {
+                    match reader.read(&mut buf[got..]) {
+                        Ok(0) => break,
+                        Ok(n) => got += n,
+                        Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+                        Err(e) => return Err(StreamError::Read(e)),
+                    }
+                }
+                match got {
+                    0 => Ok(false),
+                    g if g == *frame_len => Ok(true),
+                    g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
+                }
+            }
+            Source::Y4m { decoder, count, frame_len } => {
+                let before = count.get();
+                match decoder.read_frame() {
+                    Ok(f) => {
+                        let (y, u, v) = (f.get_y_plane(), f.get_u_plane(), f.get_v_plane());
+                        buf[..y.len()].copy_from_slice(y);
+                        buf[y.len()..y.len() + u.len()].copy_from_slice(u);
+                        buf[y.len() + u.len()..].copy_from_slice(v);
+                        Ok(true)
+                    }
+                    Err(y4m::Error::EOF) => {
+                        let read = (count.get() - before) as usize;
+                        if read == 0 {
+                            return Ok(false);
+                        }
+                        // "FRAME" and its parameters end at the first newline of the frame.
+                        let got = read.saturating_sub(6);
+                        Err(StreamError::Truncated { frame: index + 1, got, expected: *frame_len })
+                    }
+                    Err(y4m::Error::IoError(e)) => Err(StreamError::Read(e)),
+                    Err(e) => Err(StreamError::Header(format!("frame {}: {e}", index + 1))),
+                }
+            }
+        }
+    }
+}
+
+/// Opens the input: for YUV4MPEG2, reads and checks the header (no frame buffer is made
+/// before the size has passed the device's limit).
+fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Source<R>), StreamError> {
+    match input {
+        Input::Raw { width, height, format } => {
+            if width > max_side || height > max_side {
+                return Err(Error::TooLarge { what: "input frame", width, height, max: max_side }.into());
+            }
+            let frame_len = width as usize * height as usize * format.bytes_per_pixel();
+            Ok((
+                Shape { in_size: (width, height), frame_len, kind: Kind::Raw(format) },
+                Source::Raw { reader, frame_len },
+            ))
+        }
+        Input::Y4m => {
+            let count = Rc::new(Cell::new(0));
+            let head = Rc::new(std::cell::RefCell::new(Vec::new()));
+            let counting = Counting { inner: reader, count: count.clone(), head: head.clone() };
+            let field = |tag| header_field(&head.borrow(), tag).unwrap_or_else(|| "?".into());
+            // The crate allocates one frame buffer after parsing the header; a limit of the
+            // largest frame the device takes (4:4:4) refuses absurd sizes before that.
+            let side = max_side as usize;
+            let limits = y4m::Limits { bytes: side * side * 3 };
+            let decoder = y4m::Decoder::new_with_limits(counting, limits).map_err(|e| match e {
+                y4m::Error::OutOfMemory => StreamError::Header(format!(
+                    "frame size {}x{} is beyond this GPU adapter's {max_side} px a side",
+                    field(b'W'),
+                    field(b'H')
+                )),
+                y4m::Error::UnknownColorspace => {
+                    StreamError::Header(format!("unknown colour format 'C{}'", field(b'C')))
+                }
+                y4m::Error::ParseError(_) if !head.borrow().starts_with(b"YUV4MPEG2") => {
+                    StreamError::Header("the input does not start with 'YUV4MPEG2'".into())
+                }
+                y4m::Error::EOF => StreamError::Header("the input is empty or ends inside the header".into()),
+                y4m::Error::IoError(e) => StreamError::Read(e),
+                other => StreamError::Header(format!("{other}")),
+            })?;
+            let (w, h) = (decoder.get_width(), decoder.get_height());
+            if w > side || h > side {
+                return Err(StreamError::Header(format!(
+                    "frame size {w}x{h} is beyond this GPU adapter's {max_side} px a side"
+                )));
+            }
+            let chroma = Chroma::of(decoder.get_colorspace())?;
+            let (w, h) = (w as u32, h as u32);
+            let (cw, ch) = chroma.plane_size((w, h));
+            let frame_len = (w * h) as usize + chroma.planes * (cw * ch) as usize;
+            let raw_params = decoder.get_raw_params().to_vec();
+            Ok((
+                Shape { in_size: (w, h), frame_len, kind: Kind::Y4m { chroma, raw_params } },
+                Source::Y4m { decoder, count, frame_len },
+            ))
+        }
+    }
+}
+
+/// Converts an input frame into the GPU's planes and back.
+struct Converter {
+    kind: Kind,
+    /// RGBA scratch for formats without alpha, or with 16-bit little-endian samples.
+    rgba_in: Vec<u8>,
+    rgba_out: Vec<u8>,
+}
+
+impl Converter {
+    fn remap(&mut self, remapper: &Remapper, plan: &Plan, frame: &[u8], out: &mut [u8]) -> Result<(), Error> {
+        let specs: Vec<PlaneSpec> = plan.planes().copied().collect();
+        match self.kind {
+            Kind::Raw(RawFormat::Rgba | RawFormat::Gray) => remapper.run(plan, &[frame], &mut [out]),
+            Kind::Raw(RawFormat::Rgb24) => {
+                // The same RGBA data a still RGB image becomes, so that frames equal stills.
+                for (d, s) in self.rgba_in.chunks_exact_mut(4).zip(frame.chunks_exact(3)) {
+                    d[..3].copy_from_slice(s);
+                    d[3] = 255;
+                }
+                remapper.run(plan, &[&self.rgba_in], &mut [&mut self.rgba_out])?;
+                for (d, s) in out.chunks_exact_mut(3).zip(self.rgba_out.chunks_exact(4)) {
+                    d.copy_from_slice(&s[..3]);
+                }
+                Ok(())
+            }
+            Kind::Raw(f @ (RawFormat::Gray16le | RawFormat::Rgb48le)) => {
+                let ch = f.bytes_per_pixel() / 2;
+                for (d, s) in self.rgba_in.chunks_exact_mut(8).zip(frame.chunks_exact(2 * ch)) {
+                    let px = |c: usize| u16::from_le_bytes([s[2 * c], s[2 * c + 1]]);
+                    let rgb = if ch == 1 { [px(0); 3] } else { [px(0), px(1), px(2)] };
+                    for (k, v) in rgb.into_iter().chain([u16::MAX]).enumerate() {
+                        d[2 * k..2 * k + 2].copy_from_slice(&v.to_ne_bytes());
+                    }
+                }
+                remapper.run(plan, &[&self.rgba_in], &mut [&mut self.rgba_out])?;
+                for (d, s) in out.chunks_exact_mut(2 * ch).zip(self.rgba_out.chunks_exact(8)) {
+                    for c in 0..ch {
+                        let v = u16::from_ne_bytes([s[2 * c], s[2 * c + 1]]);
+                        d[2 * c..2 * c + 2].copy_from_slice(&v.to_le_bytes());
+                    }
+                }
+                Ok(())
+            }
+            Kind::Y4m { .. } => {
+                let mut ins: Vec<&[u8]> = Vec::with_capacity(3);
+                let mut rest = frame;
+                for s in &specs {
+                    let (a, b) = rest.split_at(s.input_len());
+                    ins.push(a);
+                    rest = b;
+                }
+                let mut outs: Vec<&mut [u8]> = Vec::with_capacity(3);
+                let mut rest = out;
+                for s in &specs {
+                    let (a, b) = rest.split_at_mut(s.output_len());
+                    outs.push(a);
+                    rest = b;
+                }
+                remapper.run(plan, &ins, &mut outs)
+            }
+        }
+    }
+}
+
+/// Corrects a stream from `reader` to `writer`. `progress` is called after each frame with the
+/// frames done and the seconds since the start. Frames already written stay written when it
+/// fails; a closed output ends it with [`StreamError::Closed`].
+pub fn run<R: Read + Send, W: Write + Send>(
+    remapper: &Remapper,
+    input: Input,
+    opts: &Options,
+    reader: R,
+    writer: W,
+    mut progress: impl FnMut(u64, f64),
+) -> Result<Report, StreamError> {
+    let start = Instant::now();
+    let max = remapper.context().max_side();
+    std::thread::scope(|scope| {
+        // Frames go reader → here → writer in buffers that come back round the rings.
+        let (full_tx, full_rx) = sync_channel::<(Vec<u8>, u64)>(RING);
+        let (free_in_tx, free_in_rx) = sync_channel::<Vec<u8>>(RING + 1);
+        let (shape_tx, shape_rx) = sync_channel::<Result<Shape, StreamError>>(1);
+        let reader_thread = scope.spawn(move || -> Result<(), StreamError> {
+            let (shape, mut source) = match open(input, reader, max) {
+                Ok(v) => v,
+                Err(e) => {
+                    let _ = shape_tx.send(Err(e));
+                    return Ok(());
+                }
+            };
+            let frame_len = shape.frame_len;
+            let _ = shape_tx.send(Ok(shape));
+            let mut index = 0;
+            loop {
+                // A fresh buffer while the ring fills, then the ones the GPU stage hands back.
+                let mut buf = if index < RING as u64 {
+                    vec![0; frame_len]
+                } else {
+                    match free_in_rx.recv() {
+                        Ok(b) => b,
+                        Err(_) => return Ok(()),
+                    }
+                };
+                if !source.next(&mut buf, index)? {
+                    return Ok(());
+                }
+                if full_tx.send((buf, index)).is_err() {
+                    return Ok(());
+                }
+                index += 1;
+            }
+        });
+        let shape = match shape_rx.recv() {
+            Ok(s) => s?,
+            Err(_) => return Err(join(reader_thread).err().unwrap_or(StreamError::Header("no input".into()))),
+        };
+        let result = process(remapper, opts, &shape, full_rx, free_in_tx, writer, scope, start, &mut progress);
+        // The reader's error (a frame cut short) comes after every complete frame was written.
+        let read = join(reader_thread);
+        match (result, read) {
+            (Err(StreamError::Closed), _) => Err(StreamError::Closed),
+            (Err(e), _) => Err(e),
+            (Ok(_), Err(e)) => Err(e),
+            (Ok(report), Ok(())) => Ok(report),
+        }
+    })
+}
+
+fn join(t: std::thread::ScopedJoinHandle<'_, Result<(), StreamError>>) -> Result<(), StreamError> {
+    t.join().unwrap_or_else(|_| Err(StreamError::Header("the reader thread panicked".into())))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn process<'s, W: Write + Send + 's>(
+    remapper: &Remapper,
+    opts: &Options,
+    shape: &Shape,
+    full_rx: Receiver<(Vec<u8>, u64)>,
+    free_in_tx: SyncSender<Vec<u8>>,
+    writer: W,
+    scope: &'s std::thread::Scope<'s, '_>,
+    start: Instant,
+    progress: &mut impl FnMut(u64, f64),
+) -> Result<Report, StreamError> {
+    let first = full_rx.recv().ok();
+    let (circle, detected) = match (opts.circle, &first) {
+        (Some(c), _) => (Some(c), false),
+        (None, Some((frame, _))) => (Some(detect(&shape.first_image(frame))?.circle), true),
+        (None, None) => (None, false),
+    };
+    // With no frames and no circle, the (empty) output keeps the input's size.
+    let out_size = match (opts.out_size, circle) {
+        (Some(s), _) => s,
+        (None, Some(c)) => Mapping::default_size(c.radius, opts.fov_deg.to_radians().min(std::f64::consts::TAU)),
+        (None, None) => shape.in_size,
+    };
+    let mut report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0 };
+
+    let (out_tx, out_rx) = sync_channel::<Vec<u8>>(RING);
+    let (free_out_tx, free_out_rx) = sync_channel::<Vec<u8>>(RING + 1);
+    let header = shape.out_header(out_size);
+    let frame_header: &[u8] = if header.is_some() { b"FRAME\n" } else { b"" };
+    let writer_thread = scope.spawn(move || -> Result<(), StreamError> {
+        let mut w = io::BufWriter::with_capacity(1 << 20, writer);
+        let fail = |e: io::Error| {
+            if e.kind() == io::ErrorKind::BrokenPipe { StreamError::Closed } else { StreamError::Write(e) }
+        };
+        if let Some(h) = header {
+            w.write_all(&h).map_err(fail)?;
+        }
+        while let Ok(buf) = out_rx.recv() {
+            w.write_all(frame_header).map_err(fail)?;
+            w.write_all(&buf).map_err(fail)?;
+            // Each frame leaves as soon as it is done: a pipe's reader sees it now.
+            w.flush().map_err(fail)?;
+            let _ = free_out_tx.send(buf);
+        }
+        w.flush().map_err(fail)
+    });
+
+    let result = (|| -> Result<(), StreamError> {
+        let Some(first) = first else { return Ok(()) };
+        let circle = circle.expect("a circle once there is a frame");
+        let mapping = Mapping::new(circle, opts.fov_deg, Some(out_size))?;
+        if !circle.meets_image(shape.in_size.0, shape.in_size.1) {
+            return Err(Error::CircleOutside {
+                cx: circle.cx,
+                cy: circle.cy,
+                radius: circle.radius,
+                width: shape.in_size.0,
+                height: shape.in_size.1,
+            }
+            .into());
+        }
+        let plan = remapper.plan(&mapping, opts.interp, &shape.planes(&mapping))?;
+        let spec0 = *plan.planes().next().expect("a plane");
+        // Formats the GPU cannot take as they are go through an RGBA scratch pair.
+        let scratch = matches!(shape.kind, Kind::Raw(RawFormat::Rgb24 | RawFormat::Gray16le | RawFormat::Rgb48le));
+        let mut conv = Converter {
+            kind: shape.kind.clone(),
+            rgba_in: vec![0; if scratch { spec0.input_len() } else { 0 }],
+            rgba_out: vec![0; if scratch { spec0.output_len() } else { 0 }],
+        };
+        let out_len = shape.out_len(&mapping);
+        let mut pending = Some(first);
+        let mut made = 0;
+        loop {
+            let (frame, _index) = match pending.take() {
+                Some(f) => f,
+                None => match full_rx.recv() {
+                    Ok(f) => f,
+                    Err(_) => return Ok(()),
+                },
+            };
+            // An output buffer: a fresh one while the ring fills, then the ones coming back.
+            let mut out = if made < RING {
+                made += 1;
+                vec![0u8; out_len]
+            } else {
+                match free_out_rx.recv() {
+                    Ok(b) => b,
+                    Err(_) => return Ok(()), // the writer stopped; its error says why
+                }
+            };
+            conv.remap(remapper, &plan, &frame, &mut out)?;
+            let _ = free_in_tx.send(frame);
+            if out_tx.send(out).is_err() {
+                return Ok(());
+            }
+            report.frames += 1;
+            progress(report.frames, start.elapsed().as_secs_f64());
+        }
+    })();
+    drop(out_tx);
+    drop(full_rx);
+    drop(free_in_tx);
+    let wrote = writer_thread
+        .join()
+        .unwrap_or_else(|_| Err(StreamError::Write(io::Error::other("the writer thread panicked"))));
+    result?;
+    wrote?;
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok(report)
+}

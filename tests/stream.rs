@@ -1,0 +1,324 @@
+//! `defish stream` through pipes: real ffmpeg on both sides, raw and YUV4MPEG2, against the f64
+//! reference and against `defish correct`; faults; flat memory over a long stream.
+
+mod common;
+
+use std::io::{Read, Write};
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+use common::psnr;
+use defish::geometry::{Circle, Mapping};
+use defish::raster::View;
+use defish::{reference, synth, Interp};
+use glam::DVec2;
+
+const BIN: &str = env!("CARGO_BIN_EXE_defish");
+
+/// ffmpeg, or `None` (the test is skipped) where it is absent outside CI; CI installs it, and
+/// there its absence fails the test.
+fn ffmpeg() -> Option<&'static str> {
+    let ok = Command::new("ffmpeg").arg("-version").stdout(Stdio::null()).status().is_ok_and(|s| s.success());
+    if !ok {
+        assert!(std::env::var_os("CI").is_none(), "ffmpeg is missing in CI");
+        eprintln!("skipped: no ffmpeg on PATH");
+        return None;
+    }
+    Some("ffmpeg")
+}
+
+fn run(cmd: &str, args: &[&str], input: &[u8]) -> Output {
+    let mut child = Command::new(cmd)
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{cmd}: {e}"));
+    let mut stdin = child.stdin.take().unwrap();
+    let data = input.to_vec();
+    let feeder = std::thread::spawn(move || {
+        let _ = stdin.write_all(&data);
+    });
+    let out = child.wait_with_output().unwrap();
+    feeder.join().unwrap();
+    out
+}
+
+fn ok(o: Output, what: &str) -> Vec<u8> {
+    assert!(o.status.success(), "{what}: {}", String::from_utf8_lossy(&o.stderr));
+    o.stdout
+}
+
+const W: u32 = 320;
+const H: u32 = 240;
+const CIRCLE: &str = "161.5,119.25,112.5";
+const FRAMES: usize = 8;
+
+fn circle() -> Circle {
+    Circle::new(161.5, 119.25, 112.5)
+}
+
+/// A fisheye clip made by ffmpeg from a synthetic picture, its hue turning frame by frame, in
+/// the given ffmpeg output format.
+fn clip(ff: &str, dir: &Path, args: &[&str]) -> Vec<u8> {
+    let png = dir.join("fish.png");
+    synth::fisheye(W, H, &circle(), 190.0).save(&png).unwrap();
+    let mut a = vec!["-v", "error", "-loop", "1", "-i", png.to_str().unwrap(), "-frames:v", "8", "-vf", "hue=h=t*90"];
+    a.extend_from_slice(args);
+    a.push("-");
+    ok(run(ff, &a, b""), "ffmpeg making the clip")
+}
+
+/// Interior PSNR of an 8-bit plane against the reference.
+fn plane_psnr(got: &[u8], want: &[u8], m: &Mapping, out: (u32, u32), scale: DVec2, offset: DVec2, ch: usize) -> f64 {
+    let mut mask = Vec::new();
+    for row in 0..out.1 {
+        for col in 0..out.0 {
+            let frame = (DVec2::new(f64::from(col), f64::from(row)) + 0.5) * scale + offset;
+            let (_, r) = m.source_position(frame);
+            mask.extend(std::iter::repeat_n((1.0 - r) * m.circle.radius >= 2.0, ch));
+        }
+    }
+    let a: Vec<f64> = got.iter().map(|&v| f64::from(v)).collect();
+    let b: Vec<f64> = want.iter().map(|&v| f64::from(v)).collect();
+    psnr(&a, &b, &mask, 255.0)
+}
+
+/// Raw rgb24 from ffmpeg through defish and back into ffmpeg: as many frames out as in, a chosen
+/// frame within 48 dB of the f64 reference and byte for byte what `defish correct` gives for it.
+#[test]
+fn raw_rgb24_through_ffmpeg() {
+    let Some(ff) = ffmpeg() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let raw = clip(ff, dir.path(), &["-f", "rawvideo", "-pix_fmt", "rgb24"]);
+    let frame_in = (W * H * 3) as usize;
+    assert_eq!(raw.len(), FRAMES * frame_in);
+    let out = ok(run(BIN, &["stream", "--size", "320x240", "--pix-fmt", "rgb24", "--fov", "190", "--circle", CIRCLE], &raw), "defish stream");
+    let m = Mapping::new(circle(), 190.0, None).unwrap();
+    let (ow, oh) = (m.output.width, m.output.height);
+    let frame_out = (ow * oh * 3) as usize;
+    assert_eq!(out.len(), FRAMES * frame_out, "frames out");
+    // ffmpeg reads the result back: one line of framemd5 a frame.
+    let size = format!("{ow}x{oh}");
+    let md5 = ok(run(ff, &["-v", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", &size, "-i", "-", "-f", "framemd5", "-"], &out), "ffmpeg reading back");
+    let lines = String::from_utf8(md5).unwrap().lines().filter(|l| !l.starts_with('#')).count();
+    assert_eq!(lines, FRAMES, "ffmpeg counts the frames");
+
+    let k = 5;
+    let src = &raw[k * frame_in..(k + 1) * frame_in];
+    let got = &out[k * frame_out..(k + 1) * frame_out];
+    let want = reference::render(View { width: W, height: H, channels: 3, data: src }, &m, Interp::Bilinear);
+    let score = plane_psnr(got, &want, &m, (ow, oh), DVec2::ONE, DVec2::ZERO, 3);
+    assert!(score >= 48.0, "frame {k}: interior PSNR {score:.1} dB");
+
+    let png = dir.path().join("frame.png");
+    image::RgbImage::from_raw(W, H, src.to_vec()).unwrap().save(&png).unwrap();
+    let still = dir.path().join("still.png");
+    ok(run(BIN, &["correct", png.to_str().unwrap(), "-o", still.to_str().unwrap(), "--fov", "190", "--circle", CIRCLE], b""), "defish correct");
+    assert!(image::open(&still).unwrap().to_rgb8().as_raw() == got, "stream frame {k} differs from the still");
+}
+
+/// YUV4MPEG2 in 4:2:0 (each siting tag), 4:2:2, 4:4:4 and mono: the header keeps its fields but
+/// the size, every plane of a chosen frame matches the f64 reference of its own geometry, and
+/// ffmpeg reads the result back with the same number of frames.
+#[test]
+fn y4m_through_ffmpeg() {
+    let Some(ff) = ffmpeg() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let m = Mapping::new(circle(), 190.0, None).unwrap();
+    let out_size = (m.output.width, m.output.height);
+    for (pix_fmt, tag, sub, offset) in [
+        ("yuv420p", "C420jpeg", (2, 2), (0.0, 0.0)),
+        ("yuv420p", "C420mpeg2", (2, 2), (-0.5, 0.0)),
+        ("yuv420p", "C420paldv", (2, 2), (-0.5, -0.5)),
+        ("yuv422p", "C422", (2, 1), (-0.5, 0.0)),
+        ("yuv444p", "C444", (1, 1), (0.0, 0.0)),
+        ("gray", "Cmono", (1, 1), (0.0, 0.0)),
+    ] {
+        let y4m = clip(ff, dir.path(), &["-pix_fmt", pix_fmt, "-f", "yuv4mpegpipe", "-strict", "-1"]);
+        // Give the clip the siting tag under test.
+        let nl = y4m.iter().position(|&b| b == b'\n').unwrap();
+        let head = String::from_utf8(y4m[..nl].to_vec()).unwrap();
+        let head: String = head.split(' ').map(|f| if f.starts_with('C') { tag.to_string() } else { f.to_string() }).collect::<Vec<_>>().join(" ");
+        let y4m = [head.as_bytes(), &y4m[nl..]].concat();
+        let out = ok(run(BIN, &["stream", "--format", "y4m", "--fov", "190", "--circle", CIRCLE], &y4m), "defish stream y4m");
+        let onl = out.iter().position(|&b| b == b'\n').unwrap();
+        let ohead = String::from_utf8(out[..onl].to_vec()).unwrap();
+        let want_head: String = head
+            .split(' ')
+            .map(|f| match f.as_bytes()[0] {
+                b'W' => format!("W{}", out_size.0),
+                b'H' => format!("H{}", out_size.1),
+                _ => f.to_string(),
+            })
+            .collect::<Vec<_>>()
+            .join(" ");
+        assert_eq!(ohead, want_head, "{tag}: header");
+
+        let planes = |size: (u32, u32)| -> Vec<(u32, u32)> {
+            let c = (size.0.div_ceil(sub.0), size.1.div_ceil(sub.1));
+            if tag == "Cmono" { vec![size] } else { vec![size, c, c] }
+        };
+        let split = |data: &[u8], sizes: &[(u32, u32)]| -> Vec<Vec<Vec<u8>>> {
+            let frame: usize = sizes.iter().map(|(w, h)| (w * h) as usize).sum();
+            let body = &data[data.iter().position(|&b| b == b'\n').unwrap() + 1..];
+            body.chunks(frame + 6)
+                .map(|f| {
+                    assert_eq!(&f[..6], b"FRAME\n");
+                    let mut at = 6;
+                    sizes.iter().map(|(w, h)| { let p = f[at..at + (w * h) as usize].to_vec(); at += (w * h) as usize; p }).collect()
+                })
+                .collect()
+        };
+        let ins = split(&y4m, &planes((W, H)));
+        let outs = split(&out, &planes(out_size));
+        assert_eq!(outs.len(), FRAMES, "{tag}: frames out");
+        let k = 3;
+        for (p, ((src, got), (sw, sh))) in ins[k].iter().zip(&outs[k]).zip(planes((W, H))).enumerate() {
+            let (scale, off) = if p == 0 { (DVec2::ONE, DVec2::ZERO) } else {
+                let s = DVec2::new(f64::from(sub.0), f64::from(sub.1));
+                let o = DVec2::new(if sub.0 > 1 { offset.0 } else { 0.0 }, if sub.1 > 1 { offset.1 } else { 0.0 });
+                (s, o)
+            };
+            let pout = planes(out_size)[p];
+            let fill = if p == 0 { 16 } else { 128 };
+            let want = reference::render_plane(View { width: sw, height: sh, channels: 1, data: src }, &m, Interp::Bilinear, pout, scale, off, fill);
+            let score = plane_psnr(got, &want, &m, pout, scale, off, 1);
+            assert!(score >= 48.0, "{tag} plane {p}: interior PSNR {score:.1} dB");
+        }
+        let back = ok(run(ff, &["-v", "error", "-f", "yuv4mpegpipe", "-i", "-", "-f", "framemd5", "-"], &out), "ffmpeg reading y4m back");
+        let lines = String::from_utf8(back).unwrap().lines().filter(|l| !l.starts_with('#')).count();
+        assert_eq!(lines, FRAMES, "{tag}: ffmpeg counts the frames");
+    }
+}
+
+/// Input that stops inside the sixth frame: five complete frames out, then an error naming the
+/// frame and the bytes, exit 1. The same for YUV4MPEG2.
+#[test]
+fn truncated_input_keeps_complete_frames() {
+    let frame = (64 * 48) as usize;
+    let mut raw = Vec::new();
+    for k in 0..5 {
+        raw.extend(std::iter::repeat_n(40 + k as u8, frame));
+    }
+    raw.extend(std::iter::repeat_n(7u8, 1000));
+    let o = run(BIN, &["stream", "--size", "64x48", "--pix-fmt", "gray", "--circle", "32,24,22", "--out-size", "40x30"], &raw);
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.stdout.len(), 5 * 40 * 30, "five complete frames");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim(), "error: input ended inside frame 6 (got 1000 of 3072 bytes)");
+
+    let mut y4m = b"YUV4MPEG2 W64 H48 F25:1 Ip C420jpeg\n".to_vec();
+    let yframe = frame + 2 * 32 * 24;
+    for _ in 0..5 {
+        y4m.extend_from_slice(b"FRAME\n");
+        y4m.extend(std::iter::repeat_n(90u8, yframe));
+    }
+    y4m.extend_from_slice(b"FRAME\n");
+    y4m.extend(std::iter::repeat_n(90u8, 500));
+    let o = run(BIN, &["stream", "--format", "y4m", "--circle", "32,24,22", "--out-size", "40x30"], &y4m);
+    assert_eq!(o.status.code(), Some(1));
+    let header = b"YUV4MPEG2 W40 H30 F25:1 Ip C420jpeg\n".len();
+    assert_eq!(o.stdout.len(), header + 5 * (6 + 40 * 30 + 2 * 20 * 15));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim(), format!("error: input ended inside frame 6 (got 500 of {yframe} bytes)"));
+}
+
+/// A reader that goes away, a header asking for absurd sizes, a malformed header, and streams
+/// with no frames.
+#[test]
+fn faults_and_empty_streams() {
+    // `| head -c 1000`: the output closes after 1000 bytes; defish stops quietly.
+    let frame = vec![100u8; 64 * 48 * 3];
+    let input: Vec<u8> = frame.iter().copied().cycle().take(frame.len() * 200).collect();
+    let mut child = Command::new(BIN)
+        .args(["stream", "--size", "64x48", "--pix-fmt", "rgb24", "--circle", "32,24,22"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let feeder = std::thread::spawn(move || {
+        let _ = stdin.write_all(&input);
+    });
+    let mut first = vec![0u8; 1000];
+    child.stdout.take().unwrap().read_exact(&mut first).unwrap(); // then dropped: closed
+    let o = child.wait_with_output().unwrap();
+    feeder.join().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && err.is_empty(), "closed output: {:?} {err}", o.status);
+
+    for (name, input, needle) in [
+        ("absurd size", &b"YUV4MPEG2 W100000 H100000 F25:1 C420jpeg\nFRAME\n"[..], "100000x100000"),
+        ("malformed", &b"YUV4MPEG2 Wabc H48 F25:1\n"[..], "bad yuv4mpeg2"),
+        ("not y4m", &b"RIFF....WAVEfmt \n"[..], "yuv4mpeg2"),
+        ("unknown colour", &b"YUV4MPEG2 W64 H48 F25:1 Cweird\n"[..], "weird"),
+        ("10-bit", &b"YUV4MPEG2 W64 H48 F25:1 C420p10\n"[..], "8-bit"),
+    ] {
+        let o = run(BIN, &["stream", "--format", "y4m"], input);
+        let err = String::from_utf8_lossy(&o.stderr).to_lowercase();
+        assert_eq!(o.status.code(), Some(1), "{name}: {err}");
+        assert!(err.starts_with("error:") && err.contains(needle) && !err.contains("panicked"), "{name}: {err}");
+        assert!(o.stdout.is_empty(), "{name}: wrote output");
+    }
+
+    // No frames: an empty raw stream, and a y4m stream that is its header alone.
+    let o = run(BIN, &["stream", "--size", "64x48", "--pix-fmt", "gray"], b"");
+    assert!(o.status.success() && o.stdout.is_empty());
+    let o = run(BIN, &["stream", "--format", "y4m", "--circle", "32,24,22"], b"YUV4MPEG2 W64 H48 F30000:1001 It A1:1 C422\n");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.stdout, b"YUV4MPEG2 W44 H44 F30000:1001 It A1:1 C422\n");
+}
+
+fn rss_kib(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    let line = status.lines().find(|l| l.starts_with("VmRSS:")).unwrap();
+    line.split_whitespace().nth(1).unwrap().parse().unwrap()
+}
+
+/// 10 000 frames: resident memory at the end is within 10 % of what it was after the first 100.
+#[test]
+fn memory_stays_flat_over_a_long_stream() {
+    if !Path::new("/proc/self/status").exists() {
+        eprintln!("skipped: no /proc");
+        return;
+    }
+    let (w, h) = (96u32, 64u32);
+    let frame = (w * h) as usize;
+    let mut child = Command::new(BIN)
+        .args(["stream", "--size", "96x64", "--pix-fmt", "gray", "--circle", "48,32,30", "--out-size", "64x64"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id();
+    let mut stdin = child.stdin.take().unwrap();
+    let (go_tx, go_rx) = std::sync::mpsc::channel::<()>();
+    let feeder = std::thread::spawn(move || {
+        let buf: Vec<u8> = (0..frame).map(|i| (i % 251) as u8).collect();
+        for _ in 0..10_000 {
+            stdin.write_all(&buf).unwrap();
+        }
+        // Keep the input open until the last frame has been measured.
+        let _ = go_rx.recv();
+    });
+    let mut out = child.stdout.take().unwrap();
+    let mut buf = vec![0u8; 64 * 64];
+    let mut early = 0;
+    for k in 1..=10_000 {
+        out.read_exact(&mut buf).unwrap();
+        if k == 100 {
+            early = rss_kib(pid);
+        }
+    }
+    let late = rss_kib(pid);
+    go_tx.send(()).unwrap();
+    feeder.join().unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    eprintln!("resident memory after 100 frames {early} KiB, after 10 000 {late} KiB");
+    assert!((late as f64) <= early as f64 * 1.10, "memory grew from {early} to {late} KiB");
+}
