@@ -11,7 +11,7 @@ struct Params {
     view: vec4<f32>,   // 16: output width, output height, longitude span, latitude span
     fill: vec4<f32>,   // 32: colour outside the circle, in sample levels
     src: vec4<u32>,    // 48: source width, source height, interpolation, lens model
-    dst: vec4<u32>,    // 64: output plane width, height, output projection, unused
+    dst: vec4<u32>,    // 64: output plane width, height, output projection, bytes a pixel (buffer path)
     plane: vec4<f32>,  // 80: plane to frame coordinates: frame = plane * xy + zw
 }
 
@@ -93,16 +93,27 @@ fn sample_bilinear(p: vec2<f32>) -> vec4<f32> {
     return mix(top, bottom, f.y);
 }
 
-// The whole chain for pixel `id` of the output plane, in sample levels, rounded (halves up).
-// A plane's samples sit on the frame's grid at `plane * xy + zw` (1 and 0 for full resolution;
-// subsampled chroma by its siting): the chain runs in frame coordinates, and the source position
-// goes back to the plane's own before sampling.
-fn remap(id: vec2<u32>) -> vec4<u32> {
+// Marks an output pixel outside the image circle (no source position is this far out).
+const OUTSIDE: f32 = -1e30;
+
+// The whole chain for pixel `id` of the output plane: its source position in the plane's own
+// coordinates, or OUTSIDE. A plane's samples sit on the frame's grid at `plane * xy + zw` (1 and
+// 0 for full resolution; subsampled chroma by its siting): the chain runs in frame coordinates,
+// and the source position goes back to the plane's before sampling.
+fn plane_source(id: vec2<u32>) -> vec2<f32> {
     let p = (vec2<f32>(id) + vec2<f32>(0.5)) * params.plane.xy + params.plane.zw;
     let s = source_position(output_direction(p));
+    if s.z > 1.0 {
+        return vec2<f32>(OUTSIDE);
+    }
+    return (s.xy - params.plane.zw) / params.plane.xy;
+}
+
+// The texture path's value of output pixel `id`, in sample levels, rounded (halves up).
+fn remap(id: vec2<u32>) -> vec4<u32> {
+    let q = plane_source(id);
     var v = params.fill;
-    if s.z <= 1.0 {
-        let q = (s.xy - params.plane.zw) / params.plane.xy;
+    if q.x != OUTSIDE {
         switch params.src.z {
             case INTERP_NEAREST: { v = sample_nearest(q); }
             default: { v = sample_bilinear(q); } // INTERP_BILINEAR
@@ -141,4 +152,127 @@ fn remap_plane8(@builtin(global_invocation_id) id: vec3<u32>) {
         }
     }
     textureStore(dst8, id.xy, v);
+}
+
+// ---- the buffer path: 8-bit samples packed in storage buffers ----
+//
+// On a CPU adapter (lavapipe) storage-buffer loads and stores are plain memory accesses, while
+// textures go through the sampler and image-store paths; for 8-bit images that fit a
+// storage-buffer binding the host uses this path. Source samples are packed as the host holds
+// them, BPP bytes a pixel (1 gray, 3 RGB, 4 RGBA; a pipeline constant, so the branches on it
+// fold away), rows back to back. Each invocation makes four neighbouring pixels of a row, which
+// are BPP whole words of the output; output rows are padded to whole groups of four. The
+// values are the same as the texture path's, bit for bit.
+
+override BPP: u32 = 4u;
+
+@group(0) @binding(4) var<storage, read> src_buf: array<u32>;
+@group(0) @binding(5) var<storage, read_write> dst_buf: array<u32>;
+// Cached source positions (plane coordinates) of every output pixel, row by row; OUTSIDE marks
+// the fill.
+@group(0) @binding(6) var<storage, read_write> map_buf: array<vec2<f32>>;
+
+fn buf_texel(i: vec2<i32>) -> vec4<f32> {
+    let last = vec2<i32>(params.src.xy) - vec2<i32>(1);
+    let c = vec2<u32>(clamp(i, vec2<i32>(0), last));
+    let b = (c.y * params.src.x + c.x) * BPP; // byte offset
+    let sh = (b & 3u) * 8u;
+    let w0 = src_buf[b >> 2u];
+    if BPP == 1u {
+        let g = f32((w0 >> sh) & 255u);
+        return vec4<f32>(g, g, g, 255.0);
+    }
+    if BPP == 4u {
+        return vec4<f32>(f32(w0 & 255u), f32((w0 >> 8u) & 255u), f32((w0 >> 16u) & 255u), f32(w0 >> 24u));
+    }
+    // RGB: the pixel may straddle two words (the buffer has a spare word at the end).
+    let w1 = src_buf[(b >> 2u) + 1u];
+    let v = (w0 >> sh) | select(0u, w1 << ((32u - sh) & 31u), sh != 0u);
+    return vec4<f32>(f32(v & 255u), f32((v >> 8u) & 255u), f32((v >> 16u) & 255u), 255.0);
+}
+
+fn buf_sample(q: vec2<f32>) -> vec4<f32> {
+    if params.src.z == INTERP_NEAREST {
+        return buf_texel(vec2<i32>(floor(q)));
+    }
+    let r = q - vec2<f32>(0.5);
+    let r0 = floor(r);
+    let f = r - r0;
+    let i = vec2<i32>(r0);
+    let top = mix(buf_texel(i), buf_texel(i + vec2<i32>(1, 0)), f.x);
+    let bottom = mix(buf_texel(i + vec2<i32>(0, 1)), buf_texel(i + vec2<i32>(1, 1)), f.x);
+    return mix(top, bottom, f.y);
+}
+
+fn buf_value(q: vec2<f32>) -> vec4<u32> {
+    var v = params.fill;
+    if q.x != OUTSIDE {
+        v = buf_sample(q);
+    }
+    return vec4<u32>(floor(v + vec4<f32>(0.5)));
+}
+
+fn pack4(v: vec4<u32>) -> u32 {
+    return v.x | (v.y << 8u) | (v.z << 16u) | (v.w << 24u);
+}
+
+// Writes pixels 4 id.x .. 4 id.x + 3 of row id.y: BPP words.
+fn store4(id: vec2<u32>, a: vec4<u32>, b: vec4<u32>, c: vec4<u32>, d: vec4<u32>) {
+    let w = id.y * ((params.dst.x + 3u) / 4u) * BPP + id.x * BPP;
+    if BPP == 1u {
+        dst_buf[w] = a.x | (b.x << 8u) | (c.x << 16u) | (d.x << 24u);
+    } else if BPP == 3u {
+        dst_buf[w] = a.x | (a.y << 8u) | (a.z << 16u) | (b.x << 24u);
+        dst_buf[w + 1u] = b.y | (b.z << 8u) | (c.x << 16u) | (c.y << 24u);
+        dst_buf[w + 2u] = c.z | (d.x << 8u) | (d.y << 16u) | (d.z << 24u);
+    } else {
+        dst_buf[w] = pack4(a);
+        dst_buf[w + 1u] = pack4(b);
+        dst_buf[w + 2u] = pack4(c);
+        dst_buf[w + 3u] = pack4(d);
+    }
+}
+
+// The four pixels of an invocation; those past the row's end repeat its last pixel and land in
+// the padding.
+fn quad(id: vec2<u32>, k: u32) -> vec2<u32> {
+    return vec2<u32>(min(id.x * 4u + k, params.dst.x - 1u), id.y);
+}
+
+@compute @workgroup_size(8, 8)
+fn remap_buf(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let id = gid.xy;
+    if id.x * 4u >= params.dst.x || id.y >= params.dst.y {
+        return;
+    }
+    store4(
+        id,
+        buf_value(plane_source(quad(id, 0u))),
+        buf_value(plane_source(quad(id, 1u))),
+        buf_value(plane_source(quad(id, 2u))),
+        buf_value(plane_source(quad(id, 3u))),
+    );
+}
+
+// Fills the cache of source positions once for a stream.
+@compute @workgroup_size(8, 8)
+fn build_map(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let id = gid.xy;
+    if id.x >= params.dst.x || id.y >= params.dst.y {
+        return;
+    }
+    map_buf[id.y * params.dst.x + id.x] = plane_source(id);
+}
+
+fn cached(p: vec2<u32>) -> vec4<u32> {
+    return buf_value(map_buf[p.y * params.dst.x + p.x]);
+}
+
+@compute @workgroup_size(8, 8)
+fn remap_cached(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let id = gid.xy;
+    if id.x * 4u >= params.dst.x || id.y >= params.dst.y {
+        return;
+    }
+    store4(id, cached(quad(id, 0u)), cached(quad(id, 1u)), cached(quad(id, 2u)), cached(quad(id, 3u)));
 }

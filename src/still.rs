@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use image::{DynamicImage, ImageBuffer, ImageFormat, ImageReader, Limits};
 
 use crate::geometry::Mapping;
-use crate::gpu::{GpuChannel, Remapper};
+use crate::gpu::{GpuChannel, PlaneFormat, PlaneSpec, Remapper, Route, Routing};
 use crate::raster::View;
 use crate::{Error, Interp};
 
@@ -134,16 +134,21 @@ pub fn correct(
     let channels = usize::from(img.color().channel_count());
     let alpha = img.color().has_alpha();
     use DynamicImage as D;
+    let bytes = |format, data: &[u8]| {
+        let view = View { width: w, height: h, channels: format_channels(format), data };
+        remapper.remap_bytes(format, view, mapping, interp, Routing::Still)
+    };
+    let fits = |format| remapper.fits_buffers(&PlaneSpec::full(format, w, h, mapping), Route::Buffer);
     Ok(match img {
-        D::ImageLuma8(gray) => {
-            let view = View { width: w, height: h, channels: 1, data: gray.as_raw() };
-            D::ImageLuma8(buffer(ow, oh, remapper.remap_gray8(view, mapping, interp)?))
+        // Gray and RGB go to the GPU as they are; RGB needs the buffer route for that.
+        D::ImageLuma8(gray) => D::ImageLuma8(buffer(ow, oh, bytes(PlaneFormat::Gray8, gray.as_raw())?)),
+        D::ImageRgb8(rgb) if fits(PlaneFormat::Rgb8) => {
+            D::ImageRgb8(buffer(ow, oh, bytes(PlaneFormat::Rgb8, rgb.as_raw())?))
         }
         D::ImageLumaA8(_) | D::ImageRgb8(_) | D::ImageRgba8(_) => {
             let rgba = remap_rgba::<u8>(remapper, &img.to_rgba8(), mapping, interp)?;
             let data = select_channels(rgba, channels, alpha);
             match channels {
-                1 => D::ImageLuma8(buffer(ow, oh, data)),
                 2 => D::ImageLumaA8(buffer(ow, oh, data)),
                 3 => D::ImageRgb8(buffer(ow, oh, data)),
                 _ => D::ImageRgba8(buffer(ow, oh, data)),
@@ -166,6 +171,14 @@ pub fn correct(
             )))
         }
     })
+}
+
+fn format_channels(format: PlaneFormat) -> usize {
+    match format {
+        PlaneFormat::Gray8 => 1,
+        PlaneFormat::Rgb8 => 3,
+        _ => 4,
+    }
 }
 
 fn remap_rgba<T: GpuChannel>(

@@ -6,6 +6,7 @@ mod common;
 use common::{diff, dump_rgba8, gpu, random_image, rng};
 use defish::geometry::{Circle, Mapping};
 use defish::raster::View;
+use defish::gpu::{PlaneFormat, Route, Routing};
 use defish::{reference, Interp};
 use glam::DVec2;
 use rand::Rng;
@@ -24,6 +25,9 @@ fn random_mapping(rng: &mut impl Rng) -> (u32, u32, Mapping) {
 
 const CASES: usize = 12;
 
+/// The tests of 8-bit data take each route in turn.
+const ROUTES: [Route; 3] = [Route::Texture, Route::Buffer, Route::Cached];
+
 /// 8-bit: nearest is identical on ≥ 99.9 % of pixels over all cases, and every pixel that
 /// differs is explained: its f64 source position lies within 1e-3 px of a pixel boundary or of
 /// the rim, where f32 rounding (about 1e-4 px at these sizes) may pick the other side.
@@ -36,7 +40,7 @@ fn nearest_u8_matches_reference() {
         let src = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
         let view = View { width: w, height: h, channels: 4, data: &src };
         let want = reference::render(view, &m, Interp::Nearest);
-        let got = gpu().remap(view, &m, Interp::Nearest).unwrap();
+        let got = gpu().remap_routed(view, &m, Interp::Nearest, Routing::Force(ROUTES[case % 3])).unwrap();
         let ow = m.output.width;
         for (k, (g, e)) in got.chunks_exact(4).zip(want.chunks_exact(4)).enumerate() {
             total += 1;
@@ -77,7 +81,7 @@ fn bilinear_u8_matches_reference() {
         let src = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
         let view = View { width: w, height: h, channels: 4, data: &src };
         let want = reference::render(view, &m, Interp::Bilinear);
-        let got = gpu().remap(view, &m, Interp::Bilinear).unwrap();
+        let got = gpu().remap_routed(view, &m, Interp::Bilinear, Routing::Force(ROUTES[case % 3])).unwrap();
         let d = diff(&got, &want, 4, 1.0);
         let n = f64::from(m.output.width * m.output.height);
         total += n;
@@ -145,7 +149,7 @@ fn interior_max_diff<T: Copy + Into<f64>>(got: &[T], want: &[T], m: &Mapping) ->
 /// circle, and the fill outside.
 #[test]
 fn planes_match_reference() {
-    use defish::gpu::{PlaneFormat, PlaneSpec};
+    use defish::gpu::PlaneSpec;
     let mut rng = rng("planes");
     let sitings: [([f32; 2], [f32; 2]); 5] = [
         ([1.0, 1.0], [0.0, 0.0]),
@@ -170,7 +174,7 @@ fn planes_match_reference() {
             fill: [128.0; 4],
         };
         let src = random_image(&mut rng, spec.width, spec.height, 1, 255.0, |v| v as u8);
-        let plan = gpu().plan(&m, Interp::Bilinear, &[spec]).unwrap();
+        let plan = gpu().plan(&m, Interp::Bilinear, &[spec], Routing::Force(ROUTES[case % 3])).unwrap();
         let mut got = vec![0u8; spec.output_len()];
         gpu().run(&plan, &[&src], &mut [&mut got]).unwrap();
         let view = View { width: spec.width, height: spec.height, channels: 1, data: &src };
@@ -198,4 +202,42 @@ fn planes_match_reference() {
         }
     }
     assert!(within as f64 >= 0.999 * total as f64, "within 1 level on {within} of {total}");
+}
+
+/// The three routes give the same bytes, bit for bit, for RGBA, RGB and gray, with either
+/// sampler: they share the chain and the sampling arithmetic.
+#[test]
+fn routes_agree() {
+    let mut rng = rng("routes_agree");
+    for case in 0..6 {
+        let (w, h, m) = random_mapping(&mut rng);
+        let interp = if case % 2 == 0 { Interp::Bilinear } else { Interp::Nearest };
+        let rgba = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
+        let view = View { width: w, height: h, channels: 4, data: &rgba };
+        let by_route: Vec<Vec<u8>> =
+            ROUTES.iter().map(|&r| gpu().remap_routed(view, &m, interp, Routing::Force(r)).unwrap()).collect();
+        assert!(by_route[0] == by_route[1] && by_route[1] == by_route[2], "case {case}: RGBA routes differ");
+        // RGB through the buffer routes equals the RGB of the RGBA result.
+        let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        let rgb_view = View { width: w, height: h, channels: 3, data: &rgb };
+        let want_rgb: Vec<u8> = by_route[0].chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        for r in [Route::Buffer, Route::Cached] {
+            let got = gpu().remap_bytes(PlaneFormat::Rgb8, rgb_view, &m, interp, Routing::Force(r)).unwrap();
+            assert!(got == want_rgb, "case {case}: RGB on {r:?} differs");
+        }
+        // Gray: every route equals the red channel of an RGBA image with r = g = b.
+        let gray: Vec<u8> = rgba.chunks_exact(4).map(|p| p[0]).collect();
+        let gray_view = View { width: w, height: h, channels: 1, data: &gray };
+        let grey4: Vec<u8> = gray.iter().flat_map(|&g| [g, g, g, 255]).collect();
+        let want_gray: Vec<u8> = gpu()
+            .remap_routed(View { width: w, height: h, channels: 4, data: &grey4 }, &m, interp, Routing::Force(Route::Texture))
+            .unwrap()
+            .chunks_exact(4)
+            .map(|p| p[0])
+            .collect();
+        for r in ROUTES {
+            let got = gpu().remap_bytes(PlaneFormat::Gray8, gray_view, &m, interp, Routing::Force(r)).unwrap();
+            assert!(got == want_gray, "case {case}: gray on {r:?} differs");
+        }
+    }
 }

@@ -130,45 +130,55 @@ async fn pick_adapter(pref: AdapterPreference) -> Option<wgpu::Adapter> {
     None
 }
 
-/// How one plane's samples are laid out, on the host and on the GPU.
+/// How one plane's samples are laid out on the host (and so in the GPU's buffers).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PlaneFormat {
-    /// 4 × 8 bits a pixel (RGB and gray images go through as RGBA).
+    /// 4 × 8 bits a pixel.
     Rgba8,
-    /// 4 × 16 bits a pixel, native endian.
+    /// 3 × 8 bits a pixel (buffer routes only; convert to RGBA for the texture route).
+    Rgb8,
+    /// 4 × 16 bits a pixel, native endian (texture route only).
     Rgba16,
-    /// 1 × 8 bits a pixel: a gray image or one plane of a YUV frame. The shader writes four
-    /// horizontal neighbours into one RGBA8 texel (8-bit single-channel storage textures are not
-    /// in WebGPU's core).
+    /// 1 × 8 bits a pixel: a gray image or one plane of a YUV frame.
     Gray8,
 }
 
 impl PlaneFormat {
-    fn texture(self) -> wgpu::TextureFormat {
-        match self {
-            PlaneFormat::Rgba8 => wgpu::TextureFormat::Rgba8Uint,
-            PlaneFormat::Rgba16 => wgpu::TextureFormat::Rgba16Uint,
-            PlaneFormat::Gray8 => wgpu::TextureFormat::R8Uint,
-        }
-    }
-
     /// Bytes a pixel on the host.
     pub fn bytes_per_pixel(self) -> u32 {
         match self {
             PlaneFormat::Rgba8 => 4,
+            PlaneFormat::Rgb8 => 3,
             PlaneFormat::Rgba16 => 8,
             PlaneFormat::Gray8 => 1,
         }
     }
+}
 
-    /// Output pixels a storage texel.
-    fn pixels_per_texel(self) -> u32 {
-        if self == PlaneFormat::Gray8 { 4 } else { 1 }
-    }
+/// Where a plane's samples live on the GPU while it is remapped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Route {
+    /// A sampled texture in, a storage texture out: any size up to the texture limit, 8 or 16
+    /// bits (RGB goes as RGBA). The route for GPUs' texture caches and for large images.
+    Texture,
+    /// Storage buffers in and out, packed as on the host: 8-bit images that fit one
+    /// storage-buffer binding. Much faster on CPU adapters, where textures are emulated.
+    Buffer,
+    /// [`Route::Buffer`] with the source position of every output pixel computed once, for the
+    /// frames of a stream: each frame is then sampling alone.
+    Cached,
+}
 
-    fn pipeline(self) -> usize {
-        self as usize
-    }
+/// How [`Remapper::plan`] picks each plane's [`Route`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Routing {
+    /// One image: the buffer route where it fits, else textures.
+    Still,
+    /// Many frames of one shape: as `Still`, but with the cached map on CPU adapters (on GPUs
+    /// the chain is cheap next to memory traffic and stays in the shader).
+    Stream,
+    /// This route for every plane (tests and benchmarks).
+    Force(Route),
 }
 
 /// A channel type [`Remapper::remap`] takes: 8 or 16 bits.
@@ -232,36 +242,71 @@ impl PlaneSpec {
     pub fn output_len(&self) -> usize {
         self.out_width as usize * self.out_height as usize * self.format.bytes_per_pixel() as usize
     }
+
+    fn out_pixels(&self) -> u64 {
+        u64::from(self.out_width) * u64::from(self.out_height)
+    }
 }
 
+/// A compute pipeline and the layout of its bind group.
 struct Pipeline {
     layout: wgpu::BindGroupLayout,
     pipeline: wgpu::ComputePipeline,
-    out_binding: u32,
+}
+
+/// The pipelines, by route and format; the buffer routes' by bytes a pixel (1, 3, 4).
+struct Pipelines {
+    tex_u8: Pipeline,
+    tex_u16: Pipeline,
+    tex_plane8: Pipeline,
+    buffer: [Pipeline; 3],
+    cached: [Pipeline; 3],
+    build_map: Pipeline,
+}
+
+fn bpp_index(format: PlaneFormat) -> usize {
+    match format {
+        PlaneFormat::Gray8 => 0,
+        PlaneFormat::Rgb8 => 1,
+        _ => 2,
+    }
 }
 
 /// The compiled remap shader on one device, ready to correct any number of images.
 pub struct Remapper {
     ctx: Context,
-    pipelines: [Pipeline; 3],
+    pipelines: Pipelines,
 }
 
-/// The GPU resources for remapping frames of one shape: textures, parameters, bind groups and
-/// readback buffers, made once by [`Remapper::plan`] and used for every frame.
+/// The GPU resources for remapping frames of one shape: textures or buffers, parameters, bind
+/// groups and readback buffers, made once by [`Remapper::plan`] and used for every frame.
 pub struct Plan {
     passes: Vec<Pass>,
 }
 
 struct Pass {
     spec: PlaneSpec,
-    src: wgpu::Texture,
-    dst: wgpu::Texture,
+    route: Route,
+    input: Input,
+    output: Output,
     bind: wgpu::BindGroup,
+    /// Workgroups to dispatch.
+    groups: (u32, u32),
     staging: wgpu::Buffer,
-    /// Output texels a row, and bytes a row in the staging buffer (padded to 256).
-    texels: u32,
-    padded: u32,
-    band_rows: u32,
+}
+
+enum Input {
+    Texture(wgpu::Texture),
+    Buffer(wgpu::Buffer),
+}
+
+enum Output {
+    /// A storage texture `texels` wide, read back in bands of `band_rows` rows of `padded`
+    /// bytes (the 256-byte row alignment of texture copies).
+    Texture { texture: wgpu::Texture, texels: u32, padded: u32, band_rows: u32 },
+    /// A storage buffer of `size` bytes in rows of `row` bytes (whole groups of four pixels),
+    /// read back whole.
+    Buffer { buffer: wgpu::Buffer, size: u64, row: u32 },
 }
 
 impl Plan {
@@ -269,10 +314,47 @@ impl Plan {
     pub fn planes(&self) -> impl Iterator<Item = &PlaneSpec> {
         self.passes.iter().map(|p| &p.spec)
     }
+
+    /// The route each plane takes.
+    pub fn routes(&self) -> impl Iterator<Item = Route> + '_ {
+        self.passes.iter().map(|p| p.route)
+    }
+}
+
+fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::COMPUTE, ty, count: None }
+}
+
+fn storage(read_only: bool) -> wgpu::BindingType {
+    wgpu::BindingType::Buffer {
+        ty: wgpu::BufferBindingType::Storage { read_only },
+        has_dynamic_offset: false,
+        min_binding_size: None,
+    }
+}
+
+const UNIFORM: wgpu::BindingType = wgpu::BindingType::Buffer {
+    ty: wgpu::BufferBindingType::Uniform,
+    has_dynamic_offset: false,
+    min_binding_size: None,
+};
+
+const SAMPLED: wgpu::BindingType = wgpu::BindingType::Texture {
+    sample_type: wgpu::TextureSampleType::Uint,
+    view_dimension: wgpu::TextureViewDimension::D2,
+    multisampled: false,
+};
+
+fn storage_texture(format: wgpu::TextureFormat) -> wgpu::BindingType {
+    wgpu::BindingType::StorageTexture {
+        access: wgpu::StorageTextureAccess::WriteOnly,
+        format,
+        view_dimension: wgpu::TextureViewDimension::D2,
+    }
 }
 
 impl Remapper {
-    /// Compiles the shader and builds the pipelines for every [`PlaneFormat`].
+    /// Compiles the shader and builds every pipeline.
     pub fn new(ctx: &Context) -> Result<Self, Error> {
         let device = &ctx.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -280,78 +362,54 @@ impl Remapper {
             label: Some("remap.wgsl"),
             source: wgpu::ShaderSource::Wgsl(REMAP_WGSL.into()),
         });
-        let pipelines = [
-            Self::pipeline(device, &module, PlaneFormat::Rgba8, "remap_u8", 2),
-            Self::pipeline(device, &module, PlaneFormat::Rgba16, "remap_u16", 3),
-            Self::pipeline(device, &module, PlaneFormat::Gray8, "remap_plane8", 2),
-        ];
+        let make_with = |name: &str, entries: &[wgpu::BindGroupLayoutEntry], bpp: u32| {
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(name),
+                entries,
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(name),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(name),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(name),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &[("BPP", f64::from(bpp))],
+                    ..Default::default()
+                },
+                cache: None,
+            });
+            Pipeline { layout, pipeline }
+        };
+        let make = |name: &str, entries: &[wgpu::BindGroupLayoutEntry]| make_with(name, entries, 4);
+        let rgba8 = storage_texture(wgpu::TextureFormat::Rgba8Uint);
+        let pipelines = Pipelines {
+            tex_u8: make("remap_u8", &[entry(0, UNIFORM), entry(1, SAMPLED), entry(2, rgba8)]),
+            tex_u16: make(
+                "remap_u16",
+                &[entry(0, UNIFORM), entry(1, SAMPLED), entry(3, storage_texture(wgpu::TextureFormat::Rgba16Uint))],
+            ),
+            tex_plane8: make("remap_plane8", &[entry(0, UNIFORM), entry(1, SAMPLED), entry(2, rgba8)]),
+            buffer: [1, 3, 4].map(|bpp| {
+                make_with("remap_buf", &[entry(0, UNIFORM), entry(4, storage(true)), entry(5, storage(false))], bpp)
+            }),
+            cached: [1, 3, 4].map(|bpp| {
+                make_with(
+                    "remap_cached",
+                    &[entry(0, UNIFORM), entry(4, storage(true)), entry(5, storage(false)), entry(6, storage(false))],
+                    bpp,
+                )
+            }),
+            build_map: make("build_map", &[entry(0, UNIFORM), entry(6, storage(false))]),
+        };
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu(format!("building the remap pipeline: {e}")));
+            return Err(Error::Gpu(format!("building the remap pipelines: {e}")));
         }
         Ok(Self { ctx: ctx.clone(), pipelines })
-    }
-
-    fn pipeline(
-        device: &wgpu::Device,
-        module: &wgpu::ShaderModule,
-        format: PlaneFormat,
-        entry: &str,
-        out_binding: u32,
-    ) -> Pipeline {
-        let out_format = match format {
-            PlaneFormat::Rgba16 => wgpu::TextureFormat::Rgba16Uint,
-            _ => wgpu::TextureFormat::Rgba8Uint,
-        };
-        let entries = [
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: 1,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Uint,
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            },
-            wgpu::BindGroupLayoutEntry {
-                binding: out_binding,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::StorageTexture {
-                    access: wgpu::StorageTextureAccess::WriteOnly,
-                    format: out_format,
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                },
-                count: None,
-            },
-        ];
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some(entry),
-            entries: &entries,
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some(entry),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(entry),
-            layout: Some(&pipeline_layout),
-            module,
-            entry_point: Some(entry),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-        Pipeline { layout, pipeline, out_binding }
     }
 
     /// The device this remapper runs on.
@@ -359,9 +417,30 @@ impl Remapper {
         &self.ctx
     }
 
+    /// Whether plane `spec` can take the buffer route on this device (8-bit, and its input,
+    /// output and, for [`Route::Cached`], map each fit one storage-buffer binding).
+    pub fn fits_buffers(&self, spec: &PlaneSpec, route: Route) -> bool {
+        let max = self.ctx.device.limits().max_storage_buffer_binding_size;
+        let eight_bit = spec.format != PlaneFormat::Rgba16;
+        let map = if route == Route::Cached { spec.out_pixels() * 8 } else { 0 };
+        let out = u64::from(spec.out_width.div_ceil(4) * 4) * u64::from(spec.out_height) * u64::from(spec.format.bytes_per_pixel());
+        eight_bit && spec.input_len() as u64 + 4 <= max && out <= max && map <= max
+    }
+
+    /// The route [`Remapper::plan`] takes for `spec` under `routing`.
+    pub fn route_for(&self, spec: &PlaneSpec, routing: Routing) -> Route {
+        let cpu = self.ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        match routing {
+            Routing::Force(r) => r,
+            Routing::Stream if cpu && self.fits_buffers(spec, Route::Cached) => Route::Cached,
+            _ if self.fits_buffers(spec, Route::Buffer) => Route::Buffer,
+            _ => Route::Texture,
+        }
+    }
+
     /// Makes the GPU resources for frames whose planes are `planes`, remapped through
     /// `mapping` (whose output size is the frame's; each plane's output size is its own).
-    pub fn plan(&self, mapping: &Mapping, interp: Interp, planes: &[PlaneSpec]) -> Result<Plan, Error> {
+    pub fn plan(&self, mapping: &Mapping, interp: Interp, planes: &[PlaneSpec], routing: Routing) -> Result<Plan, Error> {
         let max = self.ctx.max_side();
         for p in planes {
             for (what, w, h) in [("input image", p.width, p.height), ("output", p.out_width, p.out_height)] {
@@ -370,10 +449,24 @@ impl Remapper {
                 }
             }
         }
+        let routes: Vec<Route> = planes.iter().map(|p| self.route_for(p, routing)).collect();
+        for (p, &r) in planes.iter().zip(&routes) {
+            let ok = match r {
+                Route::Texture => p.format != PlaneFormat::Rgb8,
+                _ => self.fits_buffers(p, r),
+            };
+            if !ok {
+                return Err(Error::Unsupported(format!(
+                    "a {}x{} {:?} plane cannot take the {r:?} route on this device",
+                    p.width, p.height, p.format
+                )));
+            }
+        }
         let device = &self.ctx.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let passes = planes.iter().map(|spec| self.pass(mapping, interp, spec)).collect();
+        let passes: Vec<Pass> =
+            planes.iter().zip(&routes).map(|(spec, &route)| self.pass(mapping, interp, spec, route)).collect();
         if let Some(e) = pollster::block_on(oom.pop()) {
             return Err(Error::Gpu(format!("out of GPU memory: {e}")));
         }
@@ -383,139 +476,280 @@ impl Remapper {
         Ok(Plan { passes })
     }
 
-    fn pass(&self, mapping: &Mapping, interp: Interp, spec: &PlaneSpec) -> Pass {
+    fn pass(&self, mapping: &Mapping, interp: Interp, spec: &PlaneSpec, route: Route) -> Pass {
         let device = &self.ctx.device;
-        let pipe = &self.pipelines[spec.format.pipeline()];
-        let texture = |label, width, height, format, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let src = texture(
-            "fisheye",
-            spec.width,
-            spec.height,
-            spec.format.texture(),
-            wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        );
-        let (texel_bytes, out_format) = match spec.format {
-            PlaneFormat::Rgba16 => (8, wgpu::TextureFormat::Rgba16Uint),
-            _ => (4, wgpu::TextureFormat::Rgba8Uint),
-        };
-        let texels = spec.out_width.div_ceil(spec.format.pixels_per_texel());
-        let dst = texture(
-            "latlong",
-            texels,
-            spec.out_height,
-            out_format,
-            wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
-        );
-        let params = GpuParams::new(mapping, interp, spec);
+        let mut params = GpuParams::new(mapping, interp, spec);
+        params.dst.w = spec.format.bytes_per_pixel();
         let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("params"),
             contents: bytemuck::bytes_of(&params),
             usage: wgpu::BufferUsages::UNIFORM,
         });
-        let src_view = src.create_view(&Default::default());
-        let dst_view = dst.create_view(&Default::default());
-        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("remap"),
-            layout: &pipe.layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&src_view) },
-                wgpu::BindGroupEntry {
-                    binding: pipe.out_binding,
-                    resource: wgpu::BindingResource::TextureView(&dst_view),
-                },
-            ],
-        });
-        let padded = (texels * texel_bytes).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-        let band_rows = ((BAND_BYTES / u64::from(padded)) as u32).clamp(1, spec.out_height);
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: u64::from(padded) * u64::from(band_rows),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        Pass { spec: *spec, src, dst, bind, staging, texels, padded, band_rows }
+        let buffer = |label, size: u64, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+        };
+        let bind = |layout: &wgpu::BindGroupLayout, entries: &[(u32, wgpu::BindingResource<'_>)]| {
+            let entries: Vec<wgpu::BindGroupEntry<'_>> = entries
+                .iter()
+                .map(|(binding, resource)| wgpu::BindGroupEntry { binding: *binding, resource: resource.clone() })
+                .collect();
+            device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("remap"), layout, entries: &entries })
+        };
+        match route {
+            Route::Texture => {
+                let texture = |label, width, height, format, usage| {
+                    device.create_texture(&wgpu::TextureDescriptor {
+                        label: Some(label),
+                        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                        mip_level_count: 1,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format,
+                        usage,
+                        view_formats: &[],
+                    })
+                };
+                let (in_format, out_format, texel_bytes, per_texel, pipe) = match spec.format {
+                    PlaneFormat::Rgba16 => (
+                        wgpu::TextureFormat::Rgba16Uint,
+                        wgpu::TextureFormat::Rgba16Uint,
+                        8,
+                        1,
+                        &self.pipelines.tex_u16,
+                    ),
+                    // Four 8-bit samples a storage texel: single-channel 8-bit storage
+                    // textures are not in WebGPU's core.
+                    PlaneFormat::Gray8 => (
+                        wgpu::TextureFormat::R8Uint,
+                        wgpu::TextureFormat::Rgba8Uint,
+                        4,
+                        4,
+                        &self.pipelines.tex_plane8,
+                    ),
+                    _ => (wgpu::TextureFormat::Rgba8Uint, wgpu::TextureFormat::Rgba8Uint, 4, 1, &self.pipelines.tex_u8),
+                };
+                let src = texture(
+                    "fisheye",
+                    spec.width,
+                    spec.height,
+                    in_format,
+                    wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                );
+                let texels = spec.out_width.div_ceil(per_texel);
+                let dst = texture(
+                    "latlong",
+                    texels,
+                    spec.out_height,
+                    out_format,
+                    wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+                );
+                let out_binding = if spec.format == PlaneFormat::Rgba16 { 3 } else { 2 };
+                let src_view = src.create_view(&Default::default());
+                let dst_view = dst.create_view(&Default::default());
+                let bind = bind(
+                    &pipe.layout,
+                    &[
+                        (0, uniforms.as_entire_binding()),
+                        (1, wgpu::BindingResource::TextureView(&src_view)),
+                        (out_binding, wgpu::BindingResource::TextureView(&dst_view)),
+                    ],
+                );
+                let padded = (texels * texel_bytes).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+                let band_rows = ((BAND_BYTES / u64::from(padded)) as u32).clamp(1, spec.out_height);
+                let staging = buffer(
+                    "readback",
+                    u64::from(padded) * u64::from(band_rows),
+                    wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                );
+                Pass {
+                    spec: *spec,
+                    route,
+                    input: Input::Texture(src),
+                    output: Output::Texture { texture: dst, texels, padded, band_rows },
+                    bind,
+                    groups: (texels.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP)),
+                    staging,
+                }
+            }
+            Route::Buffer | Route::Cached => {
+                // A spare word at the end: an RGB pixel's load may read one word past it.
+                let src = buffer(
+                    "fisheye",
+                    (spec.input_len() as u64 + 4).next_multiple_of(4),
+                    wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                );
+                // Rows of whole groups of four pixels.
+                let quads = spec.out_width.div_ceil(4);
+                let row = quads * 4 * spec.format.bytes_per_pixel();
+                let size = u64::from(row) * u64::from(spec.out_height);
+                let dst = buffer("latlong", size, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC);
+                let groups = (quads.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP));
+                let bind = if route == Route::Cached {
+                    let map = buffer("map", spec.out_pixels() * 8, wgpu::BufferUsages::STORAGE);
+                    let b = &self.pipelines.build_map;
+                    let build = bind(&b.layout, &[(0, uniforms.as_entire_binding()), (6, map.as_entire_binding())]);
+                    let mut enc = device.create_command_encoder(&Default::default());
+                    {
+                        let mut cp = enc.begin_compute_pass(&Default::default());
+                        cp.set_pipeline(&b.pipeline);
+                        cp.set_bind_group(0, &build, &[]);
+                        cp.dispatch_workgroups(
+                            spec.out_width.div_ceil(WORKGROUP),
+                            spec.out_height.div_ceil(WORKGROUP),
+                            1,
+                        );
+                    }
+                    self.ctx.queue.submit([enc.finish()]);
+                    bind(
+                        &self.pipelines.cached[bpp_index(spec.format)].layout,
+                        &[
+                            (0, uniforms.as_entire_binding()),
+                            (4, src.as_entire_binding()),
+                            (5, dst.as_entire_binding()),
+                            (6, map.as_entire_binding()),
+                        ],
+                    )
+                } else {
+                    bind(
+                        &self.pipelines.buffer[bpp_index(spec.format)].layout,
+                        &[(0, uniforms.as_entire_binding()), (4, src.as_entire_binding()), (5, dst.as_entire_binding())],
+                    )
+                };
+                let staging = buffer("readback", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST);
+                Pass {
+                    spec: *spec,
+                    route,
+                    input: Input::Buffer(src),
+                    output: Output::Buffer { buffer: dst, size, row },
+                    bind,
+                    groups,
+                    staging,
+                }
+            }
+        }
+    }
+
+    fn pipeline_of(&self, pass: &Pass) -> &Pipeline {
+        match (pass.route, pass.spec.format) {
+            (Route::Texture, PlaneFormat::Rgba16) => &self.pipelines.tex_u16,
+            (Route::Texture, PlaneFormat::Gray8) => &self.pipelines.tex_plane8,
+            (Route::Texture, _) => &self.pipelines.tex_u8,
+            (Route::Buffer, f) => &self.pipelines.buffer[bpp_index(f)],
+            (Route::Cached, f) => &self.pipelines.cached[bpp_index(f)],
+        }
     }
 
     /// Remaps one frame: `inputs[i]` holds plane `i` as [`PlaneSpec::input_len`] bytes, and
     /// `outputs[i]` receives its [`PlaneSpec::output_len`] bytes.
     pub fn run(&self, plan: &Plan, inputs: &[&[u8]], outputs: &mut [&mut [u8]]) -> Result<(), Error> {
+        self.run_timed(plan, inputs, outputs, false).map(|_| ())
+    }
+
+    /// [`Remapper::run`], and with `stages` each stage waited for in turn and timed on the
+    /// host: upload, compute, readback (seconds). Without `stages` the times are zero and the
+    /// stages are queued together.
+    pub fn run_timed(
+        &self,
+        plan: &Plan,
+        inputs: &[&[u8]],
+        outputs: &mut [&mut [u8]],
+        stages: bool,
+    ) -> Result<[f64; 3], Error> {
         assert_eq!(inputs.len(), plan.passes.len(), "one input a plane");
         assert_eq!(outputs.len(), plan.passes.len(), "one output a plane");
         let device = &self.ctx.device;
         let queue = &self.ctx.queue;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let mut times = [0f64; 3];
+        let mut clock = std::time::Instant::now();
+        let mut lap = |times: &mut [f64; 3], k: usize| -> Result<(), Error> {
+            if stages {
+                queue.submit([]);
+                device
+                    .poll(wgpu::PollType::wait_indefinitely())
+                    .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))?;
+                times[k] = clock.elapsed().as_secs_f64();
+                clock = std::time::Instant::now();
+            }
+            Ok(())
+        };
         for ((pass, input), output) in plan.passes.iter().zip(inputs).zip(outputs.iter()) {
             assert_eq!(input.len(), pass.spec.input_len(), "input plane size");
             assert_eq!(output.len(), pass.spec.output_len(), "output plane size");
-            queue.write_texture(
-                pass.src.as_image_copy(),
-                input,
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(pass.spec.width * pass.spec.format.bytes_per_pixel()),
-                    rows_per_image: Some(pass.spec.height),
-                },
-                pass.src.size(),
-            );
+            match &pass.input {
+                Input::Texture(t) => queue.write_texture(
+                    t.as_image_copy(),
+                    input,
+                    wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(pass.spec.width * pass.spec.format.bytes_per_pixel()),
+                        rows_per_image: Some(pass.spec.height),
+                    },
+                    t.size(),
+                ),
+                Input::Buffer(b) => {
+                    // write_buffer takes whole words; the last partial word is padded.
+                    let whole = input.len() / 4 * 4;
+                    queue.write_buffer(b, 0, &input[..whole]);
+                    if whole < input.len() {
+                        let mut tail = [0u8; 4];
+                        tail[..input.len() - whole].copy_from_slice(&input[whole..]);
+                        queue.write_buffer(b, whole as u64, &tail);
+                    }
+                }
+            }
         }
-        // All planes in one submission; planes that fit one band are copied out with it.
+        lap(&mut times, 0)?;
+        // All planes in one submission, with the copies of those read back whole.
         let mut enc = device.create_command_encoder(&Default::default());
         for pass in &plan.passes {
-            let pipe = &self.pipelines[pass.spec.format.pipeline()];
             let mut cp = enc.begin_compute_pass(&Default::default());
-            cp.set_pipeline(&pipe.pipeline);
+            cp.set_pipeline(&self.pipeline_of(pass).pipeline);
             cp.set_bind_group(0, &pass.bind, &[]);
-            cp.dispatch_workgroups(pass.texels.div_ceil(WORKGROUP), pass.spec.out_height.div_ceil(WORKGROUP), 1);
+            cp.dispatch_workgroups(pass.groups.0, pass.groups.1, 1);
         }
-        for pass in plan.passes.iter().filter(|p| p.band_rows == p.spec.out_height) {
-            pass.copy_band(&mut enc, 0, pass.spec.out_height);
+        if stages {
+            queue.submit([enc.finish()]);
+            lap(&mut times, 1)?;
+            enc = device.create_command_encoder(&Default::default());
+        }
+        let whole: Vec<usize> = (0..plan.passes.len()).filter(|&i| plan.passes[i].whole()).collect();
+        for &i in &whole {
+            plan.passes[i].copy_out(&mut enc, 0);
         }
         queue.submit([enc.finish()]);
-        let single: Vec<usize> =
-            (0..plan.passes.len()).filter(|&i| plan.passes[i].band_rows == plan.passes[i].spec.out_height).collect();
-        self.read_bands(&plan.passes, &single, 0, outputs)?;
-        // Planes too large for one band: a copy, a wait and a read for each band.
-        for (i, pass) in plan.passes.iter().enumerate().filter(|(i, _)| !single.contains(i)) {
+        self.read_out(&plan.passes, &whole, 0, outputs)?;
+        // Textures too large for one band: a copy, a wait and a read for each band.
+        for (i, pass) in plan.passes.iter().enumerate().filter(|(_, p)| !p.whole()) {
+            let Output::Texture { band_rows, .. } = pass.output else { unreachable!("buffers are whole") };
             let mut y0 = 0;
             while y0 < pass.spec.out_height {
-                let rows = pass.band_rows.min(pass.spec.out_height - y0);
                 let mut enc = device.create_command_encoder(&Default::default());
-                pass.copy_band(&mut enc, y0, rows);
+                pass.copy_out(&mut enc, y0);
                 queue.submit([enc.finish()]);
-                self.read_bands(&plan.passes, &[i], y0, outputs)?;
-                y0 += rows;
+                self.read_out(&plan.passes, &[i], y0, outputs)?;
+                y0 += band_rows;
             }
+        }
+        if stages {
+            times[2] = clock.elapsed().as_secs_f64();
         }
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(e.to_string()));
         }
-        Ok(())
+        Ok(times)
     }
 
-    /// Maps the staging buffers of passes `which` (holding rows from `y0`), waits, and copies
-    /// the pixels out, without the row padding and the packing's slack.
-    fn read_bands(&self, passes: &[Pass], which: &[usize], y0: u32, outputs: &mut [&mut [u8]]) -> Result<(), Error> {
+    /// Maps the staging buffers of passes `which` (rows from `y0`), waits, and copies the
+    /// pixels out without the row padding and the packing's slack.
+    fn read_out(&self, passes: &[Pass], which: &[usize], y0: u32, outputs: &mut [&mut [u8]]) -> Result<(), Error> {
         if which.is_empty() {
             return Ok(());
         }
         let (tx, rx) = mpsc::channel();
         for &i in which {
-            let p = &passes[i];
-            let rows = p.band_rows.min(p.spec.out_height - y0);
             let tx = tx.clone();
-            p.staging.slice(..u64::from(p.padded) * u64::from(rows)).map_async(wgpu::MapMode::Read, move |r| {
+            passes[i].staging.slice(..passes[i].mapped_len(y0)).map_async(wgpu::MapMode::Read, move |r| {
                 let _ = tx.send(r);
             });
         }
@@ -529,16 +763,27 @@ impl Remapper {
         }
         for &i in which {
             let p = &passes[i];
-            let rows = p.band_rows.min(p.spec.out_height - y0);
-            let line = (p.spec.out_width * p.spec.format.bytes_per_pixel()) as usize;
             {
-                let slice = p.staging.slice(..u64::from(p.padded) * u64::from(rows));
-                let view = slice
+                let view = p
+                    .staging
+                    .slice(..p.mapped_len(y0))
                     .get_mapped_range()
                     .map_err(|e| Error::Gpu(format!("reading the readback buffer: {e}")))?;
-                let out = &mut outputs[i][y0 as usize * line..(y0 + rows) as usize * line];
-                for (dst, src) in out.chunks_exact_mut(line).zip(view.chunks(p.padded as usize)) {
-                    dst.copy_from_slice(&src[..line]);
+                let out = &mut *outputs[i];
+                let line = (p.spec.out_width * p.spec.format.bytes_per_pixel()) as usize;
+                let (stride, rows) = match p.output {
+                    Output::Buffer { row, .. } => (row as usize, p.spec.out_height as usize),
+                    Output::Texture { padded, band_rows, .. } => {
+                        (padded as usize, band_rows.min(p.spec.out_height - y0) as usize)
+                    }
+                };
+                let out = &mut out[y0 as usize * line..(y0 as usize + rows) * line];
+                if stride == line {
+                    out.copy_from_slice(&view[..out.len()]);
+                } else {
+                    for (dst, src) in out.chunks_exact_mut(line).zip(view.chunks(stride)) {
+                        dst.copy_from_slice(&src[..line]);
+                    }
                 }
             }
             p.staging.unmap();
@@ -549,47 +794,86 @@ impl Remapper {
     /// Remaps a whole RGBA image (`src.channels == 4`) through `mapping` and returns the output,
     /// `mapping.output.width × height` RGBA pixels, transparent black outside the circle.
     pub fn remap<T: GpuChannel>(&self, src: View<'_, T>, mapping: &Mapping, interp: Interp) -> Result<Vec<T>, Error> {
+        self.remap_routed(src, mapping, interp, Routing::Still)
+    }
+
+    /// [`Remapper::remap`] with the route chosen by `routing`.
+    pub fn remap_routed<T: GpuChannel>(
+        &self,
+        src: View<'_, T>,
+        mapping: &Mapping,
+        interp: Interp,
+        routing: Routing,
+    ) -> Result<Vec<T>, Error> {
         assert_eq!(src.channels, 4, "remap takes RGBA data");
         let spec = PlaneSpec::full(T::FORMAT, src.width, src.height, mapping);
         let mut out = vec![T::default(); spec.output_len() / std::mem::size_of::<T>()];
-        self.run_once(spec, mapping, interp, bytemuck::cast_slice(src.data), bytemuck::cast_slice_mut(&mut out))?;
+        let plan = self.plan(mapping, interp, &[spec], routing)?;
+        self.run(&plan, &[bytemuck::cast_slice(src.data)], &mut [bytemuck::cast_slice_mut(&mut out)])?;
         Ok(out)
     }
 
-    /// Remaps a single-channel 8-bit image; black (0) outside the circle.
-    pub fn remap_gray8(&self, src: View<'_, u8>, mapping: &Mapping, interp: Interp) -> Result<Vec<u8>, Error> {
-        assert_eq!(src.channels, 1, "remap_gray8 takes one channel");
-        let spec = PlaneSpec::full(PlaneFormat::Gray8, src.width, src.height, mapping);
+    /// Remaps one 8-bit plane of `format` (gray, RGB or RGBA, packed) with the route chosen by
+    /// `routing`; the fill is 0.
+    pub fn remap_bytes(
+        &self,
+        format: PlaneFormat,
+        src: View<'_, u8>,
+        mapping: &Mapping,
+        interp: Interp,
+        routing: Routing,
+    ) -> Result<Vec<u8>, Error> {
+        let spec = PlaneSpec::full(format, src.width, src.height, mapping);
         let mut out = vec![0u8; spec.output_len()];
-        self.run_once(spec, mapping, interp, src.data, &mut out)?;
+        let plan = self.plan(mapping, interp, &[spec], routing)?;
+        self.run(&plan, &[src.data], &mut [&mut out])?;
         Ok(out)
-    }
-
-    fn run_once(&self, spec: PlaneSpec, mapping: &Mapping, interp: Interp, input: &[u8], output: &mut [u8]) -> Result<(), Error> {
-        let plan = self.plan(mapping, interp, &[spec])?;
-        self.run(&plan, &[input], &mut [output])
     }
 }
 
 impl Pass {
-    fn copy_band(&self, enc: &mut wgpu::CommandEncoder, y0: u32, rows: u32) {
-        enc.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &self.dst,
-                mip_level: 0,
-                origin: wgpu::Origin3d { x: 0, y: y0, z: 0 },
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &self.staging,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(self.padded),
-                    rows_per_image: Some(rows),
-                },
-            },
-            wgpu::Extent3d { width: self.texels, height: rows, depth_or_array_layers: 1 },
-        );
+    /// Whether the output comes back in one piece (buffers, and textures of one band).
+    fn whole(&self) -> bool {
+        match self.output {
+            Output::Buffer { .. } => true,
+            Output::Texture { band_rows, .. } => band_rows == self.spec.out_height,
+        }
+    }
+
+    /// Bytes of the staging buffer that hold the band from row `y0`.
+    fn mapped_len(&self, y0: u32) -> u64 {
+        match self.output {
+            Output::Buffer { size, .. } => size,
+            Output::Texture { padded, band_rows, .. } => {
+                u64::from(padded) * u64::from(band_rows.min(self.spec.out_height - y0))
+            }
+        }
+    }
+
+    fn copy_out(&self, enc: &mut wgpu::CommandEncoder, y0: u32) {
+        match &self.output {
+            Output::Buffer { buffer, size, .. } => enc.copy_buffer_to_buffer(buffer, 0, &self.staging, 0, *size),
+            Output::Texture { texture, texels, padded, band_rows } => {
+                let rows = (*band_rows).min(self.spec.out_height - y0);
+                enc.copy_texture_to_buffer(
+                    wgpu::TexelCopyTextureInfo {
+                        texture,
+                        mip_level: 0,
+                        origin: wgpu::Origin3d { x: 0, y: y0, z: 0 },
+                        aspect: wgpu::TextureAspect::All,
+                    },
+                    wgpu::TexelCopyBufferInfo {
+                        buffer: &self.staging,
+                        layout: wgpu::TexelCopyBufferLayout {
+                            offset: 0,
+                            bytes_per_row: Some(*padded),
+                            rows_per_image: Some(rows),
+                        },
+                    },
+                    wgpu::Extent3d { width: *texels, height: rows, depth_or_array_layers: 1 },
+                );
+            }
+        }
     }
 }
 
