@@ -17,6 +17,7 @@
 //! Modules: [`geometry`] (the f64 model), [`reference`] (the f64 CPU renderer the GPU is tested
 //! against), [`gpu`] (device and pipeline), [`still`] (image files), [`synth`] (synthetic fisheye pictures).
 
+pub mod bench;
 pub mod detect;
 pub mod error;
 pub mod geometry;

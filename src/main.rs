@@ -30,6 +30,8 @@ enum Command {
     Detect(DetectArgs),
     /// Correct video frame by frame: raw frames or YUV4MPEG2 from stdin to stdout.
     Stream(StreamArgs),
+    /// Measure correction speed on generated frames (and ffmpeg's v360 with --compare).
+    Bench(BenchArgs),
     /// Render a synthetic fisheye picture of a procedural scene with a known circle (demo and
     /// test input).
     Synth(SynthArgs),
@@ -75,6 +77,22 @@ struct StreamArgs {
     /// How the fisheye frames are sampled.
     #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
     interp: InterpArg,
+}
+
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// Also write the cases as a JSON list here.
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    /// Also draw throughput against size as SVG here.
+    #[arg(long, value_name = "FILE.svg")]
+    plot: Option<PathBuf>,
+    /// Run ffmpeg's v360 filter on the same frames (when ffmpeg is on PATH) and add the ratio.
+    #[arg(long)]
+    compare: bool,
+    /// Square frame sides to measure.
+    #[arg(long, value_delimiter = ',', default_value = "1024,2048,4096,8192")]
+    sizes: Vec<u32>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -245,6 +263,7 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Correct(a) => correct(cli, a, &log),
         Command::Detect(a) => detect(a, &log),
         Command::Stream(a) => stream(cli, a, &log),
+        Command::Bench(a) => bench(cli, a, &log),
         Command::Synth(a) => synth(a, &log),
     }
 }
@@ -453,4 +472,40 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
             Err(e.into())
         }
     }
+}
+
+fn bench(cli: &Cli, a: &BenchArgs, log: &Log) -> anyhow::Result<()> {
+    use defish::bench;
+    if let Some(&bad) = a.sizes.iter().find(|&&s| s < 16) {
+        anyhow::bail!("frame side {bad} is too small to measure (16 px at least)");
+    }
+    let remapper = open_gpu(cli, log)?;
+    let adapter = remapper.context().describe();
+    if a.compare && !bench::has_ffmpeg() {
+        eprintln!("note: ffmpeg is not on PATH; measuring defish alone");
+    }
+    let settings = bench::Settings { sizes: a.sizes.clone(), compare: a.compare };
+    let cases = bench::run(&remapper, &settings, |c| {
+        log.say(|| format!("{} {}x{}: {:.1} ms", c.name, c.width, c.height, c.ms[0]));
+    })?;
+    print!("{}", bench::table(&adapter, &cases));
+    if let Some(path) = &a.json {
+        let list: Vec<serde_json::Value> = cases.iter().map(|c| c.to_json(&adapter)).collect();
+        let text = serde_json::to_string_pretty(&list)? + "\n";
+        write_atomic(path, text.as_bytes())?;
+    }
+    if let Some(path) = &a.plot {
+        let tmp = path.with_extension("svg.tmp");
+        bench::plot(&tmp, &adapter, &cases).map_err(|e| anyhow::anyhow!("cannot draw {}: {e}", path.display()))?;
+        std::fs::rename(&tmp, path)?;
+    }
+    Ok(())
+}
+
+/// Writes a file by way of a temporary name beside it, so that a failure leaves nothing.
+fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+    std::fs::rename(&tmp, path)?;
+    Ok(())
 }

@@ -22,7 +22,7 @@ use image::{DynamicImage, GrayImage, ImageBuffer, RgbImage, RgbaImage};
 
 use crate::detect::{detect, NoCircle};
 use crate::geometry::{Circle, Mapping, ParamError};
-use crate::gpu::{Plan, PlaneFormat, PlaneSpec, Remapper, Route, Routing};
+use crate::gpu::{Plan, PlaneFormat, PlaneSpec, Remapper, Routing};
 use crate::{Error, Interp};
 
 /// Frame buffers in flight on each side of the GPU stage.
@@ -198,17 +198,12 @@ impl Chroma {
 
 impl Shape {
     /// The GPU planes of a frame.
-    fn planes(&self, mapping: &Mapping, remapper: &Remapper) -> Vec<PlaneSpec> {
+    fn planes(&self, mapping: &Mapping) -> Vec<PlaneSpec> {
         let out = (mapping.output.width, mapping.output.height);
         match &self.kind {
-            Kind::Raw(f) => {
-                let (w, h) = self.in_size;
-                let rgb = PlaneSpec::full(PlaneFormat::Rgb8, w, h, mapping);
-                if *f == RawFormat::Rgb24 && remapper.fits_buffers(&rgb, Route::Buffer) {
-                    return vec![rgb];
-                }
-                vec![PlaneSpec::full(f.plane_format(), w, h, mapping)]
-            }
+            // rgb24 goes to the GPU as RGBA: on lavapipe the 4-byte loads outweigh the host's
+            // repacking (benches/NOTES.md, step 6), and the result is the same, bit for bit.
+            Kind::Raw(f) => vec![PlaneSpec::full(f.plane_format(), self.in_size.0, self.in_size.1, mapping)],
             Kind::Y4m { chroma, .. } => {
                 let mut v = vec![PlaneSpec { fill: [16.0; 4], ..PlaneSpec::full(PlaneFormat::Gray8, self.in_size.0, self.in_size.1, mapping) }];
                 for _ in 0..chroma.planes {
@@ -438,9 +433,6 @@ impl Converter {
         let specs: Vec<PlaneSpec> = plan.planes().copied().collect();
         match self.kind {
             Kind::Raw(RawFormat::Rgba | RawFormat::Gray) => remapper.run(plan, &[frame], &mut [out]),
-            Kind::Raw(RawFormat::Rgb24) if specs[0].format == PlaneFormat::Rgb8 => {
-                remapper.run(plan, &[frame], &mut [out])
-            }
             Kind::Raw(RawFormat::Rgb24) => {
                 // The same RGBA data a still RGB image becomes, so that frames equal stills.
                 for (d, s) in self.rgba_in.chunks_exact_mut(4).zip(frame.chunks_exact(3)) {
@@ -622,11 +614,10 @@ fn process<'s, W: Write + Send + 's>(
             }
             .into());
         }
-        let plan = remapper.plan(&mapping, opts.interp, &shape.planes(&mapping, remapper), Routing::Stream)?;
+        let plan = remapper.plan(&mapping, opts.interp, &shape.planes(&mapping), Routing::Stream)?;
         let spec0 = *plan.planes().next().expect("a plane");
-        // Formats the GPU cannot take as they are go through an RGBA scratch pair.
-        let scratch = spec0.format == PlaneFormat::Rgba16
-            || (spec0.format == PlaneFormat::Rgba8 && matches!(shape.kind, Kind::Raw(RawFormat::Rgb24)));
+        // Formats the GPU does not take as they are go through an RGBA scratch pair.
+        let scratch = matches!(shape.kind, Kind::Raw(RawFormat::Rgb24 | RawFormat::Gray16le | RawFormat::Rgb48le));
         let mut conv = Converter {
             kind: shape.kind.clone(),
             rgba_in: vec![0; if scratch { spec0.input_len() } else { 0 }],

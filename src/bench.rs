@@ -1,0 +1,391 @@
+//! The benchmark harness behind `defish bench`: generated fisheye frames at several sizes,
+//! corrected as stills (set-up included) and as streams (set-up excluded), timed per stage,
+//! and optionally measured side by side with ffmpeg's `v360` filter on the same frames.
+
+use std::io::Write;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+use image::DynamicImage;
+use serde_json::json;
+
+use crate::geometry::{Circle, Mapping};
+use crate::gpu::{PlaneFormat, PlaneSpec, Remapper, Route, Routing};
+use crate::{Error, Interp};
+
+/// One measured case.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// What was measured: `still`, `stream`, `still-16bit`, `detect`, `ffmpeg-v360`.
+    pub name: String,
+    /// Frame width and height (output = input for the remap cases).
+    pub width: u32,
+    /// Frame height.
+    pub height: u32,
+    /// Milliseconds a frame: median, min and max of the repeats.
+    pub ms: [f64; 3],
+    /// Host-timed stages of one frame, each waited for in turn: upload, compute, readback (ms).
+    pub stages: Option<[f64; 3]>,
+    /// The route the planes took.
+    pub route: Option<Route>,
+    /// ffmpeg's milliseconds a frame over defish's, where compared.
+    pub ratio: Option<f64>,
+}
+
+impl Case {
+    /// Output megapixels a second at the median time.
+    pub fn mpix_per_s(&self) -> f64 {
+        f64::from(self.width) * f64::from(self.height) / 1e6 / (self.ms[0] / 1e3)
+    }
+
+    /// The case as a JSON object.
+    pub fn to_json(&self, adapter: &str) -> serde_json::Value {
+        json!({
+            "name": self.name,
+            "adapter": adapter,
+            "width": self.width,
+            "height": self.height,
+            "ms_per_frame": self.ms[0],
+            "min_ms": self.ms[1],
+            "max_ms": self.ms[2],
+            "mpix_per_s": self.mpix_per_s(),
+            "upload_ms": self.stages.map(|s| s[0]),
+            "compute_ms": self.stages.map(|s| s[1]),
+            "readback_ms": self.stages.map(|s| s[2]),
+            "route": self.route.map(|r| format!("{r:?}")),
+            "ffmpeg_ratio": self.ratio,
+        })
+    }
+}
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// Square frame sides.
+    pub sizes: Vec<u32>,
+    /// Run ffmpeg's v360 on the same frames where ffmpeg is on PATH.
+    pub compare: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self { sizes: vec![1024, 2048, 4096, 8192], compare: false }
+    }
+}
+
+fn median_min_max(mut v: Vec<f64>) -> [f64; 3] {
+    v.sort_by(f64::total_cmp);
+    [v[v.len() / 2], v[0], v[v.len() - 1]]
+}
+
+/// Repeats for a frame of `side` px: fewer for the large ones, to keep the run short.
+fn repeats(side: u32) -> usize {
+    match side {
+        0..=1024 => 9,
+        1025..=2048 => 7,
+        2049..=4096 => 5,
+        _ => 3,
+    }
+}
+
+/// A fisheye-like test frame: a textured disc inscribed in a black square (RGBA). Content
+/// does not change the work; a disc keeps the fill and the rim realistic.
+pub fn frame(side: u32) -> Vec<u8> {
+    let c = f64::from(side) / 2.0;
+    let mut v = vec![0u8; side as usize * side as usize * 4];
+    for (k, px) in v.chunks_exact_mut(4).enumerate() {
+        let (x, y) = ((k as u32 % side) as f64 + 0.5, (k as u32 / side) as f64 + 0.5);
+        if (x - c).hypot(y - c) <= c {
+            let (i, j) = (x as u32, y as u32);
+            px.copy_from_slice(&[(i * 7 ^ j * 3) as u8, (j * 5) as u8, ((i + j) * 2) as u8, 255]);
+        } else {
+            px[3] = 255;
+        }
+    }
+    v
+}
+
+fn mapping(side: u32) -> Mapping {
+    let c = f64::from(side) / 2.0;
+    Mapping::new(Circle::new(c, c, c), 180.0, Some((side, side))).expect("valid")
+}
+
+/// Runs every case and returns them in order; `progress` hears about each as it finishes.
+pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&Case)) -> Result<Vec<Case>, Error> {
+    let mut cases = Vec::new();
+    let mut push = |c: Case, cases: &mut Vec<Case>| {
+        progress(&c);
+        cases.push(c);
+    };
+    let ffmpeg = settings.compare && has_ffmpeg();
+    for &side in &settings.sizes {
+        let m = mapping(side);
+        let input = frame(side);
+        let spec = PlaneSpec::full(PlaneFormat::Rgba8, side, side, &m);
+        let mut out = vec![0u8; spec.output_len()];
+        let n = repeats(side);
+
+        // Still: plan (textures or buffers made, parameters uploaded) and one frame.
+        let mut times = Vec::new();
+        let mut route = None;
+        for _ in 0..n {
+            let t = Instant::now();
+            let plan = remapper.plan(&m, Interp::Bilinear, &[spec], Routing::Still)?;
+            remapper.run(&plan, &[&input], &mut [&mut out])?;
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+            route = plan.routes().next();
+        }
+        let plan = remapper.plan(&m, Interp::Bilinear, &[spec], Routing::Still)?;
+        let st = remapper.run_timed(&plan, &[&input], &mut [&mut out], true)?;
+        drop(plan);
+        push(
+            Case {
+                name: "still".into(),
+                width: side,
+                height: side,
+                ms: median_min_max(times),
+                stages: Some(st.map(|s| s * 1e3)),
+                route,
+                ratio: None,
+            },
+            &mut cases,
+        );
+
+        // Stream: one plan, then frames; at 2048² each route as well, for the notes.
+        if side == 2048 {
+            for route in [Route::Texture, Route::Buffer] {
+                let mut c = stream_case(remapper, &m, spec, &input, n, Routing::Force(route))?;
+                c.name = format!("stream-{}", format!("{route:?}").to_lowercase());
+                push(c, &mut cases);
+            }
+        }
+        let mut stream = stream_case(remapper, &m, spec, &input, n, Routing::Stream)?;
+        let ff = if ffmpeg { ffmpeg_v360(side, &input) } else { None };
+        stream.ratio = ff.map(|f| f[0] / stream.ms[0]);
+        push(stream, &mut cases);
+        if let Some(ms) = ff {
+            let c = Case { name: "ffmpeg-v360".into(), width: side, height: side, ms, stages: None, route: None, ratio: None };
+            push(c, &mut cases);
+        }
+        if side == 2048 {
+            push(still_16bit(remapper, side)?, &mut cases);
+        }
+    }
+
+    // Circle detection of a 4000 × 4000 picture.
+    let side = 4000;
+    let img = DynamicImage::ImageRgba8(image::RgbaImage::from_raw(side, side, frame(side)).expect("size"));
+    let mut times = Vec::new();
+    for _ in 0..repeats(4096) {
+        let t = Instant::now();
+        let d = crate::detect::detect(&img).map_err(|e| Error::Unsupported(format!("benchmark frame: {e}")))?;
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+        std::hint::black_box(d);
+    }
+    push(
+        Case {
+            name: "detect".into(),
+            width: side,
+            height: side,
+            ms: median_min_max(times),
+            stages: None,
+            route: None,
+            ratio: None,
+        },
+        &mut cases,
+    );
+    Ok(cases)
+}
+
+/// `n` frames of one plan, after a warm-up frame.
+fn stream_case(
+    remapper: &Remapper,
+    m: &Mapping,
+    spec: PlaneSpec,
+    input: &[u8],
+    n: usize,
+    routing: Routing,
+) -> Result<Case, Error> {
+    let mut out = vec![0u8; spec.output_len()];
+    let plan = remapper.plan(m, Interp::Bilinear, &[spec], routing)?;
+    remapper.run(&plan, &[input], &mut [&mut out])?;
+    let mut times = Vec::new();
+    for _ in 0..n {
+        let t = Instant::now();
+        remapper.run(&plan, &[input], &mut [&mut out])?;
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let st = remapper.run_timed(&plan, &[input], &mut [&mut out], true)?;
+    let route = plan.routes().next();
+    Ok(Case {
+        name: "stream".into(),
+        width: spec.out_width,
+        height: spec.out_height,
+        ms: median_min_max(times),
+        stages: Some(st.map(|s| s * 1e3)),
+        route,
+        ratio: None,
+    })
+}
+
+/// The 16-bit still case (RGBA, 16 bits a channel).
+fn still_16bit(remapper: &Remapper, side: u32) -> Result<Case, Error> {
+    let m = mapping(side);
+    let input: Vec<u16> = frame(side).iter().map(|&v| u16::from(v) * 257 + 3).collect();
+    let spec = PlaneSpec::full(PlaneFormat::Rgba16, side, side, &m);
+    let mut out = vec![0u8; spec.output_len()];
+    let bytes: &[u8] = bytemuck::cast_slice(&input);
+    let mut times = Vec::new();
+    for _ in 0..repeats(side) {
+        let t = Instant::now();
+        let plan = remapper.plan(&m, Interp::Bilinear, &[spec], Routing::Still)?;
+        remapper.run(&plan, &[bytes], &mut [&mut out])?;
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let plan = remapper.plan(&m, Interp::Bilinear, &[spec], Routing::Still)?;
+    let st = remapper.run_timed(&plan, &[bytes], &mut [&mut out], true)?;
+    let route = plan.routes().next();
+    Ok(Case {
+        name: "still-16bit".into(),
+        width: side,
+        height: side,
+        ms: median_min_max(times),
+        stages: Some(st.map(|s| s * 1e3)),
+        route,
+        ratio: None,
+    })
+}
+
+/// Whether `ffmpeg` runs.
+pub fn has_ffmpeg() -> bool {
+    Command::new("ffmpeg").arg("-version").stdout(Stdio::null()).stderr(Stdio::null()).status().is_ok_and(|s| s.success())
+}
+
+/// The v360 filter equivalent to defish's mapping of a centred inscribed circle: fisheye in,
+/// equirect out, 180° both ways, bilinear.
+pub fn v360_filter(side: u32) -> String {
+    format!("v360=input=fisheye:output=equirect:ih_fov=180:iv_fov=180:h_fov=180:v_fov=180:w={side}:h={side}:interp=linear")
+}
+
+/// ffmpeg's milliseconds a frame for v360 on `frames` copies of `input` (RGBA), piped in raw and
+/// out raw like a stream: (time of n frames − time of 1 frame) / (n − 1), so start-up is
+/// excluded as it is for defish's stream case. Median, min, max of three runs.
+fn ffmpeg_v360(side: u32, input: &[u8]) -> Option<[f64; 3]> {
+    let n: usize = if side >= 8192 { 4 } else if side >= 4096 { 8 } else { 16 };
+    let time = |frames: usize| -> Option<f64> {
+        let size = format!("{side}x{side}");
+        let filter = v360_filter(side);
+        let t = Instant::now();
+        let mut child = Command::new("ffmpeg")
+            .args(["-v", "error", "-f", "rawvideo", "-pix_fmt", "rgba", "-s", &size, "-i", "-", "-vf", &filter])
+            .args(["-f", "rawvideo", "-"])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .ok()?;
+        let mut stdin = child.stdin.take()?;
+        let mut stdout = child.stdout.take()?;
+        std::thread::scope(|s| {
+            s.spawn(move || {
+                for _ in 0..frames {
+                    if stdin.write_all(input).is_err() {
+                        break;
+                    }
+                }
+            });
+            let _ = std::io::copy(&mut stdout, &mut std::io::sink());
+        });
+        child.wait().ok()?.success().then(|| t.elapsed().as_secs_f64() * 1e3)
+    };
+    let mut per = Vec::new();
+    for _ in 0..3 {
+        let (one, many) = (time(1)?, time(n)?);
+        per.push(((many - one) / (n - 1) as f64).max(0.0));
+    }
+    Some(median_min_max(per))
+}
+
+/// The table `defish bench` prints.
+pub fn table(adapter: &str, cases: &[Case]) -> String {
+    let mut s = format!("adapter: {adapter}\n");
+    s.push_str("case          size         ms/frame (min-max)       Mpix/s   upload  compute  readback  route    vs ffmpeg\n");
+    for c in cases {
+        let st = c.stages.map_or("       -        -         -".to_string(), |st| {
+            format!("{:7.1}  {:7.1}  {:8.1}", st[0], st[1], st[2])
+        });
+        s.push_str(&format!(
+            "{:<13} {:>5}x{:<5} {:9.1} ({:7.1}-{:7.1}) {:9.1}  {st}  {:<8} {}\n",
+            c.name,
+            c.width,
+            c.height,
+            c.ms[0],
+            c.ms[1],
+            c.ms[2],
+            c.mpix_per_s(),
+            c.route.map_or("-".to_string(), |r| format!("{r:?}")),
+            c.ratio.map_or(String::new(), |r| format!("{r:.2}x")),
+        ));
+    }
+    s.push_str("stages: host timers, each stage waited for in turn (this adapter's timestamps are not used)\n");
+    s
+}
+
+/// Draws megapixels a second against frame size, a line a case name, as SVG.
+pub fn plot(path: &Path, adapter: &str, cases: &[Case]) -> Result<(), String> {
+    use plotters::prelude::*;
+    let mut names: Vec<&str> = cases.iter().filter(|c| c.name != "detect").map(|c| c.name.as_str()).collect();
+    names.sort();
+    names.dedup();
+    let max_y = cases.iter().map(Case::mpix_per_s).fold(1.0, f64::max) * 1.15;
+    let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("defish throughput — {adapter}"), ("sans-serif", 18))
+        .margin(16)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d((512f64..16384f64).log_scale(), 0f64..max_y)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("frame side (px, square frames)")
+        .y_desc("output megapixels / s")
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (k, name) in names.iter().enumerate() {
+        let colour = Palette99::pick(k).to_rgba();
+        let pts: Vec<(f64, f64)> = cases
+            .iter()
+            .filter(|c| c.name == *name)
+            .map(|c| (f64::from(c.width), c.mpix_per_s()))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label(name.to_string())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+        chart
+            .draw_series(pts.iter().map(|&p| plotters::element::Circle::new(p, 4, colour.filled())))
+            .map_err(|e| e.to_string())?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median_min_max(vec![3.0, 1.0, 2.0]), [2.0, 1.0, 3.0]);
+        assert_eq!(median_min_max(vec![4.0, 1.0, 2.0, 3.0]), [3.0, 1.0, 4.0]);
+    }
+}
