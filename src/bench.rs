@@ -137,7 +137,7 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
             route = plan.routes().next();
         }
         let plan = remapper.plan(&m, Interp::Bilinear, &[spec], Routing::Still)?;
-        let st = remapper.run_timed(&plan, &[&input], &mut [&mut out], true)?;
+        let st = stage_medians(remapper, &plan, &input, &mut out, n)?;
         drop(plan);
         push(
             Case {
@@ -145,7 +145,7 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
                 width: side,
                 height: side,
                 ms: median_min_max(times),
-                stages: Some(st.map(|s| s * 1e3)),
+                stages: Some(st),
                 route,
                 ratio: None,
             },
@@ -216,17 +216,26 @@ fn stream_case(
         remapper.run(&plan, &[input], &mut [&mut out])?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
-    let st = remapper.run_timed(&plan, &[input], &mut [&mut out], true)?;
+    let st = stage_medians(remapper, &plan, input, &mut out, n)?;
     let route = plan.routes().next();
     Ok(Case {
         name: "stream".into(),
         width: spec.out_width,
         height: spec.out_height,
         ms: median_min_max(times),
-        stages: Some(st.map(|s| s * 1e3)),
+        stages: Some(st),
         route,
         ratio: None,
     })
+}
+
+/// Each stage's median over `n` frames, each stage waited for in turn (ms).
+fn stage_medians(remapper: &Remapper, plan: &crate::gpu::Plan, input: &[u8], out: &mut [u8], n: usize) -> Result<[f64; 3], Error> {
+    let mut runs = Vec::new();
+    for _ in 0..n {
+        runs.push(remapper.run_timed(plan, &[input], &mut [&mut *out], true)?);
+    }
+    Ok([0, 1, 2].map(|k| median_min_max(runs.iter().map(|r| r[k] * 1e3).collect())[0]))
 }
 
 /// The 16-bit still case (RGBA, 16 bits a channel).
@@ -244,14 +253,14 @@ fn still_16bit(remapper: &Remapper, side: u32) -> Result<Case, Error> {
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
     let plan = remapper.plan(&m, Interp::Bilinear, &[spec], Routing::Still)?;
-    let st = remapper.run_timed(&plan, &[bytes], &mut [&mut out], true)?;
+    let st = stage_medians(remapper, &plan, bytes, &mut out, repeats(side))?;
     let route = plan.routes().next();
     Ok(Case {
         name: "still-16bit".into(),
         width: side,
         height: side,
         ms: median_min_max(times),
-        stages: Some(st.map(|s| s * 1e3)),
+        stages: Some(st),
         route,
         ratio: None,
     })
@@ -328,7 +337,7 @@ pub fn table(adapter: &str, cases: &[Case]) -> String {
             c.ratio.map_or(String::new(), |r| format!("{r:.2}x")),
         ));
     }
-    s.push_str("stages: host timers, each stage waited for in turn (this adapter's timestamps are not used)\n");
+    s.push_str("stages: medians of host timers, each stage waited for in turn (GPU timestamps are not used)\n");
     s
 }
 
