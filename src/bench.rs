@@ -345,9 +345,16 @@ pub fn table(adapter: &str, cases: &[Case]) -> String {
 pub fn plot(path: &Path, adapter: &str, cases: &[Case]) -> Result<(), String> {
     use plotters::prelude::*;
     let mut names: Vec<&str> = cases.iter().filter(|c| c.name != "detect").map(|c| c.name.as_str()).collect();
+    if names.is_empty() {
+        return Err("no remap cases to draw".into());
+    }
     names.sort();
     names.dedup();
-    let max_y = cases.iter().map(Case::mpix_per_s).fold(1.0, f64::max) * 1.15;
+    let drawn: Vec<&Case> = cases.iter().filter(|c| c.name != "detect").collect();
+    let max_y = drawn.iter().map(|c| c.mpix_per_s()).fold(1.0, f64::max) * 1.2;
+    // Sizes double from one to the next: the x axis is log2 of the side, labelled in pixels.
+    let sides: Vec<f64> = drawn.iter().map(|c| f64::from(c.width).log2()).collect();
+    let (lo, hi) = sides.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
     let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let mut chart = ChartBuilder::on(&root)
@@ -355,10 +362,12 @@ pub fn plot(path: &Path, adapter: &str, cases: &[Case]) -> Result<(), String> {
         .margin(16)
         .x_label_area_size(40)
         .y_label_area_size(60)
-        .build_cartesian_2d((512f64..16384f64).log_scale(), 0f64..max_y)
+        .build_cartesian_2d((lo - 0.3)..(hi + 0.3), 0f64..max_y)
         .map_err(|e| e.to_string())?;
     chart
         .configure_mesh()
+        .x_labels(((hi - lo).round() as usize + 1).max(2))
+        .x_label_formatter(&|x| format!("{:.0}", 2f64.powf(*x)))
         .x_desc("frame side (px, square frames)")
         .y_desc("output megapixels / s")
         .draw()
@@ -368,7 +377,7 @@ pub fn plot(path: &Path, adapter: &str, cases: &[Case]) -> Result<(), String> {
         let pts: Vec<(f64, f64)> = cases
             .iter()
             .filter(|c| c.name == *name)
-            .map(|c| (f64::from(c.width), c.mpix_per_s()))
+            .map(|c| (f64::from(c.width).log2(), c.mpix_per_s()))
             .collect();
         chart
             .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
@@ -381,6 +390,7 @@ pub fn plot(path: &Path, adapter: &str, cases: &[Case]) -> Result<(), String> {
     }
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()

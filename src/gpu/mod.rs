@@ -254,28 +254,89 @@ struct Pipeline {
     pipeline: wgpu::ComputePipeline,
 }
 
-/// The pipelines, by route and format; the buffer routes' by bytes a pixel (1, 3, 4).
-struct Pipelines {
-    tex_u8: Pipeline,
-    tex_u16: Pipeline,
-    tex_plane8: Pipeline,
-    buffer: [Pipeline; 3],
-    cached: [Pipeline; 3],
-    build_map: Pipeline,
+/// The shader's pipelines: entry point, bindings and, for the buffer routes, bytes a pixel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    TexU8,
+    TexU16,
+    TexPlane8,
+    Buffer(PlaneFormat),
+    Cached(PlaneFormat),
+    BuildMap,
 }
 
-fn bpp_index(format: PlaneFormat) -> usize {
-    match format {
-        PlaneFormat::Gray8 => 0,
-        PlaneFormat::Rgb8 => 1,
-        _ => 2,
+impl Kind {
+    fn of(route: Route, format: PlaneFormat) -> Self {
+        match (route, format) {
+            (Route::Texture, PlaneFormat::Rgba16) => Kind::TexU16,
+            (Route::Texture, PlaneFormat::Gray8) => Kind::TexPlane8,
+            (Route::Texture, _) => Kind::TexU8,
+            (Route::Buffer, f) => Kind::Buffer(f),
+            (Route::Cached, f) => Kind::Cached(f),
+        }
+    }
+
+    /// The slot in [`Remapper::pipelines`].
+    fn index(self) -> usize {
+        let bpp = |f: PlaneFormat| match f {
+            PlaneFormat::Gray8 => 0,
+            PlaneFormat::Rgb8 => 1,
+            _ => 2,
+        };
+        match self {
+            Kind::TexU8 => 0,
+            Kind::TexU16 => 1,
+            Kind::TexPlane8 => 2,
+            Kind::Buffer(f) => 3 + bpp(f),
+            Kind::Cached(f) => 6 + bpp(f),
+            Kind::BuildMap => 9,
+        }
+    }
+
+    fn entry_point(self) -> &'static str {
+        match self {
+            Kind::TexU8 => "remap_u8",
+            Kind::TexU16 => "remap_u16",
+            Kind::TexPlane8 => "remap_plane8",
+            Kind::Buffer(_) => "remap_buf",
+            Kind::Cached(_) => "remap_cached",
+            Kind::BuildMap => "build_map",
+        }
+    }
+
+    fn bindings(self) -> Vec<wgpu::BindGroupLayoutEntry> {
+        let rgba8 = storage_texture(wgpu::TextureFormat::Rgba8Uint);
+        match self {
+            Kind::TexU8 | Kind::TexPlane8 => vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(2, rgba8)],
+            Kind::TexU16 => vec![
+                entry(0, UNIFORM),
+                entry(1, SAMPLED),
+                entry(3, storage_texture(wgpu::TextureFormat::Rgba16Uint)),
+            ],
+            Kind::Buffer(_) => vec![entry(0, UNIFORM), entry(4, storage(true)), entry(5, storage(false))],
+            Kind::Cached(_) => {
+                vec![entry(0, UNIFORM), entry(4, storage(true)), entry(5, storage(false)), entry(6, storage(false))]
+            }
+            Kind::BuildMap => vec![entry(0, UNIFORM), entry(6, storage(false))],
+        }
+    }
+
+    /// The `BPP` pipeline constant (bytes a pixel of the buffer routes).
+    fn bpp(self) -> u32 {
+        match self {
+            Kind::Buffer(f) | Kind::Cached(f) => f.bytes_per_pixel(),
+            _ => 4,
+        }
     }
 }
 
-/// The compiled remap shader on one device, ready to correct any number of images.
+/// The compiled remap shader on one device, ready to correct any number of images. Each
+/// pipeline is built the first time it is needed: on lavapipe each one is an LLVM compile, and
+/// a command uses one or two of the ten.
 pub struct Remapper {
     ctx: Context,
-    pipelines: Pipelines,
+    module: wgpu::ShaderModule,
+    pipelines: [std::sync::OnceLock<Pipeline>; 10],
 }
 
 /// The GPU resources for remapping frames of one shape: textures or buffers, parameters, bind
@@ -354,7 +415,7 @@ fn storage_texture(format: wgpu::TextureFormat) -> wgpu::BindingType {
 }
 
 impl Remapper {
-    /// Compiles the shader and builds every pipeline.
+    /// Compiles the shader (and validates it) on `ctx`'s device.
     pub fn new(ctx: &Context) -> Result<Self, Error> {
         let device = &ctx.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -362,10 +423,20 @@ impl Remapper {
             label: Some("remap.wgsl"),
             source: wgpu::ShaderSource::Wgsl(REMAP_WGSL.into()),
         });
-        let make_with = |name: &str, entries: &[wgpu::BindGroupLayoutEntry], bpp: u32| {
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(format!("compiling the remap shader: {e}")));
+        }
+        Ok(Self { ctx: ctx.clone(), module, pipelines: Default::default() })
+    }
+
+    /// The pipeline `kind`, built on first use (inside the caller's error scope).
+    fn pipeline(&self, kind: Kind) -> &Pipeline {
+        self.pipelines[kind.index()].get_or_init(|| {
+            let device = &self.ctx.device;
+            let name = kind.entry_point();
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some(name),
-                entries,
+                entries: &kind.bindings(),
             });
             let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(name),
@@ -375,41 +446,16 @@ impl Remapper {
             let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(name),
                 layout: Some(&pipeline_layout),
-                module: &module,
+                module: &self.module,
                 entry_point: Some(name),
                 compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &[("BPP", f64::from(bpp))],
+                    constants: &[("BPP", f64::from(kind.bpp()))],
                     ..Default::default()
                 },
                 cache: None,
             });
             Pipeline { layout, pipeline }
-        };
-        let make = |name: &str, entries: &[wgpu::BindGroupLayoutEntry]| make_with(name, entries, 4);
-        let rgba8 = storage_texture(wgpu::TextureFormat::Rgba8Uint);
-        let pipelines = Pipelines {
-            tex_u8: make("remap_u8", &[entry(0, UNIFORM), entry(1, SAMPLED), entry(2, rgba8)]),
-            tex_u16: make(
-                "remap_u16",
-                &[entry(0, UNIFORM), entry(1, SAMPLED), entry(3, storage_texture(wgpu::TextureFormat::Rgba16Uint))],
-            ),
-            tex_plane8: make("remap_plane8", &[entry(0, UNIFORM), entry(1, SAMPLED), entry(2, rgba8)]),
-            buffer: [1, 3, 4].map(|bpp| {
-                make_with("remap_buf", &[entry(0, UNIFORM), entry(4, storage(true)), entry(5, storage(false))], bpp)
-            }),
-            cached: [1, 3, 4].map(|bpp| {
-                make_with(
-                    "remap_cached",
-                    &[entry(0, UNIFORM), entry(4, storage(true)), entry(5, storage(false)), entry(6, storage(false))],
-                    bpp,
-                )
-            }),
-            build_map: make("build_map", &[entry(0, UNIFORM), entry(6, storage(false))]),
-        };
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu(format!("building the remap pipelines: {e}")));
-        }
-        Ok(Self { ctx: ctx.clone(), pipelines })
+        })
     }
 
     /// The device this remapper runs on.
@@ -509,25 +555,14 @@ impl Remapper {
                         view_formats: &[],
                     })
                 };
-                let (in_format, out_format, texel_bytes, per_texel, pipe) = match spec.format {
-                    PlaneFormat::Rgba16 => (
-                        wgpu::TextureFormat::Rgba16Uint,
-                        wgpu::TextureFormat::Rgba16Uint,
-                        8,
-                        1,
-                        &self.pipelines.tex_u16,
-                    ),
+                let (in_format, out_format, texel_bytes, per_texel) = match spec.format {
+                    PlaneFormat::Rgba16 => (wgpu::TextureFormat::Rgba16Uint, wgpu::TextureFormat::Rgba16Uint, 8, 1),
                     // Four 8-bit samples a storage texel: single-channel 8-bit storage
                     // textures are not in WebGPU's core.
-                    PlaneFormat::Gray8 => (
-                        wgpu::TextureFormat::R8Uint,
-                        wgpu::TextureFormat::Rgba8Uint,
-                        4,
-                        4,
-                        &self.pipelines.tex_plane8,
-                    ),
-                    _ => (wgpu::TextureFormat::Rgba8Uint, wgpu::TextureFormat::Rgba8Uint, 4, 1, &self.pipelines.tex_u8),
+                    PlaneFormat::Gray8 => (wgpu::TextureFormat::R8Uint, wgpu::TextureFormat::Rgba8Uint, 4, 4),
+                    _ => (wgpu::TextureFormat::Rgba8Uint, wgpu::TextureFormat::Rgba8Uint, 4, 1),
                 };
+                let pipe = self.pipeline(Kind::of(route, spec.format));
                 let src = texture(
                     "fisheye",
                     spec.width,
@@ -586,7 +621,7 @@ impl Remapper {
                 let groups = (quads.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP));
                 let bind = if route == Route::Cached {
                     let map = buffer("map", spec.out_pixels() * 8, wgpu::BufferUsages::STORAGE);
-                    let b = &self.pipelines.build_map;
+                    let b = self.pipeline(Kind::BuildMap);
                     let build = bind(&b.layout, &[(0, uniforms.as_entire_binding()), (6, map.as_entire_binding())]);
                     let mut enc = device.create_command_encoder(&Default::default());
                     {
@@ -601,7 +636,7 @@ impl Remapper {
                     }
                     self.ctx.queue.submit([enc.finish()]);
                     bind(
-                        &self.pipelines.cached[bpp_index(spec.format)].layout,
+                        &self.pipeline(Kind::of(route, spec.format)).layout,
                         &[
                             (0, uniforms.as_entire_binding()),
                             (4, src.as_entire_binding()),
@@ -611,7 +646,7 @@ impl Remapper {
                     )
                 } else {
                     bind(
-                        &self.pipelines.buffer[bpp_index(spec.format)].layout,
+                        &self.pipeline(Kind::of(route, spec.format)).layout,
                         &[(0, uniforms.as_entire_binding()), (4, src.as_entire_binding()), (5, dst.as_entire_binding())],
                     )
                 };
@@ -630,13 +665,7 @@ impl Remapper {
     }
 
     fn pipeline_of(&self, pass: &Pass) -> &Pipeline {
-        match (pass.route, pass.spec.format) {
-            (Route::Texture, PlaneFormat::Rgba16) => &self.pipelines.tex_u16,
-            (Route::Texture, PlaneFormat::Gray8) => &self.pipelines.tex_plane8,
-            (Route::Texture, _) => &self.pipelines.tex_u8,
-            (Route::Buffer, f) => &self.pipelines.buffer[bpp_index(f)],
-            (Route::Cached, f) => &self.pipelines.cached[bpp_index(f)],
-        }
+        self.pipeline(Kind::of(pass.route, pass.spec.format))
     }
 
     /// Remaps one frame: `inputs[i]` holds plane `i` as [`PlaneSpec::input_len`] bytes, and
