@@ -385,10 +385,17 @@ fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
     log.say(|| format!("detected in {ms:.1} ms; seed from the tangents {:?}", d.seed));
     let c = d.circle;
     if a.json {
-        println!(
-            "{{\"cx\": {:.3}, \"cy\": {:.3}, \"radius\": {:.3}, \"confidence\": {:.3}, \"rim_visible\": {:.3}, \"width\": {}, \"height\": {}}}",
-            c.cx, c.cy, c.radius, d.confidence, d.rim_visible, img.width(), img.height()
-        );
+        let round = |v: f64| (v * 1000.0).round() / 1000.0;
+        let obj = serde_json::json!({
+            "cx": round(c.cx),
+            "cy": round(c.cy),
+            "radius": round(c.radius),
+            "confidence": round(d.confidence),
+            "rim_visible": round(d.rim_visible),
+            "width": img.width(),
+            "height": img.height(),
+        });
+        println!("{obj}");
     } else {
         println!(
             "centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in the frame supports it, {:.0} % of the circle is in the frame",

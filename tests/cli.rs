@@ -278,10 +278,8 @@ fn detect_command() {
     let o = defish(&["detect", p(&input), "--json", "--overlay", p(&overlay)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let json = String::from_utf8(o.stdout).unwrap();
-    let field = |k: &str| -> f64 {
-        let at = json.find(&format!("\"{k}\": ")).unwrap_or_else(|| panic!("{k} in {json}")) + k.len() + 4;
-        json[at..].split([',', '}']).next().unwrap().trim().parse().unwrap()
-    };
+    let obj: serde_json::Value = serde_json::from_str(&json).unwrap_or_else(|e| panic!("{e}: {json}"));
+    let field = |k: &str| obj[k].as_f64().unwrap_or_else(|| panic!("{k} in {json}"));
     assert!((field("cx") - 301.5).abs() < 0.5 && (field("cy") - 218.25).abs() < 0.5, "{json}");
     assert!((field("radius") - 190.0).abs() < 0.5, "{json}");
     assert!(field("confidence") > 0.9, "{json}");
@@ -307,4 +305,29 @@ fn detect_command() {
     let err = stderr(&o);
     assert!(err.starts_with("error: no image circle found") && err.contains("--circle"), "{err}");
     assert!(!dir.path().join("no.png").exists());
+}
+
+/// `defish bench --json` writes one object a case with the fields SPEC §6 and the issue name,
+/// and `--plot` an SVG; small sizes keep it quick.
+#[test]
+fn bench_writes_json_and_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("bench.json");
+    let svg = dir.path().join("bench.svg");
+    let o = defish(&["bench", "--sizes", "64,128", "--json", p(&json), "--plot", p(&svg)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8(o.stdout).unwrap();
+    assert!(table.starts_with("adapter: "), "{table}");
+    let list: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let cases = list.as_array().unwrap();
+    let names: Vec<&str> = cases.iter().map(|c| c["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["still", "stream", "still", "stream", "detect"], "{names:?}");
+    for c in cases {
+        for k in ["width", "height", "ms_per_frame", "mpix_per_s"] {
+            assert!(c[k].as_f64().is_some_and(|v| v > 0.0), "{k} in {c}");
+        }
+    }
+    assert_eq!(cases[2]["width"], 128);
+    let svg = std::fs::read_to_string(&svg).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("stream"), "not an SVG plot");
 }
