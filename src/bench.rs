@@ -98,7 +98,7 @@ pub fn frame(side: u32) -> Vec<u8> {
         let (x, y) = ((k as u32 % side) as f64 + 0.5, (k as u32 / side) as f64 + 0.5);
         if (x - c).hypot(y - c) <= c {
             let (i, j) = (x as u32, y as u32);
-            px.copy_from_slice(&[(i * 7 ^ j * 3) as u8, (j * 5) as u8, ((i + j) * 2) as u8, 255]);
+            px.copy_from_slice(&[((i * 7) ^ (j * 3)) as u8, (j * 5) as u8, ((i + j) * 2) as u8, 255]);
         } else {
             px[3] = 255;
         }
@@ -123,34 +123,10 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
         let m = mapping(side);
         let input = frame(side);
         let spec = PlaneSpec::full(PlaneFormat::Rgba8, side, side, &m);
-        let mut out = vec![0u8; spec.output_len()];
         let n = repeats(side);
 
         // Still: plan (textures or buffers made, parameters uploaded) and one frame.
-        let mut times = Vec::new();
-        let mut route = None;
-        for _ in 0..n {
-            let t = Instant::now();
-            let plan = remapper.plan(&m, Interp::Bilinear, &[spec], Routing::Still)?;
-            remapper.run(&plan, &[&input], &mut [&mut out])?;
-            times.push(t.elapsed().as_secs_f64() * 1e3);
-            route = plan.routes().next();
-        }
-        let plan = remapper.plan(&m, Interp::Bilinear, &[spec], Routing::Still)?;
-        let st = stage_medians(remapper, &plan, &input, &mut out, n)?;
-        drop(plan);
-        push(
-            Case {
-                name: "still".into(),
-                width: side,
-                height: side,
-                ms: median_min_max(times),
-                stages: Some(st),
-                route,
-                ratio: None,
-            },
-            &mut cases,
-        );
+        push(still_case(remapper, &m, spec, &input, "still")?, &mut cases);
 
         // Stream: one plan, then frames; at 2048² each route as well, for the notes.
         if side == 2048 {
@@ -169,7 +145,9 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
             push(c, &mut cases);
         }
         if side == 2048 {
-            push(still_16bit(remapper, side)?, &mut cases);
+            let input16: Vec<u16> = input.iter().map(|&v| u16::from(v) * 257 + 3).collect();
+            let spec16 = PlaneSpec::full(PlaneFormat::Rgba16, side, side, &m);
+            push(still_case(remapper, &m, spec16, bytemuck::cast_slice(&input16), "still-16bit")?, &mut cases);
         }
     }
 
@@ -238,29 +216,26 @@ fn stage_medians(remapper: &Remapper, plan: &crate::gpu::Plan, input: &[u8], out
     Ok([0, 1, 2].map(|k| median_min_max(runs.iter().map(|r| r[k] * 1e3).collect())[0]))
 }
 
-/// The 16-bit still case (RGBA, 16 bits a channel).
-fn still_16bit(remapper: &Remapper, side: u32) -> Result<Case, Error> {
-    let m = mapping(side);
-    let input: Vec<u16> = frame(side).iter().map(|&v| u16::from(v) * 257 + 3).collect();
-    let spec = PlaneSpec::full(PlaneFormat::Rgba16, side, side, &m);
+/// A still: making the plan and one frame, repeated.
+fn still_case(remapper: &Remapper, m: &Mapping, spec: PlaneSpec, input: &[u8], name: &str) -> Result<Case, Error> {
     let mut out = vec![0u8; spec.output_len()];
-    let bytes: &[u8] = bytemuck::cast_slice(&input);
+    let n = repeats(spec.width);
     let mut times = Vec::new();
-    for _ in 0..repeats(side) {
+    for _ in 0..n {
         let t = Instant::now();
-        let plan = remapper.plan(&m, Interp::Bilinear, &[spec], Routing::Still)?;
-        remapper.run(&plan, &[bytes], &mut [&mut out])?;
+        let plan = remapper.plan(m, Interp::Bilinear, &[spec], Routing::Still)?;
+        remapper.run(&plan, &[input], &mut [&mut out])?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
-    let plan = remapper.plan(&m, Interp::Bilinear, &[spec], Routing::Still)?;
-    let st = stage_medians(remapper, &plan, bytes, &mut out, repeats(side))?;
+    let plan = remapper.plan(m, Interp::Bilinear, &[spec], Routing::Still)?;
+    let stages = stage_medians(remapper, &plan, input, &mut out, n)?;
     let route = plan.routes().next();
     Ok(Case {
-        name: "still-16bit".into(),
-        width: side,
-        height: side,
+        name: name.into(),
+        width: spec.out_width,
+        height: spec.out_height,
         ms: median_min_max(times),
-        stages: Some(st),
+        stages: Some(stages),
         route,
         ratio: None,
     })

@@ -362,15 +362,14 @@ fn largest_region(mask: &[bool], w: u32, h: u32) -> Vec<bool> {
         }
     }
     let mut size = vec![0usize; runs.len()];
-    for k in 0..runs.len() {
+    for (k, &(_, a, b)) in runs.iter().enumerate() {
         let r = find(&mut parent, k);
-        size[r] += runs[k].2 - runs[k].1;
+        size[r] += b - a;
     }
     let mut out = vec![false; mask.len()];
     let Some(best) = (0..runs.len()).max_by_key(|&k| size[k]) else { return out };
-    for k in 0..runs.len() {
+    for (k, &(j, a, b)) in runs.iter().enumerate() {
         if find(&mut parent, k) == best {
-            let (j, a, b) = runs[k];
             out[j * w + a..j * w + b].fill(true);
         }
     }
