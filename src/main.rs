@@ -147,7 +147,8 @@ struct CorrectArgs {
     /// Lens field of view in degrees, in (0, 360].
     #[arg(long, default_value_t = 180.0, value_parser = parse_fov)]
     fov: f64,
-    /// The image circle as CX,CY,R in pixels (origin at the top-left corner of the image).
+    /// The image circle as CX,CY,R in pixels (origin at the top-left corner of the image);
+    /// without it the circle is detected (-v prints it).
     #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R", allow_hyphen_values = true)]
     circle: Option<Circle>,
     /// Output size; default: height 2R, width 2R·min(fov, 360°)/180°.

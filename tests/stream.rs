@@ -322,3 +322,41 @@ fn memory_stays_flat_over_a_long_stream() {
     eprintln!("resident memory after 100 frames {early} KiB, after 10 000 {late} KiB");
     assert!((late as f64) <= early as f64 * 1.10, "memory grew from {early} to {late} KiB");
 }
+
+/// 16-bit raw frames (gray16le, rgb48le) carry 16 bits and equal `defish correct` on the same
+/// frame as a 16-bit PNG.
+#[test]
+fn sixteen_bit_raw_frames_equal_stills() {
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (96u32, 72u32);
+    for (fmt, channels) in [("gray16le", 1usize), ("rgb48le", 3)] {
+        let samples: Vec<u16> = (0..(w * h) as usize * channels)
+            .map(|k| ((k * 2654435761) % 65536) as u16 | 1)
+            .collect();
+        let raw: Vec<u8> = samples.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let size = format!("{w}x{h}");
+        let out = ok(
+            run(BIN, &["stream", "--size", &size, "--pix-fmt", fmt, "--circle", "48,36,33", "--out-size", "60x50"], &[raw.clone(), raw].concat()),
+            fmt,
+        );
+        let frame_out = 60 * 50 * channels * 2;
+        assert_eq!(out.len(), 2 * frame_out, "{fmt}: two frames");
+        let png = dir.path().join(format!("{fmt}.png"));
+        let img: image::DynamicImage = if channels == 1 {
+            image::ImageBuffer::<image::Luma<u16>, _>::from_raw(w, h, samples).unwrap().into()
+        } else {
+            image::ImageBuffer::<image::Rgb<u16>, _>::from_raw(w, h, samples).unwrap().into()
+        };
+        img.save(&png).unwrap();
+        let still = dir.path().join(format!("{fmt}-out.png"));
+        ok(run(BIN, &["correct", png.to_str().unwrap(), "-o", still.to_str().unwrap(), "--circle", "48,36,33", "--size", "60x50"], b""), "correct");
+        let want: Vec<u8> = match image::open(&still).unwrap() {
+            image::DynamicImage::ImageLuma16(b) => b.as_raw().iter().flat_map(|v| v.to_le_bytes()).collect(),
+            image::DynamicImage::ImageRgb16(b) => b.as_raw().iter().flat_map(|v| v.to_le_bytes()).collect(),
+            other => panic!("{fmt}: still came back as {:?}", other.color()),
+        };
+        assert!(out[..frame_out] == want[..], "{fmt}: stream frame differs from the still");
+        let low = out[..frame_out].chunks_exact(2).filter(|b| b[0] != b[1]).count();
+        assert!(low > frame_out / 4, "{fmt}: 16 bits not carried");
+    }
+}
