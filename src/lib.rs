@@ -14,8 +14,10 @@
 //! # Ok::<(), defish::Error>(())
 //! ```
 //!
-//! Modules: [`geometry`] (the f64 model), [`reference`] (the f64 CPU renderer the GPU is tested
-//! against), [`gpu`] (device and pipeline), [`still`] (image files), [`synth`] (synthetic fisheye pictures).
+//! Modules: [`geometry`] (the f64 model), [`reference`](mod@reference) (the f64 CPU renderer the
+//! GPU is tested against), [`gpu`] (device, pipelines, routes), [`still`] (image files),
+//! [`stream`] (video through pipes), [`detect`] (the image circle), [`bench`](mod@bench) (the benchmark
+//! harness), [`synth`] (synthetic fisheye pictures).
 
 pub mod bench;
 pub mod detect;
