@@ -83,6 +83,9 @@ fn sample_nearest(p: vec2<f32>) -> vec4<f32> {
     return texel(vec2<i32>(floor(p)));
 }
 
+// The same arithmetic as buf_sample below (a function cannot take the texture or the buffer as
+// a parameter, and a pipeline must bind every resource its entry point reaches): keep the two
+// in step; the routes_agree test checks they give the same bytes.
 fn sample_bilinear(p: vec2<f32>) -> vec4<f32> {
     let q = p - vec2<f32>(0.5);
     let q0 = floor(q);

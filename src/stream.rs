@@ -423,6 +423,8 @@ fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Sourc
 /// Converts an input frame into the GPU's planes and back.
 struct Converter {
     kind: Kind,
+    /// The plan's planes, for splitting YUV frames.
+    specs: Vec<PlaneSpec>,
     /// RGBA scratch for formats without alpha, or with 16-bit little-endian samples.
     rgba_in: Vec<u8>,
     rgba_out: Vec<u8>,
@@ -430,7 +432,6 @@ struct Converter {
 
 impl Converter {
     fn remap(&mut self, remapper: &Remapper, plan: &Plan, frame: &[u8], out: &mut [u8]) -> Result<(), Error> {
-        let specs: Vec<PlaneSpec> = plan.planes().copied().collect();
         match self.kind {
             Kind::Raw(RawFormat::Rgba | RawFormat::Gray) => remapper.run(plan, &[frame], &mut [out]),
             Kind::Raw(RawFormat::Rgb24) => {
@@ -466,14 +467,14 @@ impl Converter {
             Kind::Y4m { .. } => {
                 let mut ins: Vec<&[u8]> = Vec::with_capacity(3);
                 let mut rest = frame;
-                for s in &specs {
+                for s in &self.specs {
                     let (a, b) = rest.split_at(s.input_len());
                     ins.push(a);
                     rest = b;
                 }
                 let mut outs: Vec<&mut [u8]> = Vec::with_capacity(3);
                 let mut rest = out;
-                for s in &specs {
+                for s in &self.specs {
                     let (a, b) = rest.split_at_mut(s.output_len());
                     outs.push(a);
                     rest = b;
@@ -620,6 +621,7 @@ fn process<'s, W: Write + Send + 's>(
         let scratch = matches!(shape.kind, Kind::Raw(RawFormat::Rgb24 | RawFormat::Gray16le | RawFormat::Rgb48le));
         let mut conv = Converter {
             kind: shape.kind.clone(),
+            specs: plan.planes().copied().collect(),
             rgba_in: vec![0; if scratch { spec0.input_len() } else { 0 }],
             rgba_out: vec![0; if scratch { spec0.output_len() } else { 0 }],
         };
