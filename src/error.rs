@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use crate::geometry::ParamError;
+use crate::geometry::{Circle, ParamError};
 
 /// Everything that can go wrong while correcting an image.
 #[derive(Debug, thiserror::Error)]
@@ -80,4 +80,21 @@ pub enum Error {
     /// The input or output cannot be handled as asked.
     #[error("{0}")]
     Unsupported(String),
+}
+
+/// [`Error::TooLarge`] unless a `width × height` image is within `max` px a side.
+pub fn check_size(what: &'static str, width: u32, height: u32, max: u32) -> Result<(), Error> {
+    if width > max || height > max {
+        return Err(Error::TooLarge { what, width, height, max });
+    }
+    Ok(())
+}
+
+/// [`Error::CircleOutside`] unless some of `circle` lies inside a `width × height` image.
+pub fn check_circle(circle: &Circle, width: u32, height: u32) -> Result<(), Error> {
+    if !circle.meets_image(width, height) {
+        let Circle { cx, cy, radius } = *circle;
+        return Err(Error::CircleOutside { cx, cy, radius, width, height });
+    }
+    Ok(())
 }

@@ -5,6 +5,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use defish::error::{check_circle, check_size};
 use defish::geometry::{Circle, Mapping};
 use defish::{still, AdapterPreference, Context, Interp, Remapper};
 
@@ -285,25 +286,14 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
             found
         }
     };
-    if !circle.meets_image(w, h) {
-        return Err(defish::Error::CircleOutside {
-            cx: circle.cx,
-            cy: circle.cy,
-            radius: circle.radius,
-            width: w,
-            height: h,
-        }
-        .into());
-    }
+    check_circle(&circle, w, h)?;
     let mapping = Mapping::new(circle, a.fov, a.size)?;
     let remapper = open_gpu(cli, log)?;
+    // Refuse sizes the device cannot take before decoding the image.
     let max = remapper.context().max_side();
     let (ow, oh) = (mapping.output.width, mapping.output.height);
-    for (what, w, h) in [("input image", w, h), ("output", ow, oh)] {
-        if w > max || h > max {
-            return Err(defish::Error::TooLarge { what, width: w, height: h, max }.into());
-        }
-    }
+    check_size("input image", w, h, max)?;
+    check_size("output", ow, oh, max)?;
     let img = match img {
         Some(i) => i,
         None => still::load(&a.input)?,
@@ -396,13 +386,12 @@ fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
             "width": img.width(),
             "height": img.height(),
         });
-        println!("{obj}");
+        print_out(&format!("{obj}\n"))?;
     } else {
-        println!(
-            "centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in the frame supports it, {:.0} % of the circle is in the frame",
-            c.cx, c.cy, c.radius, d.confidence * 100.0, d.rim_visible * 100.0
-        );
-        println!("use: --circle {:.2},{:.2},{:.2}", c.cx, c.cy, c.radius);
+        print_out(&format!(
+            "centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in the frame supports it, {:.0} % of the circle is in the frame\nuse: --circle {:.2},{:.2},{:.2}\n",
+            c.cx, c.cy, c.radius, d.confidence * 100.0, d.rim_visible * 100.0, c.cx, c.cy, c.radius
+        ))?;
     }
     if let (Some(path), Some(format)) = (&a.overlay, overlay_format) {
         let pic = defish::detect::overlay(&img, &d);
@@ -496,7 +485,7 @@ fn bench(cli: &Cli, a: &BenchArgs, log: &Log) -> anyhow::Result<()> {
     let cases = bench::run(&remapper, &settings, |c| {
         log.say(|| format!("{} {}x{}: {:.1} ms", c.name, c.width, c.height, c.ms[0]));
     })?;
-    print!("{}", bench::table(&adapter, &cases));
+    print_out(&bench::table(&adapter, &cases))?;
     if let Some(path) = &a.json {
         let list: Vec<serde_json::Value> = cases.iter().map(|c| c.to_json(&adapter)).collect();
         let text = serde_json::to_string_pretty(&list)? + "\n";
@@ -516,4 +505,14 @@ fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> anyhow::Result<()> {
     std::fs::write(&tmp, bytes).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
     std::fs::rename(&tmp, path)?;
     Ok(())
+}
+
+/// Writes `text` to stdout; a reader that went away (`| head`) is not an error.
+fn print_out(text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(anyhow::anyhow!("cannot write to stdout: {e}")),
+        _ => Ok(()),
+    }
 }

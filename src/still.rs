@@ -10,6 +10,7 @@ use image::{DynamicImage, ImageBuffer, ImageFormat, ImageReader, Limits};
 use crate::geometry::Mapping;
 use crate::gpu::{GpuChannel, PlaneFormat, PlaneSpec, Remapper, Route, Routing};
 use crate::raster::View;
+use crate::error::check_circle;
 use crate::{Error, Interp};
 
 /// The output formats, chosen by file extension.
@@ -126,10 +127,7 @@ pub fn correct(
     interp: Interp,
 ) -> Result<DynamicImage, Error> {
     let (w, h) = (img.width(), img.height());
-    let c = mapping.circle;
-    if !c.meets_image(w, h) {
-        return Err(Error::CircleOutside { cx: c.cx, cy: c.cy, radius: c.radius, width: w, height: h });
-    }
+    check_circle(&mapping.circle, w, h)?;
     let (ow, oh) = (mapping.output.width, mapping.output.height);
     let channels = usize::from(img.color().channel_count());
     let alpha = img.color().has_alpha();

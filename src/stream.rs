@@ -23,6 +23,7 @@ use image::{DynamicImage, GrayImage, ImageBuffer, RgbImage, RgbaImage};
 use crate::detect::{detect, NoCircle};
 use crate::geometry::{Circle, Mapping, ParamError};
 use crate::gpu::{Plan, PlaneFormat, PlaneSpec, Remapper, Routing};
+use crate::error::{check_circle, check_size};
 use crate::{Error, Interp};
 
 /// Frame buffers in flight on each side of the GPU stage.
@@ -367,9 +368,7 @@ impl<R: Read> Source<R> {
 fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Source<R>), StreamError> {
     match input {
         Input::Raw { width, height, format } => {
-            if width > max_side || height > max_side {
-                return Err(Error::TooLarge { what: "input frame", width, height, max: max_side }.into());
-            }
+            check_size("input frame", width, height, max_side)?;
             let frame_len = width as usize * height as usize * format.bytes_per_pixel();
             Ok((
                 Shape { in_size: (width, height), frame_len, kind: Kind::Raw(format) },
@@ -500,7 +499,7 @@ pub fn run<R: Read + Send, W: Write + Send>(
     let max = remapper.context().max_side();
     std::thread::scope(|scope| {
         // Frames go reader → here → writer in buffers that come back round the rings.
-        let (full_tx, full_rx) = sync_channel::<(Vec<u8>, u64)>(RING);
+        let (full_tx, full_rx) = sync_channel::<Vec<u8>>(RING);
         let (free_in_tx, free_in_rx) = sync_channel::<Vec<u8>>(RING + 1);
         let (shape_tx, shape_rx) = sync_channel::<Result<Shape, StreamError>>(1);
         let reader_thread = scope.spawn(move || -> Result<(), StreamError> {
@@ -527,7 +526,7 @@ pub fn run<R: Read + Send, W: Write + Send>(
                 if !source.next(&mut buf, index)? {
                     return Ok(());
                 }
-                if full_tx.send((buf, index)).is_err() {
+                if full_tx.send(buf).is_err() {
                     return Ok(());
                 }
                 index += 1;
@@ -558,7 +557,7 @@ fn process<'s, W: Write + Send + 's>(
     remapper: &Remapper,
     opts: &Options,
     shape: &Shape,
-    full_rx: Receiver<(Vec<u8>, u64)>,
+    full_rx: Receiver<Vec<u8>>,
     free_in_tx: SyncSender<Vec<u8>>,
     writer: W,
     scope: &'s std::thread::Scope<'s, '_>,
@@ -568,7 +567,7 @@ fn process<'s, W: Write + Send + 's>(
     let first = full_rx.recv().ok();
     let (circle, detected) = match (opts.circle, &first) {
         (Some(c), _) => (Some(c), false),
-        (None, Some((frame, _))) => (Some(detect(&shape.first_image(frame))?.circle), true),
+        (None, Some(frame)) => (Some(detect(&shape.first_image(frame))?.circle), true),
         (None, None) => (None, false),
     };
     // With no frames and no circle, the (empty) output keeps the input's size.
@@ -605,16 +604,7 @@ fn process<'s, W: Write + Send + 's>(
         let Some(first) = first else { return Ok(()) };
         let circle = circle.expect("a circle once there is a frame");
         let mapping = Mapping::new(circle, opts.fov_deg, Some(out_size))?;
-        if !circle.meets_image(shape.in_size.0, shape.in_size.1) {
-            return Err(Error::CircleOutside {
-                cx: circle.cx,
-                cy: circle.cy,
-                radius: circle.radius,
-                width: shape.in_size.0,
-                height: shape.in_size.1,
-            }
-            .into());
-        }
+        check_circle(&circle, shape.in_size.0, shape.in_size.1)?;
         let plan = remapper.plan(&mapping, opts.interp, &shape.planes(&mapping), Routing::Stream)?;
         let spec0 = *plan.planes().next().expect("a plane");
         // Formats the GPU does not take as they are go through an RGBA scratch pair.
@@ -629,7 +619,7 @@ fn process<'s, W: Write + Send + 's>(
         let mut pending = Some(first);
         let mut made = 0;
         loop {
-            let (frame, _index) = match pending.take() {
+            let frame = match pending.take() {
                 Some(f) => f,
                 None => match full_rx.recv() {
                     Ok(f) => f,

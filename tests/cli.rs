@@ -331,3 +331,22 @@ fn bench_writes_json_and_plot() {
     let svg = std::fs::read_to_string(&svg).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("stream"), "not an SVG plot");
 }
+
+/// A reader of stdout that goes away (`defish detect ... | head -c 0`) is not a panic.
+#[test]
+fn closed_stdout_is_quiet() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in.png");
+    let img: DynamicImage = synth::fisheye(160, 120, &Circle::new(80.0, 60.0, 55.0), 180.0).into();
+    img.save(&input).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_defish"))
+        .args(["detect", p(&input)])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // closed before anything is written
+    let o = child.wait_with_output().unwrap();
+    let err = stderr(&o);
+    assert!(o.status.success() && !err.contains("panicked"), "{:?}: {err}", o.status);
+}

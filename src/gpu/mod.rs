@@ -13,6 +13,7 @@ use wgpu::util::DeviceExt;
 
 use crate::geometry::Mapping;
 use crate::raster::{Channel, View};
+use crate::error::check_size;
 use crate::{Error, Interp};
 
 /// The WGSL source of the remap shader.
@@ -489,11 +490,8 @@ impl Remapper {
     pub fn plan(&self, mapping: &Mapping, interp: Interp, planes: &[PlaneSpec], routing: Routing) -> Result<Plan, Error> {
         let max = self.ctx.max_side();
         for p in planes {
-            for (what, w, h) in [("input image", p.width, p.height), ("output", p.out_width, p.out_height)] {
-                if w > max || h > max {
-                    return Err(Error::TooLarge { what, width: w, height: h, max });
-                }
-            }
+            check_size("input image", p.width, p.height, max)?;
+            check_size("output", p.out_width, p.out_height, max)?;
         }
         let routes: Vec<Route> = planes.iter().map(|p| self.route_for(p, routing)).collect();
         for (p, &r) in planes.iter().zip(&routes) {
