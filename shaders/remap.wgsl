@@ -22,10 +22,18 @@ const INTERP_BILINEAR: u32 = 1u;
 const LENS_EQUIDISTANT: u32 = 0u;
 const PROJECTION_LATLONG: u32 = 0u;
 
+// The sampler, a pipeline constant: INTERP_NEAREST or INTERP_BILINEAR. (A uniform would do, but
+// on a CPU adapter both sides of a branch on it run.)
+override INTERP: u32 = INTERP_BILINEAR;
+
 @group(0) @binding(0) var<uniform> params: Params;
+// The source. 8-bit RGBA as r32uint, one packed pixel (r | g << 8 | b << 16 | a << 24) a texel;
+// one 8-bit plane as r8uint; 16-bit RGBA as rgba16uint.
 @group(0) @binding(1) var src_tex: texture_2d<u32>;
 @group(0) @binding(2) var dst8: texture_storage_2d<rgba8uint, write>;
 @group(0) @binding(3) var dst16: texture_storage_2d<rgba16uint, write>;
+// Non-filtering, clamp to edge: only for textureGather's choice of texels.
+@group(0) @binding(7) var src_sampler: sampler;
 
 // ---- output projections: output position (continuous pixels) -> unit direction ----
 
@@ -74,28 +82,6 @@ fn source_position(d: vec3<f32>) -> vec3<f32> {
 
 // ---- sampling (SPEC §4): pixel (i, j) is centred at (i + 0.5, j + 0.5); edges clamp ----
 
-fn texel(i: vec2<i32>) -> vec4<f32> {
-    let last = vec2<i32>(params.src.xy) - vec2<i32>(1);
-    return vec4<f32>(textureLoad(src_tex, clamp(i, vec2<i32>(0), last), 0));
-}
-
-fn sample_nearest(p: vec2<f32>) -> vec4<f32> {
-    return texel(vec2<i32>(floor(p)));
-}
-
-// The same arithmetic as buf_sample below (a function cannot take the texture or the buffer as
-// a parameter, and a pipeline must bind every resource its entry point reaches): keep the two
-// in step; the routes_agree test checks they give the same bytes.
-fn sample_bilinear(p: vec2<f32>) -> vec4<f32> {
-    let q = p - vec2<f32>(0.5);
-    let q0 = floor(q);
-    let f = q - q0;
-    let i = vec2<i32>(q0);
-    let top = mix(texel(i), texel(i + vec2<i32>(1, 0)), f.x);
-    let bottom = mix(texel(i + vec2<i32>(0, 1)), texel(i + vec2<i32>(1, 1)), f.x);
-    return mix(top, bottom, f.y);
-}
-
 // Marks an output pixel outside the image circle (no source position is this far out).
 const OUTSIDE: f32 = -1e30;
 
@@ -112,17 +98,83 @@ fn plane_source(id: vec2<u32>) -> vec2<f32> {
     return (s.xy - params.plane.zw) / params.plane.xy;
 }
 
-// The texture path's value of output pixel `id`, in sample levels, rounded (halves up).
-fn remap(id: vec2<u32>) -> vec4<u32> {
-    let q = plane_source(id);
-    var v = params.fill;
-    if q.x != OUTSIDE {
-        switch params.src.z {
-            case INTERP_NEAREST: { v = sample_nearest(q); }
-            default: { v = sample_bilinear(q); } // INTERP_BILINEAR
-        }
+// -- 8-bit samples: one arithmetic for every route --
+//
+// Every 8-bit route (textures, buffers, the cached map) fetches the same four texels as packed
+// words and combines them with `mix8`, so the routes give the same bytes by construction. The
+// weights are fixed point, as in GPU texture units: along x 8 bits, which keeps each row's two
+// RGBA interpolations exact in two 16-bit fields a word (two channels an operation); along y
+// 16 bits, one channel a 32-bit lane; one rounding at the end (halves up). Against exact
+// arithmetic the result is off by at most the weights' rounding, 1/512 of the step between
+// neighbours along x and 1/131072 along y, before the final rounding (benches/NOTES.md, step 10).
+
+// Where a position falls among the texels: the top-left one of its 2 x 2 footprint and the
+// fixed-point weights of the right column (0..256) and the bottom row (0..65536).
+struct Footprint {
+    texel: vec2<i32>,
+    weight: vec2<u32>,
+}
+
+fn footprint(q: vec2<f32>) -> Footprint {
+    let r = q - vec2<f32>(0.5);
+    let r0 = floor(r);
+    let w = vec2<u32>(floor((r - r0) * vec2<f32>(256.0, 65536.0) + vec2<f32>(0.5)));
+    return Footprint(vec2<i32>(r0), w);
+}
+
+// Bilinear mix of four packed RGBA words: top left, top right, bottom left, bottom right.
+fn mix8(t00: u32, t10: u32, t01: u32, t11: u32, w: vec2<u32>) -> u32 {
+    let m = 0x00ff00ffu;
+    let ax = 256u - w.x;
+    // Rows: red and blue in one word, green and alpha in the other, 16 bits each (<= 65280).
+    let top_rb = (t00 & m) * ax + (t10 & m) * w.x;
+    let top_ga = ((t00 >> 8u) & m) * ax + ((t10 >> 8u) & m) * w.x;
+    let bot_rb = (t01 & m) * ax + (t11 & m) * w.x;
+    let bot_ga = ((t01 >> 8u) & m) * ax + ((t11 >> 8u) & m) * w.x;
+    let top = vec4<u32>(top_rb & 0xffffu, top_ga & 0xffffu, top_rb >> 16u, top_ga >> 16u);
+    let bot = vec4<u32>(bot_rb & 0xffffu, bot_ga & 0xffffu, bot_rb >> 16u, bot_ga >> 16u);
+    // <= 65280 * 65536 + 2^23 < 2^32.
+    let v = (top * (65536u - w.y) + bot * w.y + vec4<u32>(0x800000u)) >> vec4<u32>(24u);
+    return v.x | (v.y << 8u) | (v.z << 16u) | (v.w << 24u);
+}
+
+fn pack8(v: vec4<u32>) -> u32 {
+    return v.x | (v.y << 8u) | (v.z << 16u) | (v.w << 24u);
+}
+
+fn unpack8(w: u32) -> vec4<u32> {
+    return vec4<u32>(w & 255u, (w >> 8u) & 255u, (w >> 16u) & 255u, w >> 24u);
+}
+
+// The fill colour as a packed word.
+fn fill8() -> u32 {
+    return pack8(vec4<u32>(params.fill));
+}
+
+fn clamp_texel(i: vec2<i32>) -> vec2<i32> {
+    return clamp(i, vec2<i32>(0), vec2<i32>(params.src.xy) - vec2<i32>(1));
+}
+
+// The texture routes' 8-bit value at plane position q (never OUTSIDE): a packed word, or for
+// an r8uint plane the sample in its low byte. One textureGather fetches the footprint: its
+// coordinates are the footprint's centre, half a texel from any texel boundary, so the gather
+// takes exactly those four texels, clamped at the edges like texel loads.
+fn tex_sample8(q: vec2<f32>) -> u32 {
+    if INTERP == INTERP_NEAREST {
+        return textureLoad(src_tex, clamp_texel(vec2<i32>(floor(q))), 0).x;
     }
-    return vec4<u32>(floor(v + vec4<f32>(0.5)));
+    let f = footprint(q);
+    let uv = (vec2<f32>(f.texel) + vec2<f32>(1.0)) / vec2<f32>(params.src.xy);
+    // Gather order: (0, 1), (1, 1), (1, 0), (0, 0).
+    let t = textureGather(0, src_tex, src_sampler, uv);
+    return mix8(t.w, t.z, t.x, t.y, f.weight);
+}
+
+// The texture routes' packed 8-bit value of output pixel `id`.
+fn remap8(id: vec2<u32>) -> u32 {
+    let q = plane_source(id);
+    let inside = q.x != OUTSIDE;
+    return select(fill8(), tex_sample8(select(vec2<f32>(0.5), q, inside)), inside);
 }
 
 @compute @workgroup_size(8, 8)
@@ -130,15 +182,7 @@ fn remap_u8(@builtin(global_invocation_id) id: vec3<u32>) {
     if any(id.xy >= params.dst.xy) {
         return;
     }
-    textureStore(dst8, id.xy, remap(id.xy));
-}
-
-@compute @workgroup_size(8, 8)
-fn remap_u16(@builtin(global_invocation_id) id: vec3<u32>) {
-    if any(id.xy >= params.dst.xy) {
-        return;
-    }
-    textureStore(dst16, id.xy, remap(id.xy));
+    textureStore(dst8, id.xy, unpack8(remap8(id.xy)));
 }
 
 // One 8-bit plane: four horizontal neighbours packed into one RGBA8 texel.
@@ -151,88 +195,111 @@ fn remap_plane8(@builtin(global_invocation_id) id: vec3<u32>) {
     var v = vec4<u32>(0u);
     for (var k = 0u; k < 4u; k++) {
         if x0 + k < params.dst.x {
-            v[k] = remap(vec2<u32>(x0 + k, id.y)).x;
+            v[k] = remap8(vec2<u32>(x0 + k, id.y)) & 255u;
         }
     }
     textureStore(dst8, id.xy, v);
 }
 
-// ---- the buffer path: 8-bit samples packed in storage buffers ----
-//
-// On a CPU adapter (lavapipe) storage-buffer loads and stores are plain memory accesses, while
-// textures go through the sampler and image-store paths; for 8-bit images that fit a
-// storage-buffer binding the host uses this path. Source samples are packed as the host holds
-// them, BPP bytes a pixel (1 gray, 3 RGB, 4 RGBA; a pipeline constant, so the branches on it
-// fold away), rows back to back. Each invocation makes four neighbouring pixels of a row, which
-// are BPP whole words of the output; output rows are padded to whole groups of four. The
-// values are the same as the texture path's, bit for bit.
+// -- 16-bit samples: f32 arithmetic (fixed point would need more than 32 bits) --
 
-override BPP: u32 = 4u;
-
-@group(0) @binding(4) var<storage, read> src_buf: array<u32>;
-@group(0) @binding(5) var<storage, read_write> dst_buf: array<u32>;
-// Cached source positions (plane coordinates) of every output pixel, row by row; OUTSIDE marks
-// the fill.
-@group(0) @binding(6) var<storage, read_write> map_buf: array<vec2<f32>>;
-
-fn buf_texel(i: vec2<i32>) -> vec4<f32> {
-    let last = vec2<i32>(params.src.xy) - vec2<i32>(1);
-    let c = vec2<u32>(clamp(i, vec2<i32>(0), last));
-    let b = (c.y * params.src.x + c.x) * BPP; // byte offset
-    let sh = (b & 3u) * 8u;
-    let w0 = src_buf[b >> 2u];
-    if BPP == 1u {
-        let g = f32((w0 >> sh) & 255u);
-        return vec4<f32>(g, g, g, 255.0);
-    }
-    if BPP == 4u {
-        return vec4<f32>(f32(w0 & 255u), f32((w0 >> 8u) & 255u), f32((w0 >> 16u) & 255u), f32(w0 >> 24u));
-    }
-    // RGB: the pixel may straddle two words (the buffer has a spare word at the end).
-    let w1 = src_buf[(b >> 2u) + 1u];
-    let v = (w0 >> sh) | select(0u, w1 << ((32u - sh) & 31u), sh != 0u);
-    return vec4<f32>(f32(v & 255u), f32((v >> 8u) & 255u), f32((v >> 16u) & 255u), 255.0);
+fn texel16(i: vec2<i32>) -> vec4<f32> {
+    return vec4<f32>(textureLoad(src_tex, clamp_texel(i), 0));
 }
 
-fn buf_sample(q: vec2<f32>) -> vec4<f32> {
-    if params.src.z == INTERP_NEAREST {
-        return buf_texel(vec2<i32>(floor(q)));
+fn sample16(q: vec2<f32>) -> vec4<f32> {
+    if INTERP == INTERP_NEAREST {
+        return texel16(vec2<i32>(floor(q)));
     }
     let r = q - vec2<f32>(0.5);
     let r0 = floor(r);
     let f = r - r0;
     let i = vec2<i32>(r0);
-    let top = mix(buf_texel(i), buf_texel(i + vec2<i32>(1, 0)), f.x);
-    let bottom = mix(buf_texel(i + vec2<i32>(0, 1)), buf_texel(i + vec2<i32>(1, 1)), f.x);
+    let top = mix(texel16(i), texel16(i + vec2<i32>(1, 0)), f.x);
+    let bottom = mix(texel16(i + vec2<i32>(0, 1)), texel16(i + vec2<i32>(1, 1)), f.x);
     return mix(top, bottom, f.y);
 }
 
-fn buf_value(q: vec2<f32>) -> vec4<u32> {
+@compute @workgroup_size(8, 8)
+fn remap_u16(@builtin(global_invocation_id) id: vec3<u32>) {
+    if any(id.xy >= params.dst.xy) {
+        return;
+    }
+    let q = plane_source(id.xy);
     var v = params.fill;
     if q.x != OUTSIDE {
-        v = buf_sample(q);
+        v = sample16(q);
     }
-    return vec4<u32>(floor(v + vec4<f32>(0.5)));
+    textureStore(dst16, id.xy, vec4<u32>(floor(v + vec4<f32>(0.5))));
 }
 
-fn pack4(v: vec4<u32>) -> u32 {
-    return v.x | (v.y << 8u) | (v.z << 16u) | (v.w << 24u);
+// ---- the buffer path: 8-bit samples packed in storage buffers ----
+//
+// On a CPU adapter (lavapipe) storage-buffer loads and stores are plain memory accesses, while
+// storage textures go through the image-store path; for 8-bit images that fit a storage-buffer
+// binding the host uses this path. Source samples are packed as the host holds them, BPP bytes
+// a pixel (1 gray, 3 RGB, 4 RGBA; a pipeline constant, so the branches on it fold away), rows
+// back to back. Each invocation makes four neighbouring pixels of a row, which are BPP whole
+// words of the output; output rows are padded to whole groups of four.
+
+override BPP: u32 = 4u;
+
+@group(0) @binding(4) var<storage, read> src_buf: array<u32>;
+@group(0) @binding(5) var<storage, read_write> dst_buf: array<u32>;
+
+// The source pixel at texel i (clamped) as a packed word: RGB gets alpha 255, gray sits in the
+// low byte.
+fn buf_texel(i: vec2<i32>) -> u32 {
+    let c = vec2<u32>(clamp_texel(i));
+    let b = (c.y * params.src.x + c.x) * BPP; // byte offset
+    let sh = (b & 3u) * 8u;
+    let w0 = src_buf[b >> 2u];
+    if BPP == 1u {
+        return (w0 >> sh) & 255u;
+    }
+    if BPP == 4u {
+        return w0;
+    }
+    // RGB: the pixel may straddle two words (the buffer has a spare word at the end).
+    let w1 = src_buf[(b >> 2u) + 1u];
+    let v = (w0 >> sh) | select(0u, w1 << ((32u - sh) & 31u), sh != 0u);
+    return (v & 0xffffffu) | 0xff000000u;
+}
+
+fn buf_sample(q: vec2<f32>) -> u32 {
+    if INTERP == INTERP_NEAREST {
+        return buf_texel(vec2<i32>(floor(q)));
+    }
+    let f = footprint(q);
+    let i = f.texel;
+    return mix8(
+        buf_texel(i),
+        buf_texel(i + vec2<i32>(1, 0)),
+        buf_texel(i + vec2<i32>(0, 1)),
+        buf_texel(i + vec2<i32>(1, 1)),
+        f.weight,
+    );
+}
+
+fn buf_value(q: vec2<f32>) -> u32 {
+    let inside = q.x != OUTSIDE;
+    return select(fill8(), buf_sample(select(vec2<f32>(0.5), q, inside)), inside);
 }
 
 // Writes pixels 4 id.x .. 4 id.x + 3 of row id.y: BPP words.
-fn store4(id: vec2<u32>, a: vec4<u32>, b: vec4<u32>, c: vec4<u32>, d: vec4<u32>) {
+fn store4(id: vec2<u32>, a: u32, b: u32, c: u32, d: u32) {
     let w = id.y * ((params.dst.x + 3u) / 4u) * BPP + id.x * BPP;
     if BPP == 1u {
-        dst_buf[w] = a.x | (b.x << 8u) | (c.x << 16u) | (d.x << 24u);
+        dst_buf[w] = (a & 255u) | ((b & 255u) << 8u) | ((c & 255u) << 16u) | (d << 24u);
     } else if BPP == 3u {
-        dst_buf[w] = a.x | (a.y << 8u) | (a.z << 16u) | (b.x << 24u);
-        dst_buf[w + 1u] = b.y | (b.z << 8u) | (c.x << 16u) | (c.y << 24u);
-        dst_buf[w + 2u] = c.z | (d.x << 8u) | (d.y << 16u) | (d.z << 24u);
+        dst_buf[w] = (a & 0xffffffu) | (b << 24u);
+        dst_buf[w + 1u] = ((b >> 8u) & 0xffffu) | (c << 16u);
+        dst_buf[w + 2u] = ((c >> 16u) & 255u) | (d << 8u);
     } else {
-        dst_buf[w] = pack4(a);
-        dst_buf[w + 1u] = pack4(b);
-        dst_buf[w + 2u] = pack4(c);
-        dst_buf[w + 3u] = pack4(d);
+        dst_buf[w] = a;
+        dst_buf[w + 1u] = b;
+        dst_buf[w + 2u] = c;
+        dst_buf[w + 3u] = d;
     }
 }
 
@@ -257,25 +324,61 @@ fn remap_buf(@builtin(global_invocation_id) gid: vec3<u32>) {
     );
 }
 
-// Fills the cache of source positions once for a stream.
+// ---- the cached route: a stream's source positions computed once ----
+//
+// For the frames of a stream on a CPU adapter the chain is computed once into a map, and each
+// frame is sampling alone: two vec4 loads of the map, one textureGather and `mix8` a pixel, one
+// vec4 store (RGBA) or BPP words (RGB, one plane) for four pixels. RGB sources arrive as packed
+// RGBA words (the host packs them on upload). The map holds the source positions of output pixels in rows padded
+// to whole groups of four (past the row's end, its last pixel again), two positions a vec4.
+// Out-of-range invocations are clamped onto the last group instead of returning early, so
+// that no load runs under a partial execution mask (which costs on lavapipe); they write the
+// same values again.
+
+@group(0) @binding(6) var<storage, read_write> map_buf: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read_write> dst_quads: array<vec4<u32>>;
+
+// The group of four pixels (x from 4 g.x) this invocation makes, clamped to the plane, and its
+// index among the plane's groups.
+fn group_index(g: vec2<u32>) -> u32 {
+    let groups = (params.dst.x + 3u) / 4u;
+    return min(g.y, params.dst.y - 1u) * groups + min(g.x, groups - 1u);
+}
+
 @compute @workgroup_size(8, 8)
 fn build_map(@builtin(global_invocation_id) gid: vec3<u32>) {
     let id = gid.xy;
-    if id.x >= params.dst.x || id.y >= params.dst.y {
+    let groups = (params.dst.x + 3u) / 4u;
+    if id.x >= groups || id.y >= params.dst.y {
         return;
     }
-    map_buf[id.y * params.dst.x + id.x] = plane_source(id);
+    let i = 2u * (id.y * groups + id.x);
+    map_buf[i] = vec4<f32>(plane_source(quad(id, 0u)), plane_source(quad(id, 1u)));
+    map_buf[i + 1u] = vec4<f32>(plane_source(quad(id, 2u)), plane_source(quad(id, 3u)));
 }
 
-fn cached(p: vec2<u32>) -> vec4<u32> {
-    return buf_value(map_buf[p.y * params.dst.x + p.x]);
+fn cached_value(q: vec2<f32>) -> u32 {
+    let inside = q.x != OUTSIDE;
+    return select(fill8(), tex_sample8(select(vec2<f32>(0.5), q, inside)), inside);
 }
 
+// RGBA (an r32uint source): four pixels, one vec4 store.
 @compute @workgroup_size(8, 8)
 fn remap_cached(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let id = gid.xy;
-    if id.x * 4u >= params.dst.x || id.y >= params.dst.y {
-        return;
-    }
-    store4(id, cached(quad(id, 0u)), cached(quad(id, 1u)), cached(quad(id, 2u)), cached(quad(id, 3u)));
+    let g = group_index(gid.xy);
+    let a = map_buf[2u * g];
+    let b = map_buf[2u * g + 1u];
+    dst_quads[g] = vec4<u32>(cached_value(a.xy), cached_value(a.zw), cached_value(b.xy), cached_value(b.zw));
+}
+
+// RGB (an r32uint source, written as BPP = 3 bytes a pixel) or one 8-bit plane (an r8uint
+// source, BPP = 1): four pixels, BPP words.
+@compute @workgroup_size(8, 8)
+fn remap_cached_packed(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let groups = (params.dst.x + 3u) / 4u;
+    let id = vec2<u32>(min(gid.x, groups - 1u), min(gid.y, params.dst.y - 1u));
+    let g = id.y * groups + id.x;
+    let a = map_buf[2u * g];
+    let b = map_buf[2u * g + 1u];
+    store4(id, cached_value(a.xy), cached_value(a.zw), cached_value(b.xy), cached_value(b.zw));
 }

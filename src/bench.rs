@@ -211,7 +211,7 @@ fn stream_case(
 fn stage_medians(remapper: &Remapper, plan: &crate::gpu::Plan, input: &[u8], out: &mut [u8], n: usize) -> Result<[f64; 3], Error> {
     let mut runs = Vec::new();
     for _ in 0..n {
-        runs.push(remapper.run_timed(plan, &[input], &mut [&mut *out], true)?);
+        runs.push(remapper.run_timed(plan, &[input], &mut [&mut *out])?);
     }
     Ok([0, 1, 2].map(|k| median_min_max(runs.iter().map(|r| r[k] * 1e3).collect())[0]))
 }

@@ -53,11 +53,17 @@ impl Context {
 
     async fn new_async(pref: AdapterPreference) -> Result<Self, Error> {
         let adapter = pick_adapter(pref).await.ok_or(Error::NoAdapter)?;
+        // On a CPU adapter all memory is host memory: mapping the shader's output buffer itself
+        // saves a copy into a staging buffer and a copy out of it.
+        let mappable = wgpu::Features::MAPPABLE_PRIMARY_BUFFERS;
+        let cpu = adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        let required_features = if cpu && adapter.features().contains(mappable) { mappable } else { wgpu::Features::empty() };
         // Ask for the adapter's own limits: the defaults cap textures at 8192 px a side, while
         // lavapipe and most GPUs take 16384.
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("defish"),
+                required_features,
                 required_limits: adapter.limits(),
                 ..Default::default()
             })
@@ -165,8 +171,9 @@ pub enum Route {
     /// Storage buffers in and out, packed as on the host: 8-bit images that fit one
     /// storage-buffer binding. Much faster on CPU adapters, where textures are emulated.
     Buffer,
-    /// [`Route::Buffer`] with the source position of every output pixel computed once, for the
-    /// frames of a stream: each frame is then sampling alone.
+    /// The source position of every output pixel computed once, for the frames of a stream:
+    /// each frame is then sampling alone, from a texture (one `textureGather` a pixel) into a
+    /// storage buffer. 8-bit RGBA, RGB (packed into words on upload) and single planes.
     Cached,
 }
 
@@ -243,10 +250,6 @@ impl PlaneSpec {
     pub fn output_len(&self) -> usize {
         self.out_width as usize * self.out_height as usize * self.format.bytes_per_pixel() as usize
     }
-
-    fn out_pixels(&self) -> u64 {
-        u64::from(self.out_width) * u64::from(self.out_height)
-    }
 }
 
 /// A compute pipeline and the layout of its bind group.
@@ -256,6 +259,7 @@ struct Pipeline {
 }
 
 /// The shader's pipelines: entry point, bindings and, for the buffer routes, bytes a pixel.
+/// Each is built for one sampler (the `INTERP` pipeline constant).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Kind {
     TexU8,
@@ -277,21 +281,22 @@ impl Kind {
         }
     }
 
-    /// The slot in [`Remapper::pipelines`].
-    fn index(self) -> usize {
+    /// The slot in [`Remapper::pipelines`] for this kind with sampler `interp`.
+    fn index(self, interp: Interp) -> usize {
         let bpp = |f: PlaneFormat| match f {
             PlaneFormat::Gray8 => 0,
             PlaneFormat::Rgb8 => 1,
             _ => 2,
         };
-        match self {
+        let k = match self {
             Kind::TexU8 => 0,
             Kind::TexU16 => 1,
             Kind::TexPlane8 => 2,
             Kind::Buffer(f) => 3 + bpp(f),
             Kind::Cached(f) => 6 + bpp(f),
             Kind::BuildMap => 9,
-        }
+        };
+        2 * k + interp.shader_code() as usize
     }
 
     fn entry_point(self) -> &'static str {
@@ -300,7 +305,8 @@ impl Kind {
             Kind::TexU16 => "remap_u16",
             Kind::TexPlane8 => "remap_plane8",
             Kind::Buffer(_) => "remap_buf",
-            Kind::Cached(_) => "remap_cached",
+            Kind::Cached(PlaneFormat::Rgba8) => "remap_cached",
+            Kind::Cached(_) => "remap_cached_packed",
             Kind::BuildMap => "build_map",
         }
     }
@@ -308,15 +314,18 @@ impl Kind {
     fn bindings(self) -> Vec<wgpu::BindGroupLayoutEntry> {
         let rgba8 = storage_texture(wgpu::TextureFormat::Rgba8Uint);
         match self {
-            Kind::TexU8 | Kind::TexPlane8 => vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(2, rgba8)],
+            Kind::TexU8 | Kind::TexPlane8 => {
+                vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(2, rgba8), entry(7, NEAREST)]
+            }
             Kind::TexU16 => vec![
                 entry(0, UNIFORM),
                 entry(1, SAMPLED),
                 entry(3, storage_texture(wgpu::TextureFormat::Rgba16Uint)),
             ],
             Kind::Buffer(_) => vec![entry(0, UNIFORM), entry(4, storage(true)), entry(5, storage(false))],
-            Kind::Cached(_) => {
-                vec![entry(0, UNIFORM), entry(4, storage(true)), entry(5, storage(false)), entry(6, storage(false))]
+            Kind::Cached(f) => {
+                let out = if f == PlaneFormat::Rgba8 { 8 } else { 5 };
+                vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(6, storage(false)), entry(7, NEAREST), entry(out, storage(false))]
             }
             Kind::BuildMap => vec![entry(0, UNIFORM), entry(6, storage(false))],
         }
@@ -333,33 +342,50 @@ impl Kind {
 
 /// The compiled remap shader on one device, ready to correct any number of images. Each
 /// pipeline is built the first time it is needed: on lavapipe each one is an LLVM compile, and
-/// a command uses one or two of the ten.
+/// a command uses one or two of the twenty.
 pub struct Remapper {
     ctx: Context,
     module: wgpu::ShaderModule,
-    pipelines: [std::sync::OnceLock<Pipeline>; 10],
+    /// Nearest, clamp to edge: what `textureGather` needs to pick texels.
+    sampler: wgpu::Sampler,
+    pipelines: [std::sync::OnceLock<Pipeline>; 20],
 }
 
 /// The GPU resources for remapping frames of one shape: textures or buffers, parameters, bind
 /// groups and readback buffers, made once by [`Remapper::plan`] and used for every frame.
 pub struct Plan {
     passes: Vec<Pass>,
+    /// The last submission that used the plan's buffers.
+    last: std::cell::RefCell<Option<wgpu::SubmissionIndex>>,
 }
+
+/// A frame queued by [`Remapper::submit`], for [`Remapper::finish`].
+#[must_use = "a submitted frame is read with Remapper::finish"]
+#[derive(Debug)]
+pub struct Submitted(wgpu::SubmissionIndex);
 
 struct Pass {
     spec: PlaneSpec,
     route: Route,
+    interp: Interp,
     input: Input,
     output: Output,
     bind: wgpu::BindGroup,
     /// Workgroups to dispatch.
     groups: (u32, u32),
-    staging: wgpu::Buffer,
+    /// Where the output is copied to be read back; `None` where the output buffer itself is
+    /// mapped (CPU adapters).
+    staging: Option<wgpu::Buffer>,
 }
 
 enum Input {
+    /// Written with `Queue::write_texture`.
     Texture(wgpu::Texture),
+    /// Written with `Queue::write_buffer`.
     Buffer(wgpu::Buffer),
+    /// Filled through a mapped upload buffer with rows of `stride` bytes (RGB packed into
+    /// words on the way), then copied into the texture.
+    Staged { texture: wgpu::Texture, upload: wgpu::Buffer, stride: u32 },
 }
 
 enum Output {
@@ -401,6 +427,8 @@ const UNIFORM: wgpu::BindingType = wgpu::BindingType::Buffer {
     min_binding_size: None,
 };
 
+const NEAREST: wgpu::BindingType = wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering);
+
 const SAMPLED: wgpu::BindingType = wgpu::BindingType::Texture {
     sample_type: wgpu::TextureSampleType::Uint,
     view_dimension: wgpu::TextureViewDimension::D2,
@@ -427,12 +455,14 @@ impl Remapper {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(format!("compiling the remap shader: {e}")));
         }
-        Ok(Self { ctx: ctx.clone(), module, pipelines: Default::default() })
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor { label: Some("nearest"), ..Default::default() });
+        Ok(Self { ctx: ctx.clone(), module, sampler, pipelines: Default::default() })
     }
 
-    /// The pipeline `kind`, built on first use (inside the caller's error scope).
-    fn pipeline(&self, kind: Kind) -> &Pipeline {
-        self.pipelines[kind.index()].get_or_init(|| {
+    /// The pipeline `kind` with sampler `interp`, built on first use (inside the caller's error
+    /// scope).
+    fn pipeline(&self, kind: Kind, interp: Interp) -> &Pipeline {
+        self.pipelines[kind.index(interp)].get_or_init(|| {
             let device = &self.ctx.device;
             let name = kind.entry_point();
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -450,7 +480,7 @@ impl Remapper {
                 module: &self.module,
                 entry_point: Some(name),
                 compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &[("BPP", f64::from(kind.bpp()))],
+                    constants: &[("BPP", f64::from(kind.bpp())), ("INTERP", f64::from(interp.shader_code()))],
                     ..Default::default()
                 },
                 cache: None,
@@ -464,14 +494,19 @@ impl Remapper {
         &self.ctx
     }
 
-    /// Whether plane `spec` can take the buffer route on this device (8-bit, and its input,
-    /// output and, for [`Route::Cached`], map each fit one storage-buffer binding).
+    /// Whether plane `spec` can take `route` (a buffer route) on this device: 8-bit, and what
+    /// lives in storage buffers (the input of [`Route::Buffer`], the output, the map of
+    /// [`Route::Cached`]) fits one binding each.
     pub fn fits_buffers(&self, spec: &PlaneSpec, route: Route) -> bool {
         let max = self.ctx.device.limits().max_storage_buffer_binding_size;
-        let eight_bit = spec.format != PlaneFormat::Rgba16;
-        let map = if route == Route::Cached { spec.out_pixels() * 8 } else { 0 };
-        let out = u64::from(spec.out_width.div_ceil(4) * 4) * u64::from(spec.out_height) * u64::from(spec.format.bytes_per_pixel());
-        eight_bit && spec.input_len() as u64 + 4 <= max && out <= max && map <= max
+        let padded = u64::from(spec.out_width.div_ceil(4) * 4) * u64::from(spec.out_height);
+        let out = padded * u64::from(spec.format.bytes_per_pixel());
+        let fits = out <= max;
+        match (route, spec.format) {
+            (_, PlaneFormat::Rgba16) | (Route::Texture, _) => false,
+            (Route::Buffer, _) => fits && spec.input_len() as u64 + 4 <= max,
+            (Route::Cached, _) => fits && padded * 8 <= max,
+        }
     }
 
     /// The route [`Remapper::plan`] takes for `spec` under `routing`.
@@ -517,7 +552,7 @@ impl Remapper {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(e.to_string()));
         }
-        Ok(Plan { passes })
+        Ok(Plan { passes, last: Default::default() })
     }
 
     fn pass(&self, mapping: &Mapping, interp: Interp, spec: &PlaneSpec, route: Route) -> Pass {
@@ -532,6 +567,18 @@ impl Remapper {
         let buffer = |label, size: u64, usage| {
             device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
         };
+        let texture = |label, width, height, format, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
         let bind = |layout: &wgpu::BindGroupLayout, entries: &[(u32, wgpu::BindingResource<'_>)]| {
             let entries: Vec<wgpu::BindGroupEntry<'_>> = entries
                 .iter()
@@ -539,35 +586,32 @@ impl Remapper {
                 .collect();
             device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("remap"), layout, entries: &entries })
         };
+        let pipe = self.pipeline(Kind::of(route, spec.format), interp);
+        // The source texture of the texture and cached routes: a packed 8-bit RGBA pixel a
+        // r32uint texel (one textureGather fetches a footprint's four pixels), an 8-bit plane as
+        // r8uint, 16-bit RGBA as rgba16uint.
+        let source_texture = || {
+            let format = match spec.format {
+                PlaneFormat::Rgba16 => wgpu::TextureFormat::Rgba16Uint,
+                PlaneFormat::Gray8 => wgpu::TextureFormat::R8Uint,
+                _ => wgpu::TextureFormat::R32Uint,
+            };
+            let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;
+            let src = texture("fisheye", spec.width, spec.height, format, usage);
+            let view = src.create_view(&Default::default());
+            (src, view)
+        };
+        let sampler = wgpu::BindingResource::Sampler(&self.sampler);
         match route {
             Route::Texture => {
-                let texture = |label, width, height, format, usage| {
-                    device.create_texture(&wgpu::TextureDescriptor {
-                        label: Some(label),
-                        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-                        mip_level_count: 1,
-                        sample_count: 1,
-                        dimension: wgpu::TextureDimension::D2,
-                        format,
-                        usage,
-                        view_formats: &[],
-                    })
-                };
-                let (in_format, out_format, texel_bytes, per_texel) = match spec.format {
-                    PlaneFormat::Rgba16 => (wgpu::TextureFormat::Rgba16Uint, wgpu::TextureFormat::Rgba16Uint, 8, 1),
+                let (out_format, texel_bytes, per_texel) = match spec.format {
+                    PlaneFormat::Rgba16 => (wgpu::TextureFormat::Rgba16Uint, 8, 1),
                     // Four 8-bit samples a storage texel: single-channel 8-bit storage
                     // textures are not in WebGPU's core.
-                    PlaneFormat::Gray8 => (wgpu::TextureFormat::R8Uint, wgpu::TextureFormat::Rgba8Uint, 4, 4),
-                    _ => (wgpu::TextureFormat::Rgba8Uint, wgpu::TextureFormat::Rgba8Uint, 4, 1),
+                    PlaneFormat::Gray8 => (wgpu::TextureFormat::Rgba8Uint, 4, 4),
+                    _ => (wgpu::TextureFormat::Rgba8Uint, 4, 1),
                 };
-                let pipe = self.pipeline(Kind::of(route, spec.format));
-                let src = texture(
-                    "fisheye",
-                    spec.width,
-                    spec.height,
-                    in_format,
-                    wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                );
+                let (src, src_view) = source_texture();
                 let texels = spec.out_width.div_ceil(per_texel);
                 let dst = texture(
                     "latlong",
@@ -576,27 +620,35 @@ impl Remapper {
                     out_format,
                     wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
                 );
-                let out_binding = if spec.format == PlaneFormat::Rgba16 { 3 } else { 2 };
-                let src_view = src.create_view(&Default::default());
                 let dst_view = dst.create_view(&Default::default());
-                let bind = bind(
-                    &pipe.layout,
-                    &[
-                        (0, uniforms.as_entire_binding()),
-                        (1, wgpu::BindingResource::TextureView(&src_view)),
-                        (out_binding, wgpu::BindingResource::TextureView(&dst_view)),
-                    ],
-                );
+                let src_entry = (1, wgpu::BindingResource::TextureView(&src_view));
+                let bind = if spec.format == PlaneFormat::Rgba16 {
+                    bind(
+                        &pipe.layout,
+                        &[(0, uniforms.as_entire_binding()), src_entry, (3, wgpu::BindingResource::TextureView(&dst_view))],
+                    )
+                } else {
+                    bind(
+                        &pipe.layout,
+                        &[
+                            (0, uniforms.as_entire_binding()),
+                            src_entry,
+                            (2, wgpu::BindingResource::TextureView(&dst_view)),
+                            (7, sampler),
+                        ],
+                    )
+                };
                 let padded = (texels * texel_bytes).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
                 let band_rows = ((BAND_BYTES / u64::from(padded)) as u32).clamp(1, spec.out_height);
-                let staging = buffer(
+                let staging = Some(buffer(
                     "readback",
                     u64::from(padded) * u64::from(band_rows),
                     wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                );
+                ));
                 Pass {
                     spec: *spec,
                     route,
+                    interp,
                     input: Input::Texture(src),
                     output: Output::Texture { texture: dst, texels, padded, band_rows },
                     bind,
@@ -605,105 +657,196 @@ impl Remapper {
                 }
             }
             Route::Buffer | Route::Cached => {
-                // A spare word at the end: an RGB pixel's load may read one word past it.
-                let src = buffer(
-                    "fisheye",
-                    (spec.input_len() as u64 + 4).next_multiple_of(4),
-                    wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                );
                 // Rows of whole groups of four pixels.
                 let quads = spec.out_width.div_ceil(4);
                 let row = quads * 4 * spec.format.bytes_per_pixel();
                 let size = u64::from(row) * u64::from(spec.out_height);
-                let dst = buffer("latlong", size, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC);
+                let direct = device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
+                let usage = if direct { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::COPY_SRC };
+                let dst = buffer("latlong", size, wgpu::BufferUsages::STORAGE | usage);
                 let groups = (quads.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP));
-                let bind = if route == Route::Cached {
-                    let map = buffer("map", spec.out_pixels() * 8, wgpu::BufferUsages::STORAGE);
-                    let b = self.pipeline(Kind::BuildMap);
+                let (input, bind) = if route == Route::Cached {
+                    let map = buffer("map", u64::from(quads) * 4 * u64::from(spec.out_height) * 8, wgpu::BufferUsages::STORAGE);
+                    let b = self.pipeline(Kind::BuildMap, interp);
                     let build = bind(&b.layout, &[(0, uniforms.as_entire_binding()), (6, map.as_entire_binding())]);
                     let mut enc = device.create_command_encoder(&Default::default());
                     {
                         let mut cp = enc.begin_compute_pass(&Default::default());
                         cp.set_pipeline(&b.pipeline);
                         cp.set_bind_group(0, &build, &[]);
-                        cp.dispatch_workgroups(
-                            spec.out_width.div_ceil(WORKGROUP),
-                            spec.out_height.div_ceil(WORKGROUP),
-                            1,
-                        );
+                        cp.dispatch_workgroups(groups.0, groups.1, 1);
                     }
                     self.ctx.queue.submit([enc.finish()]);
-                    bind(
-                        &self.pipeline(Kind::of(route, spec.format)).layout,
+                    let (src, src_view) = source_texture();
+                    let out = if spec.format == PlaneFormat::Rgba8 { 8 } else { 5 };
+                    let bind = bind(
+                        &pipe.layout,
                         &[
                             (0, uniforms.as_entire_binding()),
-                            (4, src.as_entire_binding()),
-                            (5, dst.as_entire_binding()),
+                            (1, wgpu::BindingResource::TextureView(&src_view)),
                             (6, map.as_entire_binding()),
+                            (7, sampler),
+                            (out, dst.as_entire_binding()),
                         ],
-                    )
+                    );
+                    let texel = if spec.format == PlaneFormat::Gray8 { 1 } else { 4 };
+                    let stride = (spec.width * texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+                    let upload = buffer(
+                        "upload",
+                        u64::from(stride) * u64::from(spec.height),
+                        wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
+                    );
+                    (Input::Staged { texture: src, upload, stride }, bind)
                 } else {
-                    bind(
-                        &self.pipeline(Kind::of(route, spec.format)).layout,
+                    // A spare word at the end: an RGB pixel's load may read one word past it.
+                    let src = buffer(
+                        "fisheye",
+                        (spec.input_len() as u64 + 4).next_multiple_of(4),
+                        wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                    );
+                    let bind = bind(
+                        &pipe.layout,
                         &[(0, uniforms.as_entire_binding()), (4, src.as_entire_binding()), (5, dst.as_entire_binding())],
-                    )
+                    );
+                    (Input::Buffer(src), bind)
                 };
-                let staging = buffer("readback", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST);
-                Pass {
-                    spec: *spec,
-                    route,
-                    input: Input::Buffer(src),
-                    output: Output::Buffer { buffer: dst, size, row },
-                    bind,
-                    groups,
-                    staging,
-                }
+                let staging = (!direct)
+                    .then(|| buffer("readback", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST));
+                Pass { spec: *spec, route, interp, input, output: Output::Buffer { buffer: dst, size, row }, bind, groups, staging }
             }
         }
     }
 
     fn pipeline_of(&self, pass: &Pass) -> &Pipeline {
-        self.pipeline(Kind::of(pass.route, pass.spec.format))
+        self.pipeline(Kind::of(pass.route, pass.spec.format), pass.interp)
     }
 
     /// Remaps one frame: `inputs[i]` holds plane `i` as [`PlaneSpec::input_len`] bytes, and
     /// `outputs[i]` receives its [`PlaneSpec::output_len`] bytes.
     pub fn run(&self, plan: &Plan, inputs: &[&[u8]], outputs: &mut [&mut [u8]]) -> Result<(), Error> {
-        self.run_timed(plan, inputs, outputs, false).map(|_| ())
+        let frame = self.submit(plan, inputs)?;
+        self.finish(plan, frame, outputs)
     }
 
-    /// [`Remapper::run`], and with `stages` each stage waited for in turn and timed on the
-    /// host: upload, compute, readback (seconds). Without `stages` the times are zero and the
-    /// stages are queued together.
-    pub fn run_timed(
-        &self,
-        plan: &Plan,
-        inputs: &[&[u8]],
-        outputs: &mut [&mut [u8]],
-        stages: bool,
-    ) -> Result<[f64; 3], Error> {
-        assert_eq!(inputs.len(), plan.passes.len(), "one input a plane");
+    /// The first half of [`Remapper::run`]: uploads a frame's planes and queues its remap;
+    /// returns at once. The inputs are copied before it returns. Until [`Remapper::finish`]
+    /// takes the result, the host is free, for example to fill another plan with the next
+    /// frame (a stream keeps two plans, one frame on the GPU while the host works on the
+    /// next). A plan takes one frame at a time.
+    pub fn submit(&self, plan: &Plan, inputs: &[&[u8]]) -> Result<Submitted, Error> {
+        let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let mut enc = self.upload(plan, inputs)?;
+        self.encode_compute(plan, &mut enc);
+        self.encode_copy_out(plan, &mut enc);
+        let index = self.ctx.queue.submit([enc.finish()]);
+        plan.last.replace(Some(index.clone()));
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(e.to_string()));
+        }
+        Ok(Submitted(index))
+    }
+
+    /// The second half of [`Remapper::run`]: waits for `frame` (from [`Remapper::submit`] on
+    /// the same plan) and copies its planes into `outputs`.
+    pub fn finish(&self, plan: &Plan, frame: Submitted, outputs: &mut [&mut [u8]]) -> Result<(), Error> {
         assert_eq!(outputs.len(), plan.passes.len(), "one output a plane");
+        for (pass, output) in plan.passes.iter().zip(outputs.iter()) {
+            assert_eq!(output.len(), pass.spec.output_len(), "output plane size");
+        }
+        let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let whole: Vec<usize> = (0..plan.passes.len()).filter(|&i| plan.passes[i].whole()).collect();
+        self.read_out(&plan.passes, &whole, 0, outputs, Some(frame.0))?;
+        // Textures too large for one band: a copy, a wait and a read for each band.
+        for (i, pass) in plan.passes.iter().enumerate().filter(|(_, p)| !p.whole()) {
+            let Output::Texture { band_rows, .. } = pass.output else { unreachable!("buffers are whole") };
+            let mut y0 = 0;
+            while y0 < pass.spec.out_height {
+                let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+                pass.copy_out(&mut enc, y0);
+                let index = self.ctx.queue.submit([enc.finish()]);
+                self.read_out(&plan.passes, &[i], y0, outputs, Some(index))?;
+                y0 += band_rows;
+            }
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(e.to_string()));
+        }
+        Ok(())
+    }
+
+    /// [`Remapper::run`] with each stage waited for in turn and timed on the host: upload,
+    /// compute, readback (seconds).
+    pub fn run_timed(&self, plan: &Plan, inputs: &[&[u8]], outputs: &mut [&mut [u8]]) -> Result<[f64; 3], Error> {
         let device = &self.ctx.device;
         let queue = &self.ctx.queue;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mut times = [0f64; 3];
-        let mut clock = std::time::Instant::now();
-        let mut lap = |times: &mut [f64; 3], k: usize| -> Result<(), Error> {
-            if stages {
-                queue.submit([]);
-                device
-                    .poll(wgpu::PollType::wait_indefinitely())
-                    .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))?;
-                times[k] = clock.elapsed().as_secs_f64();
-                clock = std::time::Instant::now();
-            }
-            Ok(())
+        let wait = |index: wgpu::SubmissionIndex| -> Result<(), Error> {
+            device
+                .poll(wgpu::PollType::Wait { submission_index: Some(index), timeout: None })
+                .map(|_| ())
+                .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))
         };
-        for ((pass, input), output) in plan.passes.iter().zip(inputs).zip(outputs.iter()) {
+        let clock = std::time::Instant::now();
+        let enc = self.upload(plan, inputs)?;
+        wait(queue.submit([enc.finish()]))?;
+        let uploaded = clock.elapsed().as_secs_f64();
+        let mut enc = device.create_command_encoder(&Default::default());
+        self.encode_compute(plan, &mut enc);
+        wait(queue.submit([enc.finish()]))?;
+        let computed = clock.elapsed().as_secs_f64();
+        let mut enc = device.create_command_encoder(&Default::default());
+        self.encode_copy_out(plan, &mut enc);
+        let index = queue.submit([enc.finish()]);
+        plan.last.replace(Some(index.clone()));
+        self.finish(plan, Submitted(index), outputs)?;
+        let done = clock.elapsed().as_secs_f64();
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(e.to_string()));
+        }
+        Ok([uploaded, computed - uploaded, done - computed])
+    }
+
+    /// Writes the frame's planes into the plan's inputs: textures and buffers through the
+    /// queue, staged inputs through their mapped upload buffers (free once the plan's last
+    /// frame is done), whose copies into their textures head the returned encoder.
+    fn upload(&self, plan: &Plan, inputs: &[&[u8]]) -> Result<wgpu::CommandEncoder, Error> {
+        assert_eq!(inputs.len(), plan.passes.len(), "one input a plane");
+        let queue = &self.ctx.queue;
+        let uploads: Vec<(&wgpu::Buffer, u64)> = plan
+            .passes
+            .iter()
+            .filter_map(|p| match &p.input {
+                Input::Staged { upload, .. } => Some((upload, upload.size())),
+                _ => None,
+            })
+            .collect();
+        self.map_wait(&uploads, wgpu::MapMode::Write, plan.last.take())?;
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        for (pass, input) in plan.passes.iter().zip(inputs) {
             assert_eq!(input.len(), pass.spec.input_len(), "input plane size");
-            assert_eq!(output.len(), pass.spec.output_len(), "output plane size");
             match &pass.input {
+                Input::Staged { texture, upload, stride } => {
+                    {
+                        let mut view = upload
+                            .slice(..)
+                            .get_mapped_range_mut()
+                            .map_err(|e| Error::Gpu(format!("writing the upload buffer: {e}")))?;
+                        fill_rows(&mut view, input, &pass.spec, *stride as usize);
+                    }
+                    upload.unmap();
+                    enc.copy_buffer_to_texture(
+                        wgpu::TexelCopyBufferInfo {
+                            buffer: upload,
+                            layout: wgpu::TexelCopyBufferLayout {
+                                offset: 0,
+                                bytes_per_row: Some(*stride),
+                                rows_per_image: Some(pass.spec.height),
+                            },
+                        },
+                        texture.as_image_copy(),
+                        texture.size(),
+                    );
+                }
                 Input::Texture(t) => queue.write_texture(
                     t.as_image_copy(),
                     input,
@@ -726,73 +869,76 @@ impl Remapper {
                 }
             }
         }
-        lap(&mut times, 0)?;
-        // All planes in one submission, with the copies of those read back whole.
-        let mut enc = device.create_command_encoder(&Default::default());
+        Ok(enc)
+    }
+
+    /// The compute passes of all planes.
+    fn encode_compute(&self, plan: &Plan, enc: &mut wgpu::CommandEncoder) {
         for pass in &plan.passes {
             let mut cp = enc.begin_compute_pass(&Default::default());
             cp.set_pipeline(&self.pipeline_of(pass).pipeline);
             cp.set_bind_group(0, &pass.bind, &[]);
             cp.dispatch_workgroups(pass.groups.0, pass.groups.1, 1);
         }
-        if stages {
-            queue.submit([enc.finish()]);
-            lap(&mut times, 1)?;
-            enc = device.create_command_encoder(&Default::default());
-        }
-        let whole: Vec<usize> = (0..plan.passes.len()).filter(|&i| plan.passes[i].whole()).collect();
-        for &i in &whole {
-            plan.passes[i].copy_out(&mut enc, 0);
-        }
-        queue.submit([enc.finish()]);
-        self.read_out(&plan.passes, &whole, 0, outputs)?;
-        // Textures too large for one band: a copy, a wait and a read for each band.
-        for (i, pass) in plan.passes.iter().enumerate().filter(|(_, p)| !p.whole()) {
-            let Output::Texture { band_rows, .. } = pass.output else { unreachable!("buffers are whole") };
-            let mut y0 = 0;
-            while y0 < pass.spec.out_height {
-                let mut enc = device.create_command_encoder(&Default::default());
-                pass.copy_out(&mut enc, y0);
-                queue.submit([enc.finish()]);
-                self.read_out(&plan.passes, &[i], y0, outputs)?;
-                y0 += band_rows;
-            }
-        }
-        if stages {
-            times[2] = clock.elapsed().as_secs_f64();
-        }
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu(e.to_string()));
-        }
-        Ok(times)
     }
 
-    /// Maps the staging buffers of passes `which` (rows from `y0`), waits, and copies the
-    /// pixels out without the row padding and the packing's slack.
-    fn read_out(&self, passes: &[Pass], which: &[usize], y0: u32, outputs: &mut [&mut [u8]]) -> Result<(), Error> {
-        if which.is_empty() {
+    /// The copies into the staging buffers of the planes read back whole.
+    fn encode_copy_out(&self, plan: &Plan, enc: &mut wgpu::CommandEncoder) {
+        for pass in plan.passes.iter().filter(|p| p.whole()) {
+            pass.copy_out(enc, 0);
+        }
+    }
+
+    /// Maps the first `len` bytes of each of `buffers` for `mode` and waits until they are:
+    /// for submission `after` (the last one that uses them), or for all work queued.
+    fn map_wait(
+        &self,
+        buffers: &[(&wgpu::Buffer, u64)],
+        mode: wgpu::MapMode,
+        after: Option<wgpu::SubmissionIndex>,
+    ) -> Result<(), Error> {
+        if buffers.is_empty() {
             return Ok(());
         }
         let (tx, rx) = mpsc::channel();
-        for &i in which {
+        for &(b, len) in buffers {
             let tx = tx.clone();
-            passes[i].staging.slice(..passes[i].mapped_len(y0)).map_async(wgpu::MapMode::Read, move |r| {
+            b.slice(..len).map_async(mode, move |r| {
                 let _ = tx.send(r);
             });
         }
         drop(tx);
         self.ctx
             .device
-            .poll(wgpu::PollType::wait_indefinitely())
+            .poll(wgpu::PollType::Wait { submission_index: after, timeout: None })
             .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))?;
         for r in rx.iter() {
-            r.map_err(|e| Error::Gpu(format!("mapping the readback buffer: {e}")))?;
+            r.map_err(|e| Error::Gpu(format!("mapping a buffer: {e}")))?;
         }
+        Ok(())
+    }
+
+    /// Maps the readback buffers of passes `which` (rows from `y0`), waits, and copies the
+    /// pixels out without the row padding and the packing's slack.
+    fn read_out(
+        &self,
+        passes: &[Pass],
+        which: &[usize],
+        y0: u32,
+        outputs: &mut [&mut [u8]],
+        after: Option<wgpu::SubmissionIndex>,
+    ) -> Result<(), Error> {
+        if which.is_empty() {
+            return Ok(());
+        }
+        let buffers: Vec<(&wgpu::Buffer, u64)> =
+            which.iter().map(|&i| (passes[i].readback(), passes[i].mapped_len(y0))).collect();
+        self.map_wait(&buffers, wgpu::MapMode::Read, after)?;
         for &i in which {
             let p = &passes[i];
             {
                 let view = p
-                    .staging
+                    .readback()
                     .slice(..p.mapped_len(y0))
                     .get_mapped_range()
                     .map_err(|e| Error::Gpu(format!("reading the readback buffer: {e}")))?;
@@ -813,7 +959,7 @@ impl Remapper {
                     }
                 }
             }
-            p.staging.unmap();
+            p.readback().unmap();
         }
         Ok(())
     }
@@ -867,7 +1013,16 @@ impl Pass {
         }
     }
 
-    /// Bytes of the staging buffer that hold the band from row `y0`.
+    /// The buffer mapped to read the output: the staging buffer, or the output buffer itself.
+    fn readback(&self) -> &wgpu::Buffer {
+        match (&self.staging, &self.output) {
+            (Some(staging), _) => staging,
+            (None, Output::Buffer { buffer, .. }) => buffer,
+            (None, Output::Texture { .. }) => unreachable!("textures are read through a staging buffer"),
+        }
+    }
+
+    /// Bytes of the readback buffer that hold the band from row `y0`.
     fn mapped_len(&self, y0: u32) -> u64 {
         match self.output {
             Output::Buffer { size, .. } => size,
@@ -879,7 +1034,11 @@ impl Pass {
 
     fn copy_out(&self, enc: &mut wgpu::CommandEncoder, y0: u32) {
         match &self.output {
-            Output::Buffer { buffer, size, .. } => enc.copy_buffer_to_buffer(buffer, 0, &self.staging, 0, *size),
+            Output::Buffer { buffer, size, .. } => {
+                if let Some(staging) = &self.staging {
+                    enc.copy_buffer_to_buffer(buffer, 0, staging, 0, *size);
+                }
+            }
             Output::Texture { texture, texels, padded, band_rows } => {
                 let rows = (*band_rows).min(self.spec.out_height - y0);
                 enc.copy_texture_to_buffer(
@@ -890,7 +1049,7 @@ impl Pass {
                         aspect: wgpu::TextureAspect::All,
                     },
                     wgpu::TexelCopyBufferInfo {
-                        buffer: &self.staging,
+                        buffer: self.readback(),
                         layout: wgpu::TexelCopyBufferLayout {
                             offset: 0,
                             bytes_per_row: Some(*padded),
@@ -901,6 +1060,25 @@ impl Pass {
                 );
             }
         }
+    }
+}
+
+/// Writes plane `spec`'s samples `src` into the mapped `dst` in rows of `stride` bytes: RGB as
+/// packed RGBA words (alpha 255, through a one-row scratch that stays in cache), other formats
+/// as they are.
+fn fill_rows(dst: &mut wgpu::BufferViewMut, src: &[u8], spec: &PlaneSpec, stride: usize) {
+    let line = spec.width as usize * spec.format.bytes_per_pixel() as usize;
+    let mut rgba = vec![0u8; if spec.format == PlaneFormat::Rgb8 { spec.width as usize * 4 } else { 0 }];
+    for (y, s) in src.chunks_exact(line).enumerate() {
+        let row = if spec.format == PlaneFormat::Rgb8 {
+            for (d, s) in rgba.chunks_exact_mut(4).zip(s.chunks_exact(3)) {
+                d.copy_from_slice(&[s[0], s[1], s[2], 255]);
+            }
+            &rgba[..]
+        } else {
+            s
+        };
+        dst.slice(y * stride..y * stride + row.len()).copy_from_slice(row);
     }
 }
 
