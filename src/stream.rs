@@ -13,16 +13,17 @@
 //! apart.
 
 use std::cell::Cell;
+use std::collections::VecDeque;
 use std::io::{self, Read, Write};
 use std::rc::Rc;
-use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TryRecvError};
 use std::time::Instant;
 
 use image::{DynamicImage, GrayImage, ImageBuffer, RgbImage, RgbaImage};
 
 use crate::detect::{detect, NoCircle};
 use crate::geometry::{Circle, Mapping, ParamError};
-use crate::gpu::{Plan, PlaneFormat, PlaneSpec, Remapper, Routing};
+use crate::gpu::{Plan, PlaneFormat, PlaneSpec, Remapper, Route, Routing, Submitted};
 use crate::error::{check_circle, check_size};
 use crate::{Error, Interp};
 
@@ -58,7 +59,8 @@ impl RawFormat {
 
     fn plane_format(self) -> PlaneFormat {
         match self {
-            RawFormat::Rgb24 | RawFormat::Rgba => PlaneFormat::Rgba8,
+            RawFormat::Rgb24 => PlaneFormat::Rgb8,
+            RawFormat::Rgba => PlaneFormat::Rgba8,
             RawFormat::Gray => PlaneFormat::Gray8,
             RawFormat::Gray16le | RawFormat::Rgb48le => PlaneFormat::Rgba16,
         }
@@ -202,8 +204,6 @@ impl Shape {
     fn planes(&self, mapping: &Mapping) -> Vec<PlaneSpec> {
         let out = (mapping.output.width, mapping.output.height);
         match &self.kind {
-            // rgb24 goes to the GPU as RGBA: on lavapipe the 4-byte loads outweigh the host's
-            // repacking (benches/NOTES.md, step 6), and the result is the same, bit for bit.
             Kind::Raw(f) => vec![PlaneSpec::full(f.plane_format(), self.in_size.0, self.in_size.1, mapping)],
             Kind::Y4m { chroma, .. } => {
                 let mut v = vec![PlaneSpec { fill: [16.0; 4], ..PlaneSpec::full(PlaneFormat::Gray8, self.in_size.0, self.in_size.1, mapping) }];
@@ -424,26 +424,22 @@ struct Converter {
     kind: Kind,
     /// The plan's planes, for splitting YUV frames.
     specs: Vec<PlaneSpec>,
-    /// RGBA scratch for formats without alpha, or with 16-bit little-endian samples.
+    /// RGBA scratch for rgb24 that no buffer route takes, and for 16-bit little-endian samples.
     rgba_in: Vec<u8>,
     rgba_out: Vec<u8>,
 }
 
 impl Converter {
-    fn remap(&mut self, remapper: &Remapper, plan: &Plan, frame: &[u8], out: &mut [u8]) -> Result<(), Error> {
+    /// Queues `frame` on `plan` (converting it first where the GPU does not take it as it is).
+    fn submit(&mut self, remapper: &Remapper, plan: &Plan, frame: &[u8]) -> Result<Submitted, Error> {
         match self.kind {
-            Kind::Raw(RawFormat::Rgba | RawFormat::Gray) => remapper.run(plan, &[frame], &mut [out]),
-            Kind::Raw(RawFormat::Rgb24) => {
+            Kind::Raw(RawFormat::Rgb24) if !self.rgba_in.is_empty() => {
                 // The same RGBA data a still RGB image becomes, so that frames equal stills.
                 for (d, s) in self.rgba_in.chunks_exact_mut(4).zip(frame.chunks_exact(3)) {
                     d[..3].copy_from_slice(s);
                     d[3] = 255;
                 }
-                remapper.run(plan, &[&self.rgba_in], &mut [&mut self.rgba_out])?;
-                for (d, s) in out.chunks_exact_mut(3).zip(self.rgba_out.chunks_exact(4)) {
-                    d.copy_from_slice(&s[..3]);
-                }
-                Ok(())
+                remapper.submit(plan, &[&self.rgba_in])
             }
             Kind::Raw(f @ (RawFormat::Gray16le | RawFormat::Rgb48le)) => {
                 let ch = f.bytes_per_pixel() / 2;
@@ -454,15 +450,9 @@ impl Converter {
                         d[2 * k..2 * k + 2].copy_from_slice(&v.to_ne_bytes());
                     }
                 }
-                remapper.run(plan, &[&self.rgba_in], &mut [&mut self.rgba_out])?;
-                for (d, s) in out.chunks_exact_mut(2 * ch).zip(self.rgba_out.chunks_exact(8)) {
-                    for c in 0..ch {
-                        let v = u16::from_ne_bytes([s[2 * c], s[2 * c + 1]]);
-                        d[2 * c..2 * c + 2].copy_from_slice(&v.to_le_bytes());
-                    }
-                }
-                Ok(())
+                remapper.submit(plan, &[&self.rgba_in])
             }
+            Kind::Raw(_) => remapper.submit(plan, &[frame]),
             Kind::Y4m { .. } => {
                 let mut ins: Vec<&[u8]> = Vec::with_capacity(3);
                 let mut rest = frame;
@@ -471,6 +461,34 @@ impl Converter {
                     ins.push(a);
                     rest = b;
                 }
+                remapper.submit(plan, &ins)
+            }
+        }
+    }
+
+    /// Waits for `done` on `plan` and writes the corrected frame into `out`.
+    fn finish(&mut self, remapper: &Remapper, plan: &Plan, done: Submitted, out: &mut [u8]) -> Result<(), Error> {
+        match self.kind {
+            Kind::Raw(RawFormat::Rgb24) if !self.rgba_out.is_empty() => {
+                remapper.finish(plan, done, &mut [&mut self.rgba_out])?;
+                for (d, s) in out.chunks_exact_mut(3).zip(self.rgba_out.chunks_exact(4)) {
+                    d.copy_from_slice(&s[..3]);
+                }
+                Ok(())
+            }
+            Kind::Raw(f @ (RawFormat::Gray16le | RawFormat::Rgb48le)) => {
+                let ch = f.bytes_per_pixel() / 2;
+                remapper.finish(plan, done, &mut [&mut self.rgba_out])?;
+                for (d, s) in out.chunks_exact_mut(2 * ch).zip(self.rgba_out.chunks_exact(8)) {
+                    for c in 0..ch {
+                        let v = u16::from_ne_bytes([s[2 * c], s[2 * c + 1]]);
+                        d[2 * c..2 * c + 2].copy_from_slice(&v.to_le_bytes());
+                    }
+                }
+                Ok(())
+            }
+            Kind::Raw(_) => remapper.finish(plan, done, &mut [out]),
+            Kind::Y4m { .. } => {
                 let mut outs: Vec<&mut [u8]> = Vec::with_capacity(3);
                 let mut rest = out;
                 for s in &self.specs {
@@ -478,7 +496,7 @@ impl Converter {
                     outs.push(a);
                     rest = b;
                 }
-                remapper.run(plan, &ins, &mut outs)
+                remapper.finish(plan, done, &mut outs)
             }
         }
     }
@@ -605,10 +623,17 @@ fn process<'s, W: Write + Send + 's>(
         let circle = circle.expect("a circle once there is a frame");
         let mapping = Mapping::new(circle, opts.fov_deg, Some(out_size))?;
         check_circle(&circle, shape.in_size.0, shape.in_size.1)?;
-        let plan = remapper.plan(&mapping, opts.interp, &shape.planes(&mapping), Routing::Stream)?;
+        let mut planes = shape.planes(&mapping);
+        // rgb24 goes to the GPU as it is where a buffer route takes it (the cached route packs
+        // it into words on upload, in one pass); else, like a still, as RGBA.
+        if planes[0].format == PlaneFormat::Rgb8 && remapper.route_for(&planes[0], Routing::Stream) == Route::Texture {
+            planes[0].format = PlaneFormat::Rgba8;
+        }
+        let plan = remapper.plan(&mapping, opts.interp, &planes, Routing::Stream)?;
         let spec0 = *plan.planes().next().expect("a plane");
         // Formats the GPU does not take as they are go through an RGBA scratch pair.
-        let scratch = matches!(shape.kind, Kind::Raw(RawFormat::Rgb24 | RawFormat::Gray16le | RawFormat::Rgb48le));
+        let scratch = matches!(shape.kind, Kind::Raw(RawFormat::Gray16le | RawFormat::Rgb48le))
+            || (matches!(shape.kind, Kind::Raw(RawFormat::Rgb24)) && spec0.format == PlaneFormat::Rgba8);
         let mut conv = Converter {
             kind: shape.kind.clone(),
             specs: plan.planes().copied().collect(),
@@ -616,16 +641,43 @@ fn process<'s, W: Write + Send + 's>(
             rgba_out: vec![0; if scratch { spec0.output_len() } else { 0 }],
         };
         let out_len = shape.out_len(&mapping);
+        // Two plans where their resources are buffers and small textures (the cached and
+        // buffer routes): frame N is on the GPU while the host fills frame N + 1 and reads
+        // frame N - 1. The texture route (16-bit or very large frames) keeps one, to hold
+        // memory down.
+        let depth = if plan.routes().any(|r| r == Route::Texture) { 1 } else { 2 };
+        let mut plans = vec![plan];
+        if depth == 2 {
+            plans.push(remapper.plan(&mapping, opts.interp, &planes, Routing::Stream)?);
+        }
+        let mut queued: VecDeque<(usize, Submitted)> = VecDeque::with_capacity(depth);
         let mut pending = Some(first);
-        let mut made = 0;
+        let (mut next, mut ended, mut made) = (0, false, 0);
         loop {
-            let frame = match pending.take() {
-                Some(f) => f,
-                None => match full_rx.recv() {
-                    Ok(f) => f,
-                    Err(_) => return Ok(()),
-                },
-            };
+            // Queue frames until `depth` are on the GPU, the input ends, or (with a frame on the
+            // GPU already) the next frame has not arrived yet: a finished frame never waits for
+            // more input.
+            while !ended && queued.len() < depth {
+                let frame = match pending.take() {
+                    Some(f) => Some(f),
+                    None if queued.is_empty() => full_rx.recv().ok(),
+                    None => match full_rx.try_recv() {
+                        Ok(f) => Some(f),
+                        Err(TryRecvError::Empty) => break,
+                        Err(TryRecvError::Disconnected) => None,
+                    },
+                };
+                match frame {
+                    Some(frame) => {
+                        let done = conv.submit(remapper, &plans[next], &frame)?;
+                        let _ = free_in_tx.send(frame);
+                        queued.push_back((next, done));
+                        next = (next + 1) % depth;
+                    }
+                    None => ended = true,
+                }
+            }
+            let Some((k, done)) = queued.pop_front() else { return Ok(()) };
             // An output buffer: a fresh one while the ring fills, then the ones coming back.
             let mut out = if made < RING {
                 made += 1;
@@ -636,8 +688,7 @@ fn process<'s, W: Write + Send + 's>(
                     Err(_) => return Ok(()), // the writer stopped; its error says why
                 }
             };
-            conv.remap(remapper, &plan, &frame, &mut out)?;
-            let _ = free_in_tx.send(frame);
+            conv.finish(remapper, &plans[k], done, &mut out)?;
             if out_tx.send(out).is_err() {
                 return Ok(());
             }
