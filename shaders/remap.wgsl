@@ -327,22 +327,23 @@ fn remap_buf(@builtin(global_invocation_id) gid: vec3<u32>) {
 // ---- the cached route: a stream's source positions computed once ----
 //
 // For the frames of a stream on a CPU adapter the chain is computed once into a map, and each
-// frame is sampling alone: two vec4 loads of the map, one textureGather and `mix8` a pixel, one
-// vec4 store (RGBA) or BPP words (RGB, one plane) for four pixels. RGB sources arrive as packed
-// RGBA words (the host packs them on upload). The map holds the source positions of output pixels in rows padded
-// to whole groups of four (past the row's end, its last pixel again), two positions a vec4.
+// frame is sampling alone: two texel loads of the map, one textureGather and `mix8` a pixel,
+// one vec4 store (RGBA) or BPP words (RGB, one plane) for four pixels. RGB sources arrive as
+// packed RGBA words (the host packs them on upload). The map is an rgba32float texture (so
+// that its size is bounded by the texture limit, not a storage binding's): texels 2 g and
+// 2 g + 1 of row y hold the source positions of the four pixels of group g, two a texel (past
+// the row's end, its last pixel again).
 // Out-of-range invocations are clamped onto the last group instead of returning early, so
 // that no load runs under a partial execution mask (which costs on lavapipe); they write the
 // same values again.
 
-@group(0) @binding(6) var<storage, read_write> map_buf: array<vec4<f32>>;
+@group(0) @binding(6) var map_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(9) var map_tex: texture_2d<f32>;
 @group(0) @binding(8) var<storage, read_write> dst_quads: array<vec4<u32>>;
 
-// The group of four pixels (x from 4 g.x) this invocation makes, clamped to the plane, and its
-// index among the plane's groups.
-fn group_index(g: vec2<u32>) -> u32 {
-    let groups = (params.dst.x + 3u) / 4u;
-    return min(g.y, params.dst.y - 1u) * groups + min(g.x, groups - 1u);
+// The group of four pixels (x from 4 g.x) this invocation makes, clamped to the plane.
+fn clamp_group(g: vec2<u32>) -> vec2<u32> {
+    return min(g, vec2<u32>((params.dst.x + 3u) / 4u - 1u, params.dst.y - 1u));
 }
 
 @compute @workgroup_size(8, 8)
@@ -352,9 +353,8 @@ fn build_map(@builtin(global_invocation_id) gid: vec3<u32>) {
     if id.x >= groups || id.y >= params.dst.y {
         return;
     }
-    let i = 2u * (id.y * groups + id.x);
-    map_buf[i] = vec4<f32>(plane_source(quad(id, 0u)), plane_source(quad(id, 1u)));
-    map_buf[i + 1u] = vec4<f32>(plane_source(quad(id, 2u)), plane_source(quad(id, 3u)));
+    textureStore(map_out, vec2<u32>(2u * id.x, id.y), vec4<f32>(plane_source(quad(id, 0u)), plane_source(quad(id, 1u))));
+    textureStore(map_out, vec2<u32>(2u * id.x + 1u, id.y), vec4<f32>(plane_source(quad(id, 2u)), plane_source(quad(id, 3u))));
 }
 
 fn cached_value(q: vec2<f32>) -> u32 {
@@ -365,20 +365,18 @@ fn cached_value(q: vec2<f32>) -> u32 {
 // RGBA (an r32uint source): four pixels, one vec4 store.
 @compute @workgroup_size(8, 8)
 fn remap_cached(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let g = group_index(gid.xy);
-    let a = map_buf[2u * g];
-    let b = map_buf[2u * g + 1u];
-    dst_quads[g] = vec4<u32>(cached_value(a.xy), cached_value(a.zw), cached_value(b.xy), cached_value(b.zw));
+    let id = clamp_group(gid.xy);
+    let a = textureLoad(map_tex, vec2<u32>(2u * id.x, id.y), 0);
+    let b = textureLoad(map_tex, vec2<u32>(2u * id.x + 1u, id.y), 0);
+    dst_quads[id.y * ((params.dst.x + 3u) / 4u) + id.x] = vec4<u32>(cached_value(a.xy), cached_value(a.zw), cached_value(b.xy), cached_value(b.zw));
 }
 
 // RGB (an r32uint source, written as BPP = 3 bytes a pixel) or one 8-bit plane (an r8uint
 // source, BPP = 1): four pixels, BPP words.
 @compute @workgroup_size(8, 8)
 fn remap_cached_packed(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let groups = (params.dst.x + 3u) / 4u;
-    let id = vec2<u32>(min(gid.x, groups - 1u), min(gid.y, params.dst.y - 1u));
-    let g = id.y * groups + id.x;
-    let a = map_buf[2u * g];
-    let b = map_buf[2u * g + 1u];
+    let id = clamp_group(gid.xy);
+    let a = textureLoad(map_tex, vec2<u32>(2u * id.x, id.y), 0);
+    let b = textureLoad(map_tex, vec2<u32>(2u * id.x + 1u, id.y), 0);
     store4(id, cached_value(a.xy), cached_value(a.zw), cached_value(b.xy), cached_value(b.zw));
 }

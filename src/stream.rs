@@ -648,7 +648,7 @@ fn process<'s, W: Write + Send + 's>(
         let depth = if plan.routes().any(|r| r == Route::Texture) { 1 } else { 2 };
         let mut plans = vec![plan];
         if depth == 2 {
-            plans.push(remapper.plan(&mapping, opts.interp, &planes, Routing::Stream)?);
+            plans.push(remapper.twin(&plans[0])?);
         }
         let mut queued: VecDeque<(usize, Submitted)> = VecDeque::with_capacity(depth);
         let mut pending = Some(first);

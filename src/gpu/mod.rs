@@ -325,9 +325,9 @@ impl Kind {
             Kind::Buffer(_) => vec![entry(0, UNIFORM), entry(4, storage(true)), entry(5, storage(false))],
             Kind::Cached(f) => {
                 let out = if f == PlaneFormat::Rgba8 { 8 } else { 5 };
-                vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(6, storage(false)), entry(7, NEAREST), entry(out, storage(false))]
+                vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(9, MAP), entry(7, NEAREST), entry(out, storage(false))]
             }
-            Kind::BuildMap => vec![entry(0, UNIFORM), entry(6, storage(false))],
+            Kind::BuildMap => vec![entry(0, UNIFORM), entry(6, storage_texture(wgpu::TextureFormat::Rgba32Float))],
         }
     }
 
@@ -368,6 +368,7 @@ struct Pass {
     spec: PlaneSpec,
     route: Route,
     interp: Interp,
+    shared: Shared,
     input: Input,
     output: Output,
     bind: wgpu::BindGroup,
@@ -376,6 +377,13 @@ struct Pass {
     /// Where the output is copied to be read back; `None` where the output buffer itself is
     /// mapped (CPU adapters).
     staging: Option<wgpu::Buffer>,
+}
+
+/// What the passes of a plan and of its twins share: the uniforms and the cached route's map.
+#[derive(Clone)]
+struct Shared {
+    uniforms: wgpu::Buffer,
+    map: Option<wgpu::TextureView>,
 }
 
 enum Input {
@@ -425,6 +433,12 @@ const UNIFORM: wgpu::BindingType = wgpu::BindingType::Buffer {
     ty: wgpu::BufferBindingType::Uniform,
     has_dynamic_offset: false,
     min_binding_size: None,
+};
+
+const MAP: wgpu::BindingType = wgpu::BindingType::Texture {
+    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+    view_dimension: wgpu::TextureViewDimension::D2,
+    multisampled: false,
 };
 
 const NEAREST: wgpu::BindingType = wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering);
@@ -495,8 +509,8 @@ impl Remapper {
     }
 
     /// Whether plane `spec` can take `route` (a buffer route) on this device: 8-bit, and what
-    /// lives in storage buffers (the input of [`Route::Buffer`], the output, the map of
-    /// [`Route::Cached`]) fits one binding each.
+    /// lives in storage buffers (the input of [`Route::Buffer`], the output) fits one binding
+    /// each. ([`Route::Cached`] keeps its input and map in textures.)
     pub fn fits_buffers(&self, spec: &PlaneSpec, route: Route) -> bool {
         let max = self.ctx.device.limits().max_storage_buffer_binding_size;
         let padded = u64::from(spec.out_width.div_ceil(4) * 4) * u64::from(spec.out_height);
@@ -505,7 +519,7 @@ impl Remapper {
         match (route, spec.format) {
             (_, PlaneFormat::Rgba16) | (Route::Texture, _) => false,
             (Route::Buffer, _) => fits && spec.input_len() as u64 + 4 <= max,
-            (Route::Cached, _) => fits && padded * 8 <= max,
+            (Route::Cached, _) => fits,
         }
     }
 
@@ -555,6 +569,26 @@ impl Remapper {
         Ok(Plan { passes, last: Default::default() })
     }
 
+    /// A second plan for the frames of `plan`: its own inputs, outputs and readback, the same
+    /// uniforms and maps. Two plans let a stream keep one frame on the GPU while the host
+    /// fills the other.
+    pub fn twin(&self, plan: &Plan) -> Result<Plan, Error> {
+        let device = &self.ctx.device;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let passes =
+            plan.passes.iter().map(|p| self.pass_with(p.spec, p.route, p.interp, p.shared.clone())).collect();
+        if let Some(e) = pollster::block_on(oom.pop()) {
+            return Err(Error::Gpu(format!("out of GPU memory: {e}")));
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(e.to_string()));
+        }
+        Ok(Plan { passes, last: Default::default() })
+    }
+
+    /// The resources of one plane that depend on the mapping alone (its uniforms and, on
+    /// the cached route, the map, built here), then the rest of its pass.
     fn pass(&self, mapping: &Mapping, interp: Interp, spec: &PlaneSpec, route: Route) -> Pass {
         let device = &self.ctx.device;
         let mut params = GpuParams::new(mapping, interp, spec);
@@ -564,6 +598,46 @@ impl Remapper {
             contents: bytemuck::bytes_of(&params),
             usage: wgpu::BufferUsages::UNIFORM,
         });
+        let map = (route == Route::Cached).then(|| {
+            let groups = spec.out_width.div_ceil(4);
+            let map = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("map"),
+                size: wgpu::Extent3d { width: 2 * groups, height: spec.out_height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba32Float,
+                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            });
+            let view = map.create_view(&Default::default());
+            let b = self.pipeline(Kind::BuildMap, interp);
+            let build = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("build_map"),
+                layout: &b.layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(&view) },
+                ],
+            });
+            let mut enc = device.create_command_encoder(&Default::default());
+            {
+                let mut cp = enc.begin_compute_pass(&Default::default());
+                cp.set_pipeline(&b.pipeline);
+                cp.set_bind_group(0, &build, &[]);
+                cp.dispatch_workgroups(groups.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP), 1);
+            }
+            self.ctx.queue.submit([enc.finish()]);
+            view
+        });
+        self.pass_with(*spec, route, interp, Shared { uniforms, map })
+    }
+
+    /// A plane's pass around its shared resources: inputs, outputs, readback and bind group.
+    fn pass_with(&self, spec: PlaneSpec, route: Route, interp: Interp, shared: Shared) -> Pass {
+        let device = &self.ctx.device;
+        let spec = &spec;
+        let uniforms = &shared.uniforms;
         let buffer = |label, size: u64, usage| {
             device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
         };
@@ -649,6 +723,7 @@ impl Remapper {
                     spec: *spec,
                     route,
                     interp,
+                    shared,
                     input: Input::Texture(src),
                     output: Output::Texture { texture: dst, texels, padded, band_rows },
                     bind,
@@ -665,18 +740,7 @@ impl Remapper {
                 let usage = if direct { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::COPY_SRC };
                 let dst = buffer("latlong", size, wgpu::BufferUsages::STORAGE | usage);
                 let groups = (quads.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP));
-                let (input, bind) = if route == Route::Cached {
-                    let map = buffer("map", u64::from(quads) * 4 * u64::from(spec.out_height) * 8, wgpu::BufferUsages::STORAGE);
-                    let b = self.pipeline(Kind::BuildMap, interp);
-                    let build = bind(&b.layout, &[(0, uniforms.as_entire_binding()), (6, map.as_entire_binding())]);
-                    let mut enc = device.create_command_encoder(&Default::default());
-                    {
-                        let mut cp = enc.begin_compute_pass(&Default::default());
-                        cp.set_pipeline(&b.pipeline);
-                        cp.set_bind_group(0, &build, &[]);
-                        cp.dispatch_workgroups(groups.0, groups.1, 1);
-                    }
-                    self.ctx.queue.submit([enc.finish()]);
+                let (input, bind) = if let Some(map) = &shared.map {
                     let (src, src_view) = source_texture();
                     let out = if spec.format == PlaneFormat::Rgba8 { 8 } else { 5 };
                     let bind = bind(
@@ -684,7 +748,7 @@ impl Remapper {
                         &[
                             (0, uniforms.as_entire_binding()),
                             (1, wgpu::BindingResource::TextureView(&src_view)),
-                            (6, map.as_entire_binding()),
+                            (9, wgpu::BindingResource::TextureView(map)),
                             (7, sampler),
                             (out, dst.as_entire_binding()),
                         ],
@@ -712,7 +776,8 @@ impl Remapper {
                 };
                 let staging = (!direct)
                     .then(|| buffer("readback", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST));
-                Pass { spec: *spec, route, interp, input, output: Output::Buffer { buffer: dst, size, row }, bind, groups, staging }
+                let output = Output::Buffer { buffer: dst, size, row };
+                Pass { spec: *spec, route, interp, shared, input, output, bind, groups, staging }
             }
         }
     }
