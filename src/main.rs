@@ -431,7 +431,7 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
     let tty = std::io::stderr().is_terminal();
     let mut last = 0.0;
     let show = |frames: u64, secs: f64| eprint!("\r{frames} frames, {:.1} frames/s ", frames as f64 / secs.max(1e-9));
-    let result = stream::run(&remapper, input, &opts, std::io::stdin(), std::io::stdout(), |frames, secs| {
+    let result = stream::run(&remapper, input, &opts, std::io::stdin(), raw_stdout(), |frames, secs| {
         if tty && secs - last >= 0.25 {
             last = secs;
             show(frames, secs);
@@ -469,6 +469,19 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
             Err(e.into())
         }
     }
+}
+
+/// Standard output as a plain file where the platform allows: `Stdout` is line buffered, and
+/// looking for the last newline in every frame written through it is a pass over the frame.
+fn raw_stdout() -> Box<dyn std::io::Write + Send> {
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsFd;
+        if let Ok(fd) = std::io::stdout().as_fd().try_clone_to_owned() {
+            return Box::new(std::fs::File::from(fd));
+        }
+    }
+    Box::new(std::io::stdout())
 }
 
 fn bench(cli: &Cli, a: &BenchArgs, log: &Log) -> anyhow::Result<()> {
