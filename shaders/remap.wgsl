@@ -327,17 +327,19 @@ fn remap_buf(@builtin(global_invocation_id) gid: vec3<u32>) {
 // ---- the cached route: a stream's source positions computed once ----
 //
 // For the frames of a stream on a CPU adapter the chain is computed once into a map, and each
-// frame is sampling alone: two texel loads of the map, one textureGather and `mix8` a pixel,
-// one vec4 store (RGBA) or BPP words (RGB, one plane) for four pixels. RGB sources arrive as
-// packed RGBA words (the host packs them on upload). The map is an rgba32float texture (so
-// that its size is bounded by the texture limit, not a storage binding's): texels 2 g and
-// 2 g + 1 of row y hold the source positions of the four pixels of group g, two a texel (past
-// the row's end, its last pixel again).
+// frame is sampling alone: two textureGathers of the map for four pixels, one textureGather and
+// `mix8` a pixel, one vec4 store (RGBA) or BPP words (RGB, one plane) for four pixels. RGB
+// sources arrive as packed RGBA words (the host packs them on upload). The map is an rg32float
+// texture, its size bounded by the texture limit rather than a storage binding's: group g of
+// row y (pixels 4 g .. 4 g + 3; past the row's end its last pixel again) owns the 2 x 2 texels
+// from (2 g, 2 y), pixels 0 and 1 in the top row, 2 and 3 in the bottom one, so that one gather
+// a component fetches the four pixels' x or y (on lavapipe a gather costs a fraction of a
+// texel load).
 // Out-of-range invocations are clamped onto the last group instead of returning early, so
 // that no load runs under a partial execution mask (which costs on lavapipe); they write the
 // same values again.
 
-@group(0) @binding(6) var map_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(6) var map_out: texture_storage_2d<rg32float, write>;
 @group(0) @binding(9) var map_tex: texture_2d<f32>;
 @group(0) @binding(8) var<storage, read_write> dst_quads: array<vec4<u32>>;
 
@@ -353,8 +355,26 @@ fn build_map(@builtin(global_invocation_id) gid: vec3<u32>) {
     if id.x >= groups || id.y >= params.dst.y {
         return;
     }
-    textureStore(map_out, vec2<u32>(2u * id.x, id.y), vec4<f32>(plane_source(quad(id, 0u)), plane_source(quad(id, 1u))));
-    textureStore(map_out, vec2<u32>(2u * id.x + 1u, id.y), vec4<f32>(plane_source(quad(id, 2u)), plane_source(quad(id, 3u))));
+    for (var k = 0u; k < 4u; k++) {
+        let at = 2u * id + vec2<u32>(k & 1u, k >> 1u);
+        textureStore(map_out, at, vec4<f32>(plane_source(quad(id, k)), 0.0, 0.0));
+    }
+}
+
+// The source positions of group `id`'s four pixels, from the map.
+struct Group {
+    p0: vec2<f32>,
+    p1: vec2<f32>,
+    p2: vec2<f32>,
+    p3: vec2<f32>,
+}
+
+fn map_group(id: vec2<u32>) -> Group {
+    // The centre of the group's 2 x 2 texels; gather order (0, 1), (1, 1), (1, 0), (0, 0).
+    let uv = vec2<f32>(2u * id + vec2<u32>(1u)) / vec2<f32>(textureDimensions(map_tex));
+    let x = textureGather(0, map_tex, src_sampler, uv);
+    let y = textureGather(1, map_tex, src_sampler, uv);
+    return Group(vec2<f32>(x.w, y.w), vec2<f32>(x.z, y.z), vec2<f32>(x.x, y.x), vec2<f32>(x.y, y.y));
 }
 
 fn cached_value(q: vec2<f32>) -> u32 {
@@ -366,9 +386,9 @@ fn cached_value(q: vec2<f32>) -> u32 {
 @compute @workgroup_size(8, 8)
 fn remap_cached(@builtin(global_invocation_id) gid: vec3<u32>) {
     let id = clamp_group(gid.xy);
-    let a = textureLoad(map_tex, vec2<u32>(2u * id.x, id.y), 0);
-    let b = textureLoad(map_tex, vec2<u32>(2u * id.x + 1u, id.y), 0);
-    dst_quads[id.y * ((params.dst.x + 3u) / 4u) + id.x] = vec4<u32>(cached_value(a.xy), cached_value(a.zw), cached_value(b.xy), cached_value(b.zw));
+    let m = map_group(id);
+    dst_quads[id.y * ((params.dst.x + 3u) / 4u) + id.x] =
+        vec4<u32>(cached_value(m.p0), cached_value(m.p1), cached_value(m.p2), cached_value(m.p3));
 }
 
 // RGB (an r32uint source, written as BPP = 3 bytes a pixel) or one 8-bit plane (an r8uint
@@ -376,7 +396,6 @@ fn remap_cached(@builtin(global_invocation_id) gid: vec3<u32>) {
 @compute @workgroup_size(8, 8)
 fn remap_cached_packed(@builtin(global_invocation_id) gid: vec3<u32>) {
     let id = clamp_group(gid.xy);
-    let a = textureLoad(map_tex, vec2<u32>(2u * id.x, id.y), 0);
-    let b = textureLoad(map_tex, vec2<u32>(2u * id.x + 1u, id.y), 0);
-    store4(id, cached_value(a.xy), cached_value(a.zw), cached_value(b.xy), cached_value(b.zw));
+    let m = map_group(id);
+    store4(id, cached_value(m.p0), cached_value(m.p1), cached_value(m.p2), cached_value(m.p3));
 }

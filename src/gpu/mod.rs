@@ -327,7 +327,7 @@ impl Kind {
                 let out = if f == PlaneFormat::Rgba8 { 8 } else { 5 };
                 vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(9, MAP), entry(7, NEAREST), entry(out, storage(false))]
             }
-            Kind::BuildMap => vec![entry(0, UNIFORM), entry(6, storage_texture(wgpu::TextureFormat::Rgba32Float))],
+            Kind::BuildMap => vec![entry(0, UNIFORM), entry(6, storage_texture(wgpu::TextureFormat::Rg32Float))],
         }
     }
 
@@ -510,7 +510,8 @@ impl Remapper {
 
     /// Whether plane `spec` can take `route` (a buffer route) on this device: 8-bit, and what
     /// lives in storage buffers (the input of [`Route::Buffer`], the output) fits one binding
-    /// each. ([`Route::Cached`] keeps its input and map in textures.)
+    /// each. ([`Route::Cached`] keeps its input and map in textures; the map, 2 × 2 texels a
+    /// group of four output pixels, must fit the texture limit.)
     pub fn fits_buffers(&self, spec: &PlaneSpec, route: Route) -> bool {
         let max = self.ctx.device.limits().max_storage_buffer_binding_size;
         let padded = u64::from(spec.out_width.div_ceil(4) * 4) * u64::from(spec.out_height);
@@ -519,7 +520,11 @@ impl Remapper {
         match (route, spec.format) {
             (_, PlaneFormat::Rgba16) | (Route::Texture, _) => false,
             (Route::Buffer, _) => fits && spec.input_len() as u64 + 4 <= max,
-            (Route::Cached, _) => fits,
+            // The map has 2 x 2 texels a group of four pixels.
+            (Route::Cached, _) => {
+                let side = self.ctx.max_side();
+                fits && 2 * spec.out_height <= side && 2 * spec.out_width.div_ceil(4) <= side
+            }
         }
     }
 
@@ -602,11 +607,11 @@ impl Remapper {
             let groups = spec.out_width.div_ceil(4);
             let map = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("map"),
-                size: wgpu::Extent3d { width: 2 * groups, height: spec.out_height, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d { width: 2 * groups, height: 2 * spec.out_height, depth_or_array_layers: 1 },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::Rgba32Float,
+                format: wgpu::TextureFormat::Rg32Float,
                 usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
                 view_formats: &[],
             });
