@@ -233,58 +233,22 @@ fn remap_u16(@builtin(global_invocation_id) id: vec3<u32>) {
     textureStore(dst16, id.xy, vec4<u32>(floor(v + vec4<f32>(0.5))));
 }
 
-// ---- the buffer path: 8-bit samples packed in storage buffers ----
+// ---- the buffer route: a texture in, a storage buffer out ----
 //
-// On a CPU adapter (lavapipe) storage-buffer loads and stores are plain memory accesses, while
-// storage textures go through the image-store path; for 8-bit images that fit a storage-buffer
-// binding the host uses this path. Source samples are packed as the host holds them, BPP bytes
-// a pixel (1 gray, 3 RGB, 4 RGBA; a pipeline constant, so the branches on it fold away), rows
-// back to back. Each invocation makes four neighbouring pixels of a row, which are BPP whole
-// words of the output; output rows are padded to whole groups of four.
+// On a CPU adapter (lavapipe) a textureGather is the cheapest way to fetch a footprint, while
+// storage textures go through the image-store path and storage-buffer loads through a loop
+// over the lanes; plain storage-buffer stores are cheap. So for 8-bit images whose output fits
+// a storage-buffer binding the host uses this route: the source in an r32uint (RGBA, and RGB
+// packed into words on upload) or r8uint texture, the output packed as the host holds it, BPP
+// bytes a pixel (1 gray, 3 RGB, 4 RGBA; a pipeline constant, so the branches on it fold away).
+// Each invocation makes four neighbouring pixels of a row, which are BPP whole words of the
+// output; output rows are padded to whole groups of four. Out-of-range invocations are clamped
+// onto the last group instead of returning early, so that no load runs under a partial
+// execution mask (which costs on lavapipe); they write the same values again.
 
 override BPP: u32 = 4u;
 
-@group(0) @binding(4) var<storage, read> src_buf: array<u32>;
 @group(0) @binding(5) var<storage, read_write> dst_buf: array<u32>;
-
-// The source pixel at texel i (clamped) as a packed word: RGB gets alpha 255, gray sits in the
-// low byte.
-fn buf_texel(i: vec2<i32>) -> u32 {
-    let c = vec2<u32>(clamp_texel(i));
-    let b = (c.y * params.src.x + c.x) * BPP; // byte offset
-    let sh = (b & 3u) * 8u;
-    let w0 = src_buf[b >> 2u];
-    if BPP == 1u {
-        return (w0 >> sh) & 255u;
-    }
-    if BPP == 4u {
-        return w0;
-    }
-    // RGB: the pixel may straddle two words (the buffer has a spare word at the end).
-    let w1 = src_buf[(b >> 2u) + 1u];
-    let v = (w0 >> sh) | select(0u, w1 << ((32u - sh) & 31u), sh != 0u);
-    return (v & 0xffffffu) | 0xff000000u;
-}
-
-fn buf_sample(q: vec2<f32>) -> u32 {
-    if INTERP == INTERP_NEAREST {
-        return buf_texel(vec2<i32>(floor(q)));
-    }
-    let f = footprint(q);
-    let i = f.texel;
-    return mix8(
-        buf_texel(i),
-        buf_texel(i + vec2<i32>(1, 0)),
-        buf_texel(i + vec2<i32>(0, 1)),
-        buf_texel(i + vec2<i32>(1, 1)),
-        f.weight,
-    );
-}
-
-fn buf_value(q: vec2<f32>) -> u32 {
-    let inside = q.x != OUTSIDE;
-    return select(fill8(), buf_sample(select(vec2<f32>(0.5), q, inside)), inside);
-}
 
 // Writes pixels 4 id.x .. 4 id.x + 3 of row id.y: BPP words.
 fn store4(id: vec2<u32>, a: u32, b: u32, c: u32, d: u32) {
@@ -309,19 +273,15 @@ fn quad(id: vec2<u32>, k: u32) -> vec2<u32> {
     return vec2<u32>(min(id.x * 4u + k, params.dst.x - 1u), id.y);
 }
 
+// The group of four pixels (x from 4 g.x) this invocation makes, clamped to the plane.
+fn clamp_group(g: vec2<u32>) -> vec2<u32> {
+    return min(g, vec2<u32>((params.dst.x + 3u) / 4u - 1u, params.dst.y - 1u));
+}
+
 @compute @workgroup_size(8, 8)
 fn remap_buf(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let id = gid.xy;
-    if id.x * 4u >= params.dst.x || id.y >= params.dst.y {
-        return;
-    }
-    store4(
-        id,
-        buf_value(plane_source(quad(id, 0u))),
-        buf_value(plane_source(quad(id, 1u))),
-        buf_value(plane_source(quad(id, 2u))),
-        buf_value(plane_source(quad(id, 3u))),
-    );
+    let id = clamp_group(gid.xy);
+    store4(id, remap8(quad(id, 0u)), remap8(quad(id, 1u)), remap8(quad(id, 2u)), remap8(quad(id, 3u)));
 }
 
 // ---- the cached route: a stream's source positions computed once ----
@@ -335,18 +295,12 @@ fn remap_buf(@builtin(global_invocation_id) gid: vec3<u32>) {
 // from (2 g, 2 y), pixels 0 and 1 in the top row, 2 and 3 in the bottom one, so that one gather
 // a component fetches the four pixels' x or y (on lavapipe a gather costs a fraction of a
 // texel load).
-// Out-of-range invocations are clamped onto the last group instead of returning early, so
-// that no load runs under a partial execution mask (which costs on lavapipe); they write the
-// same values again.
+// Out-of-range invocations are clamped as on the buffer route.
 
 @group(0) @binding(6) var map_out: texture_storage_2d<rg32float, write>;
 @group(0) @binding(9) var map_tex: texture_2d<f32>;
 @group(0) @binding(8) var<storage, read_write> dst_quads: array<vec4<u32>>;
 
-// The group of four pixels (x from 4 g.x) this invocation makes, clamped to the plane.
-fn clamp_group(g: vec2<u32>) -> vec2<u32> {
-    return min(g, vec2<u32>((params.dst.x + 3u) / 4u - 1u, params.dst.y - 1u));
-}
 
 @compute @workgroup_size(8, 8)
 fn build_map(@builtin(global_invocation_id) gid: vec3<u32>) {

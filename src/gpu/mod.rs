@@ -168,8 +168,9 @@ pub enum Route {
     /// A sampled texture in, a storage texture out: any size up to the texture limit, 8 or 16
     /// bits (RGB goes as RGBA). The route for GPUs' texture caches and for large images.
     Texture,
-    /// Storage buffers in and out, packed as on the host: 8-bit images that fit one
-    /// storage-buffer binding. Much faster on CPU adapters, where textures are emulated.
+    /// A texture in (one `textureGather` a pixel; RGB packed into words on upload), a storage
+    /// buffer out, packed as on the host: 8-bit images whose output fits one storage-buffer
+    /// binding. Much faster on CPU adapters, where storage textures are emulated.
     Buffer,
     /// The source position of every output pixel computed once, for the frames of a stream:
     /// each frame is then sampling alone, from a texture (one `textureGather` a pixel) into a
@@ -322,10 +323,10 @@ impl Kind {
                 entry(1, SAMPLED),
                 entry(3, storage_texture(wgpu::TextureFormat::Rgba16Uint)),
             ],
-            Kind::Buffer(_) => vec![entry(0, UNIFORM), entry(4, storage(true)), entry(5, storage(false))],
+            Kind::Buffer(_) => vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(7, NEAREST), entry(5, STORAGE)],
             Kind::Cached(f) => {
                 let out = if f == PlaneFormat::Rgba8 { 8 } else { 5 };
-                vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(9, MAP), entry(7, NEAREST), entry(out, storage(false))]
+                vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(9, MAP), entry(7, NEAREST), entry(out, STORAGE)]
             }
             Kind::BuildMap => vec![entry(0, UNIFORM), entry(6, storage_texture(wgpu::TextureFormat::Rg32Float))],
         }
@@ -389,8 +390,6 @@ struct Shared {
 enum Input {
     /// Written with `Queue::write_texture`.
     Texture(wgpu::Texture),
-    /// Written with `Queue::write_buffer`.
-    Buffer(wgpu::Buffer),
     /// Filled through a mapped upload buffer with rows of `stride` bytes (RGB packed into
     /// words on the way), then copied into the texture.
     Staged { texture: wgpu::Texture, upload: wgpu::Buffer, stride: u32 },
@@ -421,13 +420,11 @@ fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::COMPUTE, ty, count: None }
 }
 
-fn storage(read_only: bool) -> wgpu::BindingType {
-    wgpu::BindingType::Buffer {
-        ty: wgpu::BufferBindingType::Storage { read_only },
-        has_dynamic_offset: false,
-        min_binding_size: None,
-    }
-}
+const STORAGE: wgpu::BindingType = wgpu::BindingType::Buffer {
+    ty: wgpu::BufferBindingType::Storage { read_only: false },
+    has_dynamic_offset: false,
+    min_binding_size: None,
+};
 
 const UNIFORM: wgpu::BindingType = wgpu::BindingType::Buffer {
     ty: wgpu::BufferBindingType::Uniform,
@@ -508,10 +505,9 @@ impl Remapper {
         &self.ctx
     }
 
-    /// Whether plane `spec` can take `route` (a buffer route) on this device: 8-bit, and what
-    /// lives in storage buffers (the input of [`Route::Buffer`], the output) fits one binding
-    /// each. ([`Route::Cached`] keeps its input and map in textures; the map, 2 × 2 texels a
-    /// group of four output pixels, must fit the texture limit.)
+    /// Whether plane `spec` can take `route` (a buffer route) on this device: 8-bit, its
+    /// output fits one storage-buffer binding, and for [`Route::Cached`] its map (2 × 2 texels
+    /// a group of four output pixels) fits the texture limit.
     pub fn fits_buffers(&self, spec: &PlaneSpec, route: Route) -> bool {
         let max = self.ctx.device.limits().max_storage_buffer_binding_size;
         let padded = u64::from(spec.out_width.div_ceil(4) * 4) * u64::from(spec.out_height);
@@ -519,7 +515,7 @@ impl Remapper {
         let fits = out <= max;
         match (route, spec.format) {
             (_, PlaneFormat::Rgba16) | (Route::Texture, _) => false,
-            (Route::Buffer, _) => fits && spec.input_len() as u64 + 4 <= max,
+            (Route::Buffer, _) => fits,
             // The map has 2 x 2 texels a group of four pixels.
             (Route::Cached, _) => {
                 let side = self.ctx.max_side();
@@ -745,40 +741,24 @@ impl Remapper {
                 let usage = if direct { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::COPY_SRC };
                 let dst = buffer("latlong", size, wgpu::BufferUsages::STORAGE | usage);
                 let groups = (quads.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP));
-                let (input, bind) = if let Some(map) = &shared.map {
-                    let (src, src_view) = source_texture();
-                    let out = if spec.format == PlaneFormat::Rgba8 { 8 } else { 5 };
-                    let bind = bind(
-                        &pipe.layout,
-                        &[
-                            (0, uniforms.as_entire_binding()),
-                            (1, wgpu::BindingResource::TextureView(&src_view)),
-                            (9, wgpu::BindingResource::TextureView(map)),
-                            (7, sampler),
-                            (out, dst.as_entire_binding()),
-                        ],
-                    );
-                    let texel = if spec.format == PlaneFormat::Gray8 { 1 } else { 4 };
-                    let stride = (spec.width * texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-                    let upload = buffer(
-                        "upload",
-                        u64::from(stride) * u64::from(spec.height),
-                        wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
-                    );
-                    (Input::Staged { texture: src, upload, stride }, bind)
-                } else {
-                    // A spare word at the end: an RGB pixel's load may read one word past it.
-                    let src = buffer(
-                        "fisheye",
-                        (spec.input_len() as u64 + 4).next_multiple_of(4),
-                        wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                    );
-                    let bind = bind(
-                        &pipe.layout,
-                        &[(0, uniforms.as_entire_binding()), (4, src.as_entire_binding()), (5, dst.as_entire_binding())],
-                    );
-                    (Input::Buffer(src), bind)
+                let (src, src_view) = source_texture();
+                let src_entry = (1, wgpu::BindingResource::TextureView(&src_view));
+                let bind = match &shared.map {
+                    Some(map) => {
+                        let out = if spec.format == PlaneFormat::Rgba8 { 8 } else { 5 };
+                        let map = (9, wgpu::BindingResource::TextureView(map));
+                        bind(&pipe.layout, &[(0, uniforms.as_entire_binding()), src_entry, map, (7, sampler), (out, dst.as_entire_binding())])
+                    }
+                    None => bind(&pipe.layout, &[(0, uniforms.as_entire_binding()), src_entry, (7, sampler), (5, dst.as_entire_binding())]),
                 };
+                let texel = if spec.format == PlaneFormat::Gray8 { 1 } else { 4 };
+                let stride = (spec.width * texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+                let upload = buffer(
+                    "upload",
+                    u64::from(stride) * u64::from(spec.height),
+                    wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
+                );
+                let input = Input::Staged { texture: src, upload, stride };
                 let staging = (!direct)
                     .then(|| buffer("readback", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST));
                 let output = Output::Buffer { buffer: dst, size, row };
@@ -927,16 +907,6 @@ impl Remapper {
                     },
                     t.size(),
                 ),
-                Input::Buffer(b) => {
-                    // write_buffer takes whole words; the last partial word is padded.
-                    let whole = input.len() / 4 * 4;
-                    queue.write_buffer(b, 0, &input[..whole]);
-                    if whole < input.len() {
-                        let mut tail = [0u8; 4];
-                        tail[..input.len() - whole].copy_from_slice(&input[whole..]);
-                        queue.write_buffer(b, whole as u64, &tail);
-                    }
-                }
             }
         }
         Ok(enc)
