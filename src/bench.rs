@@ -27,6 +27,9 @@ pub struct Case {
     pub ms: [f64; 3],
     /// Host-timed stages of one frame, each waited for in turn: upload, compute, readback (ms).
     pub stages: Option<[f64; 3]>,
+    /// The GPU's time for the same stages' commands, from timestamps (ms), where the adapter
+    /// has them.
+    pub gpu_stages: Option<[f64; 3]>,
     /// The route the planes took.
     pub route: Option<Route>,
     /// ffmpeg's milliseconds a frame over defish's, where compared.
@@ -34,6 +37,11 @@ pub struct Case {
 }
 
 impl Case {
+    /// The stage times the table shows: the GPU's where there are timestamps, else the host's.
+    pub fn shown_stages(&self) -> Option<[f64; 3]> {
+        self.gpu_stages.or(self.stages)
+    }
+
     /// Output megapixels a second at the median time.
     pub fn mpix_per_s(&self) -> f64 {
         f64::from(self.width) * f64::from(self.height) / 1e6 / (self.ms[0] / 1e3)
@@ -50,9 +58,13 @@ impl Case {
             "min_ms": self.ms[1],
             "max_ms": self.ms[2],
             "mpix_per_s": self.mpix_per_s(),
-            "upload_ms": self.stages.map(|s| s[0]),
-            "compute_ms": self.stages.map(|s| s[1]),
-            "readback_ms": self.stages.map(|s| s[2]),
+            "upload_ms": self.shown_stages().map(|s| s[0]),
+            "compute_ms": self.shown_stages().map(|s| s[1]),
+            "readback_ms": self.shown_stages().map(|s| s[2]),
+            "stage_clock": self.stages.map(|_| if self.gpu_stages.is_some() { "gpu timestamps" } else { "host timers" }),
+            "host_upload_ms": self.stages.map(|s| s[0]),
+            "host_compute_ms": self.stages.map(|s| s[1]),
+            "host_readback_ms": self.stages.map(|s| s[2]),
             "route": self.route.map(|r| format!("{r:?}")),
             "ffmpeg_ratio": self.ratio,
         })
@@ -141,7 +153,16 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
         stream.ratio = ff.map(|f| f[0] / stream.ms[0]);
         push(stream, &mut cases);
         if let Some(ms) = ff {
-            let c = Case { name: "ffmpeg-v360".into(), width: side, height: side, ms, stages: None, route: None, ratio: None };
+            let c = Case {
+                name: "ffmpeg-v360".into(),
+                width: side,
+                height: side,
+                ms,
+                stages: None,
+                gpu_stages: None,
+                route: None,
+                ratio: None,
+            };
             push(c, &mut cases);
         }
         if side == 2048 {
@@ -168,6 +189,7 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
             height: side,
             ms: median_min_max(times),
             stages: None,
+            gpu_stages: None,
             route: None,
             ratio: None,
         },
@@ -194,26 +216,37 @@ fn stream_case(
         remapper.run(&plan, &[input], &mut [&mut out])?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
-    let st = stage_medians(remapper, &plan, input, &mut out, n)?;
+    let (host, gpu) = stage_medians(remapper, &plan, input, &mut out, n)?;
     let route = plan.routes().next();
     Ok(Case {
         name: "stream".into(),
         width: spec.out_width,
         height: spec.out_height,
         ms: median_min_max(times),
-        stages: Some(st),
+        stages: Some(host),
+        gpu_stages: gpu,
         route,
         ratio: None,
     })
 }
 
-/// Each stage's median over `n` frames, each stage waited for in turn (ms).
-fn stage_medians(remapper: &Remapper, plan: &crate::gpu::Plan, input: &[u8], out: &mut [u8], n: usize) -> Result<[f64; 3], Error> {
+/// Each stage's median over `n` frames, each stage waited for in turn (ms): on the host's clock
+/// and, where there are timestamps, on the GPU's.
+fn stage_medians(
+    remapper: &Remapper,
+    plan: &crate::gpu::Plan,
+    input: &[u8],
+    out: &mut [u8],
+    n: usize,
+) -> Result<([f64; 3], Option<[f64; 3]>), Error> {
     let mut runs = Vec::new();
     for _ in 0..n {
         runs.push(remapper.run_timed(plan, &[input], &mut [&mut *out])?);
     }
-    Ok([0, 1, 2].map(|k| median_min_max(runs.iter().map(|r| r[k] * 1e3).collect())[0]))
+    let medians = |v: Vec<[f64; 3]>| [0, 1, 2].map(|k| median_min_max(v.iter().map(|r| r[k] * 1e3).collect())[0]);
+    let host = medians(runs.iter().map(|r| r.host).collect());
+    let gpu = runs.iter().map(|r| r.gpu).collect::<Option<Vec<_>>>().map(medians);
+    Ok((host, gpu))
 }
 
 /// A still: making the plan and one frame, repeated.
@@ -228,14 +261,15 @@ fn still_case(remapper: &Remapper, m: &Mapping, spec: PlaneSpec, input: &[u8], n
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
     let plan = remapper.plan(m, Interp::Bilinear, &[spec], Routing::Still)?;
-    let stages = stage_medians(remapper, &plan, input, &mut out, n)?;
+    let (host, gpu) = stage_medians(remapper, &plan, input, &mut out, n)?;
     let route = plan.routes().next();
     Ok(Case {
         name: name.into(),
         width: spec.out_width,
         height: spec.out_height,
         ms: median_min_max(times),
-        stages: Some(stages),
+        stages: Some(host),
+        gpu_stages: gpu,
         route,
         ratio: None,
     })
@@ -296,7 +330,7 @@ pub fn table(adapter: &str, cases: &[Case]) -> String {
     let mut s = format!("adapter: {adapter}\n");
     s.push_str("case          size         ms/frame (min-max)       Mpix/s   upload  compute  readback  route    vs ffmpeg\n");
     for c in cases {
-        let st = c.stages.map_or("       -        -         -".to_string(), |st| {
+        let st = c.shown_stages().map_or("       -        -         -".to_string(), |st| {
             format!("{:7.1}  {:7.1}  {:8.1}", st[0], st[1], st[2])
         });
         s.push_str(&format!(
@@ -312,7 +346,12 @@ pub fn table(adapter: &str, cases: &[Case]) -> String {
             c.ratio.map_or(String::new(), |r| format!("{r:.2}x")),
         ));
     }
-    s.push_str("stages: medians of host timers, each stage waited for in turn (GPU timestamps are not used)\n");
+    let gpu = cases.iter().any(|c| c.gpu_stages.is_some());
+    s.push_str(if gpu {
+        "stages: medians of GPU timestamps around each stage's commands (TIMESTAMP_QUERY), each stage waited for in turn\n"
+    } else {
+        "stages: medians of host timers, each stage waited for in turn (no GPU timestamps on this adapter: see benches/NOTES.md, step 19)\n"
+    });
     s
 }
 

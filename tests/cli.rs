@@ -327,9 +327,41 @@ fn bench_writes_json_and_plot() {
             assert!(c[k].as_f64().is_some_and(|v| v > 0.0), "{k} in {c}");
         }
     }
+    // Stage times: GPU timestamps where the adapter has them (lavapipe does), else host timers;
+    // the GPU's compute time lies inside the host's wait for it.
+    for c in cases.iter().filter(|c| c["name"] != "detect") {
+        let clock = c["stage_clock"].as_str().unwrap();
+        assert!(clock == "gpu timestamps" || clock == "host timers", "{c}");
+        let (shown, host) = (c["compute_ms"].as_f64().unwrap(), c["host_compute_ms"].as_f64().unwrap());
+        assert!(shown > 0.0 && shown <= host + 0.1, "compute {shown} ms against {host} ms on the host: {c}");
+    }
     assert_eq!(cases[2]["width"], 128);
     let svg = std::fs::read_to_string(&svg).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("stream"), "not an SVG plot");
+}
+
+/// The GPU-timestamp path of the stage times runs (lavapipe's values are not meaningful, so
+/// only their sanity is checked): every stage non-negative, compute inside the host's wait.
+#[test]
+fn bench_with_gpu_timestamps() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("bench.json");
+    let o = Command::new(env!("CARGO_BIN_EXE_defish"))
+        .args(["bench", "--sizes", "64", "--json", p(&json)])
+        .env("DEFISH_GPU_TIMESTAMPS", "1")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8(o.stdout).unwrap();
+    let list: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    for c in list.as_array().unwrap().iter().filter(|c| c["name"] != "detect") {
+        assert_eq!(c["stage_clock"], "gpu timestamps", "{c}");
+        for k in ["upload_ms", "compute_ms", "readback_ms"] {
+            assert!(c[k].as_f64().is_some_and(|v| v >= 0.0 && v.is_finite()), "{k} in {c}");
+        }
+        assert!(c["compute_ms"].as_f64().unwrap() <= c["host_compute_ms"].as_f64().unwrap() + 0.1, "{c}");
+    }
+    assert!(table.contains("GPU timestamps"), "{table}");
 }
 
 /// A reader of stdout that goes away (`defish detect ... | head -c 0`) is not a panic.

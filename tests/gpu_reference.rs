@@ -75,7 +75,7 @@ fn nearest_u8_matches_reference() {
 #[test]
 fn bilinear_u8_matches_reference() {
     let mut rng = rng("bilinear_u8");
-    let (mut total, mut within) = (0.0, 0.0);
+    let (mut total, mut within, mut identical) = (0.0, 0.0, 0.0);
     for case in 0..CASES {
         let (w, h, m) = random_mapping(&mut rng);
         let src = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
@@ -86,12 +86,15 @@ fn bilinear_u8_matches_reference() {
         let n = f64::from(m.output.width * m.output.height);
         total += n;
         within += d.within * n;
+        identical += d.identical * n;
         let interior_max = interior_max_diff(&got, &want, &m);
         if interior_max > 2.0 {
             let dir = dump_rgba8("bilinear_u8", m.output.width, m.output.height, &got, &want);
             panic!("case {case} {m:?}: {d:?}, interior max {interior_max}; images in {}", dir.display());
         }
     }
+    // For the record (--nocapture): how often the fixed-point weights land on the reference.
+    eprintln!("bilinear_u8: identical {:.4}, within 1 level {:.5} of {total} pixels", identical / total, within / total);
     assert!(within / total >= 0.999, "within 1 level on {} of {total} pixels", within / total);
 }
 

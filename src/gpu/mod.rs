@@ -20,6 +20,9 @@ use crate::{Error, Interp};
 pub const REMAP_WGSL: &str = include_str!("../../shaders/remap.wgsl");
 
 const WORKGROUP: u32 = 8;
+/// The features GPU stage times need: timestamps written between commands.
+const TIMESTAMPS: wgpu::Features =
+    wgpu::Features::TIMESTAMP_QUERY.union(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS);
 /// Readback is done in bands of rows so that no staging buffer exceeds this many bytes.
 const BAND_BYTES: u64 = 64 << 20;
 
@@ -57,7 +60,14 @@ impl Context {
         // saves a copy into a staging buffer and a copy out of it.
         let mappable = wgpu::Features::MAPPABLE_PRIMARY_BUFFERS;
         let cpu = adapter.get_info().device_type == wgpu::DeviceType::Cpu;
-        let required_features = if cpu && adapter.features().contains(mappable) { mappable } else { wgpu::Features::empty() };
+        let mut required_features = wgpu::Features::empty();
+        if cpu && adapter.features().contains(mappable) {
+            required_features |= mappable;
+        }
+        // GPU timestamps between commands, for the stage times of `defish bench`.
+        if adapter.features().contains(TIMESTAMPS) {
+            required_features |= TIMESTAMPS;
+        }
         // Ask for the adapter's own limits: the defaults cap textures at 8192 px a side, while
         // lavapipe and most GPUs take 16384.
         let (device, queue) = adapter
@@ -349,6 +359,8 @@ pub struct Remapper {
     module: wgpu::ShaderModule,
     /// Nearest, clamp to edge: what `textureGather` needs to pick texels.
     sampler: wgpu::Sampler,
+    /// GPU timestamps for [`Remapper::run_timed`], where the device has them.
+    timestamps: Option<Timestamps>,
     pipelines: [std::sync::OnceLock<Pipeline>; 20],
 }
 
@@ -387,12 +399,13 @@ struct Shared {
     map: Option<wgpu::TextureView>,
 }
 
-enum Input {
-    /// Written with `Queue::write_texture`.
-    Texture(wgpu::Texture),
-    /// Filled through a mapped upload buffer with rows of `stride` bytes (RGB packed into
-    /// words on the way), then copied into the texture.
-    Staged { texture: wgpu::Texture, upload: wgpu::Buffer, stride: u32 },
+/// A plane's source texture and the mapped upload buffer it is filled through: rows of
+/// `stride` bytes (RGB packed into words on the way), copied into the texture at the head of
+/// each frame's submission.
+struct Input {
+    texture: wgpu::Texture,
+    upload: wgpu::Buffer,
+    stride: u32,
 }
 
 enum Output {
@@ -467,7 +480,14 @@ impl Remapper {
             return Err(Error::Gpu(format!("compiling the remap shader: {e}")));
         }
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor { label: Some("nearest"), ..Default::default() });
-        Ok(Self { ctx: ctx.clone(), module, sampler, pipelines: Default::default() })
+        // Timestamps on GPUs. lavapipe has them, but takes each when its rasterizer next runs
+        // its queue of work, not where the timestamp sits between copies and dispatches: a
+        // 16 MB copy read 0.1 ms (benches/NOTES.md, step 19); there the host's timers are the
+        // measure. DEFISH_GPU_TIMESTAMPS=1 asks for them anyway (tests of the mechanics).
+        let cpu = ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        let forced = std::env::var_os("DEFISH_GPU_TIMESTAMPS").is_some_and(|v| v == "1");
+        let timestamps = (device.features().contains(TIMESTAMPS) && (!cpu || forced)).then(|| Timestamps::new(ctx));
+        Ok(Self { ctx: ctx.clone(), module, sampler, timestamps, pipelines: Default::default() })
     }
 
     /// The pipeline `kind` with sampler `interp`, built on first use (inside the caller's error
@@ -674,7 +694,14 @@ impl Remapper {
             let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;
             let src = texture("fisheye", spec.width, spec.height, format, usage);
             let view = src.create_view(&Default::default());
-            (src, view)
+            let texel = format.block_copy_size(None).expect("an uncompressed format");
+            let stride = (spec.width * texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+            let upload = buffer(
+                "upload",
+                u64::from(stride) * u64::from(spec.height),
+                wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
+            );
+            (Input { texture: src, upload, stride }, view)
         };
         let sampler = wgpu::BindingResource::Sampler(&self.sampler);
         match route {
@@ -725,7 +752,7 @@ impl Remapper {
                     route,
                     interp,
                     shared,
-                    input: Input::Texture(src),
+                    input: src,
                     output: Output::Texture { texture: dst, texels, padded, band_rows },
                     bind,
                     groups: (texels.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP)),
@@ -751,14 +778,7 @@ impl Remapper {
                     }
                     None => bind(&pipe.layout, &[(0, uniforms.as_entire_binding()), src_entry, (7, sampler), (5, dst.as_entire_binding())]),
                 };
-                let texel = if spec.format == PlaneFormat::Gray8 { 1 } else { 4 };
-                let stride = (spec.width * texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-                let upload = buffer(
-                    "upload",
-                    u64::from(stride) * u64::from(spec.height),
-                    wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
-                );
-                let input = Input::Staged { texture: src, upload, stride };
+                let input = src;
                 let staging = (!direct)
                     .then(|| buffer("readback", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST));
                 let output = Output::Buffer { buffer: dst, size, row };
@@ -785,7 +805,9 @@ impl Remapper {
     /// next). A plan takes one frame at a time.
     pub fn submit(&self, plan: &Plan, inputs: &[&[u8]]) -> Result<Submitted, Error> {
         let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mut enc = self.upload(plan, inputs)?;
+        self.fill(plan, inputs)?;
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        self.encode_copy_in(plan, &mut enc);
         self.encode_compute(plan, &mut enc);
         self.encode_copy_out(plan, &mut enc);
         let index = self.ctx.queue.submit([enc.finish()]);
@@ -799,6 +821,18 @@ impl Remapper {
     /// The second half of [`Remapper::run`]: waits for `frame` (from [`Remapper::submit`] on
     /// the same plan) and copies its planes into `outputs`.
     pub fn finish(&self, plan: &Plan, frame: Submitted, outputs: &mut [&mut [u8]]) -> Result<(), Error> {
+        self.finish_timed(plan, frame, outputs, None).map(|_| ())
+    }
+
+    /// [`Remapper::finish`]; with `stamps`, the GPU time of the band copies of large textures
+    /// (ns), which come after the frame's submission.
+    fn finish_timed(
+        &self,
+        plan: &Plan,
+        frame: Submitted,
+        outputs: &mut [&mut [u8]],
+        stamps: Option<&Timestamps>,
+    ) -> Result<f64, Error> {
         assert_eq!(outputs.len(), plan.passes.len(), "one output a plane");
         for (pass, output) in plan.passes.iter().zip(outputs.iter()) {
             assert_eq!(output.len(), pass.spec.output_len(), "output plane size");
@@ -807,28 +841,38 @@ impl Remapper {
         let whole: Vec<usize> = (0..plan.passes.len()).filter(|&i| plan.passes[i].whole()).collect();
         self.read_out(&plan.passes, &whole, 0, outputs, Some(frame.0))?;
         // Textures too large for one band: a copy, a wait and a read for each band.
+        let mut bands_ns = 0.0;
         for (i, pass) in plan.passes.iter().enumerate().filter(|(_, p)| !p.whole()) {
             let Output::Texture { band_rows, .. } = pass.output else { unreachable!("buffers are whole") };
             let mut y0 = 0;
             while y0 < pass.spec.out_height {
                 let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+                stamps.inspect(|t| enc.write_timestamp(&t.set, BAND));
                 pass.copy_out(&mut enc, y0);
+                stamps.inspect(|t| enc.write_timestamp(&t.set, BAND + 1));
                 let index = self.ctx.queue.submit([enc.finish()]);
                 self.read_out(&plan.passes, &[i], y0, outputs, Some(index))?;
+                if let Some(t) = stamps {
+                    let ns = t.read(&self.ctx, BAND..BAND + 2)?;
+                    bands_ns += ns[1] - ns[0];
+                }
                 y0 += band_rows;
             }
         }
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(e.to_string()));
         }
-        Ok(())
+        Ok(bands_ns)
     }
 
-    /// [`Remapper::run`] with each stage waited for in turn and timed on the host: upload,
-    /// compute, readback (seconds).
-    pub fn run_timed(&self, plan: &Plan, inputs: &[&[u8]], outputs: &mut [&mut [u8]]) -> Result<[f64; 3], Error> {
+    /// [`Remapper::run`] with each stage waited for in turn and timed: upload (filling the
+    /// upload buffers and copying them into the textures), compute, readback (copying out and
+    /// reading the mapped output), in seconds, on the host's clock and, where the device has
+    /// timestamps, on the GPU's (the GPU's share of each stage).
+    pub fn run_timed(&self, plan: &Plan, inputs: &[&[u8]], outputs: &mut [&mut [u8]]) -> Result<Stages, Error> {
         let device = &self.ctx.device;
         let queue = &self.ctx.queue;
+        let stamps = self.timestamps.as_ref();
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let wait = |index: wgpu::SubmissionIndex| -> Result<(), Error> {
             device
@@ -836,80 +880,76 @@ impl Remapper {
                 .map(|_| ())
                 .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))
         };
+        // Each stage's commands between two timestamps: 0-1 upload, 2-3 compute, 4-5 readback.
+        let stage = |first: u32, encode: &dyn Fn(&mut wgpu::CommandEncoder)| {
+            let mut enc = device.create_command_encoder(&Default::default());
+            stamps.inspect(|t| enc.write_timestamp(&t.set, first));
+            encode(&mut enc);
+            stamps.inspect(|t| enc.write_timestamp(&t.set, first + 1));
+            queue.submit([enc.finish()])
+        };
         let clock = std::time::Instant::now();
-        let enc = self.upload(plan, inputs)?;
-        wait(queue.submit([enc.finish()]))?;
+        self.fill(plan, inputs)?;
+        wait(stage(0, &|enc| self.encode_copy_in(plan, enc)))?;
         let uploaded = clock.elapsed().as_secs_f64();
-        let mut enc = device.create_command_encoder(&Default::default());
-        self.encode_compute(plan, &mut enc);
-        wait(queue.submit([enc.finish()]))?;
+        wait(stage(2, &|enc| self.encode_compute(plan, enc)))?;
         let computed = clock.elapsed().as_secs_f64();
-        let mut enc = device.create_command_encoder(&Default::default());
-        self.encode_copy_out(plan, &mut enc);
-        let index = queue.submit([enc.finish()]);
+        let index = stage(4, &|enc| self.encode_copy_out(plan, enc));
         plan.last.replace(Some(index.clone()));
-        self.finish(plan, Submitted(index), outputs)?;
+        let bands_ns = self.finish_timed(plan, Submitted(index), outputs, stamps)?;
         let done = clock.elapsed().as_secs_f64();
+        let gpu = match stamps {
+            Some(t) => {
+                let ns = t.read(&self.ctx, 0..6)?;
+                Some([ns[1] - ns[0], ns[3] - ns[2], ns[5] - ns[4] + bands_ns].map(|v| v.max(0.0) * 1e-9))
+            }
+            None => None,
+        };
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(e.to_string()));
         }
-        Ok([uploaded, computed - uploaded, done - computed])
+        Ok(Stages { host: [uploaded, computed - uploaded, done - computed], gpu })
     }
 
-    /// Writes the frame's planes into the plan's inputs: textures and buffers through the
-    /// queue, staged inputs through their mapped upload buffers (free once the plan's last
-    /// frame is done), whose copies into their textures head the returned encoder.
-    fn upload(&self, plan: &Plan, inputs: &[&[u8]]) -> Result<wgpu::CommandEncoder, Error> {
+    /// Fills the plan's upload buffers with the frame's planes; they are free once the plan's
+    /// last frame is done.
+    fn fill(&self, plan: &Plan, inputs: &[&[u8]]) -> Result<(), Error> {
         assert_eq!(inputs.len(), plan.passes.len(), "one input a plane");
-        let queue = &self.ctx.queue;
-        let uploads: Vec<(&wgpu::Buffer, u64)> = plan
-            .passes
-            .iter()
-            .filter_map(|p| match &p.input {
-                Input::Staged { upload, .. } => Some((upload, upload.size())),
-                _ => None,
-            })
-            .collect();
+        let uploads: Vec<(&wgpu::Buffer, u64)> =
+            plan.passes.iter().map(|p| (&p.input.upload, p.input.upload.size())).collect();
         self.map_wait(&uploads, wgpu::MapMode::Write, plan.last.take())?;
-        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         for (pass, input) in plan.passes.iter().zip(inputs) {
             assert_eq!(input.len(), pass.spec.input_len(), "input plane size");
-            match &pass.input {
-                Input::Staged { texture, upload, stride } => {
-                    {
-                        let mut view = upload
-                            .slice(..)
-                            .get_mapped_range_mut()
-                            .map_err(|e| Error::Gpu(format!("writing the upload buffer: {e}")))?;
-                        fill_rows(&mut view, input, &pass.spec, *stride as usize);
-                    }
-                    upload.unmap();
-                    enc.copy_buffer_to_texture(
-                        wgpu::TexelCopyBufferInfo {
-                            buffer: upload,
-                            layout: wgpu::TexelCopyBufferLayout {
-                                offset: 0,
-                                bytes_per_row: Some(*stride),
-                                rows_per_image: Some(pass.spec.height),
-                            },
-                        },
-                        texture.as_image_copy(),
-                        texture.size(),
-                    );
-                }
-                Input::Texture(t) => queue.write_texture(
-                    t.as_image_copy(),
-                    input,
-                    wgpu::TexelCopyBufferLayout {
+            let Input { upload, stride, .. } = &pass.input;
+            {
+                let mut view = upload
+                    .slice(..)
+                    .get_mapped_range_mut()
+                    .map_err(|e| Error::Gpu(format!("writing the upload buffer: {e}")))?;
+                fill_rows(&mut view, input, &pass.spec, *stride as usize);
+            }
+            upload.unmap();
+        }
+        Ok(())
+    }
+
+    /// The copies of the upload buffers into the source textures.
+    fn encode_copy_in(&self, plan: &Plan, enc: &mut wgpu::CommandEncoder) {
+        for pass in &plan.passes {
+            let Input { texture, upload, stride } = &pass.input;
+            enc.copy_buffer_to_texture(
+                wgpu::TexelCopyBufferInfo {
+                    buffer: upload,
+                    layout: wgpu::TexelCopyBufferLayout {
                         offset: 0,
-                        bytes_per_row: Some(pass.spec.width * pass.spec.format.bytes_per_pixel()),
+                        bytes_per_row: Some(*stride),
                         rows_per_image: Some(pass.spec.height),
                     },
-                    t.size(),
-                ),
-            }
+                },
+                texture.as_image_copy(),
+                texture.size(),
+            );
         }
-        Ok(enc)
     }
 
     /// The compute passes of all planes.
@@ -1041,6 +1081,76 @@ impl Remapper {
         let plan = self.plan(mapping, interp, &[spec], routing)?;
         self.run(&plan, &[src.data], &mut [&mut out])?;
         Ok(out)
+    }
+}
+
+/// The stage times of one frame from [`Remapper::run_timed`] (seconds): upload, compute,
+/// readback.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stages {
+    /// On the host's clock, each stage waited for in turn.
+    pub host: [f64; 3],
+    /// The GPU's own time for each stage's commands, from timestamps, where the device has them.
+    pub gpu: Option<[f64; 3]>,
+}
+
+/// The first of the two timestamps around each band copy of a large texture.
+const BAND: u32 = 6;
+
+/// A query set of GPU timestamps and the buffers to read it back.
+struct Timestamps {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    read: wgpu::Buffer,
+    /// Nanoseconds a timestamp tick.
+    period: f64,
+}
+
+impl Timestamps {
+    fn new(ctx: &Context) -> Self {
+        let count = BAND + 2;
+        let size = u64::from(count) * 8;
+        let buffer = |label, usage| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+        };
+        Self {
+            set: ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("stages"),
+                ty: wgpu::QueryType::Timestamp,
+                count,
+            }),
+            resolve: buffer("timestamps", wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
+            read: buffer("timestamps read", wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST),
+            period: f64::from(ctx.queue.get_timestamp_period()),
+        }
+    }
+
+    /// The timestamps `range` (written and submitted before), in nanoseconds.
+    fn read(&self, ctx: &Context, range: std::ops::Range<u32>) -> Result<Vec<f64>, Error> {
+        let len = u64::from(range.end - range.start) * 8;
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        enc.resolve_query_set(&self.set, range, &self.resolve, 0);
+        enc.copy_buffer_to_buffer(&self.resolve, 0, &self.read, 0, len);
+        let index = ctx.queue.submit([enc.finish()]);
+        let slice = self.read.slice(..len);
+        let (tx, rx) = mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        ctx.device
+            .poll(wgpu::PollType::Wait { submission_index: Some(index), timeout: None })
+            .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))?;
+        rx.recv()
+            .map_err(|_| Error::Gpu("reading timestamps: no answer".into()))?
+            .map_err(|e| Error::Gpu(format!("reading timestamps: {e}")))?;
+        let ticks: Vec<f64> = {
+            let view = slice.get_mapped_range().map_err(|e| Error::Gpu(format!("reading timestamps: {e}")))?;
+            view.chunks_exact(8)
+                .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")) as f64 * self.period)
+                .collect()
+        };
+        self.read.unmap();
+        Ok(ticks)
     }
 }
 

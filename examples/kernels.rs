@@ -1,0 +1,461 @@
+//! Micro-benchmark of remap kernel shapes on the current adapter: the measurements behind
+//! steps 10–12 of benches/NOTES.md.
+//!
+//!     cargo run --release --example kernels [SIDE] [KERNEL...]
+//!
+//! Each kernel makes a SIDE × SIDE RGBA output (default 1920) from a SIDE × SIDE source
+//! through the source positions of the real SPEC §3 mapping (a centred inscribed circle, 180°),
+//! computed once on the host. Only the dispatch is timed (submit and wait), seven times; the
+//! minimum and median are printed. The kernels are cut-down versions of shaders/remap.wgsl that
+//! differ in one respect at a time, so that the differences between their times are what that
+//! respect costs; their outputs are not checked (the real shader's are, by the tests).
+
+use std::time::Instant;
+
+use defish::geometry::{Circle, Mapping};
+use glam::DVec2;
+use wgpu::util::DeviceExt;
+
+const PRELUDE: &str = r#"
+struct P { src: vec4<u32>, dst: vec4<u32>, fill: vec4<f32> }
+@group(0) @binding(0) var<uniform> params: P;
+@group(0) @binding(1) var<storage, read> src_buf: array<u32>;
+@group(0) @binding(2) var<storage, read> map2: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read> map4: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read> index_map: array<vec4<u32>>;
+@group(0) @binding(5) var src_tex: texture_2d<u32>;
+@group(0) @binding(6) var unorm_tex: texture_2d<f32>;
+@group(0) @binding(7) var map_tex: texture_2d<f32>;
+@group(0) @binding(8) var nearest: sampler;
+@group(0) @binding(9) var linear: sampler;
+@group(0) @binding(10) var<storage, read_write> dst: array<u32>;
+@group(0) @binding(11) var<storage, read_write> dst4: array<vec4<u32>>;
+
+const OUTSIDE: f32 = -1e30;
+
+fn pack8(v: vec4<u32>) -> u32 {
+    return v.x | (v.y << 8u) | (v.z << 16u) | (v.w << 24u);
+}
+fn unpack_f(w: u32) -> vec4<f32> {
+    return vec4<f32>(f32(w & 255u), f32((w >> 8u) & 255u), f32((w >> 16u) & 255u), f32(w >> 24u));
+}
+fn groups() -> u32 {
+    return (params.dst.x + 3u) / 4u;
+}
+fn group_of(g: vec3<u32>) -> vec2<u32> {
+    return min(g.xy, vec2<u32>(groups() - 1u, params.dst.y - 1u));
+}
+fn buf_word(i: vec2<i32>) -> u32 {
+    let c = vec2<u32>(clamp(i, vec2<i32>(0), vec2<i32>(params.src.xy) - vec2<i32>(1)));
+    return src_buf[c.y * params.src.x + c.x];
+}
+// Fixed point as in remap.wgsl: exact 16-bit rows, 8-bit x and 16-bit y weights.
+fn mix8(t00: u32, t10: u32, t01: u32, t11: u32, f: vec2<f32>) -> u32 {
+    let w = vec2<u32>(floor(f * vec2<f32>(256.0, 65536.0) + vec2<f32>(0.5)));
+    let m = 0x00ff00ffu;
+    let ax = 256u - w.x;
+    let top_rb = (t00 & m) * ax + (t10 & m) * w.x;
+    let top_ga = ((t00 >> 8u) & m) * ax + ((t10 >> 8u) & m) * w.x;
+    let bot_rb = (t01 & m) * ax + (t11 & m) * w.x;
+    let bot_ga = ((t01 >> 8u) & m) * ax + ((t11 >> 8u) & m) * w.x;
+    let top = vec4<u32>(top_rb & 0xffffu, top_ga & 0xffffu, top_rb >> 16u, top_ga >> 16u);
+    let bot = vec4<u32>(bot_rb & 0xffffu, bot_ga & 0xffffu, bot_rb >> 16u, bot_ga >> 16u);
+    return pack8((top * (65536u - w.y) + bot * w.y + vec4<u32>(0x800000u)) >> vec4<u32>(24u));
+}
+fn f32_mix(t00: u32, t10: u32, t01: u32, t11: u32, f: vec2<f32>) -> u32 {
+    let top = mix(unpack_f(t00), unpack_f(t10), f.x);
+    let bottom = mix(unpack_f(t01), unpack_f(t11), f.x);
+    return pack8(vec4<u32>(floor(mix(top, bottom, f.y) + vec4<f32>(0.5))));
+}
+"#;
+
+/// Name, what it shows, WGSL entry point body file (appended to the prelude), bindings used,
+/// pixels an invocation.
+struct Kernel {
+    name: &'static str,
+    what: &'static str,
+    wgsl: &'static str,
+    bindings: &'static [u32],
+    pixels: u32,
+}
+
+const KERNELS: &[Kernel] = &[
+    Kernel {
+        name: "store",
+        what: "a constant vec4 store for four pixels, nothing else",
+        wgsl: "@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+            let id = group_of(g);
+            dst4[id.y * groups() + id.x] = vec4<u32>(id.x);
+        }",
+        bindings: &[0, 11],
+        pixels: 4,
+    },
+    Kernel {
+        name: "buffer-taps",
+        what: "four storage-buffer loads a pixel at precomputed indices, no arithmetic",
+        wgsl: "@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+            let id = group_of(g);
+            let i = index_map[id.y * groups() + id.x];
+            let w = params.src.x;
+            dst4[id.y * groups() + id.x] = vec4<u32>(
+                src_buf[i.x] ^ src_buf[i.x + 1u] ^ src_buf[i.x + w] ^ src_buf[i.x + w + 1u],
+                src_buf[i.y] ^ src_buf[i.y + 1u] ^ src_buf[i.y + w] ^ src_buf[i.y + w + 1u],
+                src_buf[i.z] ^ src_buf[i.z + 1u] ^ src_buf[i.z + w] ^ src_buf[i.z + w + 1u],
+                src_buf[i.w] ^ src_buf[i.w + 1u] ^ src_buf[i.w + w] ^ src_buf[i.w + w + 1u]);
+        }",
+        bindings: &[0, 1, 4, 11],
+        pixels: 4,
+    },
+    Kernel {
+        name: "buffer-f32",
+        what: "the first cached kernel: f32 bilinear from a storage buffer, the sampler a uniform, early return, if for the fill, four scalar stores",
+        wgsl: "fn sample(q: vec2<f32>) -> vec4<f32> {
+            if params.src.z == 0u { return unpack_f(buf_word(vec2<i32>(floor(q)))); }
+            let r = q - vec2<f32>(0.5);
+            let r0 = floor(r);
+            let f = r - r0;
+            let i = vec2<i32>(r0);
+            let top = mix(unpack_f(buf_word(i)), unpack_f(buf_word(i + vec2<i32>(1, 0))), f.x);
+            let bottom = mix(unpack_f(buf_word(i + vec2<i32>(0, 1))), unpack_f(buf_word(i + vec2<i32>(1, 1))), f.x);
+            return mix(top, bottom, f.y);
+        }
+        fn value(q: vec2<f32>) -> u32 {
+            var v = params.fill;
+            if q.x != OUTSIDE { v = sample(q); }
+            return pack8(vec4<u32>(floor(v + vec4<f32>(0.5))));
+        }
+        @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+            if g.x * 4u >= params.dst.x || g.y >= params.dst.y { return; }
+            let w = g.y * groups() * 4u + g.x * 4u;
+            for (var k = 0u; k < 4u; k++) {
+                let x = min(g.x * 4u + k, params.dst.x - 1u);
+                dst[w + k] = value(map2[g.y * groups() * 4u + x]);
+            }
+        }",
+        bindings: &[0, 1, 2, 10],
+        pixels: 4,
+    },
+    Kernel {
+        name: "buffer-f32-lean",
+        what: "the same arithmetic without early return, with select for the fill, the sampler a pipeline constant, one vec4 store",
+        wgsl: "override INTERP: u32 = 1u;
+        fn value(q: vec2<f32>) -> u32 {
+            let inside = q.x != OUTSIDE;
+            let p = select(vec2<f32>(0.5), q, inside);
+            if INTERP == 0u { return buf_word(vec2<i32>(floor(p))); }
+            let r = p - vec2<f32>(0.5);
+            let r0 = floor(r);
+            let i = vec2<i32>(r0);
+            let v = f32_mix(buf_word(i), buf_word(i + vec2<i32>(1, 0)), buf_word(i + vec2<i32>(0, 1)), buf_word(i + vec2<i32>(1, 1)), r - r0);
+            return select(0u, v, inside);
+        }
+        @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+            let id = group_of(g);
+            let m = 2u * (id.y * groups() + id.x);
+            let a = map4[m];
+            let b = map4[m + 1u];
+            dst4[id.y * groups() + id.x] = vec4<u32>(value(a.xy), value(a.zw), value(b.xy), value(b.zw));
+        }",
+        bindings: &[0, 1, 3, 11],
+        pixels: 4,
+    },
+    Kernel {
+        name: "buffer-fixed",
+        what: "buffer-f32-lean with the fixed-point mix",
+        wgsl: "fn value(q: vec2<f32>) -> u32 {
+            let inside = q.x != OUTSIDE;
+            let r = select(vec2<f32>(0.5), q, inside) - vec2<f32>(0.5);
+            let r0 = floor(r);
+            let i = vec2<i32>(r0);
+            let v = mix8(buf_word(i), buf_word(i + vec2<i32>(1, 0)), buf_word(i + vec2<i32>(0, 1)), buf_word(i + vec2<i32>(1, 1)), r - r0);
+            return select(0u, v, inside);
+        }
+        @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+            let id = group_of(g);
+            let m = 2u * (id.y * groups() + id.x);
+            let a = map4[m];
+            let b = map4[m + 1u];
+            dst4[id.y * groups() + id.x] = vec4<u32>(value(a.xy), value(a.zw), value(b.xy), value(b.zw));
+        }",
+        bindings: &[0, 1, 3, 11],
+        pixels: 4,
+    },
+    Kernel {
+        name: "load4-fixed",
+        what: "four textureLoads of an r32uint texture a pixel, fixed-point mix",
+        wgsl: "fn value(q: vec2<f32>) -> u32 {
+            let inside = q.x != OUTSIDE;
+            let r = select(vec2<f32>(0.5), q, inside) - vec2<f32>(0.5);
+            let r0 = floor(r);
+            let last = vec2<i32>(params.src.xy) - vec2<i32>(1);
+            let i = clamp(vec2<i32>(r0), vec2<i32>(0), last);
+            let j = clamp(vec2<i32>(r0) + vec2<i32>(1), vec2<i32>(0), last);
+            let v = mix8(textureLoad(src_tex, i, 0).x, textureLoad(src_tex, vec2<i32>(j.x, i.y), 0).x,
+                textureLoad(src_tex, vec2<i32>(i.x, j.y), 0).x, textureLoad(src_tex, j, 0).x, r - r0);
+            return select(0u, v, inside);
+        }
+        @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+            let id = group_of(g);
+            let m = 2u * (id.y * groups() + id.x);
+            let a = map4[m];
+            let b = map4[m + 1u];
+            dst4[id.y * groups() + id.x] = vec4<u32>(value(a.xy), value(a.zw), value(b.xy), value(b.zw));
+        }",
+        bindings: &[0, 3, 5, 11],
+        pixels: 4,
+    },
+    Kernel {
+        name: "sampler-bilinear",
+        what: "the sampler's own bilinear filter (rgba8unorm, linear), as levels",
+        wgsl: "fn value(q: vec2<f32>) -> u32 {
+            let v = textureSampleLevel(unorm_tex, linear, q / vec2<f32>(params.src.xy), 0.0);
+            return pack8(vec4<u32>(v * 255.0 + vec4<f32>(0.5)));
+        }
+        @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+            let id = group_of(g);
+            let m = 2u * (id.y * groups() + id.x);
+            let a = map4[m];
+            let b = map4[m + 1u];
+            dst4[id.y * groups() + id.x] = vec4<u32>(value(a.xy), value(a.zw), value(b.xy), value(b.zw));
+        }",
+        bindings: &[0, 3, 6, 9, 11],
+        pixels: 4,
+    },
+    Kernel {
+        name: "gather-f32",
+        what: "one textureGather of an r32uint texture a pixel, f32 mix",
+        wgsl: "fn value(q: vec2<f32>) -> u32 {
+            let inside = q.x != OUTSIDE;
+            let r = select(vec2<f32>(0.5), q, inside) - vec2<f32>(0.5);
+            let r0 = floor(r);
+            let t = textureGather(0, src_tex, nearest, (r0 + vec2<f32>(1.0)) / vec2<f32>(params.src.xy));
+            return select(0u, f32_mix(t.w, t.z, t.x, t.y, r - r0), inside);
+        }
+        @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+            let id = group_of(g);
+            let m = 2u * (id.y * groups() + id.x);
+            let a = map4[m];
+            let b = map4[m + 1u];
+            dst4[id.y * groups() + id.x] = vec4<u32>(value(a.xy), value(a.zw), value(b.xy), value(b.zw));
+        }",
+        bindings: &[0, 3, 5, 8, 11],
+        pixels: 4,
+    },
+    Kernel {
+        name: "gather-fixed",
+        what: "one textureGather a pixel, fixed-point mix (map in a storage buffer)",
+        wgsl: "fn value(q: vec2<f32>) -> u32 {
+            let inside = q.x != OUTSIDE;
+            let r = select(vec2<f32>(0.5), q, inside) - vec2<f32>(0.5);
+            let r0 = floor(r);
+            let t = textureGather(0, src_tex, nearest, (r0 + vec2<f32>(1.0)) / vec2<f32>(params.src.xy));
+            return select(0u, mix8(t.w, t.z, t.x, t.y, r - r0), inside);
+        }
+        @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+            let id = group_of(g);
+            let m = 2u * (id.y * groups() + id.x);
+            let a = map4[m];
+            let b = map4[m + 1u];
+            dst4[id.y * groups() + id.x] = vec4<u32>(value(a.xy), value(a.zw), value(b.xy), value(b.zw));
+        }",
+        bindings: &[0, 3, 5, 8, 11],
+        pixels: 4,
+    },
+    Kernel {
+        name: "gather-fixed-map-gathered",
+        what: "gather-fixed with the map as rg32float, 2 x 2 texels a group, read by two textureGathers (as remap_cached)",
+        wgsl: "fn value(q: vec2<f32>) -> u32 {
+            let inside = q.x != OUTSIDE;
+            let r = select(vec2<f32>(0.5), q, inside) - vec2<f32>(0.5);
+            let r0 = floor(r);
+            let t = textureGather(0, src_tex, nearest, (r0 + vec2<f32>(1.0)) / vec2<f32>(params.src.xy));
+            return select(0u, mix8(t.w, t.z, t.x, t.y, r - r0), inside);
+        }
+        @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+            let id = group_of(g);
+            let uv = vec2<f32>(2u * id + vec2<u32>(1u)) / vec2<f32>(textureDimensions(map_tex));
+            let x = textureGather(0, map_tex, nearest, uv);
+            let y = textureGather(1, map_tex, nearest, uv);
+            dst4[id.y * groups() + id.x] = vec4<u32>(value(vec2<f32>(x.w, y.w)), value(vec2<f32>(x.z, y.z)),
+                value(vec2<f32>(x.x, y.x)), value(vec2<f32>(x.y, y.y)));
+        }",
+        bindings: &[0, 5, 7, 8, 11],
+        pixels: 4,
+    },
+];
+
+/// The binding types of the prelude's bindings.
+fn binding_type(binding: u32) -> wgpu::BindingType {
+    let buffer = |ty| wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None };
+    let texture = |sample_type| wgpu::BindingType::Texture {
+        sample_type,
+        view_dimension: wgpu::TextureViewDimension::D2,
+        multisampled: false,
+    };
+    match binding {
+        0 => buffer(wgpu::BufferBindingType::Uniform),
+        1..=4 => buffer(wgpu::BufferBindingType::Storage { read_only: true }),
+        5 => texture(wgpu::TextureSampleType::Uint),
+        6 => texture(wgpu::TextureSampleType::Float { filterable: true }),
+        7 => texture(wgpu::TextureSampleType::Float { filterable: false }),
+        8 => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
+        9 => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+        _ => buffer(wgpu::BufferBindingType::Storage { read_only: false }),
+    }
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1).peekable();
+    let side: u32 = match args.peek().and_then(|a| a.parse().ok()) {
+        Some(s) => {
+            args.next();
+            s
+        }
+        None => 1920,
+    };
+    let only: Vec<String> = args.collect();
+    let ctx = defish::Context::new(defish::AdapterPreference::Auto).expect("a GPU adapter");
+    let (device, queue) = (&ctx.device, &ctx.queue);
+    println!("adapter: {}; {side}x{side} RGBA, min and median of 7 dispatches", ctx.describe());
+
+    // The real map: source positions of every output pixel (OUTSIDE beyond the rim), and the
+    // clamped top-left texel index of each footprint.
+    let h = f64::from(side) / 2.0;
+    let mapping = Mapping::new(Circle::new(h, h, h), 180.0, Some((side, side))).expect("mapping");
+    let n = (side * side) as usize;
+    let groups = side.div_ceil(4);
+    let mut map = vec![[-1e30f32; 2]; (groups * 4 * side) as usize];
+    let mut index = vec![0u32; (groups * 4 * side) as usize];
+    // The rg32float map texture: group g of row y owns texels (2g.., 2y..), pixel k at (k & 1, k >> 1).
+    let mut map_texels = vec![[0f32; 2]; (groups * 2 * side * 2) as usize];
+    for y in 0..side {
+        for x in 0..groups * 4 {
+            let (p, r) = mapping.source_position(DVec2::new(f64::from(x.min(side - 1)) + 0.5, f64::from(y) + 0.5));
+            let q = if r <= 1.0 { [p.x as f32, p.y as f32] } else { [-1e30, -1e30] };
+            let k = (y * groups * 4 + x) as usize;
+            map[k] = q;
+            let c = |v: f64| ((v - 0.5).floor().clamp(0.0, f64::from(side - 2))) as u32;
+            index[k] = if r <= 1.0 { c(p.y) * side + c(p.x) } else { 0 };
+            let (g, j) = (x / 4, x % 4);
+            let at = ((2 * y + (j >> 1)) * groups * 2 + 2 * g + (j & 1)) as usize;
+            map_texels[at] = q;
+        }
+    }
+    let content: Vec<u32> = (0..n as u32).map(|i| i.wrapping_mul(2_654_435_761)).collect();
+    let init = |contents: &[u8], usage| {
+        device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents, usage })
+    };
+    let params: [u32; 12] = [side, side, 1, 0, side, side, 0, 4, 0, 0, 0, 0];
+    let uniforms = init(bytemuck::cast_slice(&params), wgpu::BufferUsages::UNIFORM);
+    let storage = wgpu::BufferUsages::STORAGE;
+    let src_buf = init(bytemuck::cast_slice(&content), storage);
+    let map2 = init(bytemuck::cast_slice(&map), storage);
+    let index_map = init(bytemuck::cast_slice(&index), storage);
+    let dst = device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size: u64::from(groups * 16 * side),
+        usage: storage,
+        mapped_at_creation: false,
+    });
+    let texture = |w: u32, h: u32, format, data: &[u8], row: u32| {
+        let t = device.create_texture(&wgpu::TextureDescriptor {
+            label: None,
+            size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        queue.write_texture(
+            t.as_image_copy(),
+            data,
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: Some(h) },
+            t.size(),
+        );
+        t.create_view(&Default::default())
+    };
+    let bytes: &[u8] = bytemuck::cast_slice(&content);
+    let src_tex = texture(side, side, wgpu::TextureFormat::R32Uint, bytes, side * 4);
+    let unorm_tex = texture(side, side, wgpu::TextureFormat::Rgba8Unorm, bytes, side * 4);
+    let map_tex = texture(groups * 2, side * 2, wgpu::TextureFormat::Rg32Float, bytemuck::cast_slice(&map_texels), groups * 16);
+    let nearest = device.create_sampler(&Default::default());
+    let linear = device.create_sampler(&wgpu::SamplerDescriptor {
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        ..Default::default()
+    });
+    let resource = |b: u32| -> wgpu::BindingResource<'_> {
+        match b {
+            0 => uniforms.as_entire_binding(),
+            1 => src_buf.as_entire_binding(),
+            2 | 3 => map2.as_entire_binding(),
+            4 => index_map.as_entire_binding(),
+            5 => wgpu::BindingResource::TextureView(&src_tex),
+            6 => wgpu::BindingResource::TextureView(&unorm_tex),
+            7 => wgpu::BindingResource::TextureView(&map_tex),
+            8 => wgpu::BindingResource::Sampler(&nearest),
+            9 => wgpu::BindingResource::Sampler(&linear),
+            _ => dst.as_entire_binding(),
+        }
+    };
+
+    for k in KERNELS.iter().filter(|k| only.is_empty() || only.iter().any(|o| o == k.name)) {
+        let source = format!("{PRELUDE}\n{}", k.wgsl);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(k.name),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+        // Explicit layouts: an automatic one would take the rg32float map for filterable.
+        let layout_entries: Vec<wgpu::BindGroupLayoutEntry> = k
+            .bindings
+            .iter()
+            .map(|&b| wgpu::BindGroupLayoutEntry {
+                binding: b,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: binding_type(b),
+                count: None,
+            })
+            .collect();
+        let bind_layout =
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: None, entries: &layout_entries });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: None,
+            bind_group_layouts: &[Some(&bind_layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(k.name),
+            layout: Some(&layout),
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let entries: Vec<wgpu::BindGroupEntry<'_>> =
+            k.bindings.iter().map(|&b| wgpu::BindGroupEntry { binding: b, resource: resource(b) }).collect();
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &bind_layout,
+            entries: &entries,
+        });
+        let mut ms: Vec<f64> = (0..7)
+            .map(|_| {
+                let t = Instant::now();
+                let mut enc = device.create_command_encoder(&Default::default());
+                {
+                    let mut pass = enc.begin_compute_pass(&Default::default());
+                    pass.set_pipeline(&pipeline);
+                    pass.set_bind_group(0, &bind, &[]);
+                    pass.dispatch_workgroups(side.div_ceil(k.pixels * 8), side.div_ceil(8), 1);
+                }
+                queue.submit([enc.finish()]);
+                device.poll(wgpu::PollType::wait_indefinitely()).expect("GPU wait");
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        ms.sort_by(f64::total_cmp);
+        println!("{:26} {:6.1} {:6.1} ms  {}", k.name, ms[0], ms[3], k.what);
+    }
+}
