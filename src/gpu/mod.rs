@@ -480,10 +480,10 @@ impl Remapper {
             return Err(Error::Gpu(format!("compiling the remap shader: {e}")));
         }
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor { label: Some("nearest"), ..Default::default() });
-        // Timestamps on GPUs. lavapipe has them, but takes each when its rasterizer next runs
-        // its queue of work, not where the timestamp sits between copies and dispatches: a
-        // 16 MB copy read 0.1 ms (benches/NOTES.md, step 19); there the host's timers are the
-        // measure. DEFISH_GPU_TIMESTAMPS=1 asks for them anyway (tests of the mechanics).
+        // Timestamps on GPUs. lavapipe has them, but its values do not bracket the work between
+        // them: the same 16 MB texture copy read 2.5-3 ms on one plan and 0.1 ms on another
+        // (benches/NOTES.md, step 19); there the host's timers are the measure.
+        // DEFISH_GPU_TIMESTAMPS=1 asks for them anyway (tests of the mechanics).
         let cpu = ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
         let forced = std::env::var_os("DEFISH_GPU_TIMESTAMPS").is_some_and(|v| v == "1");
         let timestamps = (device.features().contains(TIMESTAMPS) && (!cpu || forced)).then(|| Timestamps::new(ctx));
