@@ -244,3 +244,30 @@ fn routes_agree() {
         }
     }
 }
+
+/// On CPU adapters the output buffer is mapped directly; on GPUs it is copied into a staging
+/// buffer first. The same device without `MAPPABLE_PRIMARY_BUFFERS` takes the GPUs' way here,
+/// and every buffer route gives the same bytes both ways.
+#[test]
+fn staged_readback_agrees() {
+    let ctx = gpu().context();
+    let (device, queue) = pollster::block_on(ctx.adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("no mappable primary buffers"),
+        required_limits: ctx.adapter.limits(),
+        ..Default::default()
+    }))
+    .expect("a second device");
+    assert!(!device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS));
+    let staged = defish::Remapper::new(&defish::Context { adapter: ctx.adapter.clone(), device, queue }).unwrap();
+    let mut rng = rng("staged_readback");
+    for case in 0..3 {
+        let (w, h, m) = random_mapping(&mut rng);
+        let rgba = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
+        let view = View { width: w, height: h, channels: 4, data: &rgba };
+        for route in [Route::Buffer, Route::Cached] {
+            let direct = gpu().remap_routed(view, &m, Interp::Bilinear, Routing::Force(route)).unwrap();
+            let copied = staged.remap_routed(view, &m, Interp::Bilinear, Routing::Force(route)).unwrap();
+            assert!(direct == copied, "case {case}: {route:?} differs when read through a staging buffer");
+        }
+    }
+}
