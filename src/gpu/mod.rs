@@ -682,9 +682,9 @@ impl Remapper {
             device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("remap"), layout, entries: &entries })
         };
         let pipe = self.pipeline(Kind::of(route, spec.format), interp);
-        // The source texture of the texture and cached routes: a packed 8-bit RGBA pixel a
-        // r32uint texel (one textureGather fetches a footprint's four pixels), an 8-bit plane as
-        // r8uint, 16-bit RGBA as rgba16uint.
+        // Every route's source texture, filled through a mapped upload buffer: a packed 8-bit
+        // RGBA pixel (RGB packed on the way) an r32uint texel, so that one textureGather fetches
+        // a footprint's four pixels; an 8-bit plane as r8uint; 16-bit RGBA as rgba16uint.
         let source_texture = || {
             let format = match spec.format {
                 PlaneFormat::Rgba16 => wgpu::TextureFormat::Rgba16Uint,
@@ -778,11 +778,10 @@ impl Remapper {
                     }
                     None => bind(&pipe.layout, &[(0, uniforms.as_entire_binding()), src_entry, (7, sampler), (5, dst.as_entire_binding())]),
                 };
-                let input = src;
                 let staging = (!direct)
                     .then(|| buffer("readback", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST));
                 let output = Output::Buffer { buffer: dst, size, row };
-                Pass { spec: *spec, route, interp, shared, input, output, bind, groups, staging }
+                Pass { spec: *spec, route, interp, shared, input: src, output, bind, groups, staging }
             }
         }
     }
