@@ -246,28 +246,39 @@ fn routes_agree() {
 }
 
 /// On CPU adapters the output buffer is mapped directly; on GPUs it is copied into a staging
-/// buffer first. The same device without `MAPPABLE_PRIMARY_BUFFERS` takes the GPUs' way here,
-/// and every buffer route gives the same bytes both ways.
+/// buffer first, and a source larger than the device's largest buffer is written through the
+/// queue instead of an upload buffer. A device without `MAPPABLE_PRIMARY_BUFFERS` and with a
+/// 640 KiB buffer limit takes both of those ways here (a 400 × 400 source needs a 700 KiB
+/// upload buffer, a 120 × 90 one 45 KiB), and every buffer route gives the same bytes as on
+/// the tests' own device, for RGBA and RGB.
 #[test]
-fn staged_readback_agrees() {
+fn staged_and_queued_transfers_agree() {
     let ctx = gpu().context();
+    let limit = 640 << 10;
+    let limits = wgpu::Limits { max_buffer_size: limit, max_storage_buffer_binding_size: limit, ..ctx.adapter.limits() };
     let (device, queue) = pollster::block_on(ctx.adapter.request_device(&wgpu::DeviceDescriptor {
-        label: Some("no mappable primary buffers"),
-        required_limits: ctx.adapter.limits(),
+        label: Some("no mappable primary buffers, small buffers"),
+        required_limits: limits,
         ..Default::default()
     }))
     .expect("a second device");
     assert!(!device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS));
-    let staged = defish::Remapper::new(&defish::Context { adapter: ctx.adapter.clone(), device, queue }).unwrap();
-    let mut rng = rng("staged_readback");
-    for case in 0..3 {
-        let (w, h, m) = random_mapping(&mut rng);
+    let other = defish::Remapper::new(&defish::Context { adapter: ctx.adapter.clone(), device, queue }).unwrap();
+    let mut rng = rng("staged_and_queued");
+    for (w, h) in [(400, 400), (120, 90)] {
+        let r = f64::from(w.min(h)) * rng.random_range(0.4..0.5);
+        let c = Circle::new(f64::from(w) / 2.0 + rng.random_range(-5.0..5.0), f64::from(h) / 2.0, r);
+        let m = Mapping::new(c, rng.random_range(150.0..220.0), Some((200, 150))).unwrap();
         let rgba = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
-        let view = View { width: w, height: h, channels: 4, data: &rgba };
+        let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
         for route in [Route::Buffer, Route::Cached] {
-            let direct = gpu().remap_routed(view, &m, Interp::Bilinear, Routing::Force(route)).unwrap();
-            let copied = staged.remap_routed(view, &m, Interp::Bilinear, Routing::Force(route)).unwrap();
-            assert!(direct == copied, "case {case}: {route:?} differs when read through a staging buffer");
+            for (format, data) in [(PlaneFormat::Rgba8, &rgba), (PlaneFormat::Rgb8, &rgb)] {
+                let channels = format.bytes_per_pixel() as usize;
+                let view = View { width: w, height: h, channels, data };
+                let want = gpu().remap_bytes(format, view, &m, Interp::Bilinear, Routing::Force(route)).unwrap();
+                let got = other.remap_bytes(format, view, &m, Interp::Bilinear, Routing::Force(route)).unwrap();
+                assert!(want == got, "{w}x{h} {m:?}: {format:?} on {route:?} differs on the other device");
+            }
         }
     }
 }

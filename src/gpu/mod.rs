@@ -401,10 +401,11 @@ struct Shared {
 
 /// A plane's source texture and the mapped upload buffer it is filled through: rows of
 /// `stride` bytes (RGB packed into words on the way), copied into the texture at the head of
-/// each frame's submission.
+/// each frame's submission. Without an upload buffer (a plane larger than the device's largest
+/// buffer) the texture is written with `Queue::write_texture`.
 struct Input {
     texture: wgpu::Texture,
-    upload: wgpu::Buffer,
+    upload: Option<wgpu::Buffer>,
     stride: u32,
 }
 
@@ -696,11 +697,9 @@ impl Remapper {
             let view = src.create_view(&Default::default());
             let texel = format.block_copy_size(None).expect("an uncompressed format");
             let stride = (spec.width * texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-            let upload = buffer(
-                "upload",
-                u64::from(stride) * u64::from(spec.height),
-                wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
-            );
+            let size = u64::from(stride) * u64::from(spec.height);
+            let upload = (size <= device.limits().max_buffer_size)
+                .then(|| buffer("upload", size, wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC));
             (Input { texture: src, upload, stride }, view)
         };
         let sampler = wgpu::BindingResource::Sampler(&self.sampler);
@@ -915,11 +914,15 @@ impl Remapper {
     fn fill(&self, plan: &Plan, inputs: &[&[u8]]) -> Result<(), Error> {
         assert_eq!(inputs.len(), plan.passes.len(), "one input a plane");
         let uploads: Vec<(&wgpu::Buffer, u64)> =
-            plan.passes.iter().map(|p| (&p.input.upload, p.input.upload.size())).collect();
+            plan.passes.iter().filter_map(|p| p.input.upload.as_ref().map(|b| (b, b.size()))).collect();
         self.map_wait(&uploads, wgpu::MapMode::Write, plan.last.take())?;
         for (pass, input) in plan.passes.iter().zip(inputs) {
             assert_eq!(input.len(), pass.spec.input_len(), "input plane size");
-            let Input { upload, stride, .. } = &pass.input;
+            let Input { texture, upload, stride } = &pass.input;
+            let Some(upload) = upload else {
+                self.write_texture(texture, input, &pass.spec);
+                continue;
+            };
             {
                 let mut view = upload
                     .slice(..)
@@ -932,10 +935,35 @@ impl Remapper {
         Ok(())
     }
 
+    /// Writes plane `spec`'s samples `src` into `texture` through the queue (RGB packed into
+    /// words first): for planes too large for an upload buffer.
+    fn write_texture(&self, texture: &wgpu::Texture, src: &[u8], spec: &PlaneSpec) {
+        let packed;
+        let (data, texel) = match spec.format {
+            PlaneFormat::Rgb8 => {
+                let mut rgba = vec![0u8; spec.width as usize * spec.height as usize * 4];
+                rgb_to_rgba(&mut rgba, src);
+                packed = rgba;
+                (&packed[..], 4)
+            }
+            f => (src, f.bytes_per_pixel()),
+        };
+        self.ctx.queue.write_texture(
+            texture.as_image_copy(),
+            data,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(spec.width * texel),
+                rows_per_image: Some(spec.height),
+            },
+            texture.size(),
+        );
+    }
+
     /// The copies of the upload buffers into the source textures.
     fn encode_copy_in(&self, plan: &Plan, enc: &mut wgpu::CommandEncoder) {
         for pass in &plan.passes {
-            let Input { texture, upload, stride } = &pass.input;
+            let Input { texture, upload: Some(upload), stride } = &pass.input else { continue };
             enc.copy_buffer_to_texture(
                 wgpu::TexelCopyBufferInfo {
                     buffer: upload,
