@@ -249,10 +249,13 @@ fn remap_u16(@builtin(global_invocation_id) id: vec3<u32>) {
 override BPP: u32 = 4u;
 
 @group(0) @binding(5) var<storage, read_write> dst_buf: array<u32>;
+// The band of output rows this dispatch makes: first row, rows. An output larger than one
+// storage-buffer binding is made in bands, each bound to its own range of the buffer.
+@group(0) @binding(10) var<uniform> band: vec4<u32>;
 
-// Writes pixels 4 id.x .. 4 id.x + 3 of row id.y: BPP words.
+// Writes pixels 4 id.x .. 4 id.x + 3 of row id.y (a row of the plane, in the band): BPP words.
 fn store4(id: vec2<u32>, a: u32, b: u32, c: u32, d: u32) {
-    let w = id.y * ((params.dst.x + 3u) / 4u) * BPP + id.x * BPP;
+    let w = (id.y - band.x) * ((params.dst.x + 3u) / 4u) * BPP + id.x * BPP;
     if BPP == 1u {
         dst_buf[w] = (a & 255u) | ((b & 255u) << 8u) | ((c & 255u) << 16u) | (d << 24u);
     } else if BPP == 3u {
@@ -273,9 +276,10 @@ fn quad(id: vec2<u32>, k: u32) -> vec2<u32> {
     return vec2<u32>(min(id.x * 4u + k, params.dst.x - 1u), id.y);
 }
 
-// The group of four pixels (x from 4 g.x) this invocation makes, clamped to the plane.
+// The group of four pixels (x from 4 g.x, row band.x + g.y) this invocation makes, clamped to
+// the band.
 fn clamp_group(g: vec2<u32>) -> vec2<u32> {
-    return min(g, vec2<u32>((params.dst.x + 3u) / 4u - 1u, params.dst.y - 1u));
+    return min(vec2<u32>(g.x, band.x + g.y), vec2<u32>((params.dst.x + 3u) / 4u - 1u, band.x + band.y - 1u));
 }
 
 @compute @workgroup_size(8, 8)
@@ -341,7 +345,7 @@ fn cached_value(q: vec2<f32>) -> u32 {
 fn remap_cached(@builtin(global_invocation_id) gid: vec3<u32>) {
     let id = clamp_group(gid.xy);
     let m = map_group(id);
-    dst_quads[id.y * ((params.dst.x + 3u) / 4u) + id.x] =
+    dst_quads[(id.y - band.x) * ((params.dst.x + 3u) / 4u) + id.x] =
         vec4<u32>(cached_value(m.p0), cached_value(m.p1), cached_value(m.p2), cached_value(m.p3));
 }
 

@@ -246,16 +246,20 @@ fn routes_agree() {
 }
 
 /// On CPU adapters the output buffer is mapped directly; on GPUs it is copied into a staging
-/// buffer first, and a source larger than the device's largest buffer is written through the
-/// queue instead of an upload buffer. A device without `MAPPABLE_PRIMARY_BUFFERS` and with a
-/// 640 KiB buffer limit takes both of those ways here (a 400 × 400 source needs a 700 KiB
-/// upload buffer, a 120 × 90 one 45 KiB), and every buffer route gives the same bytes as on
-/// the tests' own device, for RGBA and RGB.
+/// buffer first; a source larger than the device's largest buffer is written through the queue
+/// instead of an upload buffer; an output larger than one storage binding is made in bands of
+/// rows. A device without `MAPPABLE_PRIMARY_BUFFERS`, with 640 KiB buffers and 16 KiB bindings
+/// takes all of those ways here (a 400 × 400 source needs a 700 KiB upload buffer, a 120 × 90
+/// one 45 KiB; the 200 × 150 output takes 6–8 bands), and every buffer route gives the same
+/// bytes as on the tests' own device, for RGBA and RGB.
 #[test]
-fn staged_and_queued_transfers_agree() {
+fn staged_queued_and_banded_transfers_agree() {
     let ctx = gpu().context();
-    let limit = 640 << 10;
-    let limits = wgpu::Limits { max_buffer_size: limit, max_storage_buffer_binding_size: limit, ..ctx.adapter.limits() };
+    let limits = wgpu::Limits {
+        max_buffer_size: 640 << 10,
+        max_storage_buffer_binding_size: 16 << 10,
+        ..ctx.adapter.limits()
+    };
     let (device, queue) = pollster::block_on(ctx.adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("no mappable primary buffers, small buffers"),
         required_limits: limits,

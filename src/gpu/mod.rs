@@ -333,10 +333,19 @@ impl Kind {
                 entry(1, SAMPLED),
                 entry(3, storage_texture(wgpu::TextureFormat::Rgba16Uint)),
             ],
-            Kind::Buffer(_) => vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(7, NEAREST), entry(5, STORAGE)],
+            Kind::Buffer(_) => {
+                vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(7, NEAREST), entry(5, STORAGE), entry(10, UNIFORM)]
+            }
             Kind::Cached(f) => {
                 let out = if f == PlaneFormat::Rgba8 { 8 } else { 5 };
-                vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(9, MAP), entry(7, NEAREST), entry(out, STORAGE)]
+                vec![
+                    entry(0, UNIFORM),
+                    entry(1, SAMPLED),
+                    entry(9, MAP),
+                    entry(7, NEAREST),
+                    entry(out, STORAGE),
+                    entry(10, UNIFORM),
+                ]
             }
             Kind::BuildMap => vec![entry(0, UNIFORM), entry(6, storage_texture(wgpu::TextureFormat::Rg32Float))],
         }
@@ -384,9 +393,9 @@ struct Pass {
     shared: Shared,
     input: Input,
     output: Output,
-    bind: wgpu::BindGroup,
-    /// Workgroups to dispatch.
-    groups: (u32, u32),
+    /// Bind groups and workgroups of the dispatches that make the plane: one, or one a band of
+    /// rows for an output larger than one storage-buffer binding.
+    dispatches: Vec<(wgpu::BindGroup, (u32, u32))>,
     /// Where the output is copied to be read back; `None` where the output buffer itself is
     /// mapped (CPU adapters).
     staging: Option<wgpu::Buffer>,
@@ -527,10 +536,11 @@ impl Remapper {
     }
 
     /// Whether plane `spec` can take `route` (a buffer route) on this device: 8-bit, its
-    /// output fits one storage-buffer binding, and for [`Route::Cached`] its map (2 × 2 texels
-    /// a group of four output pixels) fits the texture limit.
+    /// output fits one buffer (it is made in bands of rows that fit one binding each), and for
+    /// [`Route::Cached`] its map (2 × 2 texels a group of four output pixels) fits the texture
+    /// limit.
     pub fn fits_buffers(&self, spec: &PlaneSpec, route: Route) -> bool {
-        let max = self.ctx.device.limits().max_storage_buffer_binding_size;
+        let max = self.ctx.device.limits().max_buffer_size;
         let padded = u64::from(spec.out_width.div_ceil(4) * 4) * u64::from(spec.out_height);
         let out = padded * u64::from(spec.format.bytes_per_pixel());
         let fits = out <= max;
@@ -753,8 +763,7 @@ impl Remapper {
                     shared,
                     input: src,
                     output: Output::Texture { texture: dst, texels, padded, band_rows },
-                    bind,
-                    groups: (texels.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP)),
+                    dispatches: vec![(bind, (texels.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP)))],
                     staging,
                 }
             }
@@ -766,21 +775,44 @@ impl Remapper {
                 let direct = device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
                 let usage = if direct { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::COPY_SRC };
                 let dst = buffer("latlong", size, wgpu::BufferUsages::STORAGE | usage);
-                let groups = (quads.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP));
                 let (src, src_view) = source_texture();
-                let src_entry = (1, wgpu::BindingResource::TextureView(&src_view));
-                let bind = match &shared.map {
-                    Some(map) => {
-                        let out = if spec.format == PlaneFormat::Rgba8 { 8 } else { 5 };
-                        let map = (9, wgpu::BindingResource::TextureView(map));
-                        bind(&pipe.layout, &[(0, uniforms.as_entire_binding()), src_entry, map, (7, sampler), (out, dst.as_entire_binding())])
-                    }
-                    None => bind(&pipe.layout, &[(0, uniforms.as_entire_binding()), src_entry, (7, sampler), (5, dst.as_entire_binding())]),
-                };
+                // Bands of rows, each within one binding, starting at aligned offsets.
+                let limits = device.limits();
+                let align = u64::from(limits.min_storage_buffer_offset_alignment);
+                let step = align / gcd(u64::from(row), align);
+                let fit = limits.max_storage_buffer_binding_size / u64::from(row);
+                let band_rows = (fit / step * step).clamp(1, u64::from(spec.out_height)) as u32;
+                let dispatches = (0..spec.out_height)
+                    .step_by(band_rows as usize)
+                    .map(|first| {
+                        let rows = band_rows.min(spec.out_height - first);
+                        let band = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                            label: Some("band"),
+                            contents: bytemuck::cast_slice(&[first, rows, 0, 0]),
+                            usage: wgpu::BufferUsages::UNIFORM,
+                        });
+                        let out = wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                            buffer: &dst,
+                            offset: u64::from(first) * u64::from(row),
+                            size: std::num::NonZeroU64::new(u64::from(rows) * u64::from(row)),
+                        });
+                        let src_entry = (1, wgpu::BindingResource::TextureView(&src_view));
+                        let (uniforms, band) = (uniforms.as_entire_binding(), (10, band.as_entire_binding()));
+                        let bind = match &shared.map {
+                            Some(map) => {
+                                let slot = if spec.format == PlaneFormat::Rgba8 { 8 } else { 5 };
+                                let map = (9, wgpu::BindingResource::TextureView(map));
+                                bind(&pipe.layout, &[(0, uniforms), src_entry, map, (7, sampler.clone()), (slot, out), band])
+                            }
+                            None => bind(&pipe.layout, &[(0, uniforms), src_entry, (7, sampler.clone()), (5, out), band]),
+                        };
+                        (bind, (quads.div_ceil(WORKGROUP), rows.div_ceil(WORKGROUP)))
+                    })
+                    .collect();
                 let staging = (!direct)
                     .then(|| buffer("readback", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST));
                 let output = Output::Buffer { buffer: dst, size, row };
-                Pass { spec: *spec, route, interp, shared, input: src, output, bind, groups, staging }
+                Pass { spec: *spec, route, interp, shared, input: src, output, dispatches, staging }
             }
         }
     }
@@ -984,8 +1016,10 @@ impl Remapper {
         for pass in &plan.passes {
             let mut cp = enc.begin_compute_pass(&Default::default());
             cp.set_pipeline(&self.pipeline_of(pass).pipeline);
-            cp.set_bind_group(0, &pass.bind, &[]);
-            cp.dispatch_workgroups(pass.groups.0, pass.groups.1, 1);
+            for (bind, groups) in &pass.dispatches {
+                cp.set_bind_group(0, bind, &[]);
+                cp.dispatch_workgroups(groups.0, groups.1, 1);
+            }
         }
     }
 
@@ -1255,6 +1289,10 @@ fn fill_rows(dst: &mut wgpu::BufferViewMut, src: &[u8], spec: &PlaneSpec, stride
         };
         dst.slice(y * stride..y * stride + row.len()).copy_from_slice(row);
     }
+}
+
+fn gcd(a: u64, b: u64) -> u64 {
+    if b == 0 { a } else { gcd(b, a % b) }
 }
 
 /// RGB pixels to RGBA words with alpha 255: four pixels at a time as three words in and four
