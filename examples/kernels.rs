@@ -91,6 +91,19 @@ const KERNELS: &[Kernel] = &[
         pixels: 4,
     },
     Kernel {
+        name: "store-rgb",
+        what: "three scalar stores for four RGB pixels (BPP 3), nothing else",
+        wgsl: "@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+            let id = group_of(g);
+            let w = (id.y * groups() + id.x) * 3u;
+            dst[w] = id.x;
+            dst[w + 1u] = id.y;
+            dst[w + 2u] = id.x ^ id.y;
+        }",
+        bindings: &[0, 10],
+        pixels: 4,
+    },
+    Kernel {
         name: "buffer-taps",
         what: "four storage-buffer loads a pixel at precomputed indices, no arithmetic",
         wgsl: "@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {

@@ -641,11 +641,11 @@ fn process<'s, W: Write + Send + 's>(
             rgba_out: vec![0; if scratch { spec0.output_len() } else { 0 }],
         };
         let out_len = shape.out_len(&mapping);
-        // Two plans where their resources are buffers and small textures (the cached and
-        // buffer routes): frame N is on the GPU while the host fills frame N + 1 and reads
-        // frame N - 1. The texture route (16-bit or very large frames) keeps one, to hold
-        // memory down.
-        let depth = if plan.routes().any(|r| r == Route::Texture) { 1 } else { 2 };
+        // Two plans (the cached and buffer routes, frames up to 256 MiB out): frame N is on the
+        // GPU while the host fills frame N + 1 and reads frame N - 1. The texture route (16-bit)
+        // and larger frames keep one, to hold memory down.
+        let out_bytes: usize = plan.planes().map(PlaneSpec::output_len).sum();
+        let depth = if plan.routes().any(|r| r == Route::Texture) || out_bytes > 256 << 20 { 1 } else { 2 };
         let mut plans = vec![plan];
         if depth == 2 {
             plans.push(remapper.twin(&plans[0])?);
