@@ -33,9 +33,6 @@ struct P { src: vec4<u32>, dst: vec4<u32>, fill: vec4<f32> }
 
 const OUTSIDE: f32 = -1e30;
 
-fn pack8(v: vec4<u32>) -> u32 {
-    return v.x | (v.y << 8u) | (v.z << 16u) | (v.w << 24u);
-}
 fn unpack_f(w: u32) -> vec4<f32> {
     return vec4<f32>(f32(w & 255u), f32((w >> 8u) & 255u), f32((w >> 16u) & 255u), f32(w >> 24u));
 }
@@ -49,19 +46,6 @@ fn buf_word(i: vec2<i32>) -> u32 {
     let c = vec2<u32>(clamp(i, vec2<i32>(0), vec2<i32>(params.src.xy) - vec2<i32>(1)));
     return src_buf[c.y * params.src.x + c.x];
 }
-// Fixed point as in remap.wgsl: exact 16-bit rows, 8-bit x and 16-bit y weights.
-fn mix8(t00: u32, t10: u32, t01: u32, t11: u32, f: vec2<f32>) -> u32 {
-    let w = vec2<u32>(floor(f * vec2<f32>(256.0, 65536.0) + vec2<f32>(0.5)));
-    let m = 0x00ff00ffu;
-    let ax = 256u - w.x;
-    let top_rb = (t00 & m) * ax + (t10 & m) * w.x;
-    let top_ga = ((t00 >> 8u) & m) * ax + ((t10 >> 8u) & m) * w.x;
-    let bot_rb = (t01 & m) * ax + (t11 & m) * w.x;
-    let bot_ga = ((t01 >> 8u) & m) * ax + ((t11 >> 8u) & m) * w.x;
-    let top = vec4<u32>(top_rb & 0xffffu, top_ga & 0xffffu, top_rb >> 16u, top_ga >> 16u);
-    let bot = vec4<u32>(bot_rb & 0xffffu, bot_ga & 0xffffu, bot_rb >> 16u, bot_ga >> 16u);
-    return pack8((top * (65536u - w.y) + bot * w.y + vec4<u32>(0x800000u)) >> vec4<u32>(24u));
-}
 fn f32_mix(t00: u32, t10: u32, t01: u32, t11: u32, f: vec2<f32>) -> u32 {
     let top = mix(unpack_f(t00), unpack_f(t10), f.x);
     let bottom = mix(unpack_f(t01), unpack_f(t11), f.x);
@@ -69,15 +53,26 @@ fn f32_mix(t00: u32, t10: u32, t01: u32, t11: u32, f: vec2<f32>) -> u32 {
 }
 "#;
 
-/// Name, what it shows, WGSL entry point body file (appended to the prelude), bindings used,
-/// pixels an invocation.
+/// Name, what it shows, WGSL (appended to the prelude; with `main4`, a `value` function for
+/// the common entry point `MAIN4`), bindings used, pixels an invocation.
 struct Kernel {
     name: &'static str,
     what: &'static str,
     wgsl: &'static str,
+    main4: bool,
     bindings: &'static [u32],
     pixels: u32,
 }
+
+/// The entry point of most kernels: four source positions from the storage-buffer map, four
+/// `value`s, one vec4 store.
+const MAIN4: &str = "@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+    let id = group_of(g);
+    let m = 2u * (id.y * groups() + id.x);
+    let a = map4[m];
+    let b = map4[m + 1u];
+    dst4[id.y * groups() + id.x] = vec4<u32>(value(a.xy), value(a.zw), value(b.xy), value(b.zw));
+}";
 
 const KERNELS: &[Kernel] = &[
     Kernel {
@@ -87,6 +82,7 @@ const KERNELS: &[Kernel] = &[
             let id = group_of(g);
             dst4[id.y * groups() + id.x] = vec4<u32>(id.x);
         }",
+        main4: false,
         bindings: &[0, 11],
         pixels: 4,
     },
@@ -100,6 +96,7 @@ const KERNELS: &[Kernel] = &[
             dst[w + 1u] = id.y;
             dst[w + 2u] = id.x ^ id.y;
         }",
+        main4: false,
         bindings: &[0, 10],
         pixels: 4,
     },
@@ -116,6 +113,7 @@ const KERNELS: &[Kernel] = &[
                 src_buf[i.z] ^ src_buf[i.z + 1u] ^ src_buf[i.z + w] ^ src_buf[i.z + w + 1u],
                 src_buf[i.w] ^ src_buf[i.w + 1u] ^ src_buf[i.w + w] ^ src_buf[i.w + w + 1u]);
         }",
+        main4: false,
         bindings: &[0, 1, 4, 11],
         pixels: 4,
     },
@@ -145,6 +143,7 @@ const KERNELS: &[Kernel] = &[
                 dst[w + k] = value(map2[g.y * groups() * 4u + x]);
             }
         }",
+        main4: false,
         bindings: &[0, 1, 2, 10],
         pixels: 4,
     },
@@ -162,13 +161,8 @@ const KERNELS: &[Kernel] = &[
             let v = f32_mix(buf_word(i), buf_word(i + vec2<i32>(1, 0)), buf_word(i + vec2<i32>(0, 1)), buf_word(i + vec2<i32>(1, 1)), r - r0);
             return select(0u, v, inside);
         }
-        @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-            let id = group_of(g);
-            let m = 2u * (id.y * groups() + id.x);
-            let a = map4[m];
-            let b = map4[m + 1u];
-            dst4[id.y * groups() + id.x] = vec4<u32>(value(a.xy), value(a.zw), value(b.xy), value(b.zw));
-        }",
+",
+        main4: true,
         bindings: &[0, 1, 3, 11],
         pixels: 4,
     },
@@ -177,19 +171,13 @@ const KERNELS: &[Kernel] = &[
         what: "buffer-f32-lean with the fixed-point mix",
         wgsl: "fn value(q: vec2<f32>) -> u32 {
             let inside = q.x != OUTSIDE;
-            let r = select(vec2<f32>(0.5), q, inside) - vec2<f32>(0.5);
-            let r0 = floor(r);
-            let i = vec2<i32>(r0);
-            let v = mix8(buf_word(i), buf_word(i + vec2<i32>(1, 0)), buf_word(i + vec2<i32>(0, 1)), buf_word(i + vec2<i32>(1, 1)), r - r0);
+            let f = footprint(select(vec2<f32>(0.5), q, inside));
+            let i = f.texel;
+            let v = mix8(buf_word(i), buf_word(i + vec2<i32>(1, 0)), buf_word(i + vec2<i32>(0, 1)), buf_word(i + vec2<i32>(1, 1)), f.weight);
             return select(0u, v, inside);
         }
-        @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-            let id = group_of(g);
-            let m = 2u * (id.y * groups() + id.x);
-            let a = map4[m];
-            let b = map4[m + 1u];
-            dst4[id.y * groups() + id.x] = vec4<u32>(value(a.xy), value(a.zw), value(b.xy), value(b.zw));
-        }",
+",
+        main4: true,
         bindings: &[0, 1, 3, 11],
         pixels: 4,
     },
@@ -198,22 +186,16 @@ const KERNELS: &[Kernel] = &[
         what: "four textureLoads of an r32uint texture a pixel, fixed-point mix",
         wgsl: "fn value(q: vec2<f32>) -> u32 {
             let inside = q.x != OUTSIDE;
-            let r = select(vec2<f32>(0.5), q, inside) - vec2<f32>(0.5);
-            let r0 = floor(r);
+            let f = footprint(select(vec2<f32>(0.5), q, inside));
             let last = vec2<i32>(params.src.xy) - vec2<i32>(1);
-            let i = clamp(vec2<i32>(r0), vec2<i32>(0), last);
-            let j = clamp(vec2<i32>(r0) + vec2<i32>(1), vec2<i32>(0), last);
+            let i = clamp(f.texel, vec2<i32>(0), last);
+            let j = clamp(f.texel + vec2<i32>(1), vec2<i32>(0), last);
             let v = mix8(textureLoad(src_tex, i, 0).x, textureLoad(src_tex, vec2<i32>(j.x, i.y), 0).x,
-                textureLoad(src_tex, vec2<i32>(i.x, j.y), 0).x, textureLoad(src_tex, j, 0).x, r - r0);
+                textureLoad(src_tex, vec2<i32>(i.x, j.y), 0).x, textureLoad(src_tex, j, 0).x, f.weight);
             return select(0u, v, inside);
         }
-        @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-            let id = group_of(g);
-            let m = 2u * (id.y * groups() + id.x);
-            let a = map4[m];
-            let b = map4[m + 1u];
-            dst4[id.y * groups() + id.x] = vec4<u32>(value(a.xy), value(a.zw), value(b.xy), value(b.zw));
-        }",
+",
+        main4: true,
         bindings: &[0, 3, 5, 11],
         pixels: 4,
     },
@@ -224,13 +206,8 @@ const KERNELS: &[Kernel] = &[
             let v = textureSampleLevel(unorm_tex, linear, q / vec2<f32>(params.src.xy), 0.0);
             return pack8(vec4<u32>(v * 255.0 + vec4<f32>(0.5)));
         }
-        @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-            let id = group_of(g);
-            let m = 2u * (id.y * groups() + id.x);
-            let a = map4[m];
-            let b = map4[m + 1u];
-            dst4[id.y * groups() + id.x] = vec4<u32>(value(a.xy), value(a.zw), value(b.xy), value(b.zw));
-        }",
+",
+        main4: true,
         bindings: &[0, 3, 6, 9, 11],
         pixels: 4,
     },
@@ -244,13 +221,8 @@ const KERNELS: &[Kernel] = &[
             let t = textureGather(0, src_tex, nearest, (r0 + vec2<f32>(1.0)) / vec2<f32>(params.src.xy));
             return select(0u, f32_mix(t.w, t.z, t.x, t.y, r - r0), inside);
         }
-        @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-            let id = group_of(g);
-            let m = 2u * (id.y * groups() + id.x);
-            let a = map4[m];
-            let b = map4[m + 1u];
-            dst4[id.y * groups() + id.x] = vec4<u32>(value(a.xy), value(a.zw), value(b.xy), value(b.zw));
-        }",
+",
+        main4: true,
         bindings: &[0, 3, 5, 8, 11],
         pixels: 4,
     },
@@ -259,18 +231,12 @@ const KERNELS: &[Kernel] = &[
         what: "one textureGather a pixel, fixed-point mix (map in a storage buffer)",
         wgsl: "fn value(q: vec2<f32>) -> u32 {
             let inside = q.x != OUTSIDE;
-            let r = select(vec2<f32>(0.5), q, inside) - vec2<f32>(0.5);
-            let r0 = floor(r);
-            let t = textureGather(0, src_tex, nearest, (r0 + vec2<f32>(1.0)) / vec2<f32>(params.src.xy));
-            return select(0u, mix8(t.w, t.z, t.x, t.y, r - r0), inside);
+            let f = footprint(select(vec2<f32>(0.5), q, inside));
+            let t = textureGather(0, src_tex, nearest, (vec2<f32>(f.texel) + vec2<f32>(1.0)) / vec2<f32>(params.src.xy));
+            return select(0u, mix8(t.w, t.z, t.x, t.y, f.weight), inside);
         }
-        @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-            let id = group_of(g);
-            let m = 2u * (id.y * groups() + id.x);
-            let a = map4[m];
-            let b = map4[m + 1u];
-            dst4[id.y * groups() + id.x] = vec4<u32>(value(a.xy), value(a.zw), value(b.xy), value(b.zw));
-        }",
+",
+        main4: true,
         bindings: &[0, 3, 5, 8, 11],
         pixels: 4,
     },
@@ -279,10 +245,9 @@ const KERNELS: &[Kernel] = &[
         what: "gather-fixed with the map as rg32float, 2 x 2 texels a group, read by two textureGathers (as remap_cached)",
         wgsl: "fn value(q: vec2<f32>) -> u32 {
             let inside = q.x != OUTSIDE;
-            let r = select(vec2<f32>(0.5), q, inside) - vec2<f32>(0.5);
-            let r0 = floor(r);
-            let t = textureGather(0, src_tex, nearest, (r0 + vec2<f32>(1.0)) / vec2<f32>(params.src.xy));
-            return select(0u, mix8(t.w, t.z, t.x, t.y, r - r0), inside);
+            let f = footprint(select(vec2<f32>(0.5), q, inside));
+            let t = textureGather(0, src_tex, nearest, (vec2<f32>(f.texel) + vec2<f32>(1.0)) / vec2<f32>(params.src.xy));
+            return select(0u, mix8(t.w, t.z, t.x, t.y, f.weight), inside);
         }
         @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
             let id = group_of(g);
@@ -292,6 +257,7 @@ const KERNELS: &[Kernel] = &[
             dst4[id.y * groups() + id.x] = vec4<u32>(value(vec2<f32>(x.w, y.w)), value(vec2<f32>(x.z, y.z)),
                 value(vec2<f32>(x.x, y.x)), value(vec2<f32>(x.y, y.y)));
         }",
+        main4: false,
         bindings: &[0, 5, 7, 8, 11],
         pixels: 4,
     },
@@ -415,7 +381,9 @@ fn main() {
     };
 
     for k in KERNELS.iter().filter(|k| only.is_empty() || only.iter().any(|o| o == k.name)) {
-        let source = format!("{PRELUDE}\n{}", k.wgsl);
+        // shaders/fixed_point.wgsl (footprint, mix8, pack8) as in front of remap.wgsl.
+        let main = if k.main4 { MAIN4 } else { "" };
+        let source = format!("{}\n{PRELUDE}\n{}\n{main}", defish::gpu::FIXED_POINT_WGSL, k.wgsl);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(k.name),
             source: wgpu::ShaderSource::Wgsl(source.into()),

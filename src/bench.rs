@@ -216,16 +216,28 @@ fn stream_case(
         remapper.run(&plan, &[input], &mut [&mut out])?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
-    let (host, gpu) = stage_medians(remapper, &plan, input, &mut out, n)?;
-    let route = plan.routes().next();
+    remap_case(remapper, "stream", &plan, input, &mut out, times)
+}
+
+/// A remap case from its frame times (ms), with the stage times of `n` more frames on `plan`.
+fn remap_case(
+    remapper: &Remapper,
+    name: &str,
+    plan: &crate::gpu::Plan,
+    input: &[u8],
+    out: &mut [u8],
+    times: Vec<f64>,
+) -> Result<Case, Error> {
+    let (host, gpu) = stage_medians(remapper, plan, input, out, times.len())?;
+    let spec = plan.planes().next().expect("a plane");
     Ok(Case {
-        name: "stream".into(),
+        name: name.into(),
         width: spec.out_width,
         height: spec.out_height,
         ms: median_min_max(times),
         stages: Some(host),
         gpu_stages: gpu,
-        route,
+        route: plan.routes().next(),
         ratio: None,
     })
 }
@@ -261,18 +273,7 @@ fn still_case(remapper: &Remapper, m: &Mapping, spec: PlaneSpec, input: &[u8], n
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
     let plan = remapper.plan(m, Interp::Bilinear, &[spec], Routing::Still)?;
-    let (host, gpu) = stage_medians(remapper, &plan, input, &mut out, n)?;
-    let route = plan.routes().next();
-    Ok(Case {
-        name: name.into(),
-        width: spec.out_width,
-        height: spec.out_height,
-        ms: median_min_max(times),
-        stages: Some(host),
-        gpu_stages: gpu,
-        route,
-        ratio: None,
-    })
+    remap_case(remapper, name, &plan, input, &mut out, times)
 }
 
 /// Whether `ffmpeg` runs.

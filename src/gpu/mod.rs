@@ -16,8 +16,12 @@ use crate::raster::{Channel, View};
 use crate::error::check_size;
 use crate::{Error, Interp};
 
-/// The WGSL source of the remap shader.
-pub const REMAP_WGSL: &str = include_str!("../../shaders/remap.wgsl");
+/// The fixed-point sampling functions every 8-bit route shares (no bindings of its own).
+pub const FIXED_POINT_WGSL: &str = include_str!("../../shaders/fixed_point.wgsl");
+
+/// The WGSL source of the remap shader: shaders/fixed_point.wgsl, then shaders/remap.wgsl.
+pub const REMAP_WGSL: &str =
+    concat!(include_str!("../../shaders/fixed_point.wgsl"), "\n", include_str!("../../shaders/remap.wgsl"));
 
 const WORKGROUP: u32 = 8;
 /// The features GPU stage times need: timestamps written between commands.
@@ -1326,28 +1330,26 @@ mod tests {
         assert_eq!(rgba, want);
     }
 
-    /// Every WGSL file in shaders/ parses and validates with naga, with errors that name the line.
+    /// Every shader module the program builds parses and validates with naga, with errors that
+    /// name the line: shaders/fixed_point.wgsl alone and in front of shaders/remap.wgsl. Every
+    /// .wgsl file in shaders/ is one of them.
     #[test]
     fn shaders_validate() {
+        let modules = [("shaders/fixed_point.wgsl", super::FIXED_POINT_WGSL), ("fixed_point + remap", super::REMAP_WGSL)];
+        for (name, src) in modules {
+            let module = naga::front::wgsl::parse_str(src)
+                .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(src, name)));
+            naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+                .validate(&module)
+                .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(src, name)));
+        }
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders");
-        let mut n = 0;
         for entry in std::fs::read_dir(dir).unwrap() {
             let path = entry.unwrap().path();
-            if path.extension().is_none_or(|e| e != "wgsl") {
-                continue;
+            if path.extension().is_some_and(|e| e == "wgsl") {
+                let name = path.file_name().unwrap().to_str().unwrap();
+                assert!(["fixed_point.wgsl", "remap.wgsl"].contains(&name), "{name} is in no shader module");
             }
-            let src = std::fs::read_to_string(&path).unwrap();
-            let name = path.display().to_string();
-            let module = naga::front::wgsl::parse_str(&src)
-                .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(&src, &name)));
-            naga::valid::Validator::new(
-                naga::valid::ValidationFlags::all(),
-                naga::valid::Capabilities::all(),
-            )
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(&src, &name)));
-            n += 1;
         }
-        assert!(n > 0, "no .wgsl files in {dir}");
     }
 }

@@ -1,0 +1,48 @@
+// Fixed-point bilinear sampling of 8-bit RGBA words: one arithmetic for every 8-bit route.
+// The host puts this file in front of shaders/remap.wgsl (and examples/kernels.rs in front of
+// its micro-kernels), so it declares no bindings.
+//
+// Every 8-bit route (textures, buffers, the cached map) fetches the same four texels as packed
+// words and combines them with `mix8`, so the routes give the same bytes by construction. The
+// weights are fixed point, as in GPU texture units: along x 8 bits, which keeps each row's two
+// RGBA interpolations exact in two 16-bit fields a word (two channels an operation); along y
+// 16 bits, one channel a 32-bit lane; one rounding at the end (halves up). Against exact
+// arithmetic the result is off by at most the weights' rounding, 1/512 of the step between
+// neighbours along x and 1/131072 along y, before the final rounding (benches/NOTES.md, step 12).
+
+// Where a position falls among the texels: the top-left one of its 2 x 2 footprint and the
+// fixed-point weights of the right column (0..256) and the bottom row (0..65536).
+struct Footprint {
+    texel: vec2<i32>,
+    weight: vec2<u32>,
+}
+
+fn footprint(q: vec2<f32>) -> Footprint {
+    let r = q - vec2<f32>(0.5);
+    let r0 = floor(r);
+    let w = vec2<u32>(floor((r - r0) * vec2<f32>(256.0, 65536.0) + vec2<f32>(0.5)));
+    return Footprint(vec2<i32>(r0), w);
+}
+
+// Bilinear mix of four packed RGBA words: top left, top right, bottom left, bottom right.
+fn mix8(t00: u32, t10: u32, t01: u32, t11: u32, w: vec2<u32>) -> u32 {
+    let m = 0x00ff00ffu;
+    let ax = 256u - w.x;
+    // Rows: red and blue in one word, green and alpha in the other, 16 bits each (<= 65280).
+    let top_rb = (t00 & m) * ax + (t10 & m) * w.x;
+    let top_ga = ((t00 >> 8u) & m) * ax + ((t10 >> 8u) & m) * w.x;
+    let bot_rb = (t01 & m) * ax + (t11 & m) * w.x;
+    let bot_ga = ((t01 >> 8u) & m) * ax + ((t11 >> 8u) & m) * w.x;
+    let top = vec4<u32>(top_rb & 0xffffu, top_ga & 0xffffu, top_rb >> 16u, top_ga >> 16u);
+    let bot = vec4<u32>(bot_rb & 0xffffu, bot_ga & 0xffffu, bot_rb >> 16u, bot_ga >> 16u);
+    // <= 65280 * 65536 + 2^23 < 2^32.
+    return pack8((top * (65536u - w.y) + bot * w.y + vec4<u32>(0x800000u)) >> vec4<u32>(24u));
+}
+
+fn pack8(v: vec4<u32>) -> u32 {
+    return v.x | (v.y << 8u) | (v.z << 16u) | (v.w << 24u);
+}
+
+fn unpack8(w: u32) -> vec4<u32> {
+    return vec4<u32>(w & 255u, (w >> 8u) & 255u, (w >> 16u) & 255u, w >> 24u);
+}
