@@ -112,8 +112,8 @@ fn clamp_texel(i: vec2<i32>) -> vec2<i32> {
     return clamp(i, vec2<i32>(0), vec2<i32>(params.src.xy) - vec2<i32>(1));
 }
 
-// The texture routes' 8-bit value at plane position q (never OUTSIDE): a packed word, or for
-// an r8uint plane the sample in its low byte. One textureGather fetches the footprint: its
+// The 8-bit value at plane position q (never OUTSIDE), on every 8-bit route: a packed word,
+// or for an r8uint plane the sample in its low byte. One textureGather fetches the footprint: its
 // coordinates are the footprint's centre, half a texel from any texel boundary, so the gather
 // takes exactly those four texels, clamped at the edges like texel loads.
 fn tex_sample8(q: vec2<f32>) -> u32 {
@@ -127,7 +127,7 @@ fn tex_sample8(q: vec2<f32>) -> u32 {
     return mix8(t.w, t.z, t.x, t.y, f.weight);
 }
 
-// The texture routes' packed 8-bit value of output pixel `id`.
+// The packed 8-bit value of output pixel `id`: the chain, then the sample (or the fill).
 fn remap8(id: vec2<u32>) -> u32 {
     let q = plane_source(id);
     let inside = q.x != OUTSIDE;
@@ -194,10 +194,11 @@ fn remap_u16(@builtin(global_invocation_id) id: vec3<u32>) {
 //
 // On a CPU adapter (lavapipe) a textureGather is the cheapest way to fetch a footprint, while
 // storage textures go through the image-store path and storage-buffer loads through a loop
-// over the lanes; plain storage-buffer stores are cheap. So for 8-bit images whose output fits
-// a storage-buffer binding the host uses this route: the source in an r32uint (RGBA, and RGB
-// packed into words on upload) or r8uint texture, the output packed as the host holds it, BPP
-// bytes a pixel (1 gray, 3 RGB, 4 RGBA; a pipeline constant, so the branches on it fold away).
+// over the lanes; plain storage-buffer stores are cheap. So for 8-bit images the host uses
+// this route (an output larger than one binding is made in bands): the source in an r32uint
+// (RGBA, and RGB packed into words on upload) or r8uint texture, the output packed as the host
+// holds it, BPP bytes a pixel (1 gray, 3 RGB, 4 RGBA; a pipeline constant, so the branches on it
+// fold away).
 // Each invocation makes four neighbouring pixels of a row, which are BPP whole words of the
 // output; output rows are padded to whole groups of four. Out-of-range invocations are clamped
 // onto the last group instead of returning early, so that no load runs under a partial
