@@ -180,11 +180,13 @@ impl PlaneFormat {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Route {
     /// A sampled texture in, a storage texture out: any size up to the texture limit, 8 or 16
-    /// bits (RGB goes as RGBA). The route for GPUs' texture caches and for large images.
+    /// bits (RGB goes as RGBA). The route of 16-bit images, and of 8-bit ones whose output no
+    /// buffer of the device holds.
     Texture,
     /// A texture in (one `textureGather` a pixel; RGB packed into words on upload), a storage
-    /// buffer out, packed as on the host: 8-bit images whose output fits one storage-buffer
-    /// binding. Much faster on CPU adapters, where storage textures are emulated.
+    /// buffer out, packed as on the host (in bands of rows where it is larger than one
+    /// storage-buffer binding): 8-bit images. Much faster on CPU adapters, where storage
+    /// textures are emulated.
     Buffer,
     /// The source position of every output pixel computed once, for the frames of a stream:
     /// each frame is then sampling alone, from a texture (one `textureGather` a pixel) into a
