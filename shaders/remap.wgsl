@@ -11,7 +11,7 @@ struct Params {
     view: vec4<f32>,   // 16: output width, output height, longitude span, latitude span
     fill: vec4<f32>,   // 32: colour outside the circle, in sample levels
     src: vec4<u32>,    // 48: source width, source height, interpolation, lens model
-    dst: vec4<u32>,    // 64: output plane width, height, output projection, bytes a pixel (buffer path)
+    dst: vec4<u32>,    // 64: output plane width, height, output projection, unused
     plane: vec4<f32>,  // 80: plane to frame coordinates: frame = plane * xy + zw
 }
 

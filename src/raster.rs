@@ -66,9 +66,38 @@ impl<T: Channel> View<'_, T> {
     }
 }
 
+/// RGB pixels to RGBA words with alpha 255: four pixels at a time as three words in and four
+/// out, the rest one by one.
+pub fn rgb_to_rgba(dst: &mut [u8], src: &[u8]) {
+    const ALPHA: u32 = 0xff00_0000;
+    let mut d = dst.chunks_exact_mut(16);
+    let mut s = src.chunks_exact(12);
+    for (d, s) in (&mut d).zip(&mut s) {
+        let word = |i: usize| u32::from_le_bytes([s[i], s[i + 1], s[i + 2], s[i + 3]]);
+        let (a, b, c) = (word(0), word(4), word(8));
+        let px = [a | ALPHA, (a >> 24) | (b << 8) | ALPHA, (b >> 16) | (c << 16) | ALPHA, (c >> 8) | ALPHA];
+        for (d, p) in d.chunks_exact_mut(4).zip(px) {
+            d.copy_from_slice(&p.to_le_bytes());
+        }
+    }
+    for (d, s) in d.into_remainder().chunks_exact_mut(4).zip(s.remainder().chunks_exact(3)) {
+        d.copy_from_slice(&[s[0], s[1], s[2], 255]);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rgb_becomes_rgba_words() {
+        // Seven pixels: one group of four and three left over.
+        let rgb: Vec<u8> = (1..=21).collect();
+        let mut rgba = vec![0u8; 28];
+        rgb_to_rgba(&mut rgba, &rgb);
+        let want: Vec<u8> = rgb.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+        assert_eq!(rgba, want);
+    }
 
     #[test]
     fn bilinear_at_centres_is_exact_and_halfway_is_the_mean() {

@@ -435,10 +435,7 @@ impl Converter {
         match self.kind {
             Kind::Raw(RawFormat::Rgb24) if !self.rgba_in.is_empty() => {
                 // The same RGBA data a still RGB image becomes, so that frames equal stills.
-                for (d, s) in self.rgba_in.chunks_exact_mut(4).zip(frame.chunks_exact(3)) {
-                    d[..3].copy_from_slice(s);
-                    d[3] = 255;
-                }
+                crate::raster::rgb_to_rgba(&mut self.rgba_in, frame);
                 remapper.submit(plan, &[&self.rgba_in])
             }
             Kind::Raw(f @ (RawFormat::Gray16le | RawFormat::Rgb48le)) => {

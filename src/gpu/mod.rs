@@ -629,8 +629,7 @@ impl Remapper {
     /// the cached route, the map, built here), then the rest of its pass.
     fn pass(&self, mapping: &Mapping, interp: Interp, spec: &PlaneSpec, route: Route) -> Pass {
         let device = &self.ctx.device;
-        let mut params = GpuParams::new(mapping, interp, spec);
-        params.dst.w = spec.format.bytes_per_pixel();
+        let params = GpuParams::new(mapping, interp, spec);
         let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("params"),
             contents: bytemuck::bytes_of(&params),
@@ -980,7 +979,7 @@ impl Remapper {
         let (data, texel) = match spec.format {
             PlaneFormat::Rgb8 => {
                 let mut rgba = vec![0u8; spec.width as usize * spec.height as usize * 4];
-                rgb_to_rgba(&mut rgba, src);
+                crate::raster::rgb_to_rgba(&mut rgba, src);
                 packed = rgba;
                 (&packed[..], 4)
             }
@@ -1288,7 +1287,7 @@ fn fill_rows(dst: &mut wgpu::BufferViewMut, src: &[u8], spec: &PlaneSpec, stride
     let mut rgba = vec![0u8; if spec.format == PlaneFormat::Rgb8 { spec.width as usize * 4 } else { 0 }];
     for (y, s) in src.chunks_exact(line).enumerate() {
         let row = if spec.format == PlaneFormat::Rgb8 {
-            rgb_to_rgba(&mut rgba, s);
+            crate::raster::rgb_to_rgba(&mut rgba, s);
             &rgba[..]
         } else {
             s
@@ -1301,37 +1300,8 @@ fn gcd(a: u64, b: u64) -> u64 {
     if b == 0 { a } else { gcd(b, a % b) }
 }
 
-/// RGB pixels to RGBA words with alpha 255: four pixels at a time as three words in and four
-/// out, the rest one by one.
-fn rgb_to_rgba(dst: &mut [u8], src: &[u8]) {
-    const ALPHA: u32 = 0xff00_0000;
-    let mut d = dst.chunks_exact_mut(16);
-    let mut s = src.chunks_exact(12);
-    for (d, s) in (&mut d).zip(&mut s) {
-        let word = |i: usize| u32::from_le_bytes([s[i], s[i + 1], s[i + 2], s[i + 3]]);
-        let (a, b, c) = (word(0), word(4), word(8));
-        let px = [a | ALPHA, (a >> 24) | (b << 8) | ALPHA, (b >> 16) | (c << 16) | ALPHA, (c >> 8) | ALPHA];
-        for (d, p) in d.chunks_exact_mut(4).zip(px) {
-            d.copy_from_slice(&p.to_le_bytes());
-        }
-    }
-    for (d, s) in d.into_remainder().chunks_exact_mut(4).zip(s.remainder().chunks_exact(3)) {
-        d.copy_from_slice(&[s[0], s[1], s[2], 255]);
-    }
-}
-
 #[cfg(test)]
 mod tests {
-    #[test]
-    fn rgb_becomes_rgba_words() {
-        // Seven pixels: one group of four and three left over.
-        let rgb: Vec<u8> = (1..=21).collect();
-        let mut rgba = vec![0u8; 28];
-        super::rgb_to_rgba(&mut rgba, &rgb);
-        let want: Vec<u8> = rgb.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
-        assert_eq!(rgba, want);
-    }
-
     /// Every shader module the program builds parses and validates with naga, with errors that
     /// name the line: shaders/fixed_point.wgsl alone and in front of shaders/remap.wgsl. Every
     /// .wgsl file in shaders/ is one of them.
