@@ -30,6 +30,7 @@ struct P { src: vec4<u32>, dst: vec4<u32>, fill: vec4<f32> }
 @group(0) @binding(9) var linear: sampler;
 @group(0) @binding(10) var<storage, read_write> dst: array<u32>;
 @group(0) @binding(11) var<storage, read_write> dst4: array<vec4<u32>>;
+@group(0) @binding(12) var fmap_tex: texture_2d<u32>;
 
 const OUTSIDE: f32 = -1e30;
 
@@ -261,7 +262,106 @@ const KERNELS: &[Kernel] = &[
         bindings: &[0, 5, 7, 8, 11],
         pixels: 4,
     },
+    Kernel {
+        name: "store-rgb16",
+        what: "three vec4 stores for sixteen RGB pixels (twelve words), nothing else",
+        wgsl: "@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+            let id = min(g.xy, vec2<u32>((params.dst.x + 15u) / 16u - 1u, params.dst.y - 1u));
+            let v = (id.y * ((params.dst.x + 15u) / 16u) + id.x) * 3u;
+            dst4[v] = vec4<u32>(id.x);
+            dst4[v + 1u] = vec4<u32>(id.y);
+            dst4[v + 2u] = vec4<u32>(id.x ^ id.y);
+        }",
+        main4: false,
+        bindings: &[0, 11],
+        pixels: 16,
+    },
+    Kernel {
+        name: "footprint-map",
+        what: "gather-fixed-map-gathered with the map as r32uint footprints (texel and weight words, 4 x 2 texels a group)",
+        wgsl: FOOTPRINT_MAP,
+        main4: false,
+        bindings: &[0, 5, 8, 11, 12],
+        pixels: 4,
+    },
+    Kernel {
+        name: "footprint-map-rgb",
+        what: "footprint-map writing RGB: three scalar stores for four pixels (as remap_cached_packed)",
+        wgsl: FOOTPRINT_MAP_RGB,
+        main4: false,
+        bindings: &[0, 5, 8, 10, 12],
+        pixels: 4,
+    },
+    Kernel {
+        name: "footprint-map-rgb16",
+        what: "footprint-map writing RGB, sixteen pixels an invocation, three vec4 stores",
+        wgsl: FOOTPRINT_MAP_RGB16,
+        main4: false,
+        bindings: &[0, 5, 8, 11, 12],
+        pixels: 16,
+    },
 ];
+
+macro_rules! footprint_fns {
+    () => {
+        "
+fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+    let inside = texel != 0xffffffffu;
+    let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
+    let t = textureGather(0, src_tex, nearest, vec2<f32>(c) * inv);
+    return select(0u, mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
+}
+fn fp_quad(id: vec2<u32>) -> vec4<u32> {
+    let minv = 1.0 / vec2<f32>(textureDimensions(fmap_tex));
+    let y = f32(2u * id.y + 1u) * minv.y;
+    let t = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 1u) * minv.x, y)).wzxy;
+    let w = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 3u) * minv.x, y)).wzxy;
+    let inv = 1.0 / vec2<f32>(params.src.xy);
+    return vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv));
+}
+"
+    };
+}
+
+const FOOTPRINT_MAP: &str = concat!(
+    footprint_fns!(),
+    "@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+        let id = group_of(g);
+        dst4[id.y * groups() + id.x] = fp_quad(id);
+    }"
+);
+
+const FOOTPRINT_MAP_RGB: &str = concat!(
+    footprint_fns!(),
+    "@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+        let id = group_of(g);
+        let v = fp_quad(id);
+        let w = (id.y * groups() + id.x) * 3u;
+        dst[w] = (v.x & 0xffffffu) | (v.y << 24u);
+        dst[w + 1u] = ((v.y >> 8u) & 0xffffu) | (v.z << 16u);
+        dst[w + 2u] = ((v.z >> 16u) & 255u) | (v.w << 8u);
+    }"
+);
+
+const FOOTPRINT_MAP_RGB16: &str = concat!(
+    footprint_fns!(),
+    "fn rgb3(v: vec4<u32>) -> vec3<u32> {
+        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
+    }
+    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+        let blocks = (params.dst.x + 15u) / 16u;
+        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+        let last = groups() - 1u;
+        let a = rgb3(fp_quad(vec2<u32>(min(4u * b.x, last), b.y)));
+        let c = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 1u, last), b.y)));
+        let d = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 2u, last), b.y)));
+        let e = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 3u, last), b.y)));
+        let v = (b.y * blocks + b.x) * 3u;
+        dst4[v] = vec4<u32>(a, c.x);
+        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
+        dst4[v + 2u] = vec4<u32>(d.z, e);
+    }"
+);
 
 /// The binding types of the prelude's bindings.
 fn binding_type(binding: u32) -> wgpu::BindingType {
@@ -274,7 +374,7 @@ fn binding_type(binding: u32) -> wgpu::BindingType {
     match binding {
         0 => buffer(wgpu::BufferBindingType::Uniform),
         1..=4 => buffer(wgpu::BufferBindingType::Storage { read_only: true }),
-        5 => texture(wgpu::TextureSampleType::Uint),
+        5 | 12 => texture(wgpu::TextureSampleType::Uint),
         6 => texture(wgpu::TextureSampleType::Float { filterable: true }),
         7 => texture(wgpu::TextureSampleType::Float { filterable: false }),
         8 => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
@@ -307,6 +407,7 @@ fn main() {
     let mut index = vec![0u32; (groups * 4 * side) as usize];
     // The rg32float map texture: group g of row y owns texels (2g.., 2y..), pixel k at (k & 1, k >> 1).
     let mut map_texels = vec![[0f32; 2]; (groups * 2 * side * 2) as usize];
+    let mut footprints = vec![0u32; (groups * 4 * side * 2) as usize];
     for y in 0..side {
         for x in 0..groups * 4 {
             let (p, r) = mapping.source_position(DVec2::new(f64::from(x.min(side - 1)) + 0.5, f64::from(y) + 0.5));
@@ -318,6 +419,20 @@ fn main() {
             let (g, j) = (x / 4, x % 4);
             let at = ((2 * y + (j >> 1)) * groups * 2 + 2 * g + (j & 1)) as usize;
             map_texels[at] = q;
+            // The footprint map: texel word (top-left texel + 1, clamped) and weight word.
+            let (t, w) = if r <= 1.0 {
+                let (rx, ry) = (q[0] - 0.5, q[1] - 0.5);
+                let (fx, fy) = (rx.floor(), ry.floor());
+                let wx = ((rx - fx) * 256.0 + 0.5).floor() as u32;
+                let wy = ((ry - fy) * 65536.0 + 0.5).floor() as u32;
+                let c = |v: f32| (v.clamp(-1.0, side as f32 - 1.0) + 1.0) as u32;
+                (c(fx) | c(fy) << 16, wx | wy << 9)
+            } else {
+                (u32::MAX, 0)
+            };
+            let at = ((2 * y + (j >> 1)) * groups * 4 + 4 * g + (j & 1)) as usize;
+            footprints[at] = t;
+            footprints[at + 2] = w;
         }
     }
     let content: Vec<u32> = (0..n as u32).map(|i| i.wrapping_mul(2_654_435_761)).collect();
@@ -359,6 +474,7 @@ fn main() {
     let src_tex = texture(side, side, wgpu::TextureFormat::R32Uint, bytes, side * 4);
     let unorm_tex = texture(side, side, wgpu::TextureFormat::Rgba8Unorm, bytes, side * 4);
     let map_tex = texture(groups * 2, side * 2, wgpu::TextureFormat::Rg32Float, bytemuck::cast_slice(&map_texels), groups * 16);
+    let fmap_tex = texture(groups * 4, side * 2, wgpu::TextureFormat::R32Uint, bytemuck::cast_slice(&footprints), groups * 16);
     let nearest = device.create_sampler(&Default::default());
     let linear = device.create_sampler(&wgpu::SamplerDescriptor {
         mag_filter: wgpu::FilterMode::Linear,
@@ -376,6 +492,7 @@ fn main() {
             7 => wgpu::BindingResource::TextureView(&map_tex),
             8 => wgpu::BindingResource::Sampler(&nearest),
             9 => wgpu::BindingResource::Sampler(&linear),
+            12 => wgpu::BindingResource::TextureView(&fmap_tex),
             _ => dst.as_entire_binding(),
         }
     };

@@ -211,20 +211,30 @@ override BPP: u32 = 4u;
 // storage-buffer binding is made in bands, each bound to its own range of the buffer.
 @group(0) @binding(10) var<uniform> band: vec4<u32>;
 
+// Pixels packed as the host holds them: four RGB pixels in three words, four gray ones in one.
+fn rgb_words(v: vec4<u32>) -> vec3<u32> {
+    return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
+}
+
+fn gray_word(v: vec4<u32>) -> u32 {
+    return pack8(v & vec4<u32>(255u));
+}
+
 // Writes pixels 4 id.x .. 4 id.x + 3 of row id.y (a row of the plane, in the band): BPP words.
-fn store4(id: vec2<u32>, a: u32, b: u32, c: u32, d: u32) {
+fn store4(id: vec2<u32>, v: vec4<u32>) {
     let w = (id.y - band.x) * ((params.dst.x + 3u) / 4u) * BPP + id.x * BPP;
     if BPP == 1u {
-        dst_buf[w] = (a & 255u) | ((b & 255u) << 8u) | ((c & 255u) << 16u) | (d << 24u);
+        dst_buf[w] = gray_word(v);
     } else if BPP == 3u {
-        dst_buf[w] = (a & 0xffffffu) | (b << 24u);
-        dst_buf[w + 1u] = ((b >> 8u) & 0xffffu) | (c << 16u);
-        dst_buf[w + 2u] = ((c >> 16u) & 255u) | (d << 8u);
+        let r = rgb_words(v);
+        dst_buf[w] = r.x;
+        dst_buf[w + 1u] = r.y;
+        dst_buf[w + 2u] = r.z;
     } else {
-        dst_buf[w] = a;
-        dst_buf[w + 1u] = b;
-        dst_buf[w + 2u] = c;
-        dst_buf[w + 3u] = d;
+        dst_buf[w] = v.x;
+        dst_buf[w + 1u] = v.y;
+        dst_buf[w + 2u] = v.z;
+        dst_buf[w + 3u] = v.w;
     }
 }
 
@@ -243,26 +253,31 @@ fn clamp_group(g: vec2<u32>) -> vec2<u32> {
 @compute @workgroup_size(8, 8)
 fn remap_buf(@builtin(global_invocation_id) gid: vec3<u32>) {
     let id = clamp_group(gid.xy);
-    store4(id, remap8(quad(id, 0u)), remap8(quad(id, 1u)), remap8(quad(id, 2u)), remap8(quad(id, 3u)));
+    store4(id, vec4<u32>(remap8(quad(id, 0u)), remap8(quad(id, 1u)), remap8(quad(id, 2u)), remap8(quad(id, 3u))));
 }
 
 // ---- the cached route: a stream's source positions computed once ----
 //
 // For the frames of a stream on a CPU adapter the chain is computed once into a map, and each
-// frame is sampling alone: two textureGathers of the map for four pixels, one textureGather and
-// `mix8` a pixel, one vec4 store (RGBA) or BPP words (RGB, one plane) for four pixels. RGB
-// sources arrive as packed RGBA words (the host packs them on upload). The map is an rg32float
-// texture, its size bounded by the texture limit rather than a storage binding's: group g of
-// row y (pixels 4 g .. 4 g + 3; past the row's end its last pixel again) owns the 2 x 2 texels
-// from (2 g, 2 y), pixels 0 and 1 in the top row, 2 and 3 in the bottom one, so that one gather
-// a component fetches the four pixels' x or y (on lavapipe a gather costs a fraction of a
-// texel load).
-// Out-of-range invocations are clamped as on the buffer route.
+// frame is sampling alone. The map holds each pixel's footprint as two words, worked out once
+// by `footprint`: the texel word, its top-left texel plus one (x | y << 16, clamped to the
+// plane plus a border of one, which clamp to edge makes the same samples) or NO_SOURCE outside
+// the circle, and the weight word (x | y << 9). For nearest sampling the texel word is the texel
+// itself. The map is an r32uint texture: group g of row y (pixels 4 g .. 4 g + 3; past the row's
+// end its last pixel again) owns the 2 x 2 texels from (4 g, 2 y) for its texel words and the
+// 2 x 2 from (4 g + 2, 2 y) for its weight words, pixels 0 and 1 in the top row, 2 and 3 in the
+// bottom one, so that one textureGather fetches four pixels' words (on lavapipe a gather of
+// 32-bit texels is four vector gathers; an rg32float map took 64 scalar loads).
+// Each frame: two gathers of the map for four pixels, one textureGather and `mix8` a pixel,
+// BPP vec4 stores for sixteen pixels. RGB sources arrive as packed RGBA words (the host packs
+// them on upload). Out-of-range invocations are clamped as on the buffer route.
 
-@group(0) @binding(6) var map_out: texture_storage_2d<rg32float, write>;
-@group(0) @binding(9) var map_tex: texture_2d<f32>;
+@group(0) @binding(6) var map_out: texture_storage_2d<r32uint, write>;
+@group(0) @binding(9) var map_tex: texture_2d<u32>;
 @group(0) @binding(8) var<storage, read_write> dst_quads: array<vec4<u32>>;
 
+// The texel word of a pixel outside the circle.
+const NO_SOURCE: u32 = 0xffffffffu;
 
 @compute @workgroup_size(8, 8)
 fn build_map(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -272,46 +287,102 @@ fn build_map(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     for (var k = 0u; k < 4u; k++) {
-        let at = 2u * id + vec2<u32>(k & 1u, k >> 1u);
-        textureStore(map_out, at, vec4<f32>(plane_source(quad(id, k)), 0.0, 0.0));
+        let q = plane_source(quad(id, k));
+        var texel = NO_SOURCE;
+        var weight = 0u;
+        if q.x != OUTSIDE {
+            if INTERP == INTERP_NEAREST {
+                let c = vec2<u32>(clamp_texel(vec2<i32>(floor(q))));
+                texel = c.x | (c.y << 16u);
+            } else {
+                let f = footprint(q);
+                let c = vec2<u32>(clamp(f.texel, vec2<i32>(-1), vec2<i32>(params.src.xy) - vec2<i32>(1)) + vec2<i32>(1));
+                texel = c.x | (c.y << 16u);
+                weight = f.weight.x | (f.weight.y << 9u);
+            }
+        }
+        let at = vec2<u32>(4u * id.x + (k & 1u), 2u * id.y + (k >> 1u));
+        textureStore(map_out, at, vec4<u32>(texel, 0u, 0u, 0u));
+        textureStore(map_out, at + vec2<u32>(2u, 0u), vec4<u32>(weight, 0u, 0u, 0u));
     }
 }
 
-// The source positions of group `id`'s four pixels, from the map.
+// One over the sizes of the map and of the source: texel positions to texture coordinates.
+struct Inverse {
+    map: vec2<f32>,
+    src: vec2<f32>,
+}
+
+// The texel and weight words of group `id`'s four pixels, from the map.
 struct Group {
-    p0: vec2<f32>,
-    p1: vec2<f32>,
-    p2: vec2<f32>,
-    p3: vec2<f32>,
+    texel: vec4<u32>,
+    weight: vec4<u32>,
 }
 
-fn map_group(id: vec2<u32>) -> Group {
-    // The centre of the group's 2 x 2 texels; gather order (0, 1), (1, 1), (1, 0), (0, 0).
-    let uv = vec2<f32>(2u * id + vec2<u32>(1u)) / vec2<f32>(textureDimensions(map_tex));
-    let x = textureGather(0, map_tex, src_sampler, uv);
-    let y = textureGather(1, map_tex, src_sampler, uv);
-    return Group(vec2<f32>(x.w, y.w), vec2<f32>(x.z, y.z), vec2<f32>(x.x, y.x), vec2<f32>(x.y, y.y));
+fn map_group(id: vec2<u32>, inv: Inverse) -> Group {
+    // The centres of the group's two 2 x 2 blocks; gather order (0, 1), (1, 1), (1, 0), (0, 0).
+    let y = f32(2u * id.y + 1u) * inv.map.y;
+    let t = textureGather(0, map_tex, src_sampler, vec2<f32>(f32(4u * id.x + 1u) * inv.map.x, y));
+    let w = textureGather(0, map_tex, src_sampler, vec2<f32>(f32(4u * id.x + 3u) * inv.map.x, y));
+    return Group(t.wzxy, w.wzxy);
 }
 
-fn cached_value(q: vec2<f32>) -> u32 {
-    let inside = q.x != OUTSIDE;
-    return select(fill8(), tex_sample8(select(vec2<f32>(0.5), q, inside)), inside);
+// The packed 8-bit value of a pixel from its map words: the same texels and weights as
+// `tex_sample8` at the pixel's source position, or the fill.
+fn cached_value(texel: u32, weight: u32, inv: Inverse) -> u32 {
+    let inside = texel != NO_SOURCE;
+    let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
+    var v: u32;
+    if INTERP == INTERP_NEAREST {
+        v = textureLoad(src_tex, vec2<i32>(c), 0).x;
+    } else {
+        // The footprint's centre, half a texel from any texel boundary (as in tex_sample8).
+        let t = textureGather(0, src_tex, src_sampler, vec2<f32>(c) * inv.src);
+        v = mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u));
+    }
+    return select(fill8(), v, inside);
 }
 
-// RGBA (an r32uint source): four pixels, one vec4 store.
+// The four pixels of group `id` (clamped to the row's last group).
+fn cached_group(id: vec2<u32>, inv: Inverse) -> vec4<u32> {
+    let m = map_group(vec2<u32>(min(id.x, (params.dst.x + 3u) / 4u - 1u), id.y), inv);
+    return vec4<u32>(
+        cached_value(m.texel.x, m.weight.x, inv),
+        cached_value(m.texel.y, m.weight.y, inv),
+        cached_value(m.texel.z, m.weight.z, inv),
+        cached_value(m.texel.w, m.weight.w, inv),
+    );
+}
+
+// Sixteen pixels of a row an invocation (four groups; past the row's end they repeat its last
+// group and land in the padding), written as BPP vec4 stores: 1 gray, 3 RGB, 4 RGBA. On
+// lavapipe a store is a loop over the lanes, with one pass for all of a vector's words, so
+// whole vec4s a pixel block cost half of what three scalar stores for four RGB pixels did.
+// Rows of the output are whole blocks of sixteen pixels.
 @compute @workgroup_size(8, 8)
 fn remap_cached(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let id = clamp_group(gid.xy);
-    let m = map_group(id);
-    dst_quads[(id.y - band.x) * ((params.dst.x + 3u) / 4u) + id.x] =
-        vec4<u32>(cached_value(m.p0), cached_value(m.p1), cached_value(m.p2), cached_value(m.p3));
-}
-
-// RGB (an r32uint source, written as BPP = 3 bytes a pixel) or one 8-bit plane (an r8uint
-// source, BPP = 1): four pixels, BPP words.
-@compute @workgroup_size(8, 8)
-fn remap_cached_packed(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let id = clamp_group(gid.xy);
-    let m = map_group(id);
-    store4(id, cached_value(m.p0), cached_value(m.p1), cached_value(m.p2), cached_value(m.p3));
+    let blocks = (params.dst.x + 15u) / 16u;
+    let b = min(vec2<u32>(gid.x, band.x + gid.y), vec2<u32>(blocks - 1u, band.x + band.y - 1u));
+    let inv = Inverse(1.0 / vec2<f32>(textureDimensions(map_tex)), 1.0 / vec2<f32>(params.src.xy));
+    let q0 = cached_group(vec2<u32>(4u * b.x, b.y), inv);
+    let q1 = cached_group(vec2<u32>(4u * b.x + 1u, b.y), inv);
+    let q2 = cached_group(vec2<u32>(4u * b.x + 2u, b.y), inv);
+    let q3 = cached_group(vec2<u32>(4u * b.x + 3u, b.y), inv);
+    let at = ((b.y - band.x) * blocks + b.x) * BPP;
+    if BPP == 1u {
+        dst_quads[at] = vec4<u32>(gray_word(q0), gray_word(q1), gray_word(q2), gray_word(q3));
+    } else if BPP == 3u {
+        let a = rgb_words(q0);
+        let c = rgb_words(q1);
+        let d = rgb_words(q2);
+        let e = rgb_words(q3);
+        dst_quads[at] = vec4<u32>(a, c.x);
+        dst_quads[at + 1u] = vec4<u32>(c.yz, d.xy);
+        dst_quads[at + 2u] = vec4<u32>(d.z, e);
+    } else {
+        dst_quads[at] = q0;
+        dst_quads[at + 1u] = q1;
+        dst_quads[at + 2u] = q2;
+        dst_quads[at + 3u] = q3;
+    }
 }

@@ -322,8 +322,7 @@ impl Kind {
             Kind::TexU16 => "remap_u16",
             Kind::TexPlane8 => "remap_plane8",
             Kind::Buffer(_) => "remap_buf",
-            Kind::Cached(PlaneFormat::Rgba8) => "remap_cached",
-            Kind::Cached(_) => "remap_cached_packed",
+            Kind::Cached(_) => "remap_cached",
             Kind::BuildMap => "build_map",
         }
     }
@@ -342,18 +341,15 @@ impl Kind {
             Kind::Buffer(_) => {
                 vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(7, NEAREST), entry(5, STORAGE), entry(10, UNIFORM)]
             }
-            Kind::Cached(f) => {
-                let out = if f == PlaneFormat::Rgba8 { 8 } else { 5 };
-                vec![
-                    entry(0, UNIFORM),
-                    entry(1, SAMPLED),
-                    entry(9, MAP),
-                    entry(7, NEAREST),
-                    entry(out, STORAGE),
-                    entry(10, UNIFORM),
-                ]
-            }
-            Kind::BuildMap => vec![entry(0, UNIFORM), entry(6, storage_texture(wgpu::TextureFormat::Rg32Float))],
+            Kind::Cached(_) => vec![
+                entry(0, UNIFORM),
+                entry(1, SAMPLED),
+                entry(9, SAMPLED),
+                entry(7, NEAREST),
+                entry(8, STORAGE),
+                entry(10, UNIFORM),
+            ],
+            Kind::BuildMap => vec![entry(0, UNIFORM), entry(6, storage_texture(wgpu::TextureFormat::R32Uint))],
         }
     }
 
@@ -428,8 +424,7 @@ enum Output {
     /// A storage texture `texels` wide, read back in bands of `band_rows` rows of `padded`
     /// bytes (the 256-byte row alignment of texture copies).
     Texture { texture: wgpu::Texture, texels: u32, padded: u32, band_rows: u32 },
-    /// A storage buffer of `size` bytes in rows of `row` bytes (whole groups of four pixels),
-    /// read back whole.
+    /// A storage buffer of `size` bytes in rows of `row` bytes ([`row_bytes`]), read back whole.
     Buffer { buffer: wgpu::Buffer, size: u64, row: u32 },
 }
 
@@ -443,6 +438,13 @@ impl Plan {
     pub fn routes(&self) -> impl Iterator<Item = Route> + '_ {
         self.passes.iter().map(|p| p.route)
     }
+}
+
+/// Bytes of an output row on a buffer route: whole groups of four pixels (the buffer route) or
+/// blocks of sixteen (the cached route), as the shader's invocations write them.
+fn row_bytes(spec: &PlaneSpec, route: Route) -> u32 {
+    let px = if route == Route::Cached { 16 } else { 4 };
+    spec.out_width.div_ceil(px) * px * spec.format.bytes_per_pixel()
 }
 
 fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
@@ -459,12 +461,6 @@ const UNIFORM: wgpu::BindingType = wgpu::BindingType::Buffer {
     ty: wgpu::BufferBindingType::Uniform,
     has_dynamic_offset: false,
     min_binding_size: None,
-};
-
-const MAP: wgpu::BindingType = wgpu::BindingType::Texture {
-    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-    view_dimension: wgpu::TextureViewDimension::D2,
-    multisampled: false,
 };
 
 const NEAREST: wgpu::BindingType = wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering);
@@ -543,20 +539,18 @@ impl Remapper {
 
     /// Whether plane `spec` can take `route` (a buffer route) on this device: 8-bit, its
     /// output fits one buffer (it is made in bands of rows that fit one binding each), and for
-    /// [`Route::Cached`] its map (2 × 2 texels a group of four output pixels) fits the texture
+    /// [`Route::Cached`] its map (4 × 2 texels a group of four output pixels) fits the texture
     /// limit.
     pub fn fits_buffers(&self, spec: &PlaneSpec, route: Route) -> bool {
         let max = self.ctx.device.limits().max_buffer_size;
-        let padded = u64::from(spec.out_width.div_ceil(4) * 4) * u64::from(spec.out_height);
-        let out = padded * u64::from(spec.format.bytes_per_pixel());
-        let fits = out <= max;
+        let fits = u64::from(row_bytes(spec, route)) * u64::from(spec.out_height) <= max;
         match (route, spec.format) {
             (_, PlaneFormat::Rgba16) | (Route::Texture, _) => false,
             (Route::Buffer, _) => fits,
-            // The map has 2 x 2 texels a group of four pixels.
+            // The map has 4 x 2 texels a group of four pixels.
             (Route::Cached, _) => {
                 let side = self.ctx.max_side();
-                fits && 2 * spec.out_height <= side && 2 * spec.out_width.div_ceil(4) <= side
+                fits && 2 * spec.out_height <= side && 4 * spec.out_width.div_ceil(4) <= side
             }
         }
     }
@@ -639,11 +633,11 @@ impl Remapper {
             let groups = spec.out_width.div_ceil(4);
             let map = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("map"),
-                size: wgpu::Extent3d { width: 2 * groups, height: 2 * spec.out_height, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d { width: 4 * groups, height: 2 * spec.out_height, depth_or_array_layers: 1 },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::Rg32Float,
+                format: wgpu::TextureFormat::R32Uint,
                 usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
                 view_formats: &[],
             });
@@ -773,9 +767,9 @@ impl Remapper {
                 }
             }
             Route::Buffer | Route::Cached => {
-                // Rows of whole groups of four pixels.
-                let quads = spec.out_width.div_ceil(4);
-                let row = quads * 4 * spec.format.bytes_per_pixel();
+                let row = row_bytes(spec, route);
+                // An invocation makes four pixels on the buffer route, sixteen on the cached one.
+                let invocations = spec.out_width.div_ceil(if route == Route::Cached { 16 } else { 4 });
                 let size = u64::from(row) * u64::from(spec.out_height);
                 let direct = device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
                 let usage = if direct { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::COPY_SRC };
@@ -805,13 +799,12 @@ impl Remapper {
                         let (uniforms, band) = (uniforms.as_entire_binding(), (10, band.as_entire_binding()));
                         let bind = match &shared.map {
                             Some(map) => {
-                                let slot = if spec.format == PlaneFormat::Rgba8 { 8 } else { 5 };
                                 let map = (9, wgpu::BindingResource::TextureView(map));
-                                bind(&pipe.layout, &[(0, uniforms), src_entry, map, (7, sampler.clone()), (slot, out), band])
+                                bind(&pipe.layout, &[(0, uniforms), src_entry, map, (7, sampler.clone()), (8, out), band])
                             }
                             None => bind(&pipe.layout, &[(0, uniforms), src_entry, (7, sampler.clone()), (5, out), band]),
                         };
-                        (bind, (quads.div_ceil(WORKGROUP), rows.div_ceil(WORKGROUP)))
+                        (bind, (invocations.div_ceil(WORKGROUP), rows.div_ceil(WORKGROUP)))
                     })
                     .collect();
                 let staging = (!direct)
