@@ -593,88 +593,93 @@ fn process<'s, W: Write + Send + 's>(
     };
     let mut report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0 };
 
-    let (out_tx, out_rx) = sync_channel::<Vec<u8>>(RING);
-    let (free_out_tx, free_out_rx) = sync_channel::<Vec<u8>>(RING + 1);
     let header = shape.out_header(out_size);
     let frame_header: &[u8] = if header.is_some() { b"FRAME\n" } else { b"" };
-    let writer_thread = scope.spawn(move || -> Result<(), StreamError> {
-        let mut w = io::BufWriter::with_capacity(1 << 20, writer);
-        let fail = |e: io::Error| {
-            if e.kind() == io::ErrorKind::BrokenPipe { StreamError::Closed } else { StreamError::Write(e) }
-        };
+    let fail = |e: io::Error| {
+        if e.kind() == io::ErrorKind::BrokenPipe { StreamError::Closed } else { StreamError::Write(e) }
+    };
+    let Some(first) = first else {
+        // No frames: the output is the header alone.
+        let mut writer = writer;
         if let Some(h) = header {
-            w.write_all(&h).map_err(fail)?;
+            writer.write_all(&h).map_err(fail)?;
         }
-        while let Ok(buf) = out_rx.recv() {
-            w.write_all(frame_header).map_err(fail)?;
-            w.write_all(&buf).map_err(fail)?;
-            // Each frame leaves as soon as it is done: a pipe's reader sees it now.
-            w.flush().map_err(fail)?;
-            let _ = free_out_tx.send(buf);
+        writer.flush().map_err(fail)?;
+        report.seconds = start.elapsed().as_secs_f64();
+        return Ok(report);
+    };
+    let circle = circle.expect("a circle once there is a frame");
+    let mapping = Mapping::new(circle, opts.fov_deg, Some(out_size))?;
+    check_circle(&circle, shape.in_size.0, shape.in_size.1)?;
+    let mut planes = shape.planes(&mapping);
+    // rgb24 goes to the GPU as it is where a buffer route takes it (the cached route packs it
+    // into words on upload, in one pass); else, like a still, as RGBA.
+    if planes[0].format == PlaneFormat::Rgb8 && remapper.route_for(&planes[0], Routing::Stream) == Route::Texture {
+        planes[0].format = PlaneFormat::Rgba8;
+    }
+    let plan = remapper.plan(&mapping, opts.interp, &planes, Routing::Stream)?;
+    let spec0 = *plan.planes().next().expect("a plane");
+    // Formats the GPU does not take as they are go through an RGBA scratch pair.
+    let scratch = matches!(shape.kind, Kind::Raw(RawFormat::Gray16le | RawFormat::Rgb48le))
+        || (matches!(shape.kind, Kind::Raw(RawFormat::Rgb24)) && spec0.format == PlaneFormat::Rgba8);
+    let mut conv = Converter {
+        kind: shape.kind.clone(),
+        specs: plan.planes().copied().collect(),
+        rgba_in: vec![0; if scratch { spec0.input_len() } else { 0 }],
+        rgba_out: vec![0; if scratch { spec0.output_len() } else { 0 }],
+    };
+    // Two plans (the cached and buffer routes, frames up to 256 MiB out): frame N is on the GPU
+    // while the host fills frame N + 1 and reads frame N - 1. The texture route (16-bit) and
+    // larger frames keep one, to hold memory down.
+    let out_bytes: usize = plan.planes().map(PlaneSpec::output_len).sum();
+    let depth = if plan.routes().any(|r| r == Route::Texture) || out_bytes > 256 << 20 { 1 } else { 2 };
+    // Where the GPU's output buffers hold the output frame's planes exactly as they are written
+    // (8-bit planes on a buffer route, rows without padding), this thread writes them from
+    // there; otherwise a writer thread writes frames copied out into buffers that go round a
+    // ring.
+    let direct = !scratch && plan.maps_output();
+    let mut plans = vec![plan];
+    if depth == 2 {
+        plans.push(remapper.twin(&plans[0])?);
+    }
+    let mut frames = Frames { remapper, conv: &mut conv, plans: &plans, full_rx, free_in_tx, report: &mut report, start, progress };
+    if direct {
+        let mut w = writer;
+        if let Some(h) = &header {
+            w.write_all(h).map_err(fail)?;
         }
-        w.flush().map_err(fail)
-    });
-
-    let result = (|| -> Result<(), StreamError> {
-        let Some(first) = first else { return Ok(()) };
-        let circle = circle.expect("a circle once there is a frame");
-        let mapping = Mapping::new(circle, opts.fov_deg, Some(out_size))?;
-        check_circle(&circle, shape.in_size.0, shape.in_size.1)?;
-        let mut planes = shape.planes(&mapping);
-        // rgb24 goes to the GPU as it is where a buffer route takes it (the cached route packs
-        // it into words on upload, in one pass); else, like a still, as RGBA.
-        if planes[0].format == PlaneFormat::Rgb8 && remapper.route_for(&planes[0], Routing::Stream) == Route::Texture {
-            planes[0].format = PlaneFormat::Rgba8;
-        }
-        let plan = remapper.plan(&mapping, opts.interp, &planes, Routing::Stream)?;
-        let spec0 = *plan.planes().next().expect("a plane");
-        // Formats the GPU does not take as they are go through an RGBA scratch pair.
-        let scratch = matches!(shape.kind, Kind::Raw(RawFormat::Gray16le | RawFormat::Rgb48le))
-            || (matches!(shape.kind, Kind::Raw(RawFormat::Rgb24)) && spec0.format == PlaneFormat::Rgba8);
-        let mut conv = Converter {
-            kind: shape.kind.clone(),
-            specs: plan.planes().copied().collect(),
-            rgba_in: vec![0; if scratch { spec0.input_len() } else { 0 }],
-            rgba_out: vec![0; if scratch { spec0.output_len() } else { 0 }],
-        };
+        frames.run(first, |remapper, _, plan, done| {
+            remapper
+                .finish_mapped(plan, done, |planes| {
+                    w.write_all(frame_header)?;
+                    planes.iter().try_for_each(|p| w.write_all(p))?;
+                    // Each frame leaves as soon as it is done: a pipe's reader sees it now.
+                    w.flush()
+                })?
+                .map_err(fail)?;
+            Ok(true)
+        })?;
+        w.flush().map_err(fail)?;
+    } else {
         let out_len = shape.out_len(&mapping);
-        // Two plans (the cached and buffer routes, frames up to 256 MiB out): frame N is on the
-        // GPU while the host fills frame N + 1 and reads frame N - 1. The texture route (16-bit)
-        // and larger frames keep one, to hold memory down.
-        let out_bytes: usize = plan.planes().map(PlaneSpec::output_len).sum();
-        let depth = if plan.routes().any(|r| r == Route::Texture) || out_bytes > 256 << 20 { 1 } else { 2 };
-        let mut plans = vec![plan];
-        if depth == 2 {
-            plans.push(remapper.twin(&plans[0])?);
-        }
-        let mut queued: VecDeque<(usize, Submitted)> = VecDeque::with_capacity(depth);
-        let mut pending = Some(first);
-        let (mut next, mut ended, mut made) = (0, false, 0);
-        loop {
-            // Queue frames until `depth` are on the GPU, the input ends, or (with a frame on the
-            // GPU already) the next frame has not arrived yet: a finished frame never waits for
-            // more input.
-            while !ended && queued.len() < depth {
-                let frame = match pending.take() {
-                    Some(f) => Some(f),
-                    None if queued.is_empty() => full_rx.recv().ok(),
-                    None => match full_rx.try_recv() {
-                        Ok(f) => Some(f),
-                        Err(TryRecvError::Empty) => break,
-                        Err(TryRecvError::Disconnected) => None,
-                    },
-                };
-                match frame {
-                    Some(frame) => {
-                        let done = conv.submit(remapper, &plans[next], &frame)?;
-                        let _ = free_in_tx.send(frame);
-                        queued.push_back((next, done));
-                        next = (next + 1) % depth;
-                    }
-                    None => ended = true,
-                }
+        let (out_tx, out_rx) = sync_channel::<Vec<u8>>(RING);
+        let (free_out_tx, free_out_rx) = sync_channel::<Vec<u8>>(RING + 1);
+        let writer_thread = scope.spawn(move || -> Result<(), StreamError> {
+            let mut w = io::BufWriter::with_capacity(1 << 20, writer);
+            if let Some(h) = header {
+                w.write_all(&h).map_err(fail)?;
             }
-            let Some((k, done)) = queued.pop_front() else { return Ok(()) };
+            while let Ok(buf) = out_rx.recv() {
+                w.write_all(frame_header).map_err(fail)?;
+                w.write_all(&buf).map_err(fail)?;
+                // Each frame leaves as soon as it is done: a pipe's reader sees it now.
+                w.flush().map_err(fail)?;
+                let _ = free_out_tx.send(buf);
+            }
+            w.flush().map_err(fail)
+        });
+        let mut made = 0;
+        let result = frames.run(first, |remapper, conv, plan, done| {
             // An output buffer: a fresh one while the ring fills, then the ones coming back.
             let mut out = if made < RING {
                 made += 1;
@@ -682,25 +687,77 @@ fn process<'s, W: Write + Send + 's>(
             } else {
                 match free_out_rx.recv() {
                     Ok(b) => b,
-                    Err(_) => return Ok(()), // the writer stopped; its error says why
+                    Err(_) => return Ok(false), // the writer stopped; its error says why
                 }
             };
-            conv.finish(remapper, &plans[k], done, &mut out)?;
-            if out_tx.send(out).is_err() {
-                return Ok(());
-            }
-            report.frames += 1;
-            progress(report.frames, start.elapsed().as_secs_f64());
-        }
-    })();
-    drop(out_tx);
-    drop(full_rx);
-    drop(free_in_tx);
-    let wrote = writer_thread
-        .join()
-        .unwrap_or_else(|_| Err(StreamError::Write(io::Error::other("the writer thread panicked"))));
-    result?;
-    wrote?;
+            conv.finish(remapper, plan, done, &mut out)?;
+            Ok(out_tx.send(out).is_ok())
+        });
+        drop(out_tx);
+        let wrote = writer_thread
+            .join()
+            .unwrap_or_else(|_| Err(StreamError::Write(io::Error::other("the writer thread panicked"))));
+        result?;
+        wrote?;
+    }
     report.seconds = start.elapsed().as_secs_f64();
     Ok(report)
+}
+
+/// The frame loop of [`process`]: frames from the reader, onto the GPU, out through `emit`.
+struct Frames<'a, P> {
+    remapper: &'a Remapper,
+    conv: &'a mut Converter,
+    plans: &'a [Plan],
+    full_rx: Receiver<Vec<u8>>,
+    free_in_tx: SyncSender<Vec<u8>>,
+    report: &'a mut Report,
+    start: Instant,
+    progress: &'a mut P,
+}
+
+impl<P: FnMut(u64, f64)> Frames<'_, P> {
+    /// Corrects `first` and every frame after it. `emit` takes each finished frame (its plan
+    /// and submission) and writes it out; `Ok(false)` when the writer has stopped.
+    fn run(
+        &mut self,
+        first: Vec<u8>,
+        mut emit: impl FnMut(&Remapper, &mut Converter, &Plan, Submitted) -> Result<bool, StreamError>,
+    ) -> Result<(), StreamError> {
+        let depth = self.plans.len();
+        let mut queued: VecDeque<(usize, Submitted)> = VecDeque::with_capacity(depth);
+        let mut pending = Some(first);
+        let (mut next, mut ended) = (0, false);
+        loop {
+            // Queue frames until `depth` are on the GPU, the input ends, or (with a frame on the
+            // GPU already) the next frame has not arrived yet: a finished frame never waits for
+            // more input.
+            while !ended && queued.len() < depth {
+                let frame = match pending.take() {
+                    Some(f) => Some(f),
+                    None if queued.is_empty() => self.full_rx.recv().ok(),
+                    None => match self.full_rx.try_recv() {
+                        Ok(f) => Some(f),
+                        Err(TryRecvError::Empty) => break,
+                        Err(TryRecvError::Disconnected) => None,
+                    },
+                };
+                match frame {
+                    Some(frame) => {
+                        let done = self.conv.submit(self.remapper, &self.plans[next], &frame)?;
+                        let _ = self.free_in_tx.send(frame);
+                        queued.push_back((next, done));
+                        next = (next + 1) % depth;
+                    }
+                    None => ended = true,
+                }
+            }
+            let Some((k, done)) = queued.pop_front() else { return Ok(()) };
+            if !emit(self.remapper, self.conv, &self.plans[k], done)? {
+                return Ok(());
+            }
+            self.report.frames += 1;
+            (self.progress)(self.report.frames, self.start.elapsed().as_secs_f64());
+        }
+    }
 }

@@ -438,6 +438,12 @@ impl Plan {
     pub fn routes(&self) -> impl Iterator<Item = Route> + '_ {
         self.passes.iter().map(|p| p.route)
     }
+
+    /// Whether every plane's readback buffer holds exactly its output bytes (a buffer route
+    /// whose rows need no padding), so that [`Remapper::finish_mapped`] can hand them over.
+    pub fn maps_output(&self) -> bool {
+        self.passes.iter().all(|p| matches!(p.output, Output::Buffer { size, .. } if size == p.spec.output_len() as u64))
+    }
 }
 
 /// Bytes of an output row on a buffer route: whole groups of four pixels (the buffer route) or
@@ -850,6 +856,29 @@ impl Remapper {
     /// the same plan) and copies its planes into `outputs`.
     pub fn finish(&self, plan: &Plan, frame: Submitted, outputs: &mut [&mut [u8]]) -> Result<(), Error> {
         self.finish_timed(plan, frame, outputs, None).map(|_| ())
+    }
+
+    /// [`Remapper::finish`] without the copy: waits for `frame` and calls `f` with each plane's
+    /// output bytes where the GPU left them (the mapped readback buffers), for example to write
+    /// them out. Only for plans whose [`Plan::maps_output`] holds.
+    pub fn finish_mapped<R>(&self, plan: &Plan, frame: Submitted, f: impl FnOnce(&[&[u8]]) -> R) -> Result<R, Error> {
+        assert!(plan.maps_output(), "finish_mapped takes plans whose readback is the output itself");
+        let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let buffers: Vec<(&wgpu::Buffer, u64)> = plan.passes.iter().map(|p| (p.readback(), p.mapped_len(0))).collect();
+        self.map_wait(&buffers, wgpu::MapMode::Read, Some(frame.0))?;
+        let views = buffers
+            .iter()
+            .map(|(b, len)| b.slice(..*len).get_mapped_range())
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| Error::Gpu(format!("reading the readback buffer: {e}")));
+        let result = views.map(|views| f(&views.iter().map(|v| &v[..]).collect::<Vec<&[u8]>>()));
+        for (b, _) in &buffers {
+            b.unmap();
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(e.to_string()));
+        }
+        result
     }
 
     /// [`Remapper::finish`]; with `stamps`, the GPU time of the band copies of large textures
