@@ -277,6 +277,23 @@ const KERNELS: &[Kernel] = &[
         pixels: 16,
     },
     Kernel {
+        name: "store-rgb32",
+        what: "six vec4 stores for thirty-two RGB pixels",
+        wgsl: "@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+            let id = min(g.xy, vec2<u32>((params.dst.x + 31u) / 32u - 1u, params.dst.y - 1u));
+            let v = (id.y * ((params.dst.x + 31u) / 32u) + id.x) * 6u;
+            dst4[v] = vec4<u32>(id.x);
+            dst4[v + 1u] = vec4<u32>(id.y);
+            dst4[v + 2u] = vec4<u32>(id.x ^ id.y);
+            dst4[v + 3u] = vec4<u32>(id.x + 1u);
+            dst4[v + 4u] = vec4<u32>(id.y + 1u);
+            dst4[v + 5u] = vec4<u32>(id.x ^ id.y + 1u);
+        }",
+        main4: false,
+        bindings: &[0, 11],
+        pixels: 32,
+    },
+    Kernel {
         name: "footprint-map",
         what: "gather-fixed-map-gathered with the map as r32uint footprints (texel and weight words, 4 x 2 texels a group)",
         wgsl: FOOTPRINT_MAP,
@@ -291,6 +308,14 @@ const KERNELS: &[Kernel] = &[
         main4: false,
         bindings: &[0, 5, 8, 10, 12],
         pixels: 4,
+    },
+    Kernel {
+        name: "footprint-map-rgb32",
+        what: "footprint-map-rgb16 with thirty-two pixels an invocation, six vec4 stores",
+        wgsl: FOOTPRINT_MAP_RGB32,
+        main4: false,
+        bindings: &[0, 5, 8, 11, 12],
+        pixels: 32,
     },
     Kernel {
         name: "footprint-map-rgb16",
@@ -340,6 +365,36 @@ const FOOTPRINT_MAP_RGB: &str = concat!(
         dst[w] = (v.x & 0xffffffu) | (v.y << 24u);
         dst[w + 1u] = ((v.y >> 8u) & 0xffffu) | (v.z << 16u);
         dst[w + 2u] = ((v.z >> 16u) & 255u) | (v.w << 8u);
+    }"
+);
+
+const FOOTPRINT_MAP_RGB32: &str = concat!(
+    footprint_fns!(),
+    "fn rgb3(v: vec4<u32>) -> vec3<u32> {
+        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
+    }
+    fn q(x: u32, y: u32) -> vec3<u32> {
+        return rgb3(fp_quad(vec2<u32>(min(x, groups() - 1u), y)));
+    }
+    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+        let blocks = (params.dst.x + 31u) / 32u;
+        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+        let x = 8u * b.x;
+        let a = q(x, b.y);
+        let c = q(x + 1u, b.y);
+        let d = q(x + 2u, b.y);
+        let e = q(x + 3u, b.y);
+        let a2 = q(x + 4u, b.y);
+        let c2 = q(x + 5u, b.y);
+        let d2 = q(x + 6u, b.y);
+        let e2 = q(x + 7u, b.y);
+        let v = (b.y * blocks + b.x) * 6u;
+        dst4[v] = vec4<u32>(a, c.x);
+        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
+        dst4[v + 2u] = vec4<u32>(d.z, e);
+        dst4[v + 3u] = vec4<u32>(a2, c2.x);
+        dst4[v + 4u] = vec4<u32>(c2.yz, d2.xy);
+        dst4[v + 5u] = vec4<u32>(d2.z, e2);
     }"
 );
 
