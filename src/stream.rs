@@ -1,9 +1,11 @@
 //! Video frame by frame through pipes: raw frames (as `ffmpeg -f rawvideo` reads and writes
 //! them) or YUV4MPEG2, corrected with one GPU [`Plan`] made for the stream's shape.
 //!
-//! Three stages overlap: a reader thread fills frame buffers, the calling thread converts and
-//! remaps them on the GPU, a writer thread writes the results. Buffers go round a small ring
-//! (three a side), so memory stays flat however long the stream is.
+//! Two threads overlap with the GPU: one reads each frame straight into the upload buffers of
+//! a free GPU plan (a chunk of rows at a time, packed on the way) and queues it, the calling
+//! thread waits for the frames in order and writes them, where it can straight from the GPU's
+//! mapped output buffers. Two plans go round between them (one for 16-bit and very large
+//! frames), so memory stays flat however long the stream is.
 //!
 //! YUV stays YUV: each plane is remapped at its own resolution, with its chroma siting, and the
 //! output keeps the input's header (chroma format, frame rate, aspect, interlacing, comments)
@@ -16,19 +18,17 @@ use std::cell::Cell;
 use std::collections::VecDeque;
 use std::io::{self, Read, Write};
 use std::rc::Rc;
-use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TryRecvError};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::sync::Arc;
 use std::time::Instant;
 
 use image::{DynamicImage, GrayImage, ImageBuffer, RgbImage, RgbaImage};
 
 use crate::detect::{detect, NoCircle};
 use crate::geometry::{Circle, Mapping, ParamError};
-use crate::gpu::{Plan, PlaneFormat, PlaneSpec, Remapper, Route, Routing, Submitted};
+use crate::gpu::{Fill, Plan, PlaneFormat, PlaneSpec, Remapper, Route, Routing, Submitted};
 use crate::error::{check_circle, check_size};
 use crate::{Error, Interp};
-
-/// Frame buffers in flight on each side of the GPU stage.
-const RING: usize = 3;
 
 /// Raw pixel formats, named as ffmpeg names them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -320,22 +320,11 @@ impl<R: Read> Source<R> {
     /// Fills `buf` with the next frame; `Ok(false)` at a clean end of the stream.
     fn next(&mut self, buf: &mut [u8], index: u64) -> Result<bool, StreamError> {
         match self {
-            Source::Raw { reader, frame_len } => {
-                let mut got = 0;
-                while got < *frame_len {
-                    match reader.read(&mut buf[got..]) {
-                        Ok(0) => break,
-                        Ok(n) => got += n,
-                        Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
-                        Err(e) => return Err(StreamError::Read(e)),
-                    }
-                }
-                match got {
-                    0 => Ok(false),
-                    g if g == *frame_len => Ok(true),
-                    g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
-                }
-            }
+            Source::Raw { reader, frame_len } => match read_full(reader, &mut buf[..*frame_len])? {
+                0 => Ok(false),
+                g if g == *frame_len => Ok(true),
+                g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
+            },
             Source::Y4m { decoder, count, frame_len } => {
                 let before = count.get();
                 match decoder.read_frame() {
@@ -346,17 +335,7 @@ impl<R: Read> Source<R> {
                         buf[y.len() + u.len()..].copy_from_slice(v);
                         Ok(true)
                     }
-                    Err(y4m::Error::EOF) => {
-                        let read = (count.get() - before) as usize;
-                        if read == 0 {
-                            return Ok(false);
-                        }
-                        // "FRAME" and its parameters end at the first newline of the frame.
-                        let got = read.saturating_sub(6);
-                        Err(StreamError::Truncated { frame: index + 1, got, expected: *frame_len })
-                    }
-                    Err(y4m::Error::IoError(e)) => Err(StreamError::Read(e)),
-                    Err(e) => Err(StreamError::Header(format!("frame {}: {e}", index + 1))),
+                    Err(e) => y4m_end(e, count.get() - before, index, *frame_len),
                 }
             }
         }
@@ -419,64 +398,211 @@ fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Sourc
     }
 }
 
-/// Converts an input frame into the GPU's planes and back.
-struct Converter {
-    kind: Kind,
-    /// The plan's planes, for splitting YUV frames.
-    specs: Vec<PlaneSpec>,
-    /// RGBA scratch for rgb24 that no buffer route takes, and for 16-bit little-endian samples.
-    rgba_in: Vec<u8>,
-    rgba_out: Vec<u8>,
+/// Bytes of input read at a time while a raw frame is written into the GPU's upload
+/// buffers: small enough to stay in the cache between the read and the packing.
+const CHUNK: usize = 256 << 10;
+
+/// Reads until `buf` is full or the input ends; the bytes read.
+fn read_full(reader: &mut impl Read, buf: &mut [u8]) -> Result<usize, StreamError> {
+    let mut got = 0;
+    while got < buf.len() {
+        match reader.read(&mut buf[got..]) {
+            Ok(0) => break,
+            Ok(n) => got += n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(StreamError::Read(e)),
+        }
+    }
+    Ok(got)
 }
 
-impl Converter {
-    /// Queues `frame` on `plan` (converting it first where the GPU does not take it as it is).
-    fn submit(&mut self, remapper: &Remapper, plan: &Plan, frame: &[u8]) -> Result<Submitted, Error> {
-        match self.kind {
-            Kind::Raw(RawFormat::Rgb24) if !self.rgba_in.is_empty() => {
-                // The same RGBA data a still RGB image becomes, so that frames equal stills.
-                crate::raster::rgb_to_rgba(&mut self.rgba_in, frame);
-                remapper.submit(plan, &[&self.rgba_in])
+impl<R: Read> Source<R> {
+    /// Reads the next frame straight into `fill` (through `up`'s conversions); `Ok(false)` at
+    /// a clean end of the stream. Raw frames go a chunk of rows at a time.
+    fn next_into(&mut self, up: &mut Upload, fill: &mut Fill, index: u64) -> Result<bool, StreamError> {
+        match self {
+            Source::Raw { reader, frame_len } => {
+                let line = up.raw_line();
+                let rows = *frame_len / line;
+                let per = (CHUNK / line).max(1);
+                let mut chunk = std::mem::take(&mut up.chunk);
+                chunk.resize(per.min(rows) * line, 0);
+                let (mut y, mut got) = (0, 0);
+                let result = loop {
+                    if y == rows {
+                        break Ok(true);
+                    }
+                    let n = per.min(rows - y);
+                    let buf = &mut chunk[..n * line];
+                    let read = match read_full(reader, buf) {
+                        Ok(r) => r,
+                        Err(e) => break Err(e),
+                    };
+                    got += read;
+                    if read < buf.len() {
+                        break match got {
+                            0 => Ok(false),
+                            g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
+                        };
+                    }
+                    up.raw_rows(fill, y, buf);
+                    y += n;
+                };
+                up.chunk = chunk;
+                result
             }
-            Kind::Raw(f @ (RawFormat::Gray16le | RawFormat::Rgb48le)) => {
+            Source::Y4m { decoder, count, frame_len } => {
+                let before = count.get();
+                match decoder.read_frame() {
+                    Ok(f) => {
+                        for (i, plane) in [f.get_y_plane(), f.get_u_plane(), f.get_v_plane()].into_iter().take(up.specs.len()).enumerate() {
+                            fill.write_rows(i, 0, plane);
+                        }
+                        Ok(true)
+                    }
+                    Err(e) => y4m_end(e, count.get() - before, index, *frame_len),
+                }
+            }
+        }
+    }
+}
+
+/// A YUV4MPEG2 frame that did not arrive: the end of the stream, or why not.
+fn y4m_end(e: y4m::Error, read: u64, index: u64, frame_len: usize) -> Result<bool, StreamError> {
+    match e {
+        y4m::Error::EOF => {
+            if read == 0 {
+                return Ok(false);
+            }
+            // "FRAME" and its parameters end at the first newline of the frame.
+            let got = (read as usize).saturating_sub(6);
+            Err(StreamError::Truncated { frame: index + 1, got, expected: frame_len })
+        }
+        y4m::Error::IoError(e) => Err(StreamError::Read(e)),
+        e => Err(StreamError::Header(format!("frame {}: {e}", index + 1))),
+    }
+}
+
+/// How input frames become the GPU's planes: raw rows converted a chunk at a time where the
+/// GPU does not take them as they are (16-bit samples, rgb24 on the texture route), YUV frames
+/// split into their planes.
+struct Upload {
+    kind: Kind,
+    /// The plan's planes.
+    specs: Vec<PlaneSpec>,
+    /// The chunk of input rows being read.
+    chunk: Vec<u8>,
+    /// The chunk's rows converted.
+    converted: Vec<u8>,
+}
+
+impl Upload {
+    /// Bytes of a row of a raw frame.
+    fn raw_line(&self) -> usize {
+        let Kind::Raw(f) = self.kind else { unreachable!("raw frames only") };
+        self.specs[0].width as usize * f.bytes_per_pixel()
+    }
+
+    /// Writes `rows` (whole rows of a raw frame, from row `first`) into `fill`.
+    fn raw_rows(&mut self, fill: &mut Fill, first: usize, rows: &[u8]) {
+        let Kind::Raw(f) = self.kind else { unreachable!("raw frames only") };
+        match f {
+            // The same RGBA data a still RGB image becomes, so that frames equal stills.
+            RawFormat::Rgb24 if self.specs[0].format == PlaneFormat::Rgba8 => {
+                self.converted.resize(rows.len() / 3 * 4, 0);
+                crate::raster::rgb_to_rgba(&mut self.converted, rows);
+                fill.write_rows(0, first, &self.converted);
+            }
+            RawFormat::Gray16le | RawFormat::Rgb48le => {
                 let ch = f.bytes_per_pixel() / 2;
-                for (d, s) in self.rgba_in.chunks_exact_mut(8).zip(frame.chunks_exact(2 * ch)) {
+                self.converted.resize(rows.len() / (2 * ch) * 8, 0);
+                for (d, s) in self.converted.chunks_exact_mut(8).zip(rows.chunks_exact(2 * ch)) {
                     let px = |c: usize| u16::from_le_bytes([s[2 * c], s[2 * c + 1]]);
                     let rgb = if ch == 1 { [px(0); 3] } else { [px(0), px(1), px(2)] };
                     for (k, v) in rgb.into_iter().chain([u16::MAX]).enumerate() {
                         d[2 * k..2 * k + 2].copy_from_slice(&v.to_ne_bytes());
                     }
                 }
-                remapper.submit(plan, &[&self.rgba_in])
+                fill.write_rows(0, first, &self.converted);
             }
-            Kind::Raw(_) => remapper.submit(plan, &[frame]),
-            Kind::Y4m { .. } => {
-                let mut ins: Vec<&[u8]> = Vec::with_capacity(3);
-                let mut rest = frame;
-                for s in &self.specs {
-                    let (a, b) = rest.split_at(s.input_len());
-                    ins.push(a);
-                    rest = b;
-                }
-                remapper.submit(plan, &ins)
-            }
+            _ => fill.write_rows(0, first, rows),
         }
     }
 
-    /// Waits for `done` on `plan` and writes the corrected frame into `out`.
-    fn finish(&mut self, remapper: &Remapper, plan: &Plan, done: Submitted, out: &mut [u8]) -> Result<(), Error> {
+    /// Writes a whole frame held on the host into `fill`.
+    fn frame(&mut self, fill: &mut Fill, frame: &[u8]) {
         match self.kind {
-            Kind::Raw(RawFormat::Rgb24) if !self.rgba_out.is_empty() => {
-                remapper.finish(plan, done, &mut [&mut self.rgba_out])?;
-                for (d, s) in out.chunks_exact_mut(3).zip(self.rgba_out.chunks_exact(4)) {
+            Kind::Raw(_) => {
+                let line = self.raw_line();
+                let per = (CHUNK / line).max(1);
+                for (i, rows) in frame.chunks(per * line).enumerate() {
+                    self.raw_rows(fill, i * per, rows);
+                }
+            }
+            Kind::Y4m { .. } => {
+                let mut rest = frame;
+                for (i, s) in self.specs.iter().enumerate() {
+                    let (plane, tail) = rest.split_at(s.input_len());
+                    fill.write_rows(i, 0, plane);
+                    rest = tail;
+                }
+            }
+        }
+    }
+}
+
+/// How the GPU's output planes become output frames.
+struct Output {
+    kind: Kind,
+    specs: Vec<PlaneSpec>,
+    /// Written straight from the GPU's mapped output buffers, which hold the frame's planes
+    /// unpadded (8-bit planes on a buffer route); else copied out into `frame` first.
+    direct: bool,
+    frame: Vec<u8>,
+    /// The RGBA the GPU makes for rgb24 on the texture route and for 16-bit samples.
+    rgba: Vec<u8>,
+}
+
+impl Output {
+    /// Waits for `done` on `plan` and writes the frame (after `frame_header`) to `w`.
+    fn write(
+        &mut self,
+        remapper: &Remapper,
+        plan: &Plan,
+        done: Submitted,
+        w: &mut impl Write,
+        frame_header: &[u8],
+    ) -> Result<(), StreamError> {
+        if self.direct {
+            remapper
+                .finish_mapped(plan, done, |planes| {
+                    w.write_all(frame_header)?;
+                    planes.iter().try_for_each(|p| w.write_all(p))
+                })?
+                .map_err(write_error)?;
+        } else {
+            self.finish(remapper, plan, done)?;
+            w.write_all(frame_header).and_then(|_| w.write_all(&self.frame)).map_err(write_error)?;
+        }
+        // Each frame leaves as soon as it is done: a pipe's reader sees it now.
+        w.flush().map_err(write_error)
+    }
+
+    /// Waits for `done` on `plan` and copies the corrected frame into `self.frame`.
+    fn finish(&mut self, remapper: &Remapper, plan: &Plan, done: Submitted) -> Result<(), Error> {
+        let out = &mut self.frame;
+        match self.kind {
+            Kind::Raw(RawFormat::Rgb24) if !self.rgba.is_empty() => {
+                remapper.finish(plan, done, &mut [&mut self.rgba])?;
+                for (d, s) in out.chunks_exact_mut(3).zip(self.rgba.chunks_exact(4)) {
                     d.copy_from_slice(&s[..3]);
                 }
                 Ok(())
             }
             Kind::Raw(f @ (RawFormat::Gray16le | RawFormat::Rgb48le)) => {
                 let ch = f.bytes_per_pixel() / 2;
-                remapper.finish(plan, done, &mut [&mut self.rgba_out])?;
-                for (d, s) in out.chunks_exact_mut(2 * ch).zip(self.rgba_out.chunks_exact(8)) {
+                remapper.finish(plan, done, &mut [&mut self.rgba])?;
+                for (d, s) in out.chunks_exact_mut(2 * ch).zip(self.rgba.chunks_exact(8)) {
                     for c in 0..ch {
                         let v = u16::from_ne_bytes([s[2 * c], s[2 * c + 1]]);
                         d[2 * c..2 * c + 2].copy_from_slice(&v.to_le_bytes());
@@ -487,7 +613,7 @@ impl Converter {
             Kind::Raw(_) => remapper.finish(plan, done, &mut [out]),
             Kind::Y4m { .. } => {
                 let mut outs: Vec<&mut [u8]> = Vec::with_capacity(3);
-                let mut rest = out;
+                let mut rest = &mut out[..];
                 for s in &self.specs {
                     let (a, b) = rest.split_at_mut(s.output_len());
                     outs.push(a);
@@ -499,9 +625,27 @@ impl Converter {
     }
 }
 
+fn write_error(e: io::Error) -> StreamError {
+    if e.kind() == io::ErrorKind::BrokenPipe { StreamError::Closed } else { StreamError::Write(e) }
+}
+
+/// What the uploading thread hands the writing one once it knows the stream: the report so
+/// far, the output header, and (unless the stream is empty) the plans and how their output
+/// becomes frames.
+struct Setup {
+    report: Report,
+    header: Option<Vec<u8>>,
+    frames: Option<(Arc<Vec<Plan>>, Output)>,
+}
+
 /// Corrects a stream from `reader` to `writer`. `progress` is called after each frame with the
 /// frames done and the seconds since the start. Frames already written stay written when it
 /// fails; a closed output ends it with [`StreamError::Closed`].
+///
+/// Two threads: one reads each frame straight into the upload buffers of a free GPU plan and
+/// queues it (reading blocks on the input alone), this one waits for the frames in order and
+/// writes them (waiting on the GPU alone, so that a finished frame never waits for more
+/// input). Plans go back to the reading thread as their frames are written.
 pub fn run<R: Read + Send, W: Write + Send>(
     remapper: &Remapper,
     input: Input,
@@ -511,79 +655,41 @@ pub fn run<R: Read + Send, W: Write + Send>(
     mut progress: impl FnMut(u64, f64),
 ) -> Result<Report, StreamError> {
     let start = Instant::now();
-    let max = remapper.context().max_side();
     std::thread::scope(|scope| {
-        // Frames go reader → here → writer in buffers that come back round the rings.
-        let (full_tx, full_rx) = sync_channel::<Vec<u8>>(RING);
-        let (free_in_tx, free_in_rx) = sync_channel::<Vec<u8>>(RING + 1);
-        let (shape_tx, shape_rx) = sync_channel::<Result<Shape, StreamError>>(1);
-        let reader_thread = scope.spawn(move || -> Result<(), StreamError> {
-            let (shape, mut source) = match open(input, reader, max) {
-                Ok(v) => v,
-                Err(e) => {
-                    let _ = shape_tx.send(Err(e));
-                    return Ok(());
-                }
-            };
-            let frame_len = shape.frame_len;
-            let _ = shape_tx.send(Ok(shape));
-            let mut index = 0;
-            loop {
-                // A fresh buffer while the ring fills, then the ones the GPU stage hands back.
-                let mut buf = if index < RING as u64 {
-                    vec![0; frame_len]
-                } else {
-                    match free_in_rx.recv() {
-                        Ok(b) => b,
-                        Err(_) => return Ok(()),
-                    }
-                };
-                if !source.next(&mut buf, index)? {
-                    return Ok(());
-                }
-                if full_tx.send(buf).is_err() {
-                    return Ok(());
-                }
-                index += 1;
-            }
-        });
-        let shape = match shape_rx.recv() {
-            Ok(s) => s?,
-            Err(_) => return Err(join(reader_thread).err().unwrap_or(StreamError::Header("no input".into()))),
-        };
-        let result = process(remapper, opts, &shape, full_rx, free_in_tx, writer, scope, start, &mut progress);
+        let (setup_tx, setup_rx) = sync_channel::<Setup>(1);
+        let (done_tx, done_rx) = sync_channel::<(usize, Submitted)>(2);
+        let (free_tx, free_rx) = sync_channel::<usize>(2);
+        let uploader = scope.spawn(move || upload(remapper, input, opts, reader, setup_tx, free_rx, done_tx));
+        let written = write_frames(remapper, writer, setup_rx, done_rx, free_tx, start, &mut progress);
+        let uploaded = uploader.join().unwrap_or_else(|_| Err(StreamError::Header("the reader thread panicked".into())));
         // The reader's error (a frame cut short) comes after every complete frame was written.
-        let read = join(reader_thread);
-        match (result, read) {
-            (Err(StreamError::Closed), _) => Err(StreamError::Closed),
+        match (written, uploaded) {
             (Err(e), _) => Err(e),
             (Ok(_), Err(e)) => Err(e),
-            (Ok(report), Ok(())) => Ok(report),
+            (Ok(Some(report)), Ok(())) => Ok(report),
+            (Ok(None), Ok(())) => Err(StreamError::Header("no input".into())),
         }
     })
 }
 
-fn join(t: std::thread::ScopedJoinHandle<'_, Result<(), StreamError>>) -> Result<(), StreamError> {
-    t.join().unwrap_or_else(|_| Err(StreamError::Header("the reader thread panicked".into())))
-}
-
-#[allow(clippy::too_many_arguments)]
-fn process<'s, W: Write + Send + 's>(
+/// The uploading thread of [`run`]: opens the input, reads the first frame (and finds the
+/// circle on it), makes the plans, then fills and queues frame after frame.
+fn upload<R: Read>(
     remapper: &Remapper,
+    input: Input,
     opts: &Options,
-    shape: &Shape,
-    full_rx: Receiver<Vec<u8>>,
-    free_in_tx: SyncSender<Vec<u8>>,
-    writer: W,
-    scope: &'s std::thread::Scope<'s, '_>,
-    start: Instant,
-    progress: &mut impl FnMut(u64, f64),
-) -> Result<Report, StreamError> {
-    let first = full_rx.recv().ok();
-    let (circle, detected) = match (opts.circle, &first) {
+    reader: R,
+    setup_tx: SyncSender<Setup>,
+    free_rx: Receiver<usize>,
+    done_tx: SyncSender<(usize, Submitted)>,
+) -> Result<(), StreamError> {
+    let (shape, mut source) = open(input, reader, remapper.context().max_side())?;
+    let mut held = vec![0; shape.frame_len];
+    let any = source.next(&mut held, 0)?;
+    let (circle, detected) = match (opts.circle, any) {
         (Some(c), _) => (Some(c), false),
-        (None, Some(frame)) => (Some(detect(&shape.first_image(frame))?.circle), true),
-        (None, None) => (None, false),
+        (None, true) => (Some(detect(&shape.first_image(&held))?.circle), true),
+        (None, false) => (None, false),
     };
     // With no frames and no circle, the (empty) output keeps the input's size.
     let out_size = match (opts.out_size, circle) {
@@ -591,24 +697,12 @@ fn process<'s, W: Write + Send + 's>(
         (None, Some(c)) => Mapping::default_size(c.radius, opts.fov_deg.to_radians().min(std::f64::consts::TAU)),
         (None, None) => shape.in_size,
     };
-    let mut report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0 };
-
+    let report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0 };
     let header = shape.out_header(out_size);
-    let frame_header: &[u8] = if header.is_some() { b"FRAME\n" } else { b"" };
-    let fail = |e: io::Error| {
-        if e.kind() == io::ErrorKind::BrokenPipe { StreamError::Closed } else { StreamError::Write(e) }
+    let Some(circle) = circle.filter(|_| any) else {
+        let _ = setup_tx.send(Setup { report, header, frames: None });
+        return Ok(());
     };
-    let Some(first) = first else {
-        // No frames: the output is the header alone.
-        let mut writer = writer;
-        if let Some(h) = header {
-            writer.write_all(&h).map_err(fail)?;
-        }
-        writer.flush().map_err(fail)?;
-        report.seconds = start.elapsed().as_secs_f64();
-        return Ok(report);
-    };
-    let circle = circle.expect("a circle once there is a frame");
     let mapping = Mapping::new(circle, opts.fov_deg, Some(out_size))?;
     check_circle(&circle, shape.in_size.0, shape.in_size.1)?;
     let mut planes = shape.planes(&mapping);
@@ -618,146 +712,85 @@ fn process<'s, W: Write + Send + 's>(
         planes[0].format = PlaneFormat::Rgba8;
     }
     let plan = remapper.plan(&mapping, opts.interp, &planes, Routing::Stream)?;
-    let spec0 = *plan.planes().next().expect("a plane");
-    // Formats the GPU does not take as they are go through an RGBA scratch pair.
-    let scratch = matches!(shape.kind, Kind::Raw(RawFormat::Gray16le | RawFormat::Rgb48le))
-        || (matches!(shape.kind, Kind::Raw(RawFormat::Rgb24)) && spec0.format == PlaneFormat::Rgba8);
-    let mut conv = Converter {
+    let specs: Vec<PlaneSpec> = plan.planes().copied().collect();
+    // Formats the GPU does not take as they are go through RGBA.
+    let rgba = matches!(shape.kind, Kind::Raw(RawFormat::Gray16le | RawFormat::Rgb48le))
+        || (matches!(shape.kind, Kind::Raw(RawFormat::Rgb24)) && specs[0].format == PlaneFormat::Rgba8);
+    let direct = !rgba && plan.maps_output();
+    let output = Output {
         kind: shape.kind.clone(),
-        specs: plan.planes().copied().collect(),
-        rgba_in: vec![0; if scratch { spec0.input_len() } else { 0 }],
-        rgba_out: vec![0; if scratch { spec0.output_len() } else { 0 }],
+        specs: specs.clone(),
+        direct,
+        frame: vec![0; if direct { 0 } else { shape.out_len(&mapping) }],
+        rgba: vec![0; if rgba { specs[0].output_len() } else { 0 }],
     };
     // Two plans (the cached and buffer routes, frames up to 256 MiB out): frame N is on the GPU
-    // while the host fills frame N + 1 and reads frame N - 1. The texture route (16-bit) and
-    // larger frames keep one, to hold memory down.
-    let out_bytes: usize = plan.planes().map(PlaneSpec::output_len).sum();
+    // while this thread fills frame N + 1 and the writer writes frame N - 1. The texture route
+    // (16-bit) and larger frames keep one, to hold memory down; the next frame is then read
+    // into host memory while the GPU works.
+    let out_bytes: usize = specs.iter().map(PlaneSpec::output_len).sum();
     let depth = if plan.routes().any(|r| r == Route::Texture) || out_bytes > 256 << 20 { 1 } else { 2 };
-    // Where the GPU's output buffers hold the output frame's planes exactly as they are written
-    // (8-bit planes on a buffer route, rows without padding), this thread writes them from
-    // there; otherwise a writer thread writes frames copied out into buffers that go round a
-    // ring.
-    let direct = !scratch && plan.maps_output();
     let mut plans = vec![plan];
     if depth == 2 {
         plans.push(remapper.twin(&plans[0])?);
     }
-    let mut frames = Frames { remapper, conv: &mut conv, plans: &plans, full_rx, free_in_tx, report: &mut report, start, progress };
-    if direct {
-        let mut w = writer;
-        if let Some(h) = &header {
-            w.write_all(h).map_err(fail)?;
-        }
-        frames.run(first, |remapper, _, plan, done| {
-            remapper
-                .finish_mapped(plan, done, |planes| {
-                    w.write_all(frame_header)?;
-                    planes.iter().try_for_each(|p| w.write_all(p))?;
-                    // Each frame leaves as soon as it is done: a pipe's reader sees it now.
-                    w.flush()
-                })?
-                .map_err(fail)?;
-            Ok(true)
-        })?;
-        w.flush().map_err(fail)?;
-    } else {
-        let out_len = shape.out_len(&mapping);
-        let (out_tx, out_rx) = sync_channel::<Vec<u8>>(RING);
-        let (free_out_tx, free_out_rx) = sync_channel::<Vec<u8>>(RING + 1);
-        let writer_thread = scope.spawn(move || -> Result<(), StreamError> {
-            let mut w = io::BufWriter::with_capacity(1 << 20, writer);
-            if let Some(h) = header {
-                w.write_all(&h).map_err(fail)?;
-            }
-            while let Ok(buf) = out_rx.recv() {
-                w.write_all(frame_header).map_err(fail)?;
-                w.write_all(&buf).map_err(fail)?;
-                // Each frame leaves as soon as it is done: a pipe's reader sees it now.
-                w.flush().map_err(fail)?;
-                let _ = free_out_tx.send(buf);
-            }
-            w.flush().map_err(fail)
-        });
-        let mut made = 0;
-        let result = frames.run(first, |remapper, conv, plan, done| {
-            // An output buffer: a fresh one while the ring fills, then the ones coming back.
-            let mut out = if made < RING {
-                made += 1;
-                vec![0u8; out_len]
-            } else {
-                match free_out_rx.recv() {
-                    Ok(b) => b,
-                    Err(_) => return Ok(false), // the writer stopped; its error says why
-                }
-            };
-            conv.finish(remapper, plan, done, &mut out)?;
-            Ok(out_tx.send(out).is_ok())
-        });
-        drop(out_tx);
-        let wrote = writer_thread
-            .join()
-            .unwrap_or_else(|_| Err(StreamError::Write(io::Error::other("the writer thread panicked"))));
-        result?;
-        wrote?;
+    let plans = Arc::new(plans);
+    if setup_tx.send(Setup { report, header, frames: Some((plans.clone(), output)) }).is_err() {
+        return Ok(());
     }
-    report.seconds = start.elapsed().as_secs_f64();
-    Ok(report)
+    let mut up = Upload { kind: shape.kind.clone(), specs, chunk: Vec::new(), converted: Vec::new() };
+    let mut free: VecDeque<usize> = (0..depth).collect();
+    for index in 0.. {
+        // The first frame was read before the plans were made; with one plan, each frame is.
+        if index > 0 && depth == 1 && !source.next(&mut held, index)? {
+            return Ok(());
+        }
+        let k = match free.pop_front() {
+            Some(k) => k,
+            None => match free_rx.recv() {
+                Ok(k) => k,
+                Err(_) => return Ok(()), // the writer stopped; its error says why
+            },
+        };
+        let mut fill = remapper.fill_begin(&plans[k])?;
+        if index == 0 || depth == 1 {
+            up.frame(&mut fill, &held);
+        } else if !source.next_into(&mut up, &mut fill, index)? {
+            return Ok(());
+        }
+        if done_tx.send((k, remapper.submit_filled(&plans[k], fill)?)).is_err() {
+            return Ok(());
+        }
+    }
+    Ok(())
 }
 
-/// The frame loop of [`process`]: frames from the reader, onto the GPU, out through `emit`.
-struct Frames<'a, P> {
-    remapper: &'a Remapper,
-    conv: &'a mut Converter,
-    plans: &'a [Plan],
-    full_rx: Receiver<Vec<u8>>,
-    free_in_tx: SyncSender<Vec<u8>>,
-    report: &'a mut Report,
+/// The writing thread of [`run`]: the header, then each frame as the GPU finishes it.
+fn write_frames<W: Write>(
+    remapper: &Remapper,
+    writer: W,
+    setup_rx: Receiver<Setup>,
+    done_rx: Receiver<(usize, Submitted)>,
+    free_tx: SyncSender<usize>,
     start: Instant,
-    progress: &'a mut P,
-}
-
-impl<P: FnMut(u64, f64)> Frames<'_, P> {
-    /// Corrects `first` and every frame after it. `emit` takes each finished frame (its plan
-    /// and submission) and writes it out; `Ok(false)` when the writer has stopped.
-    fn run(
-        &mut self,
-        first: Vec<u8>,
-        mut emit: impl FnMut(&Remapper, &mut Converter, &Plan, Submitted) -> Result<bool, StreamError>,
-    ) -> Result<(), StreamError> {
-        let depth = self.plans.len();
-        let mut queued: VecDeque<(usize, Submitted)> = VecDeque::with_capacity(depth);
-        let mut pending = Some(first);
-        let (mut next, mut ended) = (0, false);
-        loop {
-            // Queue frames until `depth` are on the GPU, the input ends, or (with a frame on the
-            // GPU already) the next frame has not arrived yet: a finished frame never waits for
-            // more input.
-            while !ended && queued.len() < depth {
-                let frame = match pending.take() {
-                    Some(f) => Some(f),
-                    None if queued.is_empty() => self.full_rx.recv().ok(),
-                    None => match self.full_rx.try_recv() {
-                        Ok(f) => Some(f),
-                        Err(TryRecvError::Empty) => break,
-                        Err(TryRecvError::Disconnected) => None,
-                    },
-                };
-                match frame {
-                    Some(frame) => {
-                        let done = self.conv.submit(self.remapper, &self.plans[next], &frame)?;
-                        let _ = self.free_in_tx.send(frame);
-                        queued.push_back((next, done));
-                        next = (next + 1) % depth;
-                    }
-                    None => ended = true,
-                }
-            }
-            let Some((k, done)) = queued.pop_front() else { return Ok(()) };
-            if !emit(self.remapper, self.conv, &self.plans[k], done)? {
-                return Ok(());
-            }
-            self.report.frames += 1;
-            (self.progress)(self.report.frames, self.start.elapsed().as_secs_f64());
+    progress: &mut impl FnMut(u64, f64),
+) -> Result<Option<Report>, StreamError> {
+    // No setup: the uploading thread failed, and its error says why.
+    let Ok(Setup { mut report, header, frames }) = setup_rx.recv() else { return Ok(None) };
+    let mut w = io::BufWriter::with_capacity(1 << 16, writer);
+    if let Some(h) = &header {
+        w.write_all(h).map_err(write_error)?;
+    }
+    if let Some((plans, mut output)) = frames {
+        let frame_header: &[u8] = if header.is_some() { b"FRAME\n" } else { b"" };
+        while let Ok((k, done)) = done_rx.recv() {
+            output.write(remapper, &plans[k], done, &mut w, frame_header)?;
+            report.frames += 1;
+            progress(report.frames, start.elapsed().as_secs_f64());
+            let _ = free_tx.send(k);
         }
     }
+    w.flush().map_err(write_error)?;
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok(Some(report))
 }

@@ -379,8 +379,9 @@ pub struct Remapper {
 /// groups and readback buffers, made once by [`Remapper::plan`] and used for every frame.
 pub struct Plan {
     passes: Vec<Pass>,
-    /// The last submission that used the plan's buffers.
-    last: std::cell::RefCell<Option<wgpu::SubmissionIndex>>,
+    /// The last submission that used the plan's buffers. (A plan is shared between the thread
+    /// that fills and queues a stream's frames and the one that reads them.)
+    last: std::sync::Mutex<Option<wgpu::SubmissionIndex>>,
 }
 
 /// A frame queued by [`Remapper::submit`], for [`Remapper::finish`].
@@ -838,14 +839,56 @@ impl Remapper {
     /// frame (a stream keeps two plans, one frame on the GPU while the host works on the
     /// next). A plan takes one frame at a time.
     pub fn submit(&self, plan: &Plan, inputs: &[&[u8]]) -> Result<Submitted, Error> {
+        let fill = self.fill_all(plan, inputs)?;
+        self.submit_filled(plan, fill)
+    }
+
+    /// [`Remapper::submit`] in two steps, for a frame written row by row as it arrives (a
+    /// stream reads its input straight into the upload buffers): waits until the plan's last
+    /// frame is done with its upload buffers and maps them for writing. The [`Fill`] may go
+    /// to another thread; [`Remapper::submit_filled`] queues it.
+    pub fn fill_begin(&self, plan: &Plan) -> Result<Fill, Error> {
+        let uploads: Vec<(&wgpu::Buffer, u64)> =
+            plan.passes.iter().filter_map(|p| p.input.upload.as_ref().map(|b| (b, b.size()))).collect();
+        let last = plan.last.lock().expect("plan lock").take();
+        self.map_wait(&uploads, wgpu::MapMode::Write, last)?;
+        let planes = plan
+            .passes
+            .iter()
+            .map(|pass| {
+                let spec = pass.spec;
+                let texel = if spec.format == PlaneFormat::Rgb8 { 4 } else { spec.format.bytes_per_pixel() as usize };
+                let (stride, rows) = match &pass.input.upload {
+                    Some(buffer) => {
+                        let view = buffer
+                            .slice(..)
+                            .get_mapped_range_mut()
+                            .map_err(|e| Error::Gpu(format!("writing the upload buffer: {e}")))?;
+                        (pass.input.stride as usize, Rows::Mapped { buffer: buffer.clone(), view: Some(view) })
+                    }
+                    None => {
+                        let stride = spec.width as usize * texel;
+                        (stride, Rows::Host(vec![0; stride * spec.height as usize]))
+                    }
+                };
+                let packed = vec![0; if spec.format == PlaneFormat::Rgb8 { spec.width as usize * 4 } else { 0 }];
+                Ok(FillPlane { spec, stride, rows, packed })
+            })
+            .collect::<Result<Vec<_>, Error>>()?;
+        Ok(Fill { planes })
+    }
+
+    /// Queues the frame written into `fill` (from [`Remapper::fill_begin`] on the same plan):
+    /// the second half of [`Remapper::submit`].
+    pub fn submit_filled(&self, plan: &Plan, fill: Fill) -> Result<Submitted, Error> {
         let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        self.fill(plan, inputs)?;
+        self.release(plan, fill);
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
         self.encode_copy_in(plan, &mut enc);
         self.encode_compute(plan, &mut enc);
         self.encode_copy_out(plan, &mut enc);
         let index = self.ctx.queue.submit([enc.finish()]);
-        plan.last.replace(Some(index.clone()));
+        *plan.last.lock().expect("plan lock") = Some(index.clone());
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(e.to_string()));
         }
@@ -946,13 +989,14 @@ impl Remapper {
             queue.submit([enc.finish()])
         };
         let clock = std::time::Instant::now();
-        self.fill(plan, inputs)?;
+        let fill = self.fill_all(plan, inputs)?;
+        self.release(plan, fill);
         wait(stage(0, &|enc| self.encode_copy_in(plan, enc)))?;
         let uploaded = clock.elapsed().as_secs_f64();
         wait(stage(2, &|enc| self.encode_compute(plan, enc)))?;
         let computed = clock.elapsed().as_secs_f64();
         let index = stage(4, &|enc| self.encode_copy_out(plan, enc));
-        plan.last.replace(Some(index.clone()));
+        *plan.last.lock().expect("plan lock") = Some(index.clone());
         let bands_ns = self.finish_timed(plan, Submitted(index), outputs, stamps)?;
         let done = clock.elapsed().as_secs_f64();
         let gpu = match stamps {
@@ -968,55 +1012,43 @@ impl Remapper {
         Ok(Stages { host: [uploaded, computed - uploaded, done - computed], gpu })
     }
 
-    /// Fills the plan's upload buffers with the frame's planes; they are free once the plan's
-    /// last frame is done.
-    fn fill(&self, plan: &Plan, inputs: &[&[u8]]) -> Result<(), Error> {
+    /// A [`Fill`] of the plan's planes from `inputs` (each [`PlaneSpec::input_len`] bytes).
+    fn fill_all(&self, plan: &Plan, inputs: &[&[u8]]) -> Result<Fill, Error> {
         assert_eq!(inputs.len(), plan.passes.len(), "one input a plane");
-        let uploads: Vec<(&wgpu::Buffer, u64)> =
-            plan.passes.iter().filter_map(|p| p.input.upload.as_ref().map(|b| (b, b.size()))).collect();
-        self.map_wait(&uploads, wgpu::MapMode::Write, plan.last.take())?;
-        for (pass, input) in plan.passes.iter().zip(inputs) {
+        let mut fill = self.fill_begin(plan)?;
+        for (i, (pass, input)) in plan.passes.iter().zip(inputs).enumerate() {
             assert_eq!(input.len(), pass.spec.input_len(), "input plane size");
-            let Input { texture, upload, stride } = &pass.input;
-            let Some(upload) = upload else {
-                self.write_texture(texture, input, &pass.spec);
-                continue;
-            };
-            {
-                let mut view = upload
-                    .slice(..)
-                    .get_mapped_range_mut()
-                    .map_err(|e| Error::Gpu(format!("writing the upload buffer: {e}")))?;
-                fill_rows(&mut view, input, &pass.spec, *stride as usize);
-            }
-            upload.unmap();
+            fill.write_rows(i, 0, input);
         }
-        Ok(())
+        Ok(fill)
     }
 
-    /// Writes plane `spec`'s samples `src` into `texture` through the queue (RGB packed into
-    /// words first): for planes too large for an upload buffer.
-    fn write_texture(&self, texture: &wgpu::Texture, src: &[u8], spec: &PlaneSpec) {
-        let packed;
-        let (data, texel) = match spec.format {
-            PlaneFormat::Rgb8 => {
-                let mut rgba = vec![0u8; spec.width as usize * spec.height as usize * 4];
-                crate::raster::rgb_to_rgba(&mut rgba, src);
-                packed = rgba;
-                (&packed[..], 4)
+    /// Hands a filled frame to its textures: unmaps the upload buffers (copied at the head of
+    /// the frame's commands) and writes the planes held on the host through the queue.
+    fn release(&self, plan: &Plan, mut fill: Fill) {
+        assert_eq!(fill.planes.len(), plan.passes.len(), "a fill of this plan");
+        for (pass, plane) in plan.passes.iter().zip(std::mem::take(&mut fill.planes)) {
+            match plane.rows {
+                Rows::Mapped { buffer, view } => {
+                    assert!(Some(&buffer) == pass.input.upload.as_ref(), "a fill of this plan");
+                    drop(view);
+                    buffer.unmap();
+                }
+                Rows::Host(data) => {
+                    let texture = &pass.input.texture;
+                    self.ctx.queue.write_texture(
+                        texture.as_image_copy(),
+                        &data,
+                        wgpu::TexelCopyBufferLayout {
+                            offset: 0,
+                            bytes_per_row: Some(plane.stride as u32),
+                            rows_per_image: Some(pass.spec.height),
+                        },
+                        texture.size(),
+                    );
+                }
             }
-            f => (src, f.bytes_per_pixel()),
-        };
-        self.ctx.queue.write_texture(
-            texture.as_image_copy(),
-            data,
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(spec.width * texel),
-                rows_per_image: Some(spec.height),
-            },
-            texture.size(),
-        );
+        }
     }
 
     /// The copies of the upload buffers into the source textures.
@@ -1304,17 +1336,61 @@ impl Pass {
 /// Writes plane `spec`'s samples `src` into the mapped `dst` in rows of `stride` bytes: RGB as
 /// packed RGBA words (alpha 255, through a one-row scratch that stays in cache), other formats
 /// as they are.
-fn fill_rows(dst: &mut wgpu::BufferViewMut, src: &[u8], spec: &PlaneSpec, stride: usize) {
-    let line = spec.width as usize * spec.format.bytes_per_pixel() as usize;
-    let mut rgba = vec![0u8; if spec.format == PlaneFormat::Rgb8 { spec.width as usize * 4 } else { 0 }];
-    for (y, s) in src.chunks_exact(line).enumerate() {
-        let row = if spec.format == PlaneFormat::Rgb8 {
-            crate::raster::rgb_to_rgba(&mut rgba, s);
-            &rgba[..]
-        } else {
-            s
-        };
-        dst.slice(y * stride..y * stride + row.len()).copy_from_slice(row);
+/// A frame's source planes being written on the host ([`Remapper::fill_begin`]): each
+/// plane's mapped upload buffer or, for a plane larger than the device's largest buffer, host
+/// memory that goes to its texture through the queue. Dropped without being queued, it unmaps
+/// its buffers.
+pub struct Fill {
+    planes: Vec<FillPlane>,
+}
+
+struct FillPlane {
+    spec: PlaneSpec,
+    /// Bytes from the start of one row to the next.
+    stride: usize,
+    rows: Rows,
+    /// One row of RGB packed into words on the way.
+    packed: Vec<u8>,
+}
+
+enum Rows {
+    Mapped { buffer: wgpu::Buffer, view: Option<wgpu::BufferViewMut> },
+    Host(Vec<u8>),
+}
+
+impl Fill {
+    /// Writes rows `first..` of plane `plane` from `src`: whole rows in the plane's layout on
+    /// the host (RGB is packed into words on the way).
+    pub fn write_rows(&mut self, plane: usize, first: usize, src: &[u8]) {
+        let p = &mut self.planes[plane];
+        let line = p.spec.width as usize * p.spec.format.bytes_per_pixel() as usize;
+        assert!(src.len() % line == 0 && first + src.len() / line <= p.spec.height as usize, "rows of the plane");
+        for (y, row) in (first..).zip(src.chunks_exact(line)) {
+            let row = if p.spec.format == PlaneFormat::Rgb8 {
+                crate::raster::rgb_to_rgba(&mut p.packed, row);
+                &p.packed[..]
+            } else {
+                row
+            };
+            let at = y * p.stride;
+            match &mut p.rows {
+                Rows::Mapped { view, .. } => {
+                    view.as_mut().expect("mapped").slice(at..at + row.len()).copy_from_slice(row)
+                }
+                Rows::Host(data) => data[at..at + row.len()].copy_from_slice(row),
+            }
+        }
+    }
+}
+
+impl Drop for Fill {
+    fn drop(&mut self) {
+        for plane in &mut self.planes {
+            if let Rows::Mapped { buffer, view } = &mut plane.rows {
+                view.take();
+                buffer.unmap();
+            }
+        }
     }
 }
 
