@@ -272,39 +272,43 @@ fn remap_buf(@builtin(global_invocation_id) gid: vec3<u32>) {
 // BPP vec4 stores for sixteen pixels. RGB sources arrive as packed RGBA words (the host packs
 // them on upload). Out-of-range invocations are clamped as on the buffer route.
 
-@group(0) @binding(6) var map_out: texture_storage_2d<r32uint, write>;
 @group(0) @binding(9) var map_tex: texture_2d<u32>;
 @group(0) @binding(8) var<storage, read_write> dst_quads: array<vec4<u32>>;
 
 // The texel word of a pixel outside the circle.
 const NO_SOURCE: u32 = 0xffffffffu;
 
+// The map words of one pixel: its footprint, or NO_SOURCE.
+fn map_words(id: vec2<u32>) -> vec2<u32> {
+    let q = plane_source(id);
+    if q.x == OUTSIDE {
+        return vec2<u32>(NO_SOURCE, 0u);
+    }
+    if INTERP == INTERP_NEAREST {
+        let c = vec2<u32>(clamp_texel(vec2<i32>(floor(q))));
+        return vec2<u32>(c.x | (c.y << 16u), 0u);
+    }
+    let f = footprint(q);
+    let c = vec2<u32>(clamp(f.texel, vec2<i32>(-1), vec2<i32>(params.src.xy) - vec2<i32>(1)) + vec2<i32>(1));
+    return vec2<u32>(c.x | (c.y << 16u), f.weight.x | (f.weight.y << 9u));
+}
+
+// The map is built a band of rows at a time into a buffer that is then copied into the map
+// texture (storage-texture stores are a loop over the lanes for each texel; a vec4 store is one
+// loop for four words). `band`: the band's first output row, its rows, the buffer's row length
+// in vec4s. Group g of row y writes the two vec4s of its texels (and weights): (texel 0,
+// texel 1, weight 0, weight 1) in buffer row 2 (y - first) and pixels 2 and 3 in the next.
 @compute @workgroup_size(8, 8)
 fn build_map(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let id = gid.xy;
     let groups = (params.dst.x + 3u) / 4u;
-    if id.x >= groups || id.y >= params.dst.y {
-        return;
-    }
-    for (var k = 0u; k < 4u; k++) {
-        let q = plane_source(quad(id, k));
-        var texel = NO_SOURCE;
-        var weight = 0u;
-        if q.x != OUTSIDE {
-            if INTERP == INTERP_NEAREST {
-                let c = vec2<u32>(clamp_texel(vec2<i32>(floor(q))));
-                texel = c.x | (c.y << 16u);
-            } else {
-                let f = footprint(q);
-                let c = vec2<u32>(clamp(f.texel, vec2<i32>(-1), vec2<i32>(params.src.xy) - vec2<i32>(1)) + vec2<i32>(1));
-                texel = c.x | (c.y << 16u);
-                weight = f.weight.x | (f.weight.y << 9u);
-            }
-        }
-        let at = vec2<u32>(4u * id.x + (k & 1u), 2u * id.y + (k >> 1u));
-        textureStore(map_out, at, vec4<u32>(texel, 0u, 0u, 0u));
-        textureStore(map_out, at + vec2<u32>(2u, 0u), vec4<u32>(weight, 0u, 0u, 0u));
-    }
+    let id = min(vec2<u32>(gid.x, band.x + gid.y), vec2<u32>(groups - 1u, band.x + band.y - 1u));
+    let a = map_words(quad(id, 0u));
+    let b = map_words(quad(id, 1u));
+    let c = map_words(quad(id, 2u));
+    let d = map_words(quad(id, 3u));
+    let at = 2u * (id.y - band.x) * band.z + id.x;
+    dst_quads[at] = vec4<u32>(a.x, b.x, a.y, b.y);
+    dst_quads[at + band.z] = vec4<u32>(c.x, d.x, c.y, d.y);
 }
 
 // One over the sizes of the map and of the source: texel positions to texture coordinates.

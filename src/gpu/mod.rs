@@ -349,7 +349,7 @@ impl Kind {
                 entry(8, STORAGE),
                 entry(10, UNIFORM),
             ],
-            Kind::BuildMap => vec![entry(0, UNIFORM), entry(6, storage_texture(wgpu::TextureFormat::R32Uint))],
+            Kind::BuildMap => vec![entry(0, UNIFORM), entry(8, STORAGE), entry(10, UNIFORM)],
         }
     }
 
@@ -636,39 +636,83 @@ impl Remapper {
             contents: bytemuck::bytes_of(&params),
             usage: wgpu::BufferUsages::UNIFORM,
         });
-        let map = (route == Route::Cached).then(|| {
-            let groups = spec.out_width.div_ceil(4);
-            let map = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("map"),
-                size: wgpu::Extent3d { width: 4 * groups, height: 2 * spec.out_height, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::R32Uint,
-                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
+        let map = (route == Route::Cached).then(|| self.build_map(spec, interp, &uniforms));
+        self.pass_with(*spec, route, interp, Shared { uniforms, map })
+    }
+
+    /// The cached route's map for plane `spec` (`uniforms`: its parameters): built band by
+    /// band of rows into a scratch buffer, each band copied into the map texture, all in one
+    /// submission.
+    fn build_map(&self, spec: &PlaneSpec, interp: Interp, uniforms: &wgpu::Buffer) -> wgpu::TextureView {
+        let device = &self.ctx.device;
+        let groups = spec.out_width.div_ceil(4);
+        let size = wgpu::Extent3d { width: 4 * groups, height: 2 * spec.out_height, depth_or_array_layers: 1 };
+        let map = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("map"),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::R32Uint,
+            usage: wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        // Two texture rows of 4 x groups words an output row, each buffer row aligned for the
+        // copy; bands of at most 32 MiB that fit one binding.
+        let row = u64::from(16 * groups).next_multiple_of(u64::from(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT));
+        let limits = device.limits();
+        let cap = (32 << 20).min(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+        let band_rows = ((cap / (2 * row)) as u32).clamp(1, spec.out_height);
+        let scratch = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("map band"),
+            size: 2 * row * u64::from(band_rows),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let b = self.pipeline(Kind::BuildMap, interp);
+        let mut enc = device.create_command_encoder(&Default::default());
+        for first in (0..spec.out_height).step_by(band_rows as usize) {
+            let rows = band_rows.min(spec.out_height - first);
+            let band = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("map band rows"),
+                contents: bytemuck::cast_slice(&[first, rows, (row / 16) as u32, 0]),
+                usage: wgpu::BufferUsages::UNIFORM,
             });
-            let view = map.create_view(&Default::default());
-            let b = self.pipeline(Kind::BuildMap, interp);
-            let build = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("build_map"),
                 layout: &b.layout,
                 entries: &[
                     wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(&view) },
+                    wgpu::BindGroupEntry { binding: 8, resource: scratch.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 10, resource: band.as_entire_binding() },
                 ],
             });
-            let mut enc = device.create_command_encoder(&Default::default());
             {
                 let mut cp = enc.begin_compute_pass(&Default::default());
                 cp.set_pipeline(&b.pipeline);
-                cp.set_bind_group(0, &build, &[]);
-                cp.dispatch_workgroups(groups.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP), 1);
+                cp.set_bind_group(0, &bind, &[]);
+                cp.dispatch_workgroups(groups.div_ceil(WORKGROUP), rows.div_ceil(WORKGROUP), 1);
             }
-            self.ctx.queue.submit([enc.finish()]);
-            view
-        });
-        self.pass_with(*spec, route, interp, Shared { uniforms, map })
+            enc.copy_buffer_to_texture(
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &scratch,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(row as u32),
+                        rows_per_image: Some(2 * rows),
+                    },
+                },
+                wgpu::TexelCopyTextureInfo {
+                    texture: &map,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d { x: 0, y: 2 * first, z: 0 },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::Extent3d { width: size.width, height: 2 * rows, depth_or_array_layers: 1 },
+            );
+        }
+        self.ctx.queue.submit([enc.finish()]);
+        map.create_view(&Default::default())
     }
 
     /// A plane's pass around its shared resources: inputs, outputs, readback and bind group.
