@@ -66,14 +66,59 @@ impl<T: Channel> View<'_, T> {
     }
 }
 
-/// RGB pixels to RGBA words with alpha 255: four pixels at a time as three words in and four
-/// out, the rest one by one.
+/// RGB pixels to RGBA words with alpha 255. Sixteen pixels at a time with byte shuffles where
+/// the CPU has SSSE3 (x86-64 CPUs since 2006), else four at a time as three words in and four
+/// out; the rest one by one.
 pub fn rgb_to_rgba(dst: &mut [u8], src: &[u8]) {
+    #[allow(unused_mut)]
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("ssse3") {
+        // SAFETY: the CPU has SSSE3.
+        done = unsafe { rgb_to_rgba_ssse3(dst, src) };
+    }
+    // `done` pixels fit both slices.
+    rgb_to_rgba_words(&mut dst[4 * done..], &src[3 * done..]);
+}
+
+/// [`rgb_to_rgba`] for whole groups of sixteen pixels; returns the pixels done.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "ssse3")]
+fn rgb_to_rgba_ssse3(dst: &mut [u8], src: &[u8]) -> usize {
+    use std::arch::x86_64::{__m128i, _mm_loadu_si128, _mm_or_si128, _mm_set1_epi32, _mm_setr_epi8, _mm_shuffle_epi8, _mm_storeu_si128};
+    // Bytes 0-11 of a 16-byte load (or 4-15 for the last one) to four RGBA words, alpha 0.
+    let spread = _mm_setr_epi8(0, 1, 2, -1, 3, 4, 5, -1, 6, 7, 8, -1, 9, 10, 11, -1);
+    let spread_last = _mm_setr_epi8(4, 5, 6, -1, 7, 8, 9, -1, 10, 11, 12, -1, 13, 14, 15, -1);
+    let alpha = _mm_set1_epi32(0xff00_0000_u32 as i32);
+    let mut done = 0;
+    for (d, s) in dst.chunks_exact_mut(64).zip(src.chunks_exact(48)) {
+        let (s, d) = (s.as_ptr(), d.as_mut_ptr());
+        // SAFETY: `s` points at 48 readable bytes, `d` at 64 writable ones: the loads read
+        // bytes 0-15, 12-27, 24-39 and 32-47, the stores write bytes 0-63 (unaligned).
+        unsafe {
+            let px = [
+                _mm_shuffle_epi8(_mm_loadu_si128(s.cast::<__m128i>()), spread),
+                _mm_shuffle_epi8(_mm_loadu_si128(s.add(12).cast::<__m128i>()), spread),
+                _mm_shuffle_epi8(_mm_loadu_si128(s.add(24).cast::<__m128i>()), spread),
+                _mm_shuffle_epi8(_mm_loadu_si128(s.add(32).cast::<__m128i>()), spread_last),
+            ];
+            for (k, p) in px.into_iter().enumerate() {
+                _mm_storeu_si128(d.add(16 * k).cast::<__m128i>(), _mm_or_si128(p, alpha));
+            }
+        }
+        done += 16;
+    }
+    done
+}
+
+/// [`rgb_to_rgba`] without SIMD: four pixels at a time as three words in and four out, the
+/// rest one by one.
+fn rgb_to_rgba_words(dst: &mut [u8], src: &[u8]) {
     const ALPHA: u32 = 0xff00_0000;
     let mut d = dst.chunks_exact_mut(16);
     let mut s = src.chunks_exact(12);
     for (d, s) in (&mut d).zip(&mut s) {
-        let word = |i: usize| u32::from_le_bytes([s[i], s[i + 1], s[i + 2], s[i + 3]]);
+        let word = |i: usize| u32::from_le_bytes(s[i..i + 4].try_into().expect("four bytes"));
         let (a, b, c) = (word(0), word(4), word(8));
         let px = [a | ALPHA, (a >> 24) | (b << 8) | ALPHA, (b >> 16) | (c << 16) | ALPHA, (c >> 8) | ALPHA];
         for (d, p) in d.chunks_exact_mut(4).zip(px) {
@@ -91,12 +136,18 @@ mod tests {
 
     #[test]
     fn rgb_becomes_rgba_words() {
-        // Seven pixels: one group of four and three left over.
-        let rgb: Vec<u8> = (1..=21).collect();
-        let mut rgba = vec![0u8; 28];
-        rgb_to_rgba(&mut rgba, &rgb);
-        let want: Vec<u8> = rgb.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
-        assert_eq!(rgba, want);
+        // Every length from none to 40 pixels: groups of sixteen (the SIMD path), of four, and
+        // pixels left over; and the word path alone on the same data.
+        for n in 0..=40usize {
+            let rgb: Vec<u8> = (0..3 * n).map(|i| (i * 7 + 1) as u8).collect();
+            let want: Vec<u8> = rgb.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+            let mut rgba = vec![0u8; 4 * n];
+            rgb_to_rgba(&mut rgba, &rgb);
+            assert_eq!(rgba, want, "{n} pixels");
+            let mut words = vec![0u8; 4 * n];
+            rgb_to_rgba_words(&mut words, &rgb);
+            assert_eq!(words, want, "{n} pixels without SIMD");
+        }
     }
 
     #[test]
