@@ -31,6 +31,8 @@ struct P { src: vec4<u32>, dst: vec4<u32>, fill: vec4<f32> }
 @group(0) @binding(10) var<storage, read_write> dst: array<u32>;
 @group(0) @binding(11) var<storage, read_write> dst4: array<vec4<u32>>;
 @group(0) @binding(12) var fmap_tex: texture_2d<u32>;
+@group(0) @binding(13) var fmap4_tex: texture_2d<u32>;
+@group(0) @binding(14) var src8_tex: texture_2d<u32>;
 
 const OUTSIDE: f32 = -1e30;
 
@@ -310,12 +312,76 @@ const KERNELS: &[Kernel] = &[
         pixels: 4,
     },
     Kernel {
+        name: "footprint-map4-rgb16",
+        what: "footprint-map-rgb16 with the map as rgba32uint (a group's four texel words in one texel, weights in the next), two textureLoads a group",
+        wgsl: FOOTPRINT_MAP4_RGB16,
+        main4: false,
+        bindings: &[0, 5, 8, 11, 13],
+        pixels: 16,
+    },
+    Kernel {
+        name: "fp-rgb16-no-map",
+        what: "footprint-map-rgb16 with each pixel's words made from its position instead of read from the map",
+        wgsl: FP_NO_MAP,
+        main4: false,
+        bindings: &[0, 5, 8, 11],
+        pixels: 16,
+    },
+    Kernel {
+        name: "fp-rgb16-no-source",
+        what: "footprint-map-rgb16 with the map read but no source gather or mix (the words combined instead)",
+        wgsl: FP_NO_SOURCE,
+        main4: false,
+        bindings: &[0, 8, 11, 12],
+        pixels: 16,
+    },
+    Kernel {
+        name: "fp-rgb16-gather-only",
+        what: "fp-rgb16-no-map with the four gathered texels xor-ed instead of mixed",
+        wgsl: FP_GATHER_ONLY,
+        main4: false,
+        bindings: &[0, 5, 8, 11],
+        pixels: 16,
+    },
+    Kernel {
+        name: "fp-rgb16-mix-only",
+        what: "fp-rgb16-no-map with the texels made from the position instead of gathered",
+        wgsl: FP_MIX_ONLY,
+        main4: false,
+        bindings: &[0, 5, 8, 11],
+        pixels: 16,
+    },
+    Kernel {
         name: "footprint-map-rgb32",
         what: "footprint-map-rgb16 with thirty-two pixels an invocation, six vec4 stores",
         wgsl: FOOTPRINT_MAP_RGB32,
         main4: false,
         bindings: &[0, 5, 8, 11, 12],
         pixels: 32,
+    },
+    Kernel {
+        name: "fp16-rgba8-loads",
+        what: "footprint-map-rgb16 with the source as rgba8uint, four textureLoads a pixel repacked into words (lavapipe inlines fetches of rgba8 formats; r32uint ones are calls)",
+        wgsl: FP16_RGBA8_LOADS,
+        main4: false,
+        bindings: &[0, 8, 11, 12, 14],
+        pixels: 16,
+    },
+    Kernel {
+        name: "fp16-rgba8-gathers",
+        what: "footprint-map-rgb16 with the source as rgba8uint, one textureGather a channel, repacked into words",
+        wgsl: FP16_RGBA8_GATHERS,
+        main4: false,
+        bindings: &[0, 8, 11, 12, 14],
+        pixels: 16,
+    },
+    Kernel {
+        name: "fp16-mix3",
+        what: "footprint-map-rgb16 with a three-channel mix (no alpha: RGB output drops it)",
+        wgsl: FP16_MIX3,
+        main4: false,
+        bindings: &[0, 5, 8, 11, 12],
+        pixels: 16,
     },
     Kernel {
         name: "footprint-map-rgb16",
@@ -398,6 +464,276 @@ const FOOTPRINT_MAP_RGB32: &str = concat!(
     }"
 );
 
+const FOOTPRINT_MAP4_RGB16: &str = concat!(
+    footprint_fns!(),
+    "fn rgb3(v: vec4<u32>) -> vec3<u32> {
+        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
+    }
+    fn q4(g: u32, y: u32) -> vec3<u32> {
+        let x = min(g, groups() - 1u);
+        let t = textureLoad(fmap4_tex, vec2<u32>(2u * x, y), 0);
+        let w = textureLoad(fmap4_tex, vec2<u32>(2u * x + 1u, y), 0);
+        let inv = 1.0 / vec2<f32>(params.src.xy);
+        return rgb3(vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv)));
+    }
+    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+        let blocks = (params.dst.x + 15u) / 16u;
+        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+        let a = q4(4u * b.x, b.y);
+        let c = q4(4u * b.x + 1u, b.y);
+        let d = q4(4u * b.x + 2u, b.y);
+        let e = q4(4u * b.x + 3u, b.y);
+        let v = (b.y * blocks + b.x) * 3u;
+        dst4[v] = vec4<u32>(a, c.x);
+        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
+        dst4[v + 2u] = vec4<u32>(d.z, e);
+    }"
+);
+
+const FP_NO_MAP: &str = concat!(
+    "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+        let inside = texel != 0xffffffffu;
+        let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
+        let t = textureGather(0, src_tex, nearest, vec2<f32>(c) * inv);
+        return select(0u, mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
+    }
+    fn rgb3(v: vec4<u32>) -> vec3<u32> {
+        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
+    }
+    fn q(g: u32, y: u32) -> vec3<u32> {
+        let inv = 1.0 / vec2<f32>(params.src.xy);
+        let x = 4u * g;
+        let t = vec4<u32>(x + 1u, x + 2u, x + 3u, x + 4u) | vec4<u32>((y + 1u) << 16u);
+        let w = vec4<u32>(x * 37u) & vec4<u32>(0x1ffffffu);
+        return rgb3(vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv)));
+    }
+    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+        let blocks = (params.dst.x + 15u) / 16u;
+        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+        let a = q(4u * b.x, b.y);
+        let c = q(4u * b.x + 1u, b.y);
+        let d = q(4u * b.x + 2u, b.y);
+        let e = q(4u * b.x + 3u, b.y);
+        let v = (b.y * blocks + b.x) * 3u;
+        dst4[v] = vec4<u32>(a, c.x);
+        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
+        dst4[v + 2u] = vec4<u32>(d.z, e);
+    }"
+);
+
+const FP_GATHER_ONLY: &str = concat!(
+    "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+        let inside = texel != 0xffffffffu;
+        let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
+        let t = textureGather(0, src_tex, nearest, vec2<f32>(c) * inv);
+        return select(0u, t.x ^ t.y ^ t.z ^ (t.w + weight), inside);
+    }
+    fn rgb3(v: vec4<u32>) -> vec3<u32> {
+        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
+    }
+    fn q(g: u32, y: u32) -> vec3<u32> {
+        let inv = 1.0 / vec2<f32>(params.src.xy);
+        let x = 4u * g;
+        let t = vec4<u32>(x + 1u, x + 2u, x + 3u, x + 4u) | vec4<u32>((y + 1u) << 16u);
+        let w = vec4<u32>(x * 37u) & vec4<u32>(0x1ffffffu);
+        return rgb3(vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv)));
+    }
+    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+        let blocks = (params.dst.x + 15u) / 16u;
+        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+        let a = q(4u * b.x, b.y);
+        let c = q(4u * b.x + 1u, b.y);
+        let d = q(4u * b.x + 2u, b.y);
+        let e = q(4u * b.x + 3u, b.y);
+        let v = (b.y * blocks + b.x) * 3u;
+        dst4[v] = vec4<u32>(a, c.x);
+        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
+        dst4[v + 2u] = vec4<u32>(d.z, e);
+    }"
+);
+
+const FP_MIX_ONLY: &str = concat!(
+    "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+        let inside = texel != 0xffffffffu;
+        let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
+        let t = vec4<u32>(c.x * 0x01010101u, c.y * 0x01010101u, (c.x ^ c.y) * 0x01010101u, c.x + c.y) + vec4<u32>(u32(inv.x));
+        return select(0u, mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
+    }
+    fn rgb3(v: vec4<u32>) -> vec3<u32> {
+        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
+    }
+    fn q(g: u32, y: u32) -> vec3<u32> {
+        let inv = 1.0 / vec2<f32>(params.src.xy);
+        let x = 4u * g;
+        let t = vec4<u32>(x + 1u, x + 2u, x + 3u, x + 4u) | vec4<u32>((y + 1u) << 16u);
+        let w = vec4<u32>(x * 37u) & vec4<u32>(0x1ffffffu);
+        return rgb3(vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv)));
+    }
+    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+        let blocks = (params.dst.x + 15u) / 16u;
+        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+        let a = q(4u * b.x, b.y);
+        let c = q(4u * b.x + 1u, b.y);
+        let d = q(4u * b.x + 2u, b.y);
+        let e = q(4u * b.x + 3u, b.y);
+        let v = (b.y * blocks + b.x) * 3u;
+        dst4[v] = vec4<u32>(a, c.x);
+        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
+        dst4[v + 2u] = vec4<u32>(d.z, e);
+    }"
+);
+
+const FP_NO_SOURCE: &str = concat!(
+    "fn rgb3(v: vec4<u32>) -> vec3<u32> {
+        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
+    }
+    fn q(g: u32, y: u32) -> vec3<u32> {
+        let id = vec2<u32>(min(g, groups() - 1u), y);
+        let minv = 1.0 / vec2<f32>(textureDimensions(fmap_tex));
+        let yy = f32(2u * id.y + 1u) * minv.y;
+        let t = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 1u) * minv.x, yy)).wzxy;
+        let w = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 3u) * minv.x, yy)).wzxy;
+        return rgb3(t ^ (w << vec4<u32>(3u)));
+    }
+    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+        let blocks = (params.dst.x + 15u) / 16u;
+        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+        let a = q(4u * b.x, b.y);
+        let c = q(4u * b.x + 1u, b.y);
+        let d = q(4u * b.x + 2u, b.y);
+        let e = q(4u * b.x + 3u, b.y);
+        let v = (b.y * blocks + b.x) * 3u;
+        dst4[v] = vec4<u32>(a, c.x);
+        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
+        dst4[v + 2u] = vec4<u32>(d.z, e);
+    }"
+);
+
+const FP16_RGBA8_LOADS: &str = concat!(
+    "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+        let inside = texel != 0xffffffffu;
+        let c = select(vec2<i32>(0), vec2<i32>(vec2<u32>(texel & 0xffffu, texel >> 16u)), inside) - vec2<i32>(1);
+        let m = vec2<i32>(params.src.xy) - vec2<i32>(1);
+        let c0 = clamp(c, vec2<i32>(0), m);
+        let c1 = clamp(c + vec2<i32>(1), vec2<i32>(0), m);
+        let t00 = pack8(textureLoad(src8_tex, c0, 0));
+        let t10 = pack8(textureLoad(src8_tex, vec2<i32>(c1.x, c0.y), 0));
+        let t01 = pack8(textureLoad(src8_tex, vec2<i32>(c0.x, c1.y), 0));
+        let t11 = pack8(textureLoad(src8_tex, c1, 0));
+        return select(0u, mix8(t00, t10, t01, t11, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
+    }
+    fn fp_quad(id: vec2<u32>) -> vec4<u32> {
+        let minv = 1.0 / vec2<f32>(textureDimensions(fmap_tex));
+        let y = f32(2u * id.y + 1u) * minv.y;
+        let t = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 1u) * minv.x, y)).wzxy;
+        let w = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 3u) * minv.x, y)).wzxy;
+        let inv = 1.0 / vec2<f32>(params.src.xy);
+        return vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv));
+    }
+",
+    "fn rgb3(v: vec4<u32>) -> vec3<u32> {
+        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
+    }
+    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+        let blocks = (params.dst.x + 15u) / 16u;
+        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+        let last = groups() - 1u;
+        let a = rgb3(fp_quad(vec2<u32>(min(4u * b.x, last), b.y)));
+        let c = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 1u, last), b.y)));
+        let d = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 2u, last), b.y)));
+        let e = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 3u, last), b.y)));
+        let v = (b.y * blocks + b.x) * 3u;
+        dst4[v] = vec4<u32>(a, c.x);
+        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
+        dst4[v + 2u] = vec4<u32>(d.z, e);
+    }"
+);
+
+const FP16_RGBA8_GATHERS: &str = concat!(
+    "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+        let inside = texel != 0xffffffffu;
+        let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
+        let uv = vec2<f32>(c) * inv;
+        let r = textureGather(0, src8_tex, nearest, uv);
+        let g = textureGather(1, src8_tex, nearest, uv);
+        let b = textureGather(2, src8_tex, nearest, uv);
+        let a = textureGather(3, src8_tex, nearest, uv);
+        let t = r | (g << vec4<u32>(8u)) | (b << vec4<u32>(16u)) | (a << vec4<u32>(24u));
+        return select(0u, mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
+    }
+    fn fp_quad(id: vec2<u32>) -> vec4<u32> {
+        let minv = 1.0 / vec2<f32>(textureDimensions(fmap_tex));
+        let y = f32(2u * id.y + 1u) * minv.y;
+        let t = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 1u) * minv.x, y)).wzxy;
+        let w = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 3u) * minv.x, y)).wzxy;
+        let inv = 1.0 / vec2<f32>(params.src.xy);
+        return vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv));
+    }
+",
+    "fn rgb3(v: vec4<u32>) -> vec3<u32> {
+        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
+    }
+    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+        let blocks = (params.dst.x + 15u) / 16u;
+        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+        let last = groups() - 1u;
+        let a = rgb3(fp_quad(vec2<u32>(min(4u * b.x, last), b.y)));
+        let c = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 1u, last), b.y)));
+        let d = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 2u, last), b.y)));
+        let e = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 3u, last), b.y)));
+        let v = (b.y * blocks + b.x) * 3u;
+        dst4[v] = vec4<u32>(a, c.x);
+        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
+        dst4[v + 2u] = vec4<u32>(d.z, e);
+    }"
+);
+
+const FP16_MIX3: &str = concat!(
+    "fn mix3(t00: u32, t10: u32, t01: u32, t11: u32, w: vec2<u32>) -> u32 {
+        let m = 0x00ff00ffu;
+        let ax = 256u - w.x;
+        let top_rb = (t00 & m) * ax + (t10 & m) * w.x;
+        let top_g = ((t00 >> 8u) & 255u) * ax + ((t10 >> 8u) & 255u) * w.x;
+        let bot_rb = (t01 & m) * ax + (t11 & m) * w.x;
+        let bot_g = ((t01 >> 8u) & 255u) * ax + ((t11 >> 8u) & 255u) * w.x;
+        let top = vec3<u32>(top_rb & 0xffffu, top_g, top_rb >> 16u);
+        let bot = vec3<u32>(bot_rb & 0xffffu, bot_g, bot_rb >> 16u);
+        let v = (top * (65536u - w.y) + bot * w.y + vec3<u32>(0x800000u)) >> vec3<u32>(24u);
+        return v.x | (v.y << 8u) | (v.z << 16u);
+    }
+    fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+        let inside = texel != 0xffffffffu;
+        let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
+        let t = textureGather(0, src_tex, nearest, vec2<f32>(c) * inv);
+        return select(0u, mix3(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
+    }
+    fn fp_quad(id: vec2<u32>) -> vec4<u32> {
+        let minv = 1.0 / vec2<f32>(textureDimensions(fmap_tex));
+        let y = f32(2u * id.y + 1u) * minv.y;
+        let t = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 1u) * minv.x, y)).wzxy;
+        let w = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 3u) * minv.x, y)).wzxy;
+        let inv = 1.0 / vec2<f32>(params.src.xy);
+        return vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv));
+    }
+",
+    "fn rgb3(v: vec4<u32>) -> vec3<u32> {
+        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
+    }
+    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+        let blocks = (params.dst.x + 15u) / 16u;
+        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+        let last = groups() - 1u;
+        let a = rgb3(fp_quad(vec2<u32>(min(4u * b.x, last), b.y)));
+        let c = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 1u, last), b.y)));
+        let d = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 2u, last), b.y)));
+        let e = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 3u, last), b.y)));
+        let v = (b.y * blocks + b.x) * 3u;
+        dst4[v] = vec4<u32>(a, c.x);
+        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
+        dst4[v + 2u] = vec4<u32>(d.z, e);
+    }"
+);
+
 const FOOTPRINT_MAP_RGB16: &str = concat!(
     footprint_fns!(),
     "fn rgb3(v: vec4<u32>) -> vec3<u32> {
@@ -429,7 +765,7 @@ fn binding_type(binding: u32) -> wgpu::BindingType {
     match binding {
         0 => buffer(wgpu::BufferBindingType::Uniform),
         1..=4 => buffer(wgpu::BufferBindingType::Storage { read_only: true }),
-        5 | 12 => texture(wgpu::TextureSampleType::Uint),
+        5 | 12 | 13 | 14 => texture(wgpu::TextureSampleType::Uint),
         6 => texture(wgpu::TextureSampleType::Float { filterable: true }),
         7 => texture(wgpu::TextureSampleType::Float { filterable: false }),
         8 => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
@@ -448,6 +784,16 @@ fn main() {
         None => 1920,
     };
     let only: Vec<String> = args.collect();
+    // The kernels (8 x 8 workgroups), then footprint-map-rgb16 in other workgroup shapes
+    // (`fp16-wg16x4` and so on).
+    let fp16 = KERNELS.iter().find(|k| k.name == "footprint-map-rgb16").expect("footprint-map-rgb16");
+    let mut kernels: Vec<(String, String, String, bool, &[u32], u32, (u32, u32))> =
+        KERNELS.iter().map(|k| (k.name.into(), k.what.into(), k.wgsl.into(), k.main4, k.bindings, k.pixels, (8, 8))).collect();
+    for (x, y) in [(16u32, 4u32), (32, 2), (4, 16), (16, 8), (8, 16), (32, 4)] {
+        let wgsl = fp16.wgsl.replace("@workgroup_size(8, 8)", &format!("@workgroup_size({x}, {y})"));
+        let what = format!("footprint-map-rgb16 in {x} x {y} workgroups");
+        kernels.push((format!("fp16-wg{x}x{y}"), what, wgsl, false, fp16.bindings, 16, (x, y)));
+    }
     let ctx = defish::Context::new(defish::AdapterPreference::Auto).expect("a GPU adapter");
     let (device, queue) = (&ctx.device, &ctx.queue);
     println!("adapter: {}; {side}x{side} RGBA, min and median of 7 dispatches", ctx.describe());
@@ -463,6 +809,7 @@ fn main() {
     // The rg32float map texture: group g of row y owns texels (2g.., 2y..), pixel k at (k & 1, k >> 1).
     let mut map_texels = vec![[0f32; 2]; (groups * 2 * side * 2) as usize];
     let mut footprints = vec![0u32; (groups * 4 * side * 2) as usize];
+    let mut footprints4 = vec![0u32; (groups * 8 * side) as usize];
     for y in 0..side {
         for x in 0..groups * 4 {
             let (p, r) = mapping.source_position(DVec2::new(f64::from(x.min(side - 1)) + 0.5, f64::from(y) + 0.5));
@@ -488,6 +835,9 @@ fn main() {
             let at = ((2 * y + (j >> 1)) * groups * 4 + 4 * g + (j & 1)) as usize;
             footprints[at] = t;
             footprints[at + 2] = w;
+            let at4 = ((y * groups * 2 + 2 * g) * 4 + j) as usize;
+            footprints4[at4] = t;
+            footprints4[at4 + 4] = w;
         }
     }
     let content: Vec<u32> = (0..n as u32).map(|i| i.wrapping_mul(2_654_435_761)).collect();
@@ -528,8 +878,10 @@ fn main() {
     let bytes: &[u8] = bytemuck::cast_slice(&content);
     let src_tex = texture(side, side, wgpu::TextureFormat::R32Uint, bytes, side * 4);
     let unorm_tex = texture(side, side, wgpu::TextureFormat::Rgba8Unorm, bytes, side * 4);
+    let src8_tex = texture(side, side, wgpu::TextureFormat::Rgba8Uint, bytes, side * 4);
     let map_tex = texture(groups * 2, side * 2, wgpu::TextureFormat::Rg32Float, bytemuck::cast_slice(&map_texels), groups * 16);
     let fmap_tex = texture(groups * 4, side * 2, wgpu::TextureFormat::R32Uint, bytemuck::cast_slice(&footprints), groups * 16);
+    let fmap4_tex = texture(groups * 2, side, wgpu::TextureFormat::Rgba32Uint, bytemuck::cast_slice(&footprints4), groups * 32);
     let nearest = device.create_sampler(&Default::default());
     let linear = device.create_sampler(&wgpu::SamplerDescriptor {
         mag_filter: wgpu::FilterMode::Linear,
@@ -548,21 +900,24 @@ fn main() {
             8 => wgpu::BindingResource::Sampler(&nearest),
             9 => wgpu::BindingResource::Sampler(&linear),
             12 => wgpu::BindingResource::TextureView(&fmap_tex),
+            13 => wgpu::BindingResource::TextureView(&fmap4_tex),
+            14 => wgpu::BindingResource::TextureView(&src8_tex),
             _ => dst.as_entire_binding(),
         }
     };
 
-    for k in KERNELS.iter().filter(|k| only.is_empty() || only.iter().any(|o| o == k.name)) {
+    for (name, what, wgsl, main4, bindings, pixels, shape) in
+        kernels.iter().filter(|k| only.is_empty() || only.iter().any(|o| *o == k.0))
+    {
         // shaders/fixed_point.wgsl (footprint, mix8, pack8) as in front of remap.wgsl.
-        let main = if k.main4 { MAIN4 } else { "" };
-        let source = format!("{}\n{PRELUDE}\n{}\n{main}", defish::gpu::FIXED_POINT_WGSL, k.wgsl);
+        let main = if *main4 { MAIN4 } else { "" };
+        let source = format!("{}\n{PRELUDE}\n{}\n{main}", defish::gpu::FIXED_POINT_WGSL, wgsl);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(k.name),
+            label: Some(name),
             source: wgpu::ShaderSource::Wgsl(source.into()),
         });
         // Explicit layouts: an automatic one would take the rg32float map for filterable.
-        let layout_entries: Vec<wgpu::BindGroupLayoutEntry> = k
-            .bindings
+        let layout_entries: Vec<wgpu::BindGroupLayoutEntry> = bindings
             .iter()
             .map(|&b| wgpu::BindGroupLayoutEntry {
                 binding: b,
@@ -579,7 +934,7 @@ fn main() {
             immediate_size: 0,
         });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(k.name),
+            label: Some(name),
             layout: Some(&layout),
             module: &module,
             entry_point: Some("main"),
@@ -587,7 +942,7 @@ fn main() {
             cache: None,
         });
         let entries: Vec<wgpu::BindGroupEntry<'_>> =
-            k.bindings.iter().map(|&b| wgpu::BindGroupEntry { binding: b, resource: resource(b) }).collect();
+            bindings.iter().map(|&b| wgpu::BindGroupEntry { binding: b, resource: resource(b) }).collect();
         let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: None,
             layout: &bind_layout,
@@ -601,7 +956,7 @@ fn main() {
                     let mut pass = enc.begin_compute_pass(&Default::default());
                     pass.set_pipeline(&pipeline);
                     pass.set_bind_group(0, &bind, &[]);
-                    pass.dispatch_workgroups(side.div_ceil(k.pixels * 8), side.div_ceil(8), 1);
+                    pass.dispatch_workgroups(side.div_ceil(pixels * shape.0), side.div_ceil(shape.1), 1);
                 }
                 queue.submit([enc.finish()]);
                 device.poll(wgpu::PollType::wait_indefinitely()).expect("GPU wait");
@@ -609,6 +964,6 @@ fn main() {
             })
             .collect();
         ms.sort_by(f64::total_cmp);
-        println!("{:26} {:6.1} {:6.1} ms  {}", k.name, ms[0], ms[3], k.what);
+        println!("{name:26} {:6.1} {:6.1} ms  {what}", ms[0], ms[3]);
     }
 }

@@ -658,10 +658,11 @@ impl Remapper {
             view_formats: &[],
         });
         // Two texture rows of 4 x groups words an output row, each buffer row aligned for the
-        // copy; bands of at most 32 MiB that fit one binding.
+        // copy; bands of at most 4 MiB (a small scratch: wgpu clears a buffer before its first
+        // use) that fit one binding.
         let row = u64::from(16 * groups).next_multiple_of(u64::from(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT));
         let limits = device.limits();
-        let cap = (32 << 20).min(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+        let cap = (4 << 20).min(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
         let band_rows = ((cap / (2 * row)) as u32).clamp(1, spec.out_height);
         let scratch = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("map band"),
