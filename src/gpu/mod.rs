@@ -897,30 +897,28 @@ impl Remapper {
             plan.passes.iter().filter_map(|p| p.input.upload.as_ref().map(|b| (b, b.size()))).collect();
         let last = plan.last.lock().expect("plan lock").take();
         self.map_wait(&uploads, wgpu::MapMode::Write, last)?;
-        let planes = plan
-            .passes
-            .iter()
-            .map(|pass| {
-                let spec = pass.spec;
-                let texel = if spec.format == PlaneFormat::Rgb8 { 4 } else { spec.format.bytes_per_pixel() as usize };
-                let (stride, rows) = match &pass.input.upload {
-                    Some(buffer) => {
-                        let view = buffer
-                            .slice(..)
-                            .get_mapped_range_mut()
-                            .map_err(|e| Error::Gpu(format!("writing the upload buffer: {e}")))?;
-                        (pass.input.stride as usize, Rows::Mapped { buffer: buffer.clone(), view: Some(view) })
-                    }
-                    None => {
-                        let stride = spec.width as usize * texel;
-                        (stride, Rows::Host(vec![0; stride * spec.height as usize]))
-                    }
-                };
-                let packed = vec![0; if spec.format == PlaneFormat::Rgb8 { spec.width as usize * 4 } else { 0 }];
-                Ok(FillPlane { spec, stride, rows, packed })
-            })
-            .collect::<Result<Vec<_>, Error>>()?;
-        Ok(Fill { planes })
+        // The Fill owns the mapped buffers from here (it unmaps them when dropped).
+        let mut fill = Fill { planes: Vec::with_capacity(plan.passes.len()) };
+        for pass in &plan.passes {
+            let spec = pass.spec;
+            let texel = if spec.format == PlaneFormat::Rgb8 { 4 } else { spec.format.bytes_per_pixel() as usize };
+            let (stride, rows) = match &pass.input.upload {
+                Some(buffer) => (pass.input.stride as usize, Rows::Mapped { buffer: buffer.clone(), view: None }),
+                None => {
+                    let stride = spec.width as usize * texel;
+                    (stride, Rows::Host(vec![0; stride * spec.height as usize]))
+                }
+            };
+            let packed = vec![0; if spec.format == PlaneFormat::Rgb8 { spec.width as usize * 4 } else { 0 }];
+            fill.planes.push(FillPlane { spec, stride, rows, packed });
+        }
+        for plane in &mut fill.planes {
+            if let Rows::Mapped { buffer, view } = &mut plane.rows {
+                let mapped = buffer.slice(..).get_mapped_range_mut();
+                *view = Some(mapped.map_err(|e| Error::Gpu(format!("writing the upload buffer: {e}")))?);
+            }
+        }
+        Ok(fill)
     }
 
     /// Queues the frame written into `fill` (from [`Remapper::fill_begin`] on the same plan):
@@ -1378,9 +1376,6 @@ impl Pass {
     }
 }
 
-/// Writes plane `spec`'s samples `src` into the mapped `dst` in rows of `stride` bytes: RGB as
-/// packed RGBA words (alpha 255, through a one-row scratch that stays in cache), other formats
-/// as they are.
 /// A frame's source planes being written on the host ([`Remapper::fill_begin`]): each
 /// plane's mapped upload buffer or, for a plane larger than the device's largest buffer, host
 /// memory that goes to its texture through the queue. Dropped without being queued, it unmaps
