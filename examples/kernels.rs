@@ -1,9 +1,9 @@
 //! Micro-benchmark of remap kernel shapes on the current adapter: the measurements behind
-//! steps 10–12 of benches/NOTES.md.
+//! steps 10–12, 21 and 26 of benches/NOTES.md.
 //!
 //!     cargo run --release --example kernels [SIDE] [KERNEL...]
 //!
-//! Each kernel makes a SIDE × SIDE RGBA output (default 1920) from a SIDE × SIDE source
+//! Each kernel makes a SIDE × SIDE output (default 1920; RGBA, or RGB where its name says) from a SIDE × SIDE source
 //! through the source positions of the real SPEC §3 mapping (a centred inscribed circle, 180°),
 //! computed once on the host. Only the dispatch is timed (submit and wait), seven times; the
 //! minimum and median are printed. The kernels are cut-down versions of shaders/remap.wgsl that
@@ -245,7 +245,7 @@ const KERNELS: &[Kernel] = &[
     },
     Kernel {
         name: "gather-fixed-map-gathered",
-        what: "gather-fixed with the map as rg32float, 2 x 2 texels a group, read by two textureGathers (as remap_cached)",
+        what: "gather-fixed with the map as rg32float, 2 x 2 texels a group, read by two textureGathers (remap_cached to step 20)",
         wgsl: "fn value(q: vec2<f32>) -> u32 {
             let inside = q.x != OUTSIDE;
             let f = footprint(select(vec2<f32>(0.5), q, inside));
@@ -305,7 +305,7 @@ const KERNELS: &[Kernel] = &[
     },
     Kernel {
         name: "footprint-map-rgb",
-        what: "footprint-map writing RGB: three scalar stores for four pixels (as remap_cached_packed)",
+        what: "footprint-map writing RGB: three scalar stores for four pixels (remap_cached_packed to step 20)",
         wgsl: FOOTPRINT_MAP_RGB,
         main4: false,
         bindings: &[0, 5, 8, 10, 12],
@@ -490,8 +490,7 @@ const FOOTPRINT_MAP4_RGB16: &str = concat!(
     }"
 );
 
-const FP_NO_MAP: &str = concat!(
-    "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+const FP_NO_MAP: &str = "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
         let inside = texel != 0xffffffffu;
         let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
         let t = textureGather(0, src_tex, nearest, vec2<f32>(c) * inv);
@@ -518,11 +517,9 @@ const FP_NO_MAP: &str = concat!(
         dst4[v] = vec4<u32>(a, c.x);
         dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
         dst4[v + 2u] = vec4<u32>(d.z, e);
-    }"
-);
+    }";
 
-const FP_GATHER_ONLY: &str = concat!(
-    "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+const FP_GATHER_ONLY: &str = "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
         let inside = texel != 0xffffffffu;
         let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
         let t = textureGather(0, src_tex, nearest, vec2<f32>(c) * inv);
@@ -549,11 +546,9 @@ const FP_GATHER_ONLY: &str = concat!(
         dst4[v] = vec4<u32>(a, c.x);
         dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
         dst4[v + 2u] = vec4<u32>(d.z, e);
-    }"
-);
+    }";
 
-const FP_MIX_ONLY: &str = concat!(
-    "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+const FP_MIX_ONLY: &str = "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
         let inside = texel != 0xffffffffu;
         let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
         let t = vec4<u32>(c.x * 0x01010101u, c.y * 0x01010101u, (c.x ^ c.y) * 0x01010101u, c.x + c.y) + vec4<u32>(u32(inv.x));
@@ -580,11 +575,9 @@ const FP_MIX_ONLY: &str = concat!(
         dst4[v] = vec4<u32>(a, c.x);
         dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
         dst4[v + 2u] = vec4<u32>(d.z, e);
-    }"
-);
+    }";
 
-const FP_NO_SOURCE: &str = concat!(
-    "fn rgb3(v: vec4<u32>) -> vec3<u32> {
+const FP_NO_SOURCE: &str = "fn rgb3(v: vec4<u32>) -> vec3<u32> {
         return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
     }
     fn q(g: u32, y: u32) -> vec3<u32> {
@@ -606,8 +599,7 @@ const FP_NO_SOURCE: &str = concat!(
         dst4[v] = vec4<u32>(a, c.x);
         dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
         dst4[v + 2u] = vec4<u32>(d.z, e);
-    }"
-);
+    }";
 
 const FP16_RGBA8_LOADS: &str = concat!(
     "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
@@ -787,7 +779,9 @@ fn main() {
     // The kernels (8 x 8 workgroups), then footprint-map-rgb16 in other workgroup shapes
     // (`fp16-wg16x4` and so on).
     let fp16 = KERNELS.iter().find(|k| k.name == "footprint-map-rgb16").expect("footprint-map-rgb16");
-    let mut kernels: Vec<(String, String, String, bool, &[u32], u32, (u32, u32))> =
+    // Name, what it shows, WGSL, `main4`, bindings, pixels an invocation, workgroup shape.
+    type Run<'a> = (String, String, String, bool, &'a [u32], u32, (u32, u32));
+    let mut kernels: Vec<Run<'_>> =
         KERNELS.iter().map(|k| (k.name.into(), k.what.into(), k.wgsl.into(), k.main4, k.bindings, k.pixels, (8, 8))).collect();
     for (x, y) in [(16u32, 4u32), (32, 2), (4, 16), (16, 8), (8, 16), (32, 4)] {
         let wgsl = fp16.wgsl.replace("@workgroup_size(8, 8)", &format!("@workgroup_size({x}, {y})"));
@@ -907,7 +901,7 @@ fn main() {
     };
 
     for (name, what, wgsl, main4, bindings, pixels, shape) in
-        kernels.iter().filter(|k| only.is_empty() || only.iter().any(|o| *o == k.0))
+        kernels.iter().filter(|k| only.is_empty() || only.contains(&k.0))
     {
         // shaders/fixed_point.wgsl (footprint, mix8, pack8) as in front of remap.wgsl.
         let main = if *main4 { MAIN4 } else { "" };
