@@ -5,7 +5,8 @@
 //! a free GPU plan (a chunk of rows at a time, packed on the way) and queues it, the calling
 //! thread waits for the frames in order and writes them, where it can straight from the GPU's
 //! mapped output buffers. Two plans go round between them (one for 16-bit and very large
-//! frames), so memory stays flat however long the stream is.
+//! frames; on a CPU adapter the second on a device of its own), so memory stays flat however
+//! long the stream is.
 //!
 //! YUV stays YUV: each plane is remapped at its own resolution, with its chroma siting, and the
 //! output keeps the input's header (chroma format, frame rate, aspect, interlacing, comments)
@@ -635,7 +636,22 @@ fn write_error(e: io::Error) -> StreamError {
 struct Setup {
     report: Report,
     header: Option<Vec<u8>>,
-    frames: Option<(Arc<Vec<Plan>>, Output)>,
+    frames: Option<(Arc<Plans>, Output)>,
+}
+
+/// A stream's plans, each with the remapper (device) it runs on.
+struct Plans {
+    plans: Vec<Plan>,
+    /// The device of the second plan, where it has one of its own (CPU adapters).
+    second: Option<Remapper>,
+}
+
+impl Plans {
+    /// Plan `k` and its remapper (`first`: the stream's own).
+    fn get<'a>(&'a self, first: &'a Remapper, k: usize) -> (&'a Remapper, &'a Plan) {
+        let remapper = if k == 1 { self.second.as_ref().unwrap_or(first) } else { first };
+        (remapper, &self.plans[k])
+    }
 }
 
 /// Corrects a stream from `reader` to `writer`. `progress` is called after each frame with the
@@ -725,14 +741,31 @@ fn upload<R: Read>(
         rgba: vec![0; if rgba { specs[0].output_len() } else { 0 }],
     };
     // Two plans (the cached and buffer routes, frames up to 256 MiB out): frame N is on the GPU
-    // while this thread fills frame N + 1 and the writer writes frame N - 1. The texture route
-    // (16-bit) and larger frames keep one, to hold memory down; the next frame is then read
-    // into host memory while the GPU works.
+    // while this thread fills frame N + 1 and the calling thread writes frame N - 1. The
+    // texture route (16-bit) and larger frames keep one, to hold memory down; the next frame is
+    // then read into host memory while the GPU works.
     let out_bytes: usize = specs.iter().map(PlaneSpec::output_len).sum();
     let depth = if plan.routes().any(|r| r == Route::Texture) || out_bytes > 256 << 20 { 1 } else { 2 };
-    let mut plans = vec![plan];
+    // On a CPU adapter the second plan is made on a second device: lavapipe runs each device's
+    // commands on its own queue thread and compute threads, so that one frame's upload copy
+    // overlaps the other's compute, and a core that one device's dispatch leaves idle (each is
+    // split into fixed halves) the other's fills. Elsewhere, or where a second device cannot
+    // be had, the second plan shares the first one's device, uniforms and map.
+    let cpu = remapper.context().adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+    let mut plans = Plans { plans: vec![plan], second: None };
     if depth == 2 {
-        plans.push(remapper.twin(&plans[0])?);
+        let sibling = || -> Result<(Remapper, Plan), Error> {
+            let other = Remapper::new(&remapper.context().sibling()?)?;
+            let plan = other.plan(&mapping, opts.interp, &planes, Routing::Stream)?;
+            Ok((other, plan))
+        };
+        match cpu.then(sibling) {
+            Some(Ok((other, plan))) => {
+                plans.plans.push(plan);
+                plans.second = Some(other);
+            }
+            _ => plans.plans.push(remapper.twin(&plans.plans[0])?),
+        }
     }
     let plans = Arc::new(plans);
     if setup_tx.send(Setup { report, header, frames: Some((plans.clone(), output)) }).is_err() {
@@ -752,13 +785,14 @@ fn upload<R: Read>(
                 Err(_) => return Ok(()), // the writer stopped; its error says why
             },
         };
-        let mut fill = remapper.fill_begin(&plans[k])?;
+        let (r, plan) = plans.get(remapper, k);
+        let mut fill = r.fill_begin(plan)?;
         if index == 0 || depth == 1 {
             up.frame(&mut fill, &held);
         } else if !source.next_into(&mut up, &mut fill, index)? {
             return Ok(());
         }
-        if done_tx.send((k, remapper.submit_filled(&plans[k], fill)?)).is_err() {
+        if done_tx.send((k, r.submit_filled(plan, fill)?)).is_err() {
             return Ok(());
         }
     }
@@ -784,7 +818,8 @@ fn write_frames<W: Write>(
     if let Some((plans, mut output)) = frames {
         let frame_header: &[u8] = if header.is_some() { b"FRAME\n" } else { b"" };
         while let Ok((k, done)) = done_rx.recv() {
-            output.write(remapper, &plans[k], done, &mut w, frame_header)?;
+            let (r, plan) = plans.get(remapper, k);
+            output.write(r, plan, done, &mut w, frame_header)?;
             report.frames += 1;
             progress(report.frames, start.elapsed().as_secs_f64());
             let _ = free_tx.send(k);
