@@ -393,7 +393,11 @@ const KERNELS: &[Kernel] = &[
     },
 ];
 
-macro_rules! footprint_fns {
+// WGSL pieces of the footprint-map kernels (each kernel differs from `footprint-map-rgb16` in
+// the piece it replaces).
+
+/// One pixel from its map words: a gather of the source and `mix8` (as `cached_value`).
+macro_rules! fp_value {
     () => {
         "
 fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
@@ -402,6 +406,14 @@ fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
     let t = textureGather(0, src_tex, nearest, vec2<f32>(c) * inv);
     return select(0u, mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
 }
+"
+    };
+}
+
+/// A group's four pixels: its words from the footprint map by two gathers, then `fp_value`.
+macro_rules! fp_quad {
+    () => {
+        "
 fn fp_quad(id: vec2<u32>) -> vec4<u32> {
     let minv = 1.0 / vec2<f32>(textureDimensions(fmap_tex));
     let y = f32(2u * id.y + 1u) * minv.y;
@@ -409,6 +421,69 @@ fn fp_quad(id: vec2<u32>) -> vec4<u32> {
     let w = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 3u) * minv.x, y)).wzxy;
     let inv = 1.0 / vec2<f32>(params.src.xy);
     return vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv));
+}
+"
+    };
+}
+
+macro_rules! footprint_fns {
+    () => {
+        concat!(fp_value!(), fp_quad!())
+    };
+}
+
+/// Four RGBA words to three words of packed RGB.
+macro_rules! rgb3 {
+    () => {
+        "
+fn rgb3(v: vec4<u32>) -> vec3<u32> {
+    return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
+}
+"
+    };
+}
+
+/// Group `g` of row `y` (clamped to the row's last group) as packed RGB, through `fp_quad`.
+macro_rules! quad_q {
+    () => {
+        "
+fn q(g: u32, y: u32) -> vec3<u32> {
+    return rgb3(fp_quad(vec2<u32>(min(g, groups() - 1u), y)));
+}
+"
+    };
+}
+
+/// Group `g` of row `y` with its map words made from its position instead of read.
+macro_rules! made_q {
+    () => {
+        "
+fn q(g: u32, y: u32) -> vec3<u32> {
+    let inv = 1.0 / vec2<f32>(params.src.xy);
+    let x = 4u * g;
+    let t = vec4<u32>(x + 1u, x + 2u, x + 3u, x + 4u) | vec4<u32>((y + 1u) << 16u);
+    let w = vec4<u32>(x * 37u) & vec4<u32>(0x1ffffffu);
+    return rgb3(vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv)));
+}
+"
+    };
+}
+
+/// Sixteen RGB pixels an invocation (four groups from `q`), three vec4 stores.
+macro_rules! main16 {
+    () => {
+        "
+@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+    let blocks = (params.dst.x + 15u) / 16u;
+    let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+    let a = q(4u * b.x, b.y);
+    let c = q(4u * b.x + 1u, b.y);
+    let d = q(4u * b.x + 2u, b.y);
+    let e = q(4u * b.x + 3u, b.y);
+    let v = (b.y * blocks + b.x) * 3u;
+    dst4[v] = vec4<u32>(a, c.x);
+    dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
+    dst4[v + 2u] = vec4<u32>(d.z, e);
 }
 "
     };
@@ -424,25 +499,24 @@ const FOOTPRINT_MAP: &str = concat!(
 
 const FOOTPRINT_MAP_RGB: &str = concat!(
     footprint_fns!(),
+    rgb3!(),
     "@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
         let id = group_of(g);
-        let v = fp_quad(id);
+        let v = rgb3(fp_quad(id));
         let w = (id.y * groups() + id.x) * 3u;
-        dst[w] = (v.x & 0xffffffu) | (v.y << 24u);
-        dst[w + 1u] = ((v.y >> 8u) & 0xffffu) | (v.z << 16u);
-        dst[w + 2u] = ((v.z >> 16u) & 255u) | (v.w << 8u);
+        dst[w] = v.x;
+        dst[w + 1u] = v.y;
+        dst[w + 2u] = v.z;
     }"
 );
 
+const FOOTPRINT_MAP_RGB16: &str = concat!(footprint_fns!(), rgb3!(), quad_q!(), main16!());
+
 const FOOTPRINT_MAP_RGB32: &str = concat!(
     footprint_fns!(),
-    "fn rgb3(v: vec4<u32>) -> vec3<u32> {
-        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
-    }
-    fn q(x: u32, y: u32) -> vec3<u32> {
-        return rgb3(fp_quad(vec2<u32>(min(x, groups() - 1u), y)));
-    }
-    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+    rgb3!(),
+    quad_q!(),
+    "@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
         let blocks = (params.dst.x + 31u) / 32u;
         let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
         let x = 8u * b.x;
@@ -465,141 +539,56 @@ const FOOTPRINT_MAP_RGB32: &str = concat!(
 );
 
 const FOOTPRINT_MAP4_RGB16: &str = concat!(
-    footprint_fns!(),
-    "fn rgb3(v: vec4<u32>) -> vec3<u32> {
-        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
-    }
-    fn q4(g: u32, y: u32) -> vec3<u32> {
+    fp_value!(),
+    rgb3!(),
+    "fn q(g: u32, y: u32) -> vec3<u32> {
         let x = min(g, groups() - 1u);
         let t = textureLoad(fmap4_tex, vec2<u32>(2u * x, y), 0);
         let w = textureLoad(fmap4_tex, vec2<u32>(2u * x + 1u, y), 0);
         let inv = 1.0 / vec2<f32>(params.src.xy);
         return rgb3(vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv)));
-    }
-    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-        let blocks = (params.dst.x + 15u) / 16u;
-        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
-        let a = q4(4u * b.x, b.y);
-        let c = q4(4u * b.x + 1u, b.y);
-        let d = q4(4u * b.x + 2u, b.y);
-        let e = q4(4u * b.x + 3u, b.y);
-        let v = (b.y * blocks + b.x) * 3u;
-        dst4[v] = vec4<u32>(a, c.x);
-        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
-        dst4[v + 2u] = vec4<u32>(d.z, e);
-    }"
+    }",
+    main16!()
 );
 
-const FP_NO_MAP: &str = "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
-        let inside = texel != 0xffffffffu;
-        let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
-        let t = textureGather(0, src_tex, nearest, vec2<f32>(c) * inv);
-        return select(0u, mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
-    }
-    fn rgb3(v: vec4<u32>) -> vec3<u32> {
-        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
-    }
-    fn q(g: u32, y: u32) -> vec3<u32> {
-        let inv = 1.0 / vec2<f32>(params.src.xy);
-        let x = 4u * g;
-        let t = vec4<u32>(x + 1u, x + 2u, x + 3u, x + 4u) | vec4<u32>((y + 1u) << 16u);
-        let w = vec4<u32>(x * 37u) & vec4<u32>(0x1ffffffu);
-        return rgb3(vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv)));
-    }
-    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-        let blocks = (params.dst.x + 15u) / 16u;
-        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
-        let a = q(4u * b.x, b.y);
-        let c = q(4u * b.x + 1u, b.y);
-        let d = q(4u * b.x + 2u, b.y);
-        let e = q(4u * b.x + 3u, b.y);
-        let v = (b.y * blocks + b.x) * 3u;
-        dst4[v] = vec4<u32>(a, c.x);
-        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
-        dst4[v + 2u] = vec4<u32>(d.z, e);
-    }";
+const FP_NO_MAP: &str = concat!(fp_value!(), rgb3!(), made_q!(), main16!());
 
-const FP_GATHER_ONLY: &str = "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+const FP_GATHER_ONLY: &str = concat!(
+    "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
         let inside = texel != 0xffffffffu;
         let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
         let t = textureGather(0, src_tex, nearest, vec2<f32>(c) * inv);
         return select(0u, t.x ^ t.y ^ t.z ^ (t.w + weight), inside);
-    }
-    fn rgb3(v: vec4<u32>) -> vec3<u32> {
-        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
-    }
-    fn q(g: u32, y: u32) -> vec3<u32> {
-        let inv = 1.0 / vec2<f32>(params.src.xy);
-        let x = 4u * g;
-        let t = vec4<u32>(x + 1u, x + 2u, x + 3u, x + 4u) | vec4<u32>((y + 1u) << 16u);
-        let w = vec4<u32>(x * 37u) & vec4<u32>(0x1ffffffu);
-        return rgb3(vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv)));
-    }
-    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-        let blocks = (params.dst.x + 15u) / 16u;
-        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
-        let a = q(4u * b.x, b.y);
-        let c = q(4u * b.x + 1u, b.y);
-        let d = q(4u * b.x + 2u, b.y);
-        let e = q(4u * b.x + 3u, b.y);
-        let v = (b.y * blocks + b.x) * 3u;
-        dst4[v] = vec4<u32>(a, c.x);
-        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
-        dst4[v + 2u] = vec4<u32>(d.z, e);
-    }";
+    }",
+    rgb3!(),
+    made_q!(),
+    main16!()
+);
 
-const FP_MIX_ONLY: &str = "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+const FP_MIX_ONLY: &str = concat!(
+    "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
         let inside = texel != 0xffffffffu;
         let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
         let t = vec4<u32>(c.x * 0x01010101u, c.y * 0x01010101u, (c.x ^ c.y) * 0x01010101u, c.x + c.y) + vec4<u32>(u32(inv.x));
         return select(0u, mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
-    }
-    fn rgb3(v: vec4<u32>) -> vec3<u32> {
-        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
-    }
-    fn q(g: u32, y: u32) -> vec3<u32> {
-        let inv = 1.0 / vec2<f32>(params.src.xy);
-        let x = 4u * g;
-        let t = vec4<u32>(x + 1u, x + 2u, x + 3u, x + 4u) | vec4<u32>((y + 1u) << 16u);
-        let w = vec4<u32>(x * 37u) & vec4<u32>(0x1ffffffu);
-        return rgb3(vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv)));
-    }
-    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-        let blocks = (params.dst.x + 15u) / 16u;
-        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
-        let a = q(4u * b.x, b.y);
-        let c = q(4u * b.x + 1u, b.y);
-        let d = q(4u * b.x + 2u, b.y);
-        let e = q(4u * b.x + 3u, b.y);
-        let v = (b.y * blocks + b.x) * 3u;
-        dst4[v] = vec4<u32>(a, c.x);
-        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
-        dst4[v + 2u] = vec4<u32>(d.z, e);
-    }";
+    }",
+    rgb3!(),
+    made_q!(),
+    main16!()
+);
 
-const FP_NO_SOURCE: &str = "fn rgb3(v: vec4<u32>) -> vec3<u32> {
-        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
-    }
-    fn q(g: u32, y: u32) -> vec3<u32> {
+const FP_NO_SOURCE: &str = concat!(
+    rgb3!(),
+    "fn q(g: u32, y: u32) -> vec3<u32> {
         let id = vec2<u32>(min(g, groups() - 1u), y);
         let minv = 1.0 / vec2<f32>(textureDimensions(fmap_tex));
         let yy = f32(2u * id.y + 1u) * minv.y;
         let t = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 1u) * minv.x, yy)).wzxy;
         let w = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 3u) * minv.x, yy)).wzxy;
         return rgb3(t ^ (w << vec4<u32>(3u)));
-    }
-    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-        let blocks = (params.dst.x + 15u) / 16u;
-        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
-        let a = q(4u * b.x, b.y);
-        let c = q(4u * b.x + 1u, b.y);
-        let d = q(4u * b.x + 2u, b.y);
-        let e = q(4u * b.x + 3u, b.y);
-        let v = (b.y * blocks + b.x) * 3u;
-        dst4[v] = vec4<u32>(a, c.x);
-        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
-        dst4[v + 2u] = vec4<u32>(d.z, e);
-    }";
+    }",
+    main16!()
+);
 
 const FP16_RGBA8_LOADS: &str = concat!(
     "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
@@ -613,32 +602,11 @@ const FP16_RGBA8_LOADS: &str = concat!(
         let t01 = pack8(textureLoad(src8_tex, vec2<i32>(c0.x, c1.y), 0));
         let t11 = pack8(textureLoad(src8_tex, c1, 0));
         return select(0u, mix8(t00, t10, t01, t11, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
-    }
-    fn fp_quad(id: vec2<u32>) -> vec4<u32> {
-        let minv = 1.0 / vec2<f32>(textureDimensions(fmap_tex));
-        let y = f32(2u * id.y + 1u) * minv.y;
-        let t = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 1u) * minv.x, y)).wzxy;
-        let w = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 3u) * minv.x, y)).wzxy;
-        let inv = 1.0 / vec2<f32>(params.src.xy);
-        return vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv));
-    }
-",
-    "fn rgb3(v: vec4<u32>) -> vec3<u32> {
-        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
-    }
-    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-        let blocks = (params.dst.x + 15u) / 16u;
-        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
-        let last = groups() - 1u;
-        let a = rgb3(fp_quad(vec2<u32>(min(4u * b.x, last), b.y)));
-        let c = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 1u, last), b.y)));
-        let d = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 2u, last), b.y)));
-        let e = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 3u, last), b.y)));
-        let v = (b.y * blocks + b.x) * 3u;
-        dst4[v] = vec4<u32>(a, c.x);
-        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
-        dst4[v + 2u] = vec4<u32>(d.z, e);
-    }"
+    }",
+    fp_quad!(),
+    rgb3!(),
+    quad_q!(),
+    main16!()
 );
 
 const FP16_RGBA8_GATHERS: &str = concat!(
@@ -652,32 +620,11 @@ const FP16_RGBA8_GATHERS: &str = concat!(
         let a = textureGather(3, src8_tex, nearest, uv);
         let t = r | (g << vec4<u32>(8u)) | (b << vec4<u32>(16u)) | (a << vec4<u32>(24u));
         return select(0u, mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
-    }
-    fn fp_quad(id: vec2<u32>) -> vec4<u32> {
-        let minv = 1.0 / vec2<f32>(textureDimensions(fmap_tex));
-        let y = f32(2u * id.y + 1u) * minv.y;
-        let t = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 1u) * minv.x, y)).wzxy;
-        let w = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 3u) * minv.x, y)).wzxy;
-        let inv = 1.0 / vec2<f32>(params.src.xy);
-        return vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv));
-    }
-",
-    "fn rgb3(v: vec4<u32>) -> vec3<u32> {
-        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
-    }
-    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-        let blocks = (params.dst.x + 15u) / 16u;
-        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
-        let last = groups() - 1u;
-        let a = rgb3(fp_quad(vec2<u32>(min(4u * b.x, last), b.y)));
-        let c = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 1u, last), b.y)));
-        let d = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 2u, last), b.y)));
-        let e = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 3u, last), b.y)));
-        let v = (b.y * blocks + b.x) * 3u;
-        dst4[v] = vec4<u32>(a, c.x);
-        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
-        dst4[v + 2u] = vec4<u32>(d.z, e);
-    }"
+    }",
+    fp_quad!(),
+    rgb3!(),
+    quad_q!(),
+    main16!()
 );
 
 const FP16_MIX3: &str = concat!(
@@ -698,52 +645,11 @@ const FP16_MIX3: &str = concat!(
         let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
         let t = textureGather(0, src_tex, nearest, vec2<f32>(c) * inv);
         return select(0u, mix3(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
-    }
-    fn fp_quad(id: vec2<u32>) -> vec4<u32> {
-        let minv = 1.0 / vec2<f32>(textureDimensions(fmap_tex));
-        let y = f32(2u * id.y + 1u) * minv.y;
-        let t = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 1u) * minv.x, y)).wzxy;
-        let w = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 3u) * minv.x, y)).wzxy;
-        let inv = 1.0 / vec2<f32>(params.src.xy);
-        return vec4<u32>(fp_value(t.x, w.x, inv), fp_value(t.y, w.y, inv), fp_value(t.z, w.z, inv), fp_value(t.w, w.w, inv));
-    }
-",
-    "fn rgb3(v: vec4<u32>) -> vec3<u32> {
-        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
-    }
-    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-        let blocks = (params.dst.x + 15u) / 16u;
-        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
-        let last = groups() - 1u;
-        let a = rgb3(fp_quad(vec2<u32>(min(4u * b.x, last), b.y)));
-        let c = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 1u, last), b.y)));
-        let d = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 2u, last), b.y)));
-        let e = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 3u, last), b.y)));
-        let v = (b.y * blocks + b.x) * 3u;
-        dst4[v] = vec4<u32>(a, c.x);
-        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
-        dst4[v + 2u] = vec4<u32>(d.z, e);
-    }"
-);
-
-const FOOTPRINT_MAP_RGB16: &str = concat!(
-    footprint_fns!(),
-    "fn rgb3(v: vec4<u32>) -> vec3<u32> {
-        return vec3<u32>((v.x & 0xffffffu) | (v.y << 24u), ((v.y >> 8u) & 0xffffu) | (v.z << 16u), ((v.z >> 16u) & 255u) | (v.w << 8u));
-    }
-    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
-        let blocks = (params.dst.x + 15u) / 16u;
-        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
-        let last = groups() - 1u;
-        let a = rgb3(fp_quad(vec2<u32>(min(4u * b.x, last), b.y)));
-        let c = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 1u, last), b.y)));
-        let d = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 2u, last), b.y)));
-        let e = rgb3(fp_quad(vec2<u32>(min(4u * b.x + 3u, last), b.y)));
-        let v = (b.y * blocks + b.x) * 3u;
-        dst4[v] = vec4<u32>(a, c.x);
-        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
-        dst4[v + 2u] = vec4<u32>(d.z, e);
-    }"
+    }",
+    fp_quad!(),
+    rgb3!(),
+    quad_q!(),
+    main16!()
 );
 
 /// The binding types of the prelude's bindings.
