@@ -384,6 +384,14 @@ const KERNELS: &[Kernel] = &[
         pixels: 16,
     },
     Kernel {
+        name: "fp16-mix-8bit",
+        what: "footprint-map-rgb16 with 8-bit weights both ways, y then x, two channels an operation in both steps (two roundings: less exact than mix8)",
+        wgsl: FP16_MIX_8BIT,
+        main4: false,
+        bindings: &[0, 5, 8, 11, 12],
+        pixels: 16,
+    },
+    Kernel {
         name: "footprint-map-rgb16",
         what: "footprint-map writing RGB, sixteen pixels an invocation, three vec4 stores",
         wgsl: FOOTPRINT_MAP_RGB16,
@@ -620,6 +628,33 @@ const FP16_RGBA8_GATHERS: &str = concat!(
         let a = textureGather(3, src8_tex, nearest, uv);
         let t = r | (g << vec4<u32>(8u)) | (b << vec4<u32>(16u)) | (a << vec4<u32>(24u));
         return select(0u, mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
+    }",
+    fp_quad!(),
+    rgb3!(),
+    quad_q!(),
+    main16!()
+);
+
+const FP16_MIX_8BIT: &str = concat!(
+    "fn mix_8bit(t00: u32, t10: u32, t01: u32, t11: u32, w: vec2<u32>) -> u32 {
+        let m = 0x00ff00ffu;
+        let wy = (w.y + 128u) >> 8u;
+        let ay = 256u - wy;
+        let ax = 256u - w.x;
+        // Columns (y first), rounded back to 8 bits a channel, then the row (x).
+        let l_rb = (((t00 & m) * ay + (t01 & m) * wy + 0x00800080u) >> 8u) & m;
+        let l_ga = ((((t00 >> 8u) & m) * ay + ((t01 >> 8u) & m) * wy + 0x00800080u) >> 8u) & m;
+        let r_rb = (((t10 & m) * ay + (t11 & m) * wy + 0x00800080u) >> 8u) & m;
+        let r_ga = ((((t10 >> 8u) & m) * ay + ((t11 >> 8u) & m) * wy + 0x00800080u) >> 8u) & m;
+        let rb = ((l_rb * ax + r_rb * w.x + 0x00800080u) >> 8u) & m;
+        let ga = (l_ga * ax + r_ga * w.x + 0x00800080u) & 0xff00ff00u;
+        return rb | ga;
+    }
+    fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+        let inside = texel != 0xffffffffu;
+        let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
+        let t = textureGather(0, src_tex, nearest, vec2<f32>(c) * inv);
+        return select(0u, mix_8bit(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
     }",
     fp_quad!(),
     rgb3!(),
