@@ -392,6 +392,14 @@ const KERNELS: &[Kernel] = &[
         pixels: 16,
     },
     Kernel {
+        name: "fp16-early-stores",
+        what: "footprint-map-rgb16 storing each vec4 as soon as its words are made (fewer values live across the gathers' calls)",
+        wgsl: FP16_EARLY_STORES,
+        main4: false,
+        bindings: &[0, 5, 8, 11, 12],
+        pixels: 16,
+    },
+    Kernel {
         name: "footprint-map-rgb16",
         what: "footprint-map writing RGB, sixteen pixels an invocation, three vec4 stores",
         wgsl: FOOTPRINT_MAP_RGB16,
@@ -660,6 +668,24 @@ const FP16_MIX_8BIT: &str = concat!(
     rgb3!(),
     quad_q!(),
     main16!()
+);
+
+const FP16_EARLY_STORES: &str = concat!(
+    footprint_fns!(),
+    rgb3!(),
+    quad_q!(),
+    "@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) g: vec3<u32>) {
+        let blocks = (params.dst.x + 15u) / 16u;
+        let b = min(g.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+        let v = (b.y * blocks + b.x) * 3u;
+        let a = q(4u * b.x, b.y);
+        let c = q(4u * b.x + 1u, b.y);
+        dst4[v] = vec4<u32>(a, c.x);
+        let d = q(4u * b.x + 2u, b.y);
+        dst4[v + 1u] = vec4<u32>(c.yz, d.xy);
+        let e = q(4u * b.x + 3u, b.y);
+        dst4[v + 2u] = vec4<u32>(d.z, e);
+    }"
 );
 
 const FP16_MIX3: &str = concat!(
