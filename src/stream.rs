@@ -341,6 +341,55 @@ impl<R: Read> Source<R> {
             }
         }
     }
+
+    /// Reads the next frame straight into `fill` (through `up`'s conversions); `Ok(false)` at
+    /// a clean end of the stream. Raw frames go a chunk of rows at a time.
+    fn next_into(&mut self, up: &mut Upload, fill: &mut Fill, index: u64) -> Result<bool, StreamError> {
+        match self {
+            Source::Raw { reader, frame_len } => {
+                let line = up.raw_line();
+                let rows = *frame_len / line;
+                let per = (CHUNK / line).max(1);
+                let mut chunk = std::mem::take(&mut up.chunk);
+                chunk.resize(per.min(rows) * line, 0);
+                let (mut y, mut got) = (0, 0);
+                let result = loop {
+                    if y == rows {
+                        break Ok(true);
+                    }
+                    let n = per.min(rows - y);
+                    let buf = &mut chunk[..n * line];
+                    let read = match read_full(reader, buf) {
+                        Ok(r) => r,
+                        Err(e) => break Err(e),
+                    };
+                    got += read;
+                    if read < buf.len() {
+                        break match got {
+                            0 => Ok(false),
+                            g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
+                        };
+                    }
+                    up.raw_rows(fill, y, buf);
+                    y += n;
+                };
+                up.chunk = chunk;
+                result
+            }
+            Source::Y4m { decoder, count, frame_len } => {
+                let before = count.get();
+                match decoder.read_frame() {
+                    Ok(f) => {
+                        for (i, plane) in [f.get_y_plane(), f.get_u_plane(), f.get_v_plane()].into_iter().take(up.specs.len()).enumerate() {
+                            fill.write_rows(i, 0, plane);
+                        }
+                        Ok(true)
+                    }
+                    Err(e) => y4m_end(e, count.get() - before, index, *frame_len),
+                }
+            }
+        }
+    }
 }
 
 /// Opens the input: for YUV4MPEG2, reads and checks the header (no frame buffer is made
@@ -415,57 +464,6 @@ fn read_full(reader: &mut impl Read, buf: &mut [u8]) -> Result<usize, StreamErro
         }
     }
     Ok(got)
-}
-
-impl<R: Read> Source<R> {
-    /// Reads the next frame straight into `fill` (through `up`'s conversions); `Ok(false)` at
-    /// a clean end of the stream. Raw frames go a chunk of rows at a time.
-    fn next_into(&mut self, up: &mut Upload, fill: &mut Fill, index: u64) -> Result<bool, StreamError> {
-        match self {
-            Source::Raw { reader, frame_len } => {
-                let line = up.raw_line();
-                let rows = *frame_len / line;
-                let per = (CHUNK / line).max(1);
-                let mut chunk = std::mem::take(&mut up.chunk);
-                chunk.resize(per.min(rows) * line, 0);
-                let (mut y, mut got) = (0, 0);
-                let result = loop {
-                    if y == rows {
-                        break Ok(true);
-                    }
-                    let n = per.min(rows - y);
-                    let buf = &mut chunk[..n * line];
-                    let read = match read_full(reader, buf) {
-                        Ok(r) => r,
-                        Err(e) => break Err(e),
-                    };
-                    got += read;
-                    if read < buf.len() {
-                        break match got {
-                            0 => Ok(false),
-                            g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
-                        };
-                    }
-                    up.raw_rows(fill, y, buf);
-                    y += n;
-                };
-                up.chunk = chunk;
-                result
-            }
-            Source::Y4m { decoder, count, frame_len } => {
-                let before = count.get();
-                match decoder.read_frame() {
-                    Ok(f) => {
-                        for (i, plane) in [f.get_y_plane(), f.get_u_plane(), f.get_v_plane()].into_iter().take(up.specs.len()).enumerate() {
-                            fill.write_rows(i, 0, plane);
-                        }
-                        Ok(true)
-                    }
-                    Err(e) => y4m_end(e, count.get() - before, index, *frame_len),
-                }
-            }
-        }
-    }
 }
 
 /// A YUV4MPEG2 frame that did not arrive: the end of the stream, or why not.

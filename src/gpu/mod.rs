@@ -457,10 +457,16 @@ impl Plan {
     }
 }
 
-/// Bytes of an output row on a buffer route: whole groups of four pixels (the buffer route) or
-/// blocks of sixteen (the cached route), as the shader's invocations write them.
+/// Pixels of a row one invocation makes on a buffer route: a group of four (the buffer route)
+/// or a block of sixteen (the cached route).
+fn pixels_per_invocation(route: Route) -> u32 {
+    if route == Route::Cached { 16 } else { 4 }
+}
+
+/// Bytes of an output row on a buffer route: whole invocations' worth of pixels, as the shader
+/// writes them.
 fn row_bytes(spec: &PlaneSpec, route: Route) -> u32 {
-    let px = if route == Route::Cached { 16 } else { 4 };
+    let px = pixels_per_invocation(route);
     spec.out_width.div_ceil(px) * px * spec.format.bytes_per_pixel()
 }
 
@@ -830,8 +836,7 @@ impl Remapper {
             }
             Route::Buffer | Route::Cached => {
                 let row = row_bytes(spec, route);
-                // An invocation makes four pixels on the buffer route, sixteen on the cached one.
-                let invocations = spec.out_width.div_ceil(if route == Route::Cached { 16 } else { 4 });
+                let invocations = spec.out_width.div_ceil(pixels_per_invocation(route));
                 let size = u64::from(row) * u64::from(spec.out_height);
                 let direct = device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
                 let usage = if direct { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::COPY_SRC };
