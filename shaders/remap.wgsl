@@ -270,7 +270,7 @@ fn remap_buf(@builtin(global_invocation_id) gid: vec3<u32>) {
 // 32-bit texels is four vector gathers; an rg32float map took 64 scalar loads).
 // Each frame: two gathers of the map for four pixels, one textureGather and `mix8` a pixel,
 // BPP vec4 stores for sixteen pixels. RGB sources arrive as packed RGBA words (the host packs
-// them on upload). Out-of-range invocations are clamped as on the buffer route.
+// them on upload).
 
 @group(0) @binding(9) var map_tex: texture_2d<u32>;
 @group(0) @binding(8) var<storage, read_write> dst_quads: array<vec4<u32>>;
@@ -358,16 +358,15 @@ fn cached_group(id: vec2<u32>, inv: Inverse) -> vec4<u32> {
     );
 }
 
-// Sixteen pixels of a row an invocation (four groups; past the row's end they repeat its last
-// group and land in the padding), written as BPP vec4 stores: 1 gray, 3 RGB, 4 RGBA. On
-// lavapipe a store is a loop over the lanes, with one pass for all of a vector's words, so
-// whole vec4s a pixel block cost half of what three scalar stores for four RGB pixels did.
-// Rows of the output are whole blocks of sixteen pixels.
-@compute @workgroup_size(8, 8)
-fn remap_cached(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let blocks = (params.dst.x + 15u) / 16u;
-    let b = min(vec2<u32>(gid.x, band.x + gid.y), vec2<u32>(blocks - 1u, band.x + band.y - 1u));
-    let inv = Inverse(1.0 / vec2<f32>(textureDimensions(map_tex)), 1.0 / vec2<f32>(params.src.xy));
+// Rows taken so far, one counter a band (band.w), cleared before each frame's dispatches.
+@group(0) @binding(13) var<storage, read_write> rows_taken: array<atomic<u32>>;
+
+// The sixteen pixels of block b (x from 16 b.x, row b.y of the plane; four groups, past the
+// row's end they repeat its last group and land in the padding), written as BPP vec4 stores:
+// 1 gray, 3 RGB, 4 RGBA. On lavapipe a store is a loop over the lanes, with one pass for all
+// of a vector's words, so whole vec4s a pixel block cost half of what three scalar stores for
+// four RGB pixels did. Rows of the output are whole blocks of sixteen pixels.
+fn cached_block(b: vec2<u32>, blocks: u32, inv: Inverse) {
     let q0 = cached_group(vec2<u32>(4u * b.x, b.y), inv);
     let q1 = cached_group(vec2<u32>(4u * b.x + 1u, b.y), inv);
     let q2 = cached_group(vec2<u32>(4u * b.x + 2u, b.y), inv);
@@ -388,5 +387,25 @@ fn remap_cached(@builtin(global_invocation_id) gid: vec3<u32>) {
         dst_quads[at + 1u] = q1;
         dst_quads[at + 2u] = q2;
         dst_quads[at + 3u] = q3;
+    }
+}
+
+// Each invocation takes whole rows of the band, one at a time, until none are left, so that a
+// compute thread that is held up makes fewer rows instead of keeping the others waiting
+// (lavapipe gives each of its threads an equal share of a dispatch's workgroups, and a
+// dispatch ends when the last share does). Only the last row an invocation takes can leave a
+// vector's lanes partly idle.
+@compute @workgroup_size(64)
+fn remap_cached() {
+    let blocks = (params.dst.x + 15u) / 16u;
+    let inv = Inverse(1.0 / vec2<f32>(textureDimensions(map_tex)), 1.0 / vec2<f32>(params.src.xy));
+    loop {
+        let r = atomicAdd(&rows_taken[band.w], 1u);
+        if r >= band.y {
+            break;
+        }
+        for (var x = 0u; x < blocks; x++) {
+            cached_block(vec2<u32>(x, band.x + r), blocks, inv);
+        }
     }
 }

@@ -24,6 +24,10 @@ pub const REMAP_WGSL: &str =
     concat!(include_str!("../../shaders/fixed_point.wgsl"), "\n", include_str!("../../shaders/remap.wgsl"));
 
 const WORKGROUP: u32 = 8;
+/// Workgroups of a cached dispatch, whose invocations take rows until none are left: more than
+/// a CPU adapter has compute threads (each takes an equal share of the workgroups, and the
+/// first of a thread's workgroups takes rows as long as there are any).
+const STEAL_GROUPS: u32 = 64;
 /// The features GPU stage times need: timestamps written between commands.
 const TIMESTAMPS: wgpu::Features =
     wgpu::Features::TIMESTAMP_QUERY.union(wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS);
@@ -358,6 +362,7 @@ impl Kind {
                 entry(7, NEAREST),
                 entry(8, STORAGE),
                 entry(10, UNIFORM),
+                entry(13, STORAGE),
             ],
             Kind::BuildMap => vec![entry(0, UNIFORM), entry(8, STORAGE), entry(10, UNIFORM)],
         }
@@ -412,6 +417,8 @@ struct Pass {
     /// Where the output is copied to be read back; `None` where the output buffer itself is
     /// mapped (CPU adapters).
     staging: Option<wgpu::Buffer>,
+    /// The cached route's counters of rows taken, one a band, cleared before each frame.
+    rows_taken: Option<wgpu::Buffer>,
 }
 
 /// What the passes of a plan and of its twins share: the uniforms and the cached route's map.
@@ -457,8 +464,8 @@ impl Plan {
     }
 }
 
-/// Pixels of a row one invocation makes on a buffer route: a group of four (the buffer route)
-/// or a block of sixteen (the cached route).
+/// Pixels of a row one invocation makes at a time on a buffer route: a group of four (the
+/// buffer route) or a block of sixteen (the cached route, whose invocations make whole rows).
 fn pixels_per_invocation(route: Route) -> u32 {
     if route == Route::Cached { 16 } else { 4 }
 }
@@ -832,6 +839,7 @@ impl Remapper {
                     output: Output::Texture { texture: dst, texels, padded, band_rows },
                     dispatches: vec![(bind, (texels.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP)))],
                     staging,
+                    rows_taken: None,
                 }
             }
             Route::Buffer | Route::Cached => {
@@ -848,13 +856,18 @@ impl Remapper {
                 let step = align / gcd(u64::from(row), align);
                 let fit = limits.max_storage_buffer_binding_size / u64::from(row);
                 let band_rows = (fit / step * step).clamp(1, u64::from(spec.out_height)) as u32;
-                let dispatches = (0..spec.out_height)
-                    .step_by(band_rows as usize)
-                    .map(|first| {
+                let bands = spec.out_height.div_ceil(band_rows);
+                let rows_taken = (route == Route::Cached).then(|| {
+                    let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+                    buffer("rows taken", 4 * u64::from(bands.max(4)), usage)
+                });
+                let dispatches = (0..bands)
+                    .map(|k| {
+                        let first = k * band_rows;
                         let rows = band_rows.min(spec.out_height - first);
                         let band = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                             label: Some("band"),
-                            contents: bytemuck::cast_slice(&[first, rows, 0, 0]),
+                            contents: bytemuck::cast_slice(&[first, rows, 0, k]),
                             usage: wgpu::BufferUsages::UNIFORM,
                         });
                         let out = wgpu::BindingResource::Buffer(wgpu::BufferBinding {
@@ -864,20 +877,24 @@ impl Remapper {
                         });
                         let src_entry = (1, wgpu::BindingResource::TextureView(&src_view));
                         let (uniforms, band) = (uniforms.as_entire_binding(), (10, band.as_entire_binding()));
-                        let bind = match &shared.map {
-                            Some(map) => {
+                        match (&shared.map, &rows_taken) {
+                            (Some(map), Some(taken)) => {
                                 let map = (9, wgpu::BindingResource::TextureView(map));
-                                bind(&pipe.layout, &[(0, uniforms), src_entry, map, (7, sampler.clone()), (8, out), band])
+                                let taken = (13, taken.as_entire_binding());
+                                let entries = [(0, uniforms), src_entry, map, (7, sampler.clone()), (8, out), band, taken];
+                                (bind(&pipe.layout, &entries), (STEAL_GROUPS, 1))
                             }
-                            None => bind(&pipe.layout, &[(0, uniforms), src_entry, (7, sampler.clone()), (5, out), band]),
-                        };
-                        (bind, (invocations.div_ceil(WORKGROUP), rows.div_ceil(WORKGROUP)))
+                            _ => {
+                                let entries = [(0, uniforms), src_entry, (7, sampler.clone()), (5, out), band];
+                                (bind(&pipe.layout, &entries), (invocations.div_ceil(WORKGROUP), rows.div_ceil(WORKGROUP)))
+                            }
+                        }
                     })
                     .collect();
                 let staging = (!direct)
                     .then(|| buffer("readback", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST));
                 let output = Output::Buffer { buffer: dst, size, row };
-                Pass { spec: *spec, route, interp, shared, input: src, output, dispatches, staging }
+                Pass { spec: *spec, route, interp, shared, input: src, output, dispatches, staging, rows_taken }
             }
         }
     }
@@ -1131,6 +1148,9 @@ impl Remapper {
     /// The compute passes of all planes.
     fn encode_compute(&self, plan: &Plan, enc: &mut wgpu::CommandEncoder) {
         for pass in &plan.passes {
+            if let Some(taken) = &pass.rows_taken {
+                enc.clear_buffer(taken, 0, None);
+            }
             let mut cp = enc.begin_compute_pass(&Default::default());
             cp.set_pipeline(&self.pipeline_of(pass).pipeline);
             for (bind, groups) in &pass.dispatches {
