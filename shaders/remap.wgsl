@@ -311,10 +311,15 @@ fn build_map(@builtin(global_invocation_id) gid: vec3<u32>) {
     dst_quads[at + band.z] = vec4<u32>(c.x, d.x, c.y, d.y);
 }
 
-// One over the sizes of the map and of the source: texel positions to texture coordinates.
+// What every pixel of a dispatch uses, worked out once an invocation (on lavapipe the uniforms
+// are read again after each texture fetch, which is a call, and the fill colour was 32 scalar
+// loads each time): one over the sizes of the map and of the source (texel positions to
+// texture coordinates), the fill as a packed word, the index of a row's last group.
 struct Inverse {
     map: vec2<f32>,
     src: vec2<f32>,
+    fill: u32,
+    last_group: u32,
 }
 
 // The texel and weight words of group `id`'s four pixels, from the map.
@@ -344,12 +349,12 @@ fn cached_value(texel: u32, weight: u32, inv: Inverse) -> u32 {
         let t = textureGather(0, src_tex, src_sampler, vec2<f32>(c) * inv.src);
         v = mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u));
     }
-    return select(fill8(), v, inside);
+    return select(inv.fill, v, inside);
 }
 
 // The four pixels of group `id` (clamped to the row's last group).
 fn cached_group(id: vec2<u32>, inv: Inverse) -> vec4<u32> {
-    let m = map_group(vec2<u32>(min(id.x, (params.dst.x + 3u) / 4u - 1u), id.y), inv);
+    let m = map_group(vec2<u32>(min(id.x, inv.last_group), id.y), inv);
     return vec4<u32>(
         cached_value(m.texel.x, m.weight.x, inv),
         cached_value(m.texel.y, m.weight.y, inv),
@@ -361,17 +366,17 @@ fn cached_group(id: vec2<u32>, inv: Inverse) -> vec4<u32> {
 // Rows taken so far, one counter a band (band.w), cleared before each frame's dispatches.
 @group(0) @binding(13) var<storage, read_write> rows_taken: array<atomic<u32>>;
 
-// The sixteen pixels of block b (x from 16 b.x, row b.y of the plane; four groups, past the
+// The sixteen pixels of block b (x from 16 b.x, row b.y of the plane, row r of the band; four groups, past the
 // row's end they repeat its last group and land in the padding), written as BPP vec4 stores:
 // 1 gray, 3 RGB, 4 RGBA. On lavapipe a store is a loop over the lanes, with one pass for all
 // of a vector's words, so whole vec4s a pixel block cost half of what three scalar stores for
 // four RGB pixels did. Rows of the output are whole blocks of sixteen pixels.
-fn cached_block(b: vec2<u32>, blocks: u32, inv: Inverse) {
+fn cached_block(b: vec2<u32>, r: u32, blocks: u32, inv: Inverse) {
     let q0 = cached_group(vec2<u32>(4u * b.x, b.y), inv);
     let q1 = cached_group(vec2<u32>(4u * b.x + 1u, b.y), inv);
     let q2 = cached_group(vec2<u32>(4u * b.x + 2u, b.y), inv);
     let q3 = cached_group(vec2<u32>(4u * b.x + 3u, b.y), inv);
-    let at = ((b.y - band.x) * blocks + b.x) * BPP;
+    let at = (r * blocks + b.x) * BPP;
     if BPP == 1u {
         dst_quads[at] = vec4<u32>(gray_word(q0), gray_word(q1), gray_word(q2), gray_word(q3));
     } else if BPP == 3u {
@@ -398,14 +403,22 @@ fn cached_block(b: vec2<u32>, blocks: u32, inv: Inverse) {
 @compute @workgroup_size(64)
 fn remap_cached() {
     let blocks = (params.dst.x + 15u) / 16u;
-    let inv = Inverse(1.0 / vec2<f32>(textureDimensions(map_tex)), 1.0 / vec2<f32>(params.src.xy));
+    let inv = Inverse(
+        1.0 / vec2<f32>(textureDimensions(map_tex)),
+        1.0 / vec2<f32>(params.src.xy),
+        fill8(),
+        (params.dst.x + 3u) / 4u - 1u,
+    );
+    let first = band.x;
+    let rows = band.y;
+    let counter = band.w;
     loop {
-        let r = atomicAdd(&rows_taken[band.w], 1u);
-        if r >= band.y {
+        let r = atomicAdd(&rows_taken[counter], 1u);
+        if r >= rows {
             break;
         }
         for (var x = 0u; x < blocks; x++) {
-            cached_block(vec2<u32>(x, band.x + r), blocks, inv);
+            cached_block(vec2<u32>(x, first + r), r, blocks, inv);
         }
     }
 }

@@ -2,6 +2,7 @@
 //! (8 and 16 bits) and a borrowed view with SPEC §4's samplers.
 
 use glam::DVec2;
+use wgpu::WriteOnly;
 
 use crate::Interp;
 
@@ -66,49 +67,64 @@ impl<T: Channel> View<'_, T> {
     }
 }
 
-/// RGB pixels to RGBA words with alpha 255. Sixteen pixels at a time with byte shuffles where
-/// the CPU has SSSE3 (x86-64 CPUs since 2006), else four at a time as three words in and four
-/// out; the rest one by one.
-pub fn rgb_to_rgba(dst: &mut [u8], src: &[u8]) {
-    #[allow(unused_mut)]
-    let mut done = 0;
+/// RGB pixels to RGBA words with alpha 255, written straight into `dst` (a mapped GPU buffer,
+/// or ordinary memory through [`WriteOnly::from_mut`]), which holds exactly the RGBA pixels.
+/// Sixteen pixels at a time, with byte shuffles where the CPU has SSSE3 (x86-64 CPUs since
+/// 2006), else as three words in and four out; the rest one by one.
+pub fn rgb_to_rgba(dst: WriteOnly<'_, [u8]>, src: &[u8]) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("ssse3") {
-        // SAFETY: the CPU has SSSE3.
-        done = unsafe { rgb_to_rgba_ssse3(dst, src) };
-    }
-    // `done` pixels fit both slices.
-    rgb_to_rgba_words(&mut dst[4 * done..], &src[3 * done..]);
+    let simd = std::arch::is_x86_feature_detected!("ssse3");
+    #[cfg(not(target_arch = "x86_64"))]
+    let simd = false;
+    rgb_to_rgba_with(dst, src, simd);
 }
 
-/// [`rgb_to_rgba`] for whole groups of sixteen pixels; returns the pixels done.
+fn rgb_to_rgba_with(dst: WriteOnly<'_, [u8]>, src: &[u8], simd: bool) {
+    assert!(src.len() % 3 == 0 && dst.len() == src.len() / 3 * 4, "RGB pixels and room for exactly them as RGBA");
+    let (blocks, mut rest) = dst.into_chunks::<64>();
+    let (whole, tail) = src.split_at(blocks.len() * 48);
+    if simd {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `simd` is only true where the CPU has SSSE3.
+        unsafe {
+            rgb_to_rgba_ssse3(blocks, whole)
+        };
+    } else {
+        for (d, s) in blocks.into_iter().zip(whole.chunks_exact(48)) {
+            let mut px = [0; 64];
+            rgb_to_rgba_words(&mut px, s);
+            d.write(px);
+        }
+    }
+    let mut px = [0; 64];
+    rgb_to_rgba_words(&mut px[..rest.len()], tail);
+    rest.copy_from_slice(&px[..rest.len()]);
+}
+
+/// [`rgb_to_rgba`] of whole groups of sixteen pixels, 48 bytes in and 64 out.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "ssse3")]
-fn rgb_to_rgba_ssse3(dst: &mut [u8], src: &[u8]) -> usize {
-    use std::arch::x86_64::{__m128i, _mm_loadu_si128, _mm_or_si128, _mm_set1_epi32, _mm_setr_epi8, _mm_shuffle_epi8, _mm_storeu_si128};
+fn rgb_to_rgba_ssse3(dst: WriteOnly<'_, [[u8; 64]]>, src: &[u8]) {
+    use std::arch::x86_64::{__m128i, _mm_loadu_si128, _mm_or_si128, _mm_set1_epi32, _mm_setr_epi8, _mm_shuffle_epi8};
     // Bytes 0-11 of a 16-byte load (or 4-15 for the last one) to four RGBA words, alpha 0.
     let spread = _mm_setr_epi8(0, 1, 2, -1, 3, 4, 5, -1, 6, 7, 8, -1, 9, 10, 11, -1);
     let spread_last = _mm_setr_epi8(4, 5, 6, -1, 7, 8, 9, -1, 10, 11, 12, -1, 13, 14, 15, -1);
     let alpha = _mm_set1_epi32(0xff00_0000_u32 as i32);
-    let mut done = 0;
-    for (d, s) in dst.chunks_exact_mut(64).zip(src.chunks_exact(48)) {
-        let (s, d) = (s.as_ptr(), d.as_mut_ptr());
-        // SAFETY: `s` points at 48 readable bytes, `d` at 64 writable ones: the loads read
-        // bytes 0-15, 12-27, 24-39 and 32-47, the stores write bytes 0-63 (unaligned).
-        unsafe {
-            let px = [
+    for (d, s) in dst.into_iter().zip(src.chunks_exact(48)) {
+        let s = s.as_ptr();
+        // SAFETY: `s` points at 48 readable bytes: the loads read bytes 0-15, 12-27, 24-39 and
+        // 32-47 (unaligned).
+        let px: [__m128i; 4] = unsafe {
+            [
                 _mm_shuffle_epi8(_mm_loadu_si128(s.cast::<__m128i>()), spread),
                 _mm_shuffle_epi8(_mm_loadu_si128(s.add(12).cast::<__m128i>()), spread),
                 _mm_shuffle_epi8(_mm_loadu_si128(s.add(24).cast::<__m128i>()), spread),
                 _mm_shuffle_epi8(_mm_loadu_si128(s.add(32).cast::<__m128i>()), spread_last),
-            ];
-            for (k, p) in px.into_iter().enumerate() {
-                _mm_storeu_si128(d.add(16 * k).cast::<__m128i>(), _mm_or_si128(p, alpha));
-            }
-        }
-        done += 16;
+            ]
+        };
+        // SAFETY: four 16-byte vectors are 64 bytes, any bit pattern a valid byte.
+        d.write(unsafe { std::mem::transmute::<[__m128i; 4], [u8; 64]>(px.map(|p| _mm_or_si128(p, alpha))) });
     }
-    done
 }
 
 /// [`rgb_to_rgba`] without SIMD: four pixels at a time as three words in and four out, the
@@ -142,10 +158,10 @@ mod tests {
             let rgb: Vec<u8> = (0..3 * n).map(|i| (i * 7 + 1) as u8).collect();
             let want: Vec<u8> = rgb.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
             let mut rgba = vec![0u8; 4 * n];
-            rgb_to_rgba(&mut rgba, &rgb);
+            rgb_to_rgba(WriteOnly::from_mut(&mut rgba[..]), &rgb);
             assert_eq!(rgba, want, "{n} pixels");
             let mut words = vec![0u8; 4 * n];
-            rgb_to_rgba_words(&mut words, &rgb);
+            rgb_to_rgba_with(WriteOnly::from_mut(&mut words[..]), &rgb, false);
             assert_eq!(words, want, "{n} pixels without SIMD");
         }
     }

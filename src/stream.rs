@@ -509,7 +509,7 @@ impl Upload {
             // The same RGBA data a still RGB image becomes, so that frames equal stills.
             RawFormat::Rgb24 if self.specs[0].format == PlaneFormat::Rgba8 => {
                 self.converted.resize(rows.len() / 3 * 4, 0);
-                crate::raster::rgb_to_rgba(&mut self.converted, rows);
+                crate::raster::rgb_to_rgba(wgpu::WriteOnly::from_mut(&mut self.converted[..]), rows);
                 fill.write_rows(0, first, &self.converted);
             }
             RawFormat::Gray16le | RawFormat::Rgb48le => {

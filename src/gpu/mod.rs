@@ -188,6 +188,11 @@ impl PlaneFormat {
             PlaneFormat::Gray8 => 1,
         }
     }
+
+    /// Bytes a texel of the source texture (RGB goes as RGBA words).
+    fn texel_bytes(self) -> usize {
+        if self == PlaneFormat::Rgb8 { 4 } else { self.bytes_per_pixel() as usize }
+    }
 }
 
 /// Where a plane's samples live on the GPU while it is remapped.
@@ -933,16 +938,14 @@ impl Remapper {
         let mut fill = Fill { planes: Vec::with_capacity(plan.passes.len()) };
         for pass in &plan.passes {
             let spec = pass.spec;
-            let texel = if spec.format == PlaneFormat::Rgb8 { 4 } else { spec.format.bytes_per_pixel() as usize };
             let (stride, rows) = match &pass.input.upload {
                 Some(buffer) => (pass.input.stride as usize, Rows::Mapped { buffer: buffer.clone(), view: None }),
                 None => {
-                    let stride = spec.width as usize * texel;
+                    let stride = spec.width as usize * spec.format.texel_bytes();
                     (stride, Rows::Host(vec![0; stride * spec.height as usize]))
                 }
             };
-            let packed = vec![0; if spec.format == PlaneFormat::Rgb8 { spec.width as usize * 4 } else { 0 }];
-            fill.planes.push(FillPlane { spec, stride, rows, packed });
+            fill.planes.push(FillPlane { spec, stride, rows });
         }
         for plane in &mut fill.planes {
             if let Rows::Mapped { buffer, view } = &mut plane.rows {
@@ -1424,8 +1427,6 @@ struct FillPlane {
     /// Bytes from the start of one row to the next.
     stride: usize,
     rows: Rows,
-    /// One row of RGB packed into words on the way.
-    packed: Vec<u8>,
 }
 
 enum Rows {
@@ -1440,19 +1441,19 @@ impl Fill {
         let p = &mut self.planes[plane];
         let line = p.spec.width as usize * p.spec.format.bytes_per_pixel() as usize;
         assert!(src.len() % line == 0 && first + src.len() / line <= p.spec.height as usize, "rows of the plane");
+        // Rows as the texture holds them: RGB packed into words on the way.
+        let (texel, px) = (p.spec.format.texel_bytes(), line / p.spec.format.bytes_per_pixel() as usize);
         for (y, row) in (first..).zip(src.chunks_exact(line)) {
-            let row = if p.spec.format == PlaneFormat::Rgb8 {
-                crate::raster::rgb_to_rgba(&mut p.packed, row);
-                &p.packed[..]
-            } else {
-                row
-            };
             let at = y * p.stride;
-            match &mut p.rows {
-                Rows::Mapped { view, .. } => {
-                    view.as_mut().expect("mapped").slice(at..at + row.len()).copy_from_slice(row)
-                }
-                Rows::Host(data) => data[at..at + row.len()].copy_from_slice(row),
+            let dst = match &mut p.rows {
+                Rows::Mapped { view, .. } => view.as_mut().expect("mapped").slice(at..at + px * texel),
+                Rows::Host(data) => wgpu::WriteOnly::from_mut(&mut data[at..at + px * texel]),
+            };
+            if p.spec.format == PlaneFormat::Rgb8 {
+                crate::raster::rgb_to_rgba(dst, row);
+            } else {
+                let mut dst = dst;
+                dst.copy_from_slice(row);
             }
         }
     }
