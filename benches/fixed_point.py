@@ -6,7 +6,7 @@ per texel) and random f32 fractions; each variant against round(exact bilinear):
 
 - pure: 8-bit weights both ways, rounding after each pass (two channels a word);
 - hybrid16: each row exact in a 16-bit field (8-bit x weight), 16-bit y weight, one rounding
-  (what shaders/remap.wgsl's mix8 does);
+  (what mix8 in shaders/fixed_point.wgsl does);
 - hybrid8: the same with an 8-bit y weight.
 
     pip install numpy

@@ -25,18 +25,25 @@ fn footprint(q: vec2<f32>) -> Footprint {
 }
 
 // Bilinear mix of four packed RGBA words: top left, top right, bottom left, bottom right.
+// Each step is a + (b - a) w, one multiplication instead of two: the differences may wrap (and
+// borrow from the next 16-bit field), but u32 arithmetic is modular and every field's result
+// lies in 0..65280 (and the final sums below 2^32), so the sums come out exact.
 fn mix8(t00: u32, t10: u32, t01: u32, t11: u32, w: vec2<u32>) -> u32 {
     let m = 0x00ff00ffu;
-    let ax = 256u - w.x;
     // Rows: red and blue in one word, green and alpha in the other, 16 bits each (<= 65280).
-    let top_rb = (t00 & m) * ax + (t10 & m) * w.x;
-    let top_ga = ((t00 >> 8u) & m) * ax + ((t10 >> 8u) & m) * w.x;
-    let bot_rb = (t01 & m) * ax + (t11 & m) * w.x;
-    let bot_ga = ((t01 >> 8u) & m) * ax + ((t11 >> 8u) & m) * w.x;
+    let top_rb = lerp_fields(t00 & m, t10 & m, w.x);
+    let top_ga = lerp_fields((t00 >> 8u) & m, (t10 >> 8u) & m, w.x);
+    let bot_rb = lerp_fields(t01 & m, t11 & m, w.x);
+    let bot_ga = lerp_fields((t01 >> 8u) & m, (t11 >> 8u) & m, w.x);
     let top = vec4<u32>(top_rb & 0xffffu, top_ga & 0xffffu, top_rb >> 16u, top_ga >> 16u);
     let bot = vec4<u32>(bot_rb & 0xffffu, bot_ga & 0xffffu, bot_rb >> 16u, bot_ga >> 16u);
-    // <= 65280 * 65536 + 2^23 < 2^32.
-    return pack8((top * (65536u - w.y) + bot * w.y + vec4<u32>(0x800000u)) >> vec4<u32>(24u));
+    // top (65536 - w.y) + bot w.y + 2^23 <= 65280 * 65536 + 2^23 < 2^32.
+    return pack8(((top << vec4<u32>(16u)) + (bot - top) * w.y + vec4<u32>(0x800000u)) >> vec4<u32>(24u));
+}
+
+// a (256 - w) + b w for two 8-bit fields a word (bits 0-7 and 16-23), w in 0..256.
+fn lerp_fields(a: u32, b: u32, w: u32) -> u32 {
+    return (a << 8u) + (b - a) * w;
 }
 
 fn pack8(v: vec4<u32>) -> u32 {
