@@ -136,10 +136,10 @@ fn remap8(id: vec2<u32>) -> u32 {
 
 @compute @workgroup_size(8, 8)
 fn remap_u8(@builtin(global_invocation_id) id: vec3<u32>) {
-    if any(id.xy >= params.dst.xy) {
-        return;
-    }
-    textureStore(dst8, id.xy, unpack8(remap8(id.xy)));
+    // Invocations past the edge make the edge pixel again (no early return: on lavapipe that
+    // leaves the rest under a partial execution mask, 1.5x the time with this mix8).
+    let p = min(id.xy, params.dst.xy - vec2<u32>(1u));
+    textureStore(dst8, p, unpack8(remap8(p)));
 }
 
 // One 8-bit plane: four horizontal neighbours packed into one RGBA8 texel.
