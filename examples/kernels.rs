@@ -376,6 +376,22 @@ const KERNELS: &[Kernel] = &[
         pixels: 16,
     },
     Kernel {
+        name: "fp16-unorm-gathers-f32",
+        what: "footprint-map-rgb16 with the source as rgba8unorm (fetched inline by lavapipe): a textureGather a channel, f32 bilinear",
+        wgsl: FP16_UNORM_GATHERS,
+        main4: false,
+        bindings: &[0, 6, 8, 11, 12],
+        pixels: 16,
+    },
+    Kernel {
+        name: "fp16-unorm-loads-f32",
+        what: "footprint-map-rgb16 with the source as rgba8unorm (fetched inline by lavapipe): four textureLoads a pixel, f32 bilinear",
+        wgsl: FP16_UNORM_LOADS,
+        main4: false,
+        bindings: &[0, 6, 8, 11, 12],
+        pixels: 16,
+    },
+    Kernel {
         name: "fp16-mix3",
         what: "footprint-map-rgb16 with a three-channel mix (no alpha: RGB output drops it)",
         wgsl: FP16_MIX3,
@@ -618,6 +634,52 @@ const FP16_RGBA8_LOADS: &str = concat!(
         let t01 = pack8(textureLoad(src8_tex, vec2<i32>(c0.x, c1.y), 0));
         let t11 = pack8(textureLoad(src8_tex, c1, 0));
         return select(0u, mix8(t00, t10, t01, t11, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
+    }",
+    fp_quad!(),
+    rgb3!(),
+    quad_q!(),
+    main16!()
+);
+
+const FP16_UNORM_GATHERS: &str = concat!(
+    "fn lerp4(g: vec4<f32>, w: vec2<f32>) -> f32 {
+        // Gather order: (0, 1), (1, 1), (1, 0), (0, 0).
+        let top = g.w + (g.z - g.w) * w.x;
+        let bot = g.x + (g.y - g.x) * w.x;
+        return top + (bot - top) * w.y;
+    }
+    fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+        let inside = texel != 0xffffffffu;
+        let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
+        let uv = vec2<f32>(c) * inv;
+        let w = vec2<f32>(f32(weight & 0x1ffu) * (1.0 / 256.0), f32(weight >> 9u) * (1.0 / 65536.0));
+        let r = u32(lerp4(textureGather(0, unorm_tex, nearest, uv), w) * 255.0 + 0.5);
+        let g = u32(lerp4(textureGather(1, unorm_tex, nearest, uv), w) * 255.0 + 0.5);
+        let b = u32(lerp4(textureGather(2, unorm_tex, nearest, uv), w) * 255.0 + 0.5);
+        return select(0u, r | (g << 8u) | (b << 16u) | 0xff000000u, inside);
+    }",
+    fp_quad!(),
+    rgb3!(),
+    quad_q!(),
+    main16!()
+);
+
+const FP16_UNORM_LOADS: &str = concat!(
+    "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
+        let inside = texel != 0xffffffffu;
+        let c = select(vec2<i32>(0), vec2<i32>(vec2<u32>(texel & 0xffffu, texel >> 16u)), inside) - vec2<i32>(1);
+        let m = vec2<i32>(params.src.xy) - vec2<i32>(1);
+        let c0 = clamp(c, vec2<i32>(0), m);
+        let c1 = clamp(c + vec2<i32>(1), vec2<i32>(0), m);
+        let w = vec2<f32>(f32(weight & 0x1ffu) * (1.0 / 256.0), f32(weight >> 9u) * (1.0 / 65536.0));
+        let t00 = textureLoad(unorm_tex, c0, 0).xyz;
+        let t10 = textureLoad(unorm_tex, vec2<i32>(c1.x, c0.y), 0).xyz;
+        let t01 = textureLoad(unorm_tex, vec2<i32>(c0.x, c1.y), 0).xyz;
+        let t11 = textureLoad(unorm_tex, c1, 0).xyz;
+        let top = t00 + (t10 - t00) * w.x;
+        let bot = t01 + (t11 - t01) * w.x;
+        let v = vec3<u32>((top + (bot - top) * w.y) * 255.0 + vec3<f32>(0.5));
+        return select(0u, v.x | (v.y << 8u) | (v.z << 16u) | 0xff000000u, inside);
     }",
     fp_quad!(),
     rgb3!(),
