@@ -366,11 +366,11 @@ fn cached_group(id: vec2<u32>, inv: Inverse) -> vec4<u32> {
 // Rows taken so far, one counter a band (band.w), cleared before each frame's dispatches.
 @group(0) @binding(13) var<storage, read_write> rows_taken: array<atomic<u32>>;
 
-// The sixteen pixels of block b (x from 16 b.x, row b.y of the plane, row r of the band; four groups, past the
-// row's end they repeat its last group and land in the padding), written as BPP vec4 stores:
-// 1 gray, 3 RGB, 4 RGBA. On lavapipe a store is a loop over the lanes, with one pass for all
-// of a vector's words, so whole vec4s a pixel block cost half of what three scalar stores for
-// four RGB pixels did. Rows of the output are whole blocks of sixteen pixels.
+// The sixteen pixels of block b (x from 16 b.x, row b.y of the plane, row r of the band; four
+// groups, past the row's end they repeat its last group and land in the padding), written as
+// BPP vec4 stores: 1 gray, 3 RGB, 4 RGBA. On lavapipe a store is a loop over the lanes, with one
+// pass for all of a vector's words, so whole vec4s a pixel block cost half of what three scalar
+// stores for four RGB pixels did. Rows of the output are whole blocks of sixteen pixels.
 fn cached_block(b: vec2<u32>, r: u32, blocks: u32, inv: Inverse) {
     let q0 = cached_group(vec2<u32>(4u * b.x, b.y), inv);
     let q1 = cached_group(vec2<u32>(4u * b.x + 1u, b.y), inv);

@@ -26,7 +26,8 @@ pub const REMAP_WGSL: &str =
 const WORKGROUP: u32 = 8;
 /// Workgroups of a cached dispatch, whose invocations take rows until none are left: more than
 /// a CPU adapter has compute threads (each takes an equal share of the workgroups, and the
-/// first of a thread's workgroups takes rows as long as there are any).
+/// first of a thread's workgroups takes rows as long as there are any). The cached route is
+/// the CPU adapters' (a GPU takes it only when told to, as the tests do).
 const STEAL_GROUPS: u32 = 64;
 /// The features GPU stage times need: timestamps written between commands.
 const TIMESTAMPS: wgpu::Features =
@@ -1445,14 +1446,13 @@ impl Fill {
         let (texel, px) = (p.spec.format.texel_bytes(), line / p.spec.format.bytes_per_pixel() as usize);
         for (y, row) in (first..).zip(src.chunks_exact(line)) {
             let at = y * p.stride;
-            let dst = match &mut p.rows {
+            let mut dst = match &mut p.rows {
                 Rows::Mapped { view, .. } => view.as_mut().expect("mapped").slice(at..at + px * texel),
                 Rows::Host(data) => wgpu::WriteOnly::from_mut(&mut data[at..at + px * texel]),
             };
             if p.spec.format == PlaneFormat::Rgb8 {
                 crate::raster::rgb_to_rgba(dst, row);
             } else {
-                let mut dst = dst;
                 dst.copy_from_slice(row);
             }
         }
