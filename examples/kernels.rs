@@ -464,6 +464,31 @@ macro_rules! footprint_fns {
     };
 }
 
+/// The two corners of a footprint's 2 x 2 texels from its texel word (clamped to the source; a
+/// pixel outside the circle takes texel 0), for the variants that load texels one by one.
+macro_rules! fp_corners {
+    () => {
+        "
+struct Corners {
+    c0: vec2<i32>,
+    c1: vec2<i32>,
+}
+
+fn fp_corners(texel: u32) -> Corners {
+    let inside = texel != 0xffffffffu;
+    let c = select(vec2<i32>(0), vec2<i32>(vec2<u32>(texel & 0xffffu, texel >> 16u)), inside) - vec2<i32>(1);
+    let m = vec2<i32>(params.src.xy) - vec2<i32>(1);
+    return Corners(clamp(c, vec2<i32>(0), m), clamp(c + vec2<i32>(1), vec2<i32>(0), m));
+}
+
+// The weight word as f32 weights (1/256 across, 1/65536 down).
+fn fp_weights(weight: u32) -> vec2<f32> {
+    return vec2<f32>(f32(weight & 0x1ffu) * (1.0 / 256.0), f32(weight >> 9u) * (1.0 / 65536.0));
+}
+"
+    };
+}
+
 /// Four RGBA words to three words of packed RGB.
 macro_rules! rgb3 {
     () => {
@@ -623,12 +648,12 @@ const FP_NO_SOURCE: &str = concat!(
 );
 
 const FP16_RGBA8_LOADS: &str = concat!(
+    fp_corners!(),
     "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
         let inside = texel != 0xffffffffu;
-        let c = select(vec2<i32>(0), vec2<i32>(vec2<u32>(texel & 0xffffu, texel >> 16u)), inside) - vec2<i32>(1);
-        let m = vec2<i32>(params.src.xy) - vec2<i32>(1);
-        let c0 = clamp(c, vec2<i32>(0), m);
-        let c1 = clamp(c + vec2<i32>(1), vec2<i32>(0), m);
+        let k = fp_corners(texel);
+        let c0 = k.c0;
+        let c1 = k.c1;
         let t00 = pack8(textureLoad(src8_tex, c0, 0));
         let t10 = pack8(textureLoad(src8_tex, vec2<i32>(c1.x, c0.y), 0));
         let t01 = pack8(textureLoad(src8_tex, vec2<i32>(c0.x, c1.y), 0));
@@ -642,6 +667,7 @@ const FP16_RGBA8_LOADS: &str = concat!(
 );
 
 const FP16_UNORM_GATHERS: &str = concat!(
+    fp_corners!(),
     "fn lerp4(g: vec4<f32>, w: vec2<f32>) -> f32 {
         // Gather order: (0, 1), (1, 1), (1, 0), (0, 0).
         let top = g.w + (g.z - g.w) * w.x;
@@ -652,7 +678,7 @@ const FP16_UNORM_GATHERS: &str = concat!(
         let inside = texel != 0xffffffffu;
         let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
         let uv = vec2<f32>(c) * inv;
-        let w = vec2<f32>(f32(weight & 0x1ffu) * (1.0 / 256.0), f32(weight >> 9u) * (1.0 / 65536.0));
+        let w = fp_weights(weight);
         let r = u32(lerp4(textureGather(0, unorm_tex, nearest, uv), w) * 255.0 + 0.5);
         let g = u32(lerp4(textureGather(1, unorm_tex, nearest, uv), w) * 255.0 + 0.5);
         let b = u32(lerp4(textureGather(2, unorm_tex, nearest, uv), w) * 255.0 + 0.5);
@@ -665,13 +691,13 @@ const FP16_UNORM_GATHERS: &str = concat!(
 );
 
 const FP16_UNORM_LOADS: &str = concat!(
+    fp_corners!(),
     "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
         let inside = texel != 0xffffffffu;
-        let c = select(vec2<i32>(0), vec2<i32>(vec2<u32>(texel & 0xffffu, texel >> 16u)), inside) - vec2<i32>(1);
-        let m = vec2<i32>(params.src.xy) - vec2<i32>(1);
-        let c0 = clamp(c, vec2<i32>(0), m);
-        let c1 = clamp(c + vec2<i32>(1), vec2<i32>(0), m);
-        let w = vec2<f32>(f32(weight & 0x1ffu) * (1.0 / 256.0), f32(weight >> 9u) * (1.0 / 65536.0));
+        let k = fp_corners(texel);
+        let c0 = k.c0;
+        let c1 = k.c1;
+        let w = fp_weights(weight);
         let t00 = textureLoad(unorm_tex, c0, 0).xyz;
         let t10 = textureLoad(unorm_tex, vec2<i32>(c1.x, c0.y), 0).xyz;
         let t01 = textureLoad(unorm_tex, vec2<i32>(c0.x, c1.y), 0).xyz;
