@@ -480,8 +480,14 @@ fn fp_corners(texel: u32) -> Corners {
     let m = vec2<i32>(params.src.xy) - vec2<i32>(1);
     return Corners(clamp(c, vec2<i32>(0), m), clamp(c + vec2<i32>(1), vec2<i32>(0), m));
 }
+"
+    };
+}
 
-// The weight word as f32 weights (1/256 across, 1/65536 down).
+/// The weight word as f32 weights (1/256 across, 1/65536 down), for the f32 variants.
+macro_rules! fp_weights {
+    () => {
+        "
 fn fp_weights(weight: u32) -> vec2<f32> {
     return vec2<f32>(f32(weight & 0x1ffu) * (1.0 / 256.0), f32(weight >> 9u) * (1.0 / 65536.0));
 }
@@ -667,7 +673,7 @@ const FP16_RGBA8_LOADS: &str = concat!(
 );
 
 const FP16_UNORM_GATHERS: &str = concat!(
-    fp_corners!(),
+    fp_weights!(),
     "fn lerp4(g: vec4<f32>, w: vec2<f32>) -> f32 {
         // Gather order: (0, 1), (1, 1), (1, 0), (0, 0).
         let top = g.w + (g.z - g.w) * w.x;
@@ -692,6 +698,7 @@ const FP16_UNORM_GATHERS: &str = concat!(
 
 const FP16_UNORM_LOADS: &str = concat!(
     fp_corners!(),
+    fp_weights!(),
     "fn fp_value(texel: u32, weight: u32, inv: vec2<f32>) -> u32 {
         let inside = texel != 0xffffffffu;
         let k = fp_corners(texel);
