@@ -218,7 +218,6 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 }
 
 fn main() -> ExitCode {
-    wide_software_vectors();
     let cli = Cli::parse();
     match run(&cli) {
         Ok(()) => ExitCode::SUCCESS,
@@ -234,20 +233,6 @@ fn main() -> ExitCode {
             eprintln!("{line}");
             ExitCode::FAILURE
         }
-    }
-}
-
-/// lavapipe compiles shaders for 256-bit vectors even where the CPU has 512-bit ones; with
-/// AVX-512 the remap kernels run a few per cent faster at 512 (benches/NOTES.md, step 31), with
-/// the same results. Set while the process has one thread, before any driver is loaded; a value
-/// the user set is kept, and a GPU ignores it.
-fn wide_software_vectors() {
-    #[cfg(target_arch = "x86_64")]
-    if std::env::var_os("LP_NATIVE_VECTOR_WIDTH").is_none()
-        && std::arch::is_x86_feature_detected!("avx512f")
-        && std::arch::is_x86_feature_detected!("avx512bw")
-    {
-        std::env::set_var("LP_NATIVE_VECTOR_WIDTH", "512");
     }
 }
 

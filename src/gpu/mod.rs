@@ -1172,7 +1172,9 @@ impl Remapper {
     }
 
     /// Maps the first `len` bytes of each of `buffers` for `mode` and waits until they are:
-    /// for submission `after` (the last one that uses them), or for all work queued.
+    /// for submission `after` (the last one that uses them), or for all work queued. Buffers
+    /// that no queued work uses (a plan's first frame) are mapped at once, without waiting for
+    /// the work queued before (the stream's map builds: benches/NOTES.md, step 35).
     fn map_wait(
         &self,
         buffers: &[(&wgpu::Buffer, u64)],
@@ -1190,12 +1192,19 @@ impl Remapper {
             });
         }
         drop(tx);
-        self.ctx
-            .device
-            .poll(wgpu::PollType::Wait { submission_index: after, timeout: None })
-            .map_err(|e| Error::Gpu(format!("waiting for the GPU: {e}")))?;
-        for r in rx.iter() {
+        let device = &self.ctx.device;
+        let poll_error = |e| Error::Gpu(format!("waiting for the GPU: {e}"));
+        device.poll(wgpu::PollType::Poll).map_err(poll_error)?;
+        let mut mapped = 0;
+        while let Ok(r) = rx.try_recv() {
             r.map_err(|e| Error::Gpu(format!("mapping a buffer: {e}")))?;
+            mapped += 1;
+        }
+        if mapped < buffers.len() {
+            device.poll(wgpu::PollType::Wait { submission_index: after, timeout: None }).map_err(poll_error)?;
+            for r in rx.iter() {
+                r.map_err(|e| Error::Gpu(format!("mapping a buffer: {e}")))?;
+            }
         }
         Ok(())
     }
