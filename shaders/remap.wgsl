@@ -401,7 +401,7 @@ fn cached_block(b: vec2<u32>, r: u32, blocks: u32, inv: Inverse) {
 // dispatch ends when the last share does). Only the last row an invocation takes can leave a
 // vector's lanes partly idle.
 @compute @workgroup_size(64)
-fn remap_cached() {
+fn remap_cached(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let blocks = (params.dst.x + 15u) / 16u;
     let inv = Inverse(
         1.0 / vec2<f32>(textureDimensions(map_tex)),
@@ -412,11 +412,22 @@ fn remap_cached() {
     let first = band.x;
     let rows = band.y;
     let counter = band.w;
+    // The first half of the workgroups takes rows from the top of the band, the second half
+    // from the bottom (the counter's low and high 16 bits), so that each of lavapipe's two
+    // compute threads, which run one half each, sweeps neighbouring rows in turn and finds
+    // the source rows of its last ones still in its cache; the two meet wherever the rows run
+    // out. A band has at most half the largest texture side in rows (the map has two texture
+    // rows for each), 16384 on any device, and each invocation fails one claim, so neither
+    // half of the counter reaches 2^16.
+    let from_bottom = 2u * wg.x >= groups.x;
     loop {
-        let r = atomicAdd(&rows_taken[counter], 1u);
-        if r >= rows {
+        let taken = atomicAdd(&rows_taken[counter], select(1u, 0x10000u, from_bottom));
+        let top = taken & 0xffffu;
+        let bottom = taken >> 16u;
+        if top + bottom >= rows {
             break;
         }
+        let r = select(top, rows - 1u - bottom, from_bottom);
         for (var x = 0u; x < blocks; x++) {
             cached_block(vec2<u32>(x, first + r), r, blocks, inv);
         }
