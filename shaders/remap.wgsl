@@ -11,7 +11,7 @@ struct Params {
     view: vec4<f32>,   // 16: output width, output height, longitude span, latitude span
     fill: vec4<f32>,   // 32: colour outside the circle, in sample levels
     src: vec4<u32>,    // 48: source width, source height, interpolation, lens model
-    dst: vec4<u32>,    // 64: output plane width, height, output projection, unused
+    dst: vec4<u32>,    // 64: output plane width, height, output projection, source strip width (cached route; 0: none)
     plane: vec4<f32>,  // 80: plane to frame coordinates: frame = plane * xy + zw
 }
 
@@ -278,6 +278,19 @@ fn remap_buf(@builtin(global_invocation_id) gid: vec3<u32>) {
 // The texel word of a pixel outside the circle.
 const NO_SOURCE: u32 = 0xffffffffu;
 
+// Where texel c of the image (-1 allowed on either axis) lies in the cached route's source
+// texture: where it is, or, with the image in strips of params.dst.w pixels (Strips in
+// src/gpu/mod.rs), in its strip, whose rows follow those of the strip before with a row of
+// margin at either end.
+fn strip_texel(c: vec2<i32>) -> vec2<i32> {
+    let w = i32(params.dst.w);
+    if w == 0 {
+        return c;
+    }
+    let s = min(max(c.x, 0) / w, (i32(params.src.x) - 1) / w);
+    return vec2<i32>(c.x - s * w, s * (i32(params.src.y) + 2) + 1 + c.y);
+}
+
 // The map words of one pixel: its footprint, or NO_SOURCE.
 fn map_words(id: vec2<u32>) -> vec2<u32> {
     let q = plane_source(id);
@@ -285,11 +298,12 @@ fn map_words(id: vec2<u32>) -> vec2<u32> {
         return vec2<u32>(NO_SOURCE, 0u);
     }
     if INTERP == INTERP_NEAREST {
-        let c = vec2<u32>(clamp_texel(vec2<i32>(floor(q))));
+        let c = vec2<u32>(strip_texel(clamp_texel(vec2<i32>(floor(q)))));
         return vec2<u32>(c.x | (c.y << 16u), 0u);
     }
     let f = footprint(q);
-    let c = vec2<u32>(clamp(f.texel, vec2<i32>(-1), vec2<i32>(params.src.xy) - vec2<i32>(1)) + vec2<i32>(1));
+    let t = strip_texel(clamp(f.texel, vec2<i32>(-1), vec2<i32>(params.src.xy) - vec2<i32>(1)));
+    let c = vec2<u32>(t + vec2<i32>(1));
     return vec2<u32>(c.x | (c.y << 16u), f.weight.x | (f.weight.y << 9u));
 }
 
@@ -405,7 +419,7 @@ fn remap_cached(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) g
     let blocks = (params.dst.x + 15u) / 16u;
     let inv = Inverse(
         1.0 / vec2<f32>(textureDimensions(map_tex)),
-        1.0 / vec2<f32>(params.src.xy),
+        1.0 / vec2<f32>(textureDimensions(src_tex)),
         fill8(),
         (params.dst.x + 3u) / 4u - 1u,
     );

@@ -245,6 +245,31 @@ fn routes_agree() {
     }
 }
 
+/// The cached route cuts a source wider than 240 px into strips about 240 px wide, stacked in
+/// one texture with a column and two rows of margin each (`Strips` in src/gpu/mod.rs): 1001 px
+/// makes five strips of 201 px, the last 197 px, and 730 px four of 183, the last 181. With
+/// circles larger than the picture every edge and corner texel is sampled, and the cached
+/// route gives the buffer route's bytes for RGBA, RGB and gray, with either sampler.
+#[test]
+fn cached_strips_agree() {
+    let mut rng = rng("cached_strips");
+    for (w, h) in [(1001, 203), (730, 61)] {
+        let c = Circle::new(f64::from(w) / 2.0 + 0.3, f64::from(h) / 2.0 - 0.2, f64::from(w) * 0.75);
+        let m = Mapping::new(c, 120.0, Some((301, 97))).unwrap();
+        let rgba = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
+        let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        let gray: Vec<u8> = rgba.chunks_exact(4).map(|p| p[0]).collect();
+        for interp in [Interp::Bilinear, Interp::Nearest] {
+            for (format, data) in [(PlaneFormat::Rgba8, &rgba), (PlaneFormat::Rgb8, &rgb), (PlaneFormat::Gray8, &gray)] {
+                let view = View { width: w, height: h, channels: format.bytes_per_pixel() as usize, data };
+                let want = gpu().remap_bytes(format, view, &m, interp, Routing::Force(Route::Buffer)).unwrap();
+                let got = gpu().remap_bytes(format, view, &m, interp, Routing::Force(Route::Cached)).unwrap();
+                assert!(want == got, "{w}x{h} {format:?} {interp:?}: the cached route differs");
+            }
+        }
+    }
+}
+
 /// On CPU adapters the output buffer is mapped directly; on GPUs it is copied into a staging
 /// buffer first; a source larger than the device's largest buffer is written through the queue
 /// instead of an upload buffer; an output larger than one storage binding is made in bands of

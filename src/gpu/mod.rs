@@ -442,6 +442,8 @@ struct Input {
     texture: wgpu::Texture,
     upload: Option<wgpu::Buffer>,
     stride: u32,
+    /// The layout of the texture's texels where the image is cut into strips.
+    strips: Option<Strips>,
 }
 
 enum Output {
@@ -481,6 +483,51 @@ fn pixels_per_invocation(route: Route) -> u32 {
 fn row_bytes(spec: &PlaneSpec, route: Route) -> u32 {
     let px = pixels_per_invocation(route);
     spec.out_width.div_ceil(px) * px * spec.format.bytes_per_pixel()
+}
+
+/// Strips of the cached route's source, about this many pixels wide: footprints along a
+/// column of the source then lie a strip's row apart in memory, not an image row
+/// (benches/NOTES.md, step 37).
+const STRIP_PIXELS: u32 = 240;
+/// The widest strip worth making: where the texture's height allows only wider ones (tall
+/// images), the source stays whole.
+const STRIP_MAX: u32 = 512;
+
+/// The cached route's source layout where it is cut into strips: `count` strips of `width`
+/// pixels (the last one narrower), stacked one below the other in a texture `width + 1`
+/// texels wide and `count * rows` high. Strip `s` holds image columns `s * width ..= (s + 1) *
+/// width` (the last column repeats the next strip's first, or the image's last), in texture
+/// rows `s * rows + 1 + y` for image rows `y`, with the image's first and last rows repeated
+/// above and below (`rows` is the image's height plus two). A 2 x 2 footprint then lies
+/// within one strip, as clamp to edge would make it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Strips {
+    width: u32,
+    count: u32,
+    rows: u32,
+}
+
+impl Strips {
+    /// The strips of plane `spec` on `route` on a device whose textures have `max_side` texels
+    /// a side at most; `None` where the source stays whole (every route but the cached one).
+    fn of(spec: &PlaneSpec, route: Route, max_side: u32) -> Option<Self> {
+        if route != Route::Cached {
+            return None;
+        }
+        let rows = spec.height + 2;
+        let count = spec.width.div_ceil(STRIP_PIXELS).min(max_side / rows);
+        if count < 2 {
+            return None;
+        }
+        let width = spec.width.div_ceil(count);
+        let count = spec.width.div_ceil(width);
+        (count >= 2 && width <= STRIP_MAX).then_some(Self { width, count, rows })
+    }
+
+    /// The source texture's size in texels.
+    fn texture_size(&self) -> (u32, u32) {
+        (self.width + 1, self.count * self.rows)
+    }
 }
 
 fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
@@ -659,7 +706,10 @@ impl Remapper {
     /// the cached route, the map, built here), then the rest of its pass.
     fn pass(&self, mapping: &Mapping, interp: Interp, spec: &PlaneSpec, route: Route) -> Pass {
         let device = &self.ctx.device;
-        let params = GpuParams::new(mapping, interp, spec);
+        let mut params = GpuParams::new(mapping, interp, spec);
+        if let Some(strips) = Strips::of(spec, route, self.ctx.max_side()) {
+            params.dst.w = strips.width;
+        }
         let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("params"),
             contents: bytemuck::bytes_of(&params),
@@ -783,14 +833,16 @@ impl Remapper {
                 _ => wgpu::TextureFormat::R32Uint,
             };
             let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;
-            let src = texture("fisheye", spec.width, spec.height, format, usage);
+            let strips = Strips::of(spec, route, self.ctx.max_side());
+            let (width, height) = strips.map_or((spec.width, spec.height), |s| s.texture_size());
+            let src = texture("fisheye", width, height, format, usage);
             let view = src.create_view(&Default::default());
             let texel = format.block_copy_size(None).expect("an uncompressed format");
-            let stride = (spec.width * texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-            let size = u64::from(stride) * u64::from(spec.height);
+            let stride = (width * texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+            let size = u64::from(stride) * u64::from(height);
             let upload = (size <= device.limits().max_buffer_size)
                 .then(|| buffer("upload", size, wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC));
-            (Input { texture: src, upload, stride }, view)
+            (Input { texture: src, upload, stride, strips }, view)
         };
         let sampler = wgpu::BindingResource::Sampler(&self.sampler);
         match route {
@@ -939,14 +991,15 @@ impl Remapper {
         let mut fill = Fill { planes: Vec::with_capacity(plan.passes.len()) };
         for pass in &plan.passes {
             let spec = pass.spec;
+            let texture = &pass.input.texture;
             let (stride, rows) = match &pass.input.upload {
                 Some(buffer) => (pass.input.stride as usize, Rows::Mapped { buffer: buffer.clone(), view: None }),
                 None => {
-                    let stride = spec.width as usize * spec.format.texel_bytes();
-                    (stride, Rows::Host(vec![0; stride * spec.height as usize]))
+                    let stride = texture.width() as usize * spec.format.texel_bytes();
+                    (stride, Rows::Host(vec![0; stride * texture.height() as usize]))
                 }
             };
-            fill.planes.push(FillPlane { spec, stride, rows });
+            fill.planes.push(FillPlane { spec, stride, rows, strips: pass.input.strips });
         }
         for plane in &mut fill.planes {
             if let Rows::Mapped { buffer, view } = &mut plane.rows {
@@ -1121,7 +1174,7 @@ impl Remapper {
                         wgpu::TexelCopyBufferLayout {
                             offset: 0,
                             bytes_per_row: Some(plane.stride as u32),
-                            rows_per_image: Some(pass.spec.height),
+                            rows_per_image: Some(texture.height()),
                         },
                         texture.size(),
                     );
@@ -1133,14 +1186,14 @@ impl Remapper {
     /// The copies of the upload buffers into the source textures.
     fn encode_copy_in(&self, plan: &Plan, enc: &mut wgpu::CommandEncoder) {
         for pass in &plan.passes {
-            let Input { texture, upload: Some(upload), stride } = &pass.input else { continue };
+            let Input { texture, upload: Some(upload), stride, .. } = &pass.input else { continue };
             enc.copy_buffer_to_texture(
                 wgpu::TexelCopyBufferInfo {
                     buffer: upload,
                     layout: wgpu::TexelCopyBufferLayout {
                         offset: 0,
                         bytes_per_row: Some(*stride),
-                        rows_per_image: Some(pass.spec.height),
+                        rows_per_image: Some(texture.height()),
                     },
                 },
                 texture.as_image_copy(),
@@ -1437,6 +1490,7 @@ struct FillPlane {
     /// Bytes from the start of one row to the next.
     stride: usize,
     rows: Rows,
+    strips: Option<Strips>,
 }
 
 enum Rows {
@@ -1451,19 +1505,47 @@ impl Fill {
         let p = &mut self.planes[plane];
         let line = p.spec.width as usize * p.spec.format.bytes_per_pixel() as usize;
         assert!(src.len() % line == 0 && first + src.len() / line <= p.spec.height as usize, "rows of the plane");
-        // Rows as the texture holds them: RGB packed into words on the way.
-        let (texel, px) = (p.spec.format.texel_bytes(), line / p.spec.format.bytes_per_pixel() as usize);
+        // Rows as the texture holds them: RGB packed into words on the way; where the image is
+        // in strips, each row in pieces, the first and last rows twice.
+        let bpp = p.spec.format.bytes_per_pixel() as usize;
+        let (texel, px, height) = (p.spec.format.texel_bytes(), line / bpp, p.spec.height as usize);
         for (y, row) in (first..).zip(src.chunks_exact(line)) {
-            let at = y * p.stride;
-            let mut dst = match &mut p.rows {
-                Rows::Mapped { view, .. } => view.as_mut().expect("mapped").slice(at..at + px * texel),
-                Rows::Host(data) => wgpu::WriteOnly::from_mut(&mut data[at..at + px * texel]),
+            let Some(strips) = p.strips else {
+                p.put(y * p.stride, row);
+                continue;
             };
-            if p.spec.format == PlaneFormat::Rgb8 {
-                crate::raster::rgb_to_rgba(dst, row);
-            } else {
-                dst.copy_from_slice(row);
+            let (width, rows) = (strips.width as usize, strips.rows as usize);
+            let copies = [Some(y + 1), (y == 0).then_some(0), (y + 1 == height).then_some(y + 2)];
+            for s in 0..strips.count as usize {
+                // Columns s w ..= (s + 1) w, the last of them the image's last where it ends.
+                let x0 = s * width;
+                let end = (x0 + width + 1).min(px);
+                let last = &row[(px - 1) * bpp..];
+                for r in copies.into_iter().flatten() {
+                    let at = (s * rows + r) * p.stride;
+                    p.put(at, &row[x0 * bpp..end * bpp]);
+                    if end - x0 <= width {
+                        p.put(at + (end - x0) * texel, last);
+                    }
+                }
             }
+        }
+    }
+}
+
+impl FillPlane {
+    /// Writes the pixels `src` (whole pixels of the plane's format) at byte `at` of the
+    /// texture's rows.
+    fn put(&mut self, at: usize, src: &[u8]) {
+        let len = src.len() / self.spec.format.bytes_per_pixel() as usize * self.spec.format.texel_bytes();
+        let mut dst = match &mut self.rows {
+            Rows::Mapped { view, .. } => view.as_mut().expect("mapped").slice(at..at + len),
+            Rows::Host(data) => wgpu::WriteOnly::from_mut(&mut data[at..at + len]),
+        };
+        if self.spec.format == PlaneFormat::Rgb8 {
+            crate::raster::rgb_to_rgba(dst, src);
+        } else {
+            dst.copy_from_slice(src);
         }
     }
 }
