@@ -11,7 +11,7 @@ struct Params {
     view: vec4<f32>,   // 16: output width, output height, longitude span, latitude span
     fill: vec4<f32>,   // 32: colour outside the circle, in sample levels
     src: vec4<u32>,    // 48: source width, source height, interpolation, lens model
-    dst: vec4<u32>,    // 64: output plane width, height, output projection, source strip width (cached route; 0: none)
+    dst: vec4<u32>,    // 64: output plane width, height, output projection, source strip width (cached route)
     plane: vec4<f32>,  // 80: plane to frame coordinates: frame = plane * xy + zw
 }
 
@@ -30,6 +30,8 @@ override INTERP: u32 = INTERP_BILINEAR;
 // The source. 8-bit RGBA as r32uint, one packed pixel (r | g << 8 | b << 16 | a << 24) a texel;
 // one 8-bit plane as r8uint; 16-bit RGBA as rgba16uint.
 @group(0) @binding(1) var src_tex: texture_2d<u32>;
+// The cached route's source: the image in strips, one a layer (Strips in src/gpu/mod.rs).
+@group(0) @binding(14) var src_strips: texture_2d_array<u32>;
 @group(0) @binding(2) var dst8: texture_storage_2d<rgba8uint, write>;
 @group(0) @binding(3) var dst16: texture_storage_2d<rgba16uint, write>;
 // Non-filtering, clamp to edge: only for textureGather's choice of texels.
@@ -278,17 +280,12 @@ fn remap_buf(@builtin(global_invocation_id) gid: vec3<u32>) {
 // The texel word of a pixel outside the circle.
 const NO_SOURCE: u32 = 0xffffffffu;
 
-// Where texel c of the image (-1 allowed on either axis) lies in the cached route's source
-// texture: where it is, or, with the image in strips of params.dst.w pixels (Strips in
-// src/gpu/mod.rs), in its strip, whose rows follow those of the strip before with a row of
-// margin at either end.
-fn strip_texel(c: vec2<i32>) -> vec2<i32> {
+// The map's texel word for texel c of the image (-1 allowed on either axis): x + 1 in its
+// strip of params.dst.w pixels (9 bits), the strip (7 bits), y + 1 (Strips in src/gpu/mod.rs).
+fn strip_word(c: vec2<i32>) -> u32 {
     let w = i32(params.dst.w);
-    if w == 0 {
-        return c;
-    }
     let s = min(max(c.x, 0) / w, (i32(params.src.x) - 1) / w);
-    return vec2<i32>(c.x - s * w, s * (i32(params.src.y) + 2) + 1 + c.y);
+    return u32(c.x - s * w + 1) | (u32(s) << 9u) | (u32(c.y + 1) << 16u);
 }
 
 // The map words of one pixel: its footprint, or NO_SOURCE.
@@ -298,13 +295,11 @@ fn map_words(id: vec2<u32>) -> vec2<u32> {
         return vec2<u32>(NO_SOURCE, 0u);
     }
     if INTERP == INTERP_NEAREST {
-        let c = vec2<u32>(strip_texel(clamp_texel(vec2<i32>(floor(q)))));
-        return vec2<u32>(c.x | (c.y << 16u), 0u);
+        return vec2<u32>(strip_word(clamp_texel(vec2<i32>(floor(q)))), 0u);
     }
     let f = footprint(q);
-    let t = strip_texel(clamp(f.texel, vec2<i32>(-1), vec2<i32>(params.src.xy) - vec2<i32>(1)));
-    let c = vec2<u32>(t + vec2<i32>(1));
-    return vec2<u32>(c.x | (c.y << 16u), f.weight.x | (f.weight.y << 9u));
+    let t = clamp(f.texel, vec2<i32>(-1), vec2<i32>(params.src.xy) - vec2<i32>(1));
+    return vec2<u32>(strip_word(t), f.weight.x | (f.weight.y << 9u));
 }
 
 // The map is built a band of rows at a time into a buffer that is then copied into the map
@@ -354,13 +349,14 @@ fn map_group(id: vec2<u32>, inv: Inverse) -> Group {
 // `tex_sample8` at the pixel's source position, or the fill.
 fn cached_value(texel: u32, weight: u32, inv: Inverse) -> u32 {
     let inside = texel != NO_SOURCE;
-    let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
+    let c = select(vec2<u32>(0u), vec2<u32>(texel & 0x1ffu, texel >> 16u), inside);
+    let layer = select(0u, (texel >> 9u) & 0x7fu, inside);
     var v: u32;
     if INTERP == INTERP_NEAREST {
-        v = textureLoad(src_tex, vec2<i32>(c), 0).x;
+        v = textureLoad(src_strips, vec2<i32>(c) - vec2<i32>(1), layer, 0).x;
     } else {
         // The footprint's centre, half a texel from any texel boundary (as in tex_sample8).
-        let t = textureGather(0, src_tex, src_sampler, vec2<f32>(c) * inv.src);
+        let t = textureGather(0, src_strips, src_sampler, vec2<f32>(c) * inv.src, layer);
         v = mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u));
     }
     return select(inv.fill, v, inside);
@@ -419,7 +415,7 @@ fn remap_cached(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) g
     let blocks = (params.dst.x + 15u) / 16u;
     let inv = Inverse(
         1.0 / vec2<f32>(textureDimensions(map_tex)),
-        1.0 / vec2<f32>(textureDimensions(src_tex)),
+        1.0 / vec2<f32>(textureDimensions(src_strips)),
         fill8(),
         (params.dst.x + 3u) / 4u - 1u,
     );

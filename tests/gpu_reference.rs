@@ -245,11 +245,11 @@ fn routes_agree() {
     }
 }
 
-/// The cached route cuts a source wider than 240 px into strips about 240 px wide, stacked in
-/// one texture with a column and two rows of margin each (`Strips` in src/gpu/mod.rs): 1001 px
-/// makes five strips of 201 px, the last 197 px, and 730 px four of 183, the last 181. With
-/// circles larger than the picture every edge and corner texel is sampled, and the cached
-/// route gives the buffer route's bytes for RGBA, RGB and gray, with either sampler.
+/// The cached route cuts its source into strips about 120 px wide, each a layer of a texture
+/// array with a column of margin (`Strips` in src/gpu/mod.rs): 1001 px makes nine strips of
+/// 112 px, the last 105 px, and 730 px seven of 105, the last 100. With circles larger than
+/// the picture every edge and corner texel is sampled, and the cached route gives the buffer
+/// route's bytes for RGBA, RGB and gray, with either sampler.
 #[test]
 fn cached_strips_agree() {
     let mut rng = rng("cached_strips");

@@ -363,7 +363,7 @@ impl Kind {
             }
             Kind::Cached(_) => vec![
                 entry(0, UNIFORM),
-                entry(1, SAMPLED),
+                entry(14, SAMPLED_LAYERS),
                 entry(9, SAMPLED),
                 entry(7, NEAREST),
                 entry(8, STORAGE),
@@ -487,46 +487,32 @@ fn row_bytes(spec: &PlaneSpec, route: Route) -> u32 {
 
 /// Strips of the cached route's source, about this many pixels wide: footprints along a
 /// column of the source then lie a strip's row apart in memory, not an image row
-/// (benches/NOTES.md, step 37).
-const STRIP_PIXELS: u32 = 240;
-/// The widest strip worth making: where the texture's height allows only wider ones (tall
-/// images), the source stays whole.
-const STRIP_MAX: u32 = 512;
+/// (benches/NOTES.md, steps 37 and 38).
+const STRIP_PIXELS: u32 = 120;
+/// The most strips a source is cut into: the map's texel words have 7 bits for the strip.
+const MAX_STRIPS: u32 = 128;
 
-/// The cached route's source layout where it is cut into strips: `count` strips of `width`
-/// pixels (the last one narrower), stacked one below the other in a texture `width + 1`
-/// texels wide and `count * rows` high. Strip `s` holds image columns `s * width ..= (s + 1) *
-/// width` (the last column repeats the next strip's first, or the image's last), in texture
-/// rows `s * rows + 1 + y` for image rows `y`, with the image's first and last rows repeated
-/// above and below (`rows` is the image's height plus two). A 2 x 2 footprint then lies
-/// within one strip, as clamp to edge would make it.
+/// The cached route's source layout: `count` vertical strips of `width` pixels (the last one
+/// narrower, and one strip for images up to `STRIP_PIXELS` wide), each a layer of a texture
+/// array `width + 1` texels wide and as high as the image. Layer `s` holds image columns
+/// `s * width ..= (s + 1) * width`, the last of them repeating the next strip's first column
+/// (or the image's last one), so that a 2 x 2 footprint lies in one layer, as clamp to edge
+/// would make it. The map's texel words hold x + 1 (9 bits), the layer (7 bits) and y + 1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Strips {
     width: u32,
     count: u32,
-    rows: u32,
 }
 
 impl Strips {
-    /// The strips of plane `spec` on `route` on a device whose textures have `max_side` texels
-    /// a side at most; `None` where the source stays whole (every route but the cached one).
-    fn of(spec: &PlaneSpec, route: Route, max_side: u32) -> Option<Self> {
+    /// The strips of plane `spec` on `route`; `None` where the source is one texture
+    /// (every route but the cached one).
+    fn of(spec: &PlaneSpec, route: Route) -> Option<Self> {
         if route != Route::Cached {
             return None;
         }
-        let rows = spec.height + 2;
-        let count = spec.width.div_ceil(STRIP_PIXELS).min(max_side / rows);
-        if count < 2 {
-            return None;
-        }
-        let width = spec.width.div_ceil(count);
-        let count = spec.width.div_ceil(width);
-        (count >= 2 && width <= STRIP_MAX).then_some(Self { width, count, rows })
-    }
-
-    /// The source texture's size in texels.
-    fn texture_size(&self) -> (u32, u32) {
-        (self.width + 1, self.count * self.rows)
+        let width = spec.width.div_ceil(spec.width.div_ceil(STRIP_PIXELS)).max(spec.width.div_ceil(MAX_STRIPS));
+        Some(Self { width, count: spec.width.div_ceil(width) })
     }
 }
 
@@ -551,6 +537,12 @@ const NEAREST: wgpu::BindingType = wgpu::BindingType::Sampler(wgpu::SamplerBindi
 const SAMPLED: wgpu::BindingType = wgpu::BindingType::Texture {
     sample_type: wgpu::TextureSampleType::Uint,
     view_dimension: wgpu::TextureViewDimension::D2,
+    multisampled: false,
+};
+
+const SAMPLED_LAYERS: wgpu::BindingType = wgpu::BindingType::Texture {
+    sample_type: wgpu::TextureSampleType::Uint,
+    view_dimension: wgpu::TextureViewDimension::D2Array,
     multisampled: false,
 };
 
@@ -707,7 +699,7 @@ impl Remapper {
     fn pass(&self, mapping: &Mapping, interp: Interp, spec: &PlaneSpec, route: Route) -> Pass {
         let device = &self.ctx.device;
         let mut params = GpuParams::new(mapping, interp, spec);
-        if let Some(strips) = Strips::of(spec, route, self.ctx.max_side()) {
+        if let Some(strips) = Strips::of(spec, route) {
             params.dst.w = strips.width;
         }
         let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -833,13 +825,27 @@ impl Remapper {
                 _ => wgpu::TextureFormat::R32Uint,
             };
             let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;
-            let strips = Strips::of(spec, route, self.ctx.max_side());
-            let (width, height) = strips.map_or((spec.width, spec.height), |s| s.texture_size());
-            let src = texture("fisheye", width, height, format, usage);
-            let view = src.create_view(&Default::default());
+            let strips = Strips::of(spec, route);
+            let (width, layers) = strips.map_or((spec.width, 1), |s| (s.width + 1, s.count));
+            let src = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("fisheye"),
+                size: wgpu::Extent3d { width, height: spec.height, depth_or_array_layers: layers },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            });
+            let dimension = Some(if strips.is_some() {
+                wgpu::TextureViewDimension::D2Array
+            } else {
+                wgpu::TextureViewDimension::D2
+            });
+            let view = src.create_view(&wgpu::TextureViewDescriptor { dimension, ..Default::default() });
             let texel = format.block_copy_size(None).expect("an uncompressed format");
             let stride = (width * texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-            let size = u64::from(stride) * u64::from(height);
+            let size = u64::from(stride) * u64::from(spec.height) * u64::from(layers);
             let upload = (size <= device.limits().max_buffer_size)
                 .then(|| buffer("upload", size, wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC));
             (Input { texture: src, upload, stride, strips }, view)
@@ -933,7 +939,8 @@ impl Remapper {
                             offset: u64::from(first) * u64::from(row),
                             size: std::num::NonZeroU64::new(u64::from(rows) * u64::from(row)),
                         });
-                        let src_entry = (1, wgpu::BindingResource::TextureView(&src_view));
+                        let binding = if route == Route::Cached { 14 } else { 1 };
+                        let src_entry = (binding, wgpu::BindingResource::TextureView(&src_view));
                         let (uniforms, band) = (uniforms.as_entire_binding(), (10, band.as_entire_binding()));
                         match (&shared.map, &rows_taken) {
                             (Some(map), Some(taken)) => {
@@ -996,7 +1003,8 @@ impl Remapper {
                 Some(buffer) => (pass.input.stride as usize, Rows::Mapped { buffer: buffer.clone(), view: None }),
                 None => {
                     let stride = texture.width() as usize * spec.format.texel_bytes();
-                    (stride, Rows::Host(vec![0; stride * texture.height() as usize]))
+                    let rows = texture.height() * texture.depth_or_array_layers();
+                    (stride, Rows::Host(vec![0; stride * rows as usize]))
                 }
             };
             fill.planes.push(FillPlane { spec, stride, rows, strips: pass.input.strips });
@@ -1506,7 +1514,8 @@ impl Fill {
         let line = p.spec.width as usize * p.spec.format.bytes_per_pixel() as usize;
         assert!(src.len() % line == 0 && first + src.len() / line <= p.spec.height as usize, "rows of the plane");
         // Rows as the texture holds them: RGB packed into words on the way; where the image is
-        // in strips, each row in pieces, the first and last rows twice.
+        // in strips, each row in pieces, one a layer (row by row: strip by strip, reading each
+        // row once a strip, was 1.05x the wall time of a stream).
         let bpp = p.spec.format.bytes_per_pixel() as usize;
         let (texel, px, height) = (p.spec.format.texel_bytes(), line / bpp, p.spec.height as usize);
         for (y, row) in (first..).zip(src.chunks_exact(line)) {
@@ -1514,19 +1523,15 @@ impl Fill {
                 p.put(y * p.stride, row);
                 continue;
             };
-            let (width, rows) = (strips.width as usize, strips.rows as usize);
-            let copies = [Some(y + 1), (y == 0).then_some(0), (y + 1 == height).then_some(y + 2)];
+            let width = strips.width as usize;
             for s in 0..strips.count as usize {
                 // Columns s w ..= (s + 1) w, the last of them the image's last where it ends.
                 let x0 = s * width;
                 let end = (x0 + width + 1).min(px);
-                let last = &row[(px - 1) * bpp..];
-                for r in copies.into_iter().flatten() {
-                    let at = (s * rows + r) * p.stride;
-                    p.put(at, &row[x0 * bpp..end * bpp]);
-                    if end - x0 <= width {
-                        p.put(at + (end - x0) * texel, last);
-                    }
+                let at = (s * height + y) * p.stride;
+                p.put(at, &row[x0 * bpp..end * bpp]);
+                if end - x0 <= width {
+                    p.put(at + (end - x0) * texel, &row[(px - 1) * bpp..]);
                 }
             }
         }
@@ -1567,6 +1572,24 @@ fn gcd(a: u64, b: u64) -> u64 {
 
 #[cfg(test)]
 mod tests {
+    /// Every source width the devices take is cut into at most 128 strips (the map's texel
+    /// words have 7 bits for the strip) of at most 510 pixels (9 bits for x + 1), which cover
+    /// it with no strip left empty, about 120 px wide up to 15360 px.
+    #[test]
+    fn strips_fit_the_texel_word() {
+        use super::{PlaneFormat, PlaneSpec, Route, Strips};
+        for width in [1, 2, 119, 120, 121, 241, 1001, 1920, 4096, 15360, 15361, 16383, 16384, 32768] {
+            let spec = PlaneSpec { width, height: 8, out_width: 8, out_height: 8, scale: [1.0; 2], offset: [0.0; 2], fill: [0.0; 4], format: PlaneFormat::Rgba8 };
+            assert_eq!(Strips::of(&spec, Route::Buffer), None);
+            let s = Strips::of(&spec, Route::Cached).unwrap();
+            assert!(s.count <= 128 && s.width + 1 < 512, "{width}: {s:?}");
+            assert!(s.count * s.width >= width && (s.count - 1) * s.width < width, "{width}: {s:?}");
+            if width <= 15360 {
+                assert!(s.width <= 120, "{width}: {s:?}");
+            }
+        }
+    }
+
     /// Every shader module the program builds parses and validates with naga, with errors that
     /// name the line: shaders/fixed_point.wgsl alone and in front of shaders/remap.wgsl. Every
     /// .wgsl file in shaders/ is one of them.
