@@ -442,6 +442,10 @@ struct Input {
     texture: wgpu::Texture,
     upload: Option<wgpu::Buffer>,
     stride: u32,
+    /// Rows from one layer to the next in the upload layout: the height, made odd where there
+    /// are several layers, so that the same row of every layer does not fall in the same cache
+    /// set (layers a power of two of bytes apart made writing a row's pieces 2x slower).
+    layer_rows: u32,
     /// The layout of the texture's texels where the image is cut into strips.
     strips: Option<Strips>,
 }
@@ -845,10 +849,11 @@ impl Remapper {
             let view = src.create_view(&wgpu::TextureViewDescriptor { dimension, ..Default::default() });
             let texel = format.block_copy_size(None).expect("an uncompressed format");
             let stride = (width * texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-            let size = u64::from(stride) * u64::from(spec.height) * u64::from(layers);
+            let layer_rows = if layers > 1 { spec.height | 1 } else { spec.height };
+            let size = u64::from(stride) * u64::from(layer_rows) * u64::from(layers);
             let upload = (size <= device.limits().max_buffer_size)
                 .then(|| buffer("upload", size, wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC));
-            (Input { texture: src, upload, stride, strips }, view)
+            (Input { texture: src, upload, stride, layer_rows, strips }, view)
         };
         let sampler = wgpu::BindingResource::Sampler(&self.sampler);
         match route {
@@ -1003,11 +1008,12 @@ impl Remapper {
                 Some(buffer) => (pass.input.stride as usize, Rows::Mapped { buffer: buffer.clone(), view: None }),
                 None => {
                     let stride = texture.width() as usize * spec.format.texel_bytes();
-                    let rows = texture.height() * texture.depth_or_array_layers();
+                    let rows = pass.input.layer_rows * texture.depth_or_array_layers();
                     (stride, Rows::Host(vec![0; stride * rows as usize]))
                 }
             };
-            fill.planes.push(FillPlane { spec, stride, rows, strips: pass.input.strips });
+            let (strips, layer_rows) = (pass.input.strips, pass.input.layer_rows as usize);
+            fill.planes.push(FillPlane { spec, stride, layer_rows, rows, strips });
         }
         for plane in &mut fill.planes {
             if let Rows::Mapped { buffer, view } = &mut plane.rows {
@@ -1182,7 +1188,7 @@ impl Remapper {
                         wgpu::TexelCopyBufferLayout {
                             offset: 0,
                             bytes_per_row: Some(plane.stride as u32),
-                            rows_per_image: Some(texture.height()),
+                            rows_per_image: Some(pass.input.layer_rows),
                         },
                         texture.size(),
                     );
@@ -1194,14 +1200,14 @@ impl Remapper {
     /// The copies of the upload buffers into the source textures.
     fn encode_copy_in(&self, plan: &Plan, enc: &mut wgpu::CommandEncoder) {
         for pass in &plan.passes {
-            let Input { texture, upload: Some(upload), stride, .. } = &pass.input else { continue };
+            let Input { texture, upload: Some(upload), stride, layer_rows, .. } = &pass.input else { continue };
             enc.copy_buffer_to_texture(
                 wgpu::TexelCopyBufferInfo {
                     buffer: upload,
                     layout: wgpu::TexelCopyBufferLayout {
                         offset: 0,
                         bytes_per_row: Some(*stride),
-                        rows_per_image: Some(texture.height()),
+                        rows_per_image: Some(*layer_rows),
                     },
                 },
                 texture.as_image_copy(),
@@ -1497,6 +1503,8 @@ struct FillPlane {
     spec: PlaneSpec,
     /// Bytes from the start of one row to the next.
     stride: usize,
+    /// Rows from one layer to the next.
+    layer_rows: usize,
     rows: Rows,
     strips: Option<Strips>,
 }
@@ -1517,7 +1525,7 @@ impl Fill {
         // in strips, each row in pieces, one a layer (row by row: strip by strip, reading each
         // row once a strip, was 1.05x the wall time of a stream).
         let bpp = p.spec.format.bytes_per_pixel() as usize;
-        let (texel, px, height) = (p.spec.format.texel_bytes(), line / bpp, p.spec.height as usize);
+        let (texel, px) = (p.spec.format.texel_bytes(), line / bpp);
         for (y, row) in (first..).zip(src.chunks_exact(line)) {
             let Some(strips) = p.strips else {
                 p.put(y * p.stride, row);
@@ -1528,7 +1536,7 @@ impl Fill {
                 // Columns s w ..= (s + 1) w, the last of them the image's last where it ends.
                 let x0 = s * width;
                 let end = (x0 + width + 1).min(px);
-                let at = (s * height + y) * p.stride;
+                let at = (s * p.layer_rows + y) * p.stride;
                 p.put(at, &row[x0 * bpp..end * bpp]);
                 if end - x0 <= width {
                     p.put(at + (end - x0) * texel, &row[(px - 1) * bpp..]);
