@@ -79,8 +79,22 @@ pub fn rgb_to_rgba(dst: WriteOnly<'_, [u8]>, src: &[u8]) {
     rgb_to_rgba_with(dst, src, simd);
 }
 
-fn rgb_to_rgba_with(dst: WriteOnly<'_, [u8]>, src: &[u8], simd: bool) {
+fn rgb_to_rgba_with(mut dst: WriteOnly<'_, [u8]>, src: &[u8], simd: bool) {
     assert!(src.len() % 3 == 0 && dst.len() == src.len() / 3 * 4, "RGB pixels and room for exactly them as RGBA");
+    #[cfg(target_arch = "x86_64")]
+    if simd && src.len() > 48 && src.len() % 48 != 0 {
+        // Sixteen pixels at a time, and the last sixteen once more, overlapping the blocks
+        // before (the same values written twice), instead of the rest one by one: the cached
+        // route writes rows in pieces of 121 pixels (src/gpu/mod.rs, `Strips`).
+        let n = src.len() / 3;
+        let whole = n / 16 * 16;
+        // SAFETY: `simd` is only true where the CPU has SSSE3.
+        unsafe {
+            rgb_to_rgba_ssse3(dst.slice(..4 * whole).into_chunks::<64>().0, &src[..3 * whole]);
+            rgb_to_rgba_ssse3(dst.slice(4 * (n - 16)..).into_chunks::<64>().0, &src[3 * (n - 16)..]);
+        }
+        return;
+    }
     let (blocks, mut rest) = dst.into_chunks::<64>();
     let (whole, tail) = src.split_at(blocks.len() * 48);
     if simd {
@@ -152,8 +166,9 @@ mod tests {
 
     #[test]
     fn rgb_becomes_rgba_words() {
-        // Every length from none to 40 pixels: groups of sixteen (the SIMD path), of four, and
-        // pixels left over; and the word path alone on the same data.
+        // Every length from none to 40 pixels: groups of sixteen (the SIMD path, with the last
+        // sixteen again past the first sixteen), of four, and pixels left over; and the word
+        // path alone on the same data.
         for n in 0..=40usize {
             let rgb: Vec<u8> = (0..3 * n).map(|i| (i * 7 + 1) as u8).collect();
             let want: Vec<u8> = rgb.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();

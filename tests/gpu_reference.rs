@@ -245,9 +245,9 @@ fn routes_agree() {
     }
 }
 
-/// The cached route cuts its source into strips about 120 px wide, each a layer of a texture
-/// array with a column of margin (`Strips` in src/gpu/mod.rs): 1001 px makes nine strips of
-/// 112 px, the last 105 px, and 730 px seven of 105, the last 100. With circles larger than
+/// The cached route cuts its source into strips 127 px wide, each a layer of a texture array
+/// with a column of margin (`Strips` in src/gpu/mod.rs): 1001 px makes eight strips, the last
+/// 112 px wide, and 730 px six, the last 95 px. With circles larger than
 /// the picture every edge and corner texel is sampled, and the cached route gives the buffer
 /// route's bytes for RGBA, RGB and gray, with either sampler.
 #[test]

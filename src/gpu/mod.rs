@@ -489,10 +489,11 @@ fn row_bytes(spec: &PlaneSpec, route: Route) -> u32 {
     spec.out_width.div_ceil(px) * px * spec.format.bytes_per_pixel()
 }
 
-/// Strips of the cached route's source, about this many pixels wide: footprints along a
-/// column of the source then lie a strip's row apart in memory, not an image row
-/// (benches/NOTES.md, steps 37 and 38).
-const STRIP_PIXELS: u32 = 120;
+/// The width of the cached route's source strips (the last one narrower): footprints along
+/// a column of the source then lie a strip's row apart in memory, not an image row; with the
+/// margin column a strip's rows are 128 texels, 512 bytes of RGBA, as long as lavapipe's own
+/// rows, so that its copy of a layer is one `memcpy` (benches/NOTES.md, steps 37–39).
+const STRIP_PIXELS: u32 = 127;
 /// The most strips a source is cut into: the map's texel words have 7 bits for the strip.
 const MAX_STRIPS: u32 = 128;
 
@@ -515,7 +516,7 @@ impl Strips {
         if route != Route::Cached {
             return None;
         }
-        let width = spec.width.div_ceil(spec.width.div_ceil(STRIP_PIXELS)).max(spec.width.div_ceil(MAX_STRIPS));
+        let width = spec.width.min(STRIP_PIXELS).max(spec.width.div_ceil(MAX_STRIPS));
         Some(Self { width, count: spec.width.div_ceil(width) })
     }
 }
@@ -1582,18 +1583,18 @@ fn gcd(a: u64, b: u64) -> u64 {
 mod tests {
     /// Every source width the devices take is cut into at most 128 strips (the map's texel
     /// words have 7 bits for the strip) of at most 510 pixels (9 bits for x + 1), which cover
-    /// it with no strip left empty, about 120 px wide up to 15360 px.
+    /// it with no strip left empty, 127 px wide up to 16256 px.
     #[test]
     fn strips_fit_the_texel_word() {
         use super::{PlaneFormat, PlaneSpec, Route, Strips};
-        for width in [1, 2, 119, 120, 121, 241, 1001, 1920, 4096, 15360, 15361, 16383, 16384, 32768] {
+        for width in [1, 2, 126, 127, 128, 255, 1001, 1920, 4096, 16256, 16257, 16383, 16384, 32768] {
             let spec = PlaneSpec { width, height: 8, out_width: 8, out_height: 8, scale: [1.0; 2], offset: [0.0; 2], fill: [0.0; 4], format: PlaneFormat::Rgba8 };
             assert_eq!(Strips::of(&spec, Route::Buffer), None);
             let s = Strips::of(&spec, Route::Cached).unwrap();
             assert!(s.count <= 128 && s.width + 1 < 512, "{width}: {s:?}");
             assert!(s.count * s.width >= width && (s.count - 1) * s.width < width, "{width}: {s:?}");
-            if width <= 15360 {
-                assert!(s.width <= 120, "{width}: {s:?}");
+            if width <= 16256 {
+                assert_eq!(s.width, width.min(127), "{width}: {s:?}");
             }
         }
     }
