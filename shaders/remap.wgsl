@@ -349,7 +349,7 @@ fn map_group(id: vec2<u32>, inv: Inverse) -> Group {
 // `tex_sample8` at the pixel's source position, or the fill.
 fn cached_value(texel: u32, weight: u32, inv: Inverse) -> u32 {
     let inside = texel != NO_SOURCE;
-    let c = select(vec2<u32>(0u), vec2<u32>(texel & 0x1ffu, texel >> 16u), inside);
+    let c = select(vec2<u32>(1u), vec2<u32>(texel & 0x1ffu, texel >> 16u), inside);
     let layer = select(0u, (texel >> 9u) & 0x7fu, inside);
     var v: u32;
     if INTERP == INTERP_NEAREST {

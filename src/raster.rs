@@ -79,13 +79,15 @@ pub fn rgb_to_rgba(dst: WriteOnly<'_, [u8]>, src: &[u8]) {
     rgb_to_rgba_with(dst, src, simd);
 }
 
-fn rgb_to_rgba_with(mut dst: WriteOnly<'_, [u8]>, src: &[u8], simd: bool) {
+fn rgb_to_rgba_with(dst: WriteOnly<'_, [u8]>, src: &[u8], simd: bool) {
     assert!(src.len() % 3 == 0 && dst.len() == src.len() / 3 * 4, "RGB pixels and room for exactly them as RGBA");
     #[cfg(target_arch = "x86_64")]
     if simd && src.len() > 48 && src.len() % 48 != 0 {
         // Sixteen pixels at a time, and the last sixteen once more, overlapping the blocks
         // before (the same values written twice), instead of the rest one by one: the cached
-        // route writes rows in pieces of 121 pixels (src/gpu/mod.rs, `Strips`).
+        // route writes rows in pieces of 128 pixels, the last one narrower (src/gpu/mod.rs,
+        // `Strips`).
+        let mut dst = dst;
         let n = src.len() / 3;
         let whole = n / 16 * 16;
         // SAFETY: `simd` is only true where the CPU has SSSE3.
