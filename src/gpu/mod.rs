@@ -800,10 +800,10 @@ impl Remapper {
         let buffer = |label, size: u64, usage| {
             device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
         };
-        let texture = |label, width, height, format, usage| {
+        let texture = |label, width, height, layers, format, usage| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: layers },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -832,16 +832,7 @@ impl Remapper {
             let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;
             let strips = Strips::of(spec, route);
             let (width, layers) = strips.map_or((spec.width, 1), |s| (s.width + 1, s.count));
-            let src = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("fisheye"),
-                size: wgpu::Extent3d { width, height: spec.height, depth_or_array_layers: layers },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            });
+            let src = texture("fisheye", width, spec.height, layers, format, usage);
             let dimension = Some(if strips.is_some() {
                 wgpu::TextureViewDimension::D2Array
             } else {
@@ -872,6 +863,7 @@ impl Remapper {
                     "latlong",
                     texels,
                     spec.out_height,
+                    1,
                     out_format,
                     wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
                 );
