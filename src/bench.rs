@@ -3,7 +3,6 @@
 //! and optionally measured side by side with ffmpeg's `v360` filter on the same frames.
 
 use std::io::Write;
-use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
@@ -356,8 +355,8 @@ pub fn table(adapter: &str, cases: &[Case]) -> String {
     s
 }
 
-/// Draws megapixels a second against frame size, a line a case name, as SVG.
-pub fn plot(path: &Path, adapter: &str, cases: &[Case]) -> Result<(), String> {
+/// Draws megapixels a second against frame size, a line a case name: the SVG document.
+pub fn plot(adapter: &str, cases: &[Case]) -> Result<String, String> {
     use plotters::prelude::*;
     let mut names: Vec<&str> = cases.iter().filter(|c| c.name != "detect").map(|c| c.name.as_str()).collect();
     if names.is_empty() {
@@ -370,7 +369,8 @@ pub fn plot(path: &Path, adapter: &str, cases: &[Case]) -> Result<(), String> {
     // Sizes double from one to the next: the x axis is log2 of the side, labelled in pixels.
     let sides: Vec<f64> = drawn.iter().map(|c| f64::from(c.width).log2()).collect();
     let (lo, hi) = sides.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
-    let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
+    let mut svg = String::new();
+    let root = SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("defish throughput — {adapter}"), ("sans-serif", 18))
@@ -410,7 +410,10 @@ pub fn plot(path: &Path, adapter: &str, cases: &[Case]) -> Result<(), String> {
         .border_style(BLACK)
         .draw()
         .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    root.present().map_err(|e| e.to_string())?;
+    drop(chart);
+    drop(root);
+    Ok(svg)
 }
 
 #[cfg(test)]

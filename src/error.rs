@@ -31,6 +31,26 @@ pub enum Error {
         /// The device's `max_texture_dimension_2d`.
         max: u32,
     },
+    /// A picture's header claims more pixels than the command takes; nothing was decoded.
+    #[error("{name} is {width}x{height}; {by} at most {max} px a side")]
+    PictureTooLarge {
+        /// The file's path, or "standard input".
+        name: String,
+        /// Its width.
+        width: u32,
+        /// Its height.
+        height: u32,
+        /// The limit.
+        max: u32,
+        /// Who sets it ("this GPU adapter handles").
+        by: &'static str,
+    },
+    /// A picture's data ends before the picture does (a file cut short).
+    #[error("{name}: image data ends early")]
+    Truncated {
+        /// The file's path, or "standard input".
+        name: String,
+    },
     /// The correction parameters are out of range.
     #[error(transparent)]
     Param(#[from] ParamError),
@@ -49,10 +69,10 @@ pub enum Error {
         height: u32,
     },
     /// An image file could not be read or decoded.
-    #[error("cannot read image {}", path.display())]
+    #[error("cannot read image {name}")]
     Decode {
-        /// The file.
-        path: PathBuf,
+        /// The file's path, or "standard input".
+        name: String,
         /// Why.
         #[source]
         source: image::ImageError,

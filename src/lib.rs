@@ -20,15 +20,18 @@
 //! harness), [`synth`] (synthetic fisheye pictures).
 
 pub mod bench;
+pub mod decode;
 pub mod detect;
 pub mod error;
 pub mod geometry;
 pub mod gpu;
+pub mod interrupt;
 pub mod raster;
 pub mod reference;
 pub mod still;
 pub mod stream;
 pub mod synth;
+pub mod y4m_header;
 
 pub use error::Error;
 pub use gpu::{AdapterPreference, Context, Remapper};

@@ -5,9 +5,10 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use defish::decode::{self, Budget};
 use defish::error::{check_circle, check_size};
 use defish::geometry::{Circle, Mapping};
-use defish::{still, AdapterPreference, Context, Interp, Remapper};
+use defish::{still, AdapterPreference, Context, Error, Interp, Remapper};
 
 /// Fisheye to latitude-longitude correction on the GPU (Vulkan, or lavapipe without a GPU).
 #[derive(Parser)]
@@ -40,7 +41,7 @@ enum Command {
 
 #[derive(clap::Args)]
 struct DetectArgs {
-    /// The fisheye image (PNG, JPEG or TIFF).
+    /// The fisheye image (PNG, JPEG or TIFF); `-` reads standard input.
     input: PathBuf,
     /// Print one JSON object: cx, cy, radius, confidence, rim_visible, width, height.
     #[arg(long)]
@@ -67,7 +68,7 @@ struct StreamArgs {
     #[arg(long, value_enum)]
     pix_fmt: Option<PixFmtArg>,
     /// Lens field of view in degrees, in (0, 360].
-    #[arg(long, default_value_t = 180.0, value_parser = parse_fov)]
+    #[arg(long, default_value_t = 180.0, value_parser = parse_fov, allow_negative_numbers = true)]
     fov: f64,
     /// The image circle as CX,CY,R; without it, it is detected on the first frame and kept.
     #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R", allow_hyphen_values = true)]
@@ -86,13 +87,13 @@ struct BenchArgs {
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
     /// Also draw throughput against size as SVG here.
-    #[arg(long, value_name = "FILE.svg")]
+    #[arg(long, value_name = "FILE.svg", value_parser = parse_svg_path)]
     plot: Option<PathBuf>,
     /// Run ffmpeg's v360 filter on the same frames (when ffmpeg is on PATH) and add the ratio.
     #[arg(long)]
     compare: bool,
     /// Square frame sides to measure.
-    #[arg(long, value_delimiter = ',', default_value = "1024,2048,4096,8192")]
+    #[arg(long, value_delimiter = ',', default_value = "1024,2048,4096,8192", value_parser = parse_bench_side)]
     sizes: Vec<u32>,
 }
 
@@ -122,16 +123,16 @@ struct SynthArgs {
     #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R")]
     circle: Option<Circle>,
     /// Lens field of view in degrees.
-    #[arg(long, default_value_t = 180.0, value_parser = parse_fov)]
+    #[arg(long, default_value_t = 180.0, value_parser = parse_fov, allow_negative_numbers = true)]
     fov: f64,
     /// Paint the floor black up to the rim (dark content touching the rim).
     #[arg(long)]
     dark_floor: bool,
-    /// Vignetting: the rim at (1 - K) of the centre's brightness.
-    #[arg(long, value_name = "K", default_value_t = 0.0)]
+    /// Vignetting: the rim at (1 - K) of the centre's brightness, K in [0, 1].
+    #[arg(long, value_name = "K", default_value_t = 0.0, value_parser = parse_unit, allow_negative_numbers = true)]
     vignette: f64,
-    /// Gaussian sensor noise, standard deviation in 8-bit levels.
-    #[arg(long, value_name = "SIGMA", default_value_t = 0.0)]
+    /// Gaussian sensor noise, standard deviation in 8-bit levels, in [0, 255].
+    #[arg(long, value_name = "SIGMA", default_value_t = 0.0, value_parser = parse_noise, allow_negative_numbers = true)]
     noise: f64,
     /// Gray level (0-255) of the canvas around the circle.
     #[arg(long, value_name = "LEVEL", default_value_t = 0)]
@@ -140,13 +141,17 @@ struct SynthArgs {
 
 #[derive(clap::Args)]
 struct CorrectArgs {
-    /// The fisheye image (PNG, JPEG or TIFF; 8 or 16 bits a channel).
+    /// The fisheye image (PNG, JPEG or TIFF; 8 or 16 bits a channel); `-` reads standard input.
     input: PathBuf,
-    /// Where to write the result; the extension names the format (.png, .jpg, .tif).
+    /// Where to write the result; the extension names the format (.png, .jpg, .tif); `-` writes
+    /// standard output (give --format).
     #[arg(short, long)]
     output: PathBuf,
+    /// The output's format, for `-o -` (else the extension's).
+    #[arg(long, value_enum)]
+    format: Option<ImageFormatArg>,
     /// Lens field of view in degrees, in (0, 360].
-    #[arg(long, default_value_t = 180.0, value_parser = parse_fov)]
+    #[arg(long, default_value_t = 180.0, value_parser = parse_fov, allow_negative_numbers = true)]
     fov: f64,
     /// The image circle as CX,CY,R in pixels (origin at the top-left corner of the image);
     /// without it the circle is detected (-v prints it).
@@ -158,6 +163,25 @@ struct CorrectArgs {
     /// How the fisheye image is sampled.
     #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
     interp: InterpArg,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ImageFormatArg {
+    Png,
+    #[value(alias = "jpeg")]
+    Jpg,
+    #[value(alias = "tiff")]
+    Tif,
+}
+
+impl ImageFormatArg {
+    fn format(self) -> image::ImageFormat {
+        match self {
+            ImageFormatArg::Png => image::ImageFormat::Png,
+            ImageFormatArg::Jpg => image::ImageFormat::Jpeg,
+            ImageFormatArg::Tif => image::ImageFormat::Tiff,
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -190,6 +214,46 @@ fn parse_fov(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A number within `[lo, hi]` (NaN and infinities are not).
+fn parse_within(s: &str, lo: f64, hi: f64) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if v >= lo && v <= hi {
+        Ok(v)
+    } else {
+        Err(format!("{v} is outside [{lo}, {hi}]"))
+    }
+}
+
+fn parse_unit(s: &str) -> Result<f64, String> {
+    parse_within(s, 0.0, 1.0)
+}
+
+fn parse_noise(s: &str) -> Result<f64, String> {
+    parse_within(s, 0.0, 255.0)
+}
+
+/// Benchmark frame sides: 16 px at least (the device's limit is checked once it is open).
+fn parse_bench_side(s: &str) -> Result<u32, String> {
+    let v: u32 = s.trim().parse().map_err(|_| format!("'{s}' is not a whole number of pixels"))?;
+    if v < 16 {
+        return Err(format!("frame side {v} is too small to measure (16 px at least)"));
+    }
+    Ok(v)
+}
+
+fn parse_svg_path(s: &str) -> Result<PathBuf, String> {
+    let p = PathBuf::from(s);
+    match p.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("svg") => Ok(p),
+        _ => Err(format!("the plot is drawn as SVG: name a .svg file, not '{s}'")),
+    }
+}
+
+/// The largest circle centre offset and radius taken, in pixels: far beyond any picture (the
+/// device's limit applies to the sizes that follow from them), small enough that sizes derived
+/// from them stay exact.
+const MAX_CIRCLE_PX: f64 = 1e6;
+
 fn parse_circle(s: &str) -> Result<Circle, String> {
     let v: Vec<f64> = s
         .split(',')
@@ -202,6 +266,9 @@ fn parse_circle(s: &str) -> Result<Circle, String> {
     }
     if !(r > 0.0 && r.is_finite()) {
         return Err(format!("radius {r} must be a positive number of pixels"));
+    }
+    if cx.abs().max(cy.abs()).max(r) > MAX_CIRCLE_PX {
+        return Err(format!("'{s}' is beyond {MAX_CIRCLE_PX:e} px"));
     }
     Ok(Circle::new(cx, cy, r))
 }
@@ -217,10 +284,22 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
+/// A usage error found after parsing (options that do not go together): exit status 2, in
+/// clap's words and format.
+fn usage(msg: &str) -> anyhow::Error {
+    use clap::CommandFactory;
+    Cli::command().error(clap::error::ErrorKind::ArgumentConflict, msg).into()
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = defish::interrupt::install() {
+        eprintln!("error: cannot watch for Ctrl-C: {e}");
+        return ExitCode::FAILURE;
+    }
     match run(&cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<clap::Error>() => e.downcast::<clap::Error>().expect("checked").exit(),
         Err(e) => {
             let mut line = format!("error: {e}");
             for cause in e.chain().skip(1) {
@@ -271,39 +350,31 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
 }
 
 fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
-    // Cheap checks first, from the arguments and the input's header; decoding comes last.
-    let head = still::probe(&a.input)?;
-    let format = still::check_output(&a.input, &a.output, head.color)?;
-    let (w, h) = (head.width, head.height);
-    // With --circle the GPU opens before the decode; detection needs the pixels first.
-    let mut img = None;
-    let circle = match a.circle {
-        Some(c) => c,
-        None => {
-            let decoded = still::load(&a.input)?;
-            let found = find_circle(&decoded, &a.input, log)?;
-            img = Some(decoded);
-            found
-        }
-    };
-    check_circle(&circle, w, h)?;
-    let mapping = Mapping::new(circle, a.fov, a.size)?;
+    // Cheap checks first: the output's format, then the input's header against the device's
+    // limit; decoding comes last.
+    let format = output_format(&a.output, a.format)?;
     let remapper = open_gpu(cli, log)?;
-    // Refuse sizes the device cannot take before decoding the image.
     let max = remapper.context().max_side();
-    let (ow, oh) = (mapping.output.width, mapping.output.height);
-    check_size("input image", w, h, max)?;
-    check_size("output", ow, oh, max)?;
-    let img = match img {
-        Some(i) => i,
-        None => still::load(&a.input)?,
+    let input = decode::read(&a.input, Budget::gpu(max))?;
+    let (w, h) = (input.header.width, input.header.height);
+    still::check_output(&a.input, &a.output, format, input.header.color)?;
+    let mapping_for = |circle: Circle| -> anyhow::Result<Mapping> {
+        check_circle(&circle, w, h)?;
+        let mapping = Mapping::new(circle, a.fov, a.size)?;
+        check_size("output", mapping.output.width, mapping.output.height, max)?;
+        Ok(mapping)
     };
-    log.say(|| format!("read {} ({w}x{h}, {:?})", a.input.display(), img.color()));
+    // With --circle everything is checked before the decode; detection needs the pixels.
+    let given = a.circle.map(mapping_for).transpose()?;
+    let img = input.decode()?;
+    log.say(|| format!("read {} ({w}x{h}, {:?})", input.name, img.color()));
+    let mapping = match given {
+        Some(m) => m,
+        None => mapping_for(find_circle(&img, &input.name, log)?)?,
+    };
     log.say(|| {
-        format!(
-            "circle ({}, {}) r {}, fov {}°, output {ow}x{oh}",
-            circle.cx, circle.cy, circle.radius, a.fov
-        )
+        let (c, o) = (mapping.circle, mapping.output);
+        format!("circle ({}, {}) r {}, fov {}°, output {}x{}", c.cx, c.cy, c.radius, a.fov, o.width, o.height)
     });
     let out = still::correct(&remapper, &img, &mapping, a.interp.into())?;
     log.say(|| "corrected on the GPU".into());
@@ -312,8 +383,28 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The format an output is written in: `--format` for standard output (`-`), else the
+/// extension's (and `--format`, if given, must agree with it).
+fn output_format(path: &std::path::Path, given: Option<ImageFormatArg>) -> anyhow::Result<image::ImageFormat> {
+    let given = given.map(ImageFormatArg::format);
+    if decode::is_stdin(path) {
+        return given.ok_or_else(|| usage("writing to standard output (-o -) needs --format png|jpg|tif"));
+    }
+    let format = still::output_format(path)?;
+    if given.is_some_and(|g| g != format) {
+        return Err(usage(&format!("--format does not match the extension of {}", path.display())));
+    }
+    Ok(format)
+}
+
+/// The largest canvas `synth` renders (on the CPU, in f64): lavapipe's texture limit.
+const SYNTH_MAX_SIDE: u32 = 16384;
+
 fn synth(a: &SynthArgs, log: &Log) -> anyhow::Result<()> {
     let (w, h) = a.canvas;
+    if w.max(h) > SYNTH_MAX_SIDE {
+        return Err(usage(&format!("--canvas {w}x{h} is beyond synth's {SYNTH_MAX_SIDE} px a side")));
+    }
     let circle = a.circle.unwrap_or_else(|| {
         Circle::new(f64::from(w) / 2.0, f64::from(h) / 2.0, f64::from(w.min(h)) / 2.0)
     });
@@ -343,9 +434,9 @@ fn synth(a: &SynthArgs, log: &Log) -> anyhow::Result<()> {
 }
 
 /// Detects the circle for a command that was not given one, saying what it found under `-v`.
-fn find_circle(img: &image::DynamicImage, path: &std::path::Path, log: &Log) -> anyhow::Result<Circle> {
+fn find_circle(img: &image::DynamicImage, name: &str, log: &Log) -> anyhow::Result<Circle> {
     let t = Instant::now();
-    let d = defish::detect::detect(img).map_err(|e| no_circle(path, e))?;
+    let d = defish::detect::detect(img).map_err(|e| no_circle(name, e))?;
     log.say(|| {
         format!(
             "detected circle ({:.2}, {:.2}) r {:.2}, confidence {:.2}, in {:.1} ms",
@@ -359,19 +450,20 @@ fn find_circle(img: &image::DynamicImage, path: &std::path::Path, log: &Log) -> 
     Ok(d.circle)
 }
 
-fn no_circle(path: &std::path::Path, e: defish::detect::NoCircle) -> anyhow::Error {
-    anyhow::anyhow!(
-        "no image circle found in {}: {e}; pass it with --circle CX,CY,R",
-        path.display()
-    )
+fn no_circle(name: &str, e: defish::detect::NoCircle) -> anyhow::Error {
+    anyhow::anyhow!("no image circle found in {name}: {e}; pass it with --circle CX,CY,R")
 }
 
 fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
     let overlay_format = a.overlay.as_deref().map(still::output_format).transpose()?;
-    let img = still::load(&a.input)?;
-    log.say(|| format!("read {} ({}x{})", a.input.display(), img.width(), img.height()));
+    if let Some(path) = &a.overlay {
+        still::check_not_input(&a.input, path)?;
+    }
+    let input = decode::read(&a.input, Budget::CPU)?;
+    let img = input.decode()?;
+    log.say(|| format!("read {} ({}x{})", input.name, img.width(), img.height()));
     let t = Instant::now();
-    let d = defish::detect::detect(&img).map_err(|e| no_circle(&a.input, e))?;
+    let d = defish::detect::detect(&img).map_err(|e| no_circle(&input.name, e))?;
     let ms = t.elapsed().as_secs_f64() * 1e3;
     log.say(|| format!("detected in {ms:.1} ms; seed from the tangents {:?}", d.seed));
     let c = d.circle;
@@ -405,6 +497,9 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
     use defish::stream::{self, Input, Options, RawFormat, StreamError};
     use std::io::IsTerminal;
     let input = match a.format {
+        FormatArg::Y4m if a.size.is_some() || a.pix_fmt.is_some() => {
+            return Err(usage("--size and --pix-fmt are for raw frames; a y4m stream's header gives the size and format"));
+        }
         FormatArg::Y4m => Input::Y4m,
         FormatArg::Raw => {
             let (Some((width, height)), Some(pix_fmt)) = (a.size, a.pix_fmt) else {
@@ -486,10 +581,15 @@ fn raw_stdout() -> Box<dyn std::io::Write + Send> {
 
 fn bench(cli: &Cli, a: &BenchArgs, log: &Log) -> anyhow::Result<()> {
     use defish::bench;
-    if let Some(&bad) = a.sizes.iter().find(|&&s| s < 16) {
-        anyhow::bail!("frame side {bad} is too small to measure (16 px at least)");
+    // Where the results go is checked before the work, not after it.
+    for path in a.json.iter().chain(&a.plot) {
+        check_writable(path)?;
     }
     let remapper = open_gpu(cli, log)?;
+    let max = remapper.context().max_side();
+    if let Some(&bad) = a.sizes.iter().find(|&&s| s > max) {
+        return Err(Error::TooLarge { what: "a benchmark frame", width: bad, height: bad, max }.into());
+    }
     let adapter = remapper.context().describe();
     if a.compare && !bench::has_ffmpeg() {
         eprintln!("note: ffmpeg is not on PATH; measuring defish alone");
@@ -502,21 +602,34 @@ fn bench(cli: &Cli, a: &BenchArgs, log: &Log) -> anyhow::Result<()> {
     if let Some(path) = &a.json {
         let list: Vec<serde_json::Value> = cases.iter().map(|c| c.to_json(&adapter)).collect();
         let text = serde_json::to_string_pretty(&list)? + "\n";
-        write_atomic(path, text.as_bytes())?;
+        write_text(path, &text)?;
     }
     if let Some(path) = &a.plot {
-        let tmp = path.with_extension("svg.tmp");
-        bench::plot(&tmp, &adapter, &cases).map_err(|e| anyhow::anyhow!("cannot draw {}: {e}", path.display()))?;
-        std::fs::rename(&tmp, path)?;
+        let svg = bench::plot(&adapter, &cases).map_err(|e| anyhow::anyhow!("cannot draw {}: {e}", path.display()))?;
+        write_text(path, &svg)?;
     }
     Ok(())
 }
 
-/// Writes a file by way of a temporary name beside it, so that a failure leaves nothing.
-fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
-    std::fs::rename(&tmp, path)?;
+/// Fails unless a file can be written at `path`: its folder exists and it is not a folder.
+fn check_writable(path: &std::path::Path) -> anyhow::Result<()> {
+    if path.is_dir() {
+        anyhow::bail!("cannot write {}: it is a folder", path.display());
+    }
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    if !parent.is_dir() {
+        anyhow::bail!("cannot write {}: folder {} does not exist", path.display(), parent.display());
+    }
+    Ok(())
+}
+
+/// Writes a text file by way of a temporary name beside it, so that a failure leaves nothing.
+fn write_text(path: &std::path::Path, text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    still::write_atomic(path, |w| {
+        w.write_all(text.as_bytes())
+            .map_err(|source| Error::Io { what: "cannot write", path: path.to_owned(), source })
+    })?;
     Ok(())
 }
 

@@ -5,12 +5,14 @@ use std::fs;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-use image::{DynamicImage, ImageBuffer, ImageFormat, ImageReader, Limits};
+use image::{DynamicImage, ImageBuffer, ImageFormat};
 
 use crate::geometry::Mapping;
 use crate::gpu::{GpuChannel, PlaneFormat, PlaneSpec, Remapper, Route, Routing};
 use crate::raster::View;
+use crate::decode::{self, Budget};
 use crate::error::check_circle;
+use crate::interrupt;
 use crate::{Error, Interp};
 
 /// The output formats, chosen by file extension.
@@ -34,72 +36,45 @@ pub fn output_format(path: &Path) -> Result<ImageFormat, Error> {
     }
 }
 
-fn reader(path: &Path) -> Result<ImageReader<std::io::BufReader<fs::File>>, Error> {
-    let io = |what| move |source| Error::Io { what, path: path.to_owned(), source };
-    let meta = fs::metadata(path).map_err(io("cannot open input"))?;
-    if meta.is_dir() {
-        return Err(Error::Unsupported(format!("input {} is a folder", path.display())));
-    }
-    if meta.len() == 0 {
-        return Err(Error::Unsupported(format!("input {} is empty", path.display())));
-    }
-    // The format comes from the content, never from the extension alone.
-    let mut magic = [0u8; 16];
-    let n = fs::File::open(path)
-        .and_then(|mut f| std::io::Read::read(&mut f, &mut magic))
-        .map_err(io("cannot read input"))?;
-    let format = image::guess_format(&magic[..n]).map_err(|_| {
-        Error::Unsupported(format!(
-            "input {} is not an image in a format defish reads (PNG, JPEG, TIFF)",
-            path.display()
-        ))
-    })?;
-    let mut reader = ImageReader::open(path).map_err(io("cannot open input"))?;
-    reader.set_format(format);
-    // The image crate's default allocation cap (512 MiB) is below a 16384² 16-bit RGBA image;
-    // the size is checked against the GPU's limit from the header before decoding instead.
-    reader.limits(Limits::no_limits());
-    Ok(reader)
-}
-
-/// What an image file's header says, read without decoding the pixels.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Header {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Channels and bit depth.
-    pub color: image::ColorType,
-}
-
-/// Reads an image file's header.
-pub fn probe(path: &Path) -> Result<Header, Error> {
-    use image::ImageDecoder;
-    let decoder = reader(path)?
-        .into_decoder()
-        .map_err(|source| Error::Decode { path: path.to_owned(), source })?;
-    let (width, height) = decoder.dimensions();
-    Ok(Header { width, height, color: decoder.color_type() })
-}
-
-/// Reads and decodes an image file (PNG, JPEG or TIFF; the format is read from its content).
+/// Reads and decodes an image file (PNG, JPEG or TIFF; the format is read from its content)
+/// within [`Budget::CPU`]; `-` reads standard input.
 pub fn load(path: &Path) -> Result<DynamicImage, Error> {
-    reader(path)?.decode().map_err(|source| Error::Decode { path: path.to_owned(), source })
+    decode::read(path, Budget::CPU)?.decode()
 }
 
-/// Checks before any work that `output` can hold an image of colour type `color` (JPEG holds
-/// neither alpha nor 16 bits) and that it is not the input file.
-pub fn check_output(input: &Path, output: &Path, color: image::ColorType) -> Result<ImageFormat, Error> {
-    let format = output_format(output)?;
-    if let (Ok(a), Ok(b)) = (fs::canonicalize(input), fs::canonicalize(output)) {
-        if a == b {
-            return Err(Error::Unsupported(format!(
-                "output {} is the input file; write the result to another file",
-                output.display()
-            )));
-        }
+/// Whether `a` and `b` are the same file, through symbolic links, `..` and hard links. A path
+/// that does not exist is no file.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    if decode::is_stdin(a) || decode::is_stdin(b) {
+        return false;
     }
+    match (fs::metadata(a), fs::metadata(b)) {
+        #[cfg(unix)]
+        (Ok(x), Ok(y)) => {
+            use std::os::unix::fs::MetadataExt;
+            (x.dev(), x.ino()) == (y.dev(), y.ino())
+        }
+        #[cfg(not(unix))]
+        (Ok(_), Ok(_)) => matches!((fs::canonicalize(a), fs::canonicalize(b)), (Ok(x), Ok(y)) if x == y),
+        _ => false,
+    }
+}
+
+/// [`Error::Unsupported`] if `output` is the file `input`: no command writes onto its input.
+pub fn check_not_input(input: &Path, output: &Path) -> Result<(), Error> {
+    if same_file(input, output) {
+        return Err(Error::Unsupported(format!(
+            "output {} is the input file; write the result to another file",
+            output.display()
+        )));
+    }
+    Ok(())
+}
+
+/// Checks before any work that `output`, written as `format`, can hold an image of colour type
+/// `color` (JPEG holds neither alpha nor 16 bits) and that it is not the input file.
+pub fn check_output(input: &Path, output: &Path, format: ImageFormat, color: image::ColorType) -> Result<(), Error> {
+    check_not_input(input, output)?;
     let sixteen_bit = color.bytes_per_pixel() > color.channel_count();
     if format == ImageFormat::Jpeg && (color.has_alpha() || sixteen_bit) {
         let what = if sixteen_bit { "16 bits a channel" } else { "an alpha channel" };
@@ -114,7 +89,7 @@ pub fn check_output(input: &Path, output: &Path, color: image::ColorType) -> Res
             output.display()
         )));
     }
-    Ok(format)
+    Ok(())
 }
 
 /// Corrects `img` through `mapping` on the GPU. The result has the input's channels (gray,
@@ -211,23 +186,60 @@ fn select_channels<T: Copy>(rgba: Vec<T>, channels: usize, alpha: bool) -> Vec<T
 }
 
 /// Writes `img` to `path` in `format`: first to a temporary file in the same folder, renamed to
-/// `path` only once everything is written, so a failure leaves no partial output.
+/// `path` only once everything is written, so a failure or a signal leaves no partial output
+/// (the temporary file is registered with [`interrupt`](crate::interrupt)). `-` writes the
+/// encoded picture to standard output in one piece.
 pub fn save_as(img: &DynamicImage, path: &Path, format: ImageFormat) -> Result<(), Error> {
+    if decode::is_stdin(path) {
+        return write_stdout(img, format);
+    }
+    write_atomic(path, |w| {
+        img.write_to(w, format).map_err(|source| Error::Encode { path: path.to_owned(), source })
+    })
+}
+
+/// Writes a file through `write` by way of a temporary file beside it (registered with
+/// [`interrupt`](crate::interrupt)), renamed to `path` once `write` succeeded and the data is on
+/// disk; on any failure the temporary file is removed and `path` is untouched.
+pub fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<fs::File>) -> Result<(), Error>,
+) -> Result<(), Error> {
+    let io = |what| move |source| Error::Io { what, path: path.to_owned(), source };
     let tmp = temp_path(path);
+    let file = {
+        let mut c = interrupt::critical();
+        let file = fs::File::create_new(&tmp).map_err(io("cannot create output"))?;
+        c.register(&tmp);
+        file
+    };
     let result = (|| {
-        let io = |what| move |source| Error::Io { what, path: path.to_owned(), source };
-        let file = fs::File::create(&tmp).map_err(io("cannot create output"))?;
         let mut w = BufWriter::new(file);
-        img.write_to(&mut w, format)
-            .map_err(|source| Error::Encode { path: path.to_owned(), source })?;
+        write(&mut w)?;
         let file = w.into_inner().map_err(|e| e.into_error()).map_err(io("cannot write output"))?;
-        file.sync_all().map_err(io("cannot write output"))?;
-        fs::rename(&tmp, path).map_err(io("cannot write output"))
+        file.sync_all().map_err(io("cannot write output"))
     })();
+    let mut c = interrupt::critical();
+    let result = result.and_then(|()| fs::rename(&tmp, path).map_err(io("cannot write output")));
     if result.is_err() {
         let _ = fs::remove_file(&tmp);
     }
+    c.forget(&tmp);
     result
+}
+
+/// Encodes `img` in memory and writes it to standard output in one critical section.
+fn write_stdout(img: &DynamicImage, format: ImageFormat) -> Result<(), Error> {
+    use std::io::Write;
+    let stdout = Path::new("standard output");
+    let mut bytes = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut bytes), format)
+        .map_err(|source| Error::Encode { path: stdout.to_owned(), source })?;
+    let _c = interrupt::critical();
+    let mut out = std::io::stdout().lock();
+    out.write_all(&bytes)
+        .and_then(|()| out.flush())
+        .map_err(|source| Error::Io { what: "cannot write to", path: stdout.to_owned(), source })
 }
 
 /// [`save_as`] in the format the extension names.
@@ -235,9 +247,22 @@ pub fn save(img: &DynamicImage, path: &Path) -> Result<(), Error> {
     save_as(img, path, output_format(path)?)
 }
 
+/// The longest file name that every common file system takes (ext4, XFS, Btrfs, APFS, NTFS).
+const NAME_MAX: usize = 255;
+
+/// A hidden temporary name beside `path`, unique to this process and call, and no longer than
+/// the final name's limit: a long name is shortened (at a character boundary) to make room.
 fn temp_path(path: &Path) -> PathBuf {
+    use std::sync::atomic::{AtomicU32, Ordering};
+    static COUNT: AtomicU32 = AtomicU32::new(0);
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.defish-{}.tmp", std::process::id()))
+    let tail = format!(".defish-{}-{}.tmp", std::process::id(), COUNT.fetch_add(1, Ordering::Relaxed));
+    let room = NAME_MAX.saturating_sub(tail.len() + 1);
+    let mut keep = name.len().min(room);
+    while !name.is_char_boundary(keep) {
+        keep -= 1;
+    }
+    path.with_file_name(format!(".{}{tail}", &name[..keep]))
 }
 
 #[cfg(test)]
@@ -260,5 +285,19 @@ mod tests {
         assert_eq!(output_format(Path::new("a.tif")).unwrap(), ImageFormat::Tiff);
         assert!(output_format(Path::new("a.xyz")).is_err());
         assert!(output_format(Path::new("a")).is_err());
+    }
+
+    #[test]
+    fn temporary_names_fit_where_the_name_fits() {
+        for len in [1, 100, 200, 236, 245, 255] {
+            let name = format!("{}.png", "é".repeat(len / 2)); // two bytes a character
+            let name = &name[..name.len().min(255)];
+            let t = temp_path(&Path::new("/tmp").join(name));
+            let t = t.file_name().unwrap().to_str().unwrap();
+            assert!(t.len() <= 255, "{} bytes for a name of {}", t.len(), name.len());
+            assert!(t.starts_with('.') && t.ends_with(".tmp"), "{t}");
+        }
+        let a = temp_path(Path::new("x.png"));
+        assert_ne!(a, temp_path(Path::new("x.png")), "two temporary names in one process");
     }
 }

@@ -281,40 +281,24 @@ fn le16(b: &[u8]) -> Vec<u16> {
     b.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect()
 }
 
-/// Counts the bytes that pass, so that a frame cut short can be told from the end, and keeps
-/// the first line (the stream header) for messages about it.
+/// Counts the bytes that pass, so that a frame cut short can be told from the end.
 struct Counting<R> {
     inner: R,
     count: Rc<Cell<u64>>,
-    head: Rc<std::cell::RefCell<Vec<u8>>>,
 }
 
 impl<R: Read> Read for Counting<R> {
     fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
         let n = self.inner.read(buf)?;
         self.count.set(self.count.get() + n as u64);
-        let mut head = self.head.borrow_mut();
-        if head.len() < 1024 && !head.contains(&b'\n') {
-            let room = 1024 - head.len();
-            head.extend_from_slice(&buf[..n.min(room)]);
-        }
         Ok(n)
     }
-}
-
-/// The value of header field `tag` (`W`, `H`, `C`, ...) in a YUV4MPEG2 header line.
-fn header_field(head: &[u8], tag: u8) -> Option<String> {
-    let line = head.split(|&b| b == b'\n').next()?;
-    line.split(|&b| b == b' ')
-        .skip(1)
-        .find(|f| f.first() == Some(&tag))
-        .map(|f| String::from_utf8_lossy(&f[1..]).into_owned())
 }
 
 /// Where frames come from.
 enum Source<R: Read> {
     Raw { reader: R, frame_len: usize },
-    Y4m { decoder: y4m::Decoder<Counting<R>>, count: Rc<Cell<u64>>, frame_len: usize },
+    Y4m { decoder: y4m::Decoder<Counting<io::Chain<io::Cursor<Vec<u8>>, R>>>, count: Rc<Cell<u64>>, frame_len: usize },
 }
 
 impl<R: Read> Source<R> {
@@ -405,30 +389,30 @@ fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Sourc
             ))
         }
         Input::Y4m => {
+            // The header is checked here field by field, then handed to the crate again.
+            let mut reader = reader;
+            let mut line = crate::y4m_header::read_line(&mut reader).map_err(StreamError::Header)?;
+            let head = crate::y4m_header::parse(&line).map_err(StreamError::Header)?;
+            if head.width > max_side || head.height > max_side {
+                return Err(StreamError::Header(format!(
+                    "frame size {}x{} is beyond this GPU adapter's {max_side} px a side",
+                    head.width, head.height
+                )));
+            }
+            line.push(b'\n');
             let count = Rc::new(Cell::new(0));
-            let head = Rc::new(std::cell::RefCell::new(Vec::new()));
-            let counting = Counting { inner: reader, count: count.clone(), head: head.clone() };
-            let field = |tag| header_field(&head.borrow(), tag).unwrap_or_else(|| "?".into());
-            // The crate allocates one frame buffer after parsing the header; a limit of the
-            // largest frame the device takes (4:4:4) refuses absurd sizes before that.
+            let counting = Counting { inner: io::Cursor::new(line).chain(reader), count: count.clone() };
             let side = max_side as usize;
             let limits = y4m::Limits { bytes: side * side * 3 };
             let decoder = y4m::Decoder::new_with_limits(counting, limits).map_err(|e| match e {
-                y4m::Error::OutOfMemory => StreamError::Header(format!(
-                    "frame size {}x{} is beyond this GPU adapter's {max_side} px a side",
-                    field(b'W'),
-                    field(b'H')
+                y4m::Error::UnknownColorspace => StreamError::Header(format!(
+                    "colour format C{} is not one defish streams (mono, 420, 420jpeg, 420mpeg2, 420paldv, 422, 444)",
+                    head.colour
                 )),
-                y4m::Error::UnknownColorspace => {
-                    StreamError::Header(format!("unknown colour format 'C{}'", field(b'C')))
-                }
-                y4m::Error::ParseError(_) if !head.borrow().starts_with(b"YUV4MPEG2") => {
-                    StreamError::Header("the input does not start with 'YUV4MPEG2'".into())
-                }
-                y4m::Error::EOF => StreamError::Header("the input is empty or ends inside the header".into()),
                 y4m::Error::IoError(e) => StreamError::Read(e),
                 other => StreamError::Header(format!("{other}")),
             })?;
+            count.set(0);
             let (w, h) = (decoder.get_width(), decoder.get_height());
             if w > side || h > side {
                 return Err(StreamError::Header(format!(
@@ -572,19 +556,22 @@ impl Output {
         w: &mut impl Write,
         frame_header: &[u8],
     ) -> Result<(), StreamError> {
+        // Each frame leaves whole, as soon as it is done (a pipe's reader sees it now), inside a
+        // critical section: a signal waits for it instead of cutting it.
         if self.direct {
             remapper
                 .finish_mapped(plan, done, |planes| {
+                    let _c = crate::interrupt::critical();
                     w.write_all(frame_header)?;
-                    planes.iter().try_for_each(|p| w.write_all(p))
+                    planes.iter().try_for_each(|p| w.write_all(p))?;
+                    w.flush()
                 })?
-                .map_err(write_error)?;
+                .map_err(write_error)
         } else {
             self.finish(remapper, plan, done)?;
-            w.write_all(frame_header).and_then(|_| w.write_all(&self.frame)).map_err(write_error)?;
+            let _c = crate::interrupt::critical();
+            w.write_all(frame_header).and_then(|_| w.write_all(&self.frame)).and_then(|_| w.flush()).map_err(write_error)
         }
-        // Each frame leaves as soon as it is done: a pipe's reader sees it now.
-        w.flush().map_err(write_error)
     }
 
     /// Waits for `done` on `plan` and copies the corrected frame into `self.frame`.

@@ -1,0 +1,283 @@
+//! Reading pictures without trusting them: from a file, a pipe or standard input (`-`), the
+//! header first and checked against a size budget before any pixel is decoded, the input read
+//! only as far as a picture of that size can reach, and data that ends early refused instead of
+//! decoded into a grey half.
+//!
+//! A header that claims 100000 × 100000 pixels costs the bytes of its header and nothing more;
+//! `/dev/zero` is refused from its first sixteen bytes (no format starts with zeros); a stream
+//! that goes on past what its header's picture can hold is cut off at that bound.
+
+use std::fs;
+use std::io::{Cursor, Read};
+use std::path::Path;
+
+use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader, Limits};
+
+use crate::Error;
+
+/// The largest picture a command decodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Budget {
+    /// Pixels a side at most.
+    pub max_side: u32,
+    /// Who sets the limit, for the message ("this GPU adapter handles").
+    pub by: &'static str,
+}
+
+impl Budget {
+    /// The budget of a command that sends the picture to a GPU device taking `max_side` a side.
+    pub fn gpu(max_side: u32) -> Self {
+        Self { max_side, by: "this GPU adapter handles" }
+    }
+
+    /// The budget of commands that work on the CPU alone (`detect`): the largest texture side
+    /// of today's GPUs, so that whatever `correct` can take on some device, `detect` reads.
+    pub const CPU: Budget = Budget { max_side: 32768, by: "defish reads" };
+
+    /// [`Error::PictureTooLarge`] unless `width × height` fits.
+    pub fn check(&self, name: &str, width: u32, height: u32) -> Result<(), Error> {
+        if width > self.max_side || height > self.max_side {
+            return Err(Error::PictureTooLarge {
+                name: name.to_owned(),
+                width,
+                height,
+                max: self.max_side,
+                by: self.by,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// What an image file's header says, read without decoding the pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Header {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Channels and bit depth.
+    pub color: image::ColorType,
+}
+
+impl Header {
+    /// Bytes of the decoded picture.
+    pub fn decoded_len(&self) -> u64 {
+        u64::from(self.width) * u64::from(self.height) * u64::from(self.color.bytes_per_pixel())
+    }
+}
+
+/// A picture read into memory and not yet decoded; its header has passed the budget.
+pub struct Encoded {
+    /// How messages name it: the path, or "standard input".
+    pub name: String,
+    /// The file's bytes.
+    pub bytes: Vec<u8>,
+    /// The format, from the content (never from the extension alone).
+    pub format: ImageFormat,
+    /// The header.
+    pub header: Header,
+}
+
+/// The formats read, for messages.
+const READ_FORMATS: &str = "PNG, JPEG, TIFF";
+
+/// Bytes read first, in which the header of nearly every picture lies; doubled while the header
+/// is not complete, up to [`HEAD_MAX`] (a JPEG's APP segments, a PNG's text chunks).
+const HEAD_FIRST: usize = 1 << 20;
+const HEAD_MAX: usize = 64 << 20;
+
+/// Whether `path` names standard input.
+pub fn is_stdin(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// Reads the picture at `path` (`-` for standard input; pipes and other non-regular files are
+/// read as streams) as far as its header, checks the header against `budget`, then reads the
+/// rest, at most what a picture of that size can take.
+pub fn read(path: &Path, budget: Budget) -> Result<Encoded, Error> {
+    let name = if is_stdin(path) { "standard input".to_owned() } else { path.display().to_string() };
+    let io = |what: &'static str| move |source| Error::Io { what, path: path.to_owned(), source };
+    let mut source: Box<dyn Read> = if is_stdin(path) {
+        Box::new(std::io::stdin().lock())
+    } else {
+        let meta = fs::metadata(path).map_err(io("cannot open input"))?;
+        if meta.is_dir() {
+            return Err(Error::Unsupported(format!("input {name} is a folder")));
+        }
+        Box::new(fs::File::open(path).map_err(io("cannot open input"))?)
+    };
+    read_from(name, &mut source, budget).map_err(|e| match e {
+        Error::Io { what, source, .. } => Error::Io { what, path: path.to_owned(), source },
+        e => e,
+    })
+}
+
+/// [`read`] from any reader; `name` is how messages call it.
+pub fn read_from(name: String, source: &mut dyn Read, budget: Budget) -> Result<Encoded, Error> {
+    let io = |source| Error::Io { what: "cannot read input", path: name.clone().into(), source };
+    let mut bytes = Vec::new();
+    let mut ended = fill(source, &mut bytes, 16).map_err(io)?;
+    if bytes.is_empty() {
+        return Err(Error::Unsupported(format!("{name} is empty")));
+    }
+    let format = image::guess_format(&bytes).map_err(|_| {
+        Error::Unsupported(format!("{name} is not an image in a format defish reads ({READ_FORMATS})"))
+    })?;
+    let mut want = HEAD_FIRST;
+    let header = loop {
+        if !ended {
+            ended = fill(source, &mut bytes, want).map_err(io)?;
+        }
+        match probe(&bytes, format) {
+            Ok(h) => break h,
+            Err(e) if ended || bytes.len() >= HEAD_MAX => return Err(decode_error(&name, e)),
+            Err(_) => want = (want * 2).min(HEAD_MAX),
+        }
+    };
+    budget.check(&name, header.width, header.height)?;
+    if !ended {
+        // Compressed data is smaller than the pixels but for a little overhead; metadata
+        // (profiles, thumbnails, a motion photo's video) adds some more.
+        let limit = usize::try_from(header.decoded_len().saturating_mul(2).saturating_add(64 << 20)).unwrap_or(usize::MAX);
+        ended = fill(source, &mut bytes, limit.saturating_add(1)).map_err(io)?;
+        if !ended || bytes.len() > limit {
+            return Err(Error::Unsupported(format!(
+                "{name} goes on past {} MiB, more than a {}x{} picture can hold",
+                limit >> 20,
+                header.width,
+                header.height
+            )));
+        }
+    }
+    Ok(Encoded { name, bytes, format, header })
+}
+
+/// Reads from `source` until `buf` holds `want` bytes or the input ends; whether it ended.
+fn fill(source: &mut dyn Read, buf: &mut Vec<u8>, want: usize) -> std::io::Result<bool> {
+    let need = want.saturating_sub(buf.len()) as u64;
+    let got = source.take(need).read_to_end(buf)? as u64;
+    Ok(got < need)
+}
+
+fn probe(bytes: &[u8], format: ImageFormat) -> image::ImageResult<Header> {
+    let decoder = ImageReader::with_format(Cursor::new(bytes), format).into_decoder()?;
+    let (width, height) = decoder.dimensions();
+    Ok(Header { width, height, color: decoder.color_type() })
+}
+
+impl Encoded {
+    /// Decodes the picture; data that ends before the picture does is [`Error::Truncated`].
+    pub fn decode(&self) -> Result<DynamicImage, Error> {
+        if self.format == ImageFormat::Jpeg {
+            check_jpeg(&self.bytes, &self.header).map_err(|()| Error::Truncated { name: self.name.clone() })?;
+        }
+        let mut reader = ImageReader::with_format(Cursor::new(&self.bytes[..]), self.format);
+        let mut limits = Limits::no_limits();
+        limits.max_image_width = Some(self.header.width);
+        limits.max_image_height = Some(self.header.height);
+        // The picture itself and the decoders' working buffers (rows, strips, chunks).
+        limits.max_alloc = Some(self.header.decoded_len() + (256 << 20));
+        reader.limits(limits);
+        reader.decode().map_err(|e| decode_error(&self.name, e))
+    }
+}
+
+/// The error of a decoder, with data that ends early told apart.
+fn decode_error(name: &str, source: image::ImageError) -> Error {
+    use image::ImageError as E;
+    let early = match &source {
+        E::IoError(e) => e.kind() == std::io::ErrorKind::UnexpectedEof,
+        E::Decoding(_) => {
+            let text = source.to_string().to_ascii_lowercase();
+            ["eof", "end of file", "unexpected end", "truncated", "no more data", "enough data", "chunk is missing"]
+                .iter()
+                .any(|w| text.contains(w))
+        }
+        _ => false,
+    };
+    if early {
+        Error::Truncated { name: name.to_owned() }
+    } else {
+        Error::Decode { name: name.to_owned(), source }
+    }
+}
+
+/// Checks a JPEG's structure before decoding it, since the decoder pads data that ends early
+/// with grey: the segments from SOI to the first scan must be whole, the entropy-coded data
+/// after it must end in an EOI marker, and it must be large enough to hold the header's pixels
+/// (at least one byte a 4096 pixels: a flat grey picture with optimised Huffman tables needs
+/// about one a 300).
+fn check_jpeg(b: &[u8], h: &Header) -> Result<(), ()> {
+    if b.len() < 4 || b[0] != 0xFF || b[1] != 0xD8 {
+        return Err(());
+    }
+    let mut i = 2;
+    // Marker segments up to the first SOS (thumbnails inside APP1 are skipped whole).
+    loop {
+        while i < b.len() && b[i] == 0xFF && b.get(i + 1) == Some(&0xFF) {
+            i += 1; // fill bytes
+        }
+        let (Some(&ff), Some(&m)) = (b.get(i), b.get(i + 1)) else { return Err(()) };
+        if ff != 0xFF {
+            return Err(());
+        }
+        if matches!(m, 0x01 | 0xD0..=0xD7) {
+            i += 2;
+            continue;
+        }
+        let (Some(&hi), Some(&lo)) = (b.get(i + 2), b.get(i + 3)) else { return Err(()) };
+        let len = usize::from(hi) << 8 | usize::from(lo);
+        if len < 2 || i + 2 + len > b.len() {
+            return Err(());
+        }
+        i += 2 + len;
+        if m == 0xDA {
+            break;
+        }
+    }
+    // In entropy-coded data a 0xFF byte is followed by 0x00 (stuffing), a restart marker or
+    // another marker of the picture; the picture ends at EOI.
+    let pixels = u64::from(h.width) * u64::from(h.height);
+    let scan_start = i;
+    while i + 1 < b.len() {
+        if b[i] == 0xFF && b[i + 1] == 0xD9 {
+            let data = (i - scan_start) as u64;
+            return if data * 4096 >= pixels { Ok(()) } else { Err(()) };
+        }
+        i += 1;
+    }
+    Err(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn jpeg(w: u32, h: u32) -> Vec<u8> {
+        let img = image::RgbImage::from_fn(w, h, |i, j| image::Rgb([(i * 3) as u8, (j * 5) as u8, 90]));
+        let mut out = Vec::new();
+        img.write_to(&mut Cursor::new(&mut out), ImageFormat::Jpeg).unwrap();
+        out
+    }
+
+    #[test]
+    fn whole_jpeg_passes_and_cut_ones_do_not() {
+        let b = jpeg(64, 48);
+        let h = Header { width: 64, height: 48, color: image::ColorType::Rgb8 };
+        assert_eq!(check_jpeg(&b, &h), Ok(()));
+        for cut in [b.len() - 1, b.len() - 2, b.len() / 2, 20, 3] {
+            assert_eq!(check_jpeg(&b[..cut], &h), Err(()), "cut at {cut} of {}", b.len());
+        }
+        // The same data claiming far more pixels than it can hold.
+        let big = Header { width: 60000, height: 60000, ..h };
+        assert_eq!(check_jpeg(&b, &big), Err(()));
+    }
+
+    #[test]
+    fn budget_names_size_and_limit() {
+        let e = Budget::gpu(16384).check("in.png", 100000, 5).unwrap_err().to_string();
+        assert!(e.contains("100000x5") && e.contains("16384") && e.contains("in.png"), "{e}");
+        assert!(Budget::gpu(16384).check("in.png", 16384, 16384).is_ok());
+    }
+}

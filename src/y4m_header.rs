@@ -1,0 +1,171 @@
+//! The YUV4MPEG2 stream header, read and checked field by field before any frame buffer is made,
+//! so that every mistake is named with its field and value (`W0`, a missing `H`, a CR LF line
+//! end, an interlace tag `Iq`) and nothing invalid is copied into the output's header.
+//!
+//! The line is `YUV4MPEG2` then fields separated by single spaces, each a letter and a value:
+//! `W` width and `H` height (required, positive), `F` frame rate and `A` pixel aspect (`n:d`;
+//! `A0:0` is unknown), `I` interlacing (`p`, `t`, `b`, `m`, or `?` for unknown), `C` colour
+//! format, `X` comments (anything). ffmpeg writes and reads exactly these.
+
+use std::io::Read;
+
+/// The longest header line read (the `y4m` crate's limit too).
+pub const MAX_LINE: usize = 1024;
+
+/// The colour formats a YUV4MPEG2 header can name (`C` values), as ffmpeg writes them.
+pub const COLOURS: [&str; 21] = [
+    "420jpeg", "420paldv", "420mpeg2", "420", "411", "422", "444", "444alpha", "mono", "mono9",
+    "mono10", "mono12", "mono16", "420p9", "420p10", "420p12", "420p14", "420p16", "422p10",
+    "444p10", "444p16",
+];
+
+/// The fields of a header that passed every check.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Header {
+    /// `W`.
+    pub width: u32,
+    /// `H`.
+    pub height: u32,
+    /// `C` without the letter; `420jpeg` (the format's default) when absent.
+    pub colour: String,
+}
+
+/// Reads the header line (up to and without its `\n`) one byte at a time, so that nothing of
+/// the first frame is consumed.
+pub fn read_line(r: &mut impl Read) -> Result<Vec<u8>, String> {
+    let mut line = Vec::new();
+    let mut b = [0u8];
+    loop {
+        match r.read(&mut b) {
+            Ok(0) if line.is_empty() => return Err("the input is empty".into()),
+            Ok(0) => return Err("the input ends inside the header line".into()),
+            Ok(_) if b[0] == b'\n' => return Ok(line),
+            Ok(_) => line.push(b[0]),
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(format!("cannot read the header: {e}")),
+        }
+        if line.len() > MAX_LINE {
+            let magic = line.starts_with(b"YUV4MPEG2");
+            return Err(if magic {
+                format!("the header line is longer than {MAX_LINE} bytes")
+            } else {
+                "the input does not start with 'YUV4MPEG2'".into()
+            });
+        }
+    }
+}
+
+/// Checks a header line (without its `\n`).
+pub fn parse(line: &[u8]) -> Result<Header, String> {
+    let Some(rest) = line.strip_prefix(b"YUV4MPEG2") else {
+        return Err("the input does not start with 'YUV4MPEG2'".into());
+    };
+    if line.last() == Some(&b'\r') {
+        return Err("the header line ends in CR LF; YUV4MPEG2 lines end in LF alone".into());
+    }
+    if !rest.is_empty() && rest[0] != b' ' {
+        return Err("'YUV4MPEG2' must be followed by a space and the fields".into());
+    }
+    let (mut width, mut height, mut colour) = (None, None, None);
+    let mut seen = Vec::new();
+    for field in rest.split(|&b| b == b' ').skip(1) {
+        let text = String::from_utf8_lossy(field);
+        let Some((&tag, value)) = field.split_first() else {
+            return Err("the header has two spaces in a row (an empty field)".into());
+        };
+        let value = String::from_utf8_lossy(value);
+        if tag != b'X' {
+            if seen.contains(&tag) {
+                return Err(format!("header field {} appears twice", char::from(tag)));
+            }
+            seen.push(tag);
+        }
+        let bad = |what: &str| format!("header field {} has value '{value}': {what}", char::from(tag));
+        match tag {
+            b'W' | b'H' => {
+                let v: u32 = value.parse().ok().filter(|&v| v > 0).ok_or_else(|| bad("not a positive number of pixels"))?;
+                if tag == b'W' { width = Some(v) } else { height = Some(v) }
+            }
+            b'F' | b'A' => {
+                let (n, d) = value.split_once(':').ok_or_else(|| bad("not a ratio N:D"))?;
+                let (n, d): (u32, u32) = match (n.parse(), d.parse()) {
+                    (Ok(n), Ok(d)) => (n, d),
+                    _ => return Err(bad("not a ratio N:D of whole numbers")),
+                };
+                let ok = if tag == b'F' { n > 0 && d > 0 } else { (n == 0) == (d == 0) };
+                if !ok {
+                    return Err(bad(if tag == b'F' { "a frame rate needs N and D above 0" } else { "an aspect is N:D above 0, or 0:0 for unknown" }));
+                }
+            }
+            b'I' => {
+                if !matches!(&*value, "p" | "t" | "b" | "m" | "?") {
+                    return Err(bad("interlacing is p, t, b, m or ?"));
+                }
+            }
+            b'C' => {
+                if !COLOURS.contains(&&*value) {
+                    return Err(bad(&format!("not a colour format ({})", COLOURS.join(", "))));
+                }
+                colour = Some(value.into_owned());
+            }
+            b'X' => {}
+            _ => return Err(format!("header field '{text}' is not a YUV4MPEG2 field (W H F I A C X)")),
+        }
+    }
+    let width = width.ok_or("the header has no W field (the frame width)")?;
+    let height = height.ok_or("the header has no H field (the frame height)")?;
+    Ok(Header { width, height, colour: colour.unwrap_or_else(|| "420jpeg".into()) })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err(line: &str) -> String {
+        parse(line.as_bytes()).unwrap_err()
+    }
+
+    #[test]
+    fn good_headers() {
+        let h = parse(b"YUV4MPEG2 W1920 H1080 F30000:1001 Ip A1:1 C420mpeg2 XYSCSS=420MPEG2").unwrap();
+        assert_eq!((h.width, h.height, h.colour.as_str()), (1920, 1080, "420mpeg2"));
+        assert_eq!(parse(b"YUV4MPEG2 W2 H2 A0:0 I?").unwrap().colour, "420jpeg");
+    }
+
+    #[test]
+    fn each_error_names_its_field_and_value() {
+        for (line, needles) in [
+            ("YUV4MPEG2 W0 H10", &["W", "'0'"][..]),
+            ("YUV4MPEG2 W-3 H10", &["W", "'-3'"]),
+            ("YUV4MPEG2 W10", &["no H"]),
+            ("YUV4MPEG2 H10", &["no W"]),
+            ("YUV4MPEG2 W10 H10 C420jpeg\r", &["CR LF"]),
+            ("YUV4MPEG2 W10 H10 Iq", &["I", "'q'"]),
+            ("YUV4MPEG2 W10 H10 C999", &["C", "'999'"]),
+            ("YUV4MPEG2 W10 H10 F0:1", &["F", "'0:1'"]),
+            ("YUV4MPEG2 W10 H10 F25", &["F", "'25'"]),
+            ("YUV4MPEG2 W10 H10 A1:0", &["A", "'1:0'"]),
+            ("YUV4MPEG2 W10 H10 W20", &["W", "twice"]),
+            ("YUV4MPEG2 W10 H10 Q7", &["'Q7'"]),
+            ("YUV4MPEG2 W10  H10", &["empty field"]),
+            ("YUV4MPEG2W10 H10", &["space"]),
+            ("YUV4MPEG W10 H10", &["YUV4MPEG2"]),
+        ] {
+            let e = err(line);
+            for n in needles {
+                assert!(e.contains(n), "{line:?}: '{e}' should name {n}");
+            }
+        }
+    }
+
+    #[test]
+    fn reading_stops_at_the_newline_and_at_the_limit() {
+        let mut r = &b"YUV4MPEG2 W4 H4\nFRAME\n"[..];
+        assert_eq!(read_line(&mut r).unwrap(), b"YUV4MPEG2 W4 H4");
+        assert_eq!(r, b"FRAME\n");
+        let long = format!("YUV4MPEG2 X{}", "a".repeat(2000));
+        assert!(read_line(&mut long.as_bytes()).unwrap_err().contains("longer"));
+        assert!(read_line(&mut &b""[..]).unwrap_err().contains("empty"));
+        assert!(read_line(&mut &b"YUV4MPEG2 W4"[..]).unwrap_err().contains("ends inside"));
+    }
+}

@@ -1,0 +1,500 @@
+//! Hostile and careless input (issue 18): absurd headers refused from the header within a
+//! memory bound, pictures cut short refused, signals that stop cleanly, no command writing onto
+//! its input, long names, standard input and pipes, y4m header errors that name their field,
+//! options range-checked at parse time; and fuzzing of the picture and y4m header readers.
+
+mod common;
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use defish::decode::{self, Budget};
+use defish::geometry::Circle;
+use defish::synth;
+use image::DynamicImage;
+use proptest::prelude::*;
+
+/// The binary under test; `DEFISH_BIN` points these tests at another build (an older one, to
+/// see each test fail where the fault it guards is present).
+fn bin() -> String {
+    std::env::var("DEFISH_BIN").unwrap_or_else(|_| env!("CARGO_BIN_EXE_defish").to_owned())
+}
+
+fn defish(args: &[&str]) -> Output {
+    Command::new(bin()).args(args).output().expect("run defish")
+}
+
+fn defish_in(args: &[&str], input: &[u8]) -> Output {
+    let mut child = Command::new(bin())
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let data = input.to_vec();
+    let feeder = std::thread::spawn(move || {
+        let _ = stdin.write_all(&data);
+    });
+    let o = child.wait_with_output().unwrap();
+    feeder.join().unwrap();
+    o
+}
+
+fn err(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn p(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+/// Exit status `code`, one `error:` line first that contains every needle, no panic.
+fn refused(name: &str, o: &Output, code: i32, needles: &[&str]) {
+    let e = err(o);
+    assert_eq!(o.status.code(), Some(code), "{name}: exit status; stderr: {e}");
+    assert!(e.starts_with("error:"), "{name}: stderr must start with 'error:': {e}");
+    assert!(!e.contains("panicked") && !e.contains("memory allocation"), "{name}: {e}");
+    for n in needles {
+        assert!(e.contains(n), "{name}: message should name '{n}': {e}");
+    }
+}
+
+fn listing(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+    v.sort();
+    v
+}
+
+fn crc32(data: &[u8]) -> u32 {
+    let mut c = !0u32;
+    for &b in data {
+        c ^= u32::from(b);
+        for _ in 0..8 {
+            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+        }
+    }
+    !c
+}
+
+fn png_chunk(out: &mut Vec<u8>, kind: &[u8], data: &[u8]) {
+    out.extend((data.len() as u32).to_be_bytes());
+    let mut body = kind.to_vec();
+    body.extend_from_slice(data);
+    out.extend(&body);
+    out.extend(crc32(&body).to_be_bytes());
+}
+
+/// A PNG whose header claims `w × h` RGB pixels, with one short IDAT chunk: a few dozen bytes.
+fn png_bomb(w: u32, h: u32) -> Vec<u8> {
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut ihdr = Vec::new();
+    ihdr.extend(w.to_be_bytes());
+    ihdr.extend(h.to_be_bytes());
+    ihdr.extend([8, 2, 0, 0, 0]);
+    png_chunk(&mut png, b"IHDR", &ihdr);
+    // A stored (uncompressed) deflate block of ten zero bytes in a zlib wrapper.
+    let idat = [0x78, 0x01, 0x01, 0x0A, 0x00, 0xF5, 0xFF, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0x0A, 0x00, 0x01];
+    png_chunk(&mut png, b"IDAT", &idat);
+    png_chunk(&mut png, b"IEND", b"");
+    png
+}
+
+fn small_jpeg() -> Vec<u8> {
+    let img = synth::fisheye(160, 120, &Circle::new(80.0, 60.0, 55.0), 180.0);
+    let mut out = Vec::new();
+    DynamicImage::from(img).write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Jpeg).unwrap();
+    out
+}
+
+/// A real JPEG with its frame header (SOF0) patched to claim `w × h`.
+fn jpeg_bomb(w: u16, h: u16) -> Vec<u8> {
+    let mut b = small_jpeg();
+    let sof = b.windows(2).position(|x| x == [0xFF, 0xC0]).expect("baseline JPEG");
+    b[sof + 5..sof + 7].copy_from_slice(&h.to_be_bytes());
+    b[sof + 7..sof + 9].copy_from_slice(&w.to_be_bytes());
+    b
+}
+
+/// Runs defish to its end and returns its output with its peak resident memory (KiB), as the
+/// kernel counted it for this one child.
+#[cfg(target_os = "linux")]
+fn run_measured(args: &[&str]) -> (Output, u64) {
+    let mut child = Command::new(bin()).args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let (mut out, mut errs) = (Vec::new(), Vec::new());
+    child.stdout.take().unwrap().read_to_end(&mut out).unwrap();
+    child.stderr.take().unwrap().read_to_end(&mut errs).unwrap();
+    let mut status = 0;
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: the child is ours and not yet waited for; both pointers are to live locals.
+    let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
+    assert_eq!(pid, child.id() as i32, "wait4");
+    use std::os::unix::process::ExitStatusExt;
+    let status = std::process::ExitStatus::from_raw(status);
+    (Output { status, stdout: out, stderr: errs }, usage.ru_maxrss as u64)
+}
+
+/// Items 1-3: header bombs and huge sizes are refused from the header, naming the size and the
+/// limit, within 300 MiB; before this, the PNG aborted with a 30 GB allocation and the JPEG ran
+/// for minutes at 9-12 GB.
+#[cfg(target_os = "linux")]
+#[test]
+fn absurd_headers_are_refused_within_a_memory_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let max = common::gpu().context().max_side();
+    let files = [
+        ("png 100000", "bomb.png", png_bomb(100_000, 100_000), "100000x100000"),
+        ("jpeg 65500", "bomb.jpg", jpeg_bomb(65500, 65500), "65500x65500"),
+    ];
+    for (name, file, bytes, size) in &files {
+        let input = d.join(file);
+        std::fs::write(&input, bytes).unwrap();
+        let out = d.join("out.png");
+        for (cmd, limit) in [("correct", max.to_string()), ("detect", Budget::CPU.max_side.to_string())] {
+            let args: Vec<&str> = if cmd == "correct" { vec![cmd, p(&input), "-o", p(&out)] } else { vec![cmd, p(&input)] };
+            let (o, kib) = run_measured(&args);
+            refused(&format!("{cmd} {name}"), &o, 1, &[size, &limit, file]);
+            assert!(kib < 300 * 1024, "{cmd} {name}: peak memory {kib} KiB");
+            eprintln!("{cmd} {name}: refused, peak {} MiB", kib / 1024);
+        }
+        assert!(!out.exists());
+    }
+    // A real picture past the limit (40000 px wide) names the limit, not a missing circle.
+    let wide = d.join("wide.png");
+    DynamicImage::ImageLuma8(image::ImageBuffer::new(40_000, 4)).save(&wide).unwrap();
+    for args in [vec!["correct", p(&wide), "-o", p(&d.join("o.png"))], vec!["detect", p(&wide)]] {
+        refused("40000 px", &defish(&args), 1, &["40000x4", "at most"]);
+    }
+    // Huge benchmark frames are refused before any is made; a huge synth canvas at parse time.
+    refused("bench 100000", &defish(&["bench", "--sizes", "64,100000"]), 1, &["100000x100000", &max.to_string()]);
+    for canvas in ["100000x100000", "65535x65535"] {
+        let o = defish(&["synth", p(&d.join("s.png")), "--canvas", canvas]);
+        refused(&format!("synth {canvas}"), &o, 2, &[canvas, "16384"]);
+    }
+    assert_eq!(listing(d), vec![d.join("bomb.jpg"), d.join("bomb.png"), wide]);
+}
+
+/// Item 7: a JPEG cut in half (and PNG and TIFF files cut short) is an error naming the file,
+/// for `correct` and `detect`, not a picture with a grey lower half.
+#[test]
+fn pictures_cut_short_are_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let img: DynamicImage = synth::fisheye(300, 200, &Circle::new(150.0, 100.0, 95.0), 180.0).into();
+    for ext in ["jpg", "png", "tif"] {
+        let whole = d.join(format!("whole.{ext}"));
+        img.save(&whole).unwrap();
+        let bytes = std::fs::read(&whole).unwrap();
+        let half = d.join(format!("half.{ext}"));
+        std::fs::write(&half, &bytes[..bytes.len() / 2]).unwrap();
+        let out = d.join("out.png");
+        let o = defish(&["correct", p(&half), "-o", p(&out), "--circle", "150,100,95"]);
+        refused(&format!("correct half.{ext}"), &o, 1, &[&format!("half.{ext}: image data ends early")]);
+        refused(&format!("detect half.{ext}"), &defish(&["detect", p(&half)]), 1, &["image data ends early"]);
+        assert!(!out.exists());
+        // The whole file still goes through.
+        let o = defish(&["correct", p(&whole), "-o", p(&out), "--circle", "150,100,95"]);
+        assert!(o.status.success(), "whole.{ext}: {}", err(&o));
+        std::fs::remove_file(&out).unwrap();
+    }
+}
+
+/// Sends `sig` to a running child.
+fn kill(pid: u32, sig: &str) {
+    let s = Command::new("kill").args([&format!("-{sig}"), &pid.to_string()]).status().unwrap();
+    assert!(s.success());
+}
+
+/// Item 4: SIGINT or SIGTERM while `correct` writes its output: exit 130 or 143 with one
+/// `error:` line, and neither the output nor the hidden temporary file is left.
+#[test]
+fn signals_during_correct_leave_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let input = d.join("in.png");
+    DynamicImage::from(synth::fisheye(200, 200, &Circle::new(100.0, 100.0, 98.0), 180.0)).save(&input).unwrap();
+    for (sig, code) in [("INT", 130), ("TERM", 143)] {
+        let out = d.join("big.tif");
+        // A large output, so that the temporary file exists for a while as it is written.
+        let mut child = Command::new(bin())
+            .args(["correct", p(&input), "-o", p(&out), "--circle", "100,100,98", "--size", "9000x9000"])
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        let tmp = loop {
+            if let Some(t) = listing(d).into_iter().find(|f| f.to_string_lossy().ends_with(".tmp")) {
+                break t;
+            }
+            assert!(child.try_wait().unwrap().is_none(), "finished before the temporary file was seen");
+            assert!(start.elapsed() < Duration::from_secs(120), "no temporary file appeared");
+            std::thread::sleep(Duration::from_millis(2));
+        };
+        kill(child.id(), sig);
+        let o = child.wait_with_output().unwrap();
+        let e = err(&o);
+        assert_eq!(o.status.code(), Some(code), "SIG{sig}: {e}");
+        assert_eq!(e.lines().count(), 1, "one line: {e}");
+        assert!(e.starts_with(&format!("error: interrupted by SIG{sig}")), "{e}");
+        assert!(!tmp.exists(), "SIG{sig} left {}", tmp.display());
+        assert!(!out.exists(), "SIG{sig} left a partial output");
+        assert_eq!(listing(d), vec![input.clone()]);
+    }
+}
+
+/// Item 5: SIGINT while a stream is flowing: exit 130, and the output is whole frames only
+/// (before, 8 of 35 tries ended inside a frame). Repeated at different moments.
+#[test]
+fn sigint_during_a_stream_keeps_whole_frames() {
+    let (w, h, ow, oh) = (256usize, 256usize, 1024usize, 1024usize);
+    let frame_out = ow * oh * 3;
+    for attempt in 0..6 {
+        let mut child = Command::new(bin())
+            .args(["stream", "--size", "256x256", "--pix-fmt", "rgb24", "--circle", "128,128,127", "--out-size", "1024x1024"])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stdin = child.stdin.take().unwrap();
+        let feeder = std::thread::spawn(move || {
+            let frame: Vec<u8> = (0..w * h * 3).map(|i| (i % 253) as u8).collect();
+            for _ in 0..2000 {
+                if stdin.write_all(&frame).is_err() {
+                    break;
+                }
+            }
+        });
+        let mut stdout = child.stdout.take().unwrap();
+        let mut got = Vec::new();
+        let mut buf = vec![0u8; 1 << 16];
+        // Read a few frames and a little more, then interrupt while frames are being written.
+        let stop_at = frame_out * (2 + attempt) + 1000 * attempt;
+        while got.len() < stop_at {
+            let n = stdout.read(&mut buf).unwrap();
+            assert!(n > 0, "stream ended early: {}", err(&child.wait_with_output().unwrap()));
+            got.extend_from_slice(&buf[..n]);
+        }
+        kill(child.id(), "INT");
+        stdout.read_to_end(&mut got).unwrap();
+        let o = child.wait_with_output().unwrap();
+        feeder.join().unwrap();
+        let e = err(&o);
+        assert_eq!(o.status.code(), Some(130), "attempt {attempt}: {e}");
+        assert!(e.starts_with("error: interrupted by SIGINT"), "{e}");
+        assert_eq!(got.len() % frame_out, 0, "attempt {attempt}: {} bytes is not whole frames of {frame_out}", got.len());
+    }
+}
+
+/// Item 6: no command writes onto one of its inputs, however the output path names it (the
+/// same path, through a symbolic link, through `..`, a hard link); the input is unchanged.
+#[test]
+fn no_command_writes_onto_its_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("sub")).unwrap();
+    let input = d.join("in.png");
+    DynamicImage::from(synth::fisheye(160, 120, &Circle::new(80.0, 60.0, 55.0), 180.0)).save(&input).unwrap();
+    let before = std::fs::read(&input).unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(&input, d.join("link.png")).unwrap();
+    std::fs::hard_link(&input, d.join("hard.png")).unwrap();
+    let names = [p(&input).to_owned(), p(&d.join("sub/../in.png")).to_owned(), p(&d.join("link.png")).to_owned(), p(&d.join("hard.png")).to_owned()];
+    for out in &names {
+        let o = defish(&["detect", p(&input), "--overlay", out]);
+        refused(&format!("detect --overlay {out}"), &o, 1, &["is the input"]);
+        let o = defish(&["correct", p(&input), "-o", out, "--circle", "80,60,55"]);
+        refused(&format!("correct -o {out}"), &o, 1, &["is the input"]);
+        assert_eq!(std::fs::read(&input).unwrap(), before, "{out}: the input changed");
+    }
+    // The input read through the link, written to a new name, works.
+    let o = defish(&["detect", p(&d.join("link.png")), "--overlay", p(&d.join("ov.png"))]);
+    assert!(o.status.success(), "{}", err(&o));
+}
+
+/// Item 8: an output name of 245 (and 255) bytes works: the temporary name is shortened.
+#[test]
+fn long_output_names_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let input = d.join("in.png");
+    DynamicImage::from(synth::fisheye(160, 120, &Circle::new(80.0, 60.0, 55.0), 180.0)).save(&input).unwrap();
+    for len in [245, 255] {
+        let out = d.join(format!("{}.png", "n".repeat(len - 4)));
+        let o = defish(&["correct", p(&input), "-o", p(&out), "--circle", "80,60,55"]);
+        assert!(o.status.success(), "{len}: {}", err(&o));
+        assert!(image::open(&out).is_ok());
+        let o = defish(&["detect", p(&input), "--overlay", p(&out)]);
+        assert!(o.status.success(), "overlay {len}: {}", err(&o));
+    }
+}
+
+/// Item 9: `-` reads standard input and, with --format, writes standard output; pipes are read
+/// as streams; `/dev/zero` is refused as what it is.
+#[test]
+fn standard_input_and_pipes() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let input = d.join("in.png");
+    let img: DynamicImage = synth::fisheye(200, 150, &Circle::new(100.0, 75.0, 70.0), 180.0).into();
+    img.save(&input).unwrap();
+    let bytes = std::fs::read(&input).unwrap();
+    let file_out = d.join("file.png");
+    let o = defish(&["correct", p(&input), "-o", p(&file_out), "--circle", "100,75,70"]);
+    assert!(o.status.success(), "{}", err(&o));
+    let want = image::open(&file_out).unwrap().to_rgb8();
+
+    // stdin to a file, and stdin to stdout, give the same picture as the file did.
+    let out = d.join("stdin.png");
+    let o = defish_in(&["correct", "-", "-o", p(&out), "--circle", "100,75,70"], &bytes);
+    assert!(o.status.success(), "{}", err(&o));
+    assert_eq!(image::open(&out).unwrap().to_rgb8(), want);
+    let o = defish_in(&["correct", "-", "-o", "-", "--format", "png", "--circle", "100,75,70"], &bytes);
+    assert!(o.status.success(), "{}", err(&o));
+    assert_eq!(image::load_from_memory(&o.stdout).unwrap().to_rgb8(), want);
+    // A pipe named by a path (what `<(cat in.png)` hands over), and detection from stdin.
+    #[cfg(target_os = "linux")]
+    {
+        let o = defish_in(&["correct", "/dev/stdin", "-o", p(&d.join("pipe.png")), "--circle", "100,75,70"], &bytes);
+        assert!(o.status.success(), "{}", err(&o));
+        assert_eq!(image::open(d.join("pipe.png")).unwrap().to_rgb8(), want);
+        let o = defish(&["detect", "/dev/zero"]);
+        refused("/dev/zero", &o, 1, &["/dev/zero", "not an image"]);
+    }
+    let o = defish_in(&["detect", "-", "--json"], &bytes);
+    assert!(o.status.success(), "{}", err(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("\"radius\""));
+    let o = defish_in(&["detect", "-"], b"");
+    refused("empty stdin", &o, 1, &["standard input is empty"]);
+    let o = defish(&["correct", p(&input), "-o", "-", "--circle", "100,75,70"]);
+    refused("-o - without --format", &o, 2, &["--format"]);
+}
+
+/// Item 10: every y4m header error names the field and its value; an invalid interlace tag is
+/// refused instead of copied into the output.
+#[test]
+fn y4m_header_errors_name_the_field() {
+    let frame = [16u8; 64 * 48 * 3 / 2];
+    for (header, needles) in [
+        ("YUV4MPEG2 W0 H48 F25:1", &["W", "'0'"][..]),
+        ("YUV4MPEG2 W64 F25:1", &["no H"]),
+        ("YUV4MPEG2 W64 H48 F25:1 C420jpeg\r", &["CR LF"]),
+        ("YUV4MPEG2 W64 H48 F25:1 Iq", &["I", "'q'"]),
+        ("YUV4MPEG2 W64 H48 F25:x", &["F", "'25:x'"]),
+    ] {
+        let mut input = format!("{header}\nFRAME\n").into_bytes();
+        input.extend_from_slice(&frame);
+        let o = defish_in(&["stream", "--format", "y4m", "--circle", "32,24,22"], &input);
+        refused(header, &o, 1, needles);
+        assert!(o.stdout.is_empty(), "{header}: wrote output");
+    }
+}
+
+/// Item 11: options are range-checked at parse time (exit 2), and where a benchmark writes is
+/// checked before it runs.
+#[test]
+fn options_are_checked_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let input = d.join("in.png");
+    DynamicImage::from(synth::fisheye(160, 120, &Circle::new(80.0, 60.0, 55.0), 180.0)).save(&input).unwrap();
+    let s = p(&d.join("s.png")).to_owned();
+    let o = p(&d.join("o.png")).to_owned();
+    for (name, args, needle) in [
+        ("vignette nan", vec!["synth", &s, "--vignette", "nan"], "vignette"),
+        ("vignette 2", vec!["synth", &s, "--vignette", "2"], "vignette"),
+        ("noise -1", vec!["synth", &s, "--noise", "-1"], "noise"),
+        ("noise inf", vec!["synth", &s, "--noise", "inf"], "noise"),
+        ("plot png", vec!["bench", "--sizes", "64", "--plot", "x.png"], "svg"),
+        ("bench side 8", vec!["bench", "--sizes", "8"], "16 px"),
+        ("y4m with --size", vec!["stream", "--format", "y4m", "--size", "64x48"], "--size"),
+        ("huge radius", vec!["correct", p(&input), "-o", &o, "--circle", "200,150,1e308"], "circle"),
+        ("huge centre", vec!["correct", p(&input), "-o", &o, "--circle", "1e300,150,10"], "circle"),
+        ("format against extension", vec!["correct", p(&input), "-o", &o, "--format", "jpg", "--circle", "80,60,55"], "--format"),
+    ] {
+        refused(name, &defish(&args), 2, &[needle]);
+    }
+    // A JSON path that is a folder, or in a folder that does not exist, fails at once: nothing
+    // is measured (the table would be on stdout).
+    for path in [p(d).to_owned(), p(&d.join("no/such/b.json")).to_owned()] {
+        let o = defish(&["bench", "--sizes", "64", "--json", &path]);
+        refused("bench --json", &o, 1, &[&path]);
+        assert!(o.stdout.is_empty(), "measured before checking {path}");
+    }
+    assert_eq!(listing(d), vec![input]);
+}
+
+/// Mutates bytes of a small encoded picture.
+fn mutate(mut bytes: Vec<u8>, edits: &[(usize, u8)], cut: Option<usize>) -> Vec<u8> {
+    for &(at, v) in edits {
+        let n = bytes.len();
+        bytes[at % n] = v;
+    }
+    if let Some(c) = cut {
+        bytes.truncate(c % (bytes.len() + 1));
+    }
+    bytes
+}
+
+fn seeds() -> &'static [Vec<u8>; 3] {
+    static SEEDS: std::sync::OnceLock<[Vec<u8>; 3]> = std::sync::OnceLock::new();
+    SEEDS.get_or_init(|| {
+        let img: DynamicImage = synth::fisheye(48, 32, &Circle::new(24.0, 16.0, 15.0), 180.0).into();
+        let enc = |f| {
+            let mut out = Vec::new();
+            img.write_to(&mut std::io::Cursor::new(&mut out), f).unwrap();
+            out
+        };
+        [enc(image::ImageFormat::Png), enc(image::ImageFormat::Jpeg), enc(image::ImageFormat::Tiff)]
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// The picture reader on mutated PNG, JPEG and TIFF files (bytes of the header region
+    /// changed, sizes made absurd, files cut anywhere): never a panic, and whatever decodes is
+    /// within the budget and the size its header claimed.
+    #[test]
+    fn picture_reader_survives_mutations(
+        which in 0usize..3,
+        edits in prop::collection::vec((0usize..200, any::<u8>()), 1..6),
+        cut in prop::option::of(any::<usize>()),
+    ) {
+        let bytes = mutate(seeds()[which].clone(), &edits, cut);
+        let budget = Budget::gpu(4096);
+        if let Ok(enc) = decode::read_from("fuzz".into(), &mut &bytes[..], budget) {
+            prop_assert!(enc.header.width <= 4096 && enc.header.height <= 4096);
+            if let Ok(img) = enc.decode() {
+                prop_assert_eq!((img.width(), img.height()), (enc.header.width, enc.header.height));
+            }
+        }
+    }
+
+    /// The y4m header reader on random lines made of header-like pieces: never a panic; a
+    /// header it takes has positive sizes, and an error names something.
+    #[test]
+    fn y4m_header_reader_survives_mutations(
+        fields in prop::collection::vec(
+            prop_oneof![
+                Just("W64".to_string()), Just("H48".to_string()), Just("C420jpeg".to_string()),
+                "[WHFAICX][0-9:a-z\\-\\r]{0,8}", "[ -~]{0,6}",
+            ],
+            0..8,
+        ),
+    ) {
+        let line = format!("YUV4MPEG2 {}", fields.join(" "));
+        match defish::y4m_header::parse(line.as_bytes()) {
+            Ok(h) => prop_assert!(h.width > 0 && h.height > 0),
+            Err(e) => prop_assert!(!e.is_empty()),
+        }
+        let mut input = format!("{line}\n").into_bytes();
+        let _ = defish::y4m_header::read_line(&mut &input[..]);
+        input.truncate(input.len() / 2);
+        let _ = defish::y4m_header::read_line(&mut &input[..]);
+    }
+}
