@@ -868,7 +868,8 @@ fn main() {
     let mut footprints4 = vec![0u32; (groups * 8 * side) as usize];
     for y in 0..side {
         for x in 0..groups * 4 {
-            let (p, r) = mapping.source_position(DVec2::new(f64::from(x.min(side - 1)) + 0.5, f64::from(y) + 0.5));
+            let found = mapping.source_position(DVec2::new(f64::from(x.min(side - 1)) + 0.5, f64::from(y) + 0.5));
+            let (p, r) = found.map_or((DVec2::ZERO, 2.0), |p| (p, 0.0));
             let q = if r <= 1.0 { [p.x as f32, p.y as f32] } else { [-1e30, -1e30] };
             let k = (y * groups * 4 + x) as usize;
             map[k] = q;

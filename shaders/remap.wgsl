@@ -1,30 +1,51 @@
-// Fisheye to latitude-longitude remap (SPEC §3, the paper's flow chart run target to source).
+// Fisheye remap (SPEC §3 and §7-§9, the paper's flow chart run target to source).
 //
-// One invocation per output pixel: output pixel -> unit direction (output projection) ->
-// polar angle theta and azimuth phi -> normalised fisheye radius r (lens model) -> source
-// position -> sample. Lens models and output projections are plain functions selected by the
-// `lens` and `projection` codes in `Params`; adding one is a new function and a new case.
+// One invocation per output pixel: output pixel -> view direction (output projection) -> the
+// view's rotation -> camera direction -> lens model -> source position -> sample. Lens models
+// and output projections are plain functions selected by the LENS and PROJECTION pipeline
+// constants (so that each pipeline has only its own: on a CPU adapter both sides of a branch on
+// a uniform run); their parameters are in `Params`. Adding a lens is a function here, a case in
+// `lens_position`, and its uniforms in src/gpu/params.rs.
 
 // Keep in sync with `GpuParams` in src/gpu/params.rs (byte offsets on the left).
 struct Params {
-    circle: vec4<f32>, //  0: cx, cy, radius (px), field of view (radians)
-    view: vec4<f32>,   // 16: output width, output height, longitude span, latitude span
-    fill: vec4<f32>,   // 32: colour outside the circle, in sample levels
-    src: vec4<u32>,    // 48: source width, source height, interpolation, lens model
-    dst: vec4<u32>,    // 64: output plane width, height, output projection, source strip width (cached route)
-    plane: vec4<f32>,  // 80: plane to frame coordinates: frame = plane * xy + zw
+    lens: vec4<f32>,              //   0: ideal: cx, cy, radius (px), fov (rad) | KB: fx, fy, cx, cy |
+                                  //      DS: fu, fv, pu, pv | OCam: centre column, row, c, d (positions in SPEC px)
+    lens2: vec4<f32>,             //  16: ideal: radius scale k, theta_max | KB: skew, theta_max |
+                                  //      DS: xi, alpha, w2, theta_max | OCam: e, theta_max, invpol terms
+    coef: array<vec4<f32>, 4>,    //  32: KB: k1..k4 | OCam: invpol, ascending (16 terms at most)
+    view: vec4<f32>,              //  96: output frame width, height, hfov (rad), vfov (rad)
+    proj: vec4<f32>,              // 112: the projection's constants (see output_direction)
+    rot: array<vec4<f32>, 3>,     // 128: rows of the view's rotation (view to camera)
+    fill: vec4<f32>,              // 176: colour where there is no source, in sample levels
+    src: vec4<u32>,               // 192: source plane width, height
+    dst: vec4<u32>,               // 208: output plane width, height, -, source strip width (cached route)
+    plane: vec4<f32>,             // 224: plane to frame coordinates: frame = plane * xy + zw
 }
 
 const PI: f32 = 3.14159265358979;
 
 const INTERP_NEAREST: u32 = 0u;
 const INTERP_BILINEAR: u32 = 1u;
-const LENS_EQUIDISTANT: u32 = 0u;
-const PROJECTION_LATLONG: u32 = 0u;
 
-// The sampler, a pipeline constant: INTERP_NEAREST or INTERP_BILINEAR. (A uniform would do, but
-// on a CPU adapter both sides of a branch on it run.)
+// Keep in sync with `lens_code` and `projection_code` in src/gpu/params.rs.
+const LENS_EQUIDISTANT: u32 = 0u;
+const LENS_EQUISOLID: u32 = 1u;
+const LENS_STEREOGRAPHIC: u32 = 2u;
+const LENS_ORTHOGRAPHIC: u32 = 3u;
+const LENS_KANNALA_BRANDT: u32 = 4u;
+const LENS_DOUBLE_SPHERE: u32 = 5u;
+const LENS_OCAM: u32 = 6u;
+const PROJECTION_LATLONG: u32 = 0u;
+const PROJECTION_PERSPECTIVE: u32 = 1u;
+const PROJECTION_CYLINDRICAL: u32 = 2u;
+const PROJECTION_STEREOGRAPHIC: u32 = 3u;
+const PROJECTION_FISHEYE: u32 = 4u;
+
+// Pipeline constants: the sampler, the lens model, the output projection.
 override INTERP: u32 = INTERP_BILINEAR;
+override LENS: u32 = LENS_EQUIDISTANT;
+override PROJECTION: u32 = PROJECTION_LATLONG;
 
 @group(0) @binding(0) var<uniform> params: Params;
 // The source. 8-bit RGBA as r32uint, one packed pixel (r | g << 8 | b << 16 | a << 24) a texel;
@@ -37,67 +58,183 @@ override INTERP: u32 = INTERP_BILINEAR;
 // Non-filtering, clamp to edge: only for textureGather's choice of texels.
 @group(0) @binding(7) var src_sampler: sampler;
 
-// ---- output projections: output position (continuous pixels) -> unit direction ----
+// ---- output projections (SPEC §9): output position (continuous pixels) -> view direction ----
+//
+// Each returns the direction (any length) in xyz and 1 in w, or w = 0 where the projection
+// has no direction. q is the position from the centre with y up.
 
-// Inverse of the paper's eq. 5 (SPEC §3): longitude 0 on the optical axis, negative to the left;
-// colatitude 0 straight up.
-fn latlong_direction(p: vec2<f32>) -> vec3<f32> {
-    let lambda = (p.x / params.view.x - 0.5) * params.view.z;
-    let colat = p.y / params.view.y * params.view.w;
-    let s = sin(colat);
-    return vec3<f32>(s * sin(lambda), cos(colat), s * cos(lambda));
+fn longitude(p: vec2<f32>) -> f32 {
+    return (p.x / params.view.x - 0.5) * params.view.z;
 }
 
-fn output_direction(p: vec2<f32>) -> vec3<f32> {
-    switch params.dst.z {
+// SPEC §3 and §9: colatitude = p.y / H * vfov + (pi - vfov) / 2 (proj.y = vfov, proj.x the
+// offset: 0 at 180°, which keeps the paper's arithmetic exactly).
+fn latlong_direction(p: vec2<f32>) -> vec4<f32> {
+    let lambda = longitude(p);
+    let colat = p.y / params.view.y * params.proj.y + params.proj.x;
+    let s = sin(colat);
+    return vec4<f32>(s * sin(lambda), cos(colat), s * cos(lambda), 1.0);
+}
+
+// proj.x = 1 / f, f = (W/2) / tan(hfov/2).
+fn perspective_direction(q: vec2<f32>) -> vec4<f32> {
+    return vec4<f32>(q * params.proj.x, 1.0, 1.0);
+}
+
+// Height (0.5 - p.y / H) * proj.x: proj.x = 2 tan(vfov/2), or H hfov / W without --vfov.
+fn cylindrical_direction(p: vec2<f32>) -> vec4<f32> {
+    let lambda = longitude(p);
+    return vec4<f32>(sin(lambda), (0.5 - p.y / params.view.y) * params.proj.x, cos(lambda), 1.0);
+}
+
+// A direction at angle t from the view's axis, towards q.
+fn radial_direction(q: vec2<f32>, rho: f32, t: f32) -> vec4<f32> {
+    var a = vec2<f32>(0.0);
+    if rho > 0.0 {
+        a = q / rho;
+    }
+    return vec4<f32>(sin(t) * a, cos(t), 1.0);
+}
+
+// t = 2 atan(rho / (2 fs)): proj.x = 1 / (2 fs), fs = (W/2) / (2 tan(hfov/4)).
+fn stereographic_direction(q: vec2<f32>) -> vec4<f32> {
+    let rho = length(q);
+    return radial_direction(q, rho, 2.0 * atan(rho * params.proj.x));
+}
+
+// t = rho hfov / W (proj.x = hfov / W); nothing past rho = W/2.
+fn fisheye_direction(q: vec2<f32>) -> vec4<f32> {
+    let rho = length(q);
+    var d = radial_direction(q, rho, rho * params.proj.x);
+    d.w = select(1.0, 0.0, rho > 0.5 * params.view.x);
+    return d;
+}
+
+fn output_direction(p: vec2<f32>) -> vec4<f32> {
+    let q = vec2<f32>(p.x - 0.5 * params.view.x, 0.5 * params.view.y - p.y);
+    switch PROJECTION {
+        case PROJECTION_PERSPECTIVE: { return perspective_direction(q); }
+        case PROJECTION_CYLINDRICAL: { return cylindrical_direction(p); }
+        case PROJECTION_STEREOGRAPHIC: { return stereographic_direction(q); }
+        case PROJECTION_FISHEYE: { return fisheye_direction(q); }
         default: { return latlong_direction(p); } // PROJECTION_LATLONG
     }
 }
 
-// ---- lens models: polar angle theta -> normalised fisheye radius (1 on the rim) ----
-
-// Equidistant lens, eq. 3 inverted: r = 2 theta / alpha.
-fn equidistant_radius(theta: f32) -> f32 {
-    return 2.0 * theta / params.circle.w;
+// The view's rotation, view to camera (SPEC §9: Ry(yaw) Rx(pitch) Rz(roll)).
+fn rotate(d: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(params.rot[0].xyz, d), dot(params.rot[1].xyz, d), dot(params.rot[2].xyz, d));
 }
 
-fn lens_radius(theta: f32) -> f32 {
-    switch params.src.w {
-        default: { return equidistant_radius(theta); } // LENS_EQUIDISTANT
-    }
-}
+// ---- lens models (SPEC §7-§8): camera direction -> source position ----
+//
+// Each returns the source position (frame coordinates) in xy and, in z, a value above 1 where
+// the lens has no image of the direction (for the ideal lenses the normalised radius itself).
 
-// Direction -> source position (xy) and normalised radius (z). theta = acos(d.z) is computed as
-// atan2(|d.xy|, d.z), which keeps its digits near the optical axis where acos loses them in f32;
-// cos phi and sin phi are d.x and d.y over sin theta = |d.xy| (eq. 2 inverted).
-fn source_position(d: vec3<f32>) -> vec3<f32> {
+// Polar angle theta = atan2(|d.xy|, d.z), which keeps its digits near the optical axis where
+// acos loses them in f32 and works past 90°; cos phi and sin phi are d.x and d.y over |d.xy|
+// (eq. 2 inverted).
+fn ideal_position(d: vec3<f32>) -> vec3<f32> {
     let sin_theta = length(d.xy);
     let theta = atan2(sin_theta, d.z);
-    let r = lens_radius(theta);
+    var r: f32;
+    switch LENS {
+        case LENS_EQUISOLID: { r = sin(0.5 * theta) * params.lens2.x; }
+        case LENS_STEREOGRAPHIC: { r = tan(0.5 * theta) * params.lens2.x; }
+        case LENS_ORTHOGRAPHIC: { r = sin(theta) * params.lens2.x; }
+        default: { r = 2.0 * theta / params.lens.w; } // LENS_EQUIDISTANT, eq. 3 inverted
+    }
     var cs = vec2<f32>(1.0, 0.0); // on the axis phi is arbitrary and r is 0
     if sin_theta > 0.0 {
         cs = d.xy / sin_theta;
     }
-    let rr = params.circle.z * r;
-    return vec3<f32>(params.circle.x + rr * cs.x, params.circle.y - rr * cs.y, r);
+    let rr = params.lens.z * r;
+    // Orthographic folds back past 90°: nothing beyond theta_max.
+    let beyond = select(r, 2.0, theta > params.lens2.y);
+    return vec3<f32>(params.lens.x + rr * cs.x, params.lens.y - rr * cs.y, beyond);
+}
+
+// OpenCV fisheye / kalibr equidistant (Kannala-Brandt), in the y-down frame (x, -y, z).
+fn kannala_brandt_position(d: vec3<f32>) -> vec3<f32> {
+    let c = vec3<f32>(d.x, -d.y, d.z);
+    let n = length(c.xy);
+    let theta = atan2(n, c.z);
+    let t2 = theta * theta;
+    let k = params.coef[0];
+    let td = theta * (1.0 + t2 * (k.x + t2 * (k.y + t2 * (k.z + t2 * k.w))));
+    var a = vec2<f32>(0.0);
+    if n > 0.0 {
+        a = c.xy / n;
+    }
+    let xd = td * a;
+    let uv = vec2<f32>(params.lens.x * xd.x + params.lens2.x * xd.y + params.lens.z, params.lens.y * xd.y + params.lens.w);
+    return vec3<f32>(uv, select(0.0, 2.0, theta > params.lens2.y));
+}
+
+// kalibr ds: the double sphere model, defined where z > -w2 |P|.
+fn double_sphere_position(d: vec3<f32>) -> vec3<f32> {
+    let c = vec3<f32>(d.x, -d.y, d.z);
+    let d1 = length(c);
+    let xi = params.lens2.x;
+    let alpha = params.lens2.y;
+    let k = xi * d1 + c.z;
+    let d2 = length(vec3<f32>(c.xy, k));
+    let den = alpha * d2 + (1.0 - alpha) * k;
+    let uv = params.lens.xy * c.xy / den + params.lens.zw;
+    let theta = atan2(length(c.xy), c.z);
+    let invalid = c.z <= -params.lens2.z * d1 || theta > params.lens2.w;
+    return vec3<f32>(uv, select(0.0, 2.0, invalid));
+}
+
+// OCamCalib, in its frame (X, Y, Z) = (-y, x, -z): rho = invpol(atan(Z / |XY|)), then the
+// affine terms (rows from c, d; columns from e).
+fn ocam_position(d: vec3<f32>) -> vec3<f32> {
+    let c = vec3<f32>(-d.y, d.x, -d.z);
+    let n = length(c.xy);
+    let t = atan2(c.z, n);
+    let terms = u32(params.lens2.z);
+    var rho = 0.0;
+    for (var i = terms; i > 0u; i--) {
+        rho = rho * t + params.coef[(i - 1u) / 4u][(i - 1u) % 4u];
+    }
+    var xy = vec2<f32>(0.0);
+    if n > 0.0 {
+        xy = c.xy * (rho / n);
+    }
+    let row = params.lens.z * xy.x + params.lens.w * xy.y + params.lens.y;
+    let col = params.lens2.x * xy.x + xy.y + params.lens.x;
+    let theta = atan2(n, d.z);
+    return vec3<f32>(col, row, select(0.0, 2.0, theta > params.lens2.y));
+}
+
+fn lens_position(d: vec3<f32>) -> vec3<f32> {
+    switch LENS {
+        case LENS_KANNALA_BRANDT: { return kannala_brandt_position(d); }
+        case LENS_DOUBLE_SPHERE: { return double_sphere_position(d); }
+        case LENS_OCAM: { return ocam_position(d); }
+        default: { return ideal_position(d); } // the ideal lenses
+    }
 }
 
 // ---- sampling (SPEC §4): pixel (i, j) is centred at (i + 0.5, j + 0.5); edges clamp ----
 
-// Marks an output pixel outside the image circle (no source position is this far out).
+// Marks an output pixel with no source (no source position is this far out).
 const OUTSIDE: f32 = -1e30;
 
 // The whole chain for pixel `id` of the output plane: its source position in the plane's own
-// coordinates, or OUTSIDE. A plane's samples sit on the frame's grid at `plane * xy + zw` (1 and
-// 0 for full resolution; subsampled chroma by its siting): the chain runs in frame coordinates,
-// and the source position goes back to the plane's before sampling.
+// coordinates, or OUTSIDE (no direction, beyond the lens's field, or outside the picture). A
+// plane's samples sit on the frame's grid at `plane * xy + zw` (1 and 0 for full resolution;
+// subsampled chroma by its siting): the chain runs in frame coordinates, and the source position
+// goes back to the plane's before sampling.
 fn plane_source(id: vec2<u32>) -> vec2<f32> {
     let p = (vec2<f32>(id) + vec2<f32>(0.5)) * params.plane.xy + params.plane.zw;
-    let s = source_position(output_direction(p));
-    if s.z > 1.0 {
+    let v = output_direction(p);
+    let s = lens_position(rotate(v.xyz));
+    let q = (s.xy - params.plane.zw) / params.plane.xy;
+    if v.w == 0.0 || s.z > 1.0 || any(q < vec2<f32>(0.0)) || any(q > vec2<f32>(params.src.xy)) {
         return vec2<f32>(OUTSIDE);
     }
-    return (s.xy - params.plane.zw) / params.plane.xy;
+    return q;
 }
 
 // -- 8-bit samples: one arithmetic for every route --

@@ -8,7 +8,9 @@
 
 use std::f64::consts::PI;
 
-use glam::{DVec2, DVec3};
+use glam::{DMat3, DVec2, DVec3};
+
+use crate::model::{Lens, Projection, View};
 
 /// The image circle of a fisheye photograph, in SPEC §1 coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -122,16 +124,15 @@ impl LatLong {
     }
 }
 
-/// Everything that decides where an output pixel comes from: the circle, the lens field of view
-/// and the output image. Build it with [`Mapping::new`], which checks the values.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Everything that decides where an output pixel comes from: the lens and the view (SPEC
+/// §7-§9). [`Mapping::new`] makes the paper's (an equidistant lens into latitude-longitude);
+/// [`crate::options`] makes any other from the command line's options.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Mapping {
-    /// The image circle in the source.
-    pub circle: Circle,
-    /// Lens field of view in radians, in `(0, 2 pi]`.
-    pub fov: f64,
-    /// The output image.
-    pub output: LatLong,
+    /// The lens: source positions of directions.
+    pub lens: Lens,
+    /// The output: directions of output positions.
+    pub view: View,
 }
 
 /// Why a set of correction parameters was refused.
@@ -149,11 +150,15 @@ pub enum ParamError {
     /// The output size has a zero side.
     #[error("output size {0}x{1} has a zero side")]
     ZeroSize(u32, u32),
+    /// Another out-of-range value, said in words.
+    #[error("{0}")]
+    Range(String),
 }
 
 impl Mapping {
-    /// Checks the parameters and fills in the default output size of SPEC §3 when `size` is
-    /// `None`: `H = round(2R)`, `W = round(H · LON / pi)`.
+    /// The paper's mapping: an equidistant lens (field of view in degrees) into a
+    /// latitude-longitude output spanning `min(fov, 360°)` by 180°, of SPEC §3's default size
+    /// when `size` is `None`: `H = round(2R)`, `W = round(H · LON / pi)`.
     pub fn new(circle: Circle, fov_deg: f64, size: Option<(u32, u32)>) -> Result<Self, ParamError> {
         if !(fov_deg > 0.0 && fov_deg <= 360.0) {
             return Err(ParamError::Fov(fov_deg));
@@ -173,7 +178,8 @@ impl Mapping {
         if width == 0 || height == 0 {
             return Err(ParamError::ZeroSize(width, height));
         }
-        Ok(Self { circle, fov, output: LatLong { width, height, lon_span } })
+        let view = View { projection: Projection::Latlong, width, height, hfov: lon_span, vfov: None, rotation: DMat3::IDENTITY };
+        Ok(Self { lens: Lens::equidistant(circle, fov), view })
     }
 
     /// SPEC §3's default output size for a circle of radius `radius` and a longitude span.
@@ -183,18 +189,57 @@ impl Mapping {
         (w as u32, h as u32)
     }
 
-    /// The chain of SPEC §3 for one output position (continuous coordinates): the source position
-    /// it samples and the normalised fisheye radius there (`r > 1` means outside the picture).
-    pub fn source_position(&self, out: DVec2) -> (DVec2, f64) {
-        direction_to_fisheye(&self.circle, self.fov, self.output.direction(out))
+    /// The output size.
+    pub fn output(&self) -> (u32, u32) {
+        (self.view.width, self.view.height)
     }
 
-    /// The source position for the centre of output pixel `(col, row)`, or `None` where it falls
-    /// outside the image circle and the pixel gets the fill colour.
+    /// The chain for one output position (continuous coordinates): the source position it
+    /// samples, or `None` where it gets the fill colour because the lens does not see its
+    /// direction. (Positions outside the picture get the fill too: see [`Mapping::source_in`].)
+    pub fn source_position(&self, out: DVec2) -> Option<DVec2> {
+        self.lens.project(self.view.direction(out)?)
+    }
+
+    /// [`Mapping::source_position`] kept only inside a `width × height` picture (SPEC §8's last
+    /// rule): `x` in `[0, width]`, `y` in `[0, height]`.
+    pub fn source_in(&self, out: DVec2, width: u32, height: u32) -> Option<DVec2> {
+        self.source_position(out)
+            .filter(|p| p.x >= 0.0 && p.y >= 0.0 && p.x <= f64::from(width) && p.y <= f64::from(height))
+    }
+
+    /// How far inside the lens's field the source of output position `out` lies, in source
+    /// pixels, negative outside it: `R (1 - r)` for an ideal lens, and for a calibrated one the
+    /// angle to `theta_max` times the picture's pixels a radian there. `None` where the view
+    /// has no direction. Tests keep away from the rim with it.
+    pub fn rim_distance(&self, out: DVec2) -> Option<f64> {
+        let d = self.view.direction(out)?;
+        let theta = d.truncate().length().atan2(d.z);
+        Some(match &self.lens {
+            Lens::Ideal { kind, circle, fov } => {
+                let r = kind.radius(theta, *fov);
+                let r = if *kind == crate::model::Ideal::Orthographic && theta > fov / 2.0 { 2.0 - r } else { r };
+                circle.radius * (1.0 - r)
+            }
+            Lens::Calibrated { theta_max, .. } => {
+                let at = |t: f64| {
+                    let a = d.truncate().normalize_or(DVec2::X);
+                    self.lens.project(DVec3::new(t.sin() * a.x, t.sin() * a.y, t.cos()))
+                };
+                let t = theta.min(theta_max - 1e-4).max(0.0);
+                let scale = match (at(t), at(t + 1e-4)) {
+                    (Some(p), Some(q)) => (q - p).length() / 1e-4,
+                    _ => 0.0,
+                };
+                (theta_max - theta) * scale
+            }
+        })
+    }
+
+    /// The source position for the centre of output pixel `(col, row)`, or `None` where it
+    /// gets the fill colour.
     pub fn source_of_pixel(&self, col: u32, row: u32) -> Option<DVec2> {
-        let (p, r) =
-            self.source_position(DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5));
-        (r <= 1.0).then_some(p)
+        self.source_position(DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5))
     }
 }
 
@@ -259,12 +304,12 @@ mod tests {
             let col = ((fx * f64::from(w)) as u32).min(w - 1);
             let row = ((fy * f64::from(h)) as u32).min(h - 1);
             let centre = DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5);
-            let (src, r) = m.source_position(centre);
-            prop_assume!(r <= 1.0);
+            let Some(src) = m.source_position(centre) else { return Ok(()) };
             // Keep away from the poles of the output (top and bottom rows), where longitude is
             // undefined and the forward image of a point is the whole row.
             prop_assume!(row > 0 && row < h - 1);
-            let back = m.output.position(fisheye_to_direction(&m.circle, m.fov, src));
+            let out = LatLong { width: w, height: h, lon_span: fov_deg.to_radians().min(2.0 * PI) };
+            let back = out.position(fisheye_to_direction(&c, fov_deg.to_radians(), src));
             prop_assert!((back - centre).length() < 1e-6, "{centre} -> {src} -> {back}");
         }
     }
@@ -273,22 +318,23 @@ mod tests {
     fn axis_maps_to_centre_and_rim_to_edge() {
         let c = Circle::new(700.0, 400.0, 300.0);
         let m = Mapping::new(c, 180.0, None).unwrap();
-        assert_eq!((m.output.width, m.output.height), (600, 600));
+        assert_eq!((m.view.width, m.view.height), (600, 600));
         // The optical axis (output centre) lands on the circle centre.
-        let (p, r) = m.source_position(DVec2::new(300.0, 300.0));
-        assert!(r < 1e-12 && (p - DVec2::new(700.0, 400.0)).length() < 1e-9);
+        let p = m.source_position(DVec2::new(300.0, 300.0)).unwrap();
+        assert!((p - DVec2::new(700.0, 400.0)).length() < 1e-9);
         // 90° to the right on the horizon is the right end of the rim: x = cx + R.
-        let (p, r) = m.source_position(DVec2::new(600.0, 300.0));
-        assert!((r - 1.0).abs() < 1e-12 && (p - DVec2::new(1000.0, 400.0)).length() < 1e-9);
+        let p = m.source_position(DVec2::new(600.0 - 1e-9, 300.0)).unwrap();
+        assert!((p - DVec2::new(1000.0, 400.0)).length() < 1e-6);
+        assert!(m.source_position(DVec2::new(600.0 + 1e-6, 300.0)).is_none(), "past the rim");
         // Straight up is the top of the rim (v points up, y down).
-        let (p, _) = m.source_position(DVec2::new(300.0, 0.0));
+        let p = m.source_position(DVec2::new(300.0, 0.0)).unwrap();
         assert!((p - DVec2::new(700.0, 100.0)).length() < 1e-9);
     }
 
     #[test]
     fn default_size_follows_the_span() {
         let c = Circle::new(0.0, 0.0, 100.0);
-        let o = |fov| Mapping::new(c, fov, None).unwrap().output;
+        let o = |fov| Mapping::new(c, fov, None).unwrap().view;
         assert_eq!((o(180.0).width, o(180.0).height), (200, 200));
         assert_eq!((o(270.0).width, o(270.0).height), (300, 200));
         assert_eq!((o(360.0).width, o(360.0).height), (400, 200));

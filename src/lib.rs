@@ -20,14 +20,17 @@
 //! harness), [`synth`] (synthetic fisheye pictures).
 
 pub mod bench;
+pub mod calib;
 pub mod decode;
 pub mod detect;
 pub mod error;
 pub mod geometry;
 pub mod gpu;
 pub mod interrupt;
+pub mod model;
 pub mod raster;
 pub mod reference;
+pub mod setup;
 pub mod still;
 pub mod stream;
 pub mod synth;
@@ -37,7 +40,7 @@ pub use error::Error;
 pub use gpu::{AdapterPreference, Context, Remapper};
 
 /// How the source is sampled at a non-integer position (SPEC §4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Interp {
     /// The pixel that contains the position.
     Nearest,

@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use defish::decode::{self, Budget};
+use defish::setup::{self, LensChoice, ViewChoice};
 use defish::error::{check_circle, check_size};
 use defish::geometry::{Circle, Mapping};
 use defish::{still, AdapterPreference, Context, Error, Interp, Remapper};
@@ -67,18 +68,114 @@ struct StreamArgs {
     /// Raw pixel format, as ffmpeg names it.
     #[arg(long, value_enum)]
     pix_fmt: Option<PixFmtArg>,
-    /// Lens field of view in degrees, in (0, 360].
-    #[arg(long, default_value_t = 180.0, value_parser = parse_fov, allow_negative_numbers = true)]
-    fov: f64,
-    /// The image circle as CX,CY,R; without it, it is detected on the first frame and kept.
-    #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R", allow_hyphen_values = true)]
-    circle: Option<Circle>,
-    /// Output frame size; default: height 2R, width 2R·min(fov, 360°)/180°.
+    /// Output frame size; default as SPEC §9 (latlong: height 2R, width 2R·hfov/180°).
     #[arg(long, value_parser = parse_size, value_name = "WxH")]
     out_size: Option<(u32, u32)>,
-    /// How the fisheye frames are sampled.
+    #[command(flatten)]
+    chain: ChainArgs,
+}
+
+/// The lens, the view and the sampler: the options `correct` and `stream` share (SPEC §7-§9).
+#[derive(clap::Args)]
+struct ChainArgs {
+    /// The lens model of an ideal lens (SPEC §7).
+    #[arg(long, value_enum, default_value_t = LensArg::Equidistant, help_heading = "Lens")]
+    lens: LensArg,
+    /// Lens field of view in degrees, in (0, 360] (orthographic (0, 180], stereographic
+    /// (0, 360)); default 180. With --calib: a further limit on what is sampled.
+    #[arg(long, value_parser = parse_fov, allow_negative_numbers = true, help_heading = "Lens")]
+    fov: Option<f64>,
+    /// The image circle as CX,CY,R in pixels (origin at the top-left corner); without it, it
+    /// is detected (on a stream's first frame, and kept).
+    #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R", allow_hyphen_values = true, help_heading = "Lens")]
+    circle: Option<Circle>,
+    /// A calibration file instead of --lens and --circle: OpenCV fisheye YAML or XML, kalibr
+    /// camchain YAML (pinhole-equidistant or ds), OCamCalib calib_results.txt.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["lens", "circle"], help_heading = "Lens")]
+    calib: Option<PathBuf>,
+    /// The camera of a kalibr camchain (default cam0).
+    #[arg(long, value_name = "NAME", requires = "calib", help_heading = "Lens")]
+    camera: Option<String>,
+    /// The output projection (SPEC §9).
+    #[arg(long, value_enum, default_value_t = ProjectionArg::Latlong, help_heading = "View")]
+    projection: ProjectionArg,
+    /// Horizontal field of view of the output in degrees; default: the lens's (latlong,
+    /// cylindrical), 90 (perspective), 180 (stereographic, fisheye).
+    #[arg(long, value_parser = parse_angle, allow_negative_numbers = true, help_heading = "View")]
+    hfov: Option<f64>,
+    /// Vertical field of view in degrees (latlong: default 180; cylindrical).
+    #[arg(long, value_parser = parse_angle, allow_negative_numbers = true, help_heading = "View")]
+    vfov: Option<f64>,
+    /// Turn the view right by this many degrees.
+    #[arg(long, value_parser = parse_angle, default_value_t = 0.0, allow_negative_numbers = true, help_heading = "View")]
+    yaw: f64,
+    /// Turn the view up by this many degrees.
+    #[arg(long, value_parser = parse_angle, default_value_t = 0.0, allow_negative_numbers = true, help_heading = "View")]
+    pitch: f64,
+    /// Turn the view counter-clockwise by this many degrees.
+    #[arg(long, value_parser = parse_angle, default_value_t = 0.0, allow_negative_numbers = true, help_heading = "View")]
+    roll: f64,
+    /// How the fisheye picture is sampled.
     #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
     interp: InterpArg,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum LensArg {
+    Equidistant,
+    Equisolid,
+    Stereographic,
+    Orthographic,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ProjectionArg {
+    Latlong,
+    Perspective,
+    Cylindrical,
+    Stereographic,
+    Fisheye,
+}
+
+impl ChainArgs {
+    /// The lens and view choices, range-checked (usage errors) and with the calibration file
+    /// read (its errors are not usage errors).
+    fn choices(&self, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice)> {
+        use defish::model::{Ideal, Projection};
+        let projection = match self.projection {
+            ProjectionArg::Latlong => Projection::Latlong,
+            ProjectionArg::Perspective => Projection::Perspective,
+            ProjectionArg::Cylindrical => Projection::Cylindrical,
+            ProjectionArg::Stereographic => Projection::Stereographic,
+            ProjectionArg::Fisheye => Projection::Fisheye,
+        };
+        let view = ViewChoice {
+            projection,
+            hfov_deg: self.hfov,
+            vfov_deg: self.vfov,
+            yaw_pitch_roll: [self.yaw, self.pitch, self.roll],
+            size,
+        };
+        view.check().map_err(|e| usage(&e.to_string()))?;
+        let lens = match &self.calib {
+            None => {
+                let kind = match self.lens {
+                    LensArg::Equidistant => Ideal::Equidistant,
+                    LensArg::Equisolid => Ideal::Equisolid,
+                    LensArg::Stereographic => Ideal::Stereographic,
+                    LensArg::Orthographic => Ideal::Orthographic,
+                };
+                let lens = LensChoice::Ideal { kind, fov_deg: self.fov.unwrap_or(180.0) };
+                lens.check().map_err(|e| usage(&e.to_string()))?;
+                lens
+            }
+            Some(path) => LensChoice::Calibrated {
+                calib: defish::calib::load(path, self.camera.as_deref())?,
+                fov_deg: self.fov,
+            },
+        };
+        Ok((lens, view))
+    }
 }
 
 #[derive(clap::Args)]
@@ -150,19 +247,13 @@ struct CorrectArgs {
     /// The output's format, for `-o -` (else the extension's).
     #[arg(long, value_enum)]
     format: Option<ImageFormatArg>,
-    /// Lens field of view in degrees, in (0, 360].
-    #[arg(long, default_value_t = 180.0, value_parser = parse_fov, allow_negative_numbers = true)]
-    fov: f64,
-    /// The image circle as CX,CY,R in pixels (origin at the top-left corner of the image);
-    /// without it the circle is detected (-v prints it).
-    #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R", allow_hyphen_values = true)]
-    circle: Option<Circle>,
-    /// Output size; default: height 2R, width 2R·min(fov, 360°)/180°.
+    /// Output size; default as SPEC §9 (latlong: height 2R, width 2R·hfov/180°; perspective,
+    /// stereographic, fisheye: 2R square; with --calib, R is from the principal point to the
+    /// nearest edge).
     #[arg(long, value_parser = parse_size, value_name = "WxH")]
     size: Option<(u32, u32)>,
-    /// How the fisheye image is sampled.
-    #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
-    interp: InterpArg,
+    #[command(flatten)]
+    chain: ChainArgs,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -203,6 +294,12 @@ impl From<InterpArg> for Interp {
 enum AdapterArg {
     Auto,
     Cpu,
+}
+
+/// An angle in degrees (ranges that depend on other options are checked with them).
+fn parse_angle(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number of degrees"))?;
+    if v.is_finite() { Ok(v) } else { Err(format!("{v} is not a finite angle")) }
 }
 
 fn parse_fov(s: &str) -> Result<f64, String> {
@@ -353,30 +450,32 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
     // Cheap checks first: the output's format, then the input's header against the device's
     // limit; decoding comes last.
     let format = output_format(&a.output, a.format)?;
+    let (lens, view) = a.chain.choices(a.size)?;
     let remapper = open_gpu(cli, log)?;
     let max = remapper.context().max_side();
     let input = decode::read(&a.input, Budget::gpu(max))?;
     let (w, h) = (input.header.width, input.header.height);
     still::check_output(&a.input, &a.output, format, input.header.color)?;
-    let mapping_for = |circle: Circle| -> anyhow::Result<Mapping> {
-        check_circle(&circle, w, h)?;
-        let mapping = Mapping::new(circle, a.fov, a.size)?;
-        check_size("output", mapping.output.width, mapping.output.height, max)?;
+    let mapping_for = |circle: Option<Circle>| -> anyhow::Result<Mapping> {
+        if let Some(c) = &circle {
+            check_circle(c, w, h)?;
+        }
+        let mapping = setup::mapping(&lens, &view, circle, w, h)?;
+        check_size("output", mapping.view.width, mapping.view.height, max)?;
         Ok(mapping)
     };
-    // With --circle everything is checked before the decode; detection needs the pixels.
-    let given = a.circle.map(mapping_for).transpose()?;
+    // With --circle or --calib everything is checked before the decode; detection needs the
+    // pixels.
+    let needs_circle = matches!(lens, LensChoice::Ideal { .. }) && a.chain.circle.is_none();
+    let given = if needs_circle { None } else { Some(mapping_for(a.chain.circle)?) };
     let img = input.decode()?;
     log.say(|| format!("read {} ({w}x{h}, {:?})", input.name, img.color()));
     let mapping = match given {
         Some(m) => m,
-        None => mapping_for(find_circle(&img, &input.name, log)?)?,
+        None => mapping_for(Some(find_circle(&img, &input.name, log)?))?,
     };
-    log.say(|| {
-        let (c, o) = (mapping.circle, mapping.output);
-        format!("circle ({}, {}) r {}, fov {}°, output {}x{}", c.cx, c.cy, c.radius, a.fov, o.width, o.height)
-    });
-    let out = still::correct(&remapper, &img, &mapping, a.interp.into())?;
+    log.say(|| format!("{}; {}", mapping.lens.describe(), mapping.view.describe()));
+    let out = still::correct(&remapper, &img, &mapping, a.chain.interp.into())?;
     log.say(|| "corrected on the GPU".into());
     still::save_as(&out, &a.output, format)?;
     log.say(|| format!("wrote {}", a.output.display()));
@@ -521,7 +620,8 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
             Input::Raw { width, height, format }
         }
     };
-    let opts = Options { circle: a.circle, fov_deg: a.fov, out_size: a.out_size, interp: a.interp.into() };
+    let (lens, view) = a.chain.choices(a.out_size)?;
+    let opts = Options { lens, view, circle: a.chain.circle, interp: a.chain.interp.into() };
     let remapper = open_gpu(cli, log)?;
     let tty = std::io::stderr().is_terminal();
     let mut last = 0.0;

@@ -1,4 +1,4 @@
-//! The f64 CPU reference renderer: SPEC §3's chain through [`Mapping`] and SPEC §4's samplers,
+//! The f64 CPU reference renderer: SPEC §3 and §7-§9's chain through [`Mapping`] and SPEC §4's samplers,
 //! pixel by pixel. It is slow and plain on purpose; the GPU result is tested against it.
 
 use glam::DVec2;
@@ -10,7 +10,7 @@ use crate::Interp;
 /// Renders the corrected image of `src` on the CPU in f64. Outside the image circle every
 /// channel gets the fill (0: black, and transparent where the last channel is alpha).
 pub fn render<T: Channel>(src: View<'_, T>, mapping: &Mapping, interp: Interp) -> Vec<T> {
-    let (w, h) = (mapping.output.width, mapping.output.height);
+    let (w, h) = (mapping.view.width, mapping.view.height);
     render_plane(src, mapping, interp, (w, h), DVec2::ONE, DVec2::ZERO, T::default())
 }
 
@@ -31,11 +31,12 @@ pub fn render_plane<T: Channel>(
     for row in 0..h {
         for col in 0..w {
             let frame = (DVec2::new(f64::from(col), f64::from(row)) + 0.5) * scale + offset;
-            let (p, r) = mapping.source_position(frame);
-            if r > 1.0 {
+            let Some(p) = mapping.source_position(frame) else { continue };
+            let q = (p - offset) / scale;
+            // Outside the picture there is no source either (SPEC §8).
+            if q.x < 0.0 || q.y < 0.0 || q.x > f64::from(src.width) || q.y > f64::from(src.height) {
                 continue;
             }
-            let q = (p - offset) / scale;
             let base = (row as usize * w as usize + col as usize) * src.channels;
             for ch in 0..src.channels {
                 out[base + ch] = T::from_f64(src.sample(q, ch, interp));

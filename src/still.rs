@@ -102,8 +102,10 @@ pub fn correct(
     interp: Interp,
 ) -> Result<DynamicImage, Error> {
     let (w, h) = (img.width(), img.height());
-    check_circle(&mapping.circle, w, h)?;
-    let (ow, oh) = (mapping.output.width, mapping.output.height);
+    if let crate::model::Lens::Ideal { circle, .. } = &mapping.lens {
+        check_circle(circle, w, h)?;
+    }
+    let (ow, oh) = (mapping.view.width, mapping.view.height);
     let channels = usize::from(img.color().channel_count());
     let alpha = img.color().has_alpha();
     use DynamicImage as D;

@@ -27,6 +27,7 @@ use image::{DynamicImage, GrayImage, ImageBuffer, RgbImage, RgbaImage};
 
 use crate::detect::{detect, NoCircle};
 use crate::geometry::{Circle, Mapping, ParamError};
+use crate::setup::{LensChoice, ViewChoice};
 use crate::gpu::{Fill, Plan, PlaneFormat, PlaneSpec, Remapper, Route, Routing, Submitted};
 use crate::error::{check_circle, check_size};
 use crate::{Error, Interp};
@@ -85,16 +86,25 @@ pub enum Input {
 }
 
 /// How to correct the stream.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Options {
-    /// The image circle; `None` detects it on the first frame (luma for YUV) and keeps it.
+    /// The lens.
+    pub lens: LensChoice,
+    /// The view, with the output frame size (`None` for SPEC §9's default).
+    pub view: ViewChoice,
+    /// The image circle of an ideal lens; `None` detects it on the first frame (luma for YUV)
+    /// and keeps it.
     pub circle: Option<Circle>,
-    /// Lens field of view in degrees.
-    pub fov_deg: f64,
-    /// Output frame size; `None` for SPEC §3's default.
-    pub out_size: Option<(u32, u32)>,
     /// Sampling.
     pub interp: Interp,
+}
+
+impl Options {
+    /// The paper's options: an equidistant lens of `fov_deg` into latitude-longitude.
+    pub fn paper(circle: Option<Circle>, fov_deg: f64, out_size: Option<(u32, u32)>, interp: Interp) -> Self {
+        let lens = LensChoice::Ideal { kind: crate::model::Ideal::Equidistant, fov_deg };
+        Self { lens, view: ViewChoice { size: out_size, ..Default::default() }, circle, interp }
+    }
 }
 
 /// What a finished stream did.
@@ -203,7 +213,7 @@ impl Chroma {
 impl Shape {
     /// The GPU planes of a frame.
     fn planes(&self, mapping: &Mapping) -> Vec<PlaneSpec> {
-        let out = (mapping.output.width, mapping.output.height);
+        let out = (mapping.view.width, mapping.view.height);
         match &self.kind {
             Kind::Raw(f) => vec![PlaneSpec::full(f.plane_format(), self.in_size.0, self.in_size.1, mapping)],
             Kind::Y4m { chroma, .. } => {
@@ -233,11 +243,11 @@ impl Shape {
 
     /// Bytes of an output frame.
     fn out_len(&self, mapping: &Mapping) -> usize {
-        let pixels = mapping.output.width as usize * mapping.output.height as usize;
+        let pixels = mapping.view.width as usize * mapping.view.height as usize;
         match &self.kind {
             Kind::Raw(f) => pixels * f.bytes_per_pixel(),
             Kind::Y4m { chroma, .. } => {
-                let (cw, ch) = chroma.plane_size((mapping.output.width, mapping.output.height));
+                let (cw, ch) = chroma.plane_size((mapping.view.width, mapping.view.height));
                 pixels + chroma.planes * (cw * ch) as usize
             }
         }
@@ -687,25 +697,28 @@ fn upload<R: Read>(
     let (shape, mut source) = open(input, reader, remapper.context().max_side())?;
     let mut held = vec![0; shape.frame_len];
     let any = source.next(&mut held, 0)?;
+    let ideal = matches!(opts.lens, LensChoice::Ideal { .. });
     let (circle, detected) = match (opts.circle, any) {
         (Some(c), _) => (Some(c), false),
-        (None, true) => (Some(detect(&shape.first_image(&held))?.circle), true),
-        (None, false) => (None, false),
+        (None, true) if ideal => (Some(detect(&shape.first_image(&held))?.circle), true),
+        (None, _) => (None, false),
     };
+    let (iw, ih) = shape.in_size;
+    if let Some(c) = &circle {
+        check_circle(c, iw, ih)?;
+    }
     // With no frames and no circle, the (empty) output keeps the input's size.
-    let out_size = match (opts.out_size, circle) {
-        (Some(s), _) => s,
-        (None, Some(c)) => Mapping::default_size(c.radius, opts.fov_deg.to_radians().min(std::f64::consts::TAU)),
-        (None, None) => shape.in_size,
+    let mapping = match circle.is_some() || !ideal {
+        true => Some(crate::setup::mapping(&opts.lens, &opts.view, circle, iw, ih)?),
+        false => None,
     };
+    let out_size = mapping.as_ref().map_or(opts.view.size.unwrap_or(shape.in_size), Mapping::output);
     let report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0 };
     let header = shape.out_header(out_size);
-    let Some(circle) = circle.filter(|_| any) else {
+    let Some(mapping) = mapping.filter(|_| any) else {
         let _ = setup_tx.send(Setup { report, header, frames: None });
         return Ok(());
     };
-    let mapping = Mapping::new(circle, opts.fov_deg, Some(out_size))?;
-    check_circle(&circle, shape.in_size.0, shape.in_size.1)?;
     let mut planes = shape.planes(&mapping);
     // rgb24 goes to the GPU as it is where a buffer route takes it (the cached route packs it
     // into words on upload, in one pass); else, like a still, as RGBA.

@@ -33,12 +33,11 @@ fn interior_psnr(input: &DynamicImage, output: &DynamicImage, m: &Mapping) -> f6
     let view = View { width: src.width(), height: src.height(), channels: 3, data: src.as_raw() };
     let want = reference::render(view, m, Interp::Bilinear);
     let got = output.to_rgb8();
-    assert_eq!((got.width(), got.height()), (m.output.width, m.output.height));
+    assert_eq!((got.width(), got.height()), (m.view.width, m.view.height));
     let mut mask = Vec::new();
-    for row in 0..m.output.height {
-        for col in 0..m.output.width {
-            let (_, r) = m.source_position(DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5));
-            mask.extend([(1.0 - r) * m.circle.radius >= 1.0; 3]);
+    for row in 0..m.view.height {
+        for col in 0..m.view.width {
+            mask.extend([m.rim_distance(DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5)).unwrap() >= 1.0; 3]);
         }
     }
     let a: Vec<f64> = got.as_raw().iter().map(|&v| f64::from(v)).collect();

@@ -41,7 +41,7 @@ fn nearest_u8_matches_reference() {
         let view = View { width: w, height: h, channels: 4, data: &src };
         let want = reference::render(view, &m, Interp::Nearest);
         let got = gpu().remap_routed(view, &m, Interp::Nearest, Routing::Force(ROUTES[case % 3])).unwrap();
-        let ow = m.output.width;
+        let ow = m.view.width;
         for (k, (g, e)) in got.chunks_exact(4).zip(want.chunks_exact(4)).enumerate() {
             total += 1;
             if g == e {
@@ -49,16 +49,16 @@ fn nearest_u8_matches_reference() {
                 continue;
             }
             let (col, row) = (k as u32 % ow, k as u32 / ow);
-            let (p, r) = m.source_position(DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5));
+            let centre = DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5);
+            let p = m.source_position(centre).unwrap_or(DVec2::NAN);
+            let rim = m.rim_distance(centre).unwrap();
             let to_edge = |v: f64| (v - v.round()).abs();
-            let explained = to_edge(p.x) < 1e-3
-                || to_edge(p.y) < 1e-3
-                || (r - 1.0).abs() * m.circle.radius < 1e-3;
+            let explained = to_edge(p.x) < 1e-3 || to_edge(p.y) < 1e-3 || rim.abs() < 1e-3;
             if !explained {
-                let dir = dump_rgba8("nearest_u8", ow, m.output.height, &got, &want);
+                let dir = dump_rgba8("nearest_u8", ow, m.view.height, &got, &want);
                 panic!(
                     "case {case} {m:?}: pixel ({col}, {row}) is {g:?}, reference {e:?}, source {p} \
-                     r {r} is not near a boundary; images in {}",
+                     {rim} px inside the rim is not near a boundary; images in {}",
                     dir.display()
                 );
             }
@@ -83,13 +83,13 @@ fn bilinear_u8_matches_reference() {
         let want = reference::render(view, &m, Interp::Bilinear);
         let got = gpu().remap_routed(view, &m, Interp::Bilinear, Routing::Force(ROUTES[case % 3])).unwrap();
         let d = diff(&got, &want, 4, 1.0);
-        let n = f64::from(m.output.width * m.output.height);
+        let n = f64::from(m.view.width * m.view.height);
         total += n;
         within += d.within * n;
         identical += d.identical * n;
         let interior_max = interior_max_diff(&got, &want, &m);
         if interior_max > 2.0 {
-            let dir = dump_rgba8("bilinear_u8", m.output.width, m.output.height, &got, &want);
+            let dir = dump_rgba8("bilinear_u8", m.view.width, m.view.height, &got, &want);
             panic!("case {case} {m:?}: {d:?}, interior max {interior_max}; images in {}", dir.display());
         }
     }
@@ -111,7 +111,7 @@ fn bilinear_u16_matches_reference() {
         let want = reference::render(view, &m, Interp::Bilinear);
         let got = gpu().remap(view, &m, Interp::Bilinear).unwrap();
         let d = diff(&got, &want, 4, 257.0);
-        let n = f64::from(m.output.width * m.output.height);
+        let n = f64::from(m.view.width * m.view.height);
         total += n;
         within += d.within * n;
         let interior_max = interior_max_diff(&got, &want, &m);
@@ -131,13 +131,12 @@ fn bilinear_u16_matches_reference() {
 /// The largest difference over pixels whose source lies clearly inside the circle.
 fn interior_max_diff<T: Copy + Into<f64>>(got: &[T], want: &[T], m: &Mapping) -> f64 {
     let mut max = 0f64;
-    for row in 0..m.output.height {
-        for col in 0..m.output.width {
-            let (_, r) = m.source_position(DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5));
-            if (1.0 - r) * m.circle.radius < 1e-2 {
+    for row in 0..m.view.height {
+        for col in 0..m.view.width {
+            if m.rim_distance(DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5)).unwrap() < 1e-2 {
                 continue;
             }
-            let i = (row * m.output.width + col) as usize * 4;
+            let i = (row * m.view.width + col) as usize * 4;
             for c in 0..4 {
                 max = max.max((got[i + c].into() - want[i + c].into()).abs());
             }
@@ -170,8 +169,8 @@ fn planes_match_reference() {
             format: PlaneFormat::Gray8,
             width: w.div_ceil(sx),
             height: h.div_ceil(sy),
-            out_width: m.output.width.div_ceil(sx),
-            out_height: m.output.height.div_ceil(sy),
+            out_width: m.view.width.div_ceil(sx),
+            out_height: m.view.height.div_ceil(sy),
             scale,
             offset,
             fill: [128.0; 4],
@@ -196,8 +195,7 @@ fn planes_match_reference() {
             within += usize::from(g.abs_diff(e) <= 1);
             let (col, row) = (k as u32 % spec.out_width, k as u32 / spec.out_width);
             let frame = (DVec2::new(f64::from(col), f64::from(row)) + 0.5) * to64(scale) + to64(offset);
-            let (_, r) = m.source_position(frame);
-            let interior = (1.0 - r) * m.circle.radius > 1e-2;
+            let interior = m.rim_distance(frame).unwrap() > 1e-2;
             assert!(
                 !interior || g.abs_diff(e) <= 2,
                 "case {case} siting {scale:?} {offset:?}: pixel ({col}, {row}) {g} vs {e}"

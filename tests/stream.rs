@@ -76,8 +76,7 @@ fn plane_psnr(got: &[u8], want: &[u8], m: &Mapping, out: (u32, u32), scale: DVec
     for row in 0..out.1 {
         for col in 0..out.0 {
             let frame = (DVec2::new(f64::from(col), f64::from(row)) + 0.5) * scale + offset;
-            let (_, r) = m.source_position(frame);
-            mask.extend(std::iter::repeat_n((1.0 - r) * m.circle.radius >= 2.0, ch));
+            mask.extend(std::iter::repeat_n(m.rim_distance(frame).unwrap() >= 2.0, ch));
         }
     }
     let a: Vec<f64> = got.iter().map(|&v| f64::from(v)).collect();
@@ -96,7 +95,7 @@ fn raw_rgb24_through_ffmpeg() {
     assert_eq!(raw.len(), FRAMES * frame_in);
     let out = ok(run(BIN, &["stream", "--size", "320x240", "--pix-fmt", "rgb24", "--fov", "190", "--circle", CIRCLE], &raw), "defish stream");
     let m = Mapping::new(circle(), 190.0, None).unwrap();
-    let (ow, oh) = (m.output.width, m.output.height);
+    let (ow, oh) = (m.view.width, m.view.height);
     let frame_out = (ow * oh * 3) as usize;
     assert_eq!(out.len(), FRAMES * frame_out, "frames out");
     // ffmpeg reads the result back: one line of framemd5 a frame.
@@ -127,7 +126,7 @@ fn y4m_through_ffmpeg() {
     let Some(ff) = ffmpeg() else { return };
     let dir = tempfile::tempdir().unwrap();
     let m = Mapping::new(circle(), 190.0, None).unwrap();
-    let out_size = (m.output.width, m.output.height);
+    let out_size = (m.view.width, m.view.height);
     for (pix_fmt, tag, sub, offset) in [
         ("yuv420p", "C420jpeg", (2, 2), (0.0, 0.0)),
         ("yuv420p", "C420mpeg2", (2, 2), (-0.5, 0.0)),

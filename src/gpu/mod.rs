@@ -2,12 +2,12 @@
 //! `shaders/remap.wgsl` over an image. Device, pipelines and layouts are made once; each image
 //! only writes its textures, dispatches and reads back.
 
-mod params;
+pub mod params;
 mod quiet;
 
 pub use params::GpuParams;
 
-use std::sync::mpsc;
+use std::sync::{mpsc, Arc};
 
 use wgpu::util::DeviceExt;
 
@@ -167,7 +167,7 @@ async fn pick_adapter(pref: AdapterPreference) -> Option<wgpu::Adapter> {
 }
 
 /// How one plane's samples are laid out on the host (and so in the GPU's buffers).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum PlaneFormat {
     /// 4 × 8 bits a pixel.
     Rgba8,
@@ -270,8 +270,8 @@ impl PlaneSpec {
             format,
             width,
             height,
-            out_width: mapping.output.width,
-            out_height: mapping.output.height,
+            out_width: mapping.view.width,
+            out_height: mapping.view.height,
             scale: [1.0, 1.0],
             offset: [0.0, 0.0],
             fill: [0.0; 4],
@@ -295,9 +295,24 @@ struct Pipeline {
     pipeline: wgpu::ComputePipeline,
 }
 
+/// What a pipeline is made for besides its kind: the sampler, the lens model and the output
+/// projection (the `INTERP`, `LENS` and `PROJECTION` pipeline constants).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct Variant {
+    interp: Interp,
+    lens: u32,
+    projection: u32,
+}
+
+impl Variant {
+    fn of(mapping: &Mapping, interp: Interp) -> Self {
+        Self { interp, lens: params::lens_code(&mapping.lens), projection: params::projection_code(mapping.view.projection) }
+    }
+}
+
 /// The shader's pipelines: entry point, bindings and, for the buffer routes, bytes a pixel.
-/// Each is built for one sampler (the `INTERP` pipeline constant).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Each is built for one [`Variant`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 enum Kind {
     TexU8,
     TexU16,
@@ -316,24 +331,6 @@ impl Kind {
             (Route::Buffer, f) => Kind::Buffer(f),
             (Route::Cached, f) => Kind::Cached(f),
         }
-    }
-
-    /// The slot in [`Remapper::pipelines`] for this kind with sampler `interp`.
-    fn index(self, interp: Interp) -> usize {
-        let bpp = |f: PlaneFormat| match f {
-            PlaneFormat::Gray8 => 0,
-            PlaneFormat::Rgb8 => 1,
-            _ => 2,
-        };
-        let k = match self {
-            Kind::TexU8 => 0,
-            Kind::TexU16 => 1,
-            Kind::TexPlane8 => 2,
-            Kind::Buffer(f) => 3 + bpp(f),
-            Kind::Cached(f) => 6 + bpp(f),
-            Kind::BuildMap => 9,
-        };
-        2 * k + interp.shader_code() as usize
     }
 
     fn entry_point(self) -> &'static str {
@@ -393,7 +390,7 @@ pub struct Remapper {
     sampler: wgpu::Sampler,
     /// GPU timestamps for [`Remapper::run_timed`], where the device has them.
     timestamps: Option<Timestamps>,
-    pipelines: [std::sync::OnceLock<Pipeline>; 20],
+    pipelines: std::sync::Mutex<std::collections::HashMap<(Kind, Variant), Arc<Pipeline>>>,
 }
 
 /// The GPU resources for remapping frames of one shape: textures or buffers, parameters, bind
@@ -413,7 +410,7 @@ pub struct Submitted(wgpu::SubmissionIndex);
 struct Pass {
     spec: PlaneSpec,
     route: Route,
-    interp: Interp,
+    variant: Variant,
     shared: Shared,
     input: Input,
     output: Output,
@@ -582,10 +579,11 @@ impl Remapper {
         Ok(Self { ctx: ctx.clone(), module, sampler, timestamps, pipelines: Default::default() })
     }
 
-    /// The pipeline `kind` with sampler `interp`, built on first use (inside the caller's error
-    /// scope).
-    fn pipeline(&self, kind: Kind, interp: Interp) -> &Pipeline {
-        self.pipelines[kind.index(interp)].get_or_init(|| {
+    /// The pipeline `kind` in `variant` (sampler, lens, projection), built on first use
+    /// (inside the caller's error scope).
+    fn pipeline(&self, kind: Kind, variant: Variant) -> Arc<Pipeline> {
+        let mut pipelines = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
+        let made = pipelines.entry((kind, variant)).or_insert_with(|| {
             let device = &self.ctx.device;
             let name = kind.entry_point();
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -603,13 +601,19 @@ impl Remapper {
                 module: &self.module,
                 entry_point: Some(name),
                 compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &[("BPP", f64::from(kind.bpp())), ("INTERP", f64::from(interp.shader_code()))],
+                    constants: &[
+                        ("BPP", f64::from(kind.bpp())),
+                        ("INTERP", f64::from(variant.interp.shader_code())),
+                        ("LENS", f64::from(variant.lens)),
+                        ("PROJECTION", f64::from(variant.projection)),
+                    ],
                     ..Default::default()
                 },
                 cache: None,
             });
-            Pipeline { layout, pipeline }
-        })
+            Arc::new(Pipeline { layout, pipeline })
+        });
+        made.clone()
     }
 
     /// The device this remapper runs on.
@@ -667,11 +671,12 @@ impl Remapper {
                 )));
             }
         }
+        let variant = Variant::of(mapping, interp);
         let device = &self.ctx.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let passes: Vec<Pass> =
-            planes.iter().zip(&routes).map(|(spec, &route)| self.pass(mapping, interp, spec, route)).collect();
+            planes.iter().zip(&routes).map(|(spec, &route)| self.pass(mapping, variant, spec, route)).collect();
         if let Some(e) = pollster::block_on(oom.pop()) {
             return Err(Error::Gpu(format!("out of GPU memory: {e}")));
         }
@@ -689,7 +694,7 @@ impl Remapper {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let passes =
-            plan.passes.iter().map(|p| self.pass_with(p.spec, p.route, p.interp, p.shared.clone())).collect();
+            plan.passes.iter().map(|p| self.pass_with(p.spec, p.route, p.variant, p.shared.clone())).collect();
         if let Some(e) = pollster::block_on(oom.pop()) {
             return Err(Error::Gpu(format!("out of GPU memory: {e}")));
         }
@@ -701,9 +706,9 @@ impl Remapper {
 
     /// The resources of one plane that depend on the mapping alone (its uniforms and, on
     /// the cached route, the map, built here), then the rest of its pass.
-    fn pass(&self, mapping: &Mapping, interp: Interp, spec: &PlaneSpec, route: Route) -> Pass {
+    fn pass(&self, mapping: &Mapping, variant: Variant, spec: &PlaneSpec, route: Route) -> Pass {
         let device = &self.ctx.device;
-        let mut params = GpuParams::new(mapping, interp, spec);
+        let mut params = GpuParams::new(mapping, spec);
         if let Some(strips) = Strips::of(spec, route) {
             params.dst.w = strips.width;
         }
@@ -712,14 +717,14 @@ impl Remapper {
             contents: bytemuck::bytes_of(&params),
             usage: wgpu::BufferUsages::UNIFORM,
         });
-        let map = (route == Route::Cached).then(|| self.build_map(spec, interp, &uniforms));
-        self.pass_with(*spec, route, interp, Shared { uniforms, map })
+        let map = (route == Route::Cached).then(|| self.build_map(spec, variant, &uniforms));
+        self.pass_with(*spec, route, variant, Shared { uniforms, map })
     }
 
     /// The cached route's map for plane `spec` (`uniforms`: its parameters): built band by
     /// band of rows into a scratch buffer, each band copied into the map texture, all in one
     /// submission.
-    fn build_map(&self, spec: &PlaneSpec, interp: Interp, uniforms: &wgpu::Buffer) -> wgpu::TextureView {
+    fn build_map(&self, spec: &PlaneSpec, variant: Variant, uniforms: &wgpu::Buffer) -> wgpu::TextureView {
         let device = &self.ctx.device;
         let groups = spec.out_width.div_ceil(4);
         let size = wgpu::Extent3d { width: 4 * groups, height: 2 * spec.out_height, depth_or_array_layers: 1 };
@@ -746,7 +751,7 @@ impl Remapper {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        let b = self.pipeline(Kind::BuildMap, interp);
+        let b = self.pipeline(Kind::BuildMap, variant);
         let mut enc = device.create_command_encoder(&Default::default());
         for first in (0..spec.out_height).step_by(band_rows as usize) {
             let rows = band_rows.min(spec.out_height - first);
@@ -793,7 +798,7 @@ impl Remapper {
     }
 
     /// A plane's pass around its shared resources: inputs, outputs, readback and bind group.
-    fn pass_with(&self, spec: PlaneSpec, route: Route, interp: Interp, shared: Shared) -> Pass {
+    fn pass_with(&self, spec: PlaneSpec, route: Route, variant: Variant, shared: Shared) -> Pass {
         let device = &self.ctx.device;
         let spec = &spec;
         let uniforms = &shared.uniforms;
@@ -819,7 +824,7 @@ impl Remapper {
                 .collect();
             device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("remap"), layout, entries: &entries })
         };
-        let pipe = self.pipeline(Kind::of(route, spec.format), interp);
+        let pipe = self.pipeline(Kind::of(route, spec.format), variant);
         // Every route's source texture, filled through a mapped upload buffer: a packed 8-bit
         // RGBA pixel (RGB packed on the way) an r32uint texel, so that one textureGather fetches
         // a footprint's four pixels; an 8-bit plane as r8uint; 16-bit RGBA as rgba16uint.
@@ -895,7 +900,7 @@ impl Remapper {
                 Pass {
                     spec: *spec,
                     route,
-                    interp,
+                    variant,
                     shared,
                     input: src,
                     output: Output::Texture { texture: dst, texels, padded, band_rows },
@@ -957,13 +962,13 @@ impl Remapper {
                 let staging = (!direct)
                     .then(|| buffer("readback", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST));
                 let output = Output::Buffer { buffer: dst, size, row };
-                Pass { spec: *spec, route, interp, shared, input: src, output, dispatches, staging, rows_taken }
+                Pass { spec: *spec, route, variant, shared, input: src, output, dispatches, staging, rows_taken }
             }
         }
     }
 
-    fn pipeline_of(&self, pass: &Pass) -> &Pipeline {
-        self.pipeline(Kind::of(pass.route, pass.spec.format), pass.interp)
+    fn pipeline_of(&self, pass: &Pass) -> Arc<Pipeline> {
+        self.pipeline(Kind::of(pass.route, pass.spec.format), pass.variant)
     }
 
     /// Remaps one frame: `inputs[i]` holds plane `i` as [`PlaneSpec::input_len`] bytes, and
@@ -1316,7 +1321,7 @@ impl Remapper {
     }
 
     /// Remaps a whole RGBA image (`src.channels == 4`) through `mapping` and returns the output,
-    /// `mapping.output.width × height` RGBA pixels, transparent black outside the circle.
+    /// `mapping.view.width × height` RGBA pixels, transparent black outside the circle.
     pub fn remap<T: GpuChannel>(&self, src: View<'_, T>, mapping: &Mapping, interp: Interp) -> Result<Vec<T>, Error> {
         self.remap_routed(src, mapping, interp, Routing::Still)
     }

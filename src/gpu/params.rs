@@ -8,47 +8,139 @@ use glam::{UVec4, Vec4};
 
 use super::PlaneSpec;
 use crate::geometry::Mapping;
-use crate::Interp;
+use crate::model::{Ideal, Lens, Model, Projection};
 
-/// Shader code of the equidistant lens model (`Params.src.w`).
-pub const LENS_EQUIDISTANT: u32 = 0;
-/// Shader code of the latitude-longitude output projection (`Params.dst.z`).
-pub const PROJECTION_LATLONG: u32 = 0;
+/// The most OCamCalib `invpol` terms the uniform block holds.
+pub const MAX_INVPOL: usize = 16;
 
-/// The GPU copy of a [`Mapping`] plus the sampling choices, as the shader reads it.
+/// The shader's code of a lens model (the `LENS` pipeline constant). Keep in sync with the
+/// `LENS_*` constants of shaders/remap.wgsl.
+pub fn lens_code(lens: &Lens) -> u32 {
+    match lens {
+        Lens::Ideal { kind: Ideal::Equidistant, .. } => 0,
+        Lens::Ideal { kind: Ideal::Equisolid, .. } => 1,
+        Lens::Ideal { kind: Ideal::Stereographic, .. } => 2,
+        Lens::Ideal { kind: Ideal::Orthographic, .. } => 3,
+        Lens::Calibrated { model: Model::KannalaBrandt { .. }, .. } => 4,
+        Lens::Calibrated { model: Model::DoubleSphere { .. }, .. } => 5,
+        Lens::Calibrated { model: Model::Ocam { .. }, .. } => 6,
+    }
+}
+
+/// The shader's code of an output projection (the `PROJECTION` pipeline constant).
+pub fn projection_code(p: Projection) -> u32 {
+    match p {
+        Projection::Latlong => 0,
+        Projection::Perspective => 1,
+        Projection::Cylindrical => 2,
+        Projection::Stereographic => 3,
+        Projection::Fisheye => 4,
+    }
+}
+
+/// The GPU copy of a [`Mapping`] for one plane, as the shader reads it.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 pub struct GpuParams {
-    /// Offset 0: cx, cy, radius (px), field of view (radians).
-    pub circle: Vec4,
-    /// Offset 16: output width, output height, longitude span, latitude span.
+    /// Offset 0: the lens's first four numbers (see `struct Params` in remap.wgsl).
+    pub lens: Vec4,
+    /// Offset 16: the lens's next four.
+    pub lens2: Vec4,
+    /// Offset 32: Kannala-Brandt's k1..k4, or OCam's `invpol`.
+    pub coef: [Vec4; 4],
+    /// Offset 96: output frame width, height, hfov, vfov (radians).
     pub view: Vec4,
-    /// Offset 32: colour outside the circle, in sample levels.
+    /// Offset 112: the projection's constants.
+    pub proj: Vec4,
+    /// Offset 128: the rows of the view's rotation.
+    pub rot: [Vec4; 3],
+    /// Offset 176: colour where there is no source, in sample levels.
     pub fill: Vec4,
-    /// Offset 48: source width, source height, interpolation code, lens model code.
+    /// Offset 192: source plane width, height; unused, unused.
     pub src: UVec4,
-    /// Offset 64: output plane width, output plane height, projection code, unused.
+    /// Offset 208: output plane width, height; unused; the source strip width (cached route).
     pub dst: UVec4,
-    /// Offset 80: plane to frame coordinates, `frame = plane · xy + zw` (chroma siting).
+    /// Offset 224: plane to frame coordinates, `frame = plane · xy + zw` (chroma siting).
     pub plane: Vec4,
 }
 
+/// "No limit" for a polar angle in f32.
+const NO_LIMIT: f32 = 1e30;
+
 impl GpuParams {
     /// The uniform block for remapping plane `spec` through `mapping`.
-    pub fn new(mapping: &Mapping, interp: Interp, spec: &PlaneSpec) -> Self {
-        let c = &mapping.circle;
-        let o = &mapping.output;
+    pub fn new(mapping: &Mapping, spec: &PlaneSpec) -> Self {
+        let mut coef = [Vec4::ZERO; 4];
+        let (lens, lens2) = match &mapping.lens {
+            Lens::Ideal { kind, circle: c, fov } => {
+                let k = match kind {
+                    Ideal::Equidistant => 0.0,
+                    Ideal::Equisolid => 1.0 / (fov / 4.0).sin(),
+                    Ideal::Stereographic => 1.0 / (fov / 4.0).tan(),
+                    Ideal::Orthographic => 1.0 / (fov / 2.0).sin(),
+                };
+                // Only orthographic's radius turns back within pi; the others stop at r = 1.
+                let tmax = if *kind == Ideal::Orthographic { (fov / 2.0) as f32 } else { NO_LIMIT };
+                (Vec4::new(c.cx as f32, c.cy as f32, c.radius as f32, *fov as f32), Vec4::new(k as f32, tmax, 0.0, 0.0))
+            }
+            Lens::Calibrated { model, theta_max } => {
+                let t = *theta_max as f32;
+                // Calibration tools' pixel centres are at integers, SPEC's at + 0.5.
+                let at = |u: f64| (u + 0.5) as f32;
+                match model {
+                    Model::KannalaBrandt { fx, fy, skew, cx, cy, k } => {
+                        coef[0] = Vec4::new(k[0] as f32, k[1] as f32, k[2] as f32, k[3] as f32);
+                        (Vec4::new(*fx as f32, *fy as f32, at(*cx), at(*cy)), Vec4::new(*skew as f32, t, 0.0, 0.0))
+                    }
+                    Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => {
+                        let w2 = crate::model::lens::ds_w2(*xi, *alpha);
+                        (
+                            Vec4::new(*fu as f32, *fv as f32, at(*pu), at(*pv)),
+                            Vec4::new(*xi as f32, *alpha as f32, w2 as f32, t),
+                        )
+                    }
+                    Model::Ocam { invpol, xc, yc, c, d, e, .. } => {
+                        for (i, a) in invpol.iter().take(MAX_INVPOL).enumerate() {
+                            coef[i / 4][i % 4] = *a as f32;
+                        }
+                        (
+                            Vec4::new(at(*yc), at(*xc), *c as f32, *d as f32),
+                            Vec4::new(*e as f32, t, invpol.len().min(MAX_INVPOL) as f32, 0.0),
+                        )
+                    }
+                }
+            }
+        };
+        let v = &mapping.view;
+        let (w, h) = (f64::from(v.width), f64::from(v.height));
+        let proj = match v.projection {
+            Projection::Latlong => {
+                let vfov = v.vfov.unwrap_or(std::f64::consts::PI);
+                Vec4::new(((std::f64::consts::PI - vfov) / 2.0) as f32, vfov as f32, 0.0, 0.0)
+            }
+            Projection::Perspective => Vec4::new(((v.hfov / 2.0).tan() / (w / 2.0)) as f32, 0.0, 0.0, 0.0),
+            Projection::Cylindrical => {
+                let scale = v.vfov.map_or(h * v.hfov / w, |vf| 2.0 * (vf / 2.0).tan());
+                Vec4::new(scale as f32, 0.0, 0.0, 0.0)
+            }
+            Projection::Stereographic => {
+                let fs = (w / 2.0) / (2.0 * (v.hfov / 4.0).tan());
+                Vec4::new((1.0 / (2.0 * fs)) as f32, 0.0, 0.0, 0.0)
+            }
+            Projection::Fisheye => Vec4::new((v.hfov / w) as f32, 0.0, 0.0, 0.0),
+        };
+        let r = v.rotation;
+        let row = |i: usize| Vec4::new(r.row(i).x as f32, r.row(i).y as f32, r.row(i).z as f32, 0.0);
         Self {
-            circle: Vec4::new(c.cx as f32, c.cy as f32, c.radius as f32, mapping.fov as f32),
-            view: Vec4::new(
-                o.width as f32,
-                o.height as f32,
-                o.lon_span as f32,
-                std::f32::consts::PI,
-            ),
+            lens,
+            lens2,
+            coef,
+            view: Vec4::new(w as f32, h as f32, v.hfov as f32, v.vfov.unwrap_or(0.0) as f32),
+            proj,
+            rot: [row(0), row(1), row(2)],
             fill: Vec4::from_array(spec.fill),
-            src: UVec4::new(spec.width, spec.height, interp.shader_code(), LENS_EQUIDISTANT),
-            dst: UVec4::new(spec.out_width, spec.out_height, PROJECTION_LATLONG, 0),
+            src: UVec4::new(spec.width, spec.height, 0, 0),
+            dst: UVec4::new(spec.out_width, spec.out_height, 0, 0),
             plane: Vec4::new(spec.scale[0], spec.scale[1], spec.offset[0], spec.offset[1]),
         }
     }
@@ -74,8 +166,12 @@ mod tests {
             })
             .expect("struct Params in remap.wgsl");
         let rust = [
-            ("circle", offset_of!(GpuParams, circle)),
+            ("lens", offset_of!(GpuParams, lens)),
+            ("lens2", offset_of!(GpuParams, lens2)),
+            ("coef", offset_of!(GpuParams, coef)),
             ("view", offset_of!(GpuParams, view)),
+            ("proj", offset_of!(GpuParams, proj)),
+            ("rot", offset_of!(GpuParams, rot)),
             ("fill", offset_of!(GpuParams, fill)),
             ("src", offset_of!(GpuParams, src)),
             ("dst", offset_of!(GpuParams, dst)),

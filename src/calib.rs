@@ -1,0 +1,398 @@
+//! Calibration files (SPEC §8): OpenCV FileStorage YAML and XML (`cv::fisheye`), kalibr
+//! camchain YAML (`pinhole` + `equidistant`, and `ds`), and OCamCalib's `calib_results.txt`,
+//! read into a [`Model`] with the image size it was made for.
+//!
+//! YAML is parsed with `yaml-rust2` (OpenCV's `%YAML:1.0` first line is not YAML 1.2 syntax and
+//! is dropped first; its `!!opencv-matrix` tag marks a mapping with `rows`, `cols`, `dt` and
+//! `data`, read as such), XML with `quick-xml`.
+
+use std::path::{Path, PathBuf};
+
+use yaml_rust2::{Yaml, YamlLoader};
+
+use crate::model::Model;
+
+/// A lens read from a calibration file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Calibration {
+    /// The file it came from.
+    pub path: PathBuf,
+    /// Which format it was.
+    pub format: &'static str,
+    /// The model, at the calibrated size.
+    pub model: Model,
+    /// The image size it was calibrated at, where the file says.
+    pub size: Option<(u32, u32)>,
+}
+
+/// Why a calibration file was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum CalibError {
+    /// The file could not be read.
+    #[error("cannot read calibration file {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The file's content is wrong: the message names the field.
+    #[error("calibration file {}: {what}", path.display())]
+    Content {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, naming the field.
+        what: String,
+    },
+}
+
+/// Reads calibration file `path`; `camera` picks a camera of a kalibr camchain (default
+/// `cam0`).
+pub fn load(path: &Path, camera: Option<&str>) -> Result<Calibration, CalibError> {
+    let text = std::fs::read_to_string(path).map_err(|source| CalibError::Io { path: path.to_owned(), source })?;
+    parse(&text, camera).map_err(|what| CalibError::Content { path: path.to_owned(), what }).map(|(format, model, size)| {
+        Calibration { path: path.to_owned(), format, model, size }
+    })
+}
+
+type Parsed = (&'static str, Model, Option<(u32, u32)>);
+
+/// Parses a calibration file's text: the format's name, the model and the calibrated size.
+pub fn parse(text: &str, camera: Option<&str>) -> Result<Parsed, String> {
+    let head = text.trim_start();
+    let parsed = if head.starts_with("<?xml") || head.starts_with("<opencv_storage") {
+        opencv_xml(text)?
+    } else if head.starts_with('#') && text.contains("polynomial") {
+        ocam_txt(text)?
+    } else {
+        yaml(text, camera)?
+    };
+    if camera.is_some() && parsed.0 != "kalibr camchain" {
+        return Err(format!("--camera picks a camera of a kalibr camchain; this is an {} file", parsed.0));
+    }
+    check_finite(&parsed.1)?;
+    Ok(parsed)
+}
+
+fn check_finite(m: &Model) -> Result<(), String> {
+    let nums: Vec<f64> = match m {
+        Model::KannalaBrandt { fx, fy, skew, cx, cy, k } => [*fx, *fy, *skew, *cx, *cy].into_iter().chain(*k).collect(),
+        Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => vec![*xi, *alpha, *fu, *fv, *pu, *pv],
+        Model::Ocam { ss, invpol, xc, yc, c, d, e } => {
+            ss.iter().chain(invpol).copied().chain([*xc, *yc, *c, *d, *e]).collect()
+        }
+    };
+    if nums.iter().any(|v| !v.is_finite()) {
+        return Err("a value is not a finite number".into());
+    }
+    match m {
+        Model::KannalaBrandt { fx, fy, .. } if *fx <= 0.0 || *fy <= 0.0 => Err("the focal lengths must be positive".into()),
+        Model::DoubleSphere { fu, fv, alpha, .. } if *fu <= 0.0 || *fv <= 0.0 || !(0.0..=1.0).contains(alpha) => {
+            Err("the double sphere needs positive focal lengths and alpha in [0, 1]".into())
+        }
+        Model::Ocam { c, d, e, .. } if (c - d * e).abs() < 1e-12 => Err("the affine terms c, d, e are singular".into()),
+        _ => Ok(()),
+    }
+}
+
+fn size_of(w: Option<f64>, h: Option<f64>, field: &str) -> Result<Option<(u32, u32)>, String> {
+    match (w, h) {
+        (Some(w), Some(h)) if w >= 1.0 && h >= 1.0 && w.fract() == 0.0 && h.fract() == 0.0 && w <= 1e6 && h <= 1e6 => {
+            Ok(Some((w as u32, h as u32)))
+        }
+        (None, None) => Ok(None),
+        _ => Err(format!("{field} is not a pair of positive whole numbers")),
+    }
+}
+
+/// A number of a YAML node (OpenCV writes `0.` and `1`, both numbers).
+fn num(y: &Yaml) -> Option<f64> {
+    y.as_f64().or_else(|| y.as_i64().map(|v| v as f64))
+}
+
+fn numbers(y: &Yaml, field: &str) -> Result<Vec<f64>, String> {
+    let list = y.as_vec().ok_or_else(|| format!("field '{field}' is not a list of numbers"))?;
+    list.iter().map(|v| num(v).ok_or_else(|| format!("field '{field}' holds something that is not a number"))).collect()
+}
+
+/// An OpenCV matrix node: `rows`, `cols`, `data` (a `!!opencv-matrix` mapping), or a plain list.
+fn matrix(y: &Yaml, field: &str, rows: usize, cols: usize) -> Result<Vec<f64>, String> {
+    let data = match y {
+        Yaml::BadValue => return Err(format!("field '{field}' is missing")),
+        Yaml::Hash(_) => {
+            let dim = |k: &str| num(&y[k]).map(|v| v as usize);
+            let data = numbers(&y["data"], &format!("{field}.data"))?;
+            if let (Some(r), Some(c)) = (dim("rows"), dim("cols")) {
+                if r * c != data.len() {
+                    return Err(format!("field '{field}' says {r}x{c} but holds {} numbers", data.len()));
+                }
+            }
+            data
+        }
+        other => numbers(other, field)?,
+    };
+    if data.len() != rows * cols {
+        return Err(format!("field '{field}' has {} numbers where {rows}x{cols} = {} are needed", data.len(), rows * cols));
+    }
+    Ok(data)
+}
+
+fn kannala_brandt(k: &[f64], d: &[f64]) -> Result<Model, String> {
+    if k[3].abs() > 1e-9 || k[6].abs() > 1e-9 || k[7].abs() > 1e-9 || (k[8] - 1.0).abs() > 1e-9 {
+        return Err("field 'camera_matrix' is not a camera matrix (its last row must be 0 0 1)".into());
+    }
+    Ok(Model::KannalaBrandt { fx: k[0], fy: k[4], skew: k[1], cx: k[2], cy: k[5], k: [d[0], d[1], d[2], d[3]] })
+}
+
+fn yaml(text: &str, camera: Option<&str>) -> Result<Parsed, String> {
+    // OpenCV writes "%YAML:1.0" (not a YAML 1.2 directive); the document follows "---".
+    let cleaned: String = text.lines().filter(|l| !l.starts_with("%YAML")).map(|l| format!("{l}\n")).collect();
+    let docs = YamlLoader::load_from_str(&cleaned).map_err(|e| format!("not valid YAML: {e}"))?;
+    let doc = docs.first().ok_or("the file is empty")?;
+    let is_kalibr = doc.as_hash().is_some_and(|h| h.keys().any(|k| k.as_str().is_some_and(|s| s.starts_with("cam"))))
+        && !matches!(doc["camera_matrix"], Yaml::Hash(_) | Yaml::Array(_));
+    if is_kalibr {
+        return kalibr(doc, camera.unwrap_or("cam0"));
+    }
+    let field = |names: &[&'static str]| -> (&'static str, &Yaml) {
+        names.iter().map(|n| (*n, &doc[*n])).find(|(_, y)| !y.is_badvalue()).unwrap_or((names[0], &Yaml::BadValue))
+    };
+    let (kname, k) = field(&["camera_matrix", "K"]);
+    let (dname, d) = field(&["distortion_coefficients", "D"]);
+    let k = matrix(k, kname, 3, 3)?;
+    let d = match matrix(d, dname, 4, 1) {
+        Ok(d) => d,
+        Err(e) if matches!(doc[dname], Yaml::BadValue) => return Err(e),
+        Err(_) => matrix(&doc[dname], dname, 1, 4)?,
+    };
+    let size = size_of(num(&doc["image_width"]), num(&doc["image_height"]), "image_width, image_height")?;
+    Ok(("OpenCV YAML", kannala_brandt(&k, &d)?, size))
+}
+
+fn kalibr(doc: &Yaml, camera: &str) -> Result<Parsed, String> {
+    let cam = &doc[camera];
+    if cam.is_badvalue() {
+        let names: Vec<&str> = doc.as_hash().into_iter().flat_map(|h| h.keys()).filter_map(|k| k.as_str()).collect();
+        return Err(format!("no camera '{camera}' (the file has {})", names.join(", ")));
+    }
+    let text = |k: &str| cam[k].as_str().ok_or_else(|| format!("field '{camera}.{k}' is missing"));
+    let model = text("camera_model")?;
+    let intr = numbers(&cam["intrinsics"], &format!("{camera}.intrinsics"))
+        .map_err(|e| if cam["intrinsics"].is_badvalue() { format!("field '{camera}.intrinsics' is missing") } else { e })?;
+    let res = numbers(&cam["resolution"], &format!("{camera}.resolution")).ok();
+    let size = match res.as_deref() {
+        Some([w, h]) => size_of(Some(*w), Some(*h), &format!("{camera}.resolution"))?,
+        Some(_) => return Err(format!("field '{camera}.resolution' is not [width, height]")),
+        None => None,
+    };
+    let dist = cam["distortion_model"].as_str().unwrap_or("none");
+    let m = match (model, dist) {
+        ("pinhole", "equidistant") => {
+            let [fu, fv, pu, pv] = intr[..] else {
+                return Err(format!("field '{camera}.intrinsics' needs [fu, fv, pu, pv]"));
+            };
+            let k = numbers(&cam["distortion_coeffs"], &format!("{camera}.distortion_coeffs")).map_err(|e| {
+                if cam["distortion_coeffs"].is_badvalue() { format!("field '{camera}.distortion_coeffs' is missing") } else { e }
+            })?;
+            let [k1, k2, k3, k4] = k[..] else {
+                return Err(format!("field '{camera}.distortion_coeffs' needs four values k1..k4"));
+            };
+            Model::KannalaBrandt { fx: fu, fy: fv, skew: 0.0, cx: pu, cy: pv, k: [k1, k2, k3, k4] }
+        }
+        ("ds", "none") => {
+            let [xi, alpha, fu, fv, pu, pv] = intr[..] else {
+                return Err(format!("field '{camera}.intrinsics' needs [xi, alpha, fu, fv, pu, pv] for camera_model ds"));
+            };
+            Model::DoubleSphere { xi, alpha, fu, fv, pu, pv }
+        }
+        (m, d) => {
+            return Err(format!(
+                "{camera}: camera_model '{m}' with distortion_model '{d}' is not one defish reads (pinhole + equidistant, ds + none)"
+            ))
+        }
+    };
+    Ok(("kalibr camchain", m, size))
+}
+
+/// OpenCV FileStorage XML: top-level elements under `<opencv_storage>`; a matrix element holds
+/// `<rows>`, `<cols>`, `<dt>` and `<data>`.
+fn opencv_xml(text: &str) -> Result<Parsed, String> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(text);
+    let mut path: Vec<String> = Vec::new();
+    // (top-level element, child element or "") -> text.
+    let mut values: Vec<((String, String), String)> = Vec::new();
+    loop {
+        match reader.read_event().map_err(|e| format!("not valid XML: {e}"))? {
+            Event::Start(e) => path.push(String::from_utf8_lossy(e.name().as_ref()).into_owned()),
+            Event::End(_) => {
+                path.pop();
+            }
+            Event::Text(t) if path.len() >= 2 => {
+                let s = t.xml10_content().map_err(|e| format!("not valid XML: {e}"))?.into_owned();
+                let key = (path[1].clone(), path.get(2).cloned().unwrap_or_default());
+                match values.iter_mut().find(|(k, _)| *k == key) {
+                    Some((_, v)) => v.push_str(&s),
+                    None => values.push((key, s)),
+                }
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    if path.is_empty() && values.is_empty() {
+        return Err("no <opencv_storage> content".into());
+    }
+    let get = |top: &str, child: &str| values.iter().find(|((t, c), _)| t == top && c == child).map(|(_, v)| v.as_str());
+    let nums = |s: &str, field: &str| -> Result<Vec<f64>, String> {
+        s.split_whitespace().map(|v| v.parse::<f64>().map_err(|_| format!("field '{field}' holds '{v}', not a number"))).collect()
+    };
+    let mat = |names: &[&str], n: usize| -> Result<Vec<f64>, String> {
+        let name = names.iter().find(|n| get(n, "data").is_some()).unwrap_or(&names[0]);
+        let data = get(name, "data").ok_or_else(|| format!("field '{name}' (with <data>) is missing"))?;
+        let v = nums(data, name)?;
+        if v.len() != n {
+            return Err(format!("field '{name}' has {} numbers where {n} are needed", v.len()));
+        }
+        Ok(v)
+    };
+    let k = mat(&["camera_matrix", "K"], 9)?;
+    let d = mat(&["distortion_coefficients", "D"], 4)?;
+    let scalar = |n: &str| -> Result<Option<f64>, String> {
+        get(n, "").map(|s| s.trim().parse::<f64>().map_err(|_| format!("field '{n}' is not a number"))).transpose()
+    };
+    let size = size_of(scalar("image_width")?, scalar("image_height")?, "image_width, image_height")?;
+    Ok(("OpenCV XML", kannala_brandt(&k, &d)?, size))
+}
+
+/// OCamCalib's `calib_results.txt`: five blocks of numbers after `#` comment lines.
+fn ocam_txt(text: &str) -> Result<Parsed, String> {
+    let blocks: Vec<Vec<f64>> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .map(|l| l.split_whitespace().map(|v| v.parse::<f64>().map_err(|_| format!("'{v}' is not a number"))).collect())
+        .collect::<Result<_, _>>()?;
+    let names = ["ss (the direct polynomial)", "invpol (the inverse polynomial)", "the centre (row, column)", "the affine terms c d e", "the image size (height width)"];
+    if blocks.len() < 5 {
+        return Err(format!("block '{}' is missing (an OCamCalib calib_results.txt has five)", names[blocks.len()]));
+    }
+    let poly = |i: usize| -> Result<Vec<f64>, String> {
+        let b = &blocks[i];
+        let n = b.first().copied().unwrap_or(0.0);
+        if n < 1.0 || n.fract() != 0.0 || b.len() != n as usize + 1 {
+            return Err(format!("block '{}' does not hold its count and that many coefficients", names[i]));
+        }
+        Ok(b[1..].to_vec())
+    };
+    let (ss, invpol) = (poly(0)?, poly(1)?);
+    if invpol.len() > crate::gpu::params::MAX_INVPOL {
+        return Err(format!("invpol has {} terms; defish takes at most {}", invpol.len(), crate::gpu::params::MAX_INVPOL));
+    }
+    let pair = |i: usize, n: usize| -> Result<&[f64], String> {
+        if blocks[i].len() != n {
+            return Err(format!("block '{}' needs {n} numbers", names[i]));
+        }
+        Ok(&blocks[i])
+    };
+    let (centre, affine, hw) = (pair(2, 2)?, pair(3, 3)?, pair(4, 2)?);
+    let size = size_of(Some(hw[1]), Some(hw[0]), "the image size (height width)")?;
+    let model = Model::Ocam { ss, invpol, xc: centre[0], yc: centre[1], c: affine[0], d: affine[1], e: affine[2] };
+    Ok(("OCamCalib", model, size))
+}
+
+impl Calibration {
+    /// The model for a `width × height` picture: as calibrated, or scaled where the picture is
+    /// a uniform scale of the calibrated size (to within a pixel of rounding); another aspect
+    /// ratio is an error.
+    pub fn for_picture(&self, width: u32, height: u32) -> Result<Model, CalibError> {
+        let Some((cw, ch)) = self.size else { return Ok(self.model.clone()) };
+        if (cw, ch) == (width, height) {
+            return Ok(self.model.clone());
+        }
+        let (sx, sy) = (f64::from(width) / f64::from(cw), f64::from(height) / f64::from(ch));
+        // A uniform scale rounds each side to whole pixels: the two scales agree to a pixel.
+        let tolerance = 1.0 / f64::from(cw.min(ch)) * sx.max(sy).max(1.0);
+        if (sx - sy).abs() > tolerance {
+            return Err(CalibError::Content {
+                path: self.path.clone(),
+                what: format!(
+                    "calibrated at {cw}x{ch}, which is another aspect ratio than the {width}x{height} picture"
+                ),
+            });
+        }
+        Ok(self.model.scaled((sx + sy) / 2.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const OPENCV_YAML: &str = "%YAML:1.0\n---\nimage_width: 1000\nimage_height: 750\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 4.3739885623588623e+02, 0., 4.9333633876399404e+02, 0.,\n       4.3604683260037081e+02, 3.7887574965429280e+02, 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 4\n   cols: 1\n   dt: d\n   data: [ 3.6042706451505348e-02, 4.8249154626042470e-02,\n       -4.1071414482824344e-02, 1.1805360966658523e-02 ]\n";
+
+    #[test]
+    fn opencv_yaml_with_its_matrix_tag() {
+        let (format, m, size) = parse(OPENCV_YAML, None).unwrap();
+        assert_eq!(format, "OpenCV YAML");
+        assert_eq!(size, Some((1000, 750)));
+        let Model::KannalaBrandt { fx, fy, skew, cx, cy, k } = m else { panic!("{m:?}") };
+        assert_eq!((fx, fy, skew, cx, cy), (437.39885623588623, 436.04683260037081, 0.0, 493.33633876399404, 378.87574965429280));
+        assert_eq!(k[3], 1.1805360966658523e-02);
+    }
+
+    #[test]
+    fn missing_fields_are_named() {
+        let no_d = OPENCV_YAML.split("distortion_coefficients").next().unwrap();
+        assert!(parse(no_d, None).unwrap_err().contains("distortion_coefficients"));
+        let short = OPENCV_YAML.replace("0., 0., 1. ]", "0., 0. ]");
+        assert!(parse(&short, None).unwrap_err().contains("camera_matrix"));
+        let kalibr = "cam0:\n  camera_model: pinhole\n  distortion_model: equidistant\n  resolution: [512, 512]\n  intrinsics: [190.9, 190.9, 254.9, 256.8]\n";
+        assert!(parse(kalibr, None).unwrap_err().contains("cam0.distortion_coeffs"));
+        assert!(parse(kalibr, Some("cam3")).unwrap_err().contains("cam3"));
+        let ocam = "#polynomial coefficients\n5 -206 0 0.002 0 0\n\n#polynomial inverse\n3 290 150 -11\n\n#center\n241 385\n";
+        assert!(parse(ocam, None).unwrap_err().contains("affine"));
+    }
+
+    #[test]
+    fn kalibr_double_sphere() {
+        let text = "cam0:\n  camera_model: ds\n  distortion_model: none\n  intrinsics: [-0.2, 0.59, 156.0, 155.9, 254.9, 256.9]\n  resolution: [512, 512]\ncam1:\n  camera_model: omni\n  distortion_model: radtan\n  intrinsics: [1, 2, 3, 4, 5]\n";
+        let (format, m, size) = parse(text, None).unwrap();
+        assert_eq!((format, size), ("kalibr camchain", Some((512, 512))));
+        assert_eq!(m, Model::DoubleSphere { xi: -0.2, alpha: 0.59, fu: 156.0, fv: 155.9, pu: 254.9, pv: 256.9 });
+        assert!(parse(text, Some("cam1")).unwrap_err().contains("omni"));
+    }
+
+    #[test]
+    fn scaled_and_other_aspect_ratios() {
+        let c = Calibration { path: "c.yaml".into(), format: "OpenCV YAML", model: parse(OPENCV_YAML, None).unwrap().1, size: Some((1000, 750)) };
+        let Model::KannalaBrandt { fx, cx, .. } = c.for_picture(500, 375).unwrap() else { panic!() };
+        assert!((fx - 437.39885623588623 / 2.0).abs() < 1e-9);
+        assert!((cx - ((493.33633876399404 + 0.5) / 2.0 - 0.5)).abs() < 1e-9);
+        let e = c.for_picture(1000, 1000).unwrap_err().to_string();
+        assert!(e.contains("aspect ratio") && e.contains("1000x750"), "{e}");
+    }
+
+    /// The real files of `../shared/fixtures/real/`, where present.
+    #[test]
+    fn fixtures_parse() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/real");
+        if !dir.exists() {
+            eprintln!("skipped: no fixtures");
+            return;
+        }
+        let xml = load(&dir.join("kb_gopro3_out_camera_fisheye_data.xml"), None).unwrap();
+        assert_eq!((xml.format, xml.size), ("OpenCV XML", Some((1000, 750))));
+        assert_eq!(xml.model, parse(OPENCV_YAML, None).unwrap().1, "the XML and the YAML written from it agree");
+        let kb = load(&dir.join("kb_tumvi_camchain-imucam-imucalib.yaml"), None).unwrap();
+        let Model::KannalaBrandt { fx, cy, k, .. } = kb.model else { panic!("{:?}", kb.model) };
+        assert_eq!((fx, cy, k[0]), (190.97847715128717, 256.8974428996504, 0.0034823894022493434));
+        assert_eq!(kb.size, Some((512, 512)));
+        let cam1 = load(&dir.join("kb_tumvi_camchain-imucam-imucalib.yaml"), Some("cam1")).unwrap();
+        assert!(matches!(cam1.model, Model::KannalaBrandt { fx, .. } if fx == 190.44236969414825));
+        let oc = load(&dir.join("ocam_fisheye2_calib_results.txt"), None).unwrap();
+        assert_eq!((oc.format, oc.size), ("OCamCalib", Some((748, 480))));
+        let Model::Ocam { ss, invpol, xc, yc, e, .. } = &oc.model else { panic!() };
+        assert_eq!((ss.len(), invpol.len(), *xc, *yc, *e), (5, 12, 241.019976, 385.783141, 0.045079));
+    }
+}

@@ -1,0 +1,578 @@
+//! Lens models in f64 (SPEC §7-§8): where a direction of the camera frame is imaged in the
+//! source picture, and back. The ideal lenses are given by their image circle and field of
+//! view; calibrated ones by the intrinsics of a calibration file (see [`crate::calib`]).
+//!
+//! Frames: SPEC's camera frame has `+x` right, `+y` up, `+z` along the optical axis. The
+//! calibration tools' frames have `y` down: `(X, Y, Z) = (x, -y, z)` (OpenCV, kalibr), and
+//! OCamCalib's is `(X, Y, Z) = (-y, x, -z)`. Their pixel centres sit at integers; SPEC's at
+//! `+ 0.5`. Every function here takes and returns SPEC's coordinates.
+
+use std::f64::consts::PI;
+
+use glam::{DVec2, DVec3};
+
+use crate::geometry::Circle;
+
+/// The ideal lens models of SPEC §7.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Ideal {
+    /// `r = theta / (α/2)`: the paper's model.
+    Equidistant,
+    /// `r = sin(theta/2) / sin(α/4)`.
+    Equisolid,
+    /// `r = tan(theta/2) / tan(α/4)`.
+    Stereographic,
+    /// `r = sin(theta) / sin(α/2)`.
+    Orthographic,
+}
+
+impl Ideal {
+    /// Every ideal model.
+    pub const ALL: [Ideal; 4] = [Ideal::Equidistant, Ideal::Equisolid, Ideal::Stereographic, Ideal::Orthographic];
+
+    /// The `--lens` name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Ideal::Equidistant => "equidistant",
+            Ideal::Equisolid => "equisolid",
+            Ideal::Stereographic => "stereographic",
+            Ideal::Orthographic => "orthographic",
+        }
+    }
+
+    /// Whether field of view `fov` (radians) is allowed: (0, 360°], (0, 360°) for stereographic,
+    /// (0, 180°] for orthographic.
+    pub fn allows(self, fov: f64) -> bool {
+        let max = match self {
+            Ideal::Orthographic => PI,
+            _ => 2.0 * PI,
+        };
+        fov > 0.0 && (fov < max || (fov == max && self != Ideal::Stereographic))
+    }
+
+    /// The normalised radius (1 on the rim) of polar angle `theta` for field of view `fov`.
+    pub fn radius(self, theta: f64, fov: f64) -> f64 {
+        match self {
+            Ideal::Equidistant => theta / (fov / 2.0),
+            Ideal::Equisolid => (theta / 2.0).sin() / (fov / 4.0).sin(),
+            Ideal::Stereographic => (theta / 2.0).tan() / (fov / 4.0).tan(),
+            Ideal::Orthographic => theta.sin() / (fov / 2.0).sin(),
+        }
+    }
+
+    /// The polar angle of normalised radius `r` (the inverse of [`Ideal::radius`]).
+    pub fn theta(self, r: f64, fov: f64) -> f64 {
+        match self {
+            Ideal::Equidistant => r * fov / 2.0,
+            Ideal::Equisolid => 2.0 * (r * (fov / 4.0).sin()).clamp(-1.0, 1.0).asin(),
+            Ideal::Stereographic => 2.0 * (r * (fov / 4.0).tan()).atan(),
+            Ideal::Orthographic => (r * (fov / 2.0).sin()).clamp(-1.0, 1.0).asin(),
+        }
+    }
+}
+
+/// A calibrated lens model, in the calibration tool's own frame and pixel convention.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Model {
+    /// OpenCV `cv::fisheye` and kalibr `pinhole` + `equidistant`: Kannala-Brandt.
+    KannalaBrandt {
+        /// Focal lengths (px).
+        fx: f64,
+        /// Focal lengths (px).
+        fy: f64,
+        /// `K[0][1]`.
+        skew: f64,
+        /// Principal point (px, integer centres).
+        cx: f64,
+        /// Principal point (px, integer centres).
+        cy: f64,
+        /// k1..k4.
+        k: [f64; 4],
+    },
+    /// kalibr `ds`: the double sphere model (Usenko et al. 2018).
+    DoubleSphere {
+        /// ξ.
+        xi: f64,
+        /// α.
+        alpha: f64,
+        /// Focal lengths and principal point (px, integer centres).
+        fu: f64,
+        /// See `fu`.
+        fv: f64,
+        /// See `fu`.
+        pu: f64,
+        /// See `fu`.
+        pv: f64,
+    },
+    /// OCamCalib (Scaramuzza): polynomials, centre (row, column) and affine terms.
+    Ocam {
+        /// `ss`: the direct polynomial (cam2world), ascending.
+        ss: Vec<f64>,
+        /// `invpol`: the inverse polynomial (world2cam), ascending.
+        invpol: Vec<f64>,
+        /// Centre row.
+        xc: f64,
+        /// Centre column.
+        yc: f64,
+        /// Affine terms.
+        c: f64,
+        /// See `c`.
+        d: f64,
+        /// See `c`.
+        e: f64,
+    },
+}
+
+impl Model {
+    /// The model name for messages and `-v`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Model::KannalaBrandt { .. } => "Kannala-Brandt",
+            Model::DoubleSphere { .. } => "double sphere",
+            Model::Ocam { .. } => "OCamCalib",
+        }
+    }
+
+    /// The same lens for a picture `s` times the calibrated size: pixel lengths scale, and a
+    /// position scales about the picture's corner in SPEC's coordinates (`u' + 0.5 = s (u + 0.5)`).
+    pub fn scaled(&self, s: f64) -> Model {
+        let at = |u: f64| s * (u + 0.5) - 0.5;
+        match self.clone() {
+            Model::KannalaBrandt { fx, fy, skew, cx, cy, k } => {
+                Model::KannalaBrandt { fx: s * fx, fy: s * fy, skew: s * skew, cx: at(cx), cy: at(cy), k }
+            }
+            Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => {
+                Model::DoubleSphere { xi, alpha, fu: s * fu, fv: s * fv, pu: at(pu), pv: at(pv) }
+            }
+            Model::Ocam { ss, invpol, xc, yc, c, d, e } => Model::Ocam {
+                // rho' = s rho; ss'(rho') = s ss(rho' / s) keeps the direction (it is defined up to scale).
+                ss: ss.iter().enumerate().map(|(i, a)| a * s.powi(1 - i as i32)).collect(),
+                invpol: invpol.iter().map(|a| a * s).collect(),
+                xc: at(xc),
+                yc: at(yc),
+                c,
+                d,
+                e,
+            },
+        }
+    }
+
+    /// The polar angle from the optical axis of a direction in SPEC's frame.
+    fn theta(d: DVec3) -> f64 {
+        d.truncate().length().atan2(d.z)
+    }
+
+    /// The calibration tool's pixel `(u, v)` of SPEC direction `d` (any length), or `None`
+    /// where the model has no image of it (the double sphere's invalid region).
+    pub fn project_raw(&self, d: DVec3) -> Option<DVec2> {
+        match self {
+            Model::KannalaBrandt { fx, fy, skew, cx, cy, k } => {
+                let (x, y, z) = (d.x, -d.y, d.z);
+                let n = x.hypot(y);
+                let theta = n.atan2(z);
+                let t2 = theta * theta;
+                let td = theta * (1.0 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3]))));
+                let (ax, ay) = if n > 0.0 { (x / n, y / n) } else { (0.0, 0.0) };
+                let (xd, yd) = (td * ax, td * ay);
+                Some(DVec2::new(fx * xd + skew * yd + cx, fy * yd + cy))
+            }
+            Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => {
+                let (x, y, z) = (d.x, -d.y, d.z);
+                let d1 = (x * x + y * y + z * z).sqrt();
+                let w2 = ds_w2(*xi, *alpha);
+                if z <= -w2 * d1 {
+                    return None;
+                }
+                let k = xi * d1 + z;
+                let d2 = (x * x + y * y + k * k).sqrt();
+                let den = alpha * d2 + (1.0 - alpha) * k;
+                Some(DVec2::new(fu * x / den + pu, fv * y / den + pv))
+            }
+            Model::Ocam { invpol, xc, yc, c, d: dd, e, .. } => {
+                let (x, y, z) = (-d.y, d.x, -d.z);
+                let n = x.hypot(y);
+                if n == 0.0 {
+                    return Some(DVec2::new(*yc, *xc));
+                }
+                let t = (z / n).atan();
+                let rho = poly(invpol, t);
+                let (xp, yp) = (x * rho / n, y * rho / n);
+                let row = c * xp + dd * yp + xc;
+                let col = e * xp + yp + yc;
+                Some(DVec2::new(col, row))
+            }
+        }
+    }
+
+    /// The image radius (px, before skew and affine terms) as a function of the polar angle,
+    /// the thing that must keep increasing: Kannala-Brandt's `theta_d`, OCam's `rho`.
+    fn radial(&self, theta: f64) -> f64 {
+        match self {
+            Model::KannalaBrandt { k, .. } => {
+                let t2 = theta * theta;
+                theta * (1.0 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3]))))
+            }
+            Model::DoubleSphere { .. } => theta,
+            // OCam's t is the elevation above the image plane: theta - pi/2.
+            Model::Ocam { invpol, .. } => poly(invpol, theta - PI / 2.0),
+        }
+    }
+
+    /// The slope of [`Model::radial`].
+    fn radial_slope(&self, theta: f64) -> f64 {
+        match self {
+            Model::KannalaBrandt { k, .. } => {
+                let t2 = theta * theta;
+                1.0 + t2 * (3.0 * k[0] + t2 * (5.0 * k[1] + t2 * (7.0 * k[2] + t2 * 9.0 * k[3])))
+            }
+            Model::DoubleSphere { .. } => 1.0,
+            Model::Ocam { invpol, .. } => {
+                let slope: Vec<f64> = invpol.iter().enumerate().skip(1).map(|(i, a)| i as f64 * a).collect();
+                poly(&slope, theta - PI / 2.0)
+            }
+        }
+    }
+
+    /// The largest usable polar angle: where the radial function stops increasing (the fold of
+    /// a fitted polynomial), the double sphere's valid region, and never past pi.
+    pub fn theta_max(&self) -> f64 {
+        if let Model::DoubleSphere { xi, alpha, .. } = self {
+            return (-ds_w2(*xi, *alpha)).clamp(-1.0, 1.0).acos();
+        }
+        // Scan the slope for its first sign change, then bisect it.
+        const STEPS: usize = 20_000;
+        let h = PI / STEPS as f64;
+        for i in 1..=STEPS {
+            let t = i as f64 * h;
+            if self.radial_slope(t) <= 0.0 {
+                let (mut lo, mut hi) = (t - h, t);
+                for _ in 0..60 {
+                    let m = 0.5 * (lo + hi);
+                    if self.radial_slope(m) > 0.0 { lo = m } else { hi = m }
+                }
+                return lo;
+            }
+        }
+        PI
+    }
+
+    /// The direction (unit, SPEC's frame) of the calibration tool's pixel `(u, v)`, for tests
+    /// and the default view: Newton on Kannala-Brandt's `theta_d`, the double sphere's closed
+    /// form, OCam's `ss`.
+    pub fn unproject_raw(&self, p: DVec2) -> Option<DVec3> {
+        let d = match self {
+            Model::KannalaBrandt { fx, fy, skew, cx, cy, .. } => {
+                let yd = (p.y - cy) / fy;
+                let xd = (p.x - cx - skew * yd) / fx;
+                let td = xd.hypot(yd);
+                // theta_d is increasing on [0, theta_max]: Newton from theta = theta_d.
+                let tmax = self.theta_max();
+                let mut t = td.min(tmax);
+                for _ in 0..50 {
+                    let f = self.radial(t) - td;
+                    let df = (self.radial(t + 1e-7) - self.radial(t - 1e-7)) / 2e-7;
+                    if df <= 0.0 {
+                        return None;
+                    }
+                    t = (t - f / df).clamp(0.0, tmax);
+                }
+                if (self.radial(t) - td).abs() > 1e-9 * td.max(1.0) {
+                    return None;
+                }
+                let (ax, ay) = if td > 0.0 { (xd / td, yd / td) } else { (0.0, 0.0) };
+                DVec3::new(t.sin() * ax, t.sin() * ay, t.cos())
+            }
+            Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => {
+                let mx = (p.x - pu) / fu;
+                let my = (p.y - pv) / fv;
+                let r2 = mx * mx + my * my;
+                let disc = 1.0 - (2.0 * alpha - 1.0) * r2;
+                if *alpha > 0.5 && disc < 0.0 {
+                    return None;
+                }
+                let mz = (1.0 - alpha * alpha * r2) / (alpha * disc.sqrt() + 1.0 - alpha);
+                let k = (mz * xi + (mz * mz + (1.0 - xi * xi) * r2).sqrt()) / (mz * mz + r2);
+                DVec3::new(k * mx, k * my, k * mz - xi)
+            }
+            Model::Ocam { ss, xc, yc, c, d: dd, e, .. } => {
+                // Undo the affine terms, then z from the ss polynomial of the radius.
+                let (row, col) = (p.y - xc, p.x - yc);
+                let det = c - dd * e;
+                let xp = (row - dd * col) / det;
+                let yp = (-e * row + c * col) / det;
+                let rho = xp.hypot(yp);
+                let z = poly(ss, rho);
+                // OCam frame (X, Y, Z) = (xp, yp, z) back to (x, -y, z) of the y-down frames.
+                let spec = DVec3::new(yp, -xp, -z);
+                return Some(spec.normalize());
+            }
+        };
+        // (X, Y, Z) = (x, -y, z).
+        Some(DVec3::new(d.x, -d.y, d.z).normalize())
+    }
+}
+
+/// The double sphere's `w2` (SPEC §8).
+pub fn ds_w2(xi: f64, alpha: f64) -> f64 {
+    let w1 = if alpha <= 0.5 { alpha / (1.0 - alpha) } else { (1.0 - alpha) / alpha };
+    (w1 + xi) / (2.0 * w1 * xi + xi * xi + 1.0).sqrt()
+}
+
+/// An ascending polynomial at `x` (Horner).
+pub fn poly(a: &[f64], x: f64) -> f64 {
+    a.iter().rev().fold(0.0, |acc, &c| acc * x + c)
+}
+
+/// A lens: ideal (circle and field of view) or calibrated.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Lens {
+    /// SPEC §7.
+    Ideal {
+        /// The model.
+        kind: Ideal,
+        /// The image circle.
+        circle: Circle,
+        /// The field of view α in radians.
+        fov: f64,
+    },
+    /// SPEC §8.
+    Calibrated {
+        /// The model, already scaled to the picture.
+        model: Model,
+        /// The largest usable polar angle (the fold, and `--fov / 2` when given).
+        theta_max: f64,
+    },
+}
+
+impl Lens {
+    /// The paper's lens: equidistant with this circle and field of view (radians).
+    pub fn equidistant(circle: Circle, fov: f64) -> Self {
+        Lens::Ideal { kind: Ideal::Equidistant, circle, fov }
+    }
+
+    /// The lens's field of view α in radians (SPEC §8's `min(2 theta_max, 360°)` for a
+    /// calibrated lens).
+    pub fn fov(&self) -> f64 {
+        match self {
+            Lens::Ideal { fov, .. } => *fov,
+            Lens::Calibrated { theta_max, .. } => (2.0 * theta_max).min(2.0 * PI),
+        }
+    }
+
+    /// The polar angle past which nothing is sampled.
+    pub fn theta_max(&self) -> f64 {
+        match self {
+            Lens::Ideal { fov, .. } => fov / 2.0,
+            Lens::Calibrated { theta_max, .. } => *theta_max,
+        }
+    }
+
+    /// The source position (SPEC coordinates, before the picture's bounds are applied) of
+    /// direction `d` of the camera frame, or `None` past the lens's field of view.
+    pub fn project(&self, d: DVec3) -> Option<DVec2> {
+        let d = d.normalize();
+        let theta = d.truncate().length().atan2(d.z);
+        if theta > self.theta_max() {
+            return None;
+        }
+        match self {
+            Lens::Ideal { kind, circle, fov } => {
+                let r = kind.radius(theta, *fov);
+                let phi = d.y.atan2(d.x);
+                Some(DVec2::new(circle.cx + circle.radius * r * phi.cos(), circle.cy - circle.radius * r * phi.sin()))
+            }
+            Lens::Calibrated { model, .. } => model.project_raw(d).map(|uv| uv + DVec2::splat(0.5)),
+        }
+    }
+
+    /// The direction (unit) imaged at source position `p` (SPEC coordinates), or `None`
+    /// outside the lens's field.
+    pub fn unproject(&self, p: DVec2) -> Option<DVec3> {
+        let d = match self {
+            Lens::Ideal { kind, circle, fov } => {
+                let u = (p.x - circle.cx) / circle.radius;
+                let v = (circle.cy - p.y) / circle.radius;
+                let r = u.hypot(v);
+                let theta = kind.theta(r, *fov);
+                let phi = v.atan2(u);
+                DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos())
+            }
+            Lens::Calibrated { model, .. } => model.unproject_raw(p - DVec2::splat(0.5))?,
+        };
+        (Model::theta(d) <= self.theta_max() + 1e-12).then_some(d)
+    }
+
+    /// The `R` of SPEC §9's default sizes: the circle's radius, or for a calibrated lens the
+    /// distance from the principal point to the nearest edge of a `width × height` picture.
+    pub fn default_radius(&self, width: u32, height: u32) -> f64 {
+        match self {
+            Lens::Ideal { circle, .. } => circle.radius,
+            Lens::Calibrated { model, .. } => {
+                let c = model.project_raw(DVec3::Z).unwrap_or_default() + DVec2::splat(0.5);
+                let (w, h) = (f64::from(width), f64::from(height));
+                c.x.min(w - c.x).min(c.y).min(h - c.y).max(1.0)
+            }
+        }
+    }
+
+    /// One line for `-v`.
+    pub fn describe(&self) -> String {
+        match self {
+            Lens::Ideal { kind, circle, fov } => format!(
+                "{} lens, circle ({}, {}) r {}, fov {}°",
+                kind.name(),
+                circle.cx,
+                circle.cy,
+                circle.radius,
+                fov.to_degrees()
+            ),
+            Lens::Calibrated { model, theta_max } => {
+                format!("calibrated {} lens, sampled to {:.2}° from the axis", model.name(), theta_max.to_degrees())
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn kb() -> Model {
+        // The GoPro calibration of the fixtures (OpenCV 3.2 sample output), 1000 x 750.
+        Model::KannalaBrandt {
+            fx: 437.39885623588623,
+            fy: 436.04683260037081,
+            skew: 0.0,
+            cx: 493.33633876399404,
+            cy: 378.87574965429280,
+            k: [3.6042706451505348e-02, 4.8249154626042470e-02, -4.1071414482824344e-02, 1.1805360966658523e-02],
+        }
+    }
+
+    fn ds() -> Model {
+        // Typical of kalibr's ds fits of 190° lenses.
+        Model::DoubleSphere { xi: -0.2, alpha: 0.59, fu: 156.0, fv: 155.9, pu: 254.9, pv: 256.9 }
+    }
+
+    fn ocam() -> Model {
+        // The OCamCalib fixture's numbers (748 x 480).
+        Model::Ocam {
+            ss: vec![-2.063866e+02, 0.0, 2.165610e-03, -4.495456e-06, 1.810639e-08],
+            invpol: vec![
+                293.052431, 151.538629, -11.130942, 27.892086, 7.952091, -1.062672, 10.373416, 1.171771, -6.054173,
+                0.762221, 3.136665, 0.865190,
+            ],
+            xc: 241.019976,
+            yc: 385.783141,
+            c: 0.998881,
+            d: -0.042038,
+            e: 0.045079,
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(1000))]
+
+        /// Every ideal lens: project and unproject undo each other inside the field.
+        #[test]
+        fn ideal_round_trip(which in 0usize..4, fov_deg in 20.0..360.0f64, r in 0.0..1.0f64, phi in -PI..PI) {
+            let kind = Ideal::ALL[which];
+            let fov = fov_deg.to_radians();
+            prop_assume!(kind.allows(fov));
+            let lens = Lens::Ideal { kind, circle: Circle::new(500.0, 400.0, 300.0), fov };
+            let p = DVec2::new(500.0 + 300.0 * r * phi.cos(), 400.0 - 300.0 * r * phi.sin());
+            let d = lens.unproject(p).unwrap();
+            let q = lens.project(d).unwrap();
+            prop_assert!((q - p).length() < 1e-7, "{kind:?} {fov_deg}: {p} -> {d} -> {q}");
+        }
+
+        /// Kannala-Brandt and the double sphere: project then unproject gives the direction
+        /// back, directions past 90° included (atan2), up to the fold or the valid region.
+        #[test]
+        fn calibrated_round_trip(which in 0usize..2, f in 0.0..0.999f64, phi in -PI..PI) {
+            let model = [kb(), ds()][which].clone();
+            let tmax = model.theta_max();
+            let lens = Lens::Calibrated { model, theta_max: tmax };
+            let theta = f * tmax;
+            let d = DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+            let p = lens.project(d).unwrap();
+            let back = lens.unproject(p).unwrap();
+            prop_assert!((back - d).length() < 1e-6, "{which}: {d} -> {p} -> {back}");
+        }
+    }
+
+    /// OCamCalib's two polynomials are separate fits (`invpol` approximates the inverse of
+    /// `ss`): a pixel of the picture goes through `ss` and back through `invpol` to within
+    /// 0.03 px (the fixture measures 0.021 px inside its image, 748 x 480).
+    #[test]
+    fn ocam_polynomials_agree_inside_the_picture() {
+        let lens = Lens::Calibrated { theta_max: PI, model: ocam() };
+        let mut worst = 0f64;
+        for j in (0..480).step_by(8) {
+            for i in (0..748).step_by(8) {
+                let p = DVec2::new(f64::from(i) + 0.5, f64::from(j) + 0.5);
+                let q = lens.project(lens.unproject(p).unwrap()).unwrap();
+                worst = worst.max((q - p).length());
+            }
+        }
+        eprintln!("OCam ss -> invpol round trip: worst {worst:.4} px");
+        assert!(worst < 0.03, "worst {worst} px");
+    }
+
+    #[test]
+    fn a_folding_polynomial_stops_at_its_fold() {
+        // theta_d = theta (1 - 0.1 theta^2) turns back where 1 - 0.3 theta^2 = 0.
+        let m = Model::KannalaBrandt { fx: 100.0, fy: 100.0, skew: 0.0, cx: 0.0, cy: 0.0, k: [-0.1, 0.0, 0.0, 0.0] };
+        let want = (1.0f64 / 0.3).sqrt();
+        assert!((m.theta_max() - want).abs() < 1e-9, "{} against {want}", m.theta_max());
+        let lens = Lens::Calibrated { theta_max: m.theta_max(), model: m };
+        let past = want + 0.01;
+        assert!(lens.project(DVec3::new(past.sin(), 0.0, past.cos())).is_none());
+        // A monotonic one is usable to pi.
+        assert_eq!(kb().theta_max(), PI);
+    }
+
+    #[test]
+    fn double_sphere_region() {
+        let m = ds();
+        let tmax = m.theta_max();
+        // alpha 0.59, xi -0.2: w1 = 0.695, w2 = (0.695 - 0.2) / sqrt(1 - 0.278 + 0.04) = 0.567.
+        assert!((tmax.to_degrees() - 124.5).abs() < 0.5, "{}", tmax.to_degrees());
+        assert!(m.project_raw(DVec3::new((tmax + 0.01).sin(), 0.0, (tmax + 0.01).cos())).is_none());
+    }
+
+    #[test]
+    fn pixel_centres_and_frames() {
+        // The principal point (integer-centred) is SPEC's +0.5; +y (up) is a smaller v.
+        let lens = Lens::Calibrated { theta_max: PI, model: kb() };
+        let c = lens.project(DVec3::Z).unwrap();
+        assert!((c - DVec2::new(493.83633876399404, 379.3757496542928)).length() < 1e-12);
+        let up = lens.project(DVec3::new(0.0, 0.3, 1.0)).unwrap();
+        assert!(up.y < c.y && (up.x - c.x).abs() < 1e-9);
+        let right = lens.project(DVec3::new(0.3, 0.0, 1.0)).unwrap();
+        assert!(right.x > c.x);
+        // OCam: the centre is (column, row) = (yc, xc) + 0.5; right is a larger column.
+        let o = Lens::Calibrated { theta_max: PI, model: ocam() };
+        let oc = o.project(DVec3::Z).unwrap();
+        assert!((oc - DVec2::new(386.283141, 241.519976)).length() < 1e-9);
+        assert!(o.project(DVec3::new(0.3, 0.0, 1.0)).unwrap().x > oc.x);
+        assert!(o.project(DVec3::new(0.0, 0.3, 1.0)).unwrap().y < oc.y);
+    }
+
+    #[test]
+    fn scaling_keeps_the_picture_fractions() {
+        // A direction lands on the same fraction of the picture at half and double size.
+        for m in [kb(), ds(), ocam()] {
+            let d = DVec3::new(0.4, -0.2, 0.8);
+            let p = m.project_raw(d).unwrap() + DVec2::splat(0.5);
+            for s in [0.5, 2.0] {
+                let q = m.scaled(s).project_raw(d).unwrap() + DVec2::splat(0.5);
+                assert!((q - p * s).length() < 1e-9 * s * 1000.0, "{}: {p} x {s} -> {q}", m.name());
+                // The direct model scales with it: the same direction at the scaled pixel.
+                let (a, b) = (m.unproject_raw(p - DVec2::splat(0.5)).unwrap(), m.scaled(s).unproject_raw(q - DVec2::splat(0.5)).unwrap());
+                assert!((a - b).length() < 1e-9, "{}: {a} against {b}", m.name());
+            }
+        }
+    }
+}

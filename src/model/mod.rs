@@ -1,0 +1,9 @@
+//! The f64 model of SPEC §7-§9 beyond the paper's: lens models (ideal and calibrated) and
+//! output projections with the view's rotation. [`crate::geometry`] keeps the paper's own
+//! equations; the WGSL twins of everything here are in `shaders/remap.wgsl`.
+
+pub mod lens;
+pub mod view;
+
+pub use lens::{Ideal, Lens, Model};
+pub use view::{rotation, Projection, View};

@@ -1,0 +1,234 @@
+//! Output projections and the view's rotation in f64 (SPEC §9): an output pixel position to
+//! the direction it looks along, in the camera frame, and back.
+
+use std::f64::consts::PI;
+
+use glam::{DMat3, DVec2, DVec3};
+
+/// The output projections of SPEC §9.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Projection {
+    /// Equirectangular: longitude across, latitude down (the paper's eq. 5).
+    Latlong,
+    /// Rectilinear: straight lines stay straight.
+    Perspective,
+    /// Longitude across, a perspective height up.
+    Cylindrical,
+    /// Stereographic ("little planet" when turned to look down).
+    Stereographic,
+    /// Equidistant fisheye.
+    Fisheye,
+}
+
+impl Projection {
+    /// Every projection.
+    pub const ALL: [Projection; 5] =
+        [Projection::Latlong, Projection::Perspective, Projection::Cylindrical, Projection::Stereographic, Projection::Fisheye];
+
+    /// The `--projection` name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Projection::Latlong => "latlong",
+            Projection::Perspective => "perspective",
+            Projection::Cylindrical => "cylindrical",
+            Projection::Stereographic => "stereographic",
+            Projection::Fisheye => "fisheye",
+        }
+    }
+
+    /// Whether `hfov` (radians) is allowed: (0, 180°) for perspective, (0, 360°) for
+    /// stereographic, (0, 360°] for the others.
+    pub fn allows_hfov(self, hfov: f64) -> bool {
+        match self {
+            Projection::Perspective => hfov > 0.0 && hfov < PI,
+            Projection::Stereographic => hfov > 0.0 && hfov < 2.0 * PI,
+            _ => hfov > 0.0 && hfov <= 2.0 * PI,
+        }
+    }
+
+    /// Whether the projection takes `--vfov` (latlong and cylindrical) and which values:
+    /// (0, 180°] for latlong, (0, 180°) for cylindrical (a perspective height).
+    pub fn allows_vfov(self, vfov: f64) -> Option<bool> {
+        match self {
+            Projection::Latlong => Some(vfov > 0.0 && vfov <= PI),
+            Projection::Cylindrical => Some(vfov > 0.0 && vfov < PI),
+            _ => None,
+        }
+    }
+}
+
+/// SPEC §9's rotation `Ry(yaw) · Rx(pitch) · Rz(roll)`, angles in radians.
+pub fn rotation(yaw: f64, pitch: f64, roll: f64) -> DMat3 {
+    let (sy, cy) = yaw.sin_cos();
+    let (sp, cp) = pitch.sin_cos();
+    let (sr, cr) = roll.sin_cos();
+    // Columns (glam is column-major): the matrices of SPEC §9 written row by row, transposed.
+    let ry = DMat3::from_cols(DVec3::new(cy, 0.0, -sy), DVec3::Y, DVec3::new(sy, 0.0, cy));
+    let rx = DMat3::from_cols(DVec3::X, DVec3::new(0.0, cp, -sp), DVec3::new(0.0, sp, cp));
+    let rz = DMat3::from_cols(DVec3::new(cr, sr, 0.0), DVec3::new(-sr, cr, 0.0), DVec3::Z);
+    ry * rx * rz
+}
+
+/// An output picture: projection, size, spans and the view's rotation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// The projection.
+    pub projection: Projection,
+    /// Output width in pixels.
+    pub width: u32,
+    /// Output height in pixels.
+    pub height: u32,
+    /// Horizontal field of view (radians).
+    pub hfov: f64,
+    /// Vertical field of view (radians): latlong's span (default pi), cylindrical's when given.
+    pub vfov: Option<f64>,
+    /// View to camera: `d_cam = rotation · d_view`.
+    pub rotation: DMat3,
+}
+
+impl View {
+    /// The direction (not normalised) output position `p` looks along in the view's own frame,
+    /// or `None` where the projection has no direction (outside a fisheye disc).
+    pub fn view_direction(&self, p: DVec2) -> Option<DVec3> {
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        let q = DVec2::new(p.x - w / 2.0, h / 2.0 - p.y);
+        let rho = q.length();
+        let lambda = (p.x / w - 0.5) * self.hfov;
+        let radial = |t: f64| {
+            let a = if rho > 0.0 { q / rho } else { DVec2::ZERO };
+            DVec3::new(t.sin() * a.x, t.sin() * a.y, t.cos())
+        };
+        Some(match self.projection {
+            Projection::Latlong => {
+                let lat = (0.5 - p.y / h) * self.vfov.unwrap_or(PI);
+                DVec3::new(lat.cos() * lambda.sin(), lat.sin(), lat.cos() * lambda.cos())
+            }
+            Projection::Perspective => {
+                let f = (w / 2.0) / (self.hfov / 2.0).tan();
+                DVec3::new(q.x / f, q.y / f, 1.0)
+            }
+            Projection::Cylindrical => {
+                let height = match self.vfov {
+                    Some(v) => (0.5 - p.y / h) * 2.0 * (v / 2.0).tan(),
+                    None => q.y * self.hfov / w,
+                };
+                DVec3::new(lambda.sin(), height, lambda.cos())
+            }
+            Projection::Stereographic => {
+                let fs = (w / 2.0) / (2.0 * (self.hfov / 4.0).tan());
+                radial(2.0 * (rho / (2.0 * fs)).atan())
+            }
+            Projection::Fisheye => {
+                if rho > w / 2.0 {
+                    return None;
+                }
+                radial(rho / (w / 2.0) * self.hfov / 2.0)
+            }
+        })
+    }
+
+    /// The camera-frame direction (unit) of output position `p`.
+    pub fn direction(&self, p: DVec2) -> Option<DVec3> {
+        self.view_direction(p).map(|d| (self.rotation * d).normalize())
+    }
+
+    /// The output position of camera-frame direction `d` (the inverse of [`View::direction`]),
+    /// for tests.
+    pub fn position(&self, d: DVec3) -> Option<DVec2> {
+        let v = (self.rotation.transpose() * d).normalize();
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        let from_q = |q: DVec2| DVec2::new(q.x + w / 2.0, h / 2.0 - q.y);
+        let lambda_x = |lambda: f64| (lambda / self.hfov + 0.5) * w;
+        let radial = |rho: f64| {
+            let n = v.truncate().length();
+            let a = if n > 0.0 { v.truncate() / n } else { DVec2::ZERO };
+            from_q(a * rho)
+        };
+        let t = v.truncate().length().atan2(v.z);
+        Some(match self.projection {
+            Projection::Latlong => {
+                let lat = v.y.clamp(-1.0, 1.0).asin();
+                DVec2::new(lambda_x(v.x.atan2(v.z)), (0.5 - lat / self.vfov.unwrap_or(PI)) * h)
+            }
+            Projection::Perspective => {
+                if v.z <= 0.0 {
+                    return None;
+                }
+                let f = (w / 2.0) / (self.hfov / 2.0).tan();
+                from_q(DVec2::new(v.x / v.z * f, v.y / v.z * f))
+            }
+            Projection::Cylindrical => {
+                let n = v.x.hypot(v.z);
+                let height = v.y / n;
+                let y = match self.vfov {
+                    Some(vf) => (0.5 - height / (2.0 * (vf / 2.0).tan())) * h,
+                    None => h / 2.0 - height * w / self.hfov,
+                };
+                DVec2::new(lambda_x(v.x.atan2(v.z)), y)
+            }
+            Projection::Stereographic => {
+                let fs = (w / 2.0) / (2.0 * (self.hfov / 4.0).tan());
+                radial(2.0 * fs * (t / 2.0).tan())
+            }
+            Projection::Fisheye => radial(t / (self.hfov / 2.0) * (w / 2.0)),
+        })
+    }
+
+    /// One line for `-v`.
+    pub fn describe(&self) -> String {
+        let vfov = self.vfov.map_or(String::new(), |v| format!(" x {}°", v.to_degrees()));
+        format!("{} view {}x{}, {}°{vfov}", self.projection.name(), self.width, self.height, self.hfov.to_degrees())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn rotation_signs() {
+        let deg = f64::to_radians;
+        // +yaw looks right, +pitch looks up, +roll turns the view counter-clockwise.
+        let yaw = rotation(deg(30.0), 0.0, 0.0) * DVec3::Z;
+        assert!(yaw.x > 0.0 && yaw.y.abs() < 1e-15);
+        let pitch = rotation(0.0, deg(30.0), 0.0) * DVec3::Z;
+        assert!(pitch.y > 0.0 && pitch.x.abs() < 1e-15);
+        // Rolled counter-clockwise, the view's up (+y) leans to the camera's left (-x).
+        let roll = rotation(0.0, 0.0, deg(30.0)) * DVec3::Y;
+        assert!(roll.x < 0.0 && (roll.y - deg(30.0).cos()).abs() < 1e-15);
+        // SPEC's Ry entry by entry.
+        let r = rotation(0.3, 0.0, 0.0);
+        assert!((r.row(0) - DVec3::new(0.3f64.cos(), 0.0, 0.3f64.sin())).length() < 1e-15);
+        assert!((r.row(2) - DVec3::new(-0.3f64.sin(), 0.0, 0.3f64.cos())).length() < 1e-15);
+    }
+
+    #[test]
+    fn latlong_at_180_is_spec_section_3() {
+        let v = View { projection: Projection::Latlong, width: 400, height: 300, hfov: 3.0, vfov: None, rotation: DMat3::IDENTITY };
+        let old = crate::geometry::LatLong { width: 400, height: 300, lon_span: 3.0 };
+        for p in [DVec2::new(0.5, 0.5), DVec2::new(123.5, 77.5), DVec2::new(399.5, 299.5)] {
+            assert!((v.direction(p).unwrap() - old.direction(p)).length() < 1e-12);
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(1000))]
+
+        /// Every projection, turned: position -> direction -> position.
+        #[test]
+        fn projections_round_trip(which in 0usize..5, hfov_deg in 10.0..350.0f64, vfov_deg in prop::option::of(10.0..175.0f64),
+                                  yaw in -3.0..3.0f64, pitch in -1.5..1.5f64, roll in -3.0..3.0f64,
+                                  fx in 0.02..0.98f64, fy in 0.02..0.98f64) {
+            let projection = Projection::ALL[which];
+            let hfov = hfov_deg.to_radians();
+            prop_assume!(projection.allows_hfov(hfov));
+            let vfov = vfov_deg.map(f64::to_radians).filter(|_| projection.allows_vfov(1.0).is_some());
+            let v = View { projection, width: 640, height: 480, hfov, vfov, rotation: rotation(yaw, pitch, roll) };
+            let p = DVec2::new(fx * 640.0, fy * 480.0);
+            let Some(d) = v.direction(p) else { return Ok(()) };
+            let q = v.position(d).unwrap();
+            prop_assert!((q - p).length() < 1e-6, "{projection:?}: {p} -> {d} -> {q}");
+        }
+    }
+}

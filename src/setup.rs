@@ -1,0 +1,236 @@
+//! From the command line's lens and view options (SPEC §7-§9) to a checked [`Mapping`]: ranges,
+//! defaults (spans, sizes) and the calibration's scaling to the picture, in one place that
+//! `correct`, `stream` and `bench` share.
+
+use std::f64::consts::PI;
+
+use crate::calib::Calibration;
+use crate::geometry::{Circle, Mapping, ParamError};
+use crate::model::{rotation, Ideal, Lens, Projection, View};
+
+/// The lens as the user gave it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LensChoice {
+    /// `--lens`, `--fov` (degrees) and the circle (given or detected).
+    Ideal {
+        /// The model.
+        kind: Ideal,
+        /// Field of view, degrees.
+        fov_deg: f64,
+    },
+    /// `--calib FILE`, with `--fov` (degrees) as a further limit when given.
+    Calibrated {
+        /// The file's lens.
+        calib: Calibration,
+        /// `--fov`, degrees.
+        fov_deg: Option<f64>,
+    },
+}
+
+/// The view as the user gave it (angles in degrees; `None` for the defaults of SPEC §9).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewChoice {
+    /// `--projection`.
+    pub projection: Projection,
+    /// `--hfov`.
+    pub hfov_deg: Option<f64>,
+    /// `--vfov`.
+    pub vfov_deg: Option<f64>,
+    /// `--yaw`, `--pitch`, `--roll`.
+    pub yaw_pitch_roll: [f64; 3],
+    /// The output size.
+    pub size: Option<(u32, u32)>,
+}
+
+impl Default for ViewChoice {
+    fn default() -> Self {
+        Self { projection: Projection::Latlong, hfov_deg: None, vfov_deg: None, yaw_pitch_roll: [0.0; 3], size: None }
+    }
+}
+
+fn range(msg: String) -> ParamError {
+    ParamError::Range(msg)
+}
+
+impl LensChoice {
+    /// Checks the values that need no picture (usage errors): the field of view for the model.
+    pub fn check(&self) -> Result<(), ParamError> {
+        match self {
+            LensChoice::Ideal { kind, fov_deg } => {
+                if !kind.allows(fov_deg.to_radians()) || !fov_deg.is_finite() {
+                    let allowed = match kind {
+                        Ideal::Orthographic => "(0, 180]",
+                        Ideal::Stereographic => "(0, 360)",
+                        _ => "(0, 360]",
+                    };
+                    return Err(range(format!("--fov {fov_deg}° is outside {allowed} for the {} lens", kind.name())));
+                }
+                Ok(())
+            }
+            LensChoice::Calibrated { fov_deg: Some(f), .. } if !(*f > 0.0 && *f <= 360.0) => {
+                Err(range(format!("--fov {f}° is outside (0, 360]")))
+            }
+            LensChoice::Calibrated { .. } => Ok(()),
+        }
+    }
+
+    /// The lens for a `width × height` picture: `circle` for an ideal lens; a calibration
+    /// scaled to the picture, its fold and `--fov` applied.
+    pub fn lens(&self, circle: Option<Circle>, width: u32, height: u32) -> Result<Lens, crate::Error> {
+        self.check()?;
+        Ok(match self {
+            LensChoice::Ideal { kind, fov_deg } => {
+                let circle = circle.ok_or_else(|| crate::Error::Unsupported("an ideal lens needs its circle".into()))?;
+                if !(circle.radius > 0.0 && circle.radius.is_finite()) {
+                    return Err(ParamError::Radius(circle.radius).into());
+                }
+                Lens::Ideal { kind: *kind, circle, fov: fov_deg.to_radians() }
+            }
+            LensChoice::Calibrated { calib, fov_deg } => {
+                let model = calib.for_picture(width, height).map_err(|e| crate::Error::Unsupported(e.to_string()))?;
+                let mut theta_max = model.theta_max();
+                if let Some(f) = fov_deg {
+                    theta_max = theta_max.min(f.to_radians() / 2.0);
+                }
+                Lens::Calibrated { model, theta_max }
+            }
+        })
+    }
+
+    /// One line for `-v`.
+    pub fn describe(&self) -> String {
+        match self {
+            LensChoice::Ideal { kind, fov_deg } => format!("{} lens, fov {fov_deg}°", kind.name()),
+            LensChoice::Calibrated { calib, .. } => {
+                format!("{} from {} ({})", calib.model.name(), calib.path.display(), calib.format)
+            }
+        }
+    }
+}
+
+impl ViewChoice {
+    /// Checks the values that need no lens (usage errors): `--hfov` and `--vfov` for the
+    /// projection.
+    pub fn check(&self) -> Result<(), ParamError> {
+        let p = self.projection;
+        if let Some(h) = self.hfov_deg {
+            if !p.allows_hfov(h.to_radians()) || !h.is_finite() {
+                let allowed = match p {
+                    Projection::Perspective => "(0, 180)",
+                    Projection::Stereographic => "(0, 360)",
+                    _ => "(0, 360]",
+                };
+                return Err(range(format!("--hfov {h}° is outside {allowed} for the {} projection", p.name())));
+            }
+        }
+        if let Some(v) = self.vfov_deg {
+            match p.allows_vfov(v.to_radians()) {
+                None => return Err(range(format!("--vfov is for latlong and cylindrical, not {}", p.name()))),
+                Some(false) => {
+                    let allowed = if p == Projection::Latlong { "(0, 180]" } else { "(0, 180)" };
+                    return Err(range(format!("--vfov {v}° is outside {allowed} for the {} projection", p.name())));
+                }
+                Some(true) => {}
+            }
+        }
+        if self.yaw_pitch_roll.iter().any(|a| !a.is_finite() || a.abs() > 3600.0) {
+            return Err(range("--yaw, --pitch and --roll are degrees within ±3600".into()));
+        }
+        Ok(())
+    }
+
+    /// The view for `lens` (field of view α) on a `width × height` source: SPEC §9's default
+    /// spans and sizes.
+    pub fn view(&self, lens: &Lens, width: u32, height: u32) -> Result<View, ParamError> {
+        self.check()?;
+        let p = self.projection;
+        let alpha = lens.fov();
+        let hfov = match (self.hfov_deg, p) {
+            (Some(h), _) => h.to_radians(),
+            (None, Projection::Latlong | Projection::Cylindrical) => alpha.min(2.0 * PI),
+            (None, Projection::Perspective) => PI / 2.0,
+            (None, _) => PI,
+        };
+        let vfov = self.vfov_deg.map(f64::to_radians);
+        let r = lens.default_radius(width, height);
+        let (w, h) = match (self.size, p) {
+            (Some(s), _) => s,
+            (None, Projection::Latlong | Projection::Cylindrical) => {
+                let v = vfov.unwrap_or(PI);
+                let h = (2.0 * r * v / PI).round().max(1.0);
+                let w = (h * hfov / v).round().max(1.0);
+                (w as u32, h as u32)
+            }
+            (None, _) => {
+                let s = (2.0 * r).round().max(1.0) as u32;
+                (s, s)
+            }
+        };
+        if w == 0 || h == 0 {
+            return Err(ParamError::ZeroSize(w, h));
+        }
+        let [yaw, pitch, roll] = self.yaw_pitch_roll.map(f64::to_radians);
+        Ok(View { projection: p, width: w, height: h, hfov, vfov, rotation: rotation(yaw, pitch, roll) })
+    }
+
+    /// Whether this is the paper's view: latlong, default spans, no rotation.
+    pub fn is_default(&self) -> bool {
+        self.projection == Projection::Latlong
+            && self.hfov_deg.is_none()
+            && self.vfov_deg.is_none()
+            && self.yaw_pitch_roll == [0.0; 3]
+    }
+}
+
+/// The mapping of `lens` through `view` for a `width × height` source picture.
+pub fn mapping(lens: &LensChoice, view: &ViewChoice, circle: Option<Circle>, width: u32, height: u32) -> Result<Mapping, crate::Error> {
+    let lens = lens.lens(circle, width, height)?;
+    let view = view.view(&lens, width, height)?;
+    Ok(Mapping { lens, view })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_papers_options_give_the_papers_mapping() {
+        let c = Circle::new(352.3, 228.7, 214.6);
+        for fov in [180.0, 200.0, 360.0] {
+            let lens = LensChoice::Ideal { kind: Ideal::Equidistant, fov_deg: fov };
+            let m = mapping(&lens, &ViewChoice::default(), Some(c), 700, 480).unwrap();
+            assert_eq!(m, Mapping::new(c, fov, None).unwrap(), "fov {fov}");
+        }
+    }
+
+    #[test]
+    fn ranges_are_checked() {
+        let v = |projection, hfov: Option<f64>, vfov: Option<f64>| ViewChoice { projection, hfov_deg: hfov, vfov_deg: vfov, ..Default::default() }.check();
+        assert!(v(Projection::Perspective, Some(180.0), None).unwrap_err().to_string().contains("(0, 180)"));
+        assert!(v(Projection::Perspective, Some(179.0), None).is_ok());
+        assert!(v(Projection::Perspective, None, Some(60.0)).unwrap_err().to_string().contains("--vfov"));
+        assert!(v(Projection::Stereographic, Some(360.0), None).is_err());
+        assert!(v(Projection::Fisheye, Some(360.0), None).is_ok());
+        assert!(v(Projection::Cylindrical, None, Some(180.0)).is_err());
+        assert!(v(Projection::Latlong, None, Some(180.0)).is_ok());
+        let l = |kind, fov_deg| LensChoice::Ideal { kind, fov_deg }.check();
+        assert!(l(Ideal::Orthographic, 200.0).unwrap_err().to_string().contains("(0, 180]"));
+        assert!(l(Ideal::Orthographic, 180.0).is_ok());
+        assert!(l(Ideal::Stereographic, 360.0).is_err());
+        assert!(l(Ideal::Equisolid, 360.0).is_ok());
+    }
+
+    #[test]
+    fn default_sizes() {
+        let c = Some(Circle::new(500.0, 400.0, 300.0));
+        let lens = LensChoice::Ideal { kind: Ideal::Equidistant, fov_deg: 180.0 };
+        let size = |projection, vfov_deg| {
+            let m = mapping(&lens, &ViewChoice { projection, vfov_deg, ..Default::default() }, c, 1000, 800).unwrap();
+            (m.view.width, m.view.height)
+        };
+        assert_eq!(size(Projection::Perspective, None), (600, 600));
+        assert_eq!(size(Projection::Latlong, Some(90.0)), (600, 300));
+        assert_eq!(size(Projection::Cylindrical, None), (600, 600));
+        assert_eq!(size(Projection::Stereographic, None), (600, 600));
+    }
+}

@@ -1,0 +1,259 @@
+//! Any lens to any view (SPEC §7-§9) on the GPU against the f64 reference: every ideal lens
+//! through a turned perspective view, every projection, every calibrated model (a scaled
+//! calibration and a folding polynomial included), on every route; the fill where there is no
+//! source; and the command line's options and errors.
+
+mod common;
+
+use std::f64::consts::PI;
+use std::path::Path;
+use std::process::Command;
+
+use common::{gpu, psnr, random_image, rng};
+use defish::geometry::{Circle, Mapping};
+use defish::gpu::{Route, Routing};
+use defish::model::{rotation, Ideal, Lens, Model, Projection, View as OutView};
+use defish::raster::View;
+use defish::{reference, Interp};
+use glam::{DMat3, DVec2};
+
+const W: u32 = 400;
+const H: u32 = 300;
+
+/// What one case measures: interior PSNR (8-bit RGBA, bilinear) against the reference, and the
+/// share of pixels whose fill-or-not differs from the reference away from the boundary.
+struct Score {
+    psnr: f64,
+    fill_mismatch: f64,
+    interior: usize,
+}
+
+fn score(m: &Mapping, route: Route, src: &[u8]) -> Score {
+    let view = View { width: W, height: H, channels: 4, data: src };
+    let want = reference::render(view, m, Interp::Bilinear);
+    let got = gpu().remap_routed(view, m, Interp::Bilinear, Routing::Force(route)).unwrap();
+    let (ow, oh) = m.output();
+    let (mut a, mut b, mut mask) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut mismatch, mut counted) = (0usize, 0usize);
+    for row in 0..oh {
+        for col in 0..ow {
+            let c = DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5);
+            let i = (row * ow + col) as usize * 4;
+            let src_pos = m.source_in(c, W, H);
+            let rim = m.rim_distance(c);
+            // Away from the lens's rim, the picture's edges and (fisheye views) the disc's edge.
+            let clear = rim.is_some_and(|r| r.abs() > 0.05)
+                && m.source_position(c).is_none_or(|p| p.x.min(p.y).min(f64::from(W) - p.x).min(f64::from(H) - p.y).abs() > 0.05)
+                && m.view.direction(c + DVec2::new(0.05, 0.05)).is_some() == m.view.direction(c - DVec2::new(0.05, 0.05)).is_some();
+            if clear {
+                counted += 1;
+                let gpu_fill = got[i + 3] == 0;
+                mismatch += usize::from(gpu_fill != src_pos.is_none());
+            }
+            let inside = src_pos.is_some_and(|p| p.x.min(p.y).min(f64::from(W) - p.x).min(f64::from(H) - p.y) >= 1.0)
+                && rim.is_some_and(|r| r >= 1.0);
+            for k in 0..4 {
+                a.push(f64::from(got[i + k]));
+                b.push(f64::from(want[i + k]));
+                mask.push(inside);
+            }
+        }
+    }
+    let interior = mask.iter().filter(|&&m| m).count() / 4;
+    Score { psnr: psnr(&a, &b, &mask, 255.0), fill_mismatch: mismatch as f64 / counted.max(1) as f64, interior }
+}
+
+fn source(test: &str) -> Vec<u8> {
+    let mut r = rng(test);
+    let mut img = random_image(&mut r, W, H, 4, 255.0, |v| v as u8);
+    for px in img.chunks_exact_mut(4) {
+        px[3] = 255;
+    }
+    img
+}
+
+/// Checks a case on every route: interior PSNR at least `bar` dB, fill agreeing with the
+/// reference on all but 0.01 % of the clear pixels (0 measured), and enough interior to mean
+/// something. 8-bit fixed-point bilinear against f64 measures 66 dB on every case here; a
+/// slip of 0.05 px in the chain costs several dB.
+fn check(name: &str, m: &Mapping, src: &[u8], bar: f64) {
+    for route in [Route::Texture, Route::Buffer, Route::Cached] {
+        let s = score(m, route, src);
+        eprintln!("{name} {route:?}: interior {:.1} dB over {} px, fill mismatch {:.4} %", s.psnr, s.interior, s.fill_mismatch * 100.0);
+        assert!(s.interior > 2000, "{name}: only {} interior pixels", s.interior);
+        assert!(s.psnr >= bar, "{name} {route:?}: interior PSNR {:.1} dB < {bar}", s.psnr);
+        assert!(s.fill_mismatch <= 1e-4, "{name} {route:?}: fill differs on {:.3} %", s.fill_mismatch * 100.0);
+    }
+}
+
+fn view(projection: Projection, w: u32, h: u32, hfov_deg: f64, vfov_deg: Option<f64>, ypr: [f64; 3]) -> OutView {
+    let [y, p, r] = ypr.map(f64::to_radians);
+    OutView { projection, width: w, height: h, hfov: hfov_deg.to_radians(), vfov: vfov_deg.map(f64::to_radians), rotation: rotation(y, p, r) }
+}
+
+/// Every ideal lens through a perspective view turned on all three axes, with a circle larger
+/// than the picture on one side (so that the picture's edge cuts it: fill there).
+#[test]
+fn ideal_lenses_through_a_turned_perspective_view() {
+    let src = source("ideal_lenses");
+    for (kind, fov) in [(Ideal::Equidistant, 200.0), (Ideal::Equisolid, 190.0), (Ideal::Stereographic, 200.0), (Ideal::Orthographic, 180.0)] {
+        let lens = Lens::Ideal { kind, circle: Circle::new(205.3, 148.7, 170.2), fov: f64::to_radians(fov) };
+        let m = Mapping { lens, view: view(Projection::Perspective, 240, 180, 100.0, None, [35.0, -20.0, 15.0]) };
+        check(&format!("{} {fov}°", kind.name()), &m, &src, 60.0);
+    }
+}
+
+/// Every projection, each turned a little, from an equidistant 190° lens.
+#[test]
+fn every_projection() {
+    let src = source("every_projection");
+    let lens = Lens::Ideal { kind: Ideal::Equidistant, circle: Circle::new(200.5, 150.0, 140.0), fov: 190f64.to_radians() };
+    for (p, hfov, vfov) in [
+        (Projection::Latlong, 190.0, Some(120.0)),
+        (Projection::Perspective, 120.0, None),
+        (Projection::Cylindrical, 180.0, None),
+        (Projection::Cylindrical, 150.0, Some(100.0)),
+        (Projection::Stereographic, 200.0, None),
+        (Projection::Fisheye, 180.0, None),
+    ] {
+        let m = Mapping { lens: lens.clone(), view: view(p, 260, 200, hfov, vfov, [10.0, 5.0, -8.0]) };
+        check(&format!("{} {hfov}°", p.name()), &m, &src, 60.0);
+    }
+}
+
+fn kb_gopro(scale: f64) -> Model {
+    Model::KannalaBrandt {
+        fx: 437.39885623588623,
+        fy: 436.04683260037081,
+        skew: 3.0,
+        cx: 493.33633876399404,
+        cy: 378.87574965429280,
+        k: [3.6042706451505348e-02, 4.8249154626042470e-02, -4.1071414482824344e-02, 1.1805360966658523e-02],
+    }
+    .scaled(scale)
+}
+
+/// Kannala-Brandt (a real GoPro calibration with skew added, scaled from 1000 x 750 to the
+/// 400 x 300 source), a folding polynomial (nothing past its fold: fill), the double sphere and
+/// OCamCalib, each into a latlong and a turned perspective view.
+#[test]
+fn calibrated_lenses() {
+    let src = source("calibrated_lenses");
+    let fold = Model::KannalaBrandt { fx: 110.0, fy: 110.0, skew: 0.0, cx: 199.5, cy: 149.5, k: [-0.12, 0.0, 0.0, 0.0] };
+    let ds = Model::DoubleSphere { xi: -0.18, alpha: 0.58, fu: 120.0, fv: 119.6, pu: 199.2, pv: 150.3 };
+    let ocam = Model::Ocam {
+        ss: vec![-2.063866e+02, 0.0, 2.165610e-03, -4.495456e-06, 1.810639e-08],
+        invpol: vec![
+            293.052431, 151.538629, -11.130942, 27.892086, 7.952091, -1.062672, 10.373416, 1.171771, -6.054173, 0.762221,
+            3.136665, 0.865190,
+        ],
+        xc: 241.019976,
+        yc: 385.783141,
+        c: 0.998881,
+        d: -0.042038,
+        e: 0.045079,
+    }
+    .scaled(400.0 / 748.0);
+    for (name, model) in [("kannala-brandt", kb_gopro(0.4)), ("folding", fold), ("double sphere", ds), ("ocam", ocam)] {
+        let theta_max = model.theta_max();
+        if name == "folding" {
+            assert!((theta_max - (1.0f64 / 0.36).sqrt()).abs() < 1e-9, "fold at {theta_max}");
+        }
+        let lens = Lens::Calibrated { model, theta_max };
+        let alpha = lens.fov();
+        for v in [view(Projection::Latlong, 300, 200, alpha.to_degrees().min(360.0), None, [0.0; 3]), view(Projection::Perspective, 240, 180, 110.0, None, [-25.0, 15.0, 10.0])] {
+            let m = Mapping { lens: lens.clone(), view: v };
+            check(&format!("{name} {}", v.projection.name()), &m, &src, 60.0);
+        }
+    }
+}
+
+/// SPEC §8's last rule: where the circle is cut by the picture's edge, the output beyond it is
+/// the fill (transparent), not the edge pixel smeared outward.
+#[test]
+fn outside_the_picture_is_fill() {
+    let src = source("outside_is_fill");
+    // A circle much larger than the picture: most of the lat-long output has no source.
+    let m = Mapping::new(Circle::new(200.0, 150.0, 400.0), 180.0, Some((200, 200))).unwrap();
+    let view = View { width: W, height: H, channels: 4, data: &src };
+    let got = gpu().remap(view, &m, Interp::Bilinear).unwrap();
+    let centre = |c: u32, r: u32| got[((r * 200 + c) * 4 + 3) as usize];
+    assert_eq!(centre(100, 100), 255, "the centre has a source");
+    assert_eq!(centre(5, 100), 0, "far left is outside the picture");
+    assert_eq!(centre(100, 5), 0, "the top is outside the picture");
+    assert!(m.source_position(DVec2::new(5.5, 100.5)).is_some() && m.source_in(DVec2::new(5.5, 100.5), W, H).is_none());
+}
+
+/// With no view option the mapping is the paper's: an identity rotation is exact.
+#[test]
+fn default_view_is_the_papers() {
+    let m = Mapping::new(Circle::new(200.0, 150.0, 140.0), 185.0, None).unwrap();
+    assert_eq!((m.view.projection, m.view.rotation, m.view.vfov), (Projection::Latlong, DMat3::IDENTITY, None));
+    assert!((m.view.hfov - 185f64.to_radians()).abs() < 1e-15);
+    let _ = PI;
+}
+
+fn defish(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_defish")).args(args).output().unwrap()
+}
+
+/// The command line: bad combinations are usage errors (exit 2) naming the option; calibration
+/// files with a missing field or another aspect ratio are errors (exit 1) naming the file and
+/// the field; `-v` names the lens and the view.
+#[test]
+fn command_line_lenses_and_views() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let input = d.join("in.png");
+    let img = defish::synth::fisheye(400, 300, &Circle::new(200.0, 150.0, 140.0), 190.0);
+    img.save(&input).unwrap();
+    let out = d.join("out.png");
+    let (i, o) = (input.to_str().unwrap(), out.to_str().unwrap());
+    let c = "200,150,140";
+    let yaml = d.join("cal.yaml");
+    std::fs::write(&yaml, "%YAML:1.0\n---\nimage_width: 800\nimage_height: 600\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 90., 0., 399.5, 0., 90., 299.5, 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 4\n   cols: 1\n   dt: d\n   data: [ 0.01, -0.002, 0., 0. ]\n").unwrap();
+    let no_field = d.join("nofield.yaml");
+    std::fs::write(&no_field, "%YAML:1.0\n---\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 90., 0., 399.5, 0., 90., 299.5, 0., 0., 1. ]\n").unwrap();
+    let other = d.join("other.yaml");
+    std::fs::write(&other, std::fs::read_to_string(&yaml).unwrap().replace("image_height: 600", "image_height: 700")).unwrap();
+    let (y, nf, ot) = (yaml.to_str().unwrap(), no_field.to_str().unwrap(), other.to_str().unwrap());
+    for (name, args, code, needle) in [
+        ("perspective at 180", vec!["correct", i, "-o", o, "--circle", c, "--projection", "perspective", "--hfov", "180"], 2, "--hfov"),
+        ("orthographic past 180", vec!["correct", i, "-o", o, "--circle", c, "--lens", "orthographic", "--fov", "200"], 2, "--fov"),
+        ("vfov with perspective", vec!["correct", i, "-o", o, "--circle", c, "--projection", "perspective", "--vfov", "60"], 2, "--vfov"),
+        ("stereographic lens at 360", vec!["correct", i, "-o", o, "--circle", c, "--lens", "stereographic", "--fov", "360"], 2, "--fov"),
+        ("calib with circle", vec!["correct", i, "-o", o, "--circle", c, "--calib", y], 2, "--circle"),
+        ("camera without calib", vec!["correct", i, "-o", o, "--camera", "cam1"], 2, "--calib"),
+        ("calib without a field", vec!["correct", i, "-o", o, "--calib", nf], 1, "distortion_coefficients"),
+        ("calib of another aspect", vec!["correct", i, "-o", o, "--calib", ot], 1, "aspect ratio"),
+        ("calib missing", vec!["correct", i, "-o", o, "--calib", "/no/such.yaml"], 1, "/no/such.yaml"),
+    ] {
+        let r = defish(&args);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(code), "{name}: {err}");
+        assert!(err.starts_with("error:") && err.contains(needle), "{name}: {err}");
+        assert!(!out.exists(), "{name}: wrote output");
+    }
+    // A calibration for 800 x 600 on the 400 x 300 picture (scaled), turned perspective, -v.
+    let r = defish(&["-v", "correct", i, "-o", o, "--calib", y, "--projection", "perspective", "--yaw", "20", "--size", "200x150"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    assert!(err.contains("Kannala-Brandt") && err.contains("perspective view 200x150"), "{err}");
+    let pic = image::open(&out).unwrap();
+    assert_eq!((pic.width(), pic.height()), (200, 150));
+    // The same through `stream`: raw rgb24 frames equal the still.
+    let raw = image::open(&input).unwrap().to_rgb8().into_raw();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_defish"))
+        .args(["stream", "--size", "400x300", "--pix-fmt", "rgb24", "--calib", y, "--projection", "perspective", "--yaw", "20", "--out-size", "200x150"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    child.stdin.take().unwrap().write_all(&raw).unwrap();
+    let s = child.wait_with_output().unwrap();
+    assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
+    assert_eq!(s.stdout, pic.to_rgb8().into_raw(), "the stream's frame equals the still");
+    let _ = Path::new(y);
+}
