@@ -33,6 +33,10 @@ assets: vulkan build
 	$(DEFISH) correct assets/demo-fisheye.png -o assets/demo-latlong.png \
 		--circle $(DEMO_CIRCLE) --fov $(DEMO_FOV)
 	$(DEFISH) detect assets/demo-fisheye.png --overlay assets/demo-overlay.jpg
+	$(DEFISH) correct assets/demo-fisheye.png -o assets/demo-perspective.jpg --circle $(DEMO_CIRCLE) \
+		--fov $(DEMO_FOV) --projection perspective --hfov 100 --yaw 35 --pitch -10 --size 800x600
+	$(DEFISH) correct assets/demo-fisheye.png -o assets/demo-planet.jpg --circle $(DEMO_CIRCLE) \
+		--fov $(DEMO_FOV) --projection stereographic --hfov 250 --pitch -90 --size 700x700
 	$(DEFISH) synth assets/hard-fisheye.jpg --canvas 1280x800 --circle $(HARD_CIRCLE) --fov 190 \
 		--dark-floor --vignette 0.6 --noise 6
 	$(DEFISH) detect assets/hard-fisheye.jpg --overlay assets/hard-overlay.jpg

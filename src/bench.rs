@@ -122,6 +122,16 @@ fn mapping(side: u32) -> Mapping {
     Mapping::new(Circle::new(c, c, c), 180.0, Some((side, side))).expect("valid")
 }
 
+/// The same lens through a perspective view 100° across, turned 20° right and 10° up (the
+/// `perspective` rows: the view most users want).
+fn perspective(side: u32) -> Mapping {
+    let mut m = mapping(side);
+    m.view.projection = crate::model::Projection::Perspective;
+    m.view.hfov = 100f64.to_radians();
+    m.view.rotation = crate::model::rotation(20f64.to_radians(), 10f64.to_radians(), 0.0);
+    m
+}
+
 /// Runs every case and returns them in order; `progress` hears about each as it finishes.
 pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&Case)) -> Result<Vec<Case>, Error> {
     let mut cases = Vec::new();
@@ -151,6 +161,9 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
         let ff = if ffmpeg { ffmpeg_v360(side, &input) } else { None };
         stream.ratio = ff.map(|f| f[0] / stream.ms[0]);
         push(stream, &mut cases);
+        let mut persp = stream_case(remapper, &perspective(side), spec, &input, n, Routing::Stream)?;
+        persp.name = "perspective".into();
+        push(persp, &mut cases);
         if let Some(ms) = ff {
             let c = Case {
                 name: "ffmpeg-v360".into(),

@@ -643,12 +643,13 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
                     format!("({:.2}, {:.2}) r {:.2}{}", c.cx, c.cy, c.radius, if r.detected { ", detected on frame 1" } else { "" })
                 });
                 format!(
-                    "{} frames {}x{} -> {}x{}, circle {circle}, {:.2} s, {:.1} frames/s",
+                    "{} frames {}x{} -> {}x{}, circle {circle}, {}, {:.2} s, {:.1} frames/s",
                     r.frames,
                     r.in_size.0,
                     r.in_size.1,
                     r.out_size.0,
                     r.out_size.1,
+                    r.chain.as_deref().unwrap_or("no lens"),
                     r.seconds,
                     r.frames as f64 / r.seconds.max(1e-9)
                 )

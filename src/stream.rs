@@ -120,6 +120,8 @@ pub struct Report {
     pub in_size: (u32, u32),
     /// Output frame size.
     pub out_size: (u32, u32),
+    /// The lens and the view, in words (for `-v`), where the stream had frames.
+    pub chain: Option<String>,
     /// Wall time from the first byte to the last frame written, seconds.
     pub seconds: f64,
 }
@@ -713,7 +715,8 @@ fn upload<R: Read>(
         false => None,
     };
     let out_size = mapping.as_ref().map_or(opts.view.size.unwrap_or(shape.in_size), Mapping::output);
-    let report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0 };
+    let chain = mapping.as_ref().map(|m| format!("{}; {}", m.lens.describe(), m.view.describe()));
+    let report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0, chain };
     let header = shape.out_header(out_size);
     let Some(mapping) = mapping.filter(|_| any) else {
         let _ = setup_tx.send(Setup { report, header, frames: None });

@@ -320,7 +320,7 @@ fn bench_writes_json_and_plot() {
     let list: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let cases = list.as_array().unwrap();
     let names: Vec<&str> = cases.iter().map(|c| c["name"].as_str().unwrap()).collect();
-    assert_eq!(names, ["still", "stream", "still", "stream", "detect"], "{names:?}");
+    assert_eq!(names, ["still", "stream", "perspective", "still", "stream", "perspective", "detect"], "{names:?}");
     for c in cases {
         for k in ["width", "height", "ms_per_frame", "mpix_per_s"] {
             assert!(c[k].as_f64().is_some_and(|v| v > 0.0), "{k} in {c}");
@@ -334,7 +334,7 @@ fn bench_writes_json_and_plot() {
         let (shown, host) = (c["compute_ms"].as_f64().unwrap(), c["host_compute_ms"].as_f64().unwrap());
         assert!(shown > 0.0 && shown <= host + 0.1, "compute {shown} ms against {host} ms on the host: {c}");
     }
-    assert_eq!(cases[2]["width"], 128);
+    assert_eq!(cases[3]["width"], 128);
     let svg = std::fs::read_to_string(&svg).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("stream"), "not an SVG plot");
 }

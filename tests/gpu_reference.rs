@@ -87,7 +87,7 @@ fn bilinear_u8_matches_reference() {
         total += n;
         within += d.within * n;
         identical += d.identical * n;
-        let interior_max = interior_max_diff(&got, &want, &m);
+        let interior_max = interior_max_diff(&got, &want, &m, (f64::from(w), f64::from(h)));
         if interior_max > 2.0 {
             let dir = dump_rgba8("bilinear_u8", m.view.width, m.view.height, &got, &want);
             panic!("case {case} {m:?}: {d:?}, interior max {interior_max}; images in {}", dir.display());
@@ -114,7 +114,7 @@ fn bilinear_u16_matches_reference() {
         let n = f64::from(m.view.width * m.view.height);
         total += n;
         within += d.within * n;
-        let interior_max = interior_max_diff(&got, &want, &m);
+        let interior_max = interior_max_diff(&got, &want, &m, (f64::from(w), f64::from(h)));
         assert!(interior_max <= 514.0, "case {case} {m:?}: {d:?}, interior max {interior_max}");
         // Random 16-bit content hits a multiple of 257 once in 257 samples.
         let content: Vec<u16> = got.chunks_exact(4).filter(|p| p[3] != 0).flatten().copied().collect();
@@ -129,11 +129,13 @@ fn bilinear_u16_matches_reference() {
 }
 
 /// The largest difference over pixels whose source lies clearly inside the circle.
-fn interior_max_diff<T: Copy + Into<f64>>(got: &[T], want: &[T], m: &Mapping) -> f64 {
+fn interior_max_diff<T: Copy + Into<f64>>(got: &[T], want: &[T], m: &Mapping, (src_w, src_h): (f64, f64)) -> f64 {
     let mut max = 0f64;
     for row in 0..m.view.height {
         for col in 0..m.view.width {
-            if m.rim_distance(DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5)).unwrap() < 1e-2 {
+            let c = DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5);
+            let near_edge = m.source_position(c).is_some_and(|p| p.x.min(p.y).min(src_w - p.x).min(src_h - p.y).abs() < 1e-2);
+            if m.rim_distance(c).unwrap() < 1e-2 || near_edge {
                 continue;
             }
             let i = (row * m.view.width + col) as usize * 4;
@@ -195,7 +197,12 @@ fn planes_match_reference() {
             within += usize::from(g.abs_diff(e) <= 1);
             let (col, row) = (k as u32 % spec.out_width, k as u32 / spec.out_width);
             let frame = (DVec2::new(f64::from(col), f64::from(row)) + 0.5) * to64(scale) + to64(offset);
-            let interior = m.rim_distance(frame).unwrap() > 1e-2;
+            // Clear of the rim and of the plane's edges (SPEC §8: no source outside the picture).
+            let clear_of_edges = m.source_position(frame).is_none_or(|p| {
+                let q = (p - to64(offset)) / to64(scale);
+                q.x.min(q.y).min(f64::from(spec.width) - q.x).min(f64::from(spec.height) - q.y).abs() > 1e-2
+            });
+            let interior = m.rim_distance(frame).unwrap() > 1e-2 && clear_of_edges;
             assert!(
                 !interior || g.abs_diff(e) <= 2,
                 "case {case} siting {scale:?} {offset:?}: pixel ({col}, {row}) {g} vs {e}"
