@@ -11,7 +11,8 @@ use defish::error::{check_circle, check_size};
 use defish::geometry::{Circle, Mapping};
 use defish::{still, AdapterPreference, Context, Error, Interp, Remapper};
 
-/// Fisheye to latitude-longitude correction on the GPU (Vulkan, or lavapipe without a GPU).
+/// Fisheye correction on the GPU (Vulkan, or lavapipe without a GPU): any lens, ideal or
+/// calibrated, to a latitude-longitude, perspective, cylindrical, stereographic or fisheye view.
 #[derive(Parser)]
 #[command(version, about, propagate_version = true)]
 struct Cli {
@@ -27,7 +28,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Correct a fisheye still image into a latitude-longitude image.
+    /// Correct a fisheye still image into a latitude-longitude, perspective or other view.
     Correct(CorrectArgs),
     /// Find the image circle of a fisheye picture and print it.
     Detect(DetectArgs),
@@ -68,7 +69,7 @@ struct StreamArgs {
     /// Raw pixel format, as ffmpeg names it.
     #[arg(long, value_enum)]
     pix_fmt: Option<PixFmtArg>,
-    /// Output frame size; default as SPEC §9 (latlong: height 2R, width 2R·hfov/180°).
+    /// Output frame size; default as for `correct --size`.
     #[arg(long, value_parser = parse_size, value_name = "WxH")]
     out_size: Option<(u32, u32)>,
     #[command(flatten)]
@@ -78,7 +79,7 @@ struct StreamArgs {
 /// The lens, the view and the sampler: the options `correct` and `stream` share (SPEC §7-§9).
 #[derive(clap::Args)]
 struct ChainArgs {
-    /// The lens model of an ideal lens (SPEC §7).
+    /// The model of an ideal lens.
     #[arg(long, value_enum, default_value_t = LensArg::Equidistant, help_heading = "Lens")]
     lens: LensArg,
     /// Lens field of view in degrees, in (0, 360] (orthographic (0, 180], stereographic
@@ -96,7 +97,7 @@ struct ChainArgs {
     /// The camera of a kalibr camchain (default cam0).
     #[arg(long, value_name = "NAME", requires = "calib", help_heading = "Lens")]
     camera: Option<String>,
-    /// The output projection (SPEC §9).
+    /// The output projection.
     #[arg(long, value_enum, default_value_t = ProjectionArg::Latlong, help_heading = "View")]
     projection: ProjectionArg,
     /// Horizontal field of view of the output in degrees; default: the lens's (latlong,
@@ -247,9 +248,8 @@ struct CorrectArgs {
     /// The output's format, for `-o -` (else the extension's).
     #[arg(long, value_enum)]
     format: Option<ImageFormatArg>,
-    /// Output size; default as SPEC §9 (latlong: height 2R, width 2R·hfov/180°; perspective,
-    /// stereographic, fisheye: 2R square; with --calib, R is from the principal point to the
-    /// nearest edge).
+    /// Output size; default: latlong and cylindrical height 2R·vfov/180°, width height·hfov/vfov;
+    /// the others 2R square (with --calib, R is from the principal point to the nearest edge).
     #[arg(long, value_parser = parse_size, value_name = "WxH")]
     size: Option<(u32, u32)>,
     #[command(flatten)]
