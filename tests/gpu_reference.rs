@@ -28,6 +28,36 @@ const CASES: usize = 12;
 /// The tests of 8-bit data take each route in turn.
 const ROUTES: [Route; 3] = [Route::Texture, Route::Buffer, Route::Cached];
 
+/// 16-bit: nearest is identical to the reference, case by case, on every pixel but those whose
+/// f64 source lies within 1e-3 px of a pixel boundary or of the rim (a texel shifted by one
+/// passed every test before this one: it fails here on most pixels of every case).
+#[test]
+fn nearest_u16_matches_reference() {
+    let mut rng = rng("nearest_u16");
+    for case in 0..CASES / 2 {
+        let (w, h, m) = random_mapping(&mut rng);
+        let src = random_image(&mut rng, w, h, 4, 65535.0, |v| v as u16);
+        let view = View { width: w, height: h, channels: 4, data: &src };
+        let want = reference::render(view, &m, Interp::Nearest);
+        let got = gpu().remap(view, &m, Interp::Nearest).unwrap();
+        let ow = m.view.width;
+        let (mut same, mut unexplained) = (0usize, 0usize);
+        for (k, (g, e)) in got.chunks_exact(4).zip(want.chunks_exact(4)).enumerate() {
+            if g == e {
+                same += 1;
+                continue;
+            }
+            let centre = DVec2::new(f64::from(k as u32 % ow) + 0.5, f64::from(k as u32 / ow) + 0.5);
+            let p = m.source_position(centre).unwrap_or(DVec2::NAN);
+            let to_edge = |v: f64| (v - v.round()).abs();
+            let explained = to_edge(p.x) < 1e-3 || to_edge(p.y) < 1e-3 || m.rim_distance(centre).unwrap().abs() < 1e-3;
+            unexplained += usize::from(!explained);
+        }
+        let n = got.len() / 4;
+        assert_eq!(unexplained, 0, "case {case} {m:?}: {unexplained} of {n} pixels differ away from any boundary ({same} identical)");
+    }
+}
+
 /// 8-bit: nearest is identical on ≥ 99.9 % of pixels over all cases, and every pixel that
 /// differs is explained: its f64 source position lies within 1e-3 px of a pixel boundary or of
 /// the rim, where f32 rounding (about 1e-4 px at these sizes) may pick the other side.
