@@ -67,6 +67,25 @@ impl<T: Channel> View<'_, T> {
     }
 }
 
+/// The CPU twin of the 8-bit routes' fixed-point bilinear sampling (`footprint` and `mix8` in
+/// shaders/fixed_point.wgsl), step for step: the position `q` in f32, the weights rounded to
+/// 1/256 across and 1/65536 down, each row exact in 16 bits, one rounding (halves up) at the
+/// end. It tells the arithmetic's own rounding apart from the chain's, and is what a change to
+/// `mix8` is held to.
+pub fn bilinear8_fixed(src: View<'_, u8>, q: glam::Vec2, ch: usize) -> u8 {
+    let r = q - glam::Vec2::splat(0.5);
+    let r0 = r.floor();
+    let wx = ((r.x - r0.x) * 256.0 + 0.5).floor() as u32;
+    let wy = ((r.y - r0.y) * 65536.0 + 0.5).floor() as u32;
+    let (i, j) = (r0.x as i64, r0.y as i64);
+    let t = |di: i64, dj: i64| src.texel(i + di, j + dj, ch) as u32;
+    // Each row a (256 - w) + b w in 16 bits, then top (65536 - wy) + bottom wy, rounded.
+    let top = (t(0, 0) << 8) + t(1, 0) * wx - t(0, 0) * wx;
+    let bottom = (t(0, 1) << 8) + t(1, 1) * wx - t(0, 1) * wx;
+    let v = (u64::from(top) << 16) + u64::from(bottom) * u64::from(wy) - u64::from(top) * u64::from(wy) + 0x80_0000;
+    (v >> 24) as u8
+}
+
 /// RGB pixels to RGBA words with alpha 255, written straight into `dst` (a mapped GPU buffer,
 /// or ordinary memory through [`WriteOnly::from_mut`]), which holds exactly the RGBA pixels.
 /// Sixteen pixels at a time, with byte shuffles where the CPU has SSSE3 (x86-64 CPUs since

@@ -46,7 +46,7 @@ fn interior_psnr(input: &DynamicImage, output: &DynamicImage, m: &Mapping) -> f6
 }
 
 /// An off-centre circle on a non-square canvas at 180° and 200°, with an explicit output size:
-/// interior PSNR ≥ 48 dB against the reference (a half-pixel slip scores about 45), and nothing
+/// interior PSNR ≥ 70 dB against the reference (74-75 measured; a half-pixel slip scores about 45), and nothing
 /// on stderr.
 #[test]
 fn correct_matches_reference() {
@@ -65,7 +65,8 @@ fn correct_matches_reference() {
         assert_eq!(stderr(&o), "", "stderr must stay quiet");
         let m = Mapping::new(circle, fov, Some((520, 410))).unwrap();
         let score = interior_psnr(&img, &image::open(&output).unwrap(), &m);
-        assert!(score >= 48.0, "fov {fov}: interior PSNR {score:.1} dB");
+        eprintln!("fov {fov}: interior PSNR {score:.1} dB");
+        assert!(score >= 70.0, "fov {fov}: interior PSNR {score:.1} dB (74-75 measured)");
     }
 }
 
@@ -261,7 +262,8 @@ fn input_at_the_device_limit_works() {
     assert!(o.status.success(), "{}", stderr(&o));
     let m = Mapping::new(circle, 180.0, Some((48, 32))).unwrap();
     let score = interior_psnr(&img, &image::open(&out).unwrap(), &m);
-    assert!(score >= 48.0, "interior PSNR {score:.1} dB");
+    eprintln!("at the device limit: interior PSNR {score:.1} dB");
+    assert!(score >= 62.0, "interior PSNR {score:.1} dB (66.3 measured)");
 }
 
 /// `detect --json` prints SPEC §6's object; `--overlay` writes a picture the input's size;

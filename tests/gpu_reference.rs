@@ -25,6 +25,15 @@ fn random_mapping(rng: &mut impl Rng) -> (u32, u32, Mapping) {
 
 const CASES: usize = 12;
 
+/// The pixels (or samples) of one case allowed to miss: not identical with `nearest`, more than
+/// one level off with `bilinear`. Per case, since a pooled share could hide one bad case inside
+/// a large one: 0.1 % of them, and at least three (the smallest cases have about a hundred
+/// samples). Over 180 random cases of each test the most measured was 0.03 % (nearest), 0.013 %
+/// (bilinear, 8 and 16 bits) and 4 of 7748 samples (planes).
+fn misses_allowed(n: usize) -> usize {
+    ((n as f64 * 0.001).ceil() as usize).max(3)
+}
+
 /// The tests of 8-bit data take each route in turn.
 const ROUTES: [Route; 3] = [Route::Texture, Route::Buffer, Route::Cached];
 
@@ -58,7 +67,7 @@ fn nearest_u16_matches_reference() {
     }
 }
 
-/// 8-bit: nearest is identical on ≥ 99.9 % of pixels over all cases, and every pixel that
+/// 8-bit: nearest is identical on all but [`misses_allowed`] pixels of every case, and every pixel that
 /// differs is explained: its f64 source position lies within 1e-3 px of a pixel boundary or of
 /// the rim, where f32 rounding (about 1e-4 px at these sizes) may pick the other side.
 #[test]
@@ -72,6 +81,7 @@ fn nearest_u8_matches_reference() {
         let want = reference::render(view, &m, Interp::Nearest);
         let got = gpu().remap_routed(view, &m, Interp::Nearest, Routing::Force(ROUTES[case % 3])).unwrap();
         let ow = m.view.width;
+        let (case_total, case_same) = (total, same);
         for (k, (g, e)) in got.chunks_exact(4).zip(want.chunks_exact(4)).enumerate() {
             total += 1;
             if g == e {
@@ -93,12 +103,15 @@ fn nearest_u8_matches_reference() {
                 );
             }
         }
+        let (n, misses) = (total - case_total, (total - case_total) - (same - case_same));
+        eprintln!("nearest_u8 case {case}: {misses} of {n} pixels differ");
+        assert!(misses <= misses_allowed(n), "case {case} {m:?}: {misses} of {n} pixels differ");
     }
     let identical = same as f64 / total as f64;
-    assert!(identical >= 0.999, "identical on {identical} of {total} pixels");
+    eprintln!("nearest_u8: identical {identical:.5} of {total} pixels");
 }
 
-/// 8-bit: bilinear within 1 level on ≥ 99.9 % of pixels over all cases and never more than 2
+/// 8-bit: bilinear within 1 level on all but [`misses_allowed`] pixels of every case and never more than 2
 /// off inside the circle. Position errors of 1e-4 px times gradients of up to ~100 levels a
 /// pixel move a value by ~0.01, which turns the rounding of values near a half either way:
 /// 1 level. Pixels within 0.01 px of the rim may flip between fill and content.
@@ -117,6 +130,9 @@ fn bilinear_u8_matches_reference() {
         total += n;
         within += d.within * n;
         identical += d.identical * n;
+        let misses = ((1.0 - d.within) * n).round() as usize;
+        eprintln!("bilinear_u8 case {case}: {misses} of {n} pixels more than 1 level off");
+        assert!(misses <= misses_allowed(n as usize), "case {case} {m:?}: {misses} of {n} pixels more than 1 level off");
         let interior_max = interior_max_diff(&got, &want, &m, (f64::from(w), f64::from(h)));
         if interior_max > 2.0 {
             let dir = dump_rgba8("bilinear_u8", m.view.width, m.view.height, &got, &want);
@@ -126,6 +142,53 @@ fn bilinear_u8_matches_reference() {
     // For the record (--nocapture): how often the fixed-point weights land on the reference.
     eprintln!("bilinear_u8: identical {:.4}, within 1 level {:.5} of {total} pixels", identical / total, within / total);
     assert!(within / total >= 0.999, "within 1 level on {} of {total} pixels", within / total);
+}
+
+/// The fixed-point arithmetic itself, case by case: the GPU's 8-bit bilinear equals its CPU
+/// twin (`raster::bilinear8_fixed`, fed the f64 chain's position in f32) on ≥ 98.5 % of the
+/// interior samples of every case, and against the f64 reference it is identical on ≥ 96.5 %
+/// with a mean signed error within ±0.015 levels. Over 240 random cases: at least 99.17 %,
+/// 97.48 % and at most 0.0088 (the twin's misses are the f32 chain's own rounding moving a
+/// weight by one step). A `mix8` that truncates instead of rounding measures 50 %, 50 % and
+/// -0.50: it fails all three.
+#[test]
+fn fixed_point_bilinear_is_unbiased() {
+    use defish::raster::bilinear8_fixed;
+    let mut rng = rng("fixed_point");
+    for case in 0..CASES {
+        let (w, h, m) = random_mapping(&mut rng);
+        let src = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
+        let view = View { width: w, height: h, channels: 4, data: &src };
+        let want = reference::render(view, &m, Interp::Bilinear);
+        let got = gpu().remap_routed(view, &m, Interp::Bilinear, Routing::Force(ROUTES[case % 3])).unwrap();
+        let (ow, oh) = m.output();
+        let (mut n, mut twin_same, mut ref_same, mut bias) = (0usize, 0usize, 0usize, 0f64);
+        for row in 0..oh {
+            for col in 0..ow {
+                let c = DVec2::new(f64::from(col) + 0.5, f64::from(row) + 0.5);
+                let Some(p) = m.source_in(c, w, h) else { continue };
+                if m.rim_distance(c).unwrap() < 1.0 || p.x.min(p.y).min(f64::from(w) - p.x).min(f64::from(h) - p.y) < 1.0 {
+                    continue;
+                }
+                let i = (row * ow + col) as usize * 4;
+                for ch in 0..4 {
+                    n += 1;
+                    let twin = bilinear8_fixed(view, p.as_vec2(), ch);
+                    twin_same += usize::from(twin == got[i + ch]);
+                    ref_same += usize::from(want[i + ch] == got[i + ch]);
+                    bias += f64::from(got[i + ch]) - f64::from(want[i + ch]);
+                }
+            }
+        }
+        if n < 2000 {
+            continue; // a circle almost outside its picture: too few samples to judge
+        }
+        let (twin, same, bias) = (twin_same as f64 / n as f64, ref_same as f64 / n as f64, bias / n as f64);
+        eprintln!("case {case}: {n} samples, equal to the twin {twin:.4}, identical to the reference {same:.4}, bias {bias:+.4}");
+        assert!(twin >= 0.985, "case {case} {m:?}: equal to the fixed-point twin on {twin:.4}");
+        assert!(same >= 0.965, "case {case} {m:?}: identical to the reference on {same:.4}");
+        assert!(bias.abs() <= 0.015, "case {case} {m:?}: mean signed error {bias:+.4} levels");
+    }
 }
 
 /// 16-bit: the same budgets in 16-bit levels (1 level of 8 bits = 257), and the output carries
@@ -144,6 +207,9 @@ fn bilinear_u16_matches_reference() {
         let n = f64::from(m.view.width * m.view.height);
         total += n;
         within += d.within * n;
+        let misses = ((1.0 - d.within) * n).round() as usize;
+        eprintln!("bilinear_u16 case {case}: {misses} of {n} pixels more than 257 levels off");
+        assert!(misses <= misses_allowed(n as usize), "case {case} {m:?}: {misses} of {n} pixels more than 257 levels off");
         let interior_max = interior_max_diff(&got, &want, &m, (f64::from(w), f64::from(h)));
         assert!(interior_max <= 514.0, "case {case} {m:?}: {d:?}, interior max {interior_max}");
         // Random 16-bit content hits a multiple of 257 once in 257 samples.
@@ -222,6 +288,7 @@ fn planes_match_reference() {
             to64(offset),
             128u8,
         );
+        let (case_total, case_within) = (total, within);
         for (k, (&g, &e)) in got.iter().zip(&want).enumerate() {
             total += 1;
             within += usize::from(g.abs_diff(e) <= 1);
@@ -238,6 +305,9 @@ fn planes_match_reference() {
                 "case {case} siting {scale:?} {offset:?}: pixel ({col}, {row}) {g} vs {e}"
             );
         }
+        let (n, misses) = (total - case_total, (total - case_total) - (within - case_within));
+        eprintln!("planes case {case}: {misses} of {n} samples more than 1 level off");
+        assert!(misses <= misses_allowed(n), "case {case} siting {scale:?} {offset:?}: {misses} of {n} samples more than 1 level off");
     }
     assert!(within as f64 >= 0.999 * total as f64, "within 1 level on {within} of {total}");
 }

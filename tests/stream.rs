@@ -109,7 +109,8 @@ fn raw_rgb24_through_ffmpeg() {
     let got = &out[k * frame_out..(k + 1) * frame_out];
     let want = reference::render(View { width: W, height: H, channels: 3, data: src }, &m, Interp::Bilinear);
     let score = plane_psnr(got, &want, &m, (ow, oh), DVec2::ONE, DVec2::ZERO, 3);
-    assert!(score >= 48.0, "frame {k}: interior PSNR {score:.1} dB");
+    eprintln!("raw rgb24 frame {k}: interior PSNR {score:.1} dB");
+    assert!(score >= 68.0, "frame {k}: interior PSNR {score:.1} dB (72.2 measured)");
 
     let png = dir.path().join("frame.png");
     image::RgbImage::from_raw(W, H, src.to_vec()).unwrap().save(&png).unwrap();
@@ -120,7 +121,9 @@ fn raw_rgb24_through_ffmpeg() {
 
 /// YUV4MPEG2 in 4:2:0 (each siting tag), 4:2:2, 4:4:4 and mono: the header keeps its fields but
 /// the size, every plane of a chosen frame matches the f64 reference of its own geometry, and
-/// ffmpeg reads the result back with the same number of frames.
+/// ffmpeg reads the result back with the same number of frames. The sitings below are ffmpeg's
+/// reading of the tags (its yuv4mpeg demuxer: 420jpeg centre, 420mpeg2 left, 420paldv top
+/// left, 4:2:2 left), written here independently of the table in src/stream.rs that they check.
 #[test]
 fn y4m_through_ffmpeg() {
     let Some(ff) = ffmpeg() else { return };
@@ -184,7 +187,10 @@ fn y4m_through_ffmpeg() {
             let fill = if p == 0 { 16 } else { 128 };
             let want = reference::render_plane(View { width: sw, height: sh, channels: 1, data: src }, &m, Interp::Bilinear, pout, scale, off, fill);
             let score = plane_psnr(got, &want, &m, pout, scale, off, 1);
-            assert!(score >= 48.0, "{tag} plane {p}: interior PSNR {score:.1} dB");
+            // Measured 72.1-81.6 dB on every plane; C420mpeg2's chroma sited as 420jpeg's
+            // measures 56.6 and 60.3 dB, which this bar catches (48 dB did not).
+            eprintln!("{tag} plane {p}: interior PSNR {score:.1} dB");
+            assert!(score >= 70.0, "{tag} plane {p}: interior PSNR {score:.1} dB");
         }
         let back = ok(run(ff, &["-v", "error", "-f", "yuv4mpegpipe", "-i", "-", "-f", "framemd5", "-"], &out), "ffmpeg reading y4m back");
         let lines = String::from_utf8(back).unwrap().lines().filter(|l| !l.starts_with('#')).count();
