@@ -286,8 +286,8 @@ fn ocam_txt(text: &str) -> Result<Parsed, String> {
         Ok(b[1..].to_vec())
     };
     let (ss, invpol) = (poly(0)?, poly(1)?);
-    if invpol.len() > crate::gpu::params::MAX_INVPOL {
-        return Err(format!("invpol has {} terms; defish takes at most {}", invpol.len(), crate::gpu::params::MAX_INVPOL));
+    if invpol.len() > crate::gpu::uniforms::MAX_INVPOL {
+        return Err(format!("invpol has {} terms; defish takes at most {}", invpol.len(), crate::gpu::uniforms::MAX_INVPOL));
     }
     let pair = |i: usize, n: usize| -> Result<&[f64], String> {
         if blocks[i].len() != n {

@@ -1,0 +1,141 @@
+//! The pipeline registry: each pipeline is an entry point of the remap shader built for one
+//! [`Variant`] (sampler, lens model, output projection: pipeline constants), keyed by what it is
+//! instead of an index, and made the first time it is needed.
+
+use super::*;
+
+/// A compute pipeline and the layout of its bind group.
+pub(super) struct Pipeline {
+    pub(super) layout: wgpu::BindGroupLayout,
+    pub(super) pipeline: wgpu::ComputePipeline,
+}
+
+/// What a pipeline is made for besides its kind: the sampler, the lens model and the output
+/// projection (the `INTERP`, `LENS` and `PROJECTION` pipeline constants).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(super) struct Variant {
+    pub(super) interp: Interp,
+    pub(super) lens: u32,
+    pub(super) projection: u32,
+}
+
+impl Variant {
+    pub(super) fn of(mapping: &Mapping, interp: Interp) -> Self {
+        Self { interp, lens: uniforms::lens_code(&mapping.lens), projection: uniforms::projection_code(mapping.view.projection) }
+    }
+}
+
+/// The shader's pipelines: entry point, bindings and, for the buffer routes, bytes a pixel.
+/// Each is built for one [`Variant`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(super) enum Kind {
+    TexU8,
+    TexU16,
+    TexPlane8,
+    Buffer(PlaneFormat),
+    Cached(PlaneFormat),
+    BuildMap,
+}
+
+impl Kind {
+    pub(super) fn of(route: Route, format: PlaneFormat) -> Self {
+        match (route, format) {
+            (Route::Texture, PlaneFormat::Rgba16) => Kind::TexU16,
+            (Route::Texture, PlaneFormat::Gray8) => Kind::TexPlane8,
+            (Route::Texture, _) => Kind::TexU8,
+            (Route::Buffer, f) => Kind::Buffer(f),
+            (Route::Cached, f) => Kind::Cached(f),
+        }
+    }
+
+    pub(super) fn entry_point(self) -> &'static str {
+        match self {
+            Kind::TexU8 => "remap_u8",
+            Kind::TexU16 => "remap_u16",
+            Kind::TexPlane8 => "remap_plane8",
+            Kind::Buffer(_) => "remap_buf",
+            Kind::Cached(_) => "remap_cached",
+            Kind::BuildMap => "build_map",
+        }
+    }
+
+    pub(super) fn bindings(self) -> Vec<wgpu::BindGroupLayoutEntry> {
+        let rgba8 = storage_texture(wgpu::TextureFormat::Rgba8Uint);
+        match self {
+            Kind::TexU8 | Kind::TexPlane8 => {
+                vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(2, rgba8), entry(7, NEAREST)]
+            }
+            Kind::TexU16 => vec![
+                entry(0, UNIFORM),
+                entry(1, SAMPLED),
+                entry(3, storage_texture(wgpu::TextureFormat::Rgba16Uint)),
+            ],
+            Kind::Buffer(_) => {
+                vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(7, NEAREST), entry(5, STORAGE), entry(10, UNIFORM)]
+            }
+            Kind::Cached(_) => vec![
+                entry(0, UNIFORM),
+                entry(14, SAMPLED_LAYERS),
+                entry(9, SAMPLED),
+                entry(7, NEAREST),
+                entry(8, STORAGE),
+                entry(10, UNIFORM),
+                entry(13, STORAGE),
+            ],
+            Kind::BuildMap => vec![entry(0, UNIFORM), entry(8, STORAGE), entry(10, UNIFORM)],
+        }
+    }
+
+    /// The `BPP` pipeline constant (bytes a pixel of the buffer routes).
+    pub(super) fn bpp(self) -> u32 {
+        match self {
+            Kind::Buffer(f) | Kind::Cached(f) => f.bytes_per_pixel(),
+            _ => 4,
+        }
+    }
+}
+
+impl Remapper {
+    /// The pipeline `kind` in `variant` (sampler, lens, projection), built on first use
+    /// (inside the caller's error scope).
+    pub(super) fn pipeline(&self, kind: Kind, variant: Variant) -> Arc<Pipeline> {
+        let mut pipelines = self.pipelines.lock().unwrap_or_else(|p| p.into_inner());
+        let made = pipelines.entry((kind, variant)).or_insert_with(|| {
+            let device = &self.ctx.device;
+            let name = kind.entry_point();
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(name),
+                entries: &kind.bindings(),
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(name),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(name),
+                layout: Some(&pipeline_layout),
+                module: &self.module,
+                entry_point: Some(name),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &[
+                        ("BPP", f64::from(kind.bpp())),
+                        ("INTERP", f64::from(variant.interp.shader_code())),
+                        ("LENS", f64::from(variant.lens)),
+                        ("PROJECTION", f64::from(variant.projection)),
+                    ],
+                    ..Default::default()
+                },
+                cache: None,
+            });
+            Arc::new(Pipeline { layout, pipeline })
+        });
+        made.clone()
+    }
+}
+
+impl Remapper {
+    pub(super) fn pipeline_of(&self, pass: &Pass) -> Arc<Pipeline> {
+        self.pipeline(Kind::of(pass.route, pass.spec.format), pass.variant)
+    }
+}

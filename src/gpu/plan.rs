@@ -1,0 +1,394 @@
+//! A plan: the GPU resources for remapping frames of one shape (textures or buffers, uniforms,
+//! bind groups, readback), made once and used for every frame. The route of each plane decides
+//! what its pass holds (see `routes/`).
+
+use super::*;
+use wgpu::util::DeviceExt;
+
+/// The GPU resources for remapping frames of one shape: textures or buffers, parameters, bind
+/// groups and readback buffers, made once by [`Remapper::plan`] and used for every frame.
+pub struct Plan {
+    pub(super) passes: Vec<Pass>,
+    /// The last submission that used the plan's buffers. (A plan is shared between the thread
+    /// that fills and queues a stream's frames and the one that reads them.)
+    pub(super) last: std::sync::Mutex<Option<wgpu::SubmissionIndex>>,
+}
+
+/// A frame queued by [`Remapper::submit`], for [`Remapper::finish`].
+#[must_use = "a submitted frame is read with Remapper::finish"]
+#[derive(Debug)]
+pub struct Submitted(pub(super) wgpu::SubmissionIndex);
+
+pub(super) struct Pass {
+    pub(super) spec: PlaneSpec,
+    pub(super) route: Route,
+    pub(super) variant: Variant,
+    pub(super) shared: Shared,
+    pub(super) input: Input,
+    pub(super) output: Output,
+    /// Bind groups and workgroups of the dispatches that make the plane: one, or one a band of
+    /// rows for an output larger than one storage-buffer binding.
+    pub(super) dispatches: Vec<(wgpu::BindGroup, (u32, u32))>,
+    /// Where the output is copied to be read back; `None` where the output buffer itself is
+    /// mapped (CPU adapters).
+    pub(super) staging: Option<wgpu::Buffer>,
+    /// The cached route's counters of rows taken, one a band, cleared before each frame.
+    pub(super) rows_taken: Option<wgpu::Buffer>,
+}
+
+/// What the passes of a plan and of its twins share: the uniforms and the cached route's map.
+#[derive(Clone)]
+pub(super) struct Shared {
+    pub(super) uniforms: wgpu::Buffer,
+    pub(super) map: Option<wgpu::TextureView>,
+}
+
+/// A plane's source texture and the mapped upload buffer it is filled through: rows of
+/// `stride` bytes (RGB packed into words on the way), copied into the texture at the head of
+/// each frame's submission. Without an upload buffer (a plane larger than the device's largest
+/// buffer) the texture is written with `Queue::write_texture`.
+pub(super) struct Input {
+    pub(super) texture: wgpu::Texture,
+    pub(super) upload: Option<wgpu::Buffer>,
+    pub(super) stride: u32,
+    /// Rows from one layer to the next in the upload layout: the height, made odd where there
+    /// are several layers, so that the same row of every layer does not fall in the same cache
+    /// set (layers a power of two of bytes apart made writing a row's pieces 2x slower).
+    pub(super) layer_rows: u32,
+    /// The layout of the texture's texels where the image is cut into strips.
+    pub(super) strips: Option<Strips>,
+}
+
+pub(super) enum Output {
+    /// A storage texture `texels` wide, read back in bands of `band_rows` rows of `padded`
+    /// bytes (the 256-byte row alignment of texture copies).
+    Texture { texture: wgpu::Texture, texels: u32, padded: u32, band_rows: u32 },
+    /// A storage buffer of `size` bytes in rows of `row` bytes ([`row_bytes`]), read back whole.
+    Buffer { buffer: wgpu::Buffer, size: u64, row: u32 },
+}
+
+impl Plan {
+    /// The planes, in the order [`Remapper::run`] takes them.
+    pub fn planes(&self) -> impl Iterator<Item = &PlaneSpec> {
+        self.passes.iter().map(|p| &p.spec)
+    }
+
+    /// The route each plane takes.
+    pub fn routes(&self) -> impl Iterator<Item = Route> + '_ {
+        self.passes.iter().map(|p| p.route)
+    }
+
+    /// Whether every plane's readback buffer holds exactly its output bytes (a buffer route
+    /// whose rows need no padding), so that [`Remapper::finish_mapped`] can hand them over.
+    pub fn maps_output(&self) -> bool {
+        self.passes.iter().all(|p| matches!(p.output, Output::Buffer { size, .. } if size == p.spec.output_len() as u64))
+    }
+}
+
+impl Remapper {
+    /// Makes the GPU resources for frames whose planes are `planes`, remapped through
+    /// `mapping` (whose output size is the frame's; each plane's output size is its own).
+    pub fn plan(&self, mapping: &Mapping, interp: Interp, planes: &[PlaneSpec], routing: Routing) -> Result<Plan, Error> {
+        let max = self.ctx.max_side();
+        for p in planes {
+            check_size("input image", p.width, p.height, max)?;
+            check_size("output", p.out_width, p.out_height, max)?;
+        }
+        let routes: Vec<Route> = planes.iter().map(|p| self.route_for(p, routing)).collect();
+        for (p, &r) in planes.iter().zip(&routes) {
+            let ok = match r {
+                Route::Texture => p.format != PlaneFormat::Rgb8,
+                _ => self.fits_buffers(p, r),
+            };
+            if !ok {
+                return Err(Error::Unsupported(format!(
+                    "a {}x{} {:?} plane cannot take the {r:?} route on this device",
+                    p.width, p.height, p.format
+                )));
+            }
+        }
+        let variant = Variant::of(mapping, interp);
+        let device = &self.ctx.device;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let passes: Vec<Pass> =
+            planes.iter().zip(&routes).map(|(spec, &route)| self.pass(mapping, variant, spec, route)).collect();
+        if let Some(e) = pollster::block_on(oom.pop()) {
+            return Err(Error::Gpu(format!("out of GPU memory: {e}")));
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(e.to_string()));
+        }
+        Ok(Plan { passes, last: Default::default() })
+    }
+}
+
+impl Remapper {
+    /// A second plan for the frames of `plan`: its own inputs, outputs and readback, the same
+    /// uniforms and maps. Two plans let a stream keep one frame on the GPU while the host
+    /// fills the other.
+    pub fn twin(&self, plan: &Plan) -> Result<Plan, Error> {
+        let device = &self.ctx.device;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let passes =
+            plan.passes.iter().map(|p| self.pass_with(p.spec, p.route, p.variant, p.shared.clone())).collect();
+        if let Some(e) = pollster::block_on(oom.pop()) {
+            return Err(Error::Gpu(format!("out of GPU memory: {e}")));
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(e.to_string()));
+        }
+        Ok(Plan { passes, last: Default::default() })
+    }
+}
+
+impl Remapper {
+    /// The resources of one plane that depend on the mapping alone (its uniforms and, on
+    /// the cached route, the map, built here), then the rest of its pass.
+    pub(super) fn pass(&self, mapping: &Mapping, variant: Variant, spec: &PlaneSpec, route: Route) -> Pass {
+        let device = &self.ctx.device;
+        let mut params = GpuParams::new(mapping, spec);
+        if let Some(strips) = Strips::of(spec, route) {
+            params.dst.w = strips.width;
+        }
+        let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("params"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let map = (route == Route::Cached).then(|| self.build_map(spec, variant, &uniforms));
+        self.pass_with(*spec, route, variant, Shared { uniforms, map })
+    }
+}
+
+impl Remapper {
+    /// A plane's pass around its shared resources: inputs, outputs, readback and bind group.
+    pub(super) fn pass_with(&self, spec: PlaneSpec, route: Route, variant: Variant, shared: Shared) -> Pass {
+        let device = &self.ctx.device;
+        let spec = &spec;
+        let uniforms = &shared.uniforms;
+        let buffer = |label, size: u64, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+        };
+        let texture = |label, width, height, layers, format, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width, height, depth_or_array_layers: layers },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let bind = |layout: &wgpu::BindGroupLayout, entries: &[(u32, wgpu::BindingResource<'_>)]| {
+            let entries: Vec<wgpu::BindGroupEntry<'_>> = entries
+                .iter()
+                .map(|(binding, resource)| wgpu::BindGroupEntry { binding: *binding, resource: resource.clone() })
+                .collect();
+            device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("remap"), layout, entries: &entries })
+        };
+        let pipe = self.pipeline(Kind::of(route, spec.format), variant);
+        // Every route's source texture, filled through a mapped upload buffer: a packed 8-bit
+        // RGBA pixel (RGB packed on the way) an r32uint texel, so that one textureGather fetches
+        // a footprint's four pixels; an 8-bit plane as r8uint; 16-bit RGBA as rgba16uint.
+        let source_texture = || {
+            let format = match spec.format {
+                PlaneFormat::Rgba16 => wgpu::TextureFormat::Rgba16Uint,
+                PlaneFormat::Gray8 => wgpu::TextureFormat::R8Uint,
+                _ => wgpu::TextureFormat::R32Uint,
+            };
+            let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;
+            let strips = Strips::of(spec, route);
+            let (width, layers) = strips.map_or((spec.width, 1), |s| (s.width + 1, s.count));
+            let src = texture("fisheye", width, spec.height, layers, format, usage);
+            let dimension = Some(if strips.is_some() {
+                wgpu::TextureViewDimension::D2Array
+            } else {
+                wgpu::TextureViewDimension::D2
+            });
+            let view = src.create_view(&wgpu::TextureViewDescriptor { dimension, ..Default::default() });
+            let texel = format.block_copy_size(None).expect("an uncompressed format");
+            let stride = (width * texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+            let layer_rows = if layers > 1 { spec.height | 1 } else { spec.height };
+            let size = u64::from(stride) * u64::from(layer_rows) * u64::from(layers);
+            let upload = (size <= device.limits().max_buffer_size)
+                .then(|| buffer("upload", size, wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC));
+            (Input { texture: src, upload, stride, layer_rows, strips }, view)
+        };
+        let sampler = wgpu::BindingResource::Sampler(&self.sampler);
+        match route {
+            Route::Texture => {
+                let (out_format, texel_bytes, per_texel) = match spec.format {
+                    PlaneFormat::Rgba16 => (wgpu::TextureFormat::Rgba16Uint, 8, 1),
+                    // Four 8-bit samples a storage texel: single-channel 8-bit storage
+                    // textures are not in WebGPU's core.
+                    PlaneFormat::Gray8 => (wgpu::TextureFormat::Rgba8Uint, 4, 4),
+                    _ => (wgpu::TextureFormat::Rgba8Uint, 4, 1),
+                };
+                let (src, src_view) = source_texture();
+                let texels = spec.out_width.div_ceil(per_texel);
+                let dst = texture(
+                    "latlong",
+                    texels,
+                    spec.out_height,
+                    1,
+                    out_format,
+                    wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
+                );
+                let dst_view = dst.create_view(&Default::default());
+                let src_entry = (1, wgpu::BindingResource::TextureView(&src_view));
+                let bind = if spec.format == PlaneFormat::Rgba16 {
+                    bind(
+                        &pipe.layout,
+                        &[(0, uniforms.as_entire_binding()), src_entry, (3, wgpu::BindingResource::TextureView(&dst_view))],
+                    )
+                } else {
+                    bind(
+                        &pipe.layout,
+                        &[
+                            (0, uniforms.as_entire_binding()),
+                            src_entry,
+                            (2, wgpu::BindingResource::TextureView(&dst_view)),
+                            (7, sampler),
+                        ],
+                    )
+                };
+                let padded = (texels * texel_bytes).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+                let band_rows = ((BAND_BYTES / u64::from(padded)) as u32).clamp(1, spec.out_height);
+                let staging = Some(buffer(
+                    "readback",
+                    u64::from(padded) * u64::from(band_rows),
+                    wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                ));
+                Pass {
+                    spec: *spec,
+                    route,
+                    variant,
+                    shared,
+                    input: src,
+                    output: Output::Texture { texture: dst, texels, padded, band_rows },
+                    dispatches: vec![(bind, (texels.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP)))],
+                    staging,
+                    rows_taken: None,
+                }
+            }
+            Route::Buffer | Route::Cached => {
+                let row = row_bytes(spec, route);
+                let invocations = spec.out_width.div_ceil(pixels_per_invocation(route));
+                let size = u64::from(row) * u64::from(spec.out_height);
+                let direct = device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
+                let usage = if direct { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::COPY_SRC };
+                let dst = buffer("latlong", size, wgpu::BufferUsages::STORAGE | usage);
+                let (src, src_view) = source_texture();
+                // Bands of rows, each within one binding, starting at aligned offsets.
+                let limits = device.limits();
+                let align = u64::from(limits.min_storage_buffer_offset_alignment);
+                let step = align / gcd(u64::from(row), align);
+                let fit = limits.max_storage_buffer_binding_size / u64::from(row);
+                let band_rows = (fit / step * step).clamp(1, u64::from(spec.out_height)) as u32;
+                let bands = spec.out_height.div_ceil(band_rows);
+                let rows_taken = (route == Route::Cached).then(|| {
+                    let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+                    buffer("rows taken", 4 * u64::from(bands.max(4)), usage)
+                });
+                let dispatches = (0..bands)
+                    .map(|k| {
+                        let first = k * band_rows;
+                        let rows = band_rows.min(spec.out_height - first);
+                        let band = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                            label: Some("band"),
+                            contents: bytemuck::cast_slice(&[first, rows, 0, k]),
+                            usage: wgpu::BufferUsages::UNIFORM,
+                        });
+                        let out = wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                            buffer: &dst,
+                            offset: u64::from(first) * u64::from(row),
+                            size: std::num::NonZeroU64::new(u64::from(rows) * u64::from(row)),
+                        });
+                        let binding = if route == Route::Cached { 14 } else { 1 };
+                        let src_entry = (binding, wgpu::BindingResource::TextureView(&src_view));
+                        let (uniforms, band) = (uniforms.as_entire_binding(), (10, band.as_entire_binding()));
+                        match (&shared.map, &rows_taken) {
+                            (Some(map), Some(taken)) => {
+                                let map = (9, wgpu::BindingResource::TextureView(map));
+                                let taken = (13, taken.as_entire_binding());
+                                let entries = [(0, uniforms), src_entry, map, (7, sampler.clone()), (8, out), band, taken];
+                                (bind(&pipe.layout, &entries), (STEAL_GROUPS, 1))
+                            }
+                            _ => {
+                                let entries = [(0, uniforms), src_entry, (7, sampler.clone()), (5, out), band];
+                                (bind(&pipe.layout, &entries), (invocations.div_ceil(WORKGROUP), rows.div_ceil(WORKGROUP)))
+                            }
+                        }
+                    })
+                    .collect();
+                let staging = (!direct)
+                    .then(|| buffer("readback", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST));
+                let output = Output::Buffer { buffer: dst, size, row };
+                Pass { spec: *spec, route, variant, shared, input: src, output, dispatches, staging, rows_taken }
+            }
+        }
+    }
+}
+
+impl Pass {
+    /// Whether the output comes back in one piece (buffers, and textures of one band).
+    pub(super) fn whole(&self) -> bool {
+        match self.output {
+            Output::Buffer { .. } => true,
+            Output::Texture { band_rows, .. } => band_rows == self.spec.out_height,
+        }
+    }
+
+    /// The buffer mapped to read the output: the staging buffer, or the output buffer itself.
+    pub(super) fn readback(&self) -> &wgpu::Buffer {
+        match (&self.staging, &self.output) {
+            (Some(staging), _) => staging,
+            (None, Output::Buffer { buffer, .. }) => buffer,
+            (None, Output::Texture { .. }) => unreachable!("textures are read through a staging buffer"),
+        }
+    }
+
+    /// Bytes of the readback buffer that hold the band from row `y0`.
+    pub(super) fn mapped_len(&self, y0: u32) -> u64 {
+        match self.output {
+            Output::Buffer { size, .. } => size,
+            Output::Texture { padded, band_rows, .. } => {
+                u64::from(padded) * u64::from(band_rows.min(self.spec.out_height - y0))
+            }
+        }
+    }
+
+    pub(super) fn copy_out(&self, enc: &mut wgpu::CommandEncoder, y0: u32) {
+        match &self.output {
+            Output::Buffer { buffer, size, .. } => {
+                if let Some(staging) = &self.staging {
+                    enc.copy_buffer_to_buffer(buffer, 0, staging, 0, *size);
+                }
+            }
+            Output::Texture { texture, texels, padded, band_rows } => {
+                let rows = (*band_rows).min(self.spec.out_height - y0);
+                enc.copy_texture_to_buffer(
+                    wgpu::TexelCopyTextureInfo {
+                        texture,
+                        mip_level: 0,
+                        origin: wgpu::Origin3d { x: 0, y: y0, z: 0 },
+                        aspect: wgpu::TextureAspect::All,
+                    },
+                    wgpu::TexelCopyBufferInfo {
+                        buffer: self.readback(),
+                        layout: wgpu::TexelCopyBufferLayout {
+                            offset: 0,
+                            bytes_per_row: Some(*padded),
+                            rows_per_image: Some(rows),
+                        },
+                    },
+                    wgpu::Extent3d { width: *texels, height: rows, depth_or_array_layers: 1 },
+                );
+            }
+        }
+    }
+}
