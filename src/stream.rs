@@ -747,26 +747,12 @@ fn upload<R: Read>(
     // then read into host memory while the GPU works.
     let out_bytes: usize = specs.iter().map(PlaneSpec::output_len).sum();
     let depth = if plan.routes().any(|r| r == Route::Texture) || out_bytes > 256 << 20 { 1 } else { 2 };
-    // On a CPU adapter the second plan is made on a second device: lavapipe runs each device's
-    // commands on its own queue thread and compute threads, so that one frame's upload copy
-    // overlaps the other's compute, and a core that one device's dispatch leaves idle (each is
-    // split into fixed halves) the other's fills. Elsewhere, or where a second device cannot
-    // be had, the second plan shares the first one's device, uniforms and map.
-    let cpu = remapper.context().adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+    // The second plan: on a CPU adapter on a device of its own (Remapper::stream_twin).
     let mut plans = Plans { plans: vec![plan], second: None };
     if depth == 2 {
-        let sibling = || -> Result<(Remapper, Plan), Error> {
-            let other = Remapper::new(&remapper.context().sibling()?)?;
-            let plan = other.plan(&mapping, opts.interp, &planes, Routing::Stream)?;
-            Ok((other, plan))
-        };
-        match cpu.then(sibling) {
-            Some(Ok((other, plan))) => {
-                plans.plans.push(plan);
-                plans.second = Some(other);
-            }
-            _ => plans.plans.push(remapper.twin(&plans.plans[0])?),
-        }
+        let (plan, second) = remapper.stream_twin(&plans.plans[0], &mapping, opts.interp, &planes)?;
+        plans.plans.push(plan);
+        plans.second = second;
     }
     let plans = Arc::new(plans);
     if setup_tx.send(Setup { report, header, frames: Some((plans.clone(), output)) }).is_err() {

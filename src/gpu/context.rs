@@ -79,6 +79,12 @@ impl Context {
         format!("{} ({:?}, {:?})", i.name, i.device_type, i.backend)
     }
 
+    /// Whether this is a software adapter (lavapipe, llvmpipe): the one test the program makes
+    /// of it, for the CPU adapters' tuning (`routes/cached.rs`) and their timestamps.
+    pub fn is_cpu(&self) -> bool {
+        self.adapter.get_info().device_type == wgpu::DeviceType::Cpu
+    }
+
     /// The largest image side the device takes, in pixels.
     pub fn max_side(&self) -> u32 {
         self.device.limits().max_texture_dimension_2d

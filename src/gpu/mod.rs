@@ -32,7 +32,7 @@ use std::sync::Arc;
 use bindings::*;
 use pipelines::{Kind, Pipeline, Variant};
 use plan::{Input, Output, Pass};
-use routes::buffer::{gcd, pixels_per_invocation, row_bytes};
+use routes::buffer::row_bytes;
 use routes::cached::{Strips, STEAL_GROUPS};
 use timing::{Timestamps, BAND, TIMESTAMPS};
 
@@ -224,7 +224,7 @@ impl Remapper {
         // them: the same 16 MB texture copy read 2.5-3 ms on one plan and 0.1 ms on another
         // (benches/NOTES.md, step 19); there the host's timers are the measure.
         // DEFISH_GPU_TIMESTAMPS=1 asks for them anyway (tests of the mechanics).
-        let cpu = ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        let cpu = ctx.is_cpu();
         let forced = std::env::var_os("DEFISH_GPU_TIMESTAMPS").is_some_and(|v| v == "1");
         let timestamps = (device.features().contains(TIMESTAMPS) && (!cpu || forced)).then(|| Timestamps::new(ctx));
         Ok(Self { ctx: ctx.clone(), module, sampler, timestamps, pipelines: Default::default() })
@@ -256,10 +256,9 @@ impl Remapper {
 
     /// The route [`Remapper::plan`] takes for `spec` under `routing`.
     pub fn route_for(&self, spec: &PlaneSpec, routing: Routing) -> Route {
-        let cpu = self.ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
         match routing {
             Routing::Force(r) => r,
-            Routing::Stream if cpu && self.fits_buffers(spec, Route::Cached) => Route::Cached,
+            Routing::Stream if routes::cached::preferred(&self.ctx) && self.fits_buffers(spec, Route::Cached) => Route::Cached,
             _ if self.fits_buffers(spec, Route::Buffer) => Route::Buffer,
             _ => Route::Texture,
         }
@@ -382,24 +381,6 @@ impl Remapper {
 
 #[cfg(test)]
 mod tests {
-    /// Every source width the devices take is cut into at most 128 strips (the map's texel
-    /// words have 7 bits for the strip) of at most 510 pixels (9 bits for x + 1), which cover
-    /// it with no strip left empty, 127 px wide up to 16256 px.
-    #[test]
-    fn strips_fit_the_texel_word() {
-        use super::{PlaneFormat, PlaneSpec, Route, Strips};
-        for width in [1, 2, 126, 127, 128, 255, 1001, 1920, 4096, 16256, 16257, 16383, 16384, 32768] {
-            let spec = PlaneSpec { width, height: 8, out_width: 8, out_height: 8, scale: [1.0; 2], offset: [0.0; 2], fill: [0.0; 4], format: PlaneFormat::Rgba8 };
-            assert_eq!(Strips::of(&spec, Route::Buffer), None);
-            let s = Strips::of(&spec, Route::Cached).unwrap();
-            assert!(s.count <= 128 && s.width + 1 < 512, "{width}: {s:?}");
-            assert!(s.count * s.width >= width && (s.count - 1) * s.width < width, "{width}: {s:?}");
-            if width <= 16256 {
-                assert_eq!(s.width, width.min(127), "{width}: {s:?}");
-            }
-        }
-    }
-
     /// Every shader module the program builds parses and validates with naga, with errors that
     /// name the line: shaders/fixed_point.wgsl alone and in front of shaders/remap.wgsl. Every
     /// .wgsl file in shaders/ is one of them.

@@ -63,26 +63,26 @@ impl Kind {
         let rgba8 = storage_texture(wgpu::TextureFormat::Rgba8Uint);
         match self {
             Kind::TexU8 | Kind::TexPlane8 => {
-                vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(2, rgba8), entry(7, NEAREST)]
+                vec![entry(binding::PARAMS, UNIFORM), entry(binding::SRC_TEX, SAMPLED), entry(binding::DST8, rgba8), entry(binding::SRC_SAMPLER, NEAREST)]
             }
             Kind::TexU16 => vec![
-                entry(0, UNIFORM),
-                entry(1, SAMPLED),
-                entry(3, storage_texture(wgpu::TextureFormat::Rgba16Uint)),
+                entry(binding::PARAMS, UNIFORM),
+                entry(binding::SRC_TEX, SAMPLED),
+                entry(binding::DST16, storage_texture(wgpu::TextureFormat::Rgba16Uint)),
             ],
             Kind::Buffer(_) => {
-                vec![entry(0, UNIFORM), entry(1, SAMPLED), entry(7, NEAREST), entry(5, STORAGE), entry(10, UNIFORM)]
+                vec![entry(binding::PARAMS, UNIFORM), entry(binding::SRC_TEX, SAMPLED), entry(binding::SRC_SAMPLER, NEAREST), entry(binding::DST_BUF, STORAGE), entry(binding::BAND, UNIFORM)]
             }
             Kind::Cached(_) => vec![
-                entry(0, UNIFORM),
-                entry(14, SAMPLED_LAYERS),
-                entry(9, SAMPLED),
-                entry(7, NEAREST),
-                entry(8, STORAGE),
-                entry(10, UNIFORM),
-                entry(13, STORAGE),
+                entry(binding::PARAMS, UNIFORM),
+                entry(binding::SRC_STRIPS, SAMPLED_LAYERS),
+                entry(binding::MAP_TEX, SAMPLED),
+                entry(binding::SRC_SAMPLER, NEAREST),
+                entry(binding::DST_QUADS, STORAGE),
+                entry(binding::BAND, UNIFORM),
+                entry(binding::ROWS_TAKEN, STORAGE),
             ],
-            Kind::BuildMap => vec![entry(0, UNIFORM), entry(8, STORAGE), entry(10, UNIFORM)],
+            Kind::BuildMap => vec![entry(binding::PARAMS, UNIFORM), entry(binding::DST_QUADS, STORAGE), entry(binding::BAND, UNIFORM)],
         }
     }
 

@@ -163,173 +163,15 @@ impl Remapper {
 }
 
 impl Remapper {
-    /// A plane's pass around its shared resources: inputs, outputs, readback and bind group.
+    /// A plane's pass around its shared resources: inputs, outputs, readback and bind group,
+    /// as its route makes them.
     pub(super) fn pass_with(&self, spec: PlaneSpec, route: Route, variant: Variant, shared: Shared) -> Pass {
-        let device = &self.ctx.device;
-        let spec = &spec;
-        let uniforms = &shared.uniforms;
-        let buffer = |label, size: u64, usage| {
-            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
-        };
-        let texture = |label, width, height, layers, format, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d { width, height, depth_or_array_layers: layers },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let bind = |layout: &wgpu::BindGroupLayout, entries: &[(u32, wgpu::BindingResource<'_>)]| {
-            let entries: Vec<wgpu::BindGroupEntry<'_>> = entries
-                .iter()
-                .map(|(binding, resource)| wgpu::BindGroupEntry { binding: *binding, resource: resource.clone() })
-                .collect();
-            device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("remap"), layout, entries: &entries })
-        };
         let pipe = self.pipeline(Kind::of(route, spec.format), variant);
-        // Every route's source texture, filled through a mapped upload buffer: a packed 8-bit
-        // RGBA pixel (RGB packed on the way) an r32uint texel, so that one textureGather fetches
-        // a footprint's four pixels; an 8-bit plane as r8uint; 16-bit RGBA as rgba16uint.
-        let source_texture = || {
-            let format = match spec.format {
-                PlaneFormat::Rgba16 => wgpu::TextureFormat::Rgba16Uint,
-                PlaneFormat::Gray8 => wgpu::TextureFormat::R8Uint,
-                _ => wgpu::TextureFormat::R32Uint,
-            };
-            let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;
-            let strips = Strips::of(spec, route);
-            let (width, layers) = strips.map_or((spec.width, 1), |s| (s.width + 1, s.count));
-            let src = texture("fisheye", width, spec.height, layers, format, usage);
-            let dimension = Some(if strips.is_some() {
-                wgpu::TextureViewDimension::D2Array
-            } else {
-                wgpu::TextureViewDimension::D2
-            });
-            let view = src.create_view(&wgpu::TextureViewDescriptor { dimension, ..Default::default() });
-            let texel = format.block_copy_size(None).expect("an uncompressed format");
-            let stride = (width * texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-            let layer_rows = if layers > 1 { spec.height | 1 } else { spec.height };
-            let size = u64::from(stride) * u64::from(layer_rows) * u64::from(layers);
-            let upload = (size <= device.limits().max_buffer_size)
-                .then(|| buffer("upload", size, wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC));
-            (Input { texture: src, upload, stride, layer_rows, strips }, view)
-        };
-        let sampler = wgpu::BindingResource::Sampler(&self.sampler);
+        let uniforms = shared.uniforms.clone();
+        let b = PassBuilder { device: &self.ctx.device, sampler: &self.sampler, spec, route, variant, pipe, uniforms };
         match route {
-            Route::Texture => {
-                let (out_format, texel_bytes, per_texel) = match spec.format {
-                    PlaneFormat::Rgba16 => (wgpu::TextureFormat::Rgba16Uint, 8, 1),
-                    // Four 8-bit samples a storage texel: single-channel 8-bit storage
-                    // textures are not in WebGPU's core.
-                    PlaneFormat::Gray8 => (wgpu::TextureFormat::Rgba8Uint, 4, 4),
-                    _ => (wgpu::TextureFormat::Rgba8Uint, 4, 1),
-                };
-                let (src, src_view) = source_texture();
-                let texels = spec.out_width.div_ceil(per_texel);
-                let dst = texture(
-                    "latlong",
-                    texels,
-                    spec.out_height,
-                    1,
-                    out_format,
-                    wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
-                );
-                let dst_view = dst.create_view(&Default::default());
-                let src_entry = (1, wgpu::BindingResource::TextureView(&src_view));
-                let bind = if spec.format == PlaneFormat::Rgba16 {
-                    bind(
-                        &pipe.layout,
-                        &[(0, uniforms.as_entire_binding()), src_entry, (3, wgpu::BindingResource::TextureView(&dst_view))],
-                    )
-                } else {
-                    bind(
-                        &pipe.layout,
-                        &[
-                            (0, uniforms.as_entire_binding()),
-                            src_entry,
-                            (2, wgpu::BindingResource::TextureView(&dst_view)),
-                            (7, sampler),
-                        ],
-                    )
-                };
-                let padded = (texels * texel_bytes).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-                let band_rows = ((BAND_BYTES / u64::from(padded)) as u32).clamp(1, spec.out_height);
-                let staging = Some(buffer(
-                    "readback",
-                    u64::from(padded) * u64::from(band_rows),
-                    wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                ));
-                Pass {
-                    spec: *spec,
-                    route,
-                    variant,
-                    shared,
-                    input: src,
-                    output: Output::Texture { texture: dst, texels, padded, band_rows },
-                    dispatches: vec![(bind, (texels.div_ceil(WORKGROUP), spec.out_height.div_ceil(WORKGROUP)))],
-                    staging,
-                    rows_taken: None,
-                }
-            }
-            Route::Buffer | Route::Cached => {
-                let row = row_bytes(spec, route);
-                let invocations = spec.out_width.div_ceil(pixels_per_invocation(route));
-                let size = u64::from(row) * u64::from(spec.out_height);
-                let direct = device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
-                let usage = if direct { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::COPY_SRC };
-                let dst = buffer("latlong", size, wgpu::BufferUsages::STORAGE | usage);
-                let (src, src_view) = source_texture();
-                // Bands of rows, each within one binding, starting at aligned offsets.
-                let limits = device.limits();
-                let align = u64::from(limits.min_storage_buffer_offset_alignment);
-                let step = align / gcd(u64::from(row), align);
-                let fit = limits.max_storage_buffer_binding_size / u64::from(row);
-                let band_rows = (fit / step * step).clamp(1, u64::from(spec.out_height)) as u32;
-                let bands = spec.out_height.div_ceil(band_rows);
-                let rows_taken = (route == Route::Cached).then(|| {
-                    let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
-                    buffer("rows taken", 4 * u64::from(bands.max(4)), usage)
-                });
-                let dispatches = (0..bands)
-                    .map(|k| {
-                        let first = k * band_rows;
-                        let rows = band_rows.min(spec.out_height - first);
-                        let band = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                            label: Some("band"),
-                            contents: bytemuck::cast_slice(&[first, rows, 0, k]),
-                            usage: wgpu::BufferUsages::UNIFORM,
-                        });
-                        let out = wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                            buffer: &dst,
-                            offset: u64::from(first) * u64::from(row),
-                            size: std::num::NonZeroU64::new(u64::from(rows) * u64::from(row)),
-                        });
-                        let binding = if route == Route::Cached { 14 } else { 1 };
-                        let src_entry = (binding, wgpu::BindingResource::TextureView(&src_view));
-                        let (uniforms, band) = (uniforms.as_entire_binding(), (10, band.as_entire_binding()));
-                        match (&shared.map, &rows_taken) {
-                            (Some(map), Some(taken)) => {
-                                let map = (9, wgpu::BindingResource::TextureView(map));
-                                let taken = (13, taken.as_entire_binding());
-                                let entries = [(0, uniforms), src_entry, map, (7, sampler.clone()), (8, out), band, taken];
-                                (bind(&pipe.layout, &entries), (STEAL_GROUPS, 1))
-                            }
-                            _ => {
-                                let entries = [(0, uniforms), src_entry, (7, sampler.clone()), (5, out), band];
-                                (bind(&pipe.layout, &entries), (invocations.div_ceil(WORKGROUP), rows.div_ceil(WORKGROUP)))
-                            }
-                        }
-                    })
-                    .collect();
-                let staging = (!direct)
-                    .then(|| buffer("readback", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST));
-                let output = Output::Buffer { buffer: dst, size, row };
-                Pass { spec: *spec, route, variant, shared, input: src, output, dispatches, staging, rows_taken }
-            }
+            Route::Texture => routes::texture::pass(&b, shared),
+            Route::Buffer | Route::Cached => routes::buffer::pass(&b, shared),
         }
     }
 }
@@ -390,5 +232,82 @@ impl Pass {
                 );
             }
         }
+    }
+}
+
+/// What a route needs to make a plane's pass: the device, the plane, its pipeline and
+/// uniforms, and the resources every route makes the same way.
+pub(super) struct PassBuilder<'a> {
+    pub(super) device: &'a wgpu::Device,
+    pub(super) sampler: &'a wgpu::Sampler,
+    pub(super) spec: PlaneSpec,
+    pub(super) route: Route,
+    pub(super) variant: Variant,
+    pub(super) pipe: Arc<Pipeline>,
+    pub(super) uniforms: wgpu::Buffer,
+}
+
+impl PassBuilder<'_> {
+    pub(super) fn buffer(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+    }
+
+    pub(super) fn texture(
+        &self,
+        label: &str,
+        width: u32,
+        height: u32,
+        layers: u32,
+        format: wgpu::TextureFormat,
+        usage: wgpu::TextureUsages,
+    ) -> wgpu::Texture {
+        self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: layers },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        })
+    }
+
+    pub(super) fn bind(&self, layout: &wgpu::BindGroupLayout, entries: &[(u32, wgpu::BindingResource<'_>)]) -> wgpu::BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry<'_>> = entries
+            .iter()
+            .map(|(binding, resource)| wgpu::BindGroupEntry { binding: *binding, resource: resource.clone() })
+            .collect();
+        self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("remap"), layout, entries: &entries })
+    }
+
+    pub(super) fn sampler(&self) -> wgpu::BindingResource<'_> {
+        wgpu::BindingResource::Sampler(self.sampler)
+    }
+
+    /// Every route's source texture, filled through a mapped upload buffer: a packed 8-bit
+    /// RGBA pixel (RGB packed on the way) an r32uint texel, so that one textureGather fetches
+    /// a footprint's four pixels; an 8-bit plane as r8uint; 16-bit RGBA as rgba16uint. The
+    /// cached route's is in strips, one a layer ([`Strips`]).
+    pub(super) fn source_texture(&self) -> (Input, wgpu::TextureView) {
+        let spec = &self.spec;
+        let format = match spec.format {
+            PlaneFormat::Rgba16 => wgpu::TextureFormat::Rgba16Uint,
+            PlaneFormat::Gray8 => wgpu::TextureFormat::R8Uint,
+            _ => wgpu::TextureFormat::R32Uint,
+        };
+        let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;
+        let strips = Strips::of(spec, self.route);
+        let (width, layers) = strips.map_or((spec.width, 1), |s| (s.width + 1, s.count));
+        let src = self.texture("fisheye", width, spec.height, layers, format, usage);
+        let dimension = Some(if strips.is_some() { wgpu::TextureViewDimension::D2Array } else { wgpu::TextureViewDimension::D2 });
+        let view = src.create_view(&wgpu::TextureViewDescriptor { dimension, ..Default::default() });
+        let texel = format.block_copy_size(None).expect("an uncompressed format");
+        let stride = (width * texel).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let layer_rows = strips.map_or(spec.height, |s| s.layer_rows(spec.height));
+        let size = u64::from(stride) * u64::from(layer_rows) * u64::from(layers);
+        let upload = (size <= self.device.limits().max_buffer_size)
+            .then(|| self.buffer("upload", size, wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC));
+        (Input { texture: src, upload, stride, layer_rows, strips }, view)
     }
 }

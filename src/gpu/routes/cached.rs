@@ -11,6 +11,12 @@ use wgpu::util::DeviceExt;
 /// a CPU adapter has compute threads (each takes an equal share of the workgroups, and the
 /// first of a thread's workgroups takes rows as long as there are any). The cached route is
 /// the CPU adapters' (a GPU takes it only when told to, as the tests do).
+/// Whether streams take the cached route on this device: on CPU adapters. (On a GPU the chain
+/// costs less than the map's fetches; it takes the route only when told to, as the tests do.)
+pub(in crate::gpu) fn preferred(ctx: &Context) -> bool {
+    ctx.is_cpu()
+}
+
 pub(in crate::gpu) const STEAL_GROUPS: u32 = 64;
 
 /// The width of the cached route's source strips (the last one narrower): footprints along
@@ -35,6 +41,13 @@ pub(in crate::gpu) struct Strips {
 }
 
 impl Strips {
+    /// Rows from one layer to the next in the upload layout: the height, made odd where there
+    /// are several layers, so that the same row of every layer does not fall in the same cache
+    /// set (layers a power of two of bytes apart made writing a row's pieces 2x slower).
+    pub(in crate::gpu) fn layer_rows(&self, height: u32) -> u32 {
+        if self.count > 1 { height | 1 } else { height }
+    }
+
     /// The strips of plane `spec` on `route`; `None` where the source is one texture
     /// (every route but the cached one).
     pub(in crate::gpu) fn of(spec: &PlaneSpec, route: Route) -> Option<Self> {
@@ -90,9 +103,9 @@ impl Remapper {
                 label: Some("build_map"),
                 layout: &b.layout,
                 entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 8, resource: scratch.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 10, resource: band.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: binding::PARAMS, resource: uniforms.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: binding::DST_QUADS, resource: scratch.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: binding::BAND, resource: band.as_entire_binding() },
                 ],
             });
             {
@@ -122,4 +135,55 @@ impl Remapper {
         self.ctx.queue.submit([enc.finish()]);
         map.create_view(&Default::default())
     }
+}
+
+impl Remapper {
+    /// A second plan for the frames of a stream's `plan` (made from `mapping`, `interp` and
+    /// `planes`), so that one frame is on the GPU while the host fills the other. On a CPU
+    /// adapter it is made on a second device: lavapipe runs each device's commands on its own
+    /// queue thread and compute threads, so that one frame's upload copy overlaps the other's
+    /// compute, and a core that one device's dispatch leaves idle (each is split into fixed
+    /// halves) the other's fills; the device comes back with it. Elsewhere, or where a second
+    /// device cannot be had, it shares this device, its uniforms and its map ([`Remapper::twin`]).
+    pub fn stream_twin(
+        &self,
+        plan: &Plan,
+        mapping: &Mapping,
+        interp: Interp,
+        planes: &[PlaneSpec],
+    ) -> Result<(Plan, Option<Remapper>), Error> {
+        if self.ctx.is_cpu() {
+            let sibling = || -> Result<(Remapper, Plan), Error> {
+                let other = Remapper::new(&self.ctx.sibling()?)?;
+                let plan = other.plan(mapping, interp, planes, Routing::Stream)?;
+                Ok((other, plan))
+            };
+            if let Ok((other, plan)) = sibling() {
+                return Ok((plan, Some(other)));
+            }
+        }
+        Ok((self.twin(plan)?, None))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// Every source width the devices take is cut into at most 128 strips (the map's texel
+    /// words have 7 bits for the strip) of at most 510 pixels (9 bits for x + 1), which cover
+    /// it with no strip left empty, 127 px wide up to 16256 px.
+    #[test]
+    fn strips_fit_the_texel_word() {
+        use crate::gpu::{PlaneFormat, PlaneSpec, Route, Strips};
+        for width in [1, 2, 126, 127, 128, 255, 1001, 1920, 4096, 16256, 16257, 16383, 16384, 32768] {
+            let spec = PlaneSpec { width, height: 8, out_width: 8, out_height: 8, scale: [1.0; 2], offset: [0.0; 2], fill: [0.0; 4], format: PlaneFormat::Rgba8 };
+            assert_eq!(Strips::of(&spec, Route::Buffer), None);
+            let s = Strips::of(&spec, Route::Cached).unwrap();
+            assert!(s.count <= 128 && s.width + 1 < 512, "{width}: {s:?}");
+            assert!(s.count * s.width >= width && (s.count - 1) * s.width < width, "{width}: {s:?}");
+            if width <= 16256 {
+                assert_eq!(s.width, width.min(127), "{width}: {s:?}");
+            }
+        }
+    }
+
 }
