@@ -6,7 +6,7 @@
 //! Each kernel makes a SIDE × SIDE output (default 1920; RGBA, or RGB where its name says) from a SIDE × SIDE source
 //! through the source positions of the real SPEC §3 mapping (a centred inscribed circle, 180°),
 //! computed once on the host. Only the dispatch is timed (submit and wait), seven times; the
-//! minimum and median are printed. The kernels are cut-down versions of shaders/remap.wgsl that
+//! minimum and median are printed. The kernels are cut-down versions of the remap shader (shaders/) that
 //! differ in one respect at a time, so that the differences between their times are what that
 //! respect costs; their outputs are not checked (the real shader's are, by the tests).
 
@@ -966,7 +966,7 @@ fn main() {
     for (name, what, wgsl, main4, bindings, pixels, shape) in
         kernels.iter().filter(|k| only.is_empty() || only.contains(&k.0))
     {
-        // shaders/fixed_point.wgsl (footprint, mix8, pack8) as in front of remap.wgsl.
+        // shaders/fixed_point.wgsl (footprint, mix8, pack8) as in front of the remap shader.
         let main = if *main4 { MAIN4 } else { "" };
         let source = format!("{}\n{PRELUDE}\n{}\n{main}", defish::gpu::FIXED_POINT_WGSL, wgsl);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {

@@ -1,5 +1,5 @@
 // Fixed-point bilinear sampling of 8-bit RGBA words: one arithmetic for every 8-bit route.
-// The host puts this file in front of shaders/remap.wgsl (and examples/kernels.rs in front of
+// The host puts this file in front of the rest of the remap shader (shaders/params.wgsl ...) (and examples/kernels.rs in front of
 // its micro-kernels), so it declares no bindings.
 //
 // Every 8-bit route (textures, buffers, the cached map) fetches the same four texels as packed

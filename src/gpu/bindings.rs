@@ -2,7 +2,7 @@
 //! declares, named once here for the layouts (`pipelines.rs`) and the bind groups (`plan.rs`,
 //! `routes/cached.rs`); a unit test checks them against the shader's declarations.
 
-/// The binding numbers of shaders/remap.wgsl's resources (group 0), by the WGSL names.
+/// The binding numbers of the remap shader's resources (group 0), by the WGSL names.
 pub(super) mod binding {
     /// `params`: the uniform block.
     pub const PARAMS: u32 = 0;
@@ -85,7 +85,7 @@ pub(super) fn storage_texture(format: wgpu::TextureFormat) -> wgpu::BindingType 
 
 #[cfg(test)]
 mod tests {
-    /// The binding numbers named here are the ones shaders/remap.wgsl declares, and it declares
+    /// The binding numbers named here are the ones the remap shader declares, and it declares
     /// no other.
     #[test]
     fn bindings_match_the_shader() {

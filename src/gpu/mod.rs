@@ -1,4 +1,4 @@
-//! The GPU side: the remap pipeline that runs `shaders/remap.wgsl` over an image. Device,
+//! The GPU side: the remap pipeline that runs the remap shader (`shaders/`) over an image. Device,
 //! pipelines and layouts are made once; each frame only writes its textures, dispatches and
 //! reads back. The data flow, file by file:
 //!
@@ -44,9 +44,38 @@ use crate::{Error, Interp};
 /// The fixed-point sampling functions every 8-bit route shares (no bindings of its own).
 pub const FIXED_POINT_WGSL: &str = include_str!("../../shaders/fixed_point.wgsl");
 
-/// The WGSL source of the remap shader: shaders/fixed_point.wgsl, then shaders/remap.wgsl.
-pub const REMAP_WGSL: &str =
-    concat!(include_str!("../../shaders/fixed_point.wgsl"), "\n", include_str!("../../shaders/remap.wgsl"));
+/// The WGSL files of the remap shader, in the order they are put together: the fixed-point
+/// sampling, the shared declarations, the projections, the lenses, the chain and samplers, then
+/// one file a route with its entry points.
+pub const REMAP_FILES: [(&str, &str); 8] = [
+    ("shaders/fixed_point.wgsl", include_str!("../../shaders/fixed_point.wgsl")),
+    ("shaders/params.wgsl", include_str!("../../shaders/params.wgsl")),
+    ("shaders/projection.wgsl", include_str!("../../shaders/projection.wgsl")),
+    ("shaders/lens.wgsl", include_str!("../../shaders/lens.wgsl")),
+    ("shaders/sample.wgsl", include_str!("../../shaders/sample.wgsl")),
+    ("shaders/routes/texture.wgsl", include_str!("../../shaders/routes/texture.wgsl")),
+    ("shaders/routes/buffer.wgsl", include_str!("../../shaders/routes/buffer.wgsl")),
+    ("shaders/routes/cached.wgsl", include_str!("../../shaders/routes/cached.wgsl")),
+];
+
+/// The WGSL source of the remap shader: [`REMAP_FILES`] one after the other.
+pub const REMAP_WGSL: &str = concat!(
+    include_str!("../../shaders/fixed_point.wgsl"),
+    "\n",
+    include_str!("../../shaders/params.wgsl"),
+    "\n",
+    include_str!("../../shaders/projection.wgsl"),
+    "\n",
+    include_str!("../../shaders/lens.wgsl"),
+    "\n",
+    include_str!("../../shaders/sample.wgsl"),
+    "\n",
+    include_str!("../../shaders/routes/texture.wgsl"),
+    "\n",
+    include_str!("../../shaders/routes/buffer.wgsl"),
+    "\n",
+    include_str!("../../shaders/routes/cached.wgsl"),
+);
 
 const WORKGROUP: u32 = 8;
 /// Readback is done in bands of rows so that no staging buffer exceeds this many bytes.
@@ -213,7 +242,7 @@ impl Remapper {
         let device = &ctx.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("remap.wgsl"),
+            label: Some("remap"),
             source: wgpu::ShaderSource::Wgsl(REMAP_WGSL.into()),
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
@@ -382,11 +411,12 @@ impl Remapper {
 #[cfg(test)]
 mod tests {
     /// Every shader module the program builds parses and validates with naga, with errors that
-    /// name the line: shaders/fixed_point.wgsl alone and in front of shaders/remap.wgsl. Every
-    /// .wgsl file in shaders/ is one of them.
+    /// name the line: shaders/fixed_point.wgsl alone (the kernels example's prelude) and the
+    /// remap module; [`REMAP_WGSL`] is [`REMAP_FILES`] in order, and every .wgsl file under
+    /// shaders/ is one of them.
     #[test]
     fn shaders_validate() {
-        let modules = [("shaders/fixed_point.wgsl", super::FIXED_POINT_WGSL), ("fixed_point + remap", super::REMAP_WGSL)];
+        let modules = [("shaders/fixed_point.wgsl", super::FIXED_POINT_WGSL), ("the remap module", super::REMAP_WGSL)];
         for (name, src) in modules {
             let module = naga::front::wgsl::parse_str(src)
                 .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(src, name)));
@@ -394,13 +424,23 @@ mod tests {
                 .validate(&module)
                 .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(src, name)));
         }
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders");
-        for entry in std::fs::read_dir(dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.extension().is_some_and(|e| e == "wgsl") {
-                let name = path.file_name().unwrap().to_str().unwrap();
-                assert!(["fixed_point.wgsl", "remap.wgsl"].contains(&name), "{name} is in no shader module");
+        let joined: Vec<&str> = super::REMAP_FILES.iter().map(|(_, s)| *s).collect();
+        assert_eq!(joined.join("\n"), super::REMAP_WGSL);
+        let root = env!("CARGO_MANIFEST_DIR");
+        let mut found = Vec::new();
+        let mut dirs = vec![std::path::PathBuf::from(root).join("shaders")];
+        while let Some(dir) = dirs.pop() {
+            for entry in std::fs::read_dir(dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    dirs.push(path);
+                } else if path.extension().is_some_and(|e| e == "wgsl") {
+                    found.push(path.strip_prefix(root).unwrap().to_str().unwrap().to_owned());
+                }
             }
+        }
+        for f in found {
+            assert!(super::REMAP_FILES.iter().any(|(n, _)| *n == f), "{f} is in no shader module");
         }
     }
 }

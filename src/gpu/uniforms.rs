@@ -1,6 +1,6 @@
-//! The uniform block of `shaders/remap.wgsl`, mirrored field for field.
+//! The uniform block of the remap shader (`shaders/params.wgsl`), mirrored field for field.
 //!
-//! Keep in sync with `struct Params` in shaders/remap.wgsl; a unit test compares this layout with
+//! Keep in sync with `struct Params` in shaders/params.wgsl; a unit test compares this layout with
 //! the one naga computes for the WGSL struct.
 
 use bytemuck::{Pod, Zeroable};
@@ -14,7 +14,7 @@ use crate::model::{Ideal, Lens, Model, Projection};
 pub const MAX_INVPOL: usize = 16;
 
 /// The shader's code of a lens model (the `LENS` pipeline constant). Keep in sync with the
-/// `LENS_*` constants of shaders/remap.wgsl.
+/// `LENS_*` constants of shaders/params.wgsl.
 pub fn lens_code(lens: &Lens) -> u32 {
     match lens {
         Lens::Ideal { kind: Ideal::Equidistant, .. } => 0,
@@ -42,7 +42,7 @@ pub fn projection_code(p: Projection) -> u32 {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 pub struct GpuParams {
-    /// Offset 0: the lens's first four numbers (see `struct Params` in remap.wgsl).
+    /// Offset 0: the lens's first four numbers (see `struct Params` in params.wgsl).
     pub lens: Vec4,
     /// Offset 16: the lens's next four.
     pub lens2: Vec4,
@@ -164,7 +164,7 @@ mod tests {
                 }
                 _ => None,
             })
-            .expect("struct Params in remap.wgsl");
+            .expect("struct Params in params.wgsl");
         let rust = [
             ("lens", offset_of!(GpuParams, lens)),
             ("lens2", offset_of!(GpuParams, lens2)),

@@ -1,6 +1,6 @@
 //! The f64 model of SPEC §7-§9 beyond the paper's: lens models (ideal and calibrated) and
 //! output projections with the view's rotation. [`crate::geometry`] keeps the paper's own
-//! equations; the WGSL twins of everything here are in `shaders/remap.wgsl`.
+//! equations; the WGSL twins of everything here are in `shaders/lens.wgsl` and `shaders/projection.wgsl`.
 
 pub mod lens;
 pub mod view;

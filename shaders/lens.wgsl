@@ -1,0 +1,89 @@
+// ---- lens models (SPEC §7-§8): camera direction -> source position ----
+//
+// Each returns the source position (frame coordinates) in xy and, in z, a value above 1 where
+// the lens has no image of the direction (for the ideal lenses the normalised radius itself).
+
+// Polar angle theta = atan2(|d.xy|, d.z), which keeps its digits near the optical axis where
+// acos loses them in f32 and works past 90°; cos phi and sin phi are d.x and d.y over |d.xy|
+// (eq. 2 inverted).
+fn ideal_position(d: vec3<f32>) -> vec3<f32> {
+    let sin_theta = length(d.xy);
+    let theta = atan2(sin_theta, d.z);
+    var r: f32;
+    switch LENS {
+        case LENS_EQUISOLID: { r = sin(0.5 * theta) * params.lens2.x; }
+        case LENS_STEREOGRAPHIC: { r = tan(0.5 * theta) * params.lens2.x; }
+        case LENS_ORTHOGRAPHIC: { r = sin(theta) * params.lens2.x; }
+        default: { r = 2.0 * theta / params.lens.w; } // LENS_EQUIDISTANT, eq. 3 inverted
+    }
+    var cs = vec2<f32>(1.0, 0.0); // on the axis phi is arbitrary and r is 0
+    if sin_theta > 0.0 {
+        cs = d.xy / sin_theta;
+    }
+    let rr = params.lens.z * r;
+    // Orthographic folds back past 90°: nothing beyond theta_max.
+    let beyond = select(r, 2.0, theta > params.lens2.y);
+    return vec3<f32>(params.lens.x + rr * cs.x, params.lens.y - rr * cs.y, beyond);
+}
+
+// OpenCV fisheye / kalibr equidistant (Kannala-Brandt), in the y-down frame (x, -y, z).
+fn kannala_brandt_position(d: vec3<f32>) -> vec3<f32> {
+    let c = vec3<f32>(d.x, -d.y, d.z);
+    let n = length(c.xy);
+    let theta = atan2(n, c.z);
+    let t2 = theta * theta;
+    let k = params.coef[0];
+    let td = theta * (1.0 + t2 * (k.x + t2 * (k.y + t2 * (k.z + t2 * k.w))));
+    var a = vec2<f32>(0.0);
+    if n > 0.0 {
+        a = c.xy / n;
+    }
+    let xd = td * a;
+    let uv = vec2<f32>(params.lens.x * xd.x + params.lens2.x * xd.y + params.lens.z, params.lens.y * xd.y + params.lens.w);
+    return vec3<f32>(uv, select(0.0, 2.0, theta > params.lens2.y));
+}
+
+// kalibr ds: the double sphere model, defined where z > -w2 |P|.
+fn double_sphere_position(d: vec3<f32>) -> vec3<f32> {
+    let c = vec3<f32>(d.x, -d.y, d.z);
+    let d1 = length(c);
+    let xi = params.lens2.x;
+    let alpha = params.lens2.y;
+    let k = xi * d1 + c.z;
+    let d2 = length(vec3<f32>(c.xy, k));
+    let den = alpha * d2 + (1.0 - alpha) * k;
+    let uv = params.lens.xy * c.xy / den + params.lens.zw;
+    let theta = atan2(length(c.xy), c.z);
+    let invalid = c.z <= -params.lens2.z * d1 || theta > params.lens2.w;
+    return vec3<f32>(uv, select(0.0, 2.0, invalid));
+}
+
+// OCamCalib, in its frame (X, Y, Z) = (-y, x, -z): rho = invpol(atan(Z / |XY|)), then the
+// affine terms (rows from c, d; columns from e).
+fn ocam_position(d: vec3<f32>) -> vec3<f32> {
+    let c = vec3<f32>(-d.y, d.x, -d.z);
+    let n = length(c.xy);
+    let t = atan2(c.z, n);
+    let terms = u32(params.lens2.z);
+    var rho = 0.0;
+    for (var i = terms; i > 0u; i--) {
+        rho = rho * t + params.coef[(i - 1u) / 4u][(i - 1u) % 4u];
+    }
+    var xy = vec2<f32>(0.0);
+    if n > 0.0 {
+        xy = c.xy * (rho / n);
+    }
+    let row = params.lens.z * xy.x + params.lens.w * xy.y + params.lens.y;
+    let col = params.lens2.x * xy.x + xy.y + params.lens.x;
+    let theta = atan2(n, d.z);
+    return vec3<f32>(col, row, select(0.0, 2.0, theta > params.lens2.y));
+}
+
+fn lens_position(d: vec3<f32>) -> vec3<f32> {
+    switch LENS {
+        case LENS_KANNALA_BRANDT: { return kannala_brandt_position(d); }
+        case LENS_DOUBLE_SPHERE: { return double_sphere_position(d); }
+        case LENS_OCAM: { return ocam_position(d); }
+        default: { return ideal_position(d); } // the ideal lenses
+    }
+}

@@ -1,0 +1,62 @@
+// The remap shader's shared declarations: the uniform block, the lens and projection codes,
+// the pipeline constants, and the bindings every route uses. The host builds one module from
+// shaders/fixed_point.wgsl, this file, projection.wgsl, lens.wgsl, sample.wgsl and the route
+// files in shaders/routes/ (REMAP_WGSL in src/gpu/mod.rs), one entry point a route.
+//
+// The chain, per output pixel (SPEC §3 and §7-§9, the paper's flow chart run target to source):
+// output pixel -> view direction (projection.wgsl) -> the view's rotation -> camera direction
+// -> lens model (lens.wgsl) -> source position -> sample (sample.wgsl). Lens models and
+// output projections are plain functions selected by the LENS and PROJECTION pipeline
+// constants (so that each pipeline has only its own: on a CPU adapter both sides of a branch on
+// a uniform run); their parameters are in `Params`.
+
+// Keep in sync with `GpuParams` in src/gpu/uniforms.rs (byte offsets on the left).
+struct Params {
+    lens: vec4<f32>,              //   0: ideal: cx, cy, radius (px), fov (rad) | KB: fx, fy, cx, cy |
+                                  //      DS: fu, fv, pu, pv | OCam: centre column, row, c, d (positions in SPEC px)
+    lens2: vec4<f32>,             //  16: ideal: radius scale k, theta_max | KB: skew, theta_max |
+                                  //      DS: xi, alpha, w2, theta_max | OCam: e, theta_max, invpol terms
+    coef: array<vec4<f32>, 4>,    //  32: KB: k1..k4 | OCam: invpol, ascending (16 terms at most)
+    view: vec4<f32>,              //  96: output frame width, height, hfov (rad), vfov (rad)
+    proj: vec4<f32>,              // 112: the projection's constants (see output_direction)
+    rot: array<vec4<f32>, 3>,     // 128: rows of the view's rotation (view to camera)
+    fill: vec4<f32>,              // 176: colour where there is no source, in sample levels
+    src: vec4<u32>,               // 192: source plane width, height
+    dst: vec4<u32>,               // 208: output plane width, height, -, source strip width (cached route)
+    plane: vec4<f32>,             // 224: plane to frame coordinates: frame = plane * xy + zw
+}
+
+const PI: f32 = 3.14159265358979;
+
+const INTERP_NEAREST: u32 = 0u;
+const INTERP_BILINEAR: u32 = 1u;
+
+// Keep in sync with `lens_code` and `projection_code` in src/gpu/uniforms.rs.
+const LENS_EQUIDISTANT: u32 = 0u;
+const LENS_EQUISOLID: u32 = 1u;
+const LENS_STEREOGRAPHIC: u32 = 2u;
+const LENS_ORTHOGRAPHIC: u32 = 3u;
+const LENS_KANNALA_BRANDT: u32 = 4u;
+const LENS_DOUBLE_SPHERE: u32 = 5u;
+const LENS_OCAM: u32 = 6u;
+const PROJECTION_LATLONG: u32 = 0u;
+const PROJECTION_PERSPECTIVE: u32 = 1u;
+const PROJECTION_CYLINDRICAL: u32 = 2u;
+const PROJECTION_STEREOGRAPHIC: u32 = 3u;
+const PROJECTION_FISHEYE: u32 = 4u;
+
+// Pipeline constants: the sampler, the lens model, the output projection.
+override INTERP: u32 = INTERP_BILINEAR;
+override LENS: u32 = LENS_EQUIDISTANT;
+override PROJECTION: u32 = PROJECTION_LATLONG;
+
+@group(0) @binding(0) var<uniform> params: Params;
+// The source. 8-bit RGBA as r32uint, one packed pixel (r | g << 8 | b << 16 | a << 24) a texel;
+// one 8-bit plane as r8uint; 16-bit RGBA as rgba16uint.
+@group(0) @binding(1) var src_tex: texture_2d<u32>;
+// The cached route's source: the image in strips, one a layer (Strips in src/gpu/mod.rs).
+@group(0) @binding(14) var src_strips: texture_2d_array<u32>;
+@group(0) @binding(2) var dst8: texture_storage_2d<rgba8uint, write>;
+@group(0) @binding(3) var dst16: texture_storage_2d<rgba16uint, write>;
+// Non-filtering, clamp to edge: only for textureGather's choice of texels.
+@group(0) @binding(7) var src_sampler: sampler;
