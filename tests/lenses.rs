@@ -257,3 +257,47 @@ fn command_line_lenses_and_views() {
     assert_eq!(s.stdout, pic.to_rgb8().into_raw(), "the stream's frame equals the still");
     let _ = Path::new(y);
 }
+
+/// The real calibrated photograph of `../shared/fixtures/real/` (TUM VI, 16-bit, kalibr
+/// Kannala-Brandt), where present: through `defish correct --calib` into a turned perspective
+/// view, against the f64 reference of the same parsed calibration: 16-bit interior PSNR
+/// measured 101.9 dB (bar 95). (Against OpenCV's cv::fisheye: `benches/opencv_fisheye.py`.)
+#[test]
+fn real_calibrated_photograph() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/real");
+    let (photo, calib) = (dir.join("kb_tumvi_cam0_512x512_16bit.png"), dir.join("kb_tumvi_camchain-imucam-imucalib.yaml"));
+    if !photo.exists() {
+        assert!(std::env::var_os("CI").is_none(), "CI has the fixtures");
+        eprintln!("skipped: no fixtures");
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("tum.png");
+    let (p, c, o) = (photo.to_str().unwrap(), calib.to_str().unwrap(), out.to_str().unwrap());
+    let r = defish(&["correct", p, "-o", o, "--calib", c, "--projection", "perspective", "--hfov", "110", "--yaw", "-20", "--pitch", "10", "--size", "400x300"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let got = image::open(&out).unwrap().to_luma16().into_raw();
+    let src = image::open(&photo).unwrap().to_luma16();
+    let cal = defish::calib::load(&calib, None).unwrap();
+    let lens = defish::setup::LensChoice::Calibrated { calib: cal, fov_deg: None };
+    let view = defish::setup::ViewChoice {
+        projection: Projection::Perspective,
+        hfov_deg: Some(110.0),
+        yaw_pitch_roll: [-20.0, 10.0, 0.0],
+        size: Some((400, 300)),
+        ..Default::default()
+    };
+    let m = defish::setup::mapping(&lens, &view, None, 512, 512).unwrap();
+    let want = reference::render(View { width: 512, height: 512, channels: 1, data: src.as_raw() }, &m, Interp::Bilinear);
+    let (mut a, mut b, mut mask) = (Vec::new(), Vec::new(), Vec::new());
+    for (k, (&g, &w)) in got.iter().zip(&want).enumerate() {
+        let c = DVec2::new((k % 400) as f64 + 0.5, (k / 400) as f64 + 0.5);
+        let inside = m.source_in(c, 512, 512).is_some_and(|s| s.x.min(s.y).min(512.0 - s.x).min(512.0 - s.y) >= 1.0);
+        a.push(f64::from(g));
+        b.push(f64::from(w));
+        mask.push(inside);
+    }
+    let score = psnr(&a, &b, &mask, 65535.0);
+    eprintln!("TUM VI through its calibration: {score:.1} dB over {} px", mask.iter().filter(|&&m| m).count());
+    assert!(score >= 95.0, "interior PSNR {score:.1} dB");
+}
