@@ -30,6 +30,8 @@ const PI: f32 = 3.14159265358979;
 
 const INTERP_NEAREST: u32 = 0u;
 const INTERP_BILINEAR: u32 = 1u;
+const INTERP_BICUBIC: u32 = 2u;
+const INTERP_LANCZOS3: u32 = 3u;
 
 // Keep in sync with `lens_code` and `projection_code` in src/gpu/uniforms.rs.
 const LENS_EQUIDISTANT: u32 = 0u;
@@ -45,7 +47,8 @@ const PROJECTION_CYLINDRICAL: u32 = 2u;
 const PROJECTION_STEREOGRAPHIC: u32 = 3u;
 const PROJECTION_FISHEYE: u32 = 4u;
 
-// Pipeline constants: the sampler, the lens model, the output projection.
+// Pipeline constants: the sampler (keep in sync with `Interp::shader_code` in src/lib.rs), the
+// lens model, the output projection.
 override INTERP: u32 = INTERP_BILINEAR;
 override LENS: u32 = LENS_EQUIDISTANT;
 override PROJECTION: u32 = PROJECTION_LATLONG;

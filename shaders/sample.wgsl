@@ -38,6 +38,10 @@ fn clamp_texel(i: vec2<i32>) -> vec2<i32> {
 // coordinates are the footprint's centre, half a texel from any texel boundary, so the gather
 // takes exactly those four texels, clamped at the edges like texel loads.
 fn tex_sample8(q: vec2<f32>) -> u32 {
+    if INTERP == INTERP_BICUBIC || INTERP == INTERP_LANCZOS3 {
+        let v = clamp(floor(kernel_sample8(q) + vec4<f32>(0.5)), vec4<f32>(0.0), vec4<f32>(255.0));
+        return pack8(vec4<u32>(v));
+    }
     if INTERP == INTERP_NEAREST {
         return textureLoad(src_tex, clamp_texel(vec2<i32>(floor(q))), 0).x;
     }
@@ -62,6 +66,9 @@ fn texel16(i: vec2<i32>) -> vec4<f32> {
 }
 
 fn sample16(q: vec2<f32>) -> vec4<f32> {
+    if INTERP == INTERP_BICUBIC || INTERP == INTERP_LANCZOS3 {
+        return clamp(kernel_sample16(q), vec4<f32>(0.0), vec4<f32>(65535.0));
+    }
     if INTERP == INTERP_NEAREST {
         return texel16(vec2<i32>(floor(q)));
     }
@@ -72,4 +79,111 @@ fn sample16(q: vec2<f32>) -> vec4<f32> {
     let top = mix(texel16(i), texel16(i + vec2<i32>(1, 0)), f.x);
     let bottom = mix(texel16(i + vec2<i32>(0, 1)), texel16(i + vec2<i32>(1, 1)), f.x);
     return mix(top, bottom, f.y);
+}
+
+// -- wide kernels (SPEC §10): bicubic and Lanczos-3, separable, in f32 on every sample depth --
+//
+// The taps are the 4 (6) texels whose centres surround q, clamped at the edges; each axis's
+// weights are normalised to sum 1 (Keys' cubic sums to 1 already). The f64 twin is
+// `View::sample` in src/raster.rs with `Interp::weight` in src/lib.rs.
+
+// Keys cubic convolution, a = -0.5 (Catmull-Rom).
+fn cubic_weight(t: f32) -> f32 {
+    let x = abs(t);
+    let a = -0.5;
+    if x < 1.0 {
+        return ((a + 2.0) * x - (a + 3.0)) * x * x + 1.0;
+    }
+    if x < 2.0 {
+        return ((a * x - 5.0 * a) * x + 8.0 * a) * x - 4.0 * a;
+    }
+    return 0.0;
+}
+
+// sinc(t) sinc(t / 3) for |t| < 3.
+fn lanczos3_weight(t: f32) -> f32 {
+    let x = abs(t);
+    if x < 1e-6 {
+        return 1.0;
+    }
+    if x >= 3.0 {
+        return 0.0;
+    }
+    let px = PI * x;
+    return 3.0 * sin(px) * sin(px / 3.0) / (px * px);
+}
+
+fn kernel_weight(t: f32) -> f32 {
+    if INTERP == INTERP_LANCZOS3 {
+        return lanczos3_weight(t);
+    }
+    return cubic_weight(t);
+}
+
+// The taps of position q: the first texel and each axis's weights (6 at most), normalised.
+struct Taps {
+    first: vec2<i32>,
+    n: i32,
+    wx: array<f32, 6>,
+    wy: array<f32, 6>,
+}
+
+fn taps(q: vec2<f32>) -> Taps {
+    var t: Taps;
+    t.n = 4;
+    if INTERP == INTERP_LANCZOS3 {
+        t.n = 6;
+    }
+    let r = q - vec2<f32>(0.5);
+    let r0 = floor(r);
+    let f = r - r0;
+    t.first = vec2<i32>(r0) - vec2<i32>(t.n / 2 - 1);
+    var sx = 0.0;
+    var sy = 0.0;
+    for (var k = 0; k < t.n; k++) {
+        let d = f32(k - (t.n / 2 - 1));
+        t.wx[k] = kernel_weight(f.x - d);
+        t.wy[k] = kernel_weight(f.y - d);
+        sx += t.wx[k];
+        sy += t.wy[k];
+    }
+    for (var k = 0; k < t.n; k++) {
+        t.wx[k] /= sx;
+        t.wy[k] /= sy;
+    }
+    return t;
+}
+
+// 8-bit samples (packed RGBA words, or an 8-bit plane's sample in x): the taps fetched 2 x 2 at
+// a time with textureGather (one fetch for four texels: what a CPU adapter pays for), its
+// coordinates the block's centre, clamped at the edges like texel loads.
+fn kernel_sample8(q: vec2<f32>) -> vec4<f32> {
+    let t = taps(q);
+    let inv = 1.0 / vec2<f32>(params.src.xy);
+    var v = vec4<f32>(0.0);
+    for (var by = 0; by < t.n; by += 2) {
+        for (var bx = 0; bx < t.n; bx += 2) {
+            let uv = (vec2<f32>(t.first + vec2<i32>(bx, by)) + vec2<f32>(1.0)) * inv;
+            // Gather order: (0, 1), (1, 1), (1, 0), (0, 0).
+            let g = textureGather(0, src_tex, src_sampler, uv);
+            let top = t.wx[bx] * vec4<f32>(unpack8(g.w)) + t.wx[bx + 1] * vec4<f32>(unpack8(g.z));
+            let bottom = t.wx[bx] * vec4<f32>(unpack8(g.x)) + t.wx[bx + 1] * vec4<f32>(unpack8(g.y));
+            v += t.wy[by] * top + t.wy[by + 1] * bottom;
+        }
+    }
+    return v;
+}
+
+// 16-bit RGBA samples, texel by texel.
+fn kernel_sample16(q: vec2<f32>) -> vec4<f32> {
+    let t = taps(q);
+    var v = vec4<f32>(0.0);
+    for (var j = 0; j < t.n; j++) {
+        var row = vec4<f32>(0.0);
+        for (var k = 0; k < t.n; k++) {
+            row += t.wx[k] * vec4<f32>(textureLoad(src_tex, clamp_texel(t.first + vec2<i32>(k, j)), 0));
+        }
+        v += t.wy[j] * row;
+    }
+    return v;
 }

@@ -161,6 +161,14 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
         let ff = if ffmpeg { ffmpeg_v360(side, &input) } else { None };
         stream.ratio = ff.map(|f| f[0] / stream.ms[0]);
         push(stream, &mut cases);
+        // The wide kernels (SPEC §10) on the same frames, at the sizes the notes compare.
+        if side == 2048 || side == 4096 {
+            for interp in [Interp::Bicubic, Interp::Lanczos3] {
+                let mut c = stream_case_with(remapper, &m, spec, &input, n, Routing::Stream, interp)?;
+                c.name = format!("{interp:?}").to_lowercase();
+                push(c, &mut cases);
+            }
+        }
         let mut persp = stream_case(remapper, &perspective(side), spec, &input, n, Routing::Stream)?;
         persp.name = "perspective".into();
         push(persp, &mut cases);
@@ -219,8 +227,21 @@ fn stream_case(
     n: usize,
     routing: Routing,
 ) -> Result<Case, Error> {
+    stream_case_with(remapper, m, spec, input, n, routing, Interp::Bilinear)
+}
+
+/// [`stream_case`] with the sampler `interp`.
+fn stream_case_with(
+    remapper: &Remapper,
+    m: &Mapping,
+    spec: PlaneSpec,
+    input: &[u8],
+    n: usize,
+    routing: Routing,
+    interp: Interp,
+) -> Result<Case, Error> {
     let mut out = vec![0u8; spec.output_len()];
-    let plan = remapper.plan(m, Interp::Bilinear, &[spec], routing)?;
+    let plan = remapper.plan(m, interp, &[spec], routing)?;
     remapper.run(&plan, &[input], &mut [&mut out])?;
     let mut times = Vec::new();
     for _ in 0..n {

@@ -47,14 +47,68 @@ pub enum Interp {
     /// The four pixels whose centres surround the position, weighted by distance.
     #[default]
     Bilinear,
+    /// Keys cubic convolution (a = -0.5, Catmull-Rom), separable, on the 4 × 4 pixels around
+    /// the position (SPEC §10).
+    Bicubic,
+    /// Lanczos-3, `sinc(t) sinc(t/3)` for `|t| < 3`, separable, on 6 × 6 pixels, the weights
+    /// normalised to sum 1 (SPEC §10).
+    Lanczos3,
 }
 
 impl Interp {
+    /// Whether the kernel is wider than bilinear's 2 × 2 (bicubic, Lanczos-3): sampled in f32
+    /// on the texture and buffer routes, not from the cached route's map of bilinear footprints.
+    pub fn is_wide(self) -> bool {
+        matches!(self, Interp::Bicubic | Interp::Lanczos3)
+    }
+
+    /// Taps a side, and the weight of a tap at distance `t` (pixels) from the position (before
+    /// Lanczos-3's normalisation).
+    pub fn taps(self) -> usize {
+        match self {
+            Interp::Nearest => 1,
+            Interp::Bilinear => 2,
+            Interp::Bicubic => 4,
+            Interp::Lanczos3 => 6,
+        }
+    }
+
+    /// The kernel's weight at distance `t` (f64, the reference's twin of the shader's).
+    pub fn weight(self, t: f64) -> f64 {
+        let x = t.abs();
+        match self {
+            Interp::Nearest => f64::from(u8::from(x < 0.5)),
+            Interp::Bilinear => (1.0 - x).max(0.0),
+            Interp::Bicubic => {
+                let a = -0.5;
+                if x < 1.0 {
+                    ((a + 2.0) * x - (a + 3.0)) * x * x + 1.0
+                } else if x < 2.0 {
+                    ((a * x - 5.0 * a) * x + 8.0 * a) * x - 4.0 * a
+                } else {
+                    0.0
+                }
+            }
+            Interp::Lanczos3 => {
+                if x < 1e-12 {
+                    1.0
+                } else if x < 3.0 {
+                    let px = std::f64::consts::PI * x;
+                    3.0 * px.sin() * (px / 3.0).sin() / (px * px)
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
     /// The code the shader reads in `Params.src.z`.
     pub fn shader_code(self) -> u32 {
         match self {
             Interp::Nearest => 0,
             Interp::Bilinear => 1,
+            Interp::Bicubic => 2,
+            Interp::Lanczos3 => 3,
         }
     }
 }

@@ -279,6 +279,8 @@ impl ImageFormatArg {
 enum InterpArg {
     Nearest,
     Bilinear,
+    Bicubic,
+    Lanczos3,
 }
 
 impl From<InterpArg> for Interp {
@@ -286,6 +288,8 @@ impl From<InterpArg> for Interp {
         match a {
             InterpArg::Nearest => Interp::Nearest,
             InterpArg::Bilinear => Interp::Bilinear,
+            InterpArg::Bicubic => Interp::Bicubic,
+            InterpArg::Lanczos3 => Interp::Lanczos3,
         }
     }
 }

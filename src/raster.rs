@@ -63,6 +63,25 @@ impl<T: Channel> View<'_, T> {
                     self.texel(i, j + 1, ch) * (1.0 - fx) + self.texel(i + 1, j + 1, ch) * fx;
                 top * (1.0 - fy) + bottom * fy
             }
+            // Separable kernels on the `taps` pixels whose centres surround p, each axis's weights
+            // normalised to sum 1 (Keys' cubic sums to 1 already; Lanczos-3 does not).
+            Interp::Bicubic | Interp::Lanczos3 => {
+                let n = interp.taps() as i64;
+                let q = p - DVec2::splat(0.5);
+                let (i0, j0) = (q.x.floor() as i64 - (n / 2 - 1), q.y.floor() as i64 - (n / 2 - 1));
+                let weights = |base: i64, x: f64| -> Vec<f64> {
+                    let w: Vec<f64> = (0..n).map(|k| interp.weight(x - (base + k) as f64)).collect();
+                    let s: f64 = w.iter().sum();
+                    w.into_iter().map(|v| v / s).collect()
+                };
+                let (wx, wy) = (weights(i0, q.x), weights(j0, q.y));
+                let mut v = 0.0;
+                for (dj, wj) in wy.iter().enumerate() {
+                    let row: f64 = wx.iter().enumerate().map(|(di, wi)| wi * self.texel(i0 + di as i64, j0 + dj as i64, ch)).sum();
+                    v += wj * row;
+                }
+                v
+            }
         }
     }
 }

@@ -416,3 +416,83 @@ fn staged_queued_and_banded_transfers_agree() {
         }
     }
 }
+
+/// Bicubic and Lanczos-3 (SPEC §10) against their f64 twins, case by case, 8 bits on the
+/// texture and buffer routes and 16 bits: within one level (257 at 16 bits) on all but
+/// [`misses_allowed`] pixels, never more than 1 (8-bit, 514 at 16 bits) off inside the circle,
+/// identical on ≥ 98 % of the pixels of every 8-bit case (99.3-100 % measured), 16 bits carried.
+/// The cached route refuses them (its map holds bilinear footprints); streams take the buffer
+/// route instead.
+#[test]
+fn wide_kernels_match_reference() {
+    let mut rng = rng("wide_kernels");
+    for interp in [Interp::Bicubic, Interp::Lanczos3] {
+        for case in 0..CASES / 2 {
+            let (w, h, m) = random_mapping(&mut rng);
+            let route = [Route::Texture, Route::Buffer][case % 2];
+            let src = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
+            let view = View { width: w, height: h, channels: 4, data: &src };
+            let want = reference::render(view, &m, interp);
+            let got = gpu().remap_routed(view, &m, interp, Routing::Force(route)).unwrap();
+            let d = diff(&got, &want, 4, 1.0);
+            let n = (m.view.width * m.view.height) as usize;
+            let misses = ((1.0 - d.within) * n as f64).round() as usize;
+            let interior_max = interior_max_diff(&got, &want, &m, (f64::from(w), f64::from(h)));
+            eprintln!("{interp:?} u8 case {case} {route:?}: {misses} of {n} more than 1 level off, identical {:.4}, interior max {interior_max}", d.identical);
+            assert!(misses <= misses_allowed(n) && interior_max <= 1.0, "{interp:?} case {case} {m:?}: {d:?}, interior max {interior_max}");
+            // f32 against f64 weights: identical on 99.3-100 % of pixels measured.
+            assert!(d.identical >= 0.98 || n < 2000, "{interp:?} case {case}: identical on {:.4}", d.identical);
+
+            let src16 = random_image(&mut rng, w, h, 4, 65535.0, |v| v as u16);
+            let view16 = View { width: w, height: h, channels: 4, data: &src16 };
+            let want = reference::render(view16, &m, interp);
+            let got = gpu().remap(view16, &m, interp).unwrap();
+            let d = diff(&got, &want, 4, 257.0);
+            let misses = ((1.0 - d.within) * n as f64).round() as usize;
+            let interior_max = interior_max_diff(&got, &want, &m, (f64::from(w), f64::from(h)));
+            assert!(misses <= misses_allowed(n) && interior_max <= 514.0, "{interp:?} 16-bit case {case}: {d:?}, interior max {interior_max}");
+            let content: Vec<u16> = got.chunks_exact(4).filter(|p| p[3] != 0).flatten().copied().collect();
+            assert!(content.iter().filter(|&&v| v % 257 != 0).count() as f64 > 0.9 * content.len() as f64, "16 bits carried");
+        }
+        let (w, h, m) = random_mapping(&mut rng);
+        let src = vec![0u8; (w * h * 4) as usize];
+        let view = View { width: w, height: h, channels: 4, data: &src };
+        assert!(gpu().remap_routed(view, &m, interp, Routing::Force(Route::Cached)).is_err());
+        assert!(gpu().remap_routed(view, &m, interp, Routing::Stream).is_ok(), "streams fall back to the buffer route");
+    }
+}
+
+/// Bicubic and Lanczos-3 on 8-bit planes (gray, and YUV chroma at its siting) as streams take
+/// them (the buffer route): within one level of the f64 twin on all but [`misses_allowed`]
+/// samples of every case.
+#[test]
+fn wide_kernels_on_planes() {
+    use defish::gpu::PlaneSpec;
+    let mut rng = rng("wide_planes");
+    for (case, interp) in [Interp::Bicubic, Interp::Lanczos3, Interp::Bicubic, Interp::Lanczos3].into_iter().enumerate() {
+        let (w, h, m) = random_mapping(&mut rng);
+        let (scale, offset) = [([1.0f32, 1.0f32], [0.0f32, 0.0f32]), ([2.0, 2.0], [-0.5, 0.0])][case % 2];
+        let (sx, sy) = (scale[0] as u32, scale[1] as u32);
+        let spec = PlaneSpec {
+            format: PlaneFormat::Gray8,
+            width: w.div_ceil(sx),
+            height: h.div_ceil(sy),
+            out_width: m.view.width.div_ceil(sx),
+            out_height: m.view.height.div_ceil(sy),
+            scale,
+            offset,
+            fill: [128.0; 4],
+        };
+        let src = random_image(&mut rng, spec.width, spec.height, 1, 255.0, |v| v as u8);
+        let plan = gpu().plan(&m, interp, &[spec], Routing::Stream).unwrap();
+        assert!(plan.routes().all(|r| r != Route::Cached));
+        let mut got = vec![0u8; spec.output_len()];
+        gpu().run(&plan, &[&src], &mut [&mut got]).unwrap();
+        let to64 = |a: [f32; 2]| DVec2::new(f64::from(a[0]), f64::from(a[1]));
+        let view = View { width: spec.width, height: spec.height, channels: 1, data: &src };
+        let want = reference::render_plane(view, &m, interp, (spec.out_width, spec.out_height), to64(scale), to64(offset), 128u8);
+        let misses = got.iter().zip(&want).filter(|(g, e)| g.abs_diff(**e) > 1).count();
+        eprintln!("{interp:?} plane case {case}: {misses} of {} samples more than 1 level off", got.len());
+        assert!(misses <= misses_allowed(got.len()), "{interp:?} plane case {case}: {misses} of {} off", got.len());
+    }
+}

@@ -94,7 +94,17 @@ impl Remapper {
             check_size("input image", p.width, p.height, max)?;
             check_size("output", p.out_width, p.out_height, max)?;
         }
-        let routes: Vec<Route> = planes.iter().map(|p| self.route_for(p, routing)).collect();
+        // The cached route's map holds bilinear footprints: wider kernels take the buffer route.
+        let routes: Vec<Route> = planes
+            .iter()
+            .map(|p| match self.route_for(p, routing) {
+                Route::Cached if interp.is_wide() && routing == Routing::Stream => Route::Buffer,
+                r => r,
+            })
+            .collect();
+        if interp.is_wide() && routes.contains(&Route::Cached) {
+            return Err(Error::Unsupported(format!("the cached route samples nearest or bilinear, not {interp:?}")));
+        }
         for (p, &r) in planes.iter().zip(&routes) {
             let ok = match r {
                 Route::Texture => p.format != PlaneFormat::Rgb8,

@@ -1,0 +1,108 @@
+//! Sampling quality (SPEC §10): how close each kernel comes to the truth when the remap
+//! enlarges, on a band-limited test signal whose value at any source position is known.
+
+mod common;
+
+use common::{gpu, psnr};
+use defish::geometry::{Circle, Mapping};
+use defish::model::{rotation, Ideal, Lens, Projection, View as OutView};
+use defish::raster::View;
+use defish::Interp;
+use glam::DVec2;
+
+/// A smooth signal on the source plane: sinusoids of wavelengths 5.5 to 14 px in several
+/// directions, in 16-bit levels (between 8000 and 57000).
+fn signal(p: DVec2) -> f64 {
+    let waves = [(0.71, 0.23, 0.0), (-0.31, 0.83, 1.3), (0.52, -0.47, 2.1), (0.13, 0.45, 0.7), (1.05, 0.31, 2.9)];
+    let v: f64 = waves.iter().map(|&(a, b, ph)| (a * p.x + b * p.y + ph).sin()).sum();
+    32768.0 + 4900.0 * v
+}
+
+/// Interior PSNR (16-bit peak) of each kernel's output against the signal at each output
+/// pixel's exact source position, for a mapping that enlarges about 4x.
+fn enlarge_scores() -> Vec<(Interp, f64)> {
+    let (w, h) = (320u32, 320u32);
+    let src: Vec<u16> = (0..w * h)
+        .flat_map(|k| {
+            let v = signal(DVec2::new(f64::from(k % w) + 0.5, f64::from(k / w) + 0.5)).round() as u16;
+            [v, v, v, 65535]
+        })
+        .collect();
+    // A 180° lens of radius 160: 102 px a radian at the centre; a perspective view of 400 px
+    // whose focal length is 4 times that.
+    let lens = Lens::Ideal { kind: Ideal::Equidistant, circle: Circle::new(160.0, 160.0, 160.0), fov: std::f64::consts::PI };
+    let f = 4.0 * 160.0 / (std::f64::consts::PI / 2.0);
+    let hfov = 2.0 * (200.0 / f).atan();
+    let view = OutView { projection: Projection::Perspective, width: 400, height: 400, hfov, vfov: None, rotation: rotation(0.15, -0.1, 0.0) };
+    let m = Mapping { lens, view };
+    let (mut truth, mut mask) = (Vec::new(), Vec::new());
+    for k in 0..400 * 400u32 {
+        let c = DVec2::new(f64::from(k % 400) + 0.5, f64::from(k / 400) + 0.5);
+        let s = m.source_in(c, w, h);
+        let inside = s.is_some_and(|p| p.x.min(p.y).min(f64::from(w) - p.x).min(f64::from(h) - p.y) > 4.0);
+        truth.push(s.map_or(0.0, signal));
+        mask.push(inside);
+    }
+    let view_src = View { width: w, height: h, channels: 4, data: &src };
+    [Interp::Bilinear, Interp::Bicubic, Interp::Lanczos3]
+        .into_iter()
+        .map(|interp| {
+            let got = gpu().remap(view_src, &m, interp).unwrap();
+            let red: Vec<f64> = got.chunks_exact(4).map(|p| f64::from(p[0])).collect();
+            (interp, psnr(&red, &truth, &mask, 65535.0))
+        })
+        .collect()
+}
+
+/// Enlarging 4x a smooth signal: bicubic is at least 13 dB closer to the truth than bilinear,
+/// and Lanczos-3 at least 2.5 dB closer than bicubic (measured 42.5, 57.8 and 61.2 dB: gains
+/// of 15.3 and 3.4 dB, above the targets of 3.5 and 1.5).
+#[test]
+fn wider_kernels_enlarge_closer_to_the_truth() {
+    let s = enlarge_scores();
+    for (k, v) in &s {
+        eprintln!("enlarging 4x, {k:?}: {v:.2} dB against the truth");
+    }
+    let (bilinear, bicubic, lanczos) = (s[0].1, s[1].1, s[2].1);
+    assert!(bicubic - bilinear >= 13.0, "bicubic {bicubic:.2} dB against bilinear {bilinear:.2}");
+    assert!(lanczos - bicubic >= 2.5, "lanczos3 {lanczos:.2} dB against bicubic {bicubic:.2}");
+}
+
+/// `--interp bicubic` and `lanczos3` through the command line: a raw rgb24 stream's frame is
+/// byte for byte the still of the same picture, and a 16-bit PNG stays 16-bit.
+#[test]
+fn wide_kernels_on_the_command_line() {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in.png");
+    let img = defish::synth::fisheye(240, 180, &Circle::new(120.0, 90.0, 85.0), 190.0);
+    img.save(&input).unwrap();
+    let bin = env!("CARGO_BIN_EXE_defish");
+    for k in ["bicubic", "lanczos3"] {
+        let out = dir.path().join(format!("{k}.png"));
+        let args = ["--circle", "120,90,85", "--fov", "190", "--interp", k, "--projection", "perspective"];
+        let o = Command::new(bin).args(["correct", input.to_str().unwrap(), "-o", out.to_str().unwrap()]).args(args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let still = image::open(&out).unwrap().to_rgb8();
+        let mut child = Command::new(bin)
+            .args(["stream", "--size", "240x180", "--pix-fmt", "rgb24"])
+            .args(args)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        child.stdin.take().unwrap().write_all(img.as_raw()).unwrap();
+        let s = child.wait_with_output().unwrap();
+        assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
+        assert!(s.stdout == still.as_raw().as_slice(), "{k}: the stream's frame differs from the still");
+        // 16 bits in, 16 bits out.
+        let deep = dir.path().join("deep.png");
+        image::DynamicImage::ImageRgb16(image::DynamicImage::from(img.clone()).to_rgb16()).save(&deep).unwrap();
+        let out16 = dir.path().join(format!("{k}16.png"));
+        let o = Command::new(bin).args(["correct", deep.to_str().unwrap(), "-o", out16.to_str().unwrap()]).args(args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(image::open(&out16).unwrap().color(), image::ColorType::Rgb16);
+    }
+}
