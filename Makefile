@@ -37,6 +37,10 @@ assets: vulkan build
 		--fov $(DEMO_FOV) --projection perspective --hfov 100 --yaw 35 --pitch -10 --size 800x600
 	$(DEFISH) correct assets/demo-fisheye.png -o assets/demo-planet.jpg --circle $(DEMO_CIRCLE) \
 		--fov $(DEMO_FOV) --projection stereographic --hfov 250 --pitch -90 --size 700x700
+	$(DEFISH) correct assets/demo-fisheye.png -o assets/demo-small.png --circle $(DEMO_CIRCLE) \
+		--fov $(DEMO_FOV) --projection perspective --hfov 120 --pitch -35 --size 240x180
+	$(DEFISH) correct assets/demo-fisheye.png -o assets/demo-small-aa.png --circle $(DEMO_CIRCLE) \
+		--fov $(DEMO_FOV) --projection perspective --hfov 120 --pitch -35 --size 240x180 --antialias
 	$(DEFISH) synth assets/hard-fisheye.jpg --canvas 1280x800 --circle $(HARD_CIRCLE) --fov 190 \
 		--dark-floor --vignette 0.6 --noise 6
 	$(DEFISH) detect assets/hard-fisheye.jpg --overlay assets/hard-overlay.jpg

@@ -52,6 +52,8 @@ const PROJECTION_FISHEYE: u32 = 4u;
 override INTERP: u32 = INTERP_BILINEAR;
 override LENS: u32 = LENS_EQUIDISTANT;
 override PROJECTION: u32 = PROJECTION_LATLONG;
+// Antialiasing (sample.wgsl): the kernel spread over each output pixel's footprint.
+override AA: bool = false;
 
 @group(0) @binding(0) var<uniform> params: Params;
 // The source. 8-bit RGBA as r32uint, one packed pixel (r | g << 8 | b << 16 | a << 24) a texel;

@@ -9,7 +9,12 @@ const OUTSIDE: f32 = -1e30;
 // subsampled chroma by its siting): the chain runs in frame coordinates, and the source position
 // goes back to the plane's before sampling.
 fn plane_source(id: vec2<u32>) -> vec2<f32> {
-    let p = (vec2<f32>(id) + vec2<f32>(0.5)) * params.plane.xy + params.plane.zw;
+    return plane_source_at(vec2<f32>(id) + vec2<f32>(0.5));
+}
+
+// The chain for output plane position c (continuous, plane pixels).
+fn plane_source_at(c: vec2<f32>) -> vec2<f32> {
+    let p = c * params.plane.xy + params.plane.zw;
     let v = output_direction(p);
     let s = lens_position(rotate(v.xyz));
     let q = (s.xy - params.plane.zw) / params.plane.xy;
@@ -17,6 +22,51 @@ fn plane_source(id: vec2<u32>) -> vec2<f32> {
         return vec2<f32>(OUTSIDE);
     }
     return q;
+}
+
+// ---- antialiasing (SPEC §10): the kernel spread over the output pixel's footprint ----
+//
+// The footprint of output pixel `id` in the source is the parallelogram of the chain's
+// Jacobian there, its columns the source steps of one output pixel right and down (by
+// differences of the chain, forward, or backward where the next pixel has no source). Where a
+// column is longer than a source pixel, the pixel averages an n_x x n_y grid of kernel samples
+// spread evenly over the footprint, n = ceil(length) up to AA_MAX a side: detail finer than the
+// output averages out instead of aliasing. Where nothing shrinks, n is 1 and the sample is the
+// plain one. The f64 twin is `antialiased` in src/reference.rs.
+
+const AA_MAX: f32 = 8.0;
+
+struct Footprint2 {
+    jx: vec2<f32>,
+    jy: vec2<f32>,
+    n: vec2<u32>,
+}
+
+fn jacobian_step(id: vec2<u32>, q: vec2<f32>, step: vec2<f32>) -> vec2<f32> {
+    let c = vec2<f32>(id) + vec2<f32>(0.5);
+    let ahead = plane_source_at(c + step);
+    if ahead.x != OUTSIDE {
+        return ahead - q;
+    }
+    let behind = plane_source_at(c - step);
+    if behind.x != OUTSIDE {
+        return q - behind;
+    }
+    return vec2<f32>(0.0);
+}
+
+fn aa_footprint(id: vec2<u32>, q: vec2<f32>) -> Footprint2 {
+    let jx = jacobian_step(id, q, vec2<f32>(1.0, 0.0));
+    let jy = jacobian_step(id, q, vec2<f32>(0.0, 1.0));
+    let n = vec2<u32>(clamp(ceil(vec2<f32>(length(jx), length(jy)) - vec2<f32>(1e-3)), vec2<f32>(1.0), vec2<f32>(AA_MAX)));
+    return Footprint2(jx, jy, n);
+}
+
+// Sub-sample (i, j) of the footprint's n_x x n_y grid.
+fn aa_position(q: vec2<f32>, f: Footprint2, i: u32, j: u32) -> vec2<f32> {
+    let u = (f32(i) + 0.5) / f32(f.n.x) - 0.5;
+    let v = (f32(j) + 0.5) / f32(f.n.y) - 0.5;
+    return q + f.jx * u + f.jy * v;
 }
 
 // -- 8-bit samples: one arithmetic for every route --
@@ -56,7 +106,41 @@ fn tex_sample8(q: vec2<f32>) -> u32 {
 fn remap8(id: vec2<u32>) -> u32 {
     let q = plane_source(id);
     let inside = q.x != OUTSIDE;
+    if AA && inside {
+        return aa_sample8(id, q);
+    }
     return select(fill8(), tex_sample8(select(vec2<f32>(0.5), q, inside)), inside);
+}
+
+// The 8-bit value of pixel `id` (source q) averaged over its footprint (each sub-sample
+// rounded as the plain sample is, the mean rounded once more).
+fn aa_sample8(id: vec2<u32>, q: vec2<f32>) -> u32 {
+    let f = aa_footprint(id, q);
+    if all(f.n == vec2<u32>(1u)) {
+        return tex_sample8(q);
+    }
+    var acc = vec4<f32>(0.0);
+    for (var j = 0u; j < f.n.y; j++) {
+        for (var i = 0u; i < f.n.x; i++) {
+            acc += vec4<f32>(unpack8(tex_sample8(aa_position(q, f, i, j))));
+        }
+    }
+    return pack8(vec4<u32>(floor(acc / f32(f.n.x * f.n.y) + vec4<f32>(0.5))));
+}
+
+// The 16-bit value (f32, before rounding) of pixel `id` averaged over its footprint.
+fn aa_sample16(id: vec2<u32>, q: vec2<f32>) -> vec4<f32> {
+    let f = aa_footprint(id, q);
+    if all(f.n == vec2<u32>(1u)) {
+        return sample16(q);
+    }
+    var acc = vec4<f32>(0.0);
+    for (var j = 0u; j < f.n.y; j++) {
+        for (var i = 0u; i < f.n.x; i++) {
+            acc += floor(sample16(aa_position(q, f, i, j)) + vec4<f32>(0.5));
+        }
+    }
+    return acc / f32(f.n.x * f.n.y);
 }
 
 // -- 16-bit samples: f32 arithmetic (fixed point would need more than 32 bits) --

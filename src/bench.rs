@@ -11,7 +11,7 @@ use serde_json::json;
 
 use crate::geometry::{Circle, Mapping};
 use crate::gpu::{PlaneFormat, PlaneSpec, Remapper, Route, Routing};
-use crate::{Error, Interp};
+use crate::{Error, Interp, Sampling};
 
 /// One measured case.
 #[derive(Debug, Clone)]
@@ -169,6 +169,17 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
                 push(c, &mut cases);
             }
         }
+        // Antialiasing where the output is 4x smaller than the source (SPEC §10): plain and
+        // antialiased bilinear on the same frames.
+        if side == 4096 {
+            let small = Mapping::new(Circle::new(2048.0, 2048.0, 2048.0), 180.0, Some((1024, 1024))).expect("valid");
+            let spec = PlaneSpec::full(PlaneFormat::Rgba8, side, side, &small);
+            for (name, sampling) in [("to-1024", Sampling::from(Interp::Bilinear)), ("antialias-1024", Sampling { interp: Interp::Bilinear, antialias: true })] {
+                let mut c = stream_case_with(remapper, &small, spec, &input, n, Routing::Stream, sampling)?;
+                c.name = name.into();
+                push(c, &mut cases);
+            }
+        }
         let mut persp = stream_case(remapper, &perspective(side), spec, &input, n, Routing::Stream)?;
         persp.name = "perspective".into();
         push(persp, &mut cases);
@@ -238,7 +249,7 @@ fn stream_case_with(
     input: &[u8],
     n: usize,
     routing: Routing,
-    interp: Interp,
+    interp: impl Into<Sampling>,
 ) -> Result<Case, Error> {
     let mut out = vec![0u8; spec.output_len()];
     let plan = remapper.plan(m, interp, &[spec], routing)?;

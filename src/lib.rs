@@ -39,6 +39,30 @@ pub mod y4m_header;
 pub use error::Error;
 pub use gpu::{AdapterPreference, Context, Remapper};
 
+/// How the source is sampled: the kernel, and whether it is spread over each output pixel's
+/// footprint (SPEC §10's `--antialias`). An [`Interp`] alone is a plain sampler.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct Sampling {
+    /// The kernel.
+    pub interp: Interp,
+    /// Antialiasing: where the output shrinks the source, the kernel is averaged over the
+    /// footprint of the pixel (the Jacobian of the chain), up to 8 × 8 samples.
+    pub antialias: bool,
+}
+
+impl From<Interp> for Sampling {
+    fn from(interp: Interp) -> Self {
+        Self { interp, antialias: false }
+    }
+}
+
+impl Sampling {
+    /// Whether the cached route's map of bilinear footprints can serve it.
+    pub fn cacheable(self) -> bool {
+        !self.interp.is_wide() && !self.antialias
+    }
+}
+
 /// How the source is sampled at a non-integer position (SPEC §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Interp {

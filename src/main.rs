@@ -119,6 +119,11 @@ struct ChainArgs {
     /// How the fisheye picture is sampled.
     #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
     interp: InterpArg,
+    /// Where the output shrinks the source, average the kernel over each output pixel's
+    /// footprint (the chain's Jacobian there), so that detail finer than the output does not
+    /// alias; not with --interp nearest.
+    #[arg(long)]
+    antialias: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -141,6 +146,14 @@ enum ProjectionArg {
 impl ChainArgs {
     /// The lens and view choices, range-checked (usage errors) and with the calibration file
     /// read (its errors are not usage errors).
+    /// The sampler, checked: antialiasing spreads a kernel, which nearest is not.
+    fn sampling(&self) -> anyhow::Result<defish::Sampling> {
+        if self.antialias && matches!(self.interp, InterpArg::Nearest) {
+            return Err(usage("--antialias spreads a kernel over the footprint; use it with bilinear, bicubic or lanczos3, not nearest"));
+        }
+        Ok(defish::Sampling { interp: self.interp.into(), antialias: self.antialias })
+    }
+
     fn choices(&self, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice)> {
         use defish::model::{Ideal, Projection};
         let projection = match self.projection {
@@ -455,6 +468,7 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
     // limit; decoding comes last.
     let format = output_format(&a.output, a.format)?;
     let (lens, view) = a.chain.choices(a.size)?;
+    let sampling = a.chain.sampling()?;
     let remapper = open_gpu(cli, log)?;
     let max = remapper.context().max_side();
     let input = decode::read(&a.input, Budget::gpu(max))?;
@@ -479,7 +493,7 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
         None => mapping_for(Some(find_circle(&img, &input.name, log)?))?,
     };
     log.say(|| format!("{}; {}", mapping.lens.describe(), mapping.view.describe()));
-    let out = still::correct(&remapper, &img, &mapping, a.chain.interp.into())?;
+    let out = still::correct(&remapper, &img, &mapping, sampling)?;
     log.say(|| "corrected on the GPU".into());
     still::save_as(&out, &a.output, format)?;
     log.say(|| format!("wrote {}", a.output.display()));
@@ -625,7 +639,7 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
         }
     };
     let (lens, view) = a.chain.choices(a.out_size)?;
-    let opts = Options { lens, view, circle: a.chain.circle, interp: a.chain.interp.into() };
+    let opts = Options { lens, view, circle: a.chain.circle, interp: a.chain.sampling()? };
     let remapper = open_gpu(cli, log)?;
     let tty = std::io::stderr().is_terminal();
     let mut last = 0.0;

@@ -5,11 +5,11 @@ use glam::DVec2;
 
 use crate::geometry::Mapping;
 use crate::raster::{Channel, View};
-use crate::Interp;
+use crate::Sampling;
 
 /// Renders the corrected image of `src` on the CPU in f64. Outside the image circle every
 /// channel gets the fill (0: black, and transparent where the last channel is alpha).
-pub fn render<T: Channel>(src: View<'_, T>, mapping: &Mapping, interp: Interp) -> Vec<T> {
+pub fn render<T: Channel>(src: View<'_, T>, mapping: &Mapping, interp: impl Into<Sampling>) -> Vec<T> {
     let (w, h) = (mapping.view.width, mapping.view.height);
     render_plane(src, mapping, interp, (w, h), DVec2::ONE, DVec2::ZERO, T::default())
 }
@@ -20,28 +20,65 @@ pub fn render<T: Channel>(src: View<'_, T>, mapping: &Mapping, interp: Interp) -
 pub fn render_plane<T: Channel>(
     src: View<'_, T>,
     mapping: &Mapping,
-    interp: Interp,
+    interp: impl Into<Sampling>,
     out_size: (u32, u32),
     scale: DVec2,
     offset: DVec2,
     fill: T,
 ) -> Vec<T> {
+    let sampling = interp.into();
     let (w, h) = out_size;
     let mut out = vec![fill; w as usize * h as usize * src.channels];
+    // The chain for output plane position c: the source position in plane coordinates, or
+    // none (no direction, past the lens's field, outside the picture: SPEC §8).
+    let source = |c: DVec2| -> Option<DVec2> {
+        let q = (mapping.source_position(c * scale + offset)? - offset) / scale;
+        let inside = q.x >= 0.0 && q.y >= 0.0 && q.x <= f64::from(src.width) && q.y <= f64::from(src.height);
+        inside.then_some(q)
+    };
     for row in 0..h {
         for col in 0..w {
-            let frame = (DVec2::new(f64::from(col), f64::from(row)) + 0.5) * scale + offset;
-            let Some(p) = mapping.source_position(frame) else { continue };
-            let q = (p - offset) / scale;
-            // Outside the picture there is no source either (SPEC §8).
-            if q.x < 0.0 || q.y < 0.0 || q.x > f64::from(src.width) || q.y > f64::from(src.height) {
-                continue;
-            }
+            let c = DVec2::new(f64::from(col), f64::from(row)) + 0.5;
+            let Some(q) = source(c) else { continue };
             let base = (row as usize * w as usize + col as usize) * src.channels;
+            let plain = |q: DVec2, ch: usize| T::from_f64(src.sample(q, ch, sampling.interp));
+            let grid = sampling.antialias.then(|| footprint(&source, c, q)).filter(|&(_, _, n)| n != (1, 1));
             for ch in 0..src.channels {
-                out[base + ch] = T::from_f64(src.sample(q, ch, interp));
+                out[base + ch] = match grid {
+                    None => plain(q, ch),
+                    // SPEC §10: the kernel averaged over the pixel's footprint, each sub-sample
+                    // rounded as a plain sample is, the mean rounded once more (as the shader).
+                    Some((jx, jy, (nx, ny))) => {
+                        let mut acc = 0.0;
+                        for j in 0..ny {
+                            for i in 0..nx {
+                                let u = (f64::from(i) + 0.5) / f64::from(nx) - 0.5;
+                                let v = (f64::from(j) + 0.5) / f64::from(ny) - 0.5;
+                                acc += plain(q + jx * u + jy * v, ch).into();
+                            }
+                        }
+                        T::from_f64(acc / f64::from(nx * ny))
+                    }
+                };
             }
         }
     }
     out
+}
+
+/// The most sub-samples a side of an antialiased pixel (as the shader's `AA_MAX`).
+pub const AA_MAX: u32 = 8;
+
+/// The footprint of output position `c` (source `q`): the source steps of one output pixel
+/// right and down (forward differences, backward where the next pixel has no source), and the
+/// grid of sub-samples, `ceil(length)` a side up to [`AA_MAX`].
+fn footprint(source: &impl Fn(DVec2) -> Option<DVec2>, c: DVec2, q: DVec2) -> (DVec2, DVec2, (u32, u32)) {
+    let step = |d: DVec2| match (source(c + d), source(c - d)) {
+        (Some(a), _) => a - q,
+        (None, Some(b)) => q - b,
+        _ => DVec2::ZERO,
+    };
+    let (jx, jy) = (step(DVec2::X), step(DVec2::Y));
+    let n = |j: DVec2| ((j.length() - 1e-3).ceil() as u32).clamp(1, AA_MAX);
+    (jx, jy, (n(jx), n(jy)))
 }

@@ -13,7 +13,7 @@ use crate::raster::View;
 use crate::decode::{self, Budget};
 use crate::error::check_circle;
 use crate::interrupt;
-use crate::{Error, Interp};
+use crate::{Error, Sampling};
 
 /// The output formats, chosen by file extension.
 pub const OUTPUT_EXTENSIONS: &str = ".png, .jpg, .jpeg, .tif or .tiff";
@@ -99,8 +99,9 @@ pub fn correct(
     remapper: &Remapper,
     img: &DynamicImage,
     mapping: &Mapping,
-    interp: Interp,
+    interp: impl Into<Sampling>,
 ) -> Result<DynamicImage, Error> {
+    let interp = interp.into();
     let (w, h) = (img.width(), img.height());
     if let crate::model::Lens::Ideal { circle, .. } = &mapping.lens {
         check_circle(circle, w, h)?;
@@ -160,7 +161,7 @@ fn remap_rgba<T: GpuChannel>(
     remapper: &Remapper,
     rgba: &ImageBuffer<image::Rgba<T>, Vec<T>>,
     mapping: &Mapping,
-    interp: Interp,
+    interp: Sampling,
 ) -> Result<Vec<T>, Error>
 where
     image::Rgba<T>: image::Pixel<Subpixel = T>,

@@ -30,7 +30,7 @@ use crate::geometry::{Circle, Mapping, ParamError};
 use crate::setup::{LensChoice, ViewChoice};
 use crate::gpu::{Fill, Plan, PlaneFormat, PlaneSpec, Remapper, Route, Routing, Submitted};
 use crate::error::{check_circle, check_size};
-use crate::{Error, Interp};
+use crate::{Error, Interp, Sampling};
 
 /// Raw pixel formats, named as ffmpeg names them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -95,15 +95,15 @@ pub struct Options {
     /// The image circle of an ideal lens; `None` detects it on the first frame (luma for YUV)
     /// and keeps it.
     pub circle: Option<Circle>,
-    /// Sampling.
-    pub interp: Interp,
+    /// Sampling: the kernel and antialiasing.
+    pub interp: Sampling,
 }
 
 impl Options {
     /// The paper's options: an equidistant lens of `fov_deg` into latitude-longitude.
     pub fn paper(circle: Option<Circle>, fov_deg: f64, out_size: Option<(u32, u32)>, interp: Interp) -> Self {
         let lens = LensChoice::Ideal { kind: crate::model::Ideal::Equidistant, fov_deg };
-        Self { lens, view: ViewChoice { size: out_size, ..Default::default() }, circle, interp }
+        Self { lens, view: ViewChoice { size: out_size, ..Default::default() }, circle, interp: interp.into() }
     }
 }
 

@@ -496,3 +496,39 @@ fn wide_kernels_on_planes() {
         assert!(misses <= misses_allowed(got.len()), "{interp:?} plane case {case}: {misses} of {} off", got.len());
     }
 }
+
+/// Antialiasing against its f64 twin (`reference::render` with `Sampling::antialias`), case by
+/// case, on outputs 2-8x smaller than their sources: 8-bit bilinear and bicubic, and 16-bit
+/// bilinear, within one level (257) on all but [`misses_allowed`] pixels. (Where f32 and f64
+/// put a footprint's length on either side of a whole number the two grids differ: a few
+/// pixels.)
+#[test]
+fn antialiasing_matches_reference() {
+    use defish::Sampling;
+    let mut rng = rng("antialias");
+    for case in 0..CASES / 2 {
+        let (w, h) = (rng.random_range(200..420), rng.random_range(200..420));
+        let r = rng.random_range(60.0..f64::from(w.min(h)) * 0.5);
+        let c = Circle::new(rng.random_range(r..f64::from(w) - r + 1.0), rng.random_range(r..f64::from(h) - r + 1.0), r);
+        let size = (rng.random_range(16..(r as u32 / 2).max(17)), rng.random_range(16..(r as u32 / 2).max(17)));
+        let m = Mapping::new(c, rng.random_range(120.0..250.0), Some(size)).unwrap();
+        let interp = [Interp::Bilinear, Interp::Bicubic][case % 2];
+        let sampling = Sampling { interp, antialias: true };
+        let src = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
+        let view = View { width: w, height: h, channels: 4, data: &src };
+        let want = reference::render(view, &m, sampling);
+        let got = gpu().remap_routed(view, &m, sampling, Routing::Force([Route::Texture, Route::Buffer][case % 2])).unwrap();
+        let n = (m.view.width * m.view.height) as usize;
+        let d = diff(&got, &want, 4, 1.0);
+        let misses = ((1.0 - d.within) * n as f64).round() as usize;
+        eprintln!("antialias case {case} {interp:?}: {misses} of {n} more than 1 level off, identical {:.4}", d.identical);
+        assert!(misses <= misses_allowed(n), "case {case} {m:?}: {d:?}");
+        let src16 = random_image(&mut rng, w, h, 4, 65535.0, |v| v as u16);
+        let view16 = View { width: w, height: h, channels: 4, data: &src16 };
+        let want = reference::render(view16, &m, Sampling { interp: Interp::Bilinear, antialias: true });
+        let got = gpu().remap(view16, &m, Sampling { interp: Interp::Bilinear, antialias: true }).unwrap();
+        let d = diff(&got, &want, 4, 257.0);
+        let misses = ((1.0 - d.within) * n as f64).round() as usize;
+        assert!(misses <= misses_allowed(n), "16-bit case {case}: {d:?}");
+    }
+}

@@ -106,3 +106,114 @@ fn wide_kernels_on_the_command_line() {
         assert_eq!(image::open(&out16).unwrap().color(), image::ColorType::Rgb16);
     }
 }
+
+/// A fine signal on the source plane: wavelengths of 2.3 to 3.6 px, far finer than an output
+/// shrunk 8x can hold (16-bit levels).
+fn fine(p: DVec2) -> f64 {
+    let waves = [(2.1, 1.1, 0.0), (-1.3, 2.2, 1.1), (1.6, -1.9, 2.3)];
+    let v: f64 = waves.iter().map(|&(a, b, ph)| (a * p.x + b * p.y + ph).sin()).sum();
+    32768.0 + 9000.0 * v
+}
+
+struct Shrunk {
+    mapping: Mapping,
+    src: Vec<u16>,
+    truth: Vec<f64>,
+    mask: Vec<bool>,
+}
+
+/// A 640 x 640 source of the fine signal through a 180° lens into a latlong output `side` px
+/// square (640 / side times smaller), with the box-filtered truth of each output pixel (the
+/// signal averaged over 16 x 16 points of the pixel mapped through the chain).
+fn shrunk(side: u32) -> Shrunk {
+    let w = 640u32;
+    let src: Vec<u16> = (0..w * w)
+        .flat_map(|k| {
+            let v = fine(DVec2::new(f64::from(k % w) + 0.5, f64::from(k / w) + 0.5)).round() as u16;
+            [v, v, v, 65535]
+        })
+        .collect();
+    let mapping = Mapping::new(Circle::new(320.0, 320.0, 320.0), 180.0, Some((side, side))).unwrap();
+    let (mut truth, mut mask) = (Vec::new(), Vec::new());
+    for k in 0..side * side {
+        let (col, row) = (f64::from(k % side), f64::from(k / side));
+        let (mut acc, mut n) = (0.0, 0);
+        for j in 0..16 {
+            for i in 0..16 {
+                let c = DVec2::new(col + (f64::from(i) + 0.5) / 16.0, row + (f64::from(j) + 0.5) / 16.0);
+                if let Some(p) = mapping.source_in(c, w, w) {
+                    acc += fine(p);
+                    n += 1;
+                }
+            }
+        }
+        let c = DVec2::new(col + 0.5, row + 0.5);
+        // Clear of the rim by two output pixels' footprints.
+        mask.push(n == 256 && mapping.rim_distance(c).is_some_and(|r| r > 2.0 * 640.0 / f64::from(side)));
+        truth.push(if n > 0 { acc / f64::from(n) } else { 0.0 });
+    }
+    Shrunk { mapping, src, truth, mask }
+}
+
+fn score(s: &Shrunk, sampling: defish::Sampling) -> (f64, Vec<u16>) {
+    let view = View { width: 640, height: 640, channels: 4, data: &s.src };
+    let got = gpu().remap(view, &s.mapping, sampling).unwrap();
+    let red: Vec<f64> = got.chunks_exact(4).map(|p| f64::from(p[0])).collect();
+    (psnr(&red, &s.truth, &s.mask, 65535.0), got)
+}
+
+/// Shrinking 8x a signal finer than the output: `--antialias` comes at least 24 dB closer to the
+/// box-filtered truth than the plain kernel, with bilinear and bicubic (the issue asks 8);
+/// where nothing shrinks (the identity, an enlarging view) it gives the plain kernel's bytes.
+#[test]
+fn antialiasing_averages_out_detail_finer_than_the_output() {
+    use defish::Sampling;
+    let s = shrunk(80);
+    for interp in [Interp::Bilinear, Interp::Bicubic] {
+        let (plain, _) = score(&s, Sampling { interp, antialias: false });
+        let (aa, _) = score(&s, Sampling { interp, antialias: true });
+        eprintln!("shrinking 8x, {interp:?}: plain {plain:.2} dB, antialiased {aa:.2} dB against the box-filtered truth");
+        // Measured: bilinear 19.8 -> 47.7 dB, bicubic 17.3 -> 50.5 dB (gains of 27.8 and 33.3).
+        assert!(aa - plain >= 24.0, "{interp:?}: antialiased {aa:.2} dB against plain {plain:.2}");
+    }
+    // Where nothing shrinks: the 4x enlarging view, and a fisheye view of the lens itself at its
+    // own size (the identity), give the plain kernel's bytes.
+    let (w, h) = (320u32, 320u32);
+    let src: Vec<u16> = (0..w * h).flat_map(|k| { let v = fine(DVec2::new(f64::from(k % w), f64::from(k / w))) as u16; [v, v, v, 65535] }).collect();
+    let view = View { width: w, height: h, channels: 4, data: &src };
+    let lens = Lens::Ideal { kind: Ideal::Equidistant, circle: Circle::new(160.0, 160.0, 160.0), fov: std::f64::consts::PI };
+    let identity = OutView { projection: Projection::Fisheye, width: 320, height: 320, hfov: std::f64::consts::PI, vfov: None, rotation: glam::DMat3::IDENTITY };
+    let f = 4.0 * 160.0 / (std::f64::consts::PI / 2.0);
+    let enlarging = OutView { projection: Projection::Perspective, width: 400, height: 400, hfov: 2.0 * (200.0 / f).atan(), vfov: None, rotation: rotation(0.15, -0.1, 0.0) };
+    for (name, v) in [("identity", identity), ("enlarging 4x", enlarging)] {
+        let m = Mapping { lens: lens.clone(), view: v };
+        for interp in [Interp::Bilinear, Interp::Bicubic] {
+            let plain = gpu().remap(view, &m, Sampling { interp, antialias: false }).unwrap();
+            let aa = gpu().remap(view, &m, Sampling { interp, antialias: true }).unwrap();
+            let same = plain.iter().zip(&aa).filter(|(a, b)| a == b).count() as f64 / plain.len() as f64;
+            eprintln!("{name}, {interp:?}: antialiased identical to plain on {same:.5} of samples");
+            assert!(same == 1.0, "{name} {interp:?}: identical on {same:.5}");
+        }
+    }
+}
+
+/// `--interp nearest --antialias` is a usage error (exit 2) that says why; with bilinear it runs.
+#[test]
+fn antialias_with_nearest_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in.png");
+    defish::synth::fisheye(120, 90, &Circle::new(60.0, 45.0, 44.0), 180.0).save(&input).unwrap();
+    let out = dir.path().join("out.png");
+    let run = |k: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_defish"))
+            .args(["correct", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--circle", "60,45,44", "--interp", k, "--antialias"])
+            .output()
+            .unwrap()
+    };
+    let o = run("nearest");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.starts_with("error:") && err.contains("--antialias") && err.contains("nearest"), "{err}");
+    assert!(!out.exists());
+    assert!(run("bilinear").status.success());
+}

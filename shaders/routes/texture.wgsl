@@ -32,7 +32,11 @@ fn remap_u16(@builtin(global_invocation_id) id: vec3<u32>) {
     let q = plane_source(id.xy);
     var v = params.fill;
     if q.x != OUTSIDE {
-        v = sample16(q);
+        if AA {
+            v = aa_sample16(id.xy, q);
+        } else {
+            v = sample16(q);
+        }
     }
     textureStore(dst16, id.xy, vec4<u32>(floor(v + vec4<f32>(0.5))));
 }

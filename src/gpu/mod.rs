@@ -39,7 +39,7 @@ use timing::{Timestamps, BAND, TIMESTAMPS};
 use crate::geometry::Mapping;
 use crate::raster::{Channel, View};
 use crate::error::check_size;
-use crate::{Error, Interp};
+use crate::{Error, Interp, Sampling};
 
 /// The fixed-point sampling functions every 8-bit route shares (no bindings of its own).
 pub const FIXED_POINT_WGSL: &str = include_str!("../../shaders/fixed_point.wgsl");
@@ -358,7 +358,7 @@ impl Remapper {
 
     /// Remaps a whole RGBA image (`src.channels == 4`) through `mapping` and returns the output,
     /// `mapping.view.width × height` RGBA pixels, transparent black outside the circle.
-    pub fn remap<T: GpuChannel>(&self, src: View<'_, T>, mapping: &Mapping, interp: Interp) -> Result<Vec<T>, Error> {
+    pub fn remap<T: GpuChannel>(&self, src: View<'_, T>, mapping: &Mapping, interp: impl Into<Sampling>) -> Result<Vec<T>, Error> {
         self.remap_routed(src, mapping, interp, Routing::Still)
     }
 
@@ -367,7 +367,7 @@ impl Remapper {
         &self,
         src: View<'_, T>,
         mapping: &Mapping,
-        interp: Interp,
+        interp: impl Into<Sampling>,
         routing: Routing,
     ) -> Result<Vec<T>, Error> {
         assert_eq!(src.channels, 4, "remap takes RGBA data");
@@ -385,7 +385,7 @@ impl Remapper {
         format: PlaneFormat,
         src: View<'_, u8>,
         mapping: &Mapping,
-        interp: Interp,
+        interp: impl Into<Sampling>,
         routing: Routing,
     ) -> Result<Vec<u8>, Error> {
         let spec = PlaneSpec::full(format, src.width, src.height, mapping);

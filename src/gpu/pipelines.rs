@@ -15,13 +15,14 @@ pub(super) struct Pipeline {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(super) struct Variant {
     pub(super) interp: Interp,
+    pub(super) antialias: bool,
     pub(super) lens: u32,
     pub(super) projection: u32,
 }
 
 impl Variant {
-    pub(super) fn of(mapping: &Mapping, interp: Interp) -> Self {
-        Self { interp, lens: uniforms::lens_code(&mapping.lens), projection: uniforms::projection_code(mapping.view.projection) }
+    pub(super) fn of(mapping: &Mapping, sampling: Sampling) -> Self {
+        Self { interp: sampling.interp, antialias: sampling.antialias, lens: uniforms::lens_code(&mapping.lens), projection: uniforms::projection_code(mapping.view.projection) }
     }
 }
 
@@ -123,6 +124,7 @@ impl Remapper {
                         ("INTERP", f64::from(variant.interp.shader_code())),
                         ("LENS", f64::from(variant.lens)),
                         ("PROJECTION", f64::from(variant.projection)),
+                        ("AA", f64::from(u8::from(variant.antialias))),
                     ],
                     ..Default::default()
                 },

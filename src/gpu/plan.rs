@@ -88,22 +88,24 @@ impl Plan {
 impl Remapper {
     /// Makes the GPU resources for frames whose planes are `planes`, remapped through
     /// `mapping` (whose output size is the frame's; each plane's output size is its own).
-    pub fn plan(&self, mapping: &Mapping, interp: Interp, planes: &[PlaneSpec], routing: Routing) -> Result<Plan, Error> {
+    pub fn plan(&self, mapping: &Mapping, sampling: impl Into<Sampling>, planes: &[PlaneSpec], routing: Routing) -> Result<Plan, Error> {
+        let sampling = sampling.into();
         let max = self.ctx.max_side();
         for p in planes {
             check_size("input image", p.width, p.height, max)?;
             check_size("output", p.out_width, p.out_height, max)?;
         }
-        // The cached route's map holds bilinear footprints: wider kernels take the buffer route.
+        // The cached route's map holds bilinear footprints: wider kernels and antialiasing take
+        // the buffer route.
         let routes: Vec<Route> = planes
             .iter()
             .map(|p| match self.route_for(p, routing) {
-                Route::Cached if interp.is_wide() && routing == Routing::Stream => Route::Buffer,
+                Route::Cached if !sampling.cacheable() && routing == Routing::Stream => Route::Buffer,
                 r => r,
             })
             .collect();
-        if interp.is_wide() && routes.contains(&Route::Cached) {
-            return Err(Error::Unsupported(format!("the cached route samples nearest or bilinear, not {interp:?}")));
+        if !sampling.cacheable() && routes.contains(&Route::Cached) {
+            return Err(Error::Unsupported(format!("the cached route samples plain nearest or bilinear, not {sampling:?}")));
         }
         for (p, &r) in planes.iter().zip(&routes) {
             let ok = match r {
@@ -117,7 +119,7 @@ impl Remapper {
                 )));
             }
         }
-        let variant = Variant::of(mapping, interp);
+        let variant = Variant::of(mapping, sampling);
         let device = &self.ctx.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);

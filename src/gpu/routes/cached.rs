@@ -149,9 +149,10 @@ impl Remapper {
         &self,
         plan: &Plan,
         mapping: &Mapping,
-        interp: Interp,
+        interp: impl Into<Sampling>,
         planes: &[PlaneSpec],
     ) -> Result<(Plan, Option<Remapper>), Error> {
+        let interp = interp.into();
         if self.ctx.is_cpu() {
             let sibling = || -> Result<(Remapper, Plan), Error> {
                 let other = Remapper::new(&self.ctx.sibling()?)?;
