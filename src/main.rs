@@ -221,6 +221,10 @@ enum PixFmtArg {
     Gray,
     Gray16le,
     Rgb48le,
+    Yuv420p,
+    Yuv422p,
+    Yuv444p,
+    Nv12,
 }
 
 #[derive(clap::Args)]
@@ -634,6 +638,10 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
                 PixFmtArg::Gray => RawFormat::Gray,
                 PixFmtArg::Gray16le => RawFormat::Gray16le,
                 PixFmtArg::Rgb48le => RawFormat::Rgb48le,
+                PixFmtArg::Yuv420p => RawFormat::Yuv420p,
+                PixFmtArg::Yuv422p => RawFormat::Yuv422p,
+                PixFmtArg::Yuv444p => RawFormat::Yuv444p,
+                PixFmtArg::Nv12 => RawFormat::Nv12,
             };
             Input::Raw { width, height, format }
         }

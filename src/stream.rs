@@ -45,10 +45,32 @@ pub enum RawFormat {
     Gray16le,
     /// 16-bit RGB, little endian.
     Rgb48le,
+    /// Planar YUV 4:2:0, 8-bit: Y, then U and V at half size each way.
+    Yuv420p,
+    /// Planar YUV 4:2:2, 8-bit.
+    Yuv422p,
+    /// Planar YUV 4:4:4, 8-bit.
+    Yuv444p,
+    /// YUV 4:2:0, 8-bit, with U and V interleaved in one plane after Y.
+    Nv12,
 }
 
 impl RawFormat {
-    /// Bytes a pixel.
+    /// The planar YUV formats' chroma, sited as the YUV4MPEG2 tag ffmpeg writes for them
+    /// (4:2:0 centred as `C420jpeg`, 4:2:2 co-sited left as `C422`), so that a raw frame gives
+    /// the same planes as the y4m path; and whether U and V are interleaved (nv12).
+    fn yuv(self) -> Option<(Chroma, bool)> {
+        let c420 = Chroma { planes: 2, sub: (2, 2), offset: [0.0, 0.0] };
+        match self {
+            RawFormat::Yuv420p => Some((c420, false)),
+            RawFormat::Nv12 => Some((c420, true)),
+            RawFormat::Yuv422p => Some((Chroma { planes: 2, sub: (2, 1), offset: [-0.5, 0.0] }, false)),
+            RawFormat::Yuv444p => Some((Chroma { planes: 2, sub: (1, 1), offset: [0.0, 0.0] }, false)),
+            _ => None,
+        }
+    }
+
+    /// Bytes a pixel (the packed formats; a planar format's luma).
     pub fn bytes_per_pixel(self) -> usize {
         match self {
             RawFormat::Rgb24 => 3,
@@ -56,6 +78,7 @@ impl RawFormat {
             RawFormat::Gray => 1,
             RawFormat::Gray16le => 2,
             RawFormat::Rgb48le => 6,
+            RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Nv12 => 1,
         }
     }
 
@@ -63,7 +86,7 @@ impl RawFormat {
         match self {
             RawFormat::Rgb24 => PlaneFormat::Rgb8,
             RawFormat::Rgba => PlaneFormat::Rgba8,
-            RawFormat::Gray => PlaneFormat::Gray8,
+            RawFormat::Gray | RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Nv12 => PlaneFormat::Gray8,
             RawFormat::Gray16le | RawFormat::Rgb48le => PlaneFormat::Rgba16,
         }
     }
@@ -173,7 +196,9 @@ struct Shape {
 #[derive(Clone)]
 enum Kind {
     Raw(RawFormat),
-    Y4m { chroma: Chroma, raw_params: Vec<u8> },
+    /// YUV planes: a YUV4MPEG2 stream (with its header's fields) or raw planar frames (none);
+    /// nv12 holds U and V interleaved.
+    Yuv { chroma: Chroma, raw_params: Option<Vec<u8>>, nv12: bool },
 }
 
 /// A YUV4MPEG2 chroma format: subsampling and siting.
@@ -218,7 +243,7 @@ impl Shape {
         let out = (mapping.view.width, mapping.view.height);
         match &self.kind {
             Kind::Raw(f) => vec![PlaneSpec::full(f.plane_format(), self.in_size.0, self.in_size.1, mapping)],
-            Kind::Y4m { chroma, .. } => {
+            Kind::Yuv { chroma, .. } => {
                 let mut v = vec![PlaneSpec { fill: [16.0; 4], ..PlaneSpec::full(PlaneFormat::Gray8, self.in_size.0, self.in_size.1, mapping) }];
                 for _ in 0..chroma.planes {
                     let (w, h) = chroma.plane_size(self.in_size);
@@ -248,7 +273,7 @@ impl Shape {
         let pixels = mapping.view.width as usize * mapping.view.height as usize;
         match &self.kind {
             Kind::Raw(f) => pixels * f.bytes_per_pixel(),
-            Kind::Y4m { chroma, .. } => {
+            Kind::Yuv { chroma, .. } => {
                 let (cw, ch) = chroma.plane_size((mapping.view.width, mapping.view.height));
                 pixels + chroma.planes * (cw * ch) as usize
             }
@@ -257,7 +282,7 @@ impl Shape {
 
     /// The output stream's header, if it has one: the input's fields with the new size.
     fn out_header(&self, out: (u32, u32)) -> Option<Vec<u8>> {
-        let Kind::Y4m { raw_params, .. } = &self.kind else { return None };
+        let Kind::Yuv { raw_params: Some(raw_params), .. } = &self.kind else { return None };
         let mut h = b"YUV4MPEG2".to_vec();
         for field in raw_params.split(|&b| b == b' ').filter(|f| !f.is_empty()) {
             h.push(b' ');
@@ -276,7 +301,10 @@ impl Shape {
         let (w, h) = self.in_size;
         let luma = || GrayImage::from_raw(w, h, frame[..(w * h) as usize].to_vec()).expect("frame size");
         match &self.kind {
-            Kind::Y4m { .. } | Kind::Raw(RawFormat::Gray) => luma().into(),
+            // (Planar YUV formats are Kind::Yuv from the start.)
+            Kind::Yuv { .. } | Kind::Raw(RawFormat::Gray | RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Nv12) => {
+                luma().into()
+            }
             Kind::Raw(RawFormat::Rgb24) => RgbImage::from_raw(w, h, frame.to_vec()).expect("frame size").into(),
             Kind::Raw(RawFormat::Rgba) => RgbaImage::from_raw(w, h, frame.to_vec()).expect("frame size").into(),
             Kind::Raw(RawFormat::Gray16le) => {
@@ -310,6 +338,8 @@ impl<R: Read> Read for Counting<R> {
 /// Where frames come from.
 enum Source<R: Read> {
     Raw { reader: R, frame_len: usize },
+    /// Raw planar YUV: whole frames read into `buf`, split into planes on upload.
+    Planar { reader: R, frame_len: usize, buf: Vec<u8> },
     Y4m { decoder: y4m::Decoder<Counting<io::Chain<io::Cursor<Vec<u8>>, R>>>, count: Rc<Cell<u64>>, frame_len: usize },
 }
 
@@ -317,11 +347,13 @@ impl<R: Read> Source<R> {
     /// Fills `buf` with the next frame; `Ok(false)` at a clean end of the stream.
     fn next(&mut self, buf: &mut [u8], index: u64) -> Result<bool, StreamError> {
         match self {
-            Source::Raw { reader, frame_len } => match read_full(reader, &mut buf[..*frame_len])? {
-                0 => Ok(false),
-                g if g == *frame_len => Ok(true),
-                g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
-            },
+            Source::Raw { reader, frame_len } | Source::Planar { reader, frame_len, .. } => {
+                match read_full(reader, &mut buf[..*frame_len])? {
+                    0 => Ok(false),
+                    g if g == *frame_len => Ok(true),
+                    g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
+                }
+            }
             Source::Y4m { decoder, count, frame_len } => {
                 let before = count.get();
                 match decoder.read_frame() {
@@ -342,6 +374,14 @@ impl<R: Read> Source<R> {
     /// a clean end of the stream. Raw frames go a chunk of rows at a time.
     fn next_into(&mut self, up: &mut Upload, fill: &mut Fill, index: u64) -> Result<bool, StreamError> {
         match self {
+            Source::Planar { reader, frame_len, buf } => match read_full(reader, &mut buf[..])? {
+                0 => Ok(false),
+                g if g == *frame_len => {
+                    up.frame(fill, buf);
+                    Ok(true)
+                }
+                g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
+            },
             Source::Raw { reader, frame_len } => {
                 let line = up.raw_line();
                 let rows = *frame_len / line;
@@ -392,6 +432,16 @@ impl<R: Read> Source<R> {
 /// before the size has passed the device's limit).
 fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Source<R>), StreamError> {
     match input {
+        Input::Raw { width, height, format } if format.yuv().is_some() => {
+            check_size("input frame", width, height, max_side)?;
+            let (chroma, nv12) = format.yuv().expect("checked");
+            let (cw, ch) = chroma.plane_size((width, height));
+            let frame_len = (width * height) as usize + chroma.planes * (cw * ch) as usize;
+            Ok((
+                Shape { in_size: (width, height), frame_len, kind: Kind::Yuv { chroma, raw_params: None, nv12 } },
+                Source::Planar { reader, frame_len, buf: vec![0; frame_len] },
+            ))
+        }
         Input::Raw { width, height, format } => {
             check_size("input frame", width, height, max_side)?;
             let frame_len = width as usize * height as usize * format.bytes_per_pixel();
@@ -437,7 +487,7 @@ fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Sourc
             let frame_len = (w * h) as usize + chroma.planes * (cw * ch) as usize;
             let raw_params = decoder.get_raw_params().to_vec();
             Ok((
-                Shape { in_size: (w, h), frame_len, kind: Kind::Y4m { chroma, raw_params } },
+                Shape { in_size: (w, h), frame_len, kind: Kind::Yuv { chroma, raw_params: Some(raw_params), nv12: false } },
                 Source::Y4m { decoder, count, frame_len },
             ))
         }
@@ -534,7 +584,20 @@ impl Upload {
                     self.raw_rows(fill, i * per, rows);
                 }
             }
-            Kind::Y4m { .. } => {
+            Kind::Yuv { nv12: true, .. } => {
+                // Y, then U and V taken apart from their interleaved plane.
+                let (y, uv) = frame.split_at(self.specs[0].input_len());
+                fill.write_rows(0, 0, y);
+                let n = self.specs[1].input_len();
+                self.converted.resize(2 * n, 0);
+                let (u, v) = self.converted.split_at_mut(n);
+                for ((pair, a), b) in uv.chunks_exact(2).zip(u.iter_mut()).zip(v.iter_mut()) {
+                    (*a, *b) = (pair[0], pair[1]);
+                }
+                fill.write_rows(1, 0, &self.converted[..n]);
+                fill.write_rows(2, 0, &self.converted[n..]);
+            }
+            Kind::Yuv { .. } => {
                 let mut rest = frame;
                 for (i, s) in self.specs.iter().enumerate() {
                     let (plane, tail) = rest.split_at(s.input_len());
@@ -609,7 +672,19 @@ impl Output {
                 Ok(())
             }
             Kind::Raw(_) => remapper.finish(plan, done, &mut [out]),
-            Kind::Y4m { .. } => {
+            Kind::Yuv { nv12: true, .. } => {
+                // U and V come back as planes and go out interleaved after Y.
+                let (y, uv) = out.split_at_mut(self.specs[0].output_len());
+                let n = self.specs[1].output_len();
+                self.rgba.resize(2 * n, 0);
+                let (u, v) = self.rgba.split_at_mut(n);
+                remapper.finish(plan, done, &mut [y, u, v])?;
+                for ((pair, a), b) in uv.chunks_exact_mut(2).zip(u.iter()).zip(v.iter()) {
+                    pair.copy_from_slice(&[*a, *b]);
+                }
+                Ok(())
+            }
+            Kind::Yuv { .. } => {
                 let mut outs: Vec<&mut [u8]> = Vec::with_capacity(3);
                 let mut rest = &mut out[..];
                 for s in &self.specs {
@@ -733,7 +808,8 @@ fn upload<R: Read>(
     // Formats the GPU does not take as they are go through RGBA.
     let rgba = matches!(shape.kind, Kind::Raw(RawFormat::Gray16le | RawFormat::Rgb48le))
         || (matches!(shape.kind, Kind::Raw(RawFormat::Rgb24)) && specs[0].format == PlaneFormat::Rgba8);
-    let direct = !rgba && plan.maps_output();
+    let nv12 = matches!(shape.kind, Kind::Yuv { nv12: true, .. });
+    let direct = !rgba && !nv12 && plan.maps_output();
     let output = Output {
         kind: shape.kind.clone(),
         specs: specs.clone(),

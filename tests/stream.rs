@@ -365,3 +365,51 @@ fn sixteen_bit_raw_frames_equal_stills() {
         assert!(low > frame_out / 4, "{fmt}: 16 bits not carried");
     }
 }
+
+/// Raw planar YUV (`--pix-fmt yuv420p|yuv422p|yuv444p|nv12`, as `ffmpeg -f rawvideo` reads and
+/// writes them) gives the same planes as the y4m path with the tag ffmpeg writes for each
+/// (C420jpeg, C422, C444); nv12's interleaved chroma is the 4:2:0 planes' interleaved.
+#[test]
+fn raw_planar_yuv_equals_the_y4m_path() {
+    let (w, h) = (W, H);
+    let luma: Vec<u8> = synth::fisheye(w, h, &circle(), 190.0).pixels().map(|p| p[1]).collect();
+    let plane = |cw: u32, ch: u32, k: u32| -> Vec<u8> { (0..cw * ch).map(|i| ((i % cw) * 3 + (i / cw) * 5 + k * 40) as u8).collect() };
+    for (fmt, tag, sub) in [("yuv420p", "C420jpeg", (2, 2)), ("yuv422p", "C422", (2, 1)), ("yuv444p", "C444", (1, 1))] {
+        let (cw, ch) = (w.div_ceil(sub.0), h.div_ceil(sub.1));
+        let frame: Vec<u8> = [luma.clone(), plane(cw, ch, 1), plane(cw, ch, 2)].concat();
+        let raw: Vec<u8> = [frame.clone(), frame.clone()].concat();
+        let mut y4m = format!("YUV4MPEG2 W{w} H{h} F25:1 {tag}\n").into_bytes();
+        for _ in 0..2 {
+            y4m.extend_from_slice(b"FRAME\n");
+            y4m.extend_from_slice(&frame);
+        }
+        let size = format!("{w}x{h}");
+        let args = ["--fov", "190", "--circle", CIRCLE, "--projection", "perspective", "--hfov", "120"];
+        let from_raw = ok(run(BIN, &[&["stream", "--size", &size, "--pix-fmt", fmt][..], &args].concat(), &raw), "raw");
+        let from_y4m = ok(run(BIN, &[&["stream", "--format", "y4m"][..], &args].concat(), &y4m), "y4m");
+        let body = &from_y4m[from_y4m.iter().position(|&b| b == b'\n').unwrap() + 1..];
+        let out_frame = from_raw.len() / 2;
+        assert_eq!(from_raw.len() % 2, 0);
+        let mut planes_y4m = Vec::new();
+        for f in body.chunks(out_frame + 6) {
+            assert_eq!(&f[..6], b"FRAME\n");
+            planes_y4m.extend_from_slice(&f[6..]);
+        }
+        assert!(planes_y4m == from_raw, "{fmt}: raw frames differ from the y4m path's planes");
+        if fmt == "yuv420p" {
+            // nv12: the same frame with U and V interleaved, in and out.
+            let n = (cw * ch) as usize;
+            let (y, uv) = frame.split_at(luma.len());
+            let inter: Vec<u8> = (0..n).flat_map(|i| [uv[i], uv[n + i]]).collect();
+            let nv12: Vec<u8> = [y.to_vec(), inter].concat();
+            let out = ok(run(BIN, &[&["stream", "--size", &size, "--pix-fmt", "nv12"][..], &args].concat(), &nv12), "nv12");
+            let f = &from_raw[..out_frame];
+            // The perspective view's default size: 2R = 225 square.
+            let (ly, cn) = (225 * 225, 113 * 113);
+            assert_eq!(f.len(), ly + 2 * cn);
+            let (oy, ouv) = f.split_at(ly);
+            let want: Vec<u8> = [oy.to_vec(), (0..cn).flat_map(|i| [ouv[i], ouv[cn + i]]).collect()].concat();
+            assert!(out == want, "nv12 differs from yuv420p interleaved");
+        }
+    }
+}
