@@ -34,6 +34,7 @@ pub mod setup;
 pub mod still;
 pub mod stream;
 pub mod synth;
+pub mod view_path;
 pub mod y4m_header;
 
 pub use error::Error;

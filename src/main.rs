@@ -72,6 +72,10 @@ struct StreamArgs {
     /// Output frame size; default as for `correct --size`.
     #[arg(long, value_parser = parse_size, value_name = "WxH")]
     out_size: Option<(u32, u32)>,
+    /// A virtual camera: a CSV of key frames `frame,yaw,pitch,roll,hfov` (frames from 0),
+    /// interpolated linearly between them and held before the first and after the last.
+    #[arg(long, value_name = "FILE.csv")]
+    view_path: Option<PathBuf>,
     #[command(flatten)]
     chain: ChainArgs,
 }
@@ -647,7 +651,8 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
         }
     };
     let (lens, view) = a.chain.choices(a.out_size)?;
-    let opts = Options { lens, view, circle: a.chain.circle, interp: a.chain.sampling()? };
+    let view_path = a.view_path.as_deref().map(defish::view_path::ViewPath::load).transpose().map_err(anyhow::Error::msg)?;
+    let opts = Options { lens, view, circle: a.chain.circle, interp: a.chain.sampling()?, view_path };
     let remapper = open_gpu(cli, log)?;
     let tty = std::io::stderr().is_terminal();
     let mut last = 0.0;

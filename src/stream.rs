@@ -120,13 +120,16 @@ pub struct Options {
     pub circle: Option<Circle>,
     /// Sampling: the kernel and antialiasing.
     pub interp: Sampling,
+    /// A virtual camera: the view's yaw, pitch, roll and hfov frame by frame (they replace
+    /// the view's own).
+    pub view_path: Option<crate::view_path::ViewPath>,
 }
 
 impl Options {
     /// The paper's options: an equidistant lens of `fov_deg` into latitude-longitude.
     pub fn paper(circle: Option<Circle>, fov_deg: f64, out_size: Option<(u32, u32)>, interp: Interp) -> Self {
         let lens = LensChoice::Ideal { kind: crate::model::Ideal::Equidistant, fov_deg };
-        Self { lens, view: ViewChoice { size: out_size, ..Default::default() }, circle, interp: interp.into() }
+        Self { lens, view: ViewChoice { size: out_size, ..Default::default() }, circle, interp: interp.into(), view_path: None }
     }
 }
 
@@ -774,6 +777,17 @@ fn upload<R: Read>(
     let (shape, mut source) = open(input, reader, remapper.context().max_side())?;
     let mut held = vec![0; shape.frame_len];
     let any = source.next(&mut held, 0)?;
+    // With a view path, frame 0's view; the rest change from frame to frame.
+    let view_at = |view: &ViewChoice, index: u64| -> ViewChoice {
+        match &opts.view_path {
+            Some(p) => {
+                let k = p.at(index);
+                ViewChoice { yaw_pitch_roll: k.yaw_pitch_roll, hfov_deg: Some(k.hfov), ..*view }
+            }
+            None => *view,
+        }
+    };
+    let first_view = view_at(&opts.view, 0);
     let ideal = matches!(opts.lens, LensChoice::Ideal { .. });
     let (circle, detected) = match (opts.circle, any) {
         (Some(c), _) => (Some(c), false),
@@ -786,7 +800,7 @@ fn upload<R: Read>(
     }
     // With no frames and no circle, the (empty) output keeps the input's size.
     let mapping = match circle.is_some() || !ideal {
-        true => Some(crate::setup::mapping(&opts.lens, &opts.view, circle, iw, ih)?),
+        true => Some(crate::setup::mapping(&opts.lens, &first_view, circle, iw, ih)?),
         false => None,
     };
     let out_size = mapping.as_ref().map_or(opts.view.size.unwrap_or(shape.in_size), Mapping::output);
@@ -803,7 +817,16 @@ fn upload<R: Read>(
     if planes[0].format == PlaneFormat::Rgb8 && remapper.route_for(&planes[0], Routing::Stream) == Route::Texture {
         planes[0].format = PlaneFormat::Rgba8;
     }
-    let plan = remapper.plan(&mapping, opts.interp, &planes, Routing::Stream)?;
+    // A moving view is made on the buffer or texture routes, whose uniforms change per frame.
+    let routing = if opts.view_path.is_some() { Routing::Still } else { Routing::Stream };
+    let sized = ViewChoice { size: Some(out_size), ..opts.view };
+    let mapping_at = |index: u64| crate::setup::mapping(&opts.lens, &view_at(&sized, index), circle, iw, ih);
+    if let Some(p) = &opts.view_path {
+        for k in p.keys() {
+            mapping_at(k.frame).map_err(|e| StreamError::Header(format!("view path, frame {}: {e}", k.frame)))?;
+        }
+    }
+    let plan = remapper.plan(&mapping, opts.interp, &planes, routing)?;
     let specs: Vec<PlaneSpec> = plan.planes().copied().collect();
     // Formats the GPU does not take as they are go through RGBA.
     let rgba = matches!(shape.kind, Kind::Raw(RawFormat::Gray16le | RawFormat::Rgb48le))
@@ -826,7 +849,7 @@ fn upload<R: Read>(
     // The second plan: on a CPU adapter on a device of its own (Remapper::stream_twin).
     let mut plans = Plans { plans: vec![plan], second: None };
     if depth == 2 {
-        let (plan, second) = remapper.stream_twin(&plans.plans[0], &mapping, opts.interp, &planes)?;
+        let (plan, second) = remapper.stream_twin(&plans.plans[0], &mapping, opts.interp, &planes, routing)?;
         plans.plans.push(plan);
         plans.second = second;
     }
@@ -849,6 +872,9 @@ fn upload<R: Read>(
             },
         };
         let (r, plan) = plans.get(remapper, k);
+        if opts.view_path.is_some() && index > 0 {
+            r.set_mapping(plan, &mapping_at(index)?)?;
+        }
         let mut fill = r.fill_begin(plan)?;
         if index == 0 || depth == 1 {
             up.frame(&mut fill, &held);

@@ -413,3 +413,40 @@ fn raw_planar_yuv_equals_the_y4m_path() {
         }
     }
 }
+
+/// `--view-path`: a virtual camera over six frames (key frames at 1 and 4, held before and
+/// after): each frame of the stream is byte for byte `defish correct` of the same picture with
+/// that frame's interpolated view, on both of the stream's plans.
+#[test]
+fn view_path_moves_the_view_frame_by_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("fish.png");
+    let img = synth::fisheye(W, H, &circle(), 190.0);
+    img.save(&png).unwrap();
+    let csv = dir.path().join("path.csv");
+    std::fs::write(&csv, "frame,yaw,pitch,roll,hfov\n1,-30,10,0,80\n4,30,-15,12,110\n").unwrap();
+    let common = ["--fov", "190", "--circle", CIRCLE, "--projection", "perspective"];
+    let frames: Vec<u8> = (0..6).flat_map(|_| img.as_raw().clone()).collect();
+    let size = format!("{W}x{H}");
+    let out = ok(
+        run(BIN, &[&["stream", "--size", &size, "--pix-fmt", "rgb24", "--out-size", "160x120", "--view-path", csv.to_str().unwrap()][..], &common].concat(), &frames),
+        "stream with a view path",
+    );
+    let frame = 160 * 120 * 3;
+    assert_eq!(out.len(), 6 * frame);
+    let views = [(-30.0, 10.0, 0.0, 80.0), (-30.0, 10.0, 0.0, 80.0), (-10.0, 1.666_666_666_666_667, 4.0, 90.0), (10.0, -6.666_666_666_666_667, 8.0, 100.0), (30.0, -15.0, 12.0, 110.0), (30.0, -15.0, 12.0, 110.0)];
+    for (k, (y, p, r, h)) in views.into_iter().enumerate() {
+        let still = dir.path().join(format!("still{k}.png"));
+        let (y, p, r, h) = (format!("{y}"), format!("{p}"), format!("{r}"), format!("{h}"));
+        let args = [&["correct", png.to_str().unwrap(), "-o", still.to_str().unwrap(), "--size", "160x120", "--yaw", &y, "--pitch", &p, "--roll", &r, "--hfov", &h][..], &common].concat();
+        ok(run(BIN, &args, b""), "correct");
+        let want = image::open(&still).unwrap().to_rgb8().into_raw();
+        assert!(out[k * frame..(k + 1) * frame] == want[..], "frame {k} differs from the still with its view");
+    }
+    // A key frame the projection cannot take is an error naming it.
+    std::fs::write(&csv, "frame,yaw,pitch,roll,hfov\n0,0,0,0,90\n3,0,0,0,200\n").unwrap();
+    let o = run(BIN, &[&["stream", "--size", &size, "--pix-fmt", "rgb24", "--view-path", csv.to_str().unwrap()][..], &common].concat(), &frames);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("view path, frame 3") && err.contains("--hfov"), "{err}");
+}

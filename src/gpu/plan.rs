@@ -136,6 +136,30 @@ impl Remapper {
 }
 
 impl Remapper {
+    /// Changes the mapping `plan` remaps through (a stream's view moving from frame to frame):
+    /// the uniforms of each of its passes are rewritten, taking effect from the next frame
+    /// submitted. The lens model, the projection and the output size stay the plan's; the
+    /// cached route, whose map is made once, cannot take it.
+    pub fn set_mapping(&self, plan: &Plan, mapping: &Mapping) -> Result<(), Error> {
+        for pass in &plan.passes {
+            if pass.route == Route::Cached {
+                return Err(Error::Unsupported("the cached route's map is made once; a moving view takes another route".into()));
+            }
+            if Variant::of(mapping, Sampling { interp: pass.variant.interp, antialias: pass.variant.antialias }) != pass.variant {
+                return Err(Error::Unsupported("a plan's lens model and projection stay the same".into()));
+            }
+        }
+        let scope = self.ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        for pass in &plan.passes {
+            let params = GpuParams::new(mapping, &pass.spec);
+            self.ctx.queue.write_buffer(&pass.shared.uniforms, 0, bytemuck::bytes_of(&params));
+        }
+        match pollster::block_on(scope.pop()) {
+            Some(e) => Err(Error::Gpu(format!("changing the view: {e}"))),
+            None => Ok(()),
+        }
+    }
+
     /// A second plan for the frames of `plan`: its own inputs, outputs and readback, the same
     /// uniforms and maps. Two plans let a stream keep one frame on the GPU while the host
     /// fills the other.
@@ -167,7 +191,8 @@ impl Remapper {
         let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("params"),
             contents: bytemuck::bytes_of(&params),
-            usage: wgpu::BufferUsages::UNIFORM,
+            // COPY_DST: a moving view rewrites them (set_mapping).
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
         let map = (route == Route::Cached).then(|| self.build_map(spec, variant, &uniforms));
         self.pass_with(*spec, route, variant, Shared { uniforms, map })

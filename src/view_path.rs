@@ -1,0 +1,119 @@
+//! A virtual camera for streams (`--view-path FILE.csv`, SPEC §12): key frames of the view's
+//! yaw, pitch, roll and horizontal field of view, interpolated linearly between them and held
+//! before the first and after the last.
+
+use std::path::Path;
+
+/// One key frame: frame index (from 0) and the view there (degrees).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Key {
+    /// The frame it is at.
+    pub frame: u64,
+    /// Yaw, pitch, roll.
+    pub yaw_pitch_roll: [f64; 3],
+    /// Horizontal field of view.
+    pub hfov: f64,
+}
+
+/// The key frames of a view path, in frame order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViewPath {
+    keys: Vec<Key>,
+}
+
+impl ViewPath {
+    /// Reads a view path file.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read view path {}: {e}", path.display()))?;
+        Self::parse(&text).map_err(|e| format!("view path {}: {e}", path.display()))
+    }
+
+    /// Parses the CSV: the header `frame,yaw,pitch,roll,hfov`, then one key frame a line, frames
+    /// rising.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+        let (_, header) = lines.next().ok_or("the file is empty")?;
+        let names: Vec<&str> = header.split(',').map(str::trim).collect();
+        if names != ["frame", "yaw", "pitch", "roll", "hfov"] {
+            return Err(format!("line 1 is '{}'; the header is frame,yaw,pitch,roll,hfov", header.trim()));
+        }
+        let mut keys: Vec<Key> = Vec::new();
+        for (i, line) in lines {
+            let n = i + 1;
+            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+            if cells.len() != 5 {
+                return Err(format!("line {n} has {} values where the header has 5", cells.len()));
+            }
+            let frame: u64 = cells[0].parse().map_err(|_| format!("line {n}: frame '{}' is not a whole number", cells[0]))?;
+            let num = |k: usize| -> Result<f64, String> {
+                let v: f64 = cells[k].parse().map_err(|_| format!("line {n}: {} '{}' is not a number", names[k], cells[k]))?;
+                if v.is_finite() { Ok(v) } else { Err(format!("line {n}: {} '{}' is not finite", names[k], cells[k])) }
+            };
+            let key = Key { frame, yaw_pitch_roll: [num(1)?, num(2)?, num(3)?], hfov: num(4)? };
+            if let Some(last) = keys.last() {
+                if frame <= last.frame {
+                    return Err(format!("line {n}: frame {frame} does not come after frame {}", last.frame));
+                }
+            }
+            keys.push(key);
+        }
+        if keys.is_empty() {
+            return Err("no key frames after the header".into());
+        }
+        Ok(Self { keys })
+    }
+
+    /// The key frames.
+    pub fn keys(&self) -> &[Key] {
+        &self.keys
+    }
+
+    /// The view at `frame`: linear between the key frames around it, held outside them.
+    pub fn at(&self, frame: u64) -> Key {
+        let (first, last) = (self.keys[0], self.keys[self.keys.len() - 1]);
+        if frame <= first.frame {
+            return Key { frame, ..first };
+        }
+        if frame >= last.frame {
+            return Key { frame, ..last };
+        }
+        let i = self.keys.partition_point(|k| k.frame <= frame);
+        let (a, b) = (self.keys[i - 1], self.keys[i]);
+        let t = (frame - a.frame) as f64 / (b.frame - a.frame) as f64;
+        let lerp = |x: f64, y: f64| x + (y - x) * t;
+        Key {
+            frame,
+            yaw_pitch_roll: [0, 1, 2].map(|k| lerp(a.yaw_pitch_roll[k], b.yaw_pitch_roll[k])),
+            hfov: lerp(a.hfov, b.hfov),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolates_and_holds() {
+        let p = ViewPath::parse("frame,yaw,pitch,roll,hfov\n2,0,0,0,90\n6,40,-20,8,110\n").unwrap();
+        assert_eq!(p.at(0).yaw_pitch_roll, [0.0; 3]);
+        assert_eq!(p.at(4), Key { frame: 4, yaw_pitch_roll: [20.0, -10.0, 4.0], hfov: 100.0 });
+        assert_eq!(p.at(9).hfov, 110.0);
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        for (text, needle) in [
+            ("", "empty"),
+            ("frame,yaw,pitch\n", "header"),
+            ("frame,yaw,pitch,roll,hfov\n", "no key frames"),
+            ("frame,yaw,pitch,roll,hfov\n0,0,0,0,90\n0,1,0,0,90\n", "line 3"),
+            ("frame,yaw,pitch,roll,hfov\n0,x,0,0,90\n", "yaw 'x'"),
+            ("frame,yaw,pitch,roll,hfov\n0,0,0,0\n", "line 2 has 4"),
+            ("frame,yaw,pitch,roll,hfov\n-1,0,0,0,90\n", "frame '-1'"),
+        ] {
+            let e = ViewPath::parse(text).unwrap_err();
+            assert!(e.contains(needle), "{text:?}: {e}");
+        }
+    }
+}
