@@ -229,6 +229,9 @@ enum PixFmtArg {
     Yuv422p,
     Yuv444p,
     Nv12,
+    Yuv420p10le,
+    Yuv422p10le,
+    Yuv444p10le,
 }
 
 #[derive(clap::Args)]
@@ -646,6 +649,9 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
                 PixFmtArg::Yuv422p => RawFormat::Yuv422p,
                 PixFmtArg::Yuv444p => RawFormat::Yuv444p,
                 PixFmtArg::Nv12 => RawFormat::Nv12,
+                PixFmtArg::Yuv420p10le => RawFormat::Yuv420p10le,
+                PixFmtArg::Yuv422p10le => RawFormat::Yuv422p10le,
+                PixFmtArg::Yuv444p10le => RawFormat::Yuv444p10le,
             };
             Input::Raw { width, height, format }
         }

@@ -53,6 +53,12 @@ pub enum RawFormat {
     Yuv444p,
     /// YUV 4:2:0, 8-bit, with U and V interleaved in one plane after Y.
     Nv12,
+    /// Planar YUV 4:2:0, 10-bit, little endian (two bytes a sample).
+    Yuv420p10le,
+    /// Planar YUV 4:2:2, 10-bit, little endian.
+    Yuv422p10le,
+    /// Planar YUV 4:4:4, 10-bit, little endian.
+    Yuv444p10le,
 }
 
 impl RawFormat {
@@ -60,12 +66,15 @@ impl RawFormat {
     /// (4:2:0 centred as `C420jpeg`, 4:2:2 co-sited left as `C422`), so that a raw frame gives
     /// the same planes as the y4m path; and whether U and V are interleaved (nv12).
     fn yuv(self) -> Option<(Chroma, bool)> {
-        let c420 = Chroma { planes: 2, sub: (2, 2), offset: [0.0, 0.0] };
+        let c = |sub, offset, bits| Chroma { planes: 2, sub, offset, bits };
         match self {
-            RawFormat::Yuv420p => Some((c420, false)),
-            RawFormat::Nv12 => Some((c420, true)),
-            RawFormat::Yuv422p => Some((Chroma { planes: 2, sub: (2, 1), offset: [-0.5, 0.0] }, false)),
-            RawFormat::Yuv444p => Some((Chroma { planes: 2, sub: (1, 1), offset: [0.0, 0.0] }, false)),
+            RawFormat::Yuv420p => Some((c((2, 2), [0.0, 0.0], 8), false)),
+            RawFormat::Nv12 => Some((c((2, 2), [0.0, 0.0], 8), true)),
+            RawFormat::Yuv422p => Some((c((2, 1), [-0.5, 0.0], 8), false)),
+            RawFormat::Yuv444p => Some((c((1, 1), [0.0, 0.0], 8), false)),
+            RawFormat::Yuv420p10le => Some((c((2, 2), [0.0, 0.0], 10), false)),
+            RawFormat::Yuv422p10le => Some((c((2, 1), [-0.5, 0.0], 10), false)),
+            RawFormat::Yuv444p10le => Some((c((1, 1), [0.0, 0.0], 10), false)),
             _ => None,
         }
     }
@@ -79,6 +88,7 @@ impl RawFormat {
             RawFormat::Gray16le => 2,
             RawFormat::Rgb48le => 6,
             RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Nv12 => 1,
+            RawFormat::Yuv420p10le | RawFormat::Yuv422p10le | RawFormat::Yuv444p10le => 2,
         }
     }
 
@@ -87,6 +97,7 @@ impl RawFormat {
             RawFormat::Rgb24 => PlaneFormat::Rgb8,
             RawFormat::Rgba => PlaneFormat::Rgba8,
             RawFormat::Gray | RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Nv12 => PlaneFormat::Gray8,
+            RawFormat::Yuv420p10le | RawFormat::Yuv422p10le | RawFormat::Yuv444p10le => PlaneFormat::Gray16,
             RawFormat::Gray16le | RawFormat::Rgb48le => PlaneFormat::Rgba16,
         }
     }
@@ -213,6 +224,9 @@ struct Chroma {
     sub: (u32, u32),
     /// Where a chroma sample sits, in luma pixels from the centre of its block (SPEC §1 axes).
     offset: [f32; 2],
+    /// Bits a sample: 8, or 10 and 12 (two bytes a sample, little endian, as ffmpeg writes
+    /// them), which stay at their depth through the GPU (16-bit planes).
+    bits: u32,
 }
 
 impl Chroma {
@@ -220,19 +234,40 @@ impl Chroma {
         use y4m::Colorspace as C;
         // Siting as ffmpeg reads these tags: 420 and 420jpeg centred, 420mpeg2 left (co-sited
         // horizontally with the even luma column), 420paldv top-left; 4:2:2 co-sited left.
+        let at = |planes, sub, offset: [f32; 2], bits| Self { planes, sub, offset, bits };
         Ok(match c {
-            C::Cmono => Self { planes: 0, sub: (1, 1), offset: [0.0, 0.0] },
-            C::C420 | C::C420jpeg => Self { planes: 2, sub: (2, 2), offset: [0.0, 0.0] },
-            C::C420mpeg2 => Self { planes: 2, sub: (2, 2), offset: [-0.5, 0.0] },
-            C::C420paldv => Self { planes: 2, sub: (2, 2), offset: [-0.5, -0.5] },
-            C::C422 => Self { planes: 2, sub: (2, 1), offset: [-0.5, 0.0] },
-            C::C444 => Self { planes: 2, sub: (1, 1), offset: [0.0, 0.0] },
-            other => {
-                return Err(StreamError::Header(format!(
-                    "colour format {other:?} has more than 8 bits a sample; defish streams 8-bit YUV"
-                )))
-            }
+            C::Cmono => at(0, (1, 1), [0.0, 0.0], 8),
+            C::Cmono12 => at(0, (1, 1), [0.0, 0.0], 12),
+            C::C420 | C::C420jpeg => at(2, (2, 2), [0.0, 0.0], 8),
+            C::C420mpeg2 => at(2, (2, 2), [-0.5, 0.0], 8),
+            C::C420paldv => at(2, (2, 2), [-0.5, -0.5], 8),
+            C::C422 => at(2, (2, 1), [-0.5, 0.0], 8),
+            C::C444 => at(2, (1, 1), [0.0, 0.0], 8),
+            // ffmpeg writes its 10- and 12-bit 4:2:0 with centred chroma (as C420jpeg).
+            C::C420p10 => at(2, (2, 2), [0.0, 0.0], 10),
+            C::C420p12 => at(2, (2, 2), [0.0, 0.0], 12),
+            C::C422p10 => at(2, (2, 1), [-0.5, 0.0], 10),
+            C::C422p12 => at(2, (2, 1), [-0.5, 0.0], 12),
+            C::C444p10 => at(2, (1, 1), [0.0, 0.0], 10),
+            C::C444p12 => at(2, (1, 1), [0.0, 0.0], 12),
+            other => return Err(StreamError::Header(format!("colour format {other:?} is not one defish streams"))),
         })
+    }
+
+    /// Bytes a sample.
+    fn sample_bytes(&self) -> usize {
+        if self.bits > 8 { 2 } else { 1 }
+    }
+
+    /// The planes' format on the GPU.
+    fn format(&self) -> PlaneFormat {
+        if self.bits > 8 { PlaneFormat::Gray16 } else { PlaneFormat::Gray8 }
+    }
+
+    /// Bytes of a frame of `size`: luma and the chroma planes.
+    fn frame_len(&self, (w, h): (u32, u32)) -> usize {
+        let (cw, ch) = self.plane_size((w, h));
+        ((w * h) as usize + self.planes * (cw * ch) as usize) * self.sample_bytes()
     }
 
     fn plane_size(&self, (w, h): (u32, u32)) -> (u32, u32) {
@@ -247,12 +282,14 @@ impl Shape {
         match &self.kind {
             Kind::Raw(f) => vec![PlaneSpec::full(f.plane_format(), self.in_size.0, self.in_size.1, mapping)],
             Kind::Yuv { chroma, .. } => {
-                let mut v = vec![PlaneSpec { fill: [16.0; 4], ..PlaneSpec::full(PlaneFormat::Gray8, self.in_size.0, self.in_size.1, mapping) }];
+                // Black and neutral chroma at the samples' depth (16 and 128 at 8 bits).
+                let (black, neutral) = ((16u32 << (chroma.bits - 8)) as f32, (128u32 << (chroma.bits - 8)) as f32);
+                let mut v = vec![PlaneSpec { fill: [black; 4], ..PlaneSpec::full(chroma.format(), self.in_size.0, self.in_size.1, mapping) }];
                 for _ in 0..chroma.planes {
                     let (w, h) = chroma.plane_size(self.in_size);
                     let (ow, oh) = chroma.plane_size(out);
                     v.push(PlaneSpec {
-                        format: PlaneFormat::Gray8,
+                        format: chroma.format(),
                         width: w,
                         height: h,
                         out_width: ow,
@@ -263,7 +300,7 @@ impl Shape {
                             if chroma.sub.0 > 1 { chroma.offset[0] } else { 0.0 },
                             if chroma.sub.1 > 1 { chroma.offset[1] } else { 0.0 },
                         ],
-                        fill: [128.0; 4],
+                        fill: [neutral; 4],
                     });
                 }
                 v
@@ -276,10 +313,7 @@ impl Shape {
         let pixels = mapping.view.width as usize * mapping.view.height as usize;
         match &self.kind {
             Kind::Raw(f) => pixels * f.bytes_per_pixel(),
-            Kind::Yuv { chroma, .. } => {
-                let (cw, ch) = chroma.plane_size((mapping.view.width, mapping.view.height));
-                pixels + chroma.planes * (cw * ch) as usize
-            }
+            Kind::Yuv { chroma, .. } => chroma.frame_len((mapping.view.width, mapping.view.height)),
         }
     }
 
@@ -305,8 +339,14 @@ impl Shape {
         let luma = || GrayImage::from_raw(w, h, frame[..(w * h) as usize].to_vec()).expect("frame size");
         match &self.kind {
             // (Planar YUV formats are Kind::Yuv from the start.)
-            Kind::Yuv { .. } | Kind::Raw(RawFormat::Gray | RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Nv12) => {
-                luma().into()
+            Kind::Yuv { chroma, .. } if chroma.bits > 8 => {
+                let n = (w * h) as usize;
+                DynamicImage::ImageLuma16(ImageBuffer::from_raw(w, h, le16(&frame[..2 * n])).expect("frame size"))
+            }
+            Kind::Yuv { .. } | Kind::Raw(RawFormat::Gray) => luma().into(),
+            Kind::Raw(RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Nv12) => luma().into(),
+            Kind::Raw(RawFormat::Yuv420p10le | RawFormat::Yuv422p10le | RawFormat::Yuv444p10le) => {
+                unreachable!("planar formats are Kind::Yuv")
             }
             Kind::Raw(RawFormat::Rgb24) => RgbImage::from_raw(w, h, frame.to_vec()).expect("frame size").into(),
             Kind::Raw(RawFormat::Rgba) => RgbaImage::from_raw(w, h, frame.to_vec()).expect("frame size").into(),
@@ -438,8 +478,7 @@ fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Sourc
         Input::Raw { width, height, format } if format.yuv().is_some() => {
             check_size("input frame", width, height, max_side)?;
             let (chroma, nv12) = format.yuv().expect("checked");
-            let (cw, ch) = chroma.plane_size((width, height));
-            let frame_len = (width * height) as usize + chroma.planes * (cw * ch) as usize;
+            let frame_len = chroma.frame_len((width, height));
             Ok((
                 Shape { in_size: (width, height), frame_len, kind: Kind::Yuv { chroma, raw_params: None, nv12 } },
                 Source::Planar { reader, frame_len, buf: vec![0; frame_len] },
@@ -486,8 +525,7 @@ fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Sourc
             }
             let chroma = Chroma::of(decoder.get_colorspace())?;
             let (w, h) = (w as u32, h as u32);
-            let (cw, ch) = chroma.plane_size((w, h));
-            let frame_len = (w * h) as usize + chroma.planes * (cw * ch) as usize;
+            let frame_len = chroma.frame_len((w, h));
             let raw_params = decoder.get_raw_params().to_vec();
             Ok((
                 Shape { in_size: (w, h), frame_len, kind: Kind::Yuv { chroma, raw_params: Some(raw_params), nv12: false } },

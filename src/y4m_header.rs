@@ -13,10 +13,11 @@ use std::io::Read;
 pub const MAX_LINE: usize = 1024;
 
 /// The colour formats a YUV4MPEG2 header can name (`C` values), as ffmpeg writes them.
-pub const COLOURS: [&str; 21] = [
+pub const COLOURS: [&str; 29] = [
     "420jpeg", "420paldv", "420mpeg2", "420", "411", "422", "444", "444alpha", "mono", "mono9",
-    "mono10", "mono12", "mono16", "420p9", "420p10", "420p12", "420p14", "420p16", "422p10",
-    "444p10", "444p16",
+    "mono10", "mono12", "mono14", "mono16", "420p9", "420p10", "420p12", "420p14", "420p16",
+    "422p9", "422p10", "422p12", "422p14", "422p16", "444p9", "444p10", "444p12", "444p14",
+    "444p16",
 ];
 
 /// The fields of a header that passed every check.

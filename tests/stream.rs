@@ -260,7 +260,7 @@ fn faults_and_empty_streams() {
         ("malformed", &b"YUV4MPEG2 Wabc H48 F25:1\n"[..], "bad yuv4mpeg2"),
         ("not y4m", &b"RIFF....WAVEfmt \n"[..], "yuv4mpeg2"),
         ("unknown colour", &b"YUV4MPEG2 W64 H48 F25:1 Cweird\n"[..], "weird"),
-        ("10-bit", &b"YUV4MPEG2 W64 H48 F25:1 C420p10\n"[..], "8-bit"),
+        ("4:1:1", &b"YUV4MPEG2 W64 H48 F25:1 C411\n"[..], "c411"),
     ] {
         let o = run(BIN, &["stream", "--format", "y4m"], input);
         let err = String::from_utf8_lossy(&o.stderr).to_lowercase();
@@ -449,4 +449,56 @@ fn view_path_moves_the_view_frame_by_frame() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("view path, frame 3") && err.contains("--hfov"), "{err}");
+}
+
+/// 10- and 12-bit YUV4MPEG2 (`C420p10`, `C422p10`, `C444p12`, as ffmpeg writes them:
+/// little-endian 16-bit samples) stays at its depth through the GPU: every plane of a frame
+/// within one level (at its depth) of the f64 reference of its geometry on all but 0.1 % of the
+/// samples, the header kept; raw `yuv420p10le` gives the same planes as `C420p10`.
+#[test]
+fn deep_yuv_stays_deep() {
+    let (w, h) = (W, H);
+    let luma: Vec<u16> = synth::fisheye(w, h, &circle(), 190.0).pixels().map(|p| u16::from(p[1]) * 4 + (u16::from(p[0]) & 3)).collect();
+    let m = Mapping::new(circle(), 190.0, None).unwrap();
+    let out_size = (m.view.width, m.view.height);
+    for (tag, sub, offset, bits) in [("C420p10", (2u32, 2u32), (0.0, 0.0), 10u32), ("C422p10", (2, 1), (-0.5, 0.0), 10), ("C444p12", (1, 1), (0.0, 0.0), 12)] {
+        let (cw, ch) = (w.div_ceil(sub.0), h.div_ceil(sub.1));
+        let max = (1u32 << bits) - 1;
+        let chroma = |k: u32| -> Vec<u16> { (0..cw * ch).map(|i| (((i % cw) * 7 + (i / cw) * 11 + k * 300) % max) as u16).collect() };
+        let scale_luma: Vec<u16> = luma.iter().map(|&v| (u32::from(v) << (bits - 10)) as u16).collect();
+        let planes = [scale_luma, chroma(1), chroma(2)];
+        let bytes: Vec<u8> = planes.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
+        let mut y4m = format!("YUV4MPEG2 W{w} H{h} F25:1 Ip A1:1 {tag} XCOLORRANGE=LIMITED\nFRAME\n").into_bytes();
+        y4m.extend_from_slice(&bytes);
+        let out = ok(run(BIN, &["stream", "--format", "y4m", "--fov", "190", "--circle", CIRCLE], &y4m), tag);
+        let nl = out.iter().position(|&b| b == b'\n').unwrap();
+        assert_eq!(String::from_utf8_lossy(&out[..nl]), format!("YUV4MPEG2 W{} H{} F25:1 Ip A1:1 {tag} XCOLORRANGE=LIMITED", out_size.0, out_size.1));
+        let body = &out[nl + 1 + 6..];
+        let (ocw, och) = (out_size.0.div_ceil(sub.0), out_size.1.div_ceil(sub.1));
+        let sizes = [(out_size.0, out_size.1), (ocw, och), (ocw, och)];
+        assert_eq!(body.len(), sizes.iter().map(|(a, b)| (a * b * 2) as usize).sum::<usize>(), "{tag}: frame size");
+        let mut at = 0;
+        for (p, ((ow, oh), src)) in sizes.iter().zip(&planes).enumerate() {
+            let n = (ow * oh) as usize;
+            let got: Vec<u16> = body[at..at + 2 * n].chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]])).collect();
+            at += 2 * n;
+            let (sw, sh) = if p == 0 { (w, h) } else { (cw, ch) };
+            let (scale, off) = if p == 0 { (DVec2::ONE, DVec2::ZERO) } else {
+                (DVec2::new(f64::from(sub.0), f64::from(sub.1)), DVec2::new(if sub.0 > 1 { offset.0 } else { 0.0 }, if sub.1 > 1 { offset.1 } else { 0.0 }))
+            };
+            let fill = if p == 0 { 16u16 << (bits - 8) } else { 128u16 << (bits - 8) };
+            let want = reference::render_plane(View { width: sw, height: sh, channels: 1, data: src }, &m, Interp::Bilinear, (*ow, *oh), scale, off, fill);
+            let misses = got.iter().zip(&want).filter(|(g, e)| g.abs_diff(**e) > 1).count();
+            let same = got.iter().zip(&want).filter(|(g, e)| g == e).count() as f64 / n as f64;
+            eprintln!("{tag} plane {p}: identical {same:.4}, {misses} of {n} more than one level off");
+            // Measured 99.5-99.9 %; rounding by truncation measures about half.
+            assert!(same >= 0.99, "{tag} plane {p}: identical on {same:.4}");
+            assert!(got.iter().all(|&v| u32::from(v) <= max), "{tag} plane {p}: samples past {bits} bits");
+            assert!(misses * 1000 <= n, "{tag} plane {p}: {misses} of {n} samples more than one level off");
+        }
+        if tag == "C420p10" {
+            let raw = ok(run(BIN, &["stream", "--size", &format!("{w}x{h}"), "--pix-fmt", "yuv420p10le", "--fov", "190", "--circle", CIRCLE], &bytes), "raw 10-bit");
+            assert!(raw[..] == body[..], "raw yuv420p10le differs from the y4m path");
+        }
+    }
 }

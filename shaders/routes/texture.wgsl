@@ -24,6 +24,33 @@ fn remap_plane8(@builtin(global_invocation_id) id: vec3<u32>) {
     textureStore(dst8, id.xy, v);
 }
 
+// One 16-bit plane: four horizontal neighbours a rgba16uint texel (the sample in x of the
+// r16uint source's texels).
+@compute @workgroup_size(8, 8)
+fn remap_plane16(@builtin(global_invocation_id) id: vec3<u32>) {
+    let x0 = id.x * 4u;
+    if x0 >= params.dst.x || id.y >= params.dst.y {
+        return;
+    }
+    var v = vec4<u32>(0u);
+    for (var k = 0u; k < 4u; k++) {
+        let p = vec2<u32>(x0 + k, id.y);
+        if p.x < params.dst.x {
+            let q = plane_source(p);
+            var s = params.fill.x;
+            if q.x != OUTSIDE {
+                if AA {
+                    s = aa_sample16(p, q).x;
+                } else {
+                    s = sample16(q).x;
+                }
+            }
+            v[k] = u32(floor(s + 0.5));
+        }
+    }
+    textureStore(dst16, id.xy, v);
+}
+
 @compute @workgroup_size(8, 8)
 fn remap_u16(@builtin(global_invocation_id) id: vec3<u32>) {
     if any(id.xy >= params.dst.xy) {

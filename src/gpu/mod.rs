@@ -93,6 +93,9 @@ pub enum PlaneFormat {
     Rgba16,
     /// 1 × 8 bits a pixel: a gray image or one plane of a YUV frame.
     Gray8,
+    /// 1 × 16 bits a pixel, native endian: one plane of a 10-, 12- or 16-bit YUV frame
+    /// (texture route only).
+    Gray16,
 }
 
 impl PlaneFormat {
@@ -103,6 +106,7 @@ impl PlaneFormat {
             PlaneFormat::Rgb8 => 3,
             PlaneFormat::Rgba16 => 8,
             PlaneFormat::Gray8 => 1,
+            PlaneFormat::Gray16 => 2,
         }
     }
 
@@ -273,7 +277,7 @@ impl Remapper {
         let max = self.ctx.device.limits().max_buffer_size;
         let fits = u64::from(row_bytes(spec, route)) * u64::from(spec.out_height) <= max;
         match (route, spec.format) {
-            (_, PlaneFormat::Rgba16) | (Route::Texture, _) => false,
+            (_, PlaneFormat::Rgba16 | PlaneFormat::Gray16) | (Route::Texture, _) => false,
             (Route::Buffer, _) => fits,
             // The map has 4 x 2 texels a group of four pixels.
             (Route::Cached, _) => {

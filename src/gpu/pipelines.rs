@@ -33,6 +33,7 @@ pub(super) enum Kind {
     TexU8,
     TexU16,
     TexPlane8,
+    TexPlane16,
     Buffer(PlaneFormat),
     Cached(PlaneFormat),
     BuildMap,
@@ -43,6 +44,7 @@ impl Kind {
         match (route, format) {
             (Route::Texture, PlaneFormat::Rgba16) => Kind::TexU16,
             (Route::Texture, PlaneFormat::Gray8) => Kind::TexPlane8,
+            (Route::Texture, PlaneFormat::Gray16) => Kind::TexPlane16,
             (Route::Texture, _) => Kind::TexU8,
             (Route::Buffer, f) => Kind::Buffer(f),
             (Route::Cached, f) => Kind::Cached(f),
@@ -54,6 +56,7 @@ impl Kind {
             Kind::TexU8 => "remap_u8",
             Kind::TexU16 => "remap_u16",
             Kind::TexPlane8 => "remap_plane8",
+            Kind::TexPlane16 => "remap_plane16",
             Kind::Buffer(_) => "remap_buf",
             Kind::Cached(_) => "remap_cached",
             Kind::BuildMap => "build_map",
@@ -66,7 +69,7 @@ impl Kind {
             Kind::TexU8 | Kind::TexPlane8 => {
                 vec![entry(binding::PARAMS, UNIFORM), entry(binding::SRC_TEX, SAMPLED), entry(binding::DST8, rgba8), entry(binding::SRC_SAMPLER, NEAREST)]
             }
-            Kind::TexU16 => vec![
+            Kind::TexU16 | Kind::TexPlane16 => vec![
                 entry(binding::PARAMS, UNIFORM),
                 entry(binding::SRC_TEX, SAMPLED),
                 entry(binding::DST16, storage_texture(wgpu::TextureFormat::Rgba16Uint)),

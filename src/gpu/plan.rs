@@ -331,6 +331,7 @@ impl PassBuilder<'_> {
         let format = match spec.format {
             PlaneFormat::Rgba16 => wgpu::TextureFormat::Rgba16Uint,
             PlaneFormat::Gray8 => wgpu::TextureFormat::R8Uint,
+            PlaneFormat::Gray16 => wgpu::TextureFormat::R16Uint,
             _ => wgpu::TextureFormat::R32Uint,
         };
         let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;

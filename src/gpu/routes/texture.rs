@@ -9,6 +9,8 @@ use crate::gpu::*;
 pub(in crate::gpu) fn pass(b: &PassBuilder<'_>, shared: Shared) -> Pass {
     let (out_format, texel_bytes, per_texel) = match b.spec.format {
         PlaneFormat::Rgba16 => (wgpu::TextureFormat::Rgba16Uint, 8, 1),
+        // Four 16-bit samples a storage texel, as for 8-bit planes.
+        PlaneFormat::Gray16 => (wgpu::TextureFormat::Rgba16Uint, 8, 4),
         // Four 8-bit samples a storage texel: single-channel 8-bit storage
         // textures are not in WebGPU's core.
         PlaneFormat::Gray8 => (wgpu::TextureFormat::Rgba8Uint, 4, 4),
@@ -26,7 +28,7 @@ pub(in crate::gpu) fn pass(b: &PassBuilder<'_>, shared: Shared) -> Pass {
     );
     let dst_view = dst.create_view(&Default::default());
     let src_entry = (binding::SRC_TEX, wgpu::BindingResource::TextureView(&src_view));
-    let bind = if b.spec.format == PlaneFormat::Rgba16 {
+    let bind = if matches!(b.spec.format, PlaneFormat::Rgba16 | PlaneFormat::Gray16) {
         b.bind(
             &b.pipe.layout,
             &[(binding::PARAMS, b.uniforms.as_entire_binding()), src_entry, (binding::DST16, wgpu::BindingResource::TextureView(&dst_view))],
