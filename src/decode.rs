@@ -58,6 +58,9 @@ pub struct Header {
     pub height: u32,
     /// Channels and bit depth.
     pub color: image::ColorType,
+    /// The EXIF orientation, applied on decoding: `width` and `height` are the upright
+    /// picture's.
+    pub orientation: image::metadata::Orientation,
 }
 
 impl Header {
@@ -161,25 +164,57 @@ fn fill(source: &mut dyn Read, buf: &mut Vec<u8>, want: usize) -> std::io::Resul
 }
 
 fn probe(bytes: &[u8], format: ImageFormat) -> image::ImageResult<Header> {
-    let decoder = ImageReader::with_format(Cursor::new(bytes), format).into_decoder()?;
-    let (width, height) = decoder.dimensions();
-    Ok(Header { width, height, color: decoder.color_type() })
+    use image::metadata::Orientation as O;
+    let mut decoder = ImageReader::with_format(Cursor::new(bytes), format).into_decoder()?;
+    let (w, h) = decoder.dimensions();
+    let orientation = decoder.orientation().unwrap_or(O::NoTransforms);
+    let turned = matches!(orientation, O::Rotate90 | O::Rotate270 | O::Rotate90FlipH | O::Rotate270FlipH);
+    let (width, height) = if turned { (h, w) } else { (w, h) };
+    Ok(Header { width, height, color: decoder.color_type(), orientation })
+}
+
+/// What a picture carries besides its pixels, kept for its corrected version: the colour
+/// profile, and the EXIF data with its orientation reset to 1 (the pixels are turned upright
+/// on decoding).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Metadata {
+    /// The ICC profile.
+    pub icc: Option<Vec<u8>>,
+    /// The EXIF block (TIFF structure), orientation 1.
+    pub exif: Option<Vec<u8>>,
 }
 
 impl Encoded {
-    /// Decodes the picture; data that ends before the picture does is [`Error::Truncated`].
+    /// Decodes the picture, turned upright by its EXIF orientation; data that ends before the
+    /// picture does is [`Error::Truncated`].
     pub fn decode(&self) -> Result<DynamicImage, Error> {
+        self.decode_with_metadata().map(|(img, _)| img)
+    }
+
+    /// [`Encoded::decode`] with the picture's [`Metadata`].
+    pub fn decode_with_metadata(&self) -> Result<(DynamicImage, Metadata), Error> {
         if self.format == ImageFormat::Jpeg {
             check_jpeg(&self.bytes, &self.header).map_err(|()| Error::Truncated { name: self.name.clone() })?;
         }
         let mut reader = ImageReader::with_format(Cursor::new(&self.bytes[..]), self.format);
         let mut limits = Limits::no_limits();
-        limits.max_image_width = Some(self.header.width);
-        limits.max_image_height = Some(self.header.height);
+        // (The header's sides are the upright picture's: either may be the stored width.)
+        let side = self.header.width.max(self.header.height);
+        limits.max_image_width = Some(side);
+        limits.max_image_height = Some(side);
         // The picture itself and the decoders' working buffers (rows, strips, chunks).
         limits.max_alloc = Some(self.header.decoded_len() + (256 << 20));
         reader.limits(limits);
-        reader.decode().map_err(|e| decode_error(&self.name, e))
+        let err = |e| decode_error(&self.name, e);
+        let mut decoder = reader.into_decoder().map_err(err)?;
+        let icc = decoder.icc_profile().map_err(err)?;
+        let mut exif = decoder.exif_metadata().map_err(err)?;
+        if let Some(chunk) = exif.as_mut() {
+            let _ = image::metadata::Orientation::remove_from_exif_chunk(chunk);
+        }
+        let mut img = DynamicImage::from_decoder(decoder).map_err(err)?;
+        img.apply_orientation(self.header.orientation);
+        Ok((img, Metadata { icc, exif }))
     }
 }
 
@@ -264,7 +299,7 @@ mod tests {
     #[test]
     fn whole_jpeg_passes_and_cut_ones_do_not() {
         let b = jpeg(64, 48);
-        let h = Header { width: 64, height: 48, color: image::ColorType::Rgb8 };
+        let h = Header { width: 64, height: 48, color: image::ColorType::Rgb8, orientation: image::metadata::Orientation::NoTransforms };
         assert_eq!(check_jpeg(&b, &h), Ok(()));
         for cut in [b.len() - 1, b.len() - 2, b.len() / 2, 20, 3] {
             assert_eq!(check_jpeg(&b[..cut], &h), Err(()), "cut at {cut} of {}", b.len());

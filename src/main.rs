@@ -272,6 +272,9 @@ struct CorrectArgs {
     /// The output's format, for `-o -` (else the extension's).
     #[arg(long, value_enum)]
     format: Option<ImageFormatArg>,
+    /// JPEG quality of a .jpg output, 1-100.
+    #[arg(long, default_value_t = 92, value_parser = clap::value_parser!(u8).range(1..=100))]
+    jpeg_quality: u8,
     /// Output size; default: latlong and cylindrical height 2R·vfov/180°, width height·hfov/vfov;
     /// the others 2R square (with --calib, R is from the principal point to the nearest edge).
     #[arg(long, value_parser = parse_size, value_name = "WxH")]
@@ -497,7 +500,7 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
     // pixels.
     let needs_circle = matches!(lens, LensChoice::Ideal { .. }) && a.chain.circle.is_none();
     let given = if needs_circle { None } else { Some(mapping_for(a.chain.circle)?) };
-    let img = input.decode()?;
+    let (img, metadata) = input.decode_with_metadata()?;
     log.say(|| format!("read {} ({w}x{h}, {:?})", input.name, img.color()));
     let mapping = match given {
         Some(m) => m,
@@ -506,7 +509,8 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
     log.say(|| format!("{}; {}", mapping.lens.describe(), mapping.view.describe()));
     let out = still::correct(&remapper, &img, &mapping, sampling)?;
     log.say(|| "corrected on the GPU".into());
-    still::save_as(&out, &a.output, format)?;
+    let encoding = still::Encoding { metadata, jpeg_quality: a.jpeg_quality };
+    still::save_with(&out, &a.output, format, &encoding)?;
     log.say(|| format!("wrote {}", a.output.display()));
     Ok(())
 }

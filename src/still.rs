@@ -193,12 +193,52 @@ fn select_channels<T: Copy>(rgba: Vec<T>, channels: usize, alpha: bool) -> Vec<T
 /// (the temporary file is registered with [`interrupt`](crate::interrupt)). `-` writes the
 /// encoded picture to standard output in one piece.
 pub fn save_as(img: &DynamicImage, path: &Path, format: ImageFormat) -> Result<(), Error> {
-    if decode::is_stdin(path) {
-        return write_stdout(img, format);
+    save_with(img, path, format, &Encoding::default())
+}
+
+/// How a picture is written besides its pixels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Encoding {
+    /// The input's colour profile and EXIF, kept (SPEC §12): the ICC profile in PNG, JPEG and
+    /// TIFF, the EXIF in PNG and JPEG.
+    pub metadata: decode::Metadata,
+    /// JPEG quality, 1-100.
+    pub jpeg_quality: u8,
+}
+
+impl Default for Encoding {
+    fn default() -> Self {
+        Self { metadata: decode::Metadata::default(), jpeg_quality: 92 }
     }
-    write_atomic(path, |w| {
-        img.write_to(w, format).map_err(|source| Error::Encode { path: path.to_owned(), source })
-    })
+}
+
+/// [`save_as`] with the metadata and quality of `enc`.
+pub fn save_with(img: &DynamicImage, path: &Path, format: ImageFormat, enc: &Encoding) -> Result<(), Error> {
+    if decode::is_stdin(path) {
+        return write_stdout(img, format, enc);
+    }
+    write_atomic(path, |w| encode(img, w, format, enc).map_err(|source| Error::Encode { path: path.to_owned(), source }))
+}
+
+/// Encodes `img` as `format` into `w` with `enc`'s metadata and quality.
+fn encode(img: &DynamicImage, w: &mut (impl std::io::Write + std::io::Seek), format: ImageFormat, enc: &Encoding) -> image::ImageResult<()> {
+    use image::codecs::{jpeg::JpegEncoder, png::PngEncoder, tiff::TiffEncoder};
+    use image::ImageEncoder;
+    fn with_meta<E: ImageEncoder>(mut e: E, img: &DynamicImage, m: &decode::Metadata, exif: bool) -> image::ImageResult<()> {
+        if let Some(icc) = &m.icc {
+            let _ = e.set_icc_profile(icc.clone());
+        }
+        if let (true, Some(x)) = (exif, &m.exif) {
+            let _ = e.set_exif_metadata(x.clone());
+        }
+        img.write_with_encoder(e)
+    }
+    match format {
+        ImageFormat::Png => with_meta(PngEncoder::new(w), img, &enc.metadata, true),
+        ImageFormat::Jpeg => with_meta(JpegEncoder::new_with_quality(w, enc.jpeg_quality), img, &enc.metadata, true),
+        ImageFormat::Tiff => with_meta(TiffEncoder::new(w), img, &enc.metadata, false),
+        other => img.write_to(w, other),
+    }
 }
 
 /// Writes a file through `write` by way of a temporary file beside it (registered with
@@ -232,11 +272,11 @@ pub fn write_atomic(
 }
 
 /// Encodes `img` in memory and writes it to standard output in one critical section.
-fn write_stdout(img: &DynamicImage, format: ImageFormat) -> Result<(), Error> {
+fn write_stdout(img: &DynamicImage, format: ImageFormat, enc: &Encoding) -> Result<(), Error> {
     use std::io::Write;
     let stdout = Path::new("standard output");
     let mut bytes = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut bytes), format)
+    encode(img, &mut std::io::Cursor::new(&mut bytes), format, enc)
         .map_err(|source| Error::Encode { path: stdout.to_owned(), source })?;
     let _c = interrupt::critical();
     let mut out = std::io::stdout().lock();
