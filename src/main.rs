@@ -509,7 +509,11 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
     log.say(|| format!("{}; {}", mapping.lens.describe(), mapping.view.describe()));
     let out = still::correct(&remapper, &img, &mapping, sampling)?;
     log.say(|| "corrected on the GPU".into());
-    let encoding = still::Encoding { metadata, jpeg_quality: a.jpeg_quality };
+    // Latlong outputs carry Photo Sphere XMP, so that panorama viewers open them as such.
+    let v = &mapping.view;
+    let xmp = (v.projection == defish::model::Projection::Latlong)
+        .then(|| still::photo_sphere_xmp(v.width, v.height, v.hfov, v.vfov.unwrap_or(std::f64::consts::PI)));
+    let encoding = still::Encoding { metadata, jpeg_quality: a.jpeg_quality, xmp };
     still::save_with(&out, &a.output, format, &encoding)?;
     log.say(|| format!("wrote {}", a.output.display()));
     Ok(())

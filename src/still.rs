@@ -204,12 +204,86 @@ pub struct Encoding {
     pub metadata: decode::Metadata,
     /// JPEG quality, 1-100.
     pub jpeg_quality: u8,
+    /// An XMP packet for PNG (iTXt `XML:com.adobe.xmp`) and JPEG (APP1) outputs: the Photo
+    /// Sphere fields of a latlong output ([`photo_sphere_xmp`]).
+    pub xmp: Option<String>,
 }
 
 impl Default for Encoding {
     fn default() -> Self {
-        Self { metadata: decode::Metadata::default(), jpeg_quality: 92 }
+        Self { metadata: decode::Metadata::default(), jpeg_quality: 92, xmp: None }
     }
+}
+
+/// SPEC §12's Photo Sphere (GPano) XMP for a latlong output `width × height` spanning `hfov` by
+/// `vfov` (radians), centred in the full sphere: viewers that read it open the output as (part
+/// of) a panorama.
+pub fn photo_sphere_xmp(width: u32, height: u32, hfov: f64, vfov: f64) -> String {
+    let full_w = (f64::from(width) * std::f64::consts::TAU / hfov).round() as u32;
+    let full_h = (f64::from(height) * std::f64::consts::PI / vfov).round() as u32;
+    let left = full_w.saturating_sub(width) / 2;
+    let top = full_h.saturating_sub(height) / 2;
+    format!(
+        "<?xpacket begin=\"\u{feff}\" id=\"W5M0MpCehiHzreSzNTczkc9d\"?>\n\
+<x:xmpmeta xmlns:x=\"adobe:ns:meta/\">\n\
+ <rdf:RDF xmlns:rdf=\"http://www.w3.org/1999/02/22-rdf-syntax-ns#\">\n\
+  <rdf:Description rdf:about=\"\" xmlns:GPano=\"http://ns.google.com/photos/1.0/panorama/\"\n\
+   GPano:ProjectionType=\"equirectangular\"\n\
+   GPano:UsePanoramaViewer=\"True\"\n\
+   GPano:FullPanoWidthPixels=\"{full_w}\"\n\
+   GPano:FullPanoHeightPixels=\"{full_h}\"\n\
+   GPano:CroppedAreaImageWidthPixels=\"{width}\"\n\
+   GPano:CroppedAreaImageHeightPixels=\"{height}\"\n\
+   GPano:CroppedAreaLeftPixels=\"{left}\"\n\
+   GPano:CroppedAreaTopPixels=\"{top}\"/>\n\
+ </rdf:RDF>\n\
+</x:xmpmeta>\n\
+<?xpacket end=\"w\"?>"
+    )
+}
+
+/// Puts an XMP packet into an encoded PNG (an iTXt chunk after IHDR) or JPEG (an APP1 segment
+/// after SOI and any APP0); other formats are left as they are.
+fn insert_xmp(bytes: Vec<u8>, format: ImageFormat, xmp: &str) -> Vec<u8> {
+    match format {
+        ImageFormat::Png => {
+            // 8-byte signature, then IHDR: length 13, type, data, CRC = 25 bytes.
+            let at = 8 + 25;
+            let mut data = b"XML:com.adobe.xmp\0\0\0\0\0".to_vec();
+            data.extend_from_slice(xmp.as_bytes());
+            let mut chunk = (data.len() as u32).to_be_bytes().to_vec();
+            let mut body = b"iTXt".to_vec();
+            body.extend_from_slice(&data);
+            chunk.extend_from_slice(&body);
+            chunk.extend_from_slice(&crc32(&body).to_be_bytes());
+            [&bytes[..at], &chunk[..], &bytes[at..]].concat()
+        }
+        ImageFormat::Jpeg => {
+            let mut at = 2;
+            if bytes.get(2..4) == Some(&[0xFF, 0xE0]) {
+                at += 2 + (usize::from(bytes[4]) << 8 | usize::from(bytes[5]));
+            }
+            let mut payload = b"http://ns.adobe.com/xap/1.0/\0".to_vec();
+            payload.extend_from_slice(xmp.as_bytes());
+            let mut seg = vec![0xFF, 0xE1];
+            seg.extend_from_slice(&((payload.len() + 2) as u16).to_be_bytes());
+            seg.extend_from_slice(&payload);
+            [&bytes[..at], &seg[..], &bytes[at..]].concat()
+        }
+        _ => bytes,
+    }
+}
+
+/// The CRC-32 of PNG chunks (ISO 3309).
+fn crc32(data: &[u8]) -> u32 {
+    let mut c = !0u32;
+    for &b in data {
+        c ^= u32::from(b);
+        for _ in 0..8 {
+            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+        }
+    }
+    !c
 }
 
 /// [`save_as`] with the metadata and quality of `enc`.
@@ -217,11 +291,27 @@ pub fn save_with(img: &DynamicImage, path: &Path, format: ImageFormat, enc: &Enc
     if decode::is_stdin(path) {
         return write_stdout(img, format, enc);
     }
-    write_atomic(path, |w| encode(img, w, format, enc).map_err(|source| Error::Encode { path: path.to_owned(), source }))
+    write_atomic(path, |w| {
+        use std::io::Write;
+        let mut bytes = Vec::new();
+        encode(img, &mut std::io::Cursor::new(&mut bytes), format, enc)
+            .map_err(|source| Error::Encode { path: path.to_owned(), source })?;
+        w.write_all(&bytes).map_err(|source| Error::Io { what: "cannot write output", path: path.to_owned(), source })
+    })
 }
 
-/// Encodes `img` as `format` into `w` with `enc`'s metadata and quality.
-fn encode(img: &DynamicImage, w: &mut (impl std::io::Write + std::io::Seek), format: ImageFormat, enc: &Encoding) -> image::ImageResult<()> {
+/// Encodes `img` as `format` into `w` with `enc`'s metadata, XMP and quality.
+fn encode(img: &DynamicImage, w: &mut std::io::Cursor<&mut Vec<u8>>, format: ImageFormat, enc: &Encoding) -> image::ImageResult<()> {
+    encode_pixels(img, w, format, enc)?;
+    if let Some(xmp) = &enc.xmp {
+        let buf: &mut Vec<u8> = w.get_mut();
+        let done = std::mem::take(buf);
+        *buf = insert_xmp(done, format, xmp);
+    }
+    Ok(())
+}
+
+fn encode_pixels(img: &DynamicImage, w: &mut (impl std::io::Write + std::io::Seek), format: ImageFormat, enc: &Encoding) -> image::ImageResult<()> {
     use image::codecs::{jpeg::JpegEncoder, png::PngEncoder, tiff::TiffEncoder};
     use image::ImageEncoder;
     fn with_meta<E: ImageEncoder>(mut e: E, img: &DynamicImage, m: &decode::Metadata, exif: bool) -> image::ImageResult<()> {

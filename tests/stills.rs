@@ -115,3 +115,50 @@ fn jpeg_quality_is_chosen() {
         assert_eq!(o.status.code(), Some(2), "{q}");
     }
 }
+
+/// The XMP packet of a PNG (iTXt `XML:com.adobe.xmp`) or JPEG (APP1), found by its marker.
+fn xmp_of(bytes: &[u8]) -> Option<String> {
+    let text = String::from_utf8_lossy(bytes);
+    let start = text.find("<x:xmpmeta")?;
+    let end = text[start..].find("</x:xmpmeta>")? + start;
+    Some(text[start..end].to_string())
+}
+
+fn gpano(xmp: &str, field: &str) -> Option<u64> {
+    let key = format!("GPano:{field}=\"");
+    let at = xmp.find(&key)? + key.len();
+    xmp[at..].split('"').next()?.parse().ok()
+}
+
+/// Latlong outputs carry SPEC §12's Photo Sphere XMP, in PNG and JPEG, and still decode; a
+/// 180° lens into 360 x 180 px: the full panorama 720 x 180, the crop centred at 180, 0; a
+/// 120° x 90° latlong: 1080 x 360 with the crop at 360, 135. Perspective outputs carry none.
+#[test]
+fn latlong_outputs_are_photo_spheres() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in.png");
+    defish::synth::fisheye(400, 300, &Circle::new(200.0, 150.0, 140.0), 180.0).save(&input).unwrap();
+    for (ext, extra, want) in [
+        ("png", vec!["--size", "360x180"], Some([720, 180, 360, 180, 180, 0])),
+        ("jpg", vec!["--size", "360x180"], Some([720, 180, 360, 180, 180, 0])),
+        ("png", vec!["--size", "360x270", "--hfov", "120", "--vfov", "90"], Some([1080, 540, 360, 270, 360, 135])),
+        ("png", vec!["--projection", "perspective"], None),
+    ] {
+        let out = dir.path().join(format!("out.{ext}"));
+        let o = defish(&[&["correct", p(&input), "-o", p(&out), "--circle", "200,150,140"][..], &extra].concat());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let bytes = std::fs::read(&out).unwrap();
+        image::load_from_memory(&bytes).expect("the output still decodes");
+        let xmp = xmp_of(&bytes);
+        match want {
+            None => assert!(xmp.is_none(), "a perspective view is no panorama"),
+            Some(w) => {
+                let x = xmp.expect("XMP in a latlong output");
+                assert!(x.contains("GPano:ProjectionType=\"equirectangular\""), "{x}");
+                let fields = ["FullPanoWidthPixels", "FullPanoHeightPixels", "CroppedAreaImageWidthPixels", "CroppedAreaImageHeightPixels", "CroppedAreaLeftPixels", "CroppedAreaTopPixels"];
+                let got: Vec<u64> = fields.iter().map(|f| gpano(&x, f).unwrap_or_else(|| panic!("{f} in {x}"))).collect();
+                assert_eq!(got, w, "{ext} {extra:?}");
+            }
+        }
+    }
+}
