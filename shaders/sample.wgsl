@@ -128,6 +128,21 @@ fn aa_sample8(id: vec2<u32>, q: vec2<f32>) -> u32 {
     return pack8(vec4<u32>(floor(acc / f32(f.n.x * f.n.y) + vec4<f32>(0.5))));
 }
 
+// The 16-bit value of output pixel `id`, rounded: the chain, then the sample (antialiased where
+// asked), or the fill.
+fn remap16(id: vec2<u32>) -> vec4<u32> {
+    let q = plane_source(id);
+    var v = params.fill;
+    if q.x != OUTSIDE {
+        if AA {
+            v = aa_sample16(id, q);
+        } else {
+            v = sample16(q);
+        }
+    }
+    return vec4<u32>(floor(v + vec4<f32>(0.5)));
+}
+
 // The 16-bit value (f32, before rounding) of pixel `id` averaged over its footprint.
 fn aa_sample16(id: vec2<u32>, q: vec2<f32>) -> vec4<f32> {
     let f = aa_footprint(id, q);

@@ -34,18 +34,8 @@ fn remap_plane16(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     var v = vec4<u32>(0u);
     for (var k = 0u; k < 4u; k++) {
-        let p = vec2<u32>(x0 + k, id.y);
-        if p.x < params.dst.x {
-            let q = plane_source(p);
-            var s = params.fill.x;
-            if q.x != OUTSIDE {
-                if AA {
-                    s = aa_sample16(p, q).x;
-                } else {
-                    s = sample16(q).x;
-                }
-            }
-            v[k] = u32(floor(s + 0.5));
+        if x0 + k < params.dst.x {
+            v[k] = remap16(vec2<u32>(x0 + k, id.y)).x;
         }
     }
     textureStore(dst16, id.xy, v);
@@ -56,14 +46,5 @@ fn remap_u16(@builtin(global_invocation_id) id: vec3<u32>) {
     if any(id.xy >= params.dst.xy) {
         return;
     }
-    let q = plane_source(id.xy);
-    var v = params.fill;
-    if q.x != OUTSIDE {
-        if AA {
-            v = aa_sample16(id.xy, q);
-        } else {
-            v = sample16(q);
-        }
-    }
-    textureStore(dst16, id.xy, vec4<u32>(floor(v + vec4<f32>(0.5))));
+    textureStore(dst16, id.xy, remap16(id.xy));
 }
