@@ -120,11 +120,16 @@ impl Remapper {
             }
         }
         let variant = Variant::of(mapping, sampling);
+        self.make_plan(|| planes.iter().zip(&routes).map(|(spec, &route)| self.pass(mapping, variant, spec, route)).collect())
+    }
+
+    /// A plan of the passes `make` makes, inside error scopes that turn the device's
+    /// validation and out-of-memory errors into ours.
+    fn make_plan(&self, make: impl FnOnce() -> Vec<Pass>) -> Result<Plan, Error> {
         let device = &self.ctx.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let passes: Vec<Pass> =
-            planes.iter().zip(&routes).map(|(spec, &route)| self.pass(mapping, variant, spec, route)).collect();
+        let passes = make();
         if let Some(e) = pollster::block_on(oom.pop()) {
             return Err(Error::Gpu(format!("out of GPU memory: {e}")));
         }
@@ -164,18 +169,7 @@ impl Remapper {
     /// uniforms and maps. Two plans let a stream keep one frame on the GPU while the host
     /// fills the other.
     pub fn twin(&self, plan: &Plan) -> Result<Plan, Error> {
-        let device = &self.ctx.device;
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let passes =
-            plan.passes.iter().map(|p| self.pass_with(p.spec, p.route, p.variant, p.shared.clone())).collect();
-        if let Some(e) = pollster::block_on(oom.pop()) {
-            return Err(Error::Gpu(format!("out of GPU memory: {e}")));
-        }
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu(e.to_string()));
-        }
-        Ok(Plan { passes, last: Default::default() })
+        self.make_plan(|| plan.passes.iter().map(|p| self.pass_with(p.spec, p.route, p.variant, p.shared.clone())).collect())
     }
 }
 
