@@ -25,6 +25,22 @@ fn random_mapping(rng: &mut impl Rng) -> (u32, u32, Mapping) {
 
 const CASES: usize = 12;
 
+/// An 8-bit plane of a `w × h` frame subsampled by `scale` and sited by `offset` (a chroma
+/// plane; scale 1 and offset 0 for luma), remapped through `m`, fill 128.
+fn chroma_plane(w: u32, h: u32, m: &Mapping, scale: [f32; 2], offset: [f32; 2]) -> defish::gpu::PlaneSpec {
+    let (sx, sy) = (scale[0] as u32, scale[1] as u32);
+    defish::gpu::PlaneSpec {
+        format: PlaneFormat::Gray8,
+        width: w.div_ceil(sx),
+        height: h.div_ceil(sy),
+        out_width: m.view.width.div_ceil(sx),
+        out_height: m.view.height.div_ceil(sy),
+        scale,
+        offset,
+        fill: [128.0; 4],
+    }
+}
+
 /// The pixels (or samples) of one case allowed to miss: not identical with `nearest`, more than
 /// one level off with `bilinear`. Per case, since a pooled share could hide one bad case inside
 /// a large one: 0.1 % of them, and at least three (the smallest cases have about a hundred
@@ -249,7 +265,6 @@ fn interior_max_diff<T: Copy + Into<f64>>(got: &[T], want: &[T], m: &Mapping, (s
 /// circle, and the fill outside.
 #[test]
 fn planes_match_reference() {
-    use defish::gpu::PlaneSpec;
     let mut rng = rng("planes");
     let sitings: [([f32; 2], [f32; 2]); 5] = [
         ([1.0, 1.0], [0.0, 0.0]),
@@ -262,17 +277,7 @@ fn planes_match_reference() {
     for case in 0..CASES {
         let (w, h, m) = random_mapping(&mut rng);
         let (scale, offset) = sitings[case % sitings.len()];
-        let (sx, sy) = (scale[0] as u32, scale[1] as u32);
-        let spec = PlaneSpec {
-            format: PlaneFormat::Gray8,
-            width: w.div_ceil(sx),
-            height: h.div_ceil(sy),
-            out_width: m.view.width.div_ceil(sx),
-            out_height: m.view.height.div_ceil(sy),
-            scale,
-            offset,
-            fill: [128.0; 4],
-        };
+        let spec = chroma_plane(w, h, &m, scale, offset);
         let src = random_image(&mut rng, spec.width, spec.height, 1, 255.0, |v| v as u8);
         let plan = gpu().plan(&m, Interp::Bilinear, &[spec], Routing::Force(ROUTES[case % 3])).unwrap();
         let mut got = vec![0u8; spec.output_len()];
@@ -467,22 +472,11 @@ fn wide_kernels_match_reference() {
 /// samples of every case.
 #[test]
 fn wide_kernels_on_planes() {
-    use defish::gpu::PlaneSpec;
     let mut rng = rng("wide_planes");
     for (case, interp) in [Interp::Bicubic, Interp::Lanczos3, Interp::Bicubic, Interp::Lanczos3].into_iter().enumerate() {
         let (w, h, m) = random_mapping(&mut rng);
         let (scale, offset) = [([1.0f32, 1.0f32], [0.0f32, 0.0f32]), ([2.0, 2.0], [-0.5, 0.0])][case % 2];
-        let (sx, sy) = (scale[0] as u32, scale[1] as u32);
-        let spec = PlaneSpec {
-            format: PlaneFormat::Gray8,
-            width: w.div_ceil(sx),
-            height: h.div_ceil(sy),
-            out_width: m.view.width.div_ceil(sx),
-            out_height: m.view.height.div_ceil(sy),
-            scale,
-            offset,
-            fill: [128.0; 4],
-        };
+        let spec = chroma_plane(w, h, &m, scale, offset);
         let src = random_image(&mut rng, spec.width, spec.height, 1, 255.0, |v| v as u8);
         let plan = gpu().plan(&m, interp, &[spec], Routing::Stream).unwrap();
         assert!(plan.routes().all(|r| r != Route::Cached));

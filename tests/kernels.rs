@@ -72,8 +72,7 @@ fn wider_kernels_enlarge_closer_to_the_truth() {
 /// byte for byte the still of the same picture, and a 16-bit PNG stays 16-bit.
 #[test]
 fn wide_kernels_on_the_command_line() {
-    use std::io::Write;
-    use std::process::{Command, Stdio};
+    use std::process::Command;
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("in.png");
     let img = defish::synth::fisheye(240, 180, &Circle::new(120.0, 90.0, 85.0), 190.0);
@@ -85,16 +84,7 @@ fn wide_kernels_on_the_command_line() {
         let o = Command::new(bin).args(["correct", input.to_str().unwrap(), "-o", out.to_str().unwrap()]).args(args).output().unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let still = image::open(&out).unwrap().to_rgb8();
-        let mut child = Command::new(bin)
-            .args(["stream", "--size", "240x180", "--pix-fmt", "rgb24"])
-            .args(args)
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        child.stdin.take().unwrap().write_all(img.as_raw()).unwrap();
-        let s = child.wait_with_output().unwrap();
+        let s = common::run(bin, &[&["stream", "--size", "240x180", "--pix-fmt", "rgb24"][..], &args].concat(), img.as_raw());
         assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
         assert!(s.stdout == still.as_raw().as_slice(), "{k}: the stream's frame differs from the still");
         // 16 bits in, 16 bits out.

@@ -5,7 +5,6 @@
 
 mod common;
 
-use std::f64::consts::PI;
 use std::path::Path;
 use std::process::Command;
 
@@ -190,7 +189,6 @@ fn default_view_is_the_papers() {
     let m = Mapping::new(Circle::new(200.0, 150.0, 140.0), 185.0, None).unwrap();
     assert_eq!((m.view.projection, m.view.rotation, m.view.vfov), (Projection::Latlong, DMat3::IDENTITY, None));
     assert!((m.view.hfov - 185f64.to_radians()).abs() < 1e-15);
-    let _ = PI;
 }
 
 fn defish(args: &[&str]) -> std::process::Output {
@@ -243,19 +241,10 @@ fn command_line_lenses_and_views() {
     assert_eq!((pic.width(), pic.height()), (200, 150));
     // The same through `stream`: raw rgb24 frames equal the still.
     let raw = image::open(&input).unwrap().to_rgb8().into_raw();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_defish"))
-        .args(["stream", "--size", "400x300", "--pix-fmt", "rgb24", "--calib", y, "--projection", "perspective", "--yaw", "20", "--out-size", "200x150"])
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    use std::io::Write;
-    child.stdin.take().unwrap().write_all(&raw).unwrap();
-    let s = child.wait_with_output().unwrap();
+    let args = ["stream", "--size", "400x300", "--pix-fmt", "rgb24", "--calib", y, "--projection", "perspective", "--yaw", "20", "--out-size", "200x150"];
+    let s = common::run(env!("CARGO_BIN_EXE_defish"), &args, &raw);
     assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
     assert_eq!(s.stdout, pic.to_rgb8().into_raw(), "the stream's frame equals the still");
-    let _ = Path::new(y);
 }
 
 /// The real calibrated photograph of `../shared/fixtures/real/` (TUM VI, 16-bit, kalibr

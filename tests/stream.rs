@@ -7,7 +7,7 @@ use std::io::{Read, Write};
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
-use common::psnr;
+use common::{psnr, run};
 use defish::geometry::{Circle, Mapping};
 use defish::raster::View;
 use defish::{reference, synth, Interp};
@@ -25,24 +25,6 @@ fn ffmpeg() -> Option<&'static str> {
         return None;
     }
     Some("ffmpeg")
-}
-
-fn run(cmd: &str, args: &[&str], input: &[u8]) -> Output {
-    let mut child = Command::new(cmd)
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap_or_else(|e| panic!("{cmd}: {e}"));
-    let mut stdin = child.stdin.take().unwrap();
-    let data = input.to_vec();
-    let feeder = std::thread::spawn(move || {
-        let _ = stdin.write_all(&data);
-    });
-    let out = child.wait_with_output().unwrap();
-    feeder.join().unwrap();
-    out
 }
 
 fn ok(o: Output, what: &str) -> Vec<u8> {

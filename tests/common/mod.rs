@@ -18,6 +18,28 @@ pub fn gpu() -> &'static Remapper {
     })
 }
 
+/// Runs `cmd` with `input` on its standard input (fed from a thread, so that a large input
+/// cannot deadlock against a full output pipe) and returns its output.
+pub fn run(cmd: &str, args: &[&str], input: &[u8]) -> std::process::Output {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(cmd)
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{cmd}: {e}"));
+    let mut stdin = child.stdin.take().unwrap();
+    let data = input.to_vec();
+    let feeder = std::thread::spawn(move || {
+        let _ = stdin.write_all(&data);
+    });
+    let out = child.wait_with_output().unwrap();
+    feeder.join().unwrap();
+    out
+}
+
 /// A fresh seed, printed so that a failure can be replayed with `DEFISH_SEED`.
 pub fn rng(test: &str) -> ChaCha8Rng {
     let seed = std::env::var("DEFISH_SEED")
