@@ -96,16 +96,6 @@ impl LensChoice {
             }
         })
     }
-
-    /// One line for `-v`.
-    pub fn describe(&self) -> String {
-        match self {
-            LensChoice::Ideal { kind, fov_deg } => format!("{} lens, fov {fov_deg}°", kind.name()),
-            LensChoice::Calibrated { calib, .. } => {
-                format!("{} from {} ({})", calib.model.name(), calib.path.display(), calib.format)
-            }
-        }
-    }
 }
 
 impl ViewChoice {
@@ -171,14 +161,6 @@ impl ViewChoice {
         }
         let [yaw, pitch, roll] = self.yaw_pitch_roll.map(f64::to_radians);
         Ok(View { projection: p, width: w, height: h, hfov, vfov, rotation: rotation(yaw, pitch, roll) })
-    }
-
-    /// Whether this is the paper's view: latlong, default spans, no rotation.
-    pub fn is_default(&self) -> bool {
-        self.projection == Projection::Latlong
-            && self.hfov_deg.is_none()
-            && self.vfov_deg.is_none()
-            && self.yaw_pitch_roll == [0.0; 3]
     }
 }
 
