@@ -21,9 +21,11 @@ struct Params {
     proj: vec4<f32>,              // 112: the projection's constants (see output_direction)
     rot: array<vec4<f32>, 3>,     // 128: rows of the view's rotation (view to camera)
     fill: vec4<f32>,              // 176: colour where there is no source, in sample levels
-    src: vec4<u32>,               // 192: source plane width, height
+    src: vec4<u32>,               // 192: source texture width, height; the whole source plane's width, height
     dst: vec4<u32>,               // 208: output plane width, height, -, source strip width (cached route)
     plane: vec4<f32>,             // 224: plane to frame coordinates: frame = plane * xy + zw
+    tile: vec4<f32>,              // 240: where the source texture (xy) and the output (zw) sit in their
+                                  //      planes: both 0 but for a picture done in tiles
 }
 
 const PI: f32 = 3.14159265358979;

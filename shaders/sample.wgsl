@@ -12,16 +12,19 @@ fn plane_source(id: vec2<u32>) -> vec2<f32> {
     return plane_source_at(vec2<f32>(id) + vec2<f32>(0.5));
 }
 
-// The chain for output plane position c (continuous, plane pixels).
+// The chain for output plane position c (continuous, plane pixels). A picture larger than one
+// texture is done in tiles: the output's at params.tile.zw of its plane, the source texture
+// holding the part of the plane from params.tile.xy (integers, so the shifts are exact and a
+// tile's samples are the untiled picture's); the source plane is params.src.zw.
 fn plane_source_at(c: vec2<f32>) -> vec2<f32> {
-    let p = c * params.plane.xy + params.plane.zw;
+    let p = (c + params.tile.zw) * params.plane.xy + params.plane.zw;
     let v = output_direction(p);
     let s = lens_position(rotate(v.xyz));
     let q = (s.xy - params.plane.zw) / params.plane.xy;
-    if v.w == 0.0 || s.z > 1.0 || any(q < vec2<f32>(0.0)) || any(q > vec2<f32>(params.src.xy)) {
+    if v.w == 0.0 || s.z > 1.0 || any(q < vec2<f32>(0.0)) || any(q > vec2<f32>(params.src.zw)) {
         return vec2<f32>(OUTSIDE);
     }
-    return q;
+    return q - params.tile.xy;
 }
 
 // ---- antialiasing (SPEC §10): the kernel spread over the output pixel's footprint ----

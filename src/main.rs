@@ -30,6 +30,9 @@ struct Cli {
 enum Command {
     /// Correct a fisheye still image into a latitude-longitude, perspective or other view.
     Correct(CorrectArgs),
+    /// Write the correction as an STMap (32-bit float TIFF or OpenEXR) for Nuke, Resolve or
+    /// After Effects: each output pixel's source position, and where it has one.
+    Map(MapArgs),
     /// Find the image circle of a fisheye picture and print it.
     Detect(DetectArgs),
     /// Correct video frame by frame: raw frames or YUV4MPEG2 from stdin to stdout.
@@ -39,6 +42,25 @@ enum Command {
     /// Render a synthetic fisheye picture of a procedural scene with a known circle (demo and
     /// test input).
     Synth(SynthArgs),
+}
+
+#[derive(clap::Args)]
+#[command(after_help = "The map's channels (SPEC §12): red x / W_src, green 1 - y / H_src (the STMap convention, \
+origin bottom-left, (x, y) the source position with pixel centres at +0.5), blue 1 where the output \
+pixel has a source and 0 where it gets the fill.\n\nExample:\n  \
+defish map -o stmap.exr --source-size 4000x3000 --circle 2000,1500,1480 --projection perspective --hfov 100")]
+struct MapArgs {
+    /// Where to write the map: .tif/.tiff (32-bit float RGB) or .exr.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// The size of the fisheye pictures the map is for.
+    #[arg(long, value_parser = parse_size, value_name = "WxH")]
+    source_size: (u32, u32),
+    /// Output size; default as for `correct --size`.
+    #[arg(long, value_parser = parse_size, value_name = "WxH")]
+    size: Option<(u32, u32)>,
+    #[command(flatten)]
+    chain: ChainArgs,
 }
 
 #[derive(clap::Args)]
@@ -262,13 +284,24 @@ struct SynthArgs {
 }
 
 #[derive(clap::Args)]
+#[command(after_help = "Examples:\n  \
+  defish correct fisheye.jpg -o latlong.jpg\n  \
+  defish correct shoot/*.jpg -o corrected/ --same-circle     (a folder of one lens's photos)\n  \
+  defish correct in.png -o view.png --projection perspective --hfov 100 --yaw 30")]
 struct CorrectArgs {
-    /// The fisheye image (PNG, JPEG or TIFF; 8 or 16 bits a channel); `-` reads standard input.
-    input: PathBuf,
+    /// The fisheye images (PNG, JPEG or TIFF; 8 or 16 bits a channel); `-` reads standard
+    /// input. With several, -o names an existing folder.
+    #[arg(required = true, num_args = 1.., value_name = "INPUT")]
+    inputs: Vec<PathBuf>,
     /// Where to write the result; the extension names the format (.png, .jpg, .tif); `-` writes
-    /// standard output (give --format).
+    /// standard output (give --format). An existing folder: each input is written into it under
+    /// its own name and format.
     #[arg(short, long)]
     output: PathBuf,
+    /// In a batch, detect the circle on the first picture and use it for all (one lens, one
+    /// camera).
+    #[arg(long, conflicts_with_all = ["circle", "calib"])]
+    same_circle: bool,
     /// The output's format, for `-o -` (else the extension's).
     #[arg(long, value_enum)]
     format: Option<ImageFormatArg>,
@@ -429,18 +462,23 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.is::<clap::Error>() => e.downcast::<clap::Error>().expect("checked").exit(),
         Err(e) => {
-            let mut line = format!("error: {e}");
-            for cause in e.chain().skip(1) {
-                // Some errors (the image crate's) repeat their source in their own message.
-                let cause = cause.to_string();
-                if !line.contains(&cause) {
-                    line.push_str(&format!(": {cause}"));
-                }
-            }
-            eprintln!("{line}");
+            eprintln!("error: {}", error_line(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// An error and its causes on one line.
+fn error_line(e: &anyhow::Error) -> String {
+    let mut line = e.to_string();
+    for cause in e.chain().skip(1) {
+        // Some errors (the image crate's) repeat their source in their own message.
+        let cause = cause.to_string();
+        if !line.contains(&cause) {
+            line.push_str(&format!(": {cause}"));
+        }
+    }
+    line
 }
 
 struct Log {
@@ -470,6 +508,7 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
     let log = Log { on: cli.verbose, start: Instant::now() };
     match &cli.command {
         Command::Correct(a) => correct(cli, a, &log),
+        Command::Map(a) => map(cli, a, &log),
         Command::Detect(a) => detect(a, &log),
         Command::Stream(a) => stream(cli, a, &log),
         Command::Bench(a) => bench(cli, a, &log),
@@ -480,41 +519,230 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
 fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
     // Cheap checks first: the output's format, then the input's header against the device's
     // limit; decoding comes last.
-    let format = output_format(&a.output, a.format)?;
+    let folder = a.inputs.len() > 1 || a.output.is_dir();
+    if !folder && a.same_circle {
+        return Err(usage("--same-circle is for a batch: several inputs, or -o naming a folder"));
+    }
+    if folder && decode::is_stdin(&a.output) {
+        return Err(usage("several inputs are written into a folder: -o FOLDER, not standard output"));
+    }
+    if folder && a.format.is_some() {
+        return Err(usage("in a folder each output keeps its input's format; --format is for -o -"));
+    }
+    if a.inputs.len() > 1 && !a.output.is_dir() {
+        return Err(usage(&format!("several inputs are written into a folder, and {} is not one (make it first)", a.output.display())));
+    }
+    let format = if folder { None } else { Some(output_format(&a.output, a.format)?) };
     let (lens, view) = a.chain.choices(a.size)?;
     let sampling = a.chain.sampling()?;
     let remapper = open_gpu(cli, log)?;
-    let max = remapper.context().max_side();
-    let input = decode::read(&a.input, Budget::gpu(max))?;
-    let (w, h) = (input.header.width, input.header.height);
-    still::check_output(&a.input, &a.output, format, input.header.color)?;
-    let mapping_for = |circle: Option<Circle>| -> anyhow::Result<Mapping> {
-        if let Some(c) = &circle {
-            check_circle(c, w, h)?;
-        }
-        let mapping = setup::mapping(&lens, &view, circle, w, h)?;
-        check_size("output", mapping.view.width, mapping.view.height, max)?;
-        Ok(mapping)
+    let job = Correction {
+        lens,
+        view,
+        sampling,
+        circle: a.chain.circle,
+        max: remapper.context().max_side(),
+        jpeg_quality: a.jpeg_quality,
+        same_circle: a.same_circle.then(Default::default),
+        log,
     };
-    // With --circle or --calib everything is checked before the decode; detection needs the
-    // pixels.
-    let needs_circle = matches!(lens, LensChoice::Ideal { .. }) && a.chain.circle.is_none();
-    let given = if needs_circle { None } else { Some(mapping_for(a.chain.circle)?) };
-    let (img, metadata) = input.decode_with_metadata()?;
-    log.say(|| format!("read {} ({w}x{h}, {:?})", input.name, img.color()));
-    let mapping = match given {
-        Some(m) => m,
-        None => mapping_for(Some(find_circle(&img, &input.name, log)?))?,
+    if !folder {
+        let input = &a.inputs[0];
+        let read = job.read(input, &a.output, format.expect("one output file has a format"))?;
+        let done = job.render(&remapper, read)?;
+        return job.write(done);
+    }
+    batch(&job, &remapper, &a.inputs, &a.output)
+}
+
+/// What every file of a `correct` command shares: the lens, view and sampler, and the limits.
+struct Correction<'a> {
+    lens: LensChoice,
+    view: ViewChoice,
+    sampling: defish::Sampling,
+    circle: Option<Circle>,
+    max: u32,
+    jpeg_quality: u8,
+    /// With --same-circle: the circle found on the first picture that had one.
+    same_circle: Option<std::sync::Mutex<Option<Circle>>>,
+    log: &'a Log,
+}
+
+/// A picture read, with its mapping: the first stage of `correct`.
+struct ReadPicture {
+    img: image::DynamicImage,
+    metadata: decode::Metadata,
+    mapping: Mapping,
+    output: PathBuf,
+    format: image::ImageFormat,
+}
+
+/// A corrected picture, ready to be written.
+struct Corrected {
+    img: image::DynamicImage,
+    encoding: still::Encoding,
+    output: PathBuf,
+    format: image::ImageFormat,
+}
+
+impl Correction<'_> {
+    /// Reads `input` (header first, checked against the device and the output's format), decodes
+    /// it and finds its mapping (detecting the circle where it is not given).
+    fn read(&self, input: &std::path::Path, output: &std::path::Path, format: image::ImageFormat) -> anyhow::Result<ReadPicture> {
+        let log = self.log;
+        let encoded = decode::read(input, Budget::gpu(self.max))?;
+        let (w, h) = (encoded.header.width, encoded.header.height);
+        still::check_output(input, output, format, encoded.header.color)?;
+        let mapping_for = |circle: Option<Circle>| -> anyhow::Result<Mapping> {
+            if let Some(c) = &circle {
+                check_circle(c, w, h)?;
+            }
+            let mapping = setup::mapping(&self.lens, &self.view, circle, w, h)?;
+            check_size("output", mapping.view.width, mapping.view.height, self.max)?;
+            Ok(mapping)
+        };
+        // With --circle or --calib everything is checked before the decode; detection needs the
+        // pixels.
+        let needs_circle = matches!(self.lens, LensChoice::Ideal { .. }) && self.circle.is_none();
+        let given = if needs_circle { None } else { Some(mapping_for(self.circle)?) };
+        let (img, metadata) = encoded.decode_with_metadata()?;
+        log.say(|| format!("read {} ({w}x{h}, {:?})", encoded.name, img.color()));
+        let mapping = match given {
+            Some(m) => m,
+            None => {
+                let known = self.same_circle.as_ref().and_then(|c| *c.lock().expect("not poisoned"));
+                let circle = match known {
+                    Some(c) => c,
+                    None => find_circle(&img, &encoded.name, log)?,
+                };
+                if let Some(same) = &self.same_circle {
+                    *same.lock().expect("not poisoned") = Some(circle);
+                }
+                mapping_for(Some(circle))?
+            }
+        };
+        log.say(|| format!("{}; {}", mapping.lens.describe(), mapping.view.describe()));
+        Ok(ReadPicture { img, metadata, mapping, output: output.to_owned(), format })
+    }
+
+    /// Corrects a picture read on the GPU.
+    fn render(&self, remapper: &Remapper, p: ReadPicture) -> anyhow::Result<Corrected> {
+        let out = still::correct(remapper, &p.img, &p.mapping, self.sampling)?;
+        self.log.say(|| "corrected on the GPU".into());
+        // Latlong outputs carry Photo Sphere XMP, so that panorama viewers open them as such.
+        let v = &p.mapping.view;
+        let xmp = (v.projection == defish::model::Projection::Latlong)
+            .then(|| still::photo_sphere_xmp(v.width, v.height, v.hfov, v.vfov.unwrap_or(std::f64::consts::PI)));
+        let encoding = still::Encoding { metadata: p.metadata, jpeg_quality: self.jpeg_quality, xmp };
+        Ok(Corrected { img: out, encoding, output: p.output, format: p.format })
+    }
+
+    /// Writes a corrected picture (by way of a temporary file: all or nothing).
+    fn write(&self, c: Corrected) -> anyhow::Result<()> {
+        still::save_with(&c.img, &c.output, c.format, &c.encoding)?;
+        self.log.say(|| format!("wrote {}", c.output.display()));
+        Ok(())
+    }
+}
+
+/// Corrects each of `inputs` into `folder`, reading, correcting and writing different files at
+/// once; a file that fails gets its `error:` line and the others go on (exit status 1 at the
+/// end). A progress bar on a terminal.
+fn batch(job: &Correction, remapper: &Remapper, inputs: &[PathBuf], folder: &std::path::Path) -> anyhow::Result<()> {
+    use std::io::IsTerminal;
+    let jobs = defish::batch::jobs(inputs, folder);
+    let bar = if std::io::stderr().is_terminal() && !job.log.on {
+        let bar = indicatif::ProgressBar::new(inputs.len() as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} files, {per_sec}, {eta} left")
+                .expect("a valid template"),
+        );
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
     };
+    let mut failed = 0usize;
+    defish::batch::pipeline(
+        &jobs,
+        |j| {
+            let j = j.as_ref().map_err(|e| anyhow::anyhow!("{e}"))?;
+            let format = still::output_format(&j.output)?;
+            job.read(&j.input, &j.output, format)
+        },
+        |_, read| job.render(remapper, read),
+        |_, done| job.write(done),
+        |i, result| {
+            bar.inc(1);
+            if let Err(e) = result {
+                failed += 1;
+                // Most messages name their file already; the others get its name in front.
+                let (name, line) = (inputs[i].display().to_string(), error_line(&e));
+                let line = if line.contains(&name) { line } else { format!("{name}: {line}") };
+                bar.suspend(|| eprintln!("error: {line}"));
+            }
+        },
+    );
+    bar.finish_and_clear();
+    if failed > 0 {
+        return Err(Failed(format!("{failed} of {} inputs failed", inputs.len())).into());
+    }
+    Ok(())
+}
+
+/// The end of a batch in which some files failed: their lines are printed, this one last.
+#[derive(Debug)]
+struct Failed(String);
+
+impl std::fmt::Display for Failed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Failed {}
+
+/// `defish map`: the source positions of the chain, computed on the GPU as `correct` computes
+/// them, written as an STMap in bands of rows (memory: the map and one band).
+fn map(cli: &Cli, a: &MapArgs, log: &Log) -> anyhow::Result<()> {
+    let format = match a.output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("tif" | "tiff") => image::ImageFormat::Tiff,
+        Some("exr") => image::ImageFormat::OpenExr,
+        _ => return Err(usage(&format!("the map is written as .tif, .tiff or .exr, not {}", a.output.display()))),
+    };
+    if a.chain.antialias || !matches!(a.chain.interp, InterpArg::Bilinear) {
+        return Err(usage("the map holds positions, not samples: --interp and --antialias are for the tool that applies it"));
+    }
+    let (lens, view) = a.chain.choices(a.size)?;
+    if matches!(lens, LensChoice::Ideal { .. }) && a.chain.circle.is_none() {
+        return Err(usage("a map has no picture to detect the circle in: give --circle CX,CY,R (or --calib)"));
+    }
+    check_writable(&a.output)?;
+    let (w, h) = a.source_size;
+    if let Some(c) = &a.chain.circle {
+        check_circle(c, w, h)?;
+    }
+    let mapping = setup::mapping(&lens, &view, a.chain.circle, w, h)?;
+    let remapper = open_gpu(cli, log)?;
     log.say(|| format!("{}; {}", mapping.lens.describe(), mapping.view.describe()));
-    let out = still::correct(&remapper, &img, &mapping, sampling)?;
-    log.say(|| "corrected on the GPU".into());
-    // Latlong outputs carry Photo Sphere XMP, so that panorama viewers open them as such.
-    let v = &mapping.view;
-    let xmp = (v.projection == defish::model::Projection::Latlong)
-        .then(|| still::photo_sphere_xmp(v.width, v.height, v.hfov, v.vfov.unwrap_or(std::f64::consts::PI)));
-    let encoding = still::Encoding { metadata, jpeg_quality: a.jpeg_quality, xmp };
-    still::save_with(&out, &a.output, format, &encoding)?;
+    let (ow, oh) = (mapping.view.width, mapping.view.height);
+    let mut stmap = image::Rgb32FImage::new(ow, oh);
+    let spec = defish::gpu::PlaneSpec::full(defish::gpu::PlaneFormat::Rgba8, w, h, &mapping);
+    let band = (4u32 << 20).div_ceil(ow.max(1)).clamp(1, oh);
+    let (sw, sh) = (f64::from(w), f64::from(h));
+    for first in (0..oh).step_by(band as usize) {
+        let rows = band.min(oh - first);
+        let window = defish::gpu::Window { src_origin: [0, 0], src_plane: [w, h], out_origin: [0, first] };
+        let spec = defish::gpu::PlaneSpec { out_height: rows, window: Some(window), ..spec };
+        let positions = remapper.source_positions(&mapping, &spec)?;
+        let pixels = stmap.as_mut().chunks_exact_mut(3).skip(first as usize * ow as usize);
+        for (px, p) in pixels.zip(positions) {
+            if let Some([x, y]) = p {
+                px.copy_from_slice(&[(f64::from(x) / sw) as f32, (1.0 - f64::from(y) / sh) as f32, 1.0]);
+            }
+        }
+    }
+    log.say(|| format!("computed {ow}x{oh} source positions on the GPU"));
+    still::save_as(&stmap.into(), &a.output, format)?;
     log.say(|| format!("wrote {}", a.output.display()));
     Ok(())
 }

@@ -301,6 +301,7 @@ impl Shape {
                             if chroma.sub.1 > 1 { chroma.offset[1] } else { 0.0 },
                         ],
                         fill: [neutral; 4],
+                        window: None,
                     });
                 }
                 v

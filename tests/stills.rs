@@ -6,6 +6,8 @@ use std::path::Path;
 use std::process::Command;
 
 use defish::geometry::Circle;
+
+mod common;
 use image::{DynamicImage, ImageDecoder, ImageEncoder};
 
 fn defish(args: &[&str]) -> std::process::Output {
@@ -160,5 +162,181 @@ fn latlong_outputs_are_photo_spheres() {
                 assert_eq!(got, w, "{ext} {extra:?}");
             }
         }
+    }
+}
+
+/// A batch (SPEC §12): mixed PNG, JPEG and TIFF inputs with one broken file are written into
+/// the folder under their own names, each equal to the one-by-one output; the broken one is
+/// named, and the exit status is 1. `--same-circle` gives every file the first one's circle.
+#[test]
+fn a_batch_writes_every_good_file_and_names_the_bad_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ins, outs, one) = (dir.path().join("in"), dir.path().join("out"), dir.path().join("one"));
+    for d in [&ins, &outs, &one] {
+        std::fs::create_dir(d).unwrap();
+    }
+    // Different circles, so that a batch that reused one file's circle would show it.
+    let circles = [Circle::new(120.0, 90.0, 85.0), Circle::new(115.0, 95.0, 80.0), Circle::new(125.0, 88.0, 86.0)];
+    let names = ["a.png", "b.jpg", "c.tif"];
+    let mut inputs = Vec::new();
+    for (name, c) in names.iter().zip(&circles) {
+        let path = ins.join(name);
+        let img: DynamicImage = defish::synth::fisheye(240, 180, c, 180.0).into();
+        img.to_rgb8().save(&path).unwrap();
+        inputs.push(path);
+    }
+    let broken = ins.join("broken.jpg");
+    std::fs::write(&broken, &std::fs::read(&inputs[1]).unwrap()[..3000]).unwrap();
+    inputs.insert(1, broken.clone());
+    let mut args = vec!["correct"];
+    args.extend(inputs.iter().map(|p| p.to_str().unwrap()));
+    args.extend(["-o", p(&outs)]);
+    let out = defish(&args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let errors: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error:")).collect();
+    assert_eq!(errors.len(), 2, "{stderr}");
+    assert!(errors[0].contains(p(&broken)) && errors[0].contains("ends early"), "{stderr}");
+    assert!(errors[1].contains("1 of 4 inputs failed"), "{stderr}");
+    assert!(!outs.join("broken.jpg").exists());
+    for name in names {
+        let single = defish(&["correct", p(&ins.join(name)), "-o", p(&one.join(name))]);
+        assert!(single.status.success(), "{}", String::from_utf8_lossy(&single.stderr));
+        assert_eq!(std::fs::read(outs.join(name)).unwrap(), std::fs::read(one.join(name)).unwrap(), "{name}");
+    }
+    // Nothing but the outputs in the folder (no temporary file left behind).
+    assert_eq!(std::fs::read_dir(&outs).unwrap().count(), 3);
+
+    // --same-circle: the first picture's circle, detected once, for all of them.
+    let same = dir.path().join("same");
+    std::fs::create_dir(&same).unwrap();
+    let good: Vec<String> = names.iter().map(|n| p(&ins.join(n)).to_owned()).collect();
+    let good: Vec<&str> = good.iter().map(String::as_str).collect();
+    let mut args = vec!["correct", "--same-circle"];
+    args.extend(&good);
+    args.extend(["-o", p(&same)]);
+    let out = defish(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let detected = defish(&["detect", "--json", good[0]]);
+    let d: serde_json::Value = serde_json::from_slice(&detected.stdout).unwrap();
+    let circle = format!("{},{},{}", d["cx"], d["cy"], d["radius"]);
+    let fixed = dir.path().join("fixed.tif");
+    let out = defish(&["correct", good[2], "--circle", &circle, "-o", p(&fixed)]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let a = image::open(same.join("c.tif")).unwrap().to_rgb8();
+    let b = image::open(&fixed).unwrap().to_rgb8();
+    let worst = a.as_raw().iter().zip(b.as_raw()).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+    // --json rounds the circle to 0.001 px: a level at most where an edge moves that much.
+    assert!(worst <= 2, "c.tif differs from the first file's circle by {worst} levels");
+    assert_ne!(std::fs::read(same.join("c.tif")).unwrap(), std::fs::read(one.join("c.tif")).unwrap());
+}
+
+/// Usage errors of a batch: several inputs need an existing folder, and standard output is
+/// no folder.
+#[test]
+fn a_batch_needs_a_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.png");
+    let img: DynamicImage = defish::synth::fisheye(64, 48, &Circle::new(32.0, 24.0, 22.0), 180.0).into();
+    img.save(&a).unwrap();
+    for (args, want) in [
+        (vec!["correct", p(&a), p(&a), "-o", p(&dir.path().join("nowhere"))], "is not one"),
+        (vec!["correct", p(&a), p(&a), "-o", "-", "--format", "png"], "not standard output"),
+        (vec!["correct", p(&a), "-o", p(&dir.path().join("x.png")), "--same-circle"], "for a batch"),
+    ] {
+        let out = defish(&args);
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {e}");
+        assert!(e.contains(want), "{args:?}: {e}");
+    }
+}
+
+/// `defish map` (SPEC §12): the STMap's positions are the f64 chain's within 0.02 px (a
+/// turned perspective view of an equisolid lens, and a latlong one), its coverage channel is
+/// 1 where the chain has a source, the EXR holds the TIFF's values, and applying it with
+/// bilinear sampling gives what `correct` gives.
+#[test]
+fn the_stmap_is_the_chain() {
+    use defish::model::{Ideal, Projection};
+    use defish::setup::{LensChoice, ViewChoice};
+    use glam::DVec2;
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (640u32, 480u32);
+    let circle = Circle::new(330.0, 236.0, 228.0);
+    let cases = [
+        (Ideal::Equisolid, "equisolid", Projection::Perspective, "perspective", [25.0, -10.0, 5.0], Some(100.0)),
+        (Ideal::Equidistant, "equidistant", Projection::Latlong, "latlong", [0.0; 3], None),
+    ];
+    for (kind, lens_name, projection, projection_name, [yaw, pitch, roll], hfov) in cases {
+        let tif = dir.path().join(format!("{projection_name}.tif"));
+        let exr = dir.path().join(format!("{projection_name}.exr"));
+        let (yaw_s, pitch_s, roll_s) = (yaw.to_string(), pitch.to_string(), roll.to_string());
+        let hfov_s = hfov.map(|v: f64| v.to_string());
+        let mut chain = vec![
+            "--source-size", "640x480", "--circle", "330,236,228", "--fov", "190", "--lens", lens_name,
+            "--projection", projection_name, "--yaw", &yaw_s, "--pitch", &pitch_s, "--roll", &roll_s,
+        ];
+        if let Some(v) = &hfov_s {
+            chain.extend(["--hfov", v]);
+        }
+        for path in [&tif, &exr] {
+            let mut args = vec!["map", "-o", p(path)];
+            args.extend(&chain);
+            let out = defish(&args);
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        }
+        let map = image::open(&tif).unwrap().into_rgb32f();
+        let from_exr = image::open(&exr).unwrap().into_rgb32f();
+        assert_eq!(map.as_raw(), from_exr.as_raw(), "{projection_name}: EXR and TIFF hold the same map");
+
+        let lens = LensChoice::Ideal { kind, fov_deg: 190.0 };
+        let view = ViewChoice { projection, hfov_deg: hfov, vfov_deg: None, yaw_pitch_roll: [yaw, pitch, roll], size: None };
+        let mapping = defish::setup::mapping(&lens, &view, Some(circle), w, h).unwrap();
+        assert_eq!(map.dimensions(), mapping.output());
+        let (mut worst, mut covered, mut disagree) = (0.0f64, 0usize, 0usize);
+        for (c, k, px) in map.enumerate_pixels() {
+            let at = DVec2::new(f64::from(c) + 0.5, f64::from(k) + 0.5);
+            let truth = mapping.source_in(at, w, h);
+            let stmap = (px[2] == 1.0).then(|| DVec2::new(f64::from(px[0]) * 640.0, (1.0 - f64::from(px[1])) * 480.0));
+            match (truth, stmap) {
+                (Some(t), Some(s)) => {
+                    covered += 1;
+                    worst = worst.max((t - s).length());
+                }
+                (None, None) => {}
+                // f32 and f64 may differ on pixels within a hair of the rim or the picture's edge.
+                _ => disagree += 1,
+            }
+            assert!(px[2] == 0.0 || px[2] == 1.0);
+        }
+        let total = (map.width() * map.height()) as usize;
+        assert!(covered > total / 3, "{projection_name}: {covered} of {total} covered");
+        // Measured 0.0005 px (f32 against f64); SPEC's users need 0.02.
+        assert!(worst < 0.005, "{projection_name}: positions {worst} px from the f64 chain");
+        assert!(disagree <= 4, "{projection_name}: coverage differs on {disagree} pixels");
+
+        // The map applied with bilinear sampling (SPEC §4) against `correct`.
+        let input = dir.path().join("in.png");
+        let img: DynamicImage = defish::synth::fisheye(w, h, &circle, 190.0).into();
+        img.to_rgb8().save(&input).unwrap();
+        let corrected = dir.path().join("c.png");
+        let mut args = vec!["correct", p(&input), "-o", p(&corrected)];
+        args.extend(&chain[2..]);
+        let out = defish(&args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let src = img.to_rgb8();
+        let view = defish::raster::View { width: w, height: h, channels: 3, data: src.as_raw() };
+        let want = image::open(&corrected).unwrap().to_rgb8();
+        let (mut applied, mut truth) = (Vec::new(), Vec::new());
+        for ((_, _, m), c) in map.enumerate_pixels().zip(want.pixels()) {
+            let q = DVec2::new(f64::from(m[0]) * 640.0, (1.0 - f64::from(m[1])) * 480.0);
+            for ch in 0..3 {
+                applied.push(if m[2] == 1.0 { view.sample(q, ch, defish::Interp::Bilinear).round() } else { 0.0 });
+                truth.push(f64::from(c[ch]));
+            }
+        }
+        let psnr = common::psnr(&applied, &truth, &vec![true; applied.len()], 255.0);
+        // Measured 73-75 dB: a level off now and then where f32 and f64 round apart.
+        assert!(psnr > 70.0, "{projection_name}: the applied map is {psnr:.1} dB from correct");
     }
 }

@@ -8,6 +8,7 @@
 //! - `pipelines.rs`: one pipeline a (kind, sampler, lens, projection), made on first use;
 //! - `plan.rs`: a frame shape's resources, one pass a plane, on the route of `routes/`
 //!   (`texture`, `buffer`, and `cached`, where all tuning for CPU adapters lives);
+//! - `positions.rs`: the chain alone, its source positions read back as floats (maps, tiles);
 //! - `transfer.rs`: a frame in (upload buffers), the dispatches, and the frame out (readback);
 //! - `timing.rs`: stage times on the host's clock and GPU timestamps.
 
@@ -15,6 +16,7 @@ mod bindings;
 mod context;
 mod pipelines;
 mod plan;
+mod positions;
 mod quiet;
 mod routes;
 mod timing;
@@ -47,7 +49,7 @@ pub const FIXED_POINT_WGSL: &str = include_str!("../../shaders/fixed_point.wgsl"
 /// The WGSL files of the remap shader, in the order they are put together: the fixed-point
 /// sampling, the shared declarations, the projections, the lenses, the chain and samplers, then
 /// one file a route with its entry points.
-pub const REMAP_FILES: [(&str, &str); 8] = [
+pub const REMAP_FILES: [(&str, &str); 9] = [
     ("shaders/fixed_point.wgsl", include_str!("../../shaders/fixed_point.wgsl")),
     ("shaders/params.wgsl", include_str!("../../shaders/params.wgsl")),
     ("shaders/projection.wgsl", include_str!("../../shaders/projection.wgsl")),
@@ -56,6 +58,7 @@ pub const REMAP_FILES: [(&str, &str); 8] = [
     ("shaders/routes/texture.wgsl", include_str!("../../shaders/routes/texture.wgsl")),
     ("shaders/routes/buffer.wgsl", include_str!("../../shaders/routes/buffer.wgsl")),
     ("shaders/routes/cached.wgsl", include_str!("../../shaders/routes/cached.wgsl")),
+    ("shaders/routes/positions.wgsl", include_str!("../../shaders/routes/positions.wgsl")),
 ];
 
 /// The WGSL source of the remap shader: [`REMAP_FILES`] one after the other.
@@ -75,6 +78,8 @@ pub const REMAP_WGSL: &str = concat!(
     include_str!("../../shaders/routes/buffer.wgsl"),
     "\n",
     include_str!("../../shaders/routes/cached.wgsl"),
+    "\n",
+    include_str!("../../shaders/routes/positions.wgsl"),
 );
 
 const WORKGROUP: u32 = 8;
@@ -181,6 +186,24 @@ pub struct PlaneSpec {
     pub offset: [f32; 2],
     /// The colour outside the image circle, in sample levels.
     pub fill: [f32; 4],
+    /// For a picture done in tiles: which part of the source plane the source holds and which
+    /// part of the output plane this output is; `None` for the whole of both.
+    pub window: Option<Window>,
+}
+
+/// A tile of a picture too large for one texture: the source given is the part of the whole
+/// source plane from `src_origin` (its size the spec's `width × height`), and the output made
+/// is the part of the whole output plane from `out_origin` (its size the spec's output size).
+/// Sampling clamps at the source's edges, so the source must hold every texel the output's
+/// kernels reach, except across the plane's own edges.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Window {
+    /// The source's first column and row in the source plane.
+    pub src_origin: [u32; 2],
+    /// The whole source plane's width and height.
+    pub src_plane: [u32; 2],
+    /// The output's first column and row in the output plane.
+    pub out_origin: [u32; 2],
 }
 
 impl PlaneSpec {
@@ -195,6 +218,7 @@ impl PlaneSpec {
             scale: [1.0, 1.0],
             offset: [0.0, 0.0],
             fill: [0.0; 4],
+            window: None,
         }
     }
 

@@ -37,6 +37,7 @@ pub(super) enum Kind {
     Buffer(PlaneFormat),
     Cached(PlaneFormat),
     BuildMap,
+    Positions,
 }
 
 impl Kind {
@@ -60,6 +61,7 @@ impl Kind {
             Kind::Buffer(_) => "remap_buf",
             Kind::Cached(_) => "remap_cached",
             Kind::BuildMap => "build_map",
+            Kind::Positions => "source_positions",
         }
     }
 
@@ -86,7 +88,7 @@ impl Kind {
                 entry(binding::BAND, UNIFORM),
                 entry(binding::ROWS_TAKEN, STORAGE),
             ],
-            Kind::BuildMap => vec![entry(binding::PARAMS, UNIFORM), entry(binding::DST_QUADS, STORAGE), entry(binding::BAND, UNIFORM)],
+            Kind::BuildMap | Kind::Positions => vec![entry(binding::PARAMS, UNIFORM), entry(binding::DST_QUADS, STORAGE), entry(binding::BAND, UNIFORM)],
         }
     }
 

@@ -56,12 +56,15 @@ pub struct GpuParams {
     pub rot: [Vec4; 3],
     /// Offset 176: colour where there is no source, in sample levels.
     pub fill: Vec4,
-    /// Offset 192: source plane width, height; unused, unused.
+    /// Offset 192: source texture width, height; the whole source plane's width, height.
     pub src: UVec4,
     /// Offset 208: output plane width, height; unused; the source strip width (cached route).
     pub dst: UVec4,
     /// Offset 224: plane to frame coordinates, `frame = plane · xy + zw` (chroma siting).
     pub plane: Vec4,
+    /// Offset 240: where the source texture (xy) and the output (zw) begin in their planes
+    /// (a picture done in tiles; 0 otherwise).
+    pub tile: Vec4,
 }
 
 /// "No limit" for a polar angle in f32.
@@ -129,6 +132,14 @@ impl GpuParams {
             }
             Projection::Fisheye => Vec4::new((v.hfov / w) as f32, 0.0, 0.0, 0.0),
         };
+        let (plane_w, plane_h, tile) = match spec.window {
+            None => (spec.width, spec.height, Vec4::ZERO),
+            Some(w) => {
+                let [sx, sy] = w.src_origin.map(|v| v as f32);
+                let [ox, oy] = w.out_origin.map(|v| v as f32);
+                (w.src_plane[0], w.src_plane[1], Vec4::new(sx, sy, ox, oy))
+            }
+        };
         let r = v.rotation;
         let row = |i: usize| Vec4::new(r.row(i).x as f32, r.row(i).y as f32, r.row(i).z as f32, 0.0);
         Self {
@@ -139,9 +150,10 @@ impl GpuParams {
             proj,
             rot: [row(0), row(1), row(2)],
             fill: Vec4::from_array(spec.fill),
-            src: UVec4::new(spec.width, spec.height, 0, 0),
+            src: UVec4::new(spec.width, spec.height, plane_w, plane_h),
             dst: UVec4::new(spec.out_width, spec.out_height, 0, 0),
             plane: Vec4::new(spec.scale[0], spec.scale[1], spec.offset[0], spec.offset[1]),
+            tile,
         }
     }
 }
@@ -176,6 +188,7 @@ mod tests {
             ("src", offset_of!(GpuParams, src)),
             ("dst", offset_of!(GpuParams, dst)),
             ("plane", offset_of!(GpuParams, plane)),
+            ("tile", offset_of!(GpuParams, tile)),
         ];
         let wgsl: Vec<(String, usize)> = members
             .iter()
