@@ -13,9 +13,11 @@ fn plane_source(id: vec2<u32>) -> vec2<f32> {
 }
 
 // The chain for output plane position c (continuous, plane pixels). A picture larger than one
-// texture is done in tiles: the output's at params.tile.zw of its plane, the source texture
-// holding the part of the plane from params.tile.xy (integers, so the shifts are exact and a
-// tile's samples are the untiled picture's); the source plane is params.src.zw.
+// texture is done in tiles: the output is the part of its plane from params.tile.zw, and the
+// source texture holds the part of the source plane (params.src.zw) from params.tile.xy. Both
+// are whole pixels, and the chain and the footprint run in the planes' coordinates, the source
+// position moving into the texture's only to be sampled (tex_sample8, sample16): so a tile's
+// samples are the untiled picture's, bit for bit.
 fn plane_source_at(c: vec2<f32>) -> vec2<f32> {
     let p = (c + params.tile.zw) * params.plane.xy + params.plane.zw;
     let v = output_direction(p);
@@ -24,7 +26,7 @@ fn plane_source_at(c: vec2<f32>) -> vec2<f32> {
     if v.w == 0.0 || s.z > 1.0 || any(q < vec2<f32>(0.0)) || any(q > vec2<f32>(params.src.zw)) {
         return vec2<f32>(OUTSIDE);
     }
-    return q - params.tile.xy;
+    return q;
 }
 
 // ---- antialiasing (SPEC §10): the kernel spread over the output pixel's footprint ----
@@ -86,11 +88,12 @@ fn clamp_texel(i: vec2<i32>) -> vec2<i32> {
     return clamp(i, vec2<i32>(0), vec2<i32>(params.src.xy) - vec2<i32>(1));
 }
 
-// The 8-bit value at plane position q (never OUTSIDE), on every 8-bit route: a packed word,
+// The 8-bit value at source plane position q (never OUTSIDE), on every 8-bit route: a packed word,
 // or for an r8uint plane the sample in its low byte. One textureGather fetches the footprint: its
 // coordinates are the footprint's centre, half a texel from any texel boundary, so the gather
 // takes exactly those four texels, clamped at the edges like texel loads.
-fn tex_sample8(q: vec2<f32>) -> u32 {
+fn tex_sample8(plane_q: vec2<f32>) -> u32 {
+    let q = plane_q - params.tile.xy;
     if INTERP == INTERP_BICUBIC || INTERP == INTERP_LANCZOS3 {
         let v = clamp(floor(kernel_sample8(q) + vec4<f32>(0.5)), vec4<f32>(0.0), vec4<f32>(255.0));
         return pack8(vec4<u32>(v));
@@ -167,7 +170,8 @@ fn texel16(i: vec2<i32>) -> vec4<f32> {
     return vec4<f32>(textureLoad(src_tex, clamp_texel(i), 0));
 }
 
-fn sample16(q: vec2<f32>) -> vec4<f32> {
+fn sample16(plane_q: vec2<f32>) -> vec4<f32> {
+    let q = plane_q - params.tile.xy;
     if INTERP == INTERP_BICUBIC || INTERP == INTERP_LANCZOS3 {
         return clamp(kernel_sample16(q), vec4<f32>(0.0), vec4<f32>(65535.0));
     }

@@ -541,7 +541,8 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
         view,
         sampling,
         circle: a.chain.circle,
-        max: remapper.context().max_side(),
+        // Pictures larger than one texture are done in tiles: the limit is what defish reads.
+        max: Budget::CPU.max_side,
         jpeg_quality: a.jpeg_quality,
         same_circle: a.same_circle.then(Default::default),
         log,
@@ -561,6 +562,7 @@ struct Correction<'a> {
     view: ViewChoice,
     sampling: defish::Sampling,
     circle: Option<Circle>,
+    /// The largest output side.
     max: u32,
     jpeg_quality: u8,
     /// With --same-circle: the circle found on the first picture that had one.
@@ -590,7 +592,7 @@ impl Correction<'_> {
     /// it and finds its mapping (detecting the circle where it is not given).
     fn read(&self, input: &std::path::Path, output: &std::path::Path, format: image::ImageFormat) -> anyhow::Result<ReadPicture> {
         let log = self.log;
-        let encoded = decode::read(input, Budget::gpu(self.max))?;
+        let encoded = decode::read(input, Budget::CPU)?;
         let (w, h) = (encoded.header.width, encoded.header.height);
         still::check_output(input, output, format, encoded.header.color)?;
         let mapping_for = |circle: Option<Circle>| -> anyhow::Result<Mapping> {

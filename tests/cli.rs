@@ -187,7 +187,8 @@ fn bad_input_is_refused_cleanly() {
         image::Rgb([c.x as u8, c.y as u8, c.z as u8])
     });
     photo.save(d.join("photo.png")).unwrap();
-    let max = common::gpu().context().max_side();
+    // Stills larger than a texture are done in tiles; beyond what defish reads they are refused.
+    let max = defish::decode::Budget::CPU.max_side;
     let wide = d.join("wide.png");
     DynamicImage::ImageLuma8(image::ImageBuffer::new(max + 1, 2)).save(&wide).unwrap();
     let out = d.join("out.png");
@@ -209,7 +210,7 @@ fn bad_input_is_refused_cleanly() {
         ("circle outside", args(&["correct", g, "-o", o, "--circle", "-500,75,70"]), 1, "outside"),
         ("size zero", args(&["correct", g, "-o", o, "--circle", c, "--size", "0x100"]), 2, "size"),
         ("size beyond the device", args(&["correct", g, "-o", o, "--circle", c, "--size", "100000x100"]), 1, "at most"),
-        ("input beyond the device", args(&["correct", p(&wide), "-o", o, "--circle", "100,1,50"]), 1, "at most"),
+        ("input beyond what defish reads", args(&["correct", p(&wide), "-o", o, "--circle", "100,1,50"]), 1, "at most"),
         ("no circle in the picture", args(&["correct", p(&d.join("photo.png")), "-o", o]), 1, "--circle"),
         ("16-bit to JPEG", args(&["correct", p(&d.join("deep.png")), "-o", p(&d.join("out.jpg")), "--circle", "32,32,30"]), 1, "jpeg"),
         ("gray+alpha to TIFF", args(&["correct", p(&d.join("ga.png")), "-o", p(&d.join("out.tif")), "--circle", "32,32,30"]), 1, "tiff"),

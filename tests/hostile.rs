@@ -140,7 +140,9 @@ fn absurd_headers_are_refused_within_a_memory_bound() {
         let input = d.join(file);
         std::fs::write(&input, bytes).unwrap();
         let out = d.join("out.png");
-        for (cmd, limit) in [("correct", max.to_string()), ("detect", Budget::CPU.max_side.to_string())] {
+        // Stills larger than a texture are done in tiles: correct reads what detect reads.
+        let limit = Budget::CPU.max_side.to_string();
+        for cmd in ["correct", "detect"] {
             let args: Vec<&str> = if cmd == "correct" { vec![cmd, p(&input), "-o", p(&out)] } else { vec![cmd, p(&input)] };
             let (o, kib) = run_measured(&args);
             refused(&format!("{cmd} {name}"), &o, 1, &[size, &limit, file]);

@@ -340,3 +340,61 @@ fn the_stmap_is_the_chain() {
         assert!(psnr > 70.0, "{projection_name}: the applied map is {psnr:.1} dB from correct");
     }
 }
+
+/// A picture done in tiles (SPEC §12, any size) equals the untiled one: tiles of 96 px, far
+/// smaller than the picture and the output, with every kernel, antialiasing, 8 and 16 bits,
+/// gray, RGB and RGBA, and a turned perspective view besides latlong.
+#[test]
+fn tiles_give_the_untiled_picture() {
+    use defish::model::{Ideal, Projection};
+    use defish::setup::{LensChoice, ViewChoice};
+    use defish::{Interp, Sampling};
+    let gpu = common::gpu();
+    let (w, h) = (420u32, 300u32);
+    let circle = Circle::new(212.0, 148.0, 140.0);
+    let rgb = defish::synth::fisheye(w, h, &circle, 200.0);
+    let base: DynamicImage = rgb.clone().into();
+    let mut rgba = base.to_rgba8();
+    for (i, px) in rgba.pixels_mut().enumerate() {
+        px[3] = (i * 7 % 256) as u8;
+    }
+    let pictures: [(&str, DynamicImage); 4] = [
+        ("rgb8", DynamicImage::ImageRgb8(base.to_rgb8())),
+        ("gray8", DynamicImage::ImageLuma8(base.to_luma8())),
+        ("rgba8", DynamicImage::ImageRgba8(rgba)),
+        ("rgb16", DynamicImage::ImageRgb16(base.to_rgb16())),
+    ];
+    let lens = LensChoice::Ideal { kind: Ideal::Equidistant, fov_deg: 200.0 };
+    let views = [
+        ViewChoice { size: Some((500, 260)), ..Default::default() },
+        ViewChoice { projection: Projection::Perspective, hfov_deg: Some(110.0), yaw_pitch_roll: [30.0, 15.0, -10.0], size: Some((330, 250)), ..Default::default() },
+    ];
+    let samplings = [
+        Sampling { interp: Interp::Nearest, antialias: false },
+        Sampling { interp: Interp::Bilinear, antialias: false },
+        Sampling { interp: Interp::Bicubic, antialias: false },
+        Sampling { interp: Interp::Lanczos3, antialias: false },
+        Sampling { interp: Interp::Bilinear, antialias: true },
+    ];
+    // A shrinking view too, where antialiasing spreads over several source pixels.
+    let small = ViewChoice { size: Some((120, 64)), ..Default::default() };
+    // Every kernel on RGB (the 8-bit buffer route); the other layouts (gray, RGBA on the buffer
+    // route, 16 bits on the texture route) with bilinear and antialiased bicubic.
+    let mut cases = Vec::new();
+    for (name, img) in &pictures {
+        for view in &views {
+            for s in samplings.iter().filter(|s| *name == "rgb8" || s.interp == Interp::Bilinear && !s.antialias) {
+                cases.push((*name, img, view, *s));
+            }
+        }
+        cases.push((*name, img, &small, Sampling { interp: Interp::Bicubic, antialias: true }));
+    }
+    for (name, img, view, sampling) in cases {
+        let mapping = defish::setup::mapping(&lens, view, Some(circle), w, h).unwrap();
+        let whole = defish::still::correct(gpu, img, &mapping, sampling).unwrap();
+        let tiled = defish::still::correct_tiled(gpu, img, &mapping, sampling, 96).unwrap();
+        assert_eq!(tiled.color(), whole.color());
+        let differ = whole.as_bytes().iter().zip(tiled.as_bytes()).filter(|(a, b)| a != b).count();
+        assert_eq!(differ, 0, "{name} {:?} {sampling:?}: {differ} bytes differ", view.projection);
+    }
+}

@@ -30,10 +30,11 @@ fn strip_word(c: vec2<i32>) -> u32 {
 
 // The map words of one pixel: its footprint, or NO_SOURCE.
 fn map_words(id: vec2<u32>) -> vec2<u32> {
-    let q = plane_source(id);
-    if q.x == OUTSIDE {
+    let plane_q = plane_source(id);
+    if plane_q.x == OUTSIDE {
         return vec2<u32>(NO_SOURCE, 0u);
     }
+    let q = plane_q - params.tile.xy;
     if INTERP == INTERP_NEAREST {
         return vec2<u32>(strip_word(clamp_texel(vec2<i32>(floor(q)))), 0u);
     }

@@ -13,14 +13,10 @@ impl Remapper {
     /// (`spec.out_width × spec.out_height`, from the window's output origin where it has one),
     /// in the whole source plane's continuous coordinates (SPEC §1), or `None` where the pixel
     /// has no source. The format, fill and source origin of `spec` play no part.
+    /// (The chain runs in the planes' coordinates; only sampling moves into the source's.)
     pub fn source_positions(&self, mapping: &Mapping, spec: &PlaneSpec) -> Result<Vec<Option<[f32; 2]>>, Error> {
         let device = &self.ctx.device;
-        // Positions in the whole plane: the source texture starts at the plane's origin.
-        let mut spec = *spec;
-        if let Some(w) = &mut spec.window {
-            w.src_origin = [0, 0];
-        }
-        let params = GpuParams::new(mapping, &spec);
+        let params = GpuParams::new(mapping, spec);
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
