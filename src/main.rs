@@ -100,9 +100,11 @@ struct StreamArgs {
     view_path: Option<PathBuf>,
     #[command(flatten)]
     chain: ChainArgs,
+    #[command(flatten)]
+    sampling: SamplingArgs,
 }
 
-/// The lens, the view and the sampler: the options `correct` and `stream` share (SPEC §7-§9).
+/// The lens and the view: the options `correct`, `map` and `stream` share (SPEC §7-§9).
 #[derive(clap::Args)]
 struct ChainArgs {
     /// The model of an ideal lens.
@@ -142,6 +144,12 @@ struct ChainArgs {
     /// Turn the view counter-clockwise by this many degrees.
     #[arg(long, value_parser = parse_angle, default_value_t = 0.0, allow_negative_numbers = true, help_heading = "View")]
     roll: f64,
+}
+
+/// How the fisheye picture is sampled (SPEC §10): the options `correct` and `stream` share
+/// besides the chain.
+#[derive(clap::Args)]
+struct SamplingArgs {
     /// How the fisheye picture is sampled.
     #[arg(long, value_enum, default_value_t = InterpArg::Bilinear)]
     interp: InterpArg,
@@ -150,6 +158,16 @@ struct ChainArgs {
     /// alias; not with --interp nearest.
     #[arg(long)]
     antialias: bool,
+}
+
+impl SamplingArgs {
+    /// The sampler, checked: antialiasing spreads a kernel, which nearest is not.
+    fn sampling(&self) -> anyhow::Result<defish::Sampling> {
+        if self.antialias && matches!(self.interp, InterpArg::Nearest) {
+            return Err(usage("--antialias spreads a kernel over the footprint; use it with bilinear, bicubic or lanczos3, not nearest"));
+        }
+        Ok(defish::Sampling { interp: self.interp.into(), antialias: self.antialias })
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -172,14 +190,6 @@ enum ProjectionArg {
 impl ChainArgs {
     /// The lens and view choices, range-checked (usage errors) and with the calibration file
     /// read (its errors are not usage errors).
-    /// The sampler, checked: antialiasing spreads a kernel, which nearest is not.
-    fn sampling(&self) -> anyhow::Result<defish::Sampling> {
-        if self.antialias && matches!(self.interp, InterpArg::Nearest) {
-            return Err(usage("--antialias spreads a kernel over the footprint; use it with bilinear, bicubic or lanczos3, not nearest"));
-        }
-        Ok(defish::Sampling { interp: self.interp.into(), antialias: self.antialias })
-    }
-
     fn choices(&self, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice)> {
         use defish::model::{Ideal, Projection};
         let projection = match self.projection {
@@ -314,6 +324,8 @@ struct CorrectArgs {
     size: Option<(u32, u32)>,
     #[command(flatten)]
     chain: ChainArgs,
+    #[command(flatten)]
+    sampling: SamplingArgs,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -534,7 +546,7 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
     }
     let format = if folder { None } else { Some(output_format(&a.output, a.format)?) };
     let (lens, view) = a.chain.choices(a.size)?;
-    let sampling = a.chain.sampling()?;
+    let sampling = a.sampling.sampling()?;
     let remapper = open_gpu(cli, log)?;
     let job = Correction {
         lens,
@@ -711,9 +723,6 @@ fn map(cli: &Cli, a: &MapArgs, log: &Log) -> anyhow::Result<()> {
         Some("exr") => image::ImageFormat::OpenExr,
         _ => return Err(usage(&format!("the map is written as .tif, .tiff or .exr, not {}", a.output.display()))),
     };
-    if a.chain.antialias || !matches!(a.chain.interp, InterpArg::Bilinear) {
-        return Err(usage("the map holds positions, not samples: --interp and --antialias are for the tool that applies it"));
-    }
     let (lens, view) = a.chain.choices(a.size)?;
     if matches!(lens, LensChoice::Ideal { .. }) && a.chain.circle.is_none() {
         return Err(usage("a map has no picture to detect the circle in: give --circle CX,CY,R (or --calib)"));
@@ -896,7 +905,7 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
     };
     let (lens, view) = a.chain.choices(a.out_size)?;
     let view_path = a.view_path.as_deref().map(defish::view_path::ViewPath::load).transpose().map_err(anyhow::Error::msg)?;
-    let opts = Options { lens, view, circle: a.chain.circle, interp: a.chain.sampling()?, view_path };
+    let opts = Options { lens, view, circle: a.chain.circle, interp: a.sampling.sampling()?, view_path };
     let remapper = open_gpu(cli, log)?;
     let tty = std::io::stderr().is_terminal();
     let mut last = 0.0;

@@ -311,6 +311,7 @@ fn the_stmap_is_the_chain() {
         }
         let total = (map.width() * map.height()) as usize;
         assert!(covered > total / 3, "{projection_name}: {covered} of {total} covered");
+        eprintln!("{projection_name}: positions within {worst:.4} px of the f64 chain, coverage differs on {disagree} pixels");
         // Measured 0.0005 px (f32 against f64); SPEC's users need 0.02.
         assert!(worst < 0.005, "{projection_name}: positions {worst} px from the f64 chain");
         assert!(disagree <= 4, "{projection_name}: coverage differs on {disagree} pixels");
@@ -336,6 +337,7 @@ fn the_stmap_is_the_chain() {
             }
         }
         let psnr = common::psnr(&applied, &truth, &vec![true; applied.len()], 255.0);
+        eprintln!("{projection_name}: the map applied gives correct's output to {psnr:.1} dB");
         // Measured 73-75 dB: a level off now and then where f32 and f64 round apart.
         assert!(psnr > 70.0, "{projection_name}: the applied map is {psnr:.1} dB from correct");
     }
