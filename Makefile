@@ -41,6 +41,9 @@ assets: vulkan build
 		--fov $(DEMO_FOV) --projection perspective --hfov 120 --pitch -35 --size 240x180
 	$(DEFISH) correct assets/demo-fisheye.png -o assets/demo-small-aa.png --circle $(DEMO_CIRCLE) \
 		--fov $(DEMO_FOV) --projection perspective --hfov 120 --pitch -35 --size 240x180 --antialias
+	$(DEFISH) synth assets/demo-dual.jpg --dual --canvas 1280x640 --fov 190 --back-rotation 3,-2,1
+	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-sphere.jpg --back-rotation 3,-2,1
+	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-unaligned.jpg
 	$(DEFISH) synth assets/hard-fisheye.jpg --canvas 1280x800 --circle $(HARD_CIRCLE) --fov 190 \
 		--dark-floor --vignette 0.6 --noise 6
 	$(DEFISH) detect assets/hard-fisheye.jpg --overlay assets/hard-overlay.jpg

@@ -26,6 +26,11 @@ struct Params {
     plane: vec4<f32>,             // 224: plane to frame coordinates: frame = plane * xy + zw
     tile: vec4<f32>,              // 240: where the source texture (xy) and the output (zw) sit in their
                                   //      planes: both 0 but for a picture done in tiles
+    back_lens: vec4<f32>,         // 256: a dual frame's back lens: as lens, lens2 and coef
+    back_lens2: vec4<f32>,        // 272
+    back_coef: array<vec4<f32>, 4>, // 288
+    back_rot: array<vec4<f32>, 3>,  // 352: rows of the back lens's turn (its frame from back to back)
+    dual: vec4<f32>,              // 416: the blend's width (rad), the split column (frame px)
 }
 
 const PI: f32 = 3.14159265358979;
@@ -56,6 +61,8 @@ override LENS: u32 = LENS_EQUIDISTANT;
 override PROJECTION: u32 = PROJECTION_LATLONG;
 // Antialiasing (sample.wgsl): the kernel spread over each output pixel's footprint.
 override AA: bool = false;
+// A dual-fisheye frame (SPEC §11, sample.wgsl): two lenses, blended across the seam.
+override DUAL: bool = false;
 
 @group(0) @binding(0) var<uniform> params: Params;
 // The source. 8-bit RGBA as r32uint, one packed pixel (r | g << 8 | b << 16 | a << 24) a texel;

@@ -21,7 +21,7 @@ fn plane_source(id: vec2<u32>) -> vec2<f32> {
 fn plane_source_at(c: vec2<f32>) -> vec2<f32> {
     let p = (c + params.tile.zw) * params.plane.xy + params.plane.zw;
     let v = output_direction(p);
-    let s = lens_position(rotate(v.xyz));
+    let s = lens_position(rotate(v.xyz), false);
     let q = (s.xy - params.plane.zw) / params.plane.xy;
     if v.w == 0.0 || s.z > 1.0 || any(q < vec2<f32>(0.0)) || any(q > vec2<f32>(params.src.zw)) {
         return vec2<f32>(OUTSIDE);
@@ -84,8 +84,20 @@ fn fill8() -> u32 {
     return pack8(vec4<u32>(params.fill));
 }
 
+// Texel positions clamp to the texture's edges, and in a dual frame to the edges of the half of
+// the lens being sampled (set_half), so that no kernel reads the other lens.
+var<private> half_lo: vec2<i32>;
+var<private> half_hi: vec2<i32>;
+
 fn clamp_texel(i: vec2<i32>) -> vec2<i32> {
+    if DUAL {
+        return clamp(i, half_lo, half_hi);
+    }
     return clamp(i, vec2<i32>(0), vec2<i32>(params.src.xy) - vec2<i32>(1));
+}
+
+fn texel8(i: vec2<i32>) -> u32 {
+    return textureLoad(src_tex, clamp_texel(i), 0).x;
 }
 
 // The 8-bit value at source plane position q (never OUTSIDE), on every 8-bit route: a packed word,
@@ -102,6 +114,11 @@ fn tex_sample8(plane_q: vec2<f32>) -> u32 {
         return textureLoad(src_tex, clamp_texel(vec2<i32>(floor(q))), 0).x;
     }
     let f = footprint(q);
+    if DUAL {
+        // A gather would clamp at the texture's edges, not the half's.
+        let t = f.texel;
+        return mix8(texel8(t), texel8(t + vec2<i32>(1, 0)), texel8(t + vec2<i32>(0, 1)), texel8(t + vec2<i32>(1, 1)), f.weight);
+    }
     let uv = (vec2<f32>(f.texel) + vec2<f32>(1.0)) / vec2<f32>(params.src.xy);
     // Gather order: (0, 1), (1, 1), (1, 0), (0, 0).
     let t = textureGather(0, src_tex, src_sampler, uv);
@@ -110,6 +127,9 @@ fn tex_sample8(plane_q: vec2<f32>) -> u32 {
 
 // The packed 8-bit value of output pixel `id`: the chain, then the sample (or the fill).
 fn remap8(id: vec2<u32>) -> u32 {
+    if DUAL {
+        return dual_remap8(id);
+    }
     let q = plane_source(id);
     let inside = q.x != OUTSIDE;
     if AA && inside {
@@ -137,6 +157,9 @@ fn aa_sample8(id: vec2<u32>, q: vec2<f32>) -> u32 {
 // The 16-bit value of output pixel `id`, rounded: the chain, then the sample (antialiased where
 // asked), or the fill.
 fn remap16(id: vec2<u32>) -> vec4<u32> {
+    if DUAL {
+        return dual_remap16(id);
+    }
     let q = plane_source(id);
     var v = params.fill;
     if q.x != OUTSIDE {
@@ -265,6 +288,18 @@ fn taps(q: vec2<f32>) -> Taps {
 // coordinates the block's centre, clamped at the edges like texel loads.
 fn kernel_sample8(q: vec2<f32>) -> vec4<f32> {
     let t = taps(q);
+    if DUAL {
+        // Texel by texel, clamped to the lens's half (a gather clamps at the texture's edges).
+        var acc = vec4<f32>(0.0);
+        for (var j = 0; j < t.n; j++) {
+            var row = vec4<f32>(0.0);
+            for (var k = 0; k < t.n; k++) {
+                row += t.wx[k] * vec4<f32>(unpack8(texel8(t.first + vec2<i32>(k, j))));
+            }
+            acc += t.wy[j] * row;
+        }
+        return acc;
+    }
     let inv = 1.0 / vec2<f32>(params.src.xy);
     var v = vec4<f32>(0.0);
     for (var by = 0; by < t.n; by += 2) {
@@ -292,4 +327,103 @@ fn kernel_sample16(q: vec2<f32>) -> vec4<f32> {
         v += t.wy[j] * row;
     }
     return v;
+}
+
+// ---- dual fisheye (SPEC §11): two lenses back to back, blended across the seam ----
+//
+// The front lens is the left half of the frame, the back lens the right half, seeing direction
+// (x, y, z) as back_rot · (-x, y, -z) (the host writes the rows of its turn's transpose). Where
+// both see a direction, the front lens's weight falls from 1 to 0 across the seam by a
+// smoothstep of half the difference of the two polar angles over the blend's width
+// (params.dual.x; 0: a hard seam); where one sees it, that one alone. Each lens's sample is
+// its plain sample (rounded as one lens's is), the blend rounded once more. The f64 twin is
+// `Mapping::dual_source` in src/geometry.rs and the dual branch of src/reference.rs.
+
+struct DualSource {
+    front: vec2<f32>,
+    back: vec2<f32>,
+    w: f32,
+}
+
+fn back_direction(d: vec3<f32>) -> vec3<f32> {
+    let f = vec3<f32>(-d.x, d.y, -d.z);
+    return vec3<f32>(dot(params.back_rot[0].xyz, f), dot(params.back_rot[1].xyz, f), dot(params.back_rot[2].xyz, f));
+}
+
+// The first column of the back lens's half, in plane coordinates.
+fn back_column() -> f32 {
+    return ceil((params.dual.y - params.plane.z) / params.plane.x);
+}
+
+fn dual_source(id: vec2<u32>) -> DualSource {
+    let c = vec2<f32>(id) + vec2<f32>(0.5);
+    let p = (c + params.tile.zw) * params.plane.xy + params.plane.zw;
+    let v = output_direction(p);
+    let d = rotate(v.xyz);
+    let db = back_direction(d);
+    // Both chains for every pixel: branching to skip one costs more on a CPU adapter than it
+    // saves (benches/NOTES.md, step 47).
+    let sf = lens_position(d, false);
+    let sb = lens_position(db, true);
+    let qf = (sf.xy - params.plane.zw) / params.plane.xy;
+    let qb = (sb.xy - params.plane.zw) / params.plane.xy;
+    let split = (params.dual.y - params.plane.z) / params.plane.x;
+    let size = vec2<f32>(params.src.zw);
+    let seen = v.w != 0.0;
+    let fv = seen && sf.z <= 1.0 && all(qf >= vec2<f32>(0.0)) && qf.x <= split && qf.y <= size.y;
+    let bv = seen && sb.z <= 1.0 && qb.x >= split && qb.y >= 0.0 && all(qb <= size);
+    let s = 0.5 * (atan2(length(db.xy), db.z) - atan2(length(d.xy), d.z));
+    var w = select(0.0, 1.0, s >= 0.0);
+    if params.dual.x > 0.0 {
+        w = smoothstep(-0.5 * params.dual.x, 0.5 * params.dual.x, s);
+    }
+    w = select(w, 0.0, !fv);
+    w = select(w, 1.0, !bv);
+    return DualSource(select(vec2<f32>(OUTSIDE), qf, fv), select(vec2<f32>(OUTSIDE), qb, bv), w);
+}
+
+// Clamps the texels that follow to one lens's half (texture coordinates: the tile's shift).
+fn set_half(back: bool) {
+    let first_back = i32(back_column());
+    let top = vec2<i32>(params.tile.xy);
+    let lo = select(vec2<i32>(0, 0), vec2<i32>(first_back, 0), back) - top;
+    let hi = select(vec2<i32>(first_back - 1, i32(params.src.w) - 1), vec2<i32>(params.src.zw) - vec2<i32>(1), back) - top;
+    half_lo = max(lo, vec2<i32>(0));
+    half_hi = min(hi, vec2<i32>(params.src.xy) - vec2<i32>(1));
+}
+
+fn dual_remap8(id: vec2<u32>) -> u32 {
+    let s = dual_source(id);
+    if s.front.x == OUTSIDE && s.back.x == OUTSIDE {
+        return fill8();
+    }
+    var a = vec4<f32>(0.0);
+    var b = vec4<f32>(0.0);
+    if s.front.x != OUTSIDE {
+        set_half(false);
+        a = vec4<f32>(unpack8(tex_sample8(s.front)));
+    }
+    if s.back.x != OUTSIDE {
+        set_half(true);
+        b = vec4<f32>(unpack8(tex_sample8(s.back)));
+    }
+    return pack8(vec4<u32>(floor(a * s.w + b * (1.0 - s.w) + vec4<f32>(0.5))));
+}
+
+fn dual_remap16(id: vec2<u32>) -> vec4<u32> {
+    let s = dual_source(id);
+    if s.front.x == OUTSIDE && s.back.x == OUTSIDE {
+        return vec4<u32>(floor(params.fill + vec4<f32>(0.5)));
+    }
+    var a = vec4<f32>(0.0);
+    var b = vec4<f32>(0.0);
+    if s.front.x != OUTSIDE {
+        set_half(false);
+        a = floor(sample16(s.front) + vec4<f32>(0.5));
+    }
+    if s.back.x != OUTSIDE {
+        set_half(true);
+        b = floor(sample16(s.back) + vec4<f32>(0.5));
+    }
+    return vec4<u32>(floor(a * s.w + b * (1.0 - s.w) + vec4<f32>(0.5)));
 }

@@ -744,6 +744,22 @@ pub fn tangent_seed(img: &DynamicImage, rotations: usize) -> Result<Circle, NoCi
     seed_of(&binarise(&px)?, rotations.max(1))
 }
 
+/// The image circles of a dual-fisheye frame (SPEC §11): [`detect`] in the left half (the front
+/// lens) and in the right half (the back lens), both in the frame's coordinates; on failure,
+/// which half (`true` for the back) and why.
+pub fn detect_dual(img: &DynamicImage) -> Result<(Detection, Detection), (bool, NoCircle)> {
+    let split = img.width() / 2;
+    let front = detect(&img.crop_imm(0, 0, split, img.height())).map_err(|e| (false, e))?;
+    let mut back = detect(&img.crop_imm(split, 0, img.width() - split, img.height())).map_err(|e| (true, e))?;
+    let dx = f64::from(split);
+    back.circle.cx += dx;
+    back.seed.cx += dx;
+    for p in back.inliers.iter_mut().chain(back.outliers.iter_mut()) {
+        p.x += dx;
+    }
+    Ok((front, back))
+}
+
 /// Finds the image circle of a fisheye picture.
 pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
     let img = readable(img);

@@ -129,10 +129,63 @@ impl LatLong {
 /// [`crate::options`] makes any other from the command line's options.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mapping {
-    /// The lens: source positions of directions.
+    /// The lens: source positions of directions (with [`Mapping::dual`], the front lens, in
+    /// the left half of the frame).
     pub lens: Lens,
     /// The output: directions of output positions.
     pub view: View,
+    /// A dual-fisheye frame's back lens (SPEC §11), or `None` for one lens.
+    pub dual: Option<Back>,
+}
+
+/// The back lens of a dual-fisheye frame (SPEC §11): the right half of the frame, looking the
+/// other way. It sees direction `(x, y, z)` of the front lens's frame as
+/// `rotationᵀ · (-x, y, -z)`: `rotation` turns it from exactly back to back (yaw, pitch, roll
+/// as SPEC §9's, [`crate::model::view::rotation`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Back {
+    /// The back lens, its positions in frame coordinates (the right half).
+    pub lens: Lens,
+    /// How the back lens is turned from exactly back to back.
+    pub rotation: DMat3,
+    /// The width of the seam's blend in radians (0: a hard seam).
+    pub blend: f64,
+    /// The frame column between the halves: the front lens reads `x < split`, the back one
+    /// `x >= split`.
+    pub split: u32,
+}
+
+/// Where a dual-fisheye output pixel comes from: each lens's source position (`None` where
+/// that lens does not see the direction or its position is outside its half) and the front
+/// lens's weight (the back one's is `1 - front_weight`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DualSource {
+    /// The front lens's source position.
+    pub front: Option<DVec2>,
+    /// The back lens's.
+    pub back: Option<DVec2>,
+    /// The front lens's weight, in [0, 1]: 1 where only it sees the direction.
+    pub front_weight: f64,
+}
+
+impl Back {
+    /// The back lens's frame direction of front-frame direction `d`.
+    pub fn direction(&self, d: DVec3) -> DVec3 {
+        self.rotation.transpose() * DVec3::new(-d.x, d.y, -d.z)
+    }
+
+    /// The front lens's weight at front-frame direction `d` where both lenses see it: half the
+    /// difference of the two polar angles (0 on the seam, where they are equal) through a
+    /// smoothstep across the blend, 1 towards the front lens's axis.
+    pub fn front_weight(&self, d: DVec3) -> f64 {
+        let polar = |d: DVec3| d.truncate().length().atan2(d.z);
+        let s = (polar(self.direction(d)) - polar(d)) / 2.0;
+        if self.blend <= 0.0 {
+            return if s >= 0.0 { 1.0 } else { 0.0 };
+        }
+        let t = (s / self.blend + 0.5).clamp(0.0, 1.0);
+        t * t * (3.0 - 2.0 * t)
+    }
 }
 
 /// Why a set of correction parameters was refused.
@@ -179,7 +232,7 @@ impl Mapping {
             return Err(ParamError::ZeroSize(width, height));
         }
         let view = View { projection: Projection::Latlong, width, height, hfov: lon_span, vfov: None, rotation: DMat3::IDENTITY };
-        Ok(Self { lens: Lens::equidistant(circle, fov), view })
+        Ok(Self { lens: Lens::equidistant(circle, fov), view, dual: None })
     }
 
     /// SPEC §3's default output size for a circle of radius `radius` and a longitude span.
@@ -234,6 +287,54 @@ impl Mapping {
                 (theta_max - theta) * scale
             }
         })
+    }
+
+    /// The mapping in one line (for `-v`): the lens (both, for a dual frame) and the view.
+    pub fn describe(&self) -> String {
+        match &self.dual {
+            None => format!("{}; {}", self.lens.describe(), self.view.describe()),
+            Some(b) => {
+                // SPEC §9's pitch turns up, a negative turn about +x in glam's convention.
+                let (y, p, r) = b.rotation.to_euler(glam::EulerRot::YXZ);
+                let p = -p;
+                format!(
+                    "front: {}; back: {}, turned {:.3},{:.3},{:.3}°, blend {:.2}°; {}",
+                    self.lens.describe(),
+                    b.lens.describe(),
+                    y.to_degrees(),
+                    p.to_degrees(),
+                    r.to_degrees(),
+                    b.blend.to_degrees(),
+                    self.view.describe()
+                )
+            }
+        }
+    }
+
+    /// The chain of a dual-fisheye frame `width × height` for one output position: both
+    /// lenses' source positions, each only inside its own half, and the blend's weight; `None`
+    /// where neither lens sees it (or for a mapping of one lens).
+    pub fn dual_source(&self, out: DVec2, width: u32, height: u32) -> Option<DualSource> {
+        let split = f64::from(self.dual.as_ref()?.split);
+        let (w, h) = (f64::from(width), f64::from(height));
+        let within = |p: DVec2, x0: f64, x1: f64| p.x >= x0 && p.x <= x1 && p.y >= 0.0 && p.y <= h;
+        self.dual_source_within(out, |p| within(p, 0.0, split), |p| within(p, split, w))
+    }
+
+    /// [`Mapping::dual_source`] with each lens's source kept where `front_ok` or `back_ok`
+    /// holds of it (its half of the frame, or of a subsampled plane).
+    pub fn dual_source_within(&self, out: DVec2, front_ok: impl Fn(DVec2) -> bool, back_ok: impl Fn(DVec2) -> bool) -> Option<DualSource> {
+        let back = self.dual.as_ref()?;
+        let d = self.view.direction(out)?;
+        let front = self.lens.project(d).filter(|&p| front_ok(p));
+        let back_pos = back.lens.project(back.direction(d)).filter(|&p| back_ok(p));
+        let front_weight = match (front, back_pos) {
+            (None, None) => return None,
+            (Some(_), None) => 1.0,
+            (None, Some(_)) => 0.0,
+            (Some(_), Some(_)) => back.front_weight(d),
+        };
+        Some(DualSource { front, back: back_pos, front_weight })
     }
 
     /// The source position for the centre of output pixel `(col, row)`, or `None` where it

@@ -74,6 +74,10 @@ struct DetectArgs {
     /// (cyan) and rejected (red).
     #[arg(long, value_name = "OUT.png")]
     overlay: Option<PathBuf>,
+    /// A dual-fisheye frame: find the circle in each half (front lens left, back lens right)
+    /// and print both, as --circles takes them.
+    #[arg(long)]
+    dual: bool,
 }
 
 #[derive(clap::Args)]
@@ -102,6 +106,8 @@ struct StreamArgs {
     chain: ChainArgs,
     #[command(flatten)]
     sampling: SamplingArgs,
+    #[command(flatten)]
+    dual: DualArgs,
 }
 
 /// The lens and the view: the options `correct`, `map` and `stream` share (SPEC §7-§9).
@@ -191,6 +197,11 @@ impl ChainArgs {
     /// The lens and view choices, range-checked (usage errors) and with the calibration file
     /// read (its errors are not usage errors).
     fn choices(&self, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice)> {
+        self.choices_for(size, 180.0)
+    }
+
+    /// [`ChainArgs::choices`] with `default_fov` for a lens without --fov (190 for --dual).
+    fn choices_for(&self, size: Option<(u32, u32)>, default_fov: f64) -> anyhow::Result<(LensChoice, ViewChoice)> {
         use defish::model::{Ideal, Projection};
         let projection = match self.projection {
             ProjectionArg::Latlong => Projection::Latlong,
@@ -215,7 +226,7 @@ impl ChainArgs {
                     LensArg::Stereographic => Ideal::Stereographic,
                     LensArg::Orthographic => Ideal::Orthographic,
                 };
-                let lens = LensChoice::Ideal { kind, fov_deg: self.fov.unwrap_or(180.0) };
+                let lens = LensChoice::Ideal { kind, fov_deg: self.fov.unwrap_or(default_fov) };
                 lens.check().map_err(|e| usage(&e.to_string()))?;
                 lens
             }
@@ -226,6 +237,52 @@ impl ChainArgs {
         };
         Ok((lens, view))
     }
+}
+
+/// A dual-fisheye frame (SPEC §11): the options `correct` and `stream` share.
+#[derive(clap::Args)]
+struct DualArgs {
+    /// The frame holds two lenses side by side, back to back (a 360° camera): the left half
+    /// looks forward, the right half back. --fov defaults to 190, the output to the whole
+    /// sphere (latlong 360x180°).
+    #[arg(long, conflicts_with_all = ["circle", "calib"], help_heading = "Dual fisheye")]
+    dual: bool,
+    /// The two image circles, front (left) then back (right), in frame coordinates; without
+    /// it, each is detected in its half.
+    #[arg(long, value_parser = parse_circles, value_name = "CX,CY,R:CX,CY,R", requires = "dual", allow_hyphen_values = true, help_heading = "Dual fisheye")]
+    circles: Option<(Circle, Circle)>,
+    /// How the back lens is turned from exactly back to back: yaw, pitch, roll in degrees (as
+    /// --yaw, --pitch, --roll).
+    #[arg(long, value_parser = parse_rotation, value_name = "YAW,PITCH,ROLL", requires = "dual", allow_hyphen_values = true, help_heading = "Dual fisheye")]
+    back_rotation: Option<[f64; 3]>,
+    /// The width of the seam's blend in degrees, at most the overlap (--fov minus 180); 0 is a
+    /// hard seam. Default: the whole overlap.
+    #[arg(long, value_parser = parse_angle, value_name = "DEG", requires = "dual", allow_negative_numbers = true, help_heading = "Dual fisheye")]
+    blend: Option<f64>,
+}
+
+impl DualArgs {
+    /// The dual options, when --dual is given.
+    fn choice(&self) -> Option<(setup::DualChoice, Option<(Circle, Circle)>)> {
+        self.dual.then(|| {
+            let choice = setup::DualChoice { back_rotation_deg: self.back_rotation.unwrap_or([0.0; 3]), blend_deg: self.blend };
+            (choice, self.circles)
+        })
+    }
+}
+
+fn parse_circles(s: &str) -> Result<(Circle, Circle), String> {
+    let (a, b) = s.split_once(':').ok_or_else(|| format!("'{s}' is not CX,CY,R:CX,CY,R (front, then back)"))?;
+    Ok((parse_circle(a)?, parse_circle(b)?))
+}
+
+fn parse_rotation(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s.split(',').map(parse_angle).collect::<Result<_, _>>()?;
+    let [y, p, r] = v[..] else { return Err(format!("'{s}' is not YAW,PITCH,ROLL (three angles in degrees)")) };
+    if [y, p, r].iter().any(|a| a.abs() > 3600.0) {
+        return Err("the back rotation's angles are degrees within ±3600".into());
+    }
+    Ok([y, p, r])
 }
 
 #[derive(clap::Args)]
@@ -291,6 +348,13 @@ struct SynthArgs {
     /// Gray level (0-255) of the canvas around the circle.
     #[arg(long, value_name = "LEVEL", default_value_t = 0)]
     surround: u8,
+    /// A dual-fisheye frame (SPEC §11): two lenses of --fov back to back, side by side, each
+    /// circle centred in its half and touching its shorter side.
+    #[arg(long, conflicts_with_all = ["circle", "dark_floor", "vignette", "noise"])]
+    dual: bool,
+    /// With --dual: how the back lens is turned from back to back (yaw, pitch, roll, degrees).
+    #[arg(long, value_parser = parse_rotation, value_name = "YAW,PITCH,ROLL", requires = "dual", allow_hyphen_values = true)]
+    back_rotation: Option<[f64; 3]>,
 }
 
 #[derive(clap::Args)]
@@ -310,7 +374,7 @@ struct CorrectArgs {
     output: PathBuf,
     /// In a batch, detect the circle on the first picture and use it for all (one lens, one
     /// camera).
-    #[arg(long, conflicts_with_all = ["circle", "calib"])]
+    #[arg(long, conflicts_with_all = ["circle", "calib", "dual"])]
     same_circle: bool,
     /// The output's format, for `-o -` (else the extension's).
     #[arg(long, value_enum)]
@@ -326,6 +390,8 @@ struct CorrectArgs {
     chain: ChainArgs,
     #[command(flatten)]
     sampling: SamplingArgs,
+    #[command(flatten)]
+    dual: DualArgs,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -545,10 +611,15 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
         return Err(usage(&format!("several inputs are written into a folder, and {} is not one (make it first)", a.output.display())));
     }
     let format = if folder { None } else { Some(output_format(&a.output, a.format)?) };
-    let (lens, view) = a.chain.choices(a.size)?;
+    let dual = a.dual.choice();
+    let (lens, view) = a.chain.choices_for(a.size, if dual.is_some() { DUAL_FOV } else { 180.0 })?;
     let sampling = a.sampling.sampling()?;
+    if dual.is_some() && sampling.antialias {
+        return Err(usage("--antialias does not yet take --dual"));
+    }
     let remapper = open_gpu(cli, log)?;
     let job = Correction {
+        dual,
         lens,
         view,
         sampling,
@@ -568,8 +639,13 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
     batch(&job, &remapper, &a.inputs, &a.output)
 }
 
+/// A dual-fisheye lens's default field of view (SPEC §11).
+const DUAL_FOV: f64 = 190.0;
+
 /// What every file of a `correct` command shares: the lens, view and sampler, and the limits.
 struct Correction<'a> {
+    /// With --dual: its options, and the circles when given.
+    dual: Option<(setup::DualChoice, Option<(Circle, Circle)>)>,
     lens: LensChoice,
     view: ViewChoice,
     sampling: defish::Sampling,
@@ -607,6 +683,24 @@ impl Correction<'_> {
         let encoded = decode::read(input, Budget::CPU)?;
         let (w, h) = (encoded.header.width, encoded.header.height);
         still::check_output(input, output, format, encoded.header.color)?;
+        if let Some((choice, circles)) = &self.dual {
+            let mapping_for = |c: (Circle, Circle)| -> anyhow::Result<Mapping> {
+                check_circle(&c.0, w, h)?;
+                check_circle(&c.1, w, h)?;
+                let mapping = setup::dual_mapping(&self.lens, &self.view, choice, c, w, h)?;
+                check_size("output", mapping.view.width, mapping.view.height, self.max)?;
+                Ok(mapping)
+            };
+            let given = circles.map(mapping_for).transpose()?;
+            let (img, metadata) = encoded.decode_with_metadata()?;
+            log.say(|| format!("read {} ({w}x{h}, {:?})", encoded.name, img.color()));
+            let mapping = match given {
+                Some(m) => m,
+                None => mapping_for(find_circles(&img, &encoded.name, log)?)?,
+            };
+            log.say(|| mapping.describe());
+            return Ok(ReadPicture { img, metadata, mapping, output: output.to_owned(), format });
+        }
         let mapping_for = |circle: Option<Circle>| -> anyhow::Result<Mapping> {
             if let Some(c) = &circle {
                 check_circle(c, w, h)?;
@@ -635,7 +729,7 @@ impl Correction<'_> {
                 mapping_for(Some(circle))?
             }
         };
-        log.say(|| format!("{}; {}", mapping.lens.describe(), mapping.view.describe()));
+        log.say(|| mapping.describe());
         Ok(ReadPicture { img, metadata, mapping, output: output.to_owned(), format })
     }
 
@@ -784,6 +878,18 @@ fn synth(a: &SynthArgs, log: &Log) -> anyhow::Result<()> {
         Circle::new(f64::from(w) / 2.0, f64::from(h) / 2.0, f64::from(w.min(h)) / 2.0)
     });
     let format = still::output_format(&a.output)?;
+    if a.dual {
+        let half = w / 2;
+        let r = f64::from(half.min(h)) / 2.0;
+        let front = Circle::new(f64::from(half) / 2.0, f64::from(h) / 2.0, r);
+        let back = Circle::new(f64::from(half) + f64::from(w - half) / 2.0, f64::from(h) / 2.0, r);
+        let [y, p, rr] = a.back_rotation.unwrap_or([0.0; 3]).map(f64::to_radians);
+        let surround = glam::DVec3::splat(f64::from(a.surround) / 255.0);
+        let img = defish::synth::render_dual(w, h, (&front, &back), a.fov, defish::model::rotation(y, p, rr), &defish::synth::scene, surround);
+        still::save_as(&img.into(), &a.output, format)?;
+        log.say(|| format!("wrote {} ({w}x{h}, dual, circles {},{},{}:{},{},{}, fov {}°)", a.output.display(), front.cx, front.cy, r, back.cx, back.cy, r, a.fov));
+        return Ok(());
+    }
     let scene: &(dyn Fn(glam::DVec3) -> glam::DVec3 + Sync) =
         if a.dark_floor { &defish::synth::dark_floor_scene } else { &defish::synth::scene };
     let surround = glam::DVec3::splat(f64::from(a.surround) / 255.0);
@@ -825,6 +931,18 @@ fn find_circle(img: &image::DynamicImage, name: &str, log: &Log) -> anyhow::Resu
     Ok(d.circle)
 }
 
+/// Detects both circles of a dual-fisheye frame, saying what it found under `-v`.
+fn find_circles(img: &image::DynamicImage, name: &str, log: &Log) -> anyhow::Result<(Circle, Circle)> {
+    let (f, b) = defish::detect::detect_dual(img).map_err(|(back, e)| {
+        let half = if back { "the right half (back lens)" } else { "the left half (front lens)" };
+        anyhow::anyhow!("no image circle found in {half} of {name}: {e}; pass both with --circles CX,CY,R:CX,CY,R")
+    })?;
+    for (which, d) in [("front", &f), ("back", &b)] {
+        log.say(|| format!("detected {which} circle ({:.2}, {:.2}) r {:.2}, confidence {:.2}", d.circle.cx, d.circle.cy, d.circle.radius, d.confidence));
+    }
+    Ok((f.circle, b.circle))
+}
+
 fn no_circle(name: &str, e: defish::detect::NoCircle) -> anyhow::Error {
     anyhow::anyhow!("no image circle found in {name}: {e}; pass it with --circle CX,CY,R")
 }
@@ -837,6 +955,9 @@ fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
     let input = decode::read(&a.input, Budget::CPU)?;
     let img = input.decode()?;
     log.say(|| format!("read {} ({}x{})", input.name, img.width(), img.height()));
+    if a.dual {
+        return detect_dual(a, &img, &input.name, overlay_format, log);
+    }
     let t = Instant::now();
     let d = defish::detect::detect(&img).map_err(|e| no_circle(&input.name, e))?;
     let ms = t.elapsed().as_secs_f64() * 1e3;
@@ -862,6 +983,49 @@ fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
     }
     if let (Some(path), Some(format)) = (&a.overlay, overlay_format) {
         let pic = defish::detect::overlay(&img, &d);
+        still::save_as(&pic.into(), path, format)?;
+        log.say(|| format!("wrote {}", path.display()));
+    }
+    Ok(())
+}
+
+/// `detect --dual`: both circles of a dual-fisheye frame.
+fn detect_dual(a: &DetectArgs, img: &image::DynamicImage, name: &str, overlay_format: Option<image::ImageFormat>, log: &Log) -> anyhow::Result<()> {
+    let (f, b) = defish::detect::detect_dual(img).map_err(|(back, e)| {
+        let half = if back { "the right half (back lens)" } else { "the left half (front lens)" };
+        anyhow::anyhow!("no image circle found in {half} of {name}: {e}; pass both with --circles CX,CY,R:CX,CY,R")
+    })?;
+    let round = |v: f64| (v * 1000.0).round() / 1000.0;
+    let one = |d: &defish::detect::Detection| {
+        serde_json::json!({
+            "cx": round(d.circle.cx),
+            "cy": round(d.circle.cy),
+            "radius": round(d.circle.radius),
+            "confidence": round(d.confidence),
+            "rim_visible": round(d.rim_visible),
+        })
+    };
+    let circles = format!(
+        "{:.2},{:.2},{:.2}:{:.2},{:.2},{:.2}",
+        f.circle.cx, f.circle.cy, f.circle.radius, b.circle.cx, b.circle.cy, b.circle.radius
+    );
+    if a.json {
+        let obj = serde_json::json!({ "front": one(&f), "back": one(&b), "width": img.width(), "height": img.height() });
+        print_out(&format!("{obj}\n"))?;
+    } else {
+        let line = |which: &str, d: &defish::detect::Detection| {
+            format!(
+                "{which}: centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in its half supports it\n",
+                d.circle.cx,
+                d.circle.cy,
+                d.circle.radius,
+                d.confidence * 100.0
+            )
+        };
+        print_out(&format!("{}{}use: --dual --circles {circles}\n", line("front (left)", &f), line("back (right)", &b)))?;
+    }
+    if let (Some(path), Some(format)) = (&a.overlay, overlay_format) {
+        let pic = defish::detect::overlay(&defish::detect::overlay(img, &f).into(), &b);
         still::save_as(&pic.into(), path, format)?;
         log.say(|| format!("wrote {}", path.display()));
     }
@@ -903,9 +1067,14 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
             Input::Raw { width, height, format }
         }
     };
-    let (lens, view) = a.chain.choices(a.out_size)?;
+    let (lens, view) = a.chain.choices_for(a.out_size, if a.dual.dual { DUAL_FOV } else { 180.0 })?;
     let view_path = a.view_path.as_deref().map(defish::view_path::ViewPath::load).transpose().map_err(anyhow::Error::msg)?;
-    let opts = Options { lens, view, circle: a.chain.circle, interp: a.sampling.sampling()?, view_path };
+    let dual = a.dual.choice();
+    let sampling = a.sampling.sampling()?;
+    if dual.is_some() && sampling.antialias {
+        return Err(usage("--antialias does not yet take --dual"));
+    }
+    let opts = Options { lens, view, circle: a.chain.circle, interp: sampling, view_path, dual };
     let remapper = open_gpu(cli, log)?;
     let tty = std::io::stderr().is_terminal();
     let mut last = 0.0;

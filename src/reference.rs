@@ -36,6 +36,9 @@ pub fn render_plane<T: Channel>(
         let inside = q.x >= 0.0 && q.y >= 0.0 && q.x <= f64::from(src.width) && q.y <= f64::from(src.height);
         inside.then_some(q)
     };
+    if let Some(back) = &mapping.dual {
+        return render_dual(src, mapping, back, sampling, out, out_size, scale, offset);
+    }
     for row in 0..h {
         for col in 0..w {
             let c = DVec2::new(f64::from(col), f64::from(row)) + 0.5;
@@ -81,4 +84,57 @@ fn footprint(source: &impl Fn(DVec2) -> Option<DVec2>, c: DVec2, q: DVec2) -> (D
     let (jx, jy) = (step(DVec2::X), step(DVec2::Y));
     let n = |j: DVec2| ((j.length() - 1e-3).ceil() as u32).clamp(1, AA_MAX);
     (jx, jy, (n(jx), n(jy)))
+}
+
+/// SPEC §11: a dual-fisheye frame, each lens sampled in its own half (a copy of it, so that its
+/// kernel clamps at the middle), the two plain samples blended by the front lens's weight and
+/// rounded once more (as the shader's `dual_remap8` and `dual_remap16`).
+#[allow(clippy::too_many_arguments)]
+fn render_dual<T: Channel>(
+    src: View<'_, T>,
+    mapping: &Mapping,
+    back: &crate::geometry::Back,
+    sampling: Sampling,
+    mut out: Vec<T>,
+    (w, h): (u32, u32),
+    scale: DVec2,
+    offset: DVec2,
+) -> Vec<T> {
+    assert!(!sampling.antialias, "antialiasing does not take dual frames");
+    // The first column of the back lens's half, in plane coordinates.
+    let first_back = ((f64::from(back.split) - offset.x) / scale.x).ceil() as u32;
+    let split = (f64::from(back.split) - offset.x) / scale.x;
+    let half = |x0: u32, x1: u32| -> Vec<T> {
+        let n = src.channels;
+        (0..src.height as usize)
+            .flat_map(|y| src.data[(y * src.width as usize + x0 as usize) * n..(y * src.width as usize + x1 as usize) * n].iter().copied())
+            .collect()
+    };
+    let (left, right) = (half(0, first_back), half(first_back, src.width));
+    let left = View { width: first_back, height: src.height, channels: src.channels, data: &left };
+    let right = View { width: src.width - first_back, height: src.height, channels: src.channels, data: &right };
+    let (pw, ph) = (f64::from(src.width), f64::from(src.height));
+    let to_plane = |p: DVec2| (p - offset) / scale;
+    let front_ok = |p: DVec2| {
+        let q = to_plane(p);
+        q.x >= 0.0 && q.y >= 0.0 && q.x <= split && q.y <= ph
+    };
+    let back_ok = |p: DVec2| {
+        let q = to_plane(p);
+        q.x >= split && q.y >= 0.0 && q.x <= pw && q.y <= ph
+    };
+    for row in 0..h {
+        for col in 0..w {
+            let c = DVec2::new(f64::from(col), f64::from(row)) + 0.5;
+            let Some(s) = mapping.dual_source_within(c * scale + offset, front_ok, back_ok) else { continue };
+            let base = (row as usize * w as usize + col as usize) * src.channels;
+            for ch in 0..src.channels {
+                let plain = |view: &View<'_, T>, q: DVec2| -> f64 { T::from_f64(view.sample(q, ch, sampling.interp)).into() };
+                let a = s.front.map_or(0.0, |p| plain(&left, to_plane(p)));
+                let b = s.back.map_or(0.0, |p| plain(&right, to_plane(p) - DVec2::new(f64::from(first_back), 0.0)));
+                out[base + ch] = T::from_f64(a * s.front_weight + b * (1.0 - s.front_weight));
+            }
+        }
+    }
+    out
 }

@@ -164,11 +164,59 @@ impl ViewChoice {
     }
 }
 
+/// A dual-fisheye frame's options (SPEC §11) besides the lens and the view.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DualChoice {
+    /// `--back-rotation`: yaw, pitch, roll of the back lens from back to back, degrees.
+    pub back_rotation_deg: [f64; 3],
+    /// `--blend`: the seam's blend width in degrees; `None` for the whole overlap.
+    pub blend_deg: Option<f64>,
+}
+
+/// The mapping of a dual-fisheye `width × height` frame (SPEC §11): the ideal lens `lens`
+/// (the same model and field of view for both) with circle `front` in the left half and `back`
+/// in the right one, through `view`, whose latlong and cylindrical spans default to 360°
+/// (with a latlong's 180°, `W = 2H`, `H = 2R`).
+pub fn dual_mapping(
+    lens: &LensChoice,
+    view: &ViewChoice,
+    dual: &DualChoice,
+    (front, back): (Circle, Circle),
+    width: u32,
+    height: u32,
+) -> Result<Mapping, crate::Error> {
+    if !matches!(lens, LensChoice::Ideal { .. }) {
+        return Err(crate::Error::Unsupported("a dual-fisheye frame takes ideal lenses (--lens, --fov); calibration files are not yet read for it".into()));
+    }
+    let front_lens = lens.lens(Some(front), width, height)?;
+    let back_lens = lens.lens(Some(back), width, height)?;
+    let alpha = front_lens.fov();
+    let overlap = (alpha - PI).max(0.0);
+    let blend = match dual.blend_deg {
+        None => overlap,
+        Some(b) if b < 0.0 || !b.is_finite() => return Err(ParamError::Range(format!("--blend {b}° must be 0 or more")).into()),
+        Some(b) if b.to_radians() > overlap + 1e-9 => {
+            return Err(ParamError::Range(format!(
+                "--blend {b}° is wider than the lenses' overlap, {:.1}° (--fov minus 180°)",
+                overlap.to_degrees()
+            ))
+            .into())
+        }
+        Some(b) => b.to_radians(),
+    };
+    let spans = matches!(view.projection, Projection::Latlong | Projection::Cylindrical);
+    let view = ViewChoice { hfov_deg: view.hfov_deg.or(spans.then_some(360.0)), ..*view };
+    let view = view.view(&front_lens, width, height)?;
+    let [yaw, pitch, roll] = dual.back_rotation_deg.map(f64::to_radians);
+    let back = crate::geometry::Back { lens: back_lens, rotation: rotation(yaw, pitch, roll), blend, split: width / 2 };
+    Ok(Mapping { lens: front_lens, view, dual: Some(back) })
+}
+
 /// The mapping of `lens` through `view` for a `width × height` source picture.
 pub fn mapping(lens: &LensChoice, view: &ViewChoice, circle: Option<Circle>, width: u32, height: u32) -> Result<Mapping, crate::Error> {
     let lens = lens.lens(circle, width, height)?;
     let view = view.view(&lens, width, height)?;
-    Ok(Mapping { lens, view })
+    Ok(Mapping { lens, view, dual: None })
 }
 
 #[cfg(test)]

@@ -134,13 +134,16 @@ pub struct Options {
     /// A virtual camera: the view's yaw, pitch, roll and hfov frame by frame (they replace
     /// the view's own).
     pub view_path: Option<crate::view_path::ViewPath>,
+    /// A dual-fisheye stream (SPEC §11): its options and both circles (front, back), or
+    /// `None` to detect them in the halves of the first frame (luma for YUV) and keep them.
+    pub dual: Option<(crate::setup::DualChoice, Option<(Circle, Circle)>)>,
 }
 
 impl Options {
     /// The paper's options: an equidistant lens of `fov_deg` into latitude-longitude.
     pub fn paper(circle: Option<Circle>, fov_deg: f64, out_size: Option<(u32, u32)>, interp: Interp) -> Self {
         let lens = LensChoice::Ideal { kind: crate::model::Ideal::Equidistant, fov_deg };
-        Self { lens, view: ViewChoice { size: out_size, ..Default::default() }, circle, interp: interp.into(), view_path: None }
+        Self { lens, view: ViewChoice { size: out_size, ..Default::default() }, circle, interp: interp.into(), view_path: None, dual: None }
     }
 }
 
@@ -191,6 +194,14 @@ pub enum StreamError {
     /// No circle on the first frame.
     #[error("no image circle found on the first frame: {0}; pass it with --circle CX,CY,R")]
     NoCircle(#[from] NoCircle),
+    /// No circle in one half of a dual-fisheye stream's first frame.
+    #[error("no image circle found in the {half} half of the first frame: {reason}; pass both with --circles CX,CY,R:CX,CY,R")]
+    NoCircles {
+        /// Which half ("left" or "right").
+        half: &'static str,
+        /// Why.
+        reason: NoCircle,
+    },
     /// Bad parameters.
     #[error(transparent)]
     Param(#[from] ParamError),
@@ -828,22 +839,38 @@ fn upload<R: Read>(
     };
     let first_view = view_at(&opts.view, 0);
     let ideal = matches!(opts.lens, LensChoice::Ideal { .. });
+    let (iw, ih) = shape.in_size;
+    // A dual stream's two circles: given, or found in the halves of the first frame.
+    let circles = match (&opts.dual, any) {
+        (Some((_, Some(c))), _) => Some(*c),
+        (Some((_, None)), true) => {
+            let (f, b) = crate::detect::detect_dual(&shape.first_image(&held))
+                .map_err(|(back, reason)| StreamError::NoCircles { half: if back { "right" } else { "left" }, reason })?;
+            Some((f.circle, b.circle))
+        }
+        _ => None,
+    };
     let (circle, detected) = match (opts.circle, any) {
+        _ if opts.dual.is_some() => (circles.map(|c| c.0), opts.dual.as_ref().is_some_and(|d| d.1.is_none())),
         (Some(c), _) => (Some(c), false),
         (None, true) if ideal => (Some(detect(&shape.first_image(&held))?.circle), true),
         (None, _) => (None, false),
     };
-    let (iw, ih) = shape.in_size;
-    if let Some(c) = &circle {
+    for c in circle.iter().chain(circles.as_ref().map(|c| &c.1)) {
         check_circle(c, iw, ih)?;
     }
+    // One lens or two, for a view.
+    let make = |view: &ViewChoice| match (&opts.dual, circles) {
+        (Some((choice, _)), Some(c)) => crate::setup::dual_mapping(&opts.lens, view, choice, c, iw, ih),
+        _ => crate::setup::mapping(&opts.lens, view, circle, iw, ih),
+    };
     // With no frames and no circle, the (empty) output keeps the input's size.
     let mapping = match circle.is_some() || !ideal {
-        true => Some(crate::setup::mapping(&opts.lens, &first_view, circle, iw, ih)?),
+        true => Some(make(&first_view)?),
         false => None,
     };
     let out_size = mapping.as_ref().map_or(opts.view.size.unwrap_or(shape.in_size), Mapping::output);
-    let chain = mapping.as_ref().map(|m| format!("{}; {}", m.lens.describe(), m.view.describe()));
+    let chain = mapping.as_ref().map(Mapping::describe);
     let report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0, chain };
     let header = shape.out_header(out_size);
     let Some(mapping) = mapping.filter(|_| any) else {
@@ -859,7 +886,7 @@ fn upload<R: Read>(
     // A moving view is made on the buffer or texture routes, whose uniforms change per frame.
     let routing = if opts.view_path.is_some() { Routing::Still } else { Routing::Stream };
     let sized = ViewChoice { size: Some(out_size), ..opts.view };
-    let mapping_at = |index: u64| crate::setup::mapping(&opts.lens, &view_at(&sized, index), circle, iw, ih);
+    let mapping_at = |index: u64| make(&view_at(&sized, index));
     if let Some(p) = &opts.view_path {
         for k in p.keys() {
             mapping_at(k.frame).map_err(|e| StreamError::Header(format!("view path, frame {}: {e}", k.frame)))?;

@@ -114,6 +114,34 @@ pub fn render(
     img
 }
 
+/// A dual-fisheye frame of `scene` (SPEC §11): two equidistant lenses of `fov_deg`, the front
+/// one in the left half with circle `front`, the back one in the right half with `back` (frame
+/// coordinates), turned by `back_rotation` from back to back (the back lens sees direction `d`
+/// of the front lens's frame as `back_rotationᵀ · (-x, y, -z)`).
+pub fn render_dual(
+    width: u32,
+    height: u32,
+    (front, back): (&Circle, &Circle),
+    fov_deg: f64,
+    back_rotation: glam::DMat3,
+    scene: &(dyn Fn(DVec3) -> DVec3 + Sync),
+    surround: DVec3,
+) -> RgbImage {
+    let split = width / 2;
+    let left = render(split, height, front, fov_deg, scene, surround);
+    // The back lens's direction b is front-frame direction (-f.x, f.y, -f.z), f = R b.
+    let back_scene = |b: DVec3| {
+        let f = back_rotation * b;
+        scene(DVec3::new(-f.x, f.y, -f.z))
+    };
+    let local = Circle::new(back.cx - f64::from(split), back.cy, back.radius);
+    let right = render(width - split, height, &local, fov_deg, &back_scene, surround);
+    let mut img = RgbImage::new(width, height);
+    image::imageops::replace(&mut img, &left, 0, 0);
+    image::imageops::replace(&mut img, &right, i64::from(split), 0);
+    img
+}
+
 /// [`scene`] with the floor painted black from 20° below the horizon: dark content that
 /// touches the rim, the hard case for circle detection.
 pub fn dark_floor_scene(d: DVec3) -> DVec3 {

@@ -34,7 +34,7 @@ fn enlarge_scores() -> Vec<(Interp, f64)> {
     let f = 4.0 * 160.0 / (std::f64::consts::PI / 2.0);
     let hfov = 2.0 * (200.0 / f).atan();
     let view = OutView { projection: Projection::Perspective, width: 400, height: 400, hfov, vfov: None, rotation: rotation(0.15, -0.1, 0.0) };
-    let m = Mapping { lens, view };
+    let m = Mapping { lens, view, dual: None };
     let (mut truth, mut mask) = (Vec::new(), Vec::new());
     for k in 0..400 * 400u32 {
         let c = DVec2::new(f64::from(k % 400) + 0.5, f64::from(k / 400) + 0.5);
@@ -176,7 +176,7 @@ fn antialiasing_averages_out_detail_finer_than_the_output() {
     let f = 4.0 * 160.0 / (std::f64::consts::PI / 2.0);
     let enlarging = OutView { projection: Projection::Perspective, width: 400, height: 400, hfov: 2.0 * (200.0 / f).atan(), vfov: None, rotation: rotation(0.15, -0.1, 0.0) };
     for (name, v) in [("identity", identity), ("enlarging 4x", enlarging)] {
-        let m = Mapping { lens: lens.clone(), view: v };
+        let m = Mapping { lens: lens.clone(), view: v, dual: None };
         for interp in [Interp::Bilinear, Interp::Bicubic] {
             let plain = gpu().remap(view, &m, Sampling { interp, antialias: false }).unwrap();
             let aa = gpu().remap(view, &m, Sampling { interp, antialias: true }).unwrap();

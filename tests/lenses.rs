@@ -97,7 +97,7 @@ fn ideal_lenses_through_a_turned_perspective_view() {
     let src = source("ideal_lenses");
     for (kind, fov) in [(Ideal::Equidistant, 200.0), (Ideal::Equisolid, 190.0), (Ideal::Stereographic, 200.0), (Ideal::Orthographic, 180.0)] {
         let lens = Lens::Ideal { kind, circle: Circle::new(205.3, 148.7, 170.2), fov: f64::to_radians(fov) };
-        let m = Mapping { lens, view: view(Projection::Perspective, 240, 180, 100.0, None, [35.0, -20.0, 15.0]) };
+        let m = Mapping { lens, view: view(Projection::Perspective, 240, 180, 100.0, None, [35.0, -20.0, 15.0]), dual: None };
         check(&format!("{} {fov}°", kind.name()), &m, &src, 60.0);
     }
 }
@@ -115,7 +115,7 @@ fn every_projection() {
         (Projection::Stereographic, 200.0, None),
         (Projection::Fisheye, 180.0, None),
     ] {
-        let m = Mapping { lens: lens.clone(), view: view(p, 260, 200, hfov, vfov, [10.0, 5.0, -8.0]) };
+        let m = Mapping { lens: lens.clone(), view: view(p, 260, 200, hfov, vfov, [10.0, 5.0, -8.0]), dual: None };
         check(&format!("{} {hfov}°", p.name()), &m, &src, 60.0);
     }
 }
@@ -161,7 +161,7 @@ fn calibrated_lenses() {
         let lens = Lens::Calibrated { model, theta_max };
         let alpha = lens.fov();
         for v in [view(Projection::Latlong, 300, 200, alpha.to_degrees().min(360.0), None, [0.0; 3]), view(Projection::Perspective, 240, 180, 110.0, None, [-25.0, 15.0, 10.0])] {
-            let m = Mapping { lens: lens.clone(), view: v };
+            let m = Mapping { lens: lens.clone(), view: v, dual: None };
             check(&format!("{name} {}", v.projection.name()), &m, &src, 60.0);
         }
     }

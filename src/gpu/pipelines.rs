@@ -18,11 +18,19 @@ pub(super) struct Variant {
     pub(super) antialias: bool,
     pub(super) lens: u32,
     pub(super) projection: u32,
+    /// A dual-fisheye frame (the `DUAL` constant).
+    pub(super) dual: bool,
 }
 
 impl Variant {
     pub(super) fn of(mapping: &Mapping, sampling: Sampling) -> Self {
-        Self { interp: sampling.interp, antialias: sampling.antialias, lens: uniforms::lens_code(&mapping.lens), projection: uniforms::projection_code(mapping.view.projection) }
+        Self {
+            interp: sampling.interp,
+            antialias: sampling.antialias,
+            lens: uniforms::lens_code(&mapping.lens),
+            projection: uniforms::projection_code(mapping.view.projection),
+            dual: mapping.dual.is_some(),
+        }
     }
 }
 
@@ -130,6 +138,7 @@ impl Remapper {
                         ("LENS", f64::from(variant.lens)),
                         ("PROJECTION", f64::from(variant.projection)),
                         ("AA", f64::from(u8::from(variant.antialias))),
+                        ("DUAL", f64::from(u8::from(variant.dual))),
                     ],
                     ..Default::default()
                 },

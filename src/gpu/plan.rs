@@ -95,17 +95,21 @@ impl Remapper {
             check_size("input image", p.width, p.height, max)?;
             check_size("output", p.out_width, p.out_height, max)?;
         }
-        // The cached route's map holds bilinear footprints: wider kernels and antialiasing take
-        // the buffer route.
+        if mapping.dual.is_some() && sampling.antialias {
+            return Err(Error::Unsupported("antialiasing does not yet take a dual-fisheye frame; leave out --antialias".into()));
+        }
+        // The cached route's map holds one lens's bilinear footprints: wider kernels,
+        // antialiasing and dual frames take the buffer route.
+        let cacheable = sampling.cacheable() && mapping.dual.is_none();
         let routes: Vec<Route> = planes
             .iter()
             .map(|p| match self.route_for(p, routing) {
-                Route::Cached if !sampling.cacheable() && routing == Routing::Stream => Route::Buffer,
+                Route::Cached if !cacheable && routing == Routing::Stream => Route::Buffer,
                 r => r,
             })
             .collect();
-        if !sampling.cacheable() && routes.contains(&Route::Cached) {
-            return Err(Error::Unsupported(format!("the cached route samples plain nearest or bilinear, not {sampling:?}")));
+        if !cacheable && routes.contains(&Route::Cached) {
+            return Err(Error::Unsupported(format!("the cached route samples one lens, plain nearest or bilinear, not {sampling:?}")));
         }
         for (p, &r) in planes.iter().zip(&routes) {
             let ok = match r {

@@ -65,6 +65,16 @@ pub struct GpuParams {
     /// Offset 240: where the source texture (xy) and the output (zw) begin in their planes
     /// (a picture done in tiles; 0 otherwise).
     pub tile: Vec4,
+    /// Offset 256: a dual frame's back lens, as `lens`.
+    pub back_lens: Vec4,
+    /// Offset 272: as `lens2`.
+    pub back_lens2: Vec4,
+    /// Offset 288: as `coef`.
+    pub back_coef: [Vec4; 4],
+    /// Offset 352: the rows of the transpose of the back lens's turn.
+    pub back_rot: [Vec4; 3],
+    /// Offset 400: the seam's blend width (radians), the split column (frame px), unused.
+    pub dual: Vec4,
 }
 
 /// "No limit" for a polar angle in f32.
@@ -73,45 +83,14 @@ const NO_LIMIT: f32 = 1e30;
 impl GpuParams {
     /// The uniform block for remapping plane `spec` through `mapping`.
     pub fn new(mapping: &Mapping, spec: &PlaneSpec) -> Self {
-        let mut coef = [Vec4::ZERO; 4];
-        let (lens, lens2) = match &mapping.lens {
-            Lens::Ideal { kind, circle: c, fov } => {
-                let k = match kind {
-                    Ideal::Equidistant => 0.0,
-                    Ideal::Equisolid => 1.0 / (fov / 4.0).sin(),
-                    Ideal::Stereographic => 1.0 / (fov / 4.0).tan(),
-                    Ideal::Orthographic => 1.0 / (fov / 2.0).sin(),
-                };
-                // Only orthographic's radius turns back within pi; the others stop at r = 1.
-                let tmax = if *kind == Ideal::Orthographic { (fov / 2.0) as f32 } else { NO_LIMIT };
-                (Vec4::new(c.cx as f32, c.cy as f32, c.radius as f32, *fov as f32), Vec4::new(k as f32, tmax, 0.0, 0.0))
-            }
-            Lens::Calibrated { model, theta_max } => {
-                let t = *theta_max as f32;
-                // Calibration tools' pixel centres are at integers, SPEC's at + 0.5.
-                let at = |u: f64| (u + 0.5) as f32;
-                match model {
-                    Model::KannalaBrandt { fx, fy, skew, cx, cy, k } => {
-                        coef[0] = Vec4::new(k[0] as f32, k[1] as f32, k[2] as f32, k[3] as f32);
-                        (Vec4::new(*fx as f32, *fy as f32, at(*cx), at(*cy)), Vec4::new(*skew as f32, t, 0.0, 0.0))
-                    }
-                    Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => {
-                        let w2 = crate::model::lens::ds_w2(*xi, *alpha);
-                        (
-                            Vec4::new(*fu as f32, *fv as f32, at(*pu), at(*pv)),
-                            Vec4::new(*xi as f32, *alpha as f32, w2 as f32, t),
-                        )
-                    }
-                    Model::Ocam { invpol, xc, yc, c, d, e, .. } => {
-                        for (i, a) in invpol.iter().take(MAX_INVPOL).enumerate() {
-                            coef[i / 4][i % 4] = *a as f32;
-                        }
-                        (
-                            Vec4::new(at(*yc), at(*xc), *c as f32, *d as f32),
-                            Vec4::new(*e as f32, t, invpol.len().min(MAX_INVPOL) as f32, 0.0),
-                        )
-                    }
-                }
+        let (lens, lens2, coef) = lens_block(&mapping.lens);
+        let (back_lens, back_lens2, back_coef, back_rot, dual) = match &mapping.dual {
+            None => (Vec4::ZERO, Vec4::ZERO, [Vec4::ZERO; 4], [Vec4::ZERO; 3], Vec4::ZERO),
+            Some(b) => {
+                let (l, l2, c) = lens_block(&b.lens);
+                let t = b.rotation.transpose();
+                let row = |i: usize| Vec4::new(t.row(i).x as f32, t.row(i).y as f32, t.row(i).z as f32, 0.0);
+                (l, l2, c, [row(0), row(1), row(2)], Vec4::new(b.blend as f32, b.split as f32, 0.0, 0.0))
             }
         };
         let v = &mapping.view;
@@ -154,8 +133,53 @@ impl GpuParams {
             dst: UVec4::new(spec.out_width, spec.out_height, 0, 0),
             plane: Vec4::new(spec.scale[0], spec.scale[1], spec.offset[0], spec.offset[1]),
             tile,
+            back_lens,
+            back_lens2,
+            back_coef,
+            back_rot,
+            dual,
         }
     }
+}
+
+/// A lens's three uniform fields (`lens`, `lens2`, `coef`), front or back.
+fn lens_block(lens: &Lens) -> (Vec4, Vec4, [Vec4; 4]) {
+    let mut coef = [Vec4::ZERO; 4];
+    let (a, b) = match lens {
+        Lens::Ideal { kind, circle: c, fov } => {
+            let k = match kind {
+                Ideal::Equidistant => 0.0,
+                Ideal::Equisolid => 1.0 / (fov / 4.0).sin(),
+                Ideal::Stereographic => 1.0 / (fov / 4.0).tan(),
+                Ideal::Orthographic => 1.0 / (fov / 2.0).sin(),
+            };
+            // Only orthographic's radius turns back within pi; the others stop at r = 1.
+            let tmax = if *kind == Ideal::Orthographic { (fov / 2.0) as f32 } else { NO_LIMIT };
+            (Vec4::new(c.cx as f32, c.cy as f32, c.radius as f32, *fov as f32), Vec4::new(k as f32, tmax, 0.0, 0.0))
+        }
+        Lens::Calibrated { model, theta_max } => {
+            let t = *theta_max as f32;
+            // Calibration tools' pixel centres are at integers, SPEC's at + 0.5.
+            let at = |u: f64| (u + 0.5) as f32;
+            match model {
+                Model::KannalaBrandt { fx, fy, skew, cx, cy, k } => {
+                    coef[0] = Vec4::new(k[0] as f32, k[1] as f32, k[2] as f32, k[3] as f32);
+                    (Vec4::new(*fx as f32, *fy as f32, at(*cx), at(*cy)), Vec4::new(*skew as f32, t, 0.0, 0.0))
+                }
+                Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => {
+                    let w2 = crate::model::lens::ds_w2(*xi, *alpha);
+                    (Vec4::new(*fu as f32, *fv as f32, at(*pu), at(*pv)), Vec4::new(*xi as f32, *alpha as f32, w2 as f32, t))
+                }
+                Model::Ocam { invpol, xc, yc, c, d, e, .. } => {
+                    for (i, a) in invpol.iter().take(MAX_INVPOL).enumerate() {
+                        coef[i / 4][i % 4] = *a as f32;
+                    }
+                    (Vec4::new(at(*yc), at(*xc), *c as f32, *d as f32), Vec4::new(*e as f32, t, invpol.len().min(MAX_INVPOL) as f32, 0.0))
+                }
+            }
+        }
+    };
+    (a, b, coef)
 }
 
 #[cfg(test)]
@@ -171,9 +195,7 @@ mod tests {
             .types
             .iter()
             .find_map(|(_, t)| match (&t.name, &t.inner) {
-                (Some(n), naga::TypeInner::Struct { members, span }) if n == "Params" => {
-                    Some((t, *span, members.clone()))
-                }
+                (Some(n), naga::TypeInner::Struct { members, span }) if n == "Params" => Some((t, *span, members.clone())),
                 _ => None,
             })
             .expect("struct Params in params.wgsl");
@@ -189,11 +211,13 @@ mod tests {
             ("dst", offset_of!(GpuParams, dst)),
             ("plane", offset_of!(GpuParams, plane)),
             ("tile", offset_of!(GpuParams, tile)),
+            ("back_lens", offset_of!(GpuParams, back_lens)),
+            ("back_lens2", offset_of!(GpuParams, back_lens2)),
+            ("back_coef", offset_of!(GpuParams, back_coef)),
+            ("back_rot", offset_of!(GpuParams, back_rot)),
+            ("dual", offset_of!(GpuParams, dual)),
         ];
-        let wgsl: Vec<(String, usize)> = members
-            .iter()
-            .map(|m| (m.name.clone().unwrap(), m.offset as usize))
-            .collect();
+        let wgsl: Vec<(String, usize)> = members.iter().map(|m| (m.name.clone().unwrap(), m.offset as usize)).collect();
         let rust: Vec<(String, usize)> = rust.iter().map(|(n, o)| (n.to_string(), *o)).collect();
         assert_eq!(rust, wgsl);
         assert_eq!(size_of::<GpuParams>(), span as usize);

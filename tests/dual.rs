@@ -1,0 +1,187 @@
+//! Dual-fisheye frames (SPEC §11): two 190° lenses back to back rendered from one scene, the
+//! back lens turned by a known small rotation, corrected into the whole sphere.
+
+use defish::geometry::{Circle, Mapping};
+use defish::setup::{DualChoice, LensChoice, ViewChoice};
+use defish::{Interp, Sampling};
+use glam::{DVec2, DVec3};
+use image::DynamicImage;
+
+mod common;
+
+/// A smooth scene (no detail finer than a few degrees), so that resampling costs little and
+/// what remains against the truth is the seam.
+fn smooth(d: DVec3) -> DVec3 {
+    let d = d.normalize();
+    DVec3::new(
+        0.5 + 0.35 * (2.0 * d.x + 0.7 * d.y).sin(),
+        0.5 + 0.3 * (1.8 * d.y - 1.3 * d.z).cos(),
+        0.5 + 0.3 * (2.2 * d.z + 1.1 * d.x * d.y).sin(),
+    )
+}
+
+const TURN_DEG: [f64; 3] = [2.0, -1.5, 1.0];
+
+fn frame() -> (DynamicImage, (Circle, Circle)) {
+    let circles = (Circle::new(250.0, 250.0, 244.0), Circle::new(751.0, 249.0, 243.0));
+    let [y, p, r] = TURN_DEG.map(f64::to_radians);
+    let img = defish::synth::render_dual(1000, 500, (&circles.0, &circles.1), 190.0, defish::model::rotation(y, p, r), &smooth, DVec3::ZERO);
+    (img.into(), circles)
+}
+
+fn mapping(circles: (Circle, Circle), dual: DualChoice, view: ViewChoice) -> Mapping {
+    let lens = LensChoice::Ideal { kind: defish::model::Ideal::Equidistant, fov_deg: 190.0 };
+    defish::setup::dual_mapping(&lens, &view, &dual, circles, 1000, 500).unwrap()
+}
+
+/// PSNR against the scene over every pixel, and over the seam band (both lenses see it).
+fn against_truth(out: &image::RgbImage, m: &Mapping) -> (f64, f64) {
+    let (mut all, mut truth, mut seam) = (Vec::new(), Vec::new(), Vec::new());
+    for (c, k, px) in out.enumerate_pixels() {
+        let at = DVec2::new(f64::from(c) + 0.5, f64::from(k) + 0.5);
+        let Some(s) = m.dual_source(at, 1000, 500) else { continue };
+        let t = smooth(m.view.direction(at).unwrap()) * 255.0;
+        let both = s.front.is_some() && s.back.is_some();
+        for ch in 0..3 {
+            all.push(f64::from(px[ch]));
+            truth.push(t[ch]);
+            seam.push(both);
+        }
+    }
+    let every = vec![true; all.len()];
+    (common::psnr(&all, &truth, &every, 255.0), common::psnr(&all, &truth, &seam, 255.0))
+}
+
+/// The corrected sphere against the scene: with the back lens's rotation given the seam is as
+/// good as the rest; without it the seam shows a double image; the GPU matches the f64 twin.
+#[test]
+fn the_sphere_matches_the_scene_with_the_rotation() {
+    let gpu = common::gpu();
+    let (img, circles) = frame();
+    let turned = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, blend_deg: None }, ViewChoice::default());
+    assert_eq!((turned.view.width, turned.view.height), (976, 488), "latlong 360x180, H = 2R");
+    let out = defish::still::correct(gpu, &img, &turned, Interp::Bilinear).unwrap().to_rgb8();
+    let rgb = img.to_rgb8();
+    let view = defish::raster::View { width: 1000, height: 500, channels: 3, data: rgb.as_raw() };
+    let twin = defish::reference::render(view, &turned, Interp::Bilinear);
+    let d = common::diff(out.as_raw(), &twin, 3, 1.0);
+    eprintln!("against the f64 twin: {:.4} identical, {:.5} within a level, max {}", d.identical, d.within, d.max);
+    // Measured: 99.8 % identical, the rest a level off (f32 against f64 rounding apart).
+    assert!(d.within == 1.0 && d.identical > 0.995, "{d:?}");
+
+    let (sphere, seam) = against_truth(&out, &turned);
+    let square = mapping(circles, DualChoice::default(), ViewChoice::default());
+    let unturned = defish::still::correct(gpu, &img, &square, Interp::Bilinear).unwrap().to_rgb8();
+    let (sphere0, seam0) = against_truth(&unturned, &square);
+    eprintln!("with the rotation: sphere {sphere:.1} dB, seam {seam:.1} dB; without: sphere {sphere0:.1} dB, seam {seam0:.1} dB");
+    // Measured 57.6 and 56.1 dB (the issue asks 45); without the rotation 41.1 and 42.0.
+    assert!(sphere >= 54.0 && seam >= 53.0, "sphere {sphere:.1} dB, seam {seam:.1} dB");
+    assert!(seam0 < seam - 10.0, "without the rotation the seam is {seam0:.1} dB against {seam:.1}");
+}
+
+/// A perspective view looking across the seam (the hardest case for the blend), with every
+/// kernel: GPU against the f64 twin, and the seam against the scene.
+#[test]
+fn a_view_across_the_seam() {
+    let gpu = common::gpu();
+    let (img, circles) = frame();
+    let rgb = img.to_rgb8();
+    let view = ViewChoice { projection: defish::model::Projection::Perspective, hfov_deg: Some(100.0), yaw_pitch_roll: [90.0, 10.0, 0.0], size: Some((300, 240)), ..Default::default() };
+    let m = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, blend_deg: None }, view);
+    for interp in [Interp::Nearest, Interp::Bilinear, Interp::Bicubic, Interp::Lanczos3] {
+        let out = defish::still::correct(gpu, &img, &m, interp).unwrap().to_rgb8();
+        let src = defish::raster::View { width: 1000, height: 500, channels: 3, data: rgb.as_raw() };
+        let twin = defish::reference::render(src, &m, interp);
+        let d = common::diff(out.as_raw(), &twin, 3, 1.0);
+        assert!(d.within == 1.0 && d.identical > 0.995, "{interp:?}: {d:?}");
+        let (_, seam) = against_truth(&out, &m);
+        eprintln!("{interp:?}: twin {d:?}; seam {seam:.1} dB");
+        // Measured 52.2-53.3 dB.
+        assert!(seam >= 50.0, "{interp:?}: seam {seam:.1} dB");
+    }
+}
+
+/// Each lens's kernel reads only its own half: circles cut by the middle line (90° from each
+/// axis lies on it, so the hard seam samples right next to it), a frame whose halves are two
+/// flat colours, and every output pixel is one colour or the other, never a mix from across
+/// the line.
+#[test]
+fn no_kernel_reads_the_other_half() {
+    let gpu = common::gpu();
+    let (a, b) = ([200u8, 40, 10], [10u8, 90, 230]);
+    let img = image::RgbImage::from_fn(400, 200, |x, _| image::Rgb(if x < 200 { a } else { b }));
+    // 90° at r = 180/190 of the radius: 100 px from the centre.
+    let r = 100.0 * 190.0 / 180.0;
+    let circles = (Circle::new(100.0, 100.0, r), Circle::new(300.0, 100.0, r));
+    let lens = LensChoice::Ideal { kind: defish::model::Ideal::Equidistant, fov_deg: 190.0 };
+    let m = defish::setup::dual_mapping(&lens, &ViewChoice::default(), &DualChoice { back_rotation_deg: [0.0; 3], blend_deg: Some(0.0) }, circles, 400, 200).unwrap();
+    for interp in [Interp::Bilinear, Interp::Bicubic, Interp::Lanczos3] {
+        let out = defish::still::correct(gpu, &DynamicImage::ImageRgb8(img.clone()), &m, Sampling { interp, antialias: false }).unwrap().to_rgb8();
+        let stray = out.pixels().filter(|p| p.0 != a && p.0 != b && p.0 != [0, 0, 0]).count();
+        assert_eq!(stray, 0, "{interp:?}: {stray} pixels mix the halves");
+        assert!(out.pixels().any(|p| p.0 == a) && out.pixels().any(|p| p.0 == b));
+    }
+}
+
+fn defish(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_defish")).args(args).output().unwrap()
+}
+
+/// The command line: `detect --dual` finds both circles; `correct --dual` with them and the
+/// rotation gives the library's picture; `stream --dual` gives it frame by frame, in rgb24 and
+/// in y4m (whose luma is `correct` of the luma).
+#[test]
+fn detect_correct_and_stream_a_dual_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let (img, circles) = frame();
+    let input = dir.path().join("dual.png");
+    img.save(&input).unwrap();
+    let p = |path: &std::path::Path| path.to_str().unwrap().to_owned();
+    let out = defish(&["detect", "--dual", "--json", &p(&input)]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for (which, c) in [("front", circles.0), ("back", circles.1)] {
+        let found = [j[which]["cx"].as_f64().unwrap(), j[which]["cy"].as_f64().unwrap(), j[which]["radius"].as_f64().unwrap()];
+        let worst = (found[0] - c.cx).abs().max((found[1] - c.cy).abs()).max((found[2] - c.radius).abs());
+        assert!(worst < 0.5, "{which}: {found:?} against {c:?}");
+    }
+    let given = format!("{},{},{}:{},{},{}", circles.0.cx, circles.0.cy, circles.0.radius, circles.1.cx, circles.1.cy, circles.1.radius);
+    let turn = TURN_DEG.map(|v| v.to_string()).join(",");
+    let chain = ["--dual", "--circles", &given, "--back-rotation", &turn];
+    let corrected = dir.path().join("sphere.png");
+    let mut args = vec!["correct".to_owned(), p(&input), "-o".into(), p(&corrected)];
+    args.extend(chain.iter().map(|s| s.to_string()));
+    let out = defish(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let m = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, blend_deg: None }, ViewChoice::default());
+    let want = defish::still::correct(common::gpu(), &img, &m, Interp::Bilinear).unwrap().to_rgb8();
+    let got = image::open(&corrected).unwrap().to_rgb8();
+    assert_eq!(got.as_raw(), want.as_raw(), "correct --dual against the library");
+
+    // Two rgb24 frames through a pipe.
+    let rgb = img.to_rgb8();
+    let frames = [rgb.as_raw().as_slice(), rgb.as_raw().as_slice()].concat();
+    let mut args = vec!["stream", "--size", "1000x500", "--pix-fmt", "rgb24"];
+    args.extend(chain);
+    let out = common::run(env!("CARGO_BIN_EXE_defish"), &args, &frames);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.stdout.len(), 2 * want.as_raw().len());
+    for f in out.stdout.chunks_exact(want.as_raw().len()) {
+        assert_eq!(f, want.as_raw().as_slice(), "stream --dual rgb24 frame against correct");
+    }
+
+    // y4m 4:4:4: the luma plane is `correct` of the luma picture.
+    let luma = img.to_luma8();
+    let mut y4m = b"YUV4MPEG2 W1000 H500 F25:1 Ip A1:1 C444\n".to_vec();
+    y4m.extend_from_slice(b"FRAME\n");
+    y4m.extend_from_slice(luma.as_raw());
+    y4m.extend(std::iter::repeat_n(128u8, 2 * luma.as_raw().len()));
+    let mut args = vec!["stream", "--format", "y4m"];
+    args.extend(chain);
+    let out = common::run(env!("CARGO_BIN_EXE_defish"), &args, &y4m);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let want_y = defish::still::correct(common::gpu(), &DynamicImage::ImageLuma8(luma), &m, Interp::Bilinear).unwrap().to_luma8();
+    let header_end = out.stdout.iter().position(|&b| b == b'\n').unwrap() + 1 + b"FRAME\n".len();
+    let y = &out.stdout[header_end..header_end + want_y.as_raw().len()];
+    assert_eq!(y, want_y.as_raw().as_slice(), "stream --dual y4m luma against correct");
+}
