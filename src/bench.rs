@@ -183,6 +183,19 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
         let mut persp = stream_case(remapper, &perspective(side), spec, &input, n, Routing::Stream)?;
         persp.name = "perspective".into();
         push(persp, &mut cases);
+        // A dual-fisheye frame of the same size (SPEC §11): two 190° circles side by side
+        // into the whole sphere, side x side/2.
+        if side == 2048 || side == 4096 {
+            let q = f64::from(side) / 4.0;
+            let lens = crate::setup::LensChoice::Ideal { kind: crate::model::Ideal::Equidistant, fov_deg: 190.0 };
+            let view = crate::setup::ViewChoice { size: Some((side, side / 2)), ..Default::default() };
+            let circles = (Circle::new(q, 2.0 * q, q), Circle::new(3.0 * q, 2.0 * q, q));
+            let dual = crate::setup::dual_mapping(&lens, &view, &Default::default(), circles, side, side)?;
+            let spec = PlaneSpec::full(PlaneFormat::Rgba8, side, side, &dual);
+            let mut c = stream_case(remapper, &dual, spec, &input, n, Routing::Stream)?;
+            c.name = "dual".into();
+            push(c, &mut cases);
+        }
         if let Some(ms) = ff {
             let c = Case {
                 name: "ffmpeg-v360".into(),

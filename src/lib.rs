@@ -19,6 +19,7 @@
 //! [`stream`] (video through pipes), [`detect`] (the image circle), [`bench`](mod@bench) (the benchmark
 //! harness), [`synth`] (synthetic fisheye pictures).
 
+pub mod align;
 pub mod batch;
 pub mod bench;
 pub mod calib;

@@ -259,13 +259,18 @@ struct DualArgs {
     /// hard seam. Default: the whole overlap.
     #[arg(long, value_parser = parse_angle, value_name = "DEG", requires = "dual", allow_negative_numbers = true, help_heading = "Dual fisheye")]
     blend: Option<f64>,
+    /// Estimate the back lens's rotation by making the two lenses agree in the overlap
+    /// (starting from --back-rotation; a stream's first frame, kept); -v prints it for reuse
+    /// as --back-rotation.
+    #[arg(long, requires = "dual", help_heading = "Dual fisheye")]
+    align: bool,
 }
 
 impl DualArgs {
     /// The dual options, when --dual is given.
     fn choice(&self) -> Option<(setup::DualChoice, Option<(Circle, Circle)>)> {
         self.dual.then(|| {
-            let choice = setup::DualChoice { back_rotation_deg: self.back_rotation.unwrap_or([0.0; 3]), blend_deg: self.blend };
+            let choice = setup::DualChoice { back_rotation_deg: self.back_rotation.unwrap_or([0.0; 3]), blend_deg: self.blend, align: self.align };
             (choice, self.circles)
         })
     }
@@ -321,6 +326,7 @@ enum PixFmtArg {
     Yuv420p10le,
     Yuv422p10le,
     Yuv444p10le,
+    P010le,
 }
 
 #[derive(clap::Args)]
@@ -694,10 +700,15 @@ impl Correction<'_> {
             let given = circles.map(mapping_for).transpose()?;
             let (img, metadata) = encoded.decode_with_metadata()?;
             log.say(|| format!("read {} ({w}x{h}, {:?})", encoded.name, img.color()));
-            let mapping = match given {
+            let mut mapping = match given {
                 Some(m) => m,
                 None => mapping_for(find_circles(&img, &encoded.name, log)?)?,
             };
+            if choice.align {
+                let a = defish::align::estimate(&img, &mapping).map_err(|e| anyhow::anyhow!("cannot align {}: {e}", encoded.name))?;
+                log.say(|| aligned(&a));
+                mapping = defish::align::apply(&mapping, &a);
+            }
             log.say(|| mapping.describe());
             return Ok(ReadPicture { img, metadata, mapping, output: output.to_owned(), format });
         }
@@ -931,6 +942,15 @@ fn find_circle(img: &image::DynamicImage, name: &str, log: &Log) -> anyhow::Resu
     Ok(d.circle)
 }
 
+/// What `--align` found, for `-v`.
+fn aligned(a: &defish::align::Alignment) -> String {
+    let [y, p, r] = a.yaw_pitch_roll_deg;
+    format!(
+        "aligned on {} directions of the overlap: --back-rotation {y:.3},{p:.3},{r:.3} (luma difference {:.2} -> {:.2} levels rms)",
+        a.samples, a.rms_before, a.rms_after
+    )
+}
+
 /// Detects both circles of a dual-fisheye frame, saying what it found under `-v`.
 fn find_circles(img: &image::DynamicImage, name: &str, log: &Log) -> anyhow::Result<(Circle, Circle)> {
     let (f, b) = defish::detect::detect_dual(img).map_err(|(back, e)| {
@@ -1063,6 +1083,7 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
                 PixFmtArg::Yuv420p10le => RawFormat::Yuv420p10le,
                 PixFmtArg::Yuv422p10le => RawFormat::Yuv422p10le,
                 PixFmtArg::Yuv444p10le => RawFormat::Yuv444p10le,
+                PixFmtArg::P010le => RawFormat::P010le,
             };
             Input::Raw { width, height, format }
         }

@@ -171,6 +171,9 @@ pub struct DualChoice {
     pub back_rotation_deg: [f64; 3],
     /// `--blend`: the seam's blend width in degrees; `None` for the whole overlap.
     pub blend_deg: Option<f64>,
+    /// `--align`: estimate the back lens's rotation from the overlap (starting from
+    /// `back_rotation_deg`), on each picture or a stream's first frame.
+    pub align: bool,
 }
 
 /// The mapping of a dual-fisheye `width × height` frame (SPEC §11): the ideal lens `lens`

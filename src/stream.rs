@@ -59,6 +59,9 @@ pub enum RawFormat {
     Yuv422p10le,
     /// Planar YUV 4:4:4, 10-bit, little endian.
     Yuv444p10le,
+    /// YUV 4:2:0, 10-bit, as nv12 with 16-bit little-endian samples holding the 10 bits at
+    /// the top (the low six zero).
+    P010le,
 }
 
 impl RawFormat {
@@ -75,6 +78,7 @@ impl RawFormat {
             RawFormat::Yuv420p10le => Some((c((2, 2), [0.0, 0.0], 10), false)),
             RawFormat::Yuv422p10le => Some((c((2, 1), [-0.5, 0.0], 10), false)),
             RawFormat::Yuv444p10le => Some((c((1, 1), [0.0, 0.0], 10), false)),
+            RawFormat::P010le => Some((c((2, 2), [0.0, 0.0], 10), true)),
             _ => None,
         }
     }
@@ -88,7 +92,7 @@ impl RawFormat {
             RawFormat::Gray16le => 2,
             RawFormat::Rgb48le => 6,
             RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Nv12 => 1,
-            RawFormat::Yuv420p10le | RawFormat::Yuv422p10le | RawFormat::Yuv444p10le => 2,
+            RawFormat::Yuv420p10le | RawFormat::Yuv422p10le | RawFormat::Yuv444p10le | RawFormat::P010le => 2,
         }
     }
 
@@ -97,7 +101,7 @@ impl RawFormat {
             RawFormat::Rgb24 => PlaneFormat::Rgb8,
             RawFormat::Rgba => PlaneFormat::Rgba8,
             RawFormat::Gray | RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Nv12 => PlaneFormat::Gray8,
-            RawFormat::Yuv420p10le | RawFormat::Yuv422p10le | RawFormat::Yuv444p10le => PlaneFormat::Gray16,
+            RawFormat::Yuv420p10le | RawFormat::Yuv422p10le | RawFormat::Yuv444p10le | RawFormat::P010le => PlaneFormat::Gray16,
             RawFormat::Gray16le | RawFormat::Rgb48le => PlaneFormat::Rgba16,
         }
     }
@@ -357,7 +361,7 @@ impl Shape {
             }
             Kind::Yuv { .. } | Kind::Raw(RawFormat::Gray) => luma().into(),
             Kind::Raw(RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Nv12) => luma().into(),
-            Kind::Raw(RawFormat::Yuv420p10le | RawFormat::Yuv422p10le | RawFormat::Yuv444p10le) => {
+            Kind::Raw(RawFormat::Yuv420p10le | RawFormat::Yuv422p10le | RawFormat::Yuv444p10le | RawFormat::P010le) => {
                 unreachable!("planar formats are Kind::Yuv")
             }
             Kind::Raw(RawFormat::Rgb24) => RgbImage::from_raw(w, h, frame.to_vec()).expect("frame size").into(),
@@ -637,6 +641,25 @@ impl Upload {
                     self.raw_rows(fill, i * per, rows);
                 }
             }
+            Kind::Yuv { nv12: true, chroma, .. } if chroma.bits > 8 => {
+                // p010le: the samples down to their 10 bits, U and V taken apart.
+                let (y, uv) = frame.split_at(self.specs[0].input_len());
+                let n = self.specs[1].input_len();
+                self.converted.resize(y.len() + 2 * n, 0);
+                let down = |s: &[u8]| (u16::from_le_bytes([s[0], s[1]]) >> 6).to_ne_bytes();
+                let (yc, rest) = self.converted.split_at_mut(y.len());
+                for (d, s) in yc.chunks_exact_mut(2).zip(y.chunks_exact(2)) {
+                    d.copy_from_slice(&down(s));
+                }
+                let (u, v) = rest.split_at_mut(n);
+                for ((pair, a), b) in uv.chunks_exact(4).zip(u.chunks_exact_mut(2)).zip(v.chunks_exact_mut(2)) {
+                    a.copy_from_slice(&down(&pair[..2]));
+                    b.copy_from_slice(&down(&pair[2..]));
+                }
+                fill.write_rows(0, 0, yc);
+                fill.write_rows(1, 0, u);
+                fill.write_rows(2, 0, v);
+            }
             Kind::Yuv { nv12: true, .. } => {
                 // Y, then U and V taken apart from their interleaved plane.
                 let (y, uv) = frame.split_at(self.specs[0].input_len());
@@ -725,6 +748,24 @@ impl Output {
                 Ok(())
             }
             Kind::Raw(_) => remapper.finish(plan, done, &mut [out]),
+            Kind::Yuv { nv12: true, chroma, .. } if chroma.bits > 8 => {
+                // p010le: the samples back up to the top bits, U and V interleaved after Y.
+                let (ny, n) = (self.specs[0].output_len(), self.specs[1].output_len());
+                self.rgba.resize(ny + 2 * n, 0);
+                let (y, rest) = self.rgba.split_at_mut(ny);
+                let (u, v) = rest.split_at_mut(n);
+                remapper.finish(plan, done, &mut [&mut *y, &mut *u, &mut *v])?;
+                let up = |s: &[u8]| (u16::from_ne_bytes([s[0], s[1]]) << 6).to_le_bytes();
+                let (oy, ouv) = out.split_at_mut(ny);
+                for (d, s) in oy.chunks_exact_mut(2).zip(y.chunks_exact(2)) {
+                    d.copy_from_slice(&up(s));
+                }
+                for ((quad, a), b) in ouv.chunks_exact_mut(4).zip(u.chunks_exact(2)).zip(v.chunks_exact(2)) {
+                    quad[..2].copy_from_slice(&up(a));
+                    quad[2..].copy_from_slice(&up(b));
+                }
+                Ok(())
+            }
             Kind::Yuv { nv12: true, .. } => {
                 // U and V come back as planes and go out interleaved after Y.
                 let (y, uv) = out.split_at_mut(self.specs[0].output_len());
@@ -864,11 +905,21 @@ fn upload<R: Read>(
         (Some((choice, _)), Some(c)) => crate::setup::dual_mapping(&opts.lens, view, choice, c, iw, ih),
         _ => crate::setup::mapping(&opts.lens, view, circle, iw, ih),
     };
+    let make_aligned = |view: &ViewChoice, a: Option<&crate::align::Alignment>| make(view).map(|m| a.map_or(m.clone(), |a| crate::align::apply(&m, a)));
     // With no frames and no circle, the (empty) output keeps the input's size.
-    let mapping = match circle.is_some() || !ideal {
+    let mut mapping = match circle.is_some() || !ideal {
         true => Some(make(&first_view)?),
         false => None,
     };
+    // --align: the back lens's rotation from the first frame, kept for the rest.
+    let mut alignment = None;
+    if let (Some((choice, _)), Some(m), true) = (&opts.dual, &mapping, any) {
+        if choice.align {
+            let a = crate::align::estimate(&shape.first_image(&held), m).map_err(|e| StreamError::Header(format!("cannot align the first frame: {e}")))?;
+            mapping = Some(crate::align::apply(m, &a));
+            alignment = Some(a);
+        }
+    }
     let out_size = mapping.as_ref().map_or(opts.view.size.unwrap_or(shape.in_size), Mapping::output);
     let chain = mapping.as_ref().map(Mapping::describe);
     let report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0, chain };
@@ -886,7 +937,7 @@ fn upload<R: Read>(
     // A moving view is made on the buffer or texture routes, whose uniforms change per frame.
     let routing = if opts.view_path.is_some() { Routing::Still } else { Routing::Stream };
     let sized = ViewChoice { size: Some(out_size), ..opts.view };
-    let mapping_at = |index: u64| make(&view_at(&sized, index));
+    let mapping_at = |index: u64| make_aligned(&view_at(&sized, index), alignment.as_ref());
     if let Some(p) = &opts.view_path {
         for k in p.keys() {
             mapping_at(k.frame).map_err(|e| StreamError::Header(format!("view path, frame {}: {e}", k.frame)))?;

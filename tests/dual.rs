@@ -34,13 +34,18 @@ fn mapping(circles: (Circle, Circle), dual: DualChoice, view: ViewChoice) -> Map
     defish::setup::dual_mapping(&lens, &view, &dual, circles, 1000, 500).unwrap()
 }
 
-/// PSNR against the scene over every pixel, and over the seam band (both lenses see it).
+/// PSNR against the smooth scene over every pixel, and over the seam band (both lenses see it).
 fn against_truth(out: &image::RgbImage, m: &Mapping) -> (f64, f64) {
+    against_scene(out, m, &smooth)
+}
+
+/// [`against_truth`] for any scene.
+fn against_scene(out: &image::RgbImage, m: &Mapping, scene: &dyn Fn(DVec3) -> DVec3) -> (f64, f64) {
     let (mut all, mut truth, mut seam) = (Vec::new(), Vec::new(), Vec::new());
     for (c, k, px) in out.enumerate_pixels() {
         let at = DVec2::new(f64::from(c) + 0.5, f64::from(k) + 0.5);
         let Some(s) = m.dual_source(at, 1000, 500) else { continue };
-        let t = smooth(m.view.direction(at).unwrap()) * 255.0;
+        let t = scene(m.view.direction(at).unwrap()) * 255.0;
         let both = s.front.is_some() && s.back.is_some();
         for ch in 0..3 {
             all.push(f64::from(px[ch]));
@@ -58,7 +63,7 @@ fn against_truth(out: &image::RgbImage, m: &Mapping) -> (f64, f64) {
 fn the_sphere_matches_the_scene_with_the_rotation() {
     let gpu = common::gpu();
     let (img, circles) = frame();
-    let turned = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, blend_deg: None }, ViewChoice::default());
+    let turned = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, ..Default::default() }, ViewChoice::default());
     assert_eq!((turned.view.width, turned.view.height), (976, 488), "latlong 360x180, H = 2R");
     let out = defish::still::correct(gpu, &img, &turned, Interp::Bilinear).unwrap().to_rgb8();
     let rgb = img.to_rgb8();
@@ -87,7 +92,7 @@ fn a_view_across_the_seam() {
     let (img, circles) = frame();
     let rgb = img.to_rgb8();
     let view = ViewChoice { projection: defish::model::Projection::Perspective, hfov_deg: Some(100.0), yaw_pitch_roll: [90.0, 10.0, 0.0], size: Some((300, 240)), ..Default::default() };
-    let m = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, blend_deg: None }, view);
+    let m = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, ..Default::default() }, view);
     for interp in [Interp::Nearest, Interp::Bilinear, Interp::Bicubic, Interp::Lanczos3] {
         let out = defish::still::correct(gpu, &img, &m, interp).unwrap().to_rgb8();
         let src = defish::raster::View { width: 1000, height: 500, channels: 3, data: rgb.as_raw() };
@@ -114,7 +119,7 @@ fn no_kernel_reads_the_other_half() {
     let r = 100.0 * 190.0 / 180.0;
     let circles = (Circle::new(100.0, 100.0, r), Circle::new(300.0, 100.0, r));
     let lens = LensChoice::Ideal { kind: defish::model::Ideal::Equidistant, fov_deg: 190.0 };
-    let m = defish::setup::dual_mapping(&lens, &ViewChoice::default(), &DualChoice { back_rotation_deg: [0.0; 3], blend_deg: Some(0.0) }, circles, 400, 200).unwrap();
+    let m = defish::setup::dual_mapping(&lens, &ViewChoice::default(), &DualChoice { blend_deg: Some(0.0), ..Default::default() }, circles, 400, 200).unwrap();
     for interp in [Interp::Bilinear, Interp::Bicubic, Interp::Lanczos3] {
         let out = defish::still::correct(gpu, &DynamicImage::ImageRgb8(img.clone()), &m, Sampling { interp, antialias: false }).unwrap().to_rgb8();
         let stray = out.pixels().filter(|p| p.0 != a && p.0 != b && p.0 != [0, 0, 0]).count();
@@ -153,7 +158,7 @@ fn detect_correct_and_stream_a_dual_frame() {
     args.extend(chain.iter().map(|s| s.to_string()));
     let out = defish(&args.iter().map(String::as_str).collect::<Vec<_>>());
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let m = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, blend_deg: None }, ViewChoice::default());
+    let m = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, ..Default::default() }, ViewChoice::default());
     let want = defish::still::correct(common::gpu(), &img, &m, Interp::Bilinear).unwrap().to_rgb8();
     let got = image::open(&corrected).unwrap().to_rgb8();
     assert_eq!(got.as_raw(), want.as_raw(), "correct --dual against the library");
@@ -184,4 +189,36 @@ fn detect_correct_and_stream_a_dual_frame() {
     let header_end = out.stdout.iter().position(|&b| b == b'\n').unwrap() + 1 + b"FRAME\n".len();
     let y = &out.stdout[header_end..header_end + want_y.as_raw().len()];
     assert_eq!(y, want_y.as_raw().as_slice(), "stream --dual y4m luma against correct");
+}
+
+/// `--align`: from exactly back to back, the estimate finds the back lens's turn within a
+/// twentieth of a degree, and the seam is within 3 dB of the one with the rotation given; the
+/// command line prints it with `-v`.
+#[test]
+fn align_finds_the_back_lens_rotation() {
+    let gpu = common::gpu();
+    // The textured scene (edges to align on); the smooth one's luma differs by 1.4 levels rms.
+    let (_, circles) = frame();
+    let [y, p, r] = TURN_DEG.map(f64::to_radians);
+    let img: DynamicImage = defish::synth::render_dual(1000, 500, (&circles.0, &circles.1), 190.0, defish::model::rotation(y, p, r), &defish::synth::scene, DVec3::ZERO).into();
+    let square = mapping(circles, DualChoice::default(), ViewChoice::default());
+    let a = defish::align::estimate(&img, &square).unwrap();
+    let err = a.yaw_pitch_roll_deg.iter().zip(TURN_DEG).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    eprintln!("aligned: {:?} (truth {TURN_DEG:?}), {} directions, rms {:.2} -> {:.2}", a.yaw_pitch_roll_deg, a.samples, a.rms_before, a.rms_after);
+    // Measured 0.016°.
+    assert!(err < 0.05, "{:?} against {TURN_DEG:?}", a.yaw_pitch_roll_deg);
+    let found = defish::align::apply(&square, &a);
+    let given = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, ..Default::default() }, ViewChoice::default());
+    let seam = |m: &Mapping| against_scene(&defish::still::correct(gpu, &img, m, Interp::Bilinear).unwrap().to_rgb8(), m, &defish::synth::scene).1;
+    let (s_found, s_given) = (seam(&found), seam(&given));
+    eprintln!("seam: aligned {s_found:.1} dB, given {s_given:.1} dB");
+    assert!(s_found > s_given - 3.0, "aligned seam {s_found:.1} dB against {s_given:.1}");
+
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("dual.png");
+    img.save(&input).unwrap();
+    let out = defish(&["-v", "correct", "--dual", "--align", input.to_str().unwrap(), "-o", dir.path().join("s.png").to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("aligned on") && err.contains("--back-rotation 2.0"), "{err}");
 }

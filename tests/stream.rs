@@ -436,7 +436,7 @@ fn view_path_moves_the_view_frame_by_frame() {
 /// 10- and 12-bit YUV4MPEG2 (`C420p10`, `C422p10`, `C444p12`, as ffmpeg writes them:
 /// little-endian 16-bit samples) stays at its depth through the GPU: every plane of a frame
 /// within one level (at its depth) of the f64 reference of its geometry on all but 0.1 % of the
-/// samples, the header kept; raw `yuv420p10le` gives the same planes as `C420p10`.
+/// samples, the header kept; raw `yuv420p10le` and `p010le` give the same planes as `C420p10`.
 #[test]
 fn deep_yuv_stays_deep() {
     let (w, h) = (W, H);
@@ -481,6 +481,18 @@ fn deep_yuv_stays_deep() {
         if tag == "C420p10" {
             let raw = ok(run(BIN, &["stream", "--size", &format!("{w}x{h}"), "--pix-fmt", "yuv420p10le", "--fov", "190", "--circle", CIRCLE], &bytes), "raw 10-bit");
             assert!(raw[..] == body[..], "raw yuv420p10le differs from the y4m path");
+            // p010le: the same planes as nv12 does them (U and V interleaved), the samples at
+            // the top of 16 bits.
+            let p010 = |planar: &[u8], luma_len: usize| -> Vec<u8> {
+                let v: Vec<u16> = planar.chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]]) << 6).collect();
+                let (y, c) = v.split_at(luma_len);
+                let (u, vv) = c.split_at(c.len() / 2);
+                let inter = u.iter().zip(vv).flat_map(|(a, b)| [*a, *b]);
+                y.iter().copied().chain(inter).flat_map(u16::to_le_bytes).collect()
+            };
+            let input = p010(&bytes, (w * h) as usize);
+            let out = ok(run(BIN, &["stream", "--size", &format!("{w}x{h}"), "--pix-fmt", "p010le", "--fov", "190", "--circle", CIRCLE], &input), "p010le");
+            assert!(out == p010(body, (out_size.0 * out_size.1) as usize), "raw p010le differs from the y4m path");
         }
     }
 }

@@ -1,0 +1,307 @@
+//! `--align` (SPEC §11): the back lens's rotation of a dual-fisheye frame, estimated by making
+//! the two lenses agree where both see the scene.
+//!
+//! The overlap is a band around the seam (polar angles from the front lens's axis within the
+//! overlap, `π - α/2 .. α/2`). For a grid of directions in it, the residual is the difference
+//! of the two lenses' luma there: the front lens's image at the front position, the back
+//! lens's at the back position of the turned lens. A few Gauss-Newton steps on yaw, pitch and
+//! roll (the Jacobian by central differences) minimise its sum of squares, coarse to fine: on
+//! the pictures blurred by 8, 4, then 2 px (box blurs three times over, nearly Gaussian), so
+//! that a start a few degrees off still falls into the right basin. All in f64 on the CPU: a
+//! few thousand directions, well under a second.
+
+use glam::{DMat3, DVec2, DVec3};
+use image::DynamicImage;
+
+use crate::geometry::Mapping;
+use crate::model::rotation;
+
+/// What [`estimate`] found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Alignment {
+    /// Yaw, pitch and roll of the back lens in degrees (for `--back-rotation`).
+    pub yaw_pitch_roll_deg: [f64; 3],
+    /// The root mean square of the luma difference in the overlap (0-255 levels) at the start,
+    /// and at the end, on the unblurred pictures.
+    pub rms_before: f64,
+    /// See `rms_before`.
+    pub rms_after: f64,
+    /// Directions of the overlap used.
+    pub samples: usize,
+}
+
+/// Why no alignment was made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AlignError {
+    /// The mapping is of one lens.
+    #[error("--align is for dual-fisheye frames")]
+    NotDual,
+    /// The lenses do not overlap (fields of view of 180° or less).
+    #[error("the lenses do not overlap (--fov {0:.1}°): there is nothing to align on")]
+    NoOverlap(f64),
+    /// Too few directions of the overlap fall inside both pictures.
+    #[error("only {0} directions of the overlap fall inside both lenses' pictures")]
+    TooFew(usize),
+}
+
+/// A luma picture in f64 (0-255), one half of the frame, and where its lens's picture is.
+struct Luma {
+    width: usize,
+    height: usize,
+    /// The half's first column in the frame.
+    x0: f64,
+    data: Vec<f64>,
+    /// 1 inside the lens's image circle, 0 outside.
+    mask: Vec<f64>,
+}
+
+impl Luma {
+    fn half(img: &DynamicImage, x0: u32, x1: u32, lens: &crate::model::Lens) -> Self {
+        let gray = img.to_luma32f();
+        let (w, h) = ((x1 - x0) as usize, img.height() as usize);
+        let mut data = Vec::with_capacity(w * h);
+        let mut mask = Vec::with_capacity(w * h);
+        for y in 0..h {
+            for x in x0 as usize..x1 as usize {
+                data.push(f64::from(gray.as_raw()[y * gray.width() as usize + x]) * 255.0);
+                let inside = match lens {
+                    crate::model::Lens::Ideal { circle, .. } => {
+                        (x as f64 + 0.5 - circle.cx).hypot(y as f64 + 0.5 - circle.cy) <= circle.radius - 0.5
+                    }
+                    crate::model::Lens::Calibrated { .. } => true,
+                };
+                mask.push(if inside { 1.0 } else { 0.0 });
+            }
+        }
+        Self { width: w, height: h, x0: f64::from(x0), data, mask }
+    }
+
+    /// Blurred by about a Gaussian of sigma `r` (three box blurs along each axis), inside the
+    /// lens's circle only (normalised by the blurred mask), so that the dark surround does not
+    /// bleed into the rim, where the overlap lies.
+    fn blurred(&self, r: usize) -> Self {
+        let weighted: Vec<f64> = self.data.iter().zip(&self.mask).map(|(v, m)| v * m).collect();
+        let (sum, weight) = (self.box3(weighted, r), self.box3(self.mask.clone(), r));
+        let data = sum.iter().zip(&weight).map(|(s, w)| if *w > 1e-6 { s / w } else { 0.0 }).collect();
+        Self { width: self.width, height: self.height, x0: self.x0, data, mask: self.mask.clone() }
+    }
+
+    /// Three box blurs of radius `r` along each axis of `data` (this picture's size).
+    fn box3(&self, mut data: Vec<f64>, r: usize) -> Vec<f64> {
+        let (w, h) = (self.width, self.height);
+        let mut line = Vec::new();
+        for _ in 0..3 {
+            for y in 0..h {
+                line.clear();
+                line.extend_from_slice(&data[y * w..(y + 1) * w]);
+                box_line(&line, &mut data[y * w..(y + 1) * w], r);
+            }
+            for x in 0..w {
+                line.clear();
+                line.extend((0..h).map(|y| data[y * w + x]));
+                let mut col = vec![0.0; h];
+                box_line(&line, &mut col, r);
+                for (y, v) in col.into_iter().enumerate() {
+                    data[y * w + x] = v;
+                }
+            }
+        }
+        data
+    }
+
+    /// Bilinear at frame position `p` (SPEC §1), clamped to the half.
+    fn at(&self, p: DVec2) -> f64 {
+        let x = (p.x - self.x0 - 0.5).clamp(0.0, (self.width - 1) as f64);
+        let y = (p.y - 0.5).clamp(0.0, (self.height - 1) as f64);
+        let (i, j) = ((x.floor() as usize).min(self.width - 2), (y.floor() as usize).min(self.height - 2));
+        let (fx, fy) = (x - i as f64, y - j as f64);
+        let v = |a: usize, b: usize| self.data[b * self.width + a];
+        let top = v(i, j) * (1.0 - fx) + v(i + 1, j) * fx;
+        let bottom = v(i, j + 1) * (1.0 - fx) + v(i + 1, j + 1) * fx;
+        top * (1.0 - fy) + bottom * fy
+    }
+}
+
+/// A box average of radius `r` (clamped at the ends) of `src` into `dst`.
+fn box_line(src: &[f64], dst: &mut [f64], r: usize) {
+    let n = src.len();
+    let mut prefix = Vec::with_capacity(n + 1);
+    prefix.push(0.0);
+    for &v in src {
+        prefix.push(prefix.last().copied().unwrap_or(0.0) + v);
+    }
+    for (i, d) in dst.iter_mut().enumerate() {
+        let (a, b) = (i.saturating_sub(r), (i + r + 1).min(n));
+        *d = (prefix[b] - prefix[a]) / (b - a) as f64;
+    }
+}
+
+/// Estimates the back lens's rotation of the dual-fisheye frame `img` for `mapping` (its
+/// circles and lenses; its back rotation is the start).
+pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, AlignError> {
+    let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
+    let alpha = mapping.lens.fov();
+    let overlap = alpha - std::f64::consts::PI;
+    if overlap <= 0.0 {
+        return Err(AlignError::NoOverlap(alpha.to_degrees()));
+    }
+    let (w, h) = (img.width(), img.height());
+    let front_img = Luma::half(img, 0, back.split, &mapping.lens);
+    let back_img = Luma::half(img, back.split, w, &back.lens);
+    // Directions of the overlap band: polar angle from the front axis across the band (its
+    // outer tenths left out, where a lens's rim is near), all the way round.
+    let mut dirs = Vec::new();
+    let (rings, around) = (12, 720);
+    for i in 0..rings {
+        let t = std::f64::consts::FRAC_PI_2 + overlap * 0.4 * ((i as f64 + 0.5) / rings as f64 * 2.0 - 1.0);
+        for k in 0..around {
+            let phi = k as f64 / around as f64 * std::f64::consts::TAU;
+            dirs.push(DVec3::new(t.sin() * phi.cos(), t.sin() * phi.sin(), t.cos()));
+        }
+    }
+    let (split, fw, fh) = (f64::from(back.split), f64::from(w), f64::from(h));
+    let inside = |p: &DVec2, x0: f64, x1: f64| p.x >= x0 + 1.0 && p.x <= x1 - 1.0 && p.y >= 1.0 && p.y <= fh - 1.0;
+    // The directions both lenses see at the start, with their front positions.
+    let used: Vec<(DVec3, DVec2)> = dirs
+        .into_iter()
+        .filter_map(|d| {
+            let f = mapping.lens.project(d).filter(|p| inside(p, 0.0, split))?;
+            back.lens.project(back.direction(d)).filter(|p| inside(p, split, fw))?;
+            Some((d, f))
+        })
+        .collect();
+    if used.len() < 500 {
+        return Err(AlignError::TooFew(used.len()));
+    }
+    let residuals = |front: &Luma, behind: &Luma, r: DMat3| -> Vec<f64> {
+        used.iter()
+            .map(|(d, f)| {
+                let b = r.transpose() * DVec3::new(-d.x, d.y, -d.z);
+                match back.lens.project(b) {
+                    Some(p) => front.at(*f) - behind.at(p),
+                    None => 0.0,
+                }
+            })
+            .collect()
+    };
+    let rms = |r: &[f64]| (r.iter().map(|v| v * v).sum::<f64>() / r.len() as f64).sqrt();
+    let start = start_angles(back.rotation);
+    let rms_before = rms(&residuals(&front_img, &back_img, back.rotation));
+    let mut x = start;
+    let step = 0.02f64.to_radians();
+    for radius in [8, 4, 2] {
+        let (fb, bb) = (front_img.blurred(radius), back_img.blurred(radius));
+        for _ in 0..8 {
+            let r0 = residuals(&fb, &bb, rotation(x[0], x[1], x[2]));
+            let mut jac = vec![[0.0; 3]; r0.len()];
+            for k in 0..3 {
+                let (mut plus, mut minus) = (x, x);
+                plus[k] += step;
+                minus[k] -= step;
+                let rp = residuals(&fb, &bb, rotation(plus[0], plus[1], plus[2]));
+                let rm = residuals(&fb, &bb, rotation(minus[0], minus[1], minus[2]));
+                for (j, (a, b)) in jac.iter_mut().zip(rp.iter().zip(&rm)) {
+                    j[k] = (a - b) / (2.0 * step);
+                }
+            }
+            // Normal equations, with a little damping (Levenberg) for a flat direction.
+            let mut a = [[0.0; 3]; 3];
+            let mut g = [0.0; 3];
+            for (j, r) in jac.iter().zip(&r0) {
+                for p in 0..3 {
+                    g[p] += j[p] * r;
+                    for q in 0..3 {
+                        a[p][q] += j[p] * j[q];
+                    }
+                }
+            }
+            for (p, row) in a.iter_mut().enumerate() {
+                row[p] *= 1.0 + 1e-3;
+            }
+            let Some(dx) = solve3(a, g) else { break };
+            // Steps of at most a degree (the residual is far from linear beyond that), halved
+            // until the residual falls.
+            let mut dx = dx.map(|v| v.clamp(-1f64.to_radians(), 1f64.to_radians()));
+            let now = rms(&r0);
+            let mut moved = false;
+            for _ in 0..6 {
+                let t = [x[0] - dx[0], x[1] - dx[1], x[2] - dx[2]];
+                if rms(&residuals(&fb, &bb, rotation(t[0], t[1], t[2]))) < now {
+                    x = t;
+                    moved = true;
+                    break;
+                }
+                dx = dx.map(|v| v / 2.0);
+            }
+            if std::env::var_os("DEFISH_ALIGN_TRACE").is_some() {
+                eprintln!("blur {radius}: rms {now:.3}, at {:?}", x.map(f64::to_degrees));
+            }
+            if !moved || dx.iter().map(|v| v.abs()).fold(0.0, f64::max) < 1e-4f64.to_radians() {
+                break;
+            }
+        }
+    }
+    let rms_after = rms(&residuals(&front_img, &back_img, rotation(x[0], x[1], x[2])));
+    Ok(Alignment { yaw_pitch_roll_deg: x.map(f64::to_degrees), rms_before, rms_after, samples: used.len() })
+}
+
+/// `mapping` with the back lens turned as `a` found.
+pub fn apply(mapping: &Mapping, a: &Alignment) -> Mapping {
+    let mut m = mapping.clone();
+    if let Some(back) = &mut m.dual {
+        let [y, p, r] = a.yaw_pitch_roll_deg.map(f64::to_radians);
+        back.rotation = rotation(y, p, r);
+    }
+    m
+}
+
+/// Yaw, pitch and roll (radians) of a rotation made by [`rotation`].
+fn start_angles(r: DMat3) -> [f64; 3] {
+    // SPEC §9's pitch turns up, a negative turn about +x in glam's convention.
+    let (y, p, roll) = r.to_euler(glam::EulerRot::YXZ);
+    [y, -p, roll]
+}
+
+/// Solves the 3 x 3 system `a x = b` (Cramer's rule); `None` where it is singular.
+fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    let det = |m: [[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(a);
+    if d.abs() < 1e-300 {
+        return None;
+    }
+    let mut x = [0.0; 3];
+    for (k, xk) in x.iter_mut().enumerate() {
+        let mut m = a;
+        for (row, bv) in m.iter_mut().zip(b) {
+            row[k] = bv;
+        }
+        *xk = det(m) / d;
+    }
+    Some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn angles_round_trip() {
+        let [y, p, r] = [3.0f64, -2.0, 1.5].map(f64::to_radians);
+        let back = start_angles(rotation(y, p, r));
+        for (a, b) in back.iter().zip([y, p, r]) {
+            assert!((a - b).abs() < 1e-12, "{back:?}");
+        }
+    }
+
+    #[test]
+    fn solves() {
+        let a = [[4.0, 1.0, 0.5], [1.0, 3.0, 0.2], [0.5, 0.2, 2.0]];
+        let x = solve3(a, [1.0, 2.0, 3.0]).unwrap();
+        for (row, b) in a.iter().zip([1.0, 2.0, 3.0]) {
+            assert!((row[0] * x[0] + row[1] * x[1] + row[2] * x[2] - b).abs() < 1e-12);
+        }
+    }
+}
