@@ -30,7 +30,8 @@ struct Params {
     back_lens2: vec4<f32>,        // 272
     back_coef: array<vec4<f32>, 4>, // 288
     back_rot: array<vec4<f32>, 3>,  // 352: rows of the back lens's turn (its frame from back to back)
-    dual: vec4<f32>,              // 416: the blend's width (rad), the split column (frame px)
+    dual: vec4<f32>,              // 400: the blend's width (rad), the split column (frame px)
+    peak: vec4<f32>,              // 416: the largest sample value (255, 1023, 4095, 65535) in x
 }
 
 const PI: f32 = 3.14159265358979;

@@ -196,7 +196,7 @@ fn texel16(i: vec2<i32>) -> vec4<f32> {
 fn sample16(plane_q: vec2<f32>) -> vec4<f32> {
     let q = plane_q - params.tile.xy;
     if INTERP == INTERP_BICUBIC || INTERP == INTERP_LANCZOS3 {
-        return clamp(kernel_sample16(q), vec4<f32>(0.0), vec4<f32>(65535.0));
+        return clamp(kernel_sample16(q), vec4<f32>(0.0), vec4<f32>(params.peak.x));
     }
     if INTERP == INTERP_NEAREST {
         return texel16(vec2<i32>(floor(q)));

@@ -16,7 +16,8 @@
 //!
 //! Modules: [`geometry`] (the f64 model), [`reference`](mod@reference) (the f64 CPU renderer the
 //! GPU is tested against), [`gpu`] (device, pipelines, routes), [`still`] (image files),
-//! [`stream`] (video through pipes), [`detect`] (the image circle), [`bench`](mod@bench) (the benchmark
+//! [`stream`] (video through pipes), [`batch`] (many stills at once), [`align`] (a dual-fisheye
+//! pair's back-lens rotation), [`detect`] (the image circle), [`bench`](mod@bench) (the benchmark
 //! harness), [`synth`] (synthetic fisheye pictures).
 
 pub mod align;

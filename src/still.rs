@@ -135,6 +135,11 @@ pub fn correct_tiled(
     let sampling = interp.into();
     let (w, h) = (img.width(), img.height());
     let (ow, oh) = (mapping.view.width, mapping.view.height);
+    if mapping.dual.is_some() {
+        return Err(Error::Unsupported(format!(
+            "a dual-fisheye frame of {w}x{h} into {ow}x{oh} is larger than one texture of this adapter, and dual frames are not yet done in tiles"
+        )));
+    }
     let mut out = DynamicImage::new(ow, oh, img.color());
     // Rectangles of whole rows where they fit, else of `side` columns.
     let band = (side / 2).max(1);

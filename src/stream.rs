@@ -299,7 +299,8 @@ impl Shape {
             Kind::Yuv { chroma, .. } => {
                 // Black and neutral chroma at the samples' depth (16 and 128 at 8 bits).
                 let (black, neutral) = ((16u32 << (chroma.bits - 8)) as f32, (128u32 << (chroma.bits - 8)) as f32);
-                let mut v = vec![PlaneSpec { fill: [black; 4], ..PlaneSpec::full(chroma.format(), self.in_size.0, self.in_size.1, mapping) }];
+                let peak = ((1u32 << chroma.bits) - 1) as f32;
+                let mut v = vec![PlaneSpec { fill: [black; 4], peak, ..PlaneSpec::full(chroma.format(), self.in_size.0, self.in_size.1, mapping) }];
                 for _ in 0..chroma.planes {
                     let (w, h) = chroma.plane_size(self.in_size);
                     let (ow, oh) = chroma.plane_size(out);
@@ -316,6 +317,7 @@ impl Shape {
                             if chroma.sub.1 > 1 { chroma.offset[1] } else { 0.0 },
                         ],
                         fill: [neutral; 4],
+                        peak,
                         window: None,
                     });
                 }

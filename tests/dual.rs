@@ -74,6 +74,9 @@ fn the_sphere_matches_the_scene_with_the_rotation() {
     // Measured: 99.8 % identical, the rest a level off (f32 against f64 rounding apart).
     assert!(d.within == 1.0 && d.identical > 0.995, "{d:?}");
 
+    // Dual frames are not yet done in tiles: refused, not made wrong.
+    let e = defish::still::correct_tiled(gpu, &img, &turned, Interp::Bilinear, 96).unwrap_err().to_string();
+    assert!(e.contains("dual") && e.contains("tiles"), "{e}");
     let (sphere, seam) = against_truth(&out, &turned);
     let square = mapping(circles, DualChoice::default(), ViewChoice::default());
     let unturned = defish::still::correct(gpu, &img, &square, Interp::Bilinear).unwrap().to_rgb8();

@@ -38,6 +38,7 @@ fn chroma_plane(w: u32, h: u32, m: &Mapping, scale: [f32; 2], offset: [f32; 2]) 
         scale,
         offset,
         fill: [128.0; 4],
+        peak: 255.0,
         window: None,
     }
 }

@@ -496,3 +496,32 @@ fn deep_yuv_stays_deep() {
         }
     }
 }
+
+/// Wide kernels overshoot at hard edges; a 10-bit stream's samples are clamped to 1023, its
+/// depth's largest value, not to 65535: hard-edged luma at full level through bicubic and
+/// Lanczos-3, every sample within range and within a level of the f64 reference clamped alike.
+#[test]
+fn deep_yuv_wide_kernels_stay_in_range() {
+    let (w, h) = (W, H);
+    let luma: Vec<u16> = (0..w * h).map(|i| if ((i % w) / 6 + (i / w) / 6) % 2 == 0 { 1023 } else { 64 }).collect();
+    let (cw, ch) = (w.div_ceil(2), h.div_ceil(2));
+    let mut bytes: Vec<u8> = luma.iter().flat_map(|v| v.to_le_bytes()).collect();
+    bytes.extend(std::iter::repeat_n(512u16.to_le_bytes(), (2 * cw * ch) as usize).flatten());
+    let m = Mapping::new(circle(), 190.0, None).unwrap();
+    let (ow, oh) = (m.view.width, m.view.height);
+    for (name, interp) in [("bicubic", Interp::Bicubic), ("lanczos3", Interp::Lanczos3)] {
+        let mut y4m = format!("YUV4MPEG2 W{w} H{h} F25:1 Ip A1:1 C420p10\nFRAME\n").into_bytes();
+        y4m.extend_from_slice(&bytes);
+        let out = ok(run(BIN, &["stream", "--format", "y4m", "--fov", "190", "--circle", CIRCLE, "--interp", name], &y4m), name);
+        let nl = out.iter().position(|&b| b == b'\n').unwrap();
+        let body = &out[nl + 1 + 6..];
+        let got: Vec<u16> = body[..(2 * ow * oh) as usize].chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]])).collect();
+        let want = reference::render_plane(View { width: w, height: h, channels: 1, data: &luma }, &m, interp, (ow, oh), DVec2::ONE, DVec2::ZERO, 64u16);
+        let unclamped = want.iter().filter(|&&v| v > 1023).count();
+        let off = got.iter().zip(&want).filter(|(g, e)| g.abs_diff((**e).min(1023)) > 1).count();
+        eprintln!("{name}: {unclamped} reference samples past 1023; {off} more than a level off once clamped");
+        assert!(unclamped > 100, "{name}: the pattern must overshoot for the test to mean anything");
+        assert!(got.iter().all(|&v| v <= 1023), "{name}: samples past 10 bits");
+        assert!(off * 1000 <= got.len(), "{name}: {off} samples more than a level off");
+    }
+}

@@ -186,6 +186,9 @@ pub struct PlaneSpec {
     pub offset: [f32; 2],
     /// The colour outside the image circle, in sample levels.
     pub fill: [f32; 4],
+    /// The largest sample value: 255 for 8 bits, 65535 for 16, 1023 for a 10-bit plane held
+    /// in 16 bits (wide kernels overshoot and are clamped to it).
+    pub peak: f32,
     /// For a picture done in tiles: which part of the source plane the source holds and which
     /// part of the output plane this output is; `None` for the whole of both.
     pub window: Option<Window>,
@@ -218,6 +221,7 @@ impl PlaneSpec {
             scale: [1.0, 1.0],
             offset: [0.0, 0.0],
             fill: [0.0; 4],
+            peak: if matches!(format, PlaneFormat::Rgba16 | PlaneFormat::Gray16) { 65535.0 } else { 255.0 },
             window: None,
         }
     }

@@ -75,6 +75,8 @@ pub struct GpuParams {
     pub back_rot: [Vec4; 3],
     /// Offset 400: the seam's blend width (radians), the split column (frame px), unused.
     pub dual: Vec4,
+    /// Offset 416: the largest sample value in x.
+    pub peak: Vec4,
 }
 
 /// "No limit" for a polar angle in f32.
@@ -138,6 +140,7 @@ impl GpuParams {
             back_coef,
             back_rot,
             dual,
+            peak: Vec4::new(spec.peak, 0.0, 0.0, 0.0),
         }
     }
 }
@@ -216,6 +219,7 @@ mod tests {
             ("back_coef", offset_of!(GpuParams, back_coef)),
             ("back_rot", offset_of!(GpuParams, back_rot)),
             ("dual", offset_of!(GpuParams, dual)),
+            ("peak", offset_of!(GpuParams, peak)),
         ];
         let wgsl: Vec<(String, usize)> = members.iter().map(|m| (m.name.clone().unwrap(), m.offset as usize)).collect();
         let rust: Vec<(String, usize)> = rust.iter().map(|(n, o)| (n.to_string(), *o)).collect();

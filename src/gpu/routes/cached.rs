@@ -177,7 +177,7 @@ mod tests {
     fn strips_fit_the_texel_word() {
         use crate::gpu::{PlaneFormat, PlaneSpec, Route, Strips};
         for width in [1, 2, 126, 127, 128, 255, 1001, 1920, 4096, 16256, 16257, 16383, 16384, 32768] {
-            let spec = PlaneSpec { width, height: 8, out_width: 8, out_height: 8, scale: [1.0; 2], offset: [0.0; 2], fill: [0.0; 4], format: PlaneFormat::Rgba8, window: None };
+            let spec = PlaneSpec { width, height: 8, out_width: 8, out_height: 8, scale: [1.0; 2], offset: [0.0; 2], fill: [0.0; 4], peak: 255.0, format: PlaneFormat::Rgba8, window: None };
             assert_eq!(Strips::of(&spec, Route::Buffer), None);
             let s = Strips::of(&spec, Route::Cached).unwrap();
             assert!(s.count <= 128 && s.width + 1 < 512, "{width}: {s:?}");
