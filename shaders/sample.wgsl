@@ -19,14 +19,26 @@ fn plane_source(id: vec2<u32>) -> vec2<f32> {
 // position moving into the texture's only to be sampled (tex_sample8, sample16): so a tile's
 // samples are the untiled picture's, bit for bit.
 fn plane_source_at(c: vec2<f32>) -> vec2<f32> {
-    let p = (c + params.tile.zw) * params.plane.xy + params.plane.zw;
-    let v = output_direction(p);
-    let s = lens_position(rotate(v.xyz), false);
-    let q = (s.xy - params.plane.zw) / params.plane.xy;
+    let v = camera_direction(c);
+    let s = lens_position(v.xyz, false);
+    let q = to_plane(s.xy);
     if v.w == 0.0 || s.z > 1.0 || any(q < vec2<f32>(0.0)) || any(q > vec2<f32>(params.src.zw)) {
         return vec2<f32>(OUTSIDE);
     }
     return q;
+}
+
+// The direction of output plane position c in the camera's frame (the front lens's for a dual
+// frame), with w = 0 where the projection has none.
+fn camera_direction(c: vec2<f32>) -> vec4<f32> {
+    let p = (c + params.tile.zw) * params.plane.xy + params.plane.zw;
+    let v = output_direction(p);
+    return vec4<f32>(rotate(v.xyz), v.w);
+}
+
+// A lens's source position (frame coordinates) in the plane's.
+fn to_plane(s: vec2<f32>) -> vec2<f32> {
+    return (s - params.plane.zw) / params.plane.xy;
 }
 
 // ---- antialiasing (SPEC §10): the kernel spread over the output pixel's footprint ----
@@ -350,24 +362,23 @@ fn back_direction(d: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(dot(params.back_rot[0].xyz, f), dot(params.back_rot[1].xyz, f), dot(params.back_rot[2].xyz, f));
 }
 
-// The first column of the back lens's half, in plane coordinates.
-fn back_column() -> f32 {
-    return ceil((params.dual.y - params.plane.z) / params.plane.x);
+// The line between the halves, in plane coordinates (the back lens's first column is its
+// ceiling).
+fn plane_split() -> f32 {
+    return (params.dual.y - params.plane.z) / params.plane.x;
 }
 
 fn dual_source(id: vec2<u32>) -> DualSource {
-    let c = vec2<f32>(id) + vec2<f32>(0.5);
-    let p = (c + params.tile.zw) * params.plane.xy + params.plane.zw;
-    let v = output_direction(p);
-    let d = rotate(v.xyz);
+    let v = camera_direction(vec2<f32>(id) + vec2<f32>(0.5));
+    let d = v.xyz;
     let db = back_direction(d);
     // Both chains for every pixel: branching to skip one costs more on a CPU adapter than it
     // saves (benches/NOTES.md, step 47).
     let sf = lens_position(d, false);
     let sb = lens_position(db, true);
-    let qf = (sf.xy - params.plane.zw) / params.plane.xy;
-    let qb = (sb.xy - params.plane.zw) / params.plane.xy;
-    let split = (params.dual.y - params.plane.z) / params.plane.x;
+    let qf = to_plane(sf.xy);
+    let qb = to_plane(sb.xy);
+    let split = plane_split();
     let size = vec2<f32>(params.src.zw);
     let seen = v.w != 0.0;
     let fv = seen && sf.z <= 1.0 && all(qf >= vec2<f32>(0.0)) && qf.x <= split && qf.y <= size.y;
@@ -384,7 +395,7 @@ fn dual_source(id: vec2<u32>) -> DualSource {
 
 // Clamps the texels that follow to one lens's half (texture coordinates: the tile's shift).
 fn set_half(back: bool) {
-    let first_back = i32(back_column());
+    let first_back = i32(ceil(plane_split()));
     let top = vec2<i32>(params.tile.xy);
     let lo = select(vec2<i32>(0, 0), vec2<i32>(first_back, 0), back) - top;
     let hi = select(vec2<i32>(first_back - 1, i32(params.src.w) - 1), vec2<i32>(params.src.zw) - vec2<i32>(1), back) - top;

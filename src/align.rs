@@ -56,9 +56,8 @@ struct Luma {
 }
 
 impl Luma {
-    fn half(img: &DynamicImage, x0: u32, x1: u32, lens: &crate::model::Lens) -> Self {
-        let gray = img.to_luma32f();
-        let (w, h) = ((x1 - x0) as usize, img.height() as usize);
+    fn half(gray: &image::ImageBuffer<image::Luma<f32>, Vec<f32>>, x0: u32, x1: u32, lens: &crate::model::Lens) -> Self {
+        let (w, h) = ((x1 - x0) as usize, gray.height() as usize);
         let mut data = Vec::with_capacity(w * h);
         let mut mask = Vec::with_capacity(w * h);
         for y in 0..h {
@@ -146,8 +145,9 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
         return Err(AlignError::NoOverlap(alpha.to_degrees()));
     }
     let (w, h) = (img.width(), img.height());
-    let front_img = Luma::half(img, 0, back.split, &mapping.lens);
-    let back_img = Luma::half(img, back.split, w, &back.lens);
+    let gray = img.to_luma32f();
+    let front_img = Luma::half(&gray, 0, back.split, &mapping.lens);
+    let back_img = Luma::half(&gray, back.split, w, &back.lens);
     // Directions of the overlap band: polar angle from the front axis across the band (its
     // outer tenths left out, where a lens's rim is near), all the way round.
     let mut dirs = Vec::new();
@@ -174,10 +174,10 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
         return Err(AlignError::TooFew(used.len()));
     }
     let residuals = |front: &Luma, behind: &Luma, r: DMat3| -> Vec<f64> {
+        let turned = crate::geometry::Back { rotation: r, ..back.clone() };
         used.iter()
             .map(|(d, f)| {
-                let b = r.transpose() * DVec3::new(-d.x, d.y, -d.z);
-                match back.lens.project(b) {
+                match back.lens.project(turned.direction(*d)) {
                     Some(p) => front.at(*f) - behind.at(p),
                     None => 0.0,
                 }
@@ -185,7 +185,7 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
             .collect()
     };
     let rms = |r: &[f64]| (r.iter().map(|v| v * v).sum::<f64>() / r.len() as f64).sqrt();
-    let start = start_angles(back.rotation);
+    let start = crate::model::angles(back.rotation);
     let rms_before = rms(&residuals(&front_img, &back_img, back.rotation));
     let mut x = start;
     let step = 0.02f64.to_radians();
@@ -233,9 +233,6 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
                 }
                 dx = dx.map(|v| v / 2.0);
             }
-            if std::env::var_os("DEFISH_ALIGN_TRACE").is_some() {
-                eprintln!("blur {radius}: rms {now:.3}, at {:?}", x.map(f64::to_degrees));
-            }
             if !moved || dx.iter().map(|v| v.abs()).fold(0.0, f64::max) < 1e-4f64.to_radians() {
                 break;
             }
@@ -253,13 +250,6 @@ pub fn apply(mapping: &Mapping, a: &Alignment) -> Mapping {
         back.rotation = rotation(y, p, r);
     }
     m
-}
-
-/// Yaw, pitch and roll (radians) of a rotation made by [`rotation`].
-fn start_angles(r: DMat3) -> [f64; 3] {
-    // SPEC §9's pitch turns up, a negative turn about +x in glam's convention.
-    let (y, p, roll) = r.to_euler(glam::EulerRot::YXZ);
-    [y, -p, roll]
 }
 
 /// Solves the 3 x 3 system `a x = b` (Cramer's rule); `None` where it is singular.
@@ -286,15 +276,6 @@ fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn angles_round_trip() {
-        let [y, p, r] = [3.0f64, -2.0, 1.5].map(f64::to_radians);
-        let back = start_angles(rotation(y, p, r));
-        for (a, b) in back.iter().zip([y, p, r]) {
-            assert!((a - b).abs() < 1e-12, "{back:?}");
-        }
-    }
 
     #[test]
     fn solves() {

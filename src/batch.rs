@@ -1,10 +1,10 @@
 //! Many stills in one command (SPEC §12): reading and decoding one file, correcting the one
-//! before it on the GPU and encoding the one before that all happen at once, on three threads
-//! joined by queues of one item, so memory holds at most a few decoded pictures whatever the
+//! before it on the GPU and encoding earlier ones all happen at once, on threads joined by
+//! queues of one item, so memory holds at most a few decoded pictures whatever the
 //! length of the batch.
 //!
-//! The caller's thread runs the middle stage (the GPU work), which is where a [`Remapper`]
-//! (crate::Remapper) lives; the reader and writer run on threads of their own. A file that fails
+//! The caller's thread runs the middle stage (the GPU work), which is where a
+//! [`Remapper`](crate::Remapper) lives; the reader and the writers run on threads of their own. A file that fails
 //! at any stage is reported once and the others go on.
 
 use std::path::{Path, PathBuf};
@@ -56,7 +56,8 @@ pub fn jobs(inputs: &[PathBuf], folder: &Path) -> Vec<Result<Job, Error>> {
 const WRITERS: usize = 2;
 
 /// Runs `read`, `work` and `write` over `items`, overlapped: `read` on a reader thread, `work` on
-/// the calling thread, `write` on a writer thread, with one item waiting between stages at most.
+/// the calling thread, `write` on [`WRITERS`] writer threads, with one item waiting between
+/// stages at most.
 /// `done(i, result)` is called on the calling thread once for each item, in the order they
 /// finish: `Ok` once its `write` succeeded, or the first stage's error. Returns when every item
 /// is done.

@@ -294,9 +294,7 @@ impl Mapping {
         match &self.dual {
             None => format!("{}; {}", self.lens.describe(), self.view.describe()),
             Some(b) => {
-                // SPEC §9's pitch turns up, a negative turn about +x in glam's convention.
-                let (y, p, r) = b.rotation.to_euler(glam::EulerRot::YXZ);
-                let p = -p;
+                let [y, p, r] = crate::model::angles(b.rotation);
                 format!(
                     "front: {}; back: {}, turned {:.3},{:.3},{:.3}°, blend {:.2}°; {}",
                     self.lens.describe(),

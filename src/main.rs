@@ -266,13 +266,23 @@ struct DualArgs {
     align: bool,
 }
 
+/// The dual options of a command, when --dual is given: their choice and the circles.
+type Dual = Option<(setup::DualChoice, Option<(Circle, Circle)>)>;
+
 impl DualArgs {
-    /// The dual options, when --dual is given.
-    fn choice(&self) -> Option<(setup::DualChoice, Option<(Circle, Circle)>)> {
-        self.dual.then(|| {
+    /// The lens, view and sampler of `chain` and `sampling` (output `size`) with these dual
+    /// options, checked: with --dual, --fov defaults to 190 and --antialias is not taken yet.
+    fn with(&self, chain: &ChainArgs, sampling: &SamplingArgs, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice, defish::Sampling, Dual)> {
+        let (lens, view) = chain.choices_for(size, if self.dual { DUAL_FOV } else { 180.0 })?;
+        let sampling = sampling.sampling()?;
+        if self.dual && sampling.antialias {
+            return Err(usage("--antialias does not yet take --dual"));
+        }
+        let dual = self.dual.then(|| {
             let choice = setup::DualChoice { back_rotation_deg: self.back_rotation.unwrap_or([0.0; 3]), blend_deg: self.blend, align: self.align };
             (choice, self.circles)
-        })
+        });
+        Ok((lens, view, sampling, dual))
     }
 }
 
@@ -617,12 +627,7 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
         return Err(usage(&format!("several inputs are written into a folder, and {} is not one (make it first)", a.output.display())));
     }
     let format = if folder { None } else { Some(output_format(&a.output, a.format)?) };
-    let dual = a.dual.choice();
-    let (lens, view) = a.chain.choices_for(a.size, if dual.is_some() { DUAL_FOV } else { 180.0 })?;
-    let sampling = a.sampling.sampling()?;
-    if dual.is_some() && sampling.antialias {
-        return Err(usage("--antialias does not yet take --dual"));
-    }
+    let (lens, view, sampling, dual) = a.dual.with(&a.chain, &a.sampling, a.size)?;
     let remapper = open_gpu(cli, log)?;
     let job = Correction {
         dual,
@@ -630,8 +635,6 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
         view,
         sampling,
         circle: a.chain.circle,
-        // Pictures larger than one texture are done in tiles: the limit is what defish reads.
-        max: Budget::CPU.max_side,
         jpeg_quality: a.jpeg_quality,
         same_circle: a.same_circle.then(Default::default),
         log,
@@ -648,16 +651,18 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
 /// A dual-fisheye lens's default field of view (SPEC §11).
 const DUAL_FOV: f64 = 190.0;
 
+/// The largest still output side: pictures larger than one texture are done in tiles, so the
+/// limit is what defish reads.
+const MAX_STILL_SIDE: u32 = Budget::CPU.max_side;
+
 /// What every file of a `correct` command shares: the lens, view and sampler, and the limits.
 struct Correction<'a> {
     /// With --dual: its options, and the circles when given.
-    dual: Option<(setup::DualChoice, Option<(Circle, Circle)>)>,
+    dual: Dual,
     lens: LensChoice,
     view: ViewChoice,
     sampling: defish::Sampling,
     circle: Option<Circle>,
-    /// The largest output side.
-    max: u32,
     jpeg_quality: u8,
     /// With --same-circle: the circle found on the first picture that had one.
     same_circle: Option<std::sync::Mutex<Option<Circle>>>,
@@ -694,7 +699,7 @@ impl Correction<'_> {
                 check_circle(&c.0, w, h)?;
                 check_circle(&c.1, w, h)?;
                 let mapping = setup::dual_mapping(&self.lens, &self.view, choice, c, w, h)?;
-                check_size("output", mapping.view.width, mapping.view.height, self.max)?;
+                check_size("output", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
                 Ok(mapping)
             };
             let given = circles.map(mapping_for).transpose()?;
@@ -717,7 +722,7 @@ impl Correction<'_> {
                 check_circle(c, w, h)?;
             }
             let mapping = setup::mapping(&self.lens, &self.view, circle, w, h)?;
-            check_size("output", mapping.view.width, mapping.view.height, self.max)?;
+            check_size("output", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
             Ok(mapping)
         };
         // With --circle or --calib everything is checked before the decode; detection needs the
@@ -803,22 +808,11 @@ fn batch(job: &Correction, remapper: &Remapper, inputs: &[PathBuf], folder: &std
     );
     bar.finish_and_clear();
     if failed > 0 {
-        return Err(Failed(format!("{failed} of {} inputs failed", inputs.len())).into());
+        // The failed files' lines are printed; this one last.
+        anyhow::bail!("{failed} of {} inputs failed", inputs.len());
     }
     Ok(())
 }
-
-/// The end of a batch in which some files failed: their lines are printed, this one last.
-#[derive(Debug)]
-struct Failed(String);
-
-impl std::fmt::Display for Failed {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for Failed {}
 
 /// `defish map`: the source positions of the chain, computed on the GPU as `correct` computes
 /// them, written as an STMap in bands of rows (memory: the map and one band).
@@ -839,7 +833,7 @@ fn map(cli: &Cli, a: &MapArgs, log: &Log) -> anyhow::Result<()> {
     }
     let mapping = setup::mapping(&lens, &view, a.chain.circle, w, h)?;
     let remapper = open_gpu(cli, log)?;
-    log.say(|| format!("{}; {}", mapping.lens.describe(), mapping.view.describe()));
+    log.say(|| mapping.describe());
     let (ow, oh) = (mapping.view.width, mapping.view.height);
     let mut stmap = image::Rgb32FImage::new(ow, oh);
     let spec = defish::gpu::PlaneSpec::full(defish::gpu::PlaneFormat::Rgba8, w, h, &mapping);
@@ -951,12 +945,18 @@ fn aligned(a: &defish::align::Alignment) -> String {
     )
 }
 
-/// Detects both circles of a dual-fisheye frame, saying what it found under `-v`.
-fn find_circles(img: &image::DynamicImage, name: &str, log: &Log) -> anyhow::Result<(Circle, Circle)> {
-    let (f, b) = defish::detect::detect_dual(img).map_err(|(back, e)| {
+/// Both circles' detections of dual-fisheye frame `name`, or an error naming the half that has
+/// none.
+fn detect_both(img: &image::DynamicImage, name: &str) -> anyhow::Result<(defish::detect::Detection, defish::detect::Detection)> {
+    defish::detect::detect_dual(img).map_err(|(back, e)| {
         let half = if back { "the right half (back lens)" } else { "the left half (front lens)" };
         anyhow::anyhow!("no image circle found in {half} of {name}: {e}; pass both with --circles CX,CY,R:CX,CY,R")
-    })?;
+    })
+}
+
+/// Detects both circles of a dual-fisheye frame, saying what it found under `-v`.
+fn find_circles(img: &image::DynamicImage, name: &str, log: &Log) -> anyhow::Result<(Circle, Circle)> {
+    let (f, b) = detect_both(img, name)?;
     for (which, d) in [("front", &f), ("back", &b)] {
         log.say(|| format!("detected {which} circle ({:.2}, {:.2}) r {:.2}, confidence {:.2}", d.circle.cx, d.circle.cy, d.circle.radius, d.confidence));
     }
@@ -1011,10 +1011,7 @@ fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
 
 /// `detect --dual`: both circles of a dual-fisheye frame.
 fn detect_dual(a: &DetectArgs, img: &image::DynamicImage, name: &str, overlay_format: Option<image::ImageFormat>, log: &Log) -> anyhow::Result<()> {
-    let (f, b) = defish::detect::detect_dual(img).map_err(|(back, e)| {
-        let half = if back { "the right half (back lens)" } else { "the left half (front lens)" };
-        anyhow::anyhow!("no image circle found in {half} of {name}: {e}; pass both with --circles CX,CY,R:CX,CY,R")
-    })?;
+    let (f, b) = detect_both(img, name)?;
     let round = |v: f64| (v * 1000.0).round() / 1000.0;
     let one = |d: &defish::detect::Detection| {
         serde_json::json!({
@@ -1088,13 +1085,8 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
             Input::Raw { width, height, format }
         }
     };
-    let (lens, view) = a.chain.choices_for(a.out_size, if a.dual.dual { DUAL_FOV } else { 180.0 })?;
+    let (lens, view, sampling, dual) = a.dual.with(&a.chain, &a.sampling, a.out_size)?;
     let view_path = a.view_path.as_deref().map(defish::view_path::ViewPath::load).transpose().map_err(anyhow::Error::msg)?;
-    let dual = a.dual.choice();
-    let sampling = a.sampling.sampling()?;
-    if dual.is_some() && sampling.antialias {
-        return Err(usage("--antialias does not yet take --dual"));
-    }
     let opts = Options { lens, view, circle: a.chain.circle, interp: sampling, view_path, dual };
     let remapper = open_gpu(cli, log)?;
     let tty = std::io::stderr().is_terminal();

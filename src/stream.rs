@@ -907,7 +907,6 @@ fn upload<R: Read>(
         (Some((choice, _)), Some(c)) => crate::setup::dual_mapping(&opts.lens, view, choice, c, iw, ih),
         _ => crate::setup::mapping(&opts.lens, view, circle, iw, ih),
     };
-    let make_aligned = |view: &ViewChoice, a: Option<&crate::align::Alignment>| make(view).map(|m| a.map_or(m.clone(), |a| crate::align::apply(&m, a)));
     // With no frames and no circle, the (empty) output keeps the input's size.
     let mut mapping = match circle.is_some() || !ideal {
         true => Some(make(&first_view)?),
@@ -939,7 +938,13 @@ fn upload<R: Read>(
     // A moving view is made on the buffer or texture routes, whose uniforms change per frame.
     let routing = if opts.view_path.is_some() { Routing::Still } else { Routing::Stream };
     let sized = ViewChoice { size: Some(out_size), ..opts.view };
-    let mapping_at = |index: u64| make_aligned(&view_at(&sized, index), alignment.as_ref());
+    let mapping_at = |index: u64| {
+        let m = make(&view_at(&sized, index))?;
+        Ok::<_, crate::Error>(match &alignment {
+            Some(a) => crate::align::apply(&m, a),
+            None => m,
+        })
+    };
     if let Some(p) = &opts.view_path {
         for k in p.keys() {
             mapping_at(k.frame).map_err(|e| StreamError::Header(format!("view path, frame {}: {e}", k.frame)))?;

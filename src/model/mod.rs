@@ -6,4 +6,4 @@ pub mod lens;
 pub mod view;
 
 pub use lens::{Ideal, Lens, Model};
-pub use view::{rotation, Projection, View};
+pub use view::{angles, rotation, Projection, View};

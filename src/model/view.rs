@@ -69,6 +69,13 @@ pub fn rotation(yaw: f64, pitch: f64, roll: f64) -> DMat3 {
     ry * rx * rz
 }
 
+/// The yaw, pitch and roll (radians) of a rotation made by [`rotation`]: its inverse.
+pub fn angles(r: DMat3) -> [f64; 3] {
+    // SPEC §9's pitch turns up, a negative turn about +x in glam's convention.
+    let (yaw, pitch, roll) = r.to_euler(glam::EulerRot::YXZ);
+    [yaw, -pitch, roll]
+}
+
 /// An output picture: projection, size, spans and the view's rotation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct View {
@@ -201,6 +208,18 @@ mod tests {
         let r = rotation(0.3, 0.0, 0.0);
         assert!((r.row(0) - DVec3::new(0.3f64.cos(), 0.0, 0.3f64.sin())).length() < 1e-15);
         assert!((r.row(2) - DVec3::new(-0.3f64.sin(), 0.0, 0.3f64.cos())).length() < 1e-15);
+    }
+
+    /// `angles` undoes `rotation`, each sign included.
+    #[test]
+    fn angles_undo_rotation() {
+        for ypr in [[3.0f64, -2.0, 1.5], [-40.0, 25.0, -70.0], [0.0, 0.0, 0.0]] {
+            let [y, p, r] = ypr.map(f64::to_radians);
+            let back = angles(rotation(y, p, r));
+            for (a, b) in back.iter().zip([y, p, r]) {
+                assert!((a - b).abs() < 1e-12, "{ypr:?}: {back:?}");
+            }
+        }
     }
 
     #[test]
