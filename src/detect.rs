@@ -2,8 +2,8 @@
 //!
 //! 1. **Surround.** The four corner patches of a fisheye picture lie outside the circle; the
 //!    uniform ones give the surround colour (black, or white, or anything flat) and its noise.
-//! 2. **Binarise.** Each pixel's distance from the surround colour (the largest channel
-//!    difference) is thresholded with Otsu's method, lowered where needed so that a vignetted
+//! 2. **Binarise.** Each pixel's departure from the surround colour (the largest channel
+//!    difference, the way a picture departs from that surround: see step 4) is thresholded with Otsu's method, lowered where needed so that a vignetted
 //!    rim stays bright (never below 5σ of the surround noise). This runs on a reduced copy
 //!    (at most [`COARSE_SIDE`] px a side); the largest connected region is the disc, which drops
 //!    specks and burnt-in text outside it.
@@ -15,11 +15,21 @@
 //!    least-squares solution of the rest is the paper's average of the M estimates when none is
 //!    dropped, and still defined when a clipped frame leaves only some.
 //! 4. **Rim fit.** From that seed, rays are cast at [`RAYS`] angles through the full-resolution
-//!    picture; on each, the rim is the outermost sustained crossing from surround into picture,
-//!    placed to a fraction of a pixel at the local mid level between the two sides (so
-//!    vignetting does not move it). Rays whose rim is outside the frame are skipped. A RANSAC
+//!    picture. The rim is where the light ends: on each ray, the outermost sustained departure
+//!    from the surround (anything that is not the surround, a dim housing ring included), found
+//!    on the reduced copy first, then on a profile averaged across the ray, against the level
+//!    and noise of the surround on that ray just outside it. Which way is a departure depends on
+//!    the surround: lighter than a dark one (a black barrel darker than the sensor's glow in the
+//!    corners is not light), darker than a white one. A glow fainter than a tenth of the rim's
+//!    contrast (flare, JPEG ringing) is passed over; a rim blurred or vignetted into the surround
+//!    is followed up to its top; the rim point is placed to a fraction of a pixel at the mid
+//!    level between the two sides. Rays whose rim is outside the frame are skipped. A RANSAC
 //!    circle fit with a least-squares polish keeps the rim points that agree; dark content that
-//!    touches the rim (a black floor) gives points inside the circle, which are rejected.
+//!    touches the rim (a black floor) gives points inside the circle, which are rejected. Where
+//!    the fit moved the centre by more than 1 % of the radius (a seed pulled aside by a ring that
+//!    the binarised copy holds only in part), the rays are cast again from the fitted centre.
+//!    The supporting points' scatter is the fit's residual; where they show an ellipse (pixels
+//!    that are not square), it is reported beside the circle.
 //! 5. **Refusal.** With no uniform corners, too few rim points, or rim points that do not agree,
 //!    there is no circle, and the caller is told why instead of being given a guess.
 
@@ -55,10 +65,26 @@ pub struct Detection {
     pub inliers: Vec<DVec2>,
     /// Rim points rejected by the fit (dark content at the rim, specks, clipping).
     pub outliers: Vec<DVec2>,
+    /// The root-mean-square distance of the supporting rim points from the circle, px.
+    pub residual: f64,
+    /// The rim as an ellipse, where it is measurably one (sensor pixels that are not square,
+    /// a calibration's affine terms); `circle` is still the circle that `--circle` takes.
+    pub ellipse: Option<Ellipse>,
     /// The surround colour (RGB, 0–1) and the binarisation threshold on the distance from it.
     pub surround: [f32; 3],
     /// Threshold on the distance from the surround colour (0–1).
     pub threshold: f32,
+}
+
+/// An image circle drawn slightly out of round: centre, semi-axes (px) and the direction of
+/// the major axis (degrees from the x axis towards +y, clockwise on the screen, in [0, 180)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ellipse {
+    pub cx: f64,
+    pub cy: f64,
+    pub major: f64,
+    pub minor: f64,
+    pub angle_deg: f64,
 }
 
 /// Why no circle was found.
@@ -162,6 +188,47 @@ impl<'a> Pixels<'a> {
     }
 }
 
+/// The surround colour, and which way a picture departs from it: lighter than a dark surround
+/// (no light reaches it; where a black lens barrel is darker still than the sensor's glow in
+/// the corners, that is not light), darker than a bright one, either way from a mid grey.
+#[derive(Debug, Clone, Copy)]
+struct Background {
+    colour: [f32; 3],
+    polarity: Polarity,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Polarity {
+    Lighter,
+    Darker,
+    Either,
+}
+
+impl Background {
+    fn new(colour: [f32; 3]) -> Self {
+        let mean = colour.iter().sum::<f32>() / 3.0;
+        let polarity = if mean < 0.3 {
+            Polarity::Lighter
+        } else if mean > 0.7 {
+            Polarity::Darker
+        } else {
+            Polarity::Either
+        };
+        Self { colour, polarity }
+    }
+
+    /// How far `rgb` departs from the surround, the way a picture would (largest channel).
+    #[inline]
+    fn departure(&self, rgb: [f32; 3]) -> f32 {
+        let d = |k: usize| match self.polarity {
+            Polarity::Lighter => (rgb[k] - self.colour[k]).max(0.0),
+            Polarity::Darker => (self.colour[k] - rgb[k]).max(0.0),
+            Polarity::Either => (rgb[k] - self.colour[k]).abs(),
+        };
+        d(0).max(d(1)).max(d(2))
+    }
+}
+
 fn distance(rgb: [f32; 3], bg: [f32; 3]) -> f32 {
     (rgb[0] - bg[0]).abs().max((rgb[1] - bg[1]).abs()).max((rgb[2] - bg[2]).abs())
 }
@@ -221,9 +288,31 @@ fn median(v: &mut [f32]) -> f32 {
     *v.select_nth_unstable_by(mid, f32::total_cmp).1
 }
 
-/// The surround colour from the uniform corner patches, and the noise of the distance from it
-/// (robust standard deviation) at the coarse and at the full resolution.
-fn surround(px: &Pixels<'_>, coarse: &Coarse) -> Result<([f32; 3], f32, f32), NoCircle> {
+/// What the uniform corner patches say about the surround.
+struct Surround {
+    /// Its colour (RGB, 0–1) and polarity.
+    background: Background,
+    /// The robust standard deviation of the distance from it, on the coarse copy and at full
+    /// resolution.
+    coarse_sigma: f32,
+    full_sigma: f32,
+    /// The least distance from it on the coarse copy that stands out of its noise: the median
+    /// distance of its cells plus five robust deviations about that median (the distance, the
+    /// largest of three channels' differences, is never negative, so noise has a level).
+    coarse_departure: f32,
+}
+
+/// A corner patch of the reduced copy: its median colour, the median and 90th percentile of
+/// its cells' distances from that, and the cells.
+struct Patch {
+    median: [f32; 3],
+    spread: f32,
+    p90: f32,
+    cells: Vec<[f32; 3]>,
+}
+
+/// The surround from the uniform corner patches.
+fn surround(px: &Pixels<'_>, coarse: &Coarse) -> Result<Surround, NoCircle> {
     let p = (coarse.width.min(coarse.height) / 25).max(2);
     let mut patches = Vec::new();
     for (x0, y0) in [
@@ -244,38 +333,37 @@ fn surround(px: &Pixels<'_>, coarse: &Coarse) -> Result<([f32; 3], f32, f32), No
         // A 90th percentile far above the median means content or a rim crosses the patch.
         let k90 = dev.len() * 9 / 10;
         let p90 = *dev.select_nth_unstable_by(k90, f32::total_cmp).1;
-        patches.push((med, spread, p90));
+        patches.push(Patch { median: med, spread, p90, cells });
     }
-    let uniform: Vec<&([f32; 3], f32, f32)> =
-        patches.iter().filter(|(_, s, p90)| *s < 0.06 && *p90 < 0.15).collect();
+    let uniform: Vec<&Patch> = patches.iter().filter(|q| q.spread < 0.06 && q.p90 < 0.15).collect();
     // The surround is the colour most uniform patches agree on.
     let best = uniform
         .iter()
-        .map(|a| (a, uniform.iter().filter(|b| distance(a.0, b.0) < 0.08).count()))
+        .map(|a| (a, uniform.iter().filter(|b| distance(a.median, b.median) < 0.08).count()))
         .max_by_key(|(_, n)| *n);
     let Some((bg, agree)) = best else { return Err(NoCircle::NoSurround) };
     if agree < 2 {
         return Err(NoCircle::NoSurround);
     }
-    let bg = bg.0;
+    let background = Background::new(bg.median);
+    let bg = bg.median;
     let sigma = |vals: Vec<f32>| {
         let mut v = vals;
         median(&mut v) * 1.4826 + 1e-3
     };
-    let coarse_sigma = sigma(
-        uniform
-            .iter()
-            .filter(|u| distance(u.0, bg) < 0.08)
-            .map(|u| u.1)
-            .collect(),
-    );
+    let agreeing = || uniform.iter().filter(|u| distance(u.median, bg) < 0.08);
+    let coarse_sigma = sigma(agreeing().map(|u| u.spread).collect());
+    let mut cells: Vec<f32> = agreeing().flat_map(|u| u.cells.iter().map(|&c| background.departure(c))).collect();
+    let level = median(&mut cells);
+    let mut dev: Vec<f32> = cells.iter().map(|d| (d - level).abs()).collect();
+    let coarse_departure = level + 5.0 * 1.4826 * median(&mut dev);
     // Full-resolution noise from the same corners, pixel by pixel.
     let fp = (px.width.min(px.height) / 25).clamp(2, 64);
     let mut devs = Vec::new();
     for (x0, y0) in [(0, 0), (px.width - fp, 0), (0, px.height - fp), (px.width - fp, px.height - fp)] {
         let d: Vec<f32> = (y0..y0 + fp)
             .flat_map(|j| (x0..x0 + fp).map(move |i| (i, j)))
-            .map(|(i, j)| distance(px.rgb(i, j), bg))
+            .map(|(i, j)| background.departure(px.rgb(i, j)))
             .collect();
         let mut dd = d.clone();
         if median(&mut dd) < 0.08 {
@@ -283,7 +371,7 @@ fn surround(px: &Pixels<'_>, coarse: &Coarse) -> Result<([f32; 3], f32, f32), No
         }
     }
     let full_sigma = if devs.is_empty() { coarse_sigma } else { sigma(devs) };
-    Ok((bg, coarse_sigma, full_sigma))
+    Ok(Surround { background, coarse_sigma, full_sigma, coarse_departure })
 }
 
 /// Otsu's threshold on values in 0–1.
@@ -433,45 +521,12 @@ fn tangent_estimate(region: &[bool], coarse: &Coarse, rotations: usize) -> Optio
     (x[2] > 0.0).then(|| Circle::new(x[0], x[1], x[2]))
 }
 
-/// Least squares for three unknowns through the normal equations; `None` when singular.
+/// Least squares for three unknowns; `None` when singular.
 fn least_squares3(rows: &[[f64; 3]], rhs: &[f64]) -> Option<[f64; 3]> {
     if rows.len() < 3 {
         return None;
     }
-    let mut a = [[0f64; 3]; 3];
-    let mut b = [0f64; 3];
-    for (r, &y) in rows.iter().zip(rhs) {
-        for i in 0..3 {
-            for j in 0..3 {
-                a[i][j] += r[i] * r[j];
-            }
-            b[i] += r[i] * y;
-        }
-    }
-    solve3(a, b)
-}
-
-fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
-    let m = glam::DMat3::from_cols_array_2d(&a).transpose();
-    if m.determinant().abs() < 1e-9 * m.to_cols_array().iter().map(|v| v.abs()).fold(0.0, f64::max).powi(3).max(1e-300) {
-        return None;
-    }
-    let x = m.inverse() * glam::DVec3::from_array(b);
-    Some(x.to_array())
-}
-
-/// The full-resolution distance from the surround at continuous position `p`, bilinear.
-fn distance_at(px: &Pixels<'_>, bg: [f32; 3], p: DVec2) -> f32 {
-    let q = p - DVec2::splat(0.5);
-    let (x0, y0) = (q.x.floor(), q.y.floor());
-    let (fx, fy) = ((q.x - x0) as f32, (q.y - y0) as f32);
-    let clampi = |v: f64, n: u32| (v.max(0.0) as u32).min(n - 1);
-    let (i0, j0) = (clampi(x0, px.width), clampi(y0, px.height));
-    let (i1, j1) = (clampi(x0 + 1.0, px.width), clampi(y0 + 1.0, px.height));
-    let d = |i, j| distance(px.rgb(i, j), bg);
-    let top = d(i0, j0) * (1.0 - fx) + d(i1, j0) * fx;
-    let bottom = d(i0, j1) * (1.0 - fx) + d(i1, j1) * fx;
-    top * (1.0 - fy) + bottom * fy
+    least_squares(rows, rhs).map(|(x, _)| x)
 }
 
 /// The first of three consecutive samples above `tau`, marching inward from `start` to `lo`.
@@ -492,14 +547,128 @@ fn march(at: impl Fn(f64) -> f32, tau: f32, start: f64, lo: f64, step: f64) -> O
     None
 }
 
+/// The full-resolution colour (RGB, 0–1) at continuous position `p`, bilinear, clamped to
+/// the frame.
+fn rgb_at(px: &Pixels<'_>, p: DVec2) -> [f32; 3] {
+    fn lerp4<T: Copy + Into<f32>>(d: &[T], ch: usize, k: [usize; 4], w: [f32; 4], scale: f32) -> [f32; 3] {
+        let mut out = [0f32; 3];
+        for (&k, &w) in k.iter().zip(&w) {
+            if ch < 3 {
+                let v = d[k].into() * w;
+                out = out.map(|o| o + v);
+            } else {
+                for (o, c) in out.iter_mut().zip(&d[k..k + 3]) {
+                    *o += (*c).into() * w;
+                }
+            }
+        }
+        out.map(|o| o * scale)
+    }
+    // Clamped to the first and last pixel centres first, so that truncation is the floor (a
+    // call into libm on x86-64's baseline, and this runs a few hundred thousand times).
+    let (w, h) = (px.width as usize, px.height as usize);
+    let q = (p - DVec2::splat(0.5)).max(DVec2::ZERO).min(DVec2::new((w - 1) as f64, (h - 1) as f64));
+    let (i0, j0) = (q.x as usize, q.y as usize);
+    let (fx, fy) = ((q.x - i0 as f64) as f32, (q.y - j0 as f64) as f32);
+    let (i1, j1) = ((i0 + 1).min(w - 1), (j0 + 1).min(h - 1));
+    let ch = px.channels;
+    let k = [(j0 * w + i0) * ch, (j0 * w + i1) * ch, (j1 * w + i0) * ch, (j1 * w + i1) * ch];
+    let wt = [(1.0 - fx) * (1.0 - fy), fx * (1.0 - fy), (1.0 - fx) * fy, fx * fy];
+    match &px.data {
+        Samples::U8(d) => lerp4(d, ch, k, wt, 1.0 / 255.0),
+        Samples::U16(d) => lerp4(d, ch, k, wt, 1.0 / 65535.0),
+        Samples::F32(d) => lerp4(d, ch, k, wt, 1.0),
+    }
+}
+
+/// Samples across a ray that the rim profile averages on each side of it (perpendicular,
+/// [`ACROSS_STEP`] px apart; with the bilinear footprint they cover about 5 px).
+const ACROSS: i32 = 1;
+const ACROSS_STEP: f64 = 1.5;
+/// The profile's step along a ray, px.
+const STEP: f64 = 0.5;
+/// The smallest departure from the surround that counts as light (3 levels of 255): a clean
+/// synthetic surround has no noise to scale a threshold by.
+const LEAST_DEPARTURE: f32 = 3.0 / 255.0;
+
+/// One ray's radial profile at full resolution, sampled every [`STEP`] px inward from radius
+/// `outer`: how far the colour averaged across the ray departs from the surround. The average
+/// is taken before the departure, so noise averages out
+/// instead of adding up, and a faint rim (a dim housing ring, a vignetted edge) stands out of
+/// a noisy surround. Samples are taken as far in as they are asked for.
+struct Profile<'a> {
+    px: &'a Pixels<'a>,
+    bg: Background,
+    c: DVec2,
+    u: DVec2,
+    outer: f64,
+    values: Vec<f32>,
+}
+
+impl<'a> Profile<'a> {
+    fn new(px: &'a Pixels<'a>, bg: Background, c: DVec2, u: DVec2, outer: f64) -> Self {
+        Self { px, bg, c, u, outer, values: Vec::new() }
+    }
+
+    fn t(&self, i: usize) -> f64 {
+        self.outer - STEP * i as f64
+    }
+
+    /// The index of the first sample at or inside radius `t`, with the samples up to it taken.
+    fn index(&mut self, t: f64) -> usize {
+        let i = ((self.outer - t) / STEP).ceil().max(0.0) as usize;
+        let v = DVec2::new(-self.u.y, self.u.x);
+        while self.values.len() <= i {
+            let p = self.c + self.u * self.t(self.values.len());
+            let mut acc = [0f32; 3];
+            for k in -ACROSS..=ACROSS {
+                for (a, x) in acc.iter_mut().zip(rgb_at(self.px, p + v * (ACROSS_STEP * f64::from(k)))) {
+                    *a += x;
+                }
+            }
+            self.values.push(self.bg.departure(acc.map(|a| a / (2 * ACROSS + 1) as f32)));
+        }
+        i
+    }
+
+    /// The median of the samples between radii `a > b`.
+    fn median(&mut self, a: f64, b: f64) -> f32 {
+        let (i, j) = (self.index(a), self.index(b));
+        median(&mut self.values[i..=j].to_vec())
+    }
+
+    /// The outermost radius from `from` inward (to `to`) where three consecutive samples stand
+    /// above `tau`.
+    fn march(&mut self, tau: f32, from: f64, to: f64) -> Option<f64> {
+        let (i0, i1) = (self.index(from), self.index(to));
+        let mut run = 0;
+        for i in i0..=i1 {
+            if self.values[i] > tau {
+                run += 1;
+                if run == 3 {
+                    return Some(self.t(i - 2));
+                }
+            } else {
+                run = 0;
+            }
+        }
+        None
+    }
+}
+
 /// Step 4 on one ray: the rim point along direction `u` from `c`, searching radii `lo..hi`.
-/// The march finds the rim on the binarised copy first (in steps of half its pixel), then to a
-/// pixel at full resolution in a window around that, then to a fraction of a pixel. `None`
-/// when the ray leaves the frame while still inside the picture (clipped), or finds no
-/// crossing.
-fn rim_on_ray(px: &Pixels<'_>, b: &Binarised, tau: f32, c: DVec2, u: DVec2, lo: f64, hi: f64) -> Option<f64> {
+/// The rim is where the light ends: the outermost sustained departure from the surround. It is
+/// found on the binarised copy first (in steps of half its pixel), then on the full-resolution
+/// profile in a window around that, against the surround level and noise measured on the same
+/// profile just outside the window (so a surround that is grey, noisy or JPEG-blocky sets its
+/// own threshold) and at least a tenth of the rim's contrast (so a glow is passed over). From
+/// there the profile is followed inward while it still rises steeply (up a rim that is soft,
+/// blurred or fading into a halo, at most `soft` px), and the rim is placed to a
+/// fraction of a pixel at the mid level between the surround and the level reached (so
+/// vignetting does not move it). `None` when the ray leaves the frame while still inside the
+/// picture (clipped), or finds no crossing.
+fn rim_on_ray(px: &Pixels<'_>, b: &Binarised, c: DVec2, u: DVec2, (lo, hi): (f64, f64), soft: f64) -> Option<f64> {
     let (w, h) = (f64::from(px.width), f64::from(px.height));
-    let bg = b.bg;
     // How far the ray stays inside the frame (with a pixel's margin for the bilinear sample).
     let mut exit = f64::INFINITY;
     for (uc, cc, size) in [(u.x, c.x, w), (u.y, c.y, h)] {
@@ -510,51 +679,82 @@ fn rim_on_ray(px: &Pixels<'_>, b: &Binarised, tau: f32, c: DVec2, u: DVec2, lo: 
         }
     }
     let start = hi.min(exit);
-    if start <= lo {
+    if start <= lo + 8.0 {
         return None;
     }
-    let at = |t: f64| distance_at(px, bg, c + u * t);
     let f = f64::from(b.coarse.factor);
-    let (from, to) = if b.coarse.factor > 1 {
-        let at_coarse = |t: f64| b.coarse_distance(c + u * t);
-        let tcc = march(at_coarse, b.coarse_tau, start, lo, f / 2.0)?;
-        ((tcc + 2.0 * f).min(start), (tcc - 2.0 * f - 4.0).max(lo))
+    let tcc = march(|t| b.coarse_distance(c + u * t), b.coarse_tau, start, lo, f / 2.0)?;
+    let (from, to) = ((tcc + 2.0 * f + 2.0).min(start), (tcc - 2.0 * f - 4.0).max(lo));
+    // The window, and 8 px beyond it for the surround.
+    let mut profile = Profile::new(px, b.bg, c, u, (from + 8.0).min(start));
+    // The surround on this ray: the profile's level and noise beyond the window; where the
+    // frame ends first, the corners' pixel noise halved (the profile averages about four
+    // pixels' worth).
+    let n_out = profile.index(from);
+    let (level, noise) = if n_out >= 8 {
+        let mut v = profile.values[..n_out].to_vec();
+        let m = median(&mut v);
+        let mut dev: Vec<f32> = v.iter().map(|v| (v - m).abs()).collect();
+        (m, median(&mut dev) * 1.4826)
     } else {
-        (start, lo)
+        (0.0, b.full_sigma / 2.0)
     };
-    let mut tc = march(at, tau, from, to, 0.5)?;
+    let tau = (level + (5.0 * noise).max(LEAST_DEPARTURE)).min(b.otsu.max(level + LEAST_DEPARTURE));
+    let mut tc = profile.march(tau, from, to)?;
     if tc >= from - 0.25 && from < start {
-        // Bright already where the window starts: the coarse guess was short; search the
+        // Light already where the window starts: the coarse guess was short; search the
         // whole ray.
-        tc = march(at, tau, start, lo, 0.5)?;
+        profile = Profile::new(px, b.bg, c, u, start);
+        tc = profile.march(tau, start, lo)?;
     }
     if tc >= start - 0.25 {
-        // Bright already where the ray leaves the frame: the rim is beyond it (clipped).
+        // Light already where the ray leaves the frame: the rim is beyond it (clipped).
         return None;
     }
-    // The local mid level between the two sides, then the crossing of it, to 1/8 px.
-    let side = |a: f64, b: f64| {
-        let mut v: Vec<f32> = (0..8).map(|k| at(a + (b - a) * f64::from(k) / 7.0)).collect();
-        median(&mut v)
-    };
-    let inner = side(tc - 6.0, tc - 2.0);
-    let outer = side((tc + 2.0).min(start), (tc + 6.0).min(start));
-    if inner - outer < tau * 0.5 {
-        return None;
-    }
-    let level = (inner + outer) / 2.0;
-    let mut prev = (tc + 2.5, at(tc + 2.5));
-    let mut t = tc + 2.5;
-    while t > tc - 3.0 {
-        t -= 0.125;
-        let v = at(t);
-        if v >= level && prev.1 < level {
-            let f = f64::from((level - prev.1) / (v - prev.1));
-            return Some(prev.0 + (t - prev.0) * f);
+    // A glow or a halo outside the rim (scattered light, a lens flare, JPEG ringing) departs
+    // from the surround too, but faintly for the rim's contrast: the rim is where the profile
+    // first reaches a tenth of the highest level within `soft` px inside (a housing ring's
+    // step is all of its own level, the ring being wider than that).
+    // Where that moves the rim inward, it is looked for again from there (a long glow).
+    let (mut tc, mut tau) = (tc, tau);
+    for _ in 0..3 {
+        let (i, j) = (profile.index(tc), profile.index((tc - soft).max(lo)));
+        let peak = profile.values[i..=j].windows(4).map(|w| w.iter().copied().fold(f32::MAX, f32::min)).fold(level, f32::max);
+        tau = tau.max(level + 0.1 * (peak - level));
+        let next = profile.march(tau, tc + STEP, (tc - soft).max(lo))?;
+        let moved = next < tc - 1.0;
+        tc = next;
+        if !moved {
+            break;
         }
-        prev = (t, v);
     }
-    None
+    // Up the rim, a pixel at a time (2 px medians), while it still rises by more than the noise
+    // could make it and by at least a quarter of its steepest rise so far: a rim blurred or
+    // vignetted into the surround, or a glow into a sharp edge, rises over several pixels and
+    // is followed to its top; a sharp rim stops at once, before content just inside it.
+    let rise = (2.0 * noise).max(LEAST_DEPARTURE / 4.0);
+    let mut top = tc - 1.0;
+    let mut inner = profile.median(top, top - 2.0);
+    let mut steepest = (inner - profile.median(tc + 2.0, tc)) / 2.0;
+    while top > (tc - soft).max(lo) {
+        let next = profile.median(top - 1.0, top - 3.0);
+        let slope = next - inner;
+        if slope <= rise.max(0.25 * steepest) {
+            break;
+        }
+        steepest = steepest.max(slope);
+        (top, inner) = (top - 1.0, next);
+    }
+    let outer = if (tc + 2.0).min(start) > tc + 0.5 { profile.median((tc + 6.0).min(start), (tc + 2.0).min(start)) } else { level };
+    if inner - outer < (tau - level) * 0.5 {
+        return None;
+    }
+    let mid = (inner + outer) / 2.0;
+    let (i0, i1) = (profile.index(tc + 2.5).max(1), profile.index(top - 2.0));
+    (i0..=i1).find(|&i| profile.values[i] >= mid && profile.values[i - 1] < mid).map(|i| {
+        let (a, b) = (profile.values[i - 1], profile.values[i]);
+        profile.t(i - 1) - STEP * f64::from((mid - a) / (b - a))
+    })
 }
 
 /// Circle through three points; `None` when they are (nearly) on a line.
@@ -650,6 +850,90 @@ fn robust_fit(points: &[DVec2], seed: Circle) -> (Circle, Vec<bool>) {
     (c, mask)
 }
 
+/// Least squares through the normal equations for `N` unknowns; the solution and the inverse
+/// of the normal matrix (the covariance up to the residual variance), `None` when singular.
+fn least_squares<const N: usize>(rows: &[[f64; N]], rhs: &[f64]) -> Option<([f64; N], [[f64; N]; N])> {
+    let mut a = [[0f64; N]; N];
+    let mut b = [0f64; N];
+    for (r, &y) in rows.iter().zip(rhs) {
+        for i in 0..N {
+            for j in 0..N {
+                a[i][j] += r[i] * r[j];
+            }
+            b[i] += r[i] * y;
+        }
+    }
+    // Gauss-Jordan with partial pivoting on [a | I].
+    let mut inv = [[0f64; N]; N];
+    for (i, row) in inv.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    let scale = a.iter().flatten().fold(0f64, |m, v| m.max(v.abs()));
+    for col in 0..N {
+        let p = (col..N).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[p][col].abs() <= 1e-12 * scale {
+            return None;
+        }
+        a.swap(col, p);
+        inv.swap(col, p);
+        b.swap(col, p);
+        let d = a[col][col];
+        for j in 0..N {
+            a[col][j] /= d;
+            inv[col][j] /= d;
+        }
+        b[col] /= d;
+        for i in 0..N {
+            if i != col {
+                let k = a[i][col];
+                for j in 0..N {
+                    a[i][j] -= k * a[col][j];
+                    inv[i][j] -= k * inv[col][j];
+                }
+                b[i] -= k * b[col];
+            }
+        }
+    }
+    Some((b, inv))
+}
+
+/// The rim as an ellipse, where the supporting points show one. Close to a circle an ellipse's
+/// distance from the circle's centre is `r(φ) ≈ R + dx·cos φ + dy·sin φ + m·cos 2(φ - θ)`
+/// (the first harmonic moves the centre; the second is the ellipse, semi-axes `R ± m`, the
+/// major one at θ; the terms left out are of order m²/R, thousandths of a pixel at 0.5 %),
+/// which is linear in its five unknowns. The ellipse is reported when `m` is at least five of
+/// its standard errors, at least the points' scatter about the ellipse, and 0.05 % of R: a
+/// difference the points measure, not the noise of a soft or flared rim.
+fn ellipse_of(points: &[DVec2], c: &Circle) -> Option<Ellipse> {
+    if points.len() < 20 {
+        return None;
+    }
+    let centre = DVec2::new(c.cx, c.cy);
+    let (rows, rhs): (Vec<[f64; 5]>, Vec<f64>) = points
+        .iter()
+        .map(|&p| {
+            let d = p - centre;
+            let phi = d.y.atan2(d.x);
+            ([1.0, phi.cos(), phi.sin(), (2.0 * phi).cos(), (2.0 * phi).sin()], d.length())
+        })
+        .unzip();
+    let (x, cov) = least_squares(&rows, &rhs)?;
+    let rms = (rows
+        .iter()
+        .zip(&rhs)
+        .map(|(r, y)| (y - r.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>()).powi(2))
+        .sum::<f64>()
+        / (points.len() - 5) as f64)
+        .sqrt();
+    let m = x[3].hypot(x[4]);
+    let sigma_m = rms * ((cov[3][3] + cov[4][4]) / 2.0).sqrt();
+    if m < 5.0 * sigma_m || m < rms || 2.0 * m < 0.0005 * x[0] {
+        return None;
+    }
+    let angle = (x[4].atan2(x[3]) / 2.0).to_degrees().rem_euclid(180.0);
+    Some(Ellipse { cx: c.cx + x[1], cy: c.cy + x[2], major: x[0] + m, minor: x[0] - m, angle_deg: angle })
+}
+
 /// The fraction of a circle's circumference inside a `w × h` frame.
 fn visible_fraction(c: &Circle, w: u32, h: u32) -> f64 {
     let n = 720;
@@ -669,7 +953,7 @@ struct Binarised {
     /// The coarse copy's distance from the surround, and the threshold the rays use on it.
     distance: Vec<f32>,
     coarse_tau: f32,
-    bg: [f32; 3],
+    bg: Background,
     full_sigma: f32,
     otsu: f32,
     region: Vec<bool>,
@@ -713,15 +997,15 @@ fn binarise(px: &Pixels<'_>) -> Result<Binarised, NoCircle> {
         return Err(NoCircle::TooSmall(px.width, px.height));
     }
     let coarse = Coarse::new(px);
-    let (bg, coarse_sigma, full_sigma) = surround(px, &coarse)?;
+    let Surround { background: bg, coarse_sigma, full_sigma, coarse_departure } = surround(px, &coarse)?;
     // Otsu on the distance from the surround, lowered towards the noise floor so that a
     // vignetted rim stays above it.
-    let dist: Vec<f32> = coarse.rgb.iter().map(|&c| distance(c, bg)).collect();
+    let dist: Vec<f32> = coarse.rgb.iter().map(|&c| bg.departure(c)).collect();
     let t_otsu = otsu(dist.iter().copied());
     let tau = t_otsu.min(floor(coarse_sigma).max(0.3 * t_otsu));
     let mask: Vec<bool> = dist.iter().map(|&d| d > tau).collect();
     // The rays look for the outermost content, above the noise floor alone.
-    let march_tau = t_otsu.min(floor(coarse_sigma));
+    let march_tau = t_otsu.min(coarse_departure.max(LEAST_DEPARTURE));
     let region = largest_region(&mask, coarse.width, coarse.height);
     let area = region.iter().filter(|&&m| m).count();
     if area < (coarse.width * coarse.height / 50) as usize {
@@ -760,6 +1044,33 @@ pub fn detect_dual(img: &DynamicImage) -> Result<(Detection, Detection), (bool, 
     Ok((front, back))
 }
 
+/// Step 4's rays: the rim points on [`RAYS`] rays cast from `around`'s centre whose rim point
+/// (at `around`'s radius) is inside the frame, searching from a fifth of the radius outside it
+/// to a fifth inside; and how many rays were cast.
+fn rim_points(px: &Pixels<'_>, b: &Binarised, around: &Circle) -> (Vec<DVec2>, usize) {
+    let centre = DVec2::new(around.cx, around.cy);
+    let margin = 0.2 * around.radius + 3.0 * f64::from(b.coarse.factor);
+    let (lo, hi) = ((around.radius - margin).max(1.0), around.radius + margin);
+    // How far a soft rim may rise: 1.5 % of the radius, at least 8 px.
+    let soft = (0.015 * around.radius).max(8.0);
+    let mut points = Vec::new();
+    let mut in_frame = 0usize;
+    for k in 0..RAYS {
+        let a = k as f64 / RAYS as f64 * std::f64::consts::TAU;
+        let u = DVec2::new(a.cos(), a.sin());
+        let rim = centre + u * around.radius;
+        let inside = rim.x > 1.0 && rim.y > 1.0 && rim.x < f64::from(px.width) - 1.0 && rim.y < f64::from(px.height) - 1.0;
+        if !inside {
+            continue;
+        }
+        in_frame += 1;
+        if let Some(t) = rim_on_ray(px, b, centre, u, (lo, hi), soft) {
+            points.push(centre + u * t);
+        }
+    }
+    (points, in_frame)
+}
+
 /// Finds the image circle of a fisheye picture.
 pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
     let img = readable(img);
@@ -769,33 +1080,26 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
     let (coarse, bg, region, area) = (&b.coarse, b.bg, &b.region, b.area);
 
     // Step 4: rim points at full resolution, then a robust fit.
-    // On the rays the rim is the outermost content that stands out from the surround's noise.
     let tau = b.otsu.min(floor(b.full_sigma));
-    let centre = DVec2::new(seed.cx, seed.cy);
-    let margin = 0.2 * seed.radius + 3.0 * f64::from(coarse.factor);
-    let (lo, hi) = ((seed.radius - margin).max(1.0), seed.radius + margin);
-    let mut points = Vec::new();
-    let mut in_frame = 0usize;
-    for k in 0..RAYS {
-        let a = k as f64 / RAYS as f64 * std::f64::consts::TAU;
-        let u = DVec2::new(a.cos(), a.sin());
-        let rim = centre + u * seed.radius;
-        let inside = rim.x > 1.0 && rim.y > 1.0 && rim.x < f64::from(px.width) - 1.0 && rim.y < f64::from(px.height) - 1.0;
-        if !inside {
-            continue;
-        }
-        in_frame += 1;
-        if let Some(t) = rim_on_ray(&px, &b, tau, centre, u, lo, hi) {
-            points.push(centre + u * t);
-        }
-    }
+    let (points, in_frame) = rim_points(&px, &b, &seed);
     if points.len() < 12 {
         return Err(NoCircle::NoRim(format!(
             "only {} rim points were found on {in_frame} rays inside the frame",
             points.len()
         )));
     }
-    let (circle, mask) = robust_fit(&points, seed);
+    let (mut circle, mut mask) = robust_fit(&points, seed);
+    // Rays again from the fitted centre where it moved from the seed's by more than 1 % of the
+    // radius: a seed pulled aside by a rim that the binarised copy holds only in part (a housing
+    // ring lit on one side) casts its rays obliquely across the rim, their windows off-centre.
+    let (mut points, mut in_frame) = (points, in_frame);
+    if (circle.cx - seed.cx).hypot(circle.cy - seed.cy) > (0.01 * circle.radius).max(1.0) {
+        let (again, n) = rim_points(&px, &b, &circle);
+        if again.len() >= 12 {
+            (circle, mask) = robust_fit(&again, circle);
+            (points, in_frame) = (again, n);
+        }
+    }
     let (inliers, outliers): (Vec<_>, Vec<_>) = points.iter().zip(&mask).partition(|(_, &m)| m);
     let inliers: Vec<DVec2> = inliers.into_iter().map(|(p, _)| *p).collect();
     let outliers: Vec<DVec2> = outliers.into_iter().map(|(p, _)| *p).collect();
@@ -826,7 +1130,9 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
             outside as f64 / area as f64 * 100.0
         )));
     }
-    Ok(Detection { circle, confidence, rim_visible, seed, inliers, outliers, surround: bg, threshold: tau })
+    let residual = (inliers.iter().map(|&p| residual(&circle, p).powi(2)).sum::<f64>() / inliers.len() as f64).sqrt();
+    let ellipse = ellipse_of(&inliers, &circle);
+    Ok(Detection { circle, confidence, rim_visible, seed, inliers, outliers, residual, ellipse, surround: bg.colour, threshold: tau })
 }
 
 /// A picture of what the detector found: the input (as 8-bit RGB, dimmed a little) with the

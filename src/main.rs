@@ -984,21 +984,14 @@ fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
     log.say(|| format!("detected in {ms:.1} ms; seed from the tangents {:?}", d.seed));
     let c = d.circle;
     if a.json {
-        let round = |v: f64| (v * 1000.0).round() / 1000.0;
-        let obj = serde_json::json!({
-            "cx": round(c.cx),
-            "cy": round(c.cy),
-            "radius": round(c.radius),
-            "confidence": round(d.confidence),
-            "rim_visible": round(d.rim_visible),
-            "width": img.width(),
-            "height": img.height(),
-        });
+        let mut obj = detection_json(&d);
+        obj["width"] = img.width().into();
+        obj["height"] = img.height().into();
         print_out(&format!("{obj}\n"))?;
     } else {
         print_out(&format!(
-            "centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in the frame supports it, {:.0} % of the circle is in the frame\nuse: --circle {:.2},{:.2},{:.2}\n",
-            c.cx, c.cy, c.radius, d.confidence * 100.0, d.rim_visible * 100.0, c.cx, c.cy, c.radius
+            "centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in the frame supports it (within {:.2} px rms), {:.0} % of the circle is in the frame\n{}use: --circle {:.2},{:.2},{:.2}\n",
+            c.cx, c.cy, c.radius, d.confidence * 100.0, d.residual, d.rim_visible * 100.0, ellipse_line(&d), c.cx, c.cy, c.radius
         ))?;
     }
     if let (Some(path), Some(format)) = (&a.overlay, overlay_format) {
@@ -1009,25 +1002,54 @@ fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A detection as `detect --json` prints it: the circle, how far to trust it (confidence, the
+/// rim fit's rms residual in px, how much of the rim is in the frame) and, where the rim is
+/// measurably elliptical, the ellipse.
+fn detection_json(d: &defish::detect::Detection) -> serde_json::Value {
+    let round = |v: f64| (v * 1000.0).round() / 1000.0;
+    let mut obj = serde_json::json!({
+        "cx": round(d.circle.cx),
+        "cy": round(d.circle.cy),
+        "radius": round(d.circle.radius),
+        "confidence": round(d.confidence),
+        "residual": round(d.residual),
+        "rim_visible": round(d.rim_visible),
+    });
+    if let Some(e) = d.ellipse {
+        obj["ellipse"] = serde_json::json!({
+            "cx": round(e.cx),
+            "cy": round(e.cy),
+            "major": round(e.major),
+            "minor": round(e.minor),
+            "angle": round(e.angle_deg),
+            "note": "the rim is elliptical (semi-axes in px, major axis in degrees from the x axis towards +y); --circle takes the circle (cx, cy, radius): their mean",
+        });
+    }
+    obj
+}
+
+/// The text line for an elliptical rim (empty when it is round).
+fn ellipse_line(d: &defish::detect::Detection) -> String {
+    d.ellipse.map_or_else(String::new, |e| {
+        format!(
+            "the rim is {:.2} % elliptical: semi-axes {:.2} and {:.2}, the major at {:.1}° from the x axis; --circle takes the circle\n",
+            (e.major / e.minor - 1.0) * 100.0,
+            e.major,
+            e.minor,
+            e.angle_deg
+        )
+    })
+}
+
 /// `detect --dual`: both circles of a dual-fisheye frame.
 fn detect_dual(a: &DetectArgs, img: &image::DynamicImage, name: &str, overlay_format: Option<image::ImageFormat>, log: &Log) -> anyhow::Result<()> {
     let (f, b) = detect_both(img, name)?;
-    let round = |v: f64| (v * 1000.0).round() / 1000.0;
-    let one = |d: &defish::detect::Detection| {
-        serde_json::json!({
-            "cx": round(d.circle.cx),
-            "cy": round(d.circle.cy),
-            "radius": round(d.circle.radius),
-            "confidence": round(d.confidence),
-            "rim_visible": round(d.rim_visible),
-        })
-    };
     let circles = format!(
         "{:.2},{:.2},{:.2}:{:.2},{:.2},{:.2}",
         f.circle.cx, f.circle.cy, f.circle.radius, b.circle.cx, b.circle.cy, b.circle.radius
     );
     if a.json {
-        let obj = serde_json::json!({ "front": one(&f), "back": one(&b), "width": img.width(), "height": img.height() });
+        let obj = serde_json::json!({ "front": detection_json(&f), "back": detection_json(&b), "width": img.width(), "height": img.height() });
         print_out(&format!("{obj}\n"))?;
     } else {
         let line = |which: &str, d: &defish::detect::Detection| {

@@ -75,8 +75,21 @@ pub fn render(
     scene: &(dyn Fn(DVec3) -> DVec3 + Sync),
     surround: DVec3,
 ) -> RgbImage {
-    const N: u32 = 3;
     let fov = fov_deg.to_radians();
+    draw(width, height, &|p| {
+        if (p - DVec2::new(circle.cx, circle.cy)).length() <= circle.radius {
+            scene(fisheye_to_direction(circle, fov, p))
+        } else {
+            surround
+        }
+    })
+}
+
+/// Draws any picture given as a colour (RGB in 0–1) at each position (SPEC §1 coordinates),
+/// 3×3 samples a pixel, so that edges cover pixels partially, as a real sensor integrates
+/// them; 8 bits a channel.
+pub fn draw(width: u32, height: u32, shade: &(dyn Fn(DVec2) -> DVec3 + Sync)) -> RgbImage {
+    const N: u32 = 3;
     let mut img = RgbImage::new(width, height);
     let row_bytes = width as usize * 3;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -90,16 +103,10 @@ pub fn render(
                         let mut acc = DVec3::ZERO;
                         for sy in 0..N {
                             for sx in 0..N {
-                                let p = DVec2::new(
+                                acc += shade(DVec2::new(
                                     i as f64 + (f64::from(sx) + 0.5) / f64::from(N),
                                     f64::from(j) + (f64::from(sy) + 0.5) / f64::from(N),
-                                );
-                                let r = (p - DVec2::new(circle.cx, circle.cy)).length();
-                                acc += if r <= circle.radius {
-                                    scene(fisheye_to_direction(circle, fov, p))
-                                } else {
-                                    surround
-                                };
+                                ));
                             }
                         }
                         let c = acc / f64::from(N * N) * 255.0;

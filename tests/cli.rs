@@ -285,6 +285,8 @@ fn detect_command() {
     assert!((field("cx") - 301.5).abs() < 0.5 && (field("cy") - 218.25).abs() < 0.5, "{json}");
     assert!((field("radius") - 190.0).abs() < 0.5, "{json}");
     assert!(field("confidence") > 0.9, "{json}");
+    assert!(field("residual") < 0.2, "{json}");
+    assert!(obj.get("ellipse").is_none(), "a round rim reported as an ellipse: {json}");
     let pic = image::open(&overlay).unwrap();
     assert_eq!((pic.width(), pic.height()), (640, 440));
 
@@ -296,6 +298,23 @@ fn detect_command() {
     let m = Mapping::new(circle, 185.0, Some((300, 300))).unwrap();
     let score = interior_psnr(&img, &image::open(&out).unwrap(), &m);
     assert!(score > 40.0, "PSNR with the detected circle {score:.1} dB");
+
+    // Pixels 0.5 % wider than tall: the rim is an ellipse, reported beside the circle.
+    let wide = dir.path().join("wide.png");
+    image::imageops::resize(&img.to_rgb8(), 643, 440, image::imageops::FilterType::Triangle).save(&wide).unwrap();
+    let o = defish(&["detect", p(&wide), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json = String::from_utf8(o.stdout).unwrap();
+    let obj: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let e = &obj["ellipse"];
+    let (major, minor, angle) = (e["major"].as_f64().unwrap(), e["minor"].as_f64().unwrap(), e["angle"].as_f64().unwrap());
+    eprintln!("stretched 643/640: {json}");
+    assert!((major - 190.0 * 643.0 / 640.0).abs() < 0.2 && (minor - 190.0).abs() < 0.2, "{json}");
+    assert!(angle.min(180.0 - angle) < 3.0, "{json}");
+    assert!(e["note"].as_str().unwrap().contains("--circle"), "{json}");
+    let o = defish(&["detect", p(&wide)]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("% elliptical"), "{text}");
 
     // No circle: exit 1, an error line that says so and how to go on.
     let photo = dir.path().join("photo.png");

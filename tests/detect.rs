@@ -5,7 +5,7 @@
 use defish::detect::{detect, Detection, NoCircle};
 use defish::geometry::Circle;
 use defish::synth;
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use image::{DynamicImage, RgbImage};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -13,6 +13,28 @@ use rand_chacha::ChaCha8Rng;
 fn err(d: &Detection, truth: &Circle) -> (f64, f64) {
     let c = d.circle;
     ((c.cx - truth.cx).hypot(c.cy - truth.cy), (c.radius - truth.radius).abs())
+}
+
+/// Like [`check`], but gives the failure as a message, so that a test can report every seed;
+/// and the rim points must agree at least `min_confidence` of the time.
+fn try_check(name: &str, img: &DynamicImage, truth: &Circle, centre_tol: f64, radius_tol: f64, min_confidence: f64) -> Result<(f64, f64), String> {
+    let d = detect(img).map_err(|e| format!("{name}: true {truth:?}: no circle found: {e}"))?;
+    let (ec, er) = err(&d, truth);
+    eprintln!("{name}: centre off {ec:.3}, radius off {er:.3}, confidence {:.2}", d.confidence);
+    if ec <= centre_tol && er <= radius_tol && d.confidence >= min_confidence {
+        Ok((ec, er))
+    } else {
+        Err(format!(
+            "{name}: found {:?} (confidence {:.2}), true {truth:?}: centre off {ec:.3} px, radius off {er:.3} px",
+            d.circle, d.confidence
+        ))
+    }
+}
+
+/// Panics with every failure of `results`.
+fn all_pass(results: Vec<Result<(f64, f64), String>>) {
+    let failed: Vec<String> = results.into_iter().filter_map(Result::err).collect();
+    assert!(failed.is_empty(), "{} failed:\n{}", failed.len(), failed.join("\n"));
 }
 
 fn check(name: &str, img: &DynamicImage, truth: &Circle, centre_tol: f64, radius_tol: f64) -> (f64, f64) {
@@ -78,16 +100,22 @@ fn jpeg_round_trip(img: &RgbImage, quality: u8) -> DynamicImage {
 /// Case 2: sensor noise (σ = 8/255) and JPEG artefacts: within 1 px on every seed.
 #[test]
 fn noise_and_jpeg() {
+    let mut results = Vec::new();
     let mut worst = (0f64, 0f64);
     for mut rng in rngs(6) {
         let (w, h) = (rng.random_range(400..720), rng.random_range(300..480));
         let c = random_circle(&mut rng, w, h);
         let mut img = synth::fisheye(w, h, &c, 185.0);
         add_noise(&mut img, &mut rng, 8.0 / 255.0);
-        let (ec, er) = check("noise+jpeg", &jpeg_round_trip(&img, 80), &c, 1.0, 1.0);
-        worst = (worst.0.max(ec), worst.1.max(er));
+        let j = jpeg_round_trip(&img, 80);
+        let r = try_check("noise+jpeg", &j, &c, 1.0, 1.0, 0.0);
+        if let Ok((ec, er)) = r {
+            worst = (worst.0.max(ec), worst.1.max(er));
+        }
+        results.push(r);
     }
     eprintln!("noise+jpeg: worst centre {:.3} px, radius {:.3} px", worst.0, worst.1);
+    all_pass(results);
 }
 
 /// Case 3: strong vignetting, the rim at 30 % of the centre's brightness: within 1.5 px.
@@ -278,4 +306,171 @@ fn real_chessboard_photo() {
     eprintln!("chessboard: {c:?}, confidence {:.2}, rim visible {:.2}", d.confidence, d.rim_visible);
     assert!((c.cx - 359.83).hypot(c.cy - 243.61) < 2.0, "chessboard: {c:?}");
     assert!((285.0..=295.0).contains(&c.radius), "chessboard: {c:?}");
+}
+
+// ---- Real-lens rims (issue 17): housing rings, one-sided soft rims, ellipses, corner arcs ----
+
+/// The scene through an equidistant lens whose picture fills `c`.
+fn picture(c: &Circle, fov_deg: f64, p: DVec2) -> DVec3 {
+    synth::scene(defish::geometry::fisheye_to_direction(c, fov_deg.to_radians(), p))
+}
+
+/// `img` with sensor noise of `sigma` levels, through a JPEG of `quality`.
+fn noisy_jpeg(mut img: RgbImage, rng: &mut impl Rng, sigma: f64, quality: u8) -> DynamicImage {
+    add_noise(&mut img, rng, sigma / 255.0);
+    jpeg_round_trip(&img, quality)
+}
+
+fn polar(c: &Circle, p: DVec2) -> (f64, f64) {
+    let d = p - DVec2::new(c.cx, c.cy);
+    (d.length(), d.y.atan2(d.x))
+}
+
+/// A dark housing ring (the lit inside of the lens barrel, brown or green, 3-13 levels above the
+/// surround, brighter on one side and towards the picture, 3-12 % of the radius wide) between
+/// the picture and a not-quite-black, noisy, JPEG-compressed surround: the circle is the ring's
+/// outer edge, where the light ends, within 0.5 px, and three quarters of the rim rays find it
+/// (measured 0.86-0.97; thresholds from the corners' noise alone leave 0.42-0.67, or refuse).
+#[test]
+fn housing_ring() {
+    let casts = [DVec3::new(1.0, 0.72, 0.45), DVec3::new(0.62, 1.0, 0.55), DVec3::new(0.9, 0.8, 0.6), DVec3::new(1.0, 0.6, 0.4)];
+    let mut results = Vec::new();
+    for (k, mut rng) in rngs(6).enumerate() {
+        let (w, h) = (rng.random_range(1800..2600), rng.random_range(1500..1800));
+        let c = random_circle(&mut rng, w, h);
+        let width = c.radius * rng.random_range(0.03..0.12);
+        let inner = Circle::new(c.cx, c.cy, c.radius - width);
+        let cast = casts[k % casts.len()];
+        let (dim, lit) = (rng.random_range(0.012..0.02), rng.random_range(0.025..0.05));
+        let floor = rng.random_range(0.01..0.04);
+        let phi0 = rng.random_range(-3.1..3.1);
+        let fov = rng.random_range(180.0..200.0);
+        let shade = |p: DVec2| {
+            let (r, phi) = polar(&c, p);
+            if r <= inner.radius {
+                picture(&inner, fov, p)
+            } else if r <= c.radius {
+                let side = 0.5 + 0.5 * (phi - phi0).cos();
+                let towards = (c.radius - r) / width;
+                DVec3::splat(floor) + cast * (dim + (lit - dim) * side) * (1.0 + 1.5 * towards)
+            } else {
+                DVec3::splat(floor)
+            }
+        };
+        let img = noisy_jpeg(synth::draw(w, h, &shade), &mut rng, 3.0, 80);
+        results.push(try_check("housing ring", &img, &c, 0.5, 0.5, 0.75));
+    }
+    all_pass(results);
+}
+
+/// A rim vignetted almost into a dark-grey, noisy surround on one side and soft there (a blur
+/// growing to a few pixels), crisp and bright on the other.
+#[test]
+fn one_sided_soft_rim() {
+    let mut results = Vec::new();
+    for mut rng in rngs(6) {
+        let (w, h) = (rng.random_range(500..720), rng.random_range(400..480));
+        let c = random_circle(&mut rng, w, h);
+        let grey = rng.random_range(0.06..0.12);
+        let phi0 = rng.random_range(-3.1..3.1);
+        let shade = |p: DVec2| {
+            let (r, phi) = polar(&c, p);
+            let side = 0.5 + 0.5 * (phi - phi0).cos();
+            let blur = 0.5 + 3.5 * side;
+            // Coverage of a rim blurred by a logistic of width `blur`.
+            let cover = 1.0 / (1.0 + ((r - c.radius) / (0.55 * blur)).exp());
+            let gain = 1.0 - 0.75 * side * (r / c.radius).min(1.0).powi(2);
+            // Light adds to the surround's black level; none reaches past the rim.
+            let light = if r < c.radius + 6.0 * blur { picture(&c, 185.0, p) * gain } else { DVec3::ZERO };
+            DVec3::splat(grey) + light * cover
+        };
+        let img = noisy_jpeg(synth::draw(w, h, &shade), &mut rng, 4.0, 75);
+        results.push(try_check("one-sided soft rim", &img, &c, 1.0, 1.0, 0.0));
+    }
+    all_pass(results);
+}
+
+/// An image circle 0.5 % elliptical (non-square pixels): the circle is the ellipse's centre and
+/// mean radius within 0.1 px, and the ellipse is reported (semi-axes within 0.1 px, the major
+/// axis's direction within 3°); the same picture drawn round reports no ellipse.
+#[test]
+fn slightly_elliptical() {
+    let mut failed = Vec::new();
+    for mut rng in rngs(6) {
+        let (w, h) = (rng.random_range(500..720), rng.random_range(400..480));
+        let c = random_circle(&mut rng, w, h);
+        let angle: f64 = rng.random_range(0.0..180.0);
+        let (ca, sa) = (angle.to_radians().cos(), angle.to_radians().sin());
+        for (a, b) in [(c.radius * 1.0025, c.radius * 0.9975), (c.radius, c.radius)] {
+            // The picture of the round lens, stretched by a/R along the major axis and by b/R
+            // across it.
+            let shade = |p: DVec2| {
+                let d = p - DVec2::new(c.cx, c.cy);
+                let (u, v) = ((d.x * ca + d.y * sa) * c.radius / a, (-d.x * sa + d.y * ca) * c.radius / b);
+                let q = DVec2::new(c.cx + u * ca - v * sa, c.cy + u * sa + v * ca);
+                if (q - DVec2::new(c.cx, c.cy)).length() <= c.radius { picture(&c, 185.0, q) } else { DVec3::ZERO }
+            };
+            let mut img = synth::draw(w, h, &shade);
+            add_noise(&mut img, &mut rng, 2.0 / 255.0);
+            let d = match detect(&img.into()) {
+                Ok(d) => d,
+                Err(e) => {
+                    failed.push(format!("{a:.2}x{b:.2}: no circle: {e}"));
+                    continue;
+                }
+            };
+            let (ec, er) = err(&d, &c);
+            eprintln!("ellipse {a:.2}x{b:.2} at {angle:.1}°: centre off {ec:.3}, radius off {er:.3}, reported {:?}", d.ellipse);
+            if ec > 0.1 || er > 0.1 {
+                failed.push(format!("{a:.2}x{b:.2}: circle {:?} for {c:?}", d.circle));
+            }
+            match d.ellipse {
+                Some(e) if a != b => {
+                    let turn = (e.angle_deg - angle).rem_euclid(180.0);
+                    if (e.major - a).abs() > 0.1 || (e.minor - b).abs() > 0.1 || turn.min(180.0 - turn) > 3.0 {
+                        failed.push(format!("{a:.2}x{b:.2} at {angle:.1}°: reported {e:?}"));
+                    }
+                }
+                None if a == b => {}
+                other => failed.push(format!("{a:.2}x{b:.2}: reported {other:?}")),
+            }
+        }
+    }
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
+}
+
+/// A circle larger than the frame with only the four corners dark: found from the corner arcs
+/// within 1 % of the radius, or refused, never a wrong circle; while the corners hold a fair
+/// arc (the radius up to 95 % of the half-diagonal) it is found.
+#[test]
+fn only_the_corners_dark() {
+    let mut failed = Vec::new();
+    for (k, mut rng) in rngs(8).enumerate() {
+        let (w, h) = (rng.random_range(560..720), rng.random_range(420..480));
+        let half_diagonal = f64::from(w).hypot(f64::from(h)) / 2.0;
+        let share = 0.86 + 0.0175 * k as f64;
+        let c = Circle::new(
+            f64::from(w) / 2.0 + rng.random_range(-6.0..6.0),
+            f64::from(h) / 2.0 + rng.random_range(-6.0..6.0),
+            half_diagonal * share,
+        );
+        let mut img = synth::fisheye(w, h, &c, 190.0);
+        add_noise(&mut img, &mut rng, 2.0 / 255.0);
+        match detect(&img.into()) {
+            Ok(d) => {
+                let (ec, er) = err(&d, &c);
+                eprintln!("corners: r/half-diagonal {share:.3}: found, centre off {ec:.2}, radius off {er:.2}");
+                if ec > 0.01 * c.radius || er > 0.01 * c.radius {
+                    failed.push(format!("r/half-diagonal {share:.3}: found {:?} for {c:?}", d.circle));
+                }
+            }
+            Err(e) => {
+                eprintln!("corners: r/half-diagonal {share:.3}: refused: {e}");
+                if share <= 0.95 {
+                    failed.push(format!("r/half-diagonal {share:.3}: refused: {e}"));
+                }
+            }
+        }
+    }
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
 }

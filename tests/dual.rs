@@ -223,5 +223,13 @@ fn align_finds_the_back_lens_rotation() {
     let out = defish(&["-v", "correct", "--dual", "--align", input.to_str().unwrap(), "-o", dir.path().join("s.png").to_str().unwrap()]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
-    assert!(err.contains("aligned on") && err.contains("--back-rotation 2.0"), "{err}");
+    // The printed turn, reusable as --back-rotation, is the truth's to the estimate's error.
+    let printed: Vec<f64> = err
+        .split("--back-rotation ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .map(|v| v.split(',').filter_map(|x| x.parse().ok()).collect())
+        .unwrap_or_default();
+    assert!(err.contains("aligned on") && printed.len() == 3, "{err}");
+    assert!(printed.iter().zip(TURN_DEG).all(|(a, b)| (a - b).abs() < 0.05), "{printed:?}: {err}");
 }
