@@ -27,7 +27,9 @@
 //!    circle fit with a least-squares polish keeps the rim points that agree; dark content that
 //!    touches the rim (a black floor) gives points inside the circle, which are rejected. Where
 //!    the fit moved the centre by more than 1 % of the radius (a seed pulled aside by a ring that
-//!    the binarised copy holds only in part), the rays are cast again from the fitted centre.
+//!    the binarised copy holds only in part), the rays are cast again from the fitted centre. A
+//!    ring seen on part of the rim only (the rays elsewhere find the picture's edge) is told by
+//!    a consistent gap outside the circle of the steepest edges, which shares its centre.
 //!    The supporting points' scatter is the fit's residual; where they show an ellipse (pixels
 //!    that are not square), it is reported beside the circle.
 //! 5. **Refusal.** With no uniform corners, too few rim points, or rim points that do not agree,
@@ -656,6 +658,21 @@ impl<'a> Profile<'a> {
     }
 }
 
+/// How far the ray from `c` along `u` stays inside the frame (with a pixel's margin for the
+/// bilinear sample).
+fn frame_exit(px: &Pixels<'_>, c: DVec2, u: DVec2) -> f64 {
+    let (w, h) = (f64::from(px.width), f64::from(px.height));
+    let mut exit = f64::INFINITY;
+    for (uc, cc, size) in [(u.x, c.x, w), (u.y, c.y, h)] {
+        if uc > 1e-12 {
+            exit = exit.min((size - 1.0 - cc) / uc);
+        } else if uc < -1e-12 {
+            exit = exit.min((1.0 - cc) / uc);
+        }
+    }
+    exit
+}
+
 /// Step 4 on one ray: the rim point along direction `u` from `c`, searching radii `lo..hi`.
 /// The rim is where the light ends: the outermost sustained departure from the surround. It is
 /// found on the binarised copy first (in steps of half its pixel), then on the full-resolution
@@ -668,17 +685,7 @@ impl<'a> Profile<'a> {
 /// vignetting does not move it). `None` when the ray leaves the frame while still inside the
 /// picture (clipped), or finds no crossing.
 fn rim_on_ray(px: &Pixels<'_>, b: &Binarised, c: DVec2, u: DVec2, (lo, hi): (f64, f64), soft: f64) -> Option<f64> {
-    let (w, h) = (f64::from(px.width), f64::from(px.height));
-    // How far the ray stays inside the frame (with a pixel's margin for the bilinear sample).
-    let mut exit = f64::INFINITY;
-    for (uc, cc, size) in [(u.x, c.x, w), (u.y, c.y, h)] {
-        if uc > 1e-12 {
-            exit = exit.min((size - 1.0 - cc) / uc);
-        } else if uc < -1e-12 {
-            exit = exit.min((1.0 - cc) / uc);
-        }
-    }
-    let start = hi.min(exit);
+    let start = hi.min(frame_exit(px, c, u));
     if start <= lo + 8.0 {
         return None;
     }
@@ -1044,16 +1051,29 @@ pub fn detect_dual(img: &DynamicImage) -> Result<(Detection, Detection), (bool, 
     Ok((front, back))
 }
 
+/// The steepest rise from the surround into the picture along a ray on the reduced copy
+/// (radii `lo..hi`): the picture's own edge, where a housing ring lies outside it.
+fn steepest_edge(b: &Binarised, c: DVec2, u: DVec2, lo: f64, hi: f64) -> Option<f64> {
+    let f = f64::from(b.coarse.factor);
+    let step = f / 2.0;
+    let d: Vec<f32> = (0..).map(|k| hi - step * f64::from(k)).take_while(|&t| t > lo).map(|t| b.coarse_distance(c + u * t)).collect();
+    (2..d.len().saturating_sub(2))
+        .map(|i| (i, d[i + 2] - d[i - 2]))
+        .filter(|&(_, rise)| rise > b.coarse_tau)
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| hi - step * i as f64)
+}
+
 /// Step 4's rays: the rim points on [`RAYS`] rays cast from `around`'s centre whose rim point
 /// (at `around`'s radius) is inside the frame, searching from a fifth of the radius outside it
-/// to a fifth inside; and how many rays were cast.
-fn rim_points(px: &Pixels<'_>, b: &Binarised, around: &Circle) -> (Vec<DVec2>, usize) {
+/// to a fifth inside; the steepest edge on each of those rays; and how many rays were cast.
+fn rim_points(px: &Pixels<'_>, b: &Binarised, around: &Circle) -> (Vec<DVec2>, Vec<DVec2>, usize) {
     let centre = DVec2::new(around.cx, around.cy);
     let margin = 0.2 * around.radius + 3.0 * f64::from(b.coarse.factor);
     let (lo, hi) = ((around.radius - margin).max(1.0), around.radius + margin);
     // How far a soft rim may rise: 1.5 % of the radius, at least 8 px.
     let soft = (0.015 * around.radius).max(8.0);
-    let mut points = Vec::new();
+    let (mut points, mut edges) = (Vec::new(), Vec::new());
     let mut in_frame = 0usize;
     for k in 0..RAYS {
         let a = k as f64 / RAYS as f64 * std::f64::consts::TAU;
@@ -1067,8 +1087,46 @@ fn rim_points(px: &Pixels<'_>, b: &Binarised, around: &Circle) -> (Vec<DVec2>, u
         if let Some(t) = rim_on_ray(px, b, centre, u, (lo, hi), soft) {
             points.push(centre + u * t);
         }
+        if let Some(t) = steepest_edge(b, centre, u, lo, hi.min(frame_exit(px, centre, u))) {
+            edges.push(centre + u * t);
+        }
     }
-    (points, in_frame)
+    (points, edges, in_frame)
+}
+
+/// A housing ring that the rim points show on part of the rim only (lit on one side, too
+/// faint on the other, where the rays find the picture's own edge): the fit of those mixed
+/// points is a circle shifted between the two. The ring and the picture share their centre,
+/// so where at least a fifth of the rays find the rim outside the picture's edge circle by a
+/// consistent gap, the circle is the ring's: the edge circle's centre and the rays' median
+/// distance on the ring, supported by the rim points on the ring or on the picture's edge.
+/// `None` when the rim points show no such ring, or where the ring and its picture explain no
+/// more rays than the fit alone (`supported` of them).
+fn partial_ring(points: &[DVec2], edges: &[DVec2], (fitted, supported): (&Circle, usize), in_frame: usize, f: f64) -> Option<(Circle, Vec<bool>)> {
+    if edges.len() < 12 {
+        return None;
+    }
+    let (edge, _) = robust_fit(edges, *fitted);
+    let centre = DVec2::new(edge.cx, edge.cy);
+    let gap = |p: DVec2| (p - centre).length() - edge.radius;
+    let least = (2.0 * f).max(3.0);
+    let ring: Vec<usize> = (0..points.len()).filter(|&k| gap(points[k]) > least).collect();
+    if (ring.len() as f64) < 0.2 * in_frame as f64 {
+        return None;
+    }
+    let mut gaps: Vec<f32> = ring.iter().map(|&k| gap(points[k]) as f32).collect();
+    let g = f64::from(median(&mut gaps));
+    let mut dev: Vec<f32> = gaps.iter().map(|&v| (f64::from(v) - g).abs() as f32).collect();
+    if f64::from(median(&mut dev)) * 1.4826 > (2.0 * f).max(0.25 * g) {
+        return None;
+    }
+    let mut radii: Vec<f32> = ring.iter().map(|&k| (points[k] - centre).length() as f32).collect();
+    let circle = Circle::new(edge.cx, edge.cy, f64::from(median(&mut radii)));
+    let tol = (0.004 * circle.radius).max(1.5).max(f);
+    let on = |c: &Circle, p: DVec2| residual(c, p) < tol;
+    let mask: Vec<bool> = points.iter().map(|&p| on(&circle, p) || on(&edge, p)).collect();
+    // Only where the ring and its picture explain more rays than the fit alone.
+    (mask.iter().filter(|&&m| m).count() > supported).then_some((circle, mask))
 }
 
 /// Finds the image circle of a fisheye picture.
@@ -1081,7 +1139,7 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
 
     // Step 4: rim points at full resolution, then a robust fit.
     let tau = b.otsu.min(floor(b.full_sigma));
-    let (points, in_frame) = rim_points(&px, &b, &seed);
+    let (points, edges, in_frame) = rim_points(&px, &b, &seed);
     if points.len() < 12 {
         return Err(NoCircle::NoRim(format!(
             "only {} rim points were found on {in_frame} rays inside the frame",
@@ -1092,13 +1150,16 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
     // Rays again from the fitted centre where it moved from the seed's by more than 1 % of the
     // radius: a seed pulled aside by a rim that the binarised copy holds only in part (a housing
     // ring lit on one side) casts its rays obliquely across the rim, their windows off-centre.
-    let (mut points, mut in_frame) = (points, in_frame);
+    let (mut points, mut edges, mut in_frame) = (points, edges, in_frame);
     if (circle.cx - seed.cx).hypot(circle.cy - seed.cy) > (0.01 * circle.radius).max(1.0) {
-        let (again, n) = rim_points(&px, &b, &circle);
+        let (again, e, n) = rim_points(&px, &b, &circle);
         if again.len() >= 12 {
             (circle, mask) = robust_fit(&again, circle);
-            (points, in_frame) = (again, n);
+            (points, edges, in_frame) = (again, e, n);
         }
+    }
+    if let Some((ring, on)) = partial_ring(&points, &edges, (&circle, mask.iter().filter(|&&m| m).count()), in_frame, f64::from(coarse.factor)) {
+        (circle, mask) = (ring, on);
     }
     let (inliers, outliers): (Vec<_>, Vec<_>) = points.iter().zip(&mask).partition(|(_, &m)| m);
     let inliers: Vec<DVec2> = inliers.into_iter().map(|(p, _)| *p).collect();
@@ -1130,7 +1191,9 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
             outside as f64 / area as f64 * 100.0
         )));
     }
-    let residual = (inliers.iter().map(|&p| residual(&circle, p).powi(2)).sum::<f64>() / inliers.len() as f64).sqrt();
+    // The scatter of the points on the circle (a partial ring's picture-edge supporters apart).
+    let near: Vec<f64> = inliers.iter().map(|&p| residual(&circle, p)).filter(|&r| r < (0.01 * circle.radius).max(3.0)).collect();
+    let residual = (near.iter().map(|r| r * r).sum::<f64>() / near.len().max(1) as f64).sqrt();
     let ellipse = ellipse_of(&inliers, &circle);
     Ok(Detection { circle, confidence, rim_visible, seed, inliers, outliers, residual, ellipse, surround: bg.colour, threshold: tau })
 }

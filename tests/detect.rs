@@ -330,9 +330,26 @@ fn polar(c: &Circle, p: DVec2) -> (f64, f64) {
 /// surround, brighter on one side and towards the picture, 3-12 % of the radius wide) between
 /// the picture and a not-quite-black, noisy, JPEG-compressed surround: the circle is the ring's
 /// outer edge, where the light ends, within 0.5 px, and three quarters of the rim rays find it
-/// (measured 0.86-0.97; thresholds from the corners' noise alone leave 0.42-0.67, or refuse).
+/// (measured 0.87-0.97; thresholds from the corners' noise alone leave 0.42-0.69, or refuse).
 #[test]
 fn housing_ring() {
+    all_pass(rings(|rng| (rng.random_range(0.012..0.02), rng.random_range(0.025..0.05)), 0.5, 0.75));
+}
+
+/// A housing ring lit on one side only (4-6 levels at its outer edge there), fading to nothing
+/// on the other, where the light ends at the picture's own edge: the ring and the picture share
+/// their centre, and the circle is the ring's within 1.5 px (measured 1.08), the rays on the
+/// ring or on the picture's edge supporting it (without that, four of the six are refused with
+/// a third of the rays agreeing on one circle).
+#[test]
+fn housing_ring_lit_on_one_side() {
+    all_pass(rings(|rng| (0.0, rng.random_range(0.015..0.025)), 1.5, 0.5));
+}
+
+/// Six pictures of about 2000×1600 with a housing ring, its outer edge's brightness above the
+/// surround going from `levels().0` on its dark side to `levels().1` on its lit side; each
+/// checked to `tol` px with at least `min_confidence` of the rays agreeing.
+fn rings(levels: impl Fn(&mut ChaCha8Rng) -> (f64, f64), tol: f64, min_confidence: f64) -> Vec<Result<(f64, f64), String>> {
     let casts = [DVec3::new(1.0, 0.72, 0.45), DVec3::new(0.62, 1.0, 0.55), DVec3::new(0.9, 0.8, 0.6), DVec3::new(1.0, 0.6, 0.4)];
     let mut results = Vec::new();
     for (k, mut rng) in rngs(6).enumerate() {
@@ -341,7 +358,7 @@ fn housing_ring() {
         let width = c.radius * rng.random_range(0.03..0.12);
         let inner = Circle::new(c.cx, c.cy, c.radius - width);
         let cast = casts[k % casts.len()];
-        let (dim, lit) = (rng.random_range(0.012..0.02), rng.random_range(0.025..0.05));
+        let (dim, lit) = levels(&mut rng);
         let floor = rng.random_range(0.01..0.04);
         let phi0 = rng.random_range(-3.1..3.1);
         let fov = rng.random_range(180.0..200.0);
@@ -358,9 +375,9 @@ fn housing_ring() {
             }
         };
         let img = noisy_jpeg(synth::draw(w, h, &shade), &mut rng, 3.0, 80);
-        results.push(try_check("housing ring", &img, &c, 0.5, 0.5, 0.75));
+        results.push(try_check("housing ring", &img, &c, tol, tol, min_confidence));
     }
-    all_pass(results);
+    results
 }
 
 /// A rim vignetted almost into a dark-grey, noisy surround on one side and soft there (a blur
