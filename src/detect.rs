@@ -595,9 +595,9 @@ const LEAST_DEPARTURE: f32 = 3.0 / 255.0;
 
 /// One ray's radial profile at full resolution, sampled every [`STEP`] px inward from radius
 /// `outer`: how far the colour averaged across the ray departs from the surround. The average
-/// is taken before the departure, so noise averages out
-/// instead of adding up, and a faint rim (a dim housing ring, a vignetted edge) stands out of
-/// a noisy surround. Samples are taken as far in as they are asked for.
+/// is taken before the departure, so noise averages out instead of adding up, and a faint rim
+/// (a dim housing ring, a vignetted edge) stands out of a noisy surround. Samples are taken as
+/// far in as they are asked for.
 struct Profile<'a> {
     px: &'a Pixels<'a>,
     bg: Background,
