@@ -10,15 +10,13 @@
 //!
 //! YUV stays YUV: each plane is remapped at its own resolution, with its chroma siting, and the
 //! output keeps the input's header (chroma format, frame rate, aspect, interlacing, comments)
-//! with only the size changed. The container is read with the `y4m` crate; the output header is
-//! written here because the crate's encoder drops the interlace and comment fields, and a frame
-//! cut short reaches the caller as a plain end of stream, so a counting reader tells the two
-//! apart.
+//! with only the size changed. The container is read here: the header checked field by field
+//! ([`crate::y4m_header`]), then each frame's `FRAME` line and its planes, at any depth ffmpeg
+//! writes (8 bits, or 9 to 16 in two little-endian bytes); a frame cut short is an error naming
+//! the frame, not the end of the stream.
 
-use std::cell::Cell;
 use std::collections::VecDeque;
 use std::io::{self, Read, Write};
-use std::rc::Rc;
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::Arc;
 use std::time::Instant;
@@ -245,27 +243,31 @@ struct Chroma {
 }
 
 impl Chroma {
-    fn of(c: y4m::Colorspace) -> Result<Self, StreamError> {
-        use y4m::Colorspace as C;
+    /// The format a YUV4MPEG2 `C` tag names (without the `C`).
+    fn of(tag: &str) -> Result<Self, StreamError> {
         // Siting as ffmpeg reads these tags: 420 and 420jpeg centred, 420mpeg2 left (co-sited
         // horizontally with the even luma column), 420paldv top-left; 4:2:2 co-sited left.
+        // ffmpeg writes its 9- to 16-bit 4:2:0 with centred chroma (as C420jpeg).
         let at = |planes, sub, offset: [f32; 2], bits| Self { planes, sub, offset, bits };
-        Ok(match c {
-            C::Cmono => at(0, (1, 1), [0.0, 0.0], 8),
-            C::Cmono12 => at(0, (1, 1), [0.0, 0.0], 12),
-            C::C420 | C::C420jpeg => at(2, (2, 2), [0.0, 0.0], 8),
-            C::C420mpeg2 => at(2, (2, 2), [-0.5, 0.0], 8),
-            C::C420paldv => at(2, (2, 2), [-0.5, -0.5], 8),
-            C::C422 => at(2, (2, 1), [-0.5, 0.0], 8),
-            C::C444 => at(2, (1, 1), [0.0, 0.0], 8),
-            // ffmpeg writes its 10- and 12-bit 4:2:0 with centred chroma (as C420jpeg).
-            C::C420p10 => at(2, (2, 2), [0.0, 0.0], 10),
-            C::C420p12 => at(2, (2, 2), [0.0, 0.0], 12),
-            C::C422p10 => at(2, (2, 1), [-0.5, 0.0], 10),
-            C::C422p12 => at(2, (2, 1), [-0.5, 0.0], 12),
-            C::C444p10 => at(2, (1, 1), [0.0, 0.0], 10),
-            C::C444p12 => at(2, (1, 1), [0.0, 0.0], 12),
-            other => return Err(StreamError::Header(format!("colour format {other:?} is not one defish streams"))),
+        let deep = |name: &str, prefix: &str| name.strip_prefix(prefix).and_then(|b| b.parse::<u32>().ok()).filter(|b| (9..=16).contains(b));
+        Ok(match tag {
+            "mono" => at(0, (1, 1), [0.0, 0.0], 8),
+            "420" | "420jpeg" => at(2, (2, 2), [0.0, 0.0], 8),
+            "420mpeg2" => at(2, (2, 2), [-0.5, 0.0], 8),
+            "420paldv" => at(2, (2, 2), [-0.5, -0.5], 8),
+            "422" => at(2, (2, 1), [-0.5, 0.0], 8),
+            "444" => at(2, (1, 1), [0.0, 0.0], 8),
+            t => match (deep(t, "mono"), deep(t, "420p"), deep(t, "422p"), deep(t, "444p")) {
+                (Some(b), ..) => at(0, (1, 1), [0.0, 0.0], b),
+                (_, Some(b), ..) => at(2, (2, 2), [0.0, 0.0], b),
+                (_, _, Some(b), _) => at(2, (2, 1), [-0.5, 0.0], b),
+                (.., Some(b)) => at(2, (1, 1), [0.0, 0.0], b),
+                _ => {
+                    return Err(StreamError::Header(format!(
+                        "colour format C{t} is not one defish streams (mono, 420, 420jpeg, 420mpeg2, 420paldv, 422, 444, and mono, 420p, 422p, 444p with 9 to 16 bits)"
+                    )))
+                }
+            },
         })
     }
 
@@ -382,26 +384,13 @@ fn le16(b: &[u8]) -> Vec<u16> {
     b.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect()
 }
 
-/// Counts the bytes that pass, so that a frame cut short can be told from the end.
-struct Counting<R> {
-    inner: R,
-    count: Rc<Cell<u64>>,
-}
-
-impl<R: Read> Read for Counting<R> {
-    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
-        let n = self.inner.read(buf)?;
-        self.count.set(self.count.get() + n as u64);
-        Ok(n)
-    }
-}
-
 /// Where frames come from.
 enum Source<R: Read> {
     Raw { reader: R, frame_len: usize },
     /// Raw planar YUV: whole frames read into `buf`, split into planes on upload.
     Planar { reader: R, frame_len: usize, buf: Vec<u8> },
-    Y4m { decoder: y4m::Decoder<Counting<io::Chain<io::Cursor<Vec<u8>>, R>>>, count: Rc<Cell<u64>>, frame_len: usize },
+    /// YUV4MPEG2: each frame's `FRAME` line, then its planes, read into `buf`.
+    Y4m { reader: R, frame_len: usize, buf: Vec<u8> },
 }
 
 impl<R: Read> Source<R> {
@@ -415,17 +404,13 @@ impl<R: Read> Source<R> {
                     g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
                 }
             }
-            Source::Y4m { decoder, count, frame_len } => {
-                let before = count.get();
-                match decoder.read_frame() {
-                    Ok(f) => {
-                        let (y, u, v) = (f.get_y_plane(), f.get_u_plane(), f.get_v_plane());
-                        buf[..y.len()].copy_from_slice(y);
-                        buf[y.len()..y.len() + u.len()].copy_from_slice(u);
-                        buf[y.len() + u.len()..].copy_from_slice(v);
-                        Ok(true)
-                    }
-                    Err(e) => y4m_end(e, count.get() - before, index, *frame_len),
+            Source::Y4m { reader, frame_len, .. } => {
+                if !frame_line(reader, index, *frame_len)? {
+                    return Ok(false);
+                }
+                match read_full(reader, &mut buf[..*frame_len])? {
+                    g if g == *frame_len => Ok(true),
+                    g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
                 }
             }
         }
@@ -473,16 +458,16 @@ impl<R: Read> Source<R> {
                 up.chunk = chunk;
                 result
             }
-            Source::Y4m { decoder, count, frame_len } => {
-                let before = count.get();
-                match decoder.read_frame() {
-                    Ok(f) => {
-                        for (i, plane) in [f.get_y_plane(), f.get_u_plane(), f.get_v_plane()].into_iter().take(up.specs.len()).enumerate() {
-                            fill.write_rows(i, 0, plane);
-                        }
+            Source::Y4m { reader, frame_len, buf } => {
+                if !frame_line(reader, index, *frame_len)? {
+                    return Ok(false);
+                }
+                match read_full(reader, &mut buf[..])? {
+                    g if g == *frame_len => {
+                        up.frame(fill, buf);
                         Ok(true)
                     }
-                    Err(e) => y4m_end(e, count.get() - before, index, *frame_len),
+                    g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
                 }
             }
         }
@@ -513,7 +498,7 @@ fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Sourc
         Input::Y4m => {
             // The header is checked here field by field, then handed to the crate again.
             let mut reader = reader;
-            let mut line = crate::y4m_header::read_line(&mut reader).map_err(StreamError::Header)?;
+            let line = crate::y4m_header::read_line(&mut reader).map_err(StreamError::Header)?;
             let head = crate::y4m_header::parse(&line).map_err(StreamError::Header)?;
             if head.width > max_side || head.height > max_side {
                 return Err(StreamError::Header(format!(
@@ -521,33 +506,13 @@ fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Sourc
                     head.width, head.height
                 )));
             }
-            line.push(b'\n');
-            let count = Rc::new(Cell::new(0));
-            let counting = Counting { inner: io::Cursor::new(line).chain(reader), count: count.clone() };
-            let side = max_side as usize;
-            let limits = y4m::Limits { bytes: side * side * 3 };
-            let decoder = y4m::Decoder::new_with_limits(counting, limits).map_err(|e| match e {
-                y4m::Error::UnknownColorspace => StreamError::Header(format!(
-                    "colour format C{} is not one defish streams (mono, 420, 420jpeg, 420mpeg2, 420paldv, 422, 444)",
-                    head.colour
-                )),
-                y4m::Error::IoError(e) => StreamError::Read(e),
-                other => StreamError::Header(format!("{other}")),
-            })?;
-            count.set(0);
-            let (w, h) = (decoder.get_width(), decoder.get_height());
-            if w > side || h > side {
-                return Err(StreamError::Header(format!(
-                    "frame size {w}x{h} is beyond this GPU adapter's {max_side} px a side"
-                )));
-            }
-            let chroma = Chroma::of(decoder.get_colorspace())?;
-            let (w, h) = (w as u32, h as u32);
+            let chroma = Chroma::of(&head.colour)?;
+            let (w, h) = (head.width, head.height);
             let frame_len = chroma.frame_len((w, h));
-            let raw_params = decoder.get_raw_params().to_vec();
+            let raw_params = line.strip_prefix(b"YUV4MPEG2").unwrap_or_default().to_vec();
             Ok((
                 Shape { in_size: (w, h), frame_len, kind: Kind::Yuv { chroma, raw_params: Some(raw_params), nv12: false } },
-                Source::Y4m { decoder, count, frame_len },
+                Source::Y4m { reader, frame_len, buf: vec![0; frame_len] },
             ))
         }
     }
@@ -571,19 +536,32 @@ fn read_full(reader: &mut impl Read, buf: &mut [u8]) -> Result<usize, StreamErro
     Ok(got)
 }
 
-/// A YUV4MPEG2 frame that did not arrive: the end of the stream, or why not.
-fn y4m_end(e: y4m::Error, read: u64, index: u64, frame_len: usize) -> Result<bool, StreamError> {
-    match e {
-        y4m::Error::EOF => {
-            if read == 0 {
-                return Ok(false);
-            }
-            // "FRAME" and its parameters end at the first newline of the frame.
-            let got = (read as usize).saturating_sub(6);
-            Err(StreamError::Truncated { frame: index + 1, got, expected: frame_len })
+/// Reads a YUV4MPEG2 frame's `FRAME` line (its parameters, if any, are not used): `Ok(false)`
+/// at a clean end of the stream, before any byte of a frame.
+fn frame_line(reader: &mut impl Read, index: u64, frame_len: usize) -> Result<bool, StreamError> {
+    let mut line = Vec::new();
+    let mut b = [0u8];
+    loop {
+        match reader.read(&mut b) {
+            Ok(0) if line.is_empty() => return Ok(false),
+            Ok(0) => return Err(StreamError::Truncated { frame: index + 1, got: 0, expected: frame_len }),
+            Ok(_) if b[0] == b'\n' => break,
+            Ok(_) => line.push(b[0]),
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(StreamError::Read(e)),
         }
-        y4m::Error::IoError(e) => Err(StreamError::Read(e)),
-        e => Err(StreamError::Header(format!("frame {}: {e}", index + 1))),
+        if line.len() > crate::y4m_header::MAX_LINE {
+            return Err(StreamError::Header(format!("frame {}: its FRAME line is longer than {} bytes", index + 1, crate::y4m_header::MAX_LINE)));
+        }
+    }
+    if line == b"FRAME" || line.starts_with(b"FRAME ") {
+        Ok(true)
+    } else {
+        Err(StreamError::Header(format!(
+            "frame {}: '{}' where a FRAME line should be (frames of another size than the header's W, H and C?)",
+            index + 1,
+            String::from_utf8_lossy(&line[..line.len().min(40)])
+        )))
     }
 }
 

@@ -9,7 +9,7 @@
 
 use std::io::Read;
 
-/// The longest header line read (the `y4m` crate's limit too).
+/// The longest header line read (and FRAME line).
 pub const MAX_LINE: usize = 1024;
 
 /// The colour formats a YUV4MPEG2 header can name (`C` values), as ffmpeg writes them.

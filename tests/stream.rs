@@ -433,8 +433,8 @@ fn view_path_moves_the_view_frame_by_frame() {
     assert!(err.contains("view path, frame 3") && err.contains("--hfov"), "{err}");
 }
 
-/// 10- and 12-bit YUV4MPEG2 (`C420p10`, `C422p10`, `C444p12`, as ffmpeg writes them:
-/// little-endian 16-bit samples) stays at its depth through the GPU: every plane of a frame
+/// 10-, 12- and 16-bit YUV4MPEG2 (`C420p10`, `C422p10`, `C444p12`, `C444p16`, `Cmono16`, as
+/// ffmpeg writes them: little-endian 16-bit samples) stays at its depth through the GPU: every plane of a frame
 /// within one level (at its depth) of the f64 reference of its geometry on all but 0.1 % of the
 /// samples, the header kept; raw `yuv420p10le` and `p010le` give the same planes as `C420p10`.
 #[test]
@@ -443,12 +443,19 @@ fn deep_yuv_stays_deep() {
     let luma: Vec<u16> = synth::fisheye(w, h, &circle(), 190.0).pixels().map(|p| u16::from(p[1]) * 4 + (u16::from(p[0]) & 3)).collect();
     let m = Mapping::new(circle(), 190.0, None).unwrap();
     let out_size = (m.view.width, m.view.height);
-    for (tag, sub, offset, bits) in [("C420p10", (2u32, 2u32), (0.0, 0.0), 10u32), ("C422p10", (2, 1), (-0.5, 0.0), 10), ("C444p12", (1, 1), (0.0, 0.0), 12)] {
+    for (tag, sub, offset, bits) in [
+        ("C420p10", (2u32, 2u32), (0.0, 0.0), 10u32),
+        ("C422p10", (2, 1), (-0.5, 0.0), 10),
+        ("C444p12", (1, 1), (0.0, 0.0), 12),
+        ("C444p16", (1, 1), (0.0, 0.0), 16),
+        ("Cmono16", (1, 1), (0.0, 0.0), 16),
+    ] {
+        let count = if tag.starts_with("Cmono") { 1 } else { 3 };
         let (cw, ch) = (w.div_ceil(sub.0), h.div_ceil(sub.1));
         let max = (1u32 << bits) - 1;
         let chroma = |k: u32| -> Vec<u16> { (0..cw * ch).map(|i| (((i % cw) * 7 + (i / cw) * 11 + k * 300) % max) as u16).collect() };
         let scale_luma: Vec<u16> = luma.iter().map(|&v| (u32::from(v) << (bits - 10)) as u16).collect();
-        let planes = [scale_luma, chroma(1), chroma(2)];
+        let planes = &[scale_luma, chroma(1), chroma(2)][..count];
         let bytes: Vec<u8> = planes.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
         let mut y4m = format!("YUV4MPEG2 W{w} H{h} F25:1 Ip A1:1 {tag} XCOLORRANGE=LIMITED\nFRAME\n").into_bytes();
         y4m.extend_from_slice(&bytes);
@@ -457,10 +464,10 @@ fn deep_yuv_stays_deep() {
         assert_eq!(String::from_utf8_lossy(&out[..nl]), format!("YUV4MPEG2 W{} H{} F25:1 Ip A1:1 {tag} XCOLORRANGE=LIMITED", out_size.0, out_size.1));
         let body = &out[nl + 1 + 6..];
         let (ocw, och) = (out_size.0.div_ceil(sub.0), out_size.1.div_ceil(sub.1));
-        let sizes = [(out_size.0, out_size.1), (ocw, och), (ocw, och)];
+        let sizes = &[(out_size.0, out_size.1), (ocw, och), (ocw, och)][..count];
         assert_eq!(body.len(), sizes.iter().map(|(a, b)| (a * b * 2) as usize).sum::<usize>(), "{tag}: frame size");
         let mut at = 0;
-        for (p, ((ow, oh), src)) in sizes.iter().zip(&planes).enumerate() {
+        for (p, ((ow, oh), src)) in sizes.iter().zip(planes).enumerate() {
             let n = (ow * oh) as usize;
             let got: Vec<u16> = body[at..at + 2 * n].chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]])).collect();
             at += 2 * n;
@@ -470,9 +477,13 @@ fn deep_yuv_stays_deep() {
             };
             let fill = if p == 0 { 16u16 << (bits - 8) } else { 128u16 << (bits - 8) };
             let want = reference::render_plane(View { width: sw, height: sh, channels: 1, data: src }, &m, Interp::Bilinear, (*ow, *oh), scale, off, fill);
-            let misses = got.iter().zip(&want).filter(|(g, e)| g.abs_diff(**e) > 1).count();
-            let same = got.iter().zip(&want).filter(|(g, e)| g == e).count() as f64 / n as f64;
-            eprintln!("{tag} plane {p}: identical {same:.4}, {misses} of {n} more than one level off");
+            // One level at the samples' depth; at 16 bits the GPU's float weights leave a few
+            // units (measured at most 4 of 65535), so there 8.
+            let level = if bits == 16 { 8 } else { 1 };
+            let misses = got.iter().zip(&want).filter(|(g, e)| g.abs_diff(**e) > level).count();
+            let same = got.iter().zip(&want).filter(|(g, e)| g.abs_diff(**e) <= level / 2).count() as f64 / n as f64;
+            let worst = got.iter().zip(&want).map(|(g, e)| g.abs_diff(*e)).max().unwrap_or(0);
+            eprintln!("{tag} plane {p}: within half a level {same:.4}, {misses} of {n} more than one level off, worst {worst}");
             // Measured 99.5-99.9 %; rounding by truncation measures about half.
             assert!(same >= 0.99, "{tag} plane {p}: identical on {same:.4}");
             assert!(got.iter().all(|&v| u32::from(v) <= max), "{tag} plane {p}: samples past {bits} bits");
