@@ -72,10 +72,8 @@ pub struct Detection {
     /// The rim as an ellipse, where it is measurably one (sensor pixels that are not square,
     /// a calibration's affine terms); `circle` is still the circle that `--circle` takes.
     pub ellipse: Option<Ellipse>,
-    /// The surround colour (RGB, 0–1) and the binarisation threshold on the distance from it.
+    /// The surround colour (RGB, 0–1).
     pub surround: [f32; 3],
-    /// Threshold on the distance from the surround colour (0–1).
-    pub threshold: f32,
 }
 
 /// An image circle drawn slightly out of round: centre, semi-axes (px) and the direction of
@@ -1138,7 +1136,6 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
     let (coarse, bg, region, area) = (&b.coarse, b.bg, &b.region, b.area);
 
     // Step 4: rim points at full resolution, then a robust fit.
-    let tau = b.otsu.min(floor(b.full_sigma));
     let (points, edges, in_frame) = rim_points(&px, &b, &seed);
     if points.len() < 12 {
         return Err(NoCircle::NoRim(format!(
@@ -1195,7 +1192,7 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
     let near: Vec<f64> = inliers.iter().map(|&p| residual(&circle, p)).filter(|&r| r < (0.01 * circle.radius).max(3.0)).collect();
     let residual = (near.iter().map(|r| r * r).sum::<f64>() / near.len().max(1) as f64).sqrt();
     let ellipse = ellipse_of(&inliers, &circle);
-    Ok(Detection { circle, confidence, rim_visible, seed, inliers, outliers, residual, ellipse, surround: bg.colour, threshold: tau })
+    Ok(Detection { circle, confidence, rim_visible, seed, inliers, outliers, residual, ellipse, surround: bg.colour })
 }
 
 /// A picture of what the detector found: the input (as 8-bit RGB, dimmed a little) with the
