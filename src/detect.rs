@@ -955,7 +955,8 @@ fn visible_fraction(c: &Circle, w: u32, h: u32) -> f64 {
 /// Steps 1–2 on a picture: the surround, the threshold and the disc region.
 struct Binarised {
     coarse: Coarse,
-    /// The coarse copy's distance from the surround, and the threshold the rays use on it.
+    /// The coarse copy's departure from the surround ([`Background::departure`]), and the
+    /// threshold the rays use on it.
     distance: Vec<f32>,
     coarse_tau: f32,
     bg: Background,
@@ -977,7 +978,7 @@ fn readable(img: &DynamicImage) -> std::borrow::Cow<'_, DynamicImage> {
 }
 
 impl Binarised {
-    /// The coarse distance map at full-resolution position `p`, bilinear.
+    /// The coarse copy's departure from the surround at full-resolution position `p`, bilinear.
     fn coarse_distance(&self, p: DVec2) -> f32 {
         let (w, h) = (self.coarse.width, self.coarse.height);
         let q = p / f64::from(self.coarse.factor) - DVec2::splat(0.5);

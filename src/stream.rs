@@ -419,58 +419,48 @@ impl<R: Read> Source<R> {
     /// Reads the next frame straight into `fill` (through `up`'s conversions); `Ok(false)` at
     /// a clean end of the stream. Raw frames go a chunk of rows at a time.
     fn next_into(&mut self, up: &mut Upload, fill: &mut Fill, index: u64) -> Result<bool, StreamError> {
-        match self {
-            Source::Planar { reader, frame_len, buf } => match read_full(reader, &mut buf[..])? {
-                0 => Ok(false),
-                g if g == *frame_len => {
-                    up.frame(fill, buf);
-                    Ok(true)
-                }
-                g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
-            },
-            Source::Raw { reader, frame_len } => {
-                let line = up.raw_line();
-                let rows = *frame_len / line;
-                let per = (CHUNK / line).max(1);
-                let mut chunk = std::mem::take(&mut up.chunk);
-                chunk.resize(per.min(rows) * line, 0);
-                let (mut y, mut got) = (0, 0);
-                let result = loop {
-                    if y == rows {
-                        break Ok(true);
-                    }
-                    let n = per.min(rows - y);
-                    let buf = &mut chunk[..n * line];
-                    let read = match read_full(reader, buf) {
-                        Ok(r) => r,
-                        Err(e) => break Err(e),
-                    };
-                    got += read;
-                    if read < buf.len() {
-                        break match got {
-                            0 => Ok(false),
-                            g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
-                        };
-                    }
-                    up.raw_rows(fill, y, buf);
-                    y += n;
-                };
-                up.chunk = chunk;
-                result
+        // Whole frames (planar YUV, raw or in YUV4MPEG2) are read as `next` reads them, into
+        // the source's buffer, then split into their planes.
+        if let Source::Planar { buf, .. } | Source::Y4m { buf, .. } = self {
+            let mut frame = std::mem::take(buf);
+            let more = self.next(&mut frame, index);
+            if let Ok(true) = more {
+                up.frame(fill, &frame);
             }
-            Source::Y4m { reader, frame_len, buf } => {
-                if !frame_line(reader, index, *frame_len)? {
-                    return Ok(false);
-                }
-                match read_full(reader, &mut buf[..])? {
-                    g if g == *frame_len => {
-                        up.frame(fill, buf);
-                        Ok(true)
-                    }
-                    g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
-                }
+            if let Source::Planar { buf, .. } | Source::Y4m { buf, .. } = self {
+                *buf = frame;
             }
+            return more;
         }
+        let Source::Raw { reader, frame_len } = self else { unreachable!("whole frames are read above") };
+        let line = up.raw_line();
+        let rows = *frame_len / line;
+        let per = (CHUNK / line).max(1);
+        let mut chunk = std::mem::take(&mut up.chunk);
+        chunk.resize(per.min(rows) * line, 0);
+        let (mut y, mut got) = (0, 0);
+        let result = loop {
+            if y == rows {
+                break Ok(true);
+            }
+            let n = per.min(rows - y);
+            let buf = &mut chunk[..n * line];
+            let read = match read_full(reader, buf) {
+                Ok(r) => r,
+                Err(e) => break Err(e),
+            };
+            got += read;
+            if read < buf.len() {
+                break match got {
+                    0 => Ok(false),
+                    g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
+                };
+            }
+            up.raw_rows(fill, y, buf);
+            y += n;
+        };
+        up.chunk = chunk;
+        result
     }
 }
 

@@ -285,7 +285,7 @@ fn detect_command() {
     assert!((field("cx") - 301.5).abs() < 0.5 && (field("cy") - 218.25).abs() < 0.5, "{json}");
     assert!((field("radius") - 190.0).abs() < 0.5, "{json}");
     assert!(field("confidence") > 0.9, "{json}");
-    assert!(field("residual") < 0.2, "{json}");
+    assert!(field("residual") < 0.1, "{json}"); // measured 0.06
     assert!(obj.get("ellipse").is_none(), "a round rim reported as an ellipse: {json}");
     let pic = image::open(&overlay).unwrap();
     assert_eq!((pic.width(), pic.height()), (640, 440));
