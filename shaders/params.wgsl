@@ -22,7 +22,8 @@ struct Params {
     rot: array<vec4<f32>, 3>,     // 128: rows of the view's rotation (view to camera)
     fill: vec4<f32>,              // 176: colour where there is no source, in sample levels
     src: vec4<u32>,               // 192: source texture width, height; the whole source plane's width, height
-    dst: vec4<u32>,               // 208: output plane width, height, -, source strip width (cached route)
+    dst: vec4<u32>,               // 208: output plane width, height, a dual frame's first column of the
+                                  //      back lens's half (source plane), source strip width (cached route)
     plane: vec4<f32>,             // 224: plane to frame coordinates: frame = plane * xy + zw
     tile: vec4<f32>,              // 240: where the source texture (xy) and the output (zw) sit in their
                                   //      planes: both 0 but for a picture done in tiles

@@ -59,22 +59,24 @@ struct Footprint2 {
     n: vec2<u32>,
 }
 
-fn jacobian_step(id: vec2<u32>, q: vec2<f32>, step: vec2<f32>) -> vec2<f32> {
+// The step of one lens's source position (the back lens's of a dual frame where `back`) from
+// pixel `id` (source q) to its neighbour `step` away.
+fn jacobian_step(id: vec2<u32>, q: vec2<f32>, step: vec2<f32>, back: bool) -> vec2<f32> {
     let c = vec2<f32>(id) + vec2<f32>(0.5);
-    let ahead = plane_source_at(c + step);
+    let ahead = lens_source_at(c + step, back);
     if ahead.x != OUTSIDE {
         return ahead - q;
     }
-    let behind = plane_source_at(c - step);
+    let behind = lens_source_at(c - step, back);
     if behind.x != OUTSIDE {
         return q - behind;
     }
     return vec2<f32>(0.0);
 }
 
-fn aa_footprint(id: vec2<u32>, q: vec2<f32>) -> Footprint2 {
-    let jx = jacobian_step(id, q, vec2<f32>(1.0, 0.0));
-    let jy = jacobian_step(id, q, vec2<f32>(0.0, 1.0));
+fn aa_footprint(id: vec2<u32>, q: vec2<f32>, back: bool) -> Footprint2 {
+    let jx = jacobian_step(id, q, vec2<f32>(1.0, 0.0), back);
+    let jy = jacobian_step(id, q, vec2<f32>(0.0, 1.0), back);
     let n = vec2<u32>(clamp(ceil(vec2<f32>(length(jx), length(jy)) - vec2<f32>(1e-3)), vec2<f32>(1.0), vec2<f32>(AA_MAX)));
     return Footprint2(jx, jy, n);
 }
@@ -145,15 +147,16 @@ fn remap8(id: vec2<u32>) -> u32 {
     let q = plane_source(id);
     let inside = q.x != OUTSIDE;
     if AA && inside {
-        return aa_sample8(id, q);
+        return aa_sample8(id, q, false);
     }
     return select(fill8(), tex_sample8(select(vec2<f32>(0.5), q, inside)), inside);
 }
 
-// The 8-bit value of pixel `id` (source q) averaged over its footprint (each sub-sample
-// rounded as the plain sample is, the mean rounded once more).
-fn aa_sample8(id: vec2<u32>, q: vec2<f32>) -> u32 {
-    let f = aa_footprint(id, q);
+// The 8-bit value of pixel `id` (source q; of a dual frame's back lens where `back`) averaged
+// over its footprint (each sub-sample rounded as the plain sample is, the mean rounded once
+// more).
+fn aa_sample8(id: vec2<u32>, q: vec2<f32>, back: bool) -> u32 {
+    let f = aa_footprint(id, q, back);
     if all(f.n == vec2<u32>(1u)) {
         return tex_sample8(q);
     }
@@ -176,7 +179,7 @@ fn remap16(id: vec2<u32>) -> vec4<u32> {
     var v = params.fill;
     if q.x != OUTSIDE {
         if AA {
-            v = aa_sample16(id, q);
+            v = aa_sample16(id, q, false);
         } else {
             v = sample16(q);
         }
@@ -185,8 +188,8 @@ fn remap16(id: vec2<u32>) -> vec4<u32> {
 }
 
 // The 16-bit value (f32, before rounding) of pixel `id` averaged over its footprint.
-fn aa_sample16(id: vec2<u32>, q: vec2<f32>) -> vec4<f32> {
-    let f = aa_footprint(id, q);
+fn aa_sample16(id: vec2<u32>, q: vec2<f32>, back: bool) -> vec4<f32> {
+    let f = aa_footprint(id, q, back);
     if all(f.n == vec2<u32>(1u)) {
         return sample16(q);
     }
@@ -348,13 +351,29 @@ fn kernel_sample16(q: vec2<f32>) -> vec4<f32> {
 // both see a direction, the front lens's weight falls from 1 to 0 across the seam by a
 // smoothstep of half the difference of the two polar angles over the blend's width
 // (params.dual.x; 0: a hard seam); where one sees it, that one alone. Each lens's sample is
-// its plain sample (rounded as one lens's is), the blend rounded once more. The f64 twin is
+// its plain sample (rounded as one lens's is), the blend rounded once more. The weight is
+// taken in steps of 1/BLEND_ONE and the blend is integer arithmetic, exact, so that every
+// route (the cached one keeps the steps in its map) gives the same bytes. The f64 twin is
 // `Mapping::dual_source` in src/geometry.rs and the dual branch of src/reference.rs.
 
 struct DualSource {
     front: vec2<f32>,
     back: vec2<f32>,
-    w: f32,
+    // The front lens's weight in steps of 1 / BLEND_ONE.
+    k: u32,
+}
+
+// Steps of the blend's weight (keep in sync with `BLEND_STEPS` in src/geometry.rs).
+const BLEND_ONE: u32 = 2048u;
+
+// a k + b (BLEND_ONE - k) over BLEND_ONE, rounded (halves up), for 8-bit packed words.
+fn blend8(a: u32, b: u32, k: u32) -> u32 {
+    return pack8(blend(unpack8(a), unpack8(b), k));
+}
+
+// The same for samples of up to 16 bits (65535 BLEND_ONE + BLEND_ONE / 2 < 2^32).
+fn blend(a: vec4<u32>, b: vec4<u32>, k: u32) -> vec4<u32> {
+    return (a * k + b * (BLEND_ONE - k) + vec4<u32>(BLEND_ONE / 2u)) / BLEND_ONE;
 }
 
 fn back_direction(d: vec3<f32>) -> vec3<f32> {
@@ -368,6 +387,33 @@ fn plane_split() -> f32 {
     return (params.dual.y - params.plane.z) / params.plane.x;
 }
 
+// Whether lens position q (plane coordinates) lies in the half of its lens (the back one
+// where `back`).
+fn in_half(q: vec2<f32>, back: bool) -> bool {
+    let split = plane_split();
+    let size = vec2<f32>(params.src.zw);
+    if back {
+        return q.x >= split && q.y >= 0.0 && all(q <= size);
+    }
+    return all(q >= vec2<f32>(0.0)) && q.x <= split && q.y <= size.y;
+}
+
+// The chain of one lens (the back lens of a dual frame where `back`) for output plane position
+// c: its source position in the plane, inside its half, or OUTSIDE. For one lens, the chain.
+fn lens_source_at(c: vec2<f32>, back: bool) -> vec2<f32> {
+    if !DUAL {
+        return plane_source_at(c);
+    }
+    let v = camera_direction(c);
+    var d = v.xyz;
+    if back {
+        d = back_direction(d);
+    }
+    let s = lens_position(d, back);
+    let q = to_plane(s.xy);
+    return select(vec2<f32>(OUTSIDE), q, v.w != 0.0 && s.z <= 1.0 && in_half(q, back));
+}
+
 fn dual_source(id: vec2<u32>) -> DualSource {
     let v = camera_direction(vec2<f32>(id) + vec2<f32>(0.5));
     let d = v.xyz;
@@ -378,11 +424,9 @@ fn dual_source(id: vec2<u32>) -> DualSource {
     let sb = lens_position(db, true);
     let qf = to_plane(sf.xy);
     let qb = to_plane(sb.xy);
-    let split = plane_split();
-    let size = vec2<f32>(params.src.zw);
     let seen = v.w != 0.0;
-    let fv = seen && sf.z <= 1.0 && all(qf >= vec2<f32>(0.0)) && qf.x <= split && qf.y <= size.y;
-    let bv = seen && sb.z <= 1.0 && qb.x >= split && qb.y >= 0.0 && all(qb <= size);
+    let fv = seen && sf.z <= 1.0 && in_half(qf, false);
+    let bv = seen && sb.z <= 1.0 && in_half(qb, true);
     let s = 0.5 * (atan2(length(db.xy), db.z) - atan2(length(d.xy), d.z));
     var w = select(0.0, 1.0, s >= 0.0);
     if params.dual.x > 0.0 {
@@ -390,12 +434,15 @@ fn dual_source(id: vec2<u32>) -> DualSource {
     }
     w = select(w, 0.0, !fv);
     w = select(w, 1.0, !bv);
-    return DualSource(select(vec2<f32>(OUTSIDE), qf, fv), select(vec2<f32>(OUTSIDE), qb, bv), w);
+    let k = u32(round(w * f32(BLEND_ONE)));
+    return DualSource(select(vec2<f32>(OUTSIDE), qf, fv), select(vec2<f32>(OUTSIDE), qb, bv), k);
 }
 
 // Clamps the texels that follow to one lens's half (texture coordinates: the tile's shift).
+// The back lens's first column of the plane is params.dst.z (the host's
+// `Back::first_column`).
 fn set_half(back: bool) {
-    let first_back = i32(ceil(plane_split()));
+    let first_back = i32(params.dst.z);
     let top = vec2<i32>(params.tile.xy);
     let lo = select(vec2<i32>(0, 0), vec2<i32>(first_back, 0), back) - top;
     let hi = select(vec2<i32>(first_back - 1, i32(params.src.w) - 1), vec2<i32>(params.src.zw) - vec2<i32>(1), back) - top;
@@ -408,17 +455,25 @@ fn dual_remap8(id: vec2<u32>) -> u32 {
     if s.front.x == OUTSIDE && s.back.x == OUTSIDE {
         return fill8();
     }
-    var a = vec4<f32>(0.0);
-    var b = vec4<f32>(0.0);
+    var a = 0u;
+    var b = 0u;
     if s.front.x != OUTSIDE {
         set_half(false);
-        a = vec4<f32>(unpack8(tex_sample8(s.front)));
+        if AA {
+            a = aa_sample8(id, s.front, false);
+        } else {
+            a = tex_sample8(s.front);
+        }
     }
     if s.back.x != OUTSIDE {
         set_half(true);
-        b = vec4<f32>(unpack8(tex_sample8(s.back)));
+        if AA {
+            b = aa_sample8(id, s.back, true);
+        } else {
+            b = tex_sample8(s.back);
+        }
     }
-    return pack8(vec4<u32>(floor(a * s.w + b * (1.0 - s.w) + vec4<f32>(0.5))));
+    return blend8(a, b, s.k);
 }
 
 fn dual_remap16(id: vec2<u32>) -> vec4<u32> {
@@ -426,15 +481,23 @@ fn dual_remap16(id: vec2<u32>) -> vec4<u32> {
     if s.front.x == OUTSIDE && s.back.x == OUTSIDE {
         return vec4<u32>(floor(params.fill + vec4<f32>(0.5)));
     }
-    var a = vec4<f32>(0.0);
-    var b = vec4<f32>(0.0);
+    var a = vec4<u32>(0u);
+    var b = vec4<u32>(0u);
     if s.front.x != OUTSIDE {
         set_half(false);
-        a = floor(sample16(s.front) + vec4<f32>(0.5));
+        if AA {
+            a = vec4<u32>(floor(aa_sample16(id, s.front, false) + vec4<f32>(0.5)));
+        } else {
+            a = vec4<u32>(floor(sample16(s.front) + vec4<f32>(0.5)));
+        }
     }
     if s.back.x != OUTSIDE {
         set_half(true);
-        b = floor(sample16(s.back) + vec4<f32>(0.5));
+        if AA {
+            b = vec4<u32>(floor(aa_sample16(id, s.back, true) + vec4<f32>(0.5)));
+        } else {
+            b = vec4<u32>(floor(sample16(s.back) + vec4<f32>(0.5)));
+        }
     }
-    return vec4<u32>(floor(a * s.w + b * (1.0 - s.w) + vec4<f32>(0.5)));
+    return blend(a, b, s.k);
 }

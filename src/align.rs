@@ -67,7 +67,7 @@ impl Luma {
                     crate::model::Lens::Ideal { circle, .. } => {
                         (x as f64 + 0.5 - circle.cx).hypot(y as f64 + 0.5 - circle.cy) <= circle.radius - 0.5
                     }
-                    crate::model::Lens::Calibrated { .. } => true,
+                    crate::model::Lens::Calibrated { .. } => lens.unproject(glam::DVec2::new(x as f64 + 0.5, y as f64 + 0.5)).is_some(),
                 };
                 mask.push(if inside { 1.0 } else { 0.0 });
             }

@@ -190,7 +190,7 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
             let lens = crate::setup::LensChoice::Ideal { kind: crate::model::Ideal::Equidistant, fov_deg: 190.0 };
             let view = crate::setup::ViewChoice { size: Some((side, side / 2)), ..Default::default() };
             let circles = (Circle::new(q, 2.0 * q, q), Circle::new(3.0 * q, 2.0 * q, q));
-            let dual = crate::setup::dual_mapping(&lens, &view, &Default::default(), circles, side, side)?;
+            let dual = crate::setup::dual_mapping((&lens, &lens), &view, &Default::default(), Some(circles), side, side)?;
             let spec = PlaneSpec::full(PlaneFormat::Rgba8, side, side, &dual);
             let mut c = stream_case(remapper, &dual, spec, &input, n, Routing::Stream)?;
             c.name = "dual".into();

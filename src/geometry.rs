@@ -168,7 +168,18 @@ pub struct DualSource {
     pub front_weight: f64,
 }
 
+/// The steps of a rendered blend's weight: the GPU takes the front lens's weight in
+/// 1/`BLEND_STEPS` (keep in sync with `BLEND_ONE` in shaders/sample.wgsl).
+pub const BLEND_STEPS: f64 = 2048.0;
+
 impl Back {
+    /// The first column of the back lens's half in a plane whose samples sit on the frame's
+    /// grid at `plane · scale + offset` (a subsampled chroma plane, by its siting): the first
+    /// whose position is at or right of the split.
+    pub fn first_column(&self, scale: f64, offset: f64) -> u32 {
+        ((f64::from(self.split) - offset) / scale).ceil().max(0.0) as u32
+    }
+
     /// The back lens's frame direction of front-frame direction `d`.
     pub fn direction(&self, d: DVec3) -> DVec3 {
         self.rotation.transpose() * DVec3::new(-d.x, d.y, -d.z)

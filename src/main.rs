@@ -125,12 +125,14 @@ struct ChainArgs {
     #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R", allow_hyphen_values = true, help_heading = "Lens")]
     circle: Option<Circle>,
     /// A calibration file instead of --lens and --circle: OpenCV fisheye YAML or XML, kalibr
-    /// camchain YAML (pinhole-equidistant or ds), OCamCalib calib_results.txt.
+    /// camchain YAML (pinhole-equidistant or ds), OCamCalib calib_results.txt. With --dual,
+    /// twice: the front lens's, then the back lens's, each calibrated on its half of the frame
+    /// (or once: a kalibr camchain with --camera twice).
     #[arg(long, value_name = "FILE", conflicts_with_all = ["lens", "circle"], help_heading = "Lens")]
-    calib: Option<PathBuf>,
-    /// The camera of a kalibr camchain (default cam0).
+    calib: Vec<PathBuf>,
+    /// The camera of a kalibr camchain (default cam0); with --dual, twice: front, then back.
     #[arg(long, value_name = "NAME", requires = "calib", help_heading = "Lens")]
-    camera: Option<String>,
+    camera: Vec<String>,
     /// The output projection.
     #[arg(long, value_enum, default_value_t = ProjectionArg::Latlong, help_heading = "View")]
     projection: ProjectionArg,
@@ -197,10 +199,36 @@ impl ChainArgs {
     /// The lens and view choices, range-checked (usage errors) and with the calibration file
     /// read (its errors are not usage errors).
     fn choices(&self, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice)> {
+        if self.calib.len() > 1 || self.camera.len() > 1 {
+            return Err(usage("--calib and --camera are given once for one lens (twice with --dual: the front lens, then the back one)"));
+        }
         self.choices_for(size, 180.0)
     }
 
-    /// [`ChainArgs::choices`] with `default_fov` for a lens without --fov (190 for --dual).
+    /// A dual frame's calibrated lenses (SPEC §11): `--calib FRONT --calib BACK` (with no
+    /// --camera or two), or one kalibr camchain with `--camera FRONT --camera BACK`; `None`
+    /// for ideal lenses. --fov (default 190) limits each.
+    fn dual_calibrations(&self) -> anyhow::Result<Option<(LensChoice, LensChoice)>> {
+        let load = |path: &PathBuf, camera: Option<&String>| -> anyhow::Result<LensChoice> {
+            let calib = defish::calib::load(path, camera.map(String::as_str))?;
+            Ok(LensChoice::Calibrated { calib, fov_deg: Some(self.fov.unwrap_or(DUAL_FOV)) })
+        };
+        let (c, k) = (&self.calib, &self.camera);
+        Ok(match (c.len(), k.len()) {
+            (0, _) => None,
+            (2, 0) => Some((load(&c[0], None)?, load(&c[1], None)?)),
+            (2, 2) => Some((load(&c[0], Some(&k[0]))?, load(&c[1], Some(&k[1]))?)),
+            (1, 2) => Some((load(&c[0], Some(&k[0]))?, load(&c[0], Some(&k[1]))?)),
+            _ => {
+                return Err(usage(
+                    "with --dual, --calib gives both lenses: --calib FRONT --calib BACK, or one kalibr camchain with --camera FRONT --camera BACK",
+                ))
+            }
+        })
+    }
+
+    /// [`ChainArgs::choices`] with `default_fov` for a lens without --fov (190 for --dual); the
+    /// first --calib for the lens.
     fn choices_for(&self, size: Option<(u32, u32)>, default_fov: f64) -> anyhow::Result<(LensChoice, ViewChoice)> {
         use defish::model::{Ideal, Projection};
         let projection = match self.projection {
@@ -218,7 +246,7 @@ impl ChainArgs {
             size,
         };
         view.check().map_err(|e| usage(&e.to_string()))?;
-        let lens = match &self.calib {
+        let lens = match self.calib.first() {
             None => {
                 let kind = match self.lens {
                     LensArg::Equidistant => Ideal::Equidistant,
@@ -231,7 +259,7 @@ impl ChainArgs {
                 lens
             }
             Some(path) => LensChoice::Calibrated {
-                calib: defish::calib::load(path, self.camera.as_deref())?,
+                calib: defish::calib::load(path, self.camera.first().map(String::as_str))?,
                 fov_deg: self.fov,
             },
         };
@@ -245,11 +273,11 @@ struct DualArgs {
     /// The frame holds two lenses side by side, back to back (a 360° camera): the left half
     /// looks forward, the right half back. --fov defaults to 190, the output to the whole
     /// sphere (latlong 360x180°).
-    #[arg(long, conflicts_with_all = ["circle", "calib"], help_heading = "Dual fisheye")]
+    #[arg(long, conflicts_with = "circle", help_heading = "Dual fisheye")]
     dual: bool,
     /// The two image circles, front (left) then back (right), in frame coordinates; without
-    /// it, each is detected in its half.
-    #[arg(long, value_parser = parse_circles, value_name = "CX,CY,R:CX,CY,R", requires = "dual", allow_hyphen_values = true, help_heading = "Dual fisheye")]
+    /// it (and without --calib), each is detected in its half.
+    #[arg(long, value_parser = parse_circles, value_name = "CX,CY,R:CX,CY,R", requires = "dual", conflicts_with = "calib", allow_hyphen_values = true, help_heading = "Dual fisheye")]
     circles: Option<(Circle, Circle)>,
     /// How the back lens is turned from exactly back to back: yaw, pitch, roll in degrees (as
     /// --yaw, --pitch, --roll).
@@ -266,23 +294,29 @@ struct DualArgs {
     align: bool,
 }
 
-/// The dual options of a command, when --dual is given: their choice and the circles.
-type Dual = Option<(setup::DualChoice, Option<(Circle, Circle)>)>;
+/// The dual options of a command, when --dual is given: their choice and how the lenses are
+/// given (the command's lens is the front one).
+type Dual = Option<(setup::DualChoice, setup::DualLenses)>;
 
 impl DualArgs {
     /// The lens, view and sampler of `chain` and `sampling` (output `size`) with these dual
-    /// options, checked: with --dual, --fov defaults to 190 and --antialias is not taken yet.
+    /// options, checked: with --dual, --fov defaults to 190.
     fn with(&self, chain: &ChainArgs, sampling: &SamplingArgs, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice, defish::Sampling, Dual)> {
-        let (lens, view) = chain.choices_for(size, if self.dual { DUAL_FOV } else { 180.0 })?;
-        let sampling = sampling.sampling()?;
-        if self.dual && sampling.antialias {
-            return Err(usage("--antialias does not yet take --dual"));
+        if !self.dual {
+            let (lens, view) = chain.choices(size)?;
+            return Ok((lens, view, sampling.sampling()?, None));
         }
-        let dual = self.dual.then(|| {
-            let choice = setup::DualChoice { back_rotation_deg: self.back_rotation.unwrap_or([0.0; 3]), blend_deg: self.blend, align: self.align };
-            (choice, self.circles)
-        });
-        Ok((lens, view, sampling, dual))
+        let (mut lens, view) = chain.choices_for(size, DUAL_FOV)?;
+        let sampling = sampling.sampling()?;
+        let lenses = match chain.dual_calibrations()? {
+            Some((front, back)) => {
+                lens = front;
+                setup::DualLenses::Calibrated(back)
+            }
+            None => setup::DualLenses::Ideal(self.circles),
+        };
+        let choice = setup::DualChoice { back_rotation_deg: self.back_rotation.unwrap_or([0.0; 3]), blend_deg: self.blend, align: self.align };
+        Ok((lens, view, sampling, Some((choice, lenses))))
     }
 }
 
@@ -694,20 +728,29 @@ impl Correction<'_> {
         let encoded = decode::read(input, Budget::CPU)?;
         let (w, h) = (encoded.header.width, encoded.header.height);
         still::check_output(input, output, format, encoded.header.color)?;
-        if let Some((choice, circles)) = &self.dual {
-            let mapping_for = |c: (Circle, Circle)| -> anyhow::Result<Mapping> {
-                check_circle(&c.0, w, h)?;
-                check_circle(&c.1, w, h)?;
-                let mapping = setup::dual_mapping(&self.lens, &self.view, choice, c, w, h)?;
+        if let Some((choice, lenses)) = &self.dual {
+            let mapping_for = |c: Option<(Circle, Circle)>| -> anyhow::Result<Mapping> {
+                for circle in c.iter().flat_map(|c| [c.0, c.1]) {
+                    check_circle(&circle, w, h)?;
+                }
+                let back = match lenses {
+                    setup::DualLenses::Calibrated(back) => back,
+                    setup::DualLenses::Ideal(_) => &self.lens,
+                };
+                let mapping = setup::dual_mapping((&self.lens, back), &self.view, choice, c, w, h)?;
                 check_size("output", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
                 Ok(mapping)
             };
-            let given = circles.map(mapping_for).transpose()?;
+            let given = match lenses {
+                setup::DualLenses::Ideal(None) => None,
+                setup::DualLenses::Ideal(Some(c)) => Some(mapping_for(Some(*c))?),
+                setup::DualLenses::Calibrated(_) => Some(mapping_for(None)?),
+            };
             let (img, metadata) = encoded.decode_with_metadata()?;
             log.say(|| format!("read {} ({w}x{h}, {:?})", encoded.name, img.color()));
             let mut mapping = match given {
                 Some(m) => m,
-                None => mapping_for(find_circles(&img, &encoded.name, log)?)?,
+                None => mapping_for(Some(find_circles(&img, &encoded.name, log)?))?,
             };
             if choice.align {
                 let a = defish::align::estimate(&img, &mapping).map_err(|e| anyhow::anyhow!("cannot align {}: {e}", encoded.name))?;

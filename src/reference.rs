@@ -3,7 +3,7 @@
 
 use glam::DVec2;
 
-use crate::geometry::Mapping;
+use crate::geometry::{Mapping, BLEND_STEPS};
 use crate::raster::{Channel, View};
 use crate::Sampling;
 
@@ -44,29 +44,30 @@ pub fn render_plane<T: Channel>(
             let c = DVec2::new(f64::from(col), f64::from(row)) + 0.5;
             let Some(q) = source(c) else { continue };
             let base = (row as usize * w as usize + col as usize) * src.channels;
-            let plain = |q: DVec2, ch: usize| T::from_f64(src.sample(q, ch, sampling.interp));
-            let grid = sampling.antialias.then(|| footprint(&source, c, q)).filter(|&(_, _, n)| n != (1, 1));
+            let grid = sampling.antialias.then(|| footprint(&source, c, q));
             for ch in 0..src.channels {
-                out[base + ch] = match grid {
-                    None => plain(q, ch),
-                    // SPEC §10: the kernel averaged over the pixel's footprint, each sub-sample
-                    // rounded as a plain sample is, the mean rounded once more (as the shader).
-                    Some((jx, jy, (nx, ny))) => {
-                        let mut acc = 0.0;
-                        for j in 0..ny {
-                            for i in 0..nx {
-                                let u = (f64::from(i) + 0.5) / f64::from(nx) - 0.5;
-                                let v = (f64::from(j) + 0.5) / f64::from(ny) - 0.5;
-                                acc += plain(q + jx * u + jy * v, ch).into();
-                            }
-                        }
-                        T::from_f64(acc / f64::from(nx * ny))
-                    }
-                };
+                out[base + ch] = value(|q: DVec2| T::from_f64(src.sample(q, ch, sampling.interp)), q, grid);
             }
         }
     }
     out
+}
+
+/// The value at source `q` from `plain` (a rounded plain sample at a source position): the
+/// plain sample, or with an antialiasing `grid` (SPEC §10) the kernel averaged over the
+/// pixel's footprint, each sub-sample rounded as a plain sample is, the mean rounded once more
+/// (as the shader).
+fn value<T: Channel>(plain: impl Fn(DVec2) -> T, q: DVec2, grid: Option<(DVec2, DVec2, (u32, u32))>) -> T {
+    let Some((jx, jy, (nx, ny))) = grid.filter(|&(_, _, n)| n != (1, 1)) else { return plain(q) };
+    let mut acc = 0.0;
+    for j in 0..ny {
+        for i in 0..nx {
+            let u = (f64::from(i) + 0.5) / f64::from(nx) - 0.5;
+            let v = (f64::from(j) + 0.5) / f64::from(ny) - 0.5;
+            acc += plain(q + jx * u + jy * v).into();
+        }
+    }
+    T::from_f64(acc / f64::from(nx * ny))
 }
 
 /// The most sub-samples a side of an antialiased pixel (as the shader's `AA_MAX`).
@@ -100,9 +101,8 @@ fn render_dual<T: Channel>(
     scale: DVec2,
     offset: DVec2,
 ) -> Vec<T> {
-    assert!(!sampling.antialias, "antialiasing does not take dual frames");
     // The first column of the back lens's half, in plane coordinates.
-    let first_back = ((f64::from(back.split) - offset.x) / scale.x).ceil() as u32;
+    let first_back = back.first_column(scale.x, offset.x);
     let split = (f64::from(back.split) - offset.x) / scale.x;
     let half = |x0: u32, x1: u32| -> Vec<T> {
         let n = src.channels;
@@ -123,16 +123,32 @@ fn render_dual<T: Channel>(
         let q = to_plane(p);
         q.x >= split && q.y >= 0.0 && q.x <= pw && q.y <= ph
     };
+    // One lens's chain for output plane position c, kept in its half (antialiasing's
+    // footprints).
+    let lens_source = |c: DVec2, in_back: bool| -> Option<DVec2> {
+        let d = mapping.view.direction(c * scale + offset)?;
+        let p = if in_back { back.lens.project(back.direction(d)).filter(|&p| back_ok(p)) } else { mapping.lens.project(d).filter(|&p| front_ok(p)) }?;
+        Some(to_plane(p))
+    };
+    let shift = DVec2::new(f64::from(first_back), 0.0);
     for row in 0..h {
         for col in 0..w {
             let c = DVec2::new(f64::from(col), f64::from(row)) + 0.5;
             let Some(s) = mapping.dual_source_within(c * scale + offset, front_ok, back_ok) else { continue };
             let base = (row as usize * w as usize + col as usize) * src.channels;
+            // The weight in the shader's steps.
+            let k = (s.front_weight * BLEND_STEPS).round() / BLEND_STEPS;
+            let grid = |q: DVec2, in_back: bool| sampling.antialias.then(|| footprint(&|c| lens_source(c, in_back), c, q));
             for ch in 0..src.channels {
-                let plain = |view: &View<'_, T>, q: DVec2| -> f64 { T::from_f64(view.sample(q, ch, sampling.interp)).into() };
-                let a = s.front.map_or(0.0, |p| plain(&left, to_plane(p)));
-                let b = s.back.map_or(0.0, |p| plain(&right, to_plane(p) - DVec2::new(f64::from(first_back), 0.0)));
-                out[base + ch] = T::from_f64(a * s.front_weight + b * (1.0 - s.front_weight));
+                let a: f64 = s.front.map_or(0.0, |p| {
+                    let q = to_plane(p);
+                    value(|q| T::from_f64(left.sample(q, ch, sampling.interp)), q, grid(q, false)).into()
+                });
+                let b: f64 = s.back.map_or(0.0, |p| {
+                    let q = to_plane(p);
+                    value(|q| T::from_f64(right.sample(q - shift, ch, sampling.interp)), q, grid(q, true)).into()
+                });
+                out[base + ch] = T::from_f64(a * k + b * (1.0 - k));
             }
         }
     }

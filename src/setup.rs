@@ -176,24 +176,60 @@ pub struct DualChoice {
     pub align: bool,
 }
 
-/// The mapping of a dual-fisheye `width × height` frame (SPEC §11): the ideal lens `lens`
-/// (the same model and field of view for both) with circle `front` in the left half and `back`
-/// in the right one, through `view`, whose latlong and cylindrical spans default to 360°
-/// (with a latlong's 180°, `W = 2H`, `H = 2R`).
+/// How a dual-fisheye frame's two lenses are given (SPEC §11).
+#[derive(Debug, Clone, PartialEq)]
+pub enum DualLenses {
+    /// Ideal lenses of the command's `--lens` and `--fov`, with their circles (front, back;
+    /// frame coordinates), or `None` to detect them in each half.
+    Ideal(Option<(Circle, Circle)>),
+    /// A calibration a lens: the back one's (the command's lens is the front one's). Each was
+    /// made on its own half of the frame (or a picture that scales to it).
+    Calibrated(LensChoice),
+}
+
+/// The mapping of a dual-fisheye `width × height` frame (SPEC §11): lens `front` in the left
+/// half and `back` in the right one, through `view`, whose latlong and cylindrical spans
+/// default to 360° (with a latlong's 180°, `W = 2H`, `H = 2R`). Ideal lenses take `circles`
+/// (frame coordinates); a calibrated one is scaled to its half, the back one's positions moved
+/// into the frame's. Both lenses take one model (the shader runs one lens model a pipeline).
 pub fn dual_mapping(
-    lens: &LensChoice,
+    (front, back): (&LensChoice, &LensChoice),
     view: &ViewChoice,
     dual: &DualChoice,
-    (front, back): (Circle, Circle),
+    circles: Option<(Circle, Circle)>,
     width: u32,
     height: u32,
 ) -> Result<Mapping, crate::Error> {
-    if !matches!(lens, LensChoice::Ideal { .. }) {
-        return Err(crate::Error::Unsupported("a dual-fisheye frame takes ideal lenses (--lens, --fov); calibration files are not yet read for it".into()));
+    let split = width / 2;
+    let one = |lens: &LensChoice, circle: Option<Circle>, back: bool| -> Result<Lens, crate::Error> {
+        Ok(match lens {
+            LensChoice::Ideal { .. } => {
+                let circle = circle.ok_or_else(|| crate::Error::Unsupported("ideal lenses of a dual frame need their circles".into()))?;
+                lens.lens(Some(circle), width, height)?
+            }
+            LensChoice::Calibrated { .. } => {
+                let half = if back { width - split } else { split };
+                match lens.lens(None, half, height)? {
+                    Lens::Calibrated { model, theta_max } if back => Lens::Calibrated { model: model.shifted(f64::from(split)), theta_max },
+                    l => l,
+                }
+            }
+        })
+    };
+    let front_lens = one(front, circles.map(|c| c.0), false)?;
+    let back_lens = one(back, circles.map(|c| c.1), true)?;
+    let kind = |l: &Lens| match l {
+        Lens::Ideal { kind, .. } => kind.name(),
+        Lens::Calibrated { model, .. } => model.name(),
+    };
+    if kind(&front_lens) != kind(&back_lens) {
+        return Err(crate::Error::Unsupported(format!(
+            "the two lenses of a dual frame take one model; the front one is {}, the back one {}",
+            kind(&front_lens),
+            kind(&back_lens)
+        )));
     }
-    let front_lens = lens.lens(Some(front), width, height)?;
-    let back_lens = lens.lens(Some(back), width, height)?;
-    let alpha = front_lens.fov();
+    let alpha = front_lens.fov().min(back_lens.fov());
     let overlap = (alpha - PI).max(0.0);
     let blend = match dual.blend_deg {
         None => overlap,
@@ -211,7 +247,7 @@ pub fn dual_mapping(
     let view = ViewChoice { hfov_deg: view.hfov_deg.or(spans.then_some(360.0)), ..*view };
     let view = view.view(&front_lens, width, height)?;
     let [yaw, pitch, roll] = dual.back_rotation_deg.map(f64::to_radians);
-    let back = crate::geometry::Back { lens: back_lens, rotation: rotation(yaw, pitch, roll), blend, split: width / 2 };
+    let back = crate::geometry::Back { lens: back_lens, rotation: rotation(yaw, pitch, roll), blend, split };
     Ok(Mapping { lens: front_lens, view, dual: Some(back) })
 }
 

@@ -25,7 +25,7 @@ use image::{DynamicImage, GrayImage, ImageBuffer, RgbImage, RgbaImage};
 
 use crate::detect::{detect, NoCircle};
 use crate::geometry::{Circle, Mapping, ParamError};
-use crate::setup::{LensChoice, ViewChoice};
+use crate::setup::{DualLenses, LensChoice, ViewChoice};
 use crate::gpu::{Fill, Plan, PlaneFormat, PlaneSpec, Remapper, Route, Routing, Submitted};
 use crate::error::{check_circle, check_size};
 use crate::{Error, Interp, Sampling};
@@ -136,9 +136,10 @@ pub struct Options {
     /// A virtual camera: the view's yaw, pitch, roll and hfov frame by frame (they replace
     /// the view's own).
     pub view_path: Option<crate::view_path::ViewPath>,
-    /// A dual-fisheye stream (SPEC §11): its options and both circles (front, back), or
-    /// `None` to detect them in the halves of the first frame (luma for YUV) and keep them.
-    pub dual: Option<(crate::setup::DualChoice, Option<(Circle, Circle)>)>,
+    /// A dual-fisheye stream (SPEC §11): its options and its lenses (`lens` is the front
+    /// one): ideal ones with both circles (front, back), or `None` to detect them in the
+    /// halves of the first frame (luma for YUV) and keep them; or calibrated ones.
+    pub dual: Option<(crate::setup::DualChoice, DualLenses)>,
 }
 
 impl Options {
@@ -853,8 +854,8 @@ fn upload<R: Read>(
     let (iw, ih) = shape.in_size;
     // A dual stream's two circles: given, or found in the halves of the first frame.
     let circles = match (&opts.dual, any) {
-        (Some((_, Some(c))), _) => Some(*c),
-        (Some((_, None)), true) => {
+        (Some((_, DualLenses::Ideal(Some(c)))), _) => Some(*c),
+        (Some((_, DualLenses::Ideal(None))), true) => {
             let (f, b) = crate::detect::detect_dual(&shape.first_image(&held))
                 .map_err(|(back, reason)| StreamError::NoCircles { half: if back { "right" } else { "left" }, reason })?;
             Some((f.circle, b.circle))
@@ -862,7 +863,7 @@ fn upload<R: Read>(
         _ => None,
     };
     let (circle, detected) = match (opts.circle, any) {
-        _ if opts.dual.is_some() => (circles.map(|c| c.0), opts.dual.as_ref().is_some_and(|d| d.1.is_none())),
+        _ if opts.dual.is_some() => (circles.map(|c| c.0), matches!(opts.dual, Some((_, DualLenses::Ideal(None))))),
         (Some(c), _) => (Some(c), false),
         (None, true) if ideal => (Some(detect(&shape.first_image(&held))?.circle), true),
         (None, _) => (None, false),
@@ -872,7 +873,8 @@ fn upload<R: Read>(
     }
     // One lens or two, for a view.
     let make = |view: &ViewChoice| match (&opts.dual, circles) {
-        (Some((choice, _)), Some(c)) => crate::setup::dual_mapping(&opts.lens, view, choice, c, iw, ih),
+        (Some((choice, DualLenses::Calibrated(back))), _) => crate::setup::dual_mapping((&opts.lens, back), view, choice, None, iw, ih),
+        (Some((choice, _)), Some(c)) => crate::setup::dual_mapping((&opts.lens, &opts.lens), view, choice, Some(c), iw, ih),
         _ => crate::setup::mapping(&opts.lens, view, circle, iw, ih),
     };
     // With no frames and no circle, the (empty) output keeps the input's size.

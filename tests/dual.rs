@@ -31,7 +31,7 @@ fn frame() -> (DynamicImage, (Circle, Circle)) {
 
 fn mapping(circles: (Circle, Circle), dual: DualChoice, view: ViewChoice) -> Mapping {
     let lens = LensChoice::Ideal { kind: defish::model::Ideal::Equidistant, fov_deg: 190.0 };
-    defish::setup::dual_mapping(&lens, &view, &dual, circles, 1000, 500).unwrap()
+    defish::setup::dual_mapping((&lens, &lens), &view, &dual, Some(circles), 1000, 500).unwrap()
 }
 
 /// PSNR against the smooth scene over every pixel, and over the seam band (both lenses see it).
@@ -122,13 +122,229 @@ fn no_kernel_reads_the_other_half() {
     let r = 100.0 * 190.0 / 180.0;
     let circles = (Circle::new(100.0, 100.0, r), Circle::new(300.0, 100.0, r));
     let lens = LensChoice::Ideal { kind: defish::model::Ideal::Equidistant, fov_deg: 190.0 };
-    let m = defish::setup::dual_mapping(&lens, &ViewChoice::default(), &DualChoice { blend_deg: Some(0.0), ..Default::default() }, circles, 400, 200).unwrap();
+    let m = defish::setup::dual_mapping((&lens, &lens), &ViewChoice::default(), &DualChoice { blend_deg: Some(0.0), ..Default::default() }, Some(circles), 400, 200).unwrap();
     for interp in [Interp::Bilinear, Interp::Bicubic, Interp::Lanczos3] {
         let out = defish::still::correct(gpu, &DynamicImage::ImageRgb8(img.clone()), &m, Sampling { interp, antialias: false }).unwrap().to_rgb8();
         let stray = out.pixels().filter(|p| p.0 != a && p.0 != b && p.0 != [0, 0, 0]).count();
         assert_eq!(stray, 0, "{interp:?}: {stray} pixels mix the halves");
         assert!(out.pixels().any(|p| p.0 == a) && out.pixels().any(|p| p.0 == b));
     }
+}
+
+/// The cached route (streams on CPU adapters) keeps each pixel's one footprint, or where the
+/// lenses blend both and the weight, in its map: its frames are the buffer route's byte for
+/// byte, for RGB and for 8-bit planes (full size, and chroma at half size sited left and
+/// centred), nearest and bilinear, the sphere and a view across the seam; and on a frame whose
+/// halves are two flat colours no pixel mixes them.
+#[test]
+fn the_cached_route_gives_the_buffer_routes_bytes() {
+    use defish::gpu::{PlaneFormat, PlaneSpec, Route, Routing};
+    let gpu = common::gpu();
+    let (img, circles) = frame();
+    let rgb = img.to_rgb8();
+    let luma = img.to_luma8();
+    let half = image::imageops::resize(&luma, 500, 250, image::imageops::FilterType::Triangle);
+    let dual = DualChoice { back_rotation_deg: TURN_DEG, ..Default::default() };
+    let across = ViewChoice { projection: defish::model::Projection::Perspective, hfov_deg: Some(100.0), yaw_pitch_roll: [90.0, 10.0, 0.0], size: Some((300, 240)), ..Default::default() };
+    for view in [ViewChoice::default(), across] {
+        let m = mapping(circles, dual, view);
+        let (w, h) = (m.view.width, m.view.height);
+        let blended = (0..h).flat_map(|r| (0..w).map(move |c| (c, r))).filter(|&(c, r)| {
+            let s = m.dual_source(DVec2::new(f64::from(c) + 0.5, f64::from(r) + 0.5), 1000, 500);
+            s.is_some_and(|s| s.front_weight > 0.0 && s.front_weight < 1.0)
+        });
+        assert!(blended.count() as f64 > 0.05 * f64::from(w * h), "the seam is in the picture");
+        let planes = [
+            (PlaneFormat::Rgb8, rgb.as_raw().as_slice(), (1000, 500), (w, h), 1.0, 0.0),
+            (PlaneFormat::Gray8, luma.as_raw().as_slice(), (1000, 500), (w, h), 1.0, 0.0),
+            (PlaneFormat::Gray8, half.as_raw().as_slice(), (500, 250), (w.div_ceil(2), h.div_ceil(2)), 2.0, -0.5),
+            (PlaneFormat::Gray8, half.as_raw().as_slice(), (500, 250), (w.div_ceil(2), h.div_ceil(2)), 2.0, 0.0),
+        ];
+        for (format, data, (width, height), (out_width, out_height), scale, offset) in planes {
+            let spec = PlaneSpec { format, width, height, out_width, out_height, scale: [scale; 2], offset: [offset, 0.0], fill: [16.0, 0.0, 0.0, 0.0], peak: 255.0, window: None };
+            for interp in [Interp::Nearest, Interp::Bilinear] {
+                let run = |route: Route| {
+                    let plan = gpu.plan(&m, interp, &[spec], Routing::Force(route)).unwrap();
+                    let mut out = vec![0u8; spec.output_len()];
+                    gpu.run(&plan, &[data], &mut [&mut out]).unwrap();
+                    out
+                };
+                let (cached, buffer) = (run(Route::Cached), run(Route::Buffer));
+                let same = cached.iter().zip(&buffer).filter(|(a, b)| a == b).count();
+                assert!(same == cached.len(), "{format:?} {width}x{height} at {offset} {interp:?}: {} of {} samples differ", cached.len() - same, cached.len());
+            }
+        }
+    }
+
+    let (a, b) = ([200u8, 40, 10], [10u8, 90, 230]);
+    let halves = image::RgbImage::from_fn(400, 200, |x, _| image::Rgb(if x < 200 { a } else { b }));
+    let r = 100.0 * 190.0 / 180.0;
+    let lens = LensChoice::Ideal { kind: defish::model::Ideal::Equidistant, fov_deg: 190.0 };
+    let hard = DualChoice { blend_deg: Some(0.0), ..Default::default() };
+    let m = defish::setup::dual_mapping((&lens, &lens), &ViewChoice::default(), &hard, Some((Circle::new(100.0, 100.0, r), Circle::new(300.0, 100.0, r))), 400, 200).unwrap();
+    let out = gpu.remap_bytes(PlaneFormat::Rgb8, defish::raster::View { width: 400, height: 200, channels: 3, data: halves.as_raw() }, &m, Interp::Bilinear, Routing::Force(Route::Cached)).unwrap();
+    let stray = out.chunks_exact(3).filter(|p| *p != a && *p != b && *p != [0, 0, 0]).count();
+    assert_eq!(stray, 0, "{stray} pixels mix the halves on the cached route");
+}
+
+/// Detail finer than the output: waves of about 3 source px (over the sphere, in directions).
+fn fine(d: DVec3) -> DVec3 {
+    let d = d.normalize();
+    let w = |a: f64, b: f64, c: f64, ph: f64| (a * d.x + b * d.y + c * d.z + ph).sin();
+    let v = (w(300.0, 40.0, 0.0, 0.0) + w(-60.0, 280.0, 90.0, 1.1) + w(0.0, 70.0, 310.0, 2.3)) / 3.0;
+    DVec3::splat(0.5 + 0.35 * v)
+}
+
+/// `--antialias` on a dual frame: each lens's kernel spread over that lens's footprint. Shrunk
+/// 8x into a small sphere, a scene of waves about 3 source px long comes much closer to its
+/// box-filtered truth (the scene averaged over 8 x 8 directions of each output pixel) than
+/// the plain kernel, over the sphere and in the seam band; the GPU matches the f64 twin.
+#[test]
+fn antialiasing_a_dual_frame() {
+    let gpu = common::gpu();
+    let (_, circles) = frame();
+    let [y, p, r] = TURN_DEG.map(f64::to_radians);
+    let img: DynamicImage = defish::synth::render_dual(1000, 500, (&circles.0, &circles.1), 190.0, defish::model::rotation(y, p, r), &fine, DVec3::ZERO).into();
+    let rgb = img.to_rgb8();
+    let view = ViewChoice { size: Some((122, 61)), ..Default::default() };
+    let m = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, ..Default::default() }, view);
+    let (mut truth, mut seam) = (Vec::new(), Vec::new());
+    for k in 0..122 * 61 {
+        let (col, row) = (f64::from(k % 122), f64::from(k / 122));
+        let mut acc = DVec3::ZERO;
+        for j in 0..8 {
+            for i in 0..8 {
+                let c = DVec2::new(col + (f64::from(i) + 0.5) / 8.0, row + (f64::from(j) + 0.5) / 8.0);
+                acc += fine(m.view.direction(c).unwrap());
+            }
+        }
+        let s = m.dual_source(DVec2::new(col + 0.5, row + 0.5), 1000, 500).unwrap();
+        truth.extend((acc / 64.0 * 255.0).to_array());
+        seam.extend([s.front.is_some() && s.back.is_some(); 3]);
+    }
+    let every = vec![true; truth.len()];
+    let src = defish::raster::View { width: 1000, height: 500, channels: 3, data: rgb.as_raw() };
+    for interp in [Interp::Bilinear, Interp::Bicubic] {
+        let mut scores = Vec::new();
+        for antialias in [false, true] {
+            let sampling = Sampling { interp, antialias };
+            let out = defish::still::correct(gpu, &img, &m, sampling).unwrap().to_rgb8();
+            let twin = defish::reference::render(src, &m, sampling);
+            let d = common::diff(out.as_raw(), &twin, 3, 1.0);
+            eprintln!("{sampling:?}: against the f64 twin {d:?}");
+            // Measured: all within a level, 97.1-99.7 % identical.
+            assert!(d.within == 1.0 && d.identical > 0.96, "{sampling:?}: {d:?}");
+            let got: Vec<f64> = out.as_raw().iter().map(|&v| f64::from(v)).collect();
+            scores.push((common::psnr(&got, &truth, &every, 255.0), common::psnr(&got, &truth, &seam, 255.0)));
+        }
+        let [(plain, plain_seam), (aa, aa_seam)] = scores[..] else { unreachable!() };
+        eprintln!("{interp:?}: plain {plain:.1} dB (seam {plain_seam:.1}), antialiased {aa:.1} dB (seam {aa_seam:.1})");
+        // Measured: bilinear 19.7 -> 44.5 dB (seam 20.5 -> 39.2), bicubic 18.5 -> 48.3 (19.4 ->
+        // 43.1); the issue asks a gain of 8.
+        assert!(aa - plain >= 22.0 && aa_seam - plain_seam >= 16.0, "{interp:?}: plain {plain:.1}/{plain_seam:.1}, antialiased {aa:.1}/{aa_seam:.1}");
+    }
+}
+
+/// An OpenCV fisheye YAML of a 500x500 half: Kannala-Brandt with focal length `f`, principal
+/// point (cx, cy) in the calibration's pixel convention (centres at integers), coefficients `k`.
+fn opencv_yaml(f: f64, (cx, cy): (f64, f64), k: [f64; 4]) -> String {
+    format!(
+        "%YAML:1.0\n---\nimage_width: 500\nimage_height: 500\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {f}, 0., {cx}, 0., {f}, {cy}, 0., 0., 1. ]\n\
+         distortion_coefficients: !!opencv-matrix\n   rows: 4\n   cols: 1\n   dt: d\n   data: [ {}, {}, {}, {} ]\n",
+        k[0], k[1], k[2], k[3]
+    )
+}
+
+/// The same lens as a kalibr camchain camera.
+fn kalibr_camera(name: &str, f: f64, (cx, cy): (f64, f64), k: [f64; 4]) -> String {
+    format!(
+        "{name}:\n  camera_model: pinhole\n  distortion_model: equidistant\n  distortion_coeffs: [{}, {}, {}, {}]\n  intrinsics: [{f}, {f}, {cx}, {cy}]\n  resolution: [500, 500]\n",
+        k[0], k[1], k[2], k[3]
+    )
+}
+
+/// A calibration file a lens (`--dual --calib FRONT --calib BACK`, each made on its half; or a
+/// kalibr camchain with `--camera` twice): Kannala-Brandt calibrations of the synthetic pair's
+/// equidistant lenses (no distortion) give the ideal lenses' sphere within a level; with
+/// distortion the GPU matches its f64 twin; `correct` and `stream` take them from the command
+/// line; a pair of different models and a lone calibration are refused.
+#[test]
+fn calibrated_lenses_of_a_dual_frame() {
+    use defish::setup::LensChoice as L;
+    let gpu = common::gpu();
+    let (img, circles) = frame();
+    let dir = tempfile::tempdir().unwrap();
+    // Equidistant: r = f theta, f = R / 95°; the back circle in its half's own coordinates.
+    let f = |c: &Circle| c.radius / 95f64.to_radians();
+    let (front_c, back_c) = ((circles.0.cx - 0.5, circles.0.cy - 0.5), (circles.1.cx - 500.0 - 0.5, circles.1.cy - 0.5));
+    let write = |name: &str, text: String| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let front_file = write("front.yaml", opencv_yaml(f(&circles.0), front_c, [0.0; 4]));
+    let back_file = write("back.yaml", opencv_yaml(f(&circles.1), back_c, [0.0; 4]));
+    let calibrated = |path: &std::path::Path| L::Calibrated { calib: defish::calib::load(path, None).unwrap(), fov_deg: Some(190.0) };
+    let (front, back) = (calibrated(&front_file), calibrated(&back_file));
+    let view = ViewChoice { size: Some((976, 488)), ..Default::default() };
+    let dual = DualChoice { back_rotation_deg: TURN_DEG, ..Default::default() };
+    let m = defish::setup::dual_mapping((&front, &back), &view, &dual, None, 1000, 500).unwrap();
+    let got = defish::still::correct(gpu, &img, &m, Interp::Bilinear).unwrap().to_rgb8();
+    let ideal = defish::still::correct(gpu, &img, &mapping(circles, dual, view), Interp::Bilinear).unwrap().to_rgb8();
+    let d = common::diff(got.as_raw(), ideal.as_raw(), 3, 1.0);
+    eprintln!("calibrated against ideal lenses: {d:?}");
+    // Measured: 99.9994 % identical, the rest a level off (two formulas of one lens in f32).
+    assert!(d.within == 1.0 && d.identical > 0.9999, "{d:?}");
+
+    // Distorted lenses (k1 = 0.02, k2 = -0.005): the GPU against the f64 twin.
+    let k = [0.02, -0.005, 0.0, 0.0];
+    let dist = |name: &str, c: &Circle, at: (f64, f64)| {
+        let path = write(name, opencv_yaml(f(c), at, k));
+        L::Calibrated { calib: defish::calib::load(&path, None).unwrap(), fov_deg: Some(190.0) }
+    };
+    let (df, db) = (dist("df.yaml", &circles.0, front_c), dist("db.yaml", &circles.1, back_c));
+    let m2 = defish::setup::dual_mapping((&df, &db), &view, &dual, None, 1000, 500).unwrap();
+    let out = defish::still::correct(gpu, &img, &m2, Interp::Bilinear).unwrap().to_rgb8();
+    let rgb = img.to_rgb8();
+    let twin = defish::reference::render(defish::raster::View { width: 1000, height: 500, channels: 3, data: rgb.as_raw() }, &m2, Interp::Bilinear);
+    let d = common::diff(out.as_raw(), &twin, 3, 1.0);
+    eprintln!("distorted calibrations against the f64 twin: {d:?}");
+    // Measured: 99.82 % identical, the rest a level off.
+    assert!(d.within == 1.0 && d.identical > 0.995, "{d:?}");
+    assert!(common::diff(out.as_raw(), got.as_raw(), 3, 1.0).within < 0.9, "the distortion is applied");
+
+    // The command line: two files, and one camchain with two cameras, give the library's
+    // picture; so does a stream.
+    let input = dir.path().join("dual.png");
+    img.save(&input).unwrap();
+    let p = |path: &std::path::Path| path.to_str().unwrap().to_owned();
+    let turn = TURN_DEG.map(|v| v.to_string()).join(",");
+    let chain_file = write("chain.yaml", kalibr_camera("cam0", f(&circles.0), front_c, [0.0; 4]) + &kalibr_camera("cam1", f(&circles.1), back_c, [0.0; 4]));
+    let lenses = [vec!["--calib".to_owned(), p(&front_file), "--calib".into(), p(&back_file)], vec!["--calib".into(), p(&chain_file), "--camera".into(), "cam0".into(), "--camera".into(), "cam1".into()]];
+    for (i, lens_args) in lenses.iter().enumerate() {
+        let out_path = dir.path().join(format!("sphere{i}.png"));
+        let mut args: Vec<String> = ["correct", &p(&input), "-o", &p(&out_path), "--dual", "--fov", "190", "--size", "976x488", "--back-rotation", &turn].iter().map(|s| s.to_string()).collect();
+        args.extend(lens_args.iter().cloned());
+        let o = defish(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(o.status.success(), "{lens_args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        let cli = image::open(&out_path).unwrap().to_rgb8();
+        assert_eq!(cli.as_raw(), got.as_raw(), "{lens_args:?}: correct --dual --calib against the library");
+    }
+    let mut args: Vec<String> = ["stream", "--size", "1000x500", "--pix-fmt", "rgb24", "--out-size", "976x488", "--dual", "--fov", "190", "--back-rotation", &turn].iter().map(|s| s.to_string()).collect();
+    args.extend(lenses[0].iter().cloned());
+    let o = common::run(env!("CARGO_BIN_EXE_defish"), &args.iter().map(String::as_str).collect::<Vec<_>>(), rgb.as_raw());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.stdout, *got.as_raw(), "stream --dual --calib against correct");
+
+    // Two models, and one calibration alone, are refused.
+    let ds = write("ds.yaml", "cam0:\n  camera_model: ds\n  distortion_model: none\n  distortion_coeffs: []\n  intrinsics: [-0.2, 0.6, 150.0, 150.0, 249.5, 249.5]\n  resolution: [500, 500]\n".into());
+    let ds = L::Calibrated { calib: defish::calib::load(&ds, None).unwrap(), fov_deg: Some(190.0) };
+    let e = defish::setup::dual_mapping((&front, &ds), &view, &dual, None, 1000, 500).unwrap_err().to_string();
+    assert!(e.contains("one model") && e.contains("Kannala-Brandt") && e.contains("double sphere"), "{e}");
+    let o = defish(&["correct", &p(&input), "-o", &p(&dir.path().join("x.png")), "--dual", "--calib", &p(&front_file)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.code() == Some(2) && err.contains("--calib FRONT --calib BACK"), "{err}");
+    assert!(!dir.path().join("x.png").exists());
 }
 
 fn defish(args: &[&str]) -> std::process::Output {

@@ -13,41 +13,107 @@
 // Each frame: two gathers of the map for four pixels, one textureGather and `mix8` a pixel,
 // BPP vec4 stores for sixteen pixels. RGB sources arrive as packed RGBA words (the host packs
 // them on upload).
+//
+// A dual frame's map has a second layer of the same layout below the first (from row
+// 2 params.dst.y): where a pixel blends the two lenses, the first layer holds the front lens's
+// footprint and the second the back lens's; elsewhere the first holds the one lens that sees
+// it. The blend's weight (11 bits, in steps of 1 / BLEND_ONE) is kept in the weight words'
+// spare top bits: its low 5 bits in the first layer's bits 26-30, bit 31 set where the pixel
+// blends, its high 6 bits in the second layer's bits 26-31. Each frame the plain pass makes
+// every pixel from the first layer alone, as for one lens, then the seam pass makes again,
+// from both layers, the blocks of sixteen pixels that blend (a band along the seam), listed
+// when the map is built. (lavapipe runs both sides of a branch that differs between a
+// vector's lanes, masked: a branch to the blend in the plain pass, even one never taken,
+// made it 2x slower, and a seam pass over every block that skipped those not on the seam
+// cost twice the plain pass.)
 
 @group(0) @binding(9) var map_tex: texture_2d<u32>;
+// A dual frame's blocks of sixteen output pixels that blend the lenses, listed band by band of
+// the output (the bands of `band`): the seam pass's dispatches (SeamList in
+// src/gpu/routes/cached.rs). Words: [0] a band's rows, [1] the bands, nb, [2] the room of a
+// band's list; from 4, each band's indirect dispatch (workgroups of 64, 1, 1); from 4 + 3 nb,
+// each band's count; then a flag for every block of the output, row by row; then the lists,
+// each block as x | row << 16.
+@group(0) @binding(15) var<storage, read_write> seam: array<atomic<u32>>;
+
+fn seam_counts() -> u32 {
+    return 4u + 3u * atomicLoad(&seam[1]);
+}
+
+fn seam_lists(blocks: u32) -> u32 {
+    return seam_counts() + atomicLoad(&seam[1]) + blocks * params.dst.y;
+}
 @group(0) @binding(8) var<storage, read_write> dst_quads: array<vec4<u32>>;
 
 // The texel word of a pixel outside the circle.
 const NO_SOURCE: u32 = 0xffffffffu;
 
-// The map's texel word for texel c of the image (-1 allowed on either axis): x + 1 in its
-// strip of params.dst.w pixels (9 bits), the strip (7 bits), y + 1 (Strips in src/gpu/mod.rs).
-fn strip_word(c: vec2<i32>) -> u32 {
+// The map's texel word for texel c of the image (-1 allowed on either axis; for a dual frame
+// of the back lens's half where `back`): x + 1 in its strip of params.dst.w pixels (9 bits),
+// the strip (7 bits), y + 1 (Strips in src/gpu/routes/cached.rs: each half of a dual frame is
+// cut on its own).
+fn strip_word(c: vec2<i32>, back: bool) -> u32 {
     let w = i32(params.dst.w);
-    let s = min(max(c.x, 0) / w, (i32(params.src.x) - 1) / w);
-    return u32(c.x - s * w + 1) | (u32(s) << 9u) | (u32(c.y + 1) << 16u);
+    let split = select(i32(params.src.x), i32(params.dst.z), DUAL);
+    let lo = select(0, split, back);
+    let hi = select(split, i32(params.src.x), back);
+    let first = select(0, (split + w - 1) / w, back);
+    let x = c.x - lo;
+    let s = min(max(x, 0) / w, (hi - lo - 1) / w);
+    return u32(x - s * w + 1) | (u32(first + s) << 9u) | (u32(c.y + 1) << 16u);
 }
 
-// The map words of one pixel: its footprint, or NO_SOURCE.
-fn map_words(id: vec2<u32>) -> vec2<u32> {
-    let plane_q = plane_source(id);
-    if plane_q.x == OUTSIDE {
-        return vec2<u32>(NO_SOURCE, 0u);
-    }
+// The map words of source plane position plane_q (of the back lens's half where `back`).
+fn lens_words(plane_q: vec2<f32>, back: bool) -> vec2<u32> {
     let q = plane_q - params.tile.xy;
+    if DUAL {
+        set_half(back);
+    } else {
+        half_lo = vec2<i32>(0);
+        half_hi = vec2<i32>(params.src.xy) - vec2<i32>(1);
+    }
     if INTERP == INTERP_NEAREST {
-        return vec2<u32>(strip_word(clamp_texel(vec2<i32>(floor(q)))), 0u);
+        return vec2<u32>(strip_word(clamp(vec2<i32>(floor(q)), half_lo, half_hi), back), 0u);
     }
     let f = footprint(q);
-    let t = clamp(f.texel, vec2<i32>(-1), vec2<i32>(params.src.xy) - vec2<i32>(1));
-    return vec2<u32>(strip_word(t), f.weight.x | (f.weight.y << 9u));
+    let t = clamp(f.texel, half_lo - vec2<i32>(1), half_hi);
+    return vec2<u32>(strip_word(t, back), f.weight.x | (f.weight.y << 9u));
+}
+
+// The map words of one pixel: its footprint, or NO_SOURCE; for a dual frame (xy) the first
+// layer's and (zw) the second's.
+fn map_words(id: vec2<u32>) -> vec4<u32> {
+    // Outside: no second layer needed.
+    let none = vec4<u32>(NO_SOURCE, 0u, NO_SOURCE, 0u);
+    if DUAL {
+        let s = dual_source(id);
+        if s.front.x == OUTSIDE && s.back.x == OUTSIDE {
+            return none;
+        }
+        if s.front.x == OUTSIDE || s.k == 0u {
+            return vec4<u32>(lens_words(s.back, true), NO_SOURCE, 0u);
+        }
+        let front = lens_words(s.front, false);
+        if s.k == BLEND_ONE {
+            return vec4<u32>(front, NO_SOURCE, 0u);
+        }
+        let back = lens_words(s.back, true);
+        let low = ((s.k & 31u) << 26u) | 0x80000000u;
+        return vec4<u32>(front.x, front.y | low, back.x, back.y | ((s.k >> 5u) << 26u));
+    }
+    let plane_q = plane_source(id);
+    if plane_q.x == OUTSIDE {
+        return none;
+    }
+    return vec4<u32>(lens_words(plane_q, false), NO_SOURCE, 0u);
 }
 
 // The map is built a band of rows at a time into a buffer that is then copied into the map
 // texture (storage-texture stores are a loop over the lanes for each texel; a vec4 store is one
 // loop for four words). `band`: the band's first output row, its rows, the buffer's row length
-// in vec4s. Group g of row y writes the two vec4s of its texels (and weights): (texel 0,
-// texel 1, weight 0, weight 1) in buffer row 2 (y - first) and pixels 2 and 3 in the next.
+// in vec4s, and for a dual frame where the second layer's rows begin in the buffer (vec4s).
+// Group g of row y writes the two vec4s of its texels (and weights): (texel 0, texel 1,
+// weight 0, weight 1) in buffer row 2 (y - first) and pixels 2 and 3 in the next.
 @compute @workgroup_size(8, 8)
 fn build_map(@builtin(global_invocation_id) gid: vec3<u32>) {
     let groups = (params.dst.x + 3u) / 4u;
@@ -59,6 +125,22 @@ fn build_map(@builtin(global_invocation_id) gid: vec3<u32>) {
     let at = 2u * (id.y - band.x) * band.z + id.x;
     dst_quads[at] = vec4<u32>(a.x, b.x, a.y, b.y);
     dst_quads[at + band.z] = vec4<u32>(c.x, d.x, c.y, d.y);
+    if DUAL {
+        dst_quads[band.w + at] = vec4<u32>(a.z, b.z, a.w, b.w);
+        dst_quads[band.w + at + band.z] = vec4<u32>(c.z, d.z, c.w, d.w);
+        if ((a.y | b.y | c.y | d.y) >> 31u) != 0u {
+            // The first of the block's groups to blend lists it in its band.
+            let blocks = (params.dst.x + 15u) / 16u;
+            if atomicOr(&seam[seam_counts() + atomicLoad(&seam[1]) + id.y * blocks + id.x / 4u], 1u) == 0u {
+                let k = id.y / atomicLoad(&seam[0]);
+                let i = atomicAdd(&seam[seam_counts() + k], 1u);
+                if i % 64u == 0u {
+                    atomicAdd(&seam[4u + 3u * k], 1u);
+                }
+                atomicStore(&seam[seam_lists(blocks) + k * atomicLoad(&seam[2]) + i], (id.x / 4u) | (id.y << 16u));
+            }
+        }
+    }
 }
 
 // What every pixel of a dispatch uses, worked out once an invocation (on lavapipe the uniforms
@@ -78,9 +160,10 @@ struct Group {
     weight: vec4<u32>,
 }
 
-fn map_group(id: vec2<u32>, inv: Inverse) -> Group {
+// `layer`: the first row of the map's layer (0, or 2 params.dst.y for a dual frame's second).
+fn map_group(id: vec2<u32>, layer: u32, inv: Inverse) -> Group {
     // The centres of the group's two 2 x 2 blocks; gather order (0, 1), (1, 1), (1, 0), (0, 0).
-    let y = f32(2u * id.y + 1u) * inv.map.y;
+    let y = f32(layer + 2u * id.y + 1u) * inv.map.y;
     let t = textureGather(0, map_tex, src_sampler, vec2<f32>(f32(4u * id.x + 1u) * inv.map.x, y));
     let w = textureGather(0, map_tex, src_sampler, vec2<f32>(f32(4u * id.x + 3u) * inv.map.x, y));
     return Group(t.wzxy, w.wzxy);
@@ -98,20 +181,35 @@ fn cached_value(texel: u32, weight: u32, inv: Inverse) -> u32 {
     } else {
         // The footprint's centre, half a texel from any texel boundary (as in tex_sample8).
         let t = textureGather(0, src_strips, src_sampler, vec2<f32>(c) * inv.src, layer);
-        v = mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u));
+        v = mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, (weight >> 9u) & 0x1ffffu));
     }
     return select(inv.fill, v, inside);
 }
 
-// The four pixels of group `id` (clamped to the row's last group).
-fn cached_group(id: vec2<u32>, inv: Inverse) -> vec4<u32> {
-    let m = map_group(vec2<u32>(min(id.x, inv.last_group), id.y), inv);
-    return vec4<u32>(
+// The four pixels of group `id` (clamped to the row's last group); where `blend` (a constant
+// at each call: the seam pass), a dual frame's blending pixels from both layers.
+fn cached_group(id: vec2<u32>, inv: Inverse, blend: bool) -> vec4<u32> {
+    let g = vec2<u32>(min(id.x, inv.last_group), id.y);
+    let m = map_group(g, 0u, inv);
+    let v = vec4<u32>(
         cached_value(m.texel.x, m.weight.x, inv),
         cached_value(m.texel.y, m.weight.y, inv),
         cached_value(m.texel.z, m.weight.z, inv),
         cached_value(m.texel.w, m.weight.w, inv),
     );
+    if !blend {
+        return v;
+    }
+    let s = map_group(g, 2u * params.dst.y, inv);
+    let k = ((m.weight >> vec4<u32>(26u)) & vec4<u32>(31u)) | ((s.weight >> vec4<u32>(26u)) << vec4<u32>(5u));
+    let b = vec4<u32>(
+        cached_value(s.texel.x, s.weight.x, inv),
+        cached_value(s.texel.y, s.weight.y, inv),
+        cached_value(s.texel.z, s.weight.z, inv),
+        cached_value(s.texel.w, s.weight.w, inv),
+    );
+    let mixed = vec4<u32>(blend8(v.x, b.x, k.x), blend8(v.y, b.y, k.y), blend8(v.z, b.z, k.z), blend8(v.w, b.w, k.w));
+    return select(v, mixed, (m.weight >> vec4<u32>(31u)) == vec4<u32>(1u));
 }
 
 // Rows taken so far, one counter a band (band.w), cleared before each frame's dispatches.
@@ -122,11 +220,11 @@ fn cached_group(id: vec2<u32>, inv: Inverse) -> vec4<u32> {
 // BPP vec4 stores: 1 gray, 3 RGB, 4 RGBA. On lavapipe a store is a loop over the lanes, with one
 // pass for all of a vector's words, so whole vec4s a pixel block cost half of what three scalar
 // stores for four RGB pixels did. Rows of the output are whole blocks of sixteen pixels.
-fn cached_block(b: vec2<u32>, r: u32, blocks: u32, inv: Inverse) {
-    let q0 = cached_group(vec2<u32>(4u * b.x, b.y), inv);
-    let q1 = cached_group(vec2<u32>(4u * b.x + 1u, b.y), inv);
-    let q2 = cached_group(vec2<u32>(4u * b.x + 2u, b.y), inv);
-    let q3 = cached_group(vec2<u32>(4u * b.x + 3u, b.y), inv);
+fn cached_block(b: vec2<u32>, r: u32, blocks: u32, inv: Inverse, blend: bool) {
+    let q0 = cached_group(vec2<u32>(4u * b.x, b.y), inv, blend);
+    let q1 = cached_group(vec2<u32>(4u * b.x + 1u, b.y), inv, blend);
+    let q2 = cached_group(vec2<u32>(4u * b.x + 2u, b.y), inv, blend);
+    let q3 = cached_group(vec2<u32>(4u * b.x + 3u, b.y), inv, blend);
     let at = (r * blocks + b.x) * BPP;
     if BPP == 1u {
         dst_quads[at] = vec4<u32>(gray_word(q0), gray_word(q1), gray_word(q2), gray_word(q3));
@@ -151,15 +249,19 @@ fn cached_block(b: vec2<u32>, r: u32, blocks: u32, inv: Inverse) {
 // (lavapipe gives each of its threads an equal share of a dispatch's workgroups, and a
 // dispatch ends when the last share does). Only the last row an invocation takes can leave a
 // vector's lanes partly idle.
-@compute @workgroup_size(64)
-fn remap_cached(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let blocks = (params.dst.x + 15u) / 16u;
-    let inv = Inverse(
+fn inverse() -> Inverse {
+    return Inverse(
         1.0 / vec2<f32>(textureDimensions(map_tex)),
         1.0 / vec2<f32>(textureDimensions(src_strips)),
         fill8(),
         (params.dst.x + 3u) / 4u - 1u,
     );
+}
+
+@compute @workgroup_size(64)
+fn remap_cached(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let blocks = (params.dst.x + 15u) / 16u;
+    let inv = inverse();
     let first = band.x;
     let rows = band.y;
     let counter = band.w;
@@ -180,7 +282,20 @@ fn remap_cached(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) g
         }
         let r = select(top, rows - 1u - bottom, from_bottom);
         for (var x = 0u; x < blocks; x++) {
-            cached_block(vec2<u32>(x, first + r), r, blocks, inv);
+            cached_block(vec2<u32>(x, first + r), r, blocks, inv, false);
         }
     }
+}
+
+// A dual frame's seam pass, after the plain one: the blocks of band band.w's list again, from
+// both layers of the map. Invocations past the list's end make its last block again (the
+// same bytes), instead of a branch.
+@compute @workgroup_size(64)
+fn remap_cached_seam(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let blocks = (params.dst.x + 15u) / 16u;
+    let k = band.w;
+    let i = min(gid.x, atomicLoad(&seam[seam_counts() + k]) - 1u);
+    let e = atomicLoad(&seam[seam_lists(blocks) + k * atomicLoad(&seam[2]) + i]);
+    let b = vec2<u32>(e & 0xffffu, e >> 16u);
+    cached_block(b, b.y - band.x, blocks, inverse(), true);
 }

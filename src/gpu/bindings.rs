@@ -26,10 +26,12 @@ pub(super) mod binding {
     pub const ROWS_TAKEN: u32 = 13;
     /// `src_strips`: the cached route's source in strips.
     pub const SRC_STRIPS: u32 = 14;
+    /// `seam`: the cached route's lists of the blocks that blend a dual frame's lenses.
+    pub const SEAM: u32 = 15;
 
     /// Every binding with its WGSL name, for the test against the shader.
     #[cfg(test)]
-    pub const ALL: [(&str, u32); 11] = [
+    pub const ALL: [(&str, u32); 12] = [
         ("params", PARAMS),
         ("src_tex", SRC_TEX),
         ("dst8", DST8),
@@ -41,6 +43,7 @@ pub(super) mod binding {
         ("band", BAND),
         ("rows_taken", ROWS_TAKEN),
         ("src_strips", SRC_STRIPS),
+        ("seam", SEAM),
     ];
 }
 

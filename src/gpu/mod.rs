@@ -35,7 +35,7 @@ use bindings::*;
 use pipelines::{Kind, Pipeline, Variant};
 use plan::{Input, Output, Pass};
 use routes::buffer::row_bytes;
-use routes::cached::{Strips, STEAL_GROUPS};
+use routes::cached::{SeamList, Strips, STEAL_GROUPS};
 use timing::{Timestamps, BAND, TIMESTAMPS};
 
 use crate::geometry::Mapping;

@@ -44,6 +44,8 @@ pub(super) enum Kind {
     TexPlane16,
     Buffer(PlaneFormat),
     Cached(PlaneFormat),
+    /// A dual frame's seam pass on the cached route.
+    CachedSeam(PlaneFormat),
     BuildMap,
     Positions,
 }
@@ -68,6 +70,7 @@ impl Kind {
             Kind::TexPlane16 => "remap_plane16",
             Kind::Buffer(_) => "remap_buf",
             Kind::Cached(_) => "remap_cached",
+            Kind::CachedSeam(_) => "remap_cached_seam",
             Kind::BuildMap => "build_map",
             Kind::Positions => "source_positions",
         }
@@ -96,14 +99,24 @@ impl Kind {
                 entry(binding::BAND, UNIFORM),
                 entry(binding::ROWS_TAKEN, STORAGE),
             ],
-            Kind::BuildMap | Kind::Positions => vec![entry(binding::PARAMS, UNIFORM), entry(binding::DST_QUADS, STORAGE), entry(binding::BAND, UNIFORM)],
+            Kind::CachedSeam(_) => vec![
+                entry(binding::PARAMS, UNIFORM),
+                entry(binding::SRC_STRIPS, SAMPLED_LAYERS),
+                entry(binding::MAP_TEX, SAMPLED),
+                entry(binding::SRC_SAMPLER, NEAREST),
+                entry(binding::DST_QUADS, STORAGE),
+                entry(binding::BAND, UNIFORM),
+                entry(binding::SEAM, STORAGE),
+            ],
+            Kind::BuildMap => vec![entry(binding::PARAMS, UNIFORM), entry(binding::DST_QUADS, STORAGE), entry(binding::BAND, UNIFORM), entry(binding::SEAM, STORAGE)],
+            Kind::Positions => vec![entry(binding::PARAMS, UNIFORM), entry(binding::DST_QUADS, STORAGE), entry(binding::BAND, UNIFORM)],
         }
     }
 
     /// The `BPP` pipeline constant (bytes a pixel of the buffer routes).
     pub(super) fn bpp(self) -> u32 {
         match self {
-            Kind::Buffer(f) | Kind::Cached(f) => f.bytes_per_pixel(),
+            Kind::Buffer(f) | Kind::Cached(f) | Kind::CachedSeam(f) => f.bytes_per_pixel(),
             _ => 4,
         }
     }

@@ -29,6 +29,10 @@ pub(super) struct Pass {
     /// Bind groups and workgroups of the dispatches that make the plane: one, or one a band of
     /// rows for an output larger than one storage-buffer binding.
     pub(super) dispatches: Vec<(wgpu::BindGroup, (u32, u32))>,
+    /// A dual frame's seam pass on the cached route (one indirect dispatch a band, after the
+    /// plain ones: the bind group and the offset of its arguments in `Shared::seam`); empty
+    /// elsewhere.
+    pub(super) seam_dispatches: Vec<(wgpu::BindGroup, u64)>,
     /// Where the output is copied to be read back; `None` where the output buffer itself is
     /// mapped (CPU adapters).
     pub(super) staging: Option<wgpu::Buffer>,
@@ -36,11 +40,15 @@ pub(super) struct Pass {
     pub(super) rows_taken: Option<wgpu::Buffer>,
 }
 
-/// What the passes of a plan and of its twins share: the uniforms and the cached route's map.
+/// What the passes of a plan and of its twins share: the uniforms, and the cached route's map
+/// and the layout of the source it reads.
 #[derive(Clone)]
 pub(super) struct Shared {
     pub(super) uniforms: wgpu::Buffer,
     pub(super) map: Option<wgpu::TextureView>,
+    /// The cached route's lists of a dual frame's blocks that blend ([`SeamList`]).
+    pub(super) seam: Option<SeamList>,
+    pub(super) strips: Option<Strips>,
 }
 
 /// A plane's source texture and the mapped upload buffer it is filled through: rows of
@@ -95,12 +103,11 @@ impl Remapper {
             check_size("input image", p.width, p.height, max)?;
             check_size("output", p.out_width, p.out_height, max)?;
         }
-        if mapping.dual.is_some() && sampling.antialias {
-            return Err(Error::Unsupported("antialiasing does not yet take a dual-fisheye frame; leave out --antialias".into()));
-        }
-        // The cached route's map holds one lens's bilinear footprints: wider kernels,
-        // antialiasing and dual frames take the buffer route.
-        let cacheable = sampling.cacheable() && mapping.dual.is_none();
+        // The cached route's map holds bilinear (or nearest) footprints: wider kernels and
+        // antialiasing take the buffer route, and so does a dual frame whose map's two layers
+        // are taller than a texture.
+        let side = self.ctx.max_side();
+        let cacheable = sampling.cacheable() && (mapping.dual.is_none() || planes.iter().all(|p| 4 * p.out_height <= side));
         let routes: Vec<Route> = planes
             .iter()
             .map(|p| match self.route_for(p, routing) {
@@ -109,7 +116,7 @@ impl Remapper {
             })
             .collect();
         if !cacheable && routes.contains(&Route::Cached) {
-            return Err(Error::Unsupported(format!("the cached route samples one lens, plain nearest or bilinear, not {sampling:?}")));
+            return Err(Error::Unsupported(format!("the cached route samples plain nearest or bilinear (a dual frame's map at most half a texture high), not {sampling:?}")));
         }
         for (p, &r) in planes.iter().zip(&routes) {
             let ok = match r {
@@ -183,7 +190,8 @@ impl Remapper {
     pub(super) fn pass(&self, mapping: &Mapping, variant: Variant, spec: &PlaneSpec, route: Route) -> Pass {
         let device = &self.ctx.device;
         let mut params = GpuParams::new(mapping, spec);
-        if let Some(strips) = Strips::of(spec, route) {
+        let strips = Strips::of(spec, route, uniforms::first_back(mapping, spec));
+        if let Some(strips) = strips {
             params.dst.w = strips.width;
         }
         let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -192,8 +200,14 @@ impl Remapper {
             // COPY_DST: a moving view rewrites them (set_mapping).
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
-        let map = (route == Route::Cached).then(|| self.build_map(spec, variant, &uniforms));
-        self.pass_with(*spec, route, variant, Shared { uniforms, map })
+        let (map, seam) = match route {
+            Route::Cached => {
+                let (map, seam) = self.build_map(spec, variant, &uniforms);
+                (Some(map), Some(seam))
+            }
+            _ => (None, None),
+        };
+        self.pass_with(*spec, route, variant, Shared { uniforms, map, seam, strips })
     }
 }
 
@@ -203,7 +217,9 @@ impl Remapper {
     pub(super) fn pass_with(&self, spec: PlaneSpec, route: Route, variant: Variant, shared: Shared) -> Pass {
         let pipe = self.pipeline(Kind::of(route, spec.format), variant);
         let uniforms = shared.uniforms.clone();
-        let b = PassBuilder { device: &self.ctx.device, sampler: &self.sampler, spec, route, variant, pipe, uniforms };
+        let strips = shared.strips;
+        let seam_pipe = (route == Route::Cached && variant.dual).then(|| self.pipeline(Kind::CachedSeam(spec.format), variant));
+        let b = PassBuilder { device: &self.ctx.device, sampler: &self.sampler, spec, route, variant, pipe, seam_pipe, uniforms, strips };
         match route {
             Route::Texture => routes::texture::pass(&b, shared),
             Route::Buffer | Route::Cached => routes::buffer::pass(&b, shared),
@@ -279,7 +295,11 @@ pub(super) struct PassBuilder<'a> {
     pub(super) route: Route,
     pub(super) variant: Variant,
     pub(super) pipe: Arc<Pipeline>,
+    /// A dual frame's seam pass on the cached route.
+    pub(super) seam_pipe: Option<Arc<Pipeline>>,
     pub(super) uniforms: wgpu::Buffer,
+    /// The cached route's source layout.
+    pub(super) strips: Option<Strips>,
 }
 
 impl PassBuilder<'_> {
@@ -333,7 +353,7 @@ impl PassBuilder<'_> {
             _ => wgpu::TextureFormat::R32Uint,
         };
         let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;
-        let strips = Strips::of(spec, self.route);
+        let strips = self.strips;
         let (width, layers) = strips.map_or((spec.width, 1), |s| (s.width + 1, s.count));
         let src = self.texture("fisheye", width, spec.height, layers, format, usage);
         let dimension = Some(if strips.is_some() { wgpu::TextureViewDimension::D2Array } else { wgpu::TextureViewDimension::D2 });

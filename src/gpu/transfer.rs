@@ -180,6 +180,13 @@ impl Remapper {
                 cp.set_bind_group(0, bind, &[]);
                 cp.dispatch_workgroups(groups.0, groups.1, 1);
             }
+            if let (false, Some(seam)) = (pass.seam_dispatches.is_empty(), &pass.shared.seam) {
+                cp.set_pipeline(&self.pipeline(Kind::CachedSeam(pass.spec.format), pass.variant).pipeline);
+                for (bind, offset) in &pass.seam_dispatches {
+                    cp.set_bind_group(0, bind, &[]);
+                    cp.dispatch_workgroups_indirect(&seam.args, *offset);
+                }
+            }
         }
     }
 }
@@ -322,14 +329,16 @@ impl Fill {
                 continue;
             };
             let width = strips.width as usize;
-            for s in 0..strips.count as usize {
-                // Columns s w ..= (s + 1) w, the last of them the image's last where it ends.
-                let x0 = s * width;
-                let end = (x0 + width + 1).min(px);
-                let at = (s * p.layer_rows + y) * p.stride;
-                p.put(at, &row[x0 * bpp..end * bpp]);
-                if end - x0 <= width {
-                    p.put(at + (end - x0) * texel, &row[(px - 1) * bpp..]);
+            for (lo, hi, first) in strips.pieces(px as u32) {
+                let (lo, hi) = (lo as usize, hi as usize);
+                for (s, x0) in (first as usize..).zip((lo..hi).step_by(width)) {
+                    // Columns x0 ..= x0 + w, the last of them the piece's last where it ends.
+                    let end = (x0 + width + 1).min(hi);
+                    let at = (s * p.layer_rows + y) * p.stride;
+                    p.put(at, &row[x0 * bpp..end * bpp]);
+                    if end - x0 <= width {
+                        p.put(at + (end - x0) * texel, &row[(hi - 1) * bpp..hi * bpp]);
+                    }
                 }
             }
         }

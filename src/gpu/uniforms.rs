@@ -58,7 +58,8 @@ pub struct GpuParams {
     pub fill: Vec4,
     /// Offset 192: source texture width, height; the whole source plane's width, height.
     pub src: UVec4,
-    /// Offset 208: output plane width, height; unused; the source strip width (cached route).
+    /// Offset 208: output plane width, height; a dual frame's first column of the back lens's
+    /// half in the source plane; the source strip width (cached route).
     pub dst: UVec4,
     /// Offset 224: plane to frame coordinates, `frame = plane · xy + zw` (chroma siting).
     pub plane: Vec4,
@@ -132,7 +133,7 @@ impl GpuParams {
             rot: [row(0), row(1), row(2)],
             fill: Vec4::from_array(spec.fill),
             src: UVec4::new(spec.width, spec.height, plane_w, plane_h),
-            dst: UVec4::new(spec.out_width, spec.out_height, 0, 0),
+            dst: UVec4::new(spec.out_width, spec.out_height, first_back(mapping, spec).unwrap_or(0), 0),
             plane: Vec4::new(spec.scale[0], spec.scale[1], spec.offset[0], spec.offset[1]),
             tile,
             back_lens,
@@ -143,6 +144,11 @@ impl GpuParams {
             peak: Vec4::new(spec.peak, 0.0, 0.0, 0.0),
         }
     }
+}
+
+/// A dual frame's first column of the back lens's half in plane `spec`, or `None` for one lens.
+pub(super) fn first_back(mapping: &Mapping, spec: &PlaneSpec) -> Option<u32> {
+    mapping.dual.as_ref().map(|b| b.first_column(f64::from(spec.scale[0]), f64::from(spec.offset[0])).min(spec.width))
 }
 
 /// A lens's three uniform fields (`lens`, `lens2`, `coef`), front or back.

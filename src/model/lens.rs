@@ -157,6 +157,17 @@ impl Model {
         }
     }
 
+    /// The same lens in a picture whose columns are `dx` further right (a dual frame's back
+    /// half, calibrated on its own): the principal point moves, nothing else.
+    pub fn shifted(&self, dx: f64) -> Model {
+        match self.clone() {
+            Model::KannalaBrandt { fx, fy, skew, cx, cy, k } => Model::KannalaBrandt { fx, fy, skew, cx: cx + dx, cy, k },
+            Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => Model::DoubleSphere { xi, alpha, fu, fv, pu: pu + dx, pv },
+            // OCamCalib's xc is the row, yc the column.
+            Model::Ocam { ss, invpol, xc, yc, c, d, e } => Model::Ocam { ss, invpol, xc, yc: yc + dx, c, d, e },
+        }
+    }
+
     /// The polar angle from the optical axis of a direction in SPEC's frame.
     fn theta(d: DVec3) -> f64 {
         d.truncate().length().atan2(d.z)

@@ -23,6 +23,17 @@ pub(in crate::gpu) fn gcd(a: u64, b: u64) -> u64 {
     if b == 0 { a } else { gcd(b, a % b) }
 }
 
+/// The bands of rows plane `spec`'s output is made in on `route`, each within one
+/// storage-buffer binding and starting at an aligned offset: a band's rows and the bands.
+pub(in crate::gpu) fn bands(limits: &wgpu::Limits, spec: &PlaneSpec, route: Route) -> (u32, u32) {
+    let row = row_bytes(spec, route);
+    let align = u64::from(limits.min_storage_buffer_offset_alignment);
+    let step = align / gcd(u64::from(row), align);
+    let fit = limits.max_storage_buffer_binding_size / u64::from(row);
+    let band_rows = (fit / step * step).clamp(1, u64::from(spec.out_height)) as u32;
+    (band_rows, spec.out_height.div_ceil(band_rows))
+}
+
 /// The plane's pass on the buffer route, or on the cached route (the same output buffer and
 /// bands; the cached route's bind groups add its map and row counters, and its dispatch is
 /// [`STEAL_GROUPS`] workgroups that take rows until none are left).
@@ -35,18 +46,12 @@ pub(in crate::gpu) fn pass(b: &PassBuilder<'_>, shared: Shared) -> Pass {
     let usage = if direct { wgpu::BufferUsages::MAP_READ } else { wgpu::BufferUsages::COPY_SRC };
     let dst = b.buffer("latlong", size, wgpu::BufferUsages::STORAGE | usage);
     let (src, src_view) = b.source_texture();
-    // Bands of rows, each within one binding, starting at aligned offsets.
-    let limits = b.device.limits();
-    let align = u64::from(limits.min_storage_buffer_offset_alignment);
-    let step = align / gcd(u64::from(row), align);
-    let fit = limits.max_storage_buffer_binding_size / u64::from(row);
-    let band_rows = (fit / step * step).clamp(1, u64::from(b.spec.out_height)) as u32;
-    let bands = b.spec.out_height.div_ceil(band_rows);
+    let (band_rows, bands) = bands(&b.device.limits(), spec, route);
     let rows_taken = (route == Route::Cached).then(|| {
         let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
         b.buffer("rows taken", 4 * u64::from(bands.max(4)), usage)
     });
-    let dispatches = (0..bands)
+    let (dispatches, seam_dispatches): (Vec<_>, Vec<_>) = (0..bands)
         .map(|k| {
             let first = k * band_rows;
             let rows = band_rows.min(b.spec.out_height - first);
@@ -66,19 +71,27 @@ pub(in crate::gpu) fn pass(b: &PassBuilder<'_>, shared: Shared) -> Pass {
             match (&shared.map, &rows_taken) {
                 (Some(map), Some(taken)) => {
                     let map = (binding::MAP_TEX, wgpu::BindingResource::TextureView(map));
+                    let common = [(binding::PARAMS, uniforms), src_entry, map, (binding::SRC_SAMPLER, b.sampler()), (binding::DST_QUADS, out), band];
                     let taken = (binding::ROWS_TAKEN, taken.as_entire_binding());
-                    let entries = [(binding::PARAMS, uniforms), src_entry, map, (binding::SRC_SAMPLER, b.sampler()), (binding::DST_QUADS, out), band, taken];
-                    (b.bind(&b.pipe.layout, &entries), (STEAL_GROUPS, 1))
+                    let plain = (b.bind(&b.pipe.layout, &[common.as_slice(), &[taken]].concat()), (STEAL_GROUPS, 1));
+                    // A dual frame's seam pass: a listed block an invocation, its workgroups
+                    // counted when the map was built.
+                    let seam = b.seam_pipe.as_ref().zip(shared.seam.as_ref()).map(|(pipe, list)| {
+                        let entry = (binding::SEAM, list.list.as_entire_binding());
+                        (b.bind(&pipe.layout, &[common.as_slice(), &[entry]].concat()), SeamList::dispatch_offset(k))
+                    });
+                    (plain, seam)
                 }
                 _ => {
                     let entries = [(binding::PARAMS, uniforms), src_entry, (binding::SRC_SAMPLER, b.sampler()), (binding::DST_BUF, out), band];
-                    (b.bind(&b.pipe.layout, &entries), (invocations.div_ceil(WORKGROUP), rows.div_ceil(WORKGROUP)))
+                    ((b.bind(&b.pipe.layout, &entries), (invocations.div_ceil(WORKGROUP), rows.div_ceil(WORKGROUP))), None)
                 }
             }
         })
-        .collect();
+        .unzip();
+    let seam_dispatches = seam_dispatches.into_iter().flatten().collect();
     let staging = (!direct)
         .then(|| b.buffer("readback", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST));
     let output = Output::Buffer { buffer: dst, size, row };
-    Pass { spec: b.spec, route: b.route, variant: b.variant, shared, input: src, output, dispatches, staging, rows_taken }
+    Pass { spec: b.spec, route: b.route, variant: b.variant, shared, input: src, output, dispatches, seam_dispatches, staging, rows_taken }
 }

@@ -28,16 +28,20 @@ pub(in crate::gpu) const STRIP_PIXELS: u32 = 127;
 /// The most strips a source is cut into: the map's texel words have 7 bits for the strip.
 pub(in crate::gpu) const MAX_STRIPS: u32 = 128;
 
-/// The cached route's source layout: `count` vertical strips of `width` pixels (the last one
-/// narrower, and one strip for images up to `STRIP_PIXELS` wide), each a layer of a texture
-/// array `width + 1` texels wide and as high as the image. Layer `s` holds image columns
-/// `s * width ..= (s + 1) * width`, the last of them repeating the next strip's first column
-/// (or the image's last one), so that a 2 x 2 footprint lies in one layer, as clamp to edge
-/// would make it. The map's texel words hold x + 1 (9 bits), the layer (7 bits) and y + 1.
+/// The cached route's source layout: the image cut into vertical strips of `width` pixels,
+/// each a layer of a texture array `width + 1` texels wide and as high as the image. A dual
+/// frame's halves are cut each on its own (the back half from column `split`, its strips
+/// starting a layer of their own), so that no footprint reaches across the middle line; one
+/// lens's image is one piece (`split` its width). In each piece, layer `s` holds the piece's
+/// columns `s * width ..= (s + 1) * width`, the last of them repeating the next strip's first
+/// column (or the piece's last one), so that a 2 x 2 footprint lies in one layer, as clamp to
+/// the piece's edge would make it. The map's texel words hold x + 1 (9 bits), the layer (7
+/// bits) and y + 1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(in crate::gpu) struct Strips {
     pub(in crate::gpu) width: u32,
     pub(in crate::gpu) count: u32,
+    pub(in crate::gpu) split: u32,
 }
 
 impl Strips {
@@ -48,25 +52,74 @@ impl Strips {
         if self.count > 1 { height | 1 } else { height }
     }
 
-    /// The strips of plane `spec` on `route`; `None` where the source is one texture
-    /// (every route but the cached one).
-    pub(in crate::gpu) fn of(spec: &PlaneSpec, route: Route) -> Option<Self> {
+    /// The strips of plane `spec` on `route` (`first_back`: a dual frame's first column of the
+    /// back half); `None` where the source is one texture (every route but the cached one).
+    pub(in crate::gpu) fn of(spec: &PlaneSpec, route: Route, first_back: Option<u32>) -> Option<Self> {
         if route != Route::Cached {
             return None;
         }
-        let width = spec.width.min(STRIP_PIXELS).max(spec.width.div_ceil(MAX_STRIPS));
-        Some(Self { width, count: spec.width.div_ceil(width) })
+        // Two pieces take at most two strips more than the width over the strip's width.
+        let (split, most) = match first_back {
+            None => (spec.width, MAX_STRIPS),
+            Some(s) => (s.min(spec.width), MAX_STRIPS - 2),
+        };
+        let width = spec.width.min(STRIP_PIXELS).max(spec.width.div_ceil(most));
+        Some(Self { width, count: split.div_ceil(width) + (spec.width - split).div_ceil(width), split })
+    }
+
+    /// The pieces of an image `image_width` wide, each cut into strips of its own: its first
+    /// column, its end and its first layer.
+    pub(in crate::gpu) fn pieces(&self, image_width: u32) -> impl Iterator<Item = (u32, u32, u32)> {
+        let front = self.split.div_ceil(self.width);
+        [(0, self.split, 0), (self.split, image_width, front)].into_iter().filter(|(lo, hi, _)| hi > lo)
+    }
+}
+
+/// A dual frame's blocks of sixteen output pixels that blend the two lenses, listed band by
+/// band of the output by the map's build on the GPU (`list`, whose layout is `seam`'s in
+/// shaders/routes/cached.wgsl), and each band's indirect dispatch of the seam pass, copied
+/// from the list's words into `args` after the build (a buffer bound for storage cannot be
+/// a dispatch's arguments).
+#[derive(Clone)]
+pub(in crate::gpu) struct SeamList {
+    pub(in crate::gpu) list: wgpu::Buffer,
+    pub(in crate::gpu) args: wgpu::Buffer,
+}
+
+impl SeamList {
+    /// The buffer's words before the build: the header, each band's dispatch at (0, 1, 1),
+    /// zero counts, flags and lists; one word where the frame is not dual.
+    fn initial(device: &wgpu::Device, spec: &PlaneSpec, dual: bool) -> Vec<u32> {
+        if !dual {
+            return vec![0];
+        }
+        let (band_rows, bands) = super::buffer::bands(&device.limits(), spec, Route::Cached);
+        let blocks = spec.out_width.div_ceil(16);
+        let room = blocks * band_rows;
+        let mut words = vec![band_rows, bands, room, 0];
+        for _ in 0..bands {
+            words.extend([0, 1, 1]);
+        }
+        words.resize(words.len() + bands as usize + (blocks * spec.out_height) as usize + (bands * room) as usize, 0);
+        words
+    }
+
+    /// Where band `k`'s dispatch arguments are in `args`, in bytes.
+    pub(in crate::gpu) fn dispatch_offset(k: u32) -> u64 {
+        12 * u64::from(k)
     }
 }
 
 impl Remapper {
     /// The cached route's map for plane `spec` (`uniforms`: its parameters): built band by
-    /// band of rows into a scratch buffer, each band copied into the map texture, all in one
-    /// submission.
-    pub(in crate::gpu) fn build_map(&self, spec: &PlaneSpec, variant: Variant, uniforms: &wgpu::Buffer) -> wgpu::TextureView {
+    /// band of rows into a scratch buffer, each band copied into the map texture (both of a
+    /// dual frame's layers), all in one submission; and the flags of a dual frame's blocks
+    /// that blend (one word for one lens).
+    pub(in crate::gpu) fn build_map(&self, spec: &PlaneSpec, variant: Variant, uniforms: &wgpu::Buffer) -> (wgpu::TextureView, SeamList) {
         let device = &self.ctx.device;
         let groups = spec.out_width.div_ceil(4);
-        let size = wgpu::Extent3d { width: 4 * groups, height: 2 * spec.out_height, depth_or_array_layers: 1 };
+        let layers = if variant.dual { 2 } else { 1 };
+        let size = wgpu::Extent3d { width: 4 * groups, height: 2 * layers * spec.out_height, depth_or_array_layers: 1 };
         let map = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("map"),
             size,
@@ -83,11 +136,26 @@ impl Remapper {
         let row = u64::from(16 * groups).next_multiple_of(u64::from(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT));
         let limits = device.limits();
         let cap = (4 << 20).min(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
-        let band_rows = ((cap / (2 * row)) as u32).clamp(1, spec.out_height);
+        let band_rows = ((cap / (2 * row * u64::from(layers))) as u32).clamp(1, spec.out_height);
+        // A dual frame's second layer after the first's rows.
+        let second = 2 * row * u64::from(band_rows);
         let scratch = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("map band"),
-            size: 2 * row * u64::from(band_rows),
+            size: second * u64::from(layers),
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let initial = SeamList::initial(device, spec, variant.dual);
+        let seam = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("seam list"),
+            contents: bytemuck::cast_slice(&initial),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        });
+        let args_len = 12 * u64::from(initial.get(1).copied().unwrap_or(0));
+        let args = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("seam dispatches"),
+            size: args_len.max(12),
+            usage: wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let b = self.pipeline(Kind::BuildMap, variant);
@@ -96,7 +164,7 @@ impl Remapper {
             let rows = band_rows.min(spec.out_height - first);
             let band = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("map band rows"),
-                contents: bytemuck::cast_slice(&[first, rows, (row / 16) as u32, 0]),
+                contents: bytemuck::cast_slice(&[first, rows, (row / 16) as u32, (second / 16) as u32]),
                 usage: wgpu::BufferUsages::UNIFORM,
             });
             let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -106,6 +174,7 @@ impl Remapper {
                     wgpu::BindGroupEntry { binding: binding::PARAMS, resource: uniforms.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: binding::DST_QUADS, resource: scratch.as_entire_binding() },
                     wgpu::BindGroupEntry { binding: binding::BAND, resource: band.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: binding::SEAM, resource: seam.as_entire_binding() },
                 ],
             });
             {
@@ -114,26 +183,31 @@ impl Remapper {
                 cp.set_bind_group(0, &bind, &[]);
                 cp.dispatch_workgroups(groups.div_ceil(WORKGROUP), rows.div_ceil(WORKGROUP), 1);
             }
-            enc.copy_buffer_to_texture(
-                wgpu::TexelCopyBufferInfo {
-                    buffer: &scratch,
-                    layout: wgpu::TexelCopyBufferLayout {
-                        offset: 0,
-                        bytes_per_row: Some(row as u32),
-                        rows_per_image: Some(2 * rows),
+            for layer in 0..layers {
+                enc.copy_buffer_to_texture(
+                    wgpu::TexelCopyBufferInfo {
+                        buffer: &scratch,
+                        layout: wgpu::TexelCopyBufferLayout {
+                            offset: second * u64::from(layer),
+                            bytes_per_row: Some(row as u32),
+                            rows_per_image: Some(2 * rows),
+                        },
                     },
-                },
-                wgpu::TexelCopyTextureInfo {
-                    texture: &map,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d { x: 0, y: 2 * first, z: 0 },
-                    aspect: wgpu::TextureAspect::All,
-                },
-                wgpu::Extent3d { width: size.width, height: 2 * rows, depth_or_array_layers: 1 },
-            );
+                    wgpu::TexelCopyTextureInfo {
+                        texture: &map,
+                        mip_level: 0,
+                        origin: wgpu::Origin3d { x: 0, y: 2 * (layer * spec.out_height + first), z: 0 },
+                        aspect: wgpu::TextureAspect::All,
+                    },
+                    wgpu::Extent3d { width: size.width, height: 2 * rows, depth_or_array_layers: 1 },
+                );
+            }
+        }
+        if args_len > 0 {
+            enc.copy_buffer_to_buffer(&seam, 16, &args, 0, args_len);
         }
         self.ctx.queue.submit([enc.finish()]);
-        map.create_view(&Default::default())
+        (map.create_view(&Default::default()), SeamList { list: seam, args })
     }
 }
 
@@ -172,18 +246,31 @@ impl Remapper {
 mod tests {
     /// Every source width the devices take is cut into at most 128 strips (the map's texel
     /// words have 7 bits for the strip) of at most 510 pixels (9 bits for x + 1), which cover
-    /// it with no strip left empty, 127 px wide up to 16256 px.
+    /// it with no strip left empty, 127 px wide up to 16256 px; and so is each half of a dual
+    /// frame, wherever the split falls.
     #[test]
     fn strips_fit_the_texel_word() {
         use crate::gpu::{PlaneFormat, PlaneSpec, Route, Strips};
-        for width in [1, 2, 126, 127, 128, 255, 1001, 1920, 4096, 16256, 16257, 16383, 16384, 32768] {
+        for width in [1, 2, 126, 127, 128, 255, 1001, 1920, 4096, 16001, 16256, 16257, 16383, 16384, 32768] {
             let spec = PlaneSpec { width, height: 8, out_width: 8, out_height: 8, scale: [1.0; 2], offset: [0.0; 2], fill: [0.0; 4], peak: 255.0, format: PlaneFormat::Rgba8, window: None };
-            assert_eq!(Strips::of(&spec, Route::Buffer), None);
-            let s = Strips::of(&spec, Route::Cached).unwrap();
+            assert_eq!(Strips::of(&spec, Route::Buffer, None), None);
+            let s = Strips::of(&spec, Route::Cached, None).unwrap();
             assert!(s.count <= 128 && s.width + 1 < 512, "{width}: {s:?}");
             assert!(s.count * s.width >= width && (s.count - 1) * s.width < width, "{width}: {s:?}");
+            assert_eq!(s.pieces(width).collect::<Vec<_>>(), [(0, width, 0)]);
             if width <= 16256 {
                 assert_eq!(s.width, width.min(127), "{width}: {s:?}");
+            }
+            for split in [0, 1, width / 2, (width / 2 + 63).min(width), width - 1, width] {
+                let s = Strips::of(&spec, Route::Cached, Some(split)).unwrap();
+                assert!(s.count <= 128 && s.width + 1 < 512, "{width} split {split}: {s:?}");
+                let mut layer = 0;
+                for (lo, hi, first) in s.pieces(width) {
+                    let n = (hi - lo).div_ceil(s.width);
+                    assert!(first == layer && n * s.width >= hi - lo && (n - 1) * s.width < hi - lo, "{width} split {split}: {s:?}");
+                    layer += n;
+                }
+                assert_eq!(layer, s.count, "{width} split {split}: {s:?}");
             }
         }
     }

@@ -61,5 +61,6 @@ pub(in crate::gpu) fn pass(b: &PassBuilder<'_>, shared: Shared) -> Pass {
         dispatches: vec![(bind, (texels.div_ceil(WORKGROUP), b.spec.out_height.div_ceil(WORKGROUP)))],
         staging,
         rows_taken: None,
+        seam_dispatches: Vec::new(),
     }
 }
