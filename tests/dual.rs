@@ -176,6 +176,14 @@ fn the_cached_route_gives_the_buffer_routes_bytes() {
         }
     }
 
+    // An output past 32 MiB, in several bands on the cached route (each with its seam list).
+    let big = mapping(circles, dual, ViewChoice { size: Some((4096, 2304)), ..Default::default() });
+    let rgba = img.to_rgba8();
+    let run = |route| gpu.remap_bytes(PlaneFormat::Rgba8, defish::raster::View { width: 1000, height: 500, channels: 4, data: rgba.as_raw() }, &big, Interp::Bilinear, Routing::Force(route)).unwrap();
+    let (cached, buffer) = (run(Route::Cached), run(Route::Buffer));
+    let rows = (0..2304).filter(|&r| cached[r * 16384..(r + 1) * 16384] != buffer[r * 16384..(r + 1) * 16384]).count();
+    assert_eq!(rows, 0, "4096x2304 RGBA: {rows} rows differ");
+
     let (a, b) = ([200u8, 40, 10], [10u8, 90, 230]);
     let halves = image::RgbImage::from_fn(400, 200, |x, _| image::Rgb(if x < 200 { a } else { b }));
     let r = 100.0 * 190.0 / 180.0;

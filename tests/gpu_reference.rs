@@ -528,3 +528,19 @@ fn antialiasing_matches_reference() {
         assert!(misses <= misses_allowed(n), "16-bit case {case}: {d:?}");
     }
 }
+
+/// Outputs past 32 MiB on the cached route (an 8192x4096 RGBA frame, 134 MB) give the buffer
+/// route's bytes: on lavapipe, with the whole output one binding, eight rows (one vector of
+/// invocations) next to each 32 MiB came out black from the middle of the row on, 24 rows in
+/// each of two runs; the cached route's bands stop at 32 MiB.
+#[test]
+fn cached_outputs_past_32_mib() {
+    let mut rng = rng("cached_32_mib");
+    let src = random_image(&mut rng, 600, 600, 4, 255.0, |v| v as u8);
+    let view = View { width: 600, height: 600, channels: 4, data: &src };
+    let m = Mapping::new(Circle::new(300.0, 300.0, 300.0), 190.0, Some((8192, 4096))).unwrap();
+    let run = |route| gpu().remap_bytes(PlaneFormat::Rgba8, view, &m, Interp::Bilinear, Routing::Force(route)).unwrap();
+    let (cached, buffer) = (run(Route::Cached), run(Route::Buffer));
+    let rows: Vec<usize> = (0..4096).filter(|&r| cached[r * 32768..(r + 1) * 32768] != buffer[r * 32768..(r + 1) * 32768]).collect();
+    assert!(rows.is_empty(), "{} rows differ: {:?}", rows.len(), &rows[..rows.len().min(16)]);
+}

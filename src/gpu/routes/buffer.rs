@@ -23,13 +23,24 @@ pub(in crate::gpu) fn gcd(a: u64, b: u64) -> u64 {
     if b == 0 { a } else { gcd(b, a % b) }
 }
 
+/// The most bytes of a cached band: on lavapipe, with an 8192x4096 RGBA output one binding of
+/// 128 MiB, the stores of one vector of invocations (eight rows one after the other) next to
+/// each 32 MiB were lost from the middle of the row on, 24 black rows a frame (benches/NOTES.md,
+/// step 51); in bands of at most 32 MiB none are.
+pub(in crate::gpu) const CACHED_BAND_BYTES: u64 = 32 << 20;
+
 /// The bands of rows plane `spec`'s output is made in on `route`, each within one
-/// storage-buffer binding and starting at an aligned offset: a band's rows and the bands.
+/// storage-buffer binding (on the cached route at most [`CACHED_BAND_BYTES`]) and starting at
+/// an aligned offset: a band's rows and the bands.
 pub(in crate::gpu) fn bands(limits: &wgpu::Limits, spec: &PlaneSpec, route: Route) -> (u32, u32) {
     let row = row_bytes(spec, route);
     let align = u64::from(limits.min_storage_buffer_offset_alignment);
     let step = align / gcd(u64::from(row), align);
-    let fit = limits.max_storage_buffer_binding_size / u64::from(row);
+    let binding = match route {
+        Route::Cached => limits.max_storage_buffer_binding_size.min(CACHED_BAND_BYTES),
+        _ => limits.max_storage_buffer_binding_size,
+    };
+    let fit = binding / u64::from(row);
     let band_rows = (fit / step * step).clamp(1, u64::from(spec.out_height)) as u32;
     (band_rows, spec.out_height.div_ceil(band_rows))
 }
