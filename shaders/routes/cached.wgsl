@@ -20,9 +20,9 @@
 // it. The blend's weight (11 bits, in steps of 1 / BLEND_ONE) is kept in the weight words'
 // spare top bits: its low 5 bits in the first layer's bits 26-30, bit 31 set where the pixel
 // blends, its high 6 bits in the second layer's bits 26-31. Each frame the plain pass makes
-// every pixel from the first layer alone, as for one lens, then the seam pass makes again,
-// from both layers, the blocks of sixteen pixels that blend (a band along the seam), listed
-// when the map is built. (lavapipe runs both sides of a branch that differs between a
+// every pixel from the first layer alone, as for one lens, then the seam pass blends the plain
+// pass's values (read back from the output) with the second layer's in the blocks of sixteen
+// pixels that blend (a band along the seam), listed when the map is built. (lavapipe runs both sides of a branch that differs between a
 // vector's lanes, masked: a branch to the blend in the plain pass, even one never taken,
 // made it 2x slower, and a seam pass over every block that skipped those not on the seam
 // cost twice the plain pass.)
@@ -154,6 +154,16 @@ struct Inverse {
     last_group: u32,
 }
 
+// The dispatch's `Inverse`.
+fn inverse() -> Inverse {
+    return Inverse(
+        1.0 / vec2<f32>(textureDimensions(map_tex)),
+        1.0 / vec2<f32>(textureDimensions(src_strips)),
+        fill8(),
+        (params.dst.x + 3u) / 4u - 1u,
+    );
+}
+
 // The texel and weight words of group `id`'s four pixels, from the map.
 struct Group {
     texel: vec4<u32>,
@@ -186,30 +196,33 @@ fn cached_value(texel: u32, weight: u32, inv: Inverse) -> u32 {
     return select(inv.fill, v, inside);
 }
 
-// The four pixels of group `id` (clamped to the row's last group); where `blend` (a constant
-// at each call: the seam pass), a dual frame's blending pixels from both layers.
-fn cached_group(id: vec2<u32>, inv: Inverse, blend: bool) -> vec4<u32> {
-    let g = vec2<u32>(min(id.x, inv.last_group), id.y);
-    let m = map_group(g, 0u, inv);
-    let v = vec4<u32>(
+// The four pixels of group `id` (clamped to the row's last group), from the map's first layer.
+fn cached_group(id: vec2<u32>, inv: Inverse) -> vec4<u32> {
+    let m = map_group(vec2<u32>(min(id.x, inv.last_group), id.y), 0u, inv);
+    return vec4<u32>(
         cached_value(m.texel.x, m.weight.x, inv),
         cached_value(m.texel.y, m.weight.y, inv),
         cached_value(m.texel.z, m.weight.z, inv),
         cached_value(m.texel.w, m.weight.w, inv),
     );
-    if !blend {
-        return v;
-    }
+}
+
+// A dual frame's group `id` in the seam pass: `plain`, the plain pass's values, blended with
+// the second layer's where the pixel blends (only the first layer's weight words are fetched
+// again, for the weight's low bits and the flag).
+fn seam_group(id: vec2<u32>, plain: vec4<u32>, inv: Inverse) -> vec4<u32> {
+    let g = vec2<u32>(min(id.x, inv.last_group), id.y);
+    let first = textureGather(0, map_tex, src_sampler, vec2<f32>(f32(4u * g.x + 3u) * inv.map.x, f32(2u * g.y + 1u) * inv.map.y)).wzxy;
     let s = map_group(g, 2u * params.dst.y, inv);
-    let k = ((m.weight >> vec4<u32>(26u)) & vec4<u32>(31u)) | ((s.weight >> vec4<u32>(26u)) << vec4<u32>(5u));
+    let k = ((first >> vec4<u32>(26u)) & vec4<u32>(31u)) | ((s.weight >> vec4<u32>(26u)) << vec4<u32>(5u));
     let b = vec4<u32>(
         cached_value(s.texel.x, s.weight.x, inv),
         cached_value(s.texel.y, s.weight.y, inv),
         cached_value(s.texel.z, s.weight.z, inv),
         cached_value(s.texel.w, s.weight.w, inv),
     );
-    let mixed = vec4<u32>(blend8(v.x, b.x, k.x), blend8(v.y, b.y, k.y), blend8(v.z, b.z, k.z), blend8(v.w, b.w, k.w));
-    return select(v, mixed, (m.weight >> vec4<u32>(31u)) == vec4<u32>(1u));
+    let mixed = vec4<u32>(blend8(plain.x, b.x, k.x), blend8(plain.y, b.y, k.y), blend8(plain.z, b.z, k.z), blend8(plain.w, b.w, k.w));
+    return select(plain, mixed, (first >> vec4<u32>(31u)) == vec4<u32>(1u));
 }
 
 // Rows taken so far, one counter a band (band.w), cleared before each frame's dispatches.
@@ -220,12 +233,15 @@ fn cached_group(id: vec2<u32>, inv: Inverse, blend: bool) -> vec4<u32> {
 // BPP vec4 stores: 1 gray, 3 RGB, 4 RGBA. On lavapipe a store is a loop over the lanes, with one
 // pass for all of a vector's words, so whole vec4s a pixel block cost half of what three scalar
 // stores for four RGB pixels did. Rows of the output are whole blocks of sixteen pixels.
-fn cached_block(b: vec2<u32>, r: u32, blocks: u32, inv: Inverse, blend: bool) {
-    let q0 = cached_group(vec2<u32>(4u * b.x, b.y), inv, blend);
-    let q1 = cached_group(vec2<u32>(4u * b.x + 1u, b.y), inv, blend);
-    let q2 = cached_group(vec2<u32>(4u * b.x + 2u, b.y), inv, blend);
-    let q3 = cached_group(vec2<u32>(4u * b.x + 3u, b.y), inv, blend);
-    let at = (r * blocks + b.x) * BPP;
+fn cached_block(b: vec2<u32>, r: u32, blocks: u32, inv: Inverse) {
+    let q0 = cached_group(vec2<u32>(4u * b.x, b.y), inv);
+    let q1 = cached_group(vec2<u32>(4u * b.x + 1u, b.y), inv);
+    let q2 = cached_group(vec2<u32>(4u * b.x + 2u, b.y), inv);
+    let q3 = cached_group(vec2<u32>(4u * b.x + 3u, b.y), inv);
+    store_block((r * blocks + b.x) * BPP, q0, q1, q2, q3);
+}
+
+fn store_block(at: u32, q0: vec4<u32>, q1: vec4<u32>, q2: vec4<u32>, q3: vec4<u32>) {
     if BPP == 1u {
         dst_quads[at] = vec4<u32>(gray_word(q0), gray_word(q1), gray_word(q2), gray_word(q3));
     } else if BPP == 3u {
@@ -244,20 +260,26 @@ fn cached_block(b: vec2<u32>, r: u32, blocks: u32, inv: Inverse, blend: bool) {
     }
 }
 
+// Group j's four pixels of the block stored at `at`, as `cached_group` gave them (RGB without
+// its alpha, which the output drops): the inverse of `store_block`.
+fn stored_group(at: u32, j: u32) -> vec4<u32> {
+    if BPP == 1u {
+        return unpack8(dst_quads[at][j]);
+    }
+    if BPP == 3u {
+        let w0 = dst_quads[at + (3u * j) / 4u][(3u * j) % 4u];
+        let w1 = dst_quads[at + (3u * j + 1u) / 4u][(3u * j + 1u) % 4u];
+        let w2 = dst_quads[at + (3u * j + 2u) / 4u][(3u * j + 2u) % 4u];
+        return vec4<u32>(w0 & 0xffffffu, (w0 >> 24u) | ((w1 & 0xffffu) << 8u), (w1 >> 16u) | ((w2 & 255u) << 16u), w2 >> 8u);
+    }
+    return dst_quads[at + j];
+}
+
 // Each invocation takes whole rows of the band, one at a time, until none are left, so that a
 // compute thread that is held up makes fewer rows instead of keeping the others waiting
 // (lavapipe gives each of its threads an equal share of a dispatch's workgroups, and a
 // dispatch ends when the last share does). Only the last row an invocation takes can leave a
 // vector's lanes partly idle.
-fn inverse() -> Inverse {
-    return Inverse(
-        1.0 / vec2<f32>(textureDimensions(map_tex)),
-        1.0 / vec2<f32>(textureDimensions(src_strips)),
-        fill8(),
-        (params.dst.x + 3u) / 4u - 1u,
-    );
-}
-
 @compute @workgroup_size(64)
 fn remap_cached(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let blocks = (params.dst.x + 15u) / 16u;
@@ -282,20 +304,28 @@ fn remap_cached(@builtin(workgroup_id) wg: vec3<u32>, @builtin(num_workgroups) g
         }
         let r = select(top, rows - 1u - bottom, from_bottom);
         for (var x = 0u; x < blocks; x++) {
-            cached_block(vec2<u32>(x, first + r), r, blocks, inv, false);
+            cached_block(vec2<u32>(x, first + r), r, blocks, inv);
         }
     }
 }
 
-// A dual frame's seam pass, after the plain one: the blocks of band band.w's list again, from
-// both layers of the map. Invocations past the list's end make its last block again (the
-// same bytes), instead of a branch.
+// A dual frame's seam pass, after the plain one: the blocks of band band.w's list, the plain
+// pass's values blended with the second layer's where they blend. (Invocations past the
+// list's end store nothing: a block blended twice would be wrong.)
 @compute @workgroup_size(64)
 fn remap_cached_seam(@builtin(global_invocation_id) gid: vec3<u32>) {
     let blocks = (params.dst.x + 15u) / 16u;
     let k = band.w;
-    let i = min(gid.x, atomicLoad(&seam[seam_counts() + k]) - 1u);
-    let e = atomicLoad(&seam[seam_lists(blocks) + k * atomicLoad(&seam[2]) + i]);
+    let count = atomicLoad(&seam[seam_counts() + k]);
+    let e = atomicLoad(&seam[seam_lists(blocks) + k * atomicLoad(&seam[2]) + min(gid.x, count - 1u)]);
     let b = vec2<u32>(e & 0xffffu, e >> 16u);
-    cached_block(b, b.y - band.x, blocks, inverse(), true);
+    let at = ((b.y - band.x) * blocks + b.x) * BPP;
+    let inv = inverse();
+    let q0 = seam_group(vec2<u32>(4u * b.x, b.y), stored_group(at, 0u), inv);
+    let q1 = seam_group(vec2<u32>(4u * b.x + 1u, b.y), stored_group(at, 1u), inv);
+    let q2 = seam_group(vec2<u32>(4u * b.x + 2u, b.y), stored_group(at, 2u), inv);
+    let q3 = seam_group(vec2<u32>(4u * b.x + 3u, b.y), stored_group(at, 3u), inv);
+    if gid.x < count {
+        store_block(at, q0, q1, q2, q3);
+    }
 }
