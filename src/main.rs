@@ -202,7 +202,8 @@ impl ChainArgs {
         if self.calib.len() > 1 || self.camera.len() > 1 {
             return Err(usage("--calib and --camera are given once for one lens (twice with --dual: the front lens, then the back one)"));
         }
-        self.choices_for(size, 180.0)
+        let view = self.view_choice(size)?;
+        Ok((self.lens_choice(180.0)?, view))
     }
 
     /// A dual frame's calibrated lenses (SPEC §11): `--calib FRONT --calib BACK` (with no
@@ -227,10 +228,9 @@ impl ChainArgs {
         })
     }
 
-    /// [`ChainArgs::choices`] with `default_fov` for a lens without --fov (190 for --dual); the
-    /// first --calib for the lens.
-    fn choices_for(&self, size: Option<(u32, u32)>, default_fov: f64) -> anyhow::Result<(LensChoice, ViewChoice)> {
-        use defish::model::{Ideal, Projection};
+    /// The view, range-checked (usage errors).
+    fn view_choice(&self, size: Option<(u32, u32)>) -> anyhow::Result<ViewChoice> {
+        use defish::model::Projection;
         let projection = match self.projection {
             ProjectionArg::Latlong => Projection::Latlong,
             ProjectionArg::Perspective => Projection::Perspective,
@@ -246,7 +246,14 @@ impl ChainArgs {
             size,
         };
         view.check().map_err(|e| usage(&e.to_string()))?;
-        let lens = match self.calib.first() {
+        Ok(view)
+    }
+
+    /// The lens: ideal (range-checked, `default_fov` without --fov: 190 for --dual) or the
+    /// first --calib.
+    fn lens_choice(&self, default_fov: f64) -> anyhow::Result<LensChoice> {
+        use defish::model::Ideal;
+        Ok(match self.calib.first() {
             None => {
                 let kind = match self.lens {
                     LensArg::Equidistant => Ideal::Equidistant,
@@ -262,8 +269,7 @@ impl ChainArgs {
                 calib: defish::calib::load(path, self.camera.first().map(String::as_str))?,
                 fov_deg: self.fov,
             },
-        };
-        Ok((lens, view))
+        })
     }
 }
 
@@ -306,14 +312,11 @@ impl DualArgs {
             let (lens, view) = chain.choices(size)?;
             return Ok((lens, view, sampling.sampling()?, None));
         }
-        let (mut lens, view) = chain.choices_for(size, DUAL_FOV)?;
+        let view = chain.view_choice(size)?;
         let sampling = sampling.sampling()?;
-        let lenses = match chain.dual_calibrations()? {
-            Some((front, back)) => {
-                lens = front;
-                setup::DualLenses::Calibrated(back)
-            }
-            None => setup::DualLenses::Ideal(self.circles),
+        let (lens, lenses) = match chain.dual_calibrations()? {
+            Some((front, back)) => (front, setup::DualLenses::Calibrated(back)),
+            None => (chain.lens_choice(DUAL_FOV)?, setup::DualLenses::Ideal(self.circles)),
         };
         let choice = setup::DualChoice { back_rotation_deg: self.back_rotation.unwrap_or([0.0; 3]), blend_deg: self.blend, align: self.align };
         Ok((lens, view, sampling, Some((choice, lenses))))

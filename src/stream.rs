@@ -487,7 +487,7 @@ fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Sourc
             ))
         }
         Input::Y4m => {
-            // The header is checked here field by field, then handed to the crate again.
+            // The header is checked field by field; the frames follow it.
             let mut reader = reader;
             let line = crate::y4m_header::read_line(&mut reader).map_err(StreamError::Header)?;
             let head = crate::y4m_header::parse(&line).map_err(StreamError::Header)?;

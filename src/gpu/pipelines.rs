@@ -90,23 +90,15 @@ impl Kind {
             Kind::Buffer(_) => {
                 vec![entry(binding::PARAMS, UNIFORM), entry(binding::SRC_TEX, SAMPLED), entry(binding::SRC_SAMPLER, NEAREST), entry(binding::DST_BUF, STORAGE), entry(binding::BAND, UNIFORM)]
             }
-            Kind::Cached(_) => vec![
+            // The plain pass takes rows from its counters; the seam pass reads its list.
+            Kind::Cached(_) | Kind::CachedSeam(_) => vec![
                 entry(binding::PARAMS, UNIFORM),
                 entry(binding::SRC_STRIPS, SAMPLED_LAYERS),
                 entry(binding::MAP_TEX, SAMPLED),
                 entry(binding::SRC_SAMPLER, NEAREST),
                 entry(binding::DST_QUADS, STORAGE),
                 entry(binding::BAND, UNIFORM),
-                entry(binding::ROWS_TAKEN, STORAGE),
-            ],
-            Kind::CachedSeam(_) => vec![
-                entry(binding::PARAMS, UNIFORM),
-                entry(binding::SRC_STRIPS, SAMPLED_LAYERS),
-                entry(binding::MAP_TEX, SAMPLED),
-                entry(binding::SRC_SAMPLER, NEAREST),
-                entry(binding::DST_QUADS, STORAGE),
-                entry(binding::BAND, UNIFORM),
-                entry(binding::SEAM, STORAGE),
+                entry(if matches!(self, Kind::Cached(_)) { binding::ROWS_TAKEN } else { binding::SEAM }, STORAGE),
             ],
             Kind::BuildMap => vec![entry(binding::PARAMS, UNIFORM), entry(binding::DST_QUADS, STORAGE), entry(binding::BAND, UNIFORM), entry(binding::SEAM, STORAGE)],
             Kind::Positions => vec![entry(binding::PARAMS, UNIFORM), entry(binding::DST_QUADS, STORAGE), entry(binding::BAND, UNIFORM)],

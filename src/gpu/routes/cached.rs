@@ -87,11 +87,11 @@ pub(in crate::gpu) struct SeamList {
 }
 
 impl SeamList {
-    /// The buffer's words before the build: the header, each band's dispatch at (0, 1, 1),
-    /// zero counts, flags and lists; one word where the frame is not dual.
-    fn initial(device: &wgpu::Device, spec: &PlaneSpec, dual: bool) -> Vec<u32> {
+    /// The buffer's words before the build (the header, each band's dispatch at (0, 1, 1),
+    /// zero counts, flags and lists; one word where the frame is not dual) and the bands.
+    fn initial(device: &wgpu::Device, spec: &PlaneSpec, dual: bool) -> (Vec<u32>, u32) {
         if !dual {
-            return vec![0];
+            return (vec![0], 0);
         }
         let (band_rows, bands) = super::buffer::bands(&device.limits(), spec, Route::Cached);
         let blocks = spec.out_width.div_ceil(16);
@@ -101,7 +101,7 @@ impl SeamList {
             words.extend([0, 1, 1]);
         }
         words.resize(words.len() + bands as usize + (blocks * spec.out_height) as usize + (bands * room) as usize, 0);
-        words
+        (words, bands)
     }
 
     /// Where band `k`'s dispatch arguments are in `args`, in bytes.
@@ -113,8 +113,8 @@ impl SeamList {
 impl Remapper {
     /// The cached route's map for plane `spec` (`uniforms`: its parameters): built band by
     /// band of rows into a scratch buffer, each band copied into the map texture (both of a
-    /// dual frame's layers), all in one submission; and the flags of a dual frame's blocks
-    /// that blend (one word for one lens).
+    /// dual frame's layers), all in one submission; and a dual frame's list of the blocks
+    /// that blend, with the seam pass's dispatches ([`SeamList`]; a word for one lens).
     pub(in crate::gpu) fn build_map(&self, spec: &PlaneSpec, variant: Variant, uniforms: &wgpu::Buffer) -> (wgpu::TextureView, SeamList) {
         let device = &self.ctx.device;
         let groups = spec.out_width.div_ceil(4);
@@ -145,13 +145,13 @@ impl Remapper {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        let initial = SeamList::initial(device, spec, variant.dual);
+        let (initial, bands) = SeamList::initial(device, spec, variant.dual);
         let seam = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("seam list"),
             contents: bytemuck::cast_slice(&initial),
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
         });
-        let args_len = 12 * u64::from(initial.get(1).copied().unwrap_or(0));
+        let args_len = SeamList::dispatch_offset(bands);
         let args = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("seam dispatches"),
             size: args_len.max(12),
