@@ -33,6 +33,8 @@ struct P { src: vec4<u32>, dst: vec4<u32>, fill: vec4<f32> }
 @group(0) @binding(12) var fmap_tex: texture_2d<u32>;
 @group(0) @binding(13) var fmap4_tex: texture_2d<u32>;
 @group(0) @binding(14) var src8_tex: texture_2d<u32>;
+@group(0) @binding(15) var gray_tex: texture_2d<u32>;
+@group(0) @binding(16) var fmap_unorm: texture_2d<f32>;
 
 const OUTSIDE: f32 = -1e30;
 
@@ -423,6 +425,54 @@ const KERNELS: &[Kernel] = &[
         bindings: &[0, 5, 8, 11, 12],
         pixels: 16,
     },
+    Kernel {
+        name: "gray16-r8-gather",
+        what: "one 8-bit plane (as remap_cached with BPP 1): an r8uint source, a gather and a one-channel mix a pixel, one vec4 store",
+        wgsl: GRAY16_R8_GATHER,
+        main4: false,
+        bindings: &[0, 8, 11, 12, 15],
+        pixels: 16,
+    },
+    Kernel {
+        name: "gray16-quad-load",
+        what: "gray16-r8-gather with the source as r32uint quads (texel x, y holding the 2 x 2 samples from x, y), one textureLoad a pixel",
+        wgsl: GRAY16_QUAD_LOAD,
+        main4: false,
+        bindings: &[0, 5, 8, 11, 12],
+        pixels: 16,
+    },
+    Kernel {
+        name: "gray16-unorm-quad",
+        what: "gray16-quad-load with the quads as rgba8unorm texels (fetched inline by lavapipe), turned back into integers",
+        wgsl: GRAY16_UNORM_QUAD,
+        main4: false,
+        bindings: &[0, 6, 8, 11, 12],
+        pixels: 16,
+    },
+    Kernel {
+        name: "gray16-unorm-all",
+        what: "gray16-unorm-quad with the map's words as rgba8unorm texels too (a textureLoad a word)",
+        wgsl: GRAY16_UNORM_ALL,
+        main4: false,
+        bindings: &[0, 6, 8, 11, 16],
+        pixels: 16,
+    },
+    Kernel {
+        name: "gray16-map-only",
+        what: "gray16-quad-no-source without the mix: the map and the stores",
+        wgsl: GRAY16_MAP_ONLY,
+        main4: false,
+        bindings: &[0, 8, 11, 12],
+        pixels: 16,
+    },
+    Kernel {
+        name: "gray16-quad-no-source",
+        what: "gray16-quad-load without the source: the map, the mix of words made from it, the stores",
+        wgsl: GRAY16_QUAD_NO_SOURCE,
+        main4: false,
+        bindings: &[0, 8, 11, 12],
+        pixels: 16,
+    },
 ];
 
 // WGSL pieces of the footprint-map kernels (each kernel differs from `footprint-map-rgb16` in
@@ -808,6 +858,111 @@ const FP16_MIX3: &str = concat!(
     main16!()
 );
 
+/// A one-channel `mix8` (the same arithmetic on one field), and sixteen gray pixels an
+/// invocation from `g(group, row)`, one vec4 store.
+macro_rules! mix1 {
+    () => {
+        "
+fn mix1(t00: u32, t10: u32, t01: u32, t11: u32, w: vec2<u32>) -> u32 {
+    let top = (t00 << 8u) + (t10 - t00) * w.x;
+    let bot = (t01 << 8u) + (t11 - t01) * w.x;
+    return ((top << 16u) + (bot - top) * w.y + 0x800000u) >> 24u;
+}
+"
+    };
+}
+macro_rules! gray16 {
+    () => {
+        concat!(mix1!(), "
+fn gword(v: vec4<u32>) -> u32 {
+    return (v.x & 255u) | ((v.y & 255u) << 8u) | ((v.z & 255u) << 16u) | (v.w << 24u);
+}
+fn gq(gx: u32, y: u32) -> u32 {
+    let id = vec2<u32>(min(gx, groups() - 1u), y);
+    let minv = 1.0 / vec2<f32>(textureDimensions(fmap_tex));
+    let yy = f32(2u * id.y + 1u) * minv.y;
+    let t = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 1u) * minv.x, yy)).wzxy;
+    let w = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 3u) * minv.x, yy)).wzxy;
+    return gword(vec4<u32>(g(t.x, w.x), g(t.y, w.y), g(t.z, w.z), g(t.w, w.w)));
+}
+@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let blocks = (params.dst.x + 15u) / 16u;
+    let b = min(gid.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+    dst4[b.y * blocks + b.x] = vec4<u32>(gq(4u * b.x, b.y), gq(4u * b.x + 1u, b.y), gq(4u * b.x + 2u, b.y), gq(4u * b.x + 3u, b.y));
+}
+")
+    };
+}
+const GRAY16_R8_GATHER: &str = concat!(
+    "fn g(texel: u32, weight: u32) -> u32 {
+        let inside = texel != 0xffffffffu;
+        let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
+        let t = textureGather(0, gray_tex, nearest, vec2<f32>(c) / vec2<f32>(params.src.xy));
+        return select(0u, mix1(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
+    }",
+    gray16!()
+);
+const GRAY16_QUAD_LOAD: &str = concat!(
+    "fn g(texel: u32, weight: u32) -> u32 {
+        let inside = texel != 0xffffffffu;
+        let c = select(vec2<u32>(1u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside) - vec2<u32>(1u);
+        let q = textureLoad(src_tex, c, 0).x;
+        return select(0u, mix1(q & 255u, (q >> 8u) & 255u, (q >> 16u) & 255u, q >> 24u, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
+    }",
+    gray16!()
+);
+const GRAY16_QUAD_NO_SOURCE: &str = concat!(
+    "fn g(texel: u32, weight: u32) -> u32 {
+        let inside = texel != 0xffffffffu;
+        let q = texel * 0x9e3779b1u;
+        return select(0u, mix1(q & 255u, (q >> 8u) & 255u, (q >> 16u) & 255u, q >> 24u, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
+    }",
+    gray16!()
+);
+const GRAY16_MAP_ONLY: &str = concat!(
+    "fn g(texel: u32, weight: u32) -> u32 {
+        return texel ^ weight;
+    }",
+    gray16!()
+);
+const GRAY16_UNORM_QUAD: &str = concat!(
+    "fn g(texel: u32, weight: u32) -> u32 {
+        let inside = texel != 0xffffffffu;
+        let c = select(vec2<u32>(1u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside) - vec2<u32>(1u);
+        let q = vec4<u32>(textureLoad(unorm_tex, c, 0) * 255.0 + vec4<f32>(0.5));
+        return select(0u, mix1(q.x, q.y, q.z, q.w, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
+    }",
+    gray16!()
+);
+/// gray16 with the map's words read one by one from an rgba8unorm copy of the map.
+const GRAY16_UNORM_ALL: &str = concat!(
+    mix1!(),
+    "fn g(texel: u32, weight: u32) -> u32 {
+        let inside = texel != 0xffffffffu;
+        let c = select(vec2<u32>(1u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside) - vec2<u32>(1u);
+        let q = vec4<u32>(textureLoad(unorm_tex, c, 0) * 255.0 + vec4<f32>(0.5));
+        return select(0u, mix1(q.x, q.y, q.z, q.w, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
+    }
+    fn word(c: vec2<u32>) -> u32 {
+        let v = vec4<u32>(textureLoad(fmap_unorm, c, 0) * 255.0 + vec4<f32>(0.5));
+        return v.x | (v.y << 8u) | (v.z << 16u) | (v.w << 24u);
+    }
+    fn gq(gx: u32, y: u32) -> u32 {
+        let id = vec2<u32>(min(gx, groups() - 1u), y);
+        let x = 4u * id.x;
+        let r = 2u * id.y;
+        let a = g(word(vec2<u32>(x, r)), word(vec2<u32>(x + 2u, r)));
+        let b = g(word(vec2<u32>(x + 1u, r)), word(vec2<u32>(x + 3u, r)));
+        let c = g(word(vec2<u32>(x, r + 1u)), word(vec2<u32>(x + 2u, r + 1u)));
+        let d = g(word(vec2<u32>(x + 1u, r + 1u)), word(vec2<u32>(x + 3u, r + 1u)));
+        return (a & 255u) | ((b & 255u) << 8u) | ((c & 255u) << 16u) | (d << 24u);
+    }
+    @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+        let blocks = (params.dst.x + 15u) / 16u;
+        let b = min(gid.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+        dst4[b.y * blocks + b.x] = vec4<u32>(gq(4u * b.x, b.y), gq(4u * b.x + 1u, b.y), gq(4u * b.x + 2u, b.y), gq(4u * b.x + 3u, b.y));
+    }"
+);
 /// The binding types of the prelude's bindings.
 fn binding_type(binding: u32) -> wgpu::BindingType {
     let buffer = |ty| wgpu::BindingType::Buffer { ty, has_dynamic_offset: false, min_binding_size: None };
@@ -819,8 +974,8 @@ fn binding_type(binding: u32) -> wgpu::BindingType {
     match binding {
         0 => buffer(wgpu::BufferBindingType::Uniform),
         1..=4 => buffer(wgpu::BufferBindingType::Storage { read_only: true }),
-        5 | 12 | 13 | 14 => texture(wgpu::TextureSampleType::Uint),
-        6 => texture(wgpu::TextureSampleType::Float { filterable: true }),
+        5 | 12 | 13 | 14 | 15 => texture(wgpu::TextureSampleType::Uint),
+        6 | 16 => texture(wgpu::TextureSampleType::Float { filterable: true }),
         7 => texture(wgpu::TextureSampleType::Float { filterable: false }),
         8 => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
         9 => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
@@ -936,9 +1091,11 @@ fn main() {
     let src_tex = texture(side, side, wgpu::TextureFormat::R32Uint, bytes, side * 4);
     let unorm_tex = texture(side, side, wgpu::TextureFormat::Rgba8Unorm, bytes, side * 4);
     let src8_tex = texture(side, side, wgpu::TextureFormat::Rgba8Uint, bytes, side * 4);
+    let gray_tex = texture(side, side, wgpu::TextureFormat::R8Uint, &bytes[..n], side);
     let map_tex = texture(groups * 2, side * 2, wgpu::TextureFormat::Rg32Float, bytemuck::cast_slice(&map_texels), groups * 16);
     let fmap_tex = texture(groups * 4, side * 2, wgpu::TextureFormat::R32Uint, bytemuck::cast_slice(&footprints), groups * 16);
     let fmap4_tex = texture(groups * 2, side, wgpu::TextureFormat::Rgba32Uint, bytemuck::cast_slice(&footprints4), groups * 32);
+    let fmap_unorm = texture(groups * 4, side * 2, wgpu::TextureFormat::Rgba8Unorm, bytemuck::cast_slice(&footprints), groups * 16);
     let nearest = device.create_sampler(&Default::default());
     let linear = device.create_sampler(&wgpu::SamplerDescriptor {
         mag_filter: wgpu::FilterMode::Linear,
@@ -959,6 +1116,8 @@ fn main() {
             12 => wgpu::BindingResource::TextureView(&fmap_tex),
             13 => wgpu::BindingResource::TextureView(&fmap4_tex),
             14 => wgpu::BindingResource::TextureView(&src8_tex),
+            15 => wgpu::BindingResource::TextureView(&gray_tex),
+            16 => wgpu::BindingResource::TextureView(&fmap_unorm),
             _ => dst.as_entire_binding(),
         }
     };

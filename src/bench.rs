@@ -16,7 +16,8 @@ use crate::{Error, Interp, Sampling};
 /// One measured case.
 #[derive(Debug, Clone)]
 pub struct Case {
-    /// What was measured: `still`, `stream`, `still-16bit`, `detect`, `ffmpeg-v360`.
+    /// What was measured: `still`, `stream`, `y4m`, `still-16bit`, `detect`, `ffmpeg-v360` (and the
+    /// other rows of `run`).
     pub name: String,
     /// Frame width and height (output = input for the remap cases).
     pub width: u32,
@@ -117,6 +118,22 @@ pub fn frame(side: u32) -> Vec<u8> {
     v
 }
 
+/// The planes of a 4:2:0 frame made from an RGBA [`frame`]: luma from its green channel,
+/// chroma from red and blue at every other pixel of every other row; 8-bit, or 10-bit as two
+/// little-endian bytes a sample (`deep`).
+fn yuv_frame(rgba: &[u8], side: u32, deep: bool) -> Vec<Vec<u8>> {
+    let s = side as usize;
+    let c = s.div_ceil(2);
+    let at = |x: usize, y: usize, ch: usize| rgba[(y * s + x) * 4 + ch];
+    let luma: Vec<u8> = (0..s * s).map(|k| at(k % s, k / s, 1)).collect();
+    let chroma = |ch| -> Vec<u8> { (0..c * c).map(|k| at(2 * (k % c), 2 * (k / c), ch)).collect() };
+    let planes = [luma, chroma(0), chroma(2)];
+    if !deep {
+        return planes.to_vec();
+    }
+    planes.iter().map(|p| p.iter().flat_map(|&v| (u16::from(v) << 2).to_le_bytes()).collect()).collect()
+}
+
 fn mapping(side: u32) -> Mapping {
     let c = f64::from(side) / 2.0;
     Mapping::new(Circle::new(c, c, c), 180.0, Some((side, side))).expect("valid")
@@ -158,7 +175,7 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
             }
         }
         let mut stream = stream_case(remapper, &m, spec, &input, n, Routing::Stream)?;
-        let ff = if ffmpeg { ffmpeg_v360(side, &input) } else { None };
+        let ff = if ffmpeg { ffmpeg_v360(side, "rgba", &input) } else { None };
         stream.ratio = ff.map(|f| f[0] / stream.ms[0]);
         push(stream, &mut cases);
         // The wide kernels (SPEC §10) on the same frames, at the sizes the notes compare.
@@ -195,6 +212,21 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
             let mut c = stream_case(remapper, &dual, spec, &input, n, Routing::Stream)?;
             c.name = "dual".into();
             push(c, &mut cases);
+        }
+        // YUV4MPEG2 streams (issue 14): the planes `stream --format y4m` makes of 4:2:0 frames,
+        // 8-bit and 10-bit, with ffmpeg's v360 on the same planes.
+        if side == 1024 || side == 2048 {
+            for (name, tag, pix_fmt) in [("y4m", "420jpeg", "yuv420p"), ("y4m-10bit", "420p10", "yuv420p10le")] {
+                let specs = crate::stream::y4m_planes(tag, (side, side), &m).map_err(|e| Error::Unsupported(e.to_string()))?;
+                let planes = yuv_frame(&input, side, tag == "420p10");
+                let inputs: Vec<&[u8]> = planes.iter().map(Vec::as_slice).collect();
+                let mut c = planes_case(remapper, &m, &specs, &inputs, n, Routing::Stream, Interp::Bilinear)?;
+                c.name = name.into();
+                if ffmpeg {
+                    c.ratio = ffmpeg_v360(side, pix_fmt, &planes.concat()).map(|f| f[0] / c.ms[0]);
+                }
+                push(c, &mut cases);
+            }
         }
         if let Some(ms) = ff {
             let c = Case {
@@ -264,16 +296,33 @@ fn stream_case_with(
     routing: Routing,
     interp: impl Into<Sampling>,
 ) -> Result<Case, Error> {
-    let mut out = vec![0u8; spec.output_len()];
-    let plan = remapper.plan(m, interp, &[spec], routing)?;
-    remapper.run(&plan, &[input], &mut [&mut out])?;
+    planes_case(remapper, m, &[spec], &[input], n, routing, interp)
+}
+
+/// [`stream_case_with`] for a frame of several planes (`inputs`, one a plane of `specs`).
+fn planes_case(
+    remapper: &Remapper,
+    m: &Mapping,
+    specs: &[PlaneSpec],
+    inputs: &[&[u8]],
+    n: usize,
+    routing: Routing,
+    interp: impl Into<Sampling>,
+) -> Result<Case, Error> {
+    let mut outs: Vec<Vec<u8>> = specs.iter().map(|s| vec![0u8; s.output_len()]).collect();
+    let plan = remapper.plan(m, interp, specs, routing)?;
+    let run = |outs: &mut [Vec<u8>]| {
+        let mut o: Vec<&mut [u8]> = outs.iter_mut().map(|v| v.as_mut_slice()).collect();
+        remapper.run(&plan, inputs, &mut o)
+    };
+    run(&mut outs)?;
     let mut times = Vec::new();
     for _ in 0..n {
         let t = Instant::now();
-        remapper.run(&plan, &[input], &mut [&mut out])?;
+        run(&mut outs)?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
-    remap_case(remapper, "stream", &plan, input, &mut out, times)
+    remap_case(remapper, "stream", &plan, inputs, &mut outs, times)
 }
 
 /// A remap case from its frame times (ms), with the stage times of `n` more frames on `plan`.
@@ -281,11 +330,11 @@ fn remap_case(
     remapper: &Remapper,
     name: &str,
     plan: &crate::gpu::Plan,
-    input: &[u8],
-    out: &mut [u8],
+    inputs: &[&[u8]],
+    outs: &mut [Vec<u8>],
     times: Vec<f64>,
 ) -> Result<Case, Error> {
-    let (host, gpu) = stage_medians(remapper, plan, input, out, times.len())?;
+    let (host, gpu) = stage_medians(remapper, plan, inputs, outs, times.len())?;
     let spec = plan.planes().next().expect("a plane");
     Ok(Case {
         name: name.into(),
@@ -304,13 +353,14 @@ fn remap_case(
 fn stage_medians(
     remapper: &Remapper,
     plan: &crate::gpu::Plan,
-    input: &[u8],
-    out: &mut [u8],
+    inputs: &[&[u8]],
+    outs: &mut [Vec<u8>],
     n: usize,
 ) -> Result<([f64; 3], Option<[f64; 3]>), Error> {
     let mut runs = Vec::new();
     for _ in 0..n {
-        runs.push(remapper.run_timed(plan, &[input], &mut [&mut *out])?);
+        let mut o: Vec<&mut [u8]> = outs.iter_mut().map(|v| v.as_mut_slice()).collect();
+        runs.push(remapper.run_timed(plan, inputs, &mut o)?);
     }
     let medians = |v: Vec<[f64; 3]>| [0, 1, 2].map(|k| median_min_max(v.iter().map(|r| r[k] * 1e3).collect())[0]);
     let host = medians(runs.iter().map(|r| r.host).collect());
@@ -320,17 +370,17 @@ fn stage_medians(
 
 /// A still: making the plan and one frame, repeated.
 fn still_case(remapper: &Remapper, m: &Mapping, spec: PlaneSpec, input: &[u8], name: &str) -> Result<Case, Error> {
-    let mut out = vec![0u8; spec.output_len()];
+    let mut outs = vec![vec![0u8; spec.output_len()]];
     let n = repeats(spec.width);
     let mut times = Vec::new();
     for _ in 0..n {
         let t = Instant::now();
         let plan = remapper.plan(m, Interp::Bilinear, &[spec], Routing::Still)?;
-        remapper.run(&plan, &[input], &mut [&mut out])?;
+        remapper.run(&plan, &[input], &mut [&mut outs[0]])?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
     let plan = remapper.plan(m, Interp::Bilinear, &[spec], Routing::Still)?;
-    remap_case(remapper, name, &plan, input, &mut out, times)
+    remap_case(remapper, name, &plan, &[input], &mut outs, times)
 }
 
 /// Whether `ffmpeg` runs.
@@ -344,17 +394,17 @@ pub fn v360_filter(side: u32) -> String {
     format!("v360=input=fisheye:output=equirect:ih_fov=180:iv_fov=180:h_fov=180:v_fov=180:w={side}:h={side}:interp=linear")
 }
 
-/// ffmpeg's milliseconds a frame for v360 on `frames` copies of `input` (RGBA), piped in raw and
-/// out raw like a stream: (time of n frames − time of 1 frame) / (n − 1), so start-up is
+/// ffmpeg's milliseconds a frame for v360 on `frames` copies of `input` (raw frames of
+/// `pix_fmt`), piped in raw and out raw like a stream: (time of n frames − time of 1 frame) / (n − 1), so start-up is
 /// excluded as it is for defish's stream case. Median, min, max of three runs.
-fn ffmpeg_v360(side: u32, input: &[u8]) -> Option<[f64; 3]> {
+fn ffmpeg_v360(side: u32, pix_fmt: &str, input: &[u8]) -> Option<[f64; 3]> {
     let n: usize = if side >= 8192 { 4 } else if side >= 4096 { 8 } else { 16 };
     let time = |frames: usize| -> Option<f64> {
         let size = format!("{side}x{side}");
         let filter = v360_filter(side);
         let t = Instant::now();
         let mut child = Command::new("ffmpeg")
-            .args(["-v", "error", "-f", "rawvideo", "-pix_fmt", "rgba", "-s", &size, "-i", "-", "-vf", &filter])
+            .args(["-v", "error", "-f", "rawvideo", "-pix_fmt", pix_fmt, "-s", &size, "-i", "-", "-vf", &filter])
             .args(["-f", "rawvideo", "-"])
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())

@@ -293,6 +293,15 @@ impl Chroma {
     }
 }
 
+/// The GPU planes of a YUV4MPEG2 stream whose frames are `in_size` and whose colour format is
+/// `tag` (its `C` field without the `C`, as `420jpeg` or `420p10`), remapped through
+/// `mapping`: the planes `stream --format y4m` makes (for `defish bench`'s y4m rows).
+pub fn y4m_planes(tag: &str, in_size: (u32, u32), mapping: &Mapping) -> Result<Vec<PlaneSpec>, StreamError> {
+    let chroma = Chroma::of(tag)?;
+    let shape = Shape { in_size, frame_len: chroma.frame_len(in_size), kind: Kind::Yuv { chroma, raw_params: None, nv12: false } };
+    Ok(shape.planes(mapping))
+}
+
 impl Shape {
     /// The GPU planes of a frame.
     fn planes(&self, mapping: &Mapping) -> Vec<PlaneSpec> {
@@ -936,8 +945,8 @@ fn upload<R: Read>(
     };
     // Two plans (the cached and buffer routes, frames up to 256 MiB out): frame N is on the GPU
     // while this thread fills frame N + 1 and the calling thread writes frame N - 1. The
-    // texture route (16-bit) and larger frames keep one, to hold memory down; the next frame is
-    // then read into host memory while the GPU works.
+    // texture route (outputs larger than a buffer) and larger frames keep one, to hold memory
+    // down; the next frame is then read into host memory while the GPU works.
     let out_bytes: usize = specs.iter().map(PlaneSpec::output_len).sum();
     let depth = if plan.routes().any(|r| r == Route::Texture) || out_bytes > 256 << 20 { 1 } else { 2 };
     // The second plan: on a CPU adapter on a device of its own (Remapper::stream_twin).

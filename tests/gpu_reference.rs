@@ -7,7 +7,7 @@ use common::{diff, dump_rgba8, gpu, random_image, rng};
 use defish::geometry::{Circle, Mapping};
 use defish::raster::View;
 use defish::gpu::{PlaneFormat, Route, Routing};
-use defish::{reference, Interp};
+use defish::{reference, Interp, Sampling};
 use glam::DVec2;
 use rand::Rng;
 
@@ -354,6 +354,33 @@ fn routes_agree() {
             let got = gpu().remap_bytes(PlaneFormat::Gray8, gray_view, &m, interp, Routing::Force(r)).unwrap();
             assert!(got == want_gray, "case {case}: gray on {r:?} differs");
         }
+    }
+}
+
+/// 16-bit samples take the texture and the buffer routes with the same arithmetic: the same
+/// samples, bit for bit, for RGBA and single planes, with every kernel and antialiasing.
+#[test]
+fn routes_agree_at_16_bits() {
+    let mut rng = rng("routes_agree_16");
+    let samplings = [
+        Sampling::from(Interp::Nearest),
+        Sampling::from(Interp::Bilinear),
+        Sampling::from(Interp::Bicubic),
+        Sampling { interp: Interp::Bilinear, antialias: true },
+    ];
+    for (case, &sampling) in samplings.iter().enumerate() {
+        let (w, h, m) = random_mapping(&mut rng);
+        let rgba = random_image(&mut rng, w, h, 4, 65535.0, |v| v as u16);
+        let view = View { width: w, height: h, channels: 4, data: &rgba };
+        let [tex, buf] = [Route::Texture, Route::Buffer].map(|r| gpu().remap_routed(view, &m, sampling, Routing::Force(r)).unwrap());
+        assert!(tex == buf, "case {case} ({sampling:?}): RGBA16 routes differ");
+        assert!(tex.iter().any(|&v| v % 257 != 0), "case {case}: 16 bits carried");
+        let gray: Vec<u16> = rgba.chunks_exact(4).map(|p| p[1]).collect();
+        let bytes: &[u8] = bytemuck::cast_slice(&gray);
+        let gray_view = View { width: w, height: h, channels: 1, data: bytes };
+        let [tex, buf] = [Route::Texture, Route::Buffer]
+            .map(|r| gpu().remap_bytes(PlaneFormat::Gray16, gray_view, &m, sampling, Routing::Force(r)).unwrap());
+        assert!(tex == buf, "case {case} ({sampling:?}): 16-bit plane routes differ");
     }
 }
 

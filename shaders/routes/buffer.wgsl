@@ -6,7 +6,8 @@
 // this route (an output larger than one binding is made in bands): the source in an r32uint
 // (RGBA, and RGB packed into words on upload) or r8uint texture, the output packed as the host
 // holds it, BPP bytes a pixel (1 gray, 3 RGB, 4 RGBA; a pipeline constant, so the branches on it
-// fold away).
+// fold away). 16-bit samples (an r16uint or rgba16uint source) take it too, through
+// `remap_buf16`: BPP 2 (a plane) or 8 (RGBA), two samples a word.
 // Each invocation makes four neighbouring pixels of a row, which are BPP whole words of the
 // output; output rows are padded to whole groups of four. Out-of-range invocations are clamped
 // onto the last group instead of returning early, so that no load runs under a partial
@@ -62,4 +63,29 @@ fn clamp_group(g: vec2<u32>) -> vec2<u32> {
 fn remap_buf(@builtin(global_invocation_id) gid: vec3<u32>) {
     let id = clamp_group(gid.xy);
     store4(id, vec4<u32>(remap8(quad(id, 0u)), remap8(quad(id, 1u)), remap8(quad(id, 2u)), remap8(quad(id, 3u))));
+}
+
+// The 16-bit samples of pixels 4 id.x .. 4 id.x + 3 of row id.y: BPP words (2 for a plane, 8
+// for RGBA), two samples a word, low half first (the host's little-endian u16).
+@compute @workgroup_size(8, 8)
+fn remap_buf16(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let id = clamp_group(gid.xy);
+    let a = remap16(quad(id, 0u));
+    let b = remap16(quad(id, 1u));
+    let c = remap16(quad(id, 2u));
+    let d = remap16(quad(id, 3u));
+    let w = (id.y - band.x) * ((params.dst.x + 3u) / 4u) * BPP + id.x * BPP;
+    if BPP == 2u {
+        dst_buf[w] = a.x | (b.x << 16u);
+        dst_buf[w + 1u] = c.x | (d.x << 16u);
+    } else {
+        dst_buf[w] = a.x | (a.y << 16u);
+        dst_buf[w + 1u] = a.z | (a.w << 16u);
+        dst_buf[w + 2u] = b.x | (b.y << 16u);
+        dst_buf[w + 3u] = b.z | (b.w << 16u);
+        dst_buf[w + 4u] = c.x | (c.y << 16u);
+        dst_buf[w + 5u] = c.z | (c.w << 16u);
+        dst_buf[w + 6u] = d.x | (d.y << 16u);
+        dst_buf[w + 7u] = d.z | (d.w << 16u);
+    }
 }

@@ -125,12 +125,11 @@ impl PlaneFormat {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Route {
     /// A sampled texture in, a storage texture out: any size up to the texture limit, 8 or 16
-    /// bits (RGB goes as RGBA). The route of 16-bit images, and of 8-bit ones whose output no
-    /// buffer of the device holds.
+    /// bits (RGB goes as RGBA). The route of images whose output no buffer of the device holds.
     Texture,
     /// A texture in (one `textureGather` a pixel; RGB packed into words on upload), a storage
     /// buffer out, packed as on the host (in bands of rows where it is larger than one
-    /// storage-buffer binding): 8-bit images. Much faster on CPU adapters, where storage
+    /// storage-buffer binding): 8- and 16-bit images. Much faster on CPU adapters, where storage
     /// textures are emulated.
     Buffer,
     /// The source position of every output pixel computed once, for the frames of a stream:
@@ -291,21 +290,20 @@ impl Remapper {
         Ok(Self { ctx: ctx.clone(), module, sampler, timestamps, pipelines: Default::default() })
     }
 
-
     /// The device this remapper runs on.
     pub fn context(&self) -> &Context {
         &self.ctx
     }
 
-    /// Whether plane `spec` can take `route` (a buffer route) on this device: 8-bit, its
-    /// output fits one buffer (it is made in bands of rows that fit one binding each), and for
-    /// [`Route::Cached`] its map (4 × 2 texels a group of four output pixels) fits the texture
-    /// limit.
+    /// Whether plane `spec` can take `route` (a buffer route) on this device: its output fits
+    /// one buffer (it is made in bands of rows that fit one binding each), and for
+    /// [`Route::Cached`] it is 8-bit and its map (4 × 2 texels a group of four output pixels)
+    /// fits the texture limit.
     pub fn fits_buffers(&self, spec: &PlaneSpec, route: Route) -> bool {
         let max = self.ctx.device.limits().max_buffer_size;
         let fits = u64::from(row_bytes(spec, route)) * u64::from(spec.out_height) <= max;
         match (route, spec.format) {
-            (_, PlaneFormat::Rgba16 | PlaneFormat::Gray16) | (Route::Texture, _) => false,
+            (Route::Cached, PlaneFormat::Rgba16 | PlaneFormat::Gray16) | (Route::Texture, _) => false,
             (Route::Buffer, _) => fits,
             // The map has 4 x 2 texels a group of four pixels.
             (Route::Cached, _) => {

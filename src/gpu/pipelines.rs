@@ -68,6 +68,7 @@ impl Kind {
             Kind::TexU16 => "remap_u16",
             Kind::TexPlane8 => "remap_plane8",
             Kind::TexPlane16 => "remap_plane16",
+            Kind::Buffer(PlaneFormat::Rgba16 | PlaneFormat::Gray16) => "remap_buf16",
             Kind::Buffer(_) => "remap_buf",
             Kind::Cached(_) => "remap_cached",
             Kind::CachedSeam(_) => "remap_cached_seam",
