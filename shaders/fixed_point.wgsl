@@ -24,6 +24,24 @@ fn footprint(q: vec2<f32>) -> Footprint {
     return Footprint(vec2<i32>(r0), w);
 }
 
+// 16-bit samples are mixed in f32 (fixed point would need more than 32 bits), with the
+// position's fractions in steps of 1/65536 (rounded, at most 65535/65536) on every route, so
+// that the cached route's map, which keeps them as a word (x | y << 16), gives the same
+// samples: exact in f32, and the rounding moves a sample by at most one 16-bit level.
+fn footprint16(q: vec2<f32>) -> Footprint {
+    let r = q - vec2<f32>(0.5);
+    let r0 = floor(r);
+    let w = min(vec2<u32>(floor((r - r0) * 65536.0 + vec2<f32>(0.5))), vec2<u32>(65535u));
+    return Footprint(vec2<i32>(r0), w);
+}
+
+// Bilinear mix of four 16-bit texels (top left, top right, bottom left, bottom right) by the
+// fractions of `footprint16`.
+fn lerp16(t00: vec4<f32>, t10: vec4<f32>, t01: vec4<f32>, t11: vec4<f32>, w: vec2<u32>) -> vec4<f32> {
+    let f = vec2<f32>(w) * (1.0 / 65536.0);
+    return mix(mix(t00, t10, f.x), mix(t01, t11, f.x), f.y);
+}
+
 // Bilinear mix of four packed RGBA words: top left, top right, bottom left, bottom right.
 // Each step is a + (b - a) w, one multiplication instead of two: the differences may wrap (and
 // borrow from the next 16-bit field), but u32 arithmetic is modular and every field's result

@@ -216,13 +216,9 @@ fn sample16(plane_q: vec2<f32>) -> vec4<f32> {
     if INTERP == INTERP_NEAREST {
         return texel16(vec2<i32>(floor(q)));
     }
-    let r = q - vec2<f32>(0.5);
-    let r0 = floor(r);
-    let f = r - r0;
-    let i = vec2<i32>(r0);
-    let top = mix(texel16(i), texel16(i + vec2<i32>(1, 0)), f.x);
-    let bottom = mix(texel16(i + vec2<i32>(0, 1)), texel16(i + vec2<i32>(1, 1)), f.x);
-    return mix(top, bottom, f.y);
+    let f = footprint16(q);
+    let i = f.texel;
+    return lerp16(texel16(i), texel16(i + vec2<i32>(1, 0)), texel16(i + vec2<i32>(0, 1)), texel16(i + vec2<i32>(1, 1)), f.weight);
 }
 
 // -- wide kernels (SPEC §10): bicubic and Lanczos-3, separable, in f32 on every sample depth --

@@ -358,7 +358,9 @@ fn routes_agree() {
 }
 
 /// 16-bit samples take the texture and the buffer routes with the same arithmetic: the same
-/// samples, bit for bit, for RGBA and single planes, with every kernel and antialiasing.
+/// samples, bit for bit, for RGBA and single planes, with every kernel and antialiasing; and
+/// 16-bit planes the cached route too, with nearest and bilinear (its map keeps the fractions
+/// the others round to).
 #[test]
 fn routes_agree_at_16_bits() {
     let mut rng = rng("routes_agree_16");
@@ -381,6 +383,11 @@ fn routes_agree_at_16_bits() {
         let [tex, buf] = [Route::Texture, Route::Buffer]
             .map(|r| gpu().remap_bytes(PlaneFormat::Gray16, gray_view, &m, sampling, Routing::Force(r)).unwrap());
         assert!(tex == buf, "case {case} ({sampling:?}): 16-bit plane routes differ");
+        if sampling.cacheable() {
+            let cached = gpu().remap_bytes(PlaneFormat::Gray16, gray_view, &m, sampling, Routing::Force(Route::Cached)).unwrap();
+            let differ = cached.chunks_exact(2).zip(tex.chunks_exact(2)).filter(|(a, b)| a != b).count();
+            assert!(differ == 0, "case {case} ({sampling:?}): the cached 16-bit plane differs in {differ} of {} samples", tex.len() / 2);
+        }
     }
 }
 
@@ -388,7 +395,7 @@ fn routes_agree_at_16_bits() {
 /// with a column of margin (`Strips` in src/gpu/mod.rs): 1001 px makes eight strips, the last
 /// 112 px wide, and 730 px six, the last 95 px. With circles larger than
 /// the picture every edge and corner texel is sampled, and the cached route gives the buffer
-/// route's bytes for RGBA, RGB and gray, with either sampler.
+/// route's bytes for RGBA, RGB, gray and 16-bit gray, with either sampler.
 #[test]
 fn cached_strips_agree() {
     let mut rng = rng("cached_strips");
@@ -398,8 +405,10 @@ fn cached_strips_agree() {
         let rgba = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
         let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
         let gray: Vec<u8> = rgba.chunks_exact(4).map(|p| p[0]).collect();
+        let gray16: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| (u16::from(p[1]) * 251 + u16::from(p[2])).to_le_bytes()).collect();
         for interp in [Interp::Bilinear, Interp::Nearest] {
-            for (format, data) in [(PlaneFormat::Rgba8, &rgba), (PlaneFormat::Rgb8, &rgb), (PlaneFormat::Gray8, &gray)] {
+            let formats = [(PlaneFormat::Rgba8, &rgba), (PlaneFormat::Rgb8, &rgb), (PlaneFormat::Gray8, &gray), (PlaneFormat::Gray16, &gray16)];
+            for (format, data) in formats {
                 let view = View { width: w, height: h, channels: format.bytes_per_pixel() as usize, data };
                 let want = gpu().remap_bytes(format, view, &m, interp, Routing::Force(Route::Buffer)).unwrap();
                 let got = gpu().remap_bytes(format, view, &m, interp, Routing::Force(Route::Cached)).unwrap();

@@ -12,7 +12,9 @@
 // 32-bit texels is four vector gathers; an rg32float map took 64 scalar loads).
 // Each frame: two gathers of the map for four pixels, one textureGather and `mix8` a pixel,
 // BPP vec4 stores for sixteen pixels. RGB sources arrive as packed RGBA words (the host packs
-// them on upload).
+// them on upload). A plane of 16-bit samples (BPP 2, an r16uint source) keeps `footprint16`'s
+// fractions in its weight words (x | y << 16) and mixes in f32 as `sample16` does, so that it
+// gives the other routes' samples; its frames are one lens (the dual blend's bits are not free).
 //
 // A dual frame's map has a second layer of the same layout below the first (from row
 // 2 params.dst.y): where a pixel blends the two lenses, the first layer holds the front lens's
@@ -74,6 +76,11 @@ fn lens_words(plane_q: vec2<f32>, back: bool) -> vec2<u32> {
     }
     if INTERP == INTERP_NEAREST {
         return vec2<u32>(strip_word(clamp(vec2<i32>(floor(q)), half_lo, half_hi), back), 0u);
+    }
+    if BPP == 2u {
+        let f = footprint16(q);
+        let t = clamp(f.texel, half_lo - vec2<i32>(1), half_hi);
+        return vec2<u32>(strip_word(t, back), f.weight.x | (f.weight.y << 16u));
     }
     let f = footprint(q);
     let t = clamp(f.texel, half_lo - vec2<i32>(1), half_hi);
@@ -146,7 +153,8 @@ fn build_map(@builtin(global_invocation_id) gid: vec3<u32>) {
 // What every pixel of a dispatch uses, worked out once an invocation (on lavapipe the uniforms
 // are read again after each texture fetch, which is a call, and the fill colour was 32 scalar
 // loads each time): one over the sizes of the map and of the source (texel positions to
-// texture coordinates), the fill as a packed word, the index of a row's last group.
+// texture coordinates), the fill as a packed word (16-bit samples: the value), the index of a
+// row's last group.
 struct Inverse {
     map: vec2<f32>,
     src: vec2<f32>,
@@ -159,7 +167,7 @@ fn inverse() -> Inverse {
     return Inverse(
         1.0 / vec2<f32>(textureDimensions(map_tex)),
         1.0 / vec2<f32>(textureDimensions(src_strips)),
-        fill8(),
+        select(fill8(), u32(floor(params.fill.x + 0.5)), BPP == 2u),
         (params.dst.x + 3u) / 4u - 1u,
     );
 }
@@ -180,7 +188,8 @@ fn map_group(id: vec2<u32>, layer: u32, inv: Inverse) -> Group {
 }
 
 // The packed 8-bit value of a pixel from its map words: the same texels and weights as
-// `tex_sample8` at the pixel's source position, or the fill.
+// `tex_sample8` at the pixel's source position, or the fill (16-bit samples: `sample16`'s
+// value, rounded).
 fn cached_value(texel: u32, weight: u32, inv: Inverse) -> u32 {
     let inside = texel != NO_SOURCE;
     let c = select(vec2<u32>(1u), vec2<u32>(texel & 0x1ffu, texel >> 16u), inside);
@@ -188,6 +197,10 @@ fn cached_value(texel: u32, weight: u32, inv: Inverse) -> u32 {
     var v: u32;
     if INTERP == INTERP_NEAREST {
         v = textureLoad(src_strips, vec2<i32>(c) - vec2<i32>(1), layer, 0).x;
+    } else if BPP == 2u {
+        let t = vec4<f32>(textureGather(0, src_strips, src_sampler, vec2<f32>(c) * inv.src, layer));
+        let m = lerp16(vec4<f32>(t.w), vec4<f32>(t.z), vec4<f32>(t.x), vec4<f32>(t.y), vec2<u32>(weight & 0xffffu, weight >> 16u));
+        v = u32(floor(m.x + 0.5));
     } else {
         // The footprint's centre, half a texel from any texel boundary (as in tex_sample8).
         let t = textureGather(0, src_strips, src_sampler, vec2<f32>(c) * inv.src, layer);
@@ -230,7 +243,7 @@ fn seam_group(id: vec2<u32>, plain: vec4<u32>, inv: Inverse) -> vec4<u32> {
 
 // The sixteen pixels of block b (x from 16 b.x, row b.y of the plane, row r of the band; four
 // groups, past the row's end they repeat its last group and land in the padding), written as
-// BPP vec4 stores: 1 gray, 3 RGB, 4 RGBA. On lavapipe a store is a loop over the lanes, with one
+// BPP vec4 stores: 1 gray, 2 16-bit gray, 3 RGB, 4 RGBA. On lavapipe a store is a loop over the lanes, with one
 // pass for all of a vector's words, so whole vec4s a pixel block cost half of what three scalar
 // stores for four RGB pixels did. Rows of the output are whole blocks of sixteen pixels.
 fn cached_block(b: vec2<u32>, r: u32, blocks: u32, inv: Inverse) {
@@ -244,6 +257,10 @@ fn cached_block(b: vec2<u32>, r: u32, blocks: u32, inv: Inverse) {
 fn store_block(at: u32, q0: vec4<u32>, q1: vec4<u32>, q2: vec4<u32>, q3: vec4<u32>) {
     if BPP == 1u {
         dst_quads[at] = vec4<u32>(gray_word(q0), gray_word(q1), gray_word(q2), gray_word(q3));
+    } else if BPP == 2u {
+        let s = vec4<u32>(16u);
+        dst_quads[at] = vec4<u32>(q0.xz | (q0.yw << s.xy), q1.xz | (q1.yw << s.xy));
+        dst_quads[at + 1u] = vec4<u32>(q2.xz | (q2.yw << s.xy), q3.xz | (q3.yw << s.xy));
     } else if BPP == 3u {
         let a = rgb_words(q0);
         let c = rgb_words(q1);
@@ -265,6 +282,11 @@ fn store_block(at: u32, q0: vec4<u32>, q1: vec4<u32>, q2: vec4<u32>, q3: vec4<u3
 fn stored_group(at: u32, j: u32) -> vec4<u32> {
     if BPP == 1u {
         return unpack8(dst_quads[at][j]);
+    }
+    if BPP == 2u {
+        let w = dst_quads[at + j / 2u];
+        let pair = select(w.xy, w.zw, j % 2u == 1u);
+        return vec4<u32>(pair.x & 0xffffu, pair.x >> 16u, pair.y & 0xffffu, pair.y >> 16u);
     }
     if BPP == 3u {
         let w0 = dst_quads[at + (3u * j) / 4u][(3u * j) % 4u];

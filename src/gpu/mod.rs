@@ -134,7 +134,8 @@ pub enum Route {
     Buffer,
     /// The source position of every output pixel computed once, for the frames of a stream:
     /// each frame is then sampling alone, from a texture (one `textureGather` a pixel) into a
-    /// storage buffer. 8-bit RGBA, RGB (packed into words on upload) and single planes.
+    /// storage buffer. 8-bit RGBA, RGB (packed into words on upload) and single planes, and
+    /// 16-bit planes of one lens.
     Cached,
 }
 
@@ -297,13 +298,13 @@ impl Remapper {
 
     /// Whether plane `spec` can take `route` (a buffer route) on this device: its output fits
     /// one buffer (it is made in bands of rows that fit one binding each), and for
-    /// [`Route::Cached`] it is 8-bit and its map (4 × 2 texels a group of four output pixels)
-    /// fits the texture limit.
+    /// [`Route::Cached`] it is 8-bit or a 16-bit plane and its map (4 × 2 texels a group of
+    /// four output pixels) fits the texture limit.
     pub fn fits_buffers(&self, spec: &PlaneSpec, route: Route) -> bool {
         let max = self.ctx.device.limits().max_buffer_size;
         let fits = u64::from(row_bytes(spec, route)) * u64::from(spec.out_height) <= max;
         match (route, spec.format) {
-            (Route::Cached, PlaneFormat::Rgba16 | PlaneFormat::Gray16) | (Route::Texture, _) => false,
+            (Route::Cached, PlaneFormat::Rgba16) | (Route::Texture, _) => false,
             (Route::Buffer, _) => fits,
             // The map has 4 x 2 texels a group of four pixels.
             (Route::Cached, _) => {

@@ -46,7 +46,8 @@ pub(super) enum Kind {
     Cached(PlaneFormat),
     /// A dual frame's seam pass on the cached route.
     CachedSeam(PlaneFormat),
-    BuildMap,
+    /// The cached route's map, for planes of this format (16-bit samples keep finer weights).
+    BuildMap(PlaneFormat),
     Positions,
 }
 
@@ -72,7 +73,7 @@ impl Kind {
             Kind::Buffer(_) => "remap_buf",
             Kind::Cached(_) => "remap_cached",
             Kind::CachedSeam(_) => "remap_cached_seam",
-            Kind::BuildMap => "build_map",
+            Kind::BuildMap(_) => "build_map",
             Kind::Positions => "source_positions",
         }
     }
@@ -101,7 +102,7 @@ impl Kind {
                 entry(binding::BAND, UNIFORM),
                 entry(if matches!(self, Kind::Cached(_)) { binding::ROWS_TAKEN } else { binding::SEAM }, STORAGE),
             ],
-            Kind::BuildMap => vec![entry(binding::PARAMS, UNIFORM), entry(binding::DST_QUADS, STORAGE), entry(binding::BAND, UNIFORM), entry(binding::SEAM, STORAGE)],
+            Kind::BuildMap(_) => vec![entry(binding::PARAMS, UNIFORM), entry(binding::DST_QUADS, STORAGE), entry(binding::BAND, UNIFORM), entry(binding::SEAM, STORAGE)],
             Kind::Positions => vec![entry(binding::PARAMS, UNIFORM), entry(binding::DST_QUADS, STORAGE), entry(binding::BAND, UNIFORM)],
         }
     }
@@ -109,7 +110,7 @@ impl Kind {
     /// The `BPP` pipeline constant (bytes a pixel of the buffer routes).
     pub(super) fn bpp(self) -> u32 {
         match self {
-            Kind::Buffer(f) | Kind::Cached(f) | Kind::CachedSeam(f) => f.bytes_per_pixel(),
+            Kind::Buffer(f) | Kind::Cached(f) | Kind::CachedSeam(f) | Kind::BuildMap(f) => f.bytes_per_pixel(),
             _ => 4,
         }
     }

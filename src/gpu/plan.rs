@@ -105,9 +105,11 @@ impl Remapper {
         }
         // The cached route's map holds bilinear (or nearest) footprints: wider kernels and
         // antialiasing take the buffer route, and so does a dual frame whose map's two layers
-        // are taller than a texture.
+        // are taller than a texture or whose samples are 16-bit (their weight words have no
+        // bits free for the blend).
         let side = self.ctx.max_side();
-        let cacheable = sampling.cacheable() && (mapping.dual.is_none() || planes.iter().all(|p| 4 * p.out_height <= side));
+        let dual_fits = planes.iter().all(|p| 4 * p.out_height <= side && p.format != PlaneFormat::Gray16);
+        let cacheable = sampling.cacheable() && (mapping.dual.is_none() || dual_fits);
         let routes: Vec<Route> = planes
             .iter()
             .map(|p| match self.route_for(p, routing) {
@@ -116,7 +118,7 @@ impl Remapper {
             })
             .collect();
         if !cacheable && routes.contains(&Route::Cached) {
-            return Err(Error::Unsupported(format!("the cached route samples plain nearest or bilinear (a dual frame's map at most half a texture high), not {sampling:?}")));
+            return Err(Error::Unsupported(format!("the cached route samples plain nearest or bilinear (a dual frame's map at most half a texture high, of 8-bit samples), not {sampling:?}")));
         }
         for (p, &r) in planes.iter().zip(&routes) {
             let ok = match r {

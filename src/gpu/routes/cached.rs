@@ -158,7 +158,7 @@ impl Remapper {
             usage: wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let b = self.pipeline(Kind::BuildMap, variant);
+        let b = self.pipeline(Kind::BuildMap(spec.format), variant);
         let mut enc = device.create_command_encoder(&Default::default());
         for first in (0..spec.out_height).step_by(band_rows as usize) {
             let rows = band_rows.min(spec.out_height - first);
