@@ -86,7 +86,6 @@ const WORKGROUP: u32 = 8;
 /// Readback is done in bands of rows so that no staging buffer exceeds this many bytes.
 const BAND_BYTES: u64 = 64 << 20;
 
-
 /// How one plane's samples are laid out on the host (and so in the GPU's buffers).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum PlaneFormat {
@@ -237,11 +236,6 @@ impl PlaneSpec {
     }
 }
 
-
-
-
-
-
 /// The compiled remap shader on one device, ready to correct any number of images. Each
 /// pipeline is built the first time it is needed: on lavapipe each one is an LLVM compile, and
 /// a command uses one or two of the twenty.
@@ -254,19 +248,6 @@ pub struct Remapper {
     timestamps: Option<Timestamps>,
     pipelines: std::sync::Mutex<std::collections::HashMap<(Kind, Variant), Arc<Pipeline>>>,
 }
-
-
-
-
-
-
-
-
-
-
-
-
-
 
 impl Remapper {
     /// Compiles the shader (and validates it) on `ctx`'s device.
@@ -324,12 +305,6 @@ impl Remapper {
         }
     }
 
-
-
-
-
-
-
     /// Remaps one frame: `inputs[i]` holds plane `i` as [`PlaneSpec::input_len`] bytes, and
     /// `outputs[i]` receives its [`PlaneSpec::output_len`] bytes.
     pub fn run(&self, plan: &Plan, inputs: &[&[u8]], outputs: &mut [&mut [u8]]) -> Result<(), Error> {
@@ -346,8 +321,6 @@ impl Remapper {
         let fill = self.fill_all(plan, inputs)?;
         self.submit_filled(plan, fill)
     }
-
-
 
     /// The second half of [`Remapper::run`]: waits for `frame` (from [`Remapper::submit`] on
     /// the same plan) and copies its planes into `outputs`.
@@ -377,15 +350,6 @@ impl Remapper {
         }
         result
     }
-
-
-
-
-
-
-
-
-
 
     /// Remaps a whole RGBA image (`src.channels == 4`) through `mapping` and returns the output,
     /// `mapping.view.width × height` RGBA pixels, transparent black outside the circle.
@@ -426,18 +390,6 @@ impl Remapper {
         Ok(out)
     }
 }
-
-
-
-
-
-
-
-
-
-
-
-
 
 #[cfg(test)]
 mod tests {
