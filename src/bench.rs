@@ -214,8 +214,8 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
             push(c, &mut cases);
         }
         // YUV4MPEG2 streams (issue 14): the planes `stream --format y4m` makes of 4:2:0 frames,
-        // 8-bit and 10-bit, with ffmpeg's v360 on the same planes.
-        if side == 1024 || side == 2048 {
+        // 8-bit and 10-bit, with ffmpeg's v360 on the same planes (up to 2048²).
+        if side <= 2048 {
             for (name, tag, pix_fmt) in [("y4m", "420jpeg", "yuv420p"), ("y4m-10bit", "420p10", "yuv420p10le")] {
                 let specs = crate::stream::y4m_planes(tag, (side, side), &m).map_err(|e| Error::Unsupported(e.to_string()))?;
                 let planes = yuv_frame(&input, side, tag == "420p10");

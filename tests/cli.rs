@@ -342,7 +342,8 @@ fn bench_writes_json_and_plot() {
     let list: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let cases = list.as_array().unwrap();
     let names: Vec<&str> = cases.iter().map(|c| c["name"].as_str().unwrap()).collect();
-    assert_eq!(names, ["still", "stream", "perspective", "still", "stream", "perspective", "detect"], "{names:?}");
+    let size = ["still", "stream", "perspective", "y4m", "y4m-10bit"];
+    assert_eq!(names, [&size[..], &size[..], &["detect"]].concat(), "{names:?}");
     for c in cases {
         for k in ["width", "height", "ms_per_frame", "mpix_per_s"] {
             assert!(c[k].as_f64().is_some_and(|v| v > 0.0), "{k} in {c}");
@@ -356,7 +357,8 @@ fn bench_writes_json_and_plot() {
         let (shown, host) = (c["compute_ms"].as_f64().unwrap(), c["host_compute_ms"].as_f64().unwrap());
         assert!(shown > 0.0 && shown <= host + 0.1, "compute {shown} ms against {host} ms on the host: {c}");
     }
-    assert_eq!(cases[3]["width"], 128);
+    assert_eq!(cases[5]["width"], 128);
+    assert_eq!(cases[9]["route"], cases[6]["route"], "10-bit y4m planes take the stream's route");
     let svg = std::fs::read_to_string(&svg).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("stream"), "not an SVG plot");
 }
