@@ -33,6 +33,7 @@ struct Params {
     back_rot: array<vec4<f32>, 3>,  // 352: rows of the back lens's turn (its frame from back to back)
     dual: vec4<f32>,              // 400: the blend's width (rad), the split column (frame px)
     peak: vec4<f32>,              // 416: the largest sample value (255, 1023, 4095, 65535) in x
+    gain: array<vec4<f32>, 2>,    // 432: a dual frame's exposure gains a channel, front then back lens
 }
 
 const PI: f32 = 3.14159265358979;
@@ -65,6 +66,8 @@ override PROJECTION: u32 = PROJECTION_LATLONG;
 override AA: bool = false;
 // A dual-fisheye frame (SPEC §11, sample.wgsl): two lenses, blended across the seam.
 override DUAL: bool = false;
+// A dual frame's exposure gains (`gained`, sample.wgsl).
+override GAIN: bool = false;
 
 @group(0) @binding(0) var<uniform> params: Params;
 // The source. 8-bit RGBA as r32uint, one packed pixel (r | g << 8 | b << 16 | a << 24) a texel;

@@ -446,6 +446,18 @@ fn set_half(back: bool) {
     half_hi = min(hi, vec2<i32>(params.src.xy) - vec2<i32>(1));
 }
 
+// A sample of lens `back` with its exposure gains (GAIN): moved away from the plane's fill by
+// its factor a channel, rounded (halves up) and clamped (`Gains::apply` in src/geometry.rs).
+fn gained(v: vec4<u32>, back: bool) -> vec4<u32> {
+    let g = select(params.gain[0], params.gain[1], back);
+    let x = params.fill + (vec4<f32>(v) - params.fill) * g;
+    return vec4<u32>(clamp(floor(x + vec4<f32>(0.5)), vec4<f32>(0.0), vec4<f32>(params.peak.x)));
+}
+
+fn gained8(v: u32, back: bool) -> u32 {
+    return pack8(gained(unpack8(v), back) & vec4<u32>(255u));
+}
+
 fn dual_remap8(id: vec2<u32>) -> u32 {
     let s = dual_source(id);
     if s.front.x == OUTSIDE && s.back.x == OUTSIDE {
@@ -468,6 +480,10 @@ fn dual_remap8(id: vec2<u32>) -> u32 {
         } else {
             b = tex_sample8(s.back);
         }
+    }
+    if GAIN {
+        a = gained8(a, false);
+        b = gained8(b, true);
     }
     return blend8(a, b, s.k);
 }
@@ -494,6 +510,10 @@ fn dual_remap16(id: vec2<u32>) -> vec4<u32> {
         } else {
             b = vec4<u32>(floor(sample16(s.back) + vec4<f32>(0.5)));
         }
+    }
+    if GAIN {
+        a = gained(a, false);
+        b = gained(b, true);
     }
     return blend(a, b, s.k);
 }

@@ -139,44 +139,15 @@ fn box_line(src: &[f64], dst: &mut [f64], r: usize) {
 /// circles and lenses; its back rotation is the start).
 pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, AlignError> {
     let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
-    let alpha = mapping.lens.fov();
-    let overlap = alpha - std::f64::consts::PI;
-    if overlap <= 0.0 {
-        return Err(AlignError::NoOverlap(alpha.to_degrees()));
-    }
     let (w, h) = (img.width(), img.height());
     let gray = img.to_luma32f();
     let front_img = Luma::half(&gray, 0, back.split, &mapping.lens);
     let back_img = Luma::half(&gray, back.split, w, &back.lens);
-    // Directions of the overlap band: polar angle from the front axis across the band (its
-    // outer tenths left out, where a lens's rim is near), all the way round.
-    let mut dirs = Vec::new();
-    let (rings, around) = (12, 720);
-    for i in 0..rings {
-        let t = std::f64::consts::FRAC_PI_2 + overlap * 0.4 * ((i as f64 + 0.5) / rings as f64 * 2.0 - 1.0);
-        for k in 0..around {
-            let phi = k as f64 / around as f64 * std::f64::consts::TAU;
-            dirs.push(DVec3::new(t.sin() * phi.cos(), t.sin() * phi.sin(), t.cos()));
-        }
-    }
-    let (split, fw, fh) = (f64::from(back.split), f64::from(w), f64::from(h));
-    let inside = |p: &DVec2, x0: f64, x1: f64| p.x >= x0 + 1.0 && p.x <= x1 - 1.0 && p.y >= 1.0 && p.y <= fh - 1.0;
-    // The directions both lenses see at the start, with their front positions.
-    let used: Vec<(DVec3, DVec2)> = dirs
-        .into_iter()
-        .filter_map(|d| {
-            let f = mapping.lens.project(d).filter(|p| inside(p, 0.0, split))?;
-            back.lens.project(back.direction(d)).filter(|p| inside(p, split, fw))?;
-            Some((d, f))
-        })
-        .collect();
-    if used.len() < 500 {
-        return Err(AlignError::TooFew(used.len()));
-    }
+    let used = overlap(mapping, back, w, h)?;
     let residuals = |front: &Luma, behind: &Luma, r: DMat3| -> Vec<f64> {
         let turned = crate::geometry::Back { rotation: r, ..back.clone() };
         used.iter()
-            .map(|(d, f)| {
+            .map(|(d, f, _)| {
                 match back.lens.project(turned.direction(*d)) {
                     Some(p) => front.at(*f) - behind.at(p),
                     None => 0.0,
@@ -240,6 +211,106 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
     }
     let rms_after = rms(&residuals(&front_img, &back_img, rotation(x[0], x[1], x[2])));
     Ok(Alignment { yaw_pitch_roll_deg: x.map(f64::to_degrees), rms_before, rms_after, samples: used.len() })
+}
+
+/// What [`exposure`] found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Exposure {
+    /// The gains (for the mapping's `Back::gains`).
+    pub gains: crate::geometry::Gains,
+    /// The mean absolute luma difference of the two lenses in the overlap (0-255 levels), before
+    /// and after the gains.
+    pub difference_before: f64,
+    /// See `difference_before`.
+    pub difference_after: f64,
+    /// Directions of the overlap used.
+    pub samples: usize,
+}
+
+/// `--match-exposure` (issue 15): a gain a lens and channel that brings the two lenses' mean
+/// levels in the overlap (above `black`, the frame's black in its normalised levels: 0 for RGB,
+/// video black for YUV luma) to their geometric mean, measured where both see the scene
+/// through `mapping` (aligned first, where it is) on `img`, a dual frame (its luma for YUV).
+/// Samples near white in either lens, which a gain cannot match, are left out.
+pub fn exposure(img: &DynamicImage, mapping: &Mapping, black: f64) -> Result<Exposure, AlignError> {
+    let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
+    let (w, h) = (img.width(), img.height());
+    let rgb = img.to_rgb32f();
+    let at = |p: DVec2, x0: u32, x1: u32| -> [f64; 3] {
+        // Bilinear, kept in the lens's half.
+        let (x, y) = ((p.x - 0.5).clamp(f64::from(x0), f64::from(x1 - 1)), (p.y - 0.5).clamp(0.0, f64::from(h - 1)));
+        let (i, j) = ((x.floor() as u32).min(x1 - 1), (y.floor() as u32).min(h - 1));
+        let (i1, j1) = ((i + 1).min(x1 - 1), (j + 1).min(h - 1));
+        let (fx, fy) = (x - f64::from(i), y - f64::from(j));
+        let px = |a: u32, b: u32| rgb.get_pixel(a, b).0.map(f64::from);
+        let (p00, p10, p01, p11) = (px(i, j), px(i1, j), px(i, j1), px(i1, j1));
+        [0, 1, 2].map(|c| (p00[c] * (1.0 - fx) + p10[c] * fx) * (1.0 - fy) + (p01[c] * (1.0 - fx) + p11[c] * fx) * fy)
+    };
+    let pairs: Vec<([f64; 3], [f64; 3])> = overlap(mapping, back, w, h)?
+        .iter()
+        .map(|&(_, f, b)| (at(f, 0, back.split), at(b, back.split, w)))
+        .filter(|(f, b)| f.iter().chain(b).all(|&v| v < 0.98))
+        .collect();
+    if pairs.len() < 500 {
+        return Err(AlignError::TooFew(pairs.len()));
+    }
+    let n = pairs.len() as f64;
+    let mean = |back: bool| [0, 1, 2].map(|c| pairs.iter().map(|(f, b)| if back { b[c] } else { f[c] }).sum::<f64>() / n - black);
+    let gains = crate::geometry::Gains::meeting(mean(false), mean(true));
+    let luma = |v: [f64; 3]| 0.299 * v[0] + 0.587 * v[1] + 0.114 * v[2];
+    let gained = |v: [f64; 3], g: [f64; 3]| [0, 1, 2].map(|c| black + (v[c] - black) * g[c]);
+    let difference = |gf: [f64; 3], gb: [f64; 3]| 255.0 * pairs.iter().map(|(f, b)| (luma(gained(*f, gf)) - luma(gained(*b, gb))).abs()).sum::<f64>() / n;
+    Ok(Exposure {
+        gains,
+        difference_before: difference([1.0; 3], [1.0; 3]),
+        difference_after: difference(gains.front, gains.back),
+        samples: pairs.len(),
+    })
+}
+
+/// The directions of a dual frame's overlap band both lenses see inside their halves of a
+/// `w × h` frame, with their front and back positions (frame coordinates).
+fn overlap(mapping: &Mapping, back: &crate::geometry::Back, w: u32, h: u32) -> Result<Vec<(DVec3, DVec2, DVec2)>, AlignError> {
+    let alpha = mapping.lens.fov();
+    let overlap = alpha - std::f64::consts::PI;
+    if overlap <= 0.0 {
+        return Err(AlignError::NoOverlap(alpha.to_degrees()));
+    }
+    // Directions of the overlap band: polar angle from the front axis across the band (its
+    // outer tenths left out, where a lens's rim is near), all the way round.
+    let mut dirs = Vec::new();
+    let (rings, around) = (12, 720);
+    for i in 0..rings {
+        let t = std::f64::consts::FRAC_PI_2 + overlap * 0.4 * ((i as f64 + 0.5) / rings as f64 * 2.0 - 1.0);
+        for k in 0..around {
+            let phi = k as f64 / around as f64 * std::f64::consts::TAU;
+            dirs.push(DVec3::new(t.sin() * phi.cos(), t.sin() * phi.sin(), t.cos()));
+        }
+    }
+    let (split, fw, fh) = (f64::from(back.split), f64::from(w), f64::from(h));
+    let inside = |p: &DVec2, x0: f64, x1: f64| p.x >= x0 + 1.0 && p.x <= x1 - 1.0 && p.y >= 1.0 && p.y <= fh - 1.0;
+    // The directions both lenses see, with their front and back positions.
+    let used: Vec<(DVec3, DVec2, DVec2)> = dirs
+        .into_iter()
+        .filter_map(|d| {
+            let f = mapping.lens.project(d).filter(|p| inside(p, 0.0, split))?;
+            let b = back.lens.project(back.direction(d)).filter(|p| inside(p, split, fw))?;
+            Some((d, f, b))
+        })
+        .collect();
+    if used.len() < 500 {
+        return Err(AlignError::TooFew(used.len()));
+    }
+    Ok(used)
+}
+
+/// `mapping` with the lenses' exposure `gains` (a dual mapping; one lens's is returned as it is).
+pub fn with_gains(mapping: &Mapping, gains: crate::geometry::Gains) -> Mapping {
+    let mut m = mapping.clone();
+    if let Some(back) = &mut m.dual {
+        back.gains = Some(gains);
+    }
+    m
 }
 
 /// `mapping` with the back lens turned as `a` found.

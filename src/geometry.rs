@@ -153,6 +153,49 @@ pub struct Back {
     /// The frame column between the halves: the front lens reads `x < split`, the back one
     /// `x >= split`.
     pub split: u32,
+    /// The two lenses' exposure gains (`--match-exposure`), or none.
+    pub gains: Option<Gains>,
+}
+
+/// The exposure gains of a dual frame's two lenses, a factor a lens and RGB channel in steps of
+/// 1/4096: each lens's samples are moved away from the plane's fill (black: 0 in RGB, video
+/// black for luma, neutral for chroma) by its factor, rounded and clamped, before the blend, so
+/// that the two lenses agree where both see the scene.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gains {
+    /// The front lens's factors, red, green, blue.
+    pub front: [f64; 3],
+    /// The back lens's.
+    pub back: [f64; 3],
+}
+
+impl Gains {
+    /// The gains that bring lenses whose mean levels above black in the overlap are `front`
+    /// and `back` (per channel) to their geometric mean, each by the square root of the ratio.
+    pub fn meeting(front: [f64; 3], back: [f64; 3]) -> Self {
+        let step = |g: f64| (g.clamp(0.25, 4.0) * 4096.0).round() / 4096.0;
+        let g = |a: f64, b: f64| if a > 0.0 && b > 0.0 { (b / a).sqrt() } else { 1.0 };
+        Self { front: [0, 1, 2].map(|c| step(g(front[c], back[c]))), back: [0, 1, 2].map(|c| step(g(back[c], front[c]))) }
+    }
+
+    /// Lens `back`'s factors for a plane of `channels` samples a pixel: red, green, blue (and 1
+    /// for alpha), or for one channel (gray, or a YUV plane) the luma weights' mix of them.
+    pub fn plane(&self, channels: usize, back: bool) -> [f64; 4] {
+        let g = if back { self.back } else { self.front };
+        if channels == 1 {
+            let luma = 0.299 * g[0] + 0.587 * g[1] + 0.114 * g[2];
+            return [(luma * 4096.0).round() / 4096.0; 4];
+        }
+        [g[0], g[1], g[2], 1.0]
+    }
+
+    /// `v` (a sample, in levels) of lens `back`'s channel `c` of a plane of `channels`, with the
+    /// plane's `fill` and largest value `peak`: moved away from the fill by the factor, rounded
+    /// (halves up) and clamped, as the shader's `gained`.
+    pub fn apply(&self, v: f64, c: usize, channels: usize, back: bool, fill: f64, peak: f64) -> f64 {
+        let g = self.plane(channels, back)[c];
+        (fill + (v - fill) * g + 0.5).floor().clamp(0.0, peak)
+    }
 }
 
 /// Where a dual-fisheye output pixel comes from: each lens's source position (`None` where
@@ -306,8 +349,10 @@ impl Mapping {
             None => format!("{}; {}", self.lens.describe(), self.view.describe()),
             Some(b) => {
                 let [y, p, r] = crate::model::angles(b.rotation);
+                let list = |g: [f64; 3]| g.map(|v| format!("{v:.3}")).join(",");
+                let gains = b.gains.map_or(String::new(), |g| format!(", gains front {} back {}", list(g.front), list(g.back)));
                 format!(
-                    "front: {}; back: {}, turned {:.3},{:.3},{:.3}°, blend {:.2}°; {}",
+                    "front: {}; back: {}, turned {:.3},{:.3},{:.3}°, blend {:.2}°{gains}; {}",
                     self.lens.describe(),
                     b.lens.describe(),
                     y.to_degrees(),

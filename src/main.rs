@@ -298,6 +298,11 @@ struct DualArgs {
     /// as --back-rotation.
     #[arg(long, requires = "dual", help_heading = "Dual fisheye")]
     align: bool,
+    /// Match the two lenses' exposure: a gain a lens and colour channel that makes their mean
+    /// levels agree in the overlap (after --align; a stream's first frame, kept); -v prints
+    /// the gains.
+    #[arg(long, requires = "dual", help_heading = "Dual fisheye")]
+    match_exposure: bool,
 }
 
 /// The dual options of a command, when --dual is given: their choice and how the lenses are
@@ -318,7 +323,12 @@ impl DualArgs {
             Some((front, back)) => (front, setup::DualLenses::Calibrated(back)),
             None => (chain.lens_choice(DUAL_FOV)?, setup::DualLenses::Ideal(self.circles)),
         };
-        let choice = setup::DualChoice { back_rotation_deg: self.back_rotation.unwrap_or([0.0; 3]), blend_deg: self.blend, align: self.align };
+        let choice = setup::DualChoice {
+            back_rotation_deg: self.back_rotation.unwrap_or([0.0; 3]),
+            blend_deg: self.blend,
+            align: self.align,
+            match_exposure: self.match_exposure,
+        };
         Ok((lens, view, sampling, Some((choice, lenses))))
     }
 }
@@ -760,6 +770,11 @@ impl Correction<'_> {
                 log.say(|| aligned(&a));
                 mapping = defish::align::apply(&mapping, &a);
             }
+            if choice.match_exposure {
+                let e = defish::align::exposure(&img, &mapping, 0.0).map_err(|e| anyhow::anyhow!("cannot match the exposure of {}: {e}", encoded.name))?;
+                log.say(|| matched(&e));
+                mapping = defish::align::with_gains(&mapping, e.gains);
+            }
             log.say(|| mapping.describe());
             return Ok(ReadPicture { img, metadata, mapping, output: output.to_owned(), format });
         }
@@ -980,6 +995,19 @@ fn find_circle(img: &image::DynamicImage, name: &str, log: &Log) -> anyhow::Resu
         )
     });
     Ok(d.circle)
+}
+
+/// What `--match-exposure` found, for `-v`.
+fn matched(e: &defish::align::Exposure) -> String {
+    let list = |g: [f64; 3]| g.map(|v| format!("{v:.3}")).join(",");
+    format!(
+        "exposure matched on {} directions of the overlap: gains front {}, back {} (mean luma difference {:.2} -> {:.2} levels)",
+        e.samples,
+        list(e.gains.front),
+        list(e.gains.back),
+        e.difference_before,
+        e.difference_after
+    )
 }
 
 /// What `--align` found, for `-v`.

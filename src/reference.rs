@@ -37,7 +37,7 @@ pub fn render_plane<T: Channel>(
         inside.then_some(q)
     };
     if let Some(back) = &mapping.dual {
-        return render_dual(src, mapping, back, sampling, out, out_size, scale, offset);
+        return render_dual(src, mapping, back, sampling, out, out_size, (scale, offset), fill.into());
     }
     for row in 0..h {
         for col in 0..w {
@@ -88,8 +88,10 @@ fn footprint(source: &impl Fn(DVec2) -> Option<DVec2>, c: DVec2, q: DVec2) -> (D
 }
 
 /// SPEC §11: a dual-fisheye frame, each lens sampled in its own half (a copy of it, so that its
-/// kernel clamps at the middle), the two plain samples blended by the front lens's weight and
-/// rounded once more (as the shader's `dual_remap8` and `dual_remap16`).
+/// kernel clamps at the middle), with the lenses' exposure gains where there are some
+/// ([`crate::geometry::Gains::apply`], about the plane's `fill`), the two plain samples blended
+/// by the front lens's weight and rounded once more (as the shader's `dual_remap8` and
+/// `dual_remap16`).
 #[allow(clippy::too_many_arguments)]
 fn render_dual<T: Channel>(
     src: View<'_, T>,
@@ -98,8 +100,8 @@ fn render_dual<T: Channel>(
     sampling: Sampling,
     mut out: Vec<T>,
     (w, h): (u32, u32),
-    scale: DVec2,
-    offset: DVec2,
+    (scale, offset): (DVec2, DVec2),
+    fill: f64,
 ) -> Vec<T> {
     // The first column of the back lens's half, in plane coordinates.
     let first_back = back.first_column(scale.x, offset.x);
@@ -148,6 +150,11 @@ fn render_dual<T: Channel>(
                     let q = to_plane(p);
                     value(|q| T::from_f64(right.sample(q - shift, ch, sampling.interp)), q, grid(q, true)).into()
                 });
+                let peak: f64 = T::MAX.into();
+                let (a, b) = match &back.gains {
+                    Some(g) => (g.apply(a, ch, src.channels, false, fill, peak), g.apply(b, ch, src.channels, true, fill, peak)),
+                    None => (a, b),
+                };
                 out[base + ch] = T::from_f64(a * k + b * (1.0 - k));
             }
         }

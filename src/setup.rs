@@ -174,6 +174,9 @@ pub struct DualChoice {
     /// `--align`: estimate the back lens's rotation from the overlap (starting from
     /// `back_rotation_deg`), on each picture or a stream's first frame.
     pub align: bool,
+    /// `--match-exposure`: estimate a gain a lens and channel from the overlap (after any
+    /// alignment), on each picture or a stream's first frame.
+    pub match_exposure: bool,
 }
 
 /// How a dual-fisheye frame's two lenses are given (SPEC §11).
@@ -247,7 +250,7 @@ pub fn dual_mapping(
     let view = ViewChoice { hfov_deg: view.hfov_deg.or(spans.then_some(360.0)), ..*view };
     let view = view.view(&front_lens, width, height)?;
     let [yaw, pitch, roll] = dual.back_rotation_deg.map(f64::to_radians);
-    let back = crate::geometry::Back { lens: back_lens, rotation: rotation(yaw, pitch, roll), blend, split };
+    let back = crate::geometry::Back { lens: back_lens, rotation: rotation(yaw, pitch, roll), blend, split, gains: None };
     Ok(Mapping { lens: front_lens, view, dual: Some(back) })
 }
 

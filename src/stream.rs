@@ -363,6 +363,17 @@ impl Shape {
         Some(h)
     }
 
+    /// Black in the levels of [`Shape::first_image`], normalised to 0-1 as the image crate
+    /// normalises them: 0 for RGB, video black for YUV (16 at 8 bits, in a 16-bit picture for
+    /// deeper samples).
+    fn black(&self) -> f64 {
+        match &self.kind {
+            Kind::Yuv { chroma, .. } if chroma.bits > 8 => f64::from(16u32 << (chroma.bits - 8)) / 65535.0,
+            Kind::Yuv { .. } => 16.0 / 255.0,
+            Kind::Raw(_) => 0.0,
+        }
+    }
+
     /// The first frame as an image, for detection (luma alone for YUV).
     fn first_image(&self, frame: &[u8]) -> DynamicImage {
         let (w, h) = self.in_size;
@@ -891,14 +902,23 @@ fn upload<R: Read>(
         true => Some(make(&first_view)?),
         false => None,
     };
-    // --align: the back lens's rotation from the first frame, kept for the rest.
-    let mut alignment = None;
+    // --align and --match-exposure: the back lens's rotation and the lenses' gains from the
+    // first frame, kept for the rest.
+    let (mut alignment, mut gains) = (None, None);
     if let (Some((choice, _)), Some(m), true) = (&opts.dual, &mapping, any) {
+        let first = shape.first_image(&held);
+        let mut m = m.clone();
         if choice.align {
-            let a = crate::align::estimate(&shape.first_image(&held), m).map_err(|e| StreamError::Header(format!("cannot align the first frame: {e}")))?;
-            mapping = Some(crate::align::apply(m, &a));
+            let a = crate::align::estimate(&first, &m).map_err(|e| StreamError::Header(format!("cannot align the first frame: {e}")))?;
+            m = crate::align::apply(&m, &a);
             alignment = Some(a);
         }
+        if choice.match_exposure {
+            let e = crate::align::exposure(&first, &m, shape.black()).map_err(|e| StreamError::Header(format!("cannot match the exposure of the first frame: {e}")))?;
+            m = crate::align::with_gains(&m, e.gains);
+            gains = Some(e);
+        }
+        mapping = Some(m);
     }
     let out_size = mapping.as_ref().map_or(opts.view.size.unwrap_or(shape.in_size), Mapping::output);
     let chain = mapping.as_ref().map(Mapping::describe);
@@ -919,8 +939,12 @@ fn upload<R: Read>(
     let sized = ViewChoice { size: Some(out_size), ..opts.view };
     let mapping_at = |index: u64| {
         let m = make(&view_at(&sized, index))?;
-        Ok::<_, crate::Error>(match &alignment {
+        let m = match &alignment {
             Some(a) => crate::align::apply(&m, a),
+            None => m,
+        };
+        Ok::<_, crate::Error>(match &gains {
+            Some(e) => crate::align::with_gains(&m, e.gains),
             None => m,
         })
     };

@@ -457,3 +457,90 @@ fn align_finds_the_back_lens_rotation() {
     assert!(err.contains("aligned on") && printed.len() == 3, "{err}");
     assert!(printed.iter().zip(TURN_DEG).all(|(a, b)| (a - b).abs() < 0.05), "{printed:?}: {err}");
 }
+
+/// `--match-exposure`: the back lens of the test pair darker by 20, 15 and 10 % in red, green
+/// and blue. The gains found meet at the geometric mean (front by √d, back by 1/√d), and the
+/// sphere then matches the scene at that exposure over the sphere and in the seam, where
+/// without them each half is off; the GPU matches its f64 twin, and the cached route (a
+/// stream's) gives the buffer route's bytes, RGB and a gray plane.
+#[test]
+fn matching_the_lenses_exposure() {
+    use defish::gpu::{PlaneFormat, PlaneSpec, Route, Routing};
+    let gpu = common::gpu();
+    let (img, circles) = frame();
+    let dim = [0.8, 0.85, 0.9];
+    let mut rgb = img.to_rgb8();
+    for (x, _, px) in rgb.enumerate_pixels_mut() {
+        if x >= 500 {
+            for c in 0..3 {
+                px[c] = (f64::from(px[c]) * dim[c]).round() as u8;
+            }
+        }
+    }
+    let dimmed = DynamicImage::ImageRgb8(rgb.clone());
+    let m = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, ..Default::default() }, ViewChoice::default());
+    let e = defish::align::exposure(&dimmed, &m, 0.0).unwrap();
+    eprintln!("{e:?}");
+    for c in 0..3 {
+        let (f, b) = (dim[c].sqrt(), 1.0 / dim[c].sqrt());
+        assert!((e.gains.front[c] - f).abs() < 0.01 && (e.gains.back[c] - b).abs() < 0.01, "channel {c}: {:?}, want {f:.3} and {b:.3}", e.gains);
+    }
+    let gained = defish::align::with_gains(&m, e.gains);
+    let at_mean = |d: DVec3| smooth(d) * DVec3::from_array(dim.map(f64::sqrt));
+    let out = defish::still::correct(gpu, &dimmed, &gained, Interp::Bilinear).unwrap().to_rgb8();
+    let plain = defish::still::correct(gpu, &dimmed, &m, Interp::Bilinear).unwrap().to_rgb8();
+    let (sphere, seam) = against_scene(&out, &gained, &at_mean);
+    let (sphere0, seam0) = against_scene(&plain, &m, &at_mean);
+    eprintln!("with the gains: sphere {sphere:.1} dB, seam {seam:.1} dB; without: sphere {sphere0:.1} dB, seam {seam0:.1} dB");
+    // Measured 52.9 and 53.1 dB; without the gains 27.5 and 31.7.
+    assert!(sphere >= 50.0 && seam >= 50.0 && seam0 < seam - 18.0, "sphere {sphere:.1}/{sphere0:.1} dB, seam {seam:.1}/{seam0:.1} dB");
+
+    let view = defish::raster::View { width: 1000, height: 500, channels: 3, data: rgb.as_raw() };
+    let twin = defish::reference::render(view, &gained, Interp::Bilinear);
+    let d = common::diff(out.as_raw(), &twin, 3, 1.0);
+    eprintln!("against the f64 twin: {:.4} identical, {:.5} within a level, max {}", d.identical, d.within, d.max);
+    // Measured 99.86 % identical, 99.994 % within a level: where f32 and f64 put a lens's
+    // sample a level apart, its gain (up to 1.12) can carry that to 2 after rounding.
+    assert!(d.identical > 0.995 && d.within > 0.9999 && d.max <= 2.0, "{d:?}");
+
+    let luma = dimmed.to_luma8();
+    let planes = [(PlaneFormat::Rgb8, rgb.as_raw().as_slice(), 0.0), (PlaneFormat::Gray8, luma.as_raw().as_slice(), 16.0)];
+    for (format, data, black) in planes {
+        let (w, h) = (gained.view.width, gained.view.height);
+        let spec = PlaneSpec { format, width: 1000, height: 500, out_width: w, out_height: h, scale: [1.0; 2], offset: [0.0; 2], fill: [black; 4], peak: 255.0, window: None };
+        let run = |route: Route| {
+            let plan = gpu.plan(&gained, Interp::Bilinear, &[spec], Routing::Force(route)).unwrap();
+            let mut out = vec![0u8; spec.output_len()];
+            gpu.run(&plan, &[data], &mut [&mut out]).unwrap();
+            out
+        };
+        let (cached, buffer) = (run(Route::Cached), run(Route::Buffer));
+        let differ = cached.iter().zip(&buffer).filter(|(a, b)| a != b).count();
+        assert!(differ == 0, "{format:?}: {differ} of {} samples differ between the routes", cached.len());
+        if format == PlaneFormat::Rgb8 {
+            assert!(buffer == out.as_raw()[..], "the RGB plane is the still");
+        }
+    }
+
+    // The command line: `correct` and `stream` (rgb24, the gains from the first frame, kept)
+    // give the library's picture, and -v prints the gains.
+    let dir = tempfile::tempdir().unwrap();
+    let (input, corrected) = (dir.path().join("dim.png"), dir.path().join("sphere.png"));
+    dimmed.save(&input).unwrap();
+    let given = format!("{},{},{}:{},{},{}", circles.0.cx, circles.0.cy, circles.0.radius, circles.1.cx, circles.1.cy, circles.1.radius);
+    let turn = TURN_DEG.map(|v| v.to_string()).join(",");
+    let chain = ["--dual", "--circles", &given, "--back-rotation", &turn, "--match-exposure"];
+    let p = |path: &std::path::Path| path.to_str().unwrap().to_owned();
+    let mut args = vec!["-v".to_owned(), "correct".into(), p(&input), "-o".into(), p(&corrected)];
+    args.extend(chain.iter().map(|s| s.to_string()));
+    let o = defish(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && log.contains("exposure matched") && log.contains("gains front 0.892,0.920,0.947"), "{log}");
+    assert!(image::open(&corrected).unwrap().to_rgb8().as_raw() == out.as_raw(), "correct --match-exposure against the library");
+    let frames = [rgb.as_raw().as_slice(), rgb.as_raw().as_slice()].concat();
+    let mut args = vec!["stream", "--size", "1000x500", "--pix-fmt", "rgb24"];
+    args.extend(chain);
+    let o = common::run(env!("CARGO_BIN_EXE_defish"), &args, &frames);
+    assert!(o.status.success() && o.stdout.len() == 2 * out.as_raw().len(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.stdout.chunks_exact(out.as_raw().len()).all(|f| f == out.as_raw().as_slice()), "stream --match-exposure frames against correct");
+}

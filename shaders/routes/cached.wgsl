@@ -160,6 +160,8 @@ struct Inverse {
     src: vec2<f32>,
     fill: u32,
     last_group: u32,
+    // A dual frame's first strip of the back lens's half (its exposure gains).
+    back_layer: u32,
 }
 
 // The dispatch's `Inverse`.
@@ -169,6 +171,7 @@ fn inverse() -> Inverse {
         1.0 / vec2<f32>(textureDimensions(src_strips)),
         select(fill8(), u32(floor(params.fill.x + 0.5)), BPP == 2u),
         (params.dst.x + 3u) / 4u - 1u,
+        (params.dst.z + params.dst.w - 1u) / params.dst.w,
     );
 }
 
@@ -205,6 +208,10 @@ fn cached_value(texel: u32, weight: u32, inv: Inverse) -> u32 {
         // The footprint's centre, half a texel from any texel boundary (as in tex_sample8).
         let t = textureGather(0, src_strips, src_sampler, vec2<f32>(c) * inv.src, layer);
         v = mix8(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, (weight >> 9u) & 0x1ffffu));
+    }
+    if GAIN {
+        // (16-bit samples of a dual frame take the buffer route.)
+        v = gained8(v, layer >= inv.back_layer);
     }
     return select(inv.fill, v, inside);
 }

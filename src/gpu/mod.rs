@@ -118,6 +118,15 @@ impl PlaneFormat {
     fn texel_bytes(self) -> usize {
         if self == PlaneFormat::Rgb8 { 4 } else { self.bytes_per_pixel() as usize }
     }
+
+    /// Samples a pixel: 1 for a plane, 3 for RGB, 4 for RGBA.
+    pub fn channels(self) -> usize {
+        match self {
+            PlaneFormat::Gray8 | PlaneFormat::Gray16 => 1,
+            PlaneFormat::Rgb8 => 3,
+            PlaneFormat::Rgba8 | PlaneFormat::Rgba16 => 4,
+        }
+    }
 }
 
 /// Where a plane's samples live on the GPU while it is remapped.

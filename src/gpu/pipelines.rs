@@ -20,6 +20,8 @@ pub(super) struct Variant {
     pub(super) projection: u32,
     /// A dual-fisheye frame (the `DUAL` constant).
     pub(super) dual: bool,
+    /// A dual frame's exposure gains (the `GAIN` constant).
+    pub(super) gain: bool,
 }
 
 impl Variant {
@@ -30,6 +32,7 @@ impl Variant {
             lens: uniforms::lens_code(&mapping.lens),
             projection: uniforms::projection_code(mapping.view.projection),
             dual: mapping.dual.is_some(),
+            gain: mapping.dual.as_ref().is_some_and(|b| b.gains.is_some()),
         }
     }
 }
@@ -146,6 +149,7 @@ impl Remapper {
                         ("PROJECTION", f64::from(variant.projection)),
                         ("AA", f64::from(u8::from(variant.antialias))),
                         ("DUAL", f64::from(u8::from(variant.dual))),
+                        ("GAIN", f64::from(u8::from(variant.gain))),
                     ],
                     ..Default::default()
                 },

@@ -78,6 +78,9 @@ pub struct GpuParams {
     pub dual: Vec4,
     /// Offset 416: the largest sample value in x.
     pub peak: Vec4,
+    /// Offset 432: a dual frame's exposure gains, the front lens's channels then the back's (1
+    /// without `--match-exposure`).
+    pub gain: [Vec4; 2],
 }
 
 /// "No limit" for a polar angle in f32.
@@ -142,6 +145,10 @@ impl GpuParams {
             back_rot,
             dual,
             peak: Vec4::new(spec.peak, 0.0, 0.0, 0.0),
+            gain: [false, true].map(|back| {
+                let g = mapping.dual.as_ref().and_then(|b| b.gains).map_or([1.0; 4], |g| g.plane(spec.format.channels(), back));
+                Vec4::from_array(g.map(|v| v as f32))
+            }),
         }
     }
 }
@@ -226,6 +233,7 @@ mod tests {
             ("back_rot", offset_of!(GpuParams, back_rot)),
             ("dual", offset_of!(GpuParams, dual)),
             ("peak", offset_of!(GpuParams, peak)),
+            ("gain", offset_of!(GpuParams, gain)),
         ];
         let wgsl: Vec<(String, usize)> = members.iter().map(|m| (m.name.clone().unwrap(), m.offset as usize)).collect();
         let rust: Vec<(String, usize)> = rust.iter().map(|(n, o)| (n.to_string(), *o)).collect();
