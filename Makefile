@@ -46,6 +46,9 @@ assets: vulkan build
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-unaligned.jpg
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-seam.jpg --back-rotation 3,-2,1 --projection perspective --yaw 90 --pitch -10 --hfov 40 --size 480x320
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-seam-unaligned.jpg --projection perspective --yaw 90 --pitch -10 --hfov 40 --size 480x320
+	$(DEFISH) synth assets/demo-dual-dim.jpg --dual --canvas 1280x640 --fov 190 --back-rotation 3,-2,1 --back-exposure 0.7,0.75,0.85
+	$(DEFISH) correct --dual assets/demo-dual-dim.jpg -o assets/demo-dual-seam-exposure.jpg --back-rotation 3,-2,1 --projection perspective --yaw 90 --pitch -10 --hfov 40 --size 480x320
+	$(DEFISH) correct --dual assets/demo-dual-dim.jpg -o assets/demo-dual-seam-matched.jpg --back-rotation 3,-2,1 --match-exposure --projection perspective --yaw 90 --pitch -10 --hfov 40 --size 480x320
 	$(DEFISH) synth assets/hard-fisheye.jpg --canvas 1280x800 --circle $(HARD_CIRCLE) --fov 190 \
 		--dark-floor --vignette 0.6 --noise 6
 	$(DEFISH) detect assets/hard-fisheye.jpg --overlay assets/hard-overlay.jpg

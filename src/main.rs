@@ -338,6 +338,15 @@ fn parse_circles(s: &str) -> Result<(Circle, Circle), String> {
     Ok((parse_circle(a)?, parse_circle(b)?))
 }
 
+fn parse_exposure(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s.split(',').map(|t| t.trim().parse::<f64>().map_err(|_| format!("'{t}' is not a number"))).collect::<Result<_, _>>()?;
+    match v[..] {
+        [r, g, b] if [r, g, b].iter().all(|f| (0.0..=4.0).contains(f)) => Ok([r, g, b]),
+        [_, _, _] => Err("the back exposure's factors are between 0 and 4".into()),
+        _ => Err(format!("'{s}' is not R,G,B (three factors)")),
+    }
+}
+
 fn parse_rotation(s: &str) -> Result<[f64; 3], String> {
     let v: Vec<f64> = s.split(',').map(parse_angle).collect::<Result<_, _>>()?;
     let [y, p, r] = v[..] else { return Err(format!("'{s}' is not YAW,PITCH,ROLL (three angles in degrees)")) };
@@ -418,6 +427,10 @@ struct SynthArgs {
     /// With --dual: how the back lens is turned from back to back (yaw, pitch, roll, degrees).
     #[arg(long, value_parser = parse_rotation, value_name = "YAW,PITCH,ROLL", requires = "dual", allow_hyphen_values = true)]
     back_rotation: Option<[f64; 3]>,
+    /// With --dual: the back lens's exposure against the front's, a factor for red, green and
+    /// blue (a pair whose lenses meter on their own).
+    #[arg(long, value_parser = parse_exposure, value_name = "R,G,B", requires = "dual")]
+    back_exposure: Option<[f64; 3]>,
 }
 
 #[derive(clap::Args)]
@@ -951,7 +964,14 @@ fn synth(a: &SynthArgs, log: &Log) -> anyhow::Result<()> {
         let back = Circle::new(f64::from(half) + f64::from(w - half) / 2.0, f64::from(h) / 2.0, r);
         let [y, p, rr] = a.back_rotation.unwrap_or([0.0; 3]).map(f64::to_radians);
         let surround = glam::DVec3::splat(f64::from(a.surround) / 255.0);
-        let img = defish::synth::render_dual(w, h, (&front, &back), a.fov, defish::model::rotation(y, p, rr), &defish::synth::scene, surround);
+        let mut img = defish::synth::render_dual(w, h, (&front, &back), a.fov, defish::model::rotation(y, p, rr), &defish::synth::scene, surround);
+        if let Some(g) = a.back_exposure {
+            for (x, _, px) in img.enumerate_pixels_mut() {
+                if x >= half {
+                    px.0 = [0, 1, 2].map(|c| (f64::from(px[c]) * g[c]).round().min(255.0) as u8);
+                }
+            }
+        }
         still::save_as(&img.into(), &a.output, format)?;
         log.say(|| format!("wrote {} ({w}x{h}, dual, circles {},{},{}:{},{},{}, fov {}°)", a.output.display(), front.cx, front.cy, r, back.cx, back.cy, r, a.fov));
         return Ok(());
