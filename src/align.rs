@@ -228,11 +228,13 @@ pub struct Exposure {
 }
 
 /// `--match-exposure` (issue 15): a gain a lens and channel that brings the two lenses' mean
-/// levels in the overlap (above `black`, the frame's black in its normalised levels: 0 for RGB,
-/// video black for YUV luma) to their geometric mean, measured where both see the scene
-/// through `mapping` (aligned first, where it is) on `img`, a dual frame (its luma for YUV).
-/// Samples near white in either lens, which a gain cannot match, are left out.
-pub fn exposure(img: &DynamicImage, mapping: &Mapping, black: f64) -> Result<Exposure, AlignError> {
+/// levels in the overlap (above black) to their geometric mean, measured where both see the
+/// scene through `mapping` (aligned first, where it is) on `img`, a dual frame (its luma for
+/// YUV). `(black, white)`: the frame's black and white in the picture's normalised levels
+/// (0 and 1 for RGB; video black and the depth's largest value for YUV luma, which deep
+/// samples hold in a 16-bit picture). Samples near white in either lens, which a gain cannot
+/// match, are left out.
+pub fn exposure(img: &DynamicImage, mapping: &Mapping, (black, white): (f64, f64)) -> Result<Exposure, AlignError> {
     let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
     let (w, h) = (img.width(), img.height());
     let rgb = img.to_rgb32f();
@@ -249,7 +251,7 @@ pub fn exposure(img: &DynamicImage, mapping: &Mapping, black: f64) -> Result<Exp
     let pairs: Vec<([f64; 3], [f64; 3])> = overlap(mapping, back, w, h)?
         .iter()
         .map(|&(_, f, b)| (at(f, 0, back.split), at(b, back.split, w)))
-        .filter(|(f, b)| f.iter().chain(b).all(|&v| v < 0.98))
+        .filter(|(f, b)| f.iter().chain(b).all(|&v| v < 0.98 * white))
         .collect();
     if pairs.len() < 500 {
         return Err(AlignError::TooFew(pairs.len()));

@@ -784,7 +784,7 @@ impl Correction<'_> {
                 mapping = defish::align::apply(&mapping, &a);
             }
             if choice.match_exposure {
-                let e = defish::align::exposure(&img, &mapping, 0.0).map_err(|e| anyhow::anyhow!("cannot match the exposure of {}: {e}", encoded.name))?;
+                let e = defish::align::exposure(&img, &mapping, (0.0, 1.0)).map_err(|e| anyhow::anyhow!("cannot match the exposure of {}: {e}", encoded.name))?;
                 log.say(|| matched(&e));
                 mapping = defish::align::with_gains(&mapping, e.gains);
             }

@@ -363,14 +363,16 @@ impl Shape {
         Some(h)
     }
 
-    /// Black in the levels of [`Shape::first_image`], normalised to 0-1 as the image crate
-    /// normalises them: 0 for RGB, video black for YUV (16 at 8 bits, in a 16-bit picture for
-    /// deeper samples).
-    fn black(&self) -> f64 {
+    /// Black and white in the levels of [`Shape::first_image`], normalised to 0-1 as the image
+    /// crate normalises them: 0 and 1 for RGB, video black and the depth's largest value for
+    /// YUV (deeper samples than 8 bits in a 16-bit picture).
+    fn levels(&self) -> (f64, f64) {
         match &self.kind {
-            Kind::Yuv { chroma, .. } if chroma.bits > 8 => f64::from(16u32 << (chroma.bits - 8)) / 65535.0,
-            Kind::Yuv { .. } => 16.0 / 255.0,
-            Kind::Raw(_) => 0.0,
+            Kind::Yuv { chroma, .. } if chroma.bits > 8 => {
+                (f64::from(16u32 << (chroma.bits - 8)) / 65535.0, f64::from((1u32 << chroma.bits) - 1) / 65535.0)
+            }
+            Kind::Yuv { .. } => (16.0 / 255.0, 1.0),
+            Kind::Raw(_) => (0.0, 1.0),
         }
     }
 
@@ -914,7 +916,7 @@ fn upload<R: Read>(
             alignment = Some(a);
         }
         if choice.match_exposure {
-            let e = crate::align::exposure(&first, &m, shape.black()).map_err(|e| StreamError::Header(format!("cannot match the exposure of the first frame: {e}")))?;
+            let e = crate::align::exposure(&first, &m, shape.levels()).map_err(|e| StreamError::Header(format!("cannot match the exposure of the first frame: {e}")))?;
             m = crate::align::with_gains(&m, e.gains);
             gains = Some(e);
         }

@@ -479,7 +479,7 @@ fn matching_the_lenses_exposure() {
     }
     let dimmed = DynamicImage::ImageRgb8(rgb.clone());
     let m = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, ..Default::default() }, ViewChoice::default());
-    let e = defish::align::exposure(&dimmed, &m, 0.0).unwrap();
+    let e = defish::align::exposure(&dimmed, &m, (0.0, 1.0)).unwrap();
     eprintln!("{e:?}");
     for c in 0..3 {
         let (f, b) = (dim[c].sqrt(), 1.0 / dim[c].sqrt());
