@@ -925,25 +925,24 @@ const GRAY16_MAP_ONLY: &str = concat!(
     }",
     gray16!()
 );
-const GRAY16_UNORM_QUAD: &str = concat!(
-    "fn g(texel: u32, weight: u32) -> u32 {
-        let inside = texel != 0xffffffffu;
-        let c = select(vec2<u32>(1u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside) - vec2<u32>(1u);
-        let q = vec4<u32>(textureLoad(unorm_tex, c, 0) * 255.0 + vec4<f32>(0.5));
-        return select(0u, mix1(q.x, q.y, q.z, q.w, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
-    }",
-    gray16!()
-);
-/// gray16 with the map's words read one by one from an rgba8unorm copy of the map.
-const GRAY16_UNORM_ALL: &str = concat!(
-    mix1!(),
-    "fn g(texel: u32, weight: u32) -> u32 {
+/// A gray pixel from its 2 x 2 samples, an rgba8unorm texel of the quads (`unorm_tex`).
+macro_rules! unorm_quad_g {
+    () => {
+        "fn g(texel: u32, weight: u32) -> u32 {
         let inside = texel != 0xffffffffu;
         let c = select(vec2<u32>(1u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside) - vec2<u32>(1u);
         let q = vec4<u32>(textureLoad(unorm_tex, c, 0) * 255.0 + vec4<f32>(0.5));
         return select(0u, mix1(q.x, q.y, q.z, q.w, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
     }
-    fn word(c: vec2<u32>) -> u32 {
+"
+    };
+}
+const GRAY16_UNORM_QUAD: &str = concat!(unorm_quad_g!(), gray16!());
+/// gray16 with the map's words read one by one from an rgba8unorm copy of the map.
+const GRAY16_UNORM_ALL: &str = concat!(
+    mix1!(),
+    unorm_quad_g!(),
+    "fn word(c: vec2<u32>) -> u32 {
         let v = vec4<u32>(textureLoad(fmap_unorm, c, 0) * 255.0 + vec4<f32>(0.5));
         return v.x | (v.y << 8u) | (v.z << 16u) | (v.w << 24u);
     }

@@ -447,7 +447,7 @@ fn set_half(back: bool) {
 }
 
 // A sample of lens `back` with its exposure gains (GAIN): moved away from the plane's fill by
-// its factor a channel, rounded (halves up) and clamped (`Gains::apply` in src/geometry.rs).
+// its factor a channel, rounded (halves up) and clamped (`gained` in src/geometry.rs).
 fn gained(v: vec4<u32>, back: bool) -> vec4<u32> {
     let g = select(params.gain[0], params.gain[1], back);
     let x = params.fill + (vec4<f32>(v) - params.fill) * g;
@@ -455,7 +455,7 @@ fn gained(v: vec4<u32>, back: bool) -> vec4<u32> {
 }
 
 fn gained8(v: u32, back: bool) -> u32 {
-    return pack8(gained(unpack8(v), back) & vec4<u32>(255u));
+    return pack8(gained(unpack8(v), back));
 }
 
 fn dual_remap8(id: vec2<u32>) -> u32 {

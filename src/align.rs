@@ -110,15 +110,21 @@ impl Luma {
 
     /// Bilinear at frame position `p` (SPEC §1), clamped to the half.
     fn at(&self, p: DVec2) -> f64 {
-        let x = (p.x - self.x0 - 0.5).clamp(0.0, (self.width - 1) as f64);
-        let y = (p.y - 0.5).clamp(0.0, (self.height - 1) as f64);
-        let (i, j) = ((x.floor() as usize).min(self.width - 2), (y.floor() as usize).min(self.height - 2));
-        let (fx, fy) = (x - i as f64, y - j as f64);
-        let v = |a: usize, b: usize| self.data[b * self.width + a];
-        let top = v(i, j) * (1.0 - fx) + v(i + 1, j) * fx;
-        let bottom = v(i, j + 1) * (1.0 - fx) + v(i + 1, j + 1) * fx;
-        top * (1.0 - fy) + bottom * fy
+        bilinear(p, self.x0, (self.width, self.height), |a, b| self.data[b * self.width + a])
     }
+}
+
+/// Bilinear at frame position `p` (SPEC §1) in a half of the frame `width × height` from
+/// column `x0`, whose samples are `v(x, y)` (in the half), clamped to the half.
+fn bilinear(p: DVec2, x0: f64, (width, height): (usize, usize), v: impl Fn(usize, usize) -> f64) -> f64 {
+    let x = (p.x - x0 - 0.5).clamp(0.0, (width - 1) as f64);
+    let y = (p.y - 0.5).clamp(0.0, (height - 1) as f64);
+    let (i, j) = ((x.floor() as usize).min(width.saturating_sub(2)), (y.floor() as usize).min(height.saturating_sub(2)));
+    let (i1, j1) = ((i + 1).min(width - 1), (j + 1).min(height - 1));
+    let (fx, fy) = (x - i as f64, y - j as f64);
+    let top = v(i, j) * (1.0 - fx) + v(i1, j) * fx;
+    let bottom = v(i, j1) * (1.0 - fx) + v(i1, j1) * fx;
+    top * (1.0 - fy) + bottom * fy
 }
 
 /// A box average of radius `r` (clamped at the ends) of `src` into `dst`.
@@ -238,15 +244,10 @@ pub fn exposure(img: &DynamicImage, mapping: &Mapping, (black, white): (f64, f64
     let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
     let (w, h) = (img.width(), img.height());
     let rgb = img.to_rgb32f();
+    // Kept in the lens's half, columns x0..x1.
     let at = |p: DVec2, x0: u32, x1: u32| -> [f64; 3] {
-        // Bilinear, kept in the lens's half.
-        let (x, y) = ((p.x - 0.5).clamp(f64::from(x0), f64::from(x1 - 1)), (p.y - 0.5).clamp(0.0, f64::from(h - 1)));
-        let (i, j) = ((x.floor() as u32).min(x1 - 1), (y.floor() as u32).min(h - 1));
-        let (i1, j1) = ((i + 1).min(x1 - 1), (j + 1).min(h - 1));
-        let (fx, fy) = (x - f64::from(i), y - f64::from(j));
-        let px = |a: u32, b: u32| rgb.get_pixel(a, b).0.map(f64::from);
-        let (p00, p10, p01, p11) = (px(i, j), px(i1, j), px(i, j1), px(i1, j1));
-        [0, 1, 2].map(|c| (p00[c] * (1.0 - fx) + p10[c] * fx) * (1.0 - fy) + (p01[c] * (1.0 - fx) + p11[c] * fx) * fy)
+        let size = ((x1 - x0) as usize, h as usize);
+        [0, 1, 2].map(|c| bilinear(p, f64::from(x0), size, |a, b| f64::from(rgb.get_pixel(x0 + a as u32, b as u32)[c])))
     };
     let pairs: Vec<([f64; 3], [f64; 3])> = overlap(mapping, back, w, h)?
         .iter()

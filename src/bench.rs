@@ -16,8 +16,8 @@ use crate::{Error, Interp, Sampling};
 /// One measured case.
 #[derive(Debug, Clone)]
 pub struct Case {
-    /// What was measured: `still`, `stream`, `y4m`, `still-16bit`, `detect`, `ffmpeg-v360` (and the
-    /// other rows of `run`).
+    /// What was measured: `still`, `stream`, `y4m`, `still-16bit`, `detect`, `ffmpeg-v360` (and
+    /// the other rows of `run`).
     pub name: String,
     /// Frame width and height (output = input for the remap cases).
     pub width: u32,
@@ -311,10 +311,7 @@ fn planes_case(
 ) -> Result<Case, Error> {
     let mut outs: Vec<Vec<u8>> = specs.iter().map(|s| vec![0u8; s.output_len()]).collect();
     let plan = remapper.plan(m, interp, specs, routing)?;
-    let run = |outs: &mut [Vec<u8>]| {
-        let mut o: Vec<&mut [u8]> = outs.iter_mut().map(|v| v.as_mut_slice()).collect();
-        remapper.run(&plan, inputs, &mut o)
-    };
+    let run = |outs: &mut [Vec<u8>]| remapper.run(&plan, inputs, &mut slices(outs));
     run(&mut outs)?;
     let mut times = Vec::new();
     for _ in 0..n {
@@ -323,6 +320,11 @@ fn planes_case(
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
     remap_case(remapper, "stream", &plan, inputs, &mut outs, times)
+}
+
+/// Each plane's output buffer, as `Remapper::run` takes them.
+fn slices(outs: &mut [Vec<u8>]) -> Vec<&mut [u8]> {
+    outs.iter_mut().map(Vec::as_mut_slice).collect()
 }
 
 /// A remap case from its frame times (ms), with the stage times of `n` more frames on `plan`.
@@ -359,8 +361,7 @@ fn stage_medians(
 ) -> Result<([f64; 3], Option<[f64; 3]>), Error> {
     let mut runs = Vec::new();
     for _ in 0..n {
-        let mut o: Vec<&mut [u8]> = outs.iter_mut().map(|v| v.as_mut_slice()).collect();
-        runs.push(remapper.run_timed(plan, inputs, &mut o)?);
+        runs.push(remapper.run_timed(plan, inputs, &mut slices(outs))?);
     }
     let medians = |v: Vec<[f64; 3]>| [0, 1, 2].map(|k| median_min_max(v.iter().map(|r| r[k] * 1e3).collect())[0]);
     let host = medians(runs.iter().map(|r| r.host).collect());
@@ -395,8 +396,9 @@ pub fn v360_filter(side: u32) -> String {
 }
 
 /// ffmpeg's milliseconds a frame for v360 on `frames` copies of `input` (raw frames of
-/// `pix_fmt`), piped in raw and out raw like a stream: (time of n frames − time of 1 frame) / (n − 1), so start-up is
-/// excluded as it is for defish's stream case. Median, min, max of three runs.
+/// `pix_fmt`), piped in raw and out raw like a stream: (time of n frames − time of 1 frame) /
+/// (n − 1), so start-up is excluded as it is for defish's stream case. Median, min, max of
+/// three runs.
 fn ffmpeg_v360(side: u32, pix_fmt: &str, input: &[u8]) -> Option<[f64; 3]> {
     let n: usize = if side >= 8192 { 4 } else if side >= 4096 { 8 } else { 16 };
     let time = |frames: usize| -> Option<f64> {

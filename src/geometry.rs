@@ -189,13 +189,18 @@ impl Gains {
         [g[0], g[1], g[2], 1.0]
     }
 
-    /// `v` (a sample, in levels) of lens `back`'s channel `c` of a plane of `channels`, with the
-    /// plane's `fill` and largest value `peak`: moved away from the fill by the factor, rounded
-    /// (halves up) and clamped, as the shader's `gained`.
-    pub fn apply(&self, v: f64, c: usize, channels: usize, back: bool, fill: f64, peak: f64) -> f64 {
-        let g = self.plane(channels, back)[c];
-        (fill + (v - fill) * g + 0.5).floor().clamp(0.0, peak)
+    /// The factors as `-v` prints them: `front R,G,B, back R,G,B`.
+    pub fn describe(&self) -> String {
+        let list = |g: [f64; 3]| g.map(|v| format!("{v:.3}")).join(",");
+        format!("front {}, back {}", list(self.front), list(self.back))
     }
+}
+
+/// Sample `v` (in levels) with gain `g` (a factor of [`Gains::plane`]), in a plane whose fill
+/// is `fill` and largest value `peak`: moved away from the fill by the factor, rounded (halves
+/// up) and clamped, as the shader's `gained`.
+pub fn gained(v: f64, g: f64, fill: f64, peak: f64) -> f64 {
+    (fill + (v - fill) * g + 0.5).floor().clamp(0.0, peak)
 }
 
 /// Where a dual-fisheye output pixel comes from: each lens's source position (`None` where
@@ -349,8 +354,7 @@ impl Mapping {
             None => format!("{}; {}", self.lens.describe(), self.view.describe()),
             Some(b) => {
                 let [y, p, r] = crate::model::angles(b.rotation);
-                let list = |g: [f64; 3]| g.map(|v| format!("{v:.3}")).join(",");
-                let gains = b.gains.map_or(String::new(), |g| format!(", gains front {} back {}", list(g.front), list(g.back)));
+                let gains = b.gains.map_or(String::new(), |g| format!(", gains {}", g.describe()));
                 format!(
                     "front: {}; back: {}, turned {:.3},{:.3},{:.3}°, blend {:.2}°{gains}; {}",
                     self.lens.describe(),

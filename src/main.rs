@@ -966,11 +966,7 @@ fn synth(a: &SynthArgs, log: &Log) -> anyhow::Result<()> {
         let surround = glam::DVec3::splat(f64::from(a.surround) / 255.0);
         let mut img = defish::synth::render_dual(w, h, (&front, &back), a.fov, defish::model::rotation(y, p, rr), &defish::synth::scene, surround);
         if let Some(g) = a.back_exposure {
-            for (x, _, px) in img.enumerate_pixels_mut() {
-                if x >= half {
-                    px.0 = [0, 1, 2].map(|c| (f64::from(px[c]) * g[c]).round().min(255.0) as u8);
-                }
-            }
+            defish::synth::expose(&mut img, half, g);
         }
         still::save_as(&img.into(), &a.output, format)?;
         log.say(|| format!("wrote {} ({w}x{h}, dual, circles {},{},{}:{},{},{}, fov {}°)", a.output.display(), front.cx, front.cy, r, back.cx, back.cy, r, a.fov));
@@ -1019,12 +1015,10 @@ fn find_circle(img: &image::DynamicImage, name: &str, log: &Log) -> anyhow::Resu
 
 /// What `--match-exposure` found, for `-v`.
 fn matched(e: &defish::align::Exposure) -> String {
-    let list = |g: [f64; 3]| g.map(|v| format!("{v:.3}")).join(",");
     format!(
-        "exposure matched on {} directions of the overlap: gains front {}, back {} (mean luma difference {:.2} -> {:.2} levels)",
+        "exposure matched on {} directions of the overlap: gains {} (mean luma difference {:.2} -> {:.2} levels)",
         e.samples,
-        list(e.gains.front),
-        list(e.gains.back),
+        e.gains.describe(),
         e.difference_before,
         e.difference_after
     )

@@ -3,7 +3,7 @@
 
 use glam::DVec2;
 
-use crate::geometry::{Mapping, BLEND_STEPS};
+use crate::geometry::{gained, Mapping, BLEND_STEPS};
 use crate::raster::{Channel, View};
 use crate::Sampling;
 
@@ -89,7 +89,7 @@ fn footprint(source: &impl Fn(DVec2) -> Option<DVec2>, c: DVec2, q: DVec2) -> (D
 
 /// SPEC §11: a dual-fisheye frame, each lens sampled in its own half (a copy of it, so that its
 /// kernel clamps at the middle), with the lenses' exposure gains where there are some
-/// ([`crate::geometry::Gains::apply`], about the plane's `fill`), the two plain samples blended
+/// ([`crate::geometry::gained`], about the plane's `fill`), the two plain samples blended
 /// by the front lens's weight and rounded once more (as the shader's `dual_remap8` and
 /// `dual_remap16`).
 #[allow(clippy::too_many_arguments)]
@@ -133,6 +133,8 @@ fn render_dual<T: Channel>(
         Some(to_plane(p))
     };
     let shift = DVec2::new(f64::from(first_back), 0.0);
+    let gains = back.gains.map(|g| (g.plane(src.channels, false), g.plane(src.channels, true)));
+    let peak: f64 = T::MAX.into();
     for row in 0..h {
         for col in 0..w {
             let c = DVec2::new(f64::from(col), f64::from(row)) + 0.5;
@@ -150,9 +152,8 @@ fn render_dual<T: Channel>(
                     let q = to_plane(p);
                     value(|q| T::from_f64(right.sample(q - shift, ch, sampling.interp)), q, grid(q, true)).into()
                 });
-                let peak: f64 = T::MAX.into();
-                let (a, b) = match &back.gains {
-                    Some(g) => (g.apply(a, ch, src.channels, false, fill, peak), g.apply(b, ch, src.channels, true, fill, peak)),
+                let (a, b) = match &gains {
+                    Some((front, behind)) => (gained(a, front[ch], fill, peak), gained(b, behind[ch], fill, peak)),
                     None => (a, b),
                 };
                 out[base + ch] = T::from_f64(a * k + b * (1.0 - k));

@@ -908,19 +908,22 @@ fn upload<R: Read>(
     // first frame, kept for the rest.
     let (mut alignment, mut gains) = (None, None);
     if let (Some((choice, _)), Some(m), true) = (&opts.dual, &mapping, any) {
-        let first = shape.first_image(&held);
-        let mut m = m.clone();
-        if choice.align {
-            let a = crate::align::estimate(&first, &m).map_err(|e| StreamError::Header(format!("cannot align the first frame: {e}")))?;
-            m = crate::align::apply(&m, &a);
-            alignment = Some(a);
+        if choice.align || choice.match_exposure {
+            let first = shape.first_image(&held);
+            let mut m = m.clone();
+            if choice.align {
+                let a = crate::align::estimate(&first, &m).map_err(|e| StreamError::Header(format!("cannot align the first frame: {e}")))?;
+                m = crate::align::apply(&m, &a);
+                alignment = Some(a);
+            }
+            if choice.match_exposure {
+                let e = crate::align::exposure(&first, &m, shape.levels())
+                    .map_err(|e| StreamError::Header(format!("cannot match the exposure of the first frame: {e}")))?;
+                m = crate::align::with_gains(&m, e.gains);
+                gains = Some(e);
+            }
+            mapping = Some(m);
         }
-        if choice.match_exposure {
-            let e = crate::align::exposure(&first, &m, shape.levels()).map_err(|e| StreamError::Header(format!("cannot match the exposure of the first frame: {e}")))?;
-            m = crate::align::with_gains(&m, e.gains);
-            gains = Some(e);
-        }
-        mapping = Some(m);
     }
     let out_size = mapping.as_ref().map_or(opts.view.size.unwrap_or(shape.in_size), Mapping::output);
     let chain = mapping.as_ref().map(Mapping::describe);

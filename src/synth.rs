@@ -149,6 +149,16 @@ pub fn render_dual(
     img
 }
 
+/// Scales the samples of columns `from..` (a dual frame's back lens) by `factors`, red, green,
+/// blue: a pair whose lenses meter on their own.
+pub fn expose(img: &mut RgbImage, from: u32, factors: [f64; 3]) {
+    for (x, _, px) in img.enumerate_pixels_mut() {
+        if x >= from {
+            px.0 = [0, 1, 2].map(|c| (f64::from(px[c]) * factors[c]).round().min(255.0) as u8);
+        }
+    }
+}
+
 /// [`scene`] with the floor painted black from 20° below the horizon: dark content that
 /// touches the rim, the hard case for circle detection.
 pub fn dark_floor_scene(d: DVec3) -> DVec3 {

@@ -470,13 +470,7 @@ fn matching_the_lenses_exposure() {
     let (img, circles) = frame();
     let dim = [0.8, 0.85, 0.9];
     let mut rgb = img.to_rgb8();
-    for (x, _, px) in rgb.enumerate_pixels_mut() {
-        if x >= 500 {
-            for c in 0..3 {
-                px[c] = (f64::from(px[c]) * dim[c]).round() as u8;
-            }
-        }
-    }
+    defish::synth::expose(&mut rgb, 500, dim);
     let dimmed = DynamicImage::ImageRgb8(rgb.clone());
     let m = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, ..Default::default() }, ViewChoice::default());
     let e = defish::align::exposure(&dimmed, &m, (0.0, 1.0)).unwrap();
@@ -502,6 +496,18 @@ fn matching_the_lenses_exposure() {
     // Measured 99.86 % identical, 99.994 % within a level: where f32 and f64 put a lens's
     // sample a level apart, its gain (up to 1.12) can carry that to 2 after rounding.
     assert!(d.identical > 0.995 && d.within > 0.9999 && d.max <= 2.0, "{d:?}");
+
+    // 16-bit samples (the buffer route's dual_remap16) against the twin too.
+    let rgba16: Vec<u16> = rgb.pixels().flat_map(|p| [p[0], p[1], p[2], 255].map(|v| u16::from(v) * 257)).collect();
+    let view16 = defish::raster::View { width: 1000, height: 500, channels: 4, data: &rgba16 };
+    let got16 = gpu.remap(view16, &gained, Interp::Bilinear).unwrap();
+    let twin16 = defish::reference::render(view16, &gained, Interp::Bilinear);
+    let off = got16.iter().zip(&twin16).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+    let same = got16.iter().zip(&twin16).filter(|(a, b)| a == b).count() as f64 / got16.len() as f64;
+    eprintln!("16-bit against the f64 twin: {same:.4} identical, at most {off} of 65535 off");
+    // Measured 98.6 % identical, at most 9 of 65535 off: the 16-bit path mixes in f32 (4 of
+    // 65535 without gains, `deep_yuv_stays_deep`), and the gain's f32 product stretches that.
+    assert!(same > 0.98 && off <= 10, "16-bit: {same:.4} identical, {off} off");
 
     let luma = dimmed.to_luma8();
     let planes = [(PlaneFormat::Rgb8, rgb.as_raw().as_slice(), 0.0), (PlaneFormat::Gray8, luma.as_raw().as_slice(), 16.0)];

@@ -24,10 +24,10 @@
 // blends, its high 6 bits in the second layer's bits 26-31. Each frame the plain pass makes
 // every pixel from the first layer alone, as for one lens, then the seam pass blends the plain
 // pass's values (read back from the output) with the second layer's in the blocks of sixteen
-// pixels that blend (a band along the seam), listed when the map is built. (lavapipe runs both sides of a branch that differs between a
-// vector's lanes, masked: a branch to the blend in the plain pass, even one never taken,
-// made it 2x slower, and a seam pass over every block that skipped those not on the seam
-// cost twice the plain pass.)
+// pixels that blend (a band along the seam), listed when the map is built. (lavapipe runs
+// both sides of a branch that differs between a vector's lanes, masked: a branch to the blend
+// in the plain pass, even one never taken, made it 2x slower, and a seam pass over every block
+// that skipped those not on the seam cost twice the plain pass.)
 
 @group(0) @binding(9) var map_tex: texture_2d<u32>;
 // A dual frame's blocks of sixteen output pixels that blend the lenses, listed band by band of
@@ -250,9 +250,10 @@ fn seam_group(id: vec2<u32>, plain: vec4<u32>, inv: Inverse) -> vec4<u32> {
 
 // The sixteen pixels of block b (x from 16 b.x, row b.y of the plane, row r of the band; four
 // groups, past the row's end they repeat its last group and land in the padding), written as
-// BPP vec4 stores: 1 gray, 2 16-bit gray, 3 RGB, 4 RGBA. On lavapipe a store is a loop over the lanes, with one
-// pass for all of a vector's words, so whole vec4s a pixel block cost half of what three scalar
-// stores for four RGB pixels did. Rows of the output are whole blocks of sixteen pixels.
+// BPP vec4 stores: 1 gray, 2 16-bit gray, 3 RGB, 4 RGBA. On lavapipe a store is a loop over
+// the lanes, with one pass for all of a vector's words, so whole vec4s a pixel block cost half
+// of what three scalar stores for four RGB pixels did. Rows of the output are whole blocks of
+// sixteen pixels.
 fn cached_block(b: vec2<u32>, r: u32, blocks: u32, inv: Inverse) {
     let q0 = cached_group(vec2<u32>(4u * b.x, b.y), inv);
     let q1 = cached_group(vec2<u32>(4u * b.x + 1u, b.y), inv);
