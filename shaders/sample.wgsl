@@ -227,71 +227,79 @@ fn sample16(plane_q: vec2<f32>) -> vec4<f32> {
 // weights are normalised to sum 1 (Keys' cubic sums to 1 already). The f64 twin is
 // `View::sample` in src/raster.rs with `Interp::weight` in src/lib.rs.
 
-// Keys cubic convolution, a = -0.5 (Catmull-Rom).
-fn cubic_weight(t: f32) -> f32 {
-    let x = abs(t);
-    let a = -0.5;
-    if x < 1.0 {
-        return ((a + 2.0) * x - (a + 3.0)) * x * x + 1.0;
-    }
-    if x < 2.0 {
-        return ((a * x - 5.0 * a) * x + 8.0 * a) * x - 4.0 * a;
-    }
-    return 0.0;
+// The weights of one axis's taps at fraction f of the position past its texel, normalised, the
+// first four in `a` and Lanczos-3's last two in `b`: bicubic's taps lie at distances f + 1, f,
+// 1 - f, 2 - f, Lanczos-3's at f + 2, f + 1, f, 1 - f, 2 - f, 3 - f.
+// Each axis's weights are worked out at once, without a loop over the taps: Lanczos-3 from two
+// sines and a cosine instead of twelve (on lavapipe 1.5x faster; bicubic as before).
+struct AxisWeights {
+    a: vec4<f32>,
+    b: vec2<f32>,
 }
 
-// sinc(t) sinc(t / 3) for |t| < 3.
-fn lanczos3_weight(t: f32) -> f32 {
-    let x = abs(t);
-    if x < 1e-6 {
-        return 1.0;
-    }
-    if x >= 3.0 {
-        return 0.0;
-    }
-    let px = PI * x;
-    return 3.0 * sin(px) * sin(px / 3.0) / (px * px);
-}
-
-fn kernel_weight(t: f32) -> f32 {
+fn axis_weights(f: f32) -> AxisWeights {
     if INTERP == INTERP_LANCZOS3 {
-        return lanczos3_weight(t);
+        return lanczos3_weights(f);
     }
-    return cubic_weight(t);
+    // Keys cubic convolution, a = -0.5 (Catmull-Rom): one polynomial for the inner taps
+    // (|t| <= 1), the other for the outer ones (1 <= |t| <= 2; both are 0 at 1).
+    let a = -0.5;
+    let i = vec2<f32>(f, 1.0 - f);
+    let o = vec2<f32>(1.0 + f, 2.0 - f);
+    let inner = ((a + 2.0) * i - (a + 3.0)) * i * i + 1.0;
+    let outer = ((a * o - 5.0 * a) * o + 8.0 * a) * o - 4.0 * a;
+    let w = vec4<f32>(outer.x, inner, outer.y);
+    return AxisWeights(w / (((w.x + w.y) + w.z) + w.w), vec2<f32>(0.0));
 }
 
-// The taps of position q: the first texel and each axis's weights (6 at most), normalised.
+// sinc(t) sinc(t / 3) at the six taps t = f + 2 - k (k = 0 .. 5), from one sine and cosine of
+// pi f and of pi f / 3: sin(pi t) = (-1)^k sin(pi f) and sin(pi t / 3) by the angle's sum.
+fn lanczos3_weights(f: f32) -> AxisWeights {
+    let s1 = sin(PI * f);
+    let s3 = sin(PI * f / 3.0);
+    let c3 = cos(PI * f / 3.0);
+    // cos and sin of pi (2 - k) / 3, k = 0 .. 5.
+    let h = 0.866025403784439;
+    let ca = vec4<f32>(-0.5, 0.5, 1.0, 0.5);
+    let sa = vec4<f32>(h, h, 0.0, -h);
+    let cb = vec2<f32>(-0.5, -1.0);
+    let sb = vec2<f32>(-h, 0.0);
+    let ta = vec4<f32>(f + 2.0, f + 1.0, f, f - 1.0);
+    let tb = vec2<f32>(f - 2.0, f - 3.0);
+    let sign_a = vec4<f32>(1.0, -1.0, 1.0, -1.0);
+    let sign_b = vec2<f32>(1.0, -1.0);
+    let na = 3.0 * sign_a * s1 * (s3 * ca + c3 * sa);
+    let nb = 3.0 * sign_b * s1 * (s3 * cb + c3 * sb);
+    let da = PI * PI * ta * ta;
+    let db = PI * PI * tb * tb;
+    // At t = 0 the weight is 1 (f = 0: the other taps' sines are 0).
+    let wa = select(na / da, vec4<f32>(0.0, 0.0, 1.0, 0.0), vec4<bool>(f < 1e-6));
+    let wb = select(nb / db, vec2<f32>(0.0), vec2<bool>(f < 1e-6));
+    let sum = (wa.x + wa.y) + (wa.z + wa.w) + (wb.x + wb.y);
+    return AxisWeights(wa / sum, wb / sum);
+}
+
+fn axis_weight(w: AxisWeights, k: i32) -> f32 {
+    if k < 4 {
+        return w.a[k];
+    }
+    return w.b[k - 4];
+}
+
+// The taps of position q: the first texel, their count a side and each axis's weights.
 struct Taps {
     first: vec2<i32>,
     n: i32,
-    wx: array<f32, 6>,
-    wy: array<f32, 6>,
+    wx: AxisWeights,
+    wy: AxisWeights,
 }
 
 fn taps(q: vec2<f32>) -> Taps {
-    var t: Taps;
-    t.n = 4;
-    if INTERP == INTERP_LANCZOS3 {
-        t.n = 6;
-    }
+    let n = select(4, 6, INTERP == INTERP_LANCZOS3);
     let r = q - vec2<f32>(0.5);
     let r0 = floor(r);
     let f = r - r0;
-    t.first = vec2<i32>(r0) - vec2<i32>(t.n / 2 - 1);
-    var sx = 0.0;
-    var sy = 0.0;
-    for (var k = 0; k < t.n; k++) {
-        let d = f32(k - (t.n / 2 - 1));
-        t.wx[k] = kernel_weight(f.x - d);
-        t.wy[k] = kernel_weight(f.y - d);
-        sx += t.wx[k];
-        sy += t.wy[k];
-    }
-    for (var k = 0; k < t.n; k++) {
-        t.wx[k] /= sx;
-        t.wy[k] /= sy;
-    }
-    return t;
+    return Taps(vec2<i32>(r0) - vec2<i32>(n / 2 - 1), n, axis_weights(f.x), axis_weights(f.y));
 }
 
 // 8-bit samples (packed RGBA words, or an 8-bit plane's sample in x): the taps fetched 2 x 2 at
@@ -305,9 +313,9 @@ fn kernel_sample8(q: vec2<f32>) -> vec4<f32> {
         for (var j = 0; j < t.n; j++) {
             var row = vec4<f32>(0.0);
             for (var k = 0; k < t.n; k++) {
-                row += t.wx[k] * vec4<f32>(unpack8(texel8(t.first + vec2<i32>(k, j))));
+                row += axis_weight(t.wx, k) * vec4<f32>(unpack8(texel8(t.first + vec2<i32>(k, j))));
             }
-            acc += t.wy[j] * row;
+            acc += axis_weight(t.wy, j) * row;
         }
         return acc;
     }
@@ -318,9 +326,10 @@ fn kernel_sample8(q: vec2<f32>) -> vec4<f32> {
             let uv = (vec2<f32>(t.first + vec2<i32>(bx, by)) + vec2<f32>(1.0)) * inv;
             // Gather order: (0, 1), (1, 1), (1, 0), (0, 0).
             let g = textureGather(0, src_tex, src_sampler, uv);
-            let top = t.wx[bx] * vec4<f32>(unpack8(g.w)) + t.wx[bx + 1] * vec4<f32>(unpack8(g.z));
-            let bottom = t.wx[bx] * vec4<f32>(unpack8(g.x)) + t.wx[bx + 1] * vec4<f32>(unpack8(g.y));
-            v += t.wy[by] * top + t.wy[by + 1] * bottom;
+            let wx = vec2<f32>(axis_weight(t.wx, bx), axis_weight(t.wx, bx + 1));
+            let top = wx.x * vec4<f32>(unpack8(g.w)) + wx.y * vec4<f32>(unpack8(g.z));
+            let bottom = wx.x * vec4<f32>(unpack8(g.x)) + wx.y * vec4<f32>(unpack8(g.y));
+            v += axis_weight(t.wy, by) * top + axis_weight(t.wy, by + 1) * bottom;
         }
     }
     return v;
@@ -333,9 +342,9 @@ fn kernel_sample16(q: vec2<f32>) -> vec4<f32> {
     for (var j = 0; j < t.n; j++) {
         var row = vec4<f32>(0.0);
         for (var k = 0; k < t.n; k++) {
-            row += t.wx[k] * vec4<f32>(textureLoad(src_tex, clamp_texel(t.first + vec2<i32>(k, j)), 0));
+            row += axis_weight(t.wx, k) * vec4<f32>(textureLoad(src_tex, clamp_texel(t.first + vec2<i32>(k, j)), 0));
         }
-        v += t.wy[j] * row;
+        v += axis_weight(t.wy, j) * row;
     }
     return v;
 }
