@@ -213,13 +213,15 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
             c.name = "dual".into();
             push(c, &mut cases);
         }
-        // YUV4MPEG2 streams (issue 14): the planes `stream --format y4m` makes of 4:2:0 frames,
+        // YUV4MPEG2 streams (issue 14): the GPU planes `stream --format y4m` makes of 4:2:0 frames,
         // 8-bit and 10-bit, with ffmpeg's v360 on the same planes (up to 2048²).
         if side <= 2048 {
             for (name, tag, pix_fmt) in [("y4m", "420jpeg", "yuv420p"), ("y4m-10bit", "420p10", "yuv420p10le")] {
-                let specs = crate::stream::y4m_planes(tag, (side, side), &m).map_err(|e| Error::Unsupported(e.to_string()))?;
+                let (specs, gpu_planes) = crate::stream::y4m_planes(remapper, tag, (side, side), &m).map_err(|e| Error::Unsupported(e.to_string()))?;
                 let planes = yuv_frame(&input, side, tag == "420p10");
-                let inputs: Vec<&[u8]> = planes.iter().map(Vec::as_slice).collect();
+                // As the stream's upload packs them (the packing itself is not timed).
+                let packed = gpu_planes(&planes.iter().map(Vec::as_slice).collect::<Vec<_>>());
+                let inputs: Vec<&[u8]> = packed.iter().map(Vec::as_slice).collect();
                 let mut c = planes_case(remapper, &m, &specs, &inputs, n, Routing::Stream, Interp::Bilinear)?;
                 c.name = name.into();
                 if ffmpeg {

@@ -189,6 +189,13 @@ impl Gains {
         [g[0], g[1], g[2], 1.0]
     }
 
+    /// Each lens's factor for luma in every channel (YUV planes packed into words, which take
+    /// it as planes of their own do).
+    pub fn luma(&self) -> Self {
+        let l = |back: bool| [self.plane(1, back)[0]; 3];
+        Self { front: l(false), back: l(true) }
+    }
+
     /// The factors as `-v` prints them: `front R,G,B, back R,G,B`.
     pub fn describe(&self) -> String {
         let list = |g: [f64; 3]| g.map(|v| format!("{v:.3}")).join(",");

@@ -225,8 +225,114 @@ struct Shape {
 enum Kind {
     Raw(RawFormat),
     /// YUV planes: a YUV4MPEG2 stream (with its header's fields) or raw planar frames (none);
-    /// nv12 holds U and V interleaved.
-    Yuv { chroma: Chroma, raw_params: Option<Vec<u8>>, nv12: bool },
+    /// nv12 holds U and V interleaved; `packed`: its planes go to the GPU as one ([`packs`]).
+    Yuv { chroma: Chroma, raw_params: Option<Vec<u8>>, nv12: bool, packed: bool },
+}
+
+/// Whether `chroma`'s frames go to `remapper`'s GPU packed: on a CPU adapter an 8-bit sample
+/// of a plane of its own costs about 0.7 of an RGBA pixel (benches/NOTES.md, steps 53 and 57),
+/// so there 4:4:4 frames, whose three planes share one grid, go as one plane of (Y, U, V, 0)
+/// words, packed on upload and taken apart on readback: one footprint a pixel samples all
+/// three, with the same bytes as plane by plane. (Subsampled U and V as one plane of pairs
+/// were no faster: the packing cost what the GPU saved.)
+fn packs(chroma: &Chroma, remapper: &Remapper) -> bool {
+    remapper.context().is_cpu() && chroma.bits == 8 && chroma.planes == 2 && chroma.sub == (1, 1)
+}
+
+/// Packs the samples of three planes of the same size into RGBA words, the fourth byte 0
+/// (sixteen pixels at a time in SSE2 on x86-64; the rest one by one).
+fn pack_words(dst: &mut [u8], [y, u, v]: [&[u8]; 3]) {
+    let n = dst.len() / 4;
+    #[cfg(target_arch = "x86_64")]
+    let done = {
+        let done = n / 16 * 16;
+        // SAFETY: SSE2 is part of x86-64.
+        unsafe { sse2::pack(&mut dst[..4 * done], [y, u, v]) };
+        done
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let done = 0;
+    for i in done..n {
+        dst[4 * i..4 * i + 4].copy_from_slice(&[y[i], u[i], v[i], 0]);
+    }
+}
+
+/// The inverse of [`pack_words`]: the words' first three bytes into three planes.
+fn unpack_words(words: &[u8], [y, u, v]: [&mut [u8]; 3]) {
+    let n = words.len() / 4;
+    #[cfg(target_arch = "x86_64")]
+    let done = {
+        let done = n / 16 * 16;
+        // SAFETY: SSE2 is part of x86-64.
+        unsafe { sse2::unpack(&words[..4 * done], [&mut *y, &mut *u, &mut *v]) };
+        done
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let done = 0;
+    for i in done..n {
+        (y[i], u[i], v[i]) = (words[4 * i], words[4 * i + 1], words[4 * i + 2]);
+    }
+}
+
+/// [`pack_words`] and [`unpack_words`] on whole blocks of sixteen pixels, in SSE2 (part of
+/// x86-64).
+#[cfg(target_arch = "x86_64")]
+mod sse2 {
+    use std::arch::x86_64::*;
+
+    /// The sixteen bytes from byte `16 k` of `p`.
+    #[target_feature(enable = "sse2")]
+    fn load(p: &[u8], k: usize) -> __m128i {
+        let b: &[u8; 16] = p[16 * k..16 * k + 16].try_into().expect("16 bytes");
+        // SAFETY: 16 readable bytes (checked above); an unaligned load.
+        unsafe { _mm_loadu_si128(b.as_ptr().cast()) }
+    }
+
+    #[target_feature(enable = "sse2")]
+    fn store(p: &mut [u8], k: usize, v: __m128i) {
+        let b: &mut [u8; 16] = (&mut p[16 * k..16 * k + 16]).try_into().expect("16 bytes");
+        // SAFETY: 16 writable bytes (checked above); an unaligned store.
+        unsafe { _mm_storeu_si128(b.as_mut_ptr().cast(), v) }
+    }
+
+    /// `dst`: whole blocks of sixteen words.
+    #[target_feature(enable = "sse2")]
+    pub(super) fn pack(dst: &mut [u8], [y, u, v]: [&[u8]; 3]) {
+        let zero = _mm_setzero_si128();
+        for k in 0..dst.len() / 64 {
+            let (a, b, c) = (load(y, k), load(u, k), load(v, k));
+            // (Y, U) byte pairs and (V, 0) byte pairs, pixels 0-7 and 8-15.
+            let yu = [_mm_unpacklo_epi8(a, b), _mm_unpackhi_epi8(a, b)];
+            let v0 = [_mm_unpacklo_epi8(c, zero), _mm_unpackhi_epi8(c, zero)];
+            for h in 0..2 {
+                store(dst, 4 * k + 2 * h, _mm_unpacklo_epi16(yu[h], v0[h]));
+                store(dst, 4 * k + 2 * h + 1, _mm_unpackhi_epi16(yu[h], v0[h]));
+            }
+        }
+    }
+
+    /// `words`: whole blocks of sixteen words.
+    #[target_feature(enable = "sse2")]
+    pub(super) fn unpack(words: &[u8], mut planes: [&mut [u8]; 3]) {
+        let byte = _mm_set1_epi32(0xff);
+        for k in 0..words.len() / 64 {
+            let w = [0, 1, 2, 3].map(|j| load(words, 4 * k + j));
+            for (c, plane) in planes.iter_mut().enumerate() {
+                // Byte c of the sixteen words, narrowed twice (each value below 256).
+                let b = w.map(|v| _mm_and_si128(_mm_srl_epi32(v, _mm_cvtsi32_si128(8 * c as i32)), byte));
+                store(plane, k, _mm_packus_epi16(_mm_packs_epi32(b[0], b[1]), _mm_packs_epi32(b[2], b[3])));
+            }
+        }
+    }
+}
+
+/// An output frame of packed 4:4:4 from the GPU's output plane `words` into `out` (Y, U, V
+/// planes back to back).
+fn unpack_frame(out: &mut [u8], words: &[u8]) {
+    let n = words.len() / 4;
+    let (y, rest) = out.split_at_mut(n);
+    let (u, v) = rest.split_at_mut(n);
+    unpack_words(words, [y, u, v]);
 }
 
 /// A YUV4MPEG2 chroma format: subsampling and siting.
@@ -295,11 +401,28 @@ impl Chroma {
 
 /// The GPU planes of a YUV4MPEG2 stream whose frames are `in_size` and whose colour format is
 /// `tag` (its `C` field without the `C`, as `420jpeg` or `420p10`), remapped through
-/// `mapping`: the planes `stream --format y4m` makes (for `defish bench`'s y4m rows).
-pub fn y4m_planes(tag: &str, in_size: (u32, u32), mapping: &Mapping) -> Result<Vec<PlaneSpec>, StreamError> {
+/// `mapping` on `remapper`: the planes `stream --format y4m` makes (for `defish bench`'s y4m
+/// rows), and a frame's planes (Y, U, V) as the GPU takes them.
+pub fn y4m_planes(
+    remapper: &Remapper,
+    tag: &str,
+    in_size: (u32, u32),
+    mapping: &Mapping,
+) -> Result<(Vec<PlaneSpec>, impl Fn(&[&[u8]]) -> Vec<Vec<u8>>), StreamError> {
     let chroma = Chroma::of(tag)?;
-    let shape = Shape { in_size, frame_len: chroma.frame_len(in_size), kind: Kind::Yuv { chroma, raw_params: None, nv12: false } };
-    Ok(shape.planes(mapping))
+    let packed = packs(&chroma, remapper);
+    let shape = Shape { in_size, frame_len: chroma.frame_len(in_size), kind: Kind::Yuv { chroma, raw_params: None, nv12: false, packed } };
+    let gpu_planes = move |planes: &[&[u8]]| -> Vec<Vec<u8>> {
+        match planes {
+            [y, u, v] if packed => {
+                let mut words = vec![0; y.len() * 4];
+                pack_words(&mut words, [y, u, v]);
+                vec![words]
+            }
+            _ => planes.iter().map(|p| p.to_vec()).collect(),
+        }
+    };
+    Ok((shape.planes(mapping), gpu_planes))
 }
 
 impl Shape {
@@ -308,11 +431,15 @@ impl Shape {
         let out = (mapping.view.width, mapping.view.height);
         match &self.kind {
             Kind::Raw(f) => vec![PlaneSpec::full(f.plane_format(), self.in_size.0, self.in_size.1, mapping)],
-            Kind::Yuv { chroma, .. } => {
+            Kind::Yuv { chroma, packed, .. } => {
                 // Black and neutral chroma at the samples' depth (16 and 128 at 8 bits).
                 let (black, neutral) = ((16u32 << (chroma.bits - 8)) as f32, (128u32 << (chroma.bits - 8)) as f32);
                 let peak = ((1u32 << chroma.bits) - 1) as f32;
-                let mut v = vec![PlaneSpec { fill: [black; 4], peak, ..PlaneSpec::full(chroma.format(), self.in_size.0, self.in_size.1, mapping) }];
+                let luma = PlaneSpec { fill: [black; 4], peak, ..PlaneSpec::full(chroma.format(), self.in_size.0, self.in_size.1, mapping) };
+                if *packed {
+                    return vec![PlaneSpec { format: PlaneFormat::Rgba8, fill: [black, neutral, neutral, 0.0], ..luma }];
+                }
+                let mut v = vec![luma];
                 for _ in 0..chroma.planes {
                     let (w, h) = chroma.plane_size(self.in_size);
                     let (ow, oh) = chroma.plane_size(out);
@@ -496,7 +623,7 @@ fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Sourc
             let (chroma, nv12) = format.yuv().expect("checked");
             let frame_len = chroma.frame_len((width, height));
             Ok((
-                Shape { in_size: (width, height), frame_len, kind: Kind::Yuv { chroma, raw_params: None, nv12 } },
+                Shape { in_size: (width, height), frame_len, kind: Kind::Yuv { chroma, raw_params: None, nv12, packed: false } },
                 Source::Planar { reader, frame_len, buf: vec![0; frame_len] },
             ))
         }
@@ -524,7 +651,7 @@ fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Sourc
             let frame_len = chroma.frame_len((w, h));
             let raw_params = line.strip_prefix(b"YUV4MPEG2").unwrap_or_default().to_vec();
             Ok((
-                Shape { in_size: (w, h), frame_len, kind: Kind::Yuv { chroma, raw_params: Some(raw_params), nv12: false } },
+                Shape { in_size: (w, h), frame_len, kind: Kind::Yuv { chroma, raw_params: Some(raw_params), nv12: false, packed: false } },
                 Source::Y4m { reader, frame_len, buf: vec![0; frame_len] },
             ))
         }
@@ -634,6 +761,20 @@ impl Upload {
                     self.raw_rows(fill, i * per, rows);
                 }
             }
+            Kind::Yuv { packed: true, .. } => {
+                // The three planes packed into words, a chunk of rows at a time.
+                let (width, height) = (self.specs[0].width as usize, self.specs[0].height as usize);
+                let (y, rest) = frame.split_at(width * height);
+                let (u, v) = rest.split_at(width * height);
+                let per = (CHUNK / (4 * width)).max(1);
+                self.converted.resize(per * 4 * width, 0);
+                for first in (0..height).step_by(per) {
+                    let rows = first * width..(first + per).min(height) * width;
+                    let words = &mut self.converted[..4 * rows.len()];
+                    pack_words(words, [&y[rows.clone()], &u[rows.clone()], &v[rows]]);
+                    fill.write_rows(0, first, words);
+                }
+            }
             Kind::Yuv { nv12: true, chroma, .. } if chroma.bits > 8 => {
                 // p010le: the samples down to their 10 bits, U and V taken apart.
                 let (y, uv) = frame.split_at(self.specs[0].input_len());
@@ -741,6 +882,14 @@ impl Output {
                 Ok(())
             }
             Kind::Raw(_) => remapper.finish(plan, done, &mut [out]),
+            // Packed planes are taken apart where the GPU left them, or on the texture route
+            // after a copy.
+            Kind::Yuv { packed: true, .. } if plan.maps_output() => remapper.finish_mapped(plan, done, |planes| unpack_frame(out, planes[0])),
+            Kind::Yuv { packed: true, .. } => {
+                remapper.finish(plan, done, &mut [&mut self.rgba])?;
+                unpack_frame(out, &self.rgba);
+                Ok(())
+            }
             Kind::Yuv { nv12: true, chroma, .. } if chroma.bits > 8 => {
                 // p010le: the samples back up to the top bits, U and V interleaved after Y.
                 let (ny, n) = (self.specs[0].output_len(), self.specs[1].output_len());
@@ -858,7 +1007,14 @@ fn upload<R: Read>(
     free_rx: Receiver<usize>,
     done_tx: SyncSender<(usize, Submitted)>,
 ) -> Result<(), StreamError> {
-    let (shape, mut source) = open(input, reader, remapper.context().max_side())?;
+    let (mut shape, mut source) = open(input, reader, remapper.context().max_side())?;
+    if let Kind::Yuv { chroma, packed, .. } = &mut shape.kind {
+        *packed = packs(chroma, remapper);
+    }
+    // Packed YUV planes take each lens's gain for luma in every channel, as planes of their own
+    // do (Gains::plane).
+    let packed = matches!(shape.kind, Kind::Yuv { packed: true, .. });
+    let plane_gains = |g: crate::geometry::Gains| if packed { g.luma() } else { g };
     let mut held = vec![0; shape.frame_len];
     let any = source.next(&mut held, 0)?;
     // With a view path, frame 0's view; the rest change from frame to frame.
@@ -919,7 +1075,7 @@ fn upload<R: Read>(
             if choice.match_exposure {
                 let e = crate::align::exposure(&first, &m, shape.levels())
                     .map_err(|e| StreamError::Header(format!("cannot match the exposure of the first frame: {e}")))?;
-                m = crate::align::with_gains(&m, e.gains);
+                m = crate::align::with_gains(&m, plane_gains(e.gains));
                 gains = Some(e);
             }
             mapping = Some(m);
@@ -949,7 +1105,7 @@ fn upload<R: Read>(
             None => m,
         };
         Ok::<_, crate::Error>(match &gains {
-            Some(e) => crate::align::with_gains(&m, e.gains),
+            Some(e) => crate::align::with_gains(&m, plane_gains(e.gains)),
             None => m,
         })
     };
@@ -964,13 +1120,13 @@ fn upload<R: Read>(
     let rgba = matches!(shape.kind, Kind::Raw(RawFormat::Gray16le | RawFormat::Rgb48le))
         || (matches!(shape.kind, Kind::Raw(RawFormat::Rgb24)) && specs[0].format == PlaneFormat::Rgba8);
     let nv12 = matches!(shape.kind, Kind::Yuv { nv12: true, .. });
-    let direct = !rgba && !nv12 && plan.maps_output();
+    let direct = !rgba && !nv12 && !packed && plan.maps_output();
     let output = Output {
         kind: shape.kind.clone(),
         specs: specs.clone(),
         direct,
         frame: vec![0; if direct { 0 } else { shape.out_len(&mapping) }],
-        rgba: vec![0; if rgba { specs[0].output_len() } else { 0 }],
+        rgba: vec![0; if rgba || (packed && !plan.maps_output()) { specs[0].output_len() } else { 0 }],
     };
     // Two plans (the cached and buffer routes, frames up to 256 MiB out): frame N is on the GPU
     // while this thread fills frame N + 1 and the calling thread writes frame N - 1. The

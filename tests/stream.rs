@@ -396,6 +396,46 @@ fn raw_planar_yuv_equals_the_y4m_path() {
     }
 }
 
+/// 8-bit 4:4:4 on a CPU adapter goes to the GPU as one plane of (Y, U, V, 0) words
+/// (`stream::packs`): each frame's planes are byte for byte the planes remapped one by one as
+/// 8-bit gray planes, with bilinear and bicubic. The circle is larger than the frame, so that
+/// the ends of rows are sampled, and the width no multiple of the packing's sixteen pixels.
+#[test]
+fn packed_444_equals_planes_one_by_one() {
+    use defish::gpu::{PlaneFormat, PlaneSpec, Routing};
+    let (w, h) = (W + 3, H);
+    let c = Circle::new(163.0, 119.25, 190.0);
+    let m = Mapping::new(c, 190.0, None).unwrap();
+    let luma: Vec<u8> = synth::fisheye(w, h, &c, 190.0).pixels().map(|p| p[1]).collect();
+    let plane = |k: u32| -> Vec<u8> { (0..w * h).map(|i| ((i % w) * (3 + k) + (i / w) * 5 + k * 40) as u8).collect() };
+    let planes = [luma, plane(1), plane(2)];
+    let mut y4m = format!("YUV4MPEG2 W{w} H{h} F25:1 C444\n").into_bytes();
+    for _ in 0..2 {
+        y4m.extend_from_slice(b"FRAME\n");
+        y4m.extend_from_slice(&planes.concat());
+    }
+    let (ow, oh) = (m.view.width, m.view.height);
+    let n = (ow * oh) as usize;
+    for interp in ["bilinear", "bicubic"] {
+        let args = ["stream", "--adapter", "cpu", "--format", "y4m", "--fov", "190", "--circle", "163,119.25,190", "--interp", interp];
+        let out = ok(run(BIN, &args, &y4m), "y4m 4:4:4");
+        let body = &out[out.iter().position(|&b| b == b'\n').unwrap() + 1..];
+        assert_eq!(body.len(), 2 * (6 + 3 * n), "{interp}: two frames of three planes");
+        let kernel = if interp == "bilinear" { Interp::Bilinear } else { Interp::Bicubic };
+        for (p, (src, fill)) in planes.iter().zip([16.0, 128.0, 128.0]).enumerate() {
+            let spec = PlaneSpec { fill: [fill; 4], ..PlaneSpec::full(PlaneFormat::Gray8, w, h, &m) };
+            let plan = common::gpu().plan(&m, kernel, &[spec], Routing::Stream).unwrap();
+            let mut want = vec![0u8; n];
+            common::gpu().run(&plan, &[src], &mut [&mut want]).unwrap();
+            for (f, frame) in body.chunks(6 + 3 * n).enumerate() {
+                let got = &frame[6 + p * n..6 + (p + 1) * n];
+                let same = got.iter().zip(&want).filter(|(a, b)| a == b).count();
+                assert!(got == want.as_slice(), "{interp} frame {f} plane {p}: {same} of {n} samples the same");
+            }
+        }
+    }
+}
+
 /// `--view-path`: a virtual camera over six frames (key frames at 1 and 4, held before and
 /// after): each frame of the stream is byte for byte `defish correct` of the same picture with
 /// that frame's interpolated view, on both of the stream's plans.
