@@ -11,22 +11,46 @@ use crate::Sampling;
 /// channel gets the fill (0: black, and transparent where the last channel is alpha).
 pub fn render<T: Channel>(src: View<'_, T>, mapping: &Mapping, interp: impl Into<Sampling>) -> Vec<T> {
     let (w, h) = (mapping.view.width, mapping.view.height);
-    render_plane(src, mapping, interp, (w, h), DVec2::ONE, DVec2::ZERO, T::default())
+    render_plane(src, mapping, interp, Plane::new((w, h), DVec2::ONE, DVec2::ZERO, T::default()))
 }
 
-/// Renders one plane whose samples sit on the frame's grid at `plane · scale + offset` (a
-/// subsampled chroma plane, by its siting) into an `out_size` plane of the same kind: the
-/// chain runs in frame coordinates, as the shader's does. `fill` goes outside the circle.
-pub fn render_plane<T: Channel>(
-    src: View<'_, T>,
-    mapping: &Mapping,
-    interp: impl Into<Sampling>,
-    out_size: (u32, u32),
-    scale: DVec2,
-    offset: DVec2,
-    fill: T,
-) -> Vec<T> {
+/// A plane for [`render_plane`]: its output size, where its samples sit on the frame's grid
+/// (`plane · scale + offset`: 1 and 0 for a full plane, 2 and 0 or −0.5 for subsampled chroma
+/// by its siting), the fill outside the circle, and its largest sample value, which samples
+/// are clamped to (a 10-bit plane in 16-bit samples: 1023; wide kernels overshoot and gains
+/// brighten), as the shader's `params.peak`.
+#[derive(Debug, Clone, Copy)]
+pub struct Plane<T> {
+    /// The output plane's width and height.
+    pub out_size: (u32, u32),
+    /// Plane to frame coordinates, per axis.
+    pub scale: DVec2,
+    /// See `scale`.
+    pub offset: DVec2,
+    /// The value outside the circle.
+    pub fill: T,
+    /// The largest sample value.
+    pub peak: T,
+}
+
+impl<T: Channel> Plane<T> {
+    /// A plane whose samples may take every value of `T`.
+    pub fn new(out_size: (u32, u32), scale: DVec2, offset: DVec2, fill: T) -> Self {
+        Self { out_size, scale, offset, fill, peak: T::MAX }
+    }
+
+    /// The same plane with samples up to `peak`.
+    pub fn with_peak(self, peak: T) -> Self {
+        Self { peak, ..self }
+    }
+}
+
+/// Renders one plane of `src`'s kind whose samples sit on the frame's grid as `plane` says:
+/// the chain runs in frame coordinates, as the shader's does.
+pub fn render_plane<T: Channel>(src: View<'_, T>, mapping: &Mapping, interp: impl Into<Sampling>, plane: Plane<T>) -> Vec<T> {
     let sampling = interp.into();
+    let Plane { out_size, scale, offset, fill, peak } = plane;
+    let peak: f64 = peak.into();
     let (w, h) = out_size;
     let mut out = vec![fill; w as usize * h as usize * src.channels];
     // The chain for output plane position c: the source position in plane coordinates, or
@@ -37,7 +61,7 @@ pub fn render_plane<T: Channel>(
         inside.then_some(q)
     };
     if let Some(back) = &mapping.dual {
-        return render_dual(src, mapping, back, sampling, out, out_size, (scale, offset), fill.into());
+        return render_dual(src, mapping, back, sampling, out, out_size, (scale, offset), (fill.into(), peak));
     }
     for row in 0..h {
         for col in 0..w {
@@ -46,7 +70,7 @@ pub fn render_plane<T: Channel>(
             let base = (row as usize * w as usize + col as usize) * src.channels;
             let grid = sampling.antialias.then(|| footprint(&source, c, q));
             for ch in 0..src.channels {
-                out[base + ch] = value(|q: DVec2| T::from_f64(src.sample(q, ch, sampling.interp)), q, grid);
+                out[base + ch] = value(|q: DVec2| T::from_f64(src.sample(q, ch, sampling.interp).min(peak)), q, grid);
             }
         }
     }
@@ -101,7 +125,7 @@ fn render_dual<T: Channel>(
     mut out: Vec<T>,
     (w, h): (u32, u32),
     (scale, offset): (DVec2, DVec2),
-    fill: f64,
+    (fill, peak): (f64, f64),
 ) -> Vec<T> {
     // The first column of the back lens's half, in plane coordinates.
     let first_back = back.first_column(scale.x, offset.x);
@@ -134,7 +158,6 @@ fn render_dual<T: Channel>(
     };
     let shift = DVec2::new(f64::from(first_back), 0.0);
     let gains = back.gains.map(|g| (g.plane(src.channels, false), g.plane(src.channels, true)));
-    let peak: f64 = T::MAX.into();
     for row in 0..h {
         for col in 0..w {
             let c = DVec2::new(f64::from(col), f64::from(row)) + 0.5;
@@ -146,11 +169,11 @@ fn render_dual<T: Channel>(
             for ch in 0..src.channels {
                 let a: f64 = s.front.map_or(0.0, |p| {
                     let q = to_plane(p);
-                    value(|q| T::from_f64(left.sample(q, ch, sampling.interp)), q, grid(q, false)).into()
+                    value(|q| T::from_f64(left.sample(q, ch, sampling.interp).min(peak)), q, grid(q, false)).into()
                 });
                 let b: f64 = s.back.map_or(0.0, |p| {
                     let q = to_plane(p);
-                    value(|q| T::from_f64(right.sample(q - shift, ch, sampling.interp)), q, grid(q, true)).into()
+                    value(|q| T::from_f64(right.sample(q - shift, ch, sampling.interp).min(peak)), q, grid(q, true)).into()
                 });
                 let (a, b) = match &gains {
                     Some((front, behind)) => (gained(a, front[ch], fill, peak), gained(b, behind[ch], fill, peak)),

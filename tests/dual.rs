@@ -461,8 +461,9 @@ fn align_finds_the_back_lens_rotation() {
 /// `--match-exposure`: the back lens of the test pair darker by 20, 15 and 10 % in red, green
 /// and blue. The gains found meet at the geometric mean (front by √d, back by 1/√d), and the
 /// sphere then matches the scene at that exposure over the sphere and in the seam, where
-/// without them each half is off; the GPU matches its f64 twin, and the cached route (a
-/// stream's) gives the buffer route's bytes, RGB and a gray plane.
+/// without them each half is off; the GPU matches its f64 twin (8 and 16 bits, and a 10-bit
+/// plane whose gained samples are clamped to its depth), and the cached route (a stream's)
+/// gives the buffer route's bytes, RGB and a gray plane.
 #[test]
 fn matching_the_lenses_exposure() {
     use defish::gpu::{PlaneFormat, PlaneSpec, Route, Routing};
@@ -509,7 +510,28 @@ fn matching_the_lenses_exposure() {
     // 65535 without gains, `deep_yuv_stays_deep`), and the gain's f32 product stretches that.
     assert!(same > 0.98 && off <= 10, "16-bit: {same:.4} identical, {off} off");
 
+    // A 10-bit plane in 16-bit samples, bright enough that the back lens's gain takes many
+    // samples past 1023: the GPU clamps them to the plane's depth, as the twin does with it.
     let luma = dimmed.to_luma8();
+    let deep: Vec<u16> = luma.as_raw().iter().map(|&v| (u16::from(v) * 4 + 300).min(1023)).collect();
+    let (w, h) = (gained.view.width, gained.view.height);
+    let spec = PlaneSpec { format: PlaneFormat::Gray16, width: 1000, height: 500, out_width: w, out_height: h, scale: [1.0; 2], offset: [0.0; 2], fill: [64.0; 4], peak: 1023.0, window: None };
+    let plan = gpu.plan(&gained, Interp::Bilinear, &[spec], Routing::Stream).unwrap();
+    let mut bytes = vec![0u8; spec.output_len()];
+    gpu.run(&plan, &[bytemuck::cast_slice(&deep)], &mut [&mut bytes]).unwrap();
+    let got: Vec<u16> = bytes.chunks_exact(2).map(|b| u16::from_ne_bytes([b[0], b[1]])).collect();
+    let view = defish::raster::View { width: 1000, height: 500, channels: 1, data: &deep };
+    let plane = defish::reference::Plane::new((w, h), DVec2::ONE, DVec2::ZERO, 64u16);
+    let past = defish::reference::render_plane(view, &gained, Interp::Bilinear, plane).iter().filter(|&&v| v > 1023).count();
+    let twin = defish::reference::render_plane(view, &gained, Interp::Bilinear, plane.with_peak(1023));
+    let off = got.iter().zip(&twin).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+    let same = got.iter().zip(&twin).filter(|(a, b)| a == b).count() as f64 / got.len() as f64;
+    eprintln!("10-bit: {past} samples of the twin past 1023 unclamped; against the twin at 10 bits {same:.4} identical, at most {off} off");
+    assert!(past > 1000 && got.iter().all(|&v| v <= 1023), "10-bit: {past} past 1023");
+    // Measured 99.98 % identical, at most 2 off (a level's f32/f64 difference times the gain,
+    // as in RGB above).
+    assert!(same > 0.999 && off <= 2, "10-bit: {same:.4} identical, {off} off");
+
     let planes = [(PlaneFormat::Rgb8, rgb.as_raw().as_slice(), 0.0), (PlaneFormat::Gray8, luma.as_raw().as_slice(), 16.0)];
     for (format, data, black) in planes {
         let (w, h) = (gained.view.width, gained.view.height);

@@ -6,6 +6,7 @@ mod common;
 use common::{diff, dump_rgba8, gpu, random_image, rng};
 use defish::geometry::{Circle, Mapping};
 use defish::raster::View;
+use defish::reference::Plane;
 use defish::gpu::{PlaneFormat, Route, Routing};
 use defish::{reference, Interp, Sampling};
 use glam::DVec2;
@@ -286,15 +287,7 @@ fn planes_match_reference() {
         gpu().run(&plan, &[&src], &mut [&mut got]).unwrap();
         let view = View { width: spec.width, height: spec.height, channels: 1, data: &src };
         let to64 = |a: [f32; 2]| DVec2::new(f64::from(a[0]), f64::from(a[1]));
-        let want = reference::render_plane(
-            view,
-            &m,
-            Interp::Bilinear,
-            (spec.out_width, spec.out_height),
-            to64(scale),
-            to64(offset),
-            128u8,
-        );
+        let want = reference::render_plane(view, &m, Interp::Bilinear, Plane::new((spec.out_width, spec.out_height), to64(scale), to64(offset), 128u8));
         let (case_total, case_within) = (total, within);
         for (k, (&g, &e)) in got.iter().zip(&want).enumerate() {
             total += 1;
@@ -522,7 +515,7 @@ fn wide_kernels_on_planes() {
         gpu().run(&plan, &[&src], &mut [&mut got]).unwrap();
         let to64 = |a: [f32; 2]| DVec2::new(f64::from(a[0]), f64::from(a[1]));
         let view = View { width: spec.width, height: spec.height, channels: 1, data: &src };
-        let want = reference::render_plane(view, &m, interp, (spec.out_width, spec.out_height), to64(scale), to64(offset), 128u8);
+        let want = reference::render_plane(view, &m, interp, Plane::new((spec.out_width, spec.out_height), to64(scale), to64(offset), 128u8));
         let misses = got.iter().zip(&want).filter(|(g, e)| g.abs_diff(**e) > 1).count();
         eprintln!("{interp:?} plane case {case}: {misses} of {} samples more than 1 level off", got.len());
         assert!(misses <= misses_allowed(got.len()), "{interp:?} plane case {case}: {misses} of {} off", got.len());

@@ -10,6 +10,7 @@ use std::process::{Command, Output, Stdio};
 use common::{psnr, run};
 use defish::geometry::{Circle, Mapping};
 use defish::raster::View;
+use defish::reference::Plane;
 use defish::{reference, synth, Interp};
 use glam::DVec2;
 
@@ -167,7 +168,7 @@ fn y4m_through_ffmpeg() {
             };
             let pout = planes(out_size)[p];
             let fill = if p == 0 { 16 } else { 128 };
-            let want = reference::render_plane(View { width: sw, height: sh, channels: 1, data: src }, &m, Interp::Bilinear, pout, scale, off, fill);
+            let want = reference::render_plane(View { width: sw, height: sh, channels: 1, data: src }, &m, Interp::Bilinear, Plane::new(pout, scale, off, fill));
             let score = plane_psnr(got, &want, &m, pout, scale, off, 1);
             // Measured 72.1-81.6 dB on every plane; C420mpeg2's chroma sited as 420jpeg's
             // measures 56.6 and 60.3 dB, which this bar catches (48 dB did not).
@@ -516,7 +517,7 @@ fn deep_yuv_stays_deep() {
                 (DVec2::new(f64::from(sub.0), f64::from(sub.1)), DVec2::new(if sub.0 > 1 { offset.0 } else { 0.0 }, if sub.1 > 1 { offset.1 } else { 0.0 }))
             };
             let fill = if p == 0 { 16u16 << (bits - 8) } else { 128u16 << (bits - 8) };
-            let want = reference::render_plane(View { width: sw, height: sh, channels: 1, data: src }, &m, Interp::Bilinear, (*ow, *oh), scale, off, fill);
+            let want = reference::render_plane(View { width: sw, height: sh, channels: 1, data: src }, &m, Interp::Bilinear, Plane::new((*ow, *oh), scale, off, fill).with_peak(u16::MAX >> (16 - bits)));
             // One level at the samples' depth; at 16 bits the GPU's float weights leave a few
             // units (measured at most 4 of 65535), so there 8.
             let level = if bits == 16 { 8 } else { 1 };
@@ -567,9 +568,11 @@ fn deep_yuv_wide_kernels_stay_in_range() {
         let nl = out.iter().position(|&b| b == b'\n').unwrap();
         let body = &out[nl + 1 + 6..];
         let got: Vec<u16> = body[..(2 * ow * oh) as usize].chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]])).collect();
-        let want = reference::render_plane(View { width: w, height: h, channels: 1, data: &luma }, &m, interp, (ow, oh), DVec2::ONE, DVec2::ZERO, 64u16);
-        let unclamped = want.iter().filter(|&&v| v > 1023).count();
-        let off = got.iter().zip(&want).filter(|(g, e)| g.abs_diff((**e).min(1023)) > 1).count();
+        let view = View { width: w, height: h, channels: 1, data: &luma };
+        let plane = Plane::new((ow, oh), DVec2::ONE, DVec2::ZERO, 64u16);
+        let unclamped = reference::render_plane(view, &m, interp, plane).iter().filter(|&&v| v > 1023).count();
+        let want = reference::render_plane(view, &m, interp, plane.with_peak(1023));
+        let off = got.iter().zip(&want).filter(|(g, e)| g.abs_diff(**e) > 1).count();
         eprintln!("{name}: {unclamped} reference samples past 1023; {off} more than a level off once clamped");
         assert!(unclamped > 100, "{name}: the pattern must overshoot for the test to mean anything");
         assert!(got.iter().all(|&v| v <= 1023), "{name}: samples past 10 bits");
