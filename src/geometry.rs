@@ -189,8 +189,8 @@ impl Gains {
         [g[0], g[1], g[2], 1.0]
     }
 
-    /// Each lens's factor for luma in every channel (YUV planes packed into words, which take
-    /// it as planes of their own do).
+    /// Each lens's factor for luma in every channel: what a YUV frame's planes take, one by one
+    /// or packed into words.
     pub fn luma(&self) -> Self {
         let l = |back: bool| [self.plane(1, back)[0]; 3];
         Self { front: l(false), back: l(true) }

@@ -1011,10 +1011,11 @@ fn upload<R: Read>(
     if let Kind::Yuv { chroma, packed, .. } = &mut shape.kind {
         *packed = packs(chroma, remapper);
     }
-    // Packed YUV planes take each lens's gain for luma in every channel, as planes of their own
-    // do (Gains::plane).
+    // YUV planes take each lens's gain for luma (Gains::plane), packed ones in every channel:
+    // the mapping holds those, and -v prints them.
     let packed = matches!(shape.kind, Kind::Yuv { packed: true, .. });
-    let plane_gains = |g: crate::geometry::Gains| if packed { g.luma() } else { g };
+    let yuv = matches!(shape.kind, Kind::Yuv { .. });
+    let plane_gains = |g: crate::geometry::Gains| if yuv { g.luma() } else { g };
     let mut held = vec![0; shape.frame_len];
     let any = source.next(&mut held, 0)?;
     // With a view path, frame 0's view; the rest change from frame to frame.
