@@ -217,12 +217,12 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
         // 8-bit and 10-bit, with ffmpeg's v360 on the same planes (up to 2048²).
         if side <= 2048 {
             for (name, tag, pix_fmt) in [("y4m", "420jpeg", "yuv420p"), ("y4m-10bit", "420p10", "yuv420p10le")] {
-                let (specs, gpu_planes) = crate::stream::y4m_planes(remapper, tag, (side, side), &m).map_err(|e| Error::Unsupported(e.to_string()))?;
+                let gpu_planes = crate::stream::Y4mPlanes::new(remapper, tag, (side, side), &m).map_err(|e| Error::Unsupported(e.to_string()))?;
                 let planes = yuv_frame(&input, side, tag == "420p10");
                 // As the stream's upload packs them (the packing itself is not timed).
-                let packed = gpu_planes(&planes.iter().map(Vec::as_slice).collect::<Vec<_>>());
+                let packed = gpu_planes.inputs(&planes.iter().map(Vec::as_slice).collect::<Vec<_>>());
                 let inputs: Vec<&[u8]> = packed.iter().map(Vec::as_slice).collect();
-                let mut c = planes_case(remapper, &m, &specs, &inputs, n, Routing::Stream, Interp::Bilinear)?;
+                let mut c = planes_case(remapper, &m, &gpu_planes.specs, &inputs, n, Routing::Stream, Interp::Bilinear)?;
                 c.name = name.into();
                 if ffmpeg {
                     c.ratio = ffmpeg_v360(side, pix_fmt, &planes.concat()).map(|f| f[0] / c.ms[0]);

@@ -61,7 +61,7 @@ pub fn render_plane<T: Channel>(src: View<'_, T>, mapping: &Mapping, interp: imp
         inside.then_some(q)
     };
     if let Some(back) = &mapping.dual {
-        return render_dual(src, mapping, back, sampling, out, out_size, (scale, offset), (fill.into(), peak));
+        return render_dual(src, mapping, back, sampling, out, plane);
     }
     for row in 0..h {
         for col in 0..w {
@@ -116,17 +116,9 @@ fn footprint(source: &impl Fn(DVec2) -> Option<DVec2>, c: DVec2, q: DVec2) -> (D
 /// ([`crate::geometry::gained`], about the plane's `fill`), the two plain samples blended
 /// by the front lens's weight and rounded once more (as the shader's `dual_remap8` and
 /// `dual_remap16`).
-#[allow(clippy::too_many_arguments)]
-fn render_dual<T: Channel>(
-    src: View<'_, T>,
-    mapping: &Mapping,
-    back: &crate::geometry::Back,
-    sampling: Sampling,
-    mut out: Vec<T>,
-    (w, h): (u32, u32),
-    (scale, offset): (DVec2, DVec2),
-    (fill, peak): (f64, f64),
-) -> Vec<T> {
+fn render_dual<T: Channel>(src: View<'_, T>, mapping: &Mapping, back: &crate::geometry::Back, sampling: Sampling, mut out: Vec<T>, plane: Plane<T>) -> Vec<T> {
+    let Plane { out_size: (w, h), scale, offset, fill, peak } = plane;
+    let (fill, peak): (f64, f64) = (fill.into(), peak.into());
     // The first column of the back lens's half, in plane coordinates.
     let first_back = back.first_column(scale.x, offset.x);
     let split = (f64::from(back.split) - offset.x) / scale.x;

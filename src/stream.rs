@@ -399,30 +399,37 @@ impl Chroma {
     }
 }
 
-/// The GPU planes of a YUV4MPEG2 stream whose frames are `in_size` and whose colour format is
-/// `tag` (its `C` field without the `C`, as `420jpeg` or `420p10`), remapped through
-/// `mapping` on `remapper`: the planes `stream --format y4m` makes (for `defish bench`'s y4m
-/// rows), and a frame's planes (Y, U, V) as the GPU takes them.
-pub fn y4m_planes(
-    remapper: &Remapper,
-    tag: &str,
-    in_size: (u32, u32),
-    mapping: &Mapping,
-) -> Result<(Vec<PlaneSpec>, impl Fn(&[&[u8]]) -> Vec<Vec<u8>>), StreamError> {
-    let chroma = Chroma::of(tag)?;
-    let packed = packs(&chroma, remapper);
-    let shape = Shape { in_size, frame_len: chroma.frame_len(in_size), kind: Kind::Yuv { chroma, raw_params: None, nv12: false, packed } };
-    let gpu_planes = move |planes: &[&[u8]]| -> Vec<Vec<u8>> {
+/// The GPU planes of a YUV4MPEG2 stream (for `defish bench`'s y4m rows): what `stream
+/// --format y4m` makes of its frames on a remapper.
+#[derive(Debug, Clone)]
+pub struct Y4mPlanes {
+    /// The planes' specs.
+    pub specs: Vec<PlaneSpec>,
+    /// Whether the frame's three planes go as one of packed words ([`packs`]).
+    packed: bool,
+}
+
+impl Y4mPlanes {
+    /// The planes of frames `in_size` whose colour format is `tag` (the `C` field without the
+    /// `C`, as `420jpeg` or `420p10`), remapped through `mapping` on `remapper`.
+    pub fn new(remapper: &Remapper, tag: &str, in_size: (u32, u32), mapping: &Mapping) -> Result<Self, StreamError> {
+        let chroma = Chroma::of(tag)?;
+        let packed = packs(&chroma, remapper);
+        let shape = Shape { in_size, frame_len: chroma.frame_len(in_size), kind: Kind::Yuv { chroma, raw_params: None, nv12: false, packed } };
+        Ok(Self { specs: shape.planes(mapping), packed })
+    }
+
+    /// A frame's planes (Y, U, V; Y alone for mono) as the GPU takes them.
+    pub fn inputs(&self, planes: &[&[u8]]) -> Vec<Vec<u8>> {
         match planes {
-            [y, u, v] if packed => {
+            [y, u, v] if self.packed => {
                 let mut words = vec![0; y.len() * 4];
                 pack_words(&mut words, [y, u, v]);
                 vec![words]
             }
             _ => planes.iter().map(|p| p.to_vec()).collect(),
         }
-    };
-    Ok((shape.planes(mapping), gpu_planes))
+    }
 }
 
 impl Shape {

@@ -398,7 +398,7 @@ fn raw_planar_yuv_equals_the_y4m_path() {
 }
 
 /// 8-bit 4:4:4 on a CPU adapter goes to the GPU as one plane of (Y, U, V, 0) words
-/// (`stream::packs`): each frame's planes are byte for byte the planes remapped one by one as
+/// (`stream::Y4mPlanes` says so): each frame's planes are byte for byte the planes remapped one by one as
 /// 8-bit gray planes, with bilinear and bicubic. The circle is larger than the frame, so that
 /// the ends of rows are sampled, and the width no multiple of the packing's sixteen pixels.
 #[test]
@@ -415,6 +415,10 @@ fn packed_444_equals_planes_one_by_one() {
         y4m.extend_from_slice(b"FRAME\n");
         y4m.extend_from_slice(&planes.concat());
     }
+    // The stream below packs (on a CPU adapter, as it runs): one plane of RGBA words.
+    let cpu = defish::Remapper::new(&defish::Context::new(defish::AdapterPreference::Cpu).unwrap()).unwrap();
+    let specs = defish::stream::Y4mPlanes::new(&cpu, "444", (w, h), &m).unwrap().specs;
+    assert!(specs.len() == 1 && specs[0].format == PlaneFormat::Rgba8, "4:4:4 packed on a CPU adapter: {specs:?}");
     let (ow, oh) = (m.view.width, m.view.height);
     let n = (ow * oh) as usize;
     for interp in ["bilinear", "bicubic"] {
