@@ -326,6 +326,8 @@ impl Calibration {
 }
 
 #[cfg(test)]
+// The calibration files' own digits, as they write them.
+#[allow(clippy::excessive_precision)]
 mod tests {
     use super::*;
 

@@ -476,8 +476,8 @@ fn matching_the_lenses_exposure() {
     let m = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, ..Default::default() }, ViewChoice::default());
     let e = defish::align::exposure(&dimmed, &m, (0.0, 1.0)).unwrap();
     eprintln!("{e:?}");
-    for c in 0..3 {
-        let (f, b) = (dim[c].sqrt(), 1.0 / dim[c].sqrt());
+    for (c, d) in dim.iter().enumerate() {
+        let (f, b) = (d.sqrt(), 1.0 / d.sqrt());
         assert!((e.gains.front[c] - f).abs() < 0.01 && (e.gains.back[c] - b).abs() < 0.01, "channel {c}: {:?}, want {f:.3} and {b:.3}", e.gains);
     }
     let gained = defish::align::with_gains(&m, e.gains);

@@ -108,6 +108,8 @@ fn jpeg_bomb(w: u16, h: u16) -> Vec<u8> {
 /// Runs defish to its end and returns its output with its peak resident memory (KiB), as the
 /// kernel counted it for this one child.
 #[cfg(target_os = "linux")]
+// The child is reaped by wait4 below, which also gives its resource usage.
+#[allow(clippy::zombie_processes)]
 fn run_measured(args: &[&str]) -> (Output, u64) {
     let mut child = Command::new(bin()).args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
     let (mut out, mut errs) = (Vec::new(), Vec::new());

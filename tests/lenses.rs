@@ -120,6 +120,8 @@ fn every_projection() {
     }
 }
 
+// The calibration file's own digits, as it writes them.
+#[allow(clippy::excessive_precision)]
 fn kb_gopro(scale: f64) -> Model {
     Model::KannalaBrandt {
         fx: 437.39885623588623,

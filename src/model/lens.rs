@@ -445,6 +445,8 @@ impl Lens {
 }
 
 #[cfg(test)]
+// The calibration files' own digits, as they write them.
+#[allow(clippy::excessive_precision)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
