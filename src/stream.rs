@@ -185,6 +185,10 @@ pub enum StreamError {
     /// The YUV4MPEG2 header is malformed or asks for something defish does not do.
     #[error("bad YUV4MPEG2 stream: {0}")]
     Header(String),
+    /// What the stream was set up with cannot be done: a view path's key frame that the
+    /// projection cannot take, a first frame that cannot be aligned.
+    #[error("{0}")]
+    Setup(String),
     /// The reader of the output went away (`| head`): not an error for the user.
     #[error("the output was closed")]
     Closed,
@@ -1063,8 +1067,21 @@ fn upload<R: Read>(
         (Some((choice, _)), Some(c)) => crate::setup::dual_mapping((&opts.lens, &opts.lens), view, choice, Some(c), iw, ih),
         _ => crate::setup::mapping(&opts.lens, view, circle, iw, ih),
     };
+    // Every key frame of a view path is a view the projection takes, checked before any frame
+    // is made (the error names the file's line), at the size the first key frame gives the
+    // stream (as `mapping_at` below makes them).
+    let can_map = circle.is_some() || !ideal;
+    if let (Some(p), true) = (&opts.view_path, can_map) {
+        let mut size = opts.view.size;
+        p.check_each(|k| {
+            let m = make(&ViewChoice { size, ..view_at(&opts.view, k.frame) })?;
+            size = size.or(Some(m.output()));
+            Ok::<(), crate::Error>(())
+        })
+        .map_err(StreamError::Setup)?;
+    }
     // With no frames and no circle, the (empty) output keeps the input's size.
-    let mut mapping = match circle.is_some() || !ideal {
+    let mut mapping = match can_map {
         true => Some(make(&first_view)?),
         false => None,
     };
@@ -1076,13 +1093,13 @@ fn upload<R: Read>(
             let first = shape.first_image(&held);
             let mut m = m.clone();
             if choice.align {
-                let a = crate::align::estimate(&first, &m).map_err(|e| StreamError::Header(format!("cannot align the first frame: {e}")))?;
+                let a = crate::align::estimate(&first, &m).map_err(|e| StreamError::Setup(format!("cannot align the first frame: {e}")))?;
                 m = crate::align::apply(&m, &a);
                 alignment = Some(a);
             }
             if choice.match_exposure {
                 let e = crate::align::exposure(&first, &m, shape.levels())
-                    .map_err(|e| StreamError::Header(format!("cannot match the exposure of the first frame: {e}")))?;
+                    .map_err(|e| StreamError::Setup(format!("cannot match the exposure of the first frame: {e}")))?;
                 m = crate::align::with_gains(&m, plane_gains(e.gains));
                 gains = Some(e);
             }
@@ -1117,11 +1134,6 @@ fn upload<R: Read>(
             None => m,
         })
     };
-    if let Some(p) = &opts.view_path {
-        for k in p.keys() {
-            mapping_at(k.frame).map_err(|e| StreamError::Header(format!("view path, frame {}: {e}", k.frame)))?;
-        }
-    }
     let plan = remapper.plan(&mapping, opts.interp, &planes, routing)?;
     let specs: Vec<PlaneSpec> = plan.planes().copied().collect();
     // Formats the GPU does not take as they are go through RGBA.

@@ -19,13 +19,31 @@ pub struct Key {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ViewPath {
     keys: Vec<Key>,
+    /// The file's line of each key frame (from 1).
+    lines: Vec<usize>,
+    /// Where it was read from, for errors (empty when parsed from text).
+    source: String,
 }
 
 impl ViewPath {
     /// Reads a view path file.
     pub fn load(path: &Path) -> Result<Self, String> {
         let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read view path {}: {e}", path.display()))?;
-        Self::parse(&text).map_err(|e| format!("view path {}: {e}", path.display()))
+        let source = path.display().to_string();
+        let parsed = Self::parse(&text).map_err(|e| format!("view path {source}: {e}"))?;
+        Ok(Self { source, ..parsed })
+    }
+
+    /// Runs `check` on every key frame; the first that fails is an error naming the file, the
+    /// key frame's line and its frame.
+    pub fn check_each<E: std::fmt::Display>(&self, mut check: impl FnMut(&Key) -> Result<(), E>) -> Result<(), String> {
+        for (k, line) in self.keys.iter().zip(&self.lines) {
+            check(k).map_err(|e| {
+                let file = if self.source.is_empty() { String::new() } else { format!(" {}", self.source) };
+                format!("view path{file}: line {line} (frame {}): {e}", k.frame)
+            })?;
+        }
+        Ok(())
     }
 
     /// Parses the CSV: the header `frame,yaw,pitch,roll,hfov`, then one key frame a line, frames
@@ -37,7 +55,7 @@ impl ViewPath {
         if names != ["frame", "yaw", "pitch", "roll", "hfov"] {
             return Err(format!("line 1 is '{}'; the header is frame,yaw,pitch,roll,hfov", header.trim()));
         }
-        let mut keys: Vec<Key> = Vec::new();
+        let (mut keys, mut key_lines): (Vec<Key>, Vec<usize>) = (Vec::new(), Vec::new());
         for (i, line) in lines {
             let n = i + 1;
             let cells: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -56,11 +74,12 @@ impl ViewPath {
                 }
             }
             keys.push(key);
+            key_lines.push(n);
         }
         if keys.is_empty() {
             return Err("no key frames after the header".into());
         }
-        Ok(Self { keys })
+        Ok(Self { keys, lines: key_lines, source: String::new() })
     }
 
     /// The key frames.
@@ -99,6 +118,14 @@ mod tests {
         assert_eq!(p.at(0).yaw_pitch_roll, [0.0; 3]);
         assert_eq!(p.at(4), Key { frame: 4, yaw_pitch_roll: [20.0, -10.0, 4.0], hfov: 100.0 });
         assert_eq!(p.at(9).hfov, 110.0);
+    }
+
+    #[test]
+    fn checks_name_the_key_frames_line() {
+        let p = ViewPath::parse("frame,yaw,pitch,roll,hfov\n\n0,0,0,0,90\n7,0,0,0,200\n").unwrap();
+        let e = p.check_each(|k| if k.hfov < 180.0 { Ok(()) } else { Err("too wide") }).unwrap_err();
+        assert_eq!(e, "view path: line 4 (frame 7): too wide");
+        assert_eq!(p.check_each(|_| Ok::<(), &str>(())), Ok(()));
     }
 
     #[test]

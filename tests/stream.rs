@@ -470,12 +470,16 @@ fn view_path_moves_the_view_frame_by_frame() {
         let want = image::open(&still).unwrap().to_rgb8().into_raw();
         assert!(out[k * frame..(k + 1) * frame] == want[..], "frame {k} differs from the still with its view");
     }
-    // A key frame the projection cannot take is an error naming it.
-    std::fs::write(&csv, "frame,yaw,pitch,roll,hfov\n0,0,0,0,90\n3,0,0,0,200\n").unwrap();
-    let o = run(BIN, &[&["stream", "--size", &size, "--pix-fmt", "rgb24", "--view-path", csv.to_str().unwrap()][..], &common].concat(), &frames);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(err.contains("view path, frame 3") && err.contains("--hfov"), "{err}");
+    // A key frame the projection cannot take, the first or a later one, is an error naming
+    // the file and its line, before any frame is written.
+    for (text, line) in [("frame,yaw,pitch,roll,hfov\n0,0,0,0,90\n3,0,0,0,200\n", "line 3 (frame 3)"), ("frame,yaw,pitch,roll,hfov\n0,0,0,0,180\n", "line 2 (frame 0)")] {
+        std::fs::write(&csv, text).unwrap();
+        let o = run(BIN, &[&["stream", "--size", &size, "--pix-fmt", "rgb24", "--view-path", csv.to_str().unwrap()][..], &common].concat(), &frames);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        let named = format!("error: view path {}: {line}: --hfov", csv.display());
+        assert!(err.starts_with(&named) && o.stdout.is_empty(), "{err}");
+    }
 }
 
 /// 10-, 12- and 16-bit YUV4MPEG2 (`C420p10`, `C422p10`, `C444p12`, `C444p16`, `Cmono16`, as
