@@ -82,11 +82,6 @@ impl ViewPath {
         Ok(Self { keys, lines: key_lines, source: String::new() })
     }
 
-    /// The key frames.
-    pub fn keys(&self) -> &[Key] {
-        &self.keys
-    }
-
     /// The view at `frame`: linear between the key frames around it, held outside them.
     pub fn at(&self, frame: u64) -> Key {
         let (first, last) = (self.keys[0], self.keys[self.keys.len() - 1]);
