@@ -476,7 +476,11 @@ mod tests {
             prop_assume!(row > 0 && row < h - 1);
             let out = LatLong { width: w, height: h, lon_span: fov_deg.to_radians().min(2.0 * PI) };
             let back = out.position(fisheye_to_direction(&c, fov_deg.to_radians(), src));
-            prop_assert!((back - centre).length() < 1e-6, "{centre} -> {src} -> {back}");
+            // Next to the poles a longitude's error moves x by 1 / sin(colatitude) times as
+            // much (row 1 of 1829: 400x), so x is measured along the parallel: over 4 million
+            // cases the worst was 9.2e-9 px this way (2.7e-6 px in plain x).
+            let along = (back.x - centre.x).abs() * (centre.y / f64::from(h) * PI).sin();
+            prop_assert!(along + (back.y - centre.y).abs() < 5e-8, "{centre} -> {src} -> {back}");
         }
     }
 
