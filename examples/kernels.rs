@@ -1,5 +1,5 @@
 //! Micro-benchmark of remap kernel shapes on the current adapter: the measurements behind
-//! steps 10–12, 21 and 26 of benches/NOTES.md.
+//! steps 10–12, 21, 26, 53 and 60 of benches/NOTES.md.
 //!
 //!     cargo run --release --example kernels [SIDE] [KERNEL...]
 //!
@@ -466,6 +466,38 @@ const KERNELS: &[Kernel] = &[
         pixels: 16,
     },
     Kernel {
+        name: "gray16-fmap4",
+        what: "gray16-r8-gather with the map as rgba32uint texels (a group's four texel words, then its four weight words), two textureLoads a group",
+        wgsl: GRAY16_FMAP4,
+        main4: false,
+        bindings: &[0, 8, 11, 13, 15],
+        pixels: 16,
+    },
+    Kernel {
+        name: "gray16-bufmap",
+        what: "gray16-r8-gather with the map in a storage buffer (a group's words as two vec4 loads)",
+        wgsl: GRAY16_BUFMAP,
+        main4: false,
+        bindings: &[0, 8, 11, 15, 17],
+        pixels: 16,
+    },
+    Kernel {
+        name: "uv16-shared-map",
+        what: "two 8-bit planes through one map (as U and V of a subsampled frame): gray16-r8-gather with a second source and a second store",
+        wgsl: UV16_SHARED,
+        main4: false,
+        bindings: &[0, 8, 11, 12, 15, 18],
+        pixels: 16,
+    },
+    Kernel {
+        name: "gray16-stores-only",
+        what: "gray16 without the map and the source: words made from the position, the stores",
+        wgsl: GRAY16_STORES_ONLY,
+        main4: false,
+        bindings: &[0, 11],
+        pixels: 16,
+    },
+    Kernel {
         name: "gray16-quad-no-source",
         what: "gray16-quad-load without the source: the map, the mix of words made from it, the stores",
         wgsl: GRAY16_QUAD_NO_SOURCE,
@@ -871,37 +903,112 @@ fn mix1(t00: u32, t10: u32, t01: u32, t11: u32, w: vec2<u32>) -> u32 {
 "
     };
 }
-macro_rules! gray16 {
+/// The stores of a block of sixteen gray pixels, four `gq` groups of a row (WGSL `gword`,
+/// `main`).
+macro_rules! gray_main {
     () => {
-        concat!(mix1!(), "
+        "
 fn gword(v: vec4<u32>) -> u32 {
     return (v.x & 255u) | ((v.y & 255u) << 8u) | ((v.z & 255u) << 16u) | (v.w << 24u);
-}
-fn gq(gx: u32, y: u32) -> u32 {
-    let id = vec2<u32>(min(gx, groups() - 1u), y);
-    let minv = 1.0 / vec2<f32>(textureDimensions(fmap_tex));
-    let yy = f32(2u * id.y + 1u) * minv.y;
-    let t = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 1u) * minv.x, yy)).wzxy;
-    let w = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 3u) * minv.x, yy)).wzxy;
-    return gword(vec4<u32>(g(t.x, w.x), g(t.y, w.y), g(t.z, w.z), g(t.w, w.w)));
 }
 @compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let blocks = (params.dst.x + 15u) / 16u;
     let b = min(gid.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
     dst4[b.y * blocks + b.x] = vec4<u32>(gq(4u * b.x, b.y), gq(4u * b.x + 1u, b.y), gq(4u * b.x + 2u, b.y), gq(4u * b.x + 3u, b.y));
 }
+"
+    };
+}
+/// A group's texel and weight words from the r32uint map texture, two gathers (WGSL
+/// `map_words`).
+macro_rules! gray_map {
+    () => {
+        "
+fn map_words(id: vec2<u32>) -> array<vec4<u32>, 2> {
+    let minv = 1.0 / vec2<f32>(textureDimensions(fmap_tex));
+    let yy = f32(2u * id.y + 1u) * minv.y;
+    let t = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 1u) * minv.x, yy)).wzxy;
+    let w = textureGather(0, fmap_tex, nearest, vec2<f32>(f32(4u * id.x + 3u) * minv.x, yy)).wzxy;
+    return array<vec4<u32>, 2>(t, w);
+}
+"
+    };
+}
+/// gray16: a gray plane through the r32uint map, a pixel's value `g(texel, weight)`.
+macro_rules! gray16 {
+    () => {
+        concat!(mix1!(), gray_main!(), gray_map!(), "
+fn gq(gx: u32, y: u32) -> u32 {
+    let m = map_words(vec2<u32>(min(gx, groups() - 1u), y));
+    return gword(vec4<u32>(g(m[0].x, m[1].x), g(m[0].y, m[1].y), g(m[0].z, m[1].z), g(m[0].w, m[1].w)));
+}
 ")
     };
 }
-const GRAY16_R8_GATHER: &str = concat!(
-    "fn g(texel: u32, weight: u32) -> u32 {
-        let inside = texel != 0xffffffffu;
-        let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
-        let t = textureGather(0, gray_tex, nearest, vec2<f32>(c) / vec2<f32>(params.src.xy));
-        return select(0u, mix1(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
-    }",
-    gray16!()
-);
+/// A gray pixel from a gather of `tex` at its texel word, mixed by its weight word (WGSL `gt`,
+/// and `g` for `gray_tex`).
+macro_rules! gray_g {
+    () => {
+        "
+fn gt(tex: texture_2d<u32>, texel: u32, weight: u32) -> u32 {
+    let inside = texel != 0xffffffffu;
+    let c = select(vec2<u32>(0u), vec2<u32>(texel & 0xffffu, texel >> 16u), inside);
+    let t = textureGather(0, tex, nearest, vec2<f32>(c) / vec2<f32>(params.src.xy));
+    return select(0u, mix1(t.w, t.z, t.x, t.y, vec2<u32>(weight & 0x1ffu, weight >> 9u)), inside);
+}
+fn g(texel: u32, weight: u32) -> u32 {
+    return gt(gray_tex, texel, weight);
+}
+"
+    };
+}
+const GRAY16_R8_GATHER: &str = concat!(gray_g!(), gray16!());
+/// A gray group from its map words `t` (texel) and `w` (weight), as WGSL `gq_of`.
+macro_rules! gray_group {
+    () => {
+        "
+fn gq_of(t: vec4<u32>, w: vec4<u32>) -> u32 {
+    return gword(vec4<u32>(g(t.x, w.x), g(t.y, w.y), g(t.z, w.z), g(t.w, w.w)));
+}
+"
+    };
+}
+const GRAY16_FMAP4: &str = concat!(mix1!(), gray_g!(), gray_main!(), gray_group!(), "
+fn gq(gx: u32, y: u32) -> u32 {
+    let id = vec2<u32>(min(gx, groups() - 1u), y);
+    return gq_of(textureLoad(fmap4_tex, vec2<u32>(2u * id.x, id.y), 0), textureLoad(fmap4_tex, vec2<u32>(2u * id.x + 1u, id.y), 0));
+}
+");
+const GRAY16_BUFMAP: &str = concat!(mix1!(), gray_g!(), gray_main!(), gray_group!(), "
+@group(0) @binding(17) var<storage, read> fmap_buf: array<vec4<u32>>;
+fn gq(gx: u32, y: u32) -> u32 {
+    let at = 2u * (y * groups() + min(gx, groups() - 1u));
+    return gq_of(fmap_buf[at], fmap_buf[at + 1u]);
+}
+");
+/// Two gray planes (gray_tex and gray2_tex) through one map: a group's two words, a block's
+/// two vec4 stores.
+const UV16_SHARED: &str = concat!(mix1!(), gray_g!(), gray_map!(), "
+@group(0) @binding(18) var gray2_tex: texture_2d<u32>;
+fn word_of(tex: texture_2d<u32>, m: array<vec4<u32>, 2>) -> u32 {
+    let v = vec4<u32>(gt(tex, m[0].x, m[1].x), gt(tex, m[0].y, m[1].y), gt(tex, m[0].z, m[1].z), gt(tex, m[0].w, m[1].w));
+    return (v.x & 255u) | ((v.y & 255u) << 8u) | ((v.z & 255u) << 16u) | (v.w << 24u);
+}
+fn gq(gx: u32, y: u32) -> vec2<u32> {
+    let m = map_words(vec2<u32>(min(gx, groups() - 1u), y));
+    return vec2<u32>(word_of(gray_tex, m), word_of(gray2_tex, m));
+}
+@compute @workgroup_size(8, 8) fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let blocks = (params.dst.x + 15u) / 16u;
+    let b = min(gid.xy, vec2<u32>(blocks - 1u, params.dst.y - 1u));
+    let q = array<vec2<u32>, 4>(gq(4u * b.x, b.y), gq(4u * b.x + 1u, b.y), gq(4u * b.x + 2u, b.y), gq(4u * b.x + 3u, b.y));
+    dst4[b.y * blocks + b.x] = vec4<u32>(q[0].x, q[1].x, q[2].x, q[3].x);
+    dst4[blocks * params.dst.y + b.y * blocks + b.x] = vec4<u32>(q[0].y, q[1].y, q[2].y, q[3].y);
+}
+");
+const GRAY16_STORES_ONLY: &str = concat!(gray_main!(), "fn gq(gx: u32, y: u32) -> u32 {
+    return (gx * 0x9e3779b1u) ^ y;
+}");
 const GRAY16_QUAD_LOAD: &str = concat!(
     "fn g(texel: u32, weight: u32) -> u32 {
         let inside = texel != 0xffffffffu;
@@ -973,11 +1080,12 @@ fn binding_type(binding: u32) -> wgpu::BindingType {
     match binding {
         0 => buffer(wgpu::BufferBindingType::Uniform),
         1..=4 => buffer(wgpu::BufferBindingType::Storage { read_only: true }),
-        5 | 12 | 13 | 14 | 15 => texture(wgpu::TextureSampleType::Uint),
+        5 | 12 | 13 | 14 | 15 | 18 => texture(wgpu::TextureSampleType::Uint),
         6 | 16 => texture(wgpu::TextureSampleType::Float { filterable: true }),
         7 => texture(wgpu::TextureSampleType::Float { filterable: false }),
         8 => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
         9 => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+        17 => buffer(wgpu::BufferBindingType::Storage { read_only: true }),
         _ => buffer(wgpu::BufferBindingType::Storage { read_only: false }),
     }
 }
@@ -1061,9 +1169,10 @@ fn main() {
     let src_buf = init(bytemuck::cast_slice(&content), storage);
     let map2 = init(bytemuck::cast_slice(&map), storage);
     let index_map = init(bytemuck::cast_slice(&index), storage);
+    let fmap_buf = init(bytemuck::cast_slice(&footprints4), storage);
     let dst = device.create_buffer(&wgpu::BufferDescriptor {
         label: None,
-        size: u64::from(groups * 16 * side),
+        size: u64::from(groups * 16 * side) * 2,
         usage: storage,
         mapped_at_creation: false,
     });
@@ -1091,6 +1200,7 @@ fn main() {
     let unorm_tex = texture(side, side, wgpu::TextureFormat::Rgba8Unorm, bytes, side * 4);
     let src8_tex = texture(side, side, wgpu::TextureFormat::Rgba8Uint, bytes, side * 4);
     let gray_tex = texture(side, side, wgpu::TextureFormat::R8Uint, &bytes[..n], side);
+    let gray2_tex = texture(side, side, wgpu::TextureFormat::R8Uint, &bytes[n..2 * n], side);
     let map_tex = texture(groups * 2, side * 2, wgpu::TextureFormat::Rg32Float, bytemuck::cast_slice(&map_texels), groups * 16);
     let fmap_tex = texture(groups * 4, side * 2, wgpu::TextureFormat::R32Uint, bytemuck::cast_slice(&footprints), groups * 16);
     let fmap4_tex = texture(groups * 2, side, wgpu::TextureFormat::Rgba32Uint, bytemuck::cast_slice(&footprints4), groups * 32);
@@ -1117,6 +1227,8 @@ fn main() {
             14 => wgpu::BindingResource::TextureView(&src8_tex),
             15 => wgpu::BindingResource::TextureView(&gray_tex),
             16 => wgpu::BindingResource::TextureView(&fmap_unorm),
+            17 => fmap_buf.as_entire_binding(),
+            18 => wgpu::BindingResource::TextureView(&gray2_tex),
             _ => dst.as_entire_binding(),
         }
     };
