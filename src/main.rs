@@ -89,7 +89,7 @@ struct StreamArgs {
     /// The input container: raw frames (give --size and --pix-fmt) or YUV4MPEG2.
     #[arg(long, value_enum, default_value_t = FormatArg::Raw)]
     format: FormatArg,
-    /// Raw input frame size.
+    /// Raw input frame size (the output's is --out-size).
     #[arg(long, value_parser = parse_size, value_name = "WxH")]
     size: Option<(u32, u32)>,
     /// Raw pixel format, as ffmpeg names it.
@@ -1164,7 +1164,7 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
     use std::io::IsTerminal;
     let input = match a.format {
         FormatArg::Y4m if a.size.is_some() || a.pix_fmt.is_some() => {
-            return Err(usage("--size and --pix-fmt are for raw frames; a y4m stream's header gives the size and format"));
+            return Err(usage("--size and --pix-fmt are for raw frames; a y4m stream's header gives the size and format (the output's size is --out-size)"));
         }
         FormatArg::Y4m => Input::Y4m,
         FormatArg::Raw => {
