@@ -4,9 +4,8 @@
 //! Two threads overlap with the GPU: one reads each frame straight into the upload buffers of
 //! a free GPU plan (a chunk of rows at a time, packed on the way) and queues it, the calling
 //! thread waits for the frames in order and writes them, where it can straight from the GPU's
-//! mapped output buffers. Two plans go round between them (one for 16-bit and very large
-//! frames; on a CPU adapter the second on a device of its own), so memory stays flat however
-//! long the stream is.
+//! mapped output buffers. Two plans go round between them (one for the texture route and very
+//! large frames), so memory stays flat however long the stream is.
 //!
 //! YUV stays YUV: each plane is remapped at its own resolution, with its chroma siting, and the
 //! output keeps the input's header (chroma format, frame rate, aspect, interlacing, comments)
@@ -955,23 +954,9 @@ fn write_error(e: io::Error) -> StreamError {
 struct Setup {
     report: Report,
     header: Option<Vec<u8>>,
-    frames: Option<(Arc<Plans>, Output)>,
+    frames: Option<(Arc<Vec<Plan>>, Output)>,
 }
 
-/// A stream's plans, each with the remapper (device) it runs on.
-struct Plans {
-    plans: Vec<Plan>,
-    /// The device of the second plan, where it has one of its own (CPU adapters).
-    second: Option<Remapper>,
-}
-
-impl Plans {
-    /// Plan `k` and its remapper (`first`: the stream's own).
-    fn get<'a>(&'a self, first: &'a Remapper, k: usize) -> (&'a Remapper, &'a Plan) {
-        let remapper = if k == 1 { self.second.as_ref().unwrap_or(first) } else { first };
-        (remapper, &self.plans[k])
-    }
-}
 
 /// Corrects a stream from `reader` to `writer`. `progress` is called after each frame with the
 /// frames done and the seconds since the start. Frames already written stay written when it
@@ -1154,12 +1139,11 @@ fn upload<R: Read>(
     // down; the next frame is then read into host memory while the GPU works.
     let out_bytes: usize = specs.iter().map(PlaneSpec::output_len).sum();
     let depth = if plan.routes().any(|r| r == Route::Texture) || out_bytes > 256 << 20 { 1 } else { 2 };
-    // The second plan: on a CPU adapter on a device of its own (Remapper::stream_twin).
-    let mut plans = Plans { plans: vec![plan], second: None };
+    // The second plan shares the first's device, uniforms and map (benches/NOTES.md, step 61:
+    // on a device of its own it gained nothing measurable and cost a second map).
+    let mut plans = vec![plan];
     if depth == 2 {
-        let (plan, second) = remapper.stream_twin(&plans.plans[0], &mapping, opts.interp, &planes, routing)?;
-        plans.plans.push(plan);
-        plans.second = second;
+        plans.push(remapper.twin(&plans[0])?);
     }
     let plans = Arc::new(plans);
     if setup_tx.send(Setup { report, header, frames: Some((plans.clone(), output)) }).is_err() {
@@ -1179,7 +1163,7 @@ fn upload<R: Read>(
                 Err(_) => return Ok(()), // the writer stopped; its error says why
             },
         };
-        let (r, plan) = plans.get(remapper, k);
+        let (r, plan) = (remapper, &plans[k]);
         if opts.view_path.is_some() && index > 0 {
             r.set_mapping(plan, &mapping_at(index)?)?;
         }
@@ -1215,8 +1199,7 @@ fn write_frames<W: Write>(
     if let Some((plans, mut output)) = frames {
         let frame_header: &[u8] = if header.is_some() { b"FRAME\n" } else { b"" };
         while let Ok((k, done)) = done_rx.recv() {
-            let (r, plan) = plans.get(remapper, k);
-            output.write(r, plan, done, &mut w, frame_header)?;
+            output.write(remapper, &plans[k], done, &mut w, frame_header)?;
             report.frames += 1;
             progress(report.frames, start.elapsed().as_secs_f64());
             let _ = free_tx.send(k);

@@ -36,12 +36,6 @@ impl Context {
         Self::on(adapter).await
     }
 
-    /// A second device on the same adapter, set up the same way: its own queue (on lavapipe,
-    /// its own queue thread and compute threads).
-    pub fn sibling(&self) -> Result<Self, Error> {
-        pollster::block_on(Self::on(self.adapter.clone()))
-    }
-
     async fn on(adapter: wgpu::Adapter) -> Result<Self, Error> {
         // On a CPU adapter all memory is host memory: mapping the shader's output buffer itself
         // saves a copy into a staging buffer and a copy out of it.

@@ -211,37 +211,6 @@ impl Remapper {
     }
 }
 
-impl Remapper {
-    /// A second plan for the frames of a stream's `plan` (made from `mapping`, `interp`,
-    /// `planes` and `routing`), so that one frame is on the GPU while the host fills the other. On a CPU
-    /// adapter it is made on a second device: lavapipe runs each device's commands on its own
-    /// queue thread and compute threads, so that one frame's upload copy overlaps the other's
-    /// compute, and a core that one device's dispatch leaves idle (each is split into fixed
-    /// halves) the other's fills; the device comes back with it. Elsewhere, or where a second
-    /// device cannot be had, it shares this device, its uniforms and its map ([`Remapper::twin`]).
-    pub fn stream_twin(
-        &self,
-        plan: &Plan,
-        mapping: &Mapping,
-        interp: impl Into<Sampling>,
-        planes: &[PlaneSpec],
-        routing: Routing,
-    ) -> Result<(Plan, Option<Remapper>), Error> {
-        let interp = interp.into();
-        if self.ctx.is_cpu() {
-            let sibling = || -> Result<(Remapper, Plan), Error> {
-                let other = Remapper::new(&self.ctx.sibling()?)?;
-                let plan = other.plan(mapping, interp, planes, routing)?;
-                Ok((other, plan))
-            };
-            if let Ok((other, plan)) = sibling() {
-                return Ok((plan, Some(other)));
-            }
-        }
-        Ok((self.twin(plan)?, None))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     /// Every source width the devices take is cut into at most 128 strips (the map's texel
