@@ -957,7 +957,6 @@ struct Setup {
     frames: Option<(Arc<Vec<Plan>>, Output)>,
 }
 
-
 /// Corrects a stream from `reader` to `writer`. `progress` is called after each frame with the
 /// frames done and the seconds since the start. Frames already written stay written when it
 /// fails; a closed output ends it with [`StreamError::Closed`].
