@@ -131,11 +131,14 @@ impl Remapper {
             view_formats: &[],
         });
         // Two texture rows of 4 x groups words an output row, each buffer row aligned for the
-        // copy; bands of at most 4 MiB (a small scratch: wgpu clears a buffer before its first
-        // use) that fit one binding.
+        // copy; bands as large as a cached output's band ([`CACHED_BAND_BYTES`]: lavapipe loses
+        // stores past 32 MiB of a binding) that fit one binding. Few bands: by the measurements
+        // lavapipe makes the build's machine code anew for each band's `band` uniform, so 4 MiB
+        // bands took 28 builds of the shader for a 3840x1920 dual map, 0.75 s from Mesa's
+        // shader cache and 17 s without it (benches/NOTES.md, step 63).
         let row = u64::from(16 * groups).next_multiple_of(u64::from(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT));
         let limits = device.limits();
-        let cap = (4 << 20).min(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+        let cap = super::buffer::CACHED_BAND_BYTES.min(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
         let band_rows = ((cap / (2 * row * u64::from(layers))) as u32).clamp(1, spec.out_height);
         // A dual frame's second layer after the first's rows.
         let second = 2 * row * u64::from(band_rows);
