@@ -1162,17 +1162,17 @@ fn upload<R: Read>(
                 Err(_) => return Ok(()), // the writer stopped; its error says why
             },
         };
-        let (r, plan) = (remapper, &plans[k]);
+        let plan = &plans[k];
         if opts.view_path.is_some() && index > 0 {
-            r.set_mapping(plan, &mapping_at(index)?)?;
+            remapper.set_mapping(plan, &mapping_at(index)?)?;
         }
-        let mut fill = r.fill_begin(plan)?;
+        let mut fill = remapper.fill_begin(plan)?;
         if index == 0 || depth == 1 {
             up.frame(&mut fill, &held);
         } else if !source.next_into(&mut up, &mut fill, index)? {
             return Ok(());
         }
-        if done_tx.send((k, r.submit_filled(plan, fill)?)).is_err() {
+        if done_tx.send((k, remapper.submit_filled(plan, fill)?)).is_err() {
             return Ok(());
         }
     }
