@@ -148,9 +148,12 @@ fn kannala_brandt(k: &[f64], d: &[f64]) -> Result<Model, String> {
 fn yaml(text: &str, camera: Option<&str>) -> Result<Parsed, String> {
     // OpenCV writes "%YAML:1.0" (not a YAML 1.2 directive); the document follows "---".
     let cleaned: String = text.lines().filter(|l| !l.starts_with("%YAML")).map(|l| format!("{l}\n")).collect();
+    check_yaml_size(&cleaned)?;
     let docs = YamlLoader::load_from_str(&cleaned).map_err(|e| format!("not valid YAML: {e}"))?;
     let doc = docs.first().ok_or("the file is empty")?;
-    let is_kalibr = doc.as_hash().is_some_and(|h| h.keys().any(|k| k.as_str().is_some_and(|s| s.starts_with("cam"))))
+    // kalibr names its cameras cam0, cam1, ... (OpenCV's camera_matrix starts with "cam" too).
+    let is_camera = |s: &str| camera == Some(s) || s.strip_prefix("cam").is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
+    let is_kalibr = doc.as_hash().is_some_and(|h| h.keys().any(|k| k.as_str().is_some_and(is_camera)))
         && !matches!(doc["camera_matrix"], Yaml::Hash(_) | Yaml::Array(_));
     if is_kalibr {
         return kalibr(doc, camera.unwrap_or("cam0"));
@@ -172,6 +175,60 @@ fn yaml(text: &str, camera: Option<&str>) -> Result<Parsed, String> {
     };
     let size = size_of(num(&doc["image_width"]), num(&doc["image_height"]), "image_width, image_height")?;
     Ok(("OpenCV YAML", kannala_brandt(&k, &d)?, size))
+}
+
+/// The most nodes a calibration file's YAML may hold with its aliases expanded (a camchain
+/// of several cameras holds a few hundred).
+const MAX_YAML_NODES: u64 = 100_000;
+
+/// Refuses YAML whose aliases would expand past [`MAX_YAML_NODES`] (`YamlLoader` copies an
+/// anchored node for each alias, so a few lines of nested aliases would take all memory).
+fn check_yaml_size(text: &str) -> Result<(), String> {
+    use yaml_rust2::parser::{Event, MarkedEventReceiver, Parser};
+    use yaml_rust2::scanner::Marker;
+    /// Nodes counted so far: one for each open collection (its own and its children's, the
+    /// anchor it is stored under), the sizes of anchored nodes, and the document's total.
+    #[derive(Default)]
+    struct Count {
+        open: Vec<(usize, u64)>,
+        anchored: std::collections::HashMap<usize, u64>,
+        total: u64,
+    }
+    impl Count {
+        fn node(&mut self, anchor: usize, size: u64) {
+            if anchor > 0 {
+                self.anchored.insert(anchor, size);
+            }
+            match self.open.last_mut() {
+                Some((_, n)) => *n = n.saturating_add(size),
+                None => self.total = self.total.saturating_add(size),
+            }
+        }
+    }
+    impl MarkedEventReceiver for Count {
+        fn on_event(&mut self, ev: Event, _: Marker) {
+            match ev {
+                Event::Scalar(_, _, anchor, _) => self.node(anchor, 1),
+                Event::Alias(id) => {
+                    let size = self.anchored.get(&id).copied().unwrap_or(1);
+                    self.node(0, size);
+                }
+                Event::SequenceStart(anchor, _) | Event::MappingStart(anchor, _) => self.open.push((anchor, 1)),
+                Event::SequenceEnd | Event::MappingEnd => {
+                    if let Some((anchor, n)) = self.open.pop() {
+                        self.node(anchor, n);
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    let mut count = Count::default();
+    Parser::new_from_str(text).load(&mut count, true).map_err(|e| format!("not valid YAML: {e}"))?;
+    if count.total > MAX_YAML_NODES {
+        return Err(format!("its YAML holds more than {MAX_YAML_NODES} values once its aliases are expanded; a calibration holds a few hundred"));
+    }
+    Ok(())
 }
 
 fn kalibr(doc: &Yaml, camera: &str) -> Result<Parsed, String> {
@@ -402,6 +459,9 @@ mod tests {
         let kalibr = "cam0:\n  camera_model: pinhole\n  distortion_model: equidistant\n  resolution: [512, 512]\n  intrinsics: [190.9, 190.9, 254.9, 256.8]\n";
         assert!(parse(kalibr, None).unwrap_err().contains("cam0.distortion_coeffs"));
         assert!(parse(kalibr, Some("cam3")).unwrap_err().contains("cam3"));
+        // An OpenCV file whose matrix is no matrix is not read as a camchain.
+        let scalar = OPENCV_YAML.split("camera_matrix").next().unwrap().to_owned() + "camera_matrix: 5\n";
+        assert!(parse(&scalar, None).unwrap_err().contains("'camera_matrix' is not a list"), "{}", parse(&scalar, None).unwrap_err());
         let ocam = "#polynomial coefficients\n5 -206 0 0.002 0 0\n\n#polynomial inverse\n3 290 150 -11\n\n#center\n241 385\n";
         assert!(parse(ocam, None).unwrap_err().contains("affine"));
     }
@@ -413,6 +473,20 @@ mod tests {
         assert_eq!((format, size), ("kalibr camchain", Some((512, 512))));
         assert_eq!(m, Model::DoubleSphere { xi: -0.2, alpha: 0.59, fu: 156.0, fv: 155.9, pu: 254.9, pv: 256.9 });
         assert!(parse(text, Some("cam1")).unwrap_err().contains("omni"));
+    }
+
+    #[test]
+    fn yaml_aliases_cannot_take_all_memory() {
+        // A camchain whose second camera takes the first's numbers by an alias is read.
+        let shared = "cam0:\n  camera_model: ds\n  distortion_model: none\n  intrinsics: &i [-0.2, 0.59, 156.0, 155.9, 254.9, 256.9]\n  resolution: [512, 512]\ncam1:\n  camera_model: ds\n  distortion_model: none\n  intrinsics: *i\n  resolution: [512, 512]\n";
+        assert_eq!(parse(shared, Some("cam1")).unwrap().1, parse(shared, Some("cam0")).unwrap().1);
+        // Six levels of nine aliases each expand to 9^6 values (nine levels, to tens of GiB).
+        let mut bomb = String::from("a0: &a0 [1, 1, 1, 1, 1, 1, 1, 1, 1]\n");
+        for i in 1..6 {
+            bomb += &format!("a{i}: &a{i} [{}]\n", vec![format!("*a{}", i - 1); 9].join(", "));
+        }
+        let e = parse(&(bomb + shared), None).unwrap_err();
+        assert!(e.contains("aliases are expanded"), "{e}");
     }
 
     #[test]

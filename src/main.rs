@@ -323,6 +323,13 @@ impl DualArgs {
             Some((front, back)) => (front, setup::DualLenses::Calibrated(back)),
             None => (chain.lens_choice(DUAL_FOV)?, setup::DualLenses::Ideal(self.circles)),
         };
+        // Out of range is a usage error (SPEC §9): at once for ideal lenses, whose overlap the
+        // options give; a calibrated pair's is checked against its files' lenses.
+        let alpha = match lens {
+            LensChoice::Ideal { fov_deg, .. } => fov_deg.to_radians(),
+            LensChoice::Calibrated { .. } => f64::INFINITY,
+        };
+        setup::blend_width(self.blend, alpha).map_err(|e| usage(&e.to_string()))?;
         let choice = setup::DualChoice {
             back_rotation_deg: self.back_rotation.unwrap_or([0.0; 3]),
             blend_deg: self.blend,

@@ -190,6 +190,21 @@ pub enum DualLenses {
     Calibrated(LensChoice),
 }
 
+/// The seam's blend width in radians: `--blend` (degrees) checked against the overlap of two
+/// lenses whose smaller field of view is `alpha` (radians), or the whole overlap without it.
+pub fn blend_width(blend_deg: Option<f64>, alpha: f64) -> Result<f64, ParamError> {
+    let overlap = (alpha - PI).max(0.0);
+    match blend_deg {
+        None => Ok(overlap),
+        Some(b) if b < 0.0 || !b.is_finite() => Err(ParamError::Range(format!("--blend {b}° must be 0 or more"))),
+        Some(b) if b.to_radians() > overlap + 1e-9 => Err(ParamError::Range(format!(
+            "--blend {b}° is wider than the lenses' overlap, {:.1}° (--fov minus 180°)",
+            overlap.to_degrees()
+        ))),
+        Some(b) => Ok(b.to_radians()),
+    }
+}
+
 /// The mapping of a dual-fisheye `width × height` frame (SPEC §11): lens `front` in the left
 /// half and `back` in the right one, through `view`, whose latlong and cylindrical spans
 /// default to 360° (with a latlong's 180°, `W = 2H`, `H = 2R`). Ideal lenses take `circles`
@@ -232,20 +247,7 @@ pub fn dual_mapping(
             kind(&back_lens)
         )));
     }
-    let alpha = front_lens.fov().min(back_lens.fov());
-    let overlap = (alpha - PI).max(0.0);
-    let blend = match dual.blend_deg {
-        None => overlap,
-        Some(b) if b < 0.0 || !b.is_finite() => return Err(ParamError::Range(format!("--blend {b}° must be 0 or more")).into()),
-        Some(b) if b.to_radians() > overlap + 1e-9 => {
-            return Err(ParamError::Range(format!(
-                "--blend {b}° is wider than the lenses' overlap, {:.1}° (--fov minus 180°)",
-                overlap.to_degrees()
-            ))
-            .into())
-        }
-        Some(b) => b.to_radians(),
-    };
+    let blend = blend_width(dual.blend_deg, front_lens.fov().min(back_lens.fov()))?;
     let spans = matches!(view.projection, Projection::Latlong | Projection::Cylindrical);
     let view = ViewChoice { hfov_deg: view.hfov_deg.or(spans.then_some(360.0)), ..*view };
     let view = view.view(&front_lens, width, height)?;

@@ -47,13 +47,14 @@ impl ViewPath {
     }
 
     /// Parses the CSV: the header `frame,yaw,pitch,roll,hfov`, then one key frame a line, frames
-    /// rising.
+    /// rising (blank lines skipped; a spreadsheet's UTF-8 byte order mark too).
     pub fn parse(text: &str) -> Result<Self, String> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-        let (_, header) = lines.next().ok_or("the file is empty")?;
+        let (h, header) = lines.next().ok_or("the file is empty")?;
         let names: Vec<&str> = header.split(',').map(str::trim).collect();
         if names != ["frame", "yaw", "pitch", "roll", "hfov"] {
-            return Err(format!("line 1 is '{}'; the header is frame,yaw,pitch,roll,hfov", header.trim()));
+            return Err(format!("line {} is '{}'; the header is frame,yaw,pitch,roll,hfov", h + 1, header.trim()));
         }
         let (mut keys, mut key_lines): (Vec<Key>, Vec<usize>) = (Vec::new(), Vec::new());
         for (i, line) in lines {
@@ -113,6 +114,9 @@ mod tests {
         assert_eq!(p.at(0).yaw_pitch_roll, [0.0; 3]);
         assert_eq!(p.at(4), Key { frame: 4, yaw_pitch_roll: [20.0, -10.0, 4.0], hfov: 100.0 });
         assert_eq!(p.at(9).hfov, 110.0);
+        // As a spreadsheet saves it: a byte order mark, CRLF line ends, spaces after commas.
+        let sheet = ViewPath::parse("\u{feff}frame, yaw, pitch, roll, hfov\r\n2, 0, 0, 0, 90\r\n6, 40, -20, 8, 110\r\n").unwrap();
+        assert_eq!(sheet.keys, p.keys);
     }
 
     #[test]
@@ -128,6 +132,7 @@ mod tests {
         for (text, needle) in [
             ("", "empty"),
             ("frame,yaw,pitch\n", "header"),
+            ("\n\nyaw,frame,pitch,roll,hfov\n", "line 3 is 'yaw,frame"),
             ("frame,yaw,pitch,roll,hfov\n", "no key frames"),
             ("frame,yaw,pitch,roll,hfov\n0,0,0,0,90\n0,1,0,0,90\n", "line 3"),
             ("frame,yaw,pitch,roll,hfov\n0,x,0,0,90\n", "yaw 'x'"),

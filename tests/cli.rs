@@ -208,6 +208,8 @@ fn bad_input_is_refused_cleanly() {
         ("radius negative", args(&["correct", g, "-o", o, "--circle", "100,75,-4"]), 2, "radius"),
         ("circle malformed", args(&["correct", g, "-o", o, "--circle", "100,75"]), 2, "circle"),
         ("circle outside", args(&["correct", g, "-o", o, "--circle", "-500,75,70"]), 1, "outside"),
+        ("blend negative", args(&["correct", g, "-o", o, "--dual", "--circles", "50,75,45:150,75,45", "--blend", "-1"]), 2, "--blend -1"),
+        ("blend past the overlap", args(&["correct", g, "-o", o, "--dual", "--circles", "50,75,45:150,75,45", "--blend", "12"]), 2, "overlap, 10.0"),
         ("size zero", args(&["correct", g, "-o", o, "--circle", c, "--size", "0x100"]), 2, "size"),
         ("size beyond the device", args(&["correct", g, "-o", o, "--circle", c, "--size", "100000x100"]), 1, "at most"),
         ("input beyond what defish reads", args(&["correct", p(&wide), "-o", o, "--circle", "100,1,50"]), 1, "at most"),
