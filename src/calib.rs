@@ -50,7 +50,7 @@ pub enum CalibError {
 /// Reads calibration file `path`; `camera` picks a camera of a kalibr camchain (default
 /// `cam0`).
 pub fn load(path: &Path, camera: Option<&str>) -> Result<Calibration, CalibError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CalibError::Io { path: path.to_owned(), source })?;
+    let text = crate::read_text(path).map_err(|source| CalibError::Io { path: path.to_owned(), source })?;
     parse(&text, camera).map_err(|what| CalibError::Content { path: path.to_owned(), what }).map(|(format, model, size)| {
         Calibration { path: path.to_owned(), format, model, size }
     })

@@ -43,6 +43,22 @@ pub mod y4m_header;
 pub use error::Error;
 pub use gpu::{AdapterPreference, Context, Remapper};
 
+/// The most bytes a calibration file or a view path may hold (a view path with a key frame for
+/// each frame of an hour of 60 fps video is about 7 MiB).
+pub const TEXT_FILE_LIMIT: u64 = 64 << 20;
+
+/// Reads a calibration file or a view path whole: UTF-8 text of at most [`TEXT_FILE_LIMIT`]
+/// bytes (a wrong path such as `/dev/zero` would otherwise be read until memory runs out).
+pub fn read_text(path: &std::path::Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?.take(TEXT_FILE_LIMIT + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > TEXT_FILE_LIMIT {
+        return Err(std::io::Error::other(format!("it holds more than {} MiB, more than such a file ever does", TEXT_FILE_LIMIT >> 20)));
+    }
+    String::from_utf8(bytes).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, format!("it is not UTF-8 text ({e})")))
+}
+
 /// How the source is sampled: the kernel, and whether it is spread over each output pixel's
 /// footprint (SPEC §10's `--antialias`). An [`Interp`] alone is a plain sampler.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]

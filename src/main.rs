@@ -913,6 +913,7 @@ fn map(cli: &Cli, a: &MapArgs, log: &Log) -> anyhow::Result<()> {
         check_circle(c, w, h)?;
     }
     let mapping = setup::mapping(&lens, &view, a.chain.circle, w, h)?;
+    check_size("map", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
     let remapper = open_gpu(cli, log)?;
     log.say(|| mapping.describe());
     let (ow, oh) = (mapping.view.width, mapping.view.height);

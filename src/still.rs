@@ -425,6 +425,11 @@ pub fn save_with(img: &DynamicImage, path: &Path, format: ImageFormat, enc: &Enc
     }
     write_atomic(path, |w| {
         use std::io::Write;
+        if enc.xmp.is_none() {
+            // Straight into the file: a large picture (a 16-bit still, a float map) is not held
+            // in memory a second time, encoded.
+            return encode_pixels(img, w, format, enc).map_err(|source| Error::Encode { path: path.to_owned(), source });
+        }
         let mut bytes = Vec::new();
         encode(img, &mut std::io::Cursor::new(&mut bytes), format, enc)
             .map_err(|source| Error::Encode { path: path.to_owned(), source })?;

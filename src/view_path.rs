@@ -28,7 +28,7 @@ pub struct ViewPath {
 impl ViewPath {
     /// Reads a view path file.
     pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read view path {}: {e}", path.display()))?;
+        let text = crate::read_text(path).map_err(|e| format!("cannot read view path {}: {e}", path.display()))?;
         let source = path.display().to_string();
         let parsed = Self::parse(&text).map_err(|e| format!("view path {source}: {e}"))?;
         Ok(Self { source, ..parsed })
