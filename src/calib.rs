@@ -121,10 +121,9 @@ fn matrix(y: &Yaml, field: &str, rows: usize, cols: usize) -> Result<Vec<f64>, S
     let data = match y {
         Yaml::BadValue => return Err(format!("field '{field}' is missing")),
         Yaml::Hash(_) => {
-            let dim = |k: &str| num(&y[k]).map(|v| v as usize);
             let data = numbers(&y["data"], &format!("{field}.data"))?;
-            if let (Some(r), Some(c)) = (dim("rows"), dim("cols")) {
-                if r * c != data.len() {
+            if let (Some(r), Some(c)) = (num(&y["rows"]), num(&y["cols"])) {
+                if r * c != data.len() as f64 {
                     return Err(format!("field '{field}' says {r}x{c} but holds {} numbers", data.len()));
                 }
             }
@@ -290,8 +289,8 @@ fn opencv_xml(text: &str) -> Result<Parsed, String> {
             Event::End(_) => {
                 path.pop();
             }
-            Event::Text(t) if path.len() >= 2 => {
-                let s = t.xml10_content().map_err(|e| format!("not valid XML: {e}"))?.into_owned();
+            ev @ (Event::Text(_) | Event::GeneralRef(_)) if path.len() >= 2 => {
+                let s = xml_text(ev, &path[1])?;
                 let key = (path[1].clone(), path.get(2).cloned().unwrap_or_default());
                 match values.iter_mut().find(|(k, _)| *k == key) {
                     Some((_, v)) => v.push_str(&s),
@@ -327,6 +326,23 @@ fn opencv_xml(text: &str) -> Result<Parsed, String> {
     Ok(("OpenCV XML", kannala_brandt(&k, &d)?, size))
 }
 
+/// The text of an XML text event, or the character an entity reference stands for (`&#51;`,
+/// `&lt;`); a file's own entities are not expanded (field `field`'s, for the message).
+fn xml_text(ev: quick_xml::events::Event, field: &str) -> Result<String, String> {
+    use quick_xml::events::Event;
+    let bad = |e: &dyn std::fmt::Display| format!("not valid XML: {e}");
+    match ev {
+        Event::GeneralRef(r) => {
+            let name = r.decode().map_err(|e| bad(&e))?.into_owned();
+            let predefined = [("lt", '<'), ("gt", '>'), ("amp", '&'), ("apos", '\''), ("quot", '"')];
+            let c = r.resolve_char_ref().map_err(|e| bad(&e))?.or_else(|| predefined.iter().find(|(n, _)| *n == name).map(|p| p.1));
+            c.map(String::from).ok_or_else(|| format!("field '{field}' holds the entity '&{name};', which defish does not expand"))
+        }
+        Event::Text(t) => Ok(t.xml10_content().map_err(|e| bad(&e))?.into_owned()),
+        _ => Ok(String::new()),
+    }
+}
+
 /// OCamCalib's `calib_results.txt`: five blocks of numbers after `#` comment lines.
 fn ocam_txt(text: &str) -> Result<Parsed, String> {
     let blocks: Vec<Vec<f64>> = text
@@ -342,7 +358,7 @@ fn ocam_txt(text: &str) -> Result<Parsed, String> {
     let poly = |i: usize| -> Result<Vec<f64>, String> {
         let b = &blocks[i];
         let n = b.first().copied().unwrap_or(0.0);
-        if n < 1.0 || n.fract() != 0.0 || b.len() != n as usize + 1 {
+        if n < 1.0 || n.fract() != 0.0 || (b.len() - 1) as f64 != n {
             return Err(format!("block '{}' does not hold its count and that many coefficients", names[i]));
         }
         Ok(b[1..].to_vec())
@@ -464,6 +480,11 @@ mod tests {
         assert!(parse(&scalar, None).unwrap_err().contains("'camera_matrix' is not a list"), "{}", parse(&scalar, None).unwrap_err());
         let ocam = "#polynomial coefficients\n5 -206 0 0.002 0 0\n\n#polynomial inverse\n3 290 150 -11\n\n#center\n241 385\n";
         assert!(parse(ocam, None).unwrap_err().contains("affine"));
+        // Counts past any length are wrong counts (they overflowed in the arithmetic once).
+        let huge_rows = OPENCV_YAML.replacen("rows: 3", "rows: 1e30", 1);
+        assert!(parse(&huge_rows, None).unwrap_err().contains("'camera_matrix' says 1000000000000000000000000000000x3"));
+        let huge_count = ocam.replacen("5 -206", "18446744073709551615 -206", 1) + "\n#affine\n1 0 0\n\n#size\n480 640\n";
+        assert!(parse(&huge_count, None).unwrap_err().contains("ss (the direct polynomial)"));
     }
 
     #[test]
@@ -473,6 +494,17 @@ mod tests {
         assert_eq!((format, size), ("kalibr camchain", Some((512, 512))));
         assert_eq!(m, Model::DoubleSphere { xi: -0.2, alpha: 0.59, fu: 156.0, fv: 155.9, pu: 254.9, pv: 256.9 });
         assert!(parse(text, Some("cam1")).unwrap_err().contains("omni"));
+    }
+
+    #[test]
+    fn xml_character_references_and_entities() {
+        let xml = |k: &str| format!("<?xml version=\"1.0\"?>\n<opencv_storage>\n<camera_matrix type_id=\"opencv-matrix\"><rows>3</rows><cols>3</cols><dt>d</dt>\n<data>{k} 0. 497.78 0. 439.6 374.3 0. 0. 1.</data></camera_matrix>\n<distortion_coefficients type_id=\"opencv-matrix\"><rows>4</rows><cols>1</cols><dt>d</dt>\n<data>0.0327 0.0512 -0.0436 0.0124</data></distortion_coefficients>\n</opencv_storage>\n");
+        let plain = parse(&xml("441.2"), None).unwrap();
+        assert_eq!(parse(&xml("&#52;41.2"), None).unwrap(), plain);
+        assert_eq!(parse(&xml("&#x34;41.2"), None).unwrap(), plain);
+        let doctype = xml("&lol;441.2").replace("<opencv_storage>", "<!DOCTYPE d [<!ENTITY lol \"1\">]>\n<opencv_storage>");
+        let e = parse(&doctype, None).unwrap_err();
+        assert!(e.contains("'&lol;'") && e.contains("camera_matrix"), "{e}");
     }
 
     #[test]
