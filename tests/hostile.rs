@@ -1,7 +1,8 @@
 //! Hostile and careless input (issue 18): absurd headers refused from the header within a
 //! memory bound, pictures cut short refused, signals that stop cleanly, no command writing onto
 //! its input, long names, standard input and pipes, y4m header errors that name their field,
-//! options range-checked at parse time; and fuzzing of the picture and y4m header readers.
+//! options range-checked at parse time; and fuzzing of the picture, y4m header and calibration
+//! file readers.
 
 mod common;
 
@@ -12,6 +13,8 @@ use std::time::{Duration, Instant};
 
 use defish::decode::{self, Budget};
 use defish::geometry::Circle;
+use defish::model::Projection;
+use defish::setup::{LensChoice, ViewChoice};
 use defish::synth;
 use image::DynamicImage;
 use proptest::prelude::*;
@@ -441,6 +444,103 @@ fn seeds() -> &'static [Vec<u8>; 3] {
         };
         [enc(image::ImageFormat::Png), enc(image::ImageFormat::Jpeg), enc(image::ImageFormat::Tiff)]
     })
+}
+
+/// Calibration files of each format `--calib` reads (made-up lenses of a 640x480 camera).
+const CALIBRATIONS: [&str; 6] = [
+    "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 262.5, 0.4, 318.2, 0., 262.1, 241.7, 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 4\n   cols: 1\n   dt: d\n   data: [ 0.021, -0.0043, 0.0012, -0.0002 ]\n",
+    "<?xml version=\"1.0\"?>\n<opencv_storage>\n<image_width>640</image_width>\n<image_height>480</image_height>\n<camera_matrix type_id=\"opencv-matrix\">\n  <rows>3</rows>\n  <cols>3</cols>\n  <dt>d</dt>\n  <data>\n    262.5 0. 318.2 0. 262.1 241.7 0. 0. 1.</data></camera_matrix>\n<distortion_coefficients type_id=\"opencv-matrix\">\n  <rows>4</rows>\n  <cols>1</cols>\n  <dt>d</dt>\n  <data>\n    0.021 -0.0043 0.0012 -0.0002</data></distortion_coefficients>\n</opencv_storage>\n",
+    "cam0:\n  camera_model: pinhole\n  distortion_model: equidistant\n  distortion_coeffs: [0.021, -0.0043, 0.0012, -0.0002]\n  intrinsics: [262.5, 262.1, 318.2, 241.7]\n  resolution: [640, 480]\n",
+    "cam0:\n  camera_model: ds\n  distortion_model: none\n  intrinsics: [-0.18, 0.61, 171.3, 171.0, 318.2, 241.7]\n  resolution: [640, 480]\n",
+    "#polynomial coefficients for the DIRECT mapping function (ocam_model.ss in MATLAB). These are used by cam2world\n\n4 -170.2 0.000000e+00 1.31e-03 -2.2e-07 \n\n#polynomial coefficients for the inverse mapping function (ocam_model.invpol in MATLAB). These are used by world2cam\n\n5 255.1 160.3 -8.7 12.2 3.1 \n\n#center: \"row\" and \"column\", starting from 0 (C convention)\n\n241.7 318.2\n\n#affine parameters \"c\", \"d\", \"e\"\n\n1.000 0.000 0.000\n\n#image size: \"height\" and \"width\"\n\n480 640\n",
+    "image:\n  width: 640\n  height: 480\nparameter:\n  c: 1.0\n  d: 0.0\n  e: 0.0\n  cx: 318.2\n  cy: 241.7\n  coefficients:\n    projection: [255.1, 160.3, -8.7, 12.2, 3.1]\n    unprojection: [-170.2, 0.0, 1.31e-03, -2.2e-07]\n",
+];
+
+/// The fuzzing's seeds are whole lenses: each is read as its format, looks ahead through its
+/// principal point and sees a good part of its latlong view.
+#[test]
+fn calibration_seeds_are_read() {
+    let formats = ["OpenCV YAML", "OpenCV XML", "kalibr camchain", "kalibr camchain", "OCamCalib", "OCamCalib YAML"];
+    for (text, format) in CALIBRATIONS.iter().zip(formats) {
+        let (f, model, size) = defish::calib::parse(text, None).unwrap();
+        assert_eq!((f, size), (format, Some((640, 480))));
+        let lens = LensChoice::Calibrated { calib: defish::calib::Calibration { path: "seed".into(), format: f, model, size }, fov_deg: None };
+        let view = ViewChoice { projection: Projection::Latlong, hfov_deg: None, vfov_deg: None, yaw_pitch_roll: [0.0; 3], size: Some((24, 12)) };
+        let m = defish::setup::mapping(&lens, &view, None, 640, 480).unwrap();
+        let seen = (0..12).flat_map(|k| (0..24).map(move |c| (c, k))).filter(|&(c, k)| m.source_in(glam::DVec2::new(f64::from(c) + 0.5, f64::from(k) + 0.5), 640, 480).is_some()).count();
+        // 76 (Kannala-Brandt, whose latlong spans 360°) to 172 of the 288 pixels.
+        assert!(seen >= 60, "{format}: {seen} of 288 output pixels see the picture");
+        // Straight ahead is the principal point, (318.2, 241.7) as the files give it.
+        let ahead = m.source_in(glam::DVec2::new(12.0, 6.0), 640, 480).unwrap();
+        assert!((ahead - glam::DVec2::new(318.7, 242.2)).length() < 1e-6, "{format}: {ahead}");
+    }
+}
+
+/// What a careless or hostile file puts where a number should be.
+const NOT_NUMBERS: [&str; 16] =
+    ["nan", ".nan", "inf", "-.inf", "1e308", "-1e308", "0", "-0", "1e-320", "18446744073709551617", "x", "", "[]", "{", "*a", "&a 1"];
+
+proptest! {
+    // A case takes tens of microseconds; most mutations break a file early, so many cases.
+    #![proptest_config(ProptestConfig { cases: 4000, ..ProptestConfig::default() })]
+
+    /// The calibration reader on mutated files of every format (numbers replaced by absurd or
+    /// broken values, lines dropped or repeated, files cut anywhere), and the lens it gives
+    /// taken through the f64 chain: never a panic, and a lens it takes has finite numbers and
+    /// gives positions inside the picture or none.
+    #[test]
+    fn calibration_reader_survives_mutations(
+        which in 0usize..6,
+        edits in prop::collection::vec((any::<usize>(), 0usize..NOT_NUMBERS.len()), 1..5),
+        lines in prop::collection::vec((any::<usize>(), any::<bool>()), 0..2),
+        cut in prop::option::weighted(0.1, any::<usize>()),
+    ) {
+        let mut text = CALIBRATIONS[which].to_string();
+        for (at, v) in edits {
+            // The numbers: runs of digits, '.', 'e' and '-' that hold a digit.
+            let part = |c: char| c.is_ascii_digit() || matches!(c, '.' | 'e' | '-' | '+');
+            let numbers: Vec<(usize, usize)> = text
+                .char_indices()
+                .filter(|&(i, c)| part(c) && !text[..i].ends_with(part))
+                .map(|(i, _)| (i, text[i..].find(|c: char| !part(c)).map_or(text.len(), |e| i + e)))
+                .filter(|&(i, end)| text[i..end].contains(|c: char| c.is_ascii_digit()))
+                .collect();
+            if numbers.is_empty() {
+                break;
+            }
+            let (i, end) = numbers[at % numbers.len()];
+            text.replace_range(i..end, NOT_NUMBERS[v]);
+        }
+        for (at, repeat) in lines {
+            let mut l: Vec<&str> = text.lines().collect();
+            let k = at % l.len().max(1);
+            if l.is_empty() {
+                break;
+            }
+            if repeat { l.insert(k, l[k]); } else { l.remove(k); }
+            text = l.join("\n");
+        }
+        if let Some(c) = cut {
+            let c = c % (text.len() + 1);
+            text.truncate((0..=c).rev().find(|&i| text.is_char_boundary(i)).unwrap_or(0));
+        }
+        match defish::calib::parse(&text, None) {
+            Err(e) => prop_assert!(!e.is_empty()),
+            Ok((format, model, size)) => {
+                let calib = defish::calib::Calibration { path: "fuzz".into(), format, model, size };
+                let lens = LensChoice::Calibrated { calib, fov_deg: None };
+                let view = ViewChoice { projection: Projection::Latlong, hfov_deg: None, vfov_deg: None, yaw_pitch_roll: [0.0; 3], size: Some((24, 12)) };
+                if let Ok(m) = defish::setup::mapping(&lens, &view, None, 640, 480) {
+                    for (c, k) in [(0.5, 0.5), (12.0, 6.0), (23.5, 11.5), (3.2, 9.7)] {
+                        if let Some(p) = m.source_in(glam::DVec2::new(c, k), 640, 480) {
+                            prop_assert!(p.x.is_finite() && p.y.is_finite() && (0.0..=640.0).contains(&p.x) && (0.0..=480.0).contains(&p.y));
+                        }
+                    }
+                }
+            }
+        }
+    }
+
 }
 
 proptest! {
