@@ -42,6 +42,15 @@ pub enum AlignError {
     /// Too few directions of the overlap fall inside both pictures.
     #[error("only {0} directions of the overlap fall inside both lenses' pictures")]
     TooFew(usize),
+    /// Too few directions of the overlap are below white in both pictures (a clipped sample
+    /// says nothing of a lens's exposure).
+    #[error("only {usable} of the overlap's {of} directions are below white in both lenses' pictures (clipped samples say nothing of exposure)")]
+    Clipped {
+        /// The directions left.
+        usable: usize,
+        /// The directions both lenses see.
+        of: usize,
+    },
 }
 
 /// A luma picture in f64 (0-255), one half of the frame, and where its lens's picture is.
@@ -249,13 +258,14 @@ pub fn exposure(img: &DynamicImage, mapping: &Mapping, (black, white): (f64, f64
         let size = ((x1 - x0) as usize, h as usize);
         [0, 1, 2].map(|c| bilinear(p, f64::from(x0), size, |a, b| f64::from(rgb.get_pixel(x0 + a as u32, b as u32)[c])))
     };
-    let pairs: Vec<([f64; 3], [f64; 3])> = overlap(mapping, back, w, h)?
+    let seen = overlap(mapping, back, w, h)?;
+    let pairs: Vec<([f64; 3], [f64; 3])> = seen
         .iter()
         .map(|&(_, f, b)| (at(f, 0, back.split), at(b, back.split, w)))
         .filter(|(f, b)| f.iter().chain(b).all(|&v| v < 0.98 * white))
         .collect();
-    if pairs.len() < 500 {
-        return Err(AlignError::TooFew(pairs.len()));
+    if pairs.len() < MIN_DIRECTIONS {
+        return Err(AlignError::Clipped { usable: pairs.len(), of: seen.len() });
     }
     let n = pairs.len() as f64;
     let mean = |back: bool| [0, 1, 2].map(|c| pairs.iter().map(|(f, b)| if back { b[c] } else { f[c] }).sum::<f64>() / n - black);
@@ -301,11 +311,15 @@ fn overlap(mapping: &Mapping, back: &crate::geometry::Back, w: u32, h: u32) -> R
             Some((d, f, b))
         })
         .collect();
-    if used.len() < 500 {
+    if used.len() < MIN_DIRECTIONS {
         return Err(AlignError::TooFew(used.len()));
     }
     Ok(used)
 }
+
+/// The fewest directions of the overlap an alignment or an exposure match is made on (of the
+/// 8640 it tries).
+const MIN_DIRECTIONS: usize = 500;
 
 /// `mapping` with the lenses' exposure `gains` (a dual mapping; one lens's is returned as it is).
 pub fn with_gains(mapping: &Mapping, gains: crate::geometry::Gains) -> Mapping {

@@ -185,8 +185,8 @@ const MAX_YAML_NODES: u64 = 100_000;
 fn check_yaml_size(text: &str) -> Result<(), String> {
     use yaml_rust2::parser::{Event, MarkedEventReceiver, Parser};
     use yaml_rust2::scanner::Marker;
-    /// Nodes counted so far: one for each open collection (its own and its children's, the
-    /// anchor it is stored under), the sizes of anchored nodes, and the document's total.
+    /// Nodes counted so far: each open collection's anchor and count (itself and its children
+    /// so far), each finished anchored node's count, and the documents' total.
     #[derive(Default)]
     struct Count {
         open: Vec<(usize, u64)>,

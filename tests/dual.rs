@@ -480,6 +480,11 @@ fn matching_the_lenses_exposure() {
         let (f, b) = (d.sqrt(), 1.0 / d.sqrt());
         assert!((e.gains.front[c] - f).abs() < 0.01 && (e.gains.back[c] - b).abs() < 0.01, "channel {c}: {:?}, want {f:.3} and {b:.3}", e.gains);
     }
+    // A back lens clipped white all over says nothing of its exposure: refused, saying so.
+    let mut white = rgb.clone();
+    white.enumerate_pixels_mut().filter(|(x, _, _)| *x >= 500).for_each(|(_, _, p)| *p = image::Rgb([255; 3]));
+    let clipped = defish::align::exposure(&DynamicImage::ImageRgb8(white), &m, (0.0, 1.0)).unwrap_err();
+    assert!(matches!(clipped, defish::align::AlignError::Clipped { usable: 0, of } if of >= 500), "{clipped}");
     let gained = defish::align::with_gains(&m, e.gains);
     let at_mean = |d: DVec3| smooth(d) * DVec3::from_array(dim.map(f64::sqrt));
     let out = defish::still::correct(gpu, &dimmed, &gained, Interp::Bilinear).unwrap().to_rgb8();
