@@ -86,6 +86,11 @@ fn check_finite(m: &Model) -> Result<(), String> {
     if nums.iter().any(|v| !v.is_finite()) {
         return Err("a value is not a finite number".into());
     }
+    // The GPU takes the model in 32-bit floats; past their range a coefficient would be
+    // infinite there (and its terms overflow the f64 chain too).
+    if nums.iter().any(|v| v.abs() > f64::from(f32::MAX)) {
+        return Err(format!("a value is beyond {:e}, more than the GPU's 32-bit floats hold", f32::MAX));
+    }
     match m {
         Model::KannalaBrandt { fx, fy, .. } if *fx <= 0.0 || *fy <= 0.0 => Err("the focal lengths must be positive".into()),
         Model::DoubleSphere { fu, fv, alpha, .. } if *fu <= 0.0 || *fv <= 0.0 || !(0.0..=1.0).contains(alpha) => {
@@ -483,6 +488,8 @@ mod tests {
         // Counts past any length are wrong counts (they overflowed in the arithmetic once).
         let huge_rows = OPENCV_YAML.replacen("rows: 3", "rows: 1e30", 1);
         assert!(parse(&huge_rows, None).unwrap_err().contains("'camera_matrix' says 1000000000000000000000000000000x3"));
+        let huge_k1 = OPENCV_YAML.replacen("3.2700000000000000e-02", "1e308", 1);
+        assert!(parse(&huge_k1, None).unwrap_err().contains("32-bit floats"));
         let huge_count = ocam.replacen("5 -206", "18446744073709551615 -206", 1) + "\n#affine\n1 0 0\n\n#size\n480 640\n";
         assert!(parse(&huge_count, None).unwrap_err().contains("ss (the direct polynomial)"));
     }

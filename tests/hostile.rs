@@ -486,8 +486,8 @@ proptest! {
 
     /// The calibration reader on mutated files of every format (numbers replaced by absurd or
     /// broken values, lines dropped or repeated, files cut anywhere), and the lens it gives
-    /// taken through the f64 chain: never a panic, and a lens it takes has finite numbers and
-    /// gives positions inside the picture or none.
+    /// taken through the f64 chain: never a panic, and a lens it takes gives finite source
+    /// positions or none (never NaN where the fill belongs).
     #[test]
     fn calibration_reader_survives_mutations(
         which in 0usize..6,
@@ -497,7 +497,7 @@ proptest! {
     ) {
         let mut text = CALIBRATIONS[which].to_string();
         for (at, v) in edits {
-            // The numbers: runs of digits, '.', 'e' and '-' that hold a digit.
+            // The numbers: runs of digits, '.', 'e', '-' and '+' that hold a digit.
             let part = |c: char| c.is_ascii_digit() || matches!(c, '.' | 'e' | '-' | '+');
             let numbers: Vec<(usize, usize)> = text
                 .char_indices()
@@ -532,15 +532,14 @@ proptest! {
                 let view = ViewChoice { projection: Projection::Latlong, hfov_deg: None, vfov_deg: None, yaw_pitch_roll: [0.0; 3], size: Some((24, 12)) };
                 if let Ok(m) = defish::setup::mapping(&lens, &view, None, 640, 480) {
                     for (c, k) in [(0.5, 0.5), (12.0, 6.0), (23.5, 11.5), (3.2, 9.7)] {
-                        if let Some(p) = m.source_in(glam::DVec2::new(c, k), 640, 480) {
-                            prop_assert!(p.x.is_finite() && p.y.is_finite() && (0.0..=640.0).contains(&p.x) && (0.0..=480.0).contains(&p.y));
+                        if let Some(p) = m.source_position(glam::DVec2::new(c, k)) {
+                            prop_assert!(p.is_finite(), "{format}: {p} at ({c}, {k})");
                         }
                     }
                 }
             }
         }
     }
-
 }
 
 proptest! {
