@@ -294,14 +294,11 @@ fn opencv_xml(text: &str) -> Result<Parsed, String> {
             Event::End(_) => {
                 path.pop();
             }
-            ev @ (Event::Text(_) | Event::GeneralRef(_)) if path.len() >= 2 => {
-                let s = xml_text(ev, &path[1])?;
-                let key = (path[1].clone(), path.get(2).cloned().unwrap_or_default());
-                match values.iter_mut().find(|(k, _)| *k == key) {
-                    Some((_, v)) => v.push_str(&s),
-                    None => values.push((key, s)),
-                }
+            Event::Text(t) if path.len() >= 2 => {
+                let s = t.xml10_content().map_err(|e| format!("not valid XML: {e}"))?;
+                xml_append(&mut values, &path, &s);
             }
+            Event::GeneralRef(r) if path.len() >= 2 => xml_append(&mut values, &path, &xml_entity(&r, &path[1])?),
             Event::Eof => break,
             _ => {}
         }
@@ -331,21 +328,23 @@ fn opencv_xml(text: &str) -> Result<Parsed, String> {
     Ok(("OpenCV XML", kannala_brandt(&k, &d)?, size))
 }
 
-/// The text of an XML text event, or the character an entity reference stands for (`&#51;`,
-/// `&lt;`); a file's own entities are not expanded (field `field`'s, for the message).
-fn xml_text(ev: quick_xml::events::Event, field: &str) -> Result<String, String> {
-    use quick_xml::events::Event;
-    let bad = |e: &dyn std::fmt::Display| format!("not valid XML: {e}");
-    match ev {
-        Event::GeneralRef(r) => {
-            let name = r.decode().map_err(|e| bad(&e))?.into_owned();
-            let predefined = [("lt", '<'), ("gt", '>'), ("amp", '&'), ("apos", '\''), ("quot", '"')];
-            let c = r.resolve_char_ref().map_err(|e| bad(&e))?.or_else(|| predefined.iter().find(|(n, _)| *n == name).map(|p| p.1));
-            c.map(String::from).ok_or_else(|| format!("field '{field}' holds the entity '&{name};', which defish does not expand"))
-        }
-        Event::Text(t) => Ok(t.xml10_content().map_err(|e| bad(&e))?.into_owned()),
-        _ => Ok(String::new()),
+/// Adds text to the value of the element at `path` (top-level element, child element or "").
+fn xml_append(values: &mut Vec<((String, String), String)>, path: &[String], s: &str) {
+    let key = (path[1].clone(), path.get(2).cloned().unwrap_or_default());
+    match values.iter_mut().find(|(k, _)| *k == key) {
+        Some((_, v)) => v.push_str(s),
+        None => values.push((key, s.to_owned())),
     }
+}
+
+/// The character an XML reference stands for (`&#51;`, `&lt;`); a file's own entities are not
+/// expanded (field `field`'s, for the message).
+fn xml_entity(r: &quick_xml::events::BytesRef, field: &str) -> Result<String, String> {
+    let bad = |e: &dyn std::fmt::Display| format!("not valid XML: {e}");
+    let name = r.decode().map_err(|e| bad(&e))?.into_owned();
+    let predefined = [("lt", '<'), ("gt", '>'), ("amp", '&'), ("apos", '\''), ("quot", '"')];
+    let c = r.resolve_char_ref().map_err(|e| bad(&e))?.or_else(|| predefined.iter().find(|(n, _)| *n == name).map(|p| p.1));
+    c.map(String::from).ok_or_else(|| format!("field '{field}' holds the entity '&{name};', which defish does not expand"))
 }
 
 /// OCamCalib's `calib_results.txt`: five blocks of numbers after `#` comment lines.

@@ -425,14 +425,14 @@ pub fn save_with(img: &DynamicImage, path: &Path, format: ImageFormat, enc: &Enc
     }
     write_atomic(path, |w| {
         use std::io::Write;
+        let failed = |source| Error::Encode { path: path.to_owned(), source };
         if enc.xmp.is_none() {
             // Straight into the file: a large picture (a 16-bit still, a float map) is not held
-            // in memory a second time, encoded.
-            return encode_pixels(img, w, format, enc).map_err(|source| Error::Encode { path: path.to_owned(), source });
+            // in memory a second time, encoded (`large_maps_are_written_from_one_copy`).
+            return encode_pixels(img, w, format, enc).map_err(failed);
         }
         let mut bytes = Vec::new();
-        encode(img, &mut std::io::Cursor::new(&mut bytes), format, enc)
-            .map_err(|source| Error::Encode { path: path.to_owned(), source })?;
+        encode(img, &mut std::io::Cursor::new(&mut bytes), format, enc).map_err(failed)?;
         w.write_all(&bytes).map_err(|source| Error::Io { what: "cannot write output", path: path.to_owned(), source })
     })
 }

@@ -171,6 +171,24 @@ fn absurd_headers_are_refused_within_a_memory_bound() {
     assert_eq!(listing(d), vec![d.join("bomb.jpg"), d.join("bomb.png"), wide]);
 }
 
+/// A large STMap is written with one copy of its floats in memory: encoded straight into its
+/// file, not into memory first and then written.
+#[cfg(target_os = "linux")]
+#[test]
+fn large_maps_are_written_from_one_copy() {
+    let dir = tempfile::tempdir().unwrap();
+    // 4000 x 4000 x 3 floats: 183 MiB.
+    for file in ["m.tif", "m.exr"] {
+        let out = dir.path().join(file);
+        let (o, kib) = run_measured(&["map", "-o", p(&out), "--source-size", "64x48", "--circle", "32,24,20", "--size", "4000x4000"]);
+        assert!(o.status.success(), "{}", err(&o));
+        // Measured 356 MiB (the GPU driver's own included); 472 (EXR) and 500 (TIFF) with the
+        // encoded file held in memory as well.
+        assert!(kib < 400 * 1024, "{file}: peak memory {} MiB", kib / 1024);
+        eprintln!("{file}: peak {} MiB", kib / 1024);
+    }
+}
+
 /// Item 7: a JPEG cut in half (and PNG and TIFF files cut short) is an error naming the file,
 /// for `correct` and `detect`, not a picture with a grey lower half.
 #[test]
