@@ -294,12 +294,40 @@ struct Taps {
     wy: AxisWeights,
 }
 
+// Taps a side of the wide kernel, and how many of them lie left of (above) the texel whose
+// centre is at or before the position.
+fn wide_taps() -> i32 {
+    return select(4, 6, INTERP == INTERP_LANCZOS3);
+}
+
+fn wide_reach() -> i32 {
+    return wide_taps() / 2 - 1;
+}
+
+// The position's fractions are taken in steps of 1/65536 as `footprint16` rounds them, on every
+// route, so that the cached route's map, which keeps them as a word (x | y << 16), gives the
+// same weights (at most 2^-17 px from the f32 position, far below its own rounding).
 fn taps(q: vec2<f32>) -> Taps {
-    let n = select(4, 6, INTERP == INTERP_LANCZOS3);
-    let r = q - vec2<f32>(0.5);
-    let r0 = floor(r);
-    let f = r - r0;
-    return Taps(vec2<i32>(r0) - vec2<i32>(n / 2 - 1), n, axis_weights(f.x), axis_weights(f.y));
+    let f = footprint16(q);
+    return taps_at(f.texel, f.weight);
+}
+
+// The taps around texel `texel` (at or before the position) at fractions `weight` (steps of
+// 1/65536).
+fn taps_at(texel: vec2<i32>, weight: vec2<u32>) -> Taps {
+    let f = vec2<f32>(weight) * (1.0 / 65536.0);
+    return Taps(texel - vec2<i32>(wide_reach()), wide_taps(), axis_weights(f.x), axis_weights(f.y));
+}
+
+// Block (bx, by) of the taps (its top-left tap's place among them), its texels t00 (top left),
+// t10, t01 and t11 (bottom right), weighted: its part of the kernel's sum. Every route and
+// sample depth sums a kernel's blocks in this order (rows of the block by x, then the rows by
+// y), so that they give the same samples, bit for bit.
+fn block_sum(t: Taps, bx: i32, by: i32, t00: vec4<f32>, t10: vec4<f32>, t01: vec4<f32>, t11: vec4<f32>) -> vec4<f32> {
+    let wx = vec2<f32>(axis_weight(t.wx, bx), axis_weight(t.wx, bx + 1));
+    let top = wx.x * t00 + wx.y * t10;
+    let bottom = wx.x * t01 + wx.y * t11;
+    return axis_weight(t.wy, by) * top + axis_weight(t.wy, by + 1) * bottom;
 }
 
 // 8-bit samples (packed RGBA words, or an 8-bit plane's sample in x): the taps fetched 2 x 2 at
@@ -307,44 +335,37 @@ fn taps(q: vec2<f32>) -> Taps {
 // coordinates the block's centre, clamped at the edges like texel loads.
 fn kernel_sample8(q: vec2<f32>) -> vec4<f32> {
     let t = taps(q);
-    if DUAL {
-        // Texel by texel, clamped to the lens's half (a gather clamps at the texture's edges).
-        var acc = vec4<f32>(0.0);
-        for (var j = 0; j < t.n; j++) {
-            var row = vec4<f32>(0.0);
-            for (var k = 0; k < t.n; k++) {
-                row += axis_weight(t.wx, k) * vec4<f32>(unpack8(texel8(t.first + vec2<i32>(k, j))));
-            }
-            acc += axis_weight(t.wy, j) * row;
-        }
-        return acc;
-    }
     let inv = 1.0 / vec2<f32>(params.src.xy);
     var v = vec4<f32>(0.0);
     for (var by = 0; by < t.n; by += 2) {
         for (var bx = 0; bx < t.n; bx += 2) {
-            let uv = (vec2<f32>(t.first + vec2<i32>(bx, by)) + vec2<f32>(1.0)) * inv;
-            // Gather order: (0, 1), (1, 1), (1, 0), (0, 0).
-            let g = textureGather(0, src_tex, src_sampler, uv);
-            let wx = vec2<f32>(axis_weight(t.wx, bx), axis_weight(t.wx, bx + 1));
-            let top = wx.x * vec4<f32>(unpack8(g.w)) + wx.y * vec4<f32>(unpack8(g.z));
-            let bottom = wx.x * vec4<f32>(unpack8(g.x)) + wx.y * vec4<f32>(unpack8(g.y));
-            v += axis_weight(t.wy, by) * top + axis_weight(t.wy, by + 1) * bottom;
+            let i = t.first + vec2<i32>(bx, by);
+            if DUAL {
+                // Texel by texel, clamped to the lens's half (a gather clamps at the texture's edges).
+                let t00 = vec4<f32>(unpack8(texel8(i)));
+                let t10 = vec4<f32>(unpack8(texel8(i + vec2<i32>(1, 0))));
+                let t01 = vec4<f32>(unpack8(texel8(i + vec2<i32>(0, 1))));
+                let t11 = vec4<f32>(unpack8(texel8(i + vec2<i32>(1, 1))));
+                v += block_sum(t, bx, by, t00, t10, t01, t11);
+            } else {
+                // Gather order: (0, 1), (1, 1), (1, 0), (0, 0).
+                let g = textureGather(0, src_tex, src_sampler, (vec2<f32>(i) + vec2<f32>(1.0)) * inv);
+                v += block_sum(t, bx, by, vec4<f32>(unpack8(g.w)), vec4<f32>(unpack8(g.z)), vec4<f32>(unpack8(g.x)), vec4<f32>(unpack8(g.y)));
+            }
         }
     }
     return v;
 }
 
-// 16-bit RGBA samples, texel by texel.
+// 16-bit RGBA samples (or a 16-bit plane's in x), texel by texel.
 fn kernel_sample16(q: vec2<f32>) -> vec4<f32> {
     let t = taps(q);
     var v = vec4<f32>(0.0);
-    for (var j = 0; j < t.n; j++) {
-        var row = vec4<f32>(0.0);
-        for (var k = 0; k < t.n; k++) {
-            row += axis_weight(t.wx, k) * vec4<f32>(textureLoad(src_tex, clamp_texel(t.first + vec2<i32>(k, j)), 0));
+    for (var by = 0; by < t.n; by += 2) {
+        for (var bx = 0; bx < t.n; bx += 2) {
+            let i = t.first + vec2<i32>(bx, by);
+            v += block_sum(t, bx, by, texel16(i), texel16(i + vec2<i32>(1, 0)), texel16(i + vec2<i32>(0, 1)), texel16(i + vec2<i32>(1, 1)));
         }
-        v += axis_weight(t.wy, j) * row;
     }
     return v;
 }

@@ -77,9 +77,10 @@ impl From<Interp> for Sampling {
 }
 
 impl Sampling {
-    /// Whether the cached route's map of bilinear footprints can serve it.
+    /// Whether the cached route's map of footprints can serve it: every kernel, not
+    /// antialiasing (whose footprints are grids of samples).
     pub fn cacheable(self) -> bool {
-        !self.interp.is_wide() && !self.antialias
+        !self.antialias
     }
 }
 
@@ -100,8 +101,8 @@ pub enum Interp {
 }
 
 impl Interp {
-    /// Whether the kernel is wider than bilinear's 2 × 2 (bicubic, Lanczos-3): sampled in f32
-    /// on the texture and buffer routes, not from the cached route's map of bilinear footprints.
+    /// Whether the kernel is wider than bilinear's 2 × 2 (bicubic, Lanczos-3): sampled in f32 on
+    /// every route, the cached route's source strips with margins for its taps.
     pub fn is_wide(self) -> bool {
         matches!(self, Interp::Bicubic | Interp::Lanczos3)
     }

@@ -312,14 +312,14 @@ fn planes_match_reference() {
     assert!(within as f64 >= 0.999 * total as f64, "within 1 level on {within} of {total}");
 }
 
-/// The three routes give the same bytes, bit for bit, for RGBA, RGB and gray, with either
-/// sampler: they share the chain and the sampling arithmetic.
+/// The three routes give the same bytes, bit for bit, for RGBA, RGB and gray, with every
+/// kernel: they share the chain and the sampling arithmetic.
 #[test]
 fn routes_agree() {
     let mut rng = rng("routes_agree");
     for case in 0..6 {
         let (w, h, m) = random_mapping(&mut rng);
-        let interp = if case % 2 == 0 { Interp::Bilinear } else { Interp::Nearest };
+        let interp = [Interp::Bilinear, Interp::Nearest, Interp::Bicubic, Interp::Lanczos3][case % 4];
         let rgba = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
         let view = View { width: w, height: h, channels: 4, data: &rgba };
         let by_route: Vec<Vec<u8>> =
@@ -352,8 +352,8 @@ fn routes_agree() {
 
 /// 16-bit samples take the texture and the buffer routes with the same arithmetic: the same
 /// samples, bit for bit, for RGBA and single planes, with every kernel and antialiasing; and
-/// 16-bit planes the cached route too, with nearest and bilinear (its map keeps the fractions
-/// the others round to).
+/// 16-bit planes the cached route too, with every kernel (its map keeps the fractions the
+/// others round to).
 #[test]
 fn routes_agree_at_16_bits() {
     let mut rng = rng("routes_agree_16");
@@ -384,22 +384,27 @@ fn routes_agree_at_16_bits() {
     }
 }
 
-/// The cached route cuts its source into strips 127 px wide, each a layer of a texture array
-/// with a column of margin (`Strips` in src/gpu/mod.rs): 1001 px makes eight strips, the last
-/// 112 px wide, and 730 px six, the last 95 px. With circles larger than
-/// the picture every edge and corner texel is sampled, and the cached route gives the buffer
-/// route's bytes for RGBA, RGB, gray and 16-bit gray, with either sampler.
+/// The cached route cuts its source into strips 127 px wide for nearest and bilinear, each a
+/// layer of a texture array with a column of margin (`Strips` in src/gpu/routes/cached.rs):
+/// 1001 px makes eight strips, the last 112 px wide, and 730 px six, the last 95 px; bicubic's
+/// strips are 125 px wide with a margin of one column before and two after (1001 px: nine,
+/// the last one pixel wide; 730 px: six, the last 105), Lanczos-3's 123 px with two and three
+/// (the last 17 px of 1001 and 115 of 730); 260 px is three strips of each (the last 6, 10
+/// and 14 px), which the 301 x 97 output enlarges, so that the columns next to every edge are
+/// sampled densely. With circles larger than the picture every edge and corner is sampled, and
+/// the cached route gives the buffer route's bytes for RGBA, RGB, gray and 16-bit gray, with
+/// every kernel. (A layer's margin columns left unfilled fail it: bicubic's only on 260 px.)
 #[test]
 fn cached_strips_agree() {
     let mut rng = rng("cached_strips");
-    for (w, h) in [(1001, 203), (730, 61)] {
+    for (w, h) in [(1001, 203), (730, 61), (260, 40)] {
         let c = Circle::new(f64::from(w) / 2.0 + 0.3, f64::from(h) / 2.0 - 0.2, f64::from(w) * 0.75);
         let m = Mapping::new(c, 120.0, Some((301, 97))).unwrap();
         let rgba = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
         let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
         let gray: Vec<u8> = rgba.chunks_exact(4).map(|p| p[0]).collect();
         let gray16: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| (u16::from(p[1]) * 251 + u16::from(p[2])).to_le_bytes()).collect();
-        for interp in [Interp::Bilinear, Interp::Nearest] {
+        for interp in [Interp::Bilinear, Interp::Nearest, Interp::Bicubic, Interp::Lanczos3] {
             let formats = [(PlaneFormat::Rgba8, &rgba), (PlaneFormat::Rgb8, &rgb), (PlaneFormat::Gray8, &gray), (PlaneFormat::Gray16, &gray16)];
             for (format, data) in formats {
                 let view = View { width: w, height: h, channels: format.bytes_per_pixel() as usize, data };
@@ -453,19 +458,17 @@ fn staged_queued_and_banded_transfers_agree() {
     }
 }
 
-/// Bicubic and Lanczos-3 (SPEC §10) against their f64 twins, case by case, 8 bits on the
-/// texture and buffer routes and 16 bits: within one level (257 at 16 bits) on all but
+/// Bicubic and Lanczos-3 (SPEC §10) against their f64 twins, case by case, 8 bits on each of
+/// the three routes in turn and 16 bits: within one level (257 at 16 bits) on all but
 /// [`misses_allowed`] pixels, never more than 1 (8-bit, 514 at 16 bits) off inside the circle,
 /// identical on ≥ 98 % of the pixels of every 8-bit case (99.3-100 % measured), 16 bits carried.
-/// The cached route refuses them (its map holds bilinear footprints); streams take the buffer
-/// route instead.
 #[test]
 fn wide_kernels_match_reference() {
     let mut rng = rng("wide_kernels");
     for interp in [Interp::Bicubic, Interp::Lanczos3] {
         for case in 0..CASES / 2 {
             let (w, h, m) = random_mapping(&mut rng);
-            let route = [Route::Texture, Route::Buffer][case % 2];
+            let route = ROUTES[case % 3];
             let src = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
             let view = View { width: w, height: h, channels: 4, data: &src };
             let want = reference::render(view, &m, interp);
@@ -490,17 +493,12 @@ fn wide_kernels_match_reference() {
             let content: Vec<u16> = got.chunks_exact(4).filter(|p| p[3] != 0).flatten().copied().collect();
             assert!(content.iter().filter(|&&v| v % 257 != 0).count() as f64 > 0.9 * content.len() as f64, "16 bits carried");
         }
-        let (w, h, m) = random_mapping(&mut rng);
-        let src = vec![0u8; (w * h * 4) as usize];
-        let view = View { width: w, height: h, channels: 4, data: &src };
-        assert!(gpu().remap_routed(view, &m, interp, Routing::Force(Route::Cached)).is_err());
-        assert!(gpu().remap_routed(view, &m, interp, Routing::Stream).is_ok(), "streams fall back to the buffer route");
     }
 }
 
 /// Bicubic and Lanczos-3 on 8-bit planes (gray, and YUV chroma at its siting) as streams take
-/// them (the buffer route): within one level of the f64 twin on all but [`misses_allowed`]
-/// samples of every case.
+/// them (on a CPU adapter the cached route): within one level of the f64 twin on all but
+/// [`misses_allowed`] samples of every case.
 #[test]
 fn wide_kernels_on_planes() {
     let mut rng = rng("wide_planes");
@@ -510,7 +508,7 @@ fn wide_kernels_on_planes() {
         let spec = chroma_plane(w, h, &m, scale, offset);
         let src = random_image(&mut rng, spec.width, spec.height, 1, 255.0, |v| v as u8);
         let plan = gpu().plan(&m, interp, &[spec], Routing::Stream).unwrap();
-        assert!(plan.routes().all(|r| r != Route::Cached));
+        assert!(plan.routes().all(|r| r == gpu().route_for(&spec, Routing::Stream)));
         let mut got = vec![0u8; spec.output_len()];
         gpu().run(&plan, &[&src], &mut [&mut got]).unwrap();
         let to64 = |a: [f32; 2]| DVec2::new(f64::from(a[0]), f64::from(a[1]));

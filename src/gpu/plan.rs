@@ -103,12 +103,12 @@ impl Remapper {
             check_size("input image", p.width, p.height, max)?;
             check_size("output", p.out_width, p.out_height, max)?;
         }
-        // The cached route's map holds bilinear (or nearest) footprints: wider kernels and
-        // antialiasing take the buffer route, and so does a dual frame whose map's two layers
-        // are taller than a texture or whose samples are 16-bit (their weight words have no
-        // bits free for the blend).
+        // The cached route's map holds one footprint a pixel: antialiasing takes the buffer
+        // route, and so does a dual frame whose map's two layers are taller than a texture or
+        // whose weight words have no bits free for the blend (16-bit samples and wide kernels
+        // keep their fractions in 16 bits each).
         let side = self.ctx.max_side();
-        let dual_fits = planes.iter().all(|p| 4 * p.out_height <= side && p.format != PlaneFormat::Gray16);
+        let dual_fits = planes.iter().all(|p| 4 * p.out_height <= side && p.format != PlaneFormat::Gray16) && !sampling.interp.is_wide();
         let cacheable = sampling.cacheable() && (mapping.dual.is_none() || dual_fits);
         let routes: Vec<Route> = planes
             .iter()
@@ -118,7 +118,7 @@ impl Remapper {
             })
             .collect();
         if !cacheable && routes.contains(&Route::Cached) {
-            return Err(Error::Unsupported(format!("the cached route samples plain nearest or bilinear (a dual frame's map at most half a texture high, of 8-bit samples), not {sampling:?}")));
+            return Err(Error::Unsupported(format!("the cached route samples without antialiasing (a dual frame's map at most half a texture high, of 8-bit samples, nearest or bilinear), not {sampling:?}")));
         }
         for (p, &r) in planes.iter().zip(&routes) {
             let ok = match r {
@@ -192,7 +192,7 @@ impl Remapper {
     pub(super) fn pass(&self, mapping: &Mapping, variant: Variant, spec: &PlaneSpec, route: Route) -> Pass {
         let device = &self.ctx.device;
         let mut params = GpuParams::new(mapping, spec);
-        let strips = Strips::of(spec, route, uniforms::first_back(mapping, spec));
+        let strips = Strips::of(spec, route, variant.interp, uniforms::first_back(mapping, spec));
         if let Some(strips) = strips {
             params.dst.w = strips.width;
         }
@@ -356,7 +356,7 @@ impl PassBuilder<'_> {
         };
         let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;
         let strips = self.strips;
-        let (width, layers) = strips.map_or((spec.width, 1), |s| (s.width + 1, s.count));
+        let (width, layers) = strips.map_or((spec.width, 1), |s| (s.texels(), s.count));
         let src = self.texture("fisheye", width, spec.height, layers, format, usage);
         let dimension = Some(if strips.is_some() { wgpu::TextureViewDimension::D2Array } else { wgpu::TextureViewDimension::D2 });
         let view = src.create_view(&wgpu::TextureViewDescriptor { dimension, ..Default::default() });

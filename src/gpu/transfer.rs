@@ -328,16 +328,22 @@ impl Fill {
                 p.put(y * p.stride, row);
                 continue;
             };
-            let width = strips.width as usize;
+            let (width, reach, texels) = (strips.width as usize, strips.reach as usize, strips.texels() as usize);
             for (lo, hi, first) in strips.pieces(px as u32) {
                 let (lo, hi) = (lo as usize, hi as usize);
                 for (s, x0) in (first as usize..).zip((lo..hi).step_by(width)) {
-                    // Columns x0 ..= x0 + w, the last of them the piece's last where it ends.
-                    let end = (x0 + width + 1).min(hi);
+                    // Columns x0 - reach ..= x0 + w + reach, those outside the piece its first
+                    // or last column (past its end only as far as the taps reach, hi + reach).
                     let at = (s * p.layer_rows + y) * p.stride;
-                    p.put(at, &row[x0 * bpp..end * bpp]);
-                    if end - x0 <= width {
-                        p.put(at + (end - x0) * texel, &row[(hi - 1) * bpp..hi * bpp]);
+                    // The margin's columns before x0 that lie in the piece.
+                    let before = (x0 - lo).min(reach);
+                    for i in 0..reach - before {
+                        p.put(at + i * texel, &row[lo * bpp..(lo + 1) * bpp]);
+                    }
+                    let end = (x0 + width + reach + 1).min(hi);
+                    p.put(at + (reach - before) * texel, &row[(x0 - before) * bpp..end * bpp]);
+                    for i in end - x0 + reach..texels.min(hi - x0 + 2 * reach + 1) {
+                        p.put(at + i * texel, &row[(hi - 1) * bpp..hi * bpp]);
                     }
                 }
             }

@@ -19,29 +19,32 @@ pub(in crate::gpu) fn preferred(ctx: &Context) -> bool {
 
 pub(in crate::gpu) const STEAL_GROUPS: u32 = 64;
 
-/// The width of the cached route's source strips (the last one narrower): footprints along
-/// a column of the source then lie a strip's row apart in memory, not an image row; with the
-/// margin column a strip's rows are 128 texels, 512 bytes of RGBA, as long as lavapipe's own
-/// rows, so that its copy of a layer is one `memcpy` (benches/NOTES.md, steps 37–39).
-pub(in crate::gpu) const STRIP_PIXELS: u32 = 127;
+/// The texels of a row of the cached route's source layers: footprints along a column of the
+/// source then lie a layer's row apart in memory, not an image row; a strip and its margin
+/// columns make rows of 128 texels, 512 bytes of RGBA, as long as lavapipe's own rows, so that
+/// its copy of a layer is one `memcpy` (benches/NOTES.md, steps 37–39).
+pub(in crate::gpu) const LAYER_TEXELS: u32 = 128;
 
 /// The most strips a source is cut into: the map's texel words have 7 bits for the strip.
 pub(in crate::gpu) const MAX_STRIPS: u32 = 128;
 
 /// The cached route's source layout: the image cut into vertical strips of `width` pixels,
-/// each a layer of a texture array `width + 1` texels wide and as high as the image. A dual
+/// each a layer of a texture array [`Strips::texels`] wide and as high as the image. A dual
 /// frame's halves are cut each on its own (the back half from column `split`, its strips
 /// starting a layer of their own), so that no footprint reaches across the middle line; one
 /// lens's image is one piece (`split` its width). In each piece, layer `s` holds the piece's
-/// columns `s * width ..= (s + 1) * width`, the last of them repeating the next strip's first
-/// column (or the piece's last one), so that a 2 x 2 footprint lies in one layer, as clamp to
-/// the piece's edge would make it. The map's texel words hold x + 1 (9 bits), the layer (7
-/// bits) and y + 1.
+/// columns `s * width - reach ..= (s + 1) * width + reach`, those outside the piece repeating
+/// its first or last column, so that the taps of a pixel whose footprint's top-left texel lies
+/// in strip `s` lie in its layer, as clamp to the piece's edge would make them: `reach` is 0
+/// for the 2 x 2 footprints of nearest and bilinear, the taps a wide kernel has before that
+/// texel (1 for bicubic's 4 x 4, 2 for Lanczos-3's 6 x 6) for the others. The map's texel
+/// words hold the texel's place in its layer plus one (9 bits), the layer (7 bits) and y + 1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(in crate::gpu) struct Strips {
     pub(in crate::gpu) width: u32,
     pub(in crate::gpu) count: u32,
     pub(in crate::gpu) split: u32,
+    pub(in crate::gpu) reach: u32,
 }
 
 impl Strips {
@@ -52,19 +55,26 @@ impl Strips {
         if self.count > 1 { height | 1 } else { height }
     }
 
-    /// The strips of plane `spec` on `route` (`first_back`: a dual frame's first column of the
-    /// back half); `None` where the source is one texture (every route but the cached one).
-    pub(in crate::gpu) fn of(spec: &PlaneSpec, route: Route, first_back: Option<u32>) -> Option<Self> {
+    /// The strips of plane `spec` on `route` for kernel `interp` (`first_back`: a dual frame's
+    /// first column of the back half); `None` where the source is one texture (every route but
+    /// the cached one).
+    pub(in crate::gpu) fn of(spec: &PlaneSpec, route: Route, interp: Interp, first_back: Option<u32>) -> Option<Self> {
         if route != Route::Cached {
             return None;
         }
+        let reach = if interp.is_wide() { interp.taps() as u32 / 2 - 1 } else { 0 };
         // Two pieces take at most two strips more than the width over the strip's width.
         let (split, most) = match first_back {
             None => (spec.width, MAX_STRIPS),
             Some(s) => (s.min(spec.width), MAX_STRIPS - 2),
         };
-        let width = spec.width.min(STRIP_PIXELS).max(spec.width.div_ceil(most));
-        Some(Self { width, count: split.div_ceil(width) + (spec.width - split).div_ceil(width), split })
+        let width = spec.width.min(LAYER_TEXELS - 2 * reach - 1).max(spec.width.div_ceil(most));
+        Some(Self { width, count: split.div_ceil(width) + (spec.width - split).div_ceil(width), split, reach })
+    }
+
+    /// Texels of a layer's row: the strip and its margins.
+    pub(in crate::gpu) fn texels(&self) -> u32 {
+        self.width + 2 * self.reach + 1
     }
 
     /// The pieces of an image `image_width` wide, each cut into strips of its own: its first
@@ -217,34 +227,37 @@ impl Remapper {
 #[cfg(test)]
 mod tests {
     /// Every source width the devices take is cut into at most 128 strips (the map's texel
-    /// words have 7 bits for the strip) of at most 510 pixels (9 bits for x + 1), which cover
-    /// it with no strip left empty, 127 px wide up to 16256 px; and so is each half of a dual
-    /// frame, wherever the split falls.
+    /// words have 7 bits for the strip) whose layers are at most 511 texels wide (9 bits for
+    /// a texel's place plus one), which cover it with no strip left empty, 127 px wide up to
+    /// 16256 px for nearest and bilinear (125 and 123 px with the margins of bicubic and
+    /// Lanczos-3, layers of 128 texels, up to 16000 and 15744 px); and so is each half of a
+    /// dual frame, wherever the split falls.
     #[test]
     fn strips_fit_the_texel_word() {
-        use crate::gpu::{PlaneFormat, PlaneSpec, Route, Strips};
-        for width in [1, 2, 126, 127, 128, 255, 1001, 1920, 4096, 16001, 16256, 16257, 16383, 16384, 32768] {
-            let spec = PlaneSpec { width, height: 8, out_width: 8, out_height: 8, scale: [1.0; 2], offset: [0.0; 2], fill: [0.0; 4], peak: 255.0, format: PlaneFormat::Rgba8, window: None };
-            assert_eq!(Strips::of(&spec, Route::Buffer, None), None);
-            let s = Strips::of(&spec, Route::Cached, None).unwrap();
-            assert!(s.count <= 128 && s.width + 1 < 512, "{width}: {s:?}");
-            assert!(s.count * s.width >= width && (s.count - 1) * s.width < width, "{width}: {s:?}");
-            assert_eq!(s.pieces(width).collect::<Vec<_>>(), [(0, width, 0)]);
-            if width <= 16256 {
-                assert_eq!(s.width, width.min(127), "{width}: {s:?}");
-            }
-            for split in [0, 1, width / 2, (width / 2 + 63).min(width), width - 1, width] {
-                let s = Strips::of(&spec, Route::Cached, Some(split)).unwrap();
-                assert!(s.count <= 128 && s.width + 1 < 512, "{width} split {split}: {s:?}");
-                let mut layer = 0;
-                for (lo, hi, first) in s.pieces(width) {
-                    let n = (hi - lo).div_ceil(s.width);
-                    assert!(first == layer && n * s.width >= hi - lo && (n - 1) * s.width < hi - lo, "{width} split {split}: {s:?}");
-                    layer += n;
+        use crate::gpu::{Interp, PlaneFormat, PlaneSpec, Route, Strips};
+        for (interp, reach) in [(Interp::Nearest, 0), (Interp::Bilinear, 0), (Interp::Bicubic, 1), (Interp::Lanczos3, 2)] {
+            for width in [1, 2, 122, 123, 126, 127, 128, 255, 1001, 1920, 4096, 15744, 15745, 16000, 16001, 16256, 16257, 16383, 16384, 32768] {
+                let spec = PlaneSpec { width, height: 8, out_width: 8, out_height: 8, scale: [1.0; 2], offset: [0.0; 2], fill: [0.0; 4], peak: 255.0, format: PlaneFormat::Rgba8, window: None };
+                assert_eq!(Strips::of(&spec, Route::Buffer, interp, None), None);
+                let s = Strips::of(&spec, Route::Cached, interp, None).unwrap();
+                assert!(s.count <= 128 && s.texels() < 512 && s.reach == reach, "{width}: {s:?}");
+                assert!(s.count * s.width >= width && (s.count - 1) * s.width < width, "{width}: {s:?}");
+                assert_eq!(s.pieces(width).collect::<Vec<_>>(), [(0, width, 0)]);
+                if width <= 128 * (127 - 2 * reach) {
+                    assert_eq!((s.width, s.texels()), (width.min(127 - 2 * reach), width.min(127 - 2 * reach) + 2 * reach + 1), "{width}: {s:?}");
                 }
-                assert_eq!(layer, s.count, "{width} split {split}: {s:?}");
+                for split in [0, 1, width / 2, (width / 2 + 63).min(width), width - 1, width] {
+                    let s = Strips::of(&spec, Route::Cached, interp, Some(split)).unwrap();
+                    assert!(s.count <= 128 && s.texels() < 512, "{width} split {split}: {s:?}");
+                    let mut layer = 0;
+                    for (lo, hi, first) in s.pieces(width) {
+                        let n = (hi - lo).div_ceil(s.width);
+                        assert!(first == layer && n * s.width >= hi - lo && (n - 1) * s.width < hi - lo, "{width} split {split}: {s:?}");
+                        layer += n;
+                    }
+                    assert_eq!(layer, s.count, "{width} split {split}: {s:?}");
+                }
             }
         }
     }
-
 }
