@@ -761,6 +761,7 @@ impl Correction<'_> {
         let encoded = decode::read(input, Budget::CPU)?;
         let (w, h) = (encoded.header.width, encoded.header.height);
         still::check_output(input, output, format, encoded.header.color)?;
+        let pixel_bytes = u64::from(encoded.header.color.bytes_per_pixel());
         if let Some((choice, lenses)) = &self.dual {
             let mapping_for = |c: Option<(Circle, Circle)>| -> anyhow::Result<Mapping> {
                 for circle in c.iter().flat_map(|c| [c.0, c.1]) {
@@ -772,6 +773,7 @@ impl Correction<'_> {
                 };
                 let mapping = setup::dual_mapping((&self.lens, back), &self.view, choice, c, w, h)?;
                 check_size("output", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
+                still::check_fits(output, format, mapping.view.width, mapping.view.height, pixel_bytes, ".png")?;
                 Ok(mapping)
             };
             let given = match lenses {
@@ -804,6 +806,7 @@ impl Correction<'_> {
             }
             let mapping = setup::mapping(&self.lens, &self.view, circle, w, h)?;
             check_size("output", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
+            still::check_fits(output, format, mapping.view.width, mapping.view.height, pixel_bytes, ".png")?;
             Ok(mapping)
         };
         // With --circle or --calib everything is checked before the decode; detection needs the
@@ -914,6 +917,8 @@ fn map(cli: &Cli, a: &MapArgs, log: &Log) -> anyhow::Result<()> {
     }
     let mapping = setup::mapping(&lens, &view, a.chain.circle, w, h)?;
     check_size("map", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
+    // Three 32-bit floats a pixel.
+    still::check_fits(&a.output, format, mapping.view.width, mapping.view.height, 12, ".exr")?;
     let remapper = open_gpu(cli, log)?;
     log.say(|| mapping.describe());
     let (ow, oh) = (mapping.view.width, mapping.view.height);

@@ -91,6 +91,27 @@ pub fn check_output(input: &Path, output: &Path, format: ImageFormat, color: ima
     Ok(())
 }
 
+/// The most pixel bytes a TIFF file holds here: its offsets are 32-bit (defish writes classic
+/// TIFF, not BigTIFF), and the tags, the strips' tables, the ICC profile and the EXIF follow
+/// the pixels (16 MiB left for them).
+pub const TIFF_MAX_PIXEL_BYTES: u64 = u32::MAX as u64 - (16 << 20);
+
+/// Checks before any work that a `width × height` picture of `bytes_per_pixel` fits the file
+/// format `format` (`instead`: the format to suggest where it does not): a TIFF file holds at
+/// most 4 GiB.
+pub fn check_fits(output: &Path, format: ImageFormat, width: u32, height: u32, bytes_per_pixel: u64, instead: &str) -> Result<(), Error> {
+    let bytes = u64::from(width) * u64::from(height) * bytes_per_pixel;
+    if format == ImageFormat::Tiff && bytes > TIFF_MAX_PIXEL_BYTES {
+        return Err(Error::Unsupported(format!(
+            "a {width}x{height} output of {bytes_per_pixel} bytes a pixel is {:.2} GB, more than a TIFF file can hold ({:.2} GB: its offsets are 32-bit); write {} as {instead}, or make it smaller with --size",
+            bytes as f64 * 1e-9,
+            TIFF_MAX_PIXEL_BYTES as f64 * 1e-9,
+            output.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Corrects `img` through `mapping` on the GPU. The result has the input's channels (gray,
 /// gray+alpha, RGB, RGBA) and bit depth; outside the circle it is black, and transparent where
 /// the image has alpha. A picture or an output larger than one texture of the device is done in
