@@ -304,18 +304,31 @@ fn wide_reach() -> i32 {
     return wide_taps() / 2 - 1;
 }
 
-// The position's fractions are taken in steps of 1/65536 as `footprint16` rounds them, on every
-// route, so that the cached route's map, which keeps them as a word (x | y << 16), gives the
-// same weights (at most 2^-17 px from the f32 position, far below its own rounding).
+// Steps a pixel of a wide kernel's fractions (13 bits each way: the cached route's weight words
+// keep both and the dual blend's six bits).
+const WIDE_STEPS: f32 = 8192.0;
+
+// Where a position falls among the texels for a wide kernel: the top-left texel of its 2 x 2
+// footprint, as bilinear's, and its fractions in steps of 1 / WIDE_STEPS (rounded, at most
+// 8191/8192), on every route, so that the cached route's map, which keeps them as a word
+// (x | y << 13), gives the same weights (at most 2^-14 px from the f32 position, which at 4096
+// px carries 2^-12 of rounding itself).
+fn wide_footprint(q: vec2<f32>) -> Footprint {
+    let r = q - vec2<f32>(0.5);
+    let r0 = floor(r);
+    let w = min(vec2<u32>(floor((r - r0) * WIDE_STEPS + vec2<f32>(0.5))), vec2<u32>(u32(WIDE_STEPS) - 1u));
+    return Footprint(vec2<i32>(r0), w);
+}
+
 fn taps(q: vec2<f32>) -> Taps {
-    let f = footprint16(q);
+    let f = wide_footprint(q);
     return taps_at(f.texel, f.weight);
 }
 
 // The taps around texel `texel` (at or before the position) at fractions `weight` (steps of
-// 1/65536).
+// 1 / WIDE_STEPS).
 fn taps_at(texel: vec2<i32>, weight: vec2<u32>) -> Taps {
-    let f = vec2<f32>(weight) * (1.0 / 65536.0);
+    let f = vec2<f32>(weight) * (1.0 / WIDE_STEPS);
     return Taps(texel - vec2<i32>(wide_reach()), wide_taps(), axis_weights(f.x), axis_weights(f.y));
 }
 

@@ -77,10 +77,12 @@ impl From<Interp> for Sampling {
 }
 
 impl Sampling {
-    /// Whether the cached route's map of footprints can serve it: every kernel, not
-    /// antialiasing (whose footprints are grids of samples).
+    /// Whether the cached route's map of footprints can serve it: nearest, bilinear and
+    /// bicubic, without antialiasing (whose footprints are grids of samples). Not Lanczos-3:
+    /// on lavapipe its cached frames came out black from some pixel on, eight rows at a time,
+    /// and it was no faster there (benches/NOTES.md, step 66).
     pub fn cacheable(self) -> bool {
-        !self.antialias
+        !self.antialias && self.interp != Interp::Lanczos3
     }
 }
 
@@ -101,8 +103,8 @@ pub enum Interp {
 }
 
 impl Interp {
-    /// Whether the kernel is wider than bilinear's 2 × 2 (bicubic, Lanczos-3): sampled in f32 on
-    /// every route, the cached route's source strips with margins for its taps.
+    /// Whether the kernel is wider than bilinear's 2 × 2 (bicubic, Lanczos-3): sampled in f32,
+    /// bicubic on the cached route from source strips with margins for its taps.
     pub fn is_wide(self) -> bool {
         matches!(self, Interp::Bicubic | Interp::Lanczos3)
     }

@@ -134,7 +134,7 @@ fn no_kernel_reads_the_other_half() {
 /// The cached route (streams on CPU adapters) keeps each pixel's one footprint, or where the
 /// lenses blend both and the weight, in its map: its frames are the buffer route's byte for
 /// byte, for RGB and for 8-bit planes (full size, and chroma at half size sited left and
-/// centred), nearest and bilinear, the sphere and a view across the seam; and on a frame whose
+/// centred), with each kernel it takes, the sphere and a view across the seam; and on a frame whose
 /// halves are two flat colours no pixel mixes them.
 #[test]
 fn the_cached_route_gives_the_buffer_routes_bytes() {
@@ -162,7 +162,7 @@ fn the_cached_route_gives_the_buffer_routes_bytes() {
         ];
         for (format, data, (width, height), (out_width, out_height), scale, offset) in planes {
             let spec = PlaneSpec { format, width, height, out_width, out_height, scale: [scale; 2], offset: [offset, 0.0], fill: [16.0, 0.0, 0.0, 0.0], peak: 255.0, window: None };
-            for interp in [Interp::Nearest, Interp::Bilinear] {
+            for interp in [Interp::Nearest, Interp::Bilinear, Interp::Bicubic] {
                 let run = |route: Route| {
                     let plan = gpu.plan(&m, interp, &[spec], Routing::Force(route)).unwrap();
                     let mut out = vec![0u8; spec.output_len()];
@@ -537,20 +537,20 @@ fn matching_the_lenses_exposure() {
     // as in RGB above).
     assert!(same > 0.999 && off <= 2, "10-bit: {same:.4} identical, {off} off");
 
-    let planes = [(PlaneFormat::Rgb8, rgb.as_raw().as_slice(), 0.0), (PlaneFormat::Gray8, luma.as_raw().as_slice(), 16.0)];
-    for (format, data, black) in planes {
+    let planes = [(PlaneFormat::Rgb8, rgb.as_raw().as_slice(), 0.0, Interp::Bilinear), (PlaneFormat::Gray8, luma.as_raw().as_slice(), 16.0, Interp::Bilinear), (PlaneFormat::Rgb8, rgb.as_raw().as_slice(), 0.0, Interp::Bicubic)];
+    for (format, data, black, interp) in planes {
         let (w, h) = (gained.view.width, gained.view.height);
         let spec = PlaneSpec { format, width: 1000, height: 500, out_width: w, out_height: h, scale: [1.0; 2], offset: [0.0; 2], fill: [black; 4], peak: 255.0, window: None };
         let run = |route: Route| {
-            let plan = gpu.plan(&gained, Interp::Bilinear, &[spec], Routing::Force(route)).unwrap();
+            let plan = gpu.plan(&gained, interp, &[spec], Routing::Force(route)).unwrap();
             let mut out = vec![0u8; spec.output_len()];
             gpu.run(&plan, &[data], &mut [&mut out]).unwrap();
             out
         };
         let (cached, buffer) = (run(Route::Cached), run(Route::Buffer));
         let differ = cached.iter().zip(&buffer).filter(|(a, b)| a != b).count();
-        assert!(differ == 0, "{format:?}: {differ} of {} samples differ between the routes", cached.len());
-        if format == PlaneFormat::Rgb8 {
+        assert!(differ == 0, "{format:?} {interp:?}: {differ} of {} samples differ between the routes", cached.len());
+        if format == PlaneFormat::Rgb8 && interp == Interp::Bilinear {
             assert!(buffer == out.as_raw()[..], "the RGB plane is the still");
         }
     }

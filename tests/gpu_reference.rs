@@ -312,24 +312,26 @@ fn planes_match_reference() {
     assert!(within as f64 >= 0.999 * total as f64, "within 1 level on {within} of {total}");
 }
 
-/// The three routes give the same bytes, bit for bit, for RGBA, RGB and gray, with every
-/// kernel: they share the chain and the sampling arithmetic.
+/// The routes give the same bytes, bit for bit, for RGBA, RGB and gray, with every kernel (the
+/// three routes; Lanczos-3 the texture and buffer routes, the cached one refuses it): they
+/// share the chain and the sampling arithmetic.
 #[test]
 fn routes_agree() {
     let mut rng = rng("routes_agree");
     for case in 0..6 {
         let (w, h, m) = random_mapping(&mut rng);
         let interp = [Interp::Bilinear, Interp::Nearest, Interp::Bicubic, Interp::Lanczos3][case % 4];
+        let routes: Vec<Route> = ROUTES.into_iter().filter(|&r| r != Route::Cached || defish::Sampling::from(interp).cacheable()).collect();
         let rgba = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
         let view = View { width: w, height: h, channels: 4, data: &rgba };
         let by_route: Vec<Vec<u8>> =
-            ROUTES.iter().map(|&r| gpu().remap_routed(view, &m, interp, Routing::Force(r)).unwrap()).collect();
-        assert!(by_route[0] == by_route[1] && by_route[1] == by_route[2], "case {case}: RGBA routes differ");
+            routes.iter().map(|&r| gpu().remap_routed(view, &m, interp, Routing::Force(r)).unwrap()).collect();
+        assert!(by_route.iter().all(|b| *b == by_route[0]), "case {case} {interp:?}: RGBA routes differ");
         // RGB through the buffer routes equals the RGB of the RGBA result.
         let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
         let rgb_view = View { width: w, height: h, channels: 3, data: &rgb };
         let want_rgb: Vec<u8> = by_route[0].chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
-        for r in [Route::Buffer, Route::Cached] {
+        for &r in &routes[1..] {
             let got = gpu().remap_bytes(PlaneFormat::Rgb8, rgb_view, &m, interp, Routing::Force(r)).unwrap();
             assert!(got == want_rgb, "case {case}: RGB on {r:?} differs");
         }
@@ -343,7 +345,7 @@ fn routes_agree() {
             .chunks_exact(4)
             .map(|p| p[0])
             .collect();
-        for r in ROUTES {
+        for &r in &routes {
             let got = gpu().remap_bytes(PlaneFormat::Gray8, gray_view, &m, interp, Routing::Force(r)).unwrap();
             assert!(got == want_gray, "case {case}: gray on {r:?} differs");
         }
@@ -388,12 +390,12 @@ fn routes_agree_at_16_bits() {
 /// layer of a texture array with a column of margin (`Strips` in src/gpu/routes/cached.rs):
 /// 1001 px makes eight strips, the last 112 px wide, and 730 px six, the last 95 px; bicubic's
 /// strips are 125 px wide with a margin of one column before and two after (1001 px: nine,
-/// the last one pixel wide; 730 px: six, the last 105), Lanczos-3's 123 px with two and three
-/// (the last 17 px of 1001 and 115 of 730); 260 px is three strips of each (the last 6, 10
-/// and 14 px), which the 301 x 97 output enlarges, so that the columns next to every edge are
-/// sampled densely. With circles larger than the picture every edge and corner is sampled, and
-/// the cached route gives the buffer route's bytes for RGBA, RGB, gray and 16-bit gray, with
-/// every kernel. (A layer's margin columns left unfilled fail it: bicubic's only on 260 px.)
+/// the last one pixel wide; 730 px: six, the last 105); 260 px is three strips of each (the
+/// last 6 and 10 px), which the 301 x 97 output enlarges, so that the columns next to every
+/// edge are sampled densely. With circles larger than the picture every edge and corner is
+/// sampled, and the cached route gives the buffer route's bytes for RGBA, RGB, gray and 16-bit
+/// gray, with each kernel it takes. (A layer's margin columns left unfilled fail it: bicubic's
+/// only on 260 px.)
 #[test]
 fn cached_strips_agree() {
     let mut rng = rng("cached_strips");
@@ -404,7 +406,7 @@ fn cached_strips_agree() {
         let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
         let gray: Vec<u8> = rgba.chunks_exact(4).map(|p| p[0]).collect();
         let gray16: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| (u16::from(p[1]) * 251 + u16::from(p[2])).to_le_bytes()).collect();
-        for interp in [Interp::Bilinear, Interp::Nearest, Interp::Bicubic, Interp::Lanczos3] {
+        for interp in [Interp::Bilinear, Interp::Nearest, Interp::Bicubic] {
             let formats = [(PlaneFormat::Rgba8, &rgba), (PlaneFormat::Rgb8, &rgb), (PlaneFormat::Gray8, &gray), (PlaneFormat::Gray16, &gray16)];
             for (format, data) in formats {
                 let view = View { width: w, height: h, channels: format.bytes_per_pixel() as usize, data };
@@ -412,6 +414,31 @@ fn cached_strips_agree() {
                 let got = gpu().remap_bytes(format, view, &m, interp, Routing::Force(Route::Cached)).unwrap();
                 assert!(want == got, "{w}x{h} {format:?} {interp:?}: the cached route differs");
             }
+        }
+    }
+}
+
+/// Bicubic on the cached route at a stream's sizes: a 1280 x 640 picture of a 190° lens into
+/// 640² and 1280 x 640 latlongs, RGB, gray and 16-bit gray, gives the buffer route's bytes. (A
+/// fault that loses a vector of rows, as Lanczos-3 in the same form did on lavapipe, eight rows
+/// black from some pixel on, shows only on outputs this tall: `cached_strips_agree`'s 97 rows
+/// passed with it.)
+#[test]
+fn cached_bicubic_at_stream_sizes() {
+    let mut rng = rng("cached_bicubic_sizes");
+    let (w, h) = (1280, 640);
+    let rgba = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
+    let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    let gray: Vec<u8> = rgba.chunks_exact(4).map(|p| p[0]).collect();
+    let gray16: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| (u16::from(p[1]) * 251 + u16::from(p[2])).to_le_bytes()).collect();
+    for size in [(640, 640), (1280, 640)] {
+        let m = Mapping::new(Circle::new(320.0, 320.0, 320.0), 190.0, Some(size)).unwrap();
+        for (format, data) in [(PlaneFormat::Rgb8, &rgb), (PlaneFormat::Gray8, &gray), (PlaneFormat::Gray16, &gray16)] {
+            let view = View { width: w, height: h, channels: format.bytes_per_pixel() as usize, data };
+            let want = gpu().remap_bytes(format, view, &m, Interp::Bicubic, Routing::Force(Route::Buffer)).unwrap();
+            let got = gpu().remap_bytes(format, view, &m, Interp::Bicubic, Routing::Force(Route::Cached)).unwrap();
+            let differ = got.iter().zip(&want).filter(|(a, b)| a != b).count();
+            assert!(differ == 0, "{size:?} {format:?}: {differ} of {} bytes differ", got.len());
         }
     }
 }
@@ -468,7 +495,9 @@ fn wide_kernels_match_reference() {
     for interp in [Interp::Bicubic, Interp::Lanczos3] {
         for case in 0..CASES / 2 {
             let (w, h, m) = random_mapping(&mut rng);
-            let route = ROUTES[case % 3];
+            // Lanczos-3 takes the texture and buffer routes (the cached one refuses it).
+            let routes: Vec<Route> = ROUTES.into_iter().filter(|&r| r != Route::Cached || interp != Interp::Lanczos3).collect();
+            let route = routes[case % routes.len()];
             let src = random_image(&mut rng, w, h, 4, 255.0, |v| v as u8);
             let view = View { width: w, height: h, channels: 4, data: &src };
             let want = reference::render(view, &m, interp);
@@ -493,12 +522,19 @@ fn wide_kernels_match_reference() {
             let content: Vec<u16> = got.chunks_exact(4).filter(|p| p[3] != 0).flatten().copied().collect();
             assert!(content.iter().filter(|&&v| v % 257 != 0).count() as f64 > 0.9 * content.len() as f64, "16 bits carried");
         }
+        if interp == Interp::Lanczos3 {
+            let (w, h, m) = random_mapping(&mut rng);
+            let src = vec![0u8; (w * h * 4) as usize];
+            let view = View { width: w, height: h, channels: 4, data: &src };
+            assert!(gpu().remap_routed(view, &m, interp, Routing::Force(Route::Cached)).is_err());
+            assert!(gpu().remap_routed(view, &m, interp, Routing::Stream).is_ok(), "streams fall back to the buffer route");
+        }
     }
 }
 
 /// Bicubic and Lanczos-3 on 8-bit planes (gray, and YUV chroma at its siting) as streams take
-/// them (on a CPU adapter the cached route): within one level of the f64 twin on all but
-/// [`misses_allowed`] samples of every case.
+/// them (on a CPU adapter bicubic the cached route, Lanczos-3 the buffer route): within one
+/// level of the f64 twin on all but [`misses_allowed`] samples of every case.
 #[test]
 fn wide_kernels_on_planes() {
     let mut rng = rng("wide_planes");
@@ -508,7 +544,8 @@ fn wide_kernels_on_planes() {
         let spec = chroma_plane(w, h, &m, scale, offset);
         let src = random_image(&mut rng, spec.width, spec.height, 1, 255.0, |v| v as u8);
         let plan = gpu().plan(&m, interp, &[spec], Routing::Stream).unwrap();
-        assert!(plan.routes().all(|r| r == gpu().route_for(&spec, Routing::Stream)));
+        let route = if interp == Interp::Lanczos3 { Route::Buffer } else { gpu().route_for(&spec, Routing::Stream) };
+        assert!(plan.routes().all(|r| r == route), "{interp:?}: {:?}", plan.routes().collect::<Vec<_>>());
         let mut got = vec![0u8; spec.output_len()];
         gpu().run(&plan, &[&src], &mut [&mut got]).unwrap();
         let to64 = |a: [f32; 2]| DVec2::new(f64::from(a[0]), f64::from(a[1]));

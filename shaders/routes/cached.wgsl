@@ -15,11 +15,13 @@
 // them on upload). A plane of 16-bit samples (BPP 2, an r16uint source) keeps `footprint16`'s
 // fractions in its weight words (x | y << 16) and mixes in f32 as `sample16` does, so that it
 // gives the other routes' samples; its frames are one lens (the dual blend's bits are not free).
-// The wide kernels (bicubic, Lanczos-3) keep the same fractions, their texel word the top-left
-// texel of the 2 x 2 footprint as bilinear's, and gather their 4 x 4 (6 x 6) taps 2 x 2 at a
-// time from the layer, whose margins hold the columns they reach past the strip; the weights
-// are worked out each frame from the fractions, and the sums are `kernel_sample8`'s (the same
-// bytes as the other routes); one lens too.
+// Bicubic keeps `wide_footprint`'s fractions (x | y << 13), its texel word the top-left texel
+// of the 2 x 2 footprint as bilinear's, and gathers its 4 x 4 taps 2 x 2 at a time from the
+// layer, whose margins hold the columns they reach past the strip; the weights are worked out
+// each frame from the fractions, and the sums are `kernel_sample8`'s (the same bytes as the
+// other routes). Its weight words' top six bits are free for a dual frame's blend, as 8-bit
+// bilinear's are. (Lanczos-3 takes the buffer route: in this form its frames came out black
+// from some pixel on, eight rows at a time, on lavapipe; benches/NOTES.md, step 66.)
 //
 // A dual frame's map has a second layer of the same layout below the first (from row
 // 2 params.dst.y): where a pixel blends the two lenses, the first layer holds the front lens's
@@ -55,15 +57,15 @@ fn seam_lists(blocks: u32) -> u32 {
 // The texel word of a pixel outside the circle.
 const NO_SOURCE: u32 = 0xffffffffu;
 
-// Whether the kernel is a wide one (bicubic, Lanczos-3), whose taps reach `wide_reach()` texels
-// before the footprint's top-left one and `wide_reach() + 1` after it.
-fn wide() -> bool {
-    return INTERP == INTERP_BICUBIC || INTERP == INTERP_LANCZOS3;
+// Whether the kernel is bicubic, whose taps reach `wide_reach()` texels before the footprint's
+// top-left one and `wide_reach() + 1` after it (Lanczos-3 does not take this route).
+fn bicubic() -> bool {
+    return INTERP == INTERP_BICUBIC;
 }
 
 // The map's texel word for texel c of the image (-1 allowed on either axis; for a dual frame
 // of the back lens's half where `back`): x + 1 in its strip's layer (9 bits; the layer begins
-// with the wide kernels' margin of `wide_reach()` columns, then its strip of params.dst.w
+// with bicubic's margin of `wide_reach()` columns, then its strip of params.dst.w
 // pixels), the strip (7 bits), y + 1 (Strips in src/gpu/routes/cached.rs: each half of a dual
 // frame is cut on its own).
 fn strip_word(c: vec2<i32>, back: bool) -> u32 {
@@ -74,7 +76,7 @@ fn strip_word(c: vec2<i32>, back: bool) -> u32 {
     let first = select(0, (split + w - 1) / w, back);
     let x = c.x - lo;
     let s = min(max(x, 0) / w, (hi - lo - 1) / w);
-    let margin = select(0, wide_reach(), wide());
+    let margin = select(0, wide_reach(), bicubic());
     return u32(x - s * w + margin + 1) | (u32(first + s) << 9u) | (u32(c.y + 1) << 16u);
 }
 
@@ -90,7 +92,13 @@ fn lens_words(plane_q: vec2<f32>, back: bool) -> vec2<u32> {
     if INTERP == INTERP_NEAREST {
         return vec2<u32>(strip_word(clamp(vec2<i32>(floor(q)), half_lo, half_hi), back), 0u);
     }
-    if BPP == 2u || wide() {
+    if bicubic() {
+        // 13 bits each way, the top six free for a dual frame's blend.
+        let f = wide_footprint(q);
+        let t = clamp(f.texel, half_lo - vec2<i32>(1), half_hi);
+        return vec2<u32>(strip_word(t, back), f.weight.x | (f.weight.y << 13u));
+    }
+    if BPP == 2u {
         let f = footprint16(q);
         let t = clamp(f.texel, half_lo - vec2<i32>(1), half_hi);
         return vec2<u32>(strip_word(t, back), f.weight.x | (f.weight.y << 16u));
@@ -203,12 +211,12 @@ fn map_group(id: vec2<u32>, layer: u32, inv: Inverse) -> Group {
     return Group(t.wzxy, w.wzxy);
 }
 
-// A wide kernel's sum from a pixel's map words (its footprint's gather coordinates c in the
+// Bicubic's sum from a pixel's map words (its footprint's gather coordinates c in the
 // layer, and its fractions), the taps gathered 2 x 2 from the layer (a layer's margins and
 // the texture's edges clamp them as texel loads would) and summed as `kernel_sample8` and
 // `kernel_sample16` do.
 fn cached_kernel(c: vec2<u32>, layer: u32, weight: u32, inv: Inverse) -> vec4<f32> {
-    let t = taps_at(vec2<i32>(0), vec2<u32>(weight & 0xffffu, weight >> 16u));
+    let t = taps_at(vec2<i32>(0), vec2<u32>(weight & 0x1fffu, (weight >> 13u) & 0x1fffu));
     let first = vec2<f32>(c) - vec2<f32>(f32(wide_reach()));
     var v = vec4<f32>(0.0);
     for (var by = 0; by < t.n; by += 2) {
@@ -233,7 +241,7 @@ fn cached_value(texel: u32, weight: u32, inv: Inverse) -> u32 {
     let c = select(vec2<u32>(1u), vec2<u32>(texel & 0x1ffu, texel >> 16u), inside);
     let layer = select(0u, (texel >> 9u) & 0x7fu, inside);
     var v: u32;
-    if wide() {
+    if bicubic() {
         let k = cached_kernel(c, layer, weight, inv);
         if BPP == 2u {
             v = u32(floor(clamp(k.x, 0.0, params.peak.x) + 0.5));

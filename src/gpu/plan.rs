@@ -105,10 +105,10 @@ impl Remapper {
         }
         // The cached route's map holds one footprint a pixel: antialiasing takes the buffer
         // route, and so does a dual frame whose map's two layers are taller than a texture or
-        // whose weight words have no bits free for the blend (16-bit samples and wide kernels
-        // keep their fractions in 16 bits each).
+        // whose samples are 16-bit (the seam pass blends 8-bit words, and 16-bit bilinear's
+        // weight words have no bits free for the blend).
         let side = self.ctx.max_side();
-        let dual_fits = planes.iter().all(|p| 4 * p.out_height <= side && p.format != PlaneFormat::Gray16) && !sampling.interp.is_wide();
+        let dual_fits = planes.iter().all(|p| 4 * p.out_height <= side && p.format != PlaneFormat::Gray16);
         let cacheable = sampling.cacheable() && (mapping.dual.is_none() || dual_fits);
         let routes: Vec<Route> = planes
             .iter()
@@ -118,7 +118,7 @@ impl Remapper {
             })
             .collect();
         if !cacheable && routes.contains(&Route::Cached) {
-            return Err(Error::Unsupported(format!("the cached route samples without antialiasing (a dual frame's map at most half a texture high, of 8-bit samples, nearest or bilinear), not {sampling:?}")));
+            return Err(Error::Unsupported(format!("the cached route samples without antialiasing (a dual frame's map at most half a texture high, of 8-bit samples), not {sampling:?}")));
         }
         for (p, &r) in planes.iter().zip(&routes) {
             let ok = match r {

@@ -36,8 +36,8 @@ pub(in crate::gpu) const MAX_STRIPS: u32 = 128;
 /// columns `s * width - reach ..= (s + 1) * width + reach`, those outside the piece repeating
 /// its first or last column, so that the taps of a pixel whose footprint's top-left texel lies
 /// in strip `s` lie in its layer, as clamp to the piece's edge would make them: `reach` is 0
-/// for the 2 x 2 footprints of nearest and bilinear, the taps a wide kernel has before that
-/// texel (1 for bicubic's 4 x 4, 2 for Lanczos-3's 6 x 6) for the others. The map's texel
+/// for the 2 x 2 footprints of nearest and bilinear, 1 for bicubic's 4 x 4 taps (the route's
+/// only wide kernel: [`crate::Sampling::cacheable`]). The map's texel
 /// words hold the texel's place in its layer plus one (9 bits), the layer (7 bits) and y + 1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(in crate::gpu) struct Strips {
@@ -62,7 +62,7 @@ impl Strips {
         if route != Route::Cached {
             return None;
         }
-        let reach = if interp.is_wide() { interp.taps() as u32 / 2 - 1 } else { 0 };
+        let reach = if interp == Interp::Bicubic { 1 } else { 0 };
         // Two pieces take at most two strips more than the width over the strip's width.
         let (split, most) = match first_back {
             None => (spec.width, MAX_STRIPS),
@@ -229,14 +229,13 @@ mod tests {
     /// Every source width the devices take is cut into at most 128 strips (the map's texel
     /// words have 7 bits for the strip) whose layers are at most 511 texels wide (9 bits for
     /// a texel's place plus one), which cover it with no strip left empty, 127 px wide up to
-    /// 16256 px for nearest and bilinear (125 and 123 px with the margins of bicubic and
-    /// Lanczos-3, layers of 128 texels, up to 16000 and 15744 px); and so is each half of a
-    /// dual frame, wherever the split falls.
+    /// 16256 px for nearest and bilinear (125 px with bicubic's margins, layers of 128 texels,
+    /// up to 16000 px); and so is each half of a dual frame, wherever the split falls.
     #[test]
     fn strips_fit_the_texel_word() {
         use crate::gpu::{Interp, PlaneFormat, PlaneSpec, Route, Strips};
-        for (interp, reach) in [(Interp::Nearest, 0), (Interp::Bilinear, 0), (Interp::Bicubic, 1), (Interp::Lanczos3, 2)] {
-            for width in [1, 2, 122, 123, 126, 127, 128, 255, 1001, 1920, 4096, 15744, 15745, 16000, 16001, 16256, 16257, 16383, 16384, 32768] {
+        for (interp, reach) in [(Interp::Nearest, 0), (Interp::Bilinear, 0), (Interp::Bicubic, 1)] {
+            for width in [1, 2, 124, 125, 126, 127, 128, 255, 1001, 1920, 4096, 16000, 16001, 16256, 16257, 16383, 16384, 32768] {
                 let spec = PlaneSpec { width, height: 8, out_width: 8, out_height: 8, scale: [1.0; 2], offset: [0.0; 2], fill: [0.0; 4], peak: 255.0, format: PlaneFormat::Rgba8, window: None };
                 assert_eq!(Strips::of(&spec, Route::Buffer, interp, None), None);
                 let s = Strips::of(&spec, Route::Cached, interp, None).unwrap();
