@@ -92,9 +92,10 @@ pub fn check_output(input: &Path, output: &Path, format: ImageFormat, color: ima
 }
 
 /// The most pixel bytes a TIFF file holds here: its offsets are 32-bit (defish writes classic
-/// TIFF, not BigTIFF), and the tags, the strips' tables, the ICC profile and the EXIF follow
-/// the pixels (16 MiB left for them).
-pub const TIFF_MAX_PIXEL_BYTES: u64 = u32::MAX as u64 - (16 << 20);
+/// TIFF, not BigTIFF), and the tags, the strips' tables (8 bytes a strip of about 1 MB), the
+/// ICC profile and the EXIF follow the pixels (4 MiB left for them: an 18900² float map, 4.29
+/// GB, is written).
+pub const TIFF_MAX_PIXEL_BYTES: u64 = u32::MAX as u64 - (4 << 20);
 
 /// Checks before any work that a `width × height` picture of `bytes_per_pixel` fits the file
 /// format `format` (`instead`: the format to suggest where it does not): a TIFF file holds at
@@ -103,9 +104,8 @@ pub fn check_fits(output: &Path, format: ImageFormat, width: u32, height: u32, b
     let bytes = u64::from(width) * u64::from(height) * bytes_per_pixel;
     if format == ImageFormat::Tiff && bytes > TIFF_MAX_PIXEL_BYTES {
         return Err(Error::Unsupported(format!(
-            "a {width}x{height} output of {bytes_per_pixel} bytes a pixel is {:.2} GB, more than a TIFF file can hold ({:.2} GB: its offsets are 32-bit); write {} as {instead}, or make it smaller with --size",
+            "a {width}x{height} output of {bytes_per_pixel} bytes a pixel is {bytes} bytes ({:.2} GB), more than the {TIFF_MAX_PIXEL_BYTES} bytes of pixels a TIFF file can hold (its offsets are 32-bit); write {} as {instead}, or make it smaller with --size",
             bytes as f64 * 1e-9,
-            TIFF_MAX_PIXEL_BYTES as f64 * 1e-9,
             output.display()
         )));
     }
