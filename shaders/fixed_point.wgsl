@@ -29,9 +29,15 @@ fn footprint(q: vec2<f32>) -> Footprint {
 // that the cached route's map, which keeps them as a word (x | y << 16), gives the same
 // samples: exact in f32, and the rounding moves a sample by at most one 16-bit level.
 fn footprint16(q: vec2<f32>) -> Footprint {
+    return footprint_bits(q, 16u);
+}
+
+// The footprint of position q with its fractions in steps of 2^-bits, rounded, at most
+// (2^bits - 1) / 2^bits (no carry into the next texel).
+fn footprint_bits(q: vec2<f32>, bits: u32) -> Footprint {
     let r = q - vec2<f32>(0.5);
     let r0 = floor(r);
-    let w = min(vec2<u32>(floor((r - r0) * 65536.0 + vec2<f32>(0.5))), vec2<u32>(65535u));
+    let w = min(vec2<u32>(floor((r - r0) * f32(1u << bits) + vec2<f32>(0.5))), vec2<u32>((1u << bits) - 1u));
     return Footprint(vec2<i32>(r0), w);
 }
 

@@ -304,31 +304,23 @@ fn wide_reach() -> i32 {
     return wide_taps() / 2 - 1;
 }
 
-// Steps a pixel of a wide kernel's fractions (13 bits each way: the cached route's weight words
-// keep both and the dual blend's six bits).
-const WIDE_STEPS: f32 = 8192.0;
+// Bits of a wide kernel's fractions each way: the cached route's weight words keep both and a
+// dual frame's six bits of blend.
+const WIDE_BITS: u32 = 13u;
 
-// Where a position falls among the texels for a wide kernel: the top-left texel of its 2 x 2
-// footprint, as bilinear's, and its fractions in steps of 1 / WIDE_STEPS (rounded, at most
-// 8191/8192), on every route, so that the cached route's map, which keeps them as a word
-// (x | y << 13), gives the same weights (at most 2^-14 px from the f32 position, which at 4096
-// px carries 2^-12 of rounding itself).
-fn wide_footprint(q: vec2<f32>) -> Footprint {
-    let r = q - vec2<f32>(0.5);
-    let r0 = floor(r);
-    let w = min(vec2<u32>(floor((r - r0) * WIDE_STEPS + vec2<f32>(0.5))), vec2<u32>(u32(WIDE_STEPS) - 1u));
-    return Footprint(vec2<i32>(r0), w);
-}
-
+// A wide kernel's taps at position q: its footprint's top-left texel, as bilinear's, and the
+// fractions in steps of 2^-WIDE_BITS (`footprint_bits`) on every route, so that the cached
+// route's map, which keeps them as a word (x | y << WIDE_BITS), gives the same weights (at most
+// 2^-14 px from the f32 position, which at 4096 px carries 2^-12 of rounding itself).
 fn taps(q: vec2<f32>) -> Taps {
-    let f = wide_footprint(q);
+    let f = footprint_bits(q, WIDE_BITS);
     return taps_at(f.texel, f.weight);
 }
 
 // The taps around texel `texel` (at or before the position) at fractions `weight` (steps of
-// 1 / WIDE_STEPS).
+// 2^-WIDE_BITS).
 fn taps_at(texel: vec2<i32>, weight: vec2<u32>) -> Taps {
-    let f = vec2<f32>(weight) * (1.0 / WIDE_STEPS);
+    let f = vec2<f32>(weight) * (1.0 / f32(1u << WIDE_BITS));
     return Taps(texel - vec2<i32>(wide_reach()), wide_taps(), axis_weights(f.x), axis_weights(f.y));
 }
 

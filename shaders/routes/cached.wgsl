@@ -15,7 +15,7 @@
 // them on upload). A plane of 16-bit samples (BPP 2, an r16uint source) keeps `footprint16`'s
 // fractions in its weight words (x | y << 16) and mixes in f32 as `sample16` does, so that it
 // gives the other routes' samples; its frames are one lens (the dual blend's bits are not free).
-// Bicubic keeps `wide_footprint`'s fractions (x | y << 13), its texel word the top-left texel
+// Bicubic keeps `taps`' fractions (x | y << WIDE_BITS), its texel word the top-left texel
 // of the 2 x 2 footprint as bilinear's, and gathers its 4 x 4 taps 2 x 2 at a time from the
 // layer, whose margins hold the columns they reach past the strip; the weights are worked out
 // each frame from the fractions, and the sums are `kernel_sample8`'s (the same bytes as the
@@ -92,16 +92,13 @@ fn lens_words(plane_q: vec2<f32>, back: bool) -> vec2<u32> {
     if INTERP == INTERP_NEAREST {
         return vec2<u32>(strip_word(clamp(vec2<i32>(floor(q)), half_lo, half_hi), back), 0u);
     }
-    if bicubic() {
-        // 13 bits each way, the top six free for a dual frame's blend.
-        let f = wide_footprint(q);
+    if bicubic() || BPP == 2u {
+        // Bicubic's fractions in WIDE_BITS each way (the top six bits free for a dual frame's
+        // blend), 16-bit bilinear's in 16.
+        let bits = select(16u, WIDE_BITS, bicubic());
+        let f = footprint_bits(q, bits);
         let t = clamp(f.texel, half_lo - vec2<i32>(1), half_hi);
-        return vec2<u32>(strip_word(t, back), f.weight.x | (f.weight.y << 13u));
-    }
-    if BPP == 2u {
-        let f = footprint16(q);
-        let t = clamp(f.texel, half_lo - vec2<i32>(1), half_hi);
-        return vec2<u32>(strip_word(t, back), f.weight.x | (f.weight.y << 16u));
+        return vec2<u32>(strip_word(t, back), f.weight.x | (f.weight.y << bits));
     }
     let f = footprint(q);
     let t = clamp(f.texel, half_lo - vec2<i32>(1), half_hi);
@@ -216,7 +213,8 @@ fn map_group(id: vec2<u32>, layer: u32, inv: Inverse) -> Group {
 // the texture's edges clamp them as texel loads would) and summed as `kernel_sample8` and
 // `kernel_sample16` do.
 fn cached_kernel(c: vec2<u32>, layer: u32, weight: u32, inv: Inverse) -> vec4<f32> {
-    let t = taps_at(vec2<i32>(0), vec2<u32>(weight & 0x1fffu, (weight >> 13u) & 0x1fffu));
+    let low = (1u << WIDE_BITS) - 1u;
+    let t = taps_at(vec2<i32>(0), vec2<u32>(weight & low, (weight >> WIDE_BITS) & low));
     let first = vec2<f32>(c) - vec2<f32>(f32(wide_reach()));
     var v = vec4<f32>(0.0);
     for (var by = 0; by < t.n; by += 2) {
