@@ -26,7 +26,7 @@ demo: vulkan build
 test: vulkan
 	$(CARGO) test
 
-# Re-renders the pictures in assets/ that the README shows.
+# Re-renders the pictures in assets/ that the README shows (the view path's frames need ffmpeg).
 HARD_CIRCLE := 655.5,392,470
 assets: vulkan build
 	$(DEFISH) synth assets/demo-fisheye.png --canvas 1600x1200 --circle $(DEMO_CIRCLE) --fov $(DEMO_FOV)
@@ -49,6 +49,11 @@ assets: vulkan build
 	$(DEFISH) synth assets/demo-dual-dim.jpg --dual --canvas 1280x640 --fov 190 --back-rotation 3,-2,1 --back-exposure 0.7,0.75,0.85
 	$(DEFISH) correct --dual assets/demo-dual-dim.jpg -o assets/demo-dual-seam-exposure.jpg --back-rotation 3,-2,1 --projection perspective --yaw 90 --pitch -10 --hfov 40 --size 480x320
 	$(DEFISH) correct --dual assets/demo-dual-dim.jpg -o assets/demo-dual-seam-matched.jpg --back-rotation 3,-2,1 --match-exposure --projection perspective --yaw 90 --pitch -10 --hfov 40 --size 480x320
+	ffmpeg -v error -loop 1 -i assets/demo-fisheye.png -frames:v 31 -pix_fmt yuv444p -f yuv4mpegpipe - \
+		| $(DEFISH) stream --format y4m --circle $(DEMO_CIRCLE) --fov $(DEMO_FOV) --projection perspective \
+			--out-size 320x240 --view-path assets/demo-pan.csv \
+		| ffmpeg -v error -y -f yuv4mpegpipe -i - -vf "select='not(mod(n\,10))',tile=4x1:padding=6:color=white" \
+			-frames:v 1 -q:v 3 assets/demo-view-path.jpg
 	$(DEFISH) synth assets/hard-fisheye.jpg --canvas 1280x800 --circle $(HARD_CIRCLE) --fov 190 \
 		--dark-floor --vignette 0.6 --noise 6
 	$(DEFISH) detect assets/hard-fisheye.jpg --overlay assets/hard-overlay.jpg

@@ -323,11 +323,11 @@ impl DualArgs {
             Some((front, back)) => (front, setup::DualLenses::Calibrated(back)),
             None => (chain.lens_choice(DUAL_FOV)?, setup::DualLenses::Ideal(self.circles)),
         };
-        // Out of range is a usage error (SPEC §9): at once for ideal lenses, whose overlap the
-        // options give; a calibrated pair's is checked against its files' lenses.
-        let alpha = match lens {
-            LensChoice::Ideal { fov_deg, .. } => fov_deg.to_radians(),
-            LensChoice::Calibrated { .. } => f64::INFINITY,
+        // Out of range is a usage error (SPEC §9): the overlap is the smaller lens's field of
+        // view past 180°, given by --fov or by the pair's calibration files.
+        let alpha = match &lenses {
+            setup::DualLenses::Calibrated(back) => lens.fov().min(back.fov()),
+            setup::DualLenses::Ideal(_) => lens.fov(),
         };
         setup::blend_width(self.blend, alpha).map_err(|e| usage(&e.to_string()))?;
         let choice = setup::DualChoice {

@@ -74,6 +74,19 @@ impl LensChoice {
         }
     }
 
+    /// The field of view in radians: `--fov` for an ideal lens; a calibrated lens's
+    /// `min(2·theta_max, 360°)` (SPEC §8; its fold does not move when the file is scaled to a
+    /// picture), within `--fov` where that is given.
+    pub fn fov(&self) -> f64 {
+        match self {
+            LensChoice::Ideal { fov_deg, .. } => fov_deg.to_radians(),
+            LensChoice::Calibrated { calib, fov_deg } => {
+                let fov = (2.0 * calib.model.theta_max()).min(2.0 * PI);
+                fov_deg.map_or(fov, |f| fov.min(f.to_radians()))
+            }
+        }
+    }
+
     /// The lens for a `width × height` picture: `circle` for an ideal lens; a calibration
     /// scaled to the picture, its fold and `--fov` applied.
     pub fn lens(&self, circle: Option<Circle>, width: u32, height: u32) -> Result<Lens, crate::Error> {
@@ -198,7 +211,7 @@ pub fn blend_width(blend_deg: Option<f64>, alpha: f64) -> Result<f64, ParamError
         None => Ok(overlap),
         Some(b) if b < 0.0 || !b.is_finite() => Err(ParamError::Range(format!("--blend {b}° must be 0 or more"))),
         Some(b) if b.to_radians() > overlap + 1e-9 => Err(ParamError::Range(format!(
-            "--blend {b}° is wider than the lenses' overlap, {:.1}° (--fov minus 180°)",
+            "--blend {b}° is wider than the lenses' overlap, {:.1}° (the smaller field of view minus 180°)",
             overlap.to_degrees()
         ))),
         Some(b) => Ok(b.to_radians()),

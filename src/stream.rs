@@ -519,9 +519,13 @@ impl Shape {
         let luma = || GrayImage::from_raw(w, h, frame[..(w * h) as usize].to_vec()).expect("frame size");
         match &self.kind {
             // (Planar YUV formats are Kind::Yuv from the start.)
-            Kind::Yuv { chroma, .. } if chroma.bits > 8 => {
+            // Deep samples at the low end of their 16 bits (1023 is 10-bit white) brought to
+            // the full range, as the detector reads 16-bit pictures; p010le's are there already.
+            Kind::Yuv { chroma, nv12, .. } if chroma.bits > 8 => {
                 let n = (w * h) as usize;
-                DynamicImage::ImageLuma16(ImageBuffer::from_raw(w, h, le16(&frame[..2 * n])).expect("frame size"))
+                let shift = if *nv12 { 0 } else { 16 - chroma.bits };
+                let luma = le16(&frame[..2 * n]).into_iter().map(|v| v.min(u16::MAX >> shift) << shift).collect();
+                DynamicImage::ImageLuma16(ImageBuffer::from_raw(w, h, luma).expect("frame size"))
             }
             Kind::Yuv { .. } | Kind::Raw(RawFormat::Gray) => luma().into(),
             Kind::Raw(RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Nv12) => luma().into(),

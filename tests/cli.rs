@@ -192,6 +192,9 @@ fn bad_input_is_refused_cleanly() {
     let max = defish::decode::Budget::CPU.max_side;
     let wide = d.join("wide.png");
     DynamicImage::ImageLuma8(image::ImageBuffer::new(max + 1, 2)).save(&wide).unwrap();
+    // A lens of a dual pair, calibrated on its half of the frame (an equidistant lens: k = 0).
+    let half = d.join("half.yaml");
+    std::fs::write(&half, "%YAML:1.0\n---\nimage_width: 100\nimage_height: 150\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 27., 0., 49.5, 0., 27., 74.5, 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 4\n   cols: 1\n   dt: d\n   data: [ 0., 0., 0., 0. ]\n").unwrap();
     let out = d.join("out.png");
     let (g, o) = (p(&good), p(&out));
     let c = "100,75,70";
@@ -211,6 +214,7 @@ fn bad_input_is_refused_cleanly() {
         ("circle outside", args(&["correct", g, "-o", o, "--circle", "-500,75,70"]), 1, "outside"),
         ("blend negative", args(&["correct", g, "-o", o, "--dual", "--circles", "50,75,45:150,75,45", "--blend", "-1"]), 2, "--blend -1"),
         ("blend past the overlap", args(&["correct", g, "-o", o, "--dual", "--circles", "50,75,45:150,75,45", "--blend", "12"]), 2, "overlap, 10.0"),
+        ("blend past a calibrated pair's overlap", args(&["correct", g, "-o", o, "--dual", "--calib", p(&half), "--calib", p(&half), "--fov", "196", "--blend", "17"]), 2, "overlap, 16.0"),
         ("calibration file that never ends", args(&["correct", g, "-o", o, "--calib", "/dev/zero"]), 1, "more than 64 mib"),
         ("calibration file not text", args(&["correct", g, "-o", o, "--calib", g]), 1, "not utf-8"),
         ("map beyond what defish writes", args(&["map", "-o", p(&d.join("m.exr")), "--source-size", "64x48", "--circle", "32,24,20", "--size", "32769x100"]), 1, "at most 32768"),

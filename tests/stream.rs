@@ -557,6 +557,62 @@ fn deep_yuv_stays_deep() {
     }
 }
 
+/// The circle `-v` reports for a stream whose circle was detected.
+fn detected_circle(stderr: &[u8]) -> Circle {
+    let text = String::from_utf8_lossy(stderr);
+    let at = text.find("circle (").unwrap_or_else(|| panic!("no circle in: {text}"));
+    let rest = &text[at + 8..];
+    let (centre, rest) = rest.split_once(") r ").unwrap();
+    let (cx, cy) = centre.split_once(", ").unwrap();
+    let r = rest.split(',').next().unwrap();
+    assert!(rest.contains("detected on frame 1"), "{text}");
+    Circle::new(cx.parse().unwrap(), cy.parse().unwrap(), r.parse().unwrap())
+}
+
+/// A deep stream's circle is found on its luma as an 8-bit one's is: 10-bit samples are the
+/// low bits of their 16 (p010le's the top ones), which the detector, reading 16-bit pictures
+/// at full range, took for a black frame until they were brought to it.
+#[test]
+fn deep_yuv_circles_are_detected() {
+    let (w, h) = (W, H);
+    let luma10: Vec<u16> = synth::fisheye(w, h, &circle(), 190.0).pixels().map(|p| u16::from(p[1]) * 4 + (u16::from(p[0]) & 3)).collect();
+    let chroma_len = (w.div_ceil(2) * h.div_ceil(2)) as usize;
+    let planar = |luma: &[u16], shift: u32| -> Vec<u8> {
+        luma.iter().map(|v| v << shift).chain(std::iter::repeat_n(512u16 << shift, 2 * chroma_len)).flat_map(u16::to_le_bytes).collect()
+    };
+    let mut y4m8 = format!("YUV4MPEG2 W{w} H{h} F25:1 C420jpeg\nFRAME\n").into_bytes();
+    y4m8.extend(luma10.iter().map(|v| (v >> 2) as u8));
+    y4m8.extend(std::iter::repeat_n(128u8, 2 * chroma_len));
+    let mut y4m10 = format!("YUV4MPEG2 W{w} H{h} F25:1 C420p10\nFRAME\n").into_bytes();
+    y4m10.extend(planar(&luma10, 0));
+    let size = format!("{w}x{h}");
+    let runs: [(&str, Vec<&str>, Vec<u8>); 4] = [
+        ("8-bit y4m", vec!["--format", "y4m"], y4m8),
+        ("C420p10", vec!["--format", "y4m"], y4m10),
+        ("yuv420p10le", vec!["--size", &size, "--pix-fmt", "yuv420p10le"], planar(&luma10, 0)),
+        // (p010le's chroma is interleaved; a constant plane is the same bytes either way.)
+        ("p010le", vec!["--size", &size, "--pix-fmt", "p010le"], planar(&luma10, 6)),
+    ];
+    let truth = circle();
+    let mut found = Vec::new();
+    for (name, format, input) in &runs {
+        let mut args = vec!["-v", "stream", "--fov", "190"];
+        args.extend(format);
+        let o = run(BIN, &args, input);
+        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let c = detected_circle(&o.stderr);
+        eprintln!("{name}: {c:?}");
+        found.push(c);
+    }
+    // The synthetic rim is sharp: measured within 0.01 px of the truth (-v prints two
+    // decimals), the same at every depth.
+    let off = |a: &Circle, b: &Circle| (a.cx - b.cx).abs().max((a.cy - b.cy).abs()).max((a.radius - b.radius).abs());
+    for (c, (name, ..)) in found.iter().zip(&runs) {
+        assert!(off(c, &truth) < 0.05, "{name}: {c:?}, the circle is {truth:?}");
+        assert!(off(c, &found[0]) < 0.03, "{name}: {c:?}, the 8-bit stream's {:?}", found[0]);
+    }
+}
+
 /// Wide kernels overshoot at hard edges; a 10-bit stream's samples are clamped to 1023, its
 /// depth's largest value, not to 65535: hard-edged luma at full level through bicubic and
 /// Lanczos-3, every sample within range and within a level of the f64 reference clamped alike.

@@ -430,7 +430,7 @@ impl Lens {
     pub fn describe(&self) -> String {
         match self {
             Lens::Ideal { kind, circle, fov } => format!(
-                "{} lens, circle ({}, {}) r {}, fov {}",
+                "{} lens, circle ({:.2}, {:.2}) r {:.2}, fov {}",
                 kind.name(),
                 circle.cx,
                 circle.cy,
