@@ -233,6 +233,20 @@ fn decode_error(name: &str, source: image::ImageError) -> Error {
     };
     if early {
         Error::Truncated { name: name.to_owned() }
+    } else if let E::Unsupported(u) = &source {
+        match u.kind() {
+            // The decoder's own words name no format ("the color type `Unknown(32)`").
+            image::error::UnsupportedErrorKind::Color(c) => {
+                let what = match c {
+                    image::ExtendedColorType::Unknown(bits) => format!("{bits} bits a pixel"),
+                    other => format!("{other:?}"),
+                };
+                Error::Unsupported(format!(
+                    "cannot read image {name}: its pixel format ({what}) is not one its decoder reads; save it with 8 or 16 bits a channel"
+                ))
+            }
+            _ => Error::Decode { name: name.to_owned(), source },
+        }
     } else {
         Error::Decode { name: name.to_owned(), source }
     }

@@ -1039,8 +1039,25 @@ pub fn tangent_seed(img: &DynamicImage, rotations: usize) -> Result<Circle, NoCi
 /// which half (`true` for the back) and why.
 pub fn detect_dual(img: &DynamicImage) -> Result<(Detection, Detection), (bool, NoCircle)> {
     let split = img.width() / 2;
+    // A circle fitted to the rim seen in one half but centred outside it, or on its edge, is
+    // one circle across the frame (a single fisheye picture), not one of two side by side
+    // (whose centres lie a radius or so inside their halves).
+    let within = |d: Detection, width: u32, back: bool| {
+        let c = d.circle;
+        let margin = c.radius / 4.0;
+        if c.cx >= margin && c.cx <= f64::from(width) - margin {
+            return Ok(d);
+        }
+        let at = if back { c.cx + f64::from(split) } else { c.cx };
+        Err((back, NoCircle::NoRim(format!(
+            "the rim seen there fits a circle centred outside that half or on its edge, ({at:.2}, {:.2}) r {:.2} in the frame: one picture across the frame, not two side by side",
+            c.cy, c.radius
+        ))))
+    };
     let front = detect(&img.crop_imm(0, 0, split, img.height())).map_err(|e| (false, e))?;
-    let mut back = detect(&img.crop_imm(split, 0, img.width() - split, img.height())).map_err(|e| (true, e))?;
+    let front = within(front, split, false)?;
+    let back = detect(&img.crop_imm(split, 0, img.width() - split, img.height())).map_err(|e| (true, e))?;
+    let mut back = within(back, img.width() - split, true)?;
     let dx = f64::from(split);
     back.circle.cx += dx;
     back.seed.cx += dx;

@@ -192,6 +192,8 @@ fn bad_input_is_refused_cleanly() {
     let max = defish::decode::Budget::CPU.max_side;
     let wide = d.join("wide.png");
     DynamicImage::ImageLuma8(image::ImageBuffer::new(max + 1, 2)).save(&wide).unwrap();
+    // A 32-bit float gray TIFF (which the image crate's TIFF decoder does not read).
+    std::fs::write(d.join("float.tif"), float_gray_tiff(8, 4)).unwrap();
     // A lens of a dual pair, calibrated on its half of the frame (an equidistant lens: k = 0).
     let half = d.join("half.yaml");
     std::fs::write(&half, "%YAML:1.0\n---\nimage_width: 100\nimage_height: 150\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 27., 0., 49.5, 0., 27., 74.5, 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 4\n   cols: 1\n   dt: d\n   data: [ 0., 0., 0., 0. ]\n").unwrap();
@@ -203,6 +205,7 @@ fn bad_input_is_refused_cleanly() {
         ("empty input", args(&["correct", p(&d.join("empty.png")), "-o", o, "--circle", c]), 1, "empty"),
         ("truncated input", args(&["correct", p(&d.join("truncated.png")), "-o", o, "--circle", c]), 1, "truncated.png"),
         ("not an image", args(&["correct", p(&d.join("text.png")), "-o", o, "--circle", c]), 1, "not an image"),
+        ("float gray TIFF", args(&["correct", p(&d.join("float.tif")), "-o", o, "--circle", "4,2,2"]), 1, "its pixel format (32 bits a pixel) is not one its decoder reads"),
         ("unknown output extension", args(&["correct", g, "-o", p(&d.join("out.xyz")), "--circle", c]), 1, ".xyz"),
         ("output is the input", args(&["correct", g, "-o", g, "--circle", c]), 1, "is the input"),
         ("fov zero", args(&["correct", g, "-o", o, "--circle", c, "--fov", "0"]), 2, "fov"),
@@ -238,6 +241,27 @@ fn bad_input_is_refused_cleanly() {
     let o2 = defish(&["correct", g, "-o", o, "--circle", "-500,75,70"]);
     assert_eq!(o2.status.code(), Some(1));
     assert_eq!(std::fs::read(&out).unwrap(), b"keep me");
+}
+
+/// A little-endian baseline TIFF of `w × h` 32-bit float gray samples, one strip.
+fn float_gray_tiff(w: u32, h: u32) -> Vec<u8> {
+    let data_at = 8u32;
+    let data_len = w * h * 4;
+    let mut t = b"II*\0".to_vec();
+    let ifd_at = data_at + data_len;
+    t.extend(ifd_at.to_le_bytes());
+    t.extend((0..w * h).flat_map(|i| (i as f32 / (w * h) as f32).to_le_bytes()));
+    // (tag, type 3 short or 4 long, value)
+    let tags: [(u16, u16, u32); 10] = [(256, 4, w), (257, 4, h), (258, 3, 32), (259, 3, 1), (262, 3, 1), (273, 4, data_at), (277, 3, 1), (278, 4, h), (279, 4, data_len), (339, 3, 3)];
+    t.extend((tags.len() as u16).to_le_bytes());
+    for (tag, kind, value) in tags {
+        t.extend(tag.to_le_bytes());
+        t.extend(kind.to_le_bytes());
+        t.extend(1u32.to_le_bytes());
+        t.extend(value.to_le_bytes());
+    }
+    t.extend(0u32.to_le_bytes());
+    t
 }
 
 fn args(a: &[&str]) -> Vec<String> {

@@ -359,6 +359,28 @@ fn defish(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_defish")).args(args).output().unwrap()
 }
 
+/// A single fisheye picture is not taken for a dual frame: each half sees part of one circle
+/// and the detector fits that circle in both, centred in neither half (the fit of the left
+/// half's rim lies at or past the middle line), so `detect --dual` and `correct --dual` say so
+/// and write nothing; the circle centred or off to one side alike.
+#[test]
+fn one_circle_across_the_frame_is_not_a_dual_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |path: &std::path::Path| path.to_str().unwrap().to_owned();
+    for cx in [500.0, 440.0, 560.0] {
+        let input = dir.path().join(format!("single-{cx}.png"));
+        DynamicImage::from(defish::synth::fisheye(1000, 500, &Circle::new(cx, 250.0, 240.0), 190.0)).save(&input).unwrap();
+        let out = defish(&["detect", "--dual", &p(&input)]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "circle at {cx}: {err}{}", String::from_utf8_lossy(&out.stdout));
+        assert!(err.contains("one picture across the frame, not two side by side"), "{err}");
+        let sphere = dir.path().join("sphere.png");
+        let out = defish(&["correct", "--dual", &p(&input), "-o", &p(&sphere)]);
+        assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(!sphere.exists());
+    }
+}
+
 /// The command line: `detect --dual` finds both circles; `correct --dual` with them and the
 /// rotation gives the library's picture; `stream --dual` gives it frame by frame, in rgb24 and
 /// in y4m (whose luma is `correct` of the luma).
