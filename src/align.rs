@@ -42,6 +42,15 @@ pub enum AlignError {
     /// Too few directions of the overlap fall inside both pictures.
     #[error("only {0} directions of the overlap fall inside both lenses' pictures")]
     TooFew(usize),
+    /// The overlap shows (next to) no detail in a lens's picture: a flat or black frame, where
+    /// every rotation agrees as well as any other.
+    #[error("the overlap shows no detail to align on in the {lens} lens's picture (its luma varies by {rms:.2} levels rms there, at least {MIN_DETAIL} are needed); pass --back-rotation")]
+    Featureless {
+        /// "front" or "back".
+        lens: &'static str,
+        /// The luma's standard deviation over the overlap (0-255 levels).
+        rms: f64,
+    },
     /// Too few directions of the overlap are below white in both pictures (a clipped sample
     /// says nothing of a lens's exposure).
     #[error("only {usable} of the overlap's {of} directions are below white in both lenses' pictures (clipped samples say nothing of exposure)")]
@@ -171,6 +180,19 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
             .collect()
     };
     let rms = |r: &[f64]| (r.iter().map(|v| v * v).sum::<f64>() / r.len() as f64).sqrt();
+    // Without detail in the overlap the rotation is not observable: the steps below would
+    // follow the rims' and the blur's leftovers (a flat frame was "aligned" 1.3° off).
+    let spread = |values: Vec<f64>| {
+        let mean = values.iter().sum::<f64>() / values.len() as f64;
+        rms(&values.iter().map(|v| v - mean).collect::<Vec<_>>())
+    };
+    let front_spread = spread(used.iter().map(|u| front_img.at(u.1)).collect());
+    let back_spread = spread(used.iter().map(|u| back_img.at(u.2)).collect());
+    for (lens, rms) in [("front", front_spread), ("back", back_spread)] {
+        if rms < MIN_DETAIL {
+            return Err(AlignError::Featureless { lens, rms });
+        }
+    }
     let start = crate::model::angles(back.rotation);
     let rms_before = rms(&residuals(&front_img, &back_img, back.rotation));
     let mut x = start;
@@ -224,7 +246,12 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
             }
         }
     }
-    let rms_after = rms(&residuals(&front_img, &back_img, rotation(x[0], x[1], x[2])));
+    let mut rms_after = rms(&residuals(&front_img, &back_img, rotation(x[0], x[1], x[2])));
+    // The steps made the blurred pictures agree; where the sharp ones agree less, the start
+    // stands.
+    if rms_after >= rms_before {
+        (x, rms_after) = (start, rms_before);
+    }
     Ok(Alignment { yaw_pitch_roll_deg: x.map(f64::to_degrees), rms_before, rms_after, samples: used.len() })
 }
 
@@ -316,6 +343,10 @@ fn overlap(mapping: &Mapping, back: &crate::geometry::Back, w: u32, h: u32) -> R
     }
     Ok(used)
 }
+
+/// The least detail (the luma's standard deviation over the overlap, 0-255 levels) in each
+/// lens's picture that an alignment is made on.
+const MIN_DETAIL: f64 = 2.0;
 
 /// The fewest directions of the overlap an alignment or an exposure match is made on (of the
 /// 8640 it tries).

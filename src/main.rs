@@ -32,6 +32,11 @@ enum Command {
     Correct(CorrectArgs),
     /// Write the correction as an STMap (32-bit float TIFF or OpenEXR) for Nuke, Resolve or
     /// After Effects: each output pixel's source position, and where it has one.
+    ///
+    /// With --dual (the circles given with --circles, or --calib twice) each pixel's source is
+    /// the lens that sees it nearer its own axis: a hard seam in the middle of the overlap, as
+    /// an STMap holds one source a pixel (--blend, --align and --match-exposure are for correct
+    /// and stream).
     Map(MapArgs),
     /// Find the image circle of a fisheye picture and print it.
     Detect(DetectArgs),
@@ -61,6 +66,8 @@ struct MapArgs {
     size: Option<(u32, u32)>,
     #[command(flatten)]
     chain: ChainArgs,
+    #[command(flatten)]
+    dual: DualArgs,
 }
 
 #[derive(clap::Args)]
@@ -313,12 +320,18 @@ impl DualArgs {
     /// The lens, view and sampler of `chain` and `sampling` (output `size`) with these dual
     /// options, checked: with --dual, --fov defaults to 190.
     fn with(&self, chain: &ChainArgs, sampling: &SamplingArgs, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice, defish::Sampling, Dual)> {
+        let sampling = sampling.sampling()?;
+        let (lens, view, dual) = self.chain(chain, size)?;
+        Ok((lens, view, sampling, dual))
+    }
+
+    /// [`DualArgs::with`] without the sampler.
+    fn chain(&self, chain: &ChainArgs, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice, Dual)> {
         if !self.dual {
             let (lens, view) = chain.choices(size)?;
-            return Ok((lens, view, sampling.sampling()?, None));
+            return Ok((lens, view, None));
         }
         let view = chain.view_choice(size)?;
-        let sampling = sampling.sampling()?;
         let (lens, lenses) = match chain.dual_calibrations()? {
             Some((front, back)) => (front, setup::DualLenses::Calibrated(back)),
             None => (chain.lens_choice(DUAL_FOV)?, setup::DualLenses::Ideal(self.circles)),
@@ -336,7 +349,7 @@ impl DualArgs {
             align: self.align,
             match_exposure: self.match_exposure,
         };
-        Ok((lens, view, sampling, Some((choice, lenses))))
+        Ok((lens, view, Some((choice, lenses))))
     }
 }
 
@@ -906,16 +919,41 @@ fn map(cli: &Cli, a: &MapArgs, log: &Log) -> anyhow::Result<()> {
         Some("exr") => image::ImageFormat::OpenExr,
         _ => return Err(usage(&format!("the map is written as .tif, .tiff or .exr, not {}", a.output.display()))),
     };
-    let (lens, view) = a.chain.choices(a.size)?;
-    if matches!(lens, LensChoice::Ideal { .. }) && a.chain.circle.is_none() {
-        return Err(usage("a map has no picture to detect the circle in: give --circle CX,CY,R (or --calib)"));
-    }
-    check_writable(&a.output)?;
+    let (lens, view, dual) = a.dual.chain(&a.chain, a.size)?;
     let (w, h) = a.source_size;
-    if let Some(c) = &a.chain.circle {
-        check_circle(c, w, h)?;
-    }
-    let mapping = setup::mapping(&lens, &view, a.chain.circle, w, h)?;
+    let mapping = match &dual {
+        None => {
+            if matches!(lens, LensChoice::Ideal { .. }) && a.chain.circle.is_none() {
+                return Err(usage("a map has no picture to detect the circle in: give --circle CX,CY,R (or --calib)"));
+            }
+            check_writable(&a.output)?;
+            if let Some(c) = &a.chain.circle {
+                check_circle(c, w, h)?;
+            }
+            setup::mapping(&lens, &view, a.chain.circle, w, h)?
+        }
+        Some((choice, lenses)) => {
+            if choice.align || choice.match_exposure || choice.blend_deg.is_some() {
+                return Err(usage(
+                    "an STMap holds one source a pixel, made without a picture: its seam is hard, so --blend, --align and --match-exposure are for correct and stream (give map the rotation --align prints, as --back-rotation)",
+                ));
+            }
+            // One source a pixel: the blend's middle, where the lenses' polar angles are equal.
+            let choice = setup::DualChoice { blend_deg: Some(0.0), ..*choice };
+            let (back, circles) = match lenses {
+                setup::DualLenses::Ideal(None) => {
+                    return Err(usage("a map has no picture to detect the circles in: give --circles CX,CY,R:CX,CY,R (or --calib twice)"))
+                }
+                setup::DualLenses::Ideal(Some(c)) => (&lens, Some(*c)),
+                setup::DualLenses::Calibrated(back) => (back, None),
+            };
+            check_writable(&a.output)?;
+            for circle in circles.iter().flat_map(|c| [c.0, c.1]) {
+                check_circle(&circle, w, h)?;
+            }
+            setup::dual_mapping((&lens, back), &view, &choice, circles, w, h)?
+        }
+    };
     check_size("map", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
     // Three 32-bit floats a pixel.
     still::check_fits(&a.output, format, mapping.view.width, mapping.view.height, 12, ".exr")?;

@@ -359,6 +359,75 @@ fn defish(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_defish")).args(args).output().unwrap()
 }
 
+/// `map --dual` (SPEC §12 with §11): each pixel's source is the lens whose polar angle is the
+/// smaller, the f64 chain's within 0.005 px, its coverage the chain's; applied to the frame
+/// with bilinear sampling it gives `correct --dual --blend 0` (a hard seam) but for the
+/// kernels at the middle line (the map's user samples the whole frame, defish each half);
+/// and across the seam the map takes both lenses, the scene continuous there.
+#[test]
+fn the_dual_stmap_takes_the_nearer_lens() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |path: &std::path::Path| path.to_str().unwrap().to_owned();
+    let (img, circles) = frame();
+    let given = format!("{},{},{}:{},{},{}", circles.0.cx, circles.0.cy, circles.0.radius, circles.1.cx, circles.1.cy, circles.1.radius);
+    let turn = TURN_DEG.map(|v| v.to_string()).join(",");
+    let tif = dir.path().join("dual.tif");
+    let chain = ["--dual", "--circles", &given, "--back-rotation", &turn];
+    let mut args = vec!["map", "-o", &p(&tif), "--source-size", "1000x500"].into_iter().map(String::from).collect::<Vec<_>>();
+    args.extend(chain.iter().map(|s| s.to_string()));
+    let out = defish(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let map = image::open(&tif).unwrap().into_rgb32f();
+    let m = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, blend_deg: Some(0.0), ..Default::default() }, ViewChoice::default());
+    assert_eq!(map.dimensions(), m.output());
+    let (mut worst, mut disagree, mut lenses) = (0.0f64, 0usize, [0usize; 2]);
+    for (c, k, px) in map.enumerate_pixels() {
+        let at = DVec2::new(f64::from(c) + 0.5, f64::from(k) + 0.5);
+        let truth = m.dual_source(at, 1000, 500).and_then(|s| if s.front_weight >= 0.5 { s.front } else { s.back });
+        let got = (px[2] == 1.0).then(|| DVec2::new(f64::from(px[0]) * 1000.0, (1.0 - f64::from(px[1])) * 500.0));
+        match (truth, got) {
+            (Some(t), Some(g)) => {
+                worst = worst.max((t - g).length());
+                lenses[usize::from(g.x >= 500.0)] += 1;
+            }
+            (None, None) => {}
+            _ => disagree += 1,
+        }
+    }
+    eprintln!("positions within {worst:.4} px of the f64 chain; coverage differs on {disagree} pixels; front {}, back {}", lenses[0], lenses[1]);
+    // Measured 0.0005 px (f32 against f64) and 0 pixels; the sphere half and half.
+    assert!(worst < 0.005 && disagree <= 4, "worst {worst} px, {disagree} pixels");
+    let total = (map.width() * map.height()) as usize;
+    assert!(lenses.iter().all(|&n| n > total * 45 / 100), "{lenses:?} of {total}");
+
+    let input = dir.path().join("dual.png");
+    img.save(&input).unwrap();
+    let hard = dir.path().join("hard.png");
+    let mut args = vec!["correct".to_owned(), p(&input), "-o".into(), p(&hard), "--blend".into(), "0".into()];
+    args.extend(chain.iter().map(|s| s.to_string()));
+    let out = defish(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let want = image::open(&hard).unwrap().to_rgb8();
+    let rgb = img.to_rgb8();
+    let view = defish::raster::View { width: 1000, height: 500, channels: 3, data: rgb.as_raw() };
+    let (mut applied, mut truth) = (Vec::new(), Vec::new());
+    for ((_, _, px), c) in map.enumerate_pixels().zip(want.pixels()) {
+        let q = DVec2::new(f64::from(px[0]) * 1000.0, (1.0 - f64::from(px[1])) * 500.0);
+        for ch in 0..3 {
+            applied.push(if px[2] == 1.0 { view.sample(q, ch, Interp::Bilinear).round() } else { 0.0 });
+            truth.push(f64::from(c[ch]));
+        }
+    }
+    let psnr = common::psnr(&applied, &truth, &vec![true; applied.len()], 255.0);
+    let (sphere, seam) = against_truth(&want, &m);
+    eprintln!("the map applied gives correct --blend 0's sphere to {psnr:.1} dB; that sphere against the scene {sphere:.1} dB, seam band {seam:.1} dB");
+    // Measured 81.0 dB (a level apart on a few pixels: f32 positions, the halves' kernels at
+    // the middle line); the hard seam, with the rotation given, 57.9 and 57.7 dB from the
+    // smooth scene.
+    assert!(psnr > 70.0, "{psnr:.1} dB");
+    assert!(sphere > 55.0 && seam > 55.0, "sphere {sphere:.1} dB, seam {seam:.1} dB");
+}
+
 /// A single fisheye picture is not taken for a dual frame: each half sees part of one circle
 /// and the detector fits that circle in both, centred in neither half (the fit of the left
 /// half's rim lies at or past the middle line), so `detect --dual` and `correct --dual` say so
@@ -438,6 +507,34 @@ fn detect_correct_and_stream_a_dual_frame() {
     let header_end = out.stdout.iter().position(|&b| b == b'\n').unwrap() + 1 + b"FRAME\n".len();
     let y = &out.stdout[header_end..header_end + want_y.as_raw().len()];
     assert_eq!(y, want_y.as_raw().as_slice(), "stream --dual y4m luma against correct");
+}
+
+/// `--align` on a frame whose overlap shows nothing in a lens (two flat white discs; a
+/// checkered front disc and a flat dark back one) is refused naming the lens, in `correct` and in `stream`, rather than
+/// "aligned": every rotation agrees as well there, and the steps followed the rims' leftovers
+/// (the flat pair came out 1.3° off with a worse difference than at the start).
+#[test]
+fn align_refuses_an_overlap_without_detail() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |path: &std::path::Path| path.to_str().unwrap().to_owned();
+    let (w, h) = (400u32, 200u32);
+    let disc = |x: u32, y: u32, cx: f64| (f64::from(x) + 0.5 - cx).hypot(f64::from(y) + 0.5 - 100.0) < 99.0;
+    for (name, striped, back_level, lens) in [("flat", false, 255u8, "front"), ("dark back", true, 1, "back")] {
+        let img = image::RgbImage::from_fn(w, h, |x, y| {
+            let front = if striped && (x / 6 + y / 6) % 2 == 0 { 60 } else { 255 };
+            let v = if disc(x, y, 100.0) { front } else if disc(x, y, 300.0) { back_level } else { 0 };
+            image::Rgb([v, v, v])
+        });
+        let input = dir.path().join("flat.png");
+        img.save(&input).unwrap();
+        let out = defish(&["correct", "--dual", &p(&input), "-o", &p(&dir.path().join("s.png")), "--circles", "100,100,99:300,100,99", "--align"]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{name}: {err}");
+        assert!(err.contains(&format!("the overlap shows no detail to align on in the {lens} lens's picture")), "{name}: {err}");
+        let out = common::run(env!("CARGO_BIN_EXE_defish"), &["stream", "--size", "400x200", "--pix-fmt", "rgb24", "--dual", "--circles", "100,100,99:300,100,99", "--align"], img.as_raw());
+        assert_eq!(out.status.code(), Some(1), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(out.stdout.is_empty(), "{name}: a frame was written");
+    }
 }
 
 /// `--align`: from exactly back to back, the estimate finds the back lens's turn within a
