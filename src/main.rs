@@ -35,8 +35,8 @@ enum Command {
     ///
     /// With --dual (the circles given with --circles, or --calib twice) each pixel's source is
     /// the lens that sees it nearer its own axis: a hard seam in the middle of the overlap, as
-    /// an STMap holds one source a pixel (--blend, --align and --match-exposure are for correct
-    /// and stream).
+    /// an STMap holds one source a pixel (a --blend above 0, --align and --match-exposure are for
+    /// correct and stream).
     Map(MapArgs),
     /// Find the image circle of a fisheye picture and print it.
     Detect(DetectArgs),
@@ -933,7 +933,7 @@ fn map(cli: &Cli, a: &MapArgs, log: &Log) -> anyhow::Result<()> {
             setup::mapping(&lens, &view, a.chain.circle, w, h)?
         }
         Some((choice, lenses)) => {
-            if choice.align || choice.match_exposure || choice.blend_deg.is_some() {
+            if choice.align || choice.match_exposure || choice.blend_deg.is_some_and(|b| b != 0.0) {
                 return Err(usage(
                     "an STMap holds one source a pixel, made without a picture: its seam is hard, so --blend, --align and --match-exposure are for correct and stream (give map the rotation --align prints, as --back-rotation)",
                 ));

@@ -229,6 +229,7 @@ fn bad_input_is_refused_cleanly() {
         ("gray+alpha to TIFF", args(&["correct", p(&d.join("ga.png")), "-o", p(&d.join("out.tif")), "--circle", "32,32,30"]), 1, "tiff"),
         // Classic TIFF holds 4 GiB: refused before the work (an 18900² map, 4.29 GB, is written).
         ("dual map without circles", args(&["map", "-o", p(&d.join("m.exr")), "--source-size", "200x100", "--dual"]), 2, "give --circles"),
+        ("dual map with a blend", args(&["map", "-o", p(&d.join("m.exr")), "--source-size", "200x100", "--dual", "--circles", "50,50,48:150,50,48", "--blend", "4"]), 2, "its seam is hard"),
         ("dual map with --align", args(&["map", "-o", p(&d.join("m.exr")), "--source-size", "200x100", "--dual", "--circles", "50,50,48:150,50,48", "--align"]), 2, "an stmap holds one source a pixel"),
         ("map larger than a TIFF holds", args(&["map", "-o", p(&d.join("m.tif")), "--source-size", "64x48", "--circle", "32,24,20", "--size", "20000x20000"]), 1, "4800000000 bytes (4.80 gb), more than the 4290772991 bytes of pixels a tiff file can hold"),
         ("16-bit output larger than a TIFF holds", args(&["correct", p(&d.join("deep-rgb.png")), "-o", p(&d.join("out.tif")), "--circle", "32,32,30", "--size", "30000x24000"]), 1, "4320000000 bytes (4.32 gb), more than"),
