@@ -1267,7 +1267,7 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
             }
             log.say(|| {
                 let circle = r.circle.map_or("none (no frames)".to_string(), |c| {
-                    format!("({:.2}, {:.2}) r {:.2}{}", c.cx, c.cy, c.radius, if r.detected { ", detected on frame 1" } else { "" })
+                    format!("({:.2}, {:.2}) r {:.2}{}", c.cx, c.cy, c.radius, r.detected.map_or(String::new(), |f| format!(", detected on frame {}", f + 1)))
                 });
                 format!(
                     "{} frames {}x{} -> {}x{}, circle {circle}, {}, {:.2} s, {:.1} frames/s",

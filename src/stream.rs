@@ -156,8 +156,9 @@ pub struct Report {
     pub frames: u64,
     /// The circle used, and whether it was detected.
     pub circle: Option<Circle>,
-    /// Whether `circle` came from detection.
-    pub detected: bool,
+    /// The frame `circle` was detected on (from 0: the first frame with a picture), where it
+    /// was.
+    pub detected: Option<u64>,
     /// Input and output frame sizes.
     pub in_size: (u32, u32),
     /// Output frame size.
@@ -167,6 +168,18 @@ pub struct Report {
     /// Wall time from the first byte to the last frame written, seconds.
     pub seconds: f64,
 }
+
+/// The frame a circle was looked for on, after `held` frames that showed nothing.
+fn first_frames(held: u64) -> String {
+    match held {
+        0 => "the first frame".into(),
+        n => format!("frame {} (the {n} before it show nothing)", n + 1),
+    }
+}
+
+/// The most bytes of frames that show nothing (a video's black leader) a stream holds back
+/// while it waits for a picture to find the circle on.
+const LEADER_BYTES: usize = 256 << 20;
 
 /// Why a stream stopped.
 #[derive(Debug, thiserror::Error)]
@@ -197,14 +210,21 @@ pub enum StreamError {
     /// Writing the output failed.
     #[error("cannot write the output stream")]
     Write(#[source] io::Error),
-    /// No circle on the first frame.
-    #[error("no image circle found on the first frame: {0}; pass it with --circle CX,CY,R")]
-    NoCircle(#[from] NoCircle),
-    /// No circle in one half of a dual-fisheye stream's first frame.
-    #[error("no image circle found in the {half} half of the first frame: {reason}; pass both with --circles CX,CY,R:CX,CY,R")]
+    /// No circle on the first frame with a picture (after `held` frames that showed nothing).
+    #[error("no image circle found on {}: {reason}; pass it with --circle CX,CY,R", first_frames(*held))]
+    NoCircle {
+        /// The frames before it that showed nothing.
+        held: u64,
+        /// Why.
+        reason: NoCircle,
+    },
+    /// No circle in one half of a dual-fisheye stream's first frame with a picture.
+    #[error("no image circle found in the {half} half of {}: {reason}; pass both with --circles CX,CY,R:CX,CY,R", first_frames(*held))]
     NoCircles {
         /// Which half ("left" or "right").
         half: &'static str,
+        /// The frames before it that showed nothing.
+        held: u64,
         /// Why.
         reason: NoCircle,
     },
@@ -1017,6 +1037,29 @@ fn upload<R: Read>(
     let plane_gains = |g: crate::geometry::Gains| if yuv { g.luma() } else { g };
     let mut held = vec![0; shape.frame_len];
     let any = source.next(&mut held, 0)?;
+    // Where the circle is to be found, frames that show nothing yet (a video's black leader, a
+    // fade from black) are held, up to LEADER_BYTES of them, and the circle is found on the
+    // first that shows a picture (`held`); all go out in order.
+    let detecting = match &opts.dual {
+        Some((_, lenses)) => matches!(lenses, DualLenses::Ideal(None)),
+        None => opts.circle.is_none() && matches!(opts.lens, LensChoice::Ideal { .. }),
+    };
+    let mut leader: VecDeque<Vec<u8>> = VecDeque::new();
+    // The detection on `held` (for one lens the circle; a dual frame's are found in its halves).
+    let mut found = None;
+    if any && detecting {
+        loop {
+            let d = detect(&shape.first_image(&held));
+            let blank = matches!(d, Err(NoCircle::NoContent));
+            found = Some(d);
+            let mut next = vec![0; shape.frame_len];
+            if !blank || (leader.len() + 2) * shape.frame_len > LEADER_BYTES || !source.next(&mut next, leader.len() as u64 + 1)? {
+                break;
+            }
+            leader.push_back(std::mem::replace(&mut held, next));
+        }
+    }
+    let first_index = leader.len() as u64;
     // With a view path, frame 0's view; the rest change from frame to frame.
     let view_at = |view: &ViewChoice, index: u64| -> ViewChoice {
         match &opts.view_path {
@@ -1035,16 +1078,19 @@ fn upload<R: Read>(
         (Some((_, DualLenses::Ideal(Some(c)))), _) => Some(*c),
         (Some((_, DualLenses::Ideal(None))), true) => {
             let (f, b) = crate::detect::detect_dual(&shape.first_image(&held))
-                .map_err(|(back, reason)| StreamError::NoCircles { half: if back { "right" } else { "left" }, reason })?;
+                .map_err(|(back, reason)| StreamError::NoCircles { half: if back { "right" } else { "left" }, held: first_index, reason })?;
             Some((f.circle, b.circle))
         }
         _ => None,
     };
     let (circle, detected) = match (opts.circle, any) {
-        _ if opts.dual.is_some() => (circles.map(|c| c.0), matches!(opts.dual, Some((_, DualLenses::Ideal(None))))),
-        (Some(c), _) => (Some(c), false),
-        (None, true) if ideal => (Some(detect(&shape.first_image(&held))?.circle), true),
-        (None, _) => (None, false),
+        _ if opts.dual.is_some() => (circles.map(|c| c.0), detecting.then_some(first_index)),
+        (Some(c), _) => (Some(c), None),
+        (None, true) if ideal => {
+            let d = found.unwrap_or_else(|| detect(&shape.first_image(&held)));
+            (Some(d.map_err(|reason| StreamError::NoCircle { held: first_index, reason })?.circle), Some(first_index))
+        }
+        (None, _) => (None, None),
     };
     for c in circle.iter().chain(circles.as_ref().map(|c| &c.1)) {
         check_circle(c, iw, ih)?;
@@ -1154,9 +1200,15 @@ fn upload<R: Read>(
     }
     let mut up = Upload { kind: shape.kind.clone(), specs, chunk: Vec::new(), converted: Vec::new() };
     let mut free: VecDeque<usize> = (0..depth).collect();
+    // The frames read before the plans were made (the first, after any leader held back); then
+    // with one plan each frame is read into host memory, with two straight into the plan's
+    // upload buffers.
+    let mut read = leader;
+    read.push_back(held);
+    let mut buffer = Vec::new();
     for index in 0.. {
-        // The first frame was read before the plans were made; with one plan, each frame is.
-        if index > 0 && depth == 1 && !source.next(&mut held, index)? {
+        let early = read.pop_front();
+        if early.is_none() && depth == 1 && !source.next(&mut buffer, index)? {
             return Ok(());
         }
         let k = match free.pop_front() {
@@ -1171,8 +1223,11 @@ fn upload<R: Read>(
             remapper.set_mapping(plan, &mapping_at(index)?)?;
         }
         let mut fill = remapper.fill_begin(plan)?;
-        if index == 0 || depth == 1 {
-            up.frame(&mut fill, &held);
+        if let Some(frame) = early {
+            up.frame(&mut fill, &frame);
+            buffer = frame;
+        } else if depth == 1 {
+            up.frame(&mut fill, &buffer);
         } else if !source.next_into(&mut up, &mut fill, index)? {
             return Ok(());
         }

@@ -557,6 +557,52 @@ fn deep_yuv_stays_deep() {
     }
 }
 
+/// A stream that starts black (a video's leader, a fade from black) finds its circle on the
+/// first frame that shows a picture: the frames before it are held back, then written in
+/// order, black, and the rest are the frames of the same stream without the leader; one that
+/// never shows a picture is refused naming how many frames it waited.
+#[test]
+fn black_leader_frames_wait_for_the_picture() {
+    let (w, h) = (W, H);
+    let luma: Vec<u8> = synth::fisheye(w, h, &circle(), 190.0).pixels().map(|p| p[1]).collect();
+    let chroma = (w.div_ceil(2) * h.div_ceil(2)) as usize;
+    let frame = |y: &[u8]| [b"FRAME\n".as_slice(), y, &vec![128u8; 2 * chroma]].concat();
+    let header = format!("YUV4MPEG2 W{w} H{h} F25:1 C420jpeg\n").into_bytes();
+    let black = vec![16u8; (w * h) as usize];
+    let leader = 4;
+    let pictures: Vec<u8> = (0..3).flat_map(|_| frame(&luma)).collect();
+    let with_leader = [header.clone(), (0..leader).flat_map(|_| frame(&black)).collect(), pictures.clone()].concat();
+    let without = [header.clone(), pictures].concat();
+    let run_v = |input: &[u8]| {
+        let o = run(BIN, &["-v", "stream", "--format", "y4m", "--fov", "190"], input);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        o
+    };
+    let (a, b) = (run_v(&with_leader), run_v(&without));
+    let err = String::from_utf8_lossy(&a.stderr);
+    assert!(err.contains(&format!("detected on frame {}", leader + 1)), "{err}");
+    let body = |out: &[u8]| out[out.iter().position(|&c| c == b'\n').unwrap() + 1..].to_vec();
+    let field = |out: &[u8], key: char| -> usize {
+        let line = String::from_utf8_lossy(&out[..out.iter().position(|&c| c == b'\n').unwrap()]).into_owned();
+        line.split(' ').find_map(|f| f.strip_prefix(key)).unwrap().parse().unwrap()
+    };
+    let out_luma = field(&a.stdout, 'W') * field(&a.stdout, 'H');
+    let (a, b) = (body(&a.stdout), body(&b.stdout));
+    assert_eq!(a.len() * 3, b.len() * (3 + leader), "frame count");
+    let n = b.len() / 3;
+    let (held, rest) = a.split_at(leader * n);
+    assert_eq!(rest, b.as_slice(), "the frames after the leader");
+    for f in held.chunks_exact(n) {
+        assert!(f[6..6 + out_luma].iter().all(|&v| v == 16) && f[6 + out_luma..].iter().all(|&v| v == 128), "a leader frame is not video black");
+    }
+    let all_black = [header, (0..3).flat_map(|_| frame(&black)).collect()].concat();
+    let o = run(BIN, &["stream", "--format", "y4m", "--fov", "190"], &all_black);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("no image circle found on frame 3 (the 2 before it show nothing)"), "{err}");
+    assert!(o.stdout.is_empty(), "frames were written");
+}
+
 /// The circle `-v` reports for a stream whose circle was detected.
 fn detected_circle(stderr: &[u8]) -> Circle {
     let text = String::from_utf8_lossy(stderr);
