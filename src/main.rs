@@ -338,10 +338,7 @@ impl DualArgs {
         };
         // Out of range is a usage error (SPEC §9): the overlap is the smaller lens's field of
         // view past 180°, given by --fov or by the pair's calibration files.
-        let alpha = match &lenses {
-            setup::DualLenses::Calibrated(back) => lens.fov().min(back.fov()),
-            setup::DualLenses::Ideal(_) => lens.fov(),
-        };
+        let alpha = lens.fov().min(lenses.back(&lens).fov());
         setup::blend_width(self.blend, alpha).map_err(|e| usage(&e.to_string()))?;
         let choice = setup::DualChoice {
             back_rotation_deg: self.back_rotation.unwrap_or([0.0; 3]),
@@ -780,11 +777,7 @@ impl Correction<'_> {
                 for circle in c.iter().flat_map(|c| [c.0, c.1]) {
                     check_circle(&circle, w, h)?;
                 }
-                let back = match lenses {
-                    setup::DualLenses::Calibrated(back) => back,
-                    setup::DualLenses::Ideal(_) => &self.lens,
-                };
-                let mapping = setup::dual_mapping((&self.lens, back), &self.view, choice, c, w, h)?;
+                let mapping = setup::dual_mapping((&self.lens, lenses.back(&self.lens)), &self.view, choice, c, w, h)?;
                 check_size("output", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
                 still::check_fits(output, format, mapping.view.width, mapping.view.height, pixel_bytes, ".png")?;
                 Ok(mapping)
@@ -940,18 +933,18 @@ fn map(cli: &Cli, a: &MapArgs, log: &Log) -> anyhow::Result<()> {
             }
             // One source a pixel: the blend's middle, where the lenses' polar angles are equal.
             let choice = setup::DualChoice { blend_deg: Some(0.0), ..*choice };
-            let (back, circles) = match lenses {
+            let circles = match lenses {
                 setup::DualLenses::Ideal(None) => {
                     return Err(usage("a map has no picture to detect the circles in: give --circles CX,CY,R:CX,CY,R (or --calib twice)"))
                 }
-                setup::DualLenses::Ideal(Some(c)) => (&lens, Some(*c)),
-                setup::DualLenses::Calibrated(back) => (back, None),
+                setup::DualLenses::Ideal(c) => *c,
+                setup::DualLenses::Calibrated(_) => None,
             };
             check_writable(&a.output)?;
             for circle in circles.iter().flat_map(|c| [c.0, c.1]) {
                 check_circle(&circle, w, h)?;
             }
-            setup::dual_mapping((&lens, back), &view, &choice, circles, w, h)?
+            setup::dual_mapping((&lens, lenses.back(&lens)), &view, &choice, circles, w, h)?
         }
     };
     check_size("map", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;

@@ -203,6 +203,17 @@ pub enum DualLenses {
     Calibrated(LensChoice),
 }
 
+impl DualLenses {
+    /// The back lens's choice: its own calibration, or for ideal lenses the command's lens,
+    /// `front`.
+    pub fn back<'a>(&'a self, front: &'a LensChoice) -> &'a LensChoice {
+        match self {
+            DualLenses::Calibrated(back) => back,
+            DualLenses::Ideal(_) => front,
+        }
+    }
+}
+
 /// The seam's blend width in radians: `--blend` (degrees) checked against the overlap of two
 /// lenses whose smaller field of view is `alpha` (radians), or the whole overlap without it.
 pub fn blend_width(blend_deg: Option<f64>, alpha: f64) -> Result<f64, ParamError> {

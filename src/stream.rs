@@ -1045,13 +1045,22 @@ fn upload<R: Read>(
         None => opts.circle.is_none() && matches!(opts.lens, LensChoice::Ideal { .. }),
     };
     let mut leader: VecDeque<Vec<u8>> = VecDeque::new();
-    // The detection on `held` (for one lens the circle; a dual frame's are found in its halves).
-    let mut found = None;
+    // The detection on `held`: one lens's circle, or a dual frame's in its halves.
+    let (mut one, mut two) = (None, None);
     if any && detecting {
         loop {
-            let d = detect(&shape.first_image(&held));
-            let blank = matches!(d, Err(NoCircle::NoContent));
-            found = Some(d);
+            let img = shape.first_image(&held);
+            let blank = if opts.dual.is_some() {
+                let d = crate::detect::detect_dual(&img);
+                let blank = matches!(d, Err((_, NoCircle::NoContent)));
+                two = Some(d);
+                blank
+            } else {
+                let d = detect(&img);
+                let blank = matches!(d, Err(NoCircle::NoContent));
+                one = Some(d);
+                blank
+            };
             let mut next = vec![0; shape.frame_len];
             if !blank || (leader.len() + 2) * shape.frame_len > LEADER_BYTES || !source.next(&mut next, leader.len() as u64 + 1)? {
                 break;
@@ -1077,7 +1086,8 @@ fn upload<R: Read>(
     let circles = match (&opts.dual, any) {
         (Some((_, DualLenses::Ideal(Some(c)))), _) => Some(*c),
         (Some((_, DualLenses::Ideal(None))), true) => {
-            let (f, b) = crate::detect::detect_dual(&shape.first_image(&held))
+            let (f, b) = two
+                .expect("detected on the first frame with a picture")
                 .map_err(|(back, reason)| StreamError::NoCircles { half: if back { "right" } else { "left" }, held: first_index, reason })?;
             Some((f.circle, b.circle))
         }
@@ -1087,7 +1097,7 @@ fn upload<R: Read>(
         _ if opts.dual.is_some() => (circles.map(|c| c.0), detecting.then_some(first_index)),
         (Some(c), _) => (Some(c), None),
         (None, true) if ideal => {
-            let d = found.unwrap_or_else(|| detect(&shape.first_image(&held)));
+            let d = one.expect("detected on the first frame with a picture");
             (Some(d.map_err(|reason| StreamError::NoCircle { held: first_index, reason })?.circle), Some(first_index))
         }
         (None, _) => (None, None),
