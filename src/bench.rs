@@ -211,6 +211,9 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
             let spec = PlaneSpec::full(PlaneFormat::Rgba8, side, side, &dual);
             let mut c = stream_case(remapper, &dual, spec, &input, n, Routing::Stream)?;
             c.name = "dual".into();
+            if ffmpeg {
+                c.ratio = ffmpeg_filter(side, "rgba", &input, &v360_dual_filter(side)).map(|f| f[0] / c.ms[0]);
+            }
             push(c, &mut cases);
         }
         // YUV4MPEG2 streams (issue 14): the GPU planes `stream --format y4m` makes of 4:2:0 frames,
@@ -397,18 +400,29 @@ pub fn v360_filter(side: u32) -> String {
     format!("v360=input=fisheye:output=equirect:ih_fov=180:iv_fov=180:h_fov=180:v_fov=180:w={side}:h={side}:interp=linear")
 }
 
+/// The ffmpeg filter of the `dual` rows: a side x side dual-fisheye frame (two 190° lenses side
+/// by side) into the whole sphere, side x side/2, as issue 15 compares (`v360`'s `dfisheye`
+/// input picks one lens a pixel, with no blend).
+pub fn v360_dual_filter(side: u32) -> String {
+    format!("v360=input=dfisheye:output=e:ih_fov=190:iv_fov=190:w={side}:h={}:interp=linear", side / 2)
+}
+
 /// ffmpeg's milliseconds a frame for v360 on `frames` copies of `input` (raw frames of
 /// `pix_fmt`), piped in raw and out raw like a stream: (time of n frames − time of 1 frame) /
 /// (n − 1), so start-up is excluded as it is for defish's stream case. Median, min, max of
 /// three runs.
 fn ffmpeg_v360(side: u32, pix_fmt: &str, input: &[u8]) -> Option<[f64; 3]> {
+    ffmpeg_filter(side, pix_fmt, input, &v360_filter(side))
+}
+
+/// [`ffmpeg_v360`] through `filter`, on side x side frames.
+fn ffmpeg_filter(side: u32, pix_fmt: &str, input: &[u8], filter: &str) -> Option<[f64; 3]> {
     let n: usize = if side >= 8192 { 4 } else if side >= 4096 { 8 } else { 16 };
     let time = |frames: usize| -> Option<f64> {
         let size = format!("{side}x{side}");
-        let filter = v360_filter(side);
         let t = Instant::now();
         let mut child = Command::new("ffmpeg")
-            .args(["-v", "error", "-f", "rawvideo", "-pix_fmt", pix_fmt, "-s", &size, "-i", "-", "-vf", &filter])
+            .args(["-v", "error", "-f", "rawvideo", "-pix_fmt", pix_fmt, "-s", &size, "-i", "-", "-vf", filter])
             .args(["-f", "rawvideo", "-"])
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
