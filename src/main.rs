@@ -128,7 +128,7 @@ struct ChainArgs {
     #[arg(long, value_parser = parse_fov, allow_negative_numbers = true, help_heading = "Lens")]
     fov: Option<f64>,
     /// The image circle as CX,CY,R in pixels (origin at the top-left corner); without it, it
-    /// is detected (on a stream's first frame, and kept).
+    /// is detected (on a stream's first frame with a picture, and kept).
     #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R", allow_hyphen_values = true, help_heading = "Lens")]
     circle: Option<Circle>,
     /// A calibration file instead of --lens and --circle: OpenCV fisheye YAML or XML, kalibr
@@ -301,12 +301,12 @@ struct DualArgs {
     #[arg(long, value_parser = parse_angle, value_name = "DEG", requires = "dual", allow_negative_numbers = true, help_heading = "Dual fisheye")]
     blend: Option<f64>,
     /// Estimate the back lens's rotation by making the two lenses agree in the overlap
-    /// (starting from --back-rotation; a stream's first frame, kept); -v prints it for reuse
+    /// (starting from --back-rotation; a stream's first frame with a picture, kept); -v prints it for reuse
     /// as --back-rotation.
     #[arg(long, requires = "dual", help_heading = "Dual fisheye")]
     align: bool,
     /// Match the two lenses' exposure: a gain a lens and colour channel that makes their mean
-    /// levels agree in the overlap (after --align; a stream's first frame, kept); -v prints
+    /// levels agree in the overlap (after --align; a stream's first frame with a picture, kept); -v prints
     /// the gains.
     #[arg(long, requires = "dual", help_heading = "Dual fisheye")]
     match_exposure: bool,
@@ -1257,6 +1257,9 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
             if tty && r.frames > 0 {
                 show(r.frames, r.seconds);
                 eprintln!();
+            }
+            for note in &r.notes {
+                log.say(|| format!("note: {note}"));
             }
             log.say(|| {
                 let circle = r.circle.map_or("none (no frames)".to_string(), |c| {

@@ -8,8 +8,9 @@
 //! large frames), so memory stays flat however long the stream is.
 //!
 //! YUV stays YUV: each plane is remapped at its own resolution, with its chroma siting, and the
-//! output keeps the input's header (chroma format, frame rate, aspect, interlacing, comments)
-//! with only the size changed. The container is read here: the header checked field by field
+//! output keeps the input's header (chroma format, frame rate, comments) with the size
+//! changed, progressive and of square pixels (`Ip`, `A1:1`: each frame is corrected as one
+//! picture of square pixels; `-v` notes an input that was not). The container is read here: the header checked field by field
 //! ([`crate::y4m_header`]), then each frame's `FRAME` line and its planes, at any depth ffmpeg
 //! writes (8 bits, or 9 to 16 in two little-endian bytes); a frame cut short is an error naming
 //! the frame, not the end of the stream.
@@ -167,6 +168,8 @@ pub struct Report {
     pub chain: Option<String>,
     /// Wall time from the first byte to the last frame written, seconds.
     pub seconds: f64,
+    /// What the output changes of the input's header, and why (for `-v`).
+    pub notes: Vec<String>,
 }
 
 /// The frame a circle was looked for on, after `held` frames that showed nothing.
@@ -510,14 +513,46 @@ impl Shape {
         let mut h = b"YUV4MPEG2".to_vec();
         for field in raw_params.split(|&b| b == b' ').filter(|f| !f.is_empty()) {
             h.push(b' ');
+            // The output is a new picture of square pixels, made whole (see `notes`).
             match field[0] {
                 b'W' => h.extend_from_slice(format!("W{}", out.0).as_bytes()),
                 b'H' => h.extend_from_slice(format!("H{}", out.1).as_bytes()),
+                b'I' => h.extend_from_slice(b"Ip"),
+                b'A' => h.extend_from_slice(b"A1:1"),
                 _ => h.extend_from_slice(field),
             }
         }
         h.push(b'\n');
         Some(h)
+    }
+
+    /// What `-v` says of a YUV4MPEG2 header that the output's changes: interlaced frames
+    /// (`It`, `Ib`, `Im`) are corrected as whole pictures, their fields together, and marked
+    /// progressive; pixels of another aspect than 1:1 are taken as square (the circle a circle
+    /// of pixels), and the output's are square.
+    fn notes(&self) -> Vec<String> {
+        let Kind::Yuv { raw_params: Some(raw_params), .. } = &self.kind else { return Vec::new() };
+        let mut notes = Vec::new();
+        for field in raw_params.split(|&b| b == b' ').filter(|f| !f.is_empty()) {
+            let value = String::from_utf8_lossy(&field[1..]);
+            match (field[0], &*value) {
+                (b'I', v @ ("t" | "b" | "m")) => {
+                    let order = match v {
+                        "t" => "top field first",
+                        "b" => "bottom field first",
+                        _ => "fields in mixed order",
+                    };
+                    notes.push(format!(
+                        "the input is interlaced (I{v}: {order}); each frame is corrected as one picture, its two fields together (where there is motion they blend): deinterlace first for clean frames (ffmpeg -vf bwdif); the output is marked progressive (Ip)"
+                    ));
+                }
+                (b'A', a) if !matches!(a.split_once(':'), Some((n, d)) if n == d) => notes.push(format!(
+                    "the input's pixels are not square (A{a}); they are taken as square (the image circle a circle of pixels): make them square first for exact geometry (ffmpeg -vf scale=iw*sar:ih,setsar=1); the output's pixels are square (A1:1)"
+                )),
+                _ => {}
+            }
+        }
+        notes
     }
 
     /// Black and white in the levels of [`Shape::first_image`], normalised to 0-1 as the image
@@ -1037,17 +1072,20 @@ fn upload<R: Read>(
     let plane_gains = |g: crate::geometry::Gains| if yuv { g.luma() } else { g };
     let mut held = vec![0; shape.frame_len];
     let any = source.next(&mut held, 0)?;
-    // Where the circle is to be found, frames that show nothing yet (a video's black leader, a
-    // fade from black) are held, up to LEADER_BYTES of them, and the circle is found on the
-    // first that shows a picture (`held`); all go out in order.
+    // Where the circle is to be found, or a dual pair's rotation or exposure estimated, frames
+    // that show nothing yet (a video's black leader, a fade from black) are held, up to
+    // LEADER_BYTES of them, and the circle is found (the pair aligned) on the first that shows
+    // a picture (`held`); all go out in order.
     let detecting = match &opts.dual {
         Some((_, lenses)) => matches!(lenses, DualLenses::Ideal(None)),
         None => opts.circle.is_none() && matches!(opts.lens, LensChoice::Ideal { .. }),
     };
+    let estimating = opts.dual.as_ref().is_some_and(|(choice, _)| choice.align || choice.match_exposure);
     let mut leader: VecDeque<Vec<u8>> = VecDeque::new();
-    // The detection on `held`: one lens's circle, or a dual frame's in its halves.
+    // The detection on `held`: one lens's circle, or a dual frame's in its halves (with the
+    // circles given, only to tell a frame that shows nothing).
     let (mut one, mut two) = (None, None);
-    if any && detecting {
+    if any && (detecting || estimating) {
         loop {
             let img = shape.first_image(&held);
             let blank = if opts.dual.is_some() {
@@ -1106,10 +1144,9 @@ fn upload<R: Read>(
         check_circle(c, iw, ih)?;
     }
     // One lens or two, for a view.
-    let make = |view: &ViewChoice| match (&opts.dual, circles) {
-        (Some((choice, DualLenses::Calibrated(back))), _) => crate::setup::dual_mapping((&opts.lens, back), view, choice, None, iw, ih),
-        (Some((choice, _)), Some(c)) => crate::setup::dual_mapping((&opts.lens, &opts.lens), view, choice, Some(c), iw, ih),
-        _ => crate::setup::mapping(&opts.lens, view, circle, iw, ih),
+    let make = |view: &ViewChoice| match &opts.dual {
+        Some((choice, lenses)) => crate::setup::dual_mapping((&opts.lens, lenses.back(&opts.lens)), view, choice, circles, iw, ih),
+        None => crate::setup::mapping(&opts.lens, view, circle, iw, ih),
     };
     // Every key frame of a view path is a view the projection takes, checked before any frame
     // is made (the error names the file's line), at the size the first key frame gives the
@@ -1130,20 +1167,20 @@ fn upload<R: Read>(
         false => None,
     };
     // --align and --match-exposure: the back lens's rotation and the lenses' gains from the
-    // first frame, kept for the rest.
+    // first frame with a picture, kept for the rest.
     let (mut alignment, mut gains) = (None, None);
     if let (Some((choice, _)), Some(m), true) = (&opts.dual, &mapping, any) {
         if choice.align || choice.match_exposure {
             let first = shape.first_image(&held);
             let mut m = m.clone();
             if choice.align {
-                let a = crate::align::estimate(&first, &m).map_err(|e| StreamError::Setup(format!("cannot align the first frame: {e}")))?;
+                let a = crate::align::estimate(&first, &m).map_err(|e| StreamError::Setup(format!("cannot align {}: {e}", first_frames(first_index))))?;
                 m = crate::align::apply(&m, &a);
                 alignment = Some(a);
             }
             if choice.match_exposure {
                 let e = crate::align::exposure(&first, &m, shape.levels())
-                    .map_err(|e| StreamError::Setup(format!("cannot match the exposure of the first frame: {e}")))?;
+                    .map_err(|e| StreamError::Setup(format!("cannot match the exposure of {}: {e}", first_frames(first_index))))?;
                 m = crate::align::with_gains(&m, plane_gains(e.gains));
                 gains = Some(e);
             }
@@ -1151,8 +1188,9 @@ fn upload<R: Read>(
         }
     }
     let out_size = mapping.as_ref().map_or(opts.view.size.unwrap_or(shape.in_size), Mapping::output);
-    let chain = mapping.as_ref().map(Mapping::describe);
-    let report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0, chain };
+    let estimated = if alignment.is_some() || gains.is_some() { format!(" (estimated on frame {})", first_index + 1) } else { String::new() };
+    let chain = mapping.as_ref().map(|m| m.describe() + &estimated);
+    let report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0, chain, notes: shape.notes() };
     let header = shape.out_header(out_size);
     let Some(mapping) = mapping.filter(|_| any) else {
         let _ = setup_tx.send(Setup { report, header, frames: None });

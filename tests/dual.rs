@@ -577,6 +577,47 @@ fn align_finds_the_back_lens_rotation() {
     assert!(printed.iter().zip(TURN_DEG).all(|(a, b)| (a - b).abs() < 0.05), "{printed:?}: {err}");
 }
 
+/// A dual stream that starts black (a video's leader) waits for its picture: its circles are
+/// found, and its pair aligned and its exposure matched, on the first frame that shows one,
+/// every frame going out in order (the black ones black); with the circles given as well.
+/// Before, `--align` was refused on the black first frame ("no detail") and
+/// `--match-exposure` took gains of 1 from it and kept them.
+#[test]
+fn a_dual_stream_that_starts_black_aligns_on_its_picture() {
+    let (_, circles) = frame();
+    let [y, p, r] = TURN_DEG.map(f64::to_radians);
+    let img: DynamicImage = defish::synth::render_dual(1000, 500, (&circles.0, &circles.1), 190.0, defish::model::rotation(y, p, r), &defish::synth::scene, DVec3::ZERO).into();
+    let mut rgb = img.to_rgb8();
+    defish::synth::expose(&mut rgb, 500, [0.8, 0.85, 0.9]);
+    let picture = rgb.as_raw();
+    let black = vec![0u8; picture.len()];
+    let leader = 3;
+    let stream = |frames: &[&[u8]], extra: &[&str]| {
+        let mut args = vec!["-v", "stream", "--size", "1000x500", "--pix-fmt", "rgb24", "--dual", "--match-exposure"];
+        args.extend(extra);
+        common::run(env!("CARGO_BIN_EXE_defish"), &args, &frames.concat())
+    };
+    let given = format!("{},{},{}:{},{},{}", circles.0.cx, circles.0.cy, circles.0.radius, circles.1.cx, circles.1.cy, circles.1.radius);
+    let with_leader: Vec<&[u8]> = [&black[..]; 3].into_iter().chain([&picture[..]; 2]).collect();
+    for extra in [&["--align", "--circles", given.as_str()][..], &["--align"], &["--circles", given.as_str()]] {
+        let plain = stream(&[picture, picture], extra);
+        let held = stream(&with_leader, extra);
+        let err = String::from_utf8_lossy(&held.stderr);
+        assert!(plain.status.success() && held.status.success(), "{extra:?}: {err}");
+        assert!(err.contains(&format!("(estimated on frame {})", leader + 1)), "{extra:?}: {err}");
+        let n = plain.stdout.len() / 2;
+        assert_eq!(held.stdout.len(), (leader + 2) * n, "{extra:?}: frame count");
+        // The same rotation and gains as without the leader: the same bytes.
+        assert_eq!(&held.stdout[leader * n..], plain.stdout.as_slice(), "{extra:?}: the frames after the leader");
+        assert!(held.stdout[..leader * n].iter().all(|&v| v == 0), "{extra:?}: a leader frame is not black");
+    }
+    let all_black = stream(&[&black[..]; 3], &["--align", "--circles", &given]);
+    let err = String::from_utf8_lossy(&all_black.stderr);
+    assert_eq!(all_black.status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot align frame 3 (the 2 before it show nothing)"), "{err}");
+    assert!(all_black.stdout.is_empty(), "frames were written");
+}
+
 /// `--match-exposure`: the back lens of the test pair darker by 20, 15 and 10 % in red, green
 /// and blue. The gains found meet at the geometric mean (front by √d, back by 1/√d), and the
 /// sphere then matches the scene at that exposure over the sphere and in the seam, where

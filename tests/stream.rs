@@ -103,7 +103,7 @@ fn raw_rgb24_through_ffmpeg() {
 }
 
 /// YUV4MPEG2 in 4:2:0 (each siting tag), 4:2:2, 4:4:4 and mono: the header keeps its fields but
-/// the size, every plane of a chosen frame matches the f64 reference of its own geometry, and
+/// the size (and says square pixels, progressive), every plane of a chosen frame matches the f64 reference of its own geometry, and
 /// ffmpeg reads the result back with the same number of frames. The sitings below are ffmpeg's
 /// reading of the tags (its yuv4mpeg demuxer: 420jpeg centre, 420mpeg2 left, 420paldv top
 /// left, 4:2:2 left), written here independently of the table in src/stream.rs that they check.
@@ -135,6 +135,8 @@ fn y4m_through_ffmpeg() {
             .map(|f| match f.as_bytes()[0] {
                 b'W' => format!("W{}", out_size.0),
                 b'H' => format!("H{}", out_size.1),
+                b'A' => "A1:1".into(),
+                b'I' => "Ip".into(),
                 _ => f.to_string(),
             })
             .collect::<Vec<_>>()
@@ -255,9 +257,9 @@ fn faults_and_empty_streams() {
     // No frames: an empty raw stream, and a y4m stream that is its header alone.
     let o = run(BIN, &["stream", "--size", "64x48", "--pix-fmt", "gray"], b"");
     assert!(o.status.success() && o.stdout.is_empty());
-    let o = run(BIN, &["stream", "--format", "y4m", "--circle", "32,24,22"], b"YUV4MPEG2 W64 H48 F30000:1001 It A1:1 C422\n");
+    let o = run(BIN, &["stream", "--format", "y4m", "--circle", "32,24,22"], b"YUV4MPEG2 W64 H48 F30000:1001 Ip A1:1 C422\n");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(o.stdout, b"YUV4MPEG2 W44 H44 F30000:1001 It A1:1 C422\n");
+    assert_eq!(o.stdout, b"YUV4MPEG2 W44 H44 F30000:1001 Ip A1:1 C422\n");
 }
 
 fn rss_kib(pid: u32) -> u64 {
@@ -601,6 +603,38 @@ fn black_leader_frames_wait_for_the_picture() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("no image circle found on frame 3 (the 2 before it show nothing)"), "{err}");
     assert!(o.stdout.is_empty(), "frames were written");
+}
+
+/// An interlaced header (`It`, `Ib`, `Im`) and one of pixels that are not square (`A10:11`):
+/// each frame is corrected as one picture of square pixels, so the output's header says so
+/// (`Ip`, `A1:1`) and `-v` says why and what to do first; nothing is said without `-v`, and a
+/// progressive, square or unknown (`A0:0`) header draws no note.
+#[test]
+fn interlaced_and_anamorphic_headers_are_noted() {
+    let (w, h) = (40u32, 30u32);
+    let frame = [b"FRAME\n".as_slice(), &vec![100u8; (w * h * 3 / 2) as usize]].concat();
+    for (fields, notes) in [
+        ("It A10:11", &["interlaced (It: top field first)", "not square (A10:11)"][..]),
+        ("Ib A1:1", &["interlaced (Ib: bottom field first)"]),
+        ("Im", &["interlaced (Im: fields in mixed order)"]),
+        ("Ip A0:0", &[]),
+        ("I? A4:3", &["not square (A4:3)"]),
+    ] {
+        let input = [format!("YUV4MPEG2 W{w} H{h} F25:1 {fields} C420jpeg XYSCSS=420JPEG\n").into_bytes(), frame.clone()].concat();
+        let args = ["stream", "--format", "y4m", "--circle", "20,15,15", "--out-size", "16x16"];
+        let quiet = run(BIN, &args, &input);
+        assert!(quiet.status.success() && quiet.stderr.is_empty(), "{fields}: {}", String::from_utf8_lossy(&quiet.stderr));
+        let nl = quiet.stdout.iter().position(|&b| b == b'\n').unwrap();
+        let aspect = if fields.contains('A') { " A1:1" } else { "" };
+        assert_eq!(String::from_utf8_lossy(&quiet.stdout[..nl]), format!("YUV4MPEG2 W16 H16 F25:1 Ip{aspect} C420jpeg XYSCSS=420JPEG"), "{fields}");
+        let told = run(BIN, &[&["-v"][..], &args].concat(), &input);
+        let err = String::from_utf8_lossy(&told.stderr);
+        assert_eq!(told.stdout, quiet.stdout, "{fields}");
+        assert_eq!(err.matches("note: ").count(), notes.len(), "{fields}: {err}");
+        for n in notes {
+            assert!(err.contains(n), "{fields}: no '{n}' in {err}");
+        }
+    }
 }
 
 /// The circle `-v` reports for a stream whose circle was detected.
