@@ -750,28 +750,36 @@ fn read_full(reader: &mut impl Read, buf: &mut [u8]) -> Result<usize, StreamErro
 fn frame_line(reader: &mut impl Read, index: u64, frame_len: usize) -> Result<bool, StreamError> {
     let mut line = Vec::new();
     let mut b = [0u8];
+    // What stands where a FRAME line should be: a stream of frames of another size than its
+    // header's, most likely.
+    let not_a_frame_line = |line: &[u8]| {
+        StreamError::Header(format!(
+            "frame {}: '{}' where a FRAME line should be (frames of another size than the header's W, H and C?)",
+            index + 1,
+            String::from_utf8_lossy(&line[..line.len().min(40)]).escape_debug()
+        ))
+    };
     loop {
         match reader.read(&mut b) {
             Ok(0) if line.is_empty() => return Ok(false),
-            Ok(0) => return Err(StreamError::Truncated { frame: index + 1, got: 0, expected: frame_len }),
+            // The input ends inside the FRAME line, or inside bytes that are not one.
+            Ok(0) if b"FRAME".starts_with(&line) || line.starts_with(b"FRAME") => {
+                return Err(StreamError::Truncated { frame: index + 1, got: 0, expected: frame_len });
+            }
+            Ok(0) => return Err(not_a_frame_line(&line)),
             Ok(_) if b[0] == b'\n' => break,
             Ok(_) => line.push(b[0]),
             Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
             Err(e) => return Err(StreamError::Read(e)),
         }
         if line.len() > crate::y4m_header::MAX_LINE {
+            if !line.starts_with(b"FRAME") {
+                return Err(not_a_frame_line(&line));
+            }
             return Err(StreamError::Header(format!("frame {}: its FRAME line is longer than {} bytes", index + 1, crate::y4m_header::MAX_LINE)));
         }
     }
-    if line == b"FRAME" || line.starts_with(b"FRAME ") {
-        Ok(true)
-    } else {
-        Err(StreamError::Header(format!(
-            "frame {}: '{}' where a FRAME line should be (frames of another size than the header's W, H and C?)",
-            index + 1,
-            String::from_utf8_lossy(&line[..line.len().min(40)])
-        )))
-    }
+    if line == b"FRAME" || line.starts_with(b"FRAME ") { Ok(true) } else { Err(not_a_frame_line(&line)) }
 }
 
 /// How input frames become the GPU's planes: raw rows converted a chunk at a time where the

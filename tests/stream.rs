@@ -213,6 +213,20 @@ fn truncated_input_keeps_complete_frames() {
     assert_eq!(o.stdout.len(), header + 5 * (6 + 40 * 30 + 2 * 20 * 15));
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(err.trim(), format!("error: input ended inside frame 6 (got 500 of {yframe} bytes)"));
+
+    // Frames larger than the header's (4:4:4 under a C420jpeg header): what follows the first
+    // frame's bytes is no FRAME line, whether the input goes on past a line's length or ends
+    // before it; named as that (it was "a FRAME line longer than 1024 bytes" and "input ended
+    // inside frame 2 (got 0 of ...)"), after the first frame was written.
+    for tail in [frame * 3 - yframe, 300] {
+        let mut y4m = b"YUV4MPEG2 W64 H48 F25:1 Ip C420jpeg\nFRAME\n".to_vec();
+        y4m.extend(std::iter::repeat_n(b'Z', yframe + tail));
+        let o = run(BIN, &["stream", "--format", "y4m", "--circle", "32,24,22", "--out-size", "40x30"], &y4m);
+        assert_eq!(o.status.code(), Some(1));
+        assert_eq!(o.stdout.len(), header + 6 + 40 * 30 + 2 * 20 * 15, "{tail}: the first frame");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(&format!("frame 2: '{}' where a FRAME line should be (frames of another size", "Z".repeat(40))), "{tail}: {err}");
+    }
 }
 
 /// A reader that goes away, a header asking for absurd sizes, a malformed header, and streams
