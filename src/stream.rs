@@ -8,9 +8,10 @@
 //! large frames), so memory stays flat however long the stream is.
 //!
 //! YUV stays YUV: each plane is remapped at its own resolution, with its chroma siting, and the
-//! output keeps the input's header (chroma format, frame rate, comments) with the size
-//! changed, progressive and of square pixels (`Ip`, `A1:1`: each frame is corrected as one
-//! picture of square pixels; `-v` notes an input that was not). The container is read here: the header checked field by field
+//! output keeps the input's header (chroma format, frame rate, interlacing, comments) with the
+//! size changed and square pixels (`A1:1`: the circle is a circle of pixels; `-v` notes an
+//! input whose were not). Interlaced frames (`It`, `Ib`) are remapped field by field, each
+//! field a plane of its own ([`PlaneSpec::field`]), and woven back. The container is read here: the header checked field by field
 //! ([`crate::y4m_header`]), then each frame's `FRAME` line and its planes, at any depth ffmpeg
 //! writes (8 bits, or 9 to 16 in two little-endian bytes); a frame cut short is an error naming
 //! the frame, not the end of the stream.
@@ -251,8 +252,10 @@ struct Shape {
 enum Kind {
     Raw(RawFormat),
     /// YUV planes: a YUV4MPEG2 stream (with its header's fields) or raw planar frames (none);
-    /// nv12 holds U and V interleaved; `packed`: its planes go to the GPU as one ([`packs`]).
-    Yuv { chroma: Chroma, raw_params: Option<Vec<u8>>, nv12: bool, packed: bool },
+    /// nv12 holds U and V interleaved; `packed`: its planes go to the GPU as one ([`packs`]);
+    /// `fields`: interlaced frames (`It`, `Ib`), each plane's two fields remapped apart
+    /// ([`Shape::planes`]).
+    Yuv { chroma: Chroma, raw_params: Option<Vec<u8>>, nv12: bool, packed: bool, fields: bool },
 }
 
 /// Whether `chroma`'s frames go to `remapper`'s GPU packed: on a CPU adapter an 8-bit sample
@@ -441,7 +444,7 @@ impl Y4mPlanes {
     pub fn new(remapper: &Remapper, tag: &str, in_size: (u32, u32), mapping: &Mapping) -> Result<Self, StreamError> {
         let chroma = Chroma::of(tag)?;
         let packed = packs(&chroma, remapper);
-        let shape = Shape { in_size, frame_len: chroma.frame_len(in_size), kind: Kind::Yuv { chroma, raw_params: None, nv12: false, packed } };
+        let shape = Shape { in_size, frame_len: chroma.frame_len(in_size), kind: Kind::Yuv { chroma, raw_params: None, nv12: false, packed, fields: false } };
         Ok(Self { specs: shape.planes(mapping), packed })
     }
 
@@ -464,7 +467,7 @@ impl Shape {
         let out = (mapping.view.width, mapping.view.height);
         match &self.kind {
             Kind::Raw(f) => vec![PlaneSpec::full(f.plane_format(), self.in_size.0, self.in_size.1, mapping)],
-            Kind::Yuv { chroma, packed, .. } => {
+            Kind::Yuv { chroma, packed, fields, .. } => {
                 // Black and neutral chroma at the samples' depth (16 and 128 at 8 bits).
                 let (black, neutral) = ((16u32 << (chroma.bits - 8)) as f32, (128u32 << (chroma.bits - 8)) as f32);
                 let peak = ((1u32 << chroma.bits) - 1) as f32;
@@ -493,6 +496,9 @@ impl Shape {
                         window: None,
                     });
                 }
+                if *fields {
+                    return v.iter().flat_map(|s| [0, 1].map(|p| s.field(p))).collect();
+                }
                 v
             }
         }
@@ -509,15 +515,16 @@ impl Shape {
 
     /// The output stream's header, if it has one: the input's fields with the new size.
     fn out_header(&self, out: (u32, u32)) -> Option<Vec<u8>> {
-        let Kind::Yuv { raw_params: Some(raw_params), .. } = &self.kind else { return None };
+        let Kind::Yuv { raw_params: Some(raw_params), fields, .. } = &self.kind else { return None };
         let mut h = b"YUV4MPEG2".to_vec();
         for field in raw_params.split(|&b| b == b' ').filter(|f| !f.is_empty()) {
             h.push(b' ');
-            // The output is a new picture of square pixels, made whole (see `notes`).
+            // The output is a new picture of square pixels, its fields remapped apart where
+            // they were, else made whole (see `notes`).
             match field[0] {
                 b'W' => h.extend_from_slice(format!("W{}", out.0).as_bytes()),
                 b'H' => h.extend_from_slice(format!("H{}", out.1).as_bytes()),
-                b'I' => h.extend_from_slice(b"Ip"),
+                b'I' if !fields => h.extend_from_slice(b"Ip"),
                 b'A' => h.extend_from_slice(b"A1:1"),
                 _ => h.extend_from_slice(field),
             }
@@ -526,17 +533,18 @@ impl Shape {
         Some(h)
     }
 
-    /// What `-v` says of a YUV4MPEG2 header that the output's changes: interlaced frames
-    /// (`It`, `Ib`, `Im`) are corrected as whole pictures, their fields together, and marked
-    /// progressive; pixels of another aspect than 1:1 are taken as square (the circle a circle
-    /// of pixels), and the output's are square.
+    /// What `-v` says of a YUV4MPEG2 header that the output's changes: interlaced frames whose
+    /// fields are not remapped apart (`Im`, whose order changes from frame to frame, and
+    /// frames too short for two fields) are corrected as whole pictures, their fields
+    /// together, and marked progressive; pixels of another aspect than 1:1 are taken as square
+    /// (the circle a circle of pixels), and the output's are square.
     fn notes(&self) -> Vec<String> {
-        let Kind::Yuv { raw_params: Some(raw_params), .. } = &self.kind else { return Vec::new() };
+        let Kind::Yuv { raw_params: Some(raw_params), fields, .. } = &self.kind else { return Vec::new() };
         let mut notes = Vec::new();
         for field in raw_params.split(|&b| b == b' ').filter(|f| !f.is_empty()) {
             let value = String::from_utf8_lossy(&field[1..]);
             match (field[0], &*value) {
-                (b'I', v @ ("t" | "b" | "m")) => {
+                (b'I', v @ ("t" | "b" | "m")) if !fields => {
                     let order = match v {
                         "t" => "top field first",
                         "b" => "bottom field first",
@@ -692,7 +700,7 @@ fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Sourc
             let (chroma, nv12) = format.yuv().expect("checked");
             let frame_len = chroma.frame_len((width, height));
             Ok((
-                Shape { in_size: (width, height), frame_len, kind: Kind::Yuv { chroma, raw_params: None, nv12, packed: false } },
+                Shape { in_size: (width, height), frame_len, kind: Kind::Yuv { chroma, raw_params: None, nv12, packed: false, fields: false } },
                 Source::Planar { reader, frame_len, buf: vec![0; frame_len] },
             ))
         }
@@ -720,7 +728,7 @@ fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Sourc
             let frame_len = chroma.frame_len((w, h));
             let raw_params = line.strip_prefix(b"YUV4MPEG2").unwrap_or_default().to_vec();
             Ok((
-                Shape { in_size: (w, h), frame_len, kind: Kind::Yuv { chroma, raw_params: Some(raw_params), nv12: false, packed: false } },
+                Shape { in_size: (w, h), frame_len, kind: Kind::Yuv { chroma, raw_params: Some(raw_params), nv12: false, packed: false, fields: head.interlaced() } },
                 Source::Y4m { reader, frame_len, buf: vec![0; frame_len] },
             ))
         }
@@ -884,6 +892,20 @@ impl Upload {
                 fill.write_rows(1, 0, &self.converted[..n]);
                 fill.write_rows(2, 0, &self.converted[n..]);
             }
+            Kind::Yuv { fields: true, .. } => {
+                // Each plane's even rows (the top field) and odd rows, each a plane of its own.
+                let mut rest = frame;
+                for (i, pair) in self.specs.chunks_exact(2).enumerate() {
+                    let row = pair[0].width as usize * pair[0].format.bytes_per_pixel() as usize;
+                    let (plane, tail) = rest.split_at(pair[0].input_len() + pair[1].input_len());
+                    for p in 0..2 {
+                        self.converted.clear();
+                        plane.chunks_exact(row).skip(p).step_by(2).for_each(|r| self.converted.extend_from_slice(r));
+                        fill.write_rows(2 * i + p, 0, &self.converted);
+                    }
+                    rest = tail;
+                }
+            }
             Kind::Yuv { .. } => {
                 let mut rest = frame;
                 for (i, s) in self.specs.iter().enumerate() {
@@ -997,6 +1019,31 @@ impl Output {
                 }
                 Ok(())
             }
+            Kind::Yuv { fields: true, .. } => {
+                // Each plane's two fields come back one after the other and go out woven.
+                self.rgba.resize(self.specs.iter().map(PlaneSpec::output_len).sum(), 0);
+                let mut outs: Vec<&mut [u8]> = Vec::with_capacity(6);
+                let mut rest = &mut self.rgba[..];
+                for s in &self.specs {
+                    let (a, b) = rest.split_at_mut(s.output_len());
+                    outs.push(a);
+                    rest = b;
+                }
+                remapper.finish(plan, done, &mut outs)?;
+                let (mut from, mut to) = (&self.rgba[..], &mut out[..]);
+                for pair in self.specs.chunks_exact(2) {
+                    let row = pair[0].out_width as usize * pair[0].format.bytes_per_pixel() as usize;
+                    let (top, rest) = from.split_at(pair[0].output_len());
+                    let (bottom, rest) = rest.split_at(pair[1].output_len());
+                    let (plane, tail) = std::mem::take(&mut to).split_at_mut(top.len() + bottom.len());
+                    for (r, d) in plane.chunks_exact_mut(row).enumerate() {
+                        let field = if r % 2 == 0 { top } else { bottom };
+                        d.copy_from_slice(&field[r / 2 * row..(r / 2 + 1) * row]);
+                    }
+                    (from, to) = (rest, tail);
+                }
+                Ok(())
+            }
             Kind::Yuv { .. } => {
                 let mut outs: Vec<&mut [u8]> = Vec::with_capacity(3);
                 let mut rest = &mut out[..];
@@ -1070,8 +1117,8 @@ fn upload<R: Read>(
     done_tx: SyncSender<(usize, Submitted)>,
 ) -> Result<(), StreamError> {
     let (mut shape, mut source) = open(input, reader, remapper.context().max_side())?;
-    if let Kind::Yuv { chroma, packed, .. } = &mut shape.kind {
-        *packed = packs(chroma, remapper);
+    if let Kind::Yuv { chroma, packed, fields, .. } = &mut shape.kind {
+        *packed = !*fields && packs(chroma, remapper);
     }
     // YUV planes take each lens's gain for luma (Gains::plane), packed ones in every channel:
     // the mapping holds those, and -v prints them.
@@ -1196,6 +1243,10 @@ fn upload<R: Read>(
         }
     }
     let out_size = mapping.as_ref().map_or(opts.view.size.unwrap_or(shape.in_size), Mapping::output);
+    // Two fields a plane need at least two rows each, in and out.
+    if let Kind::Yuv { fields, .. } = &mut shape.kind {
+        *fields &= shape.in_size.1 >= 4 && out_size.1 >= 4;
+    }
     let estimated = if alignment.is_some() || gains.is_some() { format!(" (estimated on frame {})", first_index + 1) } else { String::new() };
     let chain = mapping.as_ref().map(|m| m.describe() + &estimated);
     let report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0, chain, notes: shape.notes() };
@@ -1230,7 +1281,8 @@ fn upload<R: Read>(
     let rgba = matches!(shape.kind, Kind::Raw(RawFormat::Gray16le | RawFormat::Rgb48le))
         || (matches!(shape.kind, Kind::Raw(RawFormat::Rgb24)) && specs[0].format == PlaneFormat::Rgba8);
     let nv12 = matches!(shape.kind, Kind::Yuv { nv12: true, .. });
-    let direct = !rgba && !nv12 && !packed && plan.maps_output();
+    let fields = matches!(shape.kind, Kind::Yuv { fields: true, .. });
+    let direct = !rgba && !nv12 && !packed && !fields && plan.maps_output();
     let output = Output {
         kind: shape.kind.clone(),
         specs: specs.clone(),

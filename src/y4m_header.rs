@@ -29,6 +29,16 @@ pub struct Header {
     pub height: u32,
     /// `C` without the letter; `420jpeg` (the format's default) when absent.
     pub colour: String,
+    /// `I`'s value (`p`, `t`, `b`, `m`, `?`); `?` when absent.
+    pub interlace: char,
+}
+
+impl Header {
+    /// Whether the frames are interlaced in one field order throughout (`It` or `Ib`): two
+    /// fields a frame, the top one the even rows.
+    pub fn interlaced(&self) -> bool {
+        matches!(self.interlace, 't' | 'b')
+    }
 }
 
 /// Reads the header line (up to and without its `\n`) one byte at a time, so that nothing of
@@ -67,7 +77,7 @@ pub fn parse(line: &[u8]) -> Result<Header, String> {
     if !rest.is_empty() && rest[0] != b' ' {
         return Err("'YUV4MPEG2' must be followed by a space and the fields".into());
     }
-    let (mut width, mut height, mut colour) = (None, None, None);
+    let (mut width, mut height, mut colour, mut interlace) = (None, None, None, '?');
     let mut seen = Vec::new();
     for field in rest.split(|&b| b == b' ').skip(1) {
         let text = String::from_utf8_lossy(field);
@@ -102,6 +112,7 @@ pub fn parse(line: &[u8]) -> Result<Header, String> {
                 if !matches!(&*value, "p" | "t" | "b" | "m" | "?") {
                     return Err(bad("interlacing is p, t, b, m or ?"));
                 }
+                interlace = value.chars().next().expect("one of the above");
             }
             b'C' => {
                 if !COLOURS.contains(&&*value) {
@@ -115,7 +126,7 @@ pub fn parse(line: &[u8]) -> Result<Header, String> {
     }
     let width = width.ok_or("the header has no W field (the frame width)")?;
     let height = height.ok_or("the header has no H field (the frame height)")?;
-    Ok(Header { width, height, colour: colour.unwrap_or_else(|| "420jpeg".into()) })
+    Ok(Header { width, height, colour: colour.unwrap_or_else(|| "420jpeg".into()), interlace })
 }
 
 #[cfg(test)]
@@ -129,8 +140,11 @@ mod tests {
     #[test]
     fn good_headers() {
         let h = parse(b"YUV4MPEG2 W1920 H1080 F30000:1001 Ip A1:1 C420mpeg2 XYSCSS=420MPEG2").unwrap();
-        assert_eq!((h.width, h.height, h.colour.as_str()), (1920, 1080, "420mpeg2"));
+        assert_eq!((h.width, h.height, h.colour.as_str(), h.interlace, h.interlaced()), (1920, 1080, "420mpeg2", 'p', false));
         assert_eq!(parse(b"YUV4MPEG2 W2 H2 A0:0 I?").unwrap().colour, "420jpeg");
+        for (i, interlaced) in [("It", true), ("Ib", true), ("Im", false), ("I?", false), ("", false)] {
+            assert_eq!(parse(format!("YUV4MPEG2 W2 H2 {i}").trim_end().as_bytes()).unwrap().interlaced(), interlaced, "{i}");
+        }
     }
 
     #[test]

@@ -619,28 +619,84 @@ fn black_leader_frames_wait_for_the_picture() {
     assert!(o.stdout.is_empty(), "frames were written");
 }
 
-/// An interlaced header (`It`, `Ib`, `Im`) and one of pixels that are not square (`A10:11`):
+/// Interlaced YUV4MPEG2 (`It`): each field is its own picture, taken at its own time, so each
+/// is remapped on its own: a frame whose top field (its even rows) shows one picture and whose
+/// bottom field shows another comes out with the first picture's correction in the output's
+/// even rows and the second's in its odd ones, luma and 4:2:0 chroma, each within 70 dB of
+/// the f64 reference of the field as a plane of its own (rows twice as far apart on the frame,
+/// the top field's half a row up and the bottom's half a row down; chroma sited as MPEG-2's
+/// interlaced 4:2:0, the top field's a quarter of the way between its luma rows and the bottom
+/// field's three quarters), and the header keeps `It`. Taken as one picture the two fields
+/// blend (14 dB on luma).
+#[test]
+fn interlaced_frames_are_corrected_field_by_field() {
+    let (w, h) = (W, H);
+    let m = Mapping::new(circle(), 190.0, None).unwrap();
+    let (ow, oh) = (m.view.width, m.view.height);
+    let picture = |negative: bool| -> Vec<u8> {
+        synth::fisheye(w, h, &circle(), 190.0).pixels().map(|p| if negative { 255 - p[1] } else { p[1] }).collect()
+    };
+    let (a, b) = (picture(false), picture(true));
+    let (cw, ch) = (w.div_ceil(2), h.div_ceil(2));
+    let chroma = |p: &[u8]| -> Vec<u8> { (0..cw * ch).map(|k| p[((2 * (k / cw)) * w + 2 * (k % cw)) as usize]).collect() };
+    let (ua, ub) = (chroma(&a), chroma(&b));
+    // Row r from the top field's picture where r is even, else from the bottom's.
+    let weave = |top: &[u8], bottom: &[u8], width: u32| -> Vec<u8> {
+        top.chunks_exact(width as usize).zip(bottom.chunks_exact(width as usize)).enumerate().flat_map(|(r, (t, b))| if r % 2 == 0 { t } else { b }).copied().collect()
+    };
+    let y = weave(&a, &b, w);
+    let u = weave(&ua, &ub, cw);
+    let input = [format!("YUV4MPEG2 W{w} H{h} F25:1 It C420jpeg\nFRAME\n").into_bytes(), y, u, vec![128; (cw * ch) as usize]].concat();
+    let out = ok(run(BIN, &["stream", "--format", "y4m", "--fov", "190", "--circle", CIRCLE], &input), "defish stream interlaced");
+    let nl = out.iter().position(|&c| c == b'\n').unwrap();
+    assert_eq!(String::from_utf8_lossy(&out[..nl]), format!("YUV4MPEG2 W{ow} H{oh} F25:1 It C420jpeg"));
+    let body = &out[nl + 1 + 6..];
+    let (ocw, och) = (ow.div_ceil(2), oh.div_ceil(2));
+    let (got_y, got_u) = (&body[..(ow * oh) as usize], &body[(ow * oh) as usize..(ow * oh + ocw * och) as usize]);
+    let rows = |p: &[u8], width: u32, parity: usize| -> Vec<u8> { p.chunks_exact(width as usize).skip(parity).step_by(2).flatten().copied().collect() };
+    for (name, src_a, src_b, got, (sw, sh), (pw, ph), sub, fill) in [
+        ("luma", &a, &b, got_y, (w, h), (ow, oh), 1.0, 16),
+        ("chroma", &ua, &ub, got_u, (cw, ch), (ocw, och), 2.0, 128),
+    ] {
+        for (parity, src) in [(0, src_a), (1, src_b)] {
+            let field = rows(src, sw, parity);
+            let field_rows = (sh as usize + 1 - parity) / 2;
+            let out_rows = (ph + 1 - parity as u32) / 2;
+            // Field row j is plane row 2j + parity: at 2 sub (j + 1/2) + sub (parity - 1/2)
+            // on the frame (chroma: 4j + 1 for the top field, 4j + 3 for the bottom one).
+            let (scale, offset) = (DVec2::new(sub, 2.0 * sub), DVec2::new(0.0, sub * (parity as f64 - 0.5)));
+            let view = View { width: sw, height: field_rows as u32, channels: 1, data: &field[..] };
+            let want = reference::render_plane(view, &m, Interp::Bilinear, Plane::new((pw, out_rows), scale, offset, fill));
+            let got_field = rows(got, pw, parity);
+            let score = plane_psnr(&got_field, &want, &m, (pw, out_rows), scale, offset, 1);
+            eprintln!("{name} field {parity}: {score:.1} dB");
+            assert!(score >= 70.0, "{name} field {parity}: {score:.1} dB");
+        }
+    }
+}
+
+/// A header of mixed field orders (`Im`) and one of pixels that are not square (`A10:11`):
 /// each frame is corrected as one picture of square pixels, so the output's header says so
 /// (`Ip`, `A1:1`) and `-v` says why and what to do first; nothing is said without `-v`, and a
-/// progressive, square or unknown (`A0:0`) header draws no note.
+/// progressive, square or unknown (`A0:0`) header draws no note, nor `It` and `Ib`, whose
+/// fields are corrected apart and stay fields.
 #[test]
 fn interlaced_and_anamorphic_headers_are_noted() {
     let (w, h) = (40u32, 30u32);
     let frame = [b"FRAME\n".as_slice(), &vec![100u8; (w * h * 3 / 2) as usize]].concat();
-    for (fields, notes) in [
-        ("It A10:11", &["interlaced (It: top field first)", "not square (A10:11)"][..]),
-        ("Ib A1:1", &["interlaced (Ib: bottom field first)"]),
-        ("Im", &["interlaced (Im: fields in mixed order)"]),
-        ("Ip A0:0", &[]),
-        ("I? A4:3", &["not square (A4:3)"]),
+    for (fields, notes, out_fields) in [
+        ("It A10:11", &["not square (A10:11)"][..], "It A1:1"),
+        ("Ib A1:1", &[], "Ib A1:1"),
+        ("Im", &["interlaced (Im: fields in mixed order)"], "Ip"),
+        ("Ip A0:0", &[], "Ip A1:1"),
+        ("I? A4:3", &["not square (A4:3)"], "Ip A1:1"),
     ] {
         let input = [format!("YUV4MPEG2 W{w} H{h} F25:1 {fields} C420jpeg XYSCSS=420JPEG\n").into_bytes(), frame.clone()].concat();
         let args = ["stream", "--format", "y4m", "--circle", "20,15,15", "--out-size", "16x16"];
         let quiet = run(BIN, &args, &input);
         assert!(quiet.status.success() && quiet.stderr.is_empty(), "{fields}: {}", String::from_utf8_lossy(&quiet.stderr));
         let nl = quiet.stdout.iter().position(|&b| b == b'\n').unwrap();
-        let aspect = if fields.contains('A') { " A1:1" } else { "" };
-        assert_eq!(String::from_utf8_lossy(&quiet.stdout[..nl]), format!("YUV4MPEG2 W16 H16 F25:1 Ip{aspect} C420jpeg XYSCSS=420JPEG"), "{fields}");
+        assert_eq!(String::from_utf8_lossy(&quiet.stdout[..nl]), format!("YUV4MPEG2 W16 H16 F25:1 {out_fields} C420jpeg XYSCSS=420JPEG"), "{fields}");
         let told = run(BIN, &[&["-v"][..], &args].concat(), &input);
         let err = String::from_utf8_lossy(&told.stderr);
         assert_eq!(told.stdout, quiet.stdout, "{fields}");

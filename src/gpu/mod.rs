@@ -243,6 +243,23 @@ impl PlaneSpec {
     pub fn output_len(&self) -> usize {
         self.out_width as usize * self.out_height as usize * self.format.bytes_per_pixel() as usize
     }
+
+    /// Field `parity` of an interlaced plane (0 the top field: rows 0, 2, 4, ...; 1 the
+    /// bottom one), in and out, as a plane of its own: its row j is the plane's row 2j +
+    /// parity, so it sits on the frame's grid at twice the plane's vertical scale, moved by
+    /// (parity − 1/2) of the plane's rows. (For 4:2:0 chroma, sited 2 and 0 on the frame,
+    /// that puts the top field's chroma a quarter of the way between its luma rows and the
+    /// bottom field's three quarters, as MPEG-2's interlaced 4:2:0.)
+    pub fn field(&self, parity: u32) -> Self {
+        let rows = |h: u32| (h + 1 - parity) / 2;
+        Self {
+            height: rows(self.height),
+            out_height: rows(self.out_height),
+            scale: [self.scale[0], 2.0 * self.scale[1]],
+            offset: [self.offset[0], self.offset[1] + self.scale[1] * (parity as f32 - 0.5)],
+            ..*self
+        }
+    }
 }
 
 /// The compiled remap shader on one device, ready to correct any number of images. Each
