@@ -11,7 +11,8 @@
 //! output keeps the input's header (chroma format, frame rate, interlacing, comments) with the
 //! size changed and square pixels (`A1:1`: the circle is a circle of pixels; `-v` notes an
 //! input whose were not). Interlaced frames (`It`, `Ib`) are remapped field by field, each
-//! field a plane of its own ([`PlaneSpec::field`]), and woven back. The container is read here: the header checked field by field
+//! field a plane of its own ([`PlaneSpec::field`]), and woven back. The container is read
+//! here: the header checked field by field
 //! ([`crate::y4m_header`]), then each frame's `FRAME` line and its planes, at any depth ffmpeg
 //! writes (8 bits, or 9 to 16 in two little-endian bytes); a frame cut short is an error naming
 //! the frame, not the end of the stream.
