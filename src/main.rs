@@ -93,7 +93,8 @@ struct DetectArgs {
   | ffmpeg -f rawvideo -pix_fmt rgb24 -s 1920x1920 -i - out.mp4\n  \
   ffmpeg -i in.mp4 -f yuv4mpegpipe - | defish stream --format y4m | ffmpeg -f yuv4mpegpipe -i - out.mp4")]
 struct StreamArgs {
-    /// The input container: raw frames (give --size and --pix-fmt) or YUV4MPEG2.
+    /// The input container: raw frames (give --size and --pix-fmt) or YUV4MPEG2 (its header
+    /// gives the size and format; interlaced frames, It or Ib, are corrected field by field).
     #[arg(long, value_enum, default_value_t = FormatArg::Raw)]
     format: FormatArg,
     /// Raw input frame size (the output's is --out-size).

@@ -103,10 +103,11 @@ fn raw_rgb24_through_ffmpeg() {
 }
 
 /// YUV4MPEG2 in 4:2:0 (each siting tag), 4:2:2, 4:4:4 and mono: the header keeps its fields but
-/// the size (and says square pixels, progressive), every plane of a chosen frame matches the f64 reference of its own geometry, and
-/// ffmpeg reads the result back with the same number of frames. The sitings below are ffmpeg's
-/// reading of the tags (its yuv4mpeg demuxer: 420jpeg centre, 420mpeg2 left, 420paldv top
-/// left, 4:2:2 left), written here independently of the table in src/stream.rs that they check.
+/// the size (and says square pixels), every plane of a chosen frame matches the f64 reference
+/// of its own geometry, and ffmpeg reads the result back with the same number of frames. The
+/// sitings below are ffmpeg's reading of the tags (its yuv4mpeg demuxer: 420jpeg centre,
+/// 420mpeg2 left, 420paldv top left, 4:2:2 left), written here independently of the table in
+/// src/stream.rs that they check.
 #[test]
 fn y4m_through_ffmpeg() {
     let Some(ff) = ffmpeg() else { return };
