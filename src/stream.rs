@@ -927,7 +927,8 @@ struct Output {
     /// unpadded (8-bit planes on a buffer route); else copied out into `frame` first.
     direct: bool,
     frame: Vec<u8>,
-    /// The RGBA the GPU makes for rgb24 on the texture route and for 16-bit samples.
+    /// The RGBA the GPU makes for rgb24 on the texture route and for 16-bit samples; the
+    /// planes of nv12 and of interlaced frames' fields before they are interleaved.
     rgba: Vec<u8>,
 }
 
@@ -1118,12 +1119,8 @@ fn upload<R: Read>(
     done_tx: SyncSender<(usize, Submitted)>,
 ) -> Result<(), StreamError> {
     let (mut shape, mut source) = open(input, reader, remapper.context().max_side())?;
-    if let Kind::Yuv { chroma, packed, fields, .. } = &mut shape.kind {
-        *packed = !*fields && packs(chroma, remapper);
-    }
     // YUV planes take each lens's gain for luma (Gains::plane), packed ones in every channel:
     // the mapping holds those, and -v prints them.
-    let packed = matches!(shape.kind, Kind::Yuv { packed: true, .. });
     let yuv = matches!(shape.kind, Kind::Yuv { .. });
     let plane_gains = |g: crate::geometry::Gains| if yuv { g.luma() } else { g };
     let mut held = vec![0; shape.frame_len];
@@ -1244,10 +1241,12 @@ fn upload<R: Read>(
         }
     }
     let out_size = mapping.as_ref().map_or(opts.view.size.unwrap_or(shape.in_size), Mapping::output);
-    // Two fields a plane need at least two rows each, in and out.
-    if let Kind::Yuv { fields, .. } = &mut shape.kind {
+    // Two fields a plane need at least two rows each, in and out; fields are not packed.
+    if let Kind::Yuv { chroma, packed, fields, .. } = &mut shape.kind {
         *fields &= shape.in_size.1 >= 4 && out_size.1 >= 4;
+        *packed = !*fields && packs(chroma, remapper);
     }
+    let packed = matches!(shape.kind, Kind::Yuv { packed: true, .. });
     let estimated = if alignment.is_some() || gains.is_some() { format!(" (estimated on frame {})", first_index + 1) } else { String::new() };
     let chain = mapping.as_ref().map(|m| m.describe() + &estimated);
     let report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0, chain, notes: shape.notes() };
