@@ -430,15 +430,15 @@ fn ocam_yaml(doc: &Yaml) -> Result<Parsed, String> {
 
 impl Calibration {
     /// The model for a `width × height` picture: as calibrated, or scaled where the picture is
-    /// a uniform scale of the calibrated size (to within a pixel of rounding); another aspect
-    /// ratio is an error.
+    /// a resize of the calibrated size to the same aspect ratio (to within a pixel of rounding),
+    /// each axis by its own factor as the resize moved it; another aspect ratio is an error.
     pub fn for_picture(&self, width: u32, height: u32) -> Result<Model, CalibError> {
         let Some((cw, ch)) = self.size else { return Ok(self.model.clone()) };
         if (cw, ch) == (width, height) {
             return Ok(self.model.clone());
         }
         let (sx, sy) = (f64::from(width) / f64::from(cw), f64::from(height) / f64::from(ch));
-        // A uniform scale rounds each side to whole pixels: the two scales agree to a pixel.
+        // A resize rounds each side to whole pixels: the two scales agree to about a pixel.
         let tolerance = 1.0 / f64::from(cw.min(ch)) * sx.max(sy).max(1.0);
         if (sx - sy).abs() > tolerance {
             return Err(CalibError::Content {
@@ -448,7 +448,7 @@ impl Calibration {
                 ),
             });
         }
-        Ok(self.model.scaled((sx + sy) / 2.0))
+        Ok(self.model.scaled(sx, sy))
     }
 }
 
@@ -533,6 +533,11 @@ mod tests {
         let Model::KannalaBrandt { fx, cx, .. } = c.for_picture(500, 375).unwrap() else { panic!() };
         assert!((fx - 441.2 / 2.0).abs() < 1e-9);
         assert!((cx - ((497.78 + 0.5) / 2.0 - 0.5)).abs() < 1e-9);
+        // A quarter, rounded to 250x188: the rows scale by 188/750, not by the mean of the two.
+        let Model::KannalaBrandt { fx, fy, cx, cy, .. } = c.for_picture(250, 188).unwrap() else { panic!() };
+        assert!((fx - 441.2 / 4.0).abs() < 1e-9 && (cx - ((497.78 + 0.5) / 4.0 - 0.5)).abs() < 1e-9);
+        let sy = 188.0 / 750.0;
+        assert!((fy - 439.6 * sy).abs() < 1e-9 && (cy - ((374.3 + 0.5) * sy - 0.5)).abs() < 1e-9, "{fy} {cy}");
         let e = c.for_picture(1000, 1000).unwrap_err().to_string();
         assert!(e.contains("aspect ratio") && e.contains("1000x750"), "{e}");
     }

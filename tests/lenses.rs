@@ -123,7 +123,7 @@ fn every_projection() {
 /// A Kannala-Brandt lens shaped like an action camera's at 1000 x 750 (made-up numbers of the
 /// size OpenCV's fits give), with skew.
 fn kb_action_camera(scale: f64) -> Model {
-    Model::KannalaBrandt { fx: 441.2, fy: 439.6, skew: 3.0, cx: 497.8, cy: 374.3, k: [0.0327, 0.0512, -0.0436, 0.0124] }.scaled(scale)
+    Model::KannalaBrandt { fx: 441.2, fy: 439.6, skew: 3.0, cx: 497.8, cy: 374.3, k: [0.0327, 0.0512, -0.0436, 0.0124] }.scaled(scale, scale)
 }
 
 /// An OCamCalib lens of a 748 x 480 camera: a made-up `ss`, and `invpol` fitted to its inverse
@@ -171,7 +171,7 @@ fn calibrated_lenses() {
     let src = source("calibrated_lenses");
     let fold = Model::KannalaBrandt { fx: 110.0, fy: 110.0, skew: 0.0, cx: 199.5, cy: 149.5, k: [-0.12, 0.0, 0.0, 0.0] };
     let ds = Model::DoubleSphere { xi: -0.18, alpha: 0.58, fu: 120.0, fv: 119.6, pu: 199.2, pv: 150.3 };
-    let ocam = ocam_748x480().scaled(400.0 / 748.0);
+    let ocam = ocam_748x480().scaled(400.0 / 748.0, 400.0 / 748.0);
     for (name, model) in [("kannala-brandt", kb_action_camera(0.4)), ("folding", fold), ("double sphere", ds), ("ocam", ocam)] {
         let theta_max = model.theta_max();
         if name == "folding" {

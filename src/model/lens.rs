@@ -133,25 +133,29 @@ impl Model {
         }
     }
 
-    /// The same lens for a picture `s` times the calibrated size: pixel lengths scale, and a
-    /// position scales about the picture's corner in SPEC's coordinates (`u' + 0.5 = s (u + 0.5)`).
-    pub fn scaled(&self, s: f64) -> Model {
-        let at = |u: f64| s * (u + 0.5) - 0.5;
+    /// The same lens for a picture `sx` times the calibrated width and `sy` times its height
+    /// (a picture resized from the calibrated one): pixel lengths scale along their axis, and a
+    /// position scales about the picture's corner in SPEC's coordinates (`u' + 0.5 = sx (u + 0.5)`,
+    /// `v' + 0.5 = sy (v + 0.5)`), so every direction lands where the resize moved its pixel.
+    pub fn scaled(&self, sx: f64, sy: f64) -> Model {
+        let at = |u: f64, s: f64| s * (u + 0.5) - 0.5;
         match self.clone() {
             Model::KannalaBrandt { fx, fy, skew, cx, cy, k } => {
-                Model::KannalaBrandt { fx: s * fx, fy: s * fy, skew: s * skew, cx: at(cx), cy: at(cy), k }
+                Model::KannalaBrandt { fx: sx * fx, fy: sy * fy, skew: sx * skew, cx: at(cx, sx), cy: at(cy, sy), k }
             }
             Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => {
-                Model::DoubleSphere { xi, alpha, fu: s * fu, fv: s * fv, pu: at(pu), pv: at(pv) }
+                Model::DoubleSphere { xi, alpha, fu: sx * fu, fv: sy * fv, pu: at(pu, sx), pv: at(pv, sy) }
             }
             Model::Ocam { ss, invpol, xc, yc, c, d, e } => Model::Ocam {
-                // rho' = s rho; ss'(rho') = s ss(rho' / s) keeps the direction (it is defined up to scale).
-                ss: ss.iter().enumerate().map(|(i, a)| a * s.powi(1 - i as i32)).collect(),
-                invpol: invpol.iter().map(|a| a * s).collect(),
-                xc: at(xc),
-                yc: at(yc),
-                c,
-                d,
+                // The radius in columns' pixels: rho' = sx rho, ss'(rho') = sx ss(rho' / sx) keeps
+                // the direction (it is defined up to scale); a row is then sy / sx of the affine
+                // terms' row (row = c X + d Y + xc, col = e X + Y + yc).
+                ss: ss.iter().enumerate().map(|(i, a)| a * sx.powi(1 - i as i32)).collect(),
+                invpol: invpol.iter().map(|a| a * sx).collect(),
+                xc: at(xc, sy),
+                yc: at(yc, sx),
+                c: c * sy / sx,
+                d: d * sy / sx,
                 e,
             },
         }
@@ -540,15 +544,17 @@ mod tests {
 
     #[test]
     fn scaling_keeps_the_picture_fractions() {
-        // A direction lands on the same fraction of the picture at half and double size.
+        // A direction lands on the same fraction of the picture at half and double size, and
+        // where a resize to a slightly other aspect ratio (1000x750 to 250x188) moved it.
         for m in [kb(), ds(), ocam()] {
             let d = DVec3::new(0.4, -0.2, 0.8);
             let p = m.project_raw(d).unwrap() + DVec2::splat(0.5);
-            for s in [0.5, 2.0] {
-                let q = m.scaled(s).project_raw(d).unwrap() + DVec2::splat(0.5);
-                assert!((q - p * s).length() < 1e-9 * s * 1000.0, "{}: {p} x {s} -> {q}", m.name());
+            for (sx, sy) in [(0.5, 0.5), (2.0, 2.0), (0.25, 188.0 / 750.0)] {
+                let s = DVec2::new(sx, sy);
+                let q = m.scaled(sx, sy).project_raw(d).unwrap() + DVec2::splat(0.5);
+                assert!((q - p * s).length() < 1e-9 * sx * 1000.0, "{}: {p} x {s} -> {q}", m.name());
                 // The direct model scales with it: the same direction at the scaled pixel.
-                let (a, b) = (m.unproject_raw(p - DVec2::splat(0.5)).unwrap(), m.scaled(s).unproject_raw(q - DVec2::splat(0.5)).unwrap());
+                let (a, b) = (m.unproject_raw(p - DVec2::splat(0.5)).unwrap(), m.scaled(sx, sy).unproject_raw(q - DVec2::splat(0.5)).unwrap());
                 assert!((a - b).length() < 1e-9, "{}: {a} against {b}", m.name());
             }
         }
