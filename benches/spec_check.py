@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""`defish map` against an f64 implementation of SPEC §7-§9 and §11 written from SPEC's text.
+"""`defish map` and `correct` against an f64 implementation of SPEC §4, §7-§11 written from
+SPEC's text.
 
     pip install opencv-python-headless numpy pyyaml
     cargo build --release && python3 benches/spec_check.py SEED COUNT [path/to/defish]
@@ -12,8 +13,12 @@ sizes. Each map (its 32-bit float TIFF) is compared with the positions SPEC give
 distance in pixels where both have a source, and the pixels where one has a source and the
 other not, leaving out those within 1e-4 rad of the lens's limit or 2e-3 px of the frame's (or
 a dual half's) edge, where f32 may fall either side. In a dual map a direction seen by both
-lenses takes the one nearer its own axis (either, within 1e-5 rad of the seam). A case is
-flagged past 0.02 px or with any such pixel; the exit status is 1 if any was."""
+lenses takes the one nearer its own axis (either, within 1e-5 rad of the seam). Every other
+single-lens case also runs `correct` on a picture of smooth colour content with each kernel in
+turn (nearest, bilinear, bicubic, Lanczos-3), against the kernel of SPEC §4 and §10 at SPEC's
+positions, rounded (away from the mask's edges, and for nearest from pixel boundaries). A case
+is flagged past 0.02 px, with any such pixel, or with a sample more than a level apart (any
+for nearest) or fewer identical than the bars below; the exit status is 1 if any was."""
 import math, os, random, subprocess, sys, re, tempfile
 import numpy as np, cv2, yaml
 
@@ -153,6 +158,44 @@ CAL = {  # the calibrated sizes
     "kb_gopro3_out_camera_fisheye_data.xml": (1000, 750), "kb_tumvi_camchain-imucam-imucalib.yaml": (512, 512),
        "ocam_fisheye2_calib_results.txt": (748, 480)}
 
+# ---------- kernels (§4, §10): an 8-bit picture (H, W, 3) sampled at positions, fill 0 where none
+def keys(t):
+    t = np.abs(t); a = -0.5
+    return np.where(t <= 1, (a + 2) * t**3 - (a + 3) * t**2 + 1, np.where(t < 2, a * t**3 - 5 * a * t**2 + 8 * a * t - 4 * a, 0))
+
+def lanczos(t):
+    return np.where(np.abs(t) < 3, np.sinc(t) * np.sinc(t / 3), 0)
+
+def sample(img, x, y, has, interp):
+    H, W = img.shape[:2]; img = img.astype(np.float64)
+    if interp == "nearest":
+        i = np.clip(np.floor(x), 0, W - 1).astype(int); j = np.clip(np.floor(y), 0, H - 1).astype(int)
+        v = img[j, i]
+    else:
+        u, w = x - 0.5, y - 0.5; i0, j0 = np.floor(u), np.floor(w); fu, fw = u - i0, w - j0
+        taps = {"bilinear": (0, 2), "bicubic": (-1, 3), "lanczos3": (-2, 4)}[interp]
+        ks = np.arange(*taps)
+        def wts(f):
+            t = f[:, None] - ks[None, :]
+            if interp == "bilinear": wt = np.maximum(0, 1 - np.abs(t))
+            elif interp == "bicubic": wt = keys(t)
+            else: wt = lanczos(t)
+            return wt / wt.sum(1, keepdims=True)
+        wx, wy = wts(fu), wts(fw)
+        ii = np.clip(i0[:, None] + ks[None, :], 0, W - 1).astype(int); jj = np.clip(j0[:, None] + ks[None, :], 0, H - 1).astype(int)
+        v = np.zeros((len(x), 3))
+        for a in range(len(ks)):
+            for b in range(len(ks)):
+                v += (wy[:, a] * wx[:, b])[:, None] * img[jj[:, a], ii[:, b]]
+    v = np.clip(np.floor(v + 0.5), 0, 255)
+    return np.where(has[:, None], v, 0)
+
+def picture(W, H):
+    """Smooth colour content with some detail, 8-bit RGB."""
+    yy, xx = np.mgrid[0:H, 0:W] + 0.5
+    ch = [127.5 + 80 * np.sin(xx / (3 + 2 * k) + k) * np.cos(yy / (4 + k)) + 40 * np.sin((xx + yy) / 7.0 + k) for k in range(3)]
+    return np.clip(np.floor(np.stack(ch, -1) + 0.5), 0, 255).astype(np.uint8)
+
 def case():
     args = []; dual = R.random() < 0.25
     calib = None if dual else (R.choice(list(CAL)) if R.random() < 0.35 else None)
@@ -241,6 +284,7 @@ def reference(c):
     return x, y, has & ok.ravel(), edge, (tie, xf, yf, xb, yb)
 
 worst = 0; flagged = 0; ran = 0
+kernels = {k: (0, 1.0) for k in ["nearest", "bilinear", "bicubic", "lanczos3"]}
 for i in range(count):
     args, c = case()
     out = os.path.join(D, "m.tif")
@@ -264,9 +308,35 @@ for i in range(count):
         for j in idx:
             print(f"   px ({j % c['OW']}, {j // c['OW']}) ref has {has[j]} ({x[j]:.4f}, {y[j]:.4f}) defish has {gh[j]} ({gx[j]:.4f}, {gy[j]:.4f})")
     flag = "" if err < 0.02 and mism.sum() == 0 else "  <-- CHECK"
+    if not c["dual"] and i % 2 == 0:
+        # The same case through `correct` with a kernel, against the kernel sampled at SPEC's positions.
+        interp = ["nearest", "bilinear", "bicubic", "lanczos3"][(i // 2) % 4]
+        pic = picture(c["SW"], c["SH"]); src, outp = os.path.join(D, "s.png"), os.path.join(D, "o.png")
+        cv2.imwrite(src, pic[:, :, ::-1])
+        r = subprocess.run([B, "correct", src, "-o", outp, "--interp", interp] + args, capture_output=True, text=True)
+        got = cv2.imread(outp)[:, :, ::-1].reshape(-1, 3).astype(int) if r.returncode == 0 else None
+        if got is None or got.shape[0] != has.size:
+            print(f"case {i}: correct failed: {r.stderr.strip()}  <-- CHECK"); flagged += 1; continue
+        want = sample(pic, x, y, has, interp).astype(int)
+        # Away from the edges of the mask and, for nearest, from pixel boundaries (f32 may fall either side).
+        keep = ~edge & (has == gh)
+        if interp == "nearest":
+            keep &= (np.abs(x - np.round(x)) > 2e-3) & (np.abs(y - np.round(y)) > 2e-3)
+        dv = np.abs(got - want)[keep]
+        off1 = (dv > 1).any(1).mean() if dv.size else 0; worst_level = dv.max() if dv.size else 0
+        same = (dv == 0).all(1).mean() if dv.size else 1
+        # Bars a little under what is measured: 8-bit bilinear's fixed-point weights (1/256 px
+        # across) give 97.5-98.3 % identical, bicubic and Lanczos-3 99.9 %; a bicubic of a = -0.6
+        # instead of -0.5 gives 78 % and 96 %.
+        kernels[interp] = (max(kernels[interp][0], int(worst_level)), min(kernels[interp][1], round(same, 4)))
+        level_flag = worst_level > (0 if interp == "nearest" else 1) or same < {"nearest": 1, "bilinear": 0.95}.get(interp, 0.99)
+        print(f"case {i}, correct --interp {interp}: {same * 100:.2f} % identical, "
+              f"{off1 * 100:.3f} % more than 1 level off, worst {worst_level}" + ("  <-- CHECK" if level_flag else ""))
+        if level_flag: flag = "  <-- CHECK"
     worst = max(worst, err); flagged += bool(flag); ran += 1
     if os.environ.get("DBG"): print("   source", c["SW"], c["SH"], "out", c["OW"], c["OH"])
     print(f"case {i}: err {err:.2e} px, mask differs {mism.sum()} of {has.size} (source {has.sum()}){flag}  {' '.join(args)}", flush=True)
+print("correct, by kernel (worst level apart, least share identical):", kernels)
 print(f"{ran} maps of {count} cases compared, {flagged} flagged; worst position {worst:.2e} px")
 sys.exit(1 if flagged or ran < count else 0)
 
