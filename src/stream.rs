@@ -383,7 +383,9 @@ impl Chroma {
     /// The format a YUV4MPEG2 `C` tag names (without the `C`).
     fn of(tag: &str) -> Result<Self, StreamError> {
         // Siting as ffmpeg reads these tags: 420 and 420jpeg centred, 420mpeg2 left (co-sited
-        // horizontally with the even luma column), 420paldv top-left; 4:2:2 co-sited left.
+        // horizontally with the even luma column), 420paldv top-left; 4:2:2 co-sited left, and
+        // 4:1:1 (NTSC DV's) co-sited with the first of its four luma columns, 1.5 luma pixels
+        // left of their centre.
         // ffmpeg writes its 9- to 16-bit 4:2:0 with centred chroma (as C420jpeg).
         let at = |planes, sub, offset: [f32; 2], bits| Self { planes, sub, offset, bits };
         let deep = |name: &str, prefix: &str| name.strip_prefix(prefix).and_then(|b| b.parse::<u32>().ok()).filter(|b| (9..=16).contains(b));
@@ -392,6 +394,7 @@ impl Chroma {
             "420" | "420jpeg" => at(2, (2, 2), [0.0, 0.0], 8),
             "420mpeg2" => at(2, (2, 2), [-0.5, 0.0], 8),
             "420paldv" => at(2, (2, 2), [-0.5, -0.5], 8),
+            "411" => at(2, (4, 1), [-1.5, 0.0], 8),
             "422" => at(2, (2, 1), [-0.5, 0.0], 8),
             "444" => at(2, (1, 1), [0.0, 0.0], 8),
             t => match (deep(t, "mono"), deep(t, "420p"), deep(t, "422p"), deep(t, "444p")) {
@@ -401,7 +404,7 @@ impl Chroma {
                 (.., Some(b)) => at(2, (1, 1), [0.0, 0.0], b),
                 _ => {
                     return Err(StreamError::Header(format!(
-                        "colour format C{t} is not one defish streams (mono, 420, 420jpeg, 420mpeg2, 420paldv, 422, 444, and mono, 420p, 422p, 444p with 9 to 16 bits)"
+                        "colour format C{t} is not one defish streams (mono, 420, 420jpeg, 420mpeg2, 420paldv, 411, 422, 444, and mono, 420p, 422p, 444p with 9 to 16 bits)"
                     )))
                 }
             },

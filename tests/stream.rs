@@ -102,11 +102,11 @@ fn raw_rgb24_through_ffmpeg() {
     assert!(image::open(&still).unwrap().to_rgb8().as_raw() == got, "stream frame {k} differs from the still");
 }
 
-/// YUV4MPEG2 in 4:2:0 (each siting tag), 4:2:2, 4:4:4 and mono: the header keeps its fields but
+/// YUV4MPEG2 in 4:2:0 (each siting tag), 4:1:1, 4:2:2, 4:4:4 and mono: the header keeps its fields but
 /// the size (and says square pixels), every plane of a chosen frame matches the f64 reference
 /// of its own geometry, and ffmpeg reads the result back with the same number of frames. The
 /// sitings below are ffmpeg's reading of the tags (its yuv4mpeg demuxer: 420jpeg centre,
-/// 420mpeg2 left, 420paldv top left, 4:2:2 left), written here independently of the table in
+/// 420mpeg2 left, 420paldv top left, 4:2:2 left; 4:1:1 left, as DV sites it), written here independently of the table in
 /// src/stream.rs that they check.
 #[test]
 fn y4m_through_ffmpeg() {
@@ -118,6 +118,7 @@ fn y4m_through_ffmpeg() {
         ("yuv420p", "C420jpeg", (2, 2), (0.0, 0.0)),
         ("yuv420p", "C420mpeg2", (2, 2), (-0.5, 0.0)),
         ("yuv420p", "C420paldv", (2, 2), (-0.5, -0.5)),
+        ("yuv411p", "C411", (4, 1), (-1.5, 0.0)),
         ("yuv422p", "C422", (2, 1), (-0.5, 0.0)),
         ("yuv444p", "C444", (1, 1), (0.0, 0.0)),
         ("gray", "Cmono", (1, 1), (0.0, 0.0)),
@@ -260,7 +261,7 @@ fn faults_and_empty_streams() {
         ("malformed", &b"YUV4MPEG2 Wabc H48 F25:1\n"[..], "bad yuv4mpeg2"),
         ("not y4m", &b"RIFF....WAVEfmt \n"[..], "yuv4mpeg2"),
         ("unknown colour", &b"YUV4MPEG2 W64 H48 F25:1 Cweird\n"[..], "weird"),
-        ("4:1:1", &b"YUV4MPEG2 W64 H48 F25:1 C411\n"[..], "c411"),
+        ("4:4:4 with alpha", &b"YUV4MPEG2 W64 H48 F25:1 C444alpha\n"[..], "c444alpha"),
     ] {
         let o = run(BIN, &["stream", "--format", "y4m"], input);
         let err = String::from_utf8_lossy(&o.stderr).to_lowercase();
