@@ -1263,17 +1263,18 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
                 log.say(|| format!("note: {note}"));
             }
             log.say(|| {
-                let circle = r.circle.map_or("none (no frames)".to_string(), |c| {
-                    format!("({:.2}, {:.2}) r {:.2}{}", c.cx, c.cy, c.radius, r.detected.map_or(String::new(), |f| format!(", detected on frame {}", f + 1)))
-                });
+                // The chain names the circles; say where they were found, if they were.
+                let circles = if opts.dual.is_some() { "circles" } else { "circle" };
+                let found = r.detected.map_or(String::new(), |f| format!(" ({circles} detected on frame {})", f + 1));
                 format!(
-                    "{} frames {}x{} -> {}x{}, circle {circle}, {}, {:.2} s, {:.1} frames/s",
+                    "{} frame{} {}x{} -> {}x{}{found}: {}, {:.2} s, {:.1} frames/s",
                     r.frames,
+                    if r.frames == 1 { "" } else { "s" },
                     r.in_size.0,
                     r.in_size.1,
                     r.out_size.0,
                     r.out_size.1,
-                    r.chain.as_deref().unwrap_or("no lens"),
+                    r.chain.as_deref().unwrap_or("no lens (no frames)"),
                     r.seconds,
                     r.frames as f64 / r.seconds.max(1e-9)
                 )

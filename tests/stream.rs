@@ -717,7 +717,7 @@ fn detected_circle(stderr: &[u8]) -> Circle {
     let (centre, rest) = rest.split_once(") r ").unwrap();
     let (cx, cy) = centre.split_once(", ").unwrap();
     let r = rest.split(',').next().unwrap();
-    assert!(rest.contains("detected on frame 1"), "{text}");
+    assert!(text.contains("(circle detected on frame 1)"), "{text}");
     Circle::new(cx.parse().unwrap(), cy.parse().unwrap(), r.parse().unwrap())
 }
 
