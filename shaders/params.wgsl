@@ -68,6 +68,13 @@ override AA: bool = false;
 override DUAL: bool = false;
 // A dual frame's exposure gains (`gained`, sample.wgsl).
 override GAIN: bool = false;
+// The wide kernels, bicubic and Lanczos-3 (from INTERP).
+override WIDE: bool = INTERP == INTERP_BICUBIC || INTERP == INTERP_LANCZOS3;
+// The host cuts away the branches these constants decide before the driver sees the shader
+// (src/gpu/specialize.rs): an `if` on a constant, or on `!`, `&&` and `||` of constants, and a
+// `switch` on one. Write such a test on its own (`if AA { if inside {...} }`, not `if AA &&
+// inside`, whose short circuit becomes a variable the host cannot see through), or as an
+// override like WIDE.
 
 @group(0) @binding(0) var<uniform> params: Params;
 // The source. 8-bit RGBA as r32uint, one packed pixel (r | g << 8 | b << 16 | a << 24) a texel;

@@ -120,7 +120,7 @@ fn texel8(i: vec2<i32>) -> u32 {
 // takes exactly those four texels, clamped at the edges like texel loads.
 fn tex_sample8(plane_q: vec2<f32>) -> u32 {
     let q = plane_q - params.tile.xy;
-    if INTERP == INTERP_BICUBIC || INTERP == INTERP_LANCZOS3 {
+    if WIDE {
         let v = clamp(floor(kernel_sample8(q) + vec4<f32>(0.5)), vec4<f32>(0.0), vec4<f32>(255.0));
         return pack8(vec4<u32>(v));
     }
@@ -146,8 +146,10 @@ fn remap8(id: vec2<u32>) -> u32 {
     }
     let q = plane_source(id);
     let inside = q.x != OUTSIDE;
-    if AA && inside {
-        return aa_sample8(id, q, false);
+    if AA {
+        if inside {
+            return aa_sample8(id, q, false);
+        }
     }
     return select(fill8(), tex_sample8(select(vec2<f32>(0.5), q, inside)), inside);
 }
@@ -210,7 +212,7 @@ fn texel16(i: vec2<i32>) -> vec4<f32> {
 
 fn sample16(plane_q: vec2<f32>) -> vec4<f32> {
     let q = plane_q - params.tile.xy;
-    if INTERP == INTERP_BICUBIC || INTERP == INTERP_LANCZOS3 {
+    if WIDE {
         return clamp(kernel_sample16(q), vec4<f32>(0.0), vec4<f32>(params.peak.x));
     }
     if INTERP == INTERP_NEAREST {

@@ -59,9 +59,9 @@ const NO_SOURCE: u32 = 0xffffffffu;
 
 // Whether the kernel is bicubic, whose taps reach `wide_reach()` texels before the footprint's
 // top-left one and `wide_reach() + 1` after it (Lanczos-3 does not take this route).
-fn bicubic() -> bool {
-    return INTERP == INTERP_BICUBIC;
-}
+override BICUBIC: bool = INTERP == INTERP_BICUBIC;
+// Whether the map keeps finer fractions than 8-bit bilinear's: bicubic's, and 16-bit samples'.
+override FINE_FRACTIONS: bool = BICUBIC || BPP == 2u;
 
 // The map's texel word for texel c of the image (-1 allowed on either axis; for a dual frame
 // of the back lens's half where `back`): x + 1 in its strip's layer (9 bits; the layer begins
@@ -76,7 +76,7 @@ fn strip_word(c: vec2<i32>, back: bool) -> u32 {
     let first = select(0, (split + w - 1) / w, back);
     let x = c.x - lo;
     let s = min(max(x, 0) / w, (hi - lo - 1) / w);
-    let margin = select(0, wide_reach(), bicubic());
+    let margin = select(0, wide_reach(), BICUBIC);
     return u32(x - s * w + margin + 1) | (u32(first + s) << 9u) | (u32(c.y + 1) << 16u);
 }
 
@@ -92,10 +92,10 @@ fn lens_words(plane_q: vec2<f32>, back: bool) -> vec2<u32> {
     if INTERP == INTERP_NEAREST {
         return vec2<u32>(strip_word(clamp(vec2<i32>(floor(q)), half_lo, half_hi), back), 0u);
     }
-    if bicubic() || BPP == 2u {
+    if FINE_FRACTIONS {
         // Bicubic's fractions in WIDE_BITS each way (the top six bits free for a dual frame's
         // blend), 16-bit bilinear's in 16.
-        let bits = select(16u, WIDE_BITS, bicubic());
+        let bits = select(16u, WIDE_BITS, BICUBIC);
         let f = footprint_bits(q, bits);
         let t = clamp(f.texel, half_lo - vec2<i32>(1), half_hi);
         return vec2<u32>(strip_word(t, back), f.weight.x | (f.weight.y << bits));
@@ -239,7 +239,7 @@ fn cached_value(texel: u32, weight: u32, inv: Inverse) -> u32 {
     let c = select(vec2<u32>(1u), vec2<u32>(texel & 0x1ffu, texel >> 16u), inside);
     let layer = select(0u, (texel >> 9u) & 0x7fu, inside);
     var v: u32;
-    if bicubic() {
+    if BICUBIC {
         let k = cached_kernel(c, layer, weight, inv);
         if BPP == 2u {
             v = u32(floor(clamp(k.x, 0.0, params.peak.x) + 0.5));

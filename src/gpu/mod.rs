@@ -15,6 +15,7 @@
 mod bindings;
 mod context;
 mod pipelines;
+mod specialize;
 mod plan;
 mod positions;
 mod quiet;
@@ -267,7 +268,8 @@ impl PlaneSpec {
 /// a command uses one or two of the twenty.
 pub struct Remapper {
     ctx: Context,
-    module: wgpu::ShaderModule,
+    /// The shader's IR, specialised for each pipeline ([`specialize`]).
+    source: specialize::Source,
     /// Nearest, clamp to edge: what `textureGather` needs to pick texels.
     sampler: wgpu::Sampler,
     /// GPU timestamps for [`Remapper::run_timed`], where the device has them.
@@ -276,17 +278,11 @@ pub struct Remapper {
 }
 
 impl Remapper {
-    /// Compiles the shader (and validates it) on `ctx`'s device.
+    /// Parses and validates the shader for `ctx`'s device; each pipeline's specialisation of
+    /// it is compiled when first needed ([`specialize`]).
     pub fn new(ctx: &Context) -> Result<Self, Error> {
         let device = &ctx.device;
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("remap"),
-            source: wgpu::ShaderSource::Wgsl(REMAP_WGSL.into()),
-        });
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Gpu(format!("compiling the remap shader: {e}")));
-        }
+        let source = specialize::Source::new(REMAP_WGSL).map_err(|e| Error::Gpu(format!("compiling the remap shader: {e}")))?;
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor { label: Some("nearest"), ..Default::default() });
         // Timestamps on GPUs. lavapipe has them, but its values do not bracket the work between
         // them: the same 16 MB texture copy read 2.5-3 ms on one plan and 0.1 ms on another
@@ -295,7 +291,7 @@ impl Remapper {
         let cpu = ctx.is_cpu();
         let forced = std::env::var_os("DEFISH_GPU_TIMESTAMPS").is_some_and(|v| v == "1");
         let timestamps = (device.features().contains(TIMESTAMPS) && (!cpu || forced)).then(|| Timestamps::new(ctx));
-        Ok(Self { ctx: ctx.clone(), module, sampler, timestamps, pipelines: Default::default() })
+        Ok(Self { ctx: ctx.clone(), source, sampler, timestamps, pipelines: Default::default() })
     }
 
     /// The device this remapper runs on.

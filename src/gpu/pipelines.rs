@@ -136,23 +136,28 @@ impl Remapper {
                 bind_group_layouts: &[Some(&layout)],
                 immediate_size: 0,
             });
+            let constants = [
+                ("BPP", f64::from(kind.bpp())),
+                ("INTERP", f64::from(variant.interp.shader_code())),
+                ("LENS", f64::from(variant.lens)),
+                ("PROJECTION", f64::from(variant.projection)),
+                ("AA", f64::from(u8::from(variant.antialias))),
+                ("DUAL", f64::from(u8::from(variant.dual))),
+                ("GAIN", f64::from(u8::from(variant.gain))),
+            ];
+            // The shader of this variant alone, its constants folded (specialize.rs); the
+            // source validated when the remapper was made, so this cannot fail on a valid one.
+            let module = self.source.specialize(name, &constants).expect("the validated remap shader specialises");
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(name),
+                source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(module)),
+            });
             let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(name),
                 layout: Some(&pipeline_layout),
-                module: &self.module,
+                module: &module,
                 entry_point: Some(name),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &[
-                        ("BPP", f64::from(kind.bpp())),
-                        ("INTERP", f64::from(variant.interp.shader_code())),
-                        ("LENS", f64::from(variant.lens)),
-                        ("PROJECTION", f64::from(variant.projection)),
-                        ("AA", f64::from(u8::from(variant.antialias))),
-                        ("DUAL", f64::from(u8::from(variant.dual))),
-                        ("GAIN", f64::from(u8::from(variant.gain))),
-                    ],
-                    ..Default::default()
-                },
+                compilation_options: Default::default(),
                 cache: None,
             });
             Arc::new(Pipeline { layout, pipeline })
