@@ -181,7 +181,7 @@ mod tests {
 
     /// Every entry point specialises into a valid module for every sampler with and without
     /// antialiasing and dual frames, every lens model and every projection (each varied with
-    /// the others at their defaults).
+    /// the others at their defaults, then drawn together).
     #[test]
     fn every_variant_specialises_into_a_valid_module() {
         let source = Source::new(crate::gpu::REMAP_WGSL).unwrap();
@@ -199,6 +199,18 @@ mod tests {
                     cases.push((entry, constants(4, 1, lens, projection, false, lens % 2 == 1, false)));
                 }
             }
+        }
+        // And 1500 combinations of all of them, drawn by a fixed linear congruential sequence.
+        let mut state = 0x2545_f491_u64;
+        let mut draw = |n: u64| {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 33) % n
+        };
+        for _ in 0..1500 {
+            let entry = ENTRIES[draw(ENTRIES.len() as u64) as usize];
+            let bpp = [1, 2, 3, 4, 8][draw(5) as usize];
+            let c = constants(bpp, draw(4) as u32, draw(7) as u32, draw(5) as u32, draw(2) == 1, draw(2) == 1, draw(2) == 1);
+            cases.push((entry, c));
         }
         for (entry, c) in cases {
             let m = source.specialize(entry, &c).unwrap_or_else(|e| panic!("{entry} {c:?}: {e}"));
