@@ -56,7 +56,7 @@ pub fn jobs(inputs: &[PathBuf], folder: &Path) -> Vec<Result<Job, Error>> {
 const WRITERS: usize = 2;
 
 /// Runs `read`, `work` and `write` over `items`, overlapped: `read` on a reader thread, `work` on
-/// the calling thread, `write` on [`WRITERS`] writer threads, with one item waiting between
+/// the calling thread, `write` on `WRITERS` writer threads, with one item waiting between
 /// stages at most.
 /// `done(i, result)` is called on the calling thread once for each item, in the order they
 /// finish: `Ok` once its `write` succeeded, or the first stage's error. Returns when every item

@@ -126,7 +126,7 @@ impl LatLong {
 
 /// Everything that decides where an output pixel comes from: the lens and the view (SPEC
 /// §7-§9). [`Mapping::new`] makes the paper's (an equidistant lens into latitude-longitude);
-/// [`crate::options`] makes any other from the command line's options.
+/// [`crate::setup::mapping`] makes any other from the command line's options.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mapping {
     /// The lens: source positions of directions (with [`Mapping::dual`], the front lens, in

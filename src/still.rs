@@ -343,7 +343,7 @@ fn select_channels<T: Copy>(rgba: Vec<T>, channels: usize, alpha: bool) -> Vec<T
 
 /// Writes `img` to `path` in `format`: first to a temporary file in the same folder, renamed to
 /// `path` only once everything is written, so a failure or a signal leaves no partial output
-/// (the temporary file is registered with [`interrupt`](crate::interrupt)). `-` writes the
+/// (the temporary file is registered with [`crate::interrupt`]). `-` writes the
 /// encoded picture to standard output in one piece.
 pub fn save_as(img: &DynamicImage, path: &Path, format: ImageFormat) -> Result<(), Error> {
     save_with(img, path, format, &Encoding::default())
@@ -490,7 +490,7 @@ fn encode_pixels(img: &DynamicImage, w: &mut (impl std::io::Write + std::io::See
 }
 
 /// Writes a file through `write` by way of a temporary file beside it (registered with
-/// [`interrupt`](crate::interrupt)), renamed to `path` once `write` succeeded and the data is on
+/// [`crate::interrupt`]), renamed to `path` once `write` succeeded and the data is on
 /// disk; on any failure the temporary file is removed and `path` is untouched.
 pub fn write_atomic(
     path: &Path,

@@ -279,7 +279,7 @@ pub struct Remapper {
 
 impl Remapper {
     /// Parses and validates the shader for `ctx`'s device; each pipeline's specialisation of
-    /// it is compiled when first needed ([`specialize`]).
+    /// it is compiled when first needed (`specialize.rs`).
     pub fn new(ctx: &Context) -> Result<Self, Error> {
         let device = &ctx.device;
         let source = specialize::Source::new(REMAP_WGSL).map_err(|e| Error::Gpu(format!("compiling the remap shader: {e}")))?;
