@@ -903,9 +903,9 @@ impl Upload {
                     let row = pair[0].width as usize * pair[0].format.bytes_per_pixel() as usize;
                     let (plane, tail) = rest.split_at(pair[0].input_len() + pair[1].input_len());
                     for p in 0..2 {
-                        self.converted.clear();
-                        plane.chunks_exact(row).skip(p).step_by(2).for_each(|r| self.converted.extend_from_slice(r));
-                        fill.write_rows(2 * i + p, 0, &self.converted);
+                        for (j, r) in plane.chunks_exact(row).skip(p).step_by(2).enumerate() {
+                            fill.write_rows(2 * i + p, j, r);
+                        }
                     }
                     rest = tail;
                 }
