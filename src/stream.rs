@@ -51,6 +51,8 @@ pub enum RawFormat {
     Yuv422p,
     /// Planar YUV 4:4:4, 8-bit.
     Yuv444p,
+    /// Planar YUV 4:4:4 with alpha, 8-bit: Y, U, V, then A (0 transparent, 255 opaque).
+    Yuva444p,
     /// YUV 4:2:0, 8-bit, with U and V interleaved in one plane after Y.
     Nv12,
     /// Planar YUV 4:2:0, 10-bit, little endian (two bytes a sample).
@@ -69,12 +71,13 @@ impl RawFormat {
     /// (4:2:0 centred as `C420jpeg`, 4:2:2 co-sited left as `C422`), so that a raw frame gives
     /// the same planes as the y4m path; and whether U and V are interleaved (nv12).
     fn yuv(self) -> Option<(Chroma, bool)> {
-        let c = |sub, offset, bits| Chroma { planes: 2, sub, offset, bits };
+        let c = |sub, offset, bits| Chroma { planes: 2, sub, offset, bits, alpha: false };
         match self {
             RawFormat::Yuv420p => Some((c((2, 2), [0.0, 0.0], 8), false)),
             RawFormat::Nv12 => Some((c((2, 2), [0.0, 0.0], 8), true)),
             RawFormat::Yuv422p => Some((c((2, 1), [-0.5, 0.0], 8), false)),
             RawFormat::Yuv444p => Some((c((1, 1), [0.0, 0.0], 8), false)),
+            RawFormat::Yuva444p => Some((Chroma { alpha: true, ..c((1, 1), [0.0, 0.0], 8) }, false)),
             RawFormat::Yuv420p10le => Some((c((2, 2), [0.0, 0.0], 10), false)),
             RawFormat::Yuv422p10le => Some((c((2, 1), [-0.5, 0.0], 10), false)),
             RawFormat::Yuv444p10le => Some((c((1, 1), [0.0, 0.0], 10), false)),
@@ -91,7 +94,7 @@ impl RawFormat {
             RawFormat::Gray => 1,
             RawFormat::Gray16le => 2,
             RawFormat::Rgb48le => 6,
-            RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Nv12 => 1,
+            RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Yuva444p | RawFormat::Nv12 => 1,
             RawFormat::Yuv420p10le | RawFormat::Yuv422p10le | RawFormat::Yuv444p10le | RawFormat::P010le => 2,
         }
     }
@@ -100,7 +103,9 @@ impl RawFormat {
         match self {
             RawFormat::Rgb24 => PlaneFormat::Rgb8,
             RawFormat::Rgba => PlaneFormat::Rgba8,
-            RawFormat::Gray | RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Nv12 => PlaneFormat::Gray8,
+            RawFormat::Gray | RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Yuva444p | RawFormat::Nv12 => {
+                PlaneFormat::Gray8
+            }
             RawFormat::Yuv420p10le | RawFormat::Yuv422p10le | RawFormat::Yuv444p10le | RawFormat::P010le => PlaneFormat::Gray16,
             RawFormat::Gray16le | RawFormat::Rgb48le => PlaneFormat::Rgba16,
         }
@@ -261,46 +266,49 @@ enum Kind {
 
 /// Whether `chroma`'s frames go to `remapper`'s GPU packed: on a CPU adapter an 8-bit sample
 /// of a plane of its own costs about 0.7 of an RGBA pixel (benches/NOTES.md, steps 53 and 57),
-/// so there 4:4:4 frames, whose three planes share one grid, go as one plane of (Y, U, V, 0)
-/// words, packed on upload and taken apart on readback: one footprint a pixel samples all
-/// three, with the same bytes as plane by plane. (Subsampled U and V as one plane of pairs
+/// so there 4:4:4 frames, whose three planes (four with alpha) share one grid, go as one plane
+/// of (Y, U, V, 0) or (Y, U, V, A) words, packed on upload and taken apart on readback: one
+/// footprint a pixel samples them all, with the same bytes as plane by plane. (Subsampled U and V as one plane of pairs
 /// were no faster: the packing cost what the GPU saved.)
 fn packs(chroma: &Chroma, remapper: &Remapper) -> bool {
     remapper.context().is_cpu() && chroma.bits == 8 && chroma.planes == 2 && chroma.sub == (1, 1)
 }
 
-/// Packs the samples of three planes of the same size into RGBA words, the fourth byte 0
-/// (sixteen pixels at a time in SSE2 on x86-64; the rest one by one).
-fn pack_words(dst: &mut [u8], [y, u, v]: [&[u8]; 3]) {
+/// Packs the samples of three planes of the same size, and an alpha plane if there is one,
+/// into RGBA words, the fourth byte alpha or 0 (sixteen pixels at a time in SSE2 on x86-64;
+/// the rest one by one).
+fn pack_words(dst: &mut [u8], [y, u, v]: [&[u8]; 3], a: Option<&[u8]>) {
     let n = dst.len() / 4;
     #[cfg(target_arch = "x86_64")]
     let done = {
         let done = n / 16 * 16;
         // SAFETY: SSE2 is part of x86-64.
-        unsafe { sse2::pack(&mut dst[..4 * done], [y, u, v]) };
+        unsafe { sse2::pack(&mut dst[..4 * done], [y, u, v], a) };
         done
     };
     #[cfg(not(target_arch = "x86_64"))]
     let done = 0;
     for i in done..n {
-        dst[4 * i..4 * i + 4].copy_from_slice(&[y[i], u[i], v[i], 0]);
+        dst[4 * i..4 * i + 4].copy_from_slice(&[y[i], u[i], v[i], a.map_or(0, |a| a[i])]);
     }
 }
 
-/// The inverse of [`pack_words`]: the words' first three bytes into three planes.
-fn unpack_words(words: &[u8], [y, u, v]: [&mut [u8]; 3]) {
+/// The inverse of [`pack_words`]: the words' bytes into three planes, or four (alpha last).
+fn unpack_words(words: &[u8], planes: &mut [&mut [u8]]) {
     let n = words.len() / 4;
     #[cfg(target_arch = "x86_64")]
     let done = {
         let done = n / 16 * 16;
         // SAFETY: SSE2 is part of x86-64.
-        unsafe { sse2::unpack(&words[..4 * done], [&mut *y, &mut *u, &mut *v]) };
+        unsafe { sse2::unpack(&words[..4 * done], planes) };
         done
     };
     #[cfg(not(target_arch = "x86_64"))]
     let done = 0;
     for i in done..n {
-        (y[i], u[i], v[i]) = (words[4 * i], words[4 * i + 1], words[4 * i + 2]);
+        for (c, plane) in planes.iter_mut().enumerate() {
+            plane[i] = words[4 * i + c];
+        }
     }
 }
 
@@ -327,13 +335,13 @@ mod sse2 {
 
     /// `dst`: whole blocks of sixteen words.
     #[target_feature(enable = "sse2")]
-    pub(super) fn pack(dst: &mut [u8], [y, u, v]: [&[u8]; 3]) {
-        let zero = _mm_setzero_si128();
+    pub(super) fn pack(dst: &mut [u8], [y, u, v]: [&[u8]; 3], alpha: Option<&[u8]>) {
         for k in 0..dst.len() / 64 {
             let (a, b, c) = (load(y, k), load(u, k), load(v, k));
-            // (Y, U) byte pairs and (V, 0) byte pairs, pixels 0-7 and 8-15.
+            let d = alpha.map_or(_mm_setzero_si128(), |p| load(p, k));
+            // (Y, U) byte pairs and (V, A) byte pairs, pixels 0-7 and 8-15.
             let yu = [_mm_unpacklo_epi8(a, b), _mm_unpackhi_epi8(a, b)];
-            let v0 = [_mm_unpacklo_epi8(c, zero), _mm_unpackhi_epi8(c, zero)];
+            let v0 = [_mm_unpacklo_epi8(c, d), _mm_unpackhi_epi8(c, d)];
             for h in 0..2 {
                 store(dst, 4 * k + 2 * h, _mm_unpacklo_epi16(yu[h], v0[h]));
                 store(dst, 4 * k + 2 * h + 1, _mm_unpackhi_epi16(yu[h], v0[h]));
@@ -341,9 +349,9 @@ mod sse2 {
         }
     }
 
-    /// `words`: whole blocks of sixteen words.
+    /// `words`: whole blocks of sixteen words; `planes`: three or four.
     #[target_feature(enable = "sse2")]
-    pub(super) fn unpack(words: &[u8], mut planes: [&mut [u8]; 3]) {
+    pub(super) fn unpack(words: &[u8], planes: &mut [&mut [u8]]) {
         let byte = _mm_set1_epi32(0xff);
         for k in 0..words.len() / 64 {
             let w = [0, 1, 2, 3].map(|j| load(words, 4 * k + j));
@@ -357,12 +365,10 @@ mod sse2 {
 }
 
 /// An output frame of packed 4:4:4 from the GPU's output plane `words` into `out` (Y, U, V
-/// planes back to back).
+/// and, where `out` has room for it, A planes back to back).
 fn unpack_frame(out: &mut [u8], words: &[u8]) {
-    let n = words.len() / 4;
-    let (y, rest) = out.split_at_mut(n);
-    let (u, v) = rest.split_at_mut(n);
-    unpack_words(words, [y, u, v]);
+    let mut planes: Vec<&mut [u8]> = out.chunks_exact_mut(words.len() / 4).collect();
+    unpack_words(words, &mut planes);
 }
 
 /// A YUV4MPEG2 chroma format: subsampling and siting.
@@ -377,6 +383,9 @@ struct Chroma {
     /// Bits a sample: 8, or 10 and 12 (two bytes a sample, little endian, as ffmpeg writes
     /// them), which stay at their depth through the GPU (16-bit planes).
     bits: u32,
+    /// An alpha plane after V, at luma's size (`C444alpha`, ffmpeg's yuva444p): remapped as
+    /// luma is, transparent (0) where there is no source.
+    alpha: bool,
 }
 
 impl Chroma {
@@ -387,7 +396,7 @@ impl Chroma {
         // 4:1:1 (NTSC DV's) co-sited with the first of its four luma columns, 1.5 luma pixels
         // left of their centre.
         // ffmpeg writes its 9- to 16-bit 4:2:0 with centred chroma (as C420jpeg).
-        let at = |planes, sub, offset: [f32; 2], bits| Self { planes, sub, offset, bits };
+        let at = |planes, sub, offset: [f32; 2], bits| Self { planes, sub, offset, bits, alpha: false };
         let deep = |name: &str, prefix: &str| name.strip_prefix(prefix).and_then(|b| b.parse::<u32>().ok()).filter(|b| (9..=16).contains(b));
         Ok(match tag {
             "mono" => at(0, (1, 1), [0.0, 0.0], 8),
@@ -397,6 +406,7 @@ impl Chroma {
             "411" => at(2, (4, 1), [-1.5, 0.0], 8),
             "422" => at(2, (2, 1), [-0.5, 0.0], 8),
             "444" => at(2, (1, 1), [0.0, 0.0], 8),
+            "444alpha" => Self { alpha: true, ..at(2, (1, 1), [0.0, 0.0], 8) },
             t => match (deep(t, "mono"), deep(t, "420p"), deep(t, "422p"), deep(t, "444p")) {
                 (Some(b), ..) => at(0, (1, 1), [0.0, 0.0], b),
                 (_, Some(b), ..) => at(2, (2, 2), [0.0, 0.0], b),
@@ -404,7 +414,7 @@ impl Chroma {
                 (.., Some(b)) => at(2, (1, 1), [0.0, 0.0], b),
                 _ => {
                     return Err(StreamError::Header(format!(
-                        "colour format C{t} is not one defish streams (mono, 420, 420jpeg, 420mpeg2, 420paldv, 411, 422, 444, and mono, 420p, 422p, 444p with 9 to 16 bits)"
+                        "colour format C{t} is not one defish streams (mono, 420, 420jpeg, 420mpeg2, 420paldv, 411, 422, 444, 444alpha, and mono, 420p, 422p, 444p with 9 to 16 bits)"
                     )))
                 }
             },
@@ -421,10 +431,11 @@ impl Chroma {
         if self.bits > 8 { PlaneFormat::Gray16 } else { PlaneFormat::Gray8 }
     }
 
-    /// Bytes of a frame of `size`: luma and the chroma planes.
+    /// Bytes of a frame of `size`: luma, the chroma planes and alpha.
     fn frame_len(&self, (w, h): (u32, u32)) -> usize {
         let (cw, ch) = self.plane_size((w, h));
-        ((w * h) as usize + self.planes * (cw * ch) as usize) * self.sample_bytes()
+        let full = (w * h) as usize * (1 + usize::from(self.alpha));
+        (full + self.planes * (cw * ch) as usize) * self.sample_bytes()
     }
 
     fn plane_size(&self, (w, h): (u32, u32)) -> (u32, u32) {
@@ -455,9 +466,9 @@ impl Y4mPlanes {
     /// A frame's planes (Y, U, V; Y alone for mono) as the GPU takes them.
     pub fn inputs(&self, planes: &[&[u8]]) -> Vec<Vec<u8>> {
         match planes {
-            [y, u, v] if self.packed => {
+            [y, u, v, a @ ..] if self.packed => {
                 let mut words = vec![0; y.len() * 4];
-                pack_words(&mut words, [y, u, v]);
+                pack_words(&mut words, [y, u, v], a.first().copied());
                 vec![words]
             }
             _ => planes.iter().map(|p| p.to_vec()).collect(),
@@ -477,6 +488,7 @@ impl Shape {
                 let peak = ((1u32 << chroma.bits) - 1) as f32;
                 let luma = PlaneSpec { fill: [black; 4], peak, ..PlaneSpec::full(chroma.format(), self.in_size.0, self.in_size.1, mapping) };
                 if *packed {
+                    // Alpha (transparent outside) in the fourth byte, 0 where there is none.
                     return vec![PlaneSpec { format: PlaneFormat::Rgba8, fill: [black, neutral, neutral, 0.0], ..luma }];
                 }
                 let mut v = vec![luma];
@@ -497,8 +509,12 @@ impl Shape {
                         ],
                         fill: [neutral; 4],
                         peak,
+                        gained: true,
                         window: None,
                     });
+                }
+                if chroma.alpha {
+                    v.push(PlaneSpec { fill: [0.0; 4], gained: false, ..luma });
                 }
                 if *fields {
                     return v.iter().flat_map(|s| [0, 1].map(|p| s.field(p))).collect();
@@ -595,7 +611,7 @@ impl Shape {
                 DynamicImage::ImageLuma16(ImageBuffer::from_raw(w, h, luma).expect("frame size"))
             }
             Kind::Yuv { .. } | Kind::Raw(RawFormat::Gray) => luma().into(),
-            Kind::Raw(RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Nv12) => luma().into(),
+            Kind::Raw(RawFormat::Yuv420p | RawFormat::Yuv422p | RawFormat::Yuv444p | RawFormat::Yuva444p | RawFormat::Nv12) => luma().into(),
             Kind::Raw(RawFormat::Yuv420p10le | RawFormat::Yuv422p10le | RawFormat::Yuv444p10le | RawFormat::P010le) => {
                 unreachable!("planar formats are Kind::Yuv")
             }
@@ -850,17 +866,17 @@ impl Upload {
                     self.raw_rows(fill, i * per, rows);
                 }
             }
-            Kind::Yuv { packed: true, .. } => {
-                // The three planes packed into words, a chunk of rows at a time.
+            Kind::Yuv { packed: true, chroma, .. } => {
+                // The three planes (and alpha) packed into words, a chunk of rows at a time.
                 let (width, height) = (self.specs[0].width as usize, self.specs[0].height as usize);
-                let (y, rest) = frame.split_at(width * height);
-                let (u, v) = rest.split_at(width * height);
+                let p: Vec<&[u8]> = frame.chunks_exact(width * height).collect();
                 let per = (CHUNK / (4 * width)).max(1);
                 self.converted.resize(per * 4 * width, 0);
                 for first in (0..height).step_by(per) {
                     let rows = first * width..(first + per).min(height) * width;
                     let words = &mut self.converted[..4 * rows.len()];
-                    pack_words(words, [&y[rows.clone()], &u[rows.clone()], &v[rows]]);
+                    let a = chroma.alpha.then(|| &p[3][rows.clone()]);
+                    pack_words(words, [&p[0][rows.clone()], &p[1][rows.clone()], &p[2][rows]], a);
                     fill.write_rows(0, first, words);
                 }
             }

@@ -161,7 +161,7 @@ fn the_cached_route_gives_the_buffer_routes_bytes() {
             (PlaneFormat::Gray8, half.as_raw().as_slice(), (500, 250), (w.div_ceil(2), h.div_ceil(2)), 2.0, 0.0),
         ];
         for (format, data, (width, height), (out_width, out_height), scale, offset) in planes {
-            let spec = PlaneSpec { format, width, height, out_width, out_height, scale: [scale; 2], offset: [offset, 0.0], fill: [16.0, 0.0, 0.0, 0.0], peak: 255.0, window: None };
+            let spec = PlaneSpec { format, width, height, out_width, out_height, scale: [scale; 2], offset: [offset, 0.0], fill: [16.0, 0.0, 0.0, 0.0], peak: 255.0, gained: true, window: None };
             for interp in [Interp::Nearest, Interp::Bilinear, Interp::Bicubic] {
                 let run = |route: Route| {
                     let plan = gpu.plan(&m, interp, &[spec], Routing::Force(route)).unwrap();
@@ -680,7 +680,7 @@ fn matching_the_lenses_exposure() {
     let luma = dimmed.to_luma8();
     let deep: Vec<u16> = luma.as_raw().iter().map(|&v| (u16::from(v) * 4 + 300).min(1023)).collect();
     let (w, h) = (gained.view.width, gained.view.height);
-    let spec = PlaneSpec { format: PlaneFormat::Gray16, width: 1000, height: 500, out_width: w, out_height: h, scale: [1.0; 2], offset: [0.0; 2], fill: [64.0; 4], peak: 1023.0, window: None };
+    let spec = PlaneSpec { format: PlaneFormat::Gray16, width: 1000, height: 500, out_width: w, out_height: h, scale: [1.0; 2], offset: [0.0; 2], fill: [64.0; 4], peak: 1023.0, gained: true, window: None };
     let plan = gpu.plan(&gained, Interp::Bilinear, &[spec], Routing::Stream).unwrap();
     let mut bytes = vec![0u8; spec.output_len()];
     gpu.run(&plan, &[bytemuck::cast_slice(&deep)], &mut [&mut bytes]).unwrap();
@@ -700,7 +700,7 @@ fn matching_the_lenses_exposure() {
     let planes = [(PlaneFormat::Rgb8, rgb.as_raw().as_slice(), 0.0, Interp::Bilinear), (PlaneFormat::Gray8, luma.as_raw().as_slice(), 16.0, Interp::Bilinear), (PlaneFormat::Rgb8, rgb.as_raw().as_slice(), 0.0, Interp::Bicubic)];
     for (format, data, black, interp) in planes {
         let (w, h) = (gained.view.width, gained.view.height);
-        let spec = PlaneSpec { format, width: 1000, height: 500, out_width: w, out_height: h, scale: [1.0; 2], offset: [0.0; 2], fill: [black; 4], peak: 255.0, window: None };
+        let spec = PlaneSpec { format, width: 1000, height: 500, out_width: w, out_height: h, scale: [1.0; 2], offset: [0.0; 2], fill: [black; 4], peak: 255.0, gained: true, window: None };
         let run = |route: Route| {
             let plan = gpu.plan(&gained, interp, &[spec], Routing::Force(route)).unwrap();
             let mut out = vec![0u8; spec.output_len()];

@@ -40,6 +40,7 @@ fn chroma_plane(w: u32, h: u32, m: &Mapping, scale: [f32; 2], offset: [f32; 2]) 
         offset,
         fill: [128.0; 4],
         peak: 255.0,
+        gained: true,
         window: None,
     }
 }

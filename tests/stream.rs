@@ -121,9 +121,18 @@ fn y4m_through_ffmpeg() {
         ("yuv411p", "C411", (4, 1), (-1.5, 0.0)),
         ("yuv422p", "C422", (2, 1), (-0.5, 0.0)),
         ("yuv444p", "C444", (1, 1), (0.0, 0.0)),
+        ("yuva444p", "C444alpha", (1, 1), (0.0, 0.0)),
         ("gray", "Cmono", (1, 1), (0.0, 0.0)),
     ] {
-        let y4m = clip(ff, dir.path(), &["-pix_fmt", pix_fmt, "-f", "yuv4mpegpipe", "-strict", "-1"]);
+        let mut y4m = clip(ff, dir.path(), &["-pix_fmt", pix_fmt, "-f", "yuv4mpegpipe", "-strict", "-1"]);
+        if tag == "C444alpha" {
+            // The clip's alpha is opaque everywhere: give it each frame's luma, for detail.
+            let n = (W * H) as usize;
+            let body = y4m.iter().position(|&b| b == b'\n').unwrap() + 1;
+            for f in y4m[body..].chunks_exact_mut(6 + 4 * n) {
+                f.copy_within(6..6 + n, 6 + 3 * n);
+            }
+        }
         // Give the clip the siting tag under test.
         let nl = y4m.iter().position(|&b| b == b'\n').unwrap();
         let head = String::from_utf8(y4m[..nl].to_vec()).unwrap();
@@ -147,7 +156,11 @@ fn y4m_through_ffmpeg() {
 
         let planes = |size: (u32, u32)| -> Vec<(u32, u32)> {
             let c = (size.0.div_ceil(sub.0), size.1.div_ceil(sub.1));
-            if tag == "Cmono" { vec![size] } else { vec![size, c, c] }
+            match tag {
+                "Cmono" => vec![size],
+                "C444alpha" => vec![size, c, c, size],
+                _ => vec![size, c, c],
+            }
         };
         let split = |data: &[u8], sizes: &[(u32, u32)]| -> Vec<Vec<Vec<u8>>> {
             let frame: usize = sizes.iter().map(|(w, h)| (w * h) as usize).sum();
@@ -171,7 +184,8 @@ fn y4m_through_ffmpeg() {
                 (s, o)
             };
             let pout = planes(out_size)[p];
-            let fill = if p == 0 { 16 } else { 128 };
+            // Alpha: transparent where there is no source.
+            let fill = [16, 128, 128, 0][p];
             let want = reference::render_plane(View { width: sw, height: sh, channels: 1, data: src }, &m, Interp::Bilinear, Plane::new(pout, scale, off, fill));
             let score = plane_psnr(got, &want, &m, pout, scale, off, 1);
             // Measured 72.1-81.6 dB on every plane; C420mpeg2's chroma sited as 420jpeg's
@@ -261,7 +275,6 @@ fn faults_and_empty_streams() {
         ("malformed", &b"YUV4MPEG2 Wabc H48 F25:1\n"[..], "bad yuv4mpeg2"),
         ("not y4m", &b"RIFF....WAVEfmt \n"[..], "yuv4mpeg2"),
         ("unknown colour", &b"YUV4MPEG2 W64 H48 F25:1 Cweird\n"[..], "weird"),
-        ("4:4:4 with alpha", &b"YUV4MPEG2 W64 H48 F25:1 C444alpha\n"[..], "c444alpha"),
     ] {
         let o = run(BIN, &["stream", "--format", "y4m"], input);
         let err = String::from_utf8_lossy(&o.stderr).to_lowercase();
@@ -367,17 +380,21 @@ fn sixteen_bit_raw_frames_equal_stills() {
     }
 }
 
-/// Raw planar YUV (`--pix-fmt yuv420p|yuv422p|yuv444p|nv12`, as `ffmpeg -f rawvideo` reads and
-/// writes them) gives the same planes as the y4m path with the tag ffmpeg writes for each
-/// (C420jpeg, C422, C444); nv12's interleaved chroma is the 4:2:0 planes' interleaved.
+/// Raw planar YUV (`--pix-fmt yuv420p|yuv422p|yuv444p|yuva444p|nv12`, as `ffmpeg -f rawvideo`
+/// reads and writes them) gives the same planes as the y4m path with the tag ffmpeg writes for
+/// each (C420jpeg, C422, C444, C444alpha); nv12's interleaved chroma is the 4:2:0 planes'
+/// interleaved.
 #[test]
 fn raw_planar_yuv_equals_the_y4m_path() {
     let (w, h) = (W, H);
     let luma: Vec<u8> = synth::fisheye(w, h, &circle(), 190.0).pixels().map(|p| p[1]).collect();
     let plane = |cw: u32, ch: u32, k: u32| -> Vec<u8> { (0..cw * ch).map(|i| ((i % cw) * 3 + (i / cw) * 5 + k * 40) as u8).collect() };
-    for (fmt, tag, sub) in [("yuv420p", "C420jpeg", (2, 2)), ("yuv422p", "C422", (2, 1)), ("yuv444p", "C444", (1, 1))] {
+    for (fmt, tag, sub) in [("yuv420p", "C420jpeg", (2, 2)), ("yuv422p", "C422", (2, 1)), ("yuv444p", "C444", (1, 1)), ("yuva444p", "C444alpha", (1, 1))] {
         let (cw, ch) = (w.div_ceil(sub.0), h.div_ceil(sub.1));
-        let frame: Vec<u8> = [luma.clone(), plane(cw, ch, 1), plane(cw, ch, 2)].concat();
+        let mut frame: Vec<u8> = [luma.clone(), plane(cw, ch, 1), plane(cw, ch, 2)].concat();
+        if tag == "C444alpha" {
+            frame.extend(plane(w, h, 3));
+        }
         let raw: Vec<u8> = [frame.clone(), frame.clone()].concat();
         let mut y4m = format!("YUV4MPEG2 W{w} H{h} F25:1 {tag}\n").into_bytes();
         for _ in 0..2 {
@@ -415,9 +432,9 @@ fn raw_planar_yuv_equals_the_y4m_path() {
     }
 }
 
-/// 8-bit 4:4:4 on a CPU adapter goes to the GPU as one plane of (Y, U, V, 0) words
-/// (`stream::Y4mPlanes` says so): each frame's planes are byte for byte the planes remapped one by one as
-/// 8-bit gray planes, with bilinear and bicubic. The circle is larger than the frame, so that
+/// 8-bit 4:4:4 on a CPU adapter goes to the GPU as one plane of (Y, U, V, 0) words, with
+/// alpha (Y, U, V, A) (`stream::Y4mPlanes` says so): each frame's planes are byte for byte the
+/// planes remapped one by one as 8-bit gray planes, with bilinear and bicubic. The circle is larger than the frame, so that
 /// the ends of rows are sampled, and the width no multiple of the packing's sixteen pixels.
 #[test]
 fn packed_444_equals_planes_one_by_one() {
@@ -427,33 +444,38 @@ fn packed_444_equals_planes_one_by_one() {
     let m = Mapping::new(c, 190.0, None).unwrap();
     let luma: Vec<u8> = synth::fisheye(w, h, &c, 190.0).pixels().map(|p| p[1]).collect();
     let plane = |k: u32| -> Vec<u8> { (0..w * h).map(|i| ((i % w) * (3 + k) + (i / w) * 5 + k * 40) as u8).collect() };
-    let planes = [luma, plane(1), plane(2)];
-    let mut y4m = format!("YUV4MPEG2 W{w} H{h} F25:1 C444\n").into_bytes();
-    for _ in 0..2 {
-        y4m.extend_from_slice(b"FRAME\n");
-        y4m.extend_from_slice(&planes.concat());
-    }
-    // The stream below packs (on a CPU adapter, as it runs): one plane of RGBA words.
-    let cpu = defish::Remapper::new(&defish::Context::new(defish::AdapterPreference::Cpu).unwrap()).unwrap();
-    let specs = defish::stream::Y4mPlanes::new(&cpu, "444", (w, h), &m).unwrap().specs;
-    assert!(specs.len() == 1 && specs[0].format == PlaneFormat::Rgba8, "4:4:4 packed on a CPU adapter: {specs:?}");
+    // With alpha (C444alpha), a fourth plane of other detail, transparent where there is no
+    // source.
+    let all = [luma, plane(1), plane(2), plane(3).iter().map(|v| v.wrapping_mul(7)).collect()];
     let (ow, oh) = (m.view.width, m.view.height);
     let n = (ow * oh) as usize;
-    for interp in ["bilinear", "bicubic"] {
-        let args = ["stream", "--adapter", "cpu", "--format", "y4m", "--fov", "190", "--circle", "163,119.25,190", "--interp", interp];
-        let out = ok(run(BIN, &args, &y4m), "y4m 4:4:4");
-        let body = &out[out.iter().position(|&b| b == b'\n').unwrap() + 1..];
-        assert_eq!(body.len(), 2 * (6 + 3 * n), "{interp}: two frames of three planes");
-        let kernel = if interp == "bilinear" { Interp::Bilinear } else { Interp::Bicubic };
-        for (p, (src, fill)) in planes.iter().zip([16.0, 128.0, 128.0]).enumerate() {
-            let spec = PlaneSpec { fill: [fill; 4], ..PlaneSpec::full(PlaneFormat::Gray8, w, h, &m) };
-            let plan = common::gpu().plan(&m, kernel, &[spec], Routing::Stream).unwrap();
-            let mut want = vec![0u8; n];
-            common::gpu().run(&plan, &[src], &mut [&mut want]).unwrap();
-            for (f, frame) in body.chunks(6 + 3 * n).enumerate() {
-                let got = &frame[6 + p * n..6 + (p + 1) * n];
-                let same = got.iter().zip(&want).filter(|(a, b)| a == b).count();
-                assert!(got == want.as_slice(), "{interp} frame {f} plane {p}: {same} of {n} samples the same");
+    let cpu = defish::Remapper::new(&defish::Context::new(defish::AdapterPreference::Cpu).unwrap()).unwrap();
+    for (tag, count) in [("444", 3), ("444alpha", 4)] {
+        let planes = &all[..count];
+        let mut y4m = format!("YUV4MPEG2 W{w} H{h} F25:1 C{tag}\n").into_bytes();
+        for _ in 0..2 {
+            y4m.extend_from_slice(b"FRAME\n");
+            y4m.extend_from_slice(&planes.concat());
+        }
+        // The stream below packs (on a CPU adapter, as it runs): one plane of RGBA words.
+        let specs = defish::stream::Y4mPlanes::new(&cpu, tag, (w, h), &m).unwrap().specs;
+        assert!(specs.len() == 1 && specs[0].format == PlaneFormat::Rgba8, "C{tag} packed on a CPU adapter: {specs:?}");
+        for interp in ["bilinear", "bicubic"] {
+            let args = ["stream", "--adapter", "cpu", "--format", "y4m", "--fov", "190", "--circle", "163,119.25,190", "--interp", interp];
+            let out = ok(run(BIN, &args, &y4m), "y4m 4:4:4");
+            let body = &out[out.iter().position(|&b| b == b'\n').unwrap() + 1..];
+            assert_eq!(body.len(), 2 * (6 + count * n), "C{tag} {interp}: two frames of {count} planes");
+            let kernel = if interp == "bilinear" { Interp::Bilinear } else { Interp::Bicubic };
+            for (p, (src, fill)) in planes.iter().zip([16.0, 128.0, 128.0, 0.0]).enumerate() {
+                let spec = PlaneSpec { fill: [fill; 4], ..PlaneSpec::full(PlaneFormat::Gray8, w, h, &m) };
+                let plan = common::gpu().plan(&m, kernel, &[spec], Routing::Stream).unwrap();
+                let mut want = vec![0u8; n];
+                common::gpu().run(&plan, &[src], &mut [&mut want]).unwrap();
+                for (f, frame) in body.chunks(6 + count * n).enumerate() {
+                    let got = &frame[6 + p * n..6 + (p + 1) * n];
+                    let same = got.iter().zip(&want).filter(|(a, b)| a == b).count();
+                    assert!(got == want.as_slice(), "C{tag} {interp} frame {f} plane {p}: {same} of {n} samples the same");
+                }
             }
         }
     }
@@ -619,6 +641,48 @@ fn black_leader_frames_wait_for_the_picture() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("no image circle found on frame 3 (the 2 before it show nothing)"), "{err}");
     assert!(o.stdout.is_empty(), "frames were written");
+}
+
+/// `C444alpha`: where a pixel has no source its alpha is 0 (transparent) and Y, U, V are video
+/// black, elsewhere each plane keeps its level, on both ways a frame goes to the GPU: packed
+/// into (Y, U, V, A) words (progressive frames on a CPU adapter) and plane by plane (here the
+/// interlaced frame's fields, on every adapter); and a dual frame's exposure gains leave alpha
+/// as it was.
+#[test]
+fn alpha_is_transparent_where_there_is_no_source() {
+    let (w, h) = (96u32, 80u32);
+    let levels = [120u8, 100, 150, 200];
+    let frame: Vec<u8> = levels.iter().flat_map(|&v| std::iter::repeat_n(v, (w * h) as usize)).collect();
+    // A 240° x 180° view of a 180° lens: its left and right ends see nothing.
+    let args = ["stream", "--format", "y4m", "--circle", "48,40,38", "--hfov", "240", "--out-size", "120x100"];
+    for interlace in ["Ip", "It"] {
+        let input = [format!("YUV4MPEG2 W{w} H{h} F25:1 {interlace} C444alpha\nFRAME\n").into_bytes(), frame.clone()].concat();
+        let out = ok(run(BIN, &args, &input), "C444alpha");
+        let body = &out[out.iter().position(|&b| b == b'\n').unwrap() + 7..];
+        assert_eq!(body.len(), 4 * 120 * 100, "{interlace}: four planes");
+        let planes: Vec<&[u8]> = body.chunks_exact(120 * 100).collect();
+        // Outside: the columns of longitudes beyond ±90°, a quarter of the view.
+        let outside = |i: usize| !(15..105).contains(&(i % 120));
+        for (p, (plane, (inside, fill))) in planes.iter().zip(levels.into_iter().zip([16u8, 128, 128, 0])).enumerate() {
+            let wrong = plane.iter().enumerate().filter(|&(i, &v)| v != if outside(i) { fill } else { inside }).count();
+            assert_eq!(wrong, 0, "{interlace} plane {p}: {wrong} samples neither {inside} inside nor {fill} outside");
+        }
+        // A dual frame whose back lens is darker: --match-exposure gains its luma (and each
+        // lens's chroma), never alpha, which is coverage, not light.
+        let (dw, dh) = (192u32, 96u32);
+        let half = |front: u8, back: u8| -> Vec<u8> { (0..dw * dh).map(|i| if i % dw < dw / 2 { front } else { back }).collect() };
+        let dual = [half(140, 90), half(128, 128), half(128, 128), half(200, 200)].concat();
+        let input = [format!("YUV4MPEG2 W{dw} H{dh} F25:1 {interlace} C444alpha\nFRAME\n").into_bytes(), dual].concat();
+        let args = ["stream", "--format", "y4m", "--dual", "--circles", "48,48,46:144,48,46", "--match-exposure", "-v"];
+        let o = run(BIN, &args, &input);
+        let out = ok(o.clone(), "dual C444alpha");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("gains front 0.772,0.772,0.772, back 1.294"), "{interlace}: gains estimated: {err}");
+        let body = &out[out.iter().position(|&b| b == b'\n').unwrap() + 7..];
+        let alpha = &body[3 * body.len() / 4..];
+        let wrong = alpha.iter().filter(|&&v| v != 200).count();
+        assert_eq!(wrong, 0, "{interlace}: {wrong} of {} alpha samples of a dual frame are not 200", alpha.len());
+    }
 }
 
 /// Interlaced YUV4MPEG2 (`It`): each field is its own picture, taken at its own time, so each

@@ -198,6 +198,9 @@ pub struct PlaneSpec {
     /// The largest sample value: 255 for 8 bits, 65535 for 16, 1023 for a 10-bit plane held
     /// in 16 bits (wide kernels overshoot and are clamped to it).
     pub peak: f32,
+    /// Whether a dual frame's exposure gains apply to it: not to an alpha plane (coverage,
+    /// not light), which keeps its samples as one lens's.
+    pub gained: bool,
     /// For a picture done in tiles: which part of the source plane the source holds and which
     /// part of the output plane this output is; `None` for the whole of both.
     pub window: Option<Window>,
@@ -231,6 +234,7 @@ impl PlaneSpec {
             offset: [0.0, 0.0],
             fill: [0.0; 4],
             peak: if matches!(format, PlaneFormat::Rgba16 | PlaneFormat::Gray16) { 65535.0 } else { 255.0 },
+            gained: true,
             window: None,
         }
     }

@@ -146,7 +146,7 @@ impl GpuParams {
             dual,
             peak: Vec4::new(spec.peak, 0.0, 0.0, 0.0),
             gain: [false, true].map(|back| {
-                let g = mapping.dual.as_ref().and_then(|b| b.gains).map_or([1.0; 4], |g| g.plane(spec.format.channels(), back));
+                let g = mapping.dual.as_ref().and_then(|b| b.gains).filter(|_| spec.gained).map_or([1.0; 4], |g| g.plane(spec.format.channels(), back));
                 Vec4::from_array(g.map(|v| v as f32))
             }),
         }

@@ -236,7 +236,7 @@ mod tests {
         use crate::gpu::{Interp, PlaneFormat, PlaneSpec, Route, Strips};
         for (interp, reach) in [(Interp::Nearest, 0), (Interp::Bilinear, 0), (Interp::Bicubic, 1)] {
             for width in [1, 2, 124, 125, 126, 127, 128, 255, 1001, 1920, 4096, 16000, 16001, 16256, 16257, 16383, 16384, 32768] {
-                let spec = PlaneSpec { width, height: 8, out_width: 8, out_height: 8, scale: [1.0; 2], offset: [0.0; 2], fill: [0.0; 4], peak: 255.0, format: PlaneFormat::Rgba8, window: None };
+                let spec = PlaneSpec { width, height: 8, out_width: 8, out_height: 8, scale: [1.0; 2], offset: [0.0; 2], fill: [0.0; 4], peak: 255.0, format: PlaneFormat::Rgba8, gained: true, window: None };
                 assert_eq!(Strips::of(&spec, Route::Buffer, interp, None), None);
                 let s = Strips::of(&spec, Route::Cached, interp, None).unwrap();
                 assert!(s.count <= 128 && s.texels() < 512 && s.reach == reach, "{width}: {s:?}");
