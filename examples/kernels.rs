@@ -1,5 +1,5 @@
 //! Micro-benchmark of remap kernel shapes on the current adapter: the measurements behind
-//! steps 10–12, 21, 26, 53 and 60 of benches/NOTES.md.
+//! steps 10–12, 21, 26, 53, 60 and 72 of benches/NOTES.md.
 //!
 //!     cargo run --release --example kernels [SIDE] [KERNEL...]
 //!
@@ -487,6 +487,14 @@ const KERNELS: &[Kernel] = &[
         wgsl: UV16_SHARED,
         main4: false,
         bindings: &[0, 8, 11, 12, 15, 18],
+        pixels: 16,
+    },
+    Kernel {
+        name: "gray16-pair-gather",
+        what: "gray16-r8-gather with the source as r32uint 2 x 2 blocks: one gather (a 4 x 4 window) for a pair of neighbouring pixels, a second only where the pair does not fit in it",
+        wgsl: GRAY16_PAIR_GATHER,
+        main4: false,
+        bindings: &[0, 8, 11, 12, 19],
         pixels: 16,
     },
     Kernel {
@@ -1006,6 +1014,58 @@ fn gq(gx: u32, y: u32) -> vec2<u32> {
     dst4[blocks * params.dst.y + b.y * blocks + b.x] = vec4<u32>(q[0].y, q[1].y, q[2].y, q[3].y);
 }
 ");
+/// A pair of gray pixels from one gather of 2 x 2 blocks (`block_tex`, texel (bx, by) the
+/// samples (2 bx, 2 by), (2 bx + 1, 2 by), (2 bx, 2 by + 1), (2 bx + 1, 2 by + 1), byte by
+/// byte): the 4 x 4 window from block `b`; a second gather for the second pixel where its
+/// footprint leaves the window (a loop, which lavapipe skips when no lane takes it).
+const GRAY16_PAIR_GATHER: &str = concat!(mix1!(), gray_main!(), gray_map!(), "
+@group(0) @binding(19) var block_tex: texture_2d<u32>;
+fn corner(c: vec2<i32>) -> vec2<i32> {
+    return (c + vec2<i32>(2)) / 2 - vec2<i32>(1);
+}
+fn window(b: vec2<i32>) -> vec4<u32> {
+    let inv = 1.0 / vec2<f32>(textureDimensions(block_tex));
+    // Gather order (0, 1), (1, 1), (1, 0), (0, 0): returned as top-left, top-right, bottom-left, bottom-right.
+    return textureGather(0, block_tex, nearest, (vec2<f32>(b) + vec2<f32>(1.0)) * inv).wzxy;
+}
+// Sample (i, j) of the window (0 to 3 each way).
+fn at(w: vec4<u32>, i: u32, j: u32) -> u32 {
+    let top = select(w.x, w.y, i >= 2u);
+    let bottom = select(w.z, w.w, i >= 2u);
+    let word = select(top, bottom, j >= 2u);
+    return (word >> (8u * ((i & 1u) + 2u * (j & 1u)))) & 255u;
+}
+fn pixel(w: vec4<u32>, b: vec2<i32>, c: vec2<i32>, weight: u32) -> u32 {
+    let o = vec2<u32>(c - 2 * b);
+    return mix1(at(w, o.x, o.y), at(w, o.x + 1u, o.y), at(w, o.x, o.y + 1u), at(w, o.x + 1u, o.y + 1u), vec2<u32>(weight & 0x1ffu, weight >> 9u));
+}
+fn texel_of(t: u32) -> vec2<i32> {
+    let inside = t != 0xffffffffu;
+    return select(vec2<i32>(0), vec2<i32>(i32(t & 0xffffu), i32(t >> 16u)) - vec2<i32>(1), inside);
+}
+fn pair(ta: u32, wa: u32, tb: u32, wb: u32) -> vec2<u32> {
+    let ca = texel_of(ta);
+    let cb = texel_of(tb);
+    let b = corner(min(ca, cb));
+    let w = window(b);
+    let fits = all(max(ca, cb) - 2 * b <= vec2<i32>(2));
+    var w2 = w;
+    var b2 = b;
+    for (var k = select(1u, 0u, fits); k < 1u; k++) {
+        b2 = corner(cb);
+        w2 = window(b2);
+    }
+    let a = select(0u, pixel(w, b, ca, wa), ta != 0xffffffffu);
+    let v = select(0u, pixel(w2, b2, cb, wb), tb != 0xffffffffu);
+    return vec2<u32>(a, v);
+}
+fn gq(gx: u32, y: u32) -> u32 {
+    let m = map_words(vec2<u32>(min(gx, groups() - 1u), y));
+    let p = pair(m[0].x, m[1].x, m[0].y, m[1].y);
+    let q = pair(m[0].z, m[1].z, m[0].w, m[1].w);
+    return gword(vec4<u32>(p.x, p.y, q.x, q.y));
+}
+");
 const GRAY16_STORES_ONLY: &str = concat!(gray_main!(), "fn gq(gx: u32, y: u32) -> u32 {
     return (gx * 0x9e3779b1u) ^ y;
 }");
@@ -1080,7 +1140,7 @@ fn binding_type(binding: u32) -> wgpu::BindingType {
     match binding {
         0 => buffer(wgpu::BufferBindingType::Uniform),
         1..=4 => buffer(wgpu::BufferBindingType::Storage { read_only: true }),
-        5 | 12 | 13 | 14 | 15 | 18 => texture(wgpu::TextureSampleType::Uint),
+        5 | 12 | 13 | 14 | 15 | 18 | 19 => texture(wgpu::TextureSampleType::Uint),
         6 | 16 => texture(wgpu::TextureSampleType::Float { filterable: true }),
         7 => texture(wgpu::TextureSampleType::Float { filterable: false }),
         8 => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
@@ -1201,6 +1261,16 @@ fn main() {
     let src8_tex = texture(side, side, wgpu::TextureFormat::Rgba8Uint, bytes, side * 4);
     let gray_tex = texture(side, side, wgpu::TextureFormat::R8Uint, &bytes[..n], side);
     let gray2_tex = texture(side, side, wgpu::TextureFormat::R8Uint, &bytes[n..2 * n], side);
+    // gray_tex's samples as 2 x 2 blocks, one r32uint texel each (`side` even).
+    let half = side / 2;
+    let blocks: Vec<u32> = (0..half * half)
+        .map(|k| {
+            let (bx, by) = ((k % half) as usize, (k / half) as usize);
+            let s = |x: usize, y: usize| u32::from(bytes[y * side as usize + x]);
+            s(2 * bx, 2 * by) | s(2 * bx + 1, 2 * by) << 8 | s(2 * bx, 2 * by + 1) << 16 | s(2 * bx + 1, 2 * by + 1) << 24
+        })
+        .collect();
+    let block_tex = texture(half, half, wgpu::TextureFormat::R32Uint, bytemuck::cast_slice(&blocks), half * 4);
     let map_tex = texture(groups * 2, side * 2, wgpu::TextureFormat::Rg32Float, bytemuck::cast_slice(&map_texels), groups * 16);
     let fmap_tex = texture(groups * 4, side * 2, wgpu::TextureFormat::R32Uint, bytemuck::cast_slice(&footprints), groups * 16);
     let fmap4_tex = texture(groups * 2, side, wgpu::TextureFormat::Rgba32Uint, bytemuck::cast_slice(&footprints4), groups * 32);
@@ -1229,6 +1299,7 @@ fn main() {
             16 => wgpu::BindingResource::TextureView(&fmap_unorm),
             17 => fmap_buf.as_entire_binding(),
             18 => wgpu::BindingResource::TextureView(&gray2_tex),
+            19 => wgpu::BindingResource::TextureView(&block_tex),
             _ => dst.as_entire_binding(),
         }
     };
