@@ -13,9 +13,9 @@ sizes. Each map (its 32-bit float TIFF) is compared with the positions SPEC give
 distance in pixels where both have a source, and the pixels where one has a source and the
 other not, leaving out those within 1e-4 rad of the lens's limit or 2e-3 px of the frame's (or
 a dual half's) edge, where f32 may fall either side. In a dual map a direction seen by both
-lenses takes the one nearer its own axis (either, within 1e-5 rad of the seam). Every other
-single-lens case also runs `correct` on a picture of smooth colour content with each kernel in
-turn (nearest, bilinear, bicubic, Lanczos-3), against the kernel of SPEC §4 and §10 at SPEC's
+lenses takes the one nearer its own axis (either, within 1e-5 rad of the seam, including a
+180° pair's seam, which lies on both lenses' limits). Every other single-lens case also runs
+`correct` on a picture of smooth colour content with each kernel in turn (nearest, bilinear, bicubic, Lanczos-3), against the kernel of SPEC §4 and §10 at SPEC's
 positions, rounded (away from the mask's edges, and for nearest from pixel boundaries). A case
 is flagged past 0.02 px, with any such pixel, or with a sample more than a level apart (any
 for nearest) or fewer identical than the bars below; the exit status is 1 if any was."""
@@ -279,8 +279,11 @@ def reference(c):
     has = vf | vb
     def near(x, y, lo, hi): return np.minimum.reduce([np.abs(x - lo), np.abs(x - hi), np.abs(y), np.abs(y - SH)]) < 2e-3
     edge = (np.abs(tf - tm) < 1e-4) | (np.abs(tb - tm) < 1e-4) | near(xf, yf, 0, SW / 2) | near(xb, yb, SW / 2, SW)
-    # On the seam (the two angles within 1e-5 rad) either lens is the right source.
-    tie = (np.abs(tf - tb) < 1e-5) & vf & vb
+    # On the seam (the two angles within 1e-5 rad) either lens is the right source, seen by both
+    # or within 1e-4 rad of a lens's limit (a 180° pair meets exactly there, where f64 may put
+    # a direction just past one limit and f32 just inside it).
+    at_limit_f = np.abs(tf - tm) < 1e-4; at_limit_b = np.abs(tb - tm) < 1e-4
+    tie = (np.abs(tf - tb) < 1e-5) & (vf | at_limit_f) & (vb | at_limit_b)
     return x, y, has & ok.ravel(), edge, (tie, xf, yf, xb, yb)
 
 worst = 0; flagged = 0; ran = 0
