@@ -15,8 +15,8 @@ other not, leaving out those within 1e-4 rad of the lens's limit or 2e-3 px of t
 a dual half's) edge, where f32 may fall either side. In a dual map a direction seen by both
 lenses takes the one nearer its own axis (either, within 1e-5 rad of the seam, including a
 180° pair's seam, which lies on both lenses' limits). Every other single-lens case also runs
-`correct` on a picture of smooth colour content with each kernel in turn (nearest, bilinear, bicubic, Lanczos-3), against the kernel of SPEC §4 and §10 at SPEC's
-positions, rounded (away from the mask's edges, and for nearest from pixel boundaries). A case
+`correct` on a picture of smooth colour content with each kernel in turn (nearest, bilinear,
+bicubic, Lanczos-3), against the kernel of SPEC §4 and §10 at SPEC's positions, rounded (away from the mask's edges, and for nearest from pixel boundaries). A case
 is flagged past 0.02 px, with any such pixel, or with a sample more than a level apart (any
 for nearest) or fewer identical than the bars below; the exit status is 1 if any was."""
 import math, os, random, subprocess, sys, re, tempfile
