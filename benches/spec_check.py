@@ -5,20 +5,21 @@ SPEC's text.
     pip install opencv-python-headless numpy pyyaml
     cargo build --release && python3 benches/spec_check.py SEED COUNT [path/to/defish]
 
-Random option sets: the four ideal lenses at random fields of view and circles; the OpenCV
-XML, kalibr (both cameras) and OCamCalib calibrations of ../shared/fixtures/real at their size
-and resized (a half, a quarter, rounded to whole pixels); dual frames with turned back lenses;
-all five projections with random fields of view, rotations and output sizes, or their default
-sizes. Each map (its 32-bit float TIFF) is compared with the positions SPEC gives: the worst
-distance in pixels where both have a source, and the pixels where one has a source and the
-other not, leaving out those within 1e-4 rad of the lens's limit or 2e-3 px of the frame's (or
-a dual half's) edge, where f32 may fall either side. In a dual map a direction seen by both
-lenses takes the one nearer its own axis (either, within 1e-5 rad of the seam, including a
-180° pair's seam, which lies on both lenses' limits). Every other single-lens case also runs
-`correct` on a picture of smooth colour content with each kernel in turn (nearest, bilinear,
-bicubic, Lanczos-3), against the kernel of SPEC §4 and §10 at SPEC's positions, rounded (away from the mask's edges, and for nearest from pixel boundaries). A case
-is flagged past 0.02 px, with any such pixel, or with a sample more than a level apart (any
-for nearest) or fewer identical than the bars below; the exit status is 1 if any was."""
+Random option sets: the four ideal lenses at random fields of view and circles; the OpenCV XML,
+kalibr (both cameras) and OCamCalib calibrations of ../shared/fixtures/real at their size and
+resized (a half, a quarter, rounded to whole pixels); dual frames with turned back lenses; all
+five projections with random fields of view, rotations and output sizes, or their default sizes.
+Each map (its 32-bit float TIFF) is compared with the positions SPEC gives: the worst distance
+in pixels where both have a source, and the pixels where one has a source and the other not,
+leaving out those within 1e-4 rad of the lens's limit or 2e-3 px of the frame's (or a dual
+half's) edge, where f32 may fall either side. In a dual map a direction seen by both lenses
+takes the one nearer its own axis (either, within 1e-5 rad of the seam, including a 180° pair's
+seam, which lies on both lenses' limits). Every other single-lens case also runs `correct` on a
+picture of smooth colour content with each kernel in turn (nearest, bilinear, bicubic,
+Lanczos-3), against the kernel of SPEC §4 and §10 at SPEC's positions, rounded (away from the
+mask's edges, and for nearest from pixel boundaries). A case is flagged past 0.02 px, with any
+such pixel, or with a sample more than a level apart (any for nearest) or fewer identical than
+the bars below; the exit status is 1 if any was."""
 import math, os, random, subprocess, sys, re, tempfile
 import numpy as np, cv2, yaml
 
