@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Random sweep: every `defish stream` frame against `defish correct` on the same picture.
 
-    python3 benches/stream_vs_correct.py [SEED] [COUNT]      (needs numpy, pillow, ffmpeg)
+    python3 benches/stream_vs_correct.py [SEED] [COUNT] [view-path]   (needs numpy, pillow, ffmpeg)
 
 Each case draws a lens (ideal: model and field of view; or a calibration file from
 ../shared/fixtures/real when that folder is there), one lens or a dual frame (ideal lenses,
@@ -10,7 +10,10 @@ turned view, a kernel, antialiasing, an output size and an input format (rgb24, 
 gray16le, rgb48le raw; 4:2:0 and 4:4:4 y4m, nv12, yuv422p), runs `correct` on the picture
 and `stream` on the same picture as one frame, and compares the bytes (YUV: the luma plane
 against the gray still inside the circle, video black outside). Prints each case that
-differs (pixels off and by how much) and a count at the end. Uses target/release/defish.
+differs (pixels off and by how much) and a count at the end. With `view-path`, each case's
+view (yaw, pitch, roll and an --hfov drawn where the case has none) goes to `stream` as a
+`--view-path` file of one key frame instead of options, so that the stream takes the moving
+view's route. Uses target/release/defish.
 """
 import os
 import random
@@ -120,9 +123,35 @@ def draw(rng, have_real):
     return name, size, dual, o, out, fmt
 
 
-def case(pics, work, name, size, dual, o, out, fmt):
+def as_view_path(work, o, dual):
+    """`o` with an --hfov (drawn where it has none), and the stream's options: the view's
+    yaw, pitch, roll and hfov as a --view-path file of one key frame."""
+    o = list(o)
+    if "--hfov" not in o:
+        proj = o[o.index("--projection") + 1]
+        o += ["--hfov", str({"latlong": 360 if dual else 180, "cylindrical": 150, "perspective": 90}.get(proj, 180))]
+    view = {"--yaw": "0", "--pitch": "0", "--roll": "0"}
+    streamed = []
+    i = 0
+    while i < len(o):
+        if o[i] in ("--yaw", "--pitch", "--roll", "--hfov"):
+            view[o[i]] = o[i + 1]
+            i += 2
+        else:
+            streamed.append(o[i])
+            i += 1
+    csv = os.path.join(work, "view.csv")
+    with open(csv, "w") as f:
+        f.write(f"frame,yaw,pitch,roll,hfov\n0,{view['--yaw']},{view['--pitch']},{view['--roll']},{view['--hfov']}\n")
+    return o, streamed + ["--view-path", csv]
+
+
+def case(pics, work, name, size, dual, o, out, fmt, view_path=False):
     """None where the stream's frame is the still's, else what differs."""
     p = pics.get(name, size, dual)
+    so = o
+    if view_path:
+        o, so = as_view_path(work, o, dual)
     w, h = size
     still = os.path.join(work, "still.png")
     sized = ["--size", out] if out else []
@@ -139,15 +168,15 @@ def case(pics, work, name, size, dual, o, out, fmt):
         data = {"rgb24": p["rgb"], "gray": p["y"], "rgb48le": p["rgb48"]}.get(fmt)
         if fmt == "gray16le":
             data = np.asarray(Image.open(source)).astype("<u2").tobytes()
-        s = run(["stream", "--size", f"{w}x{h}", "--pix-fmt", fmt] + o + streamed, data)
+        s = run(["stream", "--size", f"{w}x{h}", "--pix-fmt", fmt] + so + streamed, data)
     else:
         cw, ch = {"y4m420": ((w + 1) // 2, (h + 1) // 2), "nv12": ((w + 1) // 2, (h + 1) // 2), "y4m444": (w, h), "yuv422p": ((w + 1) // 2, h)}[fmt]
         frame = p["y"] + bytes([128]) * (cw * ch * 2)
         if fmt.startswith("y4m"):
             tag = {"y4m420": "C420jpeg", "y4m444": "C444"}[fmt]
-            s = run(["stream", "--format", "y4m"] + o + streamed, f"YUV4MPEG2 W{w} H{h} F25:1 Ip {tag}\nFRAME\n".encode() + frame)
+            s = run(["stream", "--format", "y4m"] + so + streamed, f"YUV4MPEG2 W{w} H{h} F25:1 Ip {tag}\nFRAME\n".encode() + frame)
         else:
-            s = run(["stream", "--size", f"{w}x{h}", "--pix-fmt", fmt] + o + streamed, frame)
+            s = run(["stream", "--size", f"{w}x{h}", "--pix-fmt", fmt] + so + streamed, frame)
     if c.returncode or s.returncode:
         return None if c.returncode == s.returncode else f"exit {c.returncode} against {s.returncode}: {c.stderr[-200:]} {s.stderr[-200:]}"
     if fmt == "rgb48le":
@@ -180,6 +209,7 @@ def case(pics, work, name, size, dual, o, out, fmt):
 def main():
     seed = int(sys.argv[1]) if len(sys.argv) > 1 else 0
     count = int(sys.argv[2]) if len(sys.argv) > 2 else 100
+    view_path = len(sys.argv) > 3 and sys.argv[3] == "view-path"
     rng = random.Random(seed)
     have_real = os.path.isdir(REAL)
     differ = 0
@@ -190,7 +220,7 @@ def main():
             if name == "dualcalib" and name not in pics.made:
                 # The camchain's two 512 x 512 cameras side by side.
                 pics.get(name, size, True)
-            problem = case(pics, work, name, size, dual, o, out, fmt)
+            problem = case(pics, work, name, size, dual, o, out, fmt, view_path)
             if problem:
                 differ += 1
                 print(f"case {k}: {fmt} {' '.join(o)} {out or ''}: {problem}", flush=True)

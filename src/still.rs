@@ -315,10 +315,15 @@ fn correct_part(
 }
 
 /// Remaps one plane `spec` (source bytes `data`) on the route a still takes; its samples are
-/// `T`s.
+/// `T`s. A dual frame takes the route its frames take in a stream (on a CPU adapter the
+/// cached map), so that a stream's frames are its stills byte for byte: there the buffer
+/// route's kernel and the cached route's map are two compilations of the f32 chain, and for a
+/// calibrated pair they rounded apart at up to 0.006 % of the samples (benches/NOTES.md,
+/// step 73). On lavapipe a 3840x1920 dual still's GPU part takes about half as long again.
 fn run_plane<T: GpuChannel>(remapper: &Remapper, mapping: &Mapping, sampling: Sampling, spec: PlaneSpec, data: &[u8]) -> Result<Vec<T>, Error> {
     let mut out = vec![T::default(); spec.output_len() / std::mem::size_of::<T>()];
-    let plan = remapper.plan(mapping, sampling, &[spec], Routing::Still)?;
+    let routing = if mapping.dual.is_some() { Routing::Stream } else { Routing::Still };
+    let plan = remapper.plan(mapping, sampling, &[spec], routing)?;
     remapper.run(&plan, &[data], &mut [bytemuck::cast_slice_mut(&mut out)])?;
     Ok(out)
 }

@@ -355,6 +355,47 @@ fn calibrated_lenses_of_a_dual_frame() {
     assert!(!dir.path().join("x.png").exists());
 }
 
+/// `stream --dual` frames equal `correct --dual` for a calibrated pair through views across the
+/// seam (perspective, stereographic, fisheye): the kalibr camchain of ../shared/fixtures/real
+/// (two 512 x 512 cameras side by side; skipped where the folder is absent, CI has it). On a CPU
+/// adapter a dual still takes the stream's route: on the buffer route's kernel, compiled apart
+/// from the cached route's map, this pair's f32 chain rounded apart at 12 to 21 of 360 000
+/// samples in each of these views.
+#[test]
+fn a_calibrated_pair_streams_as_it_corrects() {
+    let chain = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/real/kb_tumvi_camchain-imucam-imucalib.yaml");
+    if !chain.exists() {
+        assert!(std::env::var_os("CI").is_none(), "CI has the fixtures");
+        eprintln!("skipped: no fixtures");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("pair.png");
+    assert!(defish(&["synth", input.to_str().unwrap(), "--canvas", "1024x512", "--dual", "--fov", "190"]).status.success());
+    // A fine pattern on the scene, so that neighbouring samples differ and a footprint's
+    // weights show in the result.
+    let mut rgb = image::open(&input).unwrap().to_rgb8();
+    for (x, y, p) in rgb.enumerate_pixels_mut() {
+        let n = ((x * 7 + y * 13) % 41) as i32 - 20;
+        for (c, sign) in [1, -1, 1].into_iter().enumerate() {
+            p[c] = (i32::from(p[c]) + sign * n).clamp(0, 255) as u8;
+        }
+    }
+    rgb.save(&input).unwrap();
+    let still = dir.path().join("view.png");
+    let lens = ["--dual", "--calib", chain.to_str().unwrap(), "--camera", "cam0", "--camera", "cam1"];
+    for (projection, hfov, yaw) in [("perspective", "100", "-30"), ("stereographic", "60", "80"), ("fisheye", "100", "-30")] {
+        let view = ["--projection", projection, "--hfov", hfov, "--yaw", yaw, "--pitch", "10", "--roll", "5"];
+        let o = defish(&[&["correct", input.to_str().unwrap(), "-o", still.to_str().unwrap(), "--size", "400x300"][..], &lens, &view].concat());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let want = image::open(&still).unwrap().to_rgb8();
+        let o = common::run(env!("CARGO_BIN_EXE_defish"), &[&["stream", "--size", "1024x512", "--pix-fmt", "rgb24", "--out-size", "400x300"][..], &lens, &view].concat(), rgb.as_raw());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let off = o.stdout.iter().zip(want.as_raw()).filter(|(a, b)| a != b).count();
+        assert!(o.stdout.len() == want.as_raw().len() && off == 0, "{projection}: {off} samples of the stream's frame differ from correct's");
+    }
+}
+
 fn defish(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_defish")).args(args).output().unwrap()
 }
