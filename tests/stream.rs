@@ -107,7 +107,7 @@ fn raw_rgb24_through_ffmpeg() {
 /// of its own geometry, and ffmpeg reads the result back with the same number of frames. The
 /// sitings below are ffmpeg's reading of the tags (its yuv4mpeg demuxer: 420jpeg centre,
 /// 420mpeg2 left, 420paldv top left, 4:2:2 left; 4:1:1 left, as DV sites it), written here independently of the table in
-/// src/stream.rs that they check.
+/// src/stream/format.rs that they check.
 #[test]
 fn y4m_through_ffmpeg() {
     let Some(ff) = ffmpeg() else { return };
