@@ -1,0 +1,189 @@
+//! Where a stream's frames come from: raw frames of a given size and format, or a YUV4MPEG2
+//! stream (its header checked, then each frame's `FRAME` line and planes), read whole or a
+//! chunk of rows at a time straight into the GPU's upload buffers.
+
+use std::io::{self, Read};
+
+use super::format::Chroma;
+use super::{Input, Kind, Shape, StreamError, Upload};
+use crate::error::check_size;
+use crate::gpu::Fill;
+
+/// Where frames come from.
+pub(super) enum Source<R: Read> {
+    Raw { reader: R, frame_len: usize },
+    /// Raw planar YUV: whole frames read into `buf`, split into planes on upload.
+    Planar { reader: R, frame_len: usize, buf: Vec<u8> },
+    /// YUV4MPEG2: each frame's `FRAME` line, then its planes, read into `buf`.
+    Y4m { reader: R, frame_len: usize, buf: Vec<u8> },
+}
+
+impl<R: Read> Source<R> {
+    /// Fills `buf` with the next frame; `Ok(false)` at a clean end of the stream.
+    pub(super) fn next(&mut self, buf: &mut [u8], index: u64) -> Result<bool, StreamError> {
+        match self {
+            Source::Raw { reader, frame_len } | Source::Planar { reader, frame_len, .. } => {
+                match read_full(reader, &mut buf[..*frame_len])? {
+                    0 => Ok(false),
+                    g if g == *frame_len => Ok(true),
+                    g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
+                }
+            }
+            Source::Y4m { reader, frame_len, .. } => {
+                if !frame_line(reader, index, *frame_len)? {
+                    return Ok(false);
+                }
+                match read_full(reader, &mut buf[..*frame_len])? {
+                    g if g == *frame_len => Ok(true),
+                    g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
+                }
+            }
+        }
+    }
+
+    /// Reads the next frame straight into `fill` (through `up`'s conversions); `Ok(false)` at
+    /// a clean end of the stream. Raw frames go a chunk of rows at a time.
+    pub(super) fn next_into(&mut self, up: &mut Upload, fill: &mut Fill, index: u64) -> Result<bool, StreamError> {
+        // Whole frames (planar YUV, raw or in YUV4MPEG2) are read as `next` reads them, into
+        // the source's buffer, then split into their planes.
+        if let Source::Planar { buf, .. } | Source::Y4m { buf, .. } = self {
+            let mut frame = std::mem::take(buf);
+            let more = self.next(&mut frame, index);
+            if let Ok(true) = more {
+                up.frame(fill, &frame);
+            }
+            if let Source::Planar { buf, .. } | Source::Y4m { buf, .. } = self {
+                *buf = frame;
+            }
+            return more;
+        }
+        let Source::Raw { reader, frame_len } = self else { unreachable!("whole frames are read above") };
+        let line = up.raw_line();
+        let rows = *frame_len / line;
+        let per = (CHUNK / line).max(1);
+        let mut chunk = std::mem::take(&mut up.chunk);
+        chunk.resize(per.min(rows) * line, 0);
+        let (mut y, mut got) = (0, 0);
+        let result = loop {
+            if y == rows {
+                break Ok(true);
+            }
+            let n = per.min(rows - y);
+            let buf = &mut chunk[..n * line];
+            let read = match read_full(reader, buf) {
+                Ok(r) => r,
+                Err(e) => break Err(e),
+            };
+            got += read;
+            if read < buf.len() {
+                break match got {
+                    0 => Ok(false),
+                    g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
+                };
+            }
+            up.raw_rows(fill, y, buf);
+            y += n;
+        };
+        up.chunk = chunk;
+        result
+    }
+}
+
+/// Opens the input: for YUV4MPEG2, reads and checks the header (no frame buffer is made
+/// before the size has passed the device's limit).
+pub(super) fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Source<R>), StreamError> {
+    match input {
+        Input::Raw { width, height, format } if format.yuv().is_some() => {
+            check_size("input frame", width, height, max_side)?;
+            let (chroma, nv12) = format.yuv().expect("checked");
+            let frame_len = chroma.frame_len((width, height));
+            Ok((
+                Shape { in_size: (width, height), frame_len, kind: Kind::Yuv { chroma, raw_params: None, nv12, packed: false, fields: false } },
+                Source::Planar { reader, frame_len, buf: vec![0; frame_len] },
+            ))
+        }
+        Input::Raw { width, height, format } => {
+            check_size("input frame", width, height, max_side)?;
+            let frame_len = width as usize * height as usize * format.bytes_per_pixel();
+            Ok((
+                Shape { in_size: (width, height), frame_len, kind: Kind::Raw(format) },
+                Source::Raw { reader, frame_len },
+            ))
+        }
+        Input::Y4m => {
+            // The header is checked field by field; the frames follow it.
+            let mut reader = reader;
+            let line = crate::y4m_header::read_line(&mut reader).map_err(StreamError::Header)?;
+            let head = crate::y4m_header::parse(&line).map_err(StreamError::Header)?;
+            if head.width > max_side || head.height > max_side {
+                return Err(StreamError::Header(format!(
+                    "frame size {}x{} is beyond this GPU adapter's {max_side} px a side",
+                    head.width, head.height
+                )));
+            }
+            let chroma = Chroma::of(&head.colour)?;
+            let (w, h) = (head.width, head.height);
+            let frame_len = chroma.frame_len((w, h));
+            let raw_params = line.strip_prefix(b"YUV4MPEG2").unwrap_or_default().to_vec();
+            Ok((
+                Shape { in_size: (w, h), frame_len, kind: Kind::Yuv { chroma, raw_params: Some(raw_params), nv12: false, packed: false, fields: head.interlaced() } },
+                Source::Y4m { reader, frame_len, buf: vec![0; frame_len] },
+            ))
+        }
+    }
+}
+
+/// Bytes of input read at a time while a raw frame is written into the GPU's upload
+/// buffers: small enough to stay in the cache between the read and the packing.
+pub(super) const CHUNK: usize = 256 << 10;
+
+/// Reads until `buf` is full or the input ends; the bytes read.
+fn read_full(reader: &mut impl Read, buf: &mut [u8]) -> Result<usize, StreamError> {
+    let mut got = 0;
+    while got < buf.len() {
+        match reader.read(&mut buf[got..]) {
+            Ok(0) => break,
+            Ok(n) => got += n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(StreamError::Read(e)),
+        }
+    }
+    Ok(got)
+}
+
+/// Reads a YUV4MPEG2 frame's `FRAME` line (its parameters, if any, are not used): `Ok(false)`
+/// at a clean end of the stream, before any byte of a frame.
+fn frame_line(reader: &mut impl Read, index: u64, frame_len: usize) -> Result<bool, StreamError> {
+    let mut line = Vec::new();
+    let mut b = [0u8];
+    // What stands where a FRAME line should be: a stream of frames of another size than its
+    // header's, most likely.
+    let not_a_frame_line = |line: &[u8]| {
+        StreamError::Header(format!(
+            "frame {}: '{}' where a FRAME line should be (frames of another size than the header's W, H and C?)",
+            index + 1,
+            String::from_utf8_lossy(&line[..line.len().min(40)]).escape_debug()
+        ))
+    };
+    loop {
+        match reader.read(&mut b) {
+            Ok(0) if line.is_empty() => return Ok(false),
+            // The input ends inside the FRAME line, or inside bytes that are not one.
+            Ok(0) if b"FRAME".starts_with(&line) || line.starts_with(b"FRAME") => {
+                return Err(StreamError::Truncated { frame: index + 1, got: 0, expected: frame_len });
+            }
+            Ok(0) => return Err(not_a_frame_line(&line)),
+            Ok(_) if b[0] == b'\n' => break,
+            Ok(_) => line.push(b[0]),
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(StreamError::Read(e)),
+        }
+        if line.len() > crate::y4m_header::MAX_LINE {
+            if !line.starts_with(b"FRAME") {
+                return Err(not_a_frame_line(&line));
+            }
+            return Err(StreamError::Header(format!("frame {}: its FRAME line is longer than {} bytes", index + 1, crate::y4m_header::MAX_LINE)));
+        }
+    }
+    if line == b"FRAME" || line.starts_with(b"FRAME ") { Ok(true) } else { Err(not_a_frame_line(&line)) }
+}
