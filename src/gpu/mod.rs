@@ -151,10 +151,12 @@ pub enum Route {
 /// How [`Remapper::plan`] picks each plane's [`Route`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Routing {
-    /// One image: the buffer route where it fits, else textures.
+    /// One image, or the frames of a moving view (whose uniforms change): the buffer route
+    /// where it fits, else textures.
     Still,
     /// Many frames of one shape: as `Still`, but with the cached map on CPU adapters (on GPUs
-    /// the chain is cheap next to memory traffic and stays in the shader).
+    /// the chain is cheap next to memory traffic and stays in the shader). Dual stills take
+    /// it too, so that they are a stream's frames byte for byte (`still::run_plane`).
     Stream,
     /// This route for every plane (tests and benchmarks).
     Force(Route),

@@ -155,4 +155,3 @@ impl Chroma {
         (w.div_ceil(self.sub.0), h.div_ceil(self.sub.1))
     }
 }
-

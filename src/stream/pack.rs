@@ -109,4 +109,3 @@ pub(super) fn unpack_frame(out: &mut [u8], words: &[u8]) {
     let mut planes: Vec<&mut [u8]> = out.chunks_exact_mut(words.len() / 4).collect();
     unpack_words(words, &mut planes);
 }
-
