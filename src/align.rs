@@ -51,6 +51,14 @@ pub enum AlignError {
         /// The luma's standard deviation over the overlap (0-255 levels).
         rms: f64,
     },
+    /// The overlap is black (or next to it) in a lens's picture: there is no exposure to match.
+    #[error("the overlap is black in the {lens} lens's picture (its mean luma is {level:.2} levels above black, at least {MIN_LIGHT} are needed): there is no exposure to match")]
+    Unlit {
+        /// "front" or "back".
+        lens: &'static str,
+        /// The mean luma above black over the overlap (0-255 levels).
+        level: f64,
+    },
     /// Too few directions of the overlap are below white in both pictures (a clipped sample
     /// says nothing of a lens's exposure).
     #[error("only {usable} of the overlap's {of} directions are below white in both lenses' pictures (clipped samples say nothing of exposure)")]
@@ -296,6 +304,13 @@ pub fn exposure(img: &DynamicImage, mapping: &Mapping, (black, white): (f64, f64
     }
     let n = pairs.len() as f64;
     let mean = |back: bool| [0, 1, 2].map(|c| pairs.iter().map(|(f, b)| if back { b[c] } else { f[c] }).sum::<f64>() / n - black);
+    // A lens whose overlap is black has no exposure to match: its gain is not observable.
+    for (lens, m) in [("front", mean(false)), ("back", mean(true))] {
+        let level = 255.0 * (0.299 * m[0] + 0.587 * m[1] + 0.114 * m[2]) / (white - black);
+        if level < MIN_LIGHT {
+            return Err(AlignError::Unlit { lens, level });
+        }
+    }
     let gains = crate::geometry::Gains::meeting(mean(false), mean(true));
     let luma = |v: [f64; 3]| 0.299 * v[0] + 0.587 * v[1] + 0.114 * v[2];
     let gained = |v: [f64; 3], g: [f64; 3]| [0, 1, 2].map(|c| black + (v[c] - black) * g[c]);
@@ -343,6 +358,10 @@ fn overlap(mapping: &Mapping, back: &crate::geometry::Back, w: u32, h: u32) -> R
     }
     Ok(used)
 }
+
+/// The least mean level above black (0-255 levels) in each lens's overlap that an exposure is
+/// matched on.
+const MIN_LIGHT: f64 = 2.0;
 
 /// The least detail (the luma's standard deviation over the overlap, 0-255 levels) in each
 /// lens's picture that an alignment is made on.

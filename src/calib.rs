@@ -72,7 +72,41 @@ pub fn parse(text: &str, camera: Option<&str>) -> Result<Parsed, String> {
         return Err(format!("--camera picks a camera of a kalibr camchain; this is an {} file", parsed.0));
     }
     check_finite(&parsed.1)?;
+    check_degenerate(parsed.0, &parsed.1)?;
     Ok(parsed)
+}
+
+/// Refuses a model that images no field of view (all-zero polynomials, a radial function that
+/// does not increase from the axis), naming the field in the format's own words.
+fn check_degenerate(format: &str, m: &Model) -> Result<(), String> {
+    let yaml = format == "OCamCalib YAML";
+    let (direct, inverse) = if yaml {
+        ("'coefficients.unprojection' (the direct polynomial ss)", "'coefficients.projection' (the inverse polynomial invpol)")
+    } else {
+        ("'ss' (the direct polynomial)", "'invpol' (the inverse polynomial)")
+    };
+    if let Model::Ocam { ss, invpol, .. } = m {
+        if ss.iter().all(|&a| a == 0.0) {
+            return Err(format!("field {direct} is all zeros"));
+        }
+        if ss[0] == 0.0 {
+            return Err(format!("field {direct} has a zero constant term: the optical axis would lie in the image plane"));
+        }
+        if invpol.iter().all(|&a| a == 0.0) {
+            return Err(format!("field {inverse} is all zeros: it images every direction at the centre"));
+        }
+    }
+    // The radial function must increase from the optical axis over some field.
+    let fold = m.theta_max();
+    if fold < 1f64.to_radians() {
+        let field = match m {
+            Model::Ocam { .. } => inverse.to_owned(),
+            Model::KannalaBrandt { .. } => "the distortion coefficients k1..k4".to_owned(),
+            Model::DoubleSphere { .. } => "xi and alpha".to_owned(),
+        };
+        return Err(format!("{field}: the model's image radius stops growing {:.3}° from the optical axis, so it images no field of view", fold.to_degrees()));
+    }
+    Ok(())
 }
 
 fn check_finite(m: &Model) -> Result<(), String> {

@@ -134,7 +134,7 @@ pub fn read_from(name: String, source: &mut dyn Read, budget: Budget) -> Result<
         }
         match probe(&bytes, format) {
             Ok(h) => break h,
-            Err(e) if ended || bytes.len() >= HEAD_MAX => return Err(decode_error(&name, e)),
+            Err(e) if ended || bytes.len() >= HEAD_MAX => return Err(decode_error(&name, &bytes, e)),
             Err(_) => want = (want * 2).min(HEAD_MAX),
         }
     };
@@ -205,12 +205,19 @@ impl Encoded {
         // The picture itself and the decoders' working buffers (rows, strips, chunks).
         limits.max_alloc = Some(self.header.decoded_len() + (256 << 20));
         reader.limits(limits);
-        let err = |e| decode_error(&self.name, e);
+        let err = |e| decode_error(&self.name, &self.bytes, e);
         let mut decoder = reader.into_decoder().map_err(err)?;
-        let icc = decoder.icc_profile().map_err(err)?;
+        let mut icc = decoder.icc_profile().map_err(err)?;
+        if icc.is_none() && self.format == ImageFormat::Jpeg {
+            // The JPEG decoder drops a profile of 255 chunks, the largest a JPEG holds.
+            icc = jpeg_icc(&self.bytes);
+        }
+        if icc.is_none() && self.format == ImageFormat::Tiff {
+            icc = tiff_icc(&self.bytes);
+        }
         let mut exif = decoder.exif_metadata().map_err(err)?;
         if let Some(chunk) = exif.as_mut() {
-            let _ = image::metadata::Orientation::remove_from_exif_chunk(chunk);
+            reset_orientation(chunk);
         }
         let mut img = DynamicImage::from_decoder(decoder).map_err(err)?;
         img.apply_orientation(self.header.orientation);
@@ -218,8 +225,79 @@ impl Encoded {
     }
 }
 
+/// A JPEG's ICC profile from its APP2 `ICC_PROFILE` segments (up to 255 chunks, each numbered
+/// and counting the whole), joined in their order; `None` where there is none, or where the
+/// chunks do not make one whole profile (numbers missing, repeated or disagreeing).
+fn jpeg_icc(b: &[u8]) -> Option<Vec<u8>> {
+    let mut chunks: Vec<(u8, u8, &[u8])> = Vec::new();
+    let mut i = 2;
+    while i + 4 <= b.len() && b[i] == 0xFF {
+        let marker = b[i + 1];
+        match marker {
+            0xFF => {
+                i += 1;
+                continue;
+            }
+            // Markers without a length.
+            0x01 | 0xD0..=0xD7 => {
+                i += 2;
+                continue;
+            }
+            0xDA | 0xD9 => break,
+            _ => {}
+        }
+        let len = usize::from(u16::from_be_bytes([b[i + 2], b[i + 3]]));
+        let data = b.get(i + 4..i + 2 + len)?;
+        if marker == 0xE2 && data.len() >= 14 && data.starts_with(b"ICC_PROFILE\0") {
+            chunks.push((data[12], data[13], &data[14..]));
+        }
+        i += 2 + len;
+    }
+    let count = chunks.first()?.1;
+    chunks.sort_by_key(|c| c.0);
+    let whole = chunks.len() == usize::from(count)
+        && chunks.iter().enumerate().all(|(k, c)| c.1 == count && usize::from(c.0) == k + 1);
+    whole.then(|| chunks.iter().flat_map(|c| c.2.iter().copied()).collect())
+}
+
+/// Sets an EXIF block's orientation tag (IFD0's 0x0112) to 1, whatever it held: the pixels are
+/// turned upright on decoding, and an invalid value (0, 9, 255: the decoder applies none) must
+/// not reach the output either, where a viewer would guess at it.
+fn reset_orientation(chunk: &mut [u8]) {
+    let big = match chunk.get(..4) {
+        Some([0x49, 0x49, 42, 0]) => false,
+        Some([0x4D, 0x4D, 0, 42]) => true,
+        _ => return,
+    };
+    let u16_at = |c: &[u8], at: usize| c.get(at..at + 2).map(|b| if big { u16::from_be_bytes([b[0], b[1]]) } else { u16::from_le_bytes([b[0], b[1]]) });
+    let u32_at = |c: &[u8], at: usize| c.get(at..at + 4).map(|b| {
+        let b = [b[0], b[1], b[2], b[3]];
+        if big { u32::from_be_bytes(b) } else { u32::from_le_bytes(b) }
+    });
+    let Some(ifd) = u32_at(chunk, 4).map(|o| o as usize) else { return };
+    let Some(entries) = u16_at(chunk, ifd) else { return };
+    for i in 0..usize::from(entries) {
+        let at = ifd + 2 + 12 * i;
+        let (Some(tag), Some(kind), Some(count)) = (u16_at(chunk, at), u16_at(chunk, at + 2), u32_at(chunk, at + 4)) else { return };
+        if tag != 0x0112 || count != 1 {
+            continue;
+        }
+        // The value sits in the entry's last four bytes, at their start, in the type's width.
+        let one: Vec<u8> = match kind {
+            1 | 6 => vec![1],
+            3 | 8 => if big { 1u16.to_be_bytes().to_vec() } else { 1u16.to_le_bytes().to_vec() },
+            4 | 9 => if big { 1u32.to_be_bytes().to_vec() } else { 1u32.to_le_bytes().to_vec() },
+            _ => return,
+        };
+        if let Some(v) = chunk.get_mut(at + 8..at + 8 + one.len()) {
+            v.copy_from_slice(&one);
+        }
+        return;
+    }
+}
+
 /// The error of a decoder, with data that ends early told apart.
-fn decode_error(name: &str, source: image::ImageError) -> Error {
+fn decode_error(name: &str, bytes: &[u8], source: image::ImageError) -> Error {
     use image::ImageError as E;
     let early = match &source {
         E::IoError(e) => e.kind() == std::io::ErrorKind::UnexpectedEof,
@@ -237,6 +315,12 @@ fn decode_error(name: &str, source: image::ImageError) -> Error {
         match u.kind() {
             // The decoder's own words name no format ("the color type `Unknown(32)`").
             image::error::UnsupportedErrorKind::Color(c) => {
+                // A TIFF in a colour space its decoder does not read: say which.
+                if let Some(space) = tiff_photometric(bytes).and_then(colour_space) {
+                    return Error::Unsupported(format!(
+                        "cannot read image {name}: it is a TIFF in the {space} colour space, which its decoder does not read; save it as RGB or gray (8 or 16 bits a channel)"
+                    ));
+                }
                 let what = match c {
                     image::ExtendedColorType::Unknown(bits) => format!("{bits} bits a pixel"),
                     other => format!("{other:?}"),
@@ -250,6 +334,63 @@ fn decode_error(name: &str, source: image::ImageError) -> Error {
     } else {
         Error::Decode { name: name.to_owned(), source }
     }
+}
+
+/// A TIFF's first IFD entry of `tag`: its type, its count and its value field (the value
+/// itself where it fits in four bytes, else the offset of the values), in the file's byte order.
+fn tiff_entry(b: &[u8], tag: u16) -> Option<(u16, u32, u32, bool)> {
+    let big = match b.get(..4)? {
+        [0x49, 0x49, 42, 0] => false,
+        [0x4D, 0x4D, 0, 42] => true,
+        _ => return None,
+    };
+    let u16_at = |at: usize| b.get(at..at + 2).map(|v| if big { u16::from_be_bytes([v[0], v[1]]) } else { u16::from_le_bytes([v[0], v[1]]) });
+    let u32_at = |at: usize| b.get(at..at + 4).map(|v| {
+        let v = [v[0], v[1], v[2], v[3]];
+        if big { u32::from_be_bytes(v) } else { u32::from_le_bytes(v) }
+    });
+    let ifd = u32_at(4)? as usize;
+    (0..usize::from(u16_at(ifd)?)).find_map(|i| {
+        let at = ifd + 2 + 12 * i;
+        if u16_at(at)? != tag {
+            return None;
+        }
+        let kind = u16_at(at + 2)?;
+        // A SHORT value sits in the field's first two bytes.
+        let value = if kind == 3 { u32::from(u16_at(at + 8)?) } else { u32_at(at + 8)? };
+        Some((kind, u32_at(at + 4)?, value, big))
+    })
+}
+
+/// The PhotometricInterpretation (tag 262) of a TIFF's first image, where it is given.
+fn tiff_photometric(b: &[u8]) -> Option<u16> {
+    match tiff_entry(b, 262)? {
+        (3, 1, v, _) => u16::try_from(v).ok(),
+        _ => None,
+    }
+}
+
+/// A TIFF's ICC profile (tag 34675, bytes at an offset), read where the decoder gives none: it
+/// drops profiles larger than its limit for one tag's values (1 MiB).
+fn tiff_icc(b: &[u8]) -> Option<Vec<u8>> {
+    match tiff_entry(b, 34675)? {
+        (1 | 7, n, at, _) if n > 4 => b.get(at as usize..at as usize + n as usize).map(<[u8]>::to_vec),
+        _ => None,
+    }
+}
+
+/// The colour spaces of TIFF's PhotometricInterpretation that the decoder does not read.
+fn colour_space(photometric: u16) -> Option<&'static str> {
+    Some(match photometric {
+        5 => "CMYK (separated)",
+        6 => "YCbCr",
+        8 => "CIELab",
+        9 => "ICCLab",
+        10 => "ITULab",
+        32844 => "LogL",
+        32845 => "LogLuv",
+        _ => return None,
+    })
 }
 
 /// Checks a JPEG's structure before decoding it, since the decoder pads data that ends early

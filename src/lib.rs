@@ -25,6 +25,7 @@ pub mod batch;
 pub mod bench;
 pub mod calib;
 pub mod decode;
+pub mod diag;
 pub mod detect;
 pub mod error;
 pub mod geometry;

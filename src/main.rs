@@ -9,7 +9,7 @@ use defish::decode::{self, Budget};
 use defish::setup::{self, LensChoice, ViewChoice};
 use defish::error::{check_circle, check_size};
 use defish::geometry::{Circle, Mapping};
-use defish::{still, AdapterPreference, Context, Error, Interp, Remapper};
+use defish::{say, still, AdapterPreference, Context, Error, Interp, Remapper};
 
 /// Fisheye correction on the GPU (Vulkan, or lavapipe without a GPU): any lens, ideal or
 /// calibrated, to a latitude-longitude, perspective, cylindrical, stereographic or fisheye view.
@@ -627,15 +627,19 @@ fn usage(msg: &str) -> anyhow::Error {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    static WARNINGS: defish::diag::WarningLines = defish::diag::WarningLines;
+    if log::set_logger(&WARNINGS).is_ok() {
+        log::set_max_level(log::LevelFilter::Warn);
+    }
     if let Err(e) = defish::interrupt::install() {
-        eprintln!("error: cannot watch for Ctrl-C: {e}");
+        say!("error: cannot watch for Ctrl-C: {e}");
         return ExitCode::FAILURE;
     }
     match run(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.is::<clap::Error>() => e.downcast::<clap::Error>().expect("checked").exit(),
         Err(e) => {
-            eprintln!("error: {}", error_line(&e));
+            say!("error: {}", error_line(&e));
             ExitCode::FAILURE
         }
     }
@@ -662,7 +666,7 @@ struct Log {
 impl Log {
     fn say(&self, msg: impl FnOnce() -> String) {
         if self.on {
-            eprintln!("[{:7.1} ms] {}", self.start.elapsed().as_secs_f64() * 1e3, msg());
+            say!("[{:7.1} ms] {}", self.start.elapsed().as_secs_f64() * 1e3, msg());
         }
     }
 }
@@ -894,7 +898,7 @@ fn batch(job: &Correction, remapper: &Remapper, inputs: &[PathBuf], folder: &std
                 // Most messages name their file already; the others get its name in front.
                 let (name, line) = (inputs[i].display().to_string(), error_line(&e));
                 let line = if line.contains(&name) { line } else { format!("{name}: {line}") };
-                bar.suspend(|| eprintln!("error: {line}"));
+                bar.suspend(|| say!("error: {line}"));
             }
         },
     );
@@ -1248,7 +1252,7 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
     let remapper = open_gpu(cli, log)?;
     let tty = std::io::stderr().is_terminal();
     let mut last = 0.0;
-    let show = |frames: u64, secs: f64| eprint!("\r{frames} frames, {:.1} frames/s ", frames as f64 / secs.max(1e-9));
+    let show = |frames: u64, secs: f64| defish::diag::stderr(format_args!("\r{frames} frames, {:.1} frames/s ", frames as f64 / secs.max(1e-9)));
     let result = stream::run(&remapper, input, &opts, std::io::stdin(), raw_stdout(), |frames, secs| {
         if tty && secs - last >= 0.25 {
             last = secs;
@@ -1259,7 +1263,7 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
         Ok(r) => {
             if tty && r.frames > 0 {
                 show(r.frames, r.seconds);
-                eprintln!();
+                say!();
             }
             for note in &r.notes {
                 log.say(|| format!("note: {note}"));
@@ -1287,7 +1291,7 @@ fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
         Err(StreamError::Closed) => Ok(()),
         Err(e) => {
             if tty {
-                eprintln!();
+                say!();
             }
             Err(e.into())
         }
@@ -1320,7 +1324,7 @@ fn bench(cli: &Cli, a: &BenchArgs, log: &Log) -> anyhow::Result<()> {
     }
     let adapter = remapper.context().describe();
     if a.compare && !bench::has_ffmpeg() {
-        eprintln!("note: ffmpeg is not on PATH; measuring defish alone");
+        say!("note: ffmpeg is not on PATH; measuring defish alone");
     }
     let settings = bench::Settings { sizes: a.sizes.clone(), compare: a.compare };
     let cases = bench::run(&remapper, &settings, |c| {

@@ -105,10 +105,48 @@ impl LensChoice {
                 if let Some(f) = fov_deg {
                     theta_max = theta_max.min(f.to_radians() / 2.0);
                 }
-                Lens::Calibrated { model, theta_max }
+                let lens = Lens::Calibrated { model, theta_max };
+                check_reach(calib, &lens, width, height)?;
+                lens
             }
         })
     }
+}
+
+/// A calibrated lens must image some direction inside the `width × height` picture: one whose
+/// principal point lies far outside it (or whose model images nothing) is refused, naming the
+/// principal point; one whose principal point lies outside but whose field reaches in works,
+/// with a warning.
+fn check_reach(calib: &Calibration, lens: &Lens, width: u32, height: u32) -> Result<(), crate::Error> {
+    use glam::DVec3;
+    let (w, h) = (f64::from(width), f64::from(height));
+    let inside = |p: glam::DVec2| p.x >= 0.0 && p.x <= w && p.y >= 0.0 && p.y <= h;
+    // Directions over the whole field: 90 rings of 180 from the axis to the fold.
+    let reaches = (0..=90).any(|i| {
+        let theta = lens.theta_max() * f64::from(i) / 90.0;
+        (0..180).any(|k| {
+            let phi = f64::from(k) * std::f64::consts::TAU / 180.0;
+            let d = DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+            lens.project(d).is_some_and(inside)
+        })
+    });
+    let Lens::Calibrated { model, .. } = lens else { return Ok(()) };
+    let pp = model.project_raw(DVec3::Z).unwrap_or_default() + glam::DVec2::splat(0.5);
+    let fields = model.principal_point_fields();
+    let at = format!("its principal point ({}) at ({:.1}, {:.1})", fields, pp.x, pp.y);
+    if !reaches {
+        return Err(crate::Error::Unsupported(format!(
+            "calibration file {}: the lens images no direction inside the {width}x{height} picture ({at}); is it this camera's calibration?",
+            calib.path.display()
+        )));
+    }
+    if !inside(pp) {
+        log::warn!(
+            "calibration file {}: {at} lies outside the {width}x{height} picture; only the part of its field that reaches into the picture is corrected",
+            calib.path.display()
+        );
+    }
+    Ok(())
 }
 
 impl ViewChoice {

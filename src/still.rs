@@ -74,6 +74,12 @@ pub fn check_not_input(input: &Path, output: &Path) -> Result<(), Error> {
 /// `color` (JPEG holds neither alpha nor 16 bits) and that it is not the input file.
 pub fn check_output(input: &Path, output: &Path, format: ImageFormat, color: image::ColorType) -> Result<(), Error> {
     check_not_input(input, output)?;
+    if matches!(color, image::ColorType::Rgb32F | image::ColorType::Rgba32F) {
+        return Err(Error::Unsupported(format!(
+            "cannot correct {}: it holds 32-bit float samples ({color:?}, as OpenEXR does), and defish corrects pictures of 8 or 16 bits a channel; convert it first (to a 16-bit PNG or TIFF)",
+            input.display()
+        )));
+    }
     let sixteen_bit = color.bytes_per_pixel() > color.channel_count();
     if format == ImageFormat::Jpeg && (color.has_alpha() || sixteen_bit) {
         let what = if sixteen_bit { "16 bits a channel" } else { "an alpha channel" };
@@ -416,6 +422,10 @@ fn insert_xmp(bytes: Vec<u8>, format: ImageFormat, xmp: &str) -> Vec<u8> {
             chunk.extend_from_slice(&crc32(&body).to_be_bytes());
             [&bytes[..at], &chunk[..], &bytes[at..]].concat()
         }
+        ImageFormat::Jpeg if xmp.len() > JPEG_MAX_XMP => {
+            log::warn!("the XMP packet is {} bytes, more than the {JPEG_MAX_XMP} a JPEG's APP1 holds; it is left out", xmp.len());
+            bytes
+        }
         ImageFormat::Jpeg => {
             let mut at = 2;
             if bytes.get(2..4) == Some(&[0xFF, 0xE0]) {
@@ -474,9 +484,33 @@ fn encode(img: &DynamicImage, w: &mut std::io::Cursor<&mut Vec<u8>>, format: Ima
     Ok(())
 }
 
+/// The largest EXIF block a JPEG holds: an APP1 segment's 65533 bytes less its `Exif\0\0`.
+const JPEG_MAX_EXIF: usize = 65533 - 6;
+/// The largest ICC profile a JPEG holds: 255 APP2 chunks of 65533 bytes less their 14-byte
+/// `ICC_PROFILE\0` header, sequence number and count.
+const JPEG_MAX_ICC: usize = 255 * (65533 - 14);
+/// The largest XMP packet a JPEG's APP1 holds beside its 29-byte namespace.
+const JPEG_MAX_XMP: usize = 65533 - 29;
+
+/// `m` less the blocks that `format` cannot hold, each left out with a warning naming it (a
+/// JPEG's segments hold at most 64 KiB each: EXIF in one, an ICC profile in up to 255).
+fn fitting(m: &decode::Metadata, format: ImageFormat) -> decode::Metadata {
+    let mut m = m.clone();
+    if format == ImageFormat::Jpeg {
+        if let Some(x) = m.exif.take_if(|x| x.len() > JPEG_MAX_EXIF) {
+            log::warn!("the input's EXIF block is {} bytes, more than the {JPEG_MAX_EXIF} a JPEG holds; it is left out (write .png to keep it)", x.len());
+        }
+        if let Some(p) = m.icc.take_if(|p| p.len() > JPEG_MAX_ICC) {
+            log::warn!("the input's ICC profile is {} bytes, more than the {JPEG_MAX_ICC} a JPEG holds; it is left out (write .png or .tif to keep it)", p.len());
+        }
+    }
+    m
+}
+
 fn encode_pixels(img: &DynamicImage, w: &mut (impl std::io::Write + std::io::Seek), format: ImageFormat, enc: &Encoding) -> image::ImageResult<()> {
     use image::codecs::{jpeg::JpegEncoder, png::PngEncoder, tiff::TiffEncoder};
     use image::ImageEncoder;
+    let metadata = fitting(&enc.metadata, format);
     fn with_meta<E: ImageEncoder>(mut e: E, img: &DynamicImage, m: &decode::Metadata, exif: bool) -> image::ImageResult<()> {
         if let Some(icc) = &m.icc {
             let _ = e.set_icc_profile(icc.clone());
@@ -487,9 +521,9 @@ fn encode_pixels(img: &DynamicImage, w: &mut (impl std::io::Write + std::io::See
         img.write_with_encoder(e)
     }
     match format {
-        ImageFormat::Png => with_meta(PngEncoder::new(w), img, &enc.metadata, true),
-        ImageFormat::Jpeg => with_meta(JpegEncoder::new_with_quality(w, enc.jpeg_quality), img, &enc.metadata, true),
-        ImageFormat::Tiff => with_meta(TiffEncoder::new(w), img, &enc.metadata, false),
+        ImageFormat::Png => with_meta(PngEncoder::new(w), img, &metadata, true),
+        ImageFormat::Jpeg => with_meta(JpegEncoder::new_with_quality(w, enc.jpeg_quality), img, &metadata, true),
+        ImageFormat::Tiff => with_meta(TiffEncoder::new(w), img, &metadata, false),
         other => img.write_to(w, other),
     }
 }

@@ -686,6 +686,20 @@ fn matching_the_lenses_exposure() {
     white.enumerate_pixels_mut().filter(|(x, _, _)| *x >= 500).for_each(|(_, _, p)| *p = image::Rgb([255; 3]));
     let clipped = defish::align::exposure(&DynamicImage::ImageRgb8(white), &m, (0.0, 1.0)).unwrap_err();
     assert!(matches!(clipped, defish::align::AlignError::Clipped { usable: 0, of } if of >= 500), "{clipped}");
+    // A black back lens has no exposure to match: refused naming it (before: gains of 1).
+    let mut black = rgb.clone();
+    black.enumerate_pixels_mut().filter(|(x, _, _)| *x >= 500).for_each(|(_, _, p)| *p = image::Rgb([0; 3]));
+    let unlit = defish::align::exposure(&DynamicImage::ImageRgb8(black.clone()), &m, (0.0, 1.0)).unwrap_err();
+    assert!(matches!(unlit, defish::align::AlignError::Unlit { lens: "back", level } if level < 0.01), "{unlit}");
+    let dir = tempfile::tempdir().unwrap();
+    let (input, output) = (dir.path().join("black-back.png"), dir.path().join("out.png"));
+    black.save(&input).unwrap();
+    let given = format!("{},{},{}:{},{},{}", circles.0.cx, circles.0.cy, circles.0.radius, circles.1.cx, circles.1.cy, circles.1.radius);
+    let o = defish(&["correct", "--dual", input.to_str().unwrap(), "-o", output.to_str().unwrap(), "--circles", &given, "--match-exposure"]);
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{msg}");
+    assert!(msg.contains("cannot match the exposure of") && msg.contains("black in the back lens's picture"), "{msg}");
+    assert!(!output.exists());
     let gained = defish::align::with_gains(&m, e.gains);
     let at_mean = |d: DVec3| smooth(d) * DVec3::from_array(dim.map(f64::sqrt));
     let out = defish::still::correct(gpu, &dimmed, &gained, Interp::Bilinear).unwrap().to_rgb8();

@@ -220,15 +220,16 @@ fn kill(pid: u32, sig: &str) {
     assert!(s.success());
 }
 
-/// Item 4: SIGINT or SIGTERM while `correct` writes its output: exit 130 or 143 with one
-/// `error:` line, and neither the output nor the hidden temporary file is left.
+/// Item 4: SIGINT, SIGTERM, SIGHUP (a closed terminal) or SIGUSR1 while `correct` writes its
+/// output: exit 128 + the signal's number with one `error:` line, and neither the output nor
+/// the hidden temporary file is left (SIGHUP and SIGUSR1 left the temporary file before).
 #[test]
 fn signals_during_correct_leave_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let input = d.join("in.png");
     DynamicImage::from(synth::fisheye(200, 200, &Circle::new(100.0, 100.0, 98.0), 180.0)).save(&input).unwrap();
-    for (sig, code) in [("INT", 130), ("TERM", 143)] {
+    for (sig, code) in [("INT", 130), ("TERM", 143), ("HUP", 129), ("USR1", 138)] {
         let out = d.join("big.tif");
         // A large output, so that the temporary file exists for a while as it is written.
         let mut child = Command::new(bin())

@@ -87,7 +87,7 @@ impl Context {
 
 pub(super) fn log_uncaptured(e: &wgpu::Error) {
     if std::env::var_os("DEFISH_DEBUG").is_some() {
-        eprintln!("defish: uncaptured GPU error: {e}");
+        crate::say!("defish: uncaptured GPU error: {e}");
     }
 }
 

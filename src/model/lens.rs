@@ -133,6 +133,15 @@ impl Model {
         }
     }
 
+    /// The calibration's names of its principal point's fields, for messages.
+    pub fn principal_point_fields(&self) -> &'static str {
+        match self {
+            Model::KannalaBrandt { .. } => "cx, cy",
+            Model::DoubleSphere { .. } => "pu, pv",
+            Model::Ocam { .. } => "the centre xc, yc",
+        }
+    }
+
     /// The same lens for a picture `sx` times the calibrated width and `sy` times its height
     /// (a picture resized from the calibrated one): pixel lengths scale along their axis, and a
     /// position scales about the picture's corner in SPEC's coordinates (`u' + 0.5 = sx (u + 0.5)`,
@@ -418,14 +427,17 @@ impl Lens {
     }
 
     /// The `R` of SPEC §9's default sizes: the circle's radius, or for a calibrated lens the
-    /// distance from the principal point to the nearest edge of a `width × height` picture.
+    /// distance from the principal point to the nearest edge of a `width × height` picture
+    /// (half the shorter side where the principal point lies outside it).
     pub fn default_radius(&self, width: u32, height: u32) -> f64 {
         match self {
             Lens::Ideal { circle, .. } => circle.radius,
             Lens::Calibrated { model, .. } => {
                 let c = model.project_raw(DVec3::Z).unwrap_or_default() + DVec2::splat(0.5);
                 let (w, h) = (f64::from(width), f64::from(height));
-                c.x.min(w - c.x).min(c.y).min(h - c.y).max(1.0)
+                let to_edge = c.x.min(w - c.x).min(c.y).min(h - c.y);
+                // A principal point outside the picture: half its shorter side.
+                if to_edge <= 0.0 { 0.5 * w.min(h) } else { to_edge.max(1.0) }
             }
         }
     }

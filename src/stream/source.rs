@@ -12,32 +12,40 @@ use crate::gpu::Fill;
 /// Where frames come from.
 pub(super) enum Source<R: Read> {
     Raw { reader: R, frame_len: usize },
-    /// Raw planar YUV: whole frames read into `buf`, split into planes on upload.
-    Planar { reader: R, frame_len: usize, buf: Vec<u8> },
+    /// Raw planar YUV: whole frames read into `buf`, split into planes on upload; `bits`: see
+    /// [`clamp_samples`].
+    Planar { reader: R, frame_len: usize, buf: Vec<u8>, bits: u32 },
     /// YUV4MPEG2: each frame's `FRAME` line, then its planes, read into `buf`.
-    Y4m { reader: R, frame_len: usize, buf: Vec<u8> },
+    Y4m { reader: R, frame_len: usize, buf: Vec<u8>, bits: u32 },
 }
 
 impl<R: Read> Source<R> {
     /// Fills `buf` with the next frame; `Ok(false)` at a clean end of the stream.
     pub(super) fn next(&mut self, buf: &mut [u8], index: u64) -> Result<bool, StreamError> {
-        match self {
-            Source::Raw { reader, frame_len } | Source::Planar { reader, frame_len, .. } => {
-                match read_full(reader, &mut buf[..*frame_len])? {
-                    0 => Ok(false),
-                    g if g == *frame_len => Ok(true),
-                    g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
-                }
+        let (more, bits) = match self {
+            Source::Raw { reader, frame_len } => {
+                (read_full(reader, &mut buf[..*frame_len]).map(|g| (g, *frame_len))?, 16)
             }
-            Source::Y4m { reader, frame_len, .. } => {
+            Source::Planar { reader, frame_len, bits, .. } => {
+                (read_full(reader, &mut buf[..*frame_len]).map(|g| (g, *frame_len))?, *bits)
+            }
+            Source::Y4m { reader, frame_len, bits, .. } => {
                 if !frame_line(reader, index, *frame_len)? {
                     return Ok(false);
                 }
                 match read_full(reader, &mut buf[..*frame_len])? {
-                    g if g == *frame_len => Ok(true),
-                    g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
+                    0 => return Err(StreamError::Truncated { frame: index + 1, got: 0, expected: *frame_len }),
+                    g => ((g, *frame_len), *bits),
                 }
             }
+        };
+        match more {
+            (0, _) => Ok(false),
+            (g, len) if g == len => {
+                clamp_samples(&mut buf[..len], bits);
+                Ok(true)
+            }
+            (g, len) => Err(StreamError::Truncated { frame: index + 1, got: g, expected: len }),
         }
     }
 
@@ -99,7 +107,8 @@ pub(super) fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(S
             let frame_len = chroma.frame_len((width, height));
             Ok((
                 Shape { in_size: (width, height), frame_len, kind: Kind::Yuv { chroma, raw_params: None, nv12, packed: false, fields: false } },
-                Source::Planar { reader, frame_len, buf: vec![0; frame_len] },
+                // p010le's samples are taken down to their 10 bits on upload: all 16 are read.
+                Source::Planar { reader, frame_len, buf: vec![0; frame_len], bits: if nv12 { 16 } else { chroma.bits } },
             ))
         }
         Input::Raw { width, height, format } => {
@@ -124,11 +133,29 @@ pub(super) fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(S
             let chroma = Chroma::of(&head.colour)?;
             let (w, h) = (head.width, head.height);
             let frame_len = chroma.frame_len((w, h));
+            let bits = chroma.bits;
             let raw_params = line.strip_prefix(b"YUV4MPEG2").unwrap_or_default().to_vec();
             Ok((
                 Shape { in_size: (w, h), frame_len, kind: Kind::Yuv { chroma, raw_params: Some(raw_params), nv12: false, packed: false, fields: head.interlaced() } },
-                Source::Y4m { reader, frame_len, buf: vec![0; frame_len] },
+                Source::Y4m { reader, frame_len, buf: vec![0; frame_len], bits },
             ))
+        }
+    }
+}
+
+/// Clamps a frame of `bits`-bit samples held in 16-bit little-endian words (9 to 15 bits, as
+/// ffmpeg's `yuv420p10le` and YUV4MPEG2's `C420p10` hold them) to the largest value of that
+/// depth: a word above it (1023 for 10 bits) is out of the format's range, and would come out
+/// as a sample no N-bit reader expects. 8- and 16-bit frames are left as they are.
+fn clamp_samples(frame: &mut [u8], bits: u32) {
+    if !(9..16).contains(&bits) {
+        return;
+    }
+    let max = (1u16 << bits) - 1;
+    for w in frame.chunks_exact_mut(2) {
+        let v = u16::from_le_bytes([w[0], w[1]]);
+        if v > max {
+            w.copy_from_slice(&max.to_le_bytes());
         }
     }
 }
