@@ -234,7 +234,7 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
             for (p, row) in a.iter_mut().enumerate() {
                 row[p] *= 1.0 + 1e-3;
             }
-            let Some(dx) = solve3(a, g) else { break };
+            let Some((dx, _)) = crate::lsq::solve(a, g) else { break };
             // Steps of at most a degree (the residual is far from linear beyond that), halved
             // until the residual falls.
             let mut dx = dx.map(|v| v.clamp(-1f64.to_radians(), 1f64.to_radians()));
@@ -388,39 +388,4 @@ pub fn apply(mapping: &Mapping, a: &Alignment) -> Mapping {
         back.rotation = rotation(y, p, r);
     }
     m
-}
-
-/// Solves the 3 x 3 system `a x = b` (Cramer's rule); `None` where it is singular.
-fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
-    let det = |m: [[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(a);
-    if d.abs() < 1e-300 {
-        return None;
-    }
-    let mut x = [0.0; 3];
-    for (k, xk) in x.iter_mut().enumerate() {
-        let mut m = a;
-        for (row, bv) in m.iter_mut().zip(b) {
-            row[k] = bv;
-        }
-        *xk = det(m) / d;
-    }
-    Some(x)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn solves() {
-        let a = [[4.0, 1.0, 0.5], [1.0, 3.0, 0.2], [0.5, 0.2, 2.0]];
-        let x = solve3(a, [1.0, 2.0, 3.0]).unwrap();
-        for (row, b) in a.iter().zip([1.0, 2.0, 3.0]) {
-            assert!((row[0] * x[0] + row[1] * x[1] + row[2] * x[2] - b).abs() < 1e-12);
-        }
-    }
 }

@@ -56,8 +56,8 @@ fn terminating() -> Vec<i32> {
     v
 }
 
-/// Starts the signal thread for every terminating signal (see the module's note and
-/// [`terminating`]).
+/// Starts the signal thread for every terminating signal that can be caught (see the
+/// module's note).
 #[cfg(unix)]
 pub fn install() -> std::io::Result<()> {
     let mut signals = signal_hook::iterator::Signals::new(terminating())?;

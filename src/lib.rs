@@ -31,6 +31,7 @@ pub mod error;
 pub mod geometry;
 pub mod gpu;
 pub mod interrupt;
+pub(crate) mod lsq;
 pub mod model;
 pub mod raster;
 pub mod reference;

@@ -1163,6 +1163,14 @@ fn detection_json(d: &defish::detect::Detection) -> serde_json::Value {
             "note": "the rim is elliptical (semi-axes in px, major axis in degrees from the x axis towards +y); --circle takes the circle (cx, cy, radius): their mean",
         });
     }
+    if let Some(h) = d.housing {
+        obj["housing"] = serde_json::json!({
+            "cx": round(h.cx),
+            "cy": round(h.cy),
+            "radius": round(h.radius),
+            "note": "a lit housing ring or a halo outside the picture's edge; the circle is the edge",
+        });
+    }
     obj
 }
 

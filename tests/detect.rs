@@ -283,6 +283,77 @@ fn fixture(name: &str) -> Option<DynamicImage> {
     Some(image::open(&path).unwrap())
 }
 
+/// The real frames of `../shared/fixtures/real-more` (stereo pair, 190° lens, the 180° room
+/// camera, a GoPro Fusion frame with a lit housing ring, the Insta360 Air's dual frame): each circle within 1 % of its radius,
+/// in centre and radius, of the README's value (its rim measured as the strongest step where the
+/// picture ends; ±3 px for the room camera, whose rim dark objects hide). Measured worst: 0.27 %
+/// (stereo), 0.53 % (190°), 2.6 px (room camera's centre), 0.08 % (GoPro). Before, 3 of
+/// these 17 were found. The GoPro's ring is reported as the housing, outside the circle. (Not
+/// yet met: the room camera's fourth frame, 5 px off in y, and the Fisheye1 set's soft rim.)
+#[test]
+fn real_frames_of_six_cameras() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/real-more");
+    if !dir.exists() {
+        assert!(std::env::var_os("CI").is_none(), "CI has the fixtures");
+        eprintln!("skipped: {} is absent", dir.display());
+        return;
+    }
+    let cases: &[(&str, (f64, f64, f64), f64)] = &[
+        ("kb_stereo_left2_960x600.jpg", (471.2, 307.8, 384.5), 0.0),
+        ("kb_stereo_left3_960x600.jpg", (471.2, 307.8, 384.4), 0.0),
+        ("kb_stereo_left4_960x600.jpg", (471.2, 307.6, 384.6), 0.0),
+        ("kb_stereo_left5_960x600.jpg", (471.3, 307.8, 384.4), 0.0),
+        ("kb_stereo_left6_960x600.jpg", (471.3, 307.7, 384.5), 0.0),
+        ("kb_stereo_right2_960x600.jpg", (476.4, 297.9, 381.9), 0.0),
+        ("kb_stereo_right3_960x600.jpg", (476.4, 298.0, 381.9), 0.0),
+        ("kb_stereo_right4_960x600.jpg", (476.4, 297.9, 381.9), 0.0),
+        ("kb_stereo_right5_960x600.jpg", (476.3, 298.0, 382.0), 0.0),
+        ("kb_stereo_right6_960x600.jpg", (476.4, 298.0, 381.9), 0.0),
+        ("ocam190_chessboard2_752x480.jpg", (358.0, 243.0, 291.9), 0.0),
+        ("ocam190_chessboard3_752x480.jpg", (357.4, 243.0, 291.8), 0.0),
+        ("ocam190_chessboard4_752x480.jpg", (357.8, 243.4, 292.0), 0.0),
+        ("ocam_fisheye2_chessboard2_748x480.jpg", (384.5, 240.0, 289.5), 3.0),
+        ("ocam_fisheye2_chessboard3_748x480.jpg", (386.0, 240.5, 288.5), 3.0),
+        ("ocam_fisheye2_chessboard5_748x480.jpg", (386.0, 240.0, 288.0), 3.0),
+        ("ring_gopro_fusion_front_3k_1568x1504.jpg", (774.0, 742.4, 764.1), 0.0),
+    ];
+    let mut failed = Vec::new();
+    for &(name, (x, y, r), px) in cases {
+        let img = image::open(dir.join(name)).unwrap();
+        let tol = (0.01 * r).max(px);
+        match detect(&img) {
+            Ok(d) => {
+                let c = d.circle;
+                let (dx, dy, dr) = ((c.cx - x).abs(), (c.cy - y).abs(), (c.radius - r).abs());
+                eprintln!("{name}: ({:.1}, {:.1}) r {:.1}, off {:.2} %, confidence {:.2}, housing {:?}", c.cx, c.cy, c.radius, 100.0 * dx.max(dy).max(dr) / r, d.confidence, d.housing.map(|h| h.radius));
+                if dx > tol || dy > tol || dr > tol {
+                    failed.push(format!("{name}: found {c:?}, want ({x}, {y}) r {r} within {tol:.1} px"));
+                }
+                if name.starts_with("ring_") && !d.housing.is_some_and(|h| h.radius > c.radius + 5.0 && h.radius < c.radius + 25.0) {
+                    failed.push(format!("{name}: the lit ring is not reported as the housing: {:?}", d.housing));
+                }
+            }
+            Err(e) => failed.push(format!("{name}: refused: {e}")),
+        }
+    }
+    // The Insta360 Air's dual frame: circles clipped on three sides and touching in the middle,
+    // each half's within ±3 px of the README's (measured 1.3 and 0.9 px).
+    let dual = image::open(dir.join("dual_insta360air_room_1920x960.png")).unwrap();
+    match defish::detect::detect_dual(&dual) {
+        Ok((f, b)) => {
+            for (which, d, (x, y, r)) in [("front", &f, (476.7, 473.6, 494.5)), ("back", &b, (1437.9, 484.3, 494.7))] {
+                let c = d.circle;
+                eprintln!("insta360 {which}: ({:.1}, {:.1}) r {:.1}", c.cx, c.cy, c.radius);
+                if (c.cx - x).abs() > 3.0 || (c.cy - y).abs() > 3.0 || (c.radius - r).abs() > 3.0 {
+                    failed.push(format!("insta360 {which}: found {c:?}, want ({x}, {y}) r {r}"));
+                }
+            }
+        }
+        Err((back, e)) => failed.push(format!("insta360: the {} half refused: {e}", if back { "back" } else { "front" })),
+    }
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
+}
+
 /// The station hall: the known circle (1762, 1790) r 1695 is itself a threshold fit good to
 /// ±1 % (17 px); the detection must agree with it within that.
 #[test]
@@ -328,28 +399,28 @@ fn polar(c: &Circle, p: DVec2) -> (f64, f64) {
 
 /// A dark housing ring (the lit inside of the lens barrel, brown or green, 3-13 levels above the
 /// surround, brighter on one side and towards the picture, 3-12 % of the radius wide) between
-/// the picture and a not-quite-black, noisy, JPEG-compressed surround: the circle is the ring's
-/// outer edge, where the light ends, within 0.5 px, and three quarters of the rim rays find it
-/// (measured 0.87-0.97; thresholds from the corners' noise alone leave 0.42-0.69, or refuse).
+/// the picture and a not-quite-black, noisy, JPEG-compressed surround: the circle is the
+/// picture's edge, where the scene ends, inside the ring, within 0.5 px (measured 0.002-0.084),
+/// three quarters of the rim rays find it, and the ring's outer edge is reported as the housing
+/// within 1.5 px (measured 0.1-1.1). (The outer edge alone, "where the light ends", was taken
+/// for the circle before: 33-81 px too large.)
 #[test]
 fn housing_ring() {
-    all_pass(rings(|rng| (rng.random_range(0.012..0.02), rng.random_range(0.025..0.05)), 0.5, 0.75));
+    all_pass(rings(|rng| (rng.random_range(0.012..0.02), rng.random_range(0.025..0.05)), 0.5, 0.75, 1.5));
 }
 
 /// A housing ring lit on one side only (4-6 levels at its outer edge there), fading to nothing
-/// on the other, where the light ends at the picture's own edge: the ring and the picture share
-/// their centre, and the circle is the ring's within 1.5 px (measured 1.08), the rays on the
-/// ring or on the picture's edge supporting it (without that, four of the six are refused with
-/// a third of the rays agreeing on one circle).
+/// on the other: the circle is the picture's edge inside the ring within 1.5 px, and the ring's
+/// outer edge, where it is seen, the housing within 1.5 px.
 #[test]
 fn housing_ring_lit_on_one_side() {
-    all_pass(rings(|rng| (0.0, rng.random_range(0.015..0.025)), 1.5, 0.5));
+    all_pass(rings(|rng| (0.0, rng.random_range(0.015..0.025)), 1.5, 0.5, 1.5));
 }
 
 /// Six pictures of about 2000×1600 with a housing ring, its outer edge's brightness above the
 /// surround going from `levels().0` on its dark side to `levels().1` on its lit side; each
 /// checked to `tol` px with at least `min_confidence` of the rays agreeing.
-fn rings(levels: impl Fn(&mut ChaCha8Rng) -> (f64, f64), tol: f64, min_confidence: f64) -> Vec<Result<(f64, f64), String>> {
+fn rings(levels: impl Fn(&mut ChaCha8Rng) -> (f64, f64), tol: f64, min_confidence: f64, housing_tol: f64) -> Vec<Result<(f64, f64), String>> {
     let casts = [DVec3::new(1.0, 0.72, 0.45), DVec3::new(0.62, 1.0, 0.55), DVec3::new(0.9, 0.8, 0.6), DVec3::new(1.0, 0.6, 0.4)];
     let mut results = Vec::new();
     for (k, mut rng) in rngs(6).enumerate() {
@@ -375,7 +446,15 @@ fn rings(levels: impl Fn(&mut ChaCha8Rng) -> (f64, f64), tol: f64, min_confidenc
             }
         };
         let img = noisy_jpeg(synth::draw(w, h, &shade), &mut rng, 3.0, 80);
-        results.push(try_check("housing ring", &img, &c, tol, tol, min_confidence));
+        let found = try_check("housing ring", &img, &inner, tol, tol, min_confidence);
+        // The ring's outer edge is reported as the housing, about the same centre.
+        let housing = detect(&img).ok().and_then(|d| d.housing);
+        let ring = match housing {
+            Some(hc) if (hc.cx - c.cx).hypot(hc.cy - c.cy) <= housing_tol && (hc.radius - c.radius).abs() <= housing_tol => Ok((0.0, 0.0)),
+            other => Err(format!("housing ring: housing {other:?}, the ring's outer edge {c:?}")),
+        };
+        eprintln!("housing ring: housing {housing:?}, ring {c:?}");
+        results.push(found.and(ring));
     }
     results
 }

@@ -1,0 +1,245 @@
+//! Automatic image-circle detection on the CPU (SPEC §5, the paper's section 2), made robust.
+//!
+//! 1. **Surround.** The four corner patches of a fisheye picture lie outside the circle; the
+//!    uniform ones give the surround colour (black, or white, or anything flat) and its noise.
+//! 2. **Binarise.** Each pixel's departure from the surround colour (the largest channel
+//!    difference, the way a picture departs from that surround: see step 4) is thresholded with Otsu's method, lowered where needed so that a vignetted
+//!    rim stays bright (never below 5σ of the surround noise). This runs on a reduced copy
+//!    (at most [`COARSE_SIDE`] px a side); the largest connected region is the disc, which drops
+//!    specks and burnt-in text outside it.
+//! 3. **Tangents (eq. 1).** In each of [`ROTATIONS`] scan frames turned by `θ = m·90°/M`, the
+//!    outermost disc pixels along the frame's x' and y' axes give four tangent lines
+//!    `n·c ± R = t`. Turning the scan
+//!    direction instead of the image, each tangent is already in image coordinates; tangents
+//!    that touch the frame are not tangents (the disc is clipped there) and are dropped. The
+//!    least-squares solution of the rest is the paper's average of the M estimates when none is
+//!    dropped, and still defined when a clipped frame leaves only some.
+//! 4. **The picture's edge.** The image circle is where the scene ends; a lit housing ring or
+//!    a halo may lie beyond it. Two searches run from the seed: the outer boundary, where the
+//!    light ends (`outer`: on each of [`RAYS`] rays the outermost sustained departure from
+//!    the surround, then a RANSAC fit), and the picture's edge by the consensus of the rays'
+//!    candidate falls (`rim`: a vote over centres and radii in which each ray counts once,
+//!    circles that leave the picture's light outside them passed over). Where the consensus
+//!    circle lies just inside the outer boundary about the same centre, it is the circle and
+//!    the boundary its `housing`; where the two agree, or differ and the boundary has the
+//!    larger share of the rays, the boundary's fit stands; where one alone is found, it does.
+//!    The supporting points' scatter is the fit's residual; where they show an ellipse (pixels
+//!    that are not square), it is reported beside the circle (`fit`).
+//! 5. **Refusal.** With no uniform corners, too few rim points, rim points that do not agree, or
+//!    light outside the circle found, there is no circle, and the caller is told why instead of
+//!    being given a guess.
+
+mod fit;
+mod outer;
+mod report;
+mod rim;
+mod seed;
+mod surround;
+
+use glam::DVec2;
+use image::DynamicImage;
+
+pub use report::overlay;
+
+use crate::geometry::Circle;
+use fit::{ellipse_of, visible_fraction};
+use seed::seed_of;
+use surround::{binarise, readable, Pixels};
+
+/// Scan frames for the tangent estimate (the paper's M), each turned 90°/M from the last: 2M
+/// scan directions 5.625° apart. Chosen by measurement on 12 random synthetic discs
+/// (`cargo test --release --test detect more_scan -- --nocapture`): the seed centre's mean
+/// error falls from 0.19 px with M = 1 to 0.04 px at M = 8 and 0.03 px at M = 16, and gains
+/// under 0.01 px beyond; the cost, 2M passes over the disc's row ends, stays far below a
+/// millisecond.
+pub const ROTATIONS: usize = 16;
+/// Rays cast from the seed centre for the rim fit.
+pub const RAYS: usize = 720;
+/// The binarised copy's longest side.
+pub const COARSE_SIDE: u32 = 800;
+/// The least confidence a circle is reported with.
+const MIN_CONFIDENCE: f64 = 0.3;
+
+/// A detected image circle with the evidence for it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Detection {
+    /// The circle, SPEC §1 coordinates.
+    pub circle: Circle,
+    /// The fraction of the rim rays inside the frame whose rim point supports the fit.
+    pub confidence: f64,
+    /// The fraction of the circle's circumference that lies inside the frame.
+    pub rim_visible: f64,
+    /// The tangent estimate (step 3), before the rim fit.
+    pub seed: Circle,
+    /// Rim points that support the fit.
+    pub inliers: Vec<DVec2>,
+    /// Rim points rejected by the fit (dark content at the rim, specks, clipping).
+    pub outliers: Vec<DVec2>,
+    /// The root-mean-square distance of the supporting rim points from the circle, px.
+    pub residual: f64,
+    /// The rim as an ellipse, where it is measurably one (sensor pixels that are not square,
+    /// a calibration's affine terms); `circle` is still the circle that `--circle` takes.
+    pub ellipse: Option<Ellipse>,
+    /// The housing ring's outer edge (or a halo's end) about the circle, where one is seen: a
+    /// lit barrel between the picture and the surround lies outside the picture's edge.
+    pub housing: Option<Circle>,
+    /// The surround colour (RGB, 0–1).
+    pub surround: [f32; 3],
+}
+
+/// An image circle drawn slightly out of round: centre, semi-axes (px) and the direction of
+/// the major axis (degrees from the x axis towards +y, clockwise on the screen, in [0, 180)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ellipse {
+    pub cx: f64,
+    pub cy: f64,
+    pub major: f64,
+    pub minor: f64,
+    pub angle_deg: f64,
+}
+
+/// Why no circle was found.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NoCircle {
+    /// The image is too small to look at.
+    #[error("the image is too small ({0}x{1}) to find a circle in")]
+    TooSmall(u32, u32),
+    /// No flat surround in the corners: a full-frame picture or an ordinary photo.
+    #[error("the corners show no uniform surround around a picture circle")]
+    NoSurround,
+    /// Nothing stands out from the surround.
+    #[error("nothing in the image stands out from its surround")]
+    NoContent,
+    /// The bright region does not have a circle's rim.
+    #[error("{0}")]
+    NoRim(String),
+}
+
+/// The paper's estimate alone (steps 1–3): the four tangents of the disc in each of
+/// `rotations` scan frames (the paper's M, turned by 90°/M each), turned back and averaged,
+/// with no rim fit. [`detect`] starts from it with [`ROTATIONS`].
+pub fn tangent_seed(img: &DynamicImage, rotations: usize) -> Result<Circle, NoCircle> {
+    let img = readable(img);
+    let px = Pixels::new(&img);
+    seed_of(&binarise(&px)?, rotations.max(1))
+}
+
+/// The image circles of a dual-fisheye frame (SPEC §11): [`detect`] in the left half (the front
+/// lens) and in the right half (the back lens), both in the frame's coordinates; on failure,
+/// which half (`true` for the back) and why.
+pub fn detect_dual(img: &DynamicImage) -> Result<(Detection, Detection), (bool, NoCircle)> {
+    let split = img.width() / 2;
+    // A circle fitted to the rim seen in one half but centred outside it, or on its edge, is
+    // one circle across the frame (a single fisheye picture), not one of two side by side
+    // (whose centres lie a radius or so inside their halves).
+    let within = |d: Detection, width: u32, back: bool| {
+        let c = d.circle;
+        let margin = c.radius / 4.0;
+        if c.cx >= margin && c.cx <= f64::from(width) - margin {
+            return Ok(d);
+        }
+        let at = if back { c.cx + f64::from(split) } else { c.cx };
+        Err((back, NoCircle::NoRim(format!(
+            "the rim seen there fits a circle centred outside that half or on its edge, ({at:.2}, {:.2}) r {:.2} in the frame: one picture across the frame, not two side by side",
+            c.cy, c.radius
+        ))))
+    };
+    let front = detect(&img.crop_imm(0, 0, split, img.height())).map_err(|e| (false, e))?;
+    let front = within(front, split, false)?;
+    let back = detect(&img.crop_imm(split, 0, img.width() - split, img.height())).map_err(|e| (true, e))?;
+    let mut back = within(back, img.width() - split, true)?;
+    let dx = f64::from(split);
+    back.circle.cx += dx;
+    back.seed.cx += dx;
+    for p in back.inliers.iter_mut().chain(back.outliers.iter_mut()) {
+        p.x += dx;
+    }
+    if let Some(h) = back.housing.as_mut() {
+        h.cx += dx;
+    }
+    Ok((front, back))
+}
+
+/// Finds the image circle of a fisheye picture.
+pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
+    let img = readable(img);
+    let px = Pixels::new(&img);
+    let b = binarise(&px)?;
+    let seed = seed_of(&b, ROTATIONS)?;
+    let (coarse, bg, region, area) = (&b.coarse, b.bg, &b.region, b.area);
+
+    // Step 4: the picture's edge, by consensus of the rays' candidates.
+    // The disc's cells (centres, full-resolution pixels), for the test that a circle holds it:
+    // at most 5 % of them beyond the circle by two cells.
+    let f = f64::from(coarse.factor);
+    let cells: Vec<DVec2> = region
+        .iter()
+        .enumerate()
+        .filter(|(_, &m)| m)
+        .map(|(k, _)| DVec2::new((k as u32 % coarse.width) as f64 + 0.5, (k as u32 / coarse.width) as f64 + 0.5) * f)
+        .collect();
+    let beyond = |c: &Circle, reach: f64| {
+        let centre = DVec2::new(c.cx, c.cy);
+        cells.iter().filter(|p| (**p - centre).length() > reach + 2.0 * f + 2.0).count()
+    };
+    let encloses = |c: &Circle| beyond(c, c.radius * 1.02) as f64 <= 0.05 * area as f64;
+    // Step 4a: the outer boundary, where the light ends.
+    let outer = outer::boundary(&px, &b, &seed);
+    // Step 4b: the picture's edge, by consensus of the rays' candidates.
+    let rays = rim::cast(&px, &bg, b.full_sigma, &seed);
+    let in_frame = rays.in_frame;
+    let edge = rim::vote(&rays, 0.1, &encloses).map(|first| {
+        // Rays again from the circle found where it lies away from the seed (by 2 % of the
+        // radius in centre, 5 % in radius): a seed misled by content at the rim casts its rays
+        // off-centre, across the rim at a slant.
+        let c = first.circle;
+        if (c.cx - seed.cx).hypot(c.cy - seed.cy) > 0.02 * c.radius || (c.radius - seed.radius).abs() > 0.05 * c.radius {
+            rim::vote(&rim::cast(&px, &bg, b.full_sigma, &c), 0.05, &encloses).unwrap_or(first)
+        } else {
+            first
+        }
+    });
+    let edge = edge.filter(|e| e.confidence >= MIN_CONFIDENCE);
+    // The two weighed: the picture's edge where the outer boundary is not found, or lies about
+    // it (a housing ring or a halo outside the picture, reported as the housing); the outer
+    // boundary where the two agree (its fit is the finer on a crisp rim) or where they are
+    // different circles and it has the greater share of the rays.
+    let (circle, inliers, outliers, confidence, housing) = match (outer, edge) {
+        (Err(why), None) => return Err(NoCircle::NoRim(why)),
+        (Err(_), Some(e)) => (e.circle, e.inliers, e.outliers, e.confidence, e.housing),
+        (Ok((c, i, o, conf)), None) => (c, i, o, conf, None),
+        (Ok((c, i, o, conf)), Some(e)) => {
+            let off = (c.cx - e.circle.cx).hypot(c.cy - e.circle.cy);
+            let agree = off < 0.01 * c.radius && (c.radius - e.circle.radius).abs() < 0.01 * c.radius;
+            let about = off < 0.05 * c.radius && e.circle.radius < c.radius - (0.004 * c.radius).max(1.5) && e.circle.radius > 0.85 * c.radius;
+            if agree || (!about && conf >= e.confidence) {
+                (c, i, o, conf, None)
+            } else if about {
+                (e.circle, e.inliers, e.outliers, e.confidence, e.housing.or(Some(c)))
+            } else {
+                (e.circle, e.inliers, e.outliers, e.confidence, e.housing)
+            }
+        }
+    };
+    let _ = in_frame;
+    let rim_visible = visible_fraction(&circle, px.width, px.height);
+    if confidence < MIN_CONFIDENCE {
+        return Err(NoCircle::NoRim(format!(
+            "only {:.0} % of the rim rays agree on one circle",
+            confidence * 100.0
+        )));
+    }
+    // The region must look like a disc: mostly inside the circle (or its housing ring).
+    let reach = housing.map_or(circle.radius, |h| h.radius);
+    let outside = beyond(&circle, reach);
+    if outside as f64 > 0.05 * area as f64 {
+        return Err(NoCircle::NoRim(format!(
+            "{:.0} % of the bright region lies outside the best circle",
+            outside as f64 / area as f64 * 100.0
+        )));
+    }
+    // The scatter of the supporting points about the circle.
+    let residual = (inliers.iter().map(|&p| fit::residual(&circle, p).powi(2)).sum::<f64>() / inliers.len().max(1) as f64).sqrt();
+    let ellipse = ellipse_of(&inliers, &circle);
+    Ok(Detection { circle, confidence, rim_visible, seed, inliers, outliers, residual, ellipse, housing, surround: bg.colour })
+}
