@@ -74,11 +74,12 @@ struct MapArgs {
 struct DetectArgs {
     /// The fisheye image (PNG, JPEG or TIFF); `-` reads standard input.
     input: PathBuf,
-    /// Print one JSON object: cx, cy, radius, confidence, rim_visible, width, height.
+    /// Print one JSON object: cx, cy, radius, confidence, residual, rim_visible, width, height,
+    /// and housing (a lit ring or halo outside the picture) or ellipse where seen.
     #[arg(long)]
     json: bool,
-    /// Also write a picture of what was found: the circle, its centre and the rim points used
-    /// (cyan) and rejected (red).
+    /// Also write a picture of what was found: the circle and its centre (green), a housing
+    /// ring's outer edge (dashed orange), the rim points used (cyan) and rejected (red).
     #[arg(long, value_name = "OUT.png")]
     overlay: Option<PathBuf>,
     /// A dual-fisheye frame: find the circle in each half (front lens left, back lens right)
@@ -1128,8 +1129,8 @@ fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
         print_out(&format!("{obj}\n"))?;
     } else {
         print_out(&format!(
-            "centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in the frame supports it (within {:.2} px rms), {:.0} % of the circle is in the frame\n{}use: --circle {:.2},{:.2},{:.2}\n",
-            c.cx, c.cy, c.radius, d.confidence * 100.0, d.residual, d.rim_visible * 100.0, ellipse_line(&d), c.cx, c.cy, c.radius
+            "centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in the frame supports it (within {:.2} px rms), {:.0} % of the circle is in the frame\n{}{}use: --circle {:.2},{:.2},{:.2}\n",
+            c.cx, c.cy, c.radius, d.confidence * 100.0, d.residual, d.rim_visible * 100.0, ellipse_line(&d), housing_line(&d), c.cx, c.cy, c.radius
         ))?;
     }
     if let (Some(path), Some(format)) = (&a.overlay, overlay_format) {
@@ -1184,6 +1185,13 @@ fn ellipse_line(d: &defish::detect::Detection) -> String {
             e.minor,
             e.angle_deg
         )
+    })
+}
+
+/// The text line for a housing ring or halo seen outside the circle (empty where none is).
+fn housing_line(d: &defish::detect::Detection) -> String {
+    d.housing.map_or_else(String::new, |h| {
+        format!("a lit housing ring or a halo reaches radius {:.2} outside the picture's edge; the circle is the edge\n", h.radius)
     })
 }
 

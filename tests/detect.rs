@@ -284,12 +284,15 @@ fn fixture(name: &str) -> Option<DynamicImage> {
 }
 
 /// The real frames of `../shared/fixtures/real-more` (stereo pair, 190° lens, the 180° room
-/// camera, a GoPro Fusion frame with a lit housing ring, the Insta360 Air's dual frame): each circle within 1 % of its radius,
-/// in centre and radius, of the README's value (its rim measured as the strongest step where the
-/// picture ends; ±3 px for the room camera, whose rim dark objects hide). Measured worst: 0.27 %
-/// (stereo), 0.53 % (190°), 2.6 px (room camera's centre), 0.08 % (GoPro). Before, 3 of
-/// these 17 were found. The GoPro's ring is reported as the housing, outside the circle. (Not
-/// yet met: the room camera's fourth frame, 5 px off in y, and the Fisheye1 set's soft rim.)
+/// camera, the near-full-frame chessboard camera, a GoPro Fusion frame with a lit housing ring,
+/// the Insta360 Air's dual frame): each circle within 1 % of its radius, in centre and radius,
+/// of the README's value (its rim measured as the strongest step where the picture ends; ±3 px
+/// for the room camera, whose rim dark objects hide). Measured worst: 0.27 % (stereo), 0.53 %
+/// (190°), 2.7 px (room camera), 0.63 % (chessboard camera), 0.08 % (GoPro). The
+/// GoPro's ring is reported as the housing, outside the circle; the TUM VI frame, whose circle
+/// is larger than the frame, is refused. (Not met: the chessboard camera's frames 2 and 3,
+/// whose soft rim fades into a grey glow: their radius is found 1.5-2.6 % inside the README's
+/// threshold value, and frame 3's centre 6.9 px low.)
 #[test]
 fn real_frames_of_six_cameras() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/real-more");
@@ -314,7 +317,9 @@ fn real_frames_of_six_cameras() {
         ("ocam190_chessboard4_752x480.jpg", (357.8, 243.4, 292.0), 0.0),
         ("ocam_fisheye2_chessboard2_748x480.jpg", (384.5, 240.0, 289.5), 3.0),
         ("ocam_fisheye2_chessboard3_748x480.jpg", (386.0, 240.5, 288.5), 3.0),
+        ("ocam_fisheye2_chessboard4_748x480.jpg", (385.0, 240.5, 289.0), 3.0),
         ("ocam_fisheye2_chessboard5_748x480.jpg", (386.0, 240.0, 288.0), 3.0),
+        ("ocam_fisheye1_chessboard4_1032x778.jpg", (548.5, 373.0, 528.0), 0.0),
         ("ring_gopro_fusion_front_3k_1568x1504.jpg", (774.0, 742.4, 764.1), 0.0),
     ];
     let mut failed = Vec::new();
@@ -335,6 +340,12 @@ fn real_frames_of_six_cameras() {
             }
             Err(e) => failed.push(format!("{name}: refused: {e}")),
         }
+    }
+    // The TUM VI frame: the circle is larger than the frame and only the corners are dark;
+    // the README gives no circle, and none is to be invented.
+    let tumvi = dir.join("../real/kb_tumvi_cam0_512x512_16bit.png");
+    if let Ok(d) = detect(&image::open(&tumvi).unwrap()) {
+        failed.push(format!("kb_tumvi: a circle invented where none is determinable: {:?}", d.circle));
     }
     // The Insta360 Air's dual frame: circles clipped on three sides and touching in the middle,
     // each half's within ±3 px of the README's (measured 1.3 and 0.9 px).
@@ -415,6 +426,94 @@ fn housing_ring() {
 #[test]
 fn housing_ring_lit_on_one_side() {
     all_pass(rings(|rng| (0.0, rng.random_range(0.015..0.025)), 1.5, 0.5, 1.5));
+}
+
+/// A lit housing ring drawn as the real ones look (the GoPro Fusion's, the stereo pair's): the
+/// picture's edge blurred over a pixel or two; outside it a barrel ring 1-2 % of the radius
+/// wide, lit at 15-45 % of the scene's level on one side and 3-8 % on the other, its outer edge
+/// soft; over both a halo of scattered light, 5-10 % of the scene's brightness at the rim
+/// falling off over 1-2 % of the radius; a not-quite-black, noisy, JPEG-compressed surround.
+/// The circle is the picture's edge within 0.5 px (measured 0.02-0.34 in centre, 0.003-0.19 in
+/// radius) and the housing lies outside it, between the ring's middle and twice the halo's
+/// reach beyond the ring. (Before, a thin ring's outer edge was taken where it lay within 1 %
+/// of the picture's edge: 2.7 and 4.7 px too large on two of the six.)
+#[test]
+fn lit_ring_with_halo() {
+    let mut results = Vec::new();
+    for mut rng in rngs(6) {
+        let (w, h) = (rng.random_range(1200..1800), rng.random_range(1000..1400));
+        let c = random_circle(&mut rng, w, h);
+        let ring = c.radius * rng.random_range(0.01..0.02);
+        let (lit, dim) = (rng.random_range(0.15..0.45), rng.random_range(0.03..0.08));
+        let halo = rng.random_range(0.05..0.10);
+        let reach = c.radius * rng.random_range(0.01..0.02);
+        let floor = rng.random_range(0.01..0.03);
+        let phi0 = rng.random_range(-3.1..3.1);
+        let blur = rng.random_range(0.6..1.2);
+        let fov = rng.random_range(185.0..200.0);
+        let cast = DVec3::new(0.8, 0.62, 0.45);
+        let shade = |p: DVec2| {
+            let (r, phi) = polar(&c, p);
+            // The scene just inside the rim, where the halo's light comes from.
+            let edge = DVec2::new(c.cx, c.cy) + (p - DVec2::new(c.cx, c.cy)) * ((c.radius - 2.0) / r.max(1e-9));
+            let at_rim = picture(&c, fov, edge);
+            let cover = 1.0 / (1.0 + ((r - c.radius) / blur).exp());
+            let side = 0.5 + 0.5 * (phi - phi0).cos();
+            let barrel = cast * (dim + (lit - dim) * side) / (1.0 + ((r - c.radius - ring) / 1.5).exp());
+            let glow = at_rim * halo * (-(r - c.radius).max(0.0) / reach).exp();
+            let scene = if r < c.radius + 4.0 { picture(&c, fov, p) } else { DVec3::ZERO };
+            DVec3::splat(floor) + scene * cover + (barrel + glow) * (1.0 - cover)
+        };
+        let img = noisy_jpeg(synth::draw(w, h, &shade), &mut rng, 3.0, 85);
+        let found = try_check("lit ring with halo", &img, &c, 0.5, 0.5, 0.5);
+        let housing = detect(&img).ok().and_then(|d| d.housing);
+        eprintln!("lit ring with halo: housing {housing:?}, ring's outer edge {:.1}, halo {:.1}", c.radius + ring, c.radius + ring + reach);
+        let outside = match housing {
+            Some(hc) if hc.radius > c.radius + 0.5 * ring && hc.radius < c.radius + ring + 2.0 * reach => Ok((0.0, 0.0)),
+            other => Err(format!("lit ring with halo: housing {other:?}, circle {c:?}, ring {ring:.1} px, halo {reach:.1} px")),
+        };
+        results.push(found.and(outside));
+    }
+    all_pass(results);
+}
+
+/// A dual-fisheye frame (2:1) whose circles are clipped at the top, the bottom and their
+/// outer sides and touch in the middle with no surround between them, as the Insta360 Air
+/// writes them; each lens's picture is its own scene and brightness. Each half's circle is
+/// found within 0.25 px (measured 0.005-0.085).
+#[test]
+fn dual_frame_with_touching_circles() {
+    let mut results = Vec::new();
+    for mut rng in rngs(4) {
+        let h = rng.random_range(480..720) as u32;
+        let w = 2 * h;
+        let r = f64::from(h) * rng.random_range(0.51..0.53);
+        let half = f64::from(h);
+        let front = Circle::new(0.5 * half + rng.random_range(-3.0..3.0), 0.5 * half + rng.random_range(-4.0..4.0), r);
+        let back = Circle::new(1.5 * half + rng.random_range(-3.0..3.0), 0.5 * half + rng.random_range(-4.0..4.0), r + rng.random_range(-1.0..1.0));
+        let floor = rng.random_range(0.02..0.05);
+        let gain = rng.random_range(0.8..1.1);
+        let shade = |p: DVec2| {
+            let (c, g) = if p.x < half { (&front, 1.0) } else { (&back, gain) };
+            let (d, _) = polar(c, p);
+            let cover = 1.0 / (1.0 + ((d - c.radius) / 0.7).exp());
+            DVec3::splat(floor) + picture(c, 190.0, p) * g * cover
+        };
+        let img = noisy_jpeg(synth::draw(w, h, &shade), &mut rng, 2.0, 85);
+        results.push(match defish::detect::detect_dual(&img) {
+            Ok((f, b)) => {
+                let (ef, eb) = (err(&f, &front), err(&b, &back));
+                eprintln!("touching dual: front off {:.3} / {:.3} px, back off {:.3} / {:.3} px", ef.0, ef.1, eb.0, eb.1);
+                if ef.0.max(ef.1).max(eb.0).max(eb.1) <= 0.25 {
+                    Ok((ef.0.max(eb.0), ef.1.max(eb.1)))
+                } else {
+                    Err(format!("touching dual: front {:?} want {front:?}; back {:?} want {back:?}", f.circle, b.circle))
+                }
+            }
+            Err((back, e)) => Err(format!("touching dual: the {} half refused: {e}", if back { "back" } else { "front" })),
+        });
+    }
+    all_pass(results);
 }
 
 /// Six pictures of about 2000×1600 with a housing ring, its outer edge's brightness above the

@@ -20,9 +20,10 @@
 //!    the surround, then a RANSAC fit), and the picture's edge by the consensus of the rays'
 //!    candidate falls (`rim`: a vote over centres and radii in which each ray counts once,
 //!    circles that leave the picture's light outside them passed over). Where the consensus
-//!    circle lies just inside the outer boundary about the same centre, it is the circle and
-//!    the boundary its `housing`; where the two agree, or differ and the boundary has the
-//!    larger share of the rays, the boundary's fit stands; where one alone is found, it does.
+//!    circle lies inside the outer boundary about the same centre (by more than the fits'
+//!    scatter), it is the circle and the boundary its `housing`; where the two agree, or
+//!    differ and the boundary has the larger share of the rays, the boundary's fit stands;
+//!    where one alone is found, it does.
 //!    The supporting points' scatter is the fit's residual; where they show an ellipse (pixels
 //!    that are not square), it is reported beside the circle (`fit`).
 //! 5. **Refusal.** With no uniform corners, too few rim points, rim points that do not agree, or
@@ -182,11 +183,21 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
         let centre = DVec2::new(c.cx, c.cy);
         cells.iter().filter(|p| (**p - centre).length() > reach + 2.0 * f + 2.0).count()
     };
-    let encloses = |c: &Circle| beyond(c, c.radius * 1.02) as f64 <= 0.05 * area as f64;
-    // Step 4a: the outer boundary, where the light ends.
-    let outer = outer::boundary(&px, &b, &seed);
-    // Step 4b: the picture's edge, by consensus of the rays' candidates.
-    let rays = rim::cast(&px, &bg, b.full_sigma, &seed);
+    // The vote asks this of a few dozen circles: a sample of the cells, evenly spread, tells.
+    let every = cells.len().div_ceil(40_000).max(1);
+    let some: Vec<DVec2> = cells.iter().step_by(every).copied().collect();
+    let encloses = |c: &Circle| {
+        let (centre, reach) = (DVec2::new(c.cx, c.cy), c.radius * 1.02 + 2.0 * f + 2.0);
+        let out = some.iter().filter(|p| (**p - centre).length_squared() > reach * reach).count();
+        (out * every) as f64 <= 0.05 * area as f64
+    };
+    // Step 4a, the outer boundary (where the light ends), and step 4b, the picture's edge (by
+    // consensus of the rays' candidates): the two read the picture independently, side by side.
+    let (outer, rays) = std::thread::scope(|s| {
+        let outer = s.spawn(|| outer::boundary(&px, &b, &seed));
+        let rays = rim::cast(&px, &bg, b.full_sigma, &seed);
+        (outer.join().expect("the outer boundary's thread panicked"), rays)
+    });
     let in_frame = rays.in_frame;
     let edge = rim::vote(&rays, 0.1, &encloses).map(|first| {
         // Rays again from the circle found where it lies away from the seed (by 2 % of the
@@ -201,9 +212,9 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
     });
     let edge = edge.filter(|e| e.confidence >= MIN_CONFIDENCE);
     // The two weighed: the picture's edge where the outer boundary is not found, or lies about
-    // it (a housing ring or a halo outside the picture, reported as the housing); the outer
-    // boundary where the two agree (its fit is the finer on a crisp rim) or where they are
-    // different circles and it has the greater share of the rays.
+    // it (a housing ring or a halo outside the picture, however thin, reported as the
+    // housing); the outer boundary where the two agree (its fit is the finer on a crisp rim)
+    // or where they are different circles and it has the greater share of the rays.
     let (circle, inliers, outliers, confidence, housing) = match (outer, edge) {
         (Err(why), None) => return Err(NoCircle::NoRim(why)),
         (Err(_), Some(e)) => (e.circle, e.inliers, e.outliers, e.confidence, e.housing),
@@ -212,10 +223,10 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
             let off = (c.cx - e.circle.cx).hypot(c.cy - e.circle.cy);
             let agree = off < 0.01 * c.radius && (c.radius - e.circle.radius).abs() < 0.01 * c.radius;
             let about = off < 0.05 * c.radius && e.circle.radius < c.radius - (0.004 * c.radius).max(1.5) && e.circle.radius > 0.85 * c.radius;
-            if agree || (!about && conf >= e.confidence) {
-                (c, i, o, conf, None)
-            } else if about {
+            if about {
                 (e.circle, e.inliers, e.outliers, e.confidence, e.housing.or(Some(c)))
+            } else if agree || conf >= e.confidence {
+                (c, i, o, conf, None)
             } else {
                 (e.circle, e.inliers, e.outliers, e.confidence, e.housing)
             }

@@ -6,8 +6,9 @@ use image::DynamicImage;
 use super::Detection;
 
 /// A picture of what the detector found: the input (as 8-bit RGB, dimmed a little) with the
-/// fitted circle and its centre in green, the rim points that support it in cyan and the ones
-/// rejected in red.
+/// fitted circle and its centre in green, the housing ring's (or halo's) outer edge, where one
+/// is seen, dashed in orange, the rim points that support it in cyan and the ones rejected in
+/// red.
 pub fn overlay(img: &DynamicImage, d: &Detection) -> image::RgbImage {
     let mut out = img.to_rgb8();
     for p in out.pixels_mut() {
@@ -33,6 +34,16 @@ pub fn overlay(img: &DynamicImage, d: &Detection) -> image::RgbImage {
     for k in 0..steps {
         let a = k as f64 / steps as f64 * std::f64::consts::TAU;
         dot(centre + DVec2::new(a.cos(), a.sin()) * c.radius, thick / 2.0, [40, 255, 80]);
+    }
+    if let Some(hc) = d.housing {
+        let at = DVec2::new(hc.cx, hc.cy);
+        let steps = (hc.radius * std::f64::consts::TAU / (thick * 0.5)).ceil() as usize;
+        // Dashes about 12 lines' widths long.
+        let dash = ((thick * 12.0) / (thick * 0.5)) as usize;
+        for k in (0..steps).filter(|k| (k / dash.max(1)) % 2 == 0) {
+            let a = k as f64 / steps as f64 * std::f64::consts::TAU;
+            dot(at + DVec2::new(a.cos(), a.sin()) * hc.radius, thick / 2.0, [255, 160, 20]);
+        }
     }
     let arm = thick * 8.0;
     let n = (arm * 2.0 / (thick * 0.5)).ceil() as usize;

@@ -13,7 +13,9 @@
 //! 2. **Consensus.** The circle is the one the candidates of the most rays support: a vote over
 //!    centres on a grid around the seed's and radii in bins of the profile's step, where each ray
 //!    gives each radius at most its best candidate's weight (a Hough transform counting rays,
-//!    not edges). A coarse grid, then a fine one about its winner.
+//!    not edges). A coarse grid on every fourth ray, its distinct circles voted again by all
+//!    the rays, then a fine grid about the winner; the rays and the grid's rows are shared
+//!    among the cores.
 //! 3. **Fit.** Each ray's candidate nearest that circle, where it is near, supports it; a
 //!    least-squares circle through the supporters, their outliers dropped, is the result.
 //! 4. **Housing.** A second, larger circle about the same centre that a quarter of the rays
@@ -29,10 +31,12 @@ use super::surround::{rgb_at, Background, Pixels};
 use super::RAYS;
 use crate::geometry::Circle;
 
-/// One ray's candidate: its distance from the rays' centre and its weight.
+/// One ray's candidate: its distance from the rays' centre, where its fall ends (the light's
+/// end beyond a soft rim or a housing ring's falloff joined to it) and its weight.
 #[derive(Debug, Clone, Copy)]
 struct Candidate {
     t: f64,
+    end: f64,
     weight: f32,
 }
 
@@ -82,19 +86,14 @@ pub(super) fn cast(px: &Pixels<'_>, bg: &Background, sigma: f32, seed: &Circle) 
     // How far beyond a fall the level must stay down: 8 % of the radius.
     let beyond = ((0.08 * radius / step).round() as usize).max(win);
     let threshold = (5.0 * sigma).max(LEAST_FALL);
-    let mut dirs = Vec::with_capacity(RAYS);
-    let mut cands = Vec::with_capacity(RAYS);
-    let mut in_frame = 0;
-    let mut profile = Vec::with_capacity(n);
-    for k in 0..RAYS {
+    // One ray: its direction, whether its point at the seed's radius is inside the frame,
+    // and its candidates.
+    let ray = |k: usize, profile: &mut Vec<f32>| {
         let a = k as f64 / RAYS as f64 * std::f64::consts::TAU;
         let u = DVec2::new(a.cos(), a.sin());
         let across = DVec2::new(-u.y, u.x) * (1.5 * step);
-        dirs.push(u);
         let rim = centre + u * radius;
-        if rim.x > 1.0 && rim.y > 1.0 && rim.x < w - 1.0 && rim.y < h - 1.0 {
-            in_frame += 1;
-        }
+        let in_frame = rim.x > 1.0 && rim.y > 1.0 && rim.x < w - 1.0 && rim.y < h - 1.0;
         // The profile as far as the ray stays inside the frame.
         profile.clear();
         for i in 0..n {
@@ -112,16 +111,45 @@ pub(super) fn cast(px: &Pixels<'_>, bg: &Background, sigma: f32, seed: &Circle) 
             }
             profile.push(bg.departure(rgb));
         }
-        cands.push(candidates(&profile, win, beyond, threshold, sigma).into_iter().map(|(i, weight)| Candidate { t: lo + step * i, weight }).collect());
+        let cands: Vec<Candidate> = candidates(profile, win, beyond, threshold, sigma).into_iter().map(|(i, end, weight)| Candidate { t: lo + step * i, end: lo + step * end, weight }).collect();
+        (u, in_frame, cands)
+    };
+    // The rays are independent, and their samples mostly miss the cache on a large photo:
+    // the machine's cores share them.
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(4);
+    let per = RAYS.div_ceil(threads);
+    let parts: Vec<Vec<(DVec2, bool, Vec<Candidate>)>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let ray = &ray;
+                s.spawn(move || {
+                    let mut profile = Vec::with_capacity(n);
+                    (t * per..((t + 1) * per).min(RAYS)).map(|k| ray(k, &mut profile)).collect()
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().expect("a ray thread panicked")).collect()
+    });
+    let mut dirs = Vec::with_capacity(RAYS);
+    let mut cands = Vec::with_capacity(RAYS);
+    let mut in_frame = 0;
+    for (u, inside, c) in parts.into_iter().flatten() {
+        dirs.push(u);
+        in_frame += usize::from(inside);
+        cands.push(c);
     }
     Rays { centre, dirs, cands, in_frame, step, radius }
 }
 
-/// The falls of one profile: (position in samples, weight). A fall's drop compares the median
-/// level over `win` samples inside it with the 90th percentile over up to `beyond` samples
-/// outside it (at least `win`): the picture's edge has the surround, a halo or a housing ring
-/// beyond it, an edge inside the picture more picture.
-fn candidates(p: &[f32], win: usize, beyond: usize, threshold: f32, noise: f32) -> Vec<(f64, f32)> {
+/// The falls of one profile: (position in samples, where the fall ends, weight). A fall is a run of samples where
+/// the level comes down faster than noise does: a crisp edge in a few samples, a soft or
+/// vignetted rim over many (one fall, not many small ones), split where it pauses (content's
+/// edge just inside the rim and the rim are two). Its position is its steepest difference, its
+/// strength the whole way down. Its drop compares the median level over `win`
+/// samples before it with the 90th percentile over up to `beyond` samples after it (at least
+/// `win`): the picture's edge has the surround, a halo or a housing ring beyond it, an edge
+/// inside the picture more picture.
+fn candidates(p: &[f32], win: usize, beyond: usize, threshold: f32, noise: f32) -> Vec<(f64, f64, f32)> {
     const S: usize = 2;
     let n = p.len();
     if n < 2 * win + 2 * S + 8 {
@@ -129,93 +157,191 @@ fn candidates(p: &[f32], win: usize, beyond: usize, threshold: f32, noise: f32) 
     }
     // fall[i]: the mean of the S samples before i less the mean of the S after it.
     let fall = |i: usize| (p[i - S..i].iter().sum::<f32>() - p[i + 1..=i + S].iter().sum::<f32>()) / S as f32;
-    let quantile = |s: &[f32], q: f32| {
-        let mut v = s.to_vec();
-        let k = ((v.len() - 1) as f32 * q) as usize;
-        *v.select_nth_unstable_by(k, f32::total_cmp).1
+    let mut scratch = Vec::with_capacity(beyond.max(win));
+    let mut quantile = |s: &[f32], q: f32| {
+        scratch.clear();
+        scratch.extend_from_slice(s);
+        let k = ((scratch.len() - 1) as f32 * q) as usize;
+        *scratch.select_nth_unstable_by(k, f32::total_cmp).1
     };
-    let mut out = Vec::new();
     let (first, last) = (win + S + 2, n - win - S - 3);
-    let mut prev = fall(first - 1);
-    let mut here = fall(first);
-    for i in first..last {
-        let next = fall(i + 1);
-        if here > threshold && here >= prev && here > next {
-            let inside = quantile(&p[i - 2 - win..i - 2], 0.5);
-            let outside = quantile(&p[i + 3..(i + 3 + beyond).min(n)], 0.9);
-            let drop = (inside - outside) / inside.max(1e-3);
-            // Beyond the picture's edge the light is smooth (surround, halo, a housing ring's
-            // falloff); beyond an edge inside the picture there is texture. The roughness is
-            // the total variation beyond less its net change, on means of 3 samples, less
-            // what noise alone gives, as a share of the level inside.
-            let far = &p[i + 3..(i + 3 + beyond).min(n)];
-            let means: Vec<f32> = far.chunks_exact(3).map(|c| (c[0] + c[1] + c[2]) / 3.0).collect();
-            let tv: f32 = means.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
-            let net = (means.last().unwrap_or(&0.0) - means.first().unwrap_or(&0.0)).abs();
-            let rough = ((tv - net - noise * means.len() as f32) / inside.max(1e-3)).max(0.0);
-            let smooth = (1.0 - rough).max(0.0);
-            if drop > LEAST_DROP && smooth > 0.0 {
-                let curve = prev - 2.0 * here + next;
-                let off = if curve < 0.0 { f64::from(0.5 * (prev - next) / curve) } else { 0.0 };
-                out.push((i as f64 + off.clamp(-0.5, 0.5), here * drop.min(1.0) * smooth));
+    let falls: Vec<f32> = (first..last).map(fall).collect();
+    // The runs above the threshold (as index ranges into `falls`), each split where the fall
+    // comes down to less than half of the peaks either side of it: content's edge just
+    // inside the rim is one fall, the rim another.
+    let mut segments = Vec::new();
+    let mut i = 0;
+    while i < falls.len() {
+        if falls[i] <= threshold {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i + 1 < falls.len() && falls[i + 1] > threshold {
+            i += 1;
+        }
+        let end = i;
+        i += 1;
+        let mut from = start;
+        for m in start + 1..end {
+            if falls[m] <= falls[m - 1] && falls[m] < falls[m + 1] {
+                let left = falls[from..m].iter().copied().fold(0f32, f32::max);
+                let right = falls[m + 1..=end].iter().copied().fold(0f32, f32::max);
+                if falls[m] < 0.5 * left.min(right) {
+                    segments.push((from, m - 1));
+                    from = m + 1;
+                }
             }
         }
-        (prev, here) = (here, next);
+        segments.push((from, end));
+    }
+    let mut out = Vec::new();
+    for (a, b) in segments {
+        let (start, end) = (first + a, first + b);
+        let steepest = (a..=b).map(|k| (first + k, falls[k])).fold((start, f32::MIN), |m, x| if x.1 > m.1 { x } else { m });
+        // The levels either side: the S samples before the run's first difference and after
+        // its last.
+        let (before, after) = (start - S, end + S);
+        let (hi, lo) = (p[before], p[after]);
+        let total = (hi - lo).max(steepest.1);
+        let inside = quantile(&p[before.saturating_sub(win)..before], 0.5);
+        let far = &p[after + 1..(after + 1 + beyond).min(n)];
+        if far.len() < 3 {
+            continue;
+        }
+        let outside = quantile(far, 0.9);
+        let drop = (inside - outside) / inside.max(1e-3);
+        // Beyond the picture's edge the light is smooth (surround, halo, a housing ring's
+        // falloff); beyond an edge inside the picture there is texture. The roughness is the
+        // total variation beyond less its net change, on means of 3 samples, less what noise
+        // alone gives, as a share of the level inside.
+        let means: Vec<f32> = far.chunks_exact(3).map(|c| (c[0] + c[1] + c[2]) / 3.0).collect();
+        let tv: f32 = means.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
+        let net = (means.last().unwrap_or(&0.0) - means.first().unwrap_or(&0.0)).abs();
+        let rough = ((tv - net - noise * means.len() as f32) / inside.max(1e-3)).max(0.0);
+        let smooth = (1.0 - rough).max(0.0);
+        if drop > LEAST_DROP && smooth > 0.0 {
+            // At the steepest difference, between samples (a parabola through three).
+            let (j, f) = steepest;
+            let (prev, next) = (fall(j - 1), fall(j + 1));
+            let curve = prev - 2.0 * f + next;
+            let off = if curve < 0.0 { f64::from(0.5 * (prev - next) / curve) } else { 0.0 };
+            out.push((j as f64 + off.clamp(-0.5, 0.5), end as f64, total * drop.min(1.0) * smooth));
+        }
     }
     out
 }
 
-/// The vote of the rays' candidates for a circle centred at `c`: for each radius bin (of width
-/// `bin`, from 0), the sum over rays of the best weight within a bin either side.
-fn votes(rays: &Rays, c: DVec2, bin: f64, bins: usize, acc: &mut Vec<f32>, stamp: &mut Vec<u32>, cur: &mut Vec<f32>) {
-    acc.clear();
-    acc.resize(bins, 0.0);
-    stamp.clear();
-    stamp.resize(bins, u32::MAX);
-    cur.resize(bins, 0.0);
-    let mut touched = Vec::with_capacity(64);
-    for (k, (u, cands)) in rays.dirs.iter().zip(&rays.cands).enumerate() {
-        touched.clear();
-        for cand in cands {
-            let p = rays.centre + *u * cand.t;
-            let b = ((p - c).length() / bin).round() as usize;
-            for bb in b.saturating_sub(1)..=(b + 1).min(bins - 1) {
-                if stamp[bb] != k as u32 {
-                    stamp[bb] = k as u32;
-                    cur[bb] = cand.weight;
-                    touched.push(bb);
-                } else if cand.weight > cur[bb] {
-                    cur[bb] = cand.weight;
-                }
+/// The rays' candidates as points relative to the rays' centre (f32: a vote runs a million of
+/// them), with their ray and weight, grouped by ray.
+struct Points {
+    ray: Vec<u32>,
+    x: Vec<f32>,
+    y: Vec<f32>,
+    weight: Vec<f32>,
+}
+
+impl Points {
+    /// The candidates of every `every`-th ray.
+    fn of(rays: &Rays, every: usize) -> Self {
+        let mut p = Points { ray: Vec::new(), x: Vec::new(), y: Vec::new(), weight: Vec::new() };
+        for (k, (u, cands)) in rays.dirs.iter().zip(&rays.cands).enumerate().step_by(every) {
+            for cand in cands {
+                let q = *u * cand.t;
+                p.ray.push(k as u32);
+                p.x.push(q.x as f32);
+                p.y.push(q.y as f32);
+                p.weight.push(cand.weight);
             }
         }
-        for &bb in &touched {
-            acc[bb] += cur[bb];
-        }
+        p
     }
 }
 
-/// The circles the vote finds over a `side × side` grid of centres `spacing` apart about
-/// `around`, in radius bins of `bin` px: for each centre its local peaks over radius with their
-/// votes, best first.
-fn grid(rays: &Rays, around: DVec2, spacing: f64, side: i32, bin: f64) -> Vec<(f32, Circle)> {
-    let bins = (2.0 * rays.radius / bin) as usize + 4;
-    let (mut acc, mut stamp, mut cur) = (Vec::new(), Vec::new(), Vec::new());
-    let mut found = Vec::new();
-    let half = side / 2;
-    for j in -half..=half {
-        for i in -half..=half {
-            let c = around + DVec2::new(f64::from(i), f64::from(j)) * spacing;
-            votes(rays, c, bin, bins, &mut acc, &mut stamp, &mut cur);
-            // Every local peak over radius, so that concentric circles are all seen.
-            for b in 1..bins - 1 {
-                if acc[b] > 0.0 && acc[b] >= acc[b - 1] && acc[b] > acc[b + 1] {
-                    found.push((acc[b], Circle::new(c.x, c.y, b as f64 * bin)));
-                }
+/// The vote of the rays' candidates for a circle centred at `c` (relative to the rays'
+/// centre): for each radius bin (of width `bin`, from 0), the sum over rays of the best weight
+/// within a bin either side.
+fn votes(pts: &Points, c: DVec2, bin: f64, acc: &mut [f32], stamp: &mut [u32], cur: &mut [f32]) {
+    acc.fill(0.0);
+    stamp.fill(u32::MAX);
+    let bins = acc.len();
+    let (cx, cy, inv) = (c.x as f32, c.y as f32, (1.0 / bin) as f32);
+    let mut touched: Vec<usize> = Vec::with_capacity(64);
+    let mut ray = u32::MAX;
+    let flush = |touched: &mut Vec<usize>, cur: &[f32], acc: &mut [f32]| {
+        for &bb in touched.iter() {
+            acc[bb] += cur[bb];
+        }
+        touched.clear();
+    };
+    for i in 0..pts.ray.len() {
+        if pts.ray[i] != ray {
+            flush(&mut touched, cur, acc);
+            ray = pts.ray[i];
+        }
+        let (dx, dy) = (pts.x[i] - cx, pts.y[i] - cy);
+        // Truncation after adding a half is rounding here (distances are positive), without
+        // a call into libm.
+        let b = ((dx * dx + dy * dy).sqrt() * inv + 0.5) as usize;
+        let w = pts.weight[i];
+        for bb in b.saturating_sub(1)..=(b + 1).min(bins - 1) {
+            if stamp[bb] != ray {
+                stamp[bb] = ray;
+                cur[bb] = w;
+                touched.push(bb);
+            } else if w > cur[bb] {
+                cur[bb] = w;
             }
         }
     }
-    found.sort_by(|a, b| b.0.total_cmp(&a.0));
+    flush(&mut touched, cur, acc);
+}
+
+/// The circles the vote finds over a `side × side` grid of centres `spacing` apart about
+/// `around`, in radius bins of `bin` px: for each centre its strongest local peaks over radius
+/// (enough that concentric circles are all seen) with their votes, best first.
+fn grid(rays: &Rays, pts: &Points, around: DVec2, spacing: f64, side: i32, bin: f64) -> Vec<(f32, Circle)> {
+    const PEAKS: usize = 8;
+    let bins = (2.0 * rays.radius / bin) as usize + 4;
+    let half = side / 2;
+    // The rows of centres are independent: the machine's cores share them.
+    let row = |j: i32, found: &mut Vec<(f32, Circle)>, acc: &mut [f32], stamp: &mut [u32], cur: &mut [f32]| {
+        let mut here: Vec<(f32, usize)> = Vec::new();
+        for i in -half..=half {
+            let c = around + DVec2::new(f64::from(i), f64::from(j)) * spacing;
+            votes(pts, c - rays.centre, bin, acc, stamp, cur);
+            here.clear();
+            for b in 1..bins - 1 {
+                if acc[b] > 0.0 && acc[b] >= acc[b - 1] && acc[b] > acc[b + 1] {
+                    here.push((acc[b], b));
+                }
+            }
+            if here.len() > PEAKS {
+                here.select_nth_unstable_by(PEAKS - 1, |a, b| b.0.total_cmp(&a.0));
+                here.truncate(PEAKS);
+            }
+            found.extend(here.iter().map(|&(v, b)| (v, Circle::new(c.x, c.y, b as f64 * bin))));
+        }
+    };
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(4).min(side as usize) as i32;
+    let mut found: Vec<(f32, Circle)> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let row = &row;
+                s.spawn(move || {
+                    let (mut acc, mut stamp, mut cur) = (vec![0f32; bins], vec![0u32; bins], vec![0f32; bins]);
+                    let mut found = Vec::new();
+                    for j in (-half + t..=half).step_by(threads as usize) {
+                        row(j, &mut found, &mut acc, &mut stamp, &mut cur);
+                    }
+                    found
+                })
+            })
+            .collect();
+        handles.into_iter().flat_map(|h| h.join().expect("a vote thread panicked")).collect()
+    });
+    // Sorted by vote, ties by position, so that the result does not depend on the threads.
+    found.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cy.total_cmp(&b.1.cy)).then(a.1.cx.total_cmp(&b.1.cx)).then(a.1.radius.total_cmp(&b.1.radius)));
     found
 }
 
@@ -276,13 +402,21 @@ pub(super) fn vote(rays: &Rays, reach: f64, encloses: &dyn Fn(&Circle) -> bool) 
     // Coarse: centres within `reach` of the radius of the rays' centre, a twentieth of that
     // apart, in radius bins of 0.4 %.
     let spacing = reach * r / 20.0;
-    let coarse = grid(rays, rays.centre, spacing, 41, 2.0 * rays.step);
+    // The coarse grid on every fourth ray (180 rays still outvote any content), its distinct
+    // circles voted again by every ray on the 3 × 3 centres about each.
+    let pts = Points::of(rays, 1);
+    let coarse = grid(rays, &Points::of(rays, 4), rays.centre, spacing, 41, 2.0 * rays.step);
+    let mut again: Vec<(f32, Circle)> = distinct(&coarse, r)
+        .into_iter()
+        .filter_map(|(_, c)| grid(rays, &pts, DVec2::new(c.cx, c.cy), spacing, 3, 2.0 * rays.step).into_iter().find(|f| (f.1.radius - c.radius).abs() < 0.01 * r))
+        .collect();
+    again.sort_by(|a, b| b.0.total_cmp(&a.0));
     // Only circles that hold the picture's light (the binarised disc) can be its edge.
-    let peaks: Vec<(f32, Circle)> = distinct(&coarse, r).into_iter().filter(|(_, c)| encloses(c)).collect();
+    let peaks: Vec<(f32, Circle)> = distinct(&again, r).into_iter().filter(|(_, c)| encloses(c)).collect();
     let chosen = *peaks.first()?;
     let (chosen_vote, chosen) = chosen;
-    // Fine: a tenth of that spacing about the winner.
-    let fine = grid(rays, DVec2::new(chosen.cx, chosen.cy), spacing / 10.0, 21, rays.step);
+    // Fine: a fifth of that spacing about the winner.
+    let fine = grid(rays, &pts, DVec2::new(chosen.cx, chosen.cy), spacing / 5.0, 11, rays.step);
     let mut circle = fine.iter().find(|(_, c)| (c.radius - chosen.radius).abs() < 0.01 * r).map_or(chosen, |f| f.1);
     // Fit: the supporters within a band, refitted twice with the band at three robust
     // deviations (a real rim is soft and its points scatter).
@@ -326,8 +460,8 @@ pub(super) fn vote(rays: &Rays, reach: f64, encloses: &dyn Fn(&Circle) -> bool) 
 }
 
 /// A housing ring's outer edge (or a halo's end) about `circle`'s centre: the radius beyond
-/// the circle (by 0.5-12 % of it) where the most rays have a candidate, if a quarter of the
-/// rays inside the frame do.
+/// the circle (by 0.5-12 % of it) where the most rays have a candidate or a fall's end, if a
+/// quarter of the rays inside the frame do.
 fn housing(rays: &Rays, circle: &Circle) -> Option<Circle> {
     let centre = DVec2::new(circle.cx, circle.cy);
     let (lo, hi) = (circle.radius + (0.005 * circle.radius).max(3.0 * rays.step), 1.12 * circle.radius);
@@ -337,8 +471,7 @@ fn housing(rays: &Rays, circle: &Circle) -> Option<Circle> {
     let mut sum = vec![0f64; bins];
     for (u, cands) in rays.dirs.iter().zip(&rays.cands) {
         let mut seen = vec![false; bins];
-        for cand in cands {
-            let d = (rays.centre + *u * cand.t - centre).length();
+        for d in cands.iter().flat_map(|c| [c.t, c.end]).map(|t| (rays.centre + *u * t - centre).length()) {
             if d < lo || d >= hi {
                 continue;
             }
