@@ -23,7 +23,9 @@ demo: vulkan build
 	$(DEFISH) detect assets/demo-fisheye.png --overlay out/demo-overlay.jpg
 	@echo "wrote out/demo-latlong.png and out/demo-overlay.jpg (true circle: $(DEMO_CIRCLE))"
 
+# The library alone must build without the command line's crates (clap, indicatif, plotters).
 test: vulkan
+	$(CARGO) check --lib --no-default-features
 	$(CARGO) test
 
 # Re-renders the pictures in assets/ that the README shows (the view path's frames need ffmpeg).

@@ -39,7 +39,7 @@ def camchain_cam0(path):
 
 
 def rotation(yaw, pitch, roll):
-    """SPEC §9: Ry(yaw) Rx(pitch) Rz(roll), degrees, in SPEC's y-up frame."""
+    """geometry.md §9: Ry(yaw) Rx(pitch) Rz(roll), degrees, in our y-up frame."""
     y, p, r = map(math.radians, (yaw, pitch, roll))
     ry = np.array([[math.cos(y), 0, math.sin(y)], [0, 1, 0], [-math.sin(y), 0, math.cos(y)]])
     rx = np.array([[1, 0, 0], [0, math.cos(p), math.sin(p)], [0, -math.sin(p), math.cos(p)]])
@@ -57,10 +57,10 @@ def compare(w, h, hfov, ypr):
                         "--size", f"{w}x{h}"], check=True)
         got = cv2.imread(out, cv2.IMREAD_UNCHANGED).astype(np.float32)
     f = (w / 2) / math.tan(math.radians(hfov) / 2)
-    # OpenCV's pixel centres are at integers: SPEC's centre W/2 is W/2 - 0.5.
+    # OpenCV's pixel centres are at integers: our centre W/2 is W/2 - 0.5.
     p = np.array([[f, 0, w / 2 - 0.5], [0, f, h / 2 - 0.5], [0, 0, 1]])
     k = np.array([[FU, 0, PU], [0, FV, PV], [0, 0, 1]])
-    flip = np.diag([1.0, -1.0, 1.0])  # SPEC's y up against OpenCV's y down
+    flip = np.diag([1.0, -1.0, 1.0])  # our y up against OpenCV's y down
     r_cv = flip @ rotation(*ypr) @ flip
     # initUndistortRectifyMap turns each output ray by R^-1.
     m1, m2 = cv2.fisheye.initUndistortRectifyMap(k, KB, np.linalg.inv(r_cv), p, (w, h), cv2.CV_32FC1)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""OpenCV's cv2.remap on a precomputed map, the same geometry as defish (SPEC §3: a centred
+"""OpenCV's cv2.remap on a precomputed map, the same geometry as defish (geometry.md §3: a centred
 inscribed circle, 180° lens, 180° × 180° latitude-longitude output), bilinear, edges clamped.
 
 Prints one line a size: the median (min-max) milliseconds of cv2.remap alone on an RGBA frame,
@@ -18,7 +18,7 @@ import numpy as np
 
 
 def latlong_map(side: int):
-    """Source positions (x, y) of every output pixel centre, SPEC §3, in f64, as float32 maps
+    """Source positions (x, y) of every output pixel centre, geometry.md §3, in f64, as float32 maps
     in OpenCV's convention (pixel centres at integers: subtract 0.5)."""
     c = r = side / 2.0
     fov = np.pi

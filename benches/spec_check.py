@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""`defish map` and `correct` against an f64 implementation of SPEC §4, §7-§11 written from
-SPEC's text.
+"""`defish map` and `correct` against an f64 implementation of geometry.md §4, §7-§11 written from
+our text.
 
     pip install opencv-python-headless numpy pyyaml
     cargo build --release && python3 benches/spec_check.py SEED COUNT [path/to/defish]
@@ -9,14 +9,14 @@ Random option sets: the four ideal lenses at random fields of view and circles; 
 kalibr (both cameras) and OCamCalib calibrations of ../shared/fixtures/real at their size and
 resized (a half, a quarter, rounded to whole pixels); dual frames with turned back lenses; all
 five projections with random fields of view, rotations and output sizes, or their default sizes.
-Each map (its 32-bit float TIFF) is compared with the positions SPEC gives: the worst distance
+Each map (its 32-bit float TIFF) is compared with the positions docs/geometry.md gives: the worst distance
 in pixels where both have a source, and the pixels where one has a source and the other not,
 leaving out those within 1e-4 rad of the lens's limit or 2e-3 px of the frame's (or a dual
 half's) edge, where f32 may fall either side. In a dual map a direction seen by both lenses
 takes the one nearer its own axis (either, within 1e-5 rad of the seam, including a 180° pair's
 seam, which lies on both lenses' limits). Every other single-lens case also runs `correct` on a
 picture of smooth colour content with each kernel in turn (nearest, bilinear, bicubic,
-Lanczos-3), against the kernel of SPEC §4 and §10 at SPEC's positions, rounded (away from the
+Lanczos-3), against the kernel of geometry.md §4 and §10 at our positions, rounded (away from the
 mask's edges, and for nearest from pixel boundaries). A case is flagged past 0.02 px, with any
 such pixel, or with a sample more than a level apart (any for nearest) or fewer identical than
 the bars below; the exit status is 1 if any was."""
@@ -313,7 +313,7 @@ for i in range(count):
             print(f"   px ({j % c['OW']}, {j // c['OW']}) ref has {has[j]} ({x[j]:.4f}, {y[j]:.4f}) defish has {gh[j]} ({gx[j]:.4f}, {gy[j]:.4f})")
     flag = "" if err < 0.02 and mism.sum() == 0 else "  <-- CHECK"
     if not c["dual"] and i % 2 == 0:
-        # The same case through `correct` with a kernel, against the kernel sampled at SPEC's positions.
+        # The same case through `correct` with a kernel, against the kernel sampled at our positions.
         interp = ["nearest", "bilinear", "bicubic", "lanczos3"][(i // 2) % 4]
         pic = picture(c["SW"], c["SH"]); src, outp = os.path.join(D, "s.png"), os.path.join(D, "o.png")
         cv2.imwrite(src, pic[:, :, ::-1])

@@ -4,7 +4,7 @@
 //!     cargo run --release --example kernels [SIDE] [KERNEL...]
 //!
 //! Each kernel makes a SIDE × SIDE output (default 1920; RGBA, or RGB where its name says) from a SIDE × SIDE source
-//! through the source positions of the real SPEC §3 mapping (a centred inscribed circle, 180°),
+//! through the source positions of the real geometry.md §3 mapping (a centred inscribed circle, 180°),
 //! computed once on the host. Only the dispatch is timed (submit and wait), seven times; the
 //! minimum and median are printed. The kernels are cut-down versions of the remap shader (shaders/) that
 //! differ in one respect at a time, so that the differences between their times are what that

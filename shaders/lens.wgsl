@@ -1,4 +1,4 @@
-// ---- lens models (SPEC §7-§8): camera direction -> source position ----
+// ---- lens models (geometry.md §7-§8): camera direction -> source position ----
 //
 // Each returns the source position (frame coordinates) in xy and, in z, a value above 1 where
 // the lens has no image of the direction (for the ideal lenses the normalised radius itself).

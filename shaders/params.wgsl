@@ -3,7 +3,7 @@
 // shaders/fixed_point.wgsl, this file, projection.wgsl, lens.wgsl, sample.wgsl and the route
 // files in shaders/routes/ (REMAP_WGSL in src/gpu/mod.rs), one entry point a route.
 //
-// The chain, per output pixel (SPEC §3 and §7-§9, the paper's flow chart run target to source):
+// The chain, per output pixel (geometry.md §3 and §7-§9, the paper's flow chart run target to source):
 // output pixel -> view direction (projection.wgsl) -> the view's rotation -> camera direction
 // -> lens model (lens.wgsl) -> source position -> sample (sample.wgsl). Lens models and
 // output projections are plain functions selected by the LENS and PROJECTION pipeline
@@ -13,7 +13,7 @@
 // Keep in sync with `GpuParams` in src/gpu/uniforms.rs (byte offsets on the left).
 struct Params {
     lens: vec4<f32>,              //   0: ideal: cx, cy, radius (px), fov (rad) | KB: fx, fy, cx, cy |
-                                  //      DS: fu, fv, pu, pv | OCam: centre column, row, c, d (positions in SPEC px)
+                                  //      DS: fu, fv, pu, pv | OCam: centre column, row, c, d (positions in geometry.md §1 px)
     lens2: vec4<f32>,             //  16: ideal: radius scale k, theta_max | KB: skew, theta_max |
                                   //      DS: xi, alpha, w2, theta_max | OCam: e, theta_max, invpol terms
     coef: array<vec4<f32>, 4>,    //  32: KB: k1..k4 | OCam: invpol, ascending (16 terms at most)
@@ -38,33 +38,16 @@ struct Params {
 
 const PI: f32 = 3.14159265358979;
 
-const INTERP_NEAREST: u32 = 0u;
-const INTERP_BILINEAR: u32 = 1u;
-const INTERP_BICUBIC: u32 = 2u;
-const INTERP_LANCZOS3: u32 = 3u;
+// The codes INTERP_*, LENS_* and PROJECTION_* are generated from src/gpu/codes.rs (build.rs)
+// into the module before this file.
 
-// Keep in sync with `lens_code` and `projection_code` in src/gpu/uniforms.rs.
-const LENS_EQUIDISTANT: u32 = 0u;
-const LENS_EQUISOLID: u32 = 1u;
-const LENS_STEREOGRAPHIC: u32 = 2u;
-const LENS_ORTHOGRAPHIC: u32 = 3u;
-const LENS_KANNALA_BRANDT: u32 = 4u;
-const LENS_DOUBLE_SPHERE: u32 = 5u;
-const LENS_OCAM: u32 = 6u;
-const PROJECTION_LATLONG: u32 = 0u;
-const PROJECTION_PERSPECTIVE: u32 = 1u;
-const PROJECTION_CYLINDRICAL: u32 = 2u;
-const PROJECTION_STEREOGRAPHIC: u32 = 3u;
-const PROJECTION_FISHEYE: u32 = 4u;
-
-// Pipeline constants: the sampler (keep in sync with `Interp::shader_code` in src/lib.rs), the
-// lens model, the output projection.
+// Pipeline constants: the sampler, the lens model, the output projection.
 override INTERP: u32 = INTERP_BILINEAR;
 override LENS: u32 = LENS_EQUIDISTANT;
 override PROJECTION: u32 = PROJECTION_LATLONG;
 // Antialiasing (sample.wgsl): the kernel spread over each output pixel's footprint.
 override AA: bool = false;
-// A dual-fisheye frame (SPEC §11, sample.wgsl): two lenses, blended across the seam.
+// A dual-fisheye frame (geometry.md §11, sample.wgsl): two lenses, blended across the seam.
 override DUAL: bool = false;
 // A dual frame's exposure gains (`gained`, sample.wgsl).
 override GAIN: bool = false;

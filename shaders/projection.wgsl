@@ -1,4 +1,4 @@
-// ---- output projections (SPEC §9): output position (continuous pixels) -> view direction ----
+// ---- output projections (geometry.md §9): output position (continuous pixels) -> view direction ----
 //
 // Each returns the direction (any length) in xyz and 1 in w, or w = 0 where the projection
 // has no direction. q is the position from the centre with y up.
@@ -7,7 +7,7 @@ fn longitude(p: vec2<f32>) -> f32 {
     return (p.x / params.view.x - 0.5) * params.view.z;
 }
 
-// SPEC §3 and §9: colatitude = p.y / H * vfov + (pi - vfov) / 2 (proj.y = vfov, proj.x the
+// geometry.md §3 and §9: colatitude = p.y / H * vfov + (pi - vfov) / 2 (proj.y = vfov, proj.x the
 // offset: 0 at 180°, which keeps the paper's arithmetic exactly).
 fn latlong_direction(p: vec2<f32>) -> vec4<f32> {
     let lambda = longitude(p);
@@ -61,7 +61,7 @@ fn output_direction(p: vec2<f32>) -> vec4<f32> {
     }
 }
 
-// The view's rotation, view to camera (SPEC §9: Ry(yaw) Rx(pitch) Rz(roll)).
+// The view's rotation, view to camera (geometry.md §9: Ry(yaw) Rx(pitch) Rz(roll)).
 fn rotate(d: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(dot(params.rot[0].xyz, d), dot(params.rot[1].xyz, d), dot(params.rot[2].xyz, d));
 }

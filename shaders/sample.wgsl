@@ -1,4 +1,4 @@
-// ---- sampling (SPEC §4): pixel (i, j) is centred at (i + 0.5, j + 0.5); edges clamp ----
+// ---- sampling (geometry.md §4): pixel (i, j) is centred at (i + 0.5, j + 0.5); edges clamp ----
 
 // Marks an output pixel with no source (no source position is this far out).
 const OUTSIDE: f32 = -1e30;
@@ -41,7 +41,7 @@ fn to_plane(s: vec2<f32>) -> vec2<f32> {
     return (s - params.plane.zw) / params.plane.xy;
 }
 
-// ---- antialiasing (SPEC §10): the kernel spread over the output pixel's footprint ----
+// ---- antialiasing (geometry.md §10): the kernel spread over the output pixel's footprint ----
 //
 // The footprint of output pixel `id` in the source is the parallelogram of the chain's
 // Jacobian there, its columns the source steps of one output pixel right and down (by
@@ -223,7 +223,7 @@ fn sample16(plane_q: vec2<f32>) -> vec4<f32> {
     return lerp16(texel16(i), texel16(i + vec2<i32>(1, 0)), texel16(i + vec2<i32>(0, 1)), texel16(i + vec2<i32>(1, 1)), f.weight);
 }
 
-// -- wide kernels (SPEC §10): bicubic and Lanczos-3, separable, in f32 on every sample depth --
+// -- wide kernels (geometry.md §10): bicubic and Lanczos-3, separable, in f32 on every sample depth --
 //
 // The taps are the 4 (6) texels whose centres surround q, clamped at the edges; each axis's
 // weights are normalised to sum 1 (Keys' cubic sums to 1 already). The f64 twin is
@@ -377,7 +377,7 @@ fn kernel_sample16(q: vec2<f32>) -> vec4<f32> {
     return v;
 }
 
-// ---- dual fisheye (SPEC §11): two lenses back to back, blended across the seam ----
+// ---- dual fisheye (geometry.md §11): two lenses back to back, blended across the seam ----
 //
 // The front lens is the left half of the frame, the back lens the right half, seeing direction
 // (x, y, z) as back_rot · (-x, y, -z) (the host writes the rows of its turn's transpose). Where

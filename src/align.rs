@@ -1,4 +1,4 @@
-//! `--align` (SPEC §11): the back lens's rotation of a dual-fisheye frame, estimated by making
+//! `--align` (geometry.md §11): the back lens's rotation of a dual-fisheye frame, estimated by making
 //! the two lenses agree where both see the scene.
 //!
 //! The overlap is a band around the seam (polar angles from the front lens's axis within the
@@ -134,13 +134,13 @@ impl Luma {
         data
     }
 
-    /// Bilinear at frame position `p` (SPEC §1), clamped to the half.
+    /// Bilinear at frame position `p` (geometry.md §1), clamped to the half.
     fn at(&self, p: DVec2) -> f64 {
         bilinear(p, self.x0, (self.width, self.height), |a, b| self.data[b * self.width + a])
     }
 }
 
-/// Bilinear at frame position `p` (SPEC §1) in a half of the frame `width × height` from
+/// Bilinear at frame position `p` (geometry.md §1) in a half of the frame `width × height` from
 /// column `x0`, whose samples are `v(x, y)` (in the half), clamped to the half.
 fn bilinear(p: DVec2, x0: f64, (width, height): (usize, usize), v: impl Fn(usize, usize) -> f64) -> f64 {
     let x = (p.x - x0 - 0.5).clamp(0.0, (width - 1) as f64);
@@ -277,7 +277,7 @@ pub struct Exposure {
     pub samples: usize,
 }
 
-/// `--match-exposure` (issue 15): a gain a lens and channel that brings the two lenses' mean
+/// `--match-exposure`: a gain a lens and channel that brings the two lenses' mean
 /// levels in the overlap (above black) to their geometric mean, measured where both see the
 /// scene through `mapping` (aligned first, where it is) on `img`, a dual frame (its luma for
 /// YUV). `(black, white)`: the frame's black and white in the picture's normalised levels

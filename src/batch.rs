@@ -1,4 +1,4 @@
-//! Many stills in one command (SPEC §12): reading and decoding one file, correcting the one
+//! Many stills in one command (geometry.md §12): reading and decoding one file, correcting the one
 //! before it on the GPU and encoding earlier ones all happen at once, on threads joined by
 //! queues of one item, so memory holds at most a few decoded pictures whatever the
 //! length of the batch.

@@ -178,7 +178,7 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
         let ff = if ffmpeg { ffmpeg_v360(side, "rgba", &input) } else { None };
         stream.ratio = ff.map(|f| f[0] / stream.ms[0]);
         push(stream, &mut cases);
-        // The wide kernels (SPEC §10) on the same frames, at the sizes the notes compare.
+        // The wide kernels (geometry.md §10) on the same frames, at the sizes the notes compare.
         if side == 2048 || side == 4096 {
             for interp in [Interp::Bicubic, Interp::Lanczos3] {
                 let mut c = stream_case_with(remapper, &m, spec, &input, n, Routing::Stream, interp)?;
@@ -186,7 +186,7 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
                 push(c, &mut cases);
             }
         }
-        // Antialiasing where the output is 4x smaller than the source (SPEC §10): plain and
+        // Antialiasing where the output is 4x smaller than the source (geometry.md §10): plain and
         // antialiased bilinear on the same frames.
         if side == 4096 {
             let small = Mapping::new(Circle::new(2048.0, 2048.0, 2048.0), 180.0, Some((1024, 1024))).expect("valid");
@@ -200,7 +200,7 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
         let mut persp = stream_case(remapper, &perspective(side), spec, &input, n, Routing::Stream)?;
         persp.name = "perspective".into();
         push(persp, &mut cases);
-        // A dual-fisheye frame of the same size (SPEC §11): two 190° circles side by side
+        // A dual-fisheye frame of the same size (geometry.md §11): two 190° circles side by side
         // into the whole sphere, side x side/2.
         if side == 2048 || side == 4096 {
             let q = f64::from(side) / 4.0;
@@ -216,7 +216,7 @@ pub fn run(remapper: &Remapper, settings: &Settings, mut progress: impl FnMut(&C
             }
             push(c, &mut cases);
         }
-        // YUV4MPEG2 streams (issue 14): the GPU planes `stream --format y4m` makes of 4:2:0 frames,
+        // YUV4MPEG2 streams: the GPU planes `stream --format y4m` makes of 4:2:0 frames,
         // 8-bit and 10-bit, with ffmpeg's v360 on the same planes (up to 2048²).
         if side <= 2048 {
             for (name, tag, pix_fmt) in [("y4m", "420jpeg", "yuv420p"), ("y4m-10bit", "420p10", "yuv420p10le")] {
@@ -401,7 +401,7 @@ pub fn v360_filter(side: u32) -> String {
 }
 
 /// The ffmpeg filter of the `dual` rows: a side x side dual-fisheye frame (two 190° lenses side
-/// by side) into the whole sphere, side x side/2, as issue 15 compares (`v360`'s `dfisheye`
+/// by side) into the whole sphere, side x side/2, as the dual rows compare (`v360`'s `dfisheye`
 /// input picks one lens a pixel, with no blend).
 pub fn v360_dual_filter(side: u32) -> String {
     format!("v360=input=dfisheye:output=e:ih_fov=190:iv_fov=190:w={side}:h={}:interp=linear", side / 2)
@@ -481,7 +481,9 @@ pub fn table(adapter: &str, cases: &[Case]) -> String {
     s
 }
 
-/// Draws megapixels a second against frame size, a line a case name: the SVG document.
+/// Draws megapixels a second against frame size, a line a case name: the SVG document (with
+/// the `cli` feature, which brings the plotting crate).
+#[cfg(feature = "cli")]
 pub fn plot(adapter: &str, cases: &[Case]) -> Result<String, String> {
     use plotters::prelude::*;
     let mut names: Vec<&str> = cases.iter().filter(|c| c.name != "detect").map(|c| c.name.as_str()).collect();

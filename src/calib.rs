@@ -1,4 +1,4 @@
-//! Calibration files (SPEC §8): OpenCV FileStorage YAML and XML (`cv::fisheye`), kalibr
+//! Calibration files (geometry.md §8): OpenCV FileStorage YAML and XML (`cv::fisheye`), kalibr
 //! camchain YAML (`pinhole` + `equidistant`, and `ds`), and OCamCalib's `calib_results.txt`
 //! (and its numbers in YAML, as the Fisheye Calibration Adapter writes them), read into a
 //! [`Model`] with the image size it was made for.

@@ -1,9 +1,9 @@
-//! The geometry of SPEC §2–3 in f64: the fisheye model (the paper's equations 2–4), the
+//! The geometry of geometry.md §2–3 in f64: the fisheye model (the paper's equations 2–4), the
 //! latitude-longitude output (equation 5) and the chain from an output pixel back to a source
 //! position. This is the independent reference that the WGSL shader is tested against; it is
 //! written the way the paper writes it, not the way the shader computes it.
 //!
-//! Coordinates follow SPEC §1: continuous image coordinates with the origin at the top-left
+//! Coordinates follow geometry.md §1: continuous image coordinates with the origin at the top-left
 //! corner, `x` right, `y` down, pixel `(i, j)` centred at `(i + 0.5, j + 0.5)`.
 
 use std::f64::consts::PI;
@@ -12,7 +12,7 @@ use glam::{DMat3, DVec2, DVec3};
 
 use crate::model::{Lens, Projection, View};
 
-/// The image circle of a fisheye photograph, in SPEC §1 coordinates.
+/// The image circle of a fisheye photograph, in geometry.md §1 coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Circle {
     /// Centre, x (column direction).
@@ -87,7 +87,7 @@ pub fn direction_to_fisheye(circle: &Circle, fov: f64, d: DVec3) -> (DVec2, f64)
     (p, r)
 }
 
-/// A latitude-longitude output image (SPEC §3): `width × height` pixels spanning `lon_span`
+/// A latitude-longitude output image (geometry.md §3): `width × height` pixels spanning `lon_span`
 /// radians of longitude and `pi` of colatitude.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LatLong {
@@ -112,7 +112,7 @@ impl LatLong {
     }
 
     /// Direction to output position, eq. 5 forward, with the longitude measured from the optical
-    /// axis (the paper's `Φ' - pi/2`, see SPEC §3).
+    /// axis (the paper's `Φ' - pi/2`, see geometry.md §3).
     pub fn position(&self, d: DVec3) -> DVec2 {
         let d = d.normalize();
         let lambda = d.x.atan2(d.z);
@@ -124,8 +124,8 @@ impl LatLong {
     }
 }
 
-/// Everything that decides where an output pixel comes from: the lens and the view (SPEC
-/// §7-§9). [`Mapping::new`] makes the paper's (an equidistant lens into latitude-longitude);
+/// Everything that decides where an output pixel comes from: the lens and the view
+/// (geometry.md §7-§9). [`Mapping::new`] makes the paper's (an equidistant lens into latitude-longitude);
 /// [`crate::setup::mapping`] makes any other from the command line's options.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mapping {
@@ -134,14 +134,14 @@ pub struct Mapping {
     pub lens: Lens,
     /// The output: directions of output positions.
     pub view: View,
-    /// A dual-fisheye frame's back lens (SPEC §11), or `None` for one lens.
+    /// A dual-fisheye frame's back lens (geometry.md §11), or `None` for one lens.
     pub dual: Option<Back>,
 }
 
-/// The back lens of a dual-fisheye frame (SPEC §11): the right half of the frame, looking the
+/// The back lens of a dual-fisheye frame (geometry.md §11): the right half of the frame, looking the
 /// other way. It sees direction `(x, y, z)` of the front lens's frame as
 /// `rotationᵀ · (-x, y, -z)`: `rotation` turns it from exactly back to back (yaw, pitch, roll
-/// as SPEC §9's, [`crate::model::view::rotation`]).
+/// as geometry.md §9's, [`crate::model::view::rotation`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Back {
     /// The back lens, its positions in frame coordinates (the right half).
@@ -276,7 +276,7 @@ pub enum ParamError {
 
 impl Mapping {
     /// The paper's mapping: an equidistant lens (field of view in degrees) into a
-    /// latitude-longitude output spanning `min(fov, 360°)` by 180°, of SPEC §3's default size
+    /// latitude-longitude output spanning `min(fov, 360°)` by 180°, of geometry.md §3's default size
     /// when `size` is `None`: `H = round(2R)`, `W = round(H · LON / pi)`.
     pub fn new(circle: Circle, fov_deg: f64, size: Option<(u32, u32)>) -> Result<Self, ParamError> {
         if !(fov_deg > 0.0 && fov_deg <= 360.0) {
@@ -301,7 +301,7 @@ impl Mapping {
         Ok(Self { lens: Lens::equidistant(circle, fov), view, dual: None })
     }
 
-    /// SPEC §3's default output size for a circle of radius `radius` and a longitude span.
+    /// geometry.md §3's default output size for a circle of radius `radius` and a longitude span.
     pub fn default_size(radius: f64, lon_span: f64) -> (u32, u32) {
         let h = (2.0 * radius).round().max(1.0);
         let w = (h * lon_span / PI).round().max(1.0);
@@ -320,7 +320,7 @@ impl Mapping {
         self.lens.project(self.view.direction(out)?)
     }
 
-    /// [`Mapping::source_position`] kept only inside a `width × height` picture (SPEC §8's last
+    /// [`Mapping::source_position`] kept only inside a `width × height` picture (geometry.md §8's last
     /// rule): `x` in `[0, width]`, `y` in `[0, height]`.
     pub fn source_in(&self, out: DVec2, width: u32, height: u32) -> Option<DVec2> {
         self.source_position(out)

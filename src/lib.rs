@@ -1,6 +1,6 @@
 //! defish corrects fisheye images with a WGSL compute shader: each output pixel of a
 //! latitude-longitude image is traced back through the fisheye model to the source and sampled
-//! there (Yang & Cheng's latitude-longitude projection; the geometry is fixed in SPEC.md).
+//! there (Yang & Cheng's latitude-longitude projection; the geometry is fixed in docs/geometry.md).
 //!
 //! ```no_run
 //! use defish::{geometry::{Circle, Mapping}, still, Context, Interp, Remapper};
@@ -62,7 +62,7 @@ pub fn read_text(path: &std::path::Path) -> std::io::Result<String> {
 }
 
 /// How the source is sampled: the kernel, and whether it is spread over each output pixel's
-/// footprint (SPEC §10's `--antialias`). An [`Interp`] alone is a plain sampler.
+/// footprint (geometry.md §10's `--antialias`). An [`Interp`] alone is a plain sampler.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct Sampling {
     /// The kernel.
@@ -88,7 +88,7 @@ impl Sampling {
     }
 }
 
-/// How the source is sampled at a non-integer position (SPEC §4).
+/// How the source is sampled at a non-integer position (geometry.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Interp {
     /// The pixel that contains the position.
@@ -97,10 +97,10 @@ pub enum Interp {
     #[default]
     Bilinear,
     /// Keys cubic convolution (a = -0.5, Catmull-Rom), separable, on the 4 × 4 pixels around
-    /// the position (SPEC §10).
+    /// the position (geometry.md §10).
     Bicubic,
     /// Lanczos-3, `sinc(t) sinc(t/3)` for `|t| < 3`, separable, on 6 × 6 pixels, the weights
-    /// normalised to sum 1 (SPEC §10).
+    /// normalised to sum 1 (geometry.md §10).
     Lanczos3,
 }
 
@@ -151,13 +151,15 @@ impl Interp {
         }
     }
 
-    /// The code the shader reads in `Params.src.z`.
+    /// The shader's code of this kernel (the `INTERP` pipeline constant; the table is
+    /// [`gpu::codes::INTERP`]).
     pub fn shader_code(self) -> u32 {
+        use gpu::codes::{code, INTERP};
         match self {
-            Interp::Nearest => 0,
-            Interp::Bilinear => 1,
-            Interp::Bicubic => 2,
-            Interp::Lanczos3 => 3,
+            Interp::Nearest => const { code(&INTERP, "INTERP_NEAREST") },
+            Interp::Bilinear => const { code(&INTERP, "INTERP_BILINEAR") },
+            Interp::Bicubic => const { code(&INTERP, "INTERP_BICUBIC") },
+            Interp::Lanczos3 => const { code(&INTERP, "INTERP_LANCZOS3") },
         }
     }
 }

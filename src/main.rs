@@ -1,4 +1,4 @@
-//! The `defish` command line: a thin layer over the library (SPEC §6).
+//! The `defish` command line: a thin layer over the library (geometry.md §6).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -50,7 +50,7 @@ enum Command {
 }
 
 #[derive(clap::Args)]
-#[command(after_help = "The map's channels (SPEC §12): red x / W_src, green 1 - y / H_src (the STMap convention, \
+#[command(after_help = "The map's channels (geometry.md §12): red x / W_src, green 1 - y / H_src (the STMap convention, \
 origin bottom-left, (x, y) the source position with pixel centres at +0.5), blue 1 where the output \
 pixel has a source and 0 where it gets the fill.\n\nExample:\n  \
 defish map -o stmap.exr --source-size 4000x3000 --circle 2000,1500,1480 --projection perspective --hfov 100")]
@@ -119,7 +119,7 @@ struct StreamArgs {
     dual: DualArgs,
 }
 
-/// The lens and the view: the options `correct`, `map` and `stream` share (SPEC §7-§9).
+/// The lens and the view: the options `correct`, `map` and `stream` share (geometry.md §7-§9).
 #[derive(clap::Args)]
 struct ChainArgs {
     /// The model of an ideal lens.
@@ -163,7 +163,7 @@ struct ChainArgs {
     roll: f64,
 }
 
-/// How the fisheye picture is sampled (SPEC §10): the options `correct` and `stream` share
+/// How the fisheye picture is sampled (geometry.md §10): the options `correct` and `stream` share
 /// besides the chain.
 #[derive(clap::Args)]
 struct SamplingArgs {
@@ -215,7 +215,7 @@ impl ChainArgs {
         Ok((self.lens_choice(180.0)?, view))
     }
 
-    /// A dual frame's calibrated lenses (SPEC §11): `--calib FRONT --calib BACK` (with no
+    /// A dual frame's calibrated lenses (geometry.md §11): `--calib FRONT --calib BACK` (with no
     /// --camera or two), or one kalibr camchain with `--camera FRONT --camera BACK`; `None`
     /// for ideal lenses. --fov (default 190) limits each.
     fn dual_calibrations(&self) -> anyhow::Result<Option<(LensChoice, LensChoice)>> {
@@ -282,7 +282,7 @@ impl ChainArgs {
     }
 }
 
-/// A dual-fisheye frame (SPEC §11): the options `correct` and `stream` share.
+/// A dual-fisheye frame (geometry.md §11): the options `correct` and `stream` share.
 #[derive(clap::Args)]
 struct DualArgs {
     /// The frame holds two lenses side by side, back to back (a 360° camera): the left half
@@ -338,7 +338,7 @@ impl DualArgs {
             Some((front, back)) => (front, setup::DualLenses::Calibrated(back)),
             None => (chain.lens_choice(DUAL_FOV)?, setup::DualLenses::Ideal(self.circles)),
         };
-        // Out of range is a usage error (SPEC §9): the overlap is the smaller lens's field of
+        // Out of range is a usage error (geometry.md §9): the overlap is the smaller lens's field of
         // view past 180°, given by --fov or by the pair's calibration files.
         let alpha = lens.fov().min(lenses.back(&lens).fov());
         setup::blend_width(self.blend, alpha).map_err(|e| usage(&e.to_string()))?;
@@ -440,7 +440,7 @@ struct SynthArgs {
     /// Gray level (0-255) of the canvas around the circle.
     #[arg(long, value_name = "LEVEL", default_value_t = 0)]
     surround: u8,
-    /// A dual-fisheye frame (SPEC §11): two lenses of --fov back to back, side by side, each
+    /// A dual-fisheye frame (geometry.md §11): two lenses of --fov back to back, side by side, each
     /// circle centred in its half and touching its shorter side.
     #[arg(long, conflicts_with_all = ["circle", "dark_floor", "vignette", "noise"])]
     dual: bool,
@@ -732,7 +732,7 @@ fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
     batch(&job, &remapper, &a.inputs, &a.output)
 }
 
-/// A dual-fisheye lens's default field of view (SPEC §11).
+/// A dual-fisheye lens's default field of view (geometry.md §11).
 const DUAL_FOV: f64 = 190.0;
 
 /// The largest still output side: pictures larger than one texture are done in tiles, so the

@@ -1,5 +1,5 @@
 //! Interleaved pixel data shared by the CPU reference and the GPU path: the channel types
-//! (8 and 16 bits) and a borrowed view with SPEC §4's samplers.
+//! (8 and 16 bits) and a borrowed view with geometry.md §4's samplers.
 
 use glam::DVec2;
 use wgpu::WriteOnly;
@@ -48,7 +48,7 @@ impl<T: Channel> View<'_, T> {
         self.data[(j * self.width as usize + i) * self.channels + ch].into()
     }
 
-    /// SPEC §4 sampling of channel `ch` at continuous position `p` (edges clamp).
+    /// geometry.md §4 sampling of channel `ch` at continuous position `p` (edges clamp).
     pub fn sample(&self, p: DVec2, ch: usize, interp: Interp) -> f64 {
         match interp {
             Interp::Nearest => self.texel(p.x.floor() as i64, p.y.floor() as i64, ch),

@@ -1,4 +1,4 @@
-//! The f64 CPU reference renderer: SPEC §3 and §7-§9's chain through [`Mapping`] and SPEC §4's samplers,
+//! The f64 CPU reference renderer: geometry.md §3 and §7-§9's chain through [`Mapping`] and geometry.md §4's samplers,
 //! pixel by pixel. It is slow and plain on purpose; the GPU result is tested against it.
 
 use glam::DVec2;
@@ -54,7 +54,7 @@ pub fn render_plane<T: Channel>(src: View<'_, T>, mapping: &Mapping, interp: imp
     let (w, h) = out_size;
     let mut out = vec![fill; w as usize * h as usize * src.channels];
     // The chain for output plane position c: the source position in plane coordinates, or
-    // none (no direction, past the lens's field, outside the picture: SPEC §8).
+    // none (no direction, past the lens's field, outside the picture: geometry.md §8).
     let source = |c: DVec2| -> Option<DVec2> {
         let q = (mapping.source_position(c * scale + offset)? - offset) / scale;
         let inside = q.x >= 0.0 && q.y >= 0.0 && q.x <= f64::from(src.width) && q.y <= f64::from(src.height);
@@ -78,7 +78,7 @@ pub fn render_plane<T: Channel>(src: View<'_, T>, mapping: &Mapping, interp: imp
 }
 
 /// The value at source `q` from `plain` (a rounded plain sample at a source position): the
-/// plain sample, or with an antialiasing `grid` (SPEC §10) the kernel averaged over the
+/// plain sample, or with an antialiasing `grid` (geometry.md §10) the kernel averaged over the
 /// pixel's footprint, each sub-sample rounded as a plain sample is, the mean rounded once more
 /// (as the shader).
 fn value<T: Channel>(plain: impl Fn(DVec2) -> T, q: DVec2, grid: Option<(DVec2, DVec2, (u32, u32))>) -> T {
@@ -111,7 +111,7 @@ fn footprint(source: &impl Fn(DVec2) -> Option<DVec2>, c: DVec2, q: DVec2) -> (D
     (jx, jy, (n(jx), n(jy)))
 }
 
-/// SPEC §11: a dual-fisheye frame, each lens sampled in its own half (a copy of it, so that its
+/// geometry.md §11: a dual-fisheye frame, each lens sampled in its own half (a copy of it, so that its
 /// kernel clamps at the middle), with the lenses' exposure gains where there are some
 /// ([`crate::geometry::gained`], about the plane's `fill`), the two plain samples blended
 /// by the front lens's weight and rounded once more (as the shader's `dual_remap8` and

@@ -1,4 +1,4 @@
-//! From the command line's lens and view options (SPEC §7-§9) to a checked [`Mapping`]: ranges,
+//! From the command line's lens and view options (geometry.md §7-§9) to a checked [`Mapping`]: ranges,
 //! defaults (spans, sizes) and the calibration's scaling to the picture, in one place that
 //! `correct`, `stream` and `bench` share.
 
@@ -27,7 +27,7 @@ pub enum LensChoice {
     },
 }
 
-/// The view as the user gave it (angles in degrees; `None` for the defaults of SPEC §9).
+/// The view as the user gave it (angles in degrees; `None` for the defaults of geometry.md §9).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ViewChoice {
     /// `--projection`.
@@ -75,7 +75,7 @@ impl LensChoice {
     }
 
     /// The field of view in radians: `--fov` for an ideal lens; a calibrated lens's
-    /// `min(2·theta_max, 360°)` (SPEC §8; its fold does not move when the file is scaled to a
+    /// `min(2·theta_max, 360°)` (geometry.md §8; its fold does not move when the file is scaled to a
     /// picture), within `--fov` where that is given.
     pub fn fov(&self) -> f64 {
         match self {
@@ -180,7 +180,7 @@ impl ViewChoice {
         Ok(())
     }
 
-    /// The view for `lens` (field of view α) on a `width × height` source: SPEC §9's default
+    /// The view for `lens` (field of view α) on a `width × height` source: geometry.md §9's default
     /// spans and sizes.
     pub fn view(&self, lens: &Lens, width: u32, height: u32) -> Result<View, ParamError> {
         self.check()?;
@@ -215,7 +215,7 @@ impl ViewChoice {
     }
 }
 
-/// A dual-fisheye frame's options (SPEC §11) besides the lens and the view.
+/// A dual-fisheye frame's options (geometry.md §11) besides the lens and the view.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct DualChoice {
     /// `--back-rotation`: yaw, pitch, roll of the back lens from back to back, degrees.
@@ -230,7 +230,7 @@ pub struct DualChoice {
     pub match_exposure: bool,
 }
 
-/// How a dual-fisheye frame's two lenses are given (SPEC §11).
+/// How a dual-fisheye frame's two lenses are given (geometry.md §11).
 #[derive(Debug, Clone, PartialEq)]
 pub enum DualLenses {
     /// Ideal lenses of the command's `--lens` and `--fov`, with their circles (front, back;
@@ -267,7 +267,7 @@ pub fn blend_width(blend_deg: Option<f64>, alpha: f64) -> Result<f64, ParamError
     }
 }
 
-/// The mapping of a dual-fisheye `width × height` frame (SPEC §11): lens `front` in the left
+/// The mapping of a dual-fisheye `width × height` frame (geometry.md §11): lens `front` in the left
 /// half and `back` in the right one, through `view`, whose latlong and cylindrical spans
 /// default to 360° (with a latlong's 180°, `W = 2H`, `H = 2R`). Ideal lenses take `circles`
 /// (frame coordinates); a calibrated one is scaled to its half, the back one's positions moved

@@ -3,7 +3,7 @@
 
 use std::fs;
 use std::io::BufWriter;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use image::{DynamicImage, ImageBuffer, ImageFormat};
 
@@ -363,7 +363,7 @@ pub fn save_as(img: &DynamicImage, path: &Path, format: ImageFormat) -> Result<(
 /// How a picture is written besides its pixels.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Encoding {
-    /// The input's colour profile and EXIF, kept (SPEC §12): the ICC profile in PNG, JPEG and
+    /// The input's colour profile and EXIF, kept (geometry.md §12): the ICC profile in PNG, JPEG and
     /// TIFF, the EXIF in PNG and JPEG.
     pub metadata: decode::Metadata,
     /// JPEG quality, 1-100.
@@ -379,7 +379,7 @@ impl Default for Encoding {
     }
 }
 
-/// SPEC §12's Photo Sphere (GPano) XMP for a latlong output `width × height` spanning `hfov` by
+/// geometry.md §12's Photo Sphere (GPano) XMP for a latlong output `width × height` spanning `hfov` by
 /// `vfov` (radians), centred in the full sphere: viewers that read it open the output as (part
 /// of) a panorama.
 pub fn photo_sphere_xmp(width: u32, height: u32, hfov: f64, vfov: f64) -> String {
@@ -419,7 +419,7 @@ fn insert_xmp(bytes: Vec<u8>, format: ImageFormat, xmp: &str) -> Vec<u8> {
             let mut body = b"iTXt".to_vec();
             body.extend_from_slice(&data);
             chunk.extend_from_slice(&body);
-            chunk.extend_from_slice(&crc32(&body).to_be_bytes());
+            chunk.extend_from_slice(&crc32fast::hash(&body).to_be_bytes());
             [&bytes[..at], &chunk[..], &bytes[at..]].concat()
         }
         ImageFormat::Jpeg if xmp.len() > JPEG_MAX_XMP => {
@@ -440,18 +440,6 @@ fn insert_xmp(bytes: Vec<u8>, format: ImageFormat, xmp: &str) -> Vec<u8> {
         }
         _ => bytes,
     }
-}
-
-/// The CRC-32 of PNG chunks (ISO 3309).
-fn crc32(data: &[u8]) -> u32 {
-    let mut c = !0u32;
-    for &b in data {
-        c ^= u32::from(b);
-        for _ in 0..8 {
-            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
-        }
-    }
-    !c
 }
 
 /// [`save_as`] with the metadata and quality of `enc`.
@@ -530,31 +518,30 @@ fn encode_pixels(img: &DynamicImage, w: &mut (impl std::io::Write + std::io::See
 
 /// Writes a file through `write` by way of a temporary file beside it (registered with
 /// [`crate::interrupt`]), renamed to `path` once `write` succeeded and the data is on
-/// disk; on any failure the temporary file is removed and `path` is untouched.
+/// disk; on any failure the temporary file is removed and `path` is untouched. The file gets
+/// the permissions any new file gets (0666 less the umask), not a temporary file's 0600.
 pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<fs::File>) -> Result<(), Error>,
 ) -> Result<(), Error> {
     let io = |what| move |source| Error::Io { what, path: path.to_owned(), source };
-    let tmp = temp_path(path);
-    let file = {
+    let tmp = {
         let mut c = interrupt::critical();
-        let file = fs::File::create_new(&tmp).map_err(io("cannot create output"))?;
-        c.register(&tmp);
-        file
+        let tmp = temp_file(path).map_err(io("cannot create output"))?;
+        c.register(tmp.path());
+        tmp
     };
+    let name = tmp.path().to_owned();
     let result = (|| {
-        let mut w = BufWriter::new(file);
+        let mut w = BufWriter::new(tmp.reopen().map_err(io("cannot write output"))?);
         write(&mut w)?;
         let file = w.into_inner().map_err(|e| e.into_error()).map_err(io("cannot write output"))?;
         file.sync_all().map_err(io("cannot write output"))
     })();
     let mut c = interrupt::critical();
-    let result = result.and_then(|()| fs::rename(&tmp, path).map_err(io("cannot write output")));
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    c.forget(&tmp);
+    // Persisted (renamed into place), or dropped, which removes it.
+    let result = result.and_then(|()| tmp.persist(path).map(drop).map_err(|e| e.error).map_err(io("cannot write output")));
+    c.forget(&name);
     result
 }
 
@@ -580,19 +567,31 @@ pub fn save(img: &DynamicImage, path: &Path) -> Result<(), Error> {
 /// The longest file name that every common file system takes (ext4, XFS, Btrfs, APFS, NTFS).
 const NAME_MAX: usize = 255;
 
-/// A hidden temporary name beside `path`, unique to this process and call, and no longer than
-/// the final name's limit: a long name is shortened (at a character boundary) to make room.
-fn temp_path(path: &Path) -> PathBuf {
-    use std::sync::atomic::{AtomicU32, Ordering};
-    static COUNT: AtomicU32 = AtomicU32::new(0);
+/// A new hidden temporary file beside `path` (`.NAME.XXXXXX.defish.tmp`, a random part
+/// making it unique), its name no longer than the final name's limit: a long name is shortened
+/// (at a character boundary) to make room.
+fn temp_file(path: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+    const SUFFIX: &str = ".defish.tmp";
+    const RANDOM: usize = 8;
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tail = format!(".defish-{}-{}.tmp", std::process::id(), COUNT.fetch_add(1, Ordering::Relaxed));
-    let room = NAME_MAX.saturating_sub(tail.len() + 1);
+    let room = NAME_MAX.saturating_sub(1 + 1 + RANDOM + SUFFIX.len());
     let mut keep = name.len().min(room);
     while !name.is_char_boundary(keep) {
         keep -= 1;
     }
-    path.with_file_name(format!(".{}{tail}", &name[..keep]))
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let prefix = format!(".{}.", &name[..keep]);
+    let mut b = tempfile::Builder::new();
+    b.prefix(&prefix).suffix(SUFFIX).rand_bytes(RANDOM);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        b.permissions(fs::Permissions::from_mode(0o666));
+    }
+    b.tempfile_in(dir)
 }
 
 #[cfg(test)]
@@ -619,15 +618,33 @@ mod tests {
 
     #[test]
     fn temporary_names_fit_where_the_name_fits() {
+        let dir = tempfile::tempdir().unwrap();
         for len in [1, 100, 200, 236, 245, 255] {
             let name = format!("{}.png", "é".repeat(len / 2)); // two bytes a character
             let name = &name[..name.len().min(255)];
-            let t = temp_path(&Path::new("/tmp").join(name));
-            let t = t.file_name().unwrap().to_str().unwrap();
+            let t = temp_file(&dir.path().join(name)).unwrap();
+            let t = t.path().file_name().unwrap().to_str().unwrap().to_owned();
             assert!(t.len() <= 255, "{} bytes for a name of {}", t.len(), name.len());
             assert!(t.starts_with('.') && t.ends_with(".tmp"), "{t}");
         }
-        let a = temp_path(Path::new("x.png"));
-        assert_ne!(a, temp_path(Path::new("x.png")), "two temporary names in one process");
+        let (a, b) = (temp_file(&dir.path().join("x.png")).unwrap(), temp_file(&dir.path().join("x.png")).unwrap());
+        assert_ne!(a.path(), b.path(), "two temporary names in one process");
+    }
+
+    /// A written file has a new file's permissions (0666 less the umask, as `open` gives),
+    /// not a temporary file's 0600.
+    #[cfg(unix)]
+    #[test]
+    fn written_files_get_the_umask_permissions() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let plain = dir.path().join("plain");
+        fs::File::create(&plain).unwrap();
+        let atomic = dir.path().join("atomic");
+        write_atomic(&atomic, |w| std::io::Write::write_all(w, b"x").map_err(|e| Error::Io { what: "write", path: atomic.clone(), source: e })).unwrap();
+        let mode = |p: &Path| fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode(&atomic), mode(&plain));
+        assert_eq!(fs::read(&atomic).unwrap(), b"x");
+        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 2, "no temporary file left");
     }
 }

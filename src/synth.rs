@@ -1,5 +1,5 @@
 //! Synthetic fisheye pictures: a procedural scene (sky, skyline, tiled floor) seen through the
-//! forward model of SPEC §2, with a known circle. They are the demo input, the benchmark's
+//! forward model of geometry.md §2, with a known circle. They are the demo input, the benchmark's
 //! frames and test content whose true geometry is known exactly.
 
 use std::f64::consts::PI;
@@ -85,7 +85,7 @@ pub fn render(
     })
 }
 
-/// Draws any picture given as a colour (RGB in 0–1) at each position (SPEC §1 coordinates),
+/// Draws any picture given as a colour (RGB in 0–1) at each position (geometry.md §1 coordinates),
 /// 3×3 samples a pixel, so that edges cover pixels partially, as a real sensor integrates
 /// them; 8 bits a channel.
 pub fn draw(width: u32, height: u32, shade: &(dyn Fn(DVec2) -> DVec3 + Sync)) -> RgbImage {
@@ -121,7 +121,7 @@ pub fn draw(width: u32, height: u32, shade: &(dyn Fn(DVec2) -> DVec3 + Sync)) ->
     img
 }
 
-/// A dual-fisheye frame of `scene` (SPEC §11): two equidistant lenses of `fov_deg`, the front
+/// A dual-fisheye frame of `scene` (geometry.md §11): two equidistant lenses of `fov_deg`, the front
 /// one in the left half with circle `front`, the back one in the right half with `back` (frame
 /// coordinates), turned by `back_rotation` from back to back (the back lens sees direction `d`
 /// of the front lens's frame as `back_rotationᵀ · (-x, y, -z)`).

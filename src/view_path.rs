@@ -1,4 +1,4 @@
-//! A virtual camera for streams (`--view-path FILE.csv`, SPEC §12): key frames of the view's
+//! A virtual camera for streams (`--view-path FILE.csv`, geometry.md §12): key frames of the view's
 //! yaw, pitch, roll and horizontal field of view, interpolated linearly between them and held
 //! before the first and after the last.
 

@@ -1,11 +1,11 @@
-//! The `defish correct` command as SPEC §6 fixes it: results against the f64 reference through
+//! The `defish correct` command as geometry.md §6 fixes it: results against the f64 reference through
 //! real files, channels and bit depth kept, and every bad input refused with an `error:` line,
 //! exit status 1 or 2 and no output file left behind.
 
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 use common::{psnr, random_image, rng};
 use defish::geometry::{Circle, Mapping};
@@ -14,17 +14,7 @@ use defish::{reference, synth, Interp};
 use glam::DVec2;
 use image::DynamicImage;
 
-fn defish(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_defish")).args(args).output().expect("run defish")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn p(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
+use common::{defish, p, stderr};
 
 /// Interior PSNR of the CLI's output against the f64 reference rendered from the same input
 /// file: the outside check's measure. Interior = source at least 1 px inside the rim.
@@ -144,7 +134,7 @@ fn samples(img: &DynamicImage) -> Vec<u16> {
     }
 }
 
-/// Runs a failing command and checks SPEC §6's failure contract: exit 1 or 2 as expected, one
+/// Runs a failing command and checks geometry.md §6's failure contract: exit 1 or 2 as expected, one
 /// `error:` line first, no panic, no output file and no temporary file left in the folder.
 fn assert_refused(name: &str, args: &[&str], code: i32, needle: &str, dir: &Path, output: &Path) {
     let before: Vec<PathBuf> = listing(dir);
@@ -307,7 +297,7 @@ fn input_at_the_device_limit_works() {
     assert!(score >= 62.0, "interior PSNR {score:.1} dB (66.3 measured)");
 }
 
-/// `detect --json` prints SPEC §6's object; `--overlay` writes a picture the input's size;
+/// `detect --json` prints geometry.md §6's object; `--overlay` writes a picture the input's size;
 /// `correct` without `--circle` uses the detected circle and says so under `-v`.
 #[test]
 fn detect_command() {
@@ -368,7 +358,7 @@ fn detect_command() {
     assert!(!dir.path().join("no.png").exists());
 }
 
-/// `defish bench --json` writes one object a case with the fields SPEC §6 and the issue name,
+/// `defish bench --json` writes one object a case with the fields geometry.md §6 and the bench case names,
 /// and `--plot` an SVG; small sizes keep it quick.
 #[test]
 fn bench_writes_json_and_plot() {

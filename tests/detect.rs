@@ -1,6 +1,8 @@
-//! Circle detection (SPEC §5) on fisheye pictures drawn through the forward model with a known
+//! Circle detection (geometry.md §5) on fisheye pictures drawn through the forward model with a known
 //! circle: exact where the input is exact, statistical (several seeds, a bound on the worst)
 //! where noise is involved, and a refusal where there is no circle.
+
+mod common;
 
 use defish::detect::{detect, Detection, NoCircle};
 use defish::geometry::Circle;
@@ -272,15 +274,10 @@ fn more_scan_frames_help_the_seed() {
     assert!(worst < 0.5, "seed centre error with M = {ROTATIONS}: {table:?}");
 }
 
-/// The real photographs in ../shared/fixtures/real (skipped where the folder is absent; their
-/// licences keep them out of the repository).
+/// A real photograph of ../shared/fixtures/real (skipped where the folder is absent, failing in
+/// CI; their licences keep them out of the repository).
 fn fixture(name: &str) -> Option<DynamicImage> {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/real").join(name);
-    if !path.exists() {
-        eprintln!("skipped: {} is absent", path.display());
-        return None;
-    }
-    Some(image::open(&path).unwrap())
+    Some(image::open(common::fixtures("real")?.join(name)).unwrap())
 }
 
 /// The real frames of `../shared/fixtures/real-more` (stereo pair, 190° lens, the 180° room
@@ -295,12 +292,7 @@ fn fixture(name: &str) -> Option<DynamicImage> {
 /// threshold value, and frame 3's centre 6.9 px low.)
 #[test]
 fn real_frames_of_six_cameras() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/real-more");
-    if !dir.exists() {
-        assert!(std::env::var_os("CI").is_none(), "CI has the fixtures");
-        eprintln!("skipped: {} is absent", dir.display());
-        return;
-    }
+    let Some(dir) = common::fixtures("real-more") else { return };
     let cases: &[(&str, (f64, f64, f64), f64)] = &[
         ("kb_stereo_left2_960x600.jpg", (471.2, 307.8, 384.5), 0.0),
         ("kb_stereo_left3_960x600.jpg", (471.2, 307.8, 384.4), 0.0),
@@ -390,7 +382,7 @@ fn real_chessboard_photo() {
     assert!((285.0..=295.0).contains(&c.radius), "chessboard: {c:?}");
 }
 
-// ---- Real-lens rims (issue 17): housing rings, one-sided soft rims, ellipses, corner arcs ----
+// ---- Real-lens rims: housing rings, one-sided soft rims, ellipses, corner arcs ----
 
 /// The scene through an equidistant lens whose picture fills `c`.
 fn picture(c: &Circle, fov_deg: f64, p: DVec2) -> DVec3 {

@@ -1,4 +1,4 @@
-//! Dual-fisheye frames (SPEC §11): two 190° lenses back to back rendered from one scene, the
+//! Dual-fisheye frames (geometry.md §11): two 190° lenses back to back rendered from one scene, the
 //! back lens turned by a known small rotation, corrected into the whole sphere.
 
 use defish::geometry::{Circle, Mapping};
@@ -82,7 +82,7 @@ fn the_sphere_matches_the_scene_with_the_rotation() {
     let unturned = defish::still::correct(gpu, &img, &square, Interp::Bilinear).unwrap().to_rgb8();
     let (sphere0, seam0) = against_truth(&unturned, &square);
     eprintln!("with the rotation: sphere {sphere:.1} dB, seam {seam:.1} dB; without: sphere {sphere0:.1} dB, seam {seam0:.1} dB");
-    // Measured 57.6 and 56.1 dB (the issue asks 45); without the rotation 41.1 and 42.0.
+    // Measured 57.6 and 56.1 dB (the bar is 45); without the rotation 41.1 and 42.0.
     assert!(sphere >= 54.0 && seam >= 53.0, "sphere {sphere:.1} dB, seam {seam:.1} dB");
     assert!(seam0 < seam - 10.0, "without the rotation the seam is {seam0:.1} dB against {seam:.1}");
 }
@@ -248,7 +248,7 @@ fn antialiasing_a_dual_frame() {
         let [(plain, plain_seam), (aa, aa_seam)] = scores[..] else { unreachable!() };
         eprintln!("{interp:?}: plain {plain:.1} dB (seam {plain_seam:.1}), antialiased {aa:.1} dB (seam {aa_seam:.1})");
         // Measured: bilinear 19.7 -> 44.5 dB (seam 20.5 -> 39.2), bicubic 18.5 -> 48.3 (19.4 ->
-        // 43.1); the issue asks a gain of 8.
+        // 43.1); the bar is a gain of 8.
         assert!(aa - plain >= 22.0 && aa_seam - plain_seam >= 16.0, "{interp:?}: plain {plain:.1}/{plain_seam:.1}, antialiased {aa:.1}/{aa_seam:.1}");
     }
 }
@@ -363,12 +363,8 @@ fn calibrated_lenses_of_a_dual_frame() {
 /// samples in each of these views.
 #[test]
 fn a_calibrated_pair_streams_as_it_corrects() {
-    let chain = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/real/kb_tumvi_camchain-imucam-imucalib.yaml");
-    if !chain.exists() {
-        assert!(std::env::var_os("CI").is_none(), "CI has the fixtures");
-        eprintln!("skipped: no fixtures");
-        return;
-    }
+    let Some(real) = common::fixtures("real") else { return };
+    let chain = real.join("kb_tumvi_camchain-imucam-imucalib.yaml");
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("pair.png");
     assert!(defish(&["synth", input.to_str().unwrap(), "--canvas", "1024x512", "--dual", "--fov", "190"]).status.success());
@@ -396,11 +392,9 @@ fn a_calibrated_pair_streams_as_it_corrects() {
     }
 }
 
-fn defish(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_defish")).args(args).output().unwrap()
-}
+use common::defish;
 
-/// `map --dual` (SPEC §12 with §11): each pixel's source is the lens whose polar angle is the
+/// `map --dual` (geometry.md §12 with §11): each pixel's source is the lens whose polar angle is the
 /// smaller, the f64 chain's within 0.005 px, its coverage the chain's; applied to the frame
 /// with bilinear sampling it gives `correct --dual --blend 0` (a hard seam) but for the
 /// kernels at the middle line (the map's user samples the whole frame, defish each half);

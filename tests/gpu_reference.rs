@@ -1,4 +1,4 @@
-//! The GPU shader against the f64 CPU reference (SPEC §3–4) on random fisheye content, random
+//! The GPU shader against the f64 CPU reference (geometry.md §3–4) on random fisheye content, random
 //! circles, fields of view (90°–270°) and output sizes.
 
 mod common;
@@ -295,7 +295,7 @@ fn planes_match_reference() {
             within += usize::from(g.abs_diff(e) <= 1);
             let (col, row) = (k as u32 % spec.out_width, k as u32 / spec.out_width);
             let frame = (DVec2::new(f64::from(col), f64::from(row)) + 0.5) * to64(scale) + to64(offset);
-            // Clear of the rim and of the plane's edges (SPEC §8: no source outside the picture).
+            // Clear of the rim and of the plane's edges (geometry.md §8: no source outside the picture).
             let clear_of_edges = m.source_position(frame).is_none_or(|p| {
                 let q = (p - to64(offset)) / to64(scale);
                 q.x.min(q.y).min(f64::from(spec.width) - q.x).min(f64::from(spec.height) - q.y).abs() > 1e-2
@@ -486,7 +486,7 @@ fn staged_queued_and_banded_transfers_agree() {
     }
 }
 
-/// Bicubic and Lanczos-3 (SPEC §10) against their f64 twins, case by case, 8 bits on each of
+/// Bicubic and Lanczos-3 (geometry.md §10) against their f64 twins, case by case, 8 bits on each of
 /// the three routes in turn and 16 bits: within one level (257 at 16 bits) on all but
 /// [`misses_allowed`] pixels, never more than 1 (8-bit, 514 at 16 bits) off inside the circle,
 /// identical on ≥ 98 % of the pixels of every 8-bit case (99.3-100 % measured), 16 bits carried.

@@ -1,4 +1,4 @@
-//! Hostile and careless input (issue 18): absurd headers refused from the header within a
+//! Hostile and careless input: absurd headers refused from the header within a
 //! memory bound, pictures cut short refused, signals that stop cleanly, no command writing onto
 //! its input, long names, standard input and pipes, y4m header errors that name their field,
 //! options range-checked at parse time; and fuzzing of the picture, y4m header and calibration
@@ -19,27 +19,11 @@ use defish::synth;
 use image::DynamicImage;
 use proptest::prelude::*;
 
-/// The binary under test; `DEFISH_BIN` points these tests at another build (an older one, to
-/// see each test fail where the fault it guards is present).
-fn bin() -> String {
-    std::env::var("DEFISH_BIN").unwrap_or_else(|_| env!("CARGO_BIN_EXE_defish").to_owned())
-}
-
-fn defish(args: &[&str]) -> Output {
-    Command::new(bin()).args(args).output().expect("run defish")
-}
-
-fn defish_in(args: &[&str], input: &[u8]) -> Output {
-    common::run(&bin(), args, input)
-}
-
 fn err(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-fn p(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
+use common::{bin, defish, defish_in, p};
 
 /// Exit status `code`, one `error:` line first that contains every needle, no panic.
 fn refused(name: &str, o: &Output, code: i32, needles: &[&str]) {
@@ -58,23 +42,12 @@ fn listing(dir: &Path) -> Vec<PathBuf> {
     v
 }
 
-fn crc32(data: &[u8]) -> u32 {
-    let mut c = !0u32;
-    for &b in data {
-        c ^= u32::from(b);
-        for _ in 0..8 {
-            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
-        }
-    }
-    !c
-}
-
 fn png_chunk(out: &mut Vec<u8>, kind: &[u8], data: &[u8]) {
     out.extend((data.len() as u32).to_be_bytes());
     let mut body = kind.to_vec();
     body.extend_from_slice(data);
     out.extend(&body);
-    out.extend(crc32(&body).to_be_bytes());
+    out.extend(crc32fast::hash(&body).to_be_bytes());
 }
 
 /// A PNG whose header claims `w × h` RGB pixels, with one short IDAT chunk: a few dozen bytes.

@@ -1,4 +1,4 @@
-//! Sampling quality (SPEC §10): how close each kernel comes to the truth when the remap
+//! Sampling quality (geometry.md §10): how close each kernel comes to the truth when the remap
 //! enlarges, on a band-limited test signal whose value at any source position is known.
 
 mod common;
@@ -56,7 +56,7 @@ fn enlarge_scores() -> Vec<(Interp, f64)> {
 
 /// Enlarging 4x a smooth signal: bicubic is at least 13 dB closer to the truth than bilinear,
 /// and Lanczos-3 at least 2.5 dB closer than bicubic (measured 42.5, 57.8 and 61.2 dB: gains
-/// of 15.3 and 3.4 dB, above the issue's targets of 3.5 and 1.5).
+/// of 15.3 and 3.4 dB, above the bars of 3.5 and 1.5).
 #[test]
 fn wider_kernels_enlarge_closer_to_the_truth() {
     let s = enlarge_scores();
@@ -153,7 +153,7 @@ fn score(s: &Shrunk, sampling: defish::Sampling) -> (f64, Vec<u16>) {
 }
 
 /// Shrinking 8x a signal finer than the output: `--antialias` comes at least 24 dB closer to the
-/// box-filtered truth than the plain kernel, with bilinear and bicubic (the issue asks 8);
+/// box-filtered truth than the plain kernel, with bilinear and bicubic (the bar is 8);
 /// where nothing shrinks (the identity, an enlarging view) it gives the plain kernel's bytes.
 #[test]
 fn antialiasing_averages_out_detail_finer_than_the_output() {

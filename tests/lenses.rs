@@ -1,12 +1,10 @@
-//! Any lens to any view (SPEC §7-§9) on the GPU against the f64 reference: every ideal lens
+//! Any lens to any view (geometry.md §7-§9) on the GPU against the f64 reference: every ideal lens
 //! through a turned perspective view, every projection, every calibrated model (a scaled
 //! calibration and a folding polynomial included), on every route; the fill where there is no
 //! source; and the command line's options and errors.
 
 mod common;
 
-use std::path::Path;
-use std::process::Command;
 
 use common::{gpu, psnr, random_image, rng};
 use defish::geometry::{Circle, Mapping};
@@ -186,7 +184,7 @@ fn calibrated_lenses() {
     }
 }
 
-/// SPEC §8's last rule: where the circle is cut by the picture's edge, the output beyond it is
+/// geometry.md §8's last rule: where the circle is cut by the picture's edge, the output beyond it is
 /// the fill (transparent), not the edge pixel smeared outward.
 #[test]
 fn outside_the_picture_is_fill() {
@@ -210,9 +208,7 @@ fn default_view_is_the_papers() {
     assert!((m.view.hfov - 185f64.to_radians()).abs() < 1e-15);
 }
 
-fn defish(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_defish")).args(args).output().unwrap()
-}
+use common::defish;
 
 /// The command line: bad combinations are usage errors (exit 2) naming the option; calibration
 /// files with a missing field or another aspect ratio are errors (exit 1) naming the file and
@@ -271,13 +267,8 @@ fn command_line_lenses_and_views() {
 /// picture's own depth (8 or 16 bits): the PSNR over the output pixels whose source is at
 /// least a pixel inside the picture. `None` where the fixtures are absent.
 fn real_calibrated(photo: &str, calib: &str, hfov: f64, ypr: [f64; 3], size: (u32, u32)) -> Option<f64> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/real");
+    let dir = common::fixtures("real")?;
     let (photo, calib) = (dir.join(photo), dir.join(calib));
-    if !photo.exists() {
-        assert!(std::env::var_os("CI").is_none(), "CI has the fixtures");
-        eprintln!("skipped: no fixtures");
-        return None;
-    }
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out.png");
     let (p, c, o) = (photo.to_str().unwrap(), calib.to_str().unwrap(), out.to_str().unwrap());

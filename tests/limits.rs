@@ -14,17 +14,7 @@ use defish::geometry::Circle;
 use defish::synth;
 use image::{DynamicImage, ImageEncoder};
 
-fn bin() -> String {
-    std::env::var("DEFISH_BIN").unwrap_or_else(|_| env!("CARGO_BIN_EXE_defish").to_owned())
-}
-
-fn defish(args: &[&str]) -> Output {
-    Command::new(bin()).args(args).output().expect("run defish")
-}
-
-fn p(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
+use common::{bin, defish, p};
 
 fn err(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

@@ -1,22 +1,15 @@
-//! Stills as photographers use them (SPEC §12): the colour profile and EXIF kept, the EXIF
+//! Stills as photographers use them (geometry.md §12): the colour profile and EXIF kept, the EXIF
 //! orientation applied on reading and reset to 1, the JPEG quality chosen.
 
 use std::io::Cursor;
 use std::path::Path;
-use std::process::Command;
 
 use defish::geometry::Circle;
 
 mod common;
 use image::{DynamicImage, ImageDecoder, ImageEncoder};
 
-fn defish(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_defish")).args(args).output().unwrap()
-}
-
-fn p(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
+use common::{defish, p};
 
 /// A made-up ICC profile: the bytes are carried, not interpreted.
 fn icc() -> Vec<u8> {
@@ -132,7 +125,7 @@ fn gpano(xmp: &str, field: &str) -> Option<u64> {
     xmp[at..].split('"').next()?.parse().ok()
 }
 
-/// Latlong outputs carry SPEC §12's Photo Sphere XMP, in PNG and JPEG, and still decode; a
+/// Latlong outputs carry geometry.md §12's Photo Sphere XMP, in PNG and JPEG, and still decode; a
 /// 180° lens into 360 x 180 px: the full panorama 720 x 180, the crop centred at 180, 0; a
 /// 120° x 90° latlong: 1080 x 360 with the crop at 360, 135. Perspective outputs carry none.
 #[test]
@@ -165,7 +158,7 @@ fn latlong_outputs_are_photo_spheres() {
     }
 }
 
-/// A batch (SPEC §12): mixed PNG, JPEG and TIFF inputs with one broken file are written into
+/// A batch (geometry.md §12): mixed PNG, JPEG and TIFF inputs with one broken file are written into
 /// the folder under their own names, each equal to the one-by-one output; the broken one is
 /// named, and the exit status is 1. `--same-circle` gives every file the first one's circle.
 #[test]
@@ -251,7 +244,7 @@ fn a_batch_needs_a_folder() {
     }
 }
 
-/// `defish map` (SPEC §12): the STMap's positions are the f64 chain's within 0.02 px (a
+/// `defish map` (geometry.md §12): the STMap's positions are the f64 chain's within 0.02 px (a
 /// turned perspective view of an equisolid lens, and a latlong one), its coverage channel is
 /// 1 where the chain has a source, the EXR holds the TIFF's values, and applying it with
 /// bilinear sampling gives what `correct` gives.
@@ -312,11 +305,11 @@ fn the_stmap_is_the_chain() {
         let total = (map.width() * map.height()) as usize;
         assert!(covered > total / 3, "{projection_name}: {covered} of {total} covered");
         eprintln!("{projection_name}: positions within {worst:.4} px of the f64 chain, coverage differs on {disagree} pixels");
-        // Measured 0.0005 px (f32 against f64); SPEC's users need 0.02.
+        // Measured 0.0005 px (f32 against f64); our users need 0.02.
         assert!(worst < 0.005, "{projection_name}: positions {worst} px from the f64 chain");
         assert!(disagree <= 4, "{projection_name}: coverage differs on {disagree} pixels");
 
-        // The map applied with bilinear sampling (SPEC §4) against `correct`.
+        // The map applied with bilinear sampling (geometry.md §4) against `correct`.
         let input = dir.path().join("in.png");
         let img: DynamicImage = defish::synth::fisheye(w, h, &circle, 190.0).into();
         img.to_rgb8().save(&input).unwrap();
@@ -343,7 +336,7 @@ fn the_stmap_is_the_chain() {
     }
 }
 
-/// A picture done in tiles (SPEC §12, any size) equals the untiled one: tiles of 96 px, far
+/// A picture done in tiles (geometry.md §12, any size) equals the untiled one: tiles of 96 px, far
 /// smaller than the picture and the output, with every kernel, antialiasing, 8 and 16 bits,
 /// gray, RGB and RGBA, and a turned perspective view besides latlong.
 #[test]

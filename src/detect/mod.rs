@@ -1,4 +1,4 @@
-//! Automatic image-circle detection on the CPU (SPEC §5, the paper's section 2), made robust.
+//! Automatic image-circle detection on the CPU (geometry.md §5, the paper's section 2), made robust.
 //!
 //! 1. **Surround.** The four corner patches of a fisheye picture lie outside the circle; the
 //!    uniform ones give the surround colour (black, or white, or anything flat) and its noise.
@@ -64,7 +64,7 @@ const MIN_CONFIDENCE: f64 = 0.3;
 /// A detected image circle with the evidence for it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Detection {
-    /// The circle, SPEC §1 coordinates.
+    /// The circle, geometry.md §1 coordinates.
     pub circle: Circle,
     /// The fraction of the rim rays inside the frame whose rim point supports the fit.
     pub confidence: f64,
@@ -125,7 +125,7 @@ pub fn tangent_seed(img: &DynamicImage, rotations: usize) -> Result<Circle, NoCi
     seed_of(&binarise(&px)?, rotations.max(1))
 }
 
-/// The image circles of a dual-fisheye frame (SPEC §11): [`detect`] in the left half (the front
+/// The image circles of a dual-fisheye frame (geometry.md §11): [`detect`] in the left half (the front
 /// lens) and in the right half (the back lens), both in the frame's coordinates; on failure,
 /// which half (`true` for the back) and why.
 pub fn detect_dual(img: &DynamicImage) -> Result<(Detection, Detection), (bool, NoCircle)> {

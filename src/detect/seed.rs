@@ -49,7 +49,7 @@ fn tangent_estimate(region: &[bool], coarse: &Coarse, rotations: usize) -> Optio
             }
         }
         // A tangent touches the disc at the outer edge of its outermost pixel, half a pixel
-        // beyond that pixel's centre (for θ = 0 this is SPEC §5's x2 + 1 and x1).
+        // beyond that pixel's centre (for θ = 0 this is geometry.md §5's x2 + 1 and x1).
         hi.0 += 0.5 * f;
         lo.0 -= 0.5 * f;
         if !on_frame(hi.1 .0, hi.1 .1) {

@@ -13,6 +13,13 @@
 //! - `timing.rs`: stage times on the host's clock and GPU timestamps.
 
 mod bindings;
+/// The codes by which the shader tells kernels, lens models and projections apart (its
+/// `INTERP`, `LENS` and `PROJECTION` pipeline constants): one table each, a code being its
+/// name's place in the table. `build.rs` writes the WGSL constants from these tables into the
+/// remap module (`const LENS_OCAM: u32 = 6u;` ...), and the host looks codes up by name with
+/// [`codes::code`], so that the two sides cannot disagree, and a name missing from a table does not
+/// compile. Its file is included by `build.rs` too: it holds nothing but the tables.
+pub mod codes;
 mod context;
 mod pipelines;
 mod specialize;
@@ -50,8 +57,9 @@ pub const FIXED_POINT_WGSL: &str = include_str!("../../shaders/fixed_point.wgsl"
 /// The WGSL files of the remap shader, in the order they are put together: the fixed-point
 /// sampling, the shared declarations, the projections, the lenses, the chain and samplers, then
 /// one file a route with its entry points.
-pub const REMAP_FILES: [(&str, &str); 9] = [
+pub const REMAP_FILES: [(&str, &str); 10] = [
     ("shaders/fixed_point.wgsl", include_str!("../../shaders/fixed_point.wgsl")),
+    ("codes.wgsl (generated from src/gpu/codes.rs)", include_str!(concat!(env!("OUT_DIR"), "/codes.wgsl"))),
     ("shaders/params.wgsl", include_str!("../../shaders/params.wgsl")),
     ("shaders/projection.wgsl", include_str!("../../shaders/projection.wgsl")),
     ("shaders/lens.wgsl", include_str!("../../shaders/lens.wgsl")),
@@ -65,6 +73,8 @@ pub const REMAP_FILES: [(&str, &str); 9] = [
 /// The WGSL source of the remap shader: [`REMAP_FILES`] one after the other.
 pub const REMAP_WGSL: &str = concat!(
     include_str!("../../shaders/fixed_point.wgsl"),
+    "\n",
+    include_str!(concat!(env!("OUT_DIR"), "/codes.wgsl")),
     "\n",
     include_str!("../../shaders/params.wgsl"),
     "\n",

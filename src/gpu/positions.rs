@@ -11,7 +11,7 @@ const POSITIONS_BAND_BYTES: u64 = 32 << 20;
 impl Remapper {
     /// The source position of each output pixel of plane `spec` through `mapping`, row by row
     /// (`spec.out_width × spec.out_height`, from the window's output origin where it has one),
-    /// in the whole source plane's continuous coordinates (SPEC §1), or `None` where the pixel
+    /// in the whole source plane's continuous coordinates (geometry.md §1), or `None` where the pixel
     /// has no source. The format, fill and source origin of `spec` play no part.
     /// (The chain runs in the planes' coordinates; only sampling moves into the source's.)
     pub fn source_positions(&self, mapping: &Mapping, spec: &PlaneSpec) -> Result<Vec<Option<[f32; 2]>>, Error> {

@@ -6,35 +6,36 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{UVec4, Vec4};
 
-use super::PlaneSpec;
+use super::{codes, PlaneSpec};
 use crate::geometry::Mapping;
 use crate::model::{Ideal, Lens, Model, Projection};
 
 /// The most OCamCalib `invpol` terms the uniform block holds.
 pub const MAX_INVPOL: usize = 16;
 
-/// The shader's code of a lens model (the `LENS` pipeline constant). Keep in sync with the
-/// `LENS_*` constants of shaders/params.wgsl.
+/// The shader's code of a lens model (the `LENS` pipeline constant; the table is
+/// [`codes::LENS`]).
 pub fn lens_code(lens: &Lens) -> u32 {
     match lens {
-        Lens::Ideal { kind: Ideal::Equidistant, .. } => 0,
-        Lens::Ideal { kind: Ideal::Equisolid, .. } => 1,
-        Lens::Ideal { kind: Ideal::Stereographic, .. } => 2,
-        Lens::Ideal { kind: Ideal::Orthographic, .. } => 3,
-        Lens::Calibrated { model: Model::KannalaBrandt { .. }, .. } => 4,
-        Lens::Calibrated { model: Model::DoubleSphere { .. }, .. } => 5,
-        Lens::Calibrated { model: Model::Ocam { .. }, .. } => 6,
+        Lens::Ideal { kind: Ideal::Equidistant, .. } => const { codes::code(&codes::LENS, "LENS_EQUIDISTANT") },
+        Lens::Ideal { kind: Ideal::Equisolid, .. } => const { codes::code(&codes::LENS, "LENS_EQUISOLID") },
+        Lens::Ideal { kind: Ideal::Stereographic, .. } => const { codes::code(&codes::LENS, "LENS_STEREOGRAPHIC") },
+        Lens::Ideal { kind: Ideal::Orthographic, .. } => const { codes::code(&codes::LENS, "LENS_ORTHOGRAPHIC") },
+        Lens::Calibrated { model: Model::KannalaBrandt { .. }, .. } => const { codes::code(&codes::LENS, "LENS_KANNALA_BRANDT") },
+        Lens::Calibrated { model: Model::DoubleSphere { .. }, .. } => const { codes::code(&codes::LENS, "LENS_DOUBLE_SPHERE") },
+        Lens::Calibrated { model: Model::Ocam { .. }, .. } => const { codes::code(&codes::LENS, "LENS_OCAM") },
     }
 }
 
-/// The shader's code of an output projection (the `PROJECTION` pipeline constant).
+/// The shader's code of an output projection (the `PROJECTION` pipeline constant; the table
+/// is [`codes::PROJECTION`]).
 pub fn projection_code(p: Projection) -> u32 {
     match p {
-        Projection::Latlong => 0,
-        Projection::Perspective => 1,
-        Projection::Cylindrical => 2,
-        Projection::Stereographic => 3,
-        Projection::Fisheye => 4,
+        Projection::Latlong => const { codes::code(&codes::PROJECTION, "PROJECTION_LATLONG") },
+        Projection::Perspective => const { codes::code(&codes::PROJECTION, "PROJECTION_PERSPECTIVE") },
+        Projection::Cylindrical => const { codes::code(&codes::PROJECTION, "PROJECTION_CYLINDRICAL") },
+        Projection::Stereographic => const { codes::code(&codes::PROJECTION, "PROJECTION_STEREOGRAPHIC") },
+        Projection::Fisheye => const { codes::code(&codes::PROJECTION, "PROJECTION_FISHEYE") },
     }
 }
 
@@ -175,7 +176,7 @@ fn lens_block(lens: &Lens) -> (Vec4, Vec4, [Vec4; 4]) {
         }
         Lens::Calibrated { model, theta_max } => {
             let t = *theta_max as f32;
-            // Calibration tools' pixel centres are at integers, SPEC's at + 0.5.
+            // Calibration tools' pixel centres are at integers, our at + 0.5.
             let at = |u: f64| (u + 0.5) as f32;
             match model {
                 Model::KannalaBrandt { fx, fy, skew, cx, cy, k } => {

@@ -1,11 +1,11 @@
-//! Lens models in f64 (SPEC §7-§8): where a direction of the camera frame is imaged in the
+//! Lens models in f64 (geometry.md §7-§8): where a direction of the camera frame is imaged in the
 //! source picture, and back. The ideal lenses are given by their image circle and field of
 //! view; calibrated ones by the intrinsics of a calibration file (see [`crate::calib`]).
 //!
-//! Frames: SPEC's camera frame has `+x` right, `+y` up, `+z` along the optical axis. The
+//! Frames: our camera frame has `+x` right, `+y` up, `+z` along the optical axis. The
 //! calibration tools' frames have `y` down: `(X, Y, Z) = (x, -y, z)` (OpenCV, kalibr), and
-//! OCamCalib's is `(X, Y, Z) = (-y, x, -z)`. Their pixel centres sit at integers; SPEC's at
-//! `+ 0.5`. Every function here takes and returns SPEC's coordinates.
+//! OCamCalib's is `(X, Y, Z) = (-y, x, -z)`. Their pixel centres sit at integers; ours at
+//! `+ 0.5`. Every function here takes and returns our coordinates.
 
 use std::f64::consts::PI;
 
@@ -13,7 +13,7 @@ use glam::{DVec2, DVec3};
 
 use crate::geometry::Circle;
 
-/// The ideal lens models of SPEC §7.
+/// The ideal lens models of geometry.md §7.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Ideal {
     /// `r = theta / (α/2)`: the paper's model.
@@ -144,7 +144,7 @@ impl Model {
 
     /// The same lens for a picture `sx` times the calibrated width and `sy` times its height
     /// (a picture resized from the calibrated one): pixel lengths scale along their axis, and a
-    /// position scales about the picture's corner in SPEC's coordinates (`u' + 0.5 = sx (u + 0.5)`,
+    /// position scales about the picture's corner in our coordinates (`u' + 0.5 = sx (u + 0.5)`,
     /// `v' + 0.5 = sy (v + 0.5)`), so every direction lands where the resize moved its pixel.
     pub fn scaled(&self, sx: f64, sy: f64) -> Model {
         let at = |u: f64, s: f64| s * (u + 0.5) - 0.5;
@@ -181,12 +181,12 @@ impl Model {
         }
     }
 
-    /// The polar angle from the optical axis of a direction in SPEC's frame.
+    /// The polar angle from the optical axis of a direction in our frame.
     fn theta(d: DVec3) -> f64 {
         d.truncate().length().atan2(d.z)
     }
 
-    /// The calibration tool's pixel `(u, v)` of SPEC direction `d` (any length), or `None`
+    /// The calibration tool's pixel `(u, v)` of direction `d` (any length), or `None`
     /// where the model has no image of it (the double sphere's invalid region).
     pub fn project_raw(&self, d: DVec3) -> Option<DVec2> {
         match self {
@@ -280,7 +280,7 @@ impl Model {
         PI
     }
 
-    /// The direction (unit, SPEC's frame) of the calibration tool's pixel `(u, v)`, for tests
+    /// The direction (unit, our frame) of the calibration tool's pixel `(u, v)`, for tests
     /// and the default view: Newton on Kannala-Brandt's `theta_d`, the double sphere's closed
     /// form, OCam's `ss`.
     pub fn unproject_raw(&self, p: DVec2) -> Option<DVec3> {
@@ -336,7 +336,7 @@ impl Model {
     }
 }
 
-/// The double sphere's `w2` (SPEC §8).
+/// The double sphere's `w2` (geometry.md §8).
 pub fn ds_w2(xi: f64, alpha: f64) -> f64 {
     let w1 = if alpha <= 0.5 { alpha / (1.0 - alpha) } else { (1.0 - alpha) / alpha };
     (w1 + xi) / (2.0 * w1 * xi + xi * xi + 1.0).sqrt()
@@ -350,7 +350,7 @@ pub fn poly(a: &[f64], x: f64) -> f64 {
 /// A lens: ideal (circle and field of view) or calibrated.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Lens {
-    /// SPEC §7.
+    /// geometry.md §7.
     Ideal {
         /// The model.
         kind: Ideal,
@@ -359,7 +359,7 @@ pub enum Lens {
         /// The field of view α in radians.
         fov: f64,
     },
-    /// SPEC §8.
+    /// geometry.md §8.
     Calibrated {
         /// The model, already scaled to the picture.
         model: Model,
@@ -374,7 +374,7 @@ impl Lens {
         Lens::Ideal { kind: Ideal::Equidistant, circle, fov }
     }
 
-    /// The lens's field of view α in radians (SPEC §8's `min(2 theta_max, 360°)` for a
+    /// The lens's field of view α in radians (geometry.md §8's `min(2 theta_max, 360°)` for a
     /// calibrated lens).
     pub fn fov(&self) -> f64 {
         match self {
@@ -391,7 +391,7 @@ impl Lens {
         }
     }
 
-    /// The source position (SPEC coordinates, before the picture's bounds are applied) of
+    /// The source position (geometry.md §1 coordinates, before the picture's bounds are applied) of
     /// direction `d` of the camera frame, or `None` past the lens's field of view.
     pub fn project(&self, d: DVec3) -> Option<DVec2> {
         let d = d.normalize();
@@ -409,7 +409,7 @@ impl Lens {
         }
     }
 
-    /// The direction (unit) imaged at source position `p` (SPEC coordinates), or `None`
+    /// The direction (unit) imaged at source position `p` (geometry.md §1 coordinates), or `None`
     /// outside the lens's field.
     pub fn unproject(&self, p: DVec2) -> Option<DVec3> {
         let d = match self {
@@ -426,7 +426,7 @@ impl Lens {
         (Model::theta(d) <= self.theta_max() + 1e-12).then_some(d)
     }
 
-    /// The `R` of SPEC §9's default sizes: the circle's radius, or for a calibrated lens the
+    /// The `R` of geometry.md §9's default sizes: the circle's radius, or for a calibrated lens the
     /// distance from the principal point to the nearest edge of a `width × height` picture
     /// (half the shorter side where the principal point lies outside it).
     pub fn default_radius(&self, width: u32, height: u32) -> f64 {
@@ -538,7 +538,7 @@ mod tests {
 
     #[test]
     fn pixel_centres_and_frames() {
-        // The principal point (integer-centred) is SPEC's +0.5; +y (up) is a smaller v.
+        // The principal point (integer-centred) is our +0.5; +y (up) is a smaller v.
         let lens = Lens::Calibrated { theta_max: PI, model: kb() };
         let c = lens.project(DVec3::Z).unwrap();
         assert!((c - DVec2::new(498.3, 374.8)).length() < 1e-12);

@@ -1,11 +1,11 @@
-//! Output projections and the view's rotation in f64 (SPEC §9): an output pixel position to
+//! Output projections and the view's rotation in f64 (geometry.md §9): an output pixel position to
 //! the direction it looks along, in the camera frame, and back.
 
 use std::f64::consts::PI;
 
 use glam::{DMat3, DVec2, DVec3};
 
-/// The output projections of SPEC §9.
+/// The output projections of geometry.md §9.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Projection {
     /// Equirectangular: longitude across, latitude down (the paper's eq. 5).
@@ -57,12 +57,12 @@ impl Projection {
     }
 }
 
-/// SPEC §9's rotation `Ry(yaw) · Rx(pitch) · Rz(roll)`, angles in radians.
+/// geometry.md §9's rotation `Ry(yaw) · Rx(pitch) · Rz(roll)`, angles in radians.
 pub fn rotation(yaw: f64, pitch: f64, roll: f64) -> DMat3 {
     let (sy, cy) = yaw.sin_cos();
     let (sp, cp) = pitch.sin_cos();
     let (sr, cr) = roll.sin_cos();
-    // Columns (glam is column-major): the matrices of SPEC §9 written row by row, transposed.
+    // Columns (glam is column-major): the matrices of geometry.md §9 written row by row, transposed.
     let ry = DMat3::from_cols(DVec3::new(cy, 0.0, -sy), DVec3::Y, DVec3::new(sy, 0.0, cy));
     let rx = DMat3::from_cols(DVec3::X, DVec3::new(0.0, cp, -sp), DVec3::new(0.0, sp, cp));
     let rz = DMat3::from_cols(DVec3::new(cr, sr, 0.0), DVec3::new(-sr, cr, 0.0), DVec3::Z);
@@ -71,7 +71,7 @@ pub fn rotation(yaw: f64, pitch: f64, roll: f64) -> DMat3 {
 
 /// The yaw, pitch and roll (radians) of a rotation made by [`rotation`]: its inverse.
 pub fn angles(r: DMat3) -> [f64; 3] {
-    // SPEC §9's pitch turns up, a negative turn about +x in glam's convention.
+    // geometry.md §9's pitch turns up, a negative turn about +x in glam's convention.
     let (yaw, pitch, roll) = r.to_euler(glam::EulerRot::YXZ);
     [yaw, -pitch, roll]
 }
@@ -219,7 +219,7 @@ mod tests {
         // Rolled counter-clockwise, the view's up (+y) leans to the camera's left (-x).
         let roll = rotation(0.0, 0.0, deg(30.0)) * DVec3::Y;
         assert!(roll.x < 0.0 && (roll.y - deg(30.0).cos()).abs() < 1e-15);
-        // SPEC's Ry entry by entry.
+        // geometry.md §9's Ry entry by entry.
         let r = rotation(0.3, 0.0, 0.0);
         assert!((r.row(0) - DVec3::new(0.3f64.cos(), 0.0, 0.3f64.sin())).length() < 1e-15);
         assert!((r.row(2) - DVec3::new(-0.3f64.sin(), 0.0, 0.3f64.cos())).length() < 1e-15);

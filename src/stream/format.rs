@@ -91,7 +91,7 @@ pub(super) struct Chroma {
     pub(super) planes: usize,
     /// Luma pixels a chroma sample, per axis.
     pub(super) sub: (u32, u32),
-    /// Where a chroma sample sits, in luma pixels from the centre of its block (SPEC §1 axes).
+    /// Where a chroma sample sits, in luma pixels from the centre of its block (geometry.md §1 axes).
     pub(super) offset: [f32; 2],
     /// Bits a sample: 8, or 10 and 12 (two bytes a sample, little endian, as ffmpeg writes
     /// them), which stay at their depth through the GPU (16-bit planes).

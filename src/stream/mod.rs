@@ -63,7 +63,7 @@ pub enum Input {
 pub struct Options {
     /// The lens.
     pub lens: LensChoice,
-    /// The view, with the output frame size (`None` for SPEC §9's default).
+    /// The view, with the output frame size (`None` for geometry.md §9's default).
     pub view: ViewChoice,
     /// The image circle of an ideal lens; `None` detects it on the first frame (luma for YUV)
     /// and keeps it.
@@ -73,7 +73,7 @@ pub struct Options {
     /// A virtual camera: the view's yaw, pitch, roll and hfov frame by frame (they replace
     /// the view's own).
     pub view_path: Option<crate::view_path::ViewPath>,
-    /// A dual-fisheye stream (SPEC §11): its options and its lenses (`lens` is the front
+    /// A dual-fisheye stream (geometry.md §11): its options and its lenses (`lens` is the front
     /// one): ideal ones with both circles (front, back), or `None` to detect them in the
     /// halves of the first frame (luma for YUV) and keep them; or calibrated ones.
     pub dual: Option<(crate::setup::DualChoice, DualLenses)>,

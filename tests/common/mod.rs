@@ -2,12 +2,51 @@
 //! image comparison and failure artefacts.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 use defish::{AdapterPreference, Context, Remapper};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+/// The binary under test: `DEFISH_BIN` where set (to run a test against another build, as when
+/// checking that a new test fails on the build before), else the one cargo built.
+pub fn bin() -> String {
+    std::env::var("DEFISH_BIN").unwrap_or_else(|_| env!("CARGO_BIN_EXE_defish").to_owned())
+}
+
+/// Runs `defish ARGS` and returns what it did.
+pub fn defish(args: &[&str]) -> Output {
+    Command::new(bin()).args(args).output().expect("run defish")
+}
+
+/// Runs `defish ARGS` with `input` on its standard input.
+pub fn defish_in(args: &[&str], input: &[u8]) -> Output {
+    run(&bin(), args, input)
+}
+
+/// A command's standard error as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A path as a command-line argument.
+pub fn p(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+/// The folder of real photographs `../shared/fixtures/NAME` (`real`, `real-more`), where it is
+/// present: absent, the test is skipped with the reason printed, and fails in CI, which has it.
+pub fn fixtures(name: &str) -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures").join(name);
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    assert!(std::env::var_os("CI").is_none(), "CI has the fixtures, but {} is absent", dir.display());
+    eprintln!("skipped: {} is absent (the real photographs are not in the repository)", dir.display());
+    None
+}
 
 /// The remapper on the adapter the tests run on (lavapipe in CI), made once.
 pub fn gpu() -> &'static Remapper {
