@@ -48,7 +48,7 @@ d correct in-dark.png -o detected.png --fov 185
 d detect in-dark.png --json > detect.json
 d detect in-dark.png --overlay overlay.png > /dev/null
 
-# Calibrated lenses: OpenCV fisheye, kalibr (equidistant and double sphere), OCamCalib.
+# Calibrated lenses: OpenCV fisheye, kalibr (equidistant, double sphere, EUCM, UCM), OCamCalib.
 cat > opencv.yml <<'EOF'
 %YAML:1.0
 ---
@@ -78,6 +78,16 @@ cam1:
   intrinsics: [-0.2, 0.6, 160.0, 160.0, 321.5, 238.0]
   distortion_coeffs: []
   resolution: [640, 480]
+cam2:
+  camera_model: eucm
+  distortion_model: none
+  intrinsics: [0.63, 1.04, 120.0, 120.4, 321.5, 238.0]
+  resolution: [640, 480]
+cam3:
+  camera_model: omni
+  distortion_model: none
+  intrinsics: [1.1, 260.0, 259.5, 321.5, 238.0]
+  resolution: [640, 480]
 EOF
 cat > ocam.txt <<'EOF'
 #polynomial coefficients for the DIRECT mapping function (ocam_model.ss in MATLAB). These are used by cam2world
@@ -103,6 +113,8 @@ EOF
 d correct in.png -o calib-opencv.png --calib opencv.yml --size 400x300
 d correct in.png -o calib-kalibr.png --calib kalibr.yaml --size 400x300
 d correct in.png -o calib-ds.png --calib kalibr.yaml --camera cam1 --size 400x300
+d correct in.png -o calib-eucm.png --calib kalibr.yaml --camera cam2 --size 400x300
+d correct in.png -o calib-ucm.png --calib kalibr.yaml --camera cam3 --size 400x300
 d correct in.png -o calib-ocam.png --calib ocam.txt --size 400x300
 
 # STMaps.

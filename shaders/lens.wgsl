@@ -101,11 +101,27 @@ fn ocam_position(d: vec3<f32>, back: bool) -> vec3<f32> {
     return vec3<f32>(col, row, select(0.0, 2.0, theta > lb.y));
 }
 
+// The extended unified model (EUCM; the unified model is its case beta = 1), in the y-down
+// frame: rho = sqrt(beta |XY|^2 + Z^2), den = alpha rho + (1 - alpha) Z; defined where
+// Z > -w rho (lens2: alpha, beta, w, theta_max).
+fn eucm_position(d: vec3<f32>, back: bool) -> vec3<f32> {
+    let la = lens_a(back);
+    let lb = lens_b(back);
+    let c = vec3<f32>(d.x, -d.y, d.z);
+    let rho = sqrt(lb.y * dot(c.xy, c.xy) + c.z * c.z);
+    let den = lb.x * rho + (1.0 - lb.x) * c.z;
+    let uv = la.xy * c.xy / den + la.zw;
+    let theta = atan2(length(c.xy), c.z);
+    let invalid = c.z <= -lb.z * rho || theta > lb.w;
+    return vec3<f32>(uv, select(0.0, 2.0, invalid));
+}
+
 fn lens_position(d: vec3<f32>, back: bool) -> vec3<f32> {
     switch LENS {
         case LENS_KANNALA_BRANDT: { return kannala_brandt_position(d, back); }
         case LENS_DOUBLE_SPHERE: { return double_sphere_position(d, back); }
         case LENS_OCAM: { return ocam_position(d, back); }
+        case LENS_EUCM: { return eucm_position(d, back); }
         default: { return ideal_position(d, back); } // the ideal lenses
     }
 }

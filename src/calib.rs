@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use yaml_rust2::{Yaml, YamlLoader};
 
-use crate::model::Model;
+use crate::model::{DoubleSphere, Eucm, KannalaBrandt, Model, Ocam};
 
 /// A lens read from a calibration file.
 #[derive(Debug, Clone, PartialEq)]
@@ -85,7 +85,7 @@ fn check_degenerate(format: &str, m: &Model) -> Result<(), String> {
     } else {
         ("'ss' (the direct polynomial)", "'invpol' (the inverse polynomial)")
     };
-    if let Model::Ocam { ss, invpol, .. } = m {
+    if let Model::Ocam(Ocam { ss, invpol, .. }) = m {
         if ss.iter().all(|&a| a == 0.0) {
             return Err(format!("field {direct} is all zeros"));
         }
@@ -99,24 +99,14 @@ fn check_degenerate(format: &str, m: &Model) -> Result<(), String> {
     // The radial function must increase from the optical axis over some field.
     let fold = m.theta_max();
     if fold < 1f64.to_radians() {
-        let field = match m {
-            Model::Ocam { .. } => inverse.to_owned(),
-            Model::KannalaBrandt { .. } => "the distortion coefficients k1..k4".to_owned(),
-            Model::DoubleSphere { .. } => "xi and alpha".to_owned(),
-        };
+        let field = if matches!(m, Model::Ocam(_)) { inverse.to_owned() } else { m.shape_fields().to_owned() };
         return Err(format!("{field}: the model's image radius stops growing {:.3}° from the optical axis, so it images no field of view", fold.to_degrees()));
     }
     Ok(())
 }
 
 fn check_finite(m: &Model) -> Result<(), String> {
-    let nums: Vec<f64> = match m {
-        Model::KannalaBrandt { fx, fy, skew, cx, cy, k } => [*fx, *fy, *skew, *cx, *cy].into_iter().chain(*k).collect(),
-        Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => vec![*xi, *alpha, *fu, *fv, *pu, *pv],
-        Model::Ocam { ss, invpol, xc, yc, c, d, e } => {
-            ss.iter().chain(invpol).copied().chain([*xc, *yc, *c, *d, *e]).collect()
-        }
-    };
+    let nums = m.numbers();
     if nums.iter().any(|v| !v.is_finite()) {
         return Err("a value is not a finite number".into());
     }
@@ -125,14 +115,7 @@ fn check_finite(m: &Model) -> Result<(), String> {
     if nums.iter().any(|v| v.abs() > f64::from(f32::MAX)) {
         return Err(format!("a value is beyond {:e}, more than the GPU's 32-bit floats hold", f32::MAX));
     }
-    match m {
-        Model::KannalaBrandt { fx, fy, .. } if *fx <= 0.0 || *fy <= 0.0 => Err("the focal lengths must be positive".into()),
-        Model::DoubleSphere { fu, fv, alpha, .. } if *fu <= 0.0 || *fv <= 0.0 || !(0.0..=1.0).contains(alpha) => {
-            Err("the double sphere needs positive focal lengths and alpha in [0, 1]".into())
-        }
-        Model::Ocam { c, d, e, .. } if (c - d * e).abs() < 1e-12 => Err("the affine terms c, d, e are singular".into()),
-        _ => Ok(()),
-    }
+    m.check()
 }
 
 fn size_of(w: Option<f64>, h: Option<f64>, field: &str) -> Result<Option<(u32, u32)>, String> {
@@ -180,7 +163,7 @@ fn kannala_brandt(k: &[f64], d: &[f64]) -> Result<Model, String> {
     if k[3].abs() > 1e-9 || k[6].abs() > 1e-9 || k[7].abs() > 1e-9 || (k[8] - 1.0).abs() > 1e-9 {
         return Err("field 'camera_matrix' is not a camera matrix (its last row must be 0 0 1)".into());
     }
-    Ok(Model::KannalaBrandt { fx: k[0], fy: k[4], skew: k[1], cx: k[2], cy: k[5], k: [d[0], d[1], d[2], d[3]] })
+    Ok(Model::KannalaBrandt(KannalaBrandt { fx: k[0], fy: k[4], skew: k[1], cx: k[2], cy: k[5], k: [d[0], d[1], d[2], d[3]] }))
 }
 
 fn yaml(text: &str, camera: Option<&str>) -> Result<Parsed, String> {
@@ -297,17 +280,33 @@ fn kalibr(doc: &Yaml, camera: &str) -> Result<Parsed, String> {
             let [k1, k2, k3, k4] = k[..] else {
                 return Err(format!("field '{camera}.distortion_coeffs' needs four values k1..k4"));
             };
-            Model::KannalaBrandt { fx: fu, fy: fv, skew: 0.0, cx: pu, cy: pv, k: [k1, k2, k3, k4] }
+            Model::KannalaBrandt(KannalaBrandt { fx: fu, fy: fv, skew: 0.0, cx: pu, cy: pv, k: [k1, k2, k3, k4] })
         }
         ("ds", "none") => {
             let [xi, alpha, fu, fv, pu, pv] = intr[..] else {
                 return Err(format!("field '{camera}.intrinsics' needs [xi, alpha, fu, fv, pu, pv] for camera_model ds"));
             };
-            Model::DoubleSphere { xi, alpha, fu, fv, pu, pv }
+            Model::DoubleSphere(DoubleSphere { xi, alpha, fu, fv, pu, pv })
+        }
+        ("eucm", "none") => {
+            let [alpha, beta, fu, fv, pu, pv] = intr[..] else {
+                return Err(format!("field '{camera}.intrinsics' needs [alpha, beta, fu, fv, pu, pv] for camera_model eucm"));
+            };
+            Model::Eucm(Eucm { alpha, beta, fu, fv, pu, pv })
+        }
+        // The unified model: kalibr's omni camera without a distortion model on top.
+        ("omni", "none") => {
+            let [xi, fu, fv, pu, pv] = intr[..] else {
+                return Err(format!("field '{camera}.intrinsics' needs [xi, fu, fv, pu, pv] for camera_model omni"));
+            };
+            if !xi.is_finite() || xi <= -1.0 {
+                return Err(format!("field '{camera}.intrinsics': the unified model's xi must be above -1"));
+            }
+            Model::Eucm(Eucm::unified(xi, fu, fv, pu, pv))
         }
         (m, d) => {
             return Err(format!(
-                "{camera}: camera_model '{m}' with distortion_model '{d}' is not one defish reads (pinhole + equidistant, ds + none)"
+                "{camera}: camera_model '{m}' with distortion_model '{d}' is not one defish reads (pinhole + equidistant, ds, eucm or omni + none)"
             ))
         }
     };
@@ -413,7 +412,7 @@ fn ocam_txt(text: &str) -> Result<Parsed, String> {
     };
     let (centre, affine, hw) = (pair(2, 2)?, pair(3, 3)?, pair(4, 2)?);
     let size = size_of(Some(hw[1]), Some(hw[0]), "the image size (height width)")?;
-    let model = Model::Ocam { ss, invpol, xc: centre[0], yc: centre[1], c: affine[0], d: affine[1], e: affine[2] };
+    let model = Model::Ocam(Ocam { ss, invpol, xc: centre[0], yc: centre[1], c: affine[0], d: affine[1], e: affine[2] });
     Ok(("OCamCalib", model, size))
 }
 
@@ -459,7 +458,7 @@ fn ocam_yaml(doc: &Yaml) -> Result<Parsed, String> {
     }
     let size = size_of(num(&doc["image"]["width"]), num(&doc["image"]["height"]), "image.width, image.height")?;
     let [c, d, e] = affine;
-    Ok(("OCamCalib YAML", Model::Ocam { ss, invpol, xc: cy, yc: cx, c, d, e }, size))
+    Ok(("OCamCalib YAML", Model::Ocam(Ocam { ss, invpol, xc: cy, yc: cx, c, d, e }), size))
 }
 
 impl Calibration {
@@ -499,7 +498,7 @@ mod tests {
         let (format, m, size) = parse(OPENCV_YAML, None).unwrap();
         assert_eq!(format, "OpenCV YAML");
         assert_eq!(size, Some((1000, 750)));
-        let Model::KannalaBrandt { fx, fy, skew, cx, cy, k } = m else { panic!("{m:?}") };
+        let Model::KannalaBrandt(KannalaBrandt { fx, fy, skew, cx, cy, k }) = m else { panic!("{m:?}") };
         assert_eq!((fx, fy, skew, cx, cy), (441.2, 439.6, 0.0, 497.78, 374.3));
         assert_eq!(k, [0.0327, 0.0512, -0.0436, 0.0124]);
     }
@@ -532,8 +531,20 @@ mod tests {
         let text = "cam0:\n  camera_model: ds\n  distortion_model: none\n  intrinsics: [-0.2, 0.59, 156.0, 155.9, 254.9, 256.9]\n  resolution: [512, 512]\ncam1:\n  camera_model: omni\n  distortion_model: radtan\n  intrinsics: [1, 2, 3, 4, 5]\n";
         let (format, m, size) = parse(text, None).unwrap();
         assert_eq!((format, size), ("kalibr camchain", Some((512, 512))));
-        assert_eq!(m, Model::DoubleSphere { xi: -0.2, alpha: 0.59, fu: 156.0, fv: 155.9, pu: 254.9, pv: 256.9 });
+        assert_eq!(m, Model::DoubleSphere(DoubleSphere { xi: -0.2, alpha: 0.59, fu: 156.0, fv: 155.9, pu: 254.9, pv: 256.9 }));
+        // omni with radtan distortion on top is not read.
         assert!(parse(text, Some("cam1")).unwrap_err().contains("omni"));
+    }
+
+    /// kalibr's `eucm` (alpha, beta, fu, fv, pu, pv) and `omni` without distortion (the unified
+    /// model, xi, fu, fv, pu, pv, read as EUCM with alpha = xi / (1 + xi), beta 1 and the focal
+    /// lengths over 1 + xi); a wrong count names the fields.
+    #[test]
+    fn kalibr_unified_models() {
+        let text = "cam0:\n  camera_model: eucm\n  distortion_model: none\n  intrinsics: [0.63, 1.04, 190.5, 190.4, 254.9, 256.9]\n  resolution: [512, 512]\ncam1:\n  camera_model: omni\n  distortion_model: none\n  intrinsics: [1.0, 400.0, 398.0, 255.3, 256.1]\n  resolution: [512, 512]\ncam2:\n  camera_model: eucm\n  distortion_model: none\n  intrinsics: [0.6, 1.0, 190.0]\n";
+        assert_eq!(parse(text, None).unwrap().1, Model::Eucm(Eucm { alpha: 0.63, beta: 1.04, fu: 190.5, fv: 190.4, pu: 254.9, pv: 256.9 }));
+        assert_eq!(parse(text, Some("cam1")).unwrap().1, Model::Eucm(Eucm { alpha: 0.5, beta: 1.0, fu: 200.0, fv: 199.0, pu: 255.3, pv: 256.1 }));
+        assert!(parse(text, Some("cam2")).unwrap_err().contains("[alpha, beta, fu, fv, pu, pv]"));
     }
 
     #[test]
@@ -564,11 +575,11 @@ mod tests {
     #[test]
     fn scaled_and_other_aspect_ratios() {
         let c = Calibration { path: "c.yaml".into(), format: "OpenCV YAML", model: parse(OPENCV_YAML, None).unwrap().1, size: Some((1000, 750)) };
-        let Model::KannalaBrandt { fx, cx, .. } = c.for_picture(500, 375).unwrap() else { panic!() };
+        let Model::KannalaBrandt(KannalaBrandt { fx, cx, .. }) = c.for_picture(500, 375).unwrap() else { panic!() };
         assert!((fx - 441.2 / 2.0).abs() < 1e-9);
         assert!((cx - ((497.78 + 0.5) / 2.0 - 0.5)).abs() < 1e-9);
         // A quarter, rounded to 250x188: the rows scale by 188/750, not by the mean of the two.
-        let Model::KannalaBrandt { fx, fy, cx, cy, .. } = c.for_picture(250, 188).unwrap() else { panic!() };
+        let Model::KannalaBrandt(KannalaBrandt { fx, fy, cx, cy, .. }) = c.for_picture(250, 188).unwrap() else { panic!() };
         assert!((fx - 441.2 / 4.0).abs() < 1e-9 && (cx - ((497.78 + 0.5) / 4.0 - 0.5)).abs() < 1e-9);
         let sy = 188.0 / 750.0;
         assert!((fy - 439.6 * sy).abs() < 1e-9 && (cy - ((374.3 + 0.5) * sy - 0.5)).abs() < 1e-9, "{fy} {cy}");
@@ -621,7 +632,7 @@ mod tests {
         // The GoPro's XML, and the same numbers written as OpenCV YAML: the same model.
         let xml = load(&dir.join("kb_gopro3_out_camera_fisheye_data.xml"), None).unwrap();
         assert_eq!((xml.format, xml.size), ("OpenCV XML", Some((1000, 750))));
-        let Model::KannalaBrandt { fx, fy, skew, cx, cy, k } = xml.model.clone() else { panic!("{:?}", xml.model) };
+        let Model::KannalaBrandt(KannalaBrandt { fx, fy, skew, cx, cy, k }) = xml.model.clone() else { panic!("{:?}", xml.model) };
         assert!(fx > 300.0 && fy > 300.0 && skew == 0.0 && (cx - 500.0).abs() < 50.0 && (cy - 375.0).abs() < 50.0, "{:?}", xml.model);
         let yaml = format!("%YAML:1.0\n---\nimage_width: 1000\nimage_height: 750\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {fx:e}, 0., {cx:e}, 0., {fy:e}, {cy:e}, 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 4\n   cols: 1\n   dt: d\n   data: [ {:e}, {:e}, {:e}, {:e} ]\n", k[0], k[1], k[2], k[3]);
         assert_eq!(parse(&yaml, None).unwrap().1, xml.model, "the XML and the YAML written from it agree");
@@ -630,21 +641,21 @@ mod tests {
         let cam1 = load(&dir.join("kb_tumvi_camchain-imucam-imucalib.yaml"), Some("cam1")).unwrap();
         assert_eq!((kb.format, kb.size, cam1.size), ("kalibr camchain", Some((512, 512)), Some((512, 512))));
         for m in [&kb.model, &cam1.model] {
-            let Model::KannalaBrandt { fx, cx, cy, k, .. } = m else { panic!("{m:?}") };
+            let Model::KannalaBrandt(KannalaBrandt { fx, cx, cy, k, .. }) = m else { panic!("{m:?}") };
             assert!(*fx > 100.0 && (cx - 256.0).abs() < 20.0 && (cy - 256.0).abs() < 20.0 && k.iter().all(|v| v.abs() < 0.1), "{m:?}");
         }
         assert_ne!(kb.model, cam1.model);
         // OCamCalib's calib_results.txt of a 748 x 480 camera: the centre's row, then column.
         let oc = load(&dir.join("ocam_fisheye2_calib_results.txt"), None).unwrap();
         assert_eq!((oc.format, oc.size), ("OCamCalib", Some((748, 480))));
-        let Model::Ocam { ss, invpol, xc, yc, .. } = &oc.model else { panic!() };
+        let Model::Ocam(Ocam { ss, invpol, xc, yc, .. }) = &oc.model else { panic!() };
         assert!(ss.len() == 5 && invpol.len() == 12 && ss[0] < 0.0 && (xc - 240.0).abs() < 30.0 && (yc - 374.0).abs() < 30.0, "{:?}", oc.model);
         // The 190° lens's OCamCalib numbers in YAML (752 x 480): centre by column cx and row
         // cy (the fixtures' README: the optical centre (359.83, 243.61)), its `ss` for +z
         // turned into OCamCalib's, and its `invpol` zero on the axis (-pi/2).
         let y = load(&dir.join("ocam190_OcamCalib.yml"), None).unwrap();
         assert_eq!((y.format, y.size), ("OCamCalib YAML", Some((752, 480))));
-        let Model::Ocam { ss, invpol, xc, yc, .. } = &y.model else { panic!() };
+        let Model::Ocam(Ocam { ss, invpol, xc, yc, .. }) = &y.model else { panic!() };
         let rho_on_axis = invpol.iter().rev().fold(0.0, |acc, a| acc * -std::f64::consts::FRAC_PI_2 + a);
         assert!(ss[0] < 0.0 && rho_on_axis.abs() < 0.5 && (yc - 359.83).abs() < 0.01 && (xc - 243.61).abs() < 0.01, "{:?} (rho {rho_on_axis})", y.model);
     }

@@ -134,7 +134,7 @@ struct ChainArgs {
     #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R", allow_hyphen_values = true, help_heading = "Lens")]
     circle: Option<Circle>,
     /// A calibration file instead of --lens and --circle: OpenCV fisheye YAML or XML, kalibr
-    /// camchain YAML (pinhole-equidistant or ds), OCamCalib calib_results.txt (or its numbers
+    /// camchain YAML (pinhole-equidistant, ds, eucm or omni), OCamCalib calib_results.txt (or its numbers
     /// in YAML). With --dual, twice: the front lens's, then the back lens's, each calibrated on
     /// its half of the frame (or once: a kalibr camchain with --camera twice).
     #[arg(long, value_name = "FILE", conflicts_with_all = ["lens", "circle"], help_heading = "Lens")]

@@ -9,7 +9,7 @@ mod common;
 use common::{gpu, psnr, random_image, rng};
 use defish::geometry::{Circle, Mapping};
 use defish::gpu::{Route, Routing};
-use defish::model::{rotation, Ideal, Lens, Model, Projection, View as OutView};
+use defish::model::{rotation, DoubleSphere, Eucm, Ideal, KannalaBrandt, Lens, Model, Ocam, Projection, View as OutView};
 use defish::raster::View;
 use defish::{reference, Interp};
 use glam::{DMat3, DVec2};
@@ -121,14 +121,14 @@ fn every_projection() {
 /// A Kannala-Brandt lens shaped like an action camera's at 1000 x 750 (made-up numbers of the
 /// size OpenCV's fits give), with skew.
 fn kb_action_camera(scale: f64) -> Model {
-    Model::KannalaBrandt { fx: 441.2, fy: 439.6, skew: 3.0, cx: 497.8, cy: 374.3, k: [0.0327, 0.0512, -0.0436, 0.0124] }.scaled(scale, scale)
+    Model::KannalaBrandt(KannalaBrandt { fx: 441.2, fy: 439.6, skew: 3.0, cx: 497.8, cy: 374.3, k: [0.0327, 0.0512, -0.0436, 0.0124] }).scaled(scale, scale)
 }
 
 /// An OCamCalib lens of a 748 x 480 camera: a made-up `ss`, and `invpol` fitted to its inverse
 /// (12 terms, least squares over the picture's radii, rounded to 6 decimals, as OCamCalib
 /// writes them).
 fn ocam_748x480() -> Model {
-    Model::Ocam {
+    Model::Ocam(Ocam {
         ss: vec![-2.104e+02, 0.0, 2.2e-03, -4.6e-06, 1.85e-08],
         invpol: vec![
             293.451161, 148.740368, -10.923965, 28.389415, 6.693188, -0.789557, 10.596211, 1.419701, -5.389843, 0.543889,
@@ -139,7 +139,7 @@ fn ocam_748x480() -> Model {
         c: 0.999105,
         d: -0.0375,
         e: 0.0412,
-    }
+    })
 }
 
 /// OCamCalib's two polynomials are separate fits (`invpol` approximates the inverse of `ss`):
@@ -162,15 +162,19 @@ fn ocam_polynomials_agree_inside_the_picture() {
 }
 
 /// Kannala-Brandt (an action camera's lens with skew, scaled from 1000 x 750 to the 400 x 300
-/// source), a folding polynomial (nothing past its fold: fill), the double sphere and
-/// OCamCalib, each into a latlong and a turned perspective view.
+/// source), a folding polynomial (nothing past its fold: fill), the double sphere, OCamCalib,
+/// the extended unified model (EUCM, alpha above a half: its valid region ends at 109° from
+/// the axis) and the unified model (UCM, from kalibr's omni numbers), each into a latlong and a
+/// turned perspective view, on every route.
 #[test]
 fn calibrated_lenses() {
     let src = source("calibrated_lenses");
-    let fold = Model::KannalaBrandt { fx: 110.0, fy: 110.0, skew: 0.0, cx: 199.5, cy: 149.5, k: [-0.12, 0.0, 0.0, 0.0] };
-    let ds = Model::DoubleSphere { xi: -0.18, alpha: 0.58, fu: 120.0, fv: 119.6, pu: 199.2, pv: 150.3 };
+    let fold = Model::KannalaBrandt(KannalaBrandt { fx: 110.0, fy: 110.0, skew: 0.0, cx: 199.5, cy: 149.5, k: [-0.12, 0.0, 0.0, 0.0] });
+    let ds = Model::DoubleSphere(DoubleSphere { xi: -0.18, alpha: 0.58, fu: 120.0, fv: 119.6, pu: 199.2, pv: 150.3 });
     let ocam = ocam_748x480().scaled(400.0 / 748.0, 400.0 / 748.0);
-    for (name, model) in [("kannala-brandt", kb_action_camera(0.4)), ("folding", fold), ("double sphere", ds), ("ocam", ocam)] {
+    let eucm = Model::Eucm(Eucm { alpha: 0.63, beta: 1.04, fu: 92.4, fv: 92.1, pu: 199.3, pv: 149.8 });
+    let ucm = Model::Eucm(Eucm::unified(0.9, 190.0, 189.6, 200.1, 149.4));
+    for (name, model) in [("kannala-brandt", kb_action_camera(0.4)), ("folding", fold), ("double sphere", ds), ("ocam", ocam), ("eucm", eucm), ("ucm", ucm)] {
         let theta_max = model.theta_max();
         if name == "folding" {
             assert!((theta_max - (1.0f64 / 0.36).sqrt()).abs() < 1e-9, "fold at {theta_max}");

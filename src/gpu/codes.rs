@@ -5,7 +5,7 @@
 pub const INTERP: [&str; 4] = ["INTERP_NEAREST", "INTERP_BILINEAR", "INTERP_BICUBIC", "INTERP_LANCZOS3"];
 
 /// The lens models (`Lens`): the ideal ones, then the calibrated ones.
-pub const LENS: [&str; 7] = [
+pub const LENS: [&str; 8] = [
     "LENS_EQUIDISTANT",
     "LENS_EQUISOLID",
     "LENS_STEREOGRAPHIC",
@@ -13,6 +13,7 @@ pub const LENS: [&str; 7] = [
     "LENS_KANNALA_BRANDT",
     "LENS_DOUBLE_SPHERE",
     "LENS_OCAM",
+    "LENS_EUCM",
 ];
 
 /// The output projections (`Projection`).

@@ -8,22 +8,20 @@ use glam::{UVec4, Vec4};
 
 use super::{codes, PlaneSpec};
 use crate::geometry::Mapping;
-use crate::model::{Ideal, Lens, Model, Projection};
+use crate::model::{Ideal, Lens, Projection};
 
 /// The most OCamCalib `invpol` terms the uniform block holds.
-pub const MAX_INVPOL: usize = 16;
+pub use crate::model::lens::MAX_INVPOL;
 
 /// The shader's code of a lens model (the `LENS` pipeline constant; the table is
-/// [`codes::LENS`]).
+/// [`codes::LENS`]; a calibrated model's is its unit's).
 pub fn lens_code(lens: &Lens) -> u32 {
     match lens {
         Lens::Ideal { kind: Ideal::Equidistant, .. } => const { codes::code(&codes::LENS, "LENS_EQUIDISTANT") },
         Lens::Ideal { kind: Ideal::Equisolid, .. } => const { codes::code(&codes::LENS, "LENS_EQUISOLID") },
         Lens::Ideal { kind: Ideal::Stereographic, .. } => const { codes::code(&codes::LENS, "LENS_STEREOGRAPHIC") },
         Lens::Ideal { kind: Ideal::Orthographic, .. } => const { codes::code(&codes::LENS, "LENS_ORTHOGRAPHIC") },
-        Lens::Calibrated { model: Model::KannalaBrandt { .. }, .. } => const { codes::code(&codes::LENS, "LENS_KANNALA_BRANDT") },
-        Lens::Calibrated { model: Model::DoubleSphere { .. }, .. } => const { codes::code(&codes::LENS, "LENS_DOUBLE_SPHERE") },
-        Lens::Calibrated { model: Model::Ocam { .. }, .. } => const { codes::code(&codes::LENS, "LENS_OCAM") },
+        Lens::Calibrated { model, .. } => model.code(),
     }
 }
 
@@ -175,25 +173,9 @@ fn lens_block(lens: &Lens) -> (Vec4, Vec4, [Vec4; 4]) {
             (Vec4::new(c.cx as f32, c.cy as f32, c.radius as f32, *fov as f32), Vec4::new(k as f32, tmax, 0.0, 0.0))
         }
         Lens::Calibrated { model, theta_max } => {
-            let t = *theta_max as f32;
-            // Calibration tools' pixel centres are at integers, our at + 0.5.
-            let at = |u: f64| (u + 0.5) as f32;
-            match model {
-                Model::KannalaBrandt { fx, fy, skew, cx, cy, k } => {
-                    coef[0] = Vec4::new(k[0] as f32, k[1] as f32, k[2] as f32, k[3] as f32);
-                    (Vec4::new(*fx as f32, *fy as f32, at(*cx), at(*cy)), Vec4::new(*skew as f32, t, 0.0, 0.0))
-                }
-                Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => {
-                    let w2 = crate::model::lens::ds_w2(*xi, *alpha);
-                    (Vec4::new(*fu as f32, *fv as f32, at(*pu), at(*pv)), Vec4::new(*xi as f32, *alpha as f32, w2 as f32, t))
-                }
-                Model::Ocam { invpol, xc, yc, c, d, e, .. } => {
-                    for (i, a) in invpol.iter().take(MAX_INVPOL).enumerate() {
-                        coef[i / 4][i % 4] = *a as f32;
-                    }
-                    (Vec4::new(at(*yc), at(*xc), *c as f32, *d as f32), Vec4::new(*e as f32, t, invpol.len().min(MAX_INVPOL) as f32, 0.0))
-                }
-            }
+            let (a, b, c) = model.uniforms(*theta_max as f32);
+            coef = c;
+            (a, b)
         }
     };
     (a, b, coef)

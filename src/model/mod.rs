@@ -5,5 +5,5 @@
 pub mod lens;
 pub mod view;
 
-pub use lens::{Ideal, Lens, Model};
+pub use lens::{Calibrated, DoubleSphere, Eucm, Ideal, KannalaBrandt, Lens, Model, Ocam};
 pub use view::{angles, rotation, Projection, View};

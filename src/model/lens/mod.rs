@@ -71,114 +71,113 @@ impl Ideal {
     }
 }
 
-/// A calibrated lens model, in the calibration tool's own frame and pixel convention.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Model {
-    /// OpenCV `cv::fisheye` and kalibr `pinhole` + `equidistant`: Kannala-Brandt.
-    KannalaBrandt {
-        /// Focal lengths (px).
-        fx: f64,
-        /// Focal lengths (px).
-        fy: f64,
-        /// `K[0][1]`.
-        skew: f64,
-        /// Principal point (px, integer centres).
-        cx: f64,
-        /// Principal point (px, integer centres).
-        cy: f64,
-        /// k1..k4.
-        k: [f64; 4],
-    },
-    /// kalibr `ds`: the double sphere model (Usenko et al. 2018).
-    DoubleSphere {
-        /// ξ.
-        xi: f64,
-        /// α.
-        alpha: f64,
-        /// Focal lengths and principal point (px, integer centres).
-        fu: f64,
-        /// See `fu`.
-        fv: f64,
-        /// See `fu`.
-        pu: f64,
-        /// See `fu`.
-        pv: f64,
-    },
-    /// OCamCalib (Scaramuzza): polynomials, centre (row, column) and affine terms.
-    Ocam {
-        /// `ss`: the direct polynomial (cam2world), ascending.
-        ss: Vec<f64>,
-        /// `invpol`: the inverse polynomial (world2cam), ascending.
-        invpol: Vec<f64>,
-        /// Centre row.
-        xc: f64,
-        /// Centre column.
-        yc: f64,
-        /// Affine terms.
-        c: f64,
-        /// See `c`.
-        d: f64,
-        /// See `c`.
-        e: f64,
-    },
-}
+mod double_sphere;
+mod eucm;
+mod kannala_brandt;
+mod ocam;
 
-impl Model {
-    /// The model name for messages and `-v`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Model::KannalaBrandt { .. } => "Kannala-Brandt",
-            Model::DoubleSphere { .. } => "double sphere",
-            Model::Ocam { .. } => "OCamCalib",
-        }
-    }
+pub use double_sphere::DoubleSphere;
+pub use eucm::Eucm;
+pub use kannala_brandt::KannalaBrandt;
+pub use ocam::{Ocam, MAX_INVPOL};
 
+/// One calibrated lens model, a unit of its own (one file in this folder): its f64 model in the
+/// calibration tool's frame and pixels, what messages call it and its fields, its checks, and
+/// its numbers for the GPU's uniform block (its WGSL function is `shaders/lens.wgsl`'s case of
+/// its code). A new model implements this and `From` itself into [`Model`], gets a variant in
+/// [`Model`] and a line in [`each_model!`] (its registration), a name in `gpu::codes::LENS` and
+/// its WGSL function.
+pub trait Calibrated: Clone + PartialEq + std::fmt::Debug {
+    /// The model's name for messages and `-v`.
+    const NAME: &'static str;
+    /// Its shader code (a name of `gpu::codes::LENS`, looked up when this compiles).
+    const CODE: u32;
     /// The calibration's names of its principal point's fields, for messages.
-    pub fn principal_point_fields(&self) -> &'static str {
-        match self {
-            Model::KannalaBrandt { .. } => "cx, cy",
-            Model::DoubleSphere { .. } => "pu, pv",
-            Model::Ocam { .. } => "the centre xc, yc",
-        }
-    }
-
+    const PRINCIPAL_POINT: &'static str;
+    /// The fields that shape its radial function, for the message of a model that images no
+    /// field of view.
+    const SHAPE: &'static str;
     /// The same lens for a picture `sx` times the calibrated width and `sy` times its height
     /// (a picture resized from the calibrated one): pixel lengths scale along their axis, and a
     /// position scales about the picture's corner in our coordinates (`u' + 0.5 = sx (u + 0.5)`,
     /// `v' + 0.5 = sy (v + 0.5)`), so every direction lands where the resize moved its pixel.
-    pub fn scaled(&self, sx: f64, sy: f64) -> Model {
-        let at = |u: f64, s: f64| s * (u + 0.5) - 0.5;
-        match self.clone() {
-            Model::KannalaBrandt { fx, fy, skew, cx, cy, k } => {
-                Model::KannalaBrandt { fx: sx * fx, fy: sy * fy, skew: sx * skew, cx: at(cx, sx), cy: at(cy, sy), k }
-            }
-            Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => {
-                Model::DoubleSphere { xi, alpha, fu: sx * fu, fv: sy * fv, pu: at(pu, sx), pv: at(pv, sy) }
-            }
-            Model::Ocam { ss, invpol, xc, yc, c, d, e } => Model::Ocam {
-                // The radius in columns' pixels: rho' = sx rho, ss'(rho') = sx ss(rho' / sx) keeps
-                // the direction (it is defined up to scale); a row is then sy / sx of the affine
-                // terms' row (row = c X + d Y + xc, col = e X + Y + yc).
-                ss: ss.iter().enumerate().map(|(i, a)| a * sx.powi(1 - i as i32)).collect(),
-                invpol: invpol.iter().map(|a| a * sx).collect(),
-                xc: at(xc, sy),
-                yc: at(yc, sx),
-                c: c * sy / sx,
-                d: d * sy / sx,
-                e,
-            },
-        }
-    }
-
+    fn scaled(&self, sx: f64, sy: f64) -> Self;
     /// The same lens in a picture whose columns are `dx` further right (a dual frame's back
     /// half, calibrated on its own): the principal point moves, nothing else.
-    pub fn shifted(&self, dx: f64) -> Model {
-        match self.clone() {
-            Model::KannalaBrandt { fx, fy, skew, cx, cy, k } => Model::KannalaBrandt { fx, fy, skew, cx: cx + dx, cy, k },
-            Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => Model::DoubleSphere { xi, alpha, fu, fv, pu: pu + dx, pv },
-            // OCamCalib's xc is the row, yc the column.
-            Model::Ocam { ss, invpol, xc, yc, c, d, e } => Model::Ocam { ss, invpol, xc, yc: yc + dx, c, d, e },
+    fn shifted(&self, dx: f64) -> Self;
+    /// The calibration tool's pixel `(u, v)` of direction `d` (any length, our frame), or `None`
+    /// where the model has no image of it.
+    fn project_raw(&self, d: DVec3) -> Option<DVec2>;
+    /// The direction (unit, our frame) of the calibration tool's pixel `(u, v)`.
+    fn unproject_raw(&self, p: DVec2) -> Option<DVec3>;
+    /// The largest usable polar angle: where the image radius stops increasing (the fold of a
+    /// fitted polynomial) or the model's valid region ends, and never past pi.
+    fn theta_max(&self) -> f64;
+    /// Every number of the model, for the checks that they are finite and fit in f32.
+    fn numbers(&self) -> Vec<f64>;
+    /// The model's own constraints (positive focal lengths, ranges), as a message.
+    fn check(&self) -> Result<(), String>;
+    /// Its part of the uniform block: `lens`, `lens2` and `coef` (positions in our pixels).
+    fn uniforms(&self, theta_max: f32) -> (glam::Vec4, glam::Vec4, [glam::Vec4; 4]);
+}
+
+/// A calibrated lens model, in the calibration tool's own frame and pixel convention: one
+/// variant a unit.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Model {
+    /// OpenCV `cv::fisheye` and kalibr `pinhole` + `equidistant`.
+    KannalaBrandt(KannalaBrandt),
+    /// kalibr `ds`.
+    DoubleSphere(DoubleSphere),
+    /// OCamCalib.
+    Ocam(Ocam),
+    /// kalibr `eucm`, and `omni` (the unified model) as its special case.
+    Eucm(Eucm),
+}
+
+/// `$body` with `$m` bound to the model of whichever variant `$model` is, and `$T` to its type.
+#[macro_export]
+macro_rules! each_model {
+    ($model:expr, $m:ident : $T:ident => $body:expr) => {
+        match $model {
+            $crate::model::lens::Model::KannalaBrandt($m) => { type $T = $crate::model::lens::KannalaBrandt; $body }
+            $crate::model::lens::Model::DoubleSphere($m) => { type $T = $crate::model::lens::DoubleSphere; $body }
+            $crate::model::lens::Model::Ocam($m) => { type $T = $crate::model::lens::Ocam; $body }
+            $crate::model::lens::Model::Eucm($m) => { type $T = $crate::model::lens::Eucm; $body }
         }
+    };
+}
+pub use each_model;
+
+impl Model {
+    /// The model name for messages and `-v`.
+    pub fn name(&self) -> &'static str {
+        each_model!(self, _m: T => T::NAME)
+    }
+
+    /// The shader's code of the model.
+    pub fn code(&self) -> u32 {
+        each_model!(self, _m: T => T::CODE)
+    }
+
+    /// The calibration's names of its principal point's fields, for messages.
+    pub fn principal_point_fields(&self) -> &'static str {
+        each_model!(self, _m: T => T::PRINCIPAL_POINT)
+    }
+
+    /// The fields that shape the model's radial function, for messages.
+    pub fn shape_fields(&self) -> &'static str {
+        each_model!(self, _m: T => T::SHAPE)
+    }
+
+    /// See [`Calibrated::scaled`].
+    pub fn scaled(&self, sx: f64, sy: f64) -> Model {
+        each_model!(self, m: _T => m.scaled(sx, sy).into())
+    }
+
+    /// See [`Calibrated::shifted`].
+    pub fn shifted(&self, dx: f64) -> Model {
+        each_model!(self, m: _T => m.shifted(dx).into())
     }
 
     /// The polar angle from the optical axis of a direction in our frame.
@@ -186,160 +185,55 @@ impl Model {
         d.truncate().length().atan2(d.z)
     }
 
-    /// The calibration tool's pixel `(u, v)` of direction `d` (any length), or `None`
-    /// where the model has no image of it (the double sphere's invalid region).
+    /// See [`Calibrated::project_raw`].
     pub fn project_raw(&self, d: DVec3) -> Option<DVec2> {
-        match self {
-            Model::KannalaBrandt { fx, fy, skew, cx, cy, k } => {
-                let (x, y, z) = (d.x, -d.y, d.z);
-                let n = x.hypot(y);
-                let theta = n.atan2(z);
-                let t2 = theta * theta;
-                let td = theta * (1.0 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3]))));
-                let (ax, ay) = if n > 0.0 { (x / n, y / n) } else { (0.0, 0.0) };
-                let (xd, yd) = (td * ax, td * ay);
-                Some(DVec2::new(fx * xd + skew * yd + cx, fy * yd + cy))
-            }
-            Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => {
-                let (x, y, z) = (d.x, -d.y, d.z);
-                let d1 = (x * x + y * y + z * z).sqrt();
-                let w2 = ds_w2(*xi, *alpha);
-                if z <= -w2 * d1 {
-                    return None;
-                }
-                let k = xi * d1 + z;
-                let d2 = (x * x + y * y + k * k).sqrt();
-                let den = alpha * d2 + (1.0 - alpha) * k;
-                Some(DVec2::new(fu * x / den + pu, fv * y / den + pv))
-            }
-            Model::Ocam { invpol, xc, yc, c, d: dd, e, .. } => {
-                let (x, y, z) = (-d.y, d.x, -d.z);
-                let n = x.hypot(y);
-                if n == 0.0 {
-                    return Some(DVec2::new(*yc, *xc));
-                }
-                let t = (z / n).atan();
-                let rho = poly(invpol, t);
-                let (xp, yp) = (x * rho / n, y * rho / n);
-                let row = c * xp + dd * yp + xc;
-                let col = e * xp + yp + yc;
-                Some(DVec2::new(col, row))
-            }
-        }
+        each_model!(self, m: _T => m.project_raw(d))
     }
 
-    /// The image radius (px, before skew and affine terms) as a function of the polar angle,
-    /// the thing that must keep increasing: Kannala-Brandt's `theta_d`, OCam's `rho`.
-    fn radial(&self, theta: f64) -> f64 {
-        match self {
-            Model::KannalaBrandt { k, .. } => {
-                let t2 = theta * theta;
-                theta * (1.0 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3]))))
-            }
-            Model::DoubleSphere { .. } => theta,
-            // OCam's t is the elevation above the image plane: theta - pi/2.
-            Model::Ocam { invpol, .. } => poly(invpol, theta - PI / 2.0),
-        }
-    }
-
-    /// The slope of [`Model::radial`].
-    fn radial_slope(&self, theta: f64) -> f64 {
-        match self {
-            Model::KannalaBrandt { k, .. } => {
-                let t2 = theta * theta;
-                1.0 + t2 * (3.0 * k[0] + t2 * (5.0 * k[1] + t2 * (7.0 * k[2] + t2 * 9.0 * k[3])))
-            }
-            Model::DoubleSphere { .. } => 1.0,
-            Model::Ocam { invpol, .. } => {
-                let slope: Vec<f64> = invpol.iter().enumerate().skip(1).map(|(i, a)| i as f64 * a).collect();
-                poly(&slope, theta - PI / 2.0)
-            }
-        }
-    }
-
-    /// The largest usable polar angle: where the radial function stops increasing (the fold of
-    /// a fitted polynomial), the double sphere's valid region, and never past pi.
+    /// See [`Calibrated::theta_max`].
     pub fn theta_max(&self) -> f64 {
-        if let Model::DoubleSphere { xi, alpha, .. } = self {
-            return (-ds_w2(*xi, *alpha)).clamp(-1.0, 1.0).acos();
-        }
-        // Scan the slope for its first sign change, then bisect it.
-        const STEPS: usize = 20_000;
-        let h = PI / STEPS as f64;
-        for i in 1..=STEPS {
-            let t = i as f64 * h;
-            if self.radial_slope(t) <= 0.0 {
-                let (mut lo, mut hi) = (t - h, t);
-                for _ in 0..60 {
-                    let m = 0.5 * (lo + hi);
-                    if self.radial_slope(m) > 0.0 { lo = m } else { hi = m }
-                }
-                return lo;
-            }
-        }
-        PI
+        each_model!(self, m: _T => m.theta_max())
     }
 
-    /// The direction (unit, our frame) of the calibration tool's pixel `(u, v)`, for tests
-    /// and the default view: Newton on Kannala-Brandt's `theta_d`, the double sphere's closed
-    /// form, OCam's `ss`.
+    /// See [`Calibrated::unproject_raw`].
     pub fn unproject_raw(&self, p: DVec2) -> Option<DVec3> {
-        let d = match self {
-            Model::KannalaBrandt { fx, fy, skew, cx, cy, .. } => {
-                let yd = (p.y - cy) / fy;
-                let xd = (p.x - cx - skew * yd) / fx;
-                let td = xd.hypot(yd);
-                // theta_d is increasing on [0, theta_max]: Newton from theta = theta_d.
-                let tmax = self.theta_max();
-                let mut t = td.min(tmax);
-                for _ in 0..50 {
-                    let f = self.radial(t) - td;
-                    let df = (self.radial(t + 1e-7) - self.radial(t - 1e-7)) / 2e-7;
-                    if df <= 0.0 {
-                        return None;
-                    }
-                    t = (t - f / df).clamp(0.0, tmax);
-                }
-                if (self.radial(t) - td).abs() > 1e-9 * td.max(1.0) {
-                    return None;
-                }
-                let (ax, ay) = if td > 0.0 { (xd / td, yd / td) } else { (0.0, 0.0) };
-                DVec3::new(t.sin() * ax, t.sin() * ay, t.cos())
-            }
-            Model::DoubleSphere { xi, alpha, fu, fv, pu, pv } => {
-                let mx = (p.x - pu) / fu;
-                let my = (p.y - pv) / fv;
-                let r2 = mx * mx + my * my;
-                let disc = 1.0 - (2.0 * alpha - 1.0) * r2;
-                if *alpha > 0.5 && disc < 0.0 {
-                    return None;
-                }
-                let mz = (1.0 - alpha * alpha * r2) / (alpha * disc.sqrt() + 1.0 - alpha);
-                let k = (mz * xi + (mz * mz + (1.0 - xi * xi) * r2).sqrt()) / (mz * mz + r2);
-                DVec3::new(k * mx, k * my, k * mz - xi)
-            }
-            Model::Ocam { ss, xc, yc, c, d: dd, e, .. } => {
-                // Undo the affine terms, then z from the ss polynomial of the radius.
-                let (row, col) = (p.y - xc, p.x - yc);
-                let det = c - dd * e;
-                let xp = (row - dd * col) / det;
-                let yp = (-e * row + c * col) / det;
-                let rho = xp.hypot(yp);
-                let z = poly(ss, rho);
-                // OCam frame (X, Y, Z) = (xp, yp, z) back to (x, -y, z) of the y-down frames.
-                let spec = DVec3::new(yp, -xp, -z);
-                return Some(spec.normalize());
-            }
-        };
-        // (X, Y, Z) = (x, -y, z).
-        Some(DVec3::new(d.x, -d.y, d.z).normalize())
+        each_model!(self, m: _T => m.unproject_raw(p))
+    }
+
+    /// See [`Calibrated::numbers`].
+    pub fn numbers(&self) -> Vec<f64> {
+        each_model!(self, m: _T => m.numbers())
+    }
+
+    /// See [`Calibrated::check`].
+    pub fn check(&self) -> Result<(), String> {
+        each_model!(self, m: _T => m.check())
+    }
+
+    /// See [`Calibrated::uniforms`].
+    pub fn uniforms(&self, theta_max: f32) -> (glam::Vec4, glam::Vec4, [glam::Vec4; 4]) {
+        each_model!(self, m: _T => m.uniforms(theta_max))
     }
 }
 
-/// The double sphere's `w2` (geometry.md §8).
-pub fn ds_w2(xi: f64, alpha: f64) -> f64 {
-    let w1 = if alpha <= 0.5 { alpha / (1.0 - alpha) } else { (1.0 - alpha) / alpha };
-    (w1 + xi) / (2.0 * w1 * xi + xi * xi + 1.0).sqrt()
+/// The first polar angle in `(0, pi]` where `slope` is no longer positive (a radial function's
+/// fold, or the edge of a model's valid region), found by a scan and bisection; pi where there
+/// is none.
+pub(crate) fn fold(slope: impl Fn(f64) -> f64) -> f64 {
+    const STEPS: usize = 20_000;
+    let h = PI / STEPS as f64;
+    for i in 1..=STEPS {
+        let t = i as f64 * h;
+        if slope(t) <= 0.0 {
+            let (mut lo, mut hi) = (t - h, t);
+            for _ in 0..60 {
+                let m = 0.5 * (lo + hi);
+                if slope(m) > 0.0 { lo = m } else { hi = m }
+            }
+            return lo;
+        }
+    }
+    PI
 }
 
 /// An ascending polynomial at `x` (Horner).
@@ -468,19 +362,29 @@ mod tests {
     fn kb() -> Model {
         // A Kannala-Brandt lens shaped like an action camera's at 1000 x 750 (made-up numbers
         // of the size OpenCV's fits give; the fixtures' own files are not copied here).
-        Model::KannalaBrandt { fx: 441.2, fy: 439.6, skew: 0.0, cx: 497.8, cy: 374.3, k: [0.0327, 0.0512, -0.0436, 0.0124] }
+        Model::KannalaBrandt(KannalaBrandt { fx: 441.2, fy: 439.6, skew: 0.0, cx: 497.8, cy: 374.3, k: [0.0327, 0.0512, -0.0436, 0.0124] })
     }
 
     fn ds() -> Model {
         // Typical of kalibr's ds fits of 190° lenses.
-        Model::DoubleSphere { xi: -0.2, alpha: 0.59, fu: 156.0, fv: 155.9, pu: 254.9, pv: 256.9 }
+        Model::DoubleSphere(DoubleSphere { xi: -0.2, alpha: 0.59, fu: 156.0, fv: 155.9, pu: 254.9, pv: 256.9 })
     }
 
     fn ocam() -> Model {
         // A small made-up OCamCalib lens of a 748 x 480 camera: `invpol` equidistant (the radius
         // in proportion to the angle from the axis, -pi/2 there), `ss` of the same kind. (A
         // realistic 12-term pair and its round trip: tests/lenses.rs.)
-        Model::Ocam { ss: vec![-180.0, 0.0, 1.2e-3], invpol: vec![282.743339, 180.0], xc: 240.5, yc: 380.25, c: 0.999105, d: -0.0375, e: 0.0412 }
+        Model::Ocam(Ocam { ss: vec![-180.0, 0.0, 1.2e-3], invpol: vec![282.743339, 180.0], xc: 240.5, yc: 380.25, c: 0.999105, d: -0.0375, e: 0.0412 })
+    }
+
+    fn eucm() -> Model {
+        // Of the size basalt's and kalibr's EUCM fits of 190° lenses give at 512 x 512.
+        Model::Eucm(Eucm { alpha: 0.63, beta: 1.04, fu: 190.5, fv: 190.4, pu: 254.9, pv: 256.9 })
+    }
+
+    fn ucm() -> Model {
+        // kalibr omni numbers (xi, fu, fv, pu, pv) of the same kind.
+        Model::Eucm(Eucm::unified(1.1, 400.2, 400.0, 255.3, 256.1))
     }
 
     proptest! {
@@ -499,11 +403,12 @@ mod tests {
             prop_assert!((q - p).length() < 1e-7, "{kind:?} {fov_deg}: {p} -> {d} -> {q}");
         }
 
-        /// Kannala-Brandt and the double sphere: project then unproject gives the direction
-        /// back, directions past 90° included (atan2), up to the fold or the valid region.
+        /// Kannala-Brandt, the double sphere, EUCM and UCM: project then unproject gives the
+        /// direction back, directions past 90° included (atan2), up to the fold or the valid
+        /// region.
         #[test]
-        fn calibrated_round_trip(which in 0usize..2, f in 0.0..0.999f64, phi in -PI..PI) {
-            let model = [kb(), ds()][which].clone();
+        fn calibrated_round_trip(which in 0usize..4, f in 0.0..0.999f64, phi in -PI..PI) {
+            let model = [kb(), ds(), eucm(), ucm()][which].clone();
             let tmax = model.theta_max();
             let lens = Lens::Calibrated { model, theta_max: tmax };
             let theta = f * tmax;
@@ -517,7 +422,7 @@ mod tests {
     #[test]
     fn a_folding_polynomial_stops_at_its_fold() {
         // theta_d = theta (1 - 0.1 theta^2) turns back where 1 - 0.3 theta^2 = 0.
-        let m = Model::KannalaBrandt { fx: 100.0, fy: 100.0, skew: 0.0, cx: 0.0, cy: 0.0, k: [-0.1, 0.0, 0.0, 0.0] };
+        let m = Model::KannalaBrandt(KannalaBrandt { fx: 100.0, fy: 100.0, skew: 0.0, cx: 0.0, cy: 0.0, k: [-0.1, 0.0, 0.0, 0.0] });
         let want = (1.0f64 / 0.3).sqrt();
         assert!((m.theta_max() - want).abs() < 1e-9, "{} against {want}", m.theta_max());
         let lens = Lens::Calibrated { theta_max: m.theta_max(), model: m };
@@ -534,6 +439,31 @@ mod tests {
         // alpha 0.59, xi -0.2: w1 = 0.695, w2 = (0.695 - 0.2) / sqrt(1 - 0.278 + 0.04) = 0.567.
         assert!((tmax.to_degrees() - 124.5).abs() < 0.5, "{}", tmax.to_degrees());
         assert!(m.project_raw(DVec3::new((tmax + 0.01).sin(), 0.0, (tmax + 0.01).cos())).is_none());
+    }
+
+    /// The unified model as its own paper writes it, `u = fu X / (Z + ξ |P|) + pu`, is
+    /// [`Eucm::unified`]'s image of every direction (to 1e-9 px); its valid region ends where
+    /// `Z = -|P| / ξ` (ξ > 1), and EUCM's with β = 1 at `cos θ = -w`.
+    #[test]
+    fn unified_and_extended_unified_models() {
+        let (xi, fu, fv, pu, pv) = (1.1, 400.2, 400.0, 255.3, 256.1);
+        let m = ucm();
+        let mut worst = 0f64;
+        for i in 0..200 {
+            let theta = i as f64 / 200.0 * m.theta_max();
+            let phi = i as f64 * 0.7;
+            let d = DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+            let (x, y, z) = (d.x, -d.y, d.z);
+            let den = z + xi * d.length();
+            let want = DVec2::new(fu * x / den + pu, fv * y / den + pv);
+            worst = worst.max((m.project_raw(d).unwrap() - want).length());
+        }
+        assert!(worst < 1e-9, "UCM off by {worst} px");
+        assert!((m.theta_max() - (-1.0 / xi).acos()).abs() < 1e-6, "{} against {}", m.theta_max(), (-1.0f64 / xi).acos());
+        let e = Eucm { alpha: 0.63, beta: 1.0, fu: 190.0, fv: 190.0, pu: 0.0, pv: 0.0 };
+        assert!((e.theta_max() - (-e.w()).acos()).abs() < 1e-6, "{} against {}", e.theta_max(), (-e.w()).acos());
+        let past = e.theta_max() + 0.01;
+        assert!(e.project_raw(DVec3::new(past.sin(), 0.0, past.cos())).is_none());
     }
 
     #[test]
