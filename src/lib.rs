@@ -90,6 +90,7 @@ impl Sampling {
 
 /// How the source is sampled at a non-integer position (geometry.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Interp {
     /// The pixel that contains the position.
     Nearest,

@@ -5,6 +5,7 @@ use super::*;
 
 /// Which kind of adapter to prefer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum AdapterPreference {
     /// A hardware GPU when there is one, else a software (CPU) adapter such as lavapipe.
     #[default]

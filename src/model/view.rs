@@ -7,6 +7,7 @@ use glam::{DMat3, DVec2, DVec3};
 
 /// The output projections of geometry.md §9.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Projection {
     /// Equirectangular: longitude across, latitude down (the paper's eq. 5).
     Latlong,

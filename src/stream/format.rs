@@ -6,6 +6,7 @@ use crate::gpu::PlaneFormat;
 
 /// Raw pixel formats, named as ffmpeg names them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum RawFormat {
     /// 8-bit RGB.
     Rgb24,

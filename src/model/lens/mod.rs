@@ -15,6 +15,7 @@ use crate::geometry::Circle;
 
 /// The ideal lens models of geometry.md §7.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Ideal {
     /// `r = theta / (α/2)`: the paper's model.
     Equidistant,

@@ -1,0 +1,538 @@
+//! The command line's arguments: every command's options, parsed and range-checked by clap.
+
+use super::*;
+
+/// Fisheye correction on the GPU (Vulkan, or lavapipe without a GPU): any lens, ideal or
+/// calibrated, to a latitude-longitude, perspective, cylindrical, stereographic or fisheye view.
+#[derive(Parser)]
+#[command(version, about, propagate_version = true)]
+pub(crate) struct Cli {
+    /// Print what is being done (adapter, circle, sizes, timings) on stderr.
+    #[arg(short, long, global = true)]
+    pub(crate) verbose: bool,
+    /// Which GPU adapter to use: the best one (auto) or a software one (cpu).
+    #[arg(long, global = true, value_enum, default_value_t = AdapterPreference::Auto)]
+    pub(crate) adapter: AdapterPreference,
+    #[command(subcommand)]
+    pub(crate) command: Command,
+}
+
+#[derive(Subcommand)]
+pub(crate) enum Command {
+    /// Correct a fisheye still image into a latitude-longitude, perspective or other view.
+    Correct(CorrectArgs),
+    /// Write the correction as an STMap (32-bit float TIFF or OpenEXR) for Nuke, Resolve or
+    /// After Effects: each output pixel's source position, and where it has one.
+    ///
+    /// With --dual (the circles given with --circles, or --calib twice) each pixel's source is
+    /// the lens that sees it nearer its own axis: a hard seam in the middle of the overlap, as
+    /// an STMap holds one source a pixel (a --blend above 0, --align and --match-exposure are for
+    /// correct and stream).
+    Map(MapArgs),
+    /// Find the image circle of a fisheye picture and print it.
+    Detect(DetectArgs),
+    /// Correct video frame by frame: raw frames or YUV4MPEG2 from stdin to stdout.
+    Stream(StreamArgs),
+    /// Measure correction speed on generated frames (and ffmpeg's v360 with --compare).
+    Bench(BenchArgs),
+    /// Render a synthetic fisheye picture of a procedural scene with a known circle (demo and
+    /// test input).
+    Synth(SynthArgs),
+}
+
+#[derive(clap::Args)]
+#[command(after_help = "The map's channels (geometry.md §12): red x / W_src, green 1 - y / H_src (the STMap convention, \
+origin bottom-left, (x, y) the source position with pixel centres at +0.5), blue 1 where the output \
+pixel has a source and 0 where it gets the fill.\n\nExample:\n  \
+defish map -o stmap.exr --source-size 4000x3000 --circle 2000,1500,1480 --projection perspective --hfov 100")]
+pub(crate) struct MapArgs {
+    /// Where to write the map: .tif/.tiff (32-bit float RGB) or .exr.
+    #[arg(short, long)]
+    pub(crate) output: PathBuf,
+    /// The size of the fisheye pictures the map is for.
+    #[arg(long, value_parser = parse_size, value_name = "WxH")]
+    pub(crate) source_size: (u32, u32),
+    /// Output size; default as for `correct --size`.
+    #[arg(long, value_parser = parse_size, value_name = "WxH")]
+    pub(crate) size: Option<(u32, u32)>,
+    #[command(flatten)]
+    pub(crate) chain: ChainArgs,
+    #[command(flatten)]
+    pub(crate) dual: DualArgs,
+}
+
+#[derive(clap::Args)]
+pub(crate) struct DetectArgs {
+    /// The fisheye image (PNG, JPEG or TIFF); `-` reads standard input.
+    pub(crate) input: PathBuf,
+    /// Print one JSON object: cx, cy, radius, confidence, residual, rim_visible, width, height,
+    /// and housing (a lit ring or halo outside the picture) or ellipse where seen.
+    #[arg(long)]
+    pub(crate) json: bool,
+    /// Also write a picture of what was found: the circle and its centre (green), a housing
+    /// ring's outer edge (dashed orange), the rim points used (cyan) and rejected (red).
+    #[arg(long, value_name = "OUT.png")]
+    pub(crate) overlay: Option<PathBuf>,
+    /// A dual-fisheye frame: find the circle in each half (front lens left, back lens right)
+    /// and print both, as --circles takes them.
+    #[arg(long)]
+    pub(crate) dual: bool,
+}
+
+#[derive(clap::Args)]
+#[command(after_help = "Examples:\n  \
+  ffmpeg -i in.mp4 -f rawvideo -pix_fmt rgb24 - | defish stream --size 1920x1920 --pix-fmt rgb24 \\\n    \
+  | ffmpeg -f rawvideo -pix_fmt rgb24 -s 1920x1920 -i - out.mp4\n  \
+  ffmpeg -i in.mp4 -f yuv4mpegpipe - | defish stream --format y4m | ffmpeg -f yuv4mpegpipe -i - out.mp4")]
+pub(crate) struct StreamArgs {
+    /// The input container: raw frames (give --size and --pix-fmt) or YUV4MPEG2 (its header
+    /// gives the size and format; interlaced frames, It or Ib, are corrected field by field).
+    #[arg(long, value_enum, default_value_t = FormatArg::Raw)]
+    pub(crate) format: FormatArg,
+    /// Raw input frame size (the output's is --out-size).
+    #[arg(long, value_parser = parse_size, value_name = "WxH")]
+    pub(crate) size: Option<(u32, u32)>,
+    /// Raw pixel format, as ffmpeg names it.
+    #[arg(long, value_enum)]
+    pub(crate) pix_fmt: Option<defish::stream::RawFormat>,
+    /// Output frame size; default as for `correct --size`.
+    #[arg(long, value_parser = parse_size, value_name = "WxH")]
+    pub(crate) out_size: Option<(u32, u32)>,
+    /// A virtual camera: a CSV of key frames `frame,yaw,pitch,roll,hfov` (frames from 0),
+    /// interpolated linearly between them and held before the first and after the last.
+    #[arg(long, value_name = "FILE.csv")]
+    pub(crate) view_path: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) chain: ChainArgs,
+    #[command(flatten)]
+    pub(crate) sampling: SamplingArgs,
+    #[command(flatten)]
+    pub(crate) dual: DualArgs,
+}
+
+/// The lens and the view: the options `correct`, `map` and `stream` share (geometry.md §7-§9).
+#[derive(clap::Args)]
+pub(crate) struct ChainArgs {
+    /// The model of an ideal lens.
+    #[arg(long, value_enum, default_value_t = defish::model::Ideal::Equidistant, help_heading = "Lens")]
+    pub(crate) lens: defish::model::Ideal,
+    /// Lens field of view in degrees, in (0, 360] (orthographic (0, 180], stereographic
+    /// (0, 360)); default 180. With --calib: a further limit on what is sampled.
+    #[arg(long, value_parser = parse_fov, allow_negative_numbers = true, help_heading = "Lens")]
+    pub(crate) fov: Option<f64>,
+    /// The image circle as CX,CY,R in pixels (origin at the top-left corner); without it, it
+    /// is detected (on a stream's first frame with a picture, and kept).
+    #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R", allow_hyphen_values = true, help_heading = "Lens")]
+    pub(crate) circle: Option<Circle>,
+    /// A calibration file instead of --lens and --circle: OpenCV fisheye YAML or XML, kalibr
+    /// camchain YAML (pinhole-equidistant, ds, eucm or omni), OCamCalib calib_results.txt (or its numbers
+    /// in YAML). With --dual, twice: the front lens's, then the back lens's, each calibrated on
+    /// its half of the frame (or once: a kalibr camchain with --camera twice).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["lens", "circle"], help_heading = "Lens")]
+    pub(crate) calib: Vec<PathBuf>,
+    /// The camera of a kalibr camchain (default cam0); with --dual, twice: front, then back.
+    #[arg(long, value_name = "NAME", requires = "calib", help_heading = "Lens")]
+    pub(crate) camera: Vec<String>,
+    /// The output projection.
+    #[arg(long, value_enum, default_value_t = defish::model::Projection::Latlong, help_heading = "View")]
+    pub(crate) projection: defish::model::Projection,
+    /// Horizontal field of view of the output in degrees; default: the lens's (latlong,
+    /// cylindrical), 90 (perspective), 180 (stereographic, fisheye).
+    #[arg(long, value_parser = parse_angle, allow_negative_numbers = true, help_heading = "View")]
+    pub(crate) hfov: Option<f64>,
+    /// Vertical field of view in degrees (latlong: default 180; cylindrical).
+    #[arg(long, value_parser = parse_angle, allow_negative_numbers = true, help_heading = "View")]
+    pub(crate) vfov: Option<f64>,
+    /// Turn the view right by this many degrees.
+    #[arg(long, value_parser = parse_angle, default_value_t = 0.0, allow_negative_numbers = true, help_heading = "View")]
+    pub(crate) yaw: f64,
+    /// Turn the view up by this many degrees.
+    #[arg(long, value_parser = parse_angle, default_value_t = 0.0, allow_negative_numbers = true, help_heading = "View")]
+    pub(crate) pitch: f64,
+    /// Turn the view counter-clockwise by this many degrees.
+    #[arg(long, value_parser = parse_angle, default_value_t = 0.0, allow_negative_numbers = true, help_heading = "View")]
+    pub(crate) roll: f64,
+}
+
+/// How the fisheye picture is sampled (geometry.md §10): the options `correct` and `stream` share
+/// besides the chain.
+#[derive(clap::Args)]
+pub(crate) struct SamplingArgs {
+    /// How the fisheye picture is sampled.
+    #[arg(long, value_enum, default_value_t = Interp::Bilinear)]
+    pub(crate) interp: Interp,
+    /// Where the output shrinks the source, average the kernel over each output pixel's
+    /// footprint (the chain's Jacobian there), so that detail finer than the output does not
+    /// alias; not with --interp nearest.
+    #[arg(long)]
+    pub(crate) antialias: bool,
+}
+
+impl SamplingArgs {
+    /// The sampler, checked: antialiasing spreads a kernel, which nearest is not.
+    pub(crate) fn sampling(&self) -> anyhow::Result<defish::Sampling> {
+        if self.antialias && matches!(self.interp, Interp::Nearest) {
+            return Err(usage("--antialias spreads a kernel over the footprint; use it with bilinear, bicubic or lanczos3, not nearest"));
+        }
+        Ok(defish::Sampling { interp: self.interp, antialias: self.antialias })
+    }
+}
+
+impl ChainArgs {
+    /// The lens and view choices, range-checked (usage errors) and with the calibration file
+    /// read (its errors are not usage errors).
+    pub(crate) fn choices(&self, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice)> {
+        if self.calib.len() > 1 || self.camera.len() > 1 {
+            return Err(usage("--calib and --camera are given once for one lens (twice with --dual: the front lens, then the back one)"));
+        }
+        let view = self.view_choice(size)?;
+        Ok((self.lens_choice(180.0)?, view))
+    }
+
+    /// A dual frame's calibrated lenses (geometry.md §11): `--calib FRONT --calib BACK` (with no
+    /// --camera or two), or one kalibr camchain with `--camera FRONT --camera BACK`; `None`
+    /// for ideal lenses. --fov (default 190) limits each.
+    pub(crate) fn dual_calibrations(&self) -> anyhow::Result<Option<(LensChoice, LensChoice)>> {
+        let load = |path: &PathBuf, camera: Option<&String>| -> anyhow::Result<LensChoice> {
+            let calib = defish::calib::load(path, camera.map(String::as_str))?;
+            Ok(LensChoice::Calibrated { calib, fov_deg: Some(self.fov.unwrap_or(DUAL_FOV)) })
+        };
+        let (c, k) = (&self.calib, &self.camera);
+        Ok(match (c.len(), k.len()) {
+            (0, _) => None,
+            (2, 0) => Some((load(&c[0], None)?, load(&c[1], None)?)),
+            (2, 2) => Some((load(&c[0], Some(&k[0]))?, load(&c[1], Some(&k[1]))?)),
+            (1, 2) => Some((load(&c[0], Some(&k[0]))?, load(&c[0], Some(&k[1]))?)),
+            _ => {
+                return Err(usage(
+                    "with --dual, --calib gives both lenses: --calib FRONT --calib BACK, or one kalibr camchain with --camera FRONT --camera BACK",
+                ))
+            }
+        })
+    }
+
+    /// The view, range-checked (usage errors).
+    pub(crate) fn view_choice(&self, size: Option<(u32, u32)>) -> anyhow::Result<ViewChoice> {
+        let projection = self.projection;
+        let view = ViewChoice {
+            projection,
+            hfov_deg: self.hfov,
+            vfov_deg: self.vfov,
+            yaw_pitch_roll: [self.yaw, self.pitch, self.roll],
+            size,
+        };
+        view.check().map_err(|e| usage(&e.to_string()))?;
+        Ok(view)
+    }
+
+    /// The lens: ideal (range-checked, `default_fov` without --fov: 190 for --dual) or the
+    /// first --calib.
+    pub(crate) fn lens_choice(&self, default_fov: f64) -> anyhow::Result<LensChoice> {
+        Ok(match self.calib.first() {
+            None => {
+                let kind = self.lens;
+                let lens = LensChoice::Ideal { kind, fov_deg: self.fov.unwrap_or(default_fov) };
+                lens.check().map_err(|e| usage(&e.to_string()))?;
+                lens
+            }
+            Some(path) => LensChoice::Calibrated {
+                calib: defish::calib::load(path, self.camera.first().map(String::as_str))?,
+                fov_deg: self.fov,
+            },
+        })
+    }
+}
+
+/// A dual-fisheye frame (geometry.md §11): the options `correct` and `stream` share.
+#[derive(clap::Args)]
+pub(crate) struct DualArgs {
+    /// The frame holds two lenses side by side, back to back (a 360° camera): the left half
+    /// looks forward, the right half back. --fov defaults to 190, the output to the whole
+    /// sphere (latlong 360x180°).
+    #[arg(long, conflicts_with = "circle", help_heading = "Dual fisheye")]
+    pub(crate) dual: bool,
+    /// The two image circles, front (left) then back (right), in frame coordinates; without
+    /// it (and without --calib), each is detected in its half.
+    #[arg(long, value_parser = parse_circles, value_name = "CX,CY,R:CX,CY,R", requires = "dual", conflicts_with = "calib", allow_hyphen_values = true, help_heading = "Dual fisheye")]
+    pub(crate) circles: Option<(Circle, Circle)>,
+    /// How the back lens is turned from exactly back to back: yaw, pitch, roll in degrees (as
+    /// --yaw, --pitch, --roll).
+    #[arg(long, value_parser = parse_rotation, value_name = "YAW,PITCH,ROLL", requires = "dual", allow_hyphen_values = true, help_heading = "Dual fisheye")]
+    pub(crate) back_rotation: Option<[f64; 3]>,
+    /// The width of the seam's blend in degrees, at most the overlap (--fov minus 180); 0 is a
+    /// hard seam. Default: the whole overlap.
+    #[arg(long, value_parser = parse_angle, value_name = "DEG", requires = "dual", allow_negative_numbers = true, help_heading = "Dual fisheye")]
+    pub(crate) blend: Option<f64>,
+    /// Estimate the back lens's rotation by making the two lenses agree in the overlap
+    /// (starting from --back-rotation; a stream's first frame with a picture, kept); -v prints it for reuse
+    /// as --back-rotation.
+    #[arg(long, requires = "dual", help_heading = "Dual fisheye")]
+    pub(crate) align: bool,
+    /// Match the two lenses' exposure: a gain a lens and colour channel that makes their mean
+    /// levels agree in the overlap (after --align; a stream's first frame with a picture, kept); -v prints
+    /// the gains.
+    #[arg(long, requires = "dual", help_heading = "Dual fisheye")]
+    pub(crate) match_exposure: bool,
+}
+
+/// The dual options of a command, when --dual is given: their choice and how the lenses are
+/// given (the command's lens is the front one).
+pub(crate) type Dual = Option<(setup::DualChoice, setup::DualLenses)>;
+
+impl DualArgs {
+    /// The lens, view and sampler of `chain` and `sampling` (output `size`) with these dual
+    /// options, checked: with --dual, --fov defaults to 190.
+    pub(crate) fn with(&self, chain: &ChainArgs, sampling: &SamplingArgs, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice, defish::Sampling, Dual)> {
+        let sampling = sampling.sampling()?;
+        let (lens, view, dual) = self.chain(chain, size)?;
+        Ok((lens, view, sampling, dual))
+    }
+
+    /// [`DualArgs::with`] without the sampler.
+    pub(crate) fn chain(&self, chain: &ChainArgs, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice, Dual)> {
+        if !self.dual {
+            let (lens, view) = chain.choices(size)?;
+            return Ok((lens, view, None));
+        }
+        let view = chain.view_choice(size)?;
+        let (lens, lenses) = match chain.dual_calibrations()? {
+            Some((front, back)) => (front, setup::DualLenses::Calibrated(back)),
+            None => (chain.lens_choice(DUAL_FOV)?, setup::DualLenses::Ideal(self.circles)),
+        };
+        // Out of range is a usage error (geometry.md §9): the overlap is the smaller lens's field of
+        // view past 180°, given by --fov or by the pair's calibration files.
+        let alpha = lens.fov().min(lenses.back(&lens).fov());
+        setup::blend_width(self.blend, alpha).map_err(|e| usage(&e.to_string()))?;
+        let choice = setup::DualChoice {
+            back_rotation_deg: self.back_rotation.unwrap_or([0.0; 3]),
+            blend_deg: self.blend,
+            align: self.align,
+            match_exposure: self.match_exposure,
+        };
+        Ok((lens, view, Some((choice, lenses))))
+    }
+}
+
+pub(crate) fn parse_circles(s: &str) -> Result<(Circle, Circle), String> {
+    let (a, b) = s.split_once(':').ok_or_else(|| format!("'{s}' is not CX,CY,R:CX,CY,R (front, then back)"))?;
+    Ok((parse_circle(a)?, parse_circle(b)?))
+}
+
+pub(crate) fn parse_exposure(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s.split(',').map(|t| t.trim().parse::<f64>().map_err(|_| format!("'{t}' is not a number"))).collect::<Result<_, _>>()?;
+    match v[..] {
+        [r, g, b] if [r, g, b].iter().all(|f| (0.0..=4.0).contains(f)) => Ok([r, g, b]),
+        [_, _, _] => Err("the back exposure's factors are between 0 and 4".into()),
+        _ => Err(format!("'{s}' is not R,G,B (three factors)")),
+    }
+}
+
+pub(crate) fn parse_rotation(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s.split(',').map(parse_angle).collect::<Result<_, _>>()?;
+    let [y, p, r] = v[..] else { return Err(format!("'{s}' is not YAW,PITCH,ROLL (three angles in degrees)")) };
+    if [y, p, r].iter().any(|a| a.abs() > 3600.0) {
+        return Err("the back rotation's angles are degrees within ±3600".into());
+    }
+    Ok([y, p, r])
+}
+
+#[derive(clap::Args)]
+pub(crate) struct BenchArgs {
+    /// Also write the cases as a JSON list here.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) json: Option<PathBuf>,
+    /// Also draw throughput against size as SVG here.
+    #[arg(long, value_name = "FILE.svg", value_parser = parse_svg_path)]
+    pub(crate) plot: Option<PathBuf>,
+    /// Run ffmpeg's v360 filter on the same frames (when ffmpeg is on PATH) and add the ratio.
+    #[arg(long)]
+    pub(crate) compare: bool,
+    /// Square frame sides to measure.
+    #[arg(long, value_delimiter = ',', default_value = "1024,2048,4096,8192", value_parser = parse_bench_side)]
+    pub(crate) sizes: Vec<u32>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum FormatArg {
+    Raw,
+    Y4m,
+}
+
+#[derive(clap::Args)]
+pub(crate) struct SynthArgs {
+    /// Where to write it (.png, .jpg, .tif).
+    pub(crate) output: PathBuf,
+    /// Canvas size.
+    #[arg(long, value_parser = parse_size, value_name = "WxH", default_value = "1600x1200")]
+    pub(crate) canvas: (u32, u32),
+    /// The image circle as CX,CY,R; default: centred, touching the shorter side.
+    #[arg(long, value_parser = parse_circle, value_name = "CX,CY,R")]
+    pub(crate) circle: Option<Circle>,
+    /// Lens field of view in degrees.
+    #[arg(long, default_value_t = 180.0, value_parser = parse_fov, allow_negative_numbers = true)]
+    pub(crate) fov: f64,
+    /// Paint the floor black up to the rim (dark content touching the rim).
+    #[arg(long)]
+    pub(crate) dark_floor: bool,
+    /// Vignetting: the rim at (1 - K) of the centre's brightness, K in [0, 1].
+    #[arg(long, value_name = "K", default_value_t = 0.0, value_parser = parse_unit, allow_negative_numbers = true)]
+    pub(crate) vignette: f64,
+    /// Gaussian sensor noise, standard deviation in 8-bit levels, in [0, 255].
+    #[arg(long, value_name = "SIGMA", default_value_t = 0.0, value_parser = parse_noise, allow_negative_numbers = true)]
+    pub(crate) noise: f64,
+    /// Gray level (0-255) of the canvas around the circle.
+    #[arg(long, value_name = "LEVEL", default_value_t = 0)]
+    pub(crate) surround: u8,
+    /// A dual-fisheye frame (geometry.md §11): two lenses of --fov back to back, side by side, each
+    /// circle centred in its half and touching its shorter side.
+    #[arg(long, conflicts_with_all = ["circle", "dark_floor", "vignette", "noise"])]
+    pub(crate) dual: bool,
+    /// With --dual: how the back lens is turned from back to back (yaw, pitch, roll, degrees).
+    #[arg(long, value_parser = parse_rotation, value_name = "YAW,PITCH,ROLL", requires = "dual", allow_hyphen_values = true)]
+    pub(crate) back_rotation: Option<[f64; 3]>,
+    /// With --dual: the back lens's exposure against the front's, a factor for red, green and
+    /// blue (a pair whose lenses meter on their own).
+    #[arg(long, value_parser = parse_exposure, value_name = "R,G,B", requires = "dual")]
+    pub(crate) back_exposure: Option<[f64; 3]>,
+}
+
+#[derive(clap::Args)]
+#[command(after_help = "Examples:\n  \
+  defish correct fisheye.jpg -o latlong.jpg\n  \
+  defish correct shoot/*.jpg -o corrected/ --same-circle     (a folder of one lens's photos)\n  \
+  defish correct in.png -o view.png --projection perspective --hfov 100 --yaw 30")]
+pub(crate) struct CorrectArgs {
+    /// The fisheye images (PNG, JPEG or TIFF; 8 or 16 bits a channel); `-` reads standard
+    /// input. With several, -o names an existing folder.
+    #[arg(required = true, num_args = 1.., value_name = "INPUT")]
+    pub(crate) inputs: Vec<PathBuf>,
+    /// Where to write the result; the extension names the format (.png, .jpg, .tif); `-` writes
+    /// standard output (give --format). An existing folder: each input is written into it under
+    /// its own name and format.
+    #[arg(short, long)]
+    pub(crate) output: PathBuf,
+    /// In a batch, detect the circle on the first picture and use it for all (one lens, one
+    /// camera).
+    #[arg(long, conflicts_with_all = ["circle", "calib", "dual"])]
+    pub(crate) same_circle: bool,
+    /// The output's format, for `-o -` (else the extension's).
+    #[arg(long, value_enum)]
+    pub(crate) format: Option<ImageFormatArg>,
+    /// JPEG quality of a .jpg output, 1-100.
+    #[arg(long, default_value_t = 92, value_parser = clap::value_parser!(u8).range(1..=100))]
+    pub(crate) jpeg_quality: u8,
+    /// Output size; default: latlong and cylindrical height 2R·vfov/180°, width height·hfov/vfov;
+    /// the others 2R square (with --calib, R is from the principal point to the nearest edge).
+    #[arg(long, value_parser = parse_size, value_name = "WxH")]
+    pub(crate) size: Option<(u32, u32)>,
+    #[command(flatten)]
+    pub(crate) chain: ChainArgs,
+    #[command(flatten)]
+    pub(crate) sampling: SamplingArgs,
+    #[command(flatten)]
+    pub(crate) dual: DualArgs,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum ImageFormatArg {
+    Png,
+    #[value(alias = "jpeg")]
+    Jpg,
+    #[value(alias = "tiff")]
+    Tif,
+}
+
+impl ImageFormatArg {
+    pub(crate) fn format(self) -> image::ImageFormat {
+        match self {
+            ImageFormatArg::Png => image::ImageFormat::Png,
+            ImageFormatArg::Jpg => image::ImageFormat::Jpeg,
+            ImageFormatArg::Tif => image::ImageFormat::Tiff,
+        }
+    }
+}
+
+/// An angle in degrees (ranges that depend on other options are checked with them).
+pub(crate) fn parse_angle(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number of degrees"))?;
+    if v.is_finite() { Ok(v) } else { Err(format!("{v} is not a finite angle")) }
+}
+
+pub(crate) fn parse_fov(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number of degrees"))?;
+    if v > 0.0 && v <= 360.0 {
+        Ok(v)
+    } else {
+        Err(format!("{v}° is outside (0, 360]"))
+    }
+}
+
+/// A number within `[lo, hi]` (NaN and infinities are not).
+pub(crate) fn parse_within(s: &str, lo: f64, hi: f64) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if v >= lo && v <= hi {
+        Ok(v)
+    } else {
+        Err(format!("{v} is outside [{lo}, {hi}]"))
+    }
+}
+
+pub(crate) fn parse_unit(s: &str) -> Result<f64, String> {
+    parse_within(s, 0.0, 1.0)
+}
+
+pub(crate) fn parse_noise(s: &str) -> Result<f64, String> {
+    parse_within(s, 0.0, 255.0)
+}
+
+/// Benchmark frame sides: 16 px at least (the device's limit is checked once it is open).
+pub(crate) fn parse_bench_side(s: &str) -> Result<u32, String> {
+    let v: u32 = s.trim().parse().map_err(|_| format!("'{s}' is not a whole number of pixels"))?;
+    if v < 16 {
+        return Err(format!("frame side {v} is too small to measure (16 px at least)"));
+    }
+    Ok(v)
+}
+
+pub(crate) fn parse_svg_path(s: &str) -> Result<PathBuf, String> {
+    let p = PathBuf::from(s);
+    match p.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("svg") => Ok(p),
+        _ => Err(format!("the plot is drawn as SVG: name a .svg file, not '{s}'")),
+    }
+}
+
+/// The largest circle centre offset and radius taken, in pixels: far beyond any picture (the
+/// device's limit applies to the sizes that follow from them), small enough that sizes derived
+/// from them stay exact.
+pub(crate) const MAX_CIRCLE_PX: f64 = 1e6;
+
+pub(crate) fn parse_circle(s: &str) -> Result<Circle, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("'{s}' is not CX,CY,R (three numbers)"))?;
+    let [cx, cy, r] = v[..] else { return Err(format!("'{s}' is not CX,CY,R (three numbers)")) };
+    if !(cx.is_finite() && cy.is_finite()) {
+        return Err(format!("centre ({cx}, {cy}) is not finite"));
+    }
+    if !(r > 0.0 && r.is_finite()) {
+        return Err(format!("radius {r} must be a positive number of pixels"));
+    }
+    if cx.abs().max(cy.abs()).max(r) > MAX_CIRCLE_PX {
+        return Err(format!("'{s}' is beyond {MAX_CIRCLE_PX:e} px"));
+    }
+    Ok(Circle::new(cx, cy, r))
+}
+
+pub(crate) fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("'{s}' is not WxH (for example 2048x2048)");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if w == 0 || h == 0 {
+        return Err(format!("{w}x{h} has a zero side"));
+    }
+    Ok((w, h))
+}

@@ -1,0 +1,181 @@
+//! `defish detect`, and the detection other commands run when no circle is given.
+
+use super::*;
+
+/// Detects the circle for a command that was not given one, saying what it found under `-v`.
+pub(crate) fn find_circle(img: &image::DynamicImage, name: &str, log: &Log) -> anyhow::Result<Circle> {
+    let t = Instant::now();
+    let d = defish::detect::detect(img).map_err(|e| no_circle(name, e))?;
+    log.say(|| {
+        format!(
+            "detected circle ({:.2}, {:.2}) r {:.2}, confidence {:.2}, in {:.1} ms",
+            d.circle.cx,
+            d.circle.cy,
+            d.circle.radius,
+            d.confidence,
+            t.elapsed().as_secs_f64() * 1e3
+        )
+    });
+    Ok(d.circle)
+}
+
+/// What `--match-exposure` found, for `-v`.
+pub(crate) fn matched(e: &defish::align::Exposure) -> String {
+    format!(
+        "exposure matched on {} directions of the overlap: gains {} (mean luma difference {:.2} -> {:.2} levels)",
+        e.samples,
+        e.gains.describe(),
+        e.difference_before,
+        e.difference_after
+    )
+}
+
+/// What `--align` found, for `-v`.
+pub(crate) fn aligned(a: &defish::align::Alignment) -> String {
+    let [y, p, r] = a.yaw_pitch_roll_deg;
+    format!(
+        "aligned on {} directions of the overlap: --back-rotation {y:.3},{p:.3},{r:.3} (luma difference {:.2} -> {:.2} levels rms)",
+        a.samples, a.rms_before, a.rms_after
+    )
+}
+
+/// Both circles' detections of dual-fisheye frame `name`, or an error naming the half that has
+/// none.
+pub(crate) fn detect_both(img: &image::DynamicImage, name: &str) -> anyhow::Result<(defish::detect::Detection, defish::detect::Detection)> {
+    defish::detect::detect_dual(img).map_err(|(back, e)| {
+        let half = if back { "the right half (back lens)" } else { "the left half (front lens)" };
+        anyhow::anyhow!("no image circle found in {half} of {name}: {e}; pass both with --circles CX,CY,R:CX,CY,R")
+    })
+}
+
+/// Detects both circles of a dual-fisheye frame, saying what it found under `-v`.
+pub(crate) fn find_circles(img: &image::DynamicImage, name: &str, log: &Log) -> anyhow::Result<(Circle, Circle)> {
+    let (f, b) = detect_both(img, name)?;
+    for (which, d) in [("front", &f), ("back", &b)] {
+        log.say(|| format!("detected {which} circle ({:.2}, {:.2}) r {:.2}, confidence {:.2}", d.circle.cx, d.circle.cy, d.circle.radius, d.confidence));
+    }
+    Ok((f.circle, b.circle))
+}
+
+pub(crate) fn no_circle(name: &str, e: defish::detect::NoCircle) -> anyhow::Error {
+    anyhow::anyhow!("no image circle found in {name}: {e}; pass it with --circle CX,CY,R")
+}
+
+pub(crate) fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
+    let overlay_format = a.overlay.as_deref().map(still::output_format).transpose()?;
+    if let Some(path) = &a.overlay {
+        still::check_not_input(&a.input, path)?;
+    }
+    let input = decode::read(&a.input, Budget::CPU)?;
+    let img = input.decode()?;
+    log.say(|| format!("read {} ({}x{})", input.name, img.width(), img.height()));
+    if a.dual {
+        return detect_dual(a, &img, &input.name, overlay_format, log);
+    }
+    let t = Instant::now();
+    let d = defish::detect::detect(&img).map_err(|e| no_circle(&input.name, e))?;
+    let ms = t.elapsed().as_secs_f64() * 1e3;
+    log.say(|| format!("detected in {ms:.1} ms; seed from the tangents {:?}", d.seed));
+    let c = d.circle;
+    if a.json {
+        let mut obj = detection_json(&d);
+        obj["width"] = img.width().into();
+        obj["height"] = img.height().into();
+        print_out(&format!("{obj}\n"))?;
+    } else {
+        print_out(&format!(
+            "centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in the frame supports it (within {:.2} px rms), {:.0} % of the circle is in the frame\n{}{}use: --circle {:.2},{:.2},{:.2}\n",
+            c.cx, c.cy, c.radius, d.confidence * 100.0, d.residual, d.rim_visible * 100.0, ellipse_line(&d), housing_line(&d), c.cx, c.cy, c.radius
+        ))?;
+    }
+    if let (Some(path), Some(format)) = (&a.overlay, overlay_format) {
+        let pic = defish::detect::overlay(&img, &d);
+        still::save_as(&pic.into(), path, format)?;
+        log.say(|| format!("wrote {}", path.display()));
+    }
+    Ok(())
+}
+
+/// A detection as `detect --json` prints it: the circle, how far to trust it (confidence, the
+/// rim fit's rms residual in px, how much of the rim is in the frame) and, where the rim is
+/// measurably elliptical, the ellipse.
+pub(crate) fn detection_json(d: &defish::detect::Detection) -> serde_json::Value {
+    let round = |v: f64| (v * 1000.0).round() / 1000.0;
+    let mut obj = serde_json::json!({
+        "cx": round(d.circle.cx),
+        "cy": round(d.circle.cy),
+        "radius": round(d.circle.radius),
+        "confidence": round(d.confidence),
+        "residual": round(d.residual),
+        "rim_visible": round(d.rim_visible),
+    });
+    if let Some(e) = d.ellipse {
+        obj["ellipse"] = serde_json::json!({
+            "cx": round(e.cx),
+            "cy": round(e.cy),
+            "major": round(e.major),
+            "minor": round(e.minor),
+            "angle": round(e.angle_deg),
+            "note": "the rim is elliptical (semi-axes in px, major axis in degrees from the x axis towards +y); --circle takes the circle (cx, cy, radius): their mean",
+        });
+    }
+    if let Some(h) = d.housing {
+        obj["housing"] = serde_json::json!({
+            "cx": round(h.cx),
+            "cy": round(h.cy),
+            "radius": round(h.radius),
+            "note": "a lit housing ring or a halo outside the picture's edge; the circle is the edge",
+        });
+    }
+    obj
+}
+
+/// The text line for an elliptical rim (empty when it is round).
+pub(crate) fn ellipse_line(d: &defish::detect::Detection) -> String {
+    d.ellipse.map_or_else(String::new, |e| {
+        format!(
+            "the rim is {:.2} % elliptical: semi-axes {:.2} and {:.2}, the major at {:.1}° from the x axis; --circle takes the circle\n",
+            (e.major / e.minor - 1.0) * 100.0,
+            e.major,
+            e.minor,
+            e.angle_deg
+        )
+    })
+}
+
+/// The text line for a housing ring or halo seen outside the circle (empty where none is).
+pub(crate) fn housing_line(d: &defish::detect::Detection) -> String {
+    d.housing.map_or_else(String::new, |h| {
+        format!("a lit housing ring or a halo reaches radius {:.2} outside the picture's edge; the circle is the edge\n", h.radius)
+    })
+}
+
+/// `detect --dual`: both circles of a dual-fisheye frame.
+pub(crate) fn detect_dual(a: &DetectArgs, img: &image::DynamicImage, name: &str, overlay_format: Option<image::ImageFormat>, log: &Log) -> anyhow::Result<()> {
+    let (f, b) = detect_both(img, name)?;
+    let circles = format!(
+        "{:.2},{:.2},{:.2}:{:.2},{:.2},{:.2}",
+        f.circle.cx, f.circle.cy, f.circle.radius, b.circle.cx, b.circle.cy, b.circle.radius
+    );
+    if a.json {
+        let obj = serde_json::json!({ "front": detection_json(&f), "back": detection_json(&b), "width": img.width(), "height": img.height() });
+        print_out(&format!("{obj}\n"))?;
+    } else {
+        let line = |which: &str, d: &defish::detect::Detection| {
+            format!(
+                "{which}: centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in its half supports it\n",
+                d.circle.cx,
+                d.circle.cy,
+                d.circle.radius,
+                d.confidence * 100.0
+            )
+        };
+        print_out(&format!("{}{}use: --dual --circles {circles}\n", line("front (left)", &f), line("back (right)", &b)))?;
+    }
+    if let (Some(path), Some(format)) = (&a.overlay, overlay_format) {
+        let pic = defish::detect::overlay(&defish::detect::overlay(img, &f).into(), &b);
+        still::save_as(&pic.into(), path, format)?;
+        log.say(|| format!("wrote {}", path.display()));
+    }
+    Ok(())
+}

@@ -1,0 +1,89 @@
+//! `defish stream`: video through pipes.
+
+use super::*;
+
+pub(crate) fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
+    use defish::stream::{self, Input, Options, StreamError};
+    use std::io::IsTerminal;
+    let input = match a.format {
+        FormatArg::Y4m if a.size.is_some() || a.pix_fmt.is_some() => {
+            return Err(usage("--size and --pix-fmt are for raw frames; a y4m stream's header gives the size and format (the output's size is --out-size)"));
+        }
+        FormatArg::Y4m => Input::Y4m,
+        FormatArg::Raw => {
+            let (Some((width, height)), Some(pix_fmt)) = (a.size, a.pix_fmt) else {
+                use clap::CommandFactory;
+                Cli::command()
+                    .error(
+                        clap::error::ErrorKind::MissingRequiredArgument,
+                        "raw frames need --size WxH and --pix-fmt (or use --format y4m)",
+                    )
+                    .exit()
+            };
+            Input::Raw { width, height, format: pix_fmt }
+        }
+    };
+    let (lens, view, sampling, dual) = a.dual.with(&a.chain, &a.sampling, a.out_size)?;
+    let view_path = a.view_path.as_deref().map(defish::view_path::ViewPath::load).transpose().map_err(anyhow::Error::msg)?;
+    let opts = Options { lens, view, circle: a.chain.circle, interp: sampling, view_path, dual };
+    let remapper = open_gpu(cli, log)?;
+    let tty = std::io::stderr().is_terminal();
+    let mut last = 0.0;
+    let show = |frames: u64, secs: f64| defish::diag::stderr(format_args!("\r{frames} frames, {:.1} frames/s ", frames as f64 / secs.max(1e-9)));
+    let result = stream::run(&remapper, input, &opts, std::io::stdin(), raw_stdout(), |frames, secs| {
+        if tty && secs - last >= 0.25 {
+            last = secs;
+            show(frames, secs);
+        }
+    });
+    match result {
+        Ok(r) => {
+            if tty && r.frames > 0 {
+                show(r.frames, r.seconds);
+                say!();
+            }
+            for note in &r.notes {
+                log.say(|| format!("note: {note}"));
+            }
+            log.say(|| {
+                // The chain names the circles; say where they were found, if they were.
+                let circles = if opts.dual.is_some() { "circles" } else { "circle" };
+                let found = r.detected.map_or(String::new(), |f| format!(" ({circles} detected on frame {})", f + 1));
+                format!(
+                    "{} frame{} {}x{} -> {}x{}{found}: {}, {:.2} s, {:.1} frames/s",
+                    r.frames,
+                    if r.frames == 1 { "" } else { "s" },
+                    r.in_size.0,
+                    r.in_size.1,
+                    r.out_size.0,
+                    r.out_size.1,
+                    r.chain.as_deref().unwrap_or("no lens (no frames)"),
+                    r.seconds,
+                    r.frames as f64 / r.seconds.max(1e-9)
+                )
+            });
+            Ok(())
+        }
+        // The reader of our output went away (`| head`): stop quietly, as other filters do.
+        Err(StreamError::Closed) => Ok(()),
+        Err(e) => {
+            if tty {
+                say!();
+            }
+            Err(e.into())
+        }
+    }
+}
+
+/// Standard output as a plain file where the platform allows: `Stdout` is line buffered, and
+/// looking for the last newline in every frame written through it is a pass over the frame.
+pub(crate) fn raw_stdout() -> Box<dyn std::io::Write + Send> {
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsFd;
+        if let Ok(fd) = std::io::stdout().as_fd().try_clone_to_owned() {
+            return Box::new(std::fs::File::from(fd));
+        }
+    }
+    Box::new(std::io::stdout())
+}
