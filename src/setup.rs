@@ -325,6 +325,137 @@ pub fn mapping(lens: &LensChoice, view: &ViewChoice, circle: Option<Circle>, wid
     Ok(Mapping { lens, view, dual: None })
 }
 
+/// What a command asks for: the lens, the view, the circle where given and the dual pair. One
+/// job is resolved the same way by `correct` (each picture), `map` (no picture) and `stream`
+/// (the first frame with a picture): [`Job::mapping`] for the checked mapping of a picture's size
+/// and circles, [`Job::estimate`] for a dual pair's rotation and exposure on a picture.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    /// The lens (for a dual pair, the front one).
+    pub lens: LensChoice,
+    /// The view, with the output size (`None` for the default).
+    pub view: ViewChoice,
+    /// `--circle` of an ideal lens; `None` to detect it.
+    pub circle: Option<Circle>,
+    /// `--dual`: its options and how the lenses are given.
+    pub dual: Option<(DualChoice, DualLenses)>,
+}
+
+/// The image circles a mapping is made with: one lens's, a dual frame's two (front, back;
+/// frame coordinates), or none (calibrated lenses need none).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Circles {
+    /// No circle: calibrated lenses.
+    None,
+    /// One lens's.
+    One(Circle),
+    /// A dual frame's front and back.
+    Two(Circle, Circle),
+}
+
+impl Circles {
+    /// Each circle.
+    pub fn each(&self) -> Vec<Circle> {
+        match *self {
+            Circles::None => Vec::new(),
+            Circles::One(c) => vec![c],
+            Circles::Two(f, b) => vec![f, b],
+        }
+    }
+}
+
+/// A dual pair's estimates from a picture (`--align`, `--match-exposure`), kept for a stream's
+/// later frames.
+#[derive(Debug, Clone, Default)]
+pub struct Estimates {
+    /// The back lens's rotation.
+    pub alignment: Option<crate::align::Alignment>,
+    /// The lenses' exposure gains.
+    pub exposure: Option<crate::align::Exposure>,
+}
+
+/// Which estimate failed, and why.
+#[derive(Debug, Clone)]
+pub enum EstimateError {
+    /// `--align`.
+    Align(crate::align::AlignError),
+    /// `--match-exposure`.
+    Exposure(crate::align::AlignError),
+}
+
+impl Estimates {
+    /// `mapping` with the estimates: the rotation, then the gains (through `gains`, which turns
+    /// them into the planes' own: luma's for YUV).
+    pub fn apply(&self, mapping: &Mapping, gains: impl Fn(crate::geometry::Gains) -> crate::geometry::Gains) -> Mapping {
+        let m = match &self.alignment {
+            Some(a) => crate::align::apply(mapping, a),
+            None => mapping.clone(),
+        };
+        match &self.exposure {
+            Some(e) => crate::align::with_gains(&m, gains(e.gains)),
+            None => m,
+        }
+    }
+}
+
+impl Job {
+    /// Whether the circles are to be found in the picture: an ideal lens without `--circle`,
+    /// or a dual pair of ideal lenses without `--circles`.
+    pub fn detects(&self) -> bool {
+        match &self.dual {
+            Some((_, lenses)) => matches!(lenses, DualLenses::Ideal(None)),
+            None => self.circle.is_none() && matches!(self.lens, LensChoice::Ideal { .. }),
+        }
+    }
+
+    /// Whether a dual pair's rotation or exposure is to be estimated on a picture.
+    pub fn estimates(&self) -> bool {
+        self.dual.as_ref().is_some_and(|(choice, _)| choice.align || choice.match_exposure)
+    }
+
+    /// The circles the command gave (`Circles::None` where they are detected, or for
+    /// calibrated lenses).
+    pub fn given(&self) -> Circles {
+        match (&self.dual, self.circle) {
+            (Some((_, DualLenses::Ideal(Some((f, b))))), _) => Circles::Two(*f, *b),
+            (Some(_), _) => Circles::None,
+            (None, Some(c)) => Circles::One(c),
+            (None, None) => Circles::None,
+        }
+    }
+
+    /// The checked mapping of a `width × height` picture with `circles` (given or found; each
+    /// must meet the picture), through `view` (the job's own, or one frame's of a moving view).
+    pub fn mapping(&self, view: &ViewChoice, circles: Circles, width: u32, height: u32) -> Result<Mapping, crate::Error> {
+        for c in circles.each() {
+            crate::error::check_circle(&c, width, height)?;
+        }
+        match (&self.dual, circles) {
+            (Some((choice, lenses)), Circles::Two(f, b)) => dual_mapping((&self.lens, lenses.back(&self.lens)), view, choice, Some((f, b)), width, height),
+            (Some((choice, lenses)), _) => dual_mapping((&self.lens, lenses.back(&self.lens)), view, choice, None, width, height),
+            (None, Circles::One(c)) => mapping(&self.lens, view, Some(c), width, height),
+            (None, _) => mapping(&self.lens, view, None, width, height),
+        }
+    }
+
+    /// A dual pair's `--align` (on `mapping`) and `--match-exposure` (after it, the samples'
+    /// black and white at `levels`) estimated on `img`; none for one lens.
+    pub fn estimate(&self, img: &image::DynamicImage, mapping: &Mapping, levels: (f64, f64)) -> Result<Estimates, EstimateError> {
+        let mut found = Estimates::default();
+        let Some((choice, _)) = &self.dual else { return Ok(found) };
+        let mut m = mapping.clone();
+        if choice.align {
+            let a = crate::align::estimate(img, &m).map_err(EstimateError::Align)?;
+            m = crate::align::apply(&m, &a);
+            found.alignment = Some(a);
+        }
+        if choice.match_exposure {
+            found.exposure = Some(crate::align::exposure(img, &m, levels).map_err(EstimateError::Exposure)?);
+        }
+        Ok(found)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

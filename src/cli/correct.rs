@@ -22,11 +22,8 @@ pub(crate) fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<(
     let (lens, view, sampling, dual) = a.dual.with(&a.chain, &a.sampling, a.size)?;
     let remapper = open_gpu(cli, log)?;
     let job = Correction {
-        dual,
-        lens,
-        view,
+        job: setup::Job { lens, view, circle: a.chain.circle, dual },
         sampling,
-        circle: a.chain.circle,
         jpeg_quality: a.jpeg_quality,
         same_circle: a.same_circle.then(Default::default),
         log,
@@ -49,12 +46,9 @@ pub(crate) const MAX_STILL_SIDE: u32 = Budget::CPU.max_side;
 
 /// What every file of a `correct` command shares: the lens, view and sampler, and the limits.
 pub(crate) struct Correction<'a> {
-    /// With --dual: its options, and the circles when given.
-    pub(crate) dual: Dual,
-    pub(crate) lens: LensChoice,
-    pub(crate) view: ViewChoice,
+    /// The lens, view, circle and dual pair, resolved for each picture.
+    pub(crate) job: setup::Job,
     pub(crate) sampling: defish::Sampling,
-    pub(crate) circle: Option<Circle>,
     pub(crate) jpeg_quality: u8,
     /// With --same-circle: the circle found on the first picture that had one.
     pub(crate) same_circle: Option<std::sync::Mutex<Option<Circle>>>,
@@ -87,57 +81,24 @@ impl Correction<'_> {
         let (w, h) = (encoded.header.width, encoded.header.height);
         still::check_output(input, output, format, encoded.header.color)?;
         let pixel_bytes = u64::from(encoded.header.color.bytes_per_pixel());
-        if let Some((choice, lenses)) = &self.dual {
-            let mapping_for = |c: Option<(Circle, Circle)>| -> anyhow::Result<Mapping> {
-                for circle in c.iter().flat_map(|c| [c.0, c.1]) {
-                    check_circle(&circle, w, h)?;
-                }
-                let mapping = setup::dual_mapping((&self.lens, lenses.back(&self.lens)), &self.view, choice, c, w, h)?;
-                check_size("output", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
-                still::check_fits(output, format, mapping.view.width, mapping.view.height, pixel_bytes, ".png")?;
-                Ok(mapping)
-            };
-            let given = match lenses {
-                setup::DualLenses::Ideal(None) => None,
-                setup::DualLenses::Ideal(Some(c)) => Some(mapping_for(Some(*c))?),
-                setup::DualLenses::Calibrated(_) => Some(mapping_for(None)?),
-            };
-            let (img, metadata) = encoded.decode_with_metadata()?;
-            log.say(|| format!("read {} ({w}x{h}, {:?})", encoded.name, img.color()));
-            let mut mapping = match given {
-                Some(m) => m,
-                None => mapping_for(Some(find_circles(&img, &encoded.name, log)?))?,
-            };
-            if choice.align {
-                let a = defish::align::estimate(&img, &mapping).map_err(|e| anyhow::anyhow!("cannot align {}: {e}", encoded.name))?;
-                log.say(|| aligned(&a));
-                mapping = defish::align::apply(&mapping, &a);
-            }
-            if choice.match_exposure {
-                let e = defish::align::exposure(&img, &mapping, (0.0, 1.0)).map_err(|e| anyhow::anyhow!("cannot match the exposure of {}: {e}", encoded.name))?;
-                log.say(|| matched(&e));
-                mapping = defish::align::with_gains(&mapping, e.gains);
-            }
-            log.say(|| mapping.describe());
-            return Ok(ReadPicture { img, metadata, mapping, output: output.to_owned(), format });
-        }
-        let mapping_for = |circle: Option<Circle>| -> anyhow::Result<Mapping> {
-            if let Some(c) = &circle {
-                check_circle(c, w, h)?;
-            }
-            let mapping = setup::mapping(&self.lens, &self.view, circle, w, h)?;
+        let job = &self.job;
+        let mapping_for = |circles: setup::Circles| -> anyhow::Result<Mapping> {
+            let mapping = job.mapping(&job.view, circles, w, h)?;
             check_size("output", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
             still::check_fits(output, format, mapping.view.width, mapping.view.height, pixel_bytes, ".png")?;
             Ok(mapping)
         };
-        // With --circle or --calib everything is checked before the decode; detection needs the
-        // pixels.
-        let needs_circle = matches!(self.lens, LensChoice::Ideal { .. }) && self.circle.is_none();
-        let given = if needs_circle { None } else { Some(mapping_for(self.circle)?) };
+        // With the circles given (or calibrated lenses) everything is checked before the
+        // decode; detection needs the pixels.
+        let given = if job.detects() { None } else { Some(mapping_for(job.given())?) };
         let (img, metadata) = encoded.decode_with_metadata()?;
         log.say(|| format!("read {} ({w}x{h}, {:?})", encoded.name, img.color()));
-        let mapping = match given {
+        let mut mapping = match given {
             Some(m) => m,
+            None if job.dual.is_some() => {
+                let (f, b) = find_circles(&img, &encoded.name, log)?;
+                mapping_for(setup::Circles::Two(f, b))?
+            }
             None => {
                 let known = self.same_circle.as_ref().and_then(|c| *c.lock().expect("not poisoned"));
                 let circle = match known {
@@ -147,9 +108,22 @@ impl Correction<'_> {
                 if let Some(same) = &self.same_circle {
                     *same.lock().expect("not poisoned") = Some(circle);
                 }
-                mapping_for(Some(circle))?
+                mapping_for(setup::Circles::One(circle))?
             }
         };
+        if job.estimates() {
+            let found = job.estimate(&img, &mapping, (0.0, 1.0)).map_err(|e| match e {
+                setup::EstimateError::Align(e) => anyhow::anyhow!("cannot align {}: {e}", encoded.name),
+                setup::EstimateError::Exposure(e) => anyhow::anyhow!("cannot match the exposure of {}: {e}", encoded.name),
+            })?;
+            if let Some(a) = &found.alignment {
+                log.say(|| aligned(a));
+            }
+            if let Some(e) = &found.exposure {
+                log.say(|| matched(e));
+            }
+            mapping = found.apply(&mapping, |g| g);
+        }
         log.say(|| mapping.describe());
         Ok(ReadPicture { img, metadata, mapping, output: output.to_owned(), format })
     }

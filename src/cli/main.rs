@@ -7,7 +7,7 @@ use std::time::Instant;
 use clap::{Parser, Subcommand, ValueEnum};
 use defish::decode::{self, Budget};
 use defish::setup::{self, LensChoice, ViewChoice};
-use defish::error::{check_circle, check_size};
+use defish::error::check_size;
 use defish::geometry::{Circle, Mapping};
 use defish::{say, still, AdapterPreference, Context, Error, Interp, Remapper};
 

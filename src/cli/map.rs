@@ -11,40 +11,26 @@ pub(crate) fn map(cli: &Cli, a: &MapArgs, log: &Log) -> anyhow::Result<()> {
         _ => return Err(usage(&format!("the map is written as .tif, .tiff or .exr, not {}", a.output.display()))),
     };
     let (lens, view, dual) = a.dual.chain(&a.chain, a.size)?;
-    let (w, h) = a.source_size;
-    let mapping = match &dual {
-        None => {
-            if matches!(lens, LensChoice::Ideal { .. }) && a.chain.circle.is_none() {
-                return Err(usage("a map has no picture to detect the circle in: give --circle CX,CY,R (or --calib)"));
-            }
-            check_writable(&a.output)?;
-            if let Some(c) = &a.chain.circle {
-                check_circle(c, w, h)?;
-            }
-            setup::mapping(&lens, &view, a.chain.circle, w, h)?
+    let (w, h) = (a.source_size.0, a.source_size.1);
+    let mut job = setup::Job { lens, view, circle: a.chain.circle, dual };
+    if let Some((choice, _)) = &mut job.dual {
+        if choice.align || choice.match_exposure || choice.blend_deg.is_some_and(|b| b != 0.0) {
+            return Err(usage(
+                "an STMap holds one source a pixel, made without a picture: its seam is hard, so --blend, --align and --match-exposure are for correct and stream (give map the rotation --align prints, as --back-rotation)",
+            ));
         }
-        Some((choice, lenses)) => {
-            if choice.align || choice.match_exposure || choice.blend_deg.is_some_and(|b| b != 0.0) {
-                return Err(usage(
-                    "an STMap holds one source a pixel, made without a picture: its seam is hard, so --blend, --align and --match-exposure are for correct and stream (give map the rotation --align prints, as --back-rotation)",
-                ));
-            }
-            // One source a pixel: the blend's middle, where the lenses' polar angles are equal.
-            let choice = setup::DualChoice { blend_deg: Some(0.0), ..*choice };
-            let circles = match lenses {
-                setup::DualLenses::Ideal(None) => {
-                    return Err(usage("a map has no picture to detect the circles in: give --circles CX,CY,R:CX,CY,R (or --calib twice)"))
-                }
-                setup::DualLenses::Ideal(c) => *c,
-                setup::DualLenses::Calibrated(_) => None,
-            };
-            check_writable(&a.output)?;
-            for circle in circles.iter().flat_map(|c| [c.0, c.1]) {
-                check_circle(&circle, w, h)?;
-            }
-            setup::dual_mapping((&lens, lenses.back(&lens)), &view, &choice, circles, w, h)?
-        }
-    };
+        // One source a pixel: the blend's middle, where the lenses' polar angles are equal.
+        choice.blend_deg = Some(0.0);
+    }
+    if job.detects() {
+        return Err(usage(if job.dual.is_some() {
+            "a map has no picture to detect the circles in: give --circles CX,CY,R:CX,CY,R (or --calib twice)"
+        } else {
+            "a map has no picture to detect the circle in: give --circle CX,CY,R (or --calib)"
+        }));
+    }
+    check_writable(&a.output)?;
+    let mapping = job.mapping(&job.view, job.given(), w, h)?;
     check_size("map", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
     // Three 32-bit floats a pixel.
     still::check_fits(&a.output, format, mapping.view.width, mapping.view.height, 12, ".exr")?;

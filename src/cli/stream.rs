@@ -25,7 +25,7 @@ pub(crate) fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()>
     };
     let (lens, view, sampling, dual) = a.dual.with(&a.chain, &a.sampling, a.out_size)?;
     let view_path = a.view_path.as_deref().map(defish::view_path::ViewPath::load).transpose().map_err(anyhow::Error::msg)?;
-    let opts = Options { lens, view, circle: a.chain.circle, interp: sampling, view_path, dual };
+    let opts = Options { job: setup::Job { lens, view, circle: a.chain.circle, dual }, interp: sampling, view_path };
     let remapper = open_gpu(cli, log)?;
     let tty = std::io::stderr().is_terminal();
     let mut last = 0.0;
@@ -47,7 +47,7 @@ pub(crate) fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()>
             }
             log.say(|| {
                 // The chain names the circles; say where they were found, if they were.
-                let circles = if opts.dual.is_some() { "circles" } else { "circle" };
+                let circles = if opts.job.dual.is_some() { "circles" } else { "circle" };
                 let found = r.detected.map_or(String::new(), |f| format!(" ({circles} detected on frame {})", f + 1));
                 format!(
                     "{} frame{} {}x{} -> {}x{}{found}: {}, {:.2} s, {:.1} frames/s",

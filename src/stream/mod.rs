@@ -28,7 +28,7 @@ use image::{DynamicImage, GrayImage, ImageBuffer, RgbImage, RgbaImage};
 
 use crate::detect::{detect, NoCircle};
 use crate::geometry::{Circle, Mapping, ParamError};
-use crate::setup::{DualLenses, LensChoice, ViewChoice};
+use crate::setup::{LensChoice, ViewChoice};
 use crate::gpu::{Fill, Plan, PlaneFormat, PlaneSpec, Remapper, Route, Routing, Submitted};
 use crate::error::check_circle;
 use crate::{Error, Interp, Sampling};
@@ -61,29 +61,24 @@ pub enum Input {
 /// How to correct the stream.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Options {
-    /// The lens.
-    pub lens: LensChoice,
-    /// The view, with the output frame size (`None` for geometry.md §9's default).
-    pub view: ViewChoice,
-    /// The image circle of an ideal lens; `None` detects it on the first frame (luma for YUV)
-    /// and keeps it.
-    pub circle: Option<Circle>,
+    /// The lens, the view (with the output frame size, `None` for geometry.md §9's default),
+    /// the circle of an ideal lens (`None` detects it on the first frame with a picture, luma
+    /// for YUV, and keeps it) and a dual-fisheye stream's options and lenses (geometry.md
+    /// §11; its circles likewise detected in the halves where not given, and kept).
+    pub job: crate::setup::Job,
     /// Sampling: the kernel and antialiasing.
     pub interp: Sampling,
     /// A virtual camera: the view's yaw, pitch, roll and hfov frame by frame (they replace
     /// the view's own).
     pub view_path: Option<crate::view_path::ViewPath>,
-    /// A dual-fisheye stream (geometry.md §11): its options and its lenses (`lens` is the front
-    /// one): ideal ones with both circles (front, back), or `None` to detect them in the
-    /// halves of the first frame (luma for YUV) and keep them; or calibrated ones.
-    pub dual: Option<(crate::setup::DualChoice, DualLenses)>,
 }
 
 impl Options {
     /// The paper's options: an equidistant lens of `fov_deg` into latitude-longitude.
     pub fn paper(circle: Option<Circle>, fov_deg: f64, out_size: Option<(u32, u32)>, interp: Interp) -> Self {
         let lens = LensChoice::Ideal { kind: crate::model::Ideal::Equidistant, fov_deg };
-        Self { lens, view: ViewChoice { size: out_size, ..Default::default() }, circle, interp: interp.into(), view_path: None, dual: None }
+        let job = crate::setup::Job { lens, view: ViewChoice { size: out_size, ..Default::default() }, circle, dual: None };
+        Self { job, interp: interp.into(), view_path: None }
     }
 }
 
@@ -720,11 +715,8 @@ fn upload<R: Read>(
     // that show nothing yet (a video's black leader, a fade from black) are held, up to
     // LEADER_BYTES of them, and the circle is found (the pair aligned) on the first that shows
     // a picture (`held`); all go out in order.
-    let detecting = match &opts.dual {
-        Some((_, lenses)) => matches!(lenses, DualLenses::Ideal(None)),
-        None => opts.circle.is_none() && matches!(opts.lens, LensChoice::Ideal { .. }),
-    };
-    let estimating = opts.dual.as_ref().is_some_and(|(choice, _)| choice.align || choice.match_exposure);
+    let job = &opts.job;
+    let (detecting, estimating) = (job.detects(), job.estimates());
     let mut leader: VecDeque<Vec<u8>> = VecDeque::new();
     // The detection on `held`: one lens's circle, or a dual frame's in its halves (with the
     // circles given, only to tell a frame that shows nothing).
@@ -732,7 +724,7 @@ fn upload<R: Read>(
     if any && (detecting || estimating) {
         loop {
             let img = shape.first_image(&held);
-            let blank = if opts.dual.is_some() {
+            let blank = if job.dual.is_some() {
                 let d = crate::detect::detect_dual(&img);
                 let blank = matches!(d, Err((_, NoCircle::NoContent)));
                 two = Some(d);
@@ -761,45 +753,40 @@ fn upload<R: Read>(
             None => *view,
         }
     };
-    let first_view = view_at(&opts.view, 0);
-    let ideal = matches!(opts.lens, LensChoice::Ideal { .. });
+    let first_view = view_at(&job.view, 0);
+    let ideal = matches!(job.lens, LensChoice::Ideal { .. });
     let (iw, ih) = shape.in_size;
-    // A dual stream's two circles: given, or found in the halves of the first frame.
-    let circles = match (&opts.dual, any) {
-        (Some((_, DualLenses::Ideal(Some(c)))), _) => Some(*c),
-        (Some((_, DualLenses::Ideal(None))), true) => {
-            let (f, b) = two
-                .expect("detected on the first frame with a picture")
-                .map_err(|(back, reason)| StreamError::NoCircles { half: if back { "right" } else { "left" }, held: first_index, reason })?;
-            Some((f.circle, b.circle))
-        }
-        _ => None,
+    // The circles: given, or found on the first frame with a picture (a dual stream's in its
+    // halves).
+    let circles = match (job.given(), any) {
+        (crate::setup::Circles::None, true) if detecting => match (one, two) {
+            (_, Some(d)) => {
+                let (f, b) = d.map_err(|(back, reason)| StreamError::NoCircles { half: if back { "right" } else { "left" }, held: first_index, reason })?;
+                crate::setup::Circles::Two(f.circle, b.circle)
+            }
+            (Some(d), _) => crate::setup::Circles::One(d.map_err(|reason| StreamError::NoCircle { held: first_index, reason })?.circle),
+            (None, None) => unreachable!("detected on the first frame with a picture"),
+        },
+        (given, _) => given,
     };
-    let (circle, detected) = match (opts.circle, any) {
-        _ if opts.dual.is_some() => (circles.map(|c| c.0), detecting.then_some(first_index)),
-        (Some(c), _) => (Some(c), None),
-        (None, true) if ideal => {
-            let d = one.expect("detected on the first frame with a picture");
-            (Some(d.map_err(|reason| StreamError::NoCircle { held: first_index, reason })?.circle), Some(first_index))
-        }
-        (None, _) => (None, None),
+    let circle = match circles {
+        crate::setup::Circles::One(c) | crate::setup::Circles::Two(c, _) => Some(c),
+        crate::setup::Circles::None => None,
     };
-    for c in circle.iter().chain(circles.as_ref().map(|c| &c.1)) {
-        check_circle(c, iw, ih)?;
+    let detected = if job.dual.is_some() { detecting.then_some(first_index) } else { (detecting && circle.is_some()).then_some(first_index) };
+    for c in circles.each() {
+        check_circle(&c, iw, ih)?;
     }
     // One lens or two, for a view.
-    let make = |view: &ViewChoice| match &opts.dual {
-        Some((choice, lenses)) => crate::setup::dual_mapping((&opts.lens, lenses.back(&opts.lens)), view, choice, circles, iw, ih),
-        None => crate::setup::mapping(&opts.lens, view, circle, iw, ih),
-    };
+    let make = |view: &ViewChoice| job.mapping(view, circles, iw, ih);
     // Every key frame of a view path is a view the projection takes, checked before any frame
     // is made (the error names the file's line), at the size the first key frame gives the
     // stream (as `mapping_at` below makes them).
     let can_map = circle.is_some() || !ideal;
     if let (Some(p), true) = (&opts.view_path, can_map) {
-        let mut size = opts.view.size;
+        let mut size = job.view.size;
         p.check_each(|k| {
-            let m = make(&ViewChoice { size, ..view_at(&opts.view, k.frame) })?;
+            let m = make(&ViewChoice { size, ..view_at(&job.view, k.frame) })?;
             size = size.or(Some(m.output()));
             Ok::<(), crate::Error>(())
         })
@@ -812,33 +799,24 @@ fn upload<R: Read>(
     };
     // --align and --match-exposure: the back lens's rotation and the lenses' gains from the
     // first frame with a picture, kept for the rest.
-    let (mut alignment, mut gains) = (None, None);
-    if let (Some((choice, _)), Some(m), true) = (&opts.dual, &mapping, any) {
-        if choice.align || choice.match_exposure {
-            let first = shape.first_image(&held);
-            let mut m = m.clone();
-            if choice.align {
-                let a = crate::align::estimate(&first, &m).map_err(|e| StreamError::Setup(format!("cannot align {}: {e}", first_frames(first_index))))?;
-                m = crate::align::apply(&m, &a);
-                alignment = Some(a);
-            }
-            if choice.match_exposure {
-                let e = crate::align::exposure(&first, &m, shape.levels())
-                    .map_err(|e| StreamError::Setup(format!("cannot match the exposure of {}: {e}", first_frames(first_index))))?;
-                m = crate::align::with_gains(&m, plane_gains(e.gains));
-                gains = Some(e);
-            }
-            mapping = Some(m);
-        }
+    let mut estimates = crate::setup::Estimates::default();
+    if let (Some(m), true, true) = (&mapping, estimating, any) {
+        estimates = job.estimate(&shape.first_image(&held), m, shape.levels()).map_err(|e| {
+            StreamError::Setup(match e {
+                crate::setup::EstimateError::Align(e) => format!("cannot align {}: {e}", first_frames(first_index)),
+                crate::setup::EstimateError::Exposure(e) => format!("cannot match the exposure of {}: {e}", first_frames(first_index)),
+            })
+        })?;
+        mapping = Some(estimates.apply(m, plane_gains));
     }
-    let out_size = mapping.as_ref().map_or(opts.view.size.unwrap_or(shape.in_size), Mapping::output);
+    let out_size = mapping.as_ref().map_or(job.view.size.unwrap_or(shape.in_size), Mapping::output);
     // Two fields a plane need at least two rows each, in and out; fields are not packed.
     if let Kind::Yuv { chroma, packed, fields, .. } = &mut shape.kind {
         *fields &= shape.in_size.1 >= 4 && out_size.1 >= 4;
         *packed = !*fields && packs(chroma, remapper);
     }
     let packed = matches!(shape.kind, Kind::Yuv { packed: true, .. });
-    let estimated = if alignment.is_some() || gains.is_some() { format!(" (estimated on frame {})", first_index + 1) } else { String::new() };
+    let estimated = if estimates.alignment.is_some() || estimates.exposure.is_some() { format!(" (estimated on frame {})", first_index + 1) } else { String::new() };
     let chain = mapping.as_ref().map(|m| m.describe() + &estimated);
     let report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0, chain, notes: shape.notes() };
     let header = shape.out_header(out_size);
@@ -854,18 +832,8 @@ fn upload<R: Read>(
     }
     // A moving view is made on the buffer or texture routes, whose uniforms change per frame.
     let routing = if opts.view_path.is_some() { Routing::Still } else { Routing::Stream };
-    let sized = ViewChoice { size: Some(out_size), ..opts.view };
-    let mapping_at = |index: u64| {
-        let m = make(&view_at(&sized, index))?;
-        let m = match &alignment {
-            Some(a) => crate::align::apply(&m, a),
-            None => m,
-        };
-        Ok::<_, crate::Error>(match &gains {
-            Some(e) => crate::align::with_gains(&m, plane_gains(e.gains)),
-            None => m,
-        })
-    };
+    let sized = ViewChoice { size: Some(out_size), ..job.view };
+    let mapping_at = |index: u64| Ok::<_, crate::Error>(estimates.apply(&make(&view_at(&sized, index))?, plane_gains));
     let plan = remapper.plan(&mapping, opts.interp, &planes, routing)?;
     let specs: Vec<PlaneSpec> = plan.planes().copied().collect();
     // Formats the GPU does not take as they are go through RGBA.
