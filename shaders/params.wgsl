@@ -34,6 +34,7 @@ struct Params {
     dual: vec4<f32>,              // 400: the blend's width (rad), the split column (frame px)
     peak: vec4<f32>,              // 416: the largest sample value (255, 1023, 4095, 65535) in x
     gain: array<vec4<f32>, 2>,    // 432: a dual frame's exposure gains a channel, front then back lens
+    centre: vec4<f32>,            // 464: a perspective view's principal point (frame px) in xy
 }
 
 const PI: f32 = 3.14159265358979;

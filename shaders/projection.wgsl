@@ -16,9 +16,13 @@ fn latlong_direction(p: vec2<f32>) -> vec4<f32> {
     return vec4<f32>(s * sin(lambda), cos(colat), s * cos(lambda), 1.0);
 }
 
-// proj.x = 1 / f, f = (W/2) / tan(hfov/2).
-fn perspective_direction(q: vec2<f32>) -> vec4<f32> {
-    return vec4<f32>(q * params.proj.x, 1.0, 1.0);
+// d = ((p - c).x a + (p - c).y b, -(p - c).y c', 1) with proj = (a, b, c'), c = centre.xy: for a
+// view of span hfov a = c' = 1 / f, f = (W/2) / tan(hfov/2), b = 0 and the centre the frame's;
+// for a camera matrix of its own a = 1 / fx, b = -skew / (fx fy), c' = 1 / fy and its
+// principal point.
+fn perspective_direction(p: vec2<f32>) -> vec4<f32> {
+    let d = p - params.centre.xy;
+    return vec4<f32>(d.x * params.proj.x + d.y * params.proj.y, -d.y * params.proj.z, 1.0, 1.0);
 }
 
 // Height (0.5 - p.y / H) * proj.x: proj.x = 2 tan(vfov/2), or H hfov / W without --vfov.
@@ -53,7 +57,7 @@ fn fisheye_direction(q: vec2<f32>) -> vec4<f32> {
 fn output_direction(p: vec2<f32>) -> vec4<f32> {
     let q = vec2<f32>(p.x - 0.5 * params.view.x, 0.5 * params.view.y - p.y);
     switch PROJECTION {
-        case PROJECTION_PERSPECTIVE: { return perspective_direction(q); }
+        case PROJECTION_PERSPECTIVE: { return perspective_direction(p); }
         case PROJECTION_CYLINDRICAL: { return cylindrical_direction(p); }
         case PROJECTION_STEREOGRAPHIC: { return stereographic_direction(q); }
         case PROJECTION_FISHEYE: { return fisheye_direction(q); }

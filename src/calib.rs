@@ -76,6 +76,13 @@ pub fn parse(text: &str, camera: Option<&str>) -> Result<Parsed, String> {
     Ok(parsed)
 }
 
+/// The checks every calibration's model passes: finite numbers that fit in f32, the model's
+/// own constraints, and a radial function that images some field of view.
+pub fn check_model(m: &Model) -> Result<(), String> {
+    check_finite(m)?;
+    check_degenerate("", m)
+}
+
 /// Refuses a model that images no field of view (all-zero polynomials, a radial function that
 /// does not increase from the axis), naming the field in the format's own words.
 fn check_degenerate(format: &str, m: &Model) -> Result<(), String> {

@@ -297,7 +297,7 @@ impl Mapping {
         if width == 0 || height == 0 {
             return Err(ParamError::ZeroSize(width, height));
         }
-        let view = View { projection: Projection::Latlong, width, height, hfov: lon_span, vfov: None, rotation: DMat3::IDENTITY };
+        let view = View { projection: Projection::Latlong, width, height, hfov: lon_span, vfov: None, rotation: DMat3::IDENTITY, intrinsics: None };
         Ok(Self { lens: Lens::equidistant(circle, fov), view, dual: None })
     }
 

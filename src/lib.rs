@@ -33,6 +33,7 @@ pub mod gpu;
 pub mod interrupt;
 pub(crate) mod lsq;
 pub mod model;
+pub mod profiles;
 pub mod raster;
 pub mod reference;
 pub mod setup;

@@ -211,7 +211,20 @@ impl ViewChoice {
             return Err(ParamError::ZeroSize(w, h));
         }
         let [yaw, pitch, roll] = self.yaw_pitch_roll.map(f64::to_radians);
-        Ok(View { projection: p, width: w, height: h, hfov, vfov, rotation: rotation(yaw, pitch, roll) })
+        let rotation = rotation(yaw, pitch, roll);
+        // A perspective view of a calibrated lens with a camera matrix, without --hfov: that
+        // matrix and the picture's size (OpenCV's initUndistortRectifyMap(K, D, I, K, size)),
+        // the matrix scaled with the output where --size is another.
+        if let (Projection::Perspective, None, Lens::Calibrated { model, .. }) = (p, self.hfov_deg, lens) {
+            if let Some([fx, fy, skew, cx, cy]) = model.pinhole() {
+                let (w, h) = self.size.unwrap_or((width, height));
+                let (sx, sy) = (f64::from(w) / f64::from(width), f64::from(h) / f64::from(height));
+                let k = crate::model::Intrinsics { fx: fx * sx, fy: fy * sy, skew: skew * sx, cx: (cx + 0.5) * sx, cy: (cy + 0.5) * sy };
+                let hfov = 2.0 * (f64::from(w) / 2.0 / k.fx).atan();
+                return Ok(View { projection: p, width: w, height: h, hfov, vfov, rotation, intrinsics: Some(k) });
+            }
+        }
+        Ok(View { projection: p, width: w, height: h, hfov, vfov, rotation, intrinsics: None })
     }
 }
 
@@ -459,6 +472,32 @@ impl Job {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A perspective view without --hfov of a Kannala-Brandt lens keeps its camera matrix (our
+    /// pixels: the principal point + 0.5) and the picture's size; --size scales the matrix;
+    /// with --hfov it is the plain centred view; an ideal lens has none.
+    #[test]
+    fn a_calibrated_perspective_view_keeps_the_camera_matrix() {
+        use crate::model::{KannalaBrandt, Model};
+        let model = Model::KannalaBrandt(KannalaBrandt { fx: 441.2, fy: 439.6, skew: 1.5, cx: 497.8, cy: 374.3, k: [0.03, 0.05, -0.04, 0.01] });
+        let lens = Lens::Calibrated { theta_max: model.theta_max(), model };
+        let choice = ViewChoice { projection: Projection::Perspective, ..Default::default() };
+        let v = choice.view(&lens, 1000, 750).unwrap();
+        assert_eq!((v.width, v.height), (1000, 750));
+        assert_eq!(v.intrinsics, Some(crate::model::Intrinsics { fx: 441.2, fy: 439.6, skew: 1.5, cx: 498.3, cy: 374.8 }));
+        // The principal point looks along the axis; one focal length right, 45°.
+        let d = v.direction(glam::DVec2::new(498.3, 374.8)).unwrap();
+        assert!((d - glam::DVec3::Z).length() < 1e-12, "{d}");
+        let d = v.direction(glam::DVec2::new(498.3 + 441.2, 374.8)).unwrap();
+        assert!((d.x.atan2(d.z) - std::f64::consts::FRAC_PI_4).abs() < 1e-12, "{d}");
+        let p = glam::DVec2::new(123.4, 567.8);
+        assert!((v.position(v.direction(p).unwrap()).unwrap() - p).length() < 1e-9);
+        let half = ViewChoice { size: Some((500, 375)), ..choice }.view(&lens, 1000, 750).unwrap();
+        assert_eq!(half.intrinsics.map(|k| (k.fx, k.cx)), Some((220.6, 249.15)));
+        assert!(ViewChoice { hfov_deg: Some(90.0), ..choice }.view(&lens, 1000, 750).unwrap().intrinsics.is_none());
+        let ideal = Lens::Ideal { kind: Ideal::Equidistant, circle: Circle::new(500.0, 375.0, 370.0), fov: PI };
+        assert!(choice.view(&ideal, 1000, 750).unwrap().intrinsics.is_none());
+    }
 
     #[test]
     fn the_papers_options_give_the_papers_mapping() {

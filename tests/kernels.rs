@@ -33,7 +33,7 @@ fn enlarge_scores() -> Vec<(Interp, f64)> {
     let lens = Lens::Ideal { kind: Ideal::Equidistant, circle: Circle::new(160.0, 160.0, 160.0), fov: std::f64::consts::PI };
     let f = 4.0 * 160.0 / (std::f64::consts::PI / 2.0);
     let hfov = 2.0 * (200.0 / f).atan();
-    let view = OutView { projection: Projection::Perspective, width: 400, height: 400, hfov, vfov: None, rotation: rotation(0.15, -0.1, 0.0) };
+    let view = OutView { projection: Projection::Perspective, width: 400, height: 400, hfov, vfov: None, rotation: rotation(0.15, -0.1, 0.0), intrinsics: None };
     let m = Mapping { lens, view, dual: None };
     let (mut truth, mut mask) = (Vec::new(), Vec::new());
     for k in 0..400 * 400u32 {
@@ -172,9 +172,9 @@ fn antialiasing_averages_out_detail_finer_than_the_output() {
     let src: Vec<u16> = (0..w * h).flat_map(|k| { let v = fine(DVec2::new(f64::from(k % w), f64::from(k / w))) as u16; [v, v, v, 65535] }).collect();
     let view = View { width: w, height: h, channels: 4, data: &src };
     let lens = Lens::Ideal { kind: Ideal::Equidistant, circle: Circle::new(160.0, 160.0, 160.0), fov: std::f64::consts::PI };
-    let identity = OutView { projection: Projection::Fisheye, width: 320, height: 320, hfov: std::f64::consts::PI, vfov: None, rotation: glam::DMat3::IDENTITY };
+    let identity = OutView { projection: Projection::Fisheye, width: 320, height: 320, hfov: std::f64::consts::PI, vfov: None, rotation: glam::DMat3::IDENTITY, intrinsics: None };
     let f = 4.0 * 160.0 / (std::f64::consts::PI / 2.0);
-    let enlarging = OutView { projection: Projection::Perspective, width: 400, height: 400, hfov: 2.0 * (200.0 / f).atan(), vfov: None, rotation: rotation(0.15, -0.1, 0.0) };
+    let enlarging = OutView { projection: Projection::Perspective, width: 400, height: 400, hfov: 2.0 * (200.0 / f).atan(), vfov: None, rotation: rotation(0.15, -0.1, 0.0), intrinsics: None };
     for (name, v) in [("identity", identity), ("enlarging 4x", enlarging)] {
         let m = Mapping { lens: lens.clone(), view: v, dual: None };
         for interp in [Interp::Bilinear, Interp::Bicubic] {

@@ -85,7 +85,7 @@ fn check(name: &str, m: &Mapping, src: &[u8], bar: f64) {
 
 fn view(projection: Projection, w: u32, h: u32, hfov_deg: f64, vfov_deg: Option<f64>, ypr: [f64; 3]) -> OutView {
     let [y, p, r] = ypr.map(f64::to_radians);
-    OutView { projection, width: w, height: h, hfov: hfov_deg.to_radians(), vfov: vfov_deg.map(f64::to_radians), rotation: rotation(y, p, r) }
+    OutView { projection, width: w, height: h, hfov: hfov_deg.to_radians(), vfov: vfov_deg.map(f64::to_radians), rotation: rotation(y, p, r), intrinsics: None }
 }
 
 /// Every ideal lens through a perspective view turned on all three axes, with a circle larger
@@ -181,7 +181,9 @@ fn calibrated_lenses() {
         }
         let lens = Lens::Calibrated { model, theta_max };
         let alpha = lens.fov();
-        for v in [view(Projection::Latlong, 300, 200, alpha.to_degrees().min(360.0), None, [0.0; 3]), view(Projection::Perspective, 240, 180, 110.0, None, [-25.0, 15.0, 10.0])] {
+        let own = defish::model::Intrinsics { fx: 95.0, fy: 94.2, skew: 0.8, cx: 121.3, cy: 88.6 };
+        let with_k = OutView { intrinsics: Some(own), ..view(Projection::Perspective, 240, 180, 110.0, None, [5.0, -3.0, 2.0]) };
+        for v in [view(Projection::Latlong, 300, 200, alpha.to_degrees().min(360.0), None, [0.0; 3]), view(Projection::Perspective, 240, 180, 110.0, None, [-25.0, 15.0, 10.0]), with_k] {
             let m = Mapping { lens: lens.clone(), view: v, dual: None };
             check(&format!("{name} {}", v.projection.name()), &m, &src, 60.0);
         }
@@ -325,4 +327,51 @@ fn real_ocam_yaml_photograph() {
     if let Some(score) = real_calibrated("ocam190_chessboard_752x480.jpg", "ocam190_OcamCalib.yml", 150.0, [60.0, -10.0, 5.0], (480, 360)) {
         assert!(score >= 68.0, "interior PSNR {score:.1} dB");
     }
+}
+
+/// Lens profiles: `lens search hero 11` lists the HERO11 profiles (one a line, the ID first;
+/// `--json` the same list); `--lens-profile ID` corrects a picture of half the profile's size
+/// with exactly the bytes of `--calib` given the profile's numbers as an OpenCV file; a profile
+/// the camera stretched (`digital_lens`) and an unknown ID are errors that say why.
+#[test]
+fn lens_profiles_by_id() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = defish(&["lens", "search", "hero", "11", "--json"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let list: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let list = list.as_array().unwrap();
+    assert!(list.len() >= 10, "{} HERO11 profiles", list.len());
+    assert!(list.iter().all(|p| p["model"].as_str().unwrap().contains("HERO11")), "{list:?}");
+    let text = defish(&["lens", "search", "hero", "11"]);
+    assert_eq!(String::from_utf8_lossy(&text.stdout).lines().count(), list.len());
+
+    let db = defish::profiles::Database::shipped().unwrap();
+    let p = db.get("-gopro-hero11blackmini-linear-3840x2160@50000-no-eis").unwrap();
+    let [fx, skew, cx, fy, cy] = p.k;
+    let [k1, k2, k3, k4] = p.d;
+    let yaml = format!(
+        "%YAML:1.0\n---\nimage_width: {}\nimage_height: {}\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {fx:?}, {skew:?}, {cx:?}, 0., {fy:?}, {cy:?}, 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 4\n   cols: 1\n   dt: d\n   data: [ {k1:?}, {k2:?}, {k3:?}, {k4:?} ]\n",
+        p.size.0, p.size.1
+    );
+    let calib = d.join("hero11.yml");
+    std::fs::write(&calib, yaml).unwrap();
+    let input = d.join("in.png");
+    defish::synth::fisheye(1920, 1080, &Circle::new(960.0, 540.0, 1000.0), 160.0).save(&input).unwrap();
+    let (a, b) = (d.join("profile.png"), d.join("calib.png"));
+    let view = ["--projection", "perspective", "--hfov", "100", "--size", "480x270"];
+    let by_profile = defish(&[&["correct", common::p(&input), "-o", common::p(&a), "--lens-profile", &p.id][..], &view[..]].concat());
+    assert!(by_profile.status.success(), "{}", common::stderr(&by_profile));
+    let by_calib = defish(&[&["correct", common::p(&input), "-o", common::p(&b), "--calib", common::p(&calib)][..], &view[..]].concat());
+    assert!(by_calib.status.success(), "{}", common::stderr(&by_calib));
+    assert_eq!(image::open(&a).unwrap().to_rgb8(), image::open(&b).unwrap().to_rgb8(), "--lens-profile and --calib of its numbers");
+
+    let stretched = db.profiles.iter().find(|p| !p.digital_lens.is_empty()).unwrap();
+    let e = defish(&["correct", common::p(&input), "-o", common::p(&d.join("x.png")), "--lens-profile", &stretched.id]);
+    assert_eq!(e.status.code(), Some(1));
+    assert!(common::stderr(&e).contains("digital_lens"), "{}", common::stderr(&e));
+    let e = defish(&["correct", common::p(&input), "-o", common::p(&d.join("x.png")), "--lens-profile", "no-such-camera"]);
+    assert_eq!(e.status.code(), Some(1));
+    assert!(common::stderr(&e).contains("no lens profile 'no-such-camera'") && common::stderr(&e).contains("lens search"), "{}", common::stderr(&e));
+    assert!(!d.join("x.png").exists());
 }

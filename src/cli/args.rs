@@ -38,6 +38,31 @@ pub(crate) enum Command {
     /// Render a synthetic fisheye picture of a procedural scene with a known circle (demo and
     /// test input).
     Synth(SynthArgs),
+    /// Lens profiles: `defish lens search WORD...` lists the cameras whose profile matches.
+    #[command(subcommand)]
+    Lens(LensCommand),
+}
+
+#[derive(Subcommand)]
+pub(crate) enum LensCommand {
+    /// List the lens profiles whose brand, model, lens, setting, note or ID hold every word
+    /// (case-insensitively), one a line: the ID --lens-profile takes, the camera and lens, the
+    /// calibrated size, the frame rate, the source file.
+    #[command(after_help = "Example:\n  defish lens search hero 11 linear\n  defish correct clip-frame.png -o out.png --lens-profile ID --projection perspective --hfov 100")]
+    Search(LensSearchArgs),
+}
+
+#[derive(clap::Args)]
+pub(crate) struct LensSearchArgs {
+    /// The words to match (after `--` for one that begins with '-', as some IDs do).
+    #[arg(required = true)]
+    pub(crate) words: Vec<String>,
+    /// Print one JSON array of the profiles instead.
+    #[arg(long)]
+    pub(crate) json: bool,
+    /// A checkout of Gyroflow's lens_profiles folder to search instead of the shipped profiles.
+    #[arg(long, value_name = "DIR")]
+    pub(crate) lens_db: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -133,6 +158,15 @@ pub(crate) struct ChainArgs {
     /// The camera of a kalibr camchain (default cam0); with --dual, twice: front, then back.
     #[arg(long, value_name = "NAME", requires = "calib", help_heading = "Lens")]
     pub(crate) camera: Vec<String>,
+    /// A lens profile instead of --lens and --circle: a camera of Gyroflow's database (action
+    /// cameras, drones, phones, cinema cameras), by the ID `defish lens search` prints. A
+    /// picture of another size than the profile's, at its aspect ratio, scales it.
+    #[arg(long, value_name = "ID", conflicts_with_all = ["lens", "circle", "calib", "dual"], allow_hyphen_values = true, help_heading = "Lens")]
+    pub(crate) lens_profile: Option<String>,
+    /// With --lens-profile: a checkout of Gyroflow's lens_profiles folder to read instead of the
+    /// profiles defish ships.
+    #[arg(long, value_name = "DIR", requires = "lens_profile", help_heading = "Lens")]
+    pub(crate) lens_db: Option<PathBuf>,
     /// The output projection.
     #[arg(long, value_enum, default_value_t = defish::model::Projection::Latlong, help_heading = "View")]
     pub(crate) projection: defish::model::Projection,
@@ -228,6 +262,11 @@ impl ChainArgs {
     /// The lens: ideal (range-checked, `default_fov` without --fov: 190 for --dual) or the
     /// first --calib.
     pub(crate) fn lens_choice(&self, default_fov: f64) -> anyhow::Result<LensChoice> {
+        if let Some(id) = &self.lens_profile {
+            let db = defish::profiles::Database::open(self.lens_db.as_deref()).map_err(anyhow::Error::msg)?;
+            let calib = db.get(id).and_then(defish::profiles::Profile::calibration).map_err(anyhow::Error::msg)?;
+            return Ok(LensChoice::Calibrated { calib, fov_deg: self.fov });
+        }
         Ok(match self.calib.first() {
             None => {
                 let kind = self.lens;

@@ -18,6 +18,7 @@ mod synth;
 mod detect;
 mod stream;
 mod bench;
+mod lens;
 
 use args::*;
 use correct::*;
@@ -26,6 +27,7 @@ use synth::*;
 use detect::*;
 use stream::*;
 use bench::*;
+use lens::*;
 
 /// A usage error found after parsing (options that do not go together): exit status 2, in
 /// clap's words and format.
@@ -95,6 +97,7 @@ pub(crate) fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Stream(a) => stream(cli, a, &log),
         Command::Bench(a) => bench(cli, a, &log),
         Command::Synth(a) => synth(a, &log),
+        Command::Lens(LensCommand::Search(a)) => lens_search(a, &log),
     }
 }
 

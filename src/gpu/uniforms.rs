@@ -80,6 +80,8 @@ pub struct GpuParams {
     /// Offset 432: a dual frame's exposure gains, the front lens's channels then the back's (1
     /// without `--match-exposure`).
     pub gain: [Vec4; 2],
+    /// Offset 464: a perspective view's principal point (frame px) in x, y.
+    pub centre: Vec4,
 }
 
 /// "No limit" for a polar angle in f32.
@@ -105,7 +107,17 @@ impl GpuParams {
                 let vfov = v.vfov.unwrap_or(std::f64::consts::PI);
                 Vec4::new(((std::f64::consts::PI - vfov) / 2.0) as f32, vfov as f32, 0.0, 0.0)
             }
-            Projection::Perspective => Vec4::new(((v.hfov / 2.0).tan() / (w / 2.0)) as f32, 0.0, 0.0, 0.0),
+            // d = ((p.x - ox) a + (p.y - oy) b, -(p.y - oy) c, 1), the principal point in `centre`.
+            Projection::Perspective => match &v.intrinsics {
+                Some(k) => {
+                    let [a, b, c, _, _] = k.linear();
+                    Vec4::new(a as f32, b as f32, c as f32, 0.0)
+                }
+                None => {
+                    let s = ((v.hfov / 2.0).tan() / (w / 2.0)) as f32;
+                    Vec4::new(s, 0.0, s, 0.0)
+                }
+            },
             Projection::Cylindrical => {
                 let scale = v.vfov.map_or(h * v.hfov / w, |vf| 2.0 * (vf / 2.0).tan());
                 Vec4::new(scale as f32, 0.0, 0.0, 0.0)
@@ -148,6 +160,10 @@ impl GpuParams {
                 let g = mapping.dual.as_ref().and_then(|b| b.gains).filter(|_| spec.gained).map_or([1.0; 4], |g| g.plane(spec.format.channels(), back));
                 Vec4::from_array(g.map(|v| v as f32))
             }),
+            centre: match &v.intrinsics {
+                Some(k) => Vec4::new(k.cx as f32, k.cy as f32, 0.0, 0.0),
+                None => Vec4::new((w / 2.0) as f32, (h / 2.0) as f32, 0.0, 0.0),
+            },
         }
     }
 }
@@ -217,6 +233,7 @@ mod tests {
             ("dual", offset_of!(GpuParams, dual)),
             ("peak", offset_of!(GpuParams, peak)),
             ("gain", offset_of!(GpuParams, gain)),
+            ("centre", offset_of!(GpuParams, centre)),
         ];
         let wgsl: Vec<(String, usize)> = members.iter().map(|m| (m.name.clone().unwrap(), m.offset as usize)).collect();
         let rust: Vec<(String, usize)> = rust.iter().map(|(n, o)| (n.to_string(), *o)).collect();

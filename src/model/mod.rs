@@ -6,4 +6,4 @@ pub mod lens;
 pub mod view;
 
 pub use lens::{Calibrated, DoubleSphere, Eucm, Ideal, KannalaBrandt, Lens, Model, Ocam};
-pub use view::{angles, rotation, Projection, View};
+pub use view::{angles, rotation, Intrinsics, Projection, View};

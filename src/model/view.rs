@@ -92,6 +92,34 @@ pub struct View {
     pub vfov: Option<f64>,
     /// View to camera: `d_cam = rotation · d_view`.
     pub rotation: DMat3,
+    /// A perspective view with a camera matrix of its own instead of `hfov` (a calibrated
+    /// lens's, kept where no `--hfov` is given, as OpenCV's `initUndistortRectifyMap(K, D, I, K)`).
+    pub intrinsics: Option<Intrinsics>,
+}
+
+/// A pinhole camera matrix in our output pixels: focal lengths, skew (`K[0][1]`) and the
+/// principal point's position (geometry.md §1 coordinates: a calibration's `cx + 0.5`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Intrinsics {
+    /// Focal length along x, px.
+    pub fx: f64,
+    /// Focal length along y, px.
+    pub fy: f64,
+    /// `K[0][1]`.
+    pub skew: f64,
+    /// The principal point, x.
+    pub cx: f64,
+    /// The principal point, y.
+    pub cy: f64,
+}
+
+impl Intrinsics {
+    /// The perspective view's linear map from output position to direction:
+    /// `d = ((p.x - ox) a + (p.y - oy) b, -(p.y - oy) c, 1)`, as `(a, b, c, ox, oy)`; for a
+    /// plain view of width `w`, height `h` and span `hfov` this is `(s, 0, s, w/2, h/2)`.
+    pub fn linear(&self) -> [f64; 5] {
+        [1.0 / self.fx, -self.skew / (self.fx * self.fy), 1.0 / self.fy, self.cx, self.cy]
+    }
 }
 
 impl View {
@@ -111,10 +139,17 @@ impl View {
                 let lat = (0.5 - p.y / h) * self.vfov.unwrap_or(PI);
                 DVec3::new(lat.cos() * lambda.sin(), lat.sin(), lat.cos() * lambda.cos())
             }
-            Projection::Perspective => {
-                let f = (w / 2.0) / (self.hfov / 2.0).tan();
-                DVec3::new(q.x / f, q.y / f, 1.0)
-            }
+            Projection::Perspective => match &self.intrinsics {
+                Some(k) => {
+                    let [a, b, c, ox, oy] = k.linear();
+                    let (dx, dy) = (p.x - ox, p.y - oy);
+                    DVec3::new(dx * a + dy * b, -dy * c, 1.0)
+                }
+                None => {
+                    let f = (w / 2.0) / (self.hfov / 2.0).tan();
+                    DVec3::new(q.x / f, q.y / f, 1.0)
+                }
+            },
             Projection::Cylindrical => {
                 let height = match self.vfov {
                     Some(v) => (0.5 - p.y / h) * 2.0 * (v / 2.0).tan(),
@@ -162,6 +197,10 @@ impl View {
                 if v.z <= 0.0 {
                     return None;
                 }
+                if let Some(k) = &self.intrinsics {
+                    let (x, y) = (v.x / v.z, -v.y / v.z);
+                    return Some(DVec2::new(k.fx * x + k.skew * y + k.cx, k.fy * y + k.cy));
+                }
                 let f = (w / 2.0) / (self.hfov / 2.0).tan();
                 from_q(DVec2::new(v.x / v.z * f, v.y / v.z * f))
             }
@@ -185,7 +224,19 @@ impl View {
     /// One line for `-v`.
     pub fn describe(&self) -> String {
         let vfov = self.vfov.map_or(String::new(), |v| format!(" x {}", degrees(v)));
-        format!("{} view {}x{}, {}{vfov}", self.projection.name(), self.width, self.height, degrees(self.hfov))
+        match &self.intrinsics {
+            Some(k) => format!(
+                "{} view {}x{} with the lens's own camera matrix (fx {:.2}, fy {:.2}, centre {:.2}, {:.2})",
+                self.projection.name(),
+                self.width,
+                self.height,
+                k.fx,
+                k.fy,
+                k.cx,
+                k.cy
+            ),
+            None => format!("{} view {}x{}, {}{vfov}", self.projection.name(), self.width, self.height, degrees(self.hfov)),
+        }
     }
 }
 
@@ -240,7 +291,7 @@ mod tests {
 
     #[test]
     fn latlong_at_180_is_spec_section_3() {
-        let v = View { projection: Projection::Latlong, width: 400, height: 300, hfov: 3.0, vfov: None, rotation: DMat3::IDENTITY };
+        let v = View { projection: Projection::Latlong, width: 400, height: 300, hfov: 3.0, vfov: None, rotation: DMat3::IDENTITY, intrinsics: None };
         let old = crate::geometry::LatLong { width: 400, height: 300, lon_span: 3.0 };
         for p in [DVec2::new(0.5, 0.5), DVec2::new(123.5, 77.5), DVec2::new(399.5, 299.5)] {
             assert!((v.direction(p).unwrap() - old.direction(p)).length() < 1e-12);
@@ -259,7 +310,7 @@ mod tests {
             let hfov = hfov_deg.to_radians();
             prop_assume!(projection.allows_hfov(hfov));
             let vfov = vfov_deg.map(f64::to_radians).filter(|_| projection.allows_vfov(1.0).is_some());
-            let v = View { projection, width: 640, height: 480, hfov, vfov, rotation: rotation(yaw, pitch, roll) };
+            let v = View { projection, width: 640, height: 480, hfov, vfov, rotation: rotation(yaw, pitch, roll), intrinsics: None };
             let p = DVec2::new(fx * 640.0, fy * 480.0);
             let Some(d) = v.direction(p) else { return Ok(()) };
             let q = v.position(d).unwrap();

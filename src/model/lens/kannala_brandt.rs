@@ -96,6 +96,11 @@ impl Calibrated for KannalaBrandt {
         Ok(())
     }
 
+    /// The camera matrix: OpenCV's `initUndistortRectifyMap(K, D, I, K)` keeps it.
+    fn pinhole(&self) -> Option<[f64; 5]> {
+        Some([self.fx, self.fy, self.skew, self.cx, self.cy])
+    }
+
     /// `lens` fx, fy, cx, cy (our pixels); `lens2` skew, θmax; `coef[0]` k1..k4.
     fn uniforms(&self, theta_max: f32) -> (Vec4, Vec4, [Vec4; 4]) {
         let at = |u: f64| (u + 0.5) as f32;

@@ -120,6 +120,11 @@ pub trait Calibrated: Clone + PartialEq + std::fmt::Debug {
     fn check(&self) -> Result<(), String>;
     /// Its part of the uniform block: `lens`, `lens2` and `coef` (positions in our pixels).
     fn uniforms(&self, theta_max: f32) -> (glam::Vec4, glam::Vec4, [glam::Vec4; 4]);
+    /// A pinhole camera matrix of its own, where it has one (a perspective view without
+    /// `--hfov` keeps it): fx, fy, skew and the principal point in the tool's pixels.
+    fn pinhole(&self) -> Option<[f64; 5]> {
+        None
+    }
 }
 
 /// A calibrated lens model, in the calibration tool's own frame and pixel convention: one
@@ -209,6 +214,11 @@ impl Model {
     /// See [`Calibrated::check`].
     pub fn check(&self) -> Result<(), String> {
         each_model!(self, m: _T => m.check())
+    }
+
+    /// See [`Calibrated::pinhole`].
+    pub fn pinhole(&self) -> Option<[f64; 5]> {
+        each_model!(self, m: _T => m.pinhole())
     }
 
     /// See [`Calibrated::uniforms`].

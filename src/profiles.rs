@@ -1,0 +1,314 @@
+//! Lens profiles: Gyroflow's database of calibrated cameras (action cameras, drones, phones,
+//! cinema cameras; CC0 1.0), shipped inside defish as the table `assets/lens-profiles/`
+//! packs, or read from a checkout of it (`--lens-db DIR`). Every profile is the OpenCV fisheye
+//! (Kannala-Brandt) model at the size it was calibrated at; [`Profile::calibration`] makes it
+//! the lens `--calib` would read from the same numbers.
+
+use std::path::{Path, PathBuf};
+
+use crate::calib::Calibration;
+use crate::model::{KannalaBrandt, Model};
+
+/// The packed table (see `assets/lens-profiles/README.md`).
+const SHIPPED: &[u8] = include_bytes!("../assets/lens-profiles/gyroflow.tsv.gz");
+
+/// One camera's calibration, as Gyroflow's database has it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Profile {
+    /// What `--lens-profile` takes: the profile's `identifier` where it has a unique one, else
+    /// its file's path in the database without `.json`.
+    pub id: String,
+    /// `camera_brand`.
+    pub brand: String,
+    /// `camera_model`.
+    pub model: String,
+    /// `lens_model`.
+    pub lens: String,
+    /// `camera_setting`.
+    pub setting: String,
+    /// `note`.
+    pub note: String,
+    /// `calib_dimension`: the size it was calibrated at.
+    pub size: (u32, u32),
+    /// `fps`.
+    pub fps: f64,
+    /// The camera matrix: fx, skew, cx, fy, cy (px, integer-centred as OpenCV's).
+    pub k: [f64; 5],
+    /// k1..k4.
+    pub d: [f64; 4],
+    /// `input_horizontal_stretch`, `input_vertical_stretch`.
+    pub stretch: (f64, f64),
+    /// `digital_lens`: a further stretch the camera applied (GoPro SuperView, HyperView), or
+    /// empty.
+    pub digital_lens: String,
+    /// `official`.
+    pub official: bool,
+    /// `RMS_error` of the calibration, px.
+    pub rms: f64,
+    /// The file in the database.
+    pub file: String,
+}
+
+/// A database of profiles and where it came from.
+#[derive(Debug, Clone)]
+pub struct Database {
+    /// Every profile.
+    pub profiles: Vec<Profile>,
+    /// Where it came from, for messages and `-v`.
+    pub source: String,
+}
+
+impl Database {
+    /// The database shipped inside defish.
+    pub fn shipped() -> Result<Self, String> {
+        use std::io::Read;
+        let mut text = String::new();
+        flate2::read::GzDecoder::new(SHIPPED).read_to_string(&mut text).map_err(|e| format!("the shipped lens profiles cannot be read: {e}"))?;
+        let mut source = "Gyroflow's lens profiles (shipped)".to_owned();
+        let mut profiles = Vec::new();
+        for (n, line) in text.lines().enumerate() {
+            if let Some(head) = line.strip_prefix("# ") {
+                source = head.to_owned();
+                continue;
+            }
+            profiles.push(row(line).ok_or_else(|| format!("the shipped lens profiles: line {} is not a profile", n + 1))?);
+        }
+        Ok(Self { profiles, source })
+    }
+
+    /// The profiles of a checkout of Gyroflow's database (`lens_profiles`, its JSON files in
+    /// folders by brand), newer than the shipped one. Files that are not OpenCV fisheye
+    /// profiles are passed over.
+    pub fn from_dir(dir: &Path) -> Result<Self, String> {
+        let mut files = Vec::new();
+        let mut dirs = vec![dir.to_owned()];
+        while let Some(d) = dirs.pop() {
+            let entries = std::fs::read_dir(&d).map_err(|e| format!("cannot read lens database {}: {e}", d.display()))?;
+            for entry in entries {
+                let path = entry.map_err(|e| format!("cannot read lens database {}: {e}", d.display()))?.path();
+                if path.is_dir() {
+                    dirs.push(path);
+                } else if path.extension().is_some_and(|e| e == "json") {
+                    files.push(path);
+                }
+            }
+        }
+        files.sort();
+        let mut parsed: Vec<(String, serde_json::Value)> = Vec::new();
+        for path in &files {
+            let text = crate::read_text(path).map_err(|e| format!("cannot read lens profile {}: {e}", path.display()))?;
+            let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else { continue };
+            let rel = path.strip_prefix(dir).unwrap_or(path).to_string_lossy().into_owned();
+            parsed.push((rel, v));
+        }
+        let mut count = std::collections::HashMap::new();
+        for (_, v) in &parsed {
+            *count.entry(v["identifier"].as_str().unwrap_or("").to_owned()).or_insert(0) += 1;
+        }
+        let profiles = parsed
+            .iter()
+            .filter_map(|(rel, v)| {
+                let ident = v["identifier"].as_str().unwrap_or("");
+                let unique = !ident.is_empty() && count[ident] == 1;
+                json_profile(rel, v, if unique { ident } else { "" })
+            })
+            .collect::<Vec<_>>();
+        if profiles.is_empty() {
+            return Err(format!("lens database {} holds no OpenCV fisheye profiles (Gyroflow's JSON files)", dir.display()));
+        }
+        let source = format!("lens database {} ({} profiles)", dir.display(), profiles.len());
+        Ok(Self { profiles, source })
+    }
+
+    /// The shipped database, or the one in `dir`.
+    pub fn open(dir: Option<&Path>) -> Result<Self, String> {
+        match dir {
+            Some(d) => Self::from_dir(d),
+            None => Self::shipped(),
+        }
+    }
+
+    /// The profiles whose brand, model, lens, setting, note, size or ID hold every one of
+    /// `words`, case-insensitively, in the database's order. Words and texts are compared as
+    /// runs of letters and of digits: a number matches a whole number (`11` finds `HERO11`,
+    /// not `119.88 fps`), letters the start of a word (`lin` finds `Linear`).
+    pub fn search(&self, words: &[String]) -> Vec<&Profile> {
+        let words: Vec<Vec<String>> = words.iter().map(|w| runs(w)).filter(|w| !w.is_empty()).collect();
+        self.profiles
+            .iter()
+            .filter(|p| {
+                let hay = runs(&format!("{} {} {} {} {} {} {}x{}", p.id, p.brand, p.model, p.lens, p.setting, p.note, p.size.0, p.size.1));
+                words.iter().all(|w| holds(&hay, w))
+            })
+            .collect()
+    }
+
+    /// The profile `id`, or an error that says how to find one.
+    pub fn get(&self, id: &str) -> Result<&Profile, String> {
+        self.profiles.iter().find(|p| p.id == id).ok_or_else(|| {
+            format!("no lens profile '{id}' in {}; `defish lens search WORD...` lists the profiles and their IDs", self.source)
+        })
+    }
+}
+
+/// The runs of letters and of digits of `text`, lower-cased.
+fn runs(text: &str) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    let mut kind = 0u8;
+    for c in text.chars() {
+        let k = if c.is_ascii_digit() { 1 } else if c.is_alphanumeric() { 2 } else { 0 };
+        if k == 0 {
+            kind = 0;
+            continue;
+        }
+        if k != kind {
+            out.push(String::new());
+            kind = k;
+        }
+        out.last_mut().expect("pushed").extend(c.to_lowercase());
+    }
+    out
+}
+
+/// Whether the runs `hay` hold the word `w` (its runs in a row: all but the last equal, the
+/// last equal if a number, the start of one if letters).
+fn holds(hay: &[String], w: &[String]) -> bool {
+    let n = w.len();
+    hay.windows(n).any(|h| {
+        h[..n - 1] == w[..n - 1] && {
+            let (a, b) = (&h[n - 1], &w[n - 1]);
+            if b.starts_with(|c: char| c.is_ascii_digit()) { a == b } else { a.starts_with(b.as_str()) }
+        }
+    })
+}
+
+/// One line of the packed table (see `assets/lens-profiles/pack.py` for its columns).
+fn row(line: &str) -> Option<Profile> {
+    let f: Vec<&str> = line.split('\t').collect();
+    if f.len() != 25 {
+        return None;
+    }
+    let n = |i: usize| f[i].parse::<f64>().ok();
+    let file = f[24].to_owned();
+    let id = if f[0].is_empty() { file.strip_suffix(".json").unwrap_or(&file).to_owned() } else { f[0].to_owned() };
+    Some(Profile {
+        id,
+        brand: f[1].to_owned(),
+        model: f[2].to_owned(),
+        lens: f[3].to_owned(),
+        setting: f[4].to_owned(),
+        note: f[5].to_owned(),
+        size: (f[6].parse().ok()?, f[7].parse().ok()?),
+        fps: n(8)?,
+        k: [n(9)?, n(10)?, n(11)?, n(12)?, n(13)?],
+        d: [n(14)?, n(15)?, n(16)?, n(17)?],
+        stretch: (n(18)?, n(19)?),
+        digital_lens: f[21].to_owned(),
+        official: f[22] == "1",
+        rms: n(23)?,
+        file,
+    })
+}
+
+/// A profile of a database checkout's JSON file `rel`, where it is one of the OpenCV fisheye
+/// model (`distortion_model` null, `fisheye_params` with a camera matrix and four
+/// coefficients), with `ident` its ID where unique.
+fn json_profile(rel: &str, v: &serde_json::Value, ident: &str) -> Option<Profile> {
+    if !v["distortion_model"].is_null() {
+        return None;
+    }
+    let fp = &v["fisheye_params"];
+    let k = fp["camera_matrix"].as_array()?;
+    let m = |r: usize, c: usize| k.get(r)?.as_array()?.get(c)?.as_f64();
+    let d: Vec<f64> = fp["distortion_coeffs"].as_array()?.iter().filter_map(serde_json::Value::as_f64).collect();
+    let [k1, k2, k3, k4] = d[..] else { return None };
+    let text = |key: &str| v[key].as_str().map(|s| s.split_whitespace().collect::<Vec<_>>().join(" ")).unwrap_or_default();
+    let dim = &v["calib_dimension"];
+    let id = if ident.is_empty() { rel.strip_suffix(".json").unwrap_or(rel).to_owned() } else { ident.to_owned() };
+    Some(Profile {
+        id,
+        brand: text("camera_brand"),
+        model: text("camera_model"),
+        lens: text("lens_model"),
+        setting: text("camera_setting"),
+        note: text("note"),
+        size: (u32::try_from(dim["w"].as_u64()?).ok()?, u32::try_from(dim["h"].as_u64()?).ok()?),
+        fps: v["fps"].as_f64().unwrap_or(0.0),
+        k: [m(0, 0)?, m(0, 1)?, m(0, 2)?, m(1, 1)?, m(1, 2)?],
+        d: [k1, k2, k3, k4],
+        stretch: (v["input_horizontal_stretch"].as_f64().unwrap_or(1.0), v["input_vertical_stretch"].as_f64().unwrap_or(1.0)),
+        digital_lens: match &v["digital_lens"] {
+            serde_json::Value::Null => String::new(),
+            serde_json::Value::String(s) => s.clone(),
+            other => other.to_string(),
+        },
+        official: v["official"].as_bool().unwrap_or(false),
+        rms: fp["RMS_error"].as_f64().unwrap_or(0.0),
+        file: rel.to_owned(),
+    })
+}
+
+impl Profile {
+    /// One line for `lens search`: the ID, the camera and lens, the size, the source file.
+    pub fn line(&self) -> String {
+        let what = [&self.brand, &self.model, &self.lens, &self.setting, &self.note].iter().filter(|s| !s.is_empty()).map(|s| s.as_str()).collect::<Vec<_>>().join(" ");
+        format!("{}\t{what}\t{}x{}\t{:.2} fps\t{}", self.id, self.size.0, self.size.1, self.fps, self.file)
+    }
+
+    /// The profile as `lens search --json` prints it.
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "id": self.id, "brand": self.brand, "model": self.model, "lens": self.lens, "setting": self.setting,
+            "note": self.note, "width": self.size.0, "height": self.size.1, "fps": self.fps, "file": self.file,
+            "source": "gyroflow",
+        })
+    }
+
+    /// The lens as a calibration at the profile's size (the same as `--calib` of the profile's
+    /// numbers in an OpenCV file; a picture of another size scales it as `--calib` does). A
+    /// profile whose picture the camera stretched (`digital_lens`, or the input stretches) is
+    /// refused naming the field: the stretch is not applied yet.
+    pub fn calibration(&self) -> Result<Calibration, String> {
+        if !self.digital_lens.is_empty() {
+            return Err(format!(
+                "lens profile '{}' has digital_lens '{}' (a non-linear stretch the camera applied), which defish does not apply yet",
+                self.id, self.digital_lens
+            ));
+        }
+        if self.stretch != (1.0, 1.0) {
+            return Err(format!(
+                "lens profile '{}' has input_horizontal_stretch {} and input_vertical_stretch {}, which defish does not apply yet",
+                self.id, self.stretch.0, self.stretch.1
+            ));
+        }
+        let [fx, skew, cx, fy, cy] = self.k;
+        let model = Model::KannalaBrandt(KannalaBrandt { fx, fy, skew, cx, cy, k: self.d });
+        crate::calib::check_model(&model).map_err(|e| format!("lens profile '{}': {e}", self.id))?;
+        Ok(Calibration { path: PathBuf::from(format!("lens profile '{}'", self.id)), format: "Gyroflow lens profile", model, size: Some(self.size) })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn words_match_as_runs_of_letters_and_digits() {
+        let hay = runs("gopro-hero10black-wide-3840x2160@119880 GoPro HERO11 Black Linear");
+        let w = |s: &str| runs(s);
+        assert!(holds(&hay, &w("hero")) && holds(&hay, &w("11")) && holds(&hay, &w("lin")) && holds(&hay, &w("3840x2160")));
+        assert!(!holds(&hay, &w("1198")) && !holds(&hay, &w("12")) && !holds(&hay, &w("inear")));
+    }
+
+    /// The shipped table reads whole: as many profiles as its header says, each ID unique.
+    #[test]
+    fn the_shipped_table_reads() {
+        let db = Database::shipped().unwrap();
+        let said: usize = db.source.split(", ").nth(1).and_then(|s| s.split(' ').next()).and_then(|n| n.parse().ok()).unwrap();
+        assert_eq!(db.profiles.len(), said, "{}", db.source);
+        let mut ids: Vec<&str> = db.profiles.iter().map(|p| p.id.as_str()).collect();
+        ids.sort_unstable();
+        ids.dedup();
+        assert_eq!(ids.len(), db.profiles.len(), "IDs are unique");
+    }
+}
