@@ -17,14 +17,33 @@ fn lens_coef(back: bool, i: u32) -> vec4<f32> {
     return select(params.coef[i], params.back_coef[i], back);
 }
 
-// Polar angle theta = atan2(|d.xy|, d.z), which keeps its digits near the optical axis where
+// The polar angle atan2(n, z) of a direction with n = |d.xy| >= 0, to about an ulp of f32
+// (Cephes' atanf: the ratio below 1 folded to [0, tan(pi/8)] and an odd polynomial there): the
+// built-in atan2 of a CPU adapter's driver is allowed, and seen, to lose ten times that, which
+// a calibrated lens multiplies by its focal length.
+fn polar_angle(n: f32, z: f32) -> f32 {
+    let big = n > abs(z);
+    var t = select(n / abs(z), abs(z) / n, big);
+    if n == 0.0 && z == 0.0 {
+        t = 0.0;
+    }
+    let folded = t > 0.41421356237;
+    let x = select(t, (t - 1.0) / (t + 1.0), folded);
+    let x2 = x * x;
+    var a = (((0.0805374449538 * x2 - 0.138776856032) * x2 + 0.199777106478) * x2 - 0.333329491539) * x2 * x + x;
+    a = a + select(0.0, 0.78539816339744831, folded);
+    a = select(a, 1.5707963267948966 - a, big);
+    return select(a, 3.14159265358979 - a, z < 0.0);
+}
+
+// Polar angle theta = atan2(|d.xy|, d.z) (`polar_angle`), which keeps its digits near the optical axis where
 // acos loses them in f32 and works past 90°; cos phi and sin phi are d.x and d.y over |d.xy|
 // (eq. 2 inverted).
 fn ideal_position(d: vec3<f32>, back: bool) -> vec3<f32> {
     let la = lens_a(back);
     let lb = lens_b(back);
     let sin_theta = length(d.xy);
-    let theta = atan2(sin_theta, d.z);
+    let theta = polar_angle(sin_theta, d.z);
     var r: f32;
     switch LENS {
         case LENS_EQUISOLID: { r = sin(0.5 * theta) * lb.x; }

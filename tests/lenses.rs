@@ -375,3 +375,35 @@ fn lens_profiles_by_id() {
     assert!(common::stderr(&e).contains("no lens profile 'no-such-camera'") && common::stderr(&e).contains("lens search"), "{}", common::stderr(&e));
     assert!(!d.join("x.png").exists());
 }
+
+/// A profiled action camera at its full 3840x2160 (the GoPro HERO11 Black Mini's linear
+/// profile), the perspective view that keeps its camera matrix: `defish map`'s positions are the
+/// f64 chain's within 0.0015 px everywhere and 0.0007 px in the central quarter (measured 0.0007
+/// and 0.00047; with the driver's atan2 for the polar angle lavapipe gave 0.0124 and 0.0039).
+#[test]
+fn a_profiled_lens_maps_to_a_thousandth_of_a_pixel() {
+    let dir = tempfile::tempdir().unwrap();
+    let tif = dir.path().join("map.tif");
+    let id = "-gopro-hero11blackmini-linear-3840x2160@50000-no-eis";
+    let out = defish(&["map", "-o", common::p(&tif), "--source-size", "3840x2160", "--lens-profile", id, "--projection", "perspective"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let map = image::open(&tif).unwrap().into_rgb32f();
+    let calib = defish::profiles::Database::shipped().unwrap().get(id).unwrap().calibration().unwrap();
+    let lens = defish::setup::LensChoice::Calibrated { calib, fov_deg: None };
+    let view = defish::setup::ViewChoice { projection: Projection::Perspective, ..Default::default() };
+    let mapping = defish::setup::mapping(&lens, &view, None, 3840, 2160).unwrap();
+    assert_eq!(map.dimensions(), (3840, 2160));
+    let (mut worst, mut central) = (0f64, 0f64);
+    for (c, k, px) in map.enumerate_pixels().filter(|(c, k, _)| c % 3 == 0 && k % 3 == 0) {
+        let at = DVec2::new(f64::from(c) + 0.5, f64::from(k) + 0.5);
+        let (Some(t), true) = (mapping.source_in(at, 3840, 2160), px[2] == 1.0) else { continue };
+        let s = DVec2::new(f64::from(px[0]) * 3840.0, (1.0 - f64::from(px[1])) * 2160.0);
+        let e = (t - s).length();
+        worst = worst.max(e);
+        if (960..2880).contains(&c) && (540..1620).contains(&k) {
+            central = central.max(e);
+        }
+    }
+    eprintln!("profiled lens map: worst {worst:.5} px, central quarter {central:.5} px");
+    assert!(worst < 0.0015 && central < 0.0007, "worst {worst} px, central {central} px");
+}

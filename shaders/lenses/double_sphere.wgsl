@@ -13,7 +13,7 @@ fn double_sphere_position(d: vec3<f32>, back: bool) -> vec3<f32> {
     let d2 = length(vec3<f32>(c.xy, k));
     let den = alpha * d2 + (1.0 - alpha) * k;
     let uv = la.xy * c.xy / den + la.zw;
-    let theta = atan2(length(c.xy), c.z);
+    let theta = polar_angle(length(c.xy), c.z);
     let invalid = c.z <= -lb.z * d1 || theta > lb.w;
     return vec3<f32>(uv, select(0.0, 2.0, invalid));
 }

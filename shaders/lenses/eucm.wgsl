@@ -11,7 +11,7 @@ fn eucm_position(d: vec3<f32>, back: bool) -> vec3<f32> {
     let rho = sqrt(lb.y * dot(c.xy, c.xy) + c.z * c.z);
     let den = lb.x * rho + (1.0 - lb.x) * c.z;
     let uv = la.xy * c.xy / den + la.zw;
-    let theta = atan2(length(c.xy), c.z);
+    let theta = polar_angle(length(c.xy), c.z);
     let invalid = c.z <= -lb.z * rho || theta > lb.w;
     return vec3<f32>(uv, select(0.0, 2.0, invalid));
 }

@@ -7,7 +7,7 @@ fn kannala_brandt_position(d: vec3<f32>, back: bool) -> vec3<f32> {
     let lb = lens_b(back);
     let c = vec3<f32>(d.x, -d.y, d.z);
     let n = length(c.xy);
-    let theta = atan2(n, c.z);
+    let theta = polar_angle(n, c.z);
     let t2 = theta * theta;
     let k = lens_coef(back, 0u);
     let td = theta * (1.0 + t2 * (k.x + t2 * (k.y + t2 * (k.z + t2 * k.w))));

@@ -8,7 +8,7 @@ fn ocam_position(d: vec3<f32>, back: bool) -> vec3<f32> {
     let lb = lens_b(back);
     let c = vec3<f32>(-d.y, d.x, -d.z);
     let n = length(c.xy);
-    let t = atan2(c.z, n);
+    let t = 1.5707963267948966 - polar_angle(n, c.z);
     let terms = u32(lb.z);
     var rho = 0.0;
     for (var i = terms; i > 0u; i--) {
@@ -20,6 +20,6 @@ fn ocam_position(d: vec3<f32>, back: bool) -> vec3<f32> {
     }
     let row = la.z * xy.x + la.w * xy.y + la.y;
     let col = lb.x * xy.x + xy.y + la.x;
-    let theta = atan2(n, d.z);
+    let theta = polar_angle(n, d.z);
     return vec3<f32>(col, row, select(0.0, 2.0, theta > lb.y));
 }
