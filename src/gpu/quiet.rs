@@ -1,7 +1,7 @@
 //! Keeps driver noise off stderr.
 //!
 //! Mesa's Vulkan drivers (lavapipe included) enable the Wayland surface extension, and on a
-//! machine with no Wayland session libwayland-client then logs `error: XDG_RUNTIME_DIR is
+//! machine with no Wayland compositor libwayland-client then logs `error: XDG_RUNTIME_DIR is
 //! invalid or not set in the environment.` straight to stderr. defish never presents to a
 //! window, so before the first instance is made it gives libwayland-client a log handler that
 //! drops its messages. Only that library's log is affected; nothing of defish's own is hidden.
