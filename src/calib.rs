@@ -24,6 +24,9 @@ pub struct Calibration {
     pub model: Model,
     /// The image size it was calibrated at, where the file says.
     pub size: Option<(u32, u32)>,
+    /// The same camera calibrated at other sizes (a lens profile's siblings): a picture of
+    /// another aspect ratio takes the nearest of its own.
+    pub others: Vec<((u32, u32), Model)>,
 }
 
 /// Why a calibration file was refused.
@@ -52,7 +55,7 @@ pub enum CalibError {
 pub fn load(path: &Path, camera: Option<&str>) -> Result<Calibration, CalibError> {
     let text = crate::read_text(path).map_err(|source| CalibError::Io { path: path.to_owned(), source })?;
     parse(&text, camera).map_err(|what| CalibError::Content { path: path.to_owned(), what }).map(|(format, model, size)| {
-        Calibration { path: path.to_owned(), format, model, size }
+        Calibration { path: path.to_owned(), format, model, size, others: Vec::new() }
     })
 }
 
@@ -472,23 +475,45 @@ impl Calibration {
     /// The model for a `width × height` picture: as calibrated, or scaled where the picture is
     /// a resize of the calibrated size to the same aspect ratio (to within a pixel of rounding),
     /// each axis by its own factor as the resize moved it; another aspect ratio is an error.
+    ///
+    /// Where the calibration has siblings at other sizes ([`Calibration::others`]), the one of
+    /// the picture's own size is taken, else the nearest in size of the picture's aspect ratio;
+    /// with none of that ratio the error names every size there is.
     pub fn for_picture(&self, width: u32, height: u32) -> Result<Model, CalibError> {
-        let Some((cw, ch)) = self.size else { return Ok(self.model.clone()) };
-        if (cw, ch) == (width, height) {
-            return Ok(self.model.clone());
+        Ok(self.choose(width, height)?.1)
+    }
+
+    /// [`Calibration::for_picture`], with the size of the calibration it was made from.
+    pub fn choose(&self, width: u32, height: u32) -> Result<((u32, u32), Model), CalibError> {
+        let Some(own) = self.size else { return Ok(((width, height), self.model.clone())) };
+        let all: Vec<((u32, u32), &Model)> = std::iter::once((own, &self.model)).chain(self.others.iter().map(|(s, m)| (*s, m))).collect();
+        if let Some((s, m)) = all.iter().find(|(s, _)| *s == (width, height)) {
+            return Ok((*s, (*m).clone()));
         }
-        let (sx, sy) = (f64::from(width) / f64::from(cw), f64::from(height) / f64::from(ch));
         // A resize rounds each side to whole pixels: the two scales agree to about a pixel.
-        let tolerance = 1.0 / f64::from(cw.min(ch)) * sx.max(sy).max(1.0);
-        if (sx - sy).abs() > tolerance {
-            return Err(CalibError::Content {
+        let scales = |(cw, ch): (u32, u32)| {
+            let (sx, sy) = (f64::from(width) / f64::from(cw), f64::from(height) / f64::from(ch));
+            let tolerance = 1.0 / f64::from(cw.min(ch)) * sx.max(sy).max(1.0);
+            ((sx - sy).abs() <= tolerance).then_some((sx, sy))
+        };
+        let nearest = all
+            .iter()
+            .filter_map(|(s, m)| scales(*s).map(|(sx, sy)| (sx.ln().abs(), *s, *m, sx, sy)))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        match nearest {
+            Some((_, s, m, sx, sy)) => Ok((s, m.scaled(sx, sy))),
+            None if self.others.is_empty() => Err(CalibError::Content {
                 path: self.path.clone(),
-                what: format!(
-                    "calibrated at {cw}x{ch}, which is another aspect ratio than the {width}x{height} picture"
-                ),
-            });
+                what: format!("calibrated at {}x{}, which is another aspect ratio than the {width}x{height} picture", own.0, own.1),
+            }),
+            None => {
+                let sizes: Vec<String> = all.iter().map(|((w, h), _)| format!("{w}x{h}")).collect();
+                Err(CalibError::Content {
+                    path: self.path.clone(),
+                    what: format!("calibrated at {}, none of them the aspect ratio of the {width}x{height} picture", sizes.join(", ")),
+                })
+            }
         }
-        Ok(self.model.scaled(sx, sy))
     }
 }
 
@@ -581,7 +606,7 @@ mod tests {
 
     #[test]
     fn scaled_and_other_aspect_ratios() {
-        let c = Calibration { path: "c.yaml".into(), format: "OpenCV YAML", model: parse(OPENCV_YAML, None).unwrap().1, size: Some((1000, 750)) };
+        let c = Calibration { path: "c.yaml".into(), format: "OpenCV YAML", model: parse(OPENCV_YAML, None).unwrap().1, size: Some((1000, 750)), others: Vec::new() };
         let Model::KannalaBrandt(KannalaBrandt { fx, cx, .. }) = c.for_picture(500, 375).unwrap() else { panic!() };
         assert!((fx - 441.2 / 2.0).abs() < 1e-9);
         assert!((cx - ((497.78 + 0.5) / 2.0 - 0.5)).abs() < 1e-9);

@@ -269,6 +269,13 @@ impl Profile {
     /// profile whose picture the camera stretched (`digital_lens`, or the input stretches) is
     /// refused naming the field: the stretch is not applied yet.
     pub fn calibration(&self) -> Result<Calibration, String> {
+        self.calibration_in(None)
+    }
+
+    /// [`Profile::calibration`], with the same camera's profiles at other sizes in `db` (the
+    /// same brand, model, lens, setting and note) as its siblings: a picture of another aspect
+    /// ratio takes the nearest of its own ([`Calibration::choose`]).
+    pub fn calibration_in(&self, db: Option<&Database>) -> Result<Calibration, String> {
         if !self.digital_lens.is_empty() {
             return Err(format!(
                 "lens profile '{}' has digital_lens '{}' (a non-linear stretch the camera applied), which defish does not apply yet",
@@ -281,10 +288,23 @@ impl Profile {
                 self.id, self.stretch.0, self.stretch.1
             ));
         }
-        let [fx, skew, cx, fy, cy] = self.k;
-        let model = Model::KannalaBrandt(KannalaBrandt { fx, fy, skew, cx, cy, k: self.d });
+        let model = self.model();
         crate::calib::check_model(&model).map_err(|e| format!("lens profile '{}': {e}", self.id))?;
-        Ok(Calibration { path: PathBuf::from(format!("lens profile '{}'", self.id)), format: "Gyroflow lens profile", model, size: Some(self.size) })
+        let same = |p: &Profile| (&p.brand, &p.model, &p.lens, &p.setting, &p.note) == (&self.brand, &self.model, &self.lens, &self.setting, &self.note);
+        let others = db
+            .into_iter()
+            .flat_map(|db| &db.profiles)
+            .filter(|p| same(p) && p.size != self.size && p.digital_lens.is_empty() && p.stretch == (1.0, 1.0))
+            .filter(|p| crate::calib::check_model(&p.model()).is_ok())
+            .map(|p| (p.size, p.model()))
+            .collect();
+        Ok(Calibration { path: PathBuf::from(format!("lens profile '{}'", self.id)), format: "Gyroflow lens profile", model, size: Some(self.size), others })
+    }
+
+    /// The profile's lens at its calibrated size.
+    fn model(&self) -> Model {
+        let [fx, skew, cx, fy, cy] = self.k;
+        Model::KannalaBrandt(KannalaBrandt { fx, fy, skew, cx, cy, k: self.d })
     }
 }
 

@@ -100,7 +100,17 @@ impl LensChoice {
                 Lens::Ideal { kind: *kind, circle, fov: fov_deg.to_radians() }
             }
             LensChoice::Calibrated { calib, fov_deg } => {
-                let model = calib.for_picture(width, height).map_err(|e| crate::Error::Unsupported(e.to_string()))?;
+                let (from, model) = calib.choose(width, height).map_err(|e| crate::Error::Unsupported(e.to_string()))?;
+                if calib.size.is_some_and(|own| own != from) && !calib.others.is_empty() {
+                    log::warn!(
+                        "{} is calibrated at {}x{}; the {width}x{height} picture takes the same camera's calibration at {}x{}",
+                        calib.path.display(),
+                        calib.size.map_or(0, |s| s.0),
+                        calib.size.map_or(0, |s| s.1),
+                        from.0,
+                        from.1
+                    );
+                }
                 let mut theta_max = model.theta_max();
                 if let Some(f) = fov_deg {
                     theta_max = theta_max.min(f.to_radians() / 2.0);

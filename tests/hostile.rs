@@ -456,7 +456,7 @@ fn calibration_seeds_are_read() {
     for (text, format) in CALIBRATIONS.iter().zip(formats) {
         let (f, model, size) = defish::calib::parse(text, None).unwrap();
         assert_eq!((f, size), (format, Some((640, 480))));
-        let lens = LensChoice::Calibrated { calib: defish::calib::Calibration { path: "seed".into(), format: f, model, size }, fov_deg: None };
+        let lens = LensChoice::Calibrated { calib: defish::calib::Calibration { path: "seed".into(), format: f, model, size, others: Vec::new() }, fov_deg: None };
         let view = ViewChoice { projection: Projection::Latlong, hfov_deg: None, vfov_deg: None, yaw_pitch_roll: [0.0; 3], size: Some((24, 12)) };
         let m = defish::setup::mapping(&lens, &view, None, 640, 480).unwrap();
         let seen = (0..12).flat_map(|k| (0..24).map(move |c| (c, k))).filter(|&(c, k)| m.source_in(glam::DVec2::new(f64::from(c) + 0.5, f64::from(k) + 0.5), 640, 480).is_some()).count();
@@ -519,7 +519,7 @@ proptest! {
         match defish::calib::parse(&text, None) {
             Err(e) => prop_assert!(!e.is_empty()),
             Ok((format, model, size)) => {
-                let calib = defish::calib::Calibration { path: "fuzz".into(), format, model, size };
+                let calib = defish::calib::Calibration { path: "fuzz".into(), format, model, size, others: Vec::new() };
                 let lens = LensChoice::Calibrated { calib, fov_deg: None };
                 let view = ViewChoice { projection: Projection::Latlong, hfov_deg: None, vfov_deg: None, yaw_pitch_roll: [0.0; 3], size: Some((24, 12)) };
                 if let Ok(m) = defish::setup::mapping(&lens, &view, None, 640, 480) {

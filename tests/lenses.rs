@@ -331,8 +331,9 @@ fn real_ocam_yaml_photograph() {
 
 /// Lens profiles: `lens search hero 11` lists the HERO11 profiles (one a line, the ID first;
 /// `--json` the same list); `--lens-profile ID` corrects a picture of half the profile's size
-/// with exactly the bytes of `--calib` given the profile's numbers as an OpenCV file; a profile
-/// the camera stretched (`digital_lens`) and an unknown ID are errors that say why.
+/// with exactly the bytes of `--calib` given the profile's numbers as an OpenCV file; a picture
+/// of another aspect ratio takes the camera's profile of that ratio; a profile the camera
+/// stretched (`digital_lens`) and an unknown ID are errors that say why.
 #[test]
 fn lens_profiles_by_id() {
     let dir = tempfile::tempdir().unwrap();
@@ -365,6 +366,23 @@ fn lens_profiles_by_id() {
     let by_calib = defish(&[&["correct", common::p(&input), "-o", common::p(&b), "--calib", common::p(&calib)][..], &view[..]].concat());
     assert!(by_calib.status.success(), "{}", common::stderr(&by_calib));
     assert_eq!(image::open(&a).unwrap().to_rgb8(), image::open(&b).unwrap().to_rgb8(), "--lens-profile and --calib of its numbers");
+
+    // A 4:3 picture with the 16:9 profile's ID takes the same camera's 4:3 profile (4000x3000,
+    // scaled by a half), with a warning: the bytes of that profile named; a square picture,
+    // of no profile's ratio, is an error naming the sizes there are.
+    let four_three = d.join("in43.png");
+    defish::synth::fisheye(2000, 1500, &Circle::new(1000.0, 750.0, 900.0), 160.0).save(&four_three).unwrap();
+    let sibling = "-gopro-hero11blackmini-linear-4000x3000@50000-no-eis";
+    let (c, e) = (d.join("by169.png"), d.join("by43.png"));
+    let by_169 = defish(&[&["correct", common::p(&four_three), "-o", common::p(&c), "--lens-profile", &p.id][..], &view[..]].concat());
+    assert!(by_169.status.success() && common::stderr(&by_169).contains("takes the same camera's calibration at 4000x3000"), "{}", common::stderr(&by_169));
+    assert!(defish(&[&["correct", common::p(&four_three), "-o", common::p(&e), "--lens-profile", sibling][..], &view[..]].concat()).status.success());
+    assert_eq!(image::open(&c).unwrap().to_rgb8(), image::open(&e).unwrap().to_rgb8(), "the 4:3 sibling, as if named");
+    let square = d.join("square.png");
+    defish::synth::fisheye(600, 600, &Circle::new(300.0, 300.0, 290.0), 160.0).save(&square).unwrap();
+    let none = defish(&["correct", common::p(&square), "-o", common::p(&d.join("x.png")), "--lens-profile", &p.id]);
+    assert_eq!(none.status.code(), Some(1));
+    assert!(common::stderr(&none).contains("calibrated at 3840x2160, 4000x3000, none of them the aspect ratio of the 600x600 picture"), "{}", common::stderr(&none));
 
     let stretched = db.profiles.iter().find(|p| !p.digital_lens.is_empty()).unwrap();
     let e = defish(&["correct", common::p(&input), "-o", common::p(&d.join("x.png")), "--lens-profile", &stretched.id]);

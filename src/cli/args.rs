@@ -264,7 +264,7 @@ impl ChainArgs {
     pub(crate) fn lens_choice(&self, default_fov: f64) -> anyhow::Result<LensChoice> {
         if let Some(id) = &self.lens_profile {
             let db = defish::profiles::Database::open(self.lens_db.as_deref()).map_err(anyhow::Error::msg)?;
-            let calib = db.get(id).and_then(defish::profiles::Profile::calibration).map_err(anyhow::Error::msg)?;
+            let calib = db.get(id).and_then(|p| p.calibration_in(Some(&db))).map_err(anyhow::Error::msg)?;
             return Ok(LensChoice::Calibrated { calib, fov_deg: self.fov });
         }
         Ok(match self.calib.first() {
