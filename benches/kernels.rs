@@ -1,7 +1,9 @@
 //! Micro-benchmark of remap kernel shapes on the current adapter: the measurements behind
 //! steps 10–12, 21, 26, 53, 60 and 72 of benches/NOTES.md.
 //!
-//!     cargo run --release --example kernels [SIDE] [KERNEL...]
+//!     cargo bench --bench kernels -- [SIDE] [KERNEL...]
+//!
+//! A lab instrument kept beside the notes, not an example of the library's use.
 //!
 //! Each kernel makes a SIDE × SIDE output (default 1920; RGBA, or RGB where its name says) from a SIDE × SIDE source
 //! through the source positions of the real geometry.md §3 mapping (a centred inscribed circle, 180°),
@@ -1151,7 +1153,8 @@ fn binding_type(binding: u32) -> wgpu::BindingType {
 }
 
 fn main() {
-    let mut args = std::env::args().skip(1).peekable();
+    // `cargo bench` adds `--bench` to the arguments.
+    let mut args = std::env::args().skip(1).filter(|a| a != "--bench").peekable();
     let side: u32 = match args.peek().and_then(|a| a.parse().ok()) {
         Some(s) => {
             args.next();
