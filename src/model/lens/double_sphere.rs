@@ -3,7 +3,7 @@
 
 use glam::{DVec2, DVec3, Vec4};
 
-use super::{Calibrated, Model};
+use super::{ours, resized, Calibrated, Model};
 
 /// A double sphere lens, in the calibration tool's pixels (integer centres).
 #[derive(Debug, Clone, PartialEq)]
@@ -38,8 +38,7 @@ impl Calibrated for DoubleSphere {
     const SHAPE: &'static str = "xi and alpha";
 
     fn scaled(&self, sx: f64, sy: f64) -> Self {
-        let at = |u: f64, s: f64| s * (u + 0.5) - 0.5;
-        Self { fu: sx * self.fu, fv: sy * self.fv, pu: at(self.pu, sx), pv: at(self.pv, sy), ..self.clone() }
+        Self { fu: sx * self.fu, fv: sy * self.fv, pu: resized(self.pu, sx), pv: resized(self.pv, sy), ..self.clone() }
     }
 
     fn shifted(&self, dx: f64) -> Self {
@@ -91,9 +90,8 @@ impl Calibrated for DoubleSphere {
 
     /// `lens` fu, fv, pu, pv (our pixels); `lens2` ξ, α, w2, θmax.
     fn uniforms(&self, theta_max: f32) -> (Vec4, Vec4, [Vec4; 4]) {
-        let at = |u: f64| (u + 0.5) as f32;
         (
-            Vec4::new(self.fu as f32, self.fv as f32, at(self.pu), at(self.pv)),
+            Vec4::new(self.fu as f32, self.fv as f32, ours(self.pu), ours(self.pv)),
             Vec4::new(self.xi as f32, self.alpha as f32, self.w2() as f32, theta_max),
             [Vec4::ZERO; 4],
         )

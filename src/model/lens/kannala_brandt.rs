@@ -3,7 +3,7 @@
 
 use glam::{DVec2, DVec3, Vec4};
 
-use super::{Model, fold, Calibrated};
+use super::{fold, ours, resized, Calibrated, Model};
 
 /// A Kannala-Brandt lens, in the calibration tool's pixels (integer centres).
 #[derive(Debug, Clone, PartialEq)]
@@ -41,8 +41,7 @@ impl Calibrated for KannalaBrandt {
     const SHAPE: &'static str = "the distortion coefficients k1..k4";
 
     fn scaled(&self, sx: f64, sy: f64) -> Self {
-        let at = |u: f64, s: f64| s * (u + 0.5) - 0.5;
-        Self { fx: sx * self.fx, fy: sy * self.fy, skew: sx * self.skew, cx: at(self.cx, sx), cy: at(self.cy, sy), k: self.k }
+        Self { fx: sx * self.fx, fy: sy * self.fy, skew: sx * self.skew, cx: resized(self.cx, sx), cy: resized(self.cy, sy), k: self.k }
     }
 
     fn shifted(&self, dx: f64) -> Self {
@@ -103,10 +102,9 @@ impl Calibrated for KannalaBrandt {
 
     /// `lens` fx, fy, cx, cy (our pixels); `lens2` skew, θmax; `coef[0]` k1..k4.
     fn uniforms(&self, theta_max: f32) -> (Vec4, Vec4, [Vec4; 4]) {
-        let at = |u: f64| (u + 0.5) as f32;
         let mut coef = [Vec4::ZERO; 4];
         coef[0] = Vec4::new(self.k[0] as f32, self.k[1] as f32, self.k[2] as f32, self.k[3] as f32);
-        (Vec4::new(self.fx as f32, self.fy as f32, at(self.cx), at(self.cy)), Vec4::new(self.skew as f32, theta_max, 0.0, 0.0), coef)
+        (Vec4::new(self.fx as f32, self.fy as f32, ours(self.cx), ours(self.cy)), Vec4::new(self.skew as f32, theta_max, 0.0, 0.0), coef)
     }
 }
 

@@ -227,6 +227,17 @@ impl Model {
     }
 }
 
+/// A calibration tool's pixel position `u` (integer centres) in a picture resized by `s`: it
+/// scales about the picture's corner in our coordinates, `u' + 0.5 = s (u + 0.5)`.
+pub(crate) fn resized(u: f64, s: f64) -> f64 {
+    s * (u + 0.5) - 0.5
+}
+
+/// A calibration tool's pixel position in our pixels (centres at + 0.5), as the GPU takes it.
+pub(crate) fn ours(u: f64) -> f32 {
+    (u + 0.5) as f32
+}
+
 /// The first polar angle in `(0, pi]` where `slope` is no longer positive (a radial function's
 /// fold, or the edge of a model's valid region), found by a scan and bisection; pi where there
 /// is none.

@@ -5,7 +5,7 @@ use std::f64::consts::PI;
 
 use glam::{DVec2, DVec3, Vec4};
 
-use super::{Model, fold, poly, Calibrated};
+use super::{fold, ours, poly, resized, Calibrated, Model};
 
 /// The most `invpol` terms the uniform block holds.
 pub const MAX_INVPOL: usize = 16;
@@ -39,12 +39,11 @@ impl Calibrated for Ocam {
     /// direction (it is defined up to scale); a row is then `sy / sx` of the affine terms' row
     /// (`row = c X + d Y + xc`, `col = e X + Y + yc`).
     fn scaled(&self, sx: f64, sy: f64) -> Self {
-        let at = |u: f64, s: f64| s * (u + 0.5) - 0.5;
         Self {
             ss: self.ss.iter().enumerate().map(|(i, a)| a * sx.powi(1 - i as i32)).collect(),
             invpol: self.invpol.iter().map(|a| a * sx).collect(),
-            xc: at(self.xc, sy),
-            yc: at(self.yc, sx),
+            xc: resized(self.xc, sy),
+            yc: resized(self.yc, sx),
             c: self.c * sy / sx,
             d: self.d * sy / sx,
             e: self.e,
@@ -100,13 +99,12 @@ impl Calibrated for Ocam {
     /// `lens` column, row (our pixels), c, d; `lens2` e, θmax, the number of terms;
     /// `coef` invpol (up to [`MAX_INVPOL`] terms).
     fn uniforms(&self, theta_max: f32) -> (Vec4, Vec4, [Vec4; 4]) {
-        let at = |u: f64| (u + 0.5) as f32;
         let mut coef = [Vec4::ZERO; 4];
         for (i, a) in self.invpol.iter().take(MAX_INVPOL).enumerate() {
             coef[i / 4][i % 4] = *a as f32;
         }
         (
-            Vec4::new(at(self.yc), at(self.xc), self.c as f32, self.d as f32),
+            Vec4::new(ours(self.yc), ours(self.xc), self.c as f32, self.d as f32),
             Vec4::new(self.e as f32, theta_max, self.invpol.len().min(MAX_INVPOL) as f32, 0.0),
             coef,
         )
