@@ -474,7 +474,8 @@ fn ocam_yaml(doc: &Yaml) -> Result<Parsed, String> {
 impl Calibration {
     /// The model for a `width × height` picture: as calibrated, or scaled where the picture is
     /// a resize of the calibrated size to the same aspect ratio (to within a pixel of rounding),
-    /// each axis by its own factor as the resize moved it; another aspect ratio is an error.
+    /// each axis by its own factor as the resize moved it; another aspect ratio is an error. A
+    /// model normalised to its picture (lensfun's, [`Model::any_picture`]) is made for any size.
     ///
     /// Where the calibration has siblings at other sizes ([`Calibration::others`]), the one of
     /// the picture's own size is taken, else the nearest in size of the picture's aspect ratio;
@@ -489,6 +490,9 @@ impl Calibration {
         let all: Vec<((u32, u32), &Model)> = std::iter::once((own, &self.model)).chain(self.others.iter().map(|(s, m)| (*s, m))).collect();
         if let Some((s, m)) = all.iter().find(|(s, _)| *s == (width, height)) {
             return Ok((*s, (*m).clone()));
+        }
+        if self.model.any_picture() {
+            return Ok((own, self.model.scaled(f64::from(width) / f64::from(own.0), f64::from(height) / f64::from(own.1))));
         }
         // A resize rounds each side to whole pixels: the two scales agree to about a pixel.
         let scales = |(cw, ch): (u32, u32)| {

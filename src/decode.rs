@@ -191,6 +191,13 @@ impl Encoded {
         self.decode_with_metadata().map(|(img, _)| img)
     }
 
+    /// The picture's EXIF block (its TIFF structure), read without decoding the picture.
+    pub fn exif(&self) -> Result<Option<Vec<u8>>, Error> {
+        let reader = ImageReader::with_format(Cursor::new(&self.bytes[..]), self.format);
+        let err = |e| decode_error(&self.name, &self.bytes, e);
+        reader.into_decoder().map_err(err)?.exif_metadata().map_err(err)
+    }
+
     /// [`Encoded::decode`] with the picture's [`Metadata`].
     pub fn decode_with_metadata(&self) -> Result<(DynamicImage, Metadata), Error> {
         if self.format == ImageFormat::Jpeg {

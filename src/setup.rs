@@ -40,11 +40,26 @@ pub struct ViewChoice {
     pub yaw_pitch_roll: [f64; 3],
     /// The output size.
     pub size: Option<(u32, u32)>,
+    /// `--fit`: a perspective view's focal length fitted to the picture.
+    pub fit: Option<Fit>,
+}
+
+/// How `--fit` sizes a perspective view of the picture (OpenCV's `balance` 0 and 1 of
+/// `estimateNewCameraMatrixForUndistortRectify`, exactly: over the whole border, not four
+/// points): the view looks along the lens's axis (turned by --yaw, --pitch, --roll), square
+/// pixels, its centre the output's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum Fit {
+    /// The largest view holding only pictured pixels: no fill anywhere.
+    Valid,
+    /// The smallest view holding all of the picture.
+    All,
 }
 
 impl Default for ViewChoice {
     fn default() -> Self {
-        Self { projection: Projection::Latlong, hfov_deg: None, vfov_deg: None, yaw_pitch_roll: [0.0; 3], size: None }
+        Self { projection: Projection::Latlong, hfov_deg: None, vfov_deg: None, yaw_pitch_roll: [0.0; 3], size: None, fit: None }
     }
 }
 
@@ -184,6 +199,9 @@ impl ViewChoice {
                 Some(true) => {}
             }
         }
+        if self.fit.is_some() && (p != Projection::Perspective || self.hfov_deg.is_some()) {
+            return Err(range("--fit sizes a perspective view to the picture: with --projection perspective and without --hfov".into()));
+        }
         if self.yaw_pitch_roll.iter().any(|a| !a.is_finite() || a.abs() > 3600.0) {
             return Err(range("--yaw, --pitch and --roll are degrees within ±3600".into()));
         }
@@ -222,6 +240,13 @@ impl ViewChoice {
         }
         let [yaw, pitch, roll] = self.yaw_pitch_roll.map(f64::to_radians);
         let rotation = rotation(yaw, pitch, roll);
+        if let (Projection::Perspective, Some(fit)) = (p, self.fit) {
+            let (w, h) = self.size.unwrap_or((width, height));
+            let f = fit_focal(lens, &rotation, width, height, w, h, fit)?;
+            let k = crate::model::Intrinsics { fx: f, fy: f, skew: 0.0, cx: f64::from(w) / 2.0, cy: f64::from(h) / 2.0 };
+            let hfov = 2.0 * (f64::from(w) / 2.0 / f).atan();
+            return Ok(View { projection: p, width: w, height: h, hfov, vfov, rotation, intrinsics: Some(k) });
+        }
         // A perspective view of a calibrated lens with a camera matrix, without --hfov: that
         // matrix and the picture's size (OpenCV's initUndistortRectifyMap(K, D, I, K, size)),
         // the matrix scaled with the output where --size is another.
@@ -235,6 +260,79 @@ impl ViewChoice {
             }
         }
         Ok(View { projection: p, width: w, height: h, hfov, vfov, rotation, intrinsics: None })
+    }
+}
+
+/// The focal length (px) of a `w × h` perspective view turned by `rotation` that [`Fit`]s the
+/// `width × height` picture of `lens`. A point of the picture's border (the outer pixels'
+/// centres) at `(X, Y)` on the view's plane lies inside the view for focal lengths below
+/// `g = min(w / 2|X|, h / 2|Y|)`: every point inside takes the smallest `g` (`all`), every point
+/// outside the largest (`valid`), where the lens's field ending inside the picture (a circular
+/// fisheye) bounds it too.
+fn fit_focal(lens: &Lens, rotation: &glam::DMat3, width: u32, height: u32, w: u32, h: u32, fit: Fit) -> Result<f64, ParamError> {
+    use glam::{DVec2, DVec3};
+    let (fw, fh) = (f64::from(width), f64::from(height));
+    // The border, once round for t in [0, 4): top, right, bottom, left.
+    let border = |t: f64| -> DVec2 {
+        let (side, u) = ((t.floor() as i32).rem_euclid(4), t - t.floor());
+        let (x, y) = (0.5 + u * (fw - 1.0), 0.5 + u * (fh - 1.0));
+        match side {
+            0 => DVec2::new(x, 0.5),
+            1 => DVec2::new(fw - 0.5, y),
+            2 => DVec2::new(fw - x, fh - 0.5),
+            _ => DVec2::new(0.5, fh - y),
+        }
+    };
+    let g = |d: DVec3| {
+        let v = rotation.transpose() * d;
+        (v.z > 1e-9).then(|| {
+            let (x, y) = ((v.x / v.z).abs(), (v.y / v.z).abs());
+            (f64::from(w) / 2.0 / x).min(f64::from(h) / 2.0 / y)
+        })
+    };
+    // `g` of the border point at t: `Err(true)` outside the lens's field, `Err(false)` at or
+    // behind the view's horizon.
+    let at = |t: f64| lens.unproject(border(t)).ok_or(true).and_then(|d| g(d).ok_or(false));
+    let field = lens.theta_max();
+    let cone = |t: f64| {
+        let phi = t * std::f64::consts::FRAC_PI_2;
+        g(DVec3::new(field.sin() * phi.cos(), field.sin() * phi.sin(), field.cos())).ok_or(false)
+    };
+    const N: u32 = 2048;
+    let samples = |f: &dyn Fn(f64) -> Result<f64, bool>| (0..N).map(|i| (f64::from(i) * 4.0 / f64::from(N), f(f64::from(i) * 4.0 / f64::from(N)))).collect::<Vec<_>>();
+    // The extreme (largest where `max`) of `f` over the samples' values, refined by a
+    // golden-section search between the best sample's neighbours.
+    let extreme = |f: &dyn Fn(f64) -> Result<f64, bool>, max: bool| -> Option<f64> {
+        let better = |a: f64, b: f64| if max { a > b } else { a < b };
+        let s = samples(f);
+        let (t0, v0) = s.iter().filter_map(|(t, v)| v.ok().map(|v| (*t, v))).reduce(|a, b| if better(b.1, a.1) { b } else { a })?;
+        let step = 4.0 / f64::from(N);
+        let (mut lo, mut hi) = (t0 - step, t0 + step);
+        let value = |t: f64| f(t).ok().unwrap_or(if max { f64::NEG_INFINITY } else { f64::INFINITY });
+        let r = (5f64.sqrt() - 1.0) / 2.0;
+        for _ in 0..80 {
+            let (a, b) = (hi - r * (hi - lo), lo + r * (hi - lo));
+            if better(value(a), value(b)) { hi = b } else { lo = a }
+        }
+        let v = value(0.5 * (lo + hi));
+        Some(if better(v, v0) { v } else { v0 })
+    };
+    let s = samples(&at);
+    let unpictured = s.iter().any(|(_, v)| *v == Err(true));
+    let behind = s.iter().any(|(_, v)| *v == Err(false));
+    let f = match fit {
+        Fit::All if behind => return Err(range("--fit all: the picture reaches 90° from the view's axis or past, which no perspective view holds; use --fit valid or a latlong view".into())),
+        Fit::All => extreme(&at, false),
+        Fit::Valid if unpictured && field >= std::f64::consts::FRAC_PI_2 => {
+            return Err(range("--fit valid: the lens's field reaches 90° from the view's axis inside the picture, so every perspective view holds only pictured pixels; give --hfov".into()))
+        }
+        // The lens's field ending inside the picture is a border too.
+        Fit::Valid if unpictured => [extreme(&at, true), extreme(&cone, true)].into_iter().flatten().reduce(f64::max),
+        Fit::Valid => extreme(&at, true),
+    };
+    match f {
+        Some(f) if f.is_finite() && f > 0.0 => Ok(f),
+        _ => Err(range(format!("--fit {}: the picture's border gives no perspective view", if fit == Fit::All { "all" } else { "valid" }))),
     }
 }
 

@@ -457,7 +457,7 @@ fn calibration_seeds_are_read() {
         let (f, model, size) = defish::calib::parse(text, None).unwrap();
         assert_eq!((f, size), (format, Some((640, 480))));
         let lens = LensChoice::Calibrated { calib: defish::calib::Calibration { path: "seed".into(), format: f, model, size, others: Vec::new() }, fov_deg: None };
-        let view = ViewChoice { projection: Projection::Latlong, hfov_deg: None, vfov_deg: None, yaw_pitch_roll: [0.0; 3], size: Some((24, 12)) };
+        let view = ViewChoice { projection: Projection::Latlong, hfov_deg: None, vfov_deg: None, yaw_pitch_roll: [0.0; 3], size: Some((24, 12)), fit: None };
         let m = defish::setup::mapping(&lens, &view, None, 640, 480).unwrap();
         let seen = (0..12).flat_map(|k| (0..24).map(move |c| (c, k))).filter(|&(c, k)| m.source_in(glam::DVec2::new(f64::from(c) + 0.5, f64::from(k) + 0.5), 640, 480).is_some()).count();
         // 76 (Kannala-Brandt, whose latlong spans 360°) to 172 of the 288 pixels.
@@ -521,7 +521,7 @@ proptest! {
             Ok((format, model, size)) => {
                 let calib = defish::calib::Calibration { path: "fuzz".into(), format, model, size, others: Vec::new() };
                 let lens = LensChoice::Calibrated { calib, fov_deg: None };
-                let view = ViewChoice { projection: Projection::Latlong, hfov_deg: None, vfov_deg: None, yaw_pitch_roll: [0.0; 3], size: Some((24, 12)) };
+                let view = ViewChoice { projection: Projection::Latlong, hfov_deg: None, vfov_deg: None, yaw_pitch_roll: [0.0; 3], size: Some((24, 12)), fit: None };
                 if let Ok(m) = defish::setup::mapping(&lens, &view, None, 640, 480) {
                     for (c, k) in [(0.5, 0.5), (12.0, 6.0), (23.5, 11.5), (3.2, 9.7)] {
                         if let Some(p) = m.source_position(glam::DVec2::new(c, k)) {

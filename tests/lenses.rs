@@ -9,7 +9,7 @@ mod common;
 use common::{gpu, psnr, random_image, rng};
 use defish::geometry::{Circle, Mapping};
 use defish::gpu::{Route, Routing};
-use defish::model::{rotation, DoubleSphere, Eucm, Ideal, KannalaBrandt, Lens, Model, Ocam, Projection, View as OutView};
+use defish::model::{rotation, DoubleSphere, Eucm, Ideal, KannalaBrandt, Lens, Lensfun, LensfunProjection, Model, Ocam, Projection, View as OutView};
 use defish::raster::View;
 use defish::{reference, Interp};
 use glam::{DMat3, DVec2};
@@ -164,8 +164,8 @@ fn ocam_polynomials_agree_inside_the_picture() {
 /// Kannala-Brandt (an action camera's lens with skew, scaled from 1000 x 750 to the 400 x 300
 /// source), a folding polynomial (nothing past its fold: fill), the double sphere, OCamCalib,
 /// the extended unified model (EUCM, alpha above a half: its valid region ends at 109° from
-/// the axis) and the unified model (UCM, from kalibr's omni numbers), each into a latlong and a
-/// turned perspective view, on every route.
+/// the axis), the unified model (UCM, from kalibr's omni numbers) and lensfun's model of each
+/// projection type, each into a latlong and a turned perspective view, on every route.
 #[test]
 fn calibrated_lenses() {
     let src = source("calibrated_lenses");
@@ -174,7 +174,15 @@ fn calibrated_lenses() {
     let ocam = ocam_748x480().scaled(400.0 / 748.0, 400.0 / 748.0);
     let eucm = Model::Eucm(Eucm { alpha: 0.63, beta: 1.04, fu: 92.4, fv: 92.1, pu: 199.3, pv: 149.8 });
     let ucm = Model::Eucm(Eucm::unified(0.9, 190.0, 189.6, 200.1, 149.4));
-    for (name, model) in [("kannala-brandt", kb_action_camera(0.4)), ("folding", fold), ("double sphere", ds), ("ocam", ocam), ("eucm", eucm), ("ucm", ucm)] {
+    // lensfun's model of each projection type, a PanoTools polynomial of the size its
+    // fisheyes have, the lens calibrated on a larger sensor and another aspect ratio.
+    let lensfun = LensfunProjection::ALL.map(|projection| {
+        let focal = if projection == LensfunProjection::Rectilinear { 12.0 } else { 4.5 };
+        let m = Lensfun { projection, poly: [1.03, -0.04, 0.02, -0.01, 0.0], focal, lens_crop: 1.5, aspect: 1.5, centre: [0.01, -0.02], crop: 1.6, size: [400.0, 300.0], dx: 0.0 };
+        (projection.name(), Model::Lensfun(m))
+    });
+    let all = [("kannala-brandt", kb_action_camera(0.4)), ("folding", fold), ("double sphere", ds), ("ocam", ocam), ("eucm", eucm), ("ucm", ucm)];
+    for (name, model) in all.into_iter().chain(lensfun) {
         let theta_max = model.theta_max();
         if name == "folding" {
             assert!((theta_max - (1.0f64 / 0.36).sqrt()).abs() < 1e-9, "fold at {theta_max}");
@@ -424,4 +432,121 @@ fn a_profiled_lens_maps_to_a_thousandth_of_a_pixel() {
     }
     eprintln!("profiled lens map: worst {worst:.5} px, central quarter {central:.5} px");
     assert!(worst < 0.0015 && central < 0.0007, "worst {worst} px, central {central} px");
+}
+
+/// lensfun's lenses: `lens search` lists a lens calibrated on three sensors once a sensor;
+/// `--lens-profile NAME` with --focal and --crop-factor, and `--lens-profile auto` reading the
+/// same from a JPEG's EXIF (Make, Model: the camera's crop factor in lensfun; LensModel as
+/// the camera writes it; FocalLength), give the same bytes; what a lens needs and the EXIF
+/// does not say is an error naming the option; EXIF naming no lens is an error naming what
+/// it read, and writes nothing.
+#[test]
+fn lensfun_lenses_by_name_and_by_exif() {
+    if !common::lensfun_installed() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = defish(&["lens", "search", "sigma", "8mm", "circular", "--json"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let list: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let crops: Vec<f64> = list.as_array().unwrap().iter().filter(|l| l["source"] == "lensfun").map(|l| l["crop_factor"].as_f64().unwrap()).collect();
+    assert_eq!(crops, [1.523, 1.62, 1.0], "{list}");
+
+    let img = defish::synth::fisheye(900, 600, &Circle::new(450.0, 300.0, 300.0), 180.0);
+    let jpeg = |name: &str, exif: Vec<u8>| {
+        use image::ImageEncoder;
+        let path = d.join(name);
+        let mut enc = image::codecs::jpeg::JpegEncoder::new_with_quality(std::fs::File::create(&path).unwrap(), 92);
+        enc.set_exif_metadata(exif).unwrap();
+        img.write_with_encoder(enc).unwrap();
+        path
+    };
+    let canon = jpeg("canon.jpg", common::exif_block("Canon", "Canon EOS 5D Mark III", "EF8-15mm f/4L FISHEYE USM", 11.0));
+    let view = ["--projection", "perspective", "--size", "300x200"];
+    let (a, b) = (d.join("named.png"), d.join("auto.png"));
+    let lens = "Canon EF 8-15mm f/4L Fisheye USM";
+    let named = defish(&[&["correct", common::p(&canon), "-o", common::p(&a), "--lens-profile", lens, "--focal", "11", "--crop-factor", "1"][..], &view[..]].concat());
+    assert!(named.status.success(), "{}", common::stderr(&named));
+    let auto = defish(&[&["correct", common::p(&canon), "-o", common::p(&b), "--lens-profile", "auto", "-v"][..], &view[..]].concat());
+    assert!(auto.status.success(), "{}", common::stderr(&auto));
+    let said = common::stderr(&auto);
+    assert!(said.contains(&format!("lens: lensfun lens '{lens}'")) && said.contains("at 11 mm, crop factor 1 (camera Canon Canon EOS 5D Mark III"), "{said}");
+    assert_eq!(image::open(&a).unwrap().to_rgba8(), image::open(&b).unwrap().to_rgba8(), "auto and the lens named");
+
+    // A zoom without its focal length, a lens of three sensors without the camera's.
+    let e = defish(&["correct", common::p(&canon), "-o", common::p(&d.join("x.png")), "--lens-profile", lens]);
+    assert_eq!(e.status.code(), Some(2));
+    assert!(common::stderr(&e).contains("--focal MM") && common::stderr(&e).contains("8, 10, 12, 14, 15 mm"), "{}", common::stderr(&e));
+    let e = defish(&["correct", common::p(&canon), "-o", common::p(&d.join("x.png")), "--lens-profile", "Sigma 8mm f/3.5 EX DG Circular"]);
+    assert_eq!(e.status.code(), Some(1));
+    assert!(common::stderr(&e).contains("crop factor 1.523, 1.62, 1: give the camera's with --crop-factor"), "{}", common::stderr(&e));
+    let other = jpeg("other.jpg", common::exif_block("Acme", "Acme Cam 1", "Acme 3mm Wonder", 3.0));
+    let e = defish(&["correct", common::p(&other), "-o", common::p(&d.join("x.png")), "--lens-profile", "auto"]);
+    assert_eq!(e.status.code(), Some(1));
+    assert!(common::stderr(&e).contains("Make 'Acme', Model 'Acme Cam 1', LensModel 'Acme 3mm Wonder', FocalLength 3 mm"), "{}", common::stderr(&e));
+    assert!(!d.join("x.png").exists());
+}
+
+/// `--fit`: `valid` is the largest perspective view of a strongly distorted action camera
+/// (Kannala-Brandt, 400 x 300) with a source at every output pixel, `all` the smallest whose
+/// output holds every point of the picture's border; 1 % wider (`valid`) or narrower (`all`)
+/// breaks that. A circular fisheye's `valid` view stays inside its field. The view off the
+/// perspective projection or with --hfov is a usage error.
+#[test]
+fn fit_valid_and_all() {
+    use defish::setup::{Fit, LensChoice, ViewChoice};
+    let calib = defish::calib::Calibration { path: "kb".into(), format: "test", model: kb_action_camera(0.4), size: Some((400, 300)), others: Vec::new() };
+    let lens = LensChoice::Calibrated { calib, fov_deg: None };
+    let (w, h) = (400u32, 300u32);
+    let view = |fit, scale: f64| {
+        let m = defish::setup::mapping(&lens, &ViewChoice { projection: Projection::Perspective, fit: Some(fit), ..Default::default() }, None, w, h).unwrap();
+        let mut m = m;
+        let k = m.view.intrinsics.as_mut().unwrap();
+        k.fx *= scale;
+        k.fy *= scale;
+        m
+    };
+    let every_pixel_sourced = |m: &Mapping| (0..h).step_by(2).all(|r| (0..w).step_by(2).all(|c| m.source_in(DVec2::new(f64::from(c) + 0.5, f64::from(r) + 0.5), w, h).is_some()) && (0..h).all(|r| [0, w - 1].iter().all(|&c| m.source_in(DVec2::new(f64::from(c) + 0.5, f64::from(r) + 0.5), w, h).is_some())));
+    assert!(every_pixel_sourced(&view(Fit::Valid, 1.0)), "valid: every pixel has a source");
+    assert!(!every_pixel_sourced(&view(Fit::Valid, 0.99)), "valid 1 % wider: some pixel has none");
+    // Every border point of the picture lands inside the output.
+    let border_inside = |m: &Mapping| {
+        let k = m.view.intrinsics.unwrap();
+        (0..=200).all(|i| {
+            let t = f64::from(i) / 200.0;
+            [DVec2::new(0.5 + t * 399.0, 0.5), DVec2::new(0.5 + t * 399.0, 299.5), DVec2::new(0.5, 0.5 + t * 299.0), DVec2::new(399.5, 0.5 + t * 299.0)].iter().all(|&p| {
+                let d = m.lens.unproject(p).unwrap();
+                let (x, y) = (k.cx + k.fx * d.x / d.z, k.cy - k.fy * d.y / d.z);
+                x >= 0.0 && x <= f64::from(w) && y >= 0.0 && y <= f64::from(h)
+            })
+        })
+    };
+    assert!(border_inside(&view(Fit::All, 1.0)), "all: the whole border is in the view");
+    assert!(!border_inside(&view(Fit::All, 1.01)), "all 1 % narrower: some of it is not");
+    let (fv, fa) = (view(Fit::Valid, 1.0).view.intrinsics.unwrap().fx, view(Fit::All, 1.0).view.intrinsics.unwrap().fx);
+    eprintln!("fit: valid f {fv:.2} px, all f {fa:.2} px");
+    assert!(fv > 1.2 * fa, "this lens's corners bend far: valid {fv} against all {fa}");
+
+    // A 150° circular fisheye inside its picture: the valid view is inside the circle (its
+    // corners on it); a 180° field reaches the view's horizon, and no view holds all of it.
+    let circle = |fov_deg: f64, fit| {
+        let lens = LensChoice::Ideal { kind: defish::model::Ideal::Equidistant, fov_deg };
+        defish::setup::mapping(&lens, &ViewChoice { projection: Projection::Perspective, fit: Some(fit), ..Default::default() }, Some(Circle::new(200.0, 150.0, 140.0)), w, h)
+    };
+    let m = circle(150.0, Fit::Valid).unwrap();
+    let f = m.view.intrinsics.unwrap().fx;
+    assert!((f - 250.0 / 75f64.to_radians().tan()).abs() < 0.05, "the corners on the field's edge: f {f}");
+    assert!(every_pixel_sourced(&m));
+    for fov in [180.0, 200.0] {
+        assert!(circle(fov, Fit::Valid).is_err() && circle(fov, Fit::All).is_err(), "{fov}");
+    }
+
+    let dir = tempfile::tempdir().unwrap();
+    let tif = dir.path().join("m.tif");
+    for bad in [&["--fit", "valid"][..], &["--projection", "perspective", "--hfov", "90", "--fit", "all"][..]] {
+        let out = defish(&[&["map", "-o", common::p(&tif), "--source-size", "400x300"][..], bad].concat());
+        assert_eq!(out.status.code(), Some(2), "{bad:?}: {}", common::stderr(&out));
+        assert!(common::stderr(&out).contains("--fit") || common::stderr(&out).contains("--hfov"), "{}", common::stderr(&out));
+    }
 }

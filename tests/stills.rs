@@ -283,7 +283,7 @@ fn the_stmap_is_the_chain() {
         assert_eq!(map.as_raw(), from_exr.as_raw(), "{projection_name}: EXR and TIFF hold the same map");
 
         let lens = LensChoice::Ideal { kind, fov_deg: 190.0 };
-        let view = ViewChoice { projection, hfov_deg: hfov, vfov_deg: None, yaw_pitch_roll: [yaw, pitch, roll], size: None };
+        let view = ViewChoice { projection, hfov_deg: hfov, vfov_deg: None, yaw_pitch_roll: [yaw, pitch, roll], size: None, fit: None };
         let mapping = defish::setup::mapping(&lens, &view, Some(circle), w, h).unwrap();
         assert_eq!(map.dimensions(), mapping.output());
         let (mut worst, mut covered, mut disagree) = (0.0f64, 0usize, 0usize);

@@ -136,7 +136,7 @@ pub(crate) struct StreamArgs {
 }
 
 /// The lens and the view: the options `correct`, `map` and `stream` share (geometry.md §7-§9).
-#[derive(clap::Args)]
+#[derive(clap::Args, Clone)]
 pub(crate) struct ChainArgs {
     /// The model of an ideal lens.
     #[arg(long, value_enum, default_value_t = defish::model::Ideal::Equidistant, help_heading = "Lens")]
@@ -158,15 +158,25 @@ pub(crate) struct ChainArgs {
     /// The camera of a kalibr camchain (default cam0); with --dual, twice: front, then back.
     #[arg(long, value_name = "NAME", requires = "calib", help_heading = "Lens")]
     pub(crate) camera: Vec<String>,
-    /// A lens profile instead of --lens and --circle: a camera of Gyroflow's database (action
-    /// cameras, drones, phones, cinema cameras), by the ID `defish lens search` prints. A
-    /// picture of another size than the profile's, at its aspect ratio, scales it.
+    /// A lens profile instead of --lens and --circle, by the ID `defish lens search` prints: a
+    /// camera of Gyroflow's database (action cameras, drones, phones, cinema cameras; a picture
+    /// of another size than the profile's, at its aspect ratio, scales it) or a lens of
+    /// lensfun's (photo lenses; with --focal and --crop-factor). `auto` (correct): the one the
+    /// picture's EXIF names (Make, Model, LensModel, FocalLength).
     #[arg(long, value_name = "ID", conflicts_with_all = ["lens", "circle", "calib", "dual"], allow_hyphen_values = true, help_heading = "Lens")]
     pub(crate) lens_profile: Option<String>,
     /// With --lens-profile: a checkout of Gyroflow's lens_profiles folder to read instead of the
     /// profiles defish ships.
     #[arg(long, value_name = "DIR", requires = "lens_profile", help_heading = "Lens")]
     pub(crate) lens_db: Option<PathBuf>,
+    /// With a lensfun lens: the focal length the picture was taken at, mm (default: the
+    /// EXIF's with auto, a prime's own); a zoom's calibrations are interpolated as lensfun does.
+    #[arg(long, value_name = "MM", value_parser = parse_positive, requires = "lens_profile", help_heading = "Lens")]
+    pub(crate) focal: Option<f64>,
+    /// With a lensfun lens: the camera's crop factor (default: its camera's in lensfun with
+    /// auto, else the sensor the lens was calibrated on).
+    #[arg(long, value_name = "F", value_parser = parse_positive, requires = "lens_profile", help_heading = "Lens")]
+    pub(crate) crop_factor: Option<f64>,
     /// The output projection.
     #[arg(long, value_enum, default_value_t = defish::model::Projection::Latlong, help_heading = "View")]
     pub(crate) projection: defish::model::Projection,
@@ -177,6 +187,12 @@ pub(crate) struct ChainArgs {
     /// Vertical field of view in degrees (latlong: default 180; cylindrical).
     #[arg(long, value_parser = parse_angle, allow_negative_numbers = true, help_heading = "View")]
     pub(crate) vfov: Option<f64>,
+    /// A perspective view (without --hfov) fitted to the picture instead of keeping the lens's
+    /// focal length: `valid`, the largest view holding only pictured pixels (no fill); `all`, the
+    /// smallest holding the whole picture (OpenCV's balance 0 and 1). The output's size is the
+    /// picture's unless --size gives it.
+    #[arg(long, value_enum, value_name = "valid|all", conflicts_with = "hfov", help_heading = "View")]
+    pub(crate) fit: Option<defish::setup::Fit>,
     /// Turn the view right by this many degrees.
     #[arg(long, value_parser = parse_angle, default_value_t = 0.0, allow_negative_numbers = true, help_heading = "View")]
     pub(crate) yaw: f64,
@@ -254,6 +270,7 @@ impl ChainArgs {
             vfov_deg: self.vfov,
             yaw_pitch_roll: [self.yaw, self.pitch, self.roll],
             size,
+            fit: self.fit,
         };
         view.check().map_err(|e| usage(&e.to_string()))?;
         Ok(view)
@@ -263,9 +280,10 @@ impl ChainArgs {
     /// first --calib.
     pub(crate) fn lens_choice(&self, default_fov: f64) -> anyhow::Result<LensChoice> {
         if let Some(id) = &self.lens_profile {
-            let db = defish::profiles::Database::open(self.lens_db.as_deref()).map_err(anyhow::Error::msg)?;
-            let calib = db.get(id).and_then(|p| p.calibration_in(Some(&db))).map_err(anyhow::Error::msg)?;
-            return Ok(LensChoice::Calibrated { calib, fov_deg: self.fov });
+            if id == "auto" {
+                return Err(usage("--lens-profile auto reads the camera and lens from a still's EXIF: it is for `defish correct`; name the profile here (`defish lens search`)"));
+            }
+            return Ok(LensChoice::Calibrated { calib: self.profile(id, None)?, fov_deg: self.fov });
         }
         Ok(match self.calib.first() {
             None => {
@@ -495,6 +513,12 @@ impl ImageFormatArg {
 pub(crate) fn parse_angle(s: &str) -> Result<f64, String> {
     let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number of degrees"))?;
     if v.is_finite() { Ok(v) } else { Err(format!("{v} is not a finite angle")) }
+}
+
+/// A positive finite number.
+pub(crate) fn parse_positive(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if v > 0.0 && v.is_finite() { Ok(v) } else { Err(format!("{v} is not a positive number")) }
 }
 
 pub(crate) fn parse_fov(s: &str) -> Result<f64, String> {

@@ -19,10 +19,16 @@ pub(crate) fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<(
         return Err(usage(&format!("several inputs are written into a folder, and {} is not one (make it first)", a.output.display())));
     }
     let format = if folder { None } else { Some(output_format(&a.output, a.format)?) };
-    let (lens, view, sampling, dual) = a.dual.with(&a.chain, &a.sampling, a.size)?;
+    // --lens-profile auto: each picture's own EXIF names its lens (read with the picture).
+    let auto = (a.chain.lens_profile.as_deref() == Some("auto")).then(|| ChainArgs { lens_profile: None, ..a.chain.clone() });
+    let (lens, view, sampling, dual) = a.dual.with(auto.as_ref().unwrap_or(&a.chain), &a.sampling, a.size)?;
+    if auto.is_none() {
+        say_lens(log, &lens);
+    }
     let remapper = open_gpu(cli, log)?;
     let job = Correction {
         job: setup::Job { lens, view, circle: a.chain.circle, dual },
+        auto: auto.as_ref(),
         sampling,
         jpeg_quality: a.jpeg_quality,
         same_circle: a.same_circle.then(Default::default),
@@ -48,6 +54,8 @@ pub(crate) const MAX_STILL_SIDE: u32 = Budget::CPU.max_side;
 pub(crate) struct Correction<'a> {
     /// The lens, view, circle and dual pair, resolved for each picture.
     pub(crate) job: setup::Job,
+    /// With --lens-profile auto: the lens options, whose profile each picture's EXIF names.
+    pub(crate) auto: Option<&'a ChainArgs>,
     pub(crate) sampling: defish::Sampling,
     pub(crate) jpeg_quality: u8,
     /// With --same-circle: the circle found on the first picture that had one.
@@ -81,7 +89,16 @@ impl Correction<'_> {
         let (w, h) = (encoded.header.width, encoded.header.height);
         still::check_output(input, output, format, encoded.header.color)?;
         let pixel_bytes = u64::from(encoded.header.color.bytes_per_pixel());
-        let job = &self.job;
+        let owned;
+        let job = match self.auto {
+            None => &self.job,
+            Some(chain) => {
+                let calib = chain.auto_profile(encoded.exif()?.as_deref(), &encoded.name, w, h)?;
+                owned = setup::Job { lens: LensChoice::Calibrated { calib, fov_deg: chain.fov }, ..self.job.clone() };
+                say_lens(log, &owned.lens);
+                &owned
+            }
+        };
         let mapping_for = |circles: setup::Circles| -> anyhow::Result<Mapping> {
             let mapping = job.mapping(&job.view, circles, w, h)?;
             check_size("output", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;

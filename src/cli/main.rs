@@ -19,6 +19,7 @@ mod detect;
 mod stream;
 mod bench;
 mod lens;
+mod profile;
 
 use args::*;
 use correct::*;
@@ -28,6 +29,7 @@ use detect::*;
 use stream::*;
 use bench::*;
 use lens::*;
+use profile::*;
 
 /// A usage error found after parsing (options that do not go together): exit status 2, in
 /// clap's words and format.

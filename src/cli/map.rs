@@ -11,6 +11,7 @@ pub(crate) fn map(cli: &Cli, a: &MapArgs, log: &Log) -> anyhow::Result<()> {
         _ => return Err(usage(&format!("the map is written as .tif, .tiff or .exr, not {}", a.output.display()))),
     };
     let (lens, view, dual) = a.dual.chain(&a.chain, a.size)?;
+    say_lens(log, &lens);
     let (w, h) = (a.source_size.0, a.source_size.1);
     let mut job = setup::Job { lens, view, circle: a.chain.circle, dual };
     if let Some((choice, _)) = &mut job.dual {

@@ -24,6 +24,7 @@ pub(crate) fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()>
         }
     };
     let (lens, view, sampling, dual) = a.dual.with(&a.chain, &a.sampling, a.out_size)?;
+    say_lens(log, &lens);
     let view_path = a.view_path.as_deref().map(defish::view_path::ViewPath::load).transpose().map_err(anyhow::Error::msg)?;
     let opts = Options { job: setup::Job { lens, view, circle: a.chain.circle, dual }, interp: sampling, view_path };
     let remapper = open_gpu(cli, log)?;

@@ -5,5 +5,5 @@
 pub mod lens;
 pub mod view;
 
-pub use lens::{Calibrated, DoubleSphere, Eucm, Ideal, KannalaBrandt, Lens, Model, Ocam};
+pub use lens::{Calibrated, DoubleSphere, Eucm, Ideal, KannalaBrandt, Lens, Lensfun, LensfunProjection, Model, Ocam};
 pub use view::{angles, rotation, Intrinsics, Projection, View};

@@ -226,7 +226,7 @@ impl View {
         let vfov = self.vfov.map_or(String::new(), |v| format!(" x {}", degrees(v)));
         match &self.intrinsics {
             Some(k) => format!(
-                "{} view {}x{} with the lens's own camera matrix (fx {:.2}, fy {:.2}, centre {:.2}, {:.2})",
+                "{} view {}x{} with camera matrix (fx {:.2}, fy {:.2}, centre {:.2}, {:.2})",
                 self.projection.name(),
                 self.width,
                 self.height,

@@ -180,3 +180,57 @@ pub fn dump_rgba8(test: &str, w: u32, h: u32, actual: &[u8], expected: &[u8]) ->
     }
     dir
 }
+
+/// lensfun's database where it is installed (Debian's liblensfun-data-v1): absent, the test is
+/// skipped with the reason printed, and fails in CI, which installs it.
+pub fn lensfun_installed() -> bool {
+    if Path::new("/usr/share/lensfun/version_1").is_dir() || std::env::var_os("LENSFUN_DB").is_some() {
+        return true;
+    }
+    assert!(std::env::var_os("CI").is_none(), "CI installs liblensfun-data-v1, but /usr/share/lensfun/version_1 is absent");
+    eprintln!("skipped: lensfun's database is not installed (apt-get install liblensfun-data-v1)");
+    false
+}
+
+/// An EXIF block (little-endian TIFF) with `Make`, `Model` and, in its EXIF IFD,
+/// `FocalLength` (mm) and `LensModel`.
+pub fn exif_block(make: &str, model: &str, lens: &str, focal: f64) -> Vec<u8> {
+    // IFD0 at 8: 3 entries; the EXIF IFD after it: 2 entries; then the values.
+    let (ifd0, exif_ifd): (u32, u32) = (8, 8 + 2 + 3 * 12 + 4);
+    let mut data_at = exif_ifd + 2 + 2 * 12 + 4;
+    let mut data: Vec<u8> = Vec::new();
+    let mut entry = |tag: u16, kind: u16, count: u32, value: &[u8]| -> Vec<u8> {
+        let mut e = Vec::new();
+        e.extend(tag.to_le_bytes());
+        e.extend(kind.to_le_bytes());
+        e.extend(count.to_le_bytes());
+        if value.len() <= 4 {
+            let mut v = value.to_vec();
+            v.resize(4, 0);
+            e.extend(v);
+        } else {
+            e.extend(data_at.to_le_bytes());
+            data.extend(value);
+            data_at += value.len() as u32;
+        }
+        e
+    };
+    let ascii = |s: &str| [s.as_bytes(), &[0]].concat();
+    let mut out = b"II*\0".to_vec();
+    out.extend(ifd0.to_le_bytes());
+    let e0 = [
+        entry(0x010F, 2, make.len() as u32 + 1, &ascii(make)),
+        entry(0x0110, 2, model.len() as u32 + 1, &ascii(model)),
+        entry(0x8769, 4, 1, &exif_ifd.to_le_bytes()),
+    ];
+    let rational = [((focal * 1000.0).round() as u32).to_le_bytes(), 1000u32.to_le_bytes()].concat();
+    let e1 = [entry(0x920A, 5, 1, &rational), entry(0xA434, 2, lens.len() as u32 + 1, &ascii(lens))];
+    out.extend(3u16.to_le_bytes());
+    e0.iter().for_each(|e| out.extend(e));
+    out.extend(0u32.to_le_bytes());
+    out.extend(2u16.to_le_bytes());
+    e1.iter().for_each(|e| out.extend(e));
+    out.extend(0u32.to_le_bytes());
+    out.extend(data);
+    out
+}

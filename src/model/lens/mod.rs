@@ -75,11 +75,13 @@ impl Ideal {
 mod double_sphere;
 mod eucm;
 mod kannala_brandt;
+mod lensfun;
 mod ocam;
 
 pub use double_sphere::DoubleSphere;
 pub use eucm::Eucm;
 pub use kannala_brandt::KannalaBrandt;
+pub use lensfun::{Lensfun, LensfunProjection};
 pub use ocam::{Ocam, MAX_INVPOL};
 
 /// One calibrated lens model, a unit of its own (one file in this folder): its f64 model in the
@@ -120,6 +122,9 @@ pub trait Calibrated: Clone + PartialEq + std::fmt::Debug {
     fn check(&self) -> Result<(), String>;
     /// Its part of the uniform block: `lens`, `lens2` and `coef` (positions in our pixels).
     fn uniforms(&self, theta_max: f32) -> (glam::Vec4, glam::Vec4, [glam::Vec4; 4]);
+    /// Whether the model is normalised to the picture it is made for (lensfun's), so that
+    /// [`Calibrated::scaled`] to a picture of any size and aspect ratio is that picture's lens.
+    const ANY_PICTURE: bool = false;
     /// A pinhole camera matrix of its own, where it has one (a perspective view without
     /// `--hfov` keeps it): fx, fy, skew and the principal point in the tool's pixels.
     fn pinhole(&self) -> Option<[f64; 5]> {
@@ -139,6 +144,8 @@ pub enum Model {
     Ocam(Ocam),
     /// kalibr `eucm`, and `omni` (the unified model) as its special case.
     Eucm(Eucm),
+    /// lensfun's database: a projection type and a PanoTools polynomial.
+    Lensfun(Lensfun),
 }
 
 /// `$body` with `$m` bound to the model of whichever variant `$model` is, and `$T` to its type.
@@ -150,6 +157,7 @@ macro_rules! each_model {
             $crate::model::lens::Model::DoubleSphere($m) => { type $T = $crate::model::lens::DoubleSphere; $body }
             $crate::model::lens::Model::Ocam($m) => { type $T = $crate::model::lens::Ocam; $body }
             $crate::model::lens::Model::Eucm($m) => { type $T = $crate::model::lens::Eucm; $body }
+            $crate::model::lens::Model::Lensfun($m) => { type $T = $crate::model::lens::Lensfun; $body }
         }
     };
 }
@@ -174,6 +182,11 @@ impl Model {
     /// The fields that shape the model's radial function, for messages.
     pub fn shape_fields(&self) -> &'static str {
         each_model!(self, _m: T => T::SHAPE)
+    }
+
+    /// See [`Calibrated::ANY_PICTURE`].
+    pub fn any_picture(&self) -> bool {
+        each_model!(self, _m: T => T::ANY_PICTURE)
     }
 
     /// See [`Calibrated::scaled`].
@@ -404,6 +417,13 @@ mod tests {
         Model::Eucm(Eucm { alpha: 0.63, beta: 1.04, fu: 190.5, fv: 190.4, pu: 254.9, pv: 256.9 })
     }
 
+    fn lensfun(projection: LensfunProjection) -> Model {
+        // The Sigma 4.5 mm's ptlens terms (d = 2.13, folding at 104° from the axis) on another
+        // sensor and aspect ratio than the calibration's, its centre moved.
+        let poly = [2.13126, -0.47357, -0.44076, -0.21693, 0.0];
+        Model::Lensfun(Lensfun { projection, poly, focal: 2.127, lens_crop: 1.534, aspect: 1.5, centre: [0.01, -0.005], crop: 1.6, size: [1000.0, 750.0], dx: 0.0 })
+    }
+
     fn ucm() -> Model {
         // kalibr omni numbers (xi, fu, fv, pu, pv) of the same kind.
         Model::Eucm(Eucm::unified(1.1, 400.2, 400.0, 255.3, 256.1))
@@ -425,12 +445,13 @@ mod tests {
             prop_assert!((q - p).length() < 1e-7, "{kind:?} {fov_deg}: {p} -> {d} -> {q}");
         }
 
-        /// Kannala-Brandt, the double sphere, EUCM and UCM: project then unproject gives the
+        /// Kannala-Brandt, the double sphere, EUCM, UCM and lensfun's model of each projection
+        /// type: project then unproject gives the
         /// direction back, directions past 90° included (atan2), up to the fold or the valid
         /// region.
         #[test]
-        fn calibrated_round_trip(which in 0usize..4, f in 0.0..0.999f64, phi in -PI..PI) {
-            let model = [kb(), ds(), eucm(), ucm()][which].clone();
+        fn calibrated_round_trip(which in 0usize..10, f in 0.0..0.999f64, phi in -PI..PI) {
+            let model = if which < 4 { [kb(), ds(), eucm(), ucm()][which].clone() } else { lensfun(LensfunProjection::ALL[which - 4]) };
             let tmax = model.theta_max();
             let lens = Lens::Calibrated { model, theta_max: tmax };
             let theta = f * tmax;
@@ -504,6 +525,27 @@ mod tests {
         assert!((oc - DVec2::new(380.75, 241.0)).length() < 1e-9);
         assert!(o.project(DVec3::new(0.3, 0.0, 1.0)).unwrap().x > oc.x);
         assert!(o.project(DVec3::new(0.0, 0.3, 1.0)).unwrap().y < oc.y);
+    }
+
+    /// lensfun's normalisation: the focal length in pixels is the focal length times the
+    /// camera's crop factor times half the picture's diagonal (between the outer pixel centres)
+    /// over a 35 mm frame's, whatever the calibration's sensor and the picture's aspect ratio;
+    /// the origin is the picture's centre moved by `<center>` in units of the calibration's
+    /// half short side.
+    #[test]
+    fn lensfun_normalises_to_the_picture() {
+        let Model::Lensfun(base) = lensfun(LensfunProjection::Fisheye) else { unreachable!() };
+        for (size, crop, lens_crop, aspect) in [([1501.0, 1001.0], 1.5, 1.5, 1.5), ([1501.0, 1001.0], 3.0, 1.5, 1.5), ([1201.0, 901.0], 2.0, 1.0, 1.5), ([801.0, 801.0], 2.0, 2.0, 4.0 / 3.0)] {
+            let m = Lensfun { size, crop, lens_crop, aspect, centre: [0.0, 0.0], ..base.clone() };
+            let [fx, fy, _, cx, cy] = m.pinhole().unwrap();
+            let want = m.focal * crop * (size[0] - 1.0).hypot(size[1] - 1.0) / 2.0 / 36f64.hypot(24.0) * 2.0;
+            assert!((fx - want).abs() < 1e-9 * want && fx == fy, "{size:?} {crop} {lens_crop}: {fx} against {want}");
+            assert_eq!((cx, cy), ((size[0] - 1.0) / 2.0, (size[1] - 1.0) / 2.0));
+            // The centre offset, in halves of the calibration sensor's short side at this crop.
+            let moved = Lensfun { centre: [0.1, 0.0], ..m.clone() };
+            let unit = (size[0] - 1.0).min(size[1] - 1.0) / 2.0 * ((size[0] - 1.0).max(size[1] - 1.0) / (size[0] - 1.0).min(size[1] - 1.0)).hypot(1.0) / aspect.hypot(1.0) * crop / lens_crop;
+            assert!((moved.pinhole().unwrap()[3] - cx - 0.1 * unit).abs() < 1e-9, "{size:?}");
+        }
     }
 
     #[test]

@@ -4,13 +4,16 @@
 //! (Kannala-Brandt) model at the size it was calibrated at; [`Profile::calibration`] makes it
 //! the lens `--calib` would read from the same numbers.
 
+pub mod auto;
+pub mod lensfun;
+
 use std::path::{Path, PathBuf};
 
 use crate::calib::Calibration;
 use crate::model::{KannalaBrandt, Model};
 
 /// The packed table (see `assets/lens-profiles/README.md`).
-const SHIPPED: &[u8] = include_bytes!("../assets/lens-profiles/gyroflow.tsv.gz");
+const SHIPPED: &[u8] = include_bytes!("../../assets/lens-profiles/gyroflow.tsv.gz");
 
 /// One camera's calibration, as Gyroflow's database has it.
 #[derive(Debug, Clone, PartialEq)]
@@ -152,7 +155,7 @@ impl Database {
 }
 
 /// The runs of letters and of digits of `text`, lower-cased.
-fn runs(text: &str) -> Vec<String> {
+pub(crate) fn runs(text: &str) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
     let mut kind = 0u8;
     for c in text.chars() {
@@ -172,7 +175,7 @@ fn runs(text: &str) -> Vec<String> {
 
 /// Whether the runs `hay` hold the word `w` (its runs in a row: all but the last equal, the
 /// last equal if a number, the start of one if letters).
-fn holds(hay: &[String], w: &[String]) -> bool {
+pub(crate) fn holds(hay: &[String], w: &[String]) -> bool {
     let n = w.len();
     hay.windows(n).any(|h| {
         h[..n - 1] == w[..n - 1] && {

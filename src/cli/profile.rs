@@ -1,0 +1,106 @@
+//! `--lens-profile`: a lens of Gyroflow's database or lensfun's, by its ID or (`auto`) from a
+//! still's EXIF, made into the calibration `--calib` would give.
+
+use std::sync::OnceLock;
+
+use defish::calib::Calibration;
+use defish::profiles::{auto::Shot, lensfun, Database};
+
+use super::*;
+
+/// lensfun's installed database, read once (none where it is not installed).
+pub(crate) fn lensfun_db() -> anyhow::Result<Option<&'static lensfun::Database>> {
+    static DB: OnceLock<Result<Option<lensfun::Database>, String>> = OnceLock::new();
+    match DB.get_or_init(lensfun::Database::installed) {
+        Ok(db) => Ok(db.as_ref()),
+        Err(e) => Err(anyhow::anyhow!("{e}")),
+    }
+}
+
+/// Where to look for lensfun's database, for messages.
+pub(crate) fn lensfun_where() -> String {
+    let dirs: Vec<String> = lensfun::folders().iter().map(|d| d.display().to_string()).collect();
+    format!("lensfun's database (looked for in {}; install liblensfun-data-v1 or set LENSFUN_DB)", dirs.join(", "))
+}
+
+impl ChainArgs {
+    /// The calibration of profile `id`: a Gyroflow profile's, else the lensfun lens of that
+    /// name at --focal (or the EXIF's, or a prime's own) for a camera of --crop-factor (or the
+    /// EXIF camera's, or the calibration's own sensor where it has one).
+    pub(crate) fn profile(&self, id: &str, shot: Option<&Shot>) -> anyhow::Result<Calibration> {
+        let gyroflow = Database::open(self.lens_db.as_deref()).map_err(anyhow::Error::msg)?;
+        if let Ok(p) = gyroflow.get(id) {
+            if self.focal.is_some() || self.crop_factor.is_some() {
+                return Err(usage(&format!("--focal and --crop-factor are for lensfun's lenses; '{id}' is a Gyroflow profile, calibrated at its own size")));
+            }
+            return p.calibration_in(Some(&gyroflow)).map_err(anyhow::Error::msg);
+        }
+        let lf = lensfun_db()?;
+        let named = lf.map(|db| db.named(id)).unwrap_or_default();
+        if named.is_empty() {
+            let lf_text = lf.map_or_else(lensfun_where, |db| db.source.clone());
+            anyhow::bail!("no lens profile '{id}' in {} nor in {lf_text}; `defish lens search WORD...` lists the profiles and their IDs", gyroflow.source);
+        }
+        let db = lf.expect("a lens was found in it");
+        let (crop, crop_why) = match (self.crop_factor, shot.and_then(|s| s.crop(db))) {
+            (Some(c), _) => (Some(c), "--crop-factor".to_owned()),
+            (None, Some((c, why))) => (Some(c), why),
+            (None, None) => (None, String::new()),
+        };
+        let lens = lensfun::pick(&named, crop).map_err(anyhow::Error::msg)?;
+        let (crop, crop_why) = match crop {
+            Some(c) => (c, crop_why),
+            None => (lens.crop, "the calibration's own sensor".to_owned()),
+        };
+        let focals = lens.focals();
+        let focal = match (self.focal, shot.and_then(|s| s.focal), &focals[..]) {
+            (Some(f), _, _) => f,
+            (None, Some(f), _) => f,
+            (None, None, [one]) => *one,
+            (None, None, _) => {
+                let list: Vec<String> = focals.iter().map(|f| format!("{f}")).collect();
+                return Err(usage(&format!("lensfun lens '{id}' is calibrated at {} mm: give the focal length the picture was taken at with --focal MM", list.join(", "))));
+            }
+        };
+        let (w, h) = ((1000.0 * lens.aspect).round() as u32, 1000);
+        let model = lens.model(focal, crop, w, h).map_err(anyhow::Error::msg)?;
+        let path = format!("lensfun lens '{id}' ({}, {} calibrated at crop factor {}) at {focal} mm, crop factor {crop} ({crop_why})", lens.file, lens.kind, lens.crop);
+        Ok(Calibration { path: path.into(), format: "lensfun lens", model: model.into(), size: Some((w, h)), others: Vec::new() })
+    }
+
+    /// `--lens-profile auto`: the profile a picture's EXIF names (`exif`, its TIFF block), for a
+    /// `width × height` picture named `name`.
+    pub(crate) fn auto_profile(&self, exif: Option<&[u8]>, name: &str, width: u32, height: u32) -> anyhow::Result<Calibration> {
+        let Some(exif) = exif else { anyhow::bail!("{name} has no EXIF for --lens-profile auto to read the camera and lens from; name the profile (`defish lens search`)") };
+        let shot = Shot::read(exif).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+        if let Some(id) = lensfun_db()?.and_then(|db| shot.lensfun_lens(db)) {
+            return self.profile(id, Some(&shot));
+        }
+        let gyroflow = Database::open(self.lens_db.as_deref()).map_err(anyhow::Error::msg)?;
+        let found = shot.gyroflow(&gyroflow, width, height);
+        match &found[..] {
+            [one] => self.profile(&one.id, Some(&shot)),
+            [] => {
+                let lf = lensfun_db()?.map_or_else(lensfun_where, |db| db.source.clone());
+                anyhow::bail!("no lens profile matches the EXIF of {name} ({}) in {lf} nor in {}; name one with --lens-profile ID (`defish lens search`)", shot.describe(), gyroflow.source)
+            }
+            many => {
+                let ids: Vec<&str> = many.iter().take(8).map(|p| p.id.as_str()).collect();
+                anyhow::bail!(
+                    "{} profiles of {} {} at {width}x{height} fit the EXIF of {name} (the camera's lens modes): name one with --lens-profile ID, for example {}",
+                    many.len(),
+                    shot.make,
+                    shot.model,
+                    ids.join(", ")
+                )
+            }
+        }
+    }
+}
+
+/// `-v`'s line on where a calibrated lens came from.
+pub(crate) fn say_lens(log: &Log, lens: &LensChoice) {
+    if let LensChoice::Calibrated { calib, .. } = lens {
+        log.say(|| format!("lens: {} ({})", calib.path.display(), calib.format));
+    }
+}
