@@ -45,18 +45,25 @@ fn to_plane(s: vec2<f32>) -> vec2<f32> {
 //
 // The footprint of output pixel `id` in the source is the parallelogram of the chain's
 // Jacobian there, its columns the source steps of one output pixel right and down (by
-// differences of the chain, forward, or backward where the next pixel has no source). Where a
-// column is longer than a source pixel, the pixel averages an n_x x n_y grid of kernel samples
-// spread evenly over the footprint, n = ceil(length) up to AA_MAX a side: detail finer than the
-// output averages out instead of aliasing. Where nothing shrinks, n is 1 and the sample is the
-// plain one. The f64 twin is `antialiased` in src/reference.rs.
+// differences of the chain, forward, or backward where the next pixel has no source). Along
+// each column of length s > 1 the kernel is widened to the footprint (as Heckbert's EWA widens
+// it by max(1, s)): averaged over a segment of L = s - 1/s source pixels along the column
+// (the footprint's box at large s, nothing at s = 1, growing smoothly from there), at the
+// midpoints of n = max(2, ceil(L)) equal parts (up to AA_MAX), so no more than a source pixel
+// apart. At s <= 1 that is the plain kernel itself, and just above 1 two samples a hair apart
+// whose mean differs from the plain sample only to second order: the filter grows from the
+// plain kernel continuously as the view starts to shrink, and only along the axis that
+// shrinks. The f64 twin is `antialiased` in src/reference.rs.
 
 const AA_MAX: f32 = 8.0;
 
 struct Footprint2 {
     jx: vec2<f32>,
     jy: vec2<f32>,
+    // Samples along each column.
     n: vec2<u32>,
+    // The segment's length along each column, as a fraction of the column: L / |column|.
+    span: vec2<f32>,
 }
 
 // The step of one lens's source position (the back lens's of a dual frame where `back`) from
@@ -77,15 +84,20 @@ fn jacobian_step(id: vec2<u32>, q: vec2<f32>, step: vec2<f32>, back: bool) -> ve
 fn aa_footprint(id: vec2<u32>, q: vec2<f32>, back: bool) -> Footprint2 {
     let jx = jacobian_step(id, q, vec2<f32>(1.0, 0.0), back);
     let jy = jacobian_step(id, q, vec2<f32>(0.0, 1.0), back);
-    let n = vec2<u32>(clamp(ceil(vec2<f32>(length(jx), length(jy)) - vec2<f32>(1e-3)), vec2<f32>(1.0), vec2<f32>(AA_MAX)));
-    return Footprint2(jx, jy, n);
+    let len = vec2<f32>(length(jx), length(jy));
+    // (A footprint within 1e-3 of a pixel is one: the chain's f32 differences are not exact.)
+    let s = max(len - vec2<f32>(1e-3), vec2<f32>(1.0));
+    let stretch = s - vec2<f32>(1.0) / s;
+    let none = stretch <= vec2<f32>(1e-6);
+    let n = select(vec2<u32>(clamp(ceil(stretch - vec2<f32>(1e-3)), vec2<f32>(2.0), vec2<f32>(AA_MAX))), vec2<u32>(1u), none);
+    let span = select(stretch / max(len, vec2<f32>(1.0)), vec2<f32>(0.0), none);
+    return Footprint2(jx, jy, n, span);
 }
 
 // Sub-sample (i, j) of the footprint's n_x x n_y grid.
 fn aa_position(q: vec2<f32>, f: Footprint2, i: u32, j: u32) -> vec2<f32> {
-    let u = (f32(i) + 0.5) / f32(f.n.x) - 0.5;
-    let v = (f32(j) + 0.5) / f32(f.n.y) - 0.5;
-    return q + f.jx * u + f.jy * v;
+    let t = ((vec2<f32>(f32(i), f32(j)) + vec2<f32>(0.5)) / vec2<f32>(f.n) - vec2<f32>(0.5)) * f.span;
+    return q + f.jx * t.x + f.jy * t.y;
 }
 
 // -- 8-bit samples: one arithmetic for every route --

@@ -78,17 +78,17 @@ pub fn render_plane<T: Channel>(src: View<'_, T>, mapping: &Mapping, interp: imp
 }
 
 /// The value at source `q` from `plain` (a rounded plain sample at a source position): the
-/// plain sample, or with an antialiasing `grid` (geometry.md §10) the kernel averaged over the
-/// pixel's footprint, each sub-sample rounded as a plain sample is, the mean rounded once more
-/// (as the shader).
-fn value<T: Channel>(plain: impl Fn(DVec2) -> T, q: DVec2, grid: Option<(DVec2, DVec2, (u32, u32))>) -> T {
-    let Some((jx, jy, (nx, ny))) = grid.filter(|&(_, _, n)| n != (1, 1)) else { return plain(q) };
+/// plain sample, or with an antialiasing `grid` (geometry.md §10) the kernel averaged along the
+/// footprint's segments, each sub-sample rounded as a plain sample is, the mean rounded once
+/// more (as the shader).
+fn value<T: Channel>(plain: impl Fn(DVec2) -> T, q: DVec2, grid: Option<Grid>) -> T {
+    let Some(g) = grid.filter(|g| g.n != (1, 1)) else { return plain(q) };
+    let (nx, ny) = g.n;
+    let at = |i: u32, n: u32, span: f64| ((f64::from(i) + 0.5) / f64::from(n) - 0.5) * span;
     let mut acc = 0.0;
     for j in 0..ny {
         for i in 0..nx {
-            let u = (f64::from(i) + 0.5) / f64::from(nx) - 0.5;
-            let v = (f64::from(j) + 0.5) / f64::from(ny) - 0.5;
-            acc += plain(q + jx * u + jy * v).into();
+            acc += plain(q + g.jx * at(i, nx, g.span.x) + g.jy * at(j, ny, g.span.y)).into();
         }
     }
     T::from_f64(acc / f64::from(nx * ny))
@@ -97,18 +97,42 @@ fn value<T: Channel>(plain: impl Fn(DVec2) -> T, q: DVec2, grid: Option<(DVec2, 
 /// The most sub-samples a side of an antialiased pixel (as the shader's `AA_MAX`).
 pub const AA_MAX: u32 = 8;
 
+/// An output pixel's footprint in the source (geometry.md §10): the source steps of one output
+/// pixel right and down, the samples along each, and the segment they span as a fraction of
+/// each step.
+#[derive(Debug, Clone, Copy)]
+struct Grid {
+    jx: DVec2,
+    jy: DVec2,
+    n: (u32, u32),
+    span: DVec2,
+}
+
 /// The footprint of output position `c` (source `q`): the source steps of one output pixel
-/// right and down (forward differences, backward where the next pixel has no source), and the
-/// grid of sub-samples, `ceil(length)` a side up to [`AA_MAX`].
-fn footprint(source: &impl Fn(DVec2) -> Option<DVec2>, c: DVec2, q: DVec2) -> (DVec2, DVec2, (u32, u32)) {
+/// right and down (forward differences, backward where the next pixel has no source); along a
+/// step of length `s > 1` the kernel is averaged over `L = s - 1/s` source pixels (the
+/// footprint's box at large `s`, nothing at 1), at the midpoints of `max(2, ceil(L))` equal
+/// parts up to [`AA_MAX`]; at `s <= 1` one sample.
+fn footprint(source: &impl Fn(DVec2) -> Option<DVec2>, c: DVec2, q: DVec2) -> Grid {
     let step = |d: DVec2| match (source(c + d), source(c - d)) {
         (Some(a), _) => a - q,
         (None, Some(b)) => q - b,
         _ => DVec2::ZERO,
     };
     let (jx, jy) = (step(DVec2::X), step(DVec2::Y));
-    let n = |j: DVec2| ((j.length() - 1e-3).ceil() as u32).clamp(1, AA_MAX);
-    (jx, jy, (n(jx), n(jy)))
+    // The shader's arithmetic is f32: so is the sample count's.
+    let axis = |j: DVec2| {
+        let len = j.as_vec2().length();
+        let s = (len - 1e-3).max(1.0);
+        let stretch = s - 1.0 / s;
+        if stretch <= 1e-6 {
+            (1, 0.0)
+        } else {
+            ((stretch - 1e-3).ceil().clamp(2.0, AA_MAX as f32) as u32, f64::from(stretch / len.max(1.0)))
+        }
+    };
+    let ((nx, sx), (ny, sy)) = (axis(jx), axis(jy));
+    Grid { jx, jy, n: (nx, ny), span: DVec2::new(sx, sy) }
 }
 
 /// geometry.md §11: a dual-fisheye frame, each lens sampled in its own half (a copy of it, so that its

@@ -152,8 +152,10 @@ fn score(s: &Shrunk, sampling: defish::Sampling) -> (f64, Vec<u16>) {
     (psnr(&red, &s.truth, &s.mask, 65535.0), got)
 }
 
-/// Shrinking 8x a signal finer than the output: `--antialias` comes at least 24 dB closer to the
-/// box-filtered truth than the plain kernel, with bilinear and bicubic (the bar is 8);
+/// Shrinking 8x a signal finer than the output: `--antialias` comes 27.7 and 29.0 dB closer to
+/// the box-filtered truth than the plain kernel, bilinear and bicubic (measured 47.55 and 46.24
+/// dB against 19.83 and 17.25; the bar is within 0.4 dB of them, which the filter widened or
+/// narrowed by 20 % misses);
 /// where nothing shrinks (the identity, an enlarging view) it gives the plain kernel's bytes.
 #[test]
 fn antialiasing_averages_out_detail_finer_than_the_output() {
@@ -163,8 +165,8 @@ fn antialiasing_averages_out_detail_finer_than_the_output() {
         let (plain, _) = score(&s, Sampling { interp, antialias: false });
         let (aa, _) = score(&s, Sampling { interp, antialias: true });
         eprintln!("shrinking 8x, {interp:?}: plain {plain:.2} dB, antialiased {aa:.2} dB against the box-filtered truth");
-        // Measured: bilinear 19.8 -> 47.7 dB, bicubic 17.3 -> 50.5 dB (gains of 27.8 and 33.3).
-        assert!(aa - plain >= 24.0, "{interp:?}: antialiased {aa:.2} dB against plain {plain:.2}");
+        let measured = if interp == Interp::Bilinear { 47.55 } else { 46.24 };
+        assert!(aa >= measured - 0.4 && aa - plain >= 24.0, "{interp:?}: antialiased {aa:.2} dB against plain {plain:.2}");
     }
     // Where nothing shrinks: the 4x enlarging view, and a fisheye view of the lens itself at its
     // own size (the identity), give the plain kernel's bytes.
@@ -175,14 +177,18 @@ fn antialiasing_averages_out_detail_finer_than_the_output() {
     let identity = OutView { projection: Projection::Fisheye, width: 320, height: 320, hfov: std::f64::consts::PI, vfov: None, rotation: glam::DMat3::IDENTITY, intrinsics: None };
     let f = 4.0 * 160.0 / (std::f64::consts::PI / 2.0);
     let enlarging = OutView { projection: Projection::Perspective, width: 400, height: 400, hfov: 2.0 * (200.0 / f).atan(), vfov: None, rotation: rotation(0.15, -0.1, 0.0), intrinsics: None };
-    for (name, v) in [("identity", identity), ("enlarging 4x", enlarging)] {
+    // A perspective view at the lens's own scale at its centre (f = R / (pi/2)) shrinks
+    // nowhere either (radially by cos² θ, across by θ / tan θ).
+    let at_scale = OutView { projection: Projection::Perspective, width: 320, height: 320, hfov: 2.0 * (std::f64::consts::PI / 2.0).atan(), vfov: None, rotation: glam::DMat3::IDENTITY, intrinsics: None };
+    for (name, v, changed_at_most) in [("identity", identity, 0.0), ("enlarging 4x", enlarging, 0.0), ("perspective at the lens's scale", at_scale, 0.0)] {
         let m = Mapping { lens: lens.clone(), view: v, dual: None };
         for interp in [Interp::Bilinear, Interp::Bicubic] {
             let plain = gpu().remap(view, &m, Sampling { interp, antialias: false }).unwrap();
             let aa = gpu().remap(view, &m, Sampling { interp, antialias: true }).unwrap();
-            let same = plain.iter().zip(&aa).filter(|(a, b)| a == b).count() as f64 / plain.len() as f64;
-            eprintln!("{name}, {interp:?}: antialiased identical to plain on {same:.5} of samples");
-            assert!(same == 1.0, "{name} {interp:?}: identical on {same:.5}");
+            let changed = plain.iter().zip(&aa).filter(|(a, b)| a != b).count() as f64 / plain.len() as f64;
+            let worst = plain.iter().zip(&aa).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+            eprintln!("{name}, {interp:?}: antialiasing changed {:.3} % of samples, by {worst} levels at most (of 65535)", changed * 100.0);
+            assert!(changed <= changed_at_most, "{name} {interp:?}: changed {changed:.5}");
         }
     }
 }
@@ -206,4 +212,69 @@ fn antialias_with_nearest_is_refused() {
     assert!(err.starts_with("error:") && err.contains("--antialias") && err.contains("nearest"), "{err}");
     assert!(!out.exists());
     assert!(run("bilinear").status.success());
+}
+
+/// The default view of a 180° lens (circle r = 400 on 800², its 800² latlong), bicubic, against
+/// a finely supersampled truth of the scene: the latlong is 1:1 along its equator and middle
+/// column and shrinks towards its sides (across, by λ / sin λ, to 1.57 at 90°). Where an
+/// output pixel's footprint (the f64 chain's steps) is within 1.001 of a pixel the bytes are the
+/// plain kernel's, up to 1.03 within a level; and `--antialias` loses nothing against the
+/// truth, over the picture and in the central rows (a filter averaged over one whole pixel lost
+/// 1.6 and 2.0 dB there).
+#[test]
+fn antialiasing_keeps_a_view_at_the_pictures_scale_sharp() {
+    use defish::Sampling;
+    let (side, r) = (800u32, 400.0);
+    let circle = Circle::new(r, r, r);
+    let img = image::DynamicImage::ImageRgb8(defish::synth::fisheye(side, side, &circle, 180.0)).to_rgba8();
+    let view = View { width: side, height: side, channels: 4, data: img.as_raw() };
+    let m = Mapping::new(circle, 180.0, None).unwrap();
+    assert_eq!((m.view.width, m.view.height), (side, side));
+    let run = |antialias| gpu().remap(view, &m, Sampling { interp: Interp::Bicubic, antialias }).unwrap();
+    let (plain, aa) = (run(false), run(true));
+    let fov = std::f64::consts::PI;
+    let (mut truth, mut mask, mut band) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut same_bad, mut near_bad, mut near, mut one) = (0, 0, 0, 0);
+    for k in 0..side * side {
+        let (col, row) = (f64::from(k % side), f64::from(k / side));
+        let c = DVec2::new(col + 0.5, row + 0.5);
+        let (mut acc, mut n) = (glam::DVec3::ZERO, 0);
+        for j in 0..6 {
+            for i in 0..6 {
+                let at = DVec2::new(col + (f64::from(i) + 0.5) / 6.0, row + (f64::from(j) + 0.5) / 6.0);
+                if let Some(p) = m.source_in(at, side, side).filter(|p| (*p - DVec2::splat(r)).length() < r) {
+                    acc += defish::synth::scene(defish::geometry::fisheye_to_direction(&circle, fov, p));
+                    n += 1;
+                }
+            }
+        }
+        let t = acc / f64::from(n.max(1)) * 255.0;
+        truth.extend([t.x, t.y, t.z, 255.0]);
+        let inside = n == 36 && m.rim_distance(c).is_some_and(|d| d > 3.0);
+        mask.extend([inside, inside, inside, false]);
+        let in_band = inside && (300.0..400.0).contains(&row);
+        band.extend([in_band, in_band, in_band, false]);
+        // The footprint: the longer of the chain's steps one pixel right and down.
+        let (Some(q), Some(qx), Some(qy)) = (m.source_position(c), m.source_position(c + DVec2::X), m.source_position(c + DVec2::Y)) else { continue };
+        if !inside {
+            continue;
+        }
+        let s = (qx - q).length().max((qy - q).length());
+        let px = (k as usize) * 4;
+        let diff = (0..3).map(|i| plain[px + i].abs_diff(aa[px + i])).max().unwrap();
+        if s <= 1.001 {
+            one += 1;
+            same_bad += usize::from(diff != 0);
+        } else if s <= 1.03 {
+            near += 1;
+            near_bad += usize::from(diff > 1);
+        }
+    }
+    let score = |got: &[u8], mask: &[bool]| psnr(&got.iter().map(|&v| f64::from(v)).collect::<Vec<_>>(), &truth, mask, 255.0);
+    let (p_all, a_all, p_band, a_band) = (score(&plain, &mask), score(&aa, &mask), score(&plain, &band), score(&aa, &band));
+    let changed = plain.iter().zip(&aa).filter(|(a, b)| a != b).count() as f64 / plain.len() as f64;
+    eprintln!("default latlong, bicubic: plain {p_all:.2} dB (rows 300-400 {p_band:.2}), antialiased {a_all:.2} dB ({a_band:.2}); {:.1} % of samples changed; footprint within 1.001: {one} px, {same_bad} changed; within 1.03: {near} px, {near_bad} more than a level off", changed * 100.0);
+    assert!(one > 20_000 && same_bad == 0, "{same_bad} of {one} 1:1 pixels changed");
+    assert!(near > 20_000 && near_bad == 0, "{near_bad} of {near} pixels just above 1:1 more than a level off");
+    assert!(a_all >= p_all && a_band >= p_band, "antialiased {a_all:.2} / {a_band:.2} dB against plain {p_all:.2} / {p_band:.2}");
 }

@@ -284,7 +284,7 @@ impl Lens {
     }
 
     /// The distortion at `focal` as lensfun interpolates it: the first model the file names,
-    /// its terms times their focal length through [`spline`] and divided by `focal` (the
+    /// its terms times their focal length through lensfun's spline and divided by `focal` (the
     /// nearest calibration's outside their range); `None` where it has none.
     pub fn distortion_at(&self, focal: f64) -> Option<Distortion> {
         let first = self.distortion.first()?.1;
