@@ -45,6 +45,7 @@ assets: vulkan build
 		--fov $(DEMO_FOV) --projection perspective --hfov 120 --pitch -35 --size 240x180 --antialias
 	$(DEFISH) synth assets/demo-dual.jpg --dual --canvas 1280x640 --fov 190 --back-rotation 3,-2,1
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-sphere.jpg --back-rotation 3,-2,1
+	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-eac.jpg --back-rotation 3,-2,1 --projection eac --size 960x640
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-unaligned.jpg
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-seam.jpg --back-rotation 3,-2,1 --projection perspective --yaw 90 --pitch -10 --hfov 40 --size 480x320
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-seam-unaligned.jpg --projection perspective --yaw 90 --pitch -10 --hfov 40 --size 480x320

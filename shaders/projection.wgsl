@@ -54,6 +54,66 @@ fn fisheye_direction(q: vec2<f32>) -> vec4<f32> {
     return d;
 }
 
+// A cube face's direction at its own u (right) and v (down) in [-1, 1]: faces 0-5 right,
+// left, up, down, front, back, oriented as ffmpeg v360's (src/model/view.rs, cube_face).
+fn cube_face(face: u32, u: f32, v: f32) -> vec3<f32> {
+    switch face {
+        case 0u: { return vec3<f32>(1.0, -v, -u); }
+        case 1u: { return vec3<f32>(-1.0, -v, u); }
+        case 2u: { return vec3<f32>(u, 1.0, v); }
+        case 3u: { return vec3<f32>(u, -1.0, -v); }
+        case 4u: { return vec3<f32>(u, -v, 1.0); }
+        default: { return vec3<f32>(-u, -v, -1.0); }
+    }
+}
+
+// A cubemap of proj.x faces across and proj.y down, in v360's face order.
+fn cubemap_direction(p: vec2<f32>) -> vec4<f32> {
+    let faces = params.proj.xy;
+    let e = params.view.xy / faces;
+    let cell = clamp(floor(p / e), vec2<f32>(0.0), faces - vec2<f32>(1.0));
+    let uv = 2.0 * (p - cell * e) / e - vec2<f32>(1.0);
+    return vec4<f32>(cube_face(u32(cell.x + faces.x * cell.y), uv.x, uv.y), 1.0);
+}
+
+// v360's eac (src/model/view.rs, eac_direction): the faces' angle even across them, with its
+// 2-pixel padding at the frame's sides and each row's top and bottom running on linearly.
+fn eac_angle(t: f32) -> f32 {
+    if t >= -0.5 && t < 0.5 {
+        return tan(1.5707963267948966 * t);
+    }
+    return 2.0 * t;
+}
+
+fn eac_direction(p: vec2<f32>) -> vec4<f32> {
+    let f = p / params.view.xy;
+    let pad = vec2<f32>(2.0) / params.view.xy;
+    var uf = 3.0 * (f.x - pad.x) / (1.0 - 2.0 * pad.x);
+    var u_face = 0.0;
+    if uf < 0.0 {
+        uf -= 0.5;
+    } else if uf >= 3.0 {
+        u_face = 2.0;
+        uf -= 2.5;
+    } else {
+        u_face = floor(uf);
+        uf = uf - u_face - 0.5;
+    }
+    let v_face = clamp(floor(f.y * 2.0), 0.0, 1.0);
+    let vf = eac_angle((f.y - pad.y - 0.5 * v_face) / (0.5 - 2.0 * pad.y) - 0.5);
+    let u = eac_angle(uf);
+    var d: vec3<f32>;
+    switch u32(u_face + 3.0 * v_face) {
+        case 0u: { d = vec3<f32>(-1.0, -vf, u); }
+        case 1u: { d = vec3<f32>(u, -vf, 1.0); }
+        case 2u: { d = vec3<f32>(1.0, -vf, -u); }
+        case 3u: { d = vec3<f32>(-vf, -1.0, -u); }
+        case 4u: { d = vec3<f32>(-vf, u, -1.0); }
+        default: { d = vec3<f32>(-vf, 1.0, u); }
+    }
+    return vec4<f32>(d, 1.0);
+}
+
 fn output_direction(p: vec2<f32>) -> vec4<f32> {
     let q = vec2<f32>(p.x - 0.5 * params.view.x, 0.5 * params.view.y - p.y);
     switch PROJECTION {
@@ -61,6 +121,8 @@ fn output_direction(p: vec2<f32>) -> vec4<f32> {
         case PROJECTION_CYLINDRICAL: { return cylindrical_direction(p); }
         case PROJECTION_STEREOGRAPHIC: { return stereographic_direction(q); }
         case PROJECTION_FISHEYE: { return fisheye_direction(q); }
+        case PROJECTION_CUBEMAP: { return cubemap_direction(p); }
+        case PROJECTION_EAC: { return eac_direction(p); }
         default: { return latlong_direction(p); } // PROJECTION_LATLONG
     }
 }

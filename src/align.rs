@@ -28,6 +28,9 @@ pub struct Alignment {
     pub rms_after: f64,
     /// Directions of the overlap used.
     pub samples: usize,
+    /// How each lens's picture is turned in the frame, degrees (front, back): as given, or
+    /// the back turn [`estimate_turns`] found.
+    pub turns_deg: [f64; 2],
 }
 
 /// Why no alignment was made.
@@ -260,7 +263,38 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
     if rms_after >= rms_before {
         (x, rms_after) = (start, rms_before);
     }
-    Ok(Alignment { yaw_pitch_roll_deg: x.map(f64::to_degrees), rms_before, rms_after, samples: used.len() })
+    // The angles `--back-rotation` takes: the picture's turns (folded into the rotation
+    // estimated) taken out.
+    let user = crate::geometry::Back { rotation: rotation(x[0], x[1], x[2]), ..back.clone() }.user_rotation();
+    Ok(Alignment {
+        yaw_pitch_roll_deg: crate::model::angles(user).map(f64::to_degrees),
+        rms_before,
+        rms_after,
+        samples: used.len(),
+        turns_deg: back.turns.map(f64::to_degrees),
+    })
+}
+
+/// [`estimate`] for each quarter turn of the back lens's picture in the frame (the front's as
+/// `mapping` has it), from `mapping`'s back rotation: the turn whose overlap agrees best. (How
+/// the pair as a whole lies in the frame, which way is up, the overlap cannot tell.)
+pub fn estimate_turns(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, AlignError> {
+    let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
+    let user = back.user_rotation();
+    let mut best: Option<Alignment> = None;
+    let mut last_error = None;
+    for turn in [0.0f64, 90.0, 180.0, 270.0] {
+        let mut m = mapping.clone();
+        let b = m.dual.as_mut().expect("a dual mapping");
+        b.turns = [back.turns[0], turn.to_radians()];
+        b.rotation = b.folded(user);
+        match estimate(img, &m) {
+            Ok(a) if best.as_ref().is_none_or(|b| a.rms_after < b.rms_after) => best = Some(a),
+            Ok(_) => {}
+            Err(e) => last_error = Some(e),
+        }
+    }
+    best.ok_or_else(|| last_error.expect("four tries"))
 }
 
 /// What [`exposure`] found.
@@ -385,7 +419,8 @@ pub fn apply(mapping: &Mapping, a: &Alignment) -> Mapping {
     let mut m = mapping.clone();
     if let Some(back) = &mut m.dual {
         let [y, p, r] = a.yaw_pitch_roll_deg.map(f64::to_radians);
-        back.rotation = rotation(y, p, r);
+        back.turns[1] = a.turns_deg[1].to_radians();
+        back.rotation = back.folded(rotation(y, p, r));
     }
     m
 }

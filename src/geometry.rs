@@ -155,6 +155,11 @@ pub struct Back {
     pub split: u32,
     /// The two lenses' exposure gains (`--match-exposure`), or none.
     pub gains: Option<Gains>,
+    /// How each lens's picture is turned in the frame (`--dual-turns`: front, back; radians,
+    /// counter-clockwise). They are in `rotation` and the view's rotation already (a picture
+    /// turned by `t` is its lens rolled by `t` about its axis): these are for turning
+    /// `--back-rotation`'s angles into `rotation` and back ([`Back::user_rotation`]).
+    pub turns: [f64; 2],
 }
 
 /// The exposure gains of a dual frame's two lenses, a factor a lens and RGB channel in steps of
@@ -233,6 +238,22 @@ impl Back {
     /// whose position is at or right of the split.
     pub fn first_column(&self, scale: f64, offset: f64) -> u32 {
         ((f64::from(self.split) - offset) / scale).ceil().max(0.0) as u32
+    }
+
+    /// The back lens's rotation with the turns folded in, of `--back-rotation`'s `user`: the
+    /// front turn `Tf` and the back one `Tb` (rolls about the lenses' axes) make it
+    /// `Tfᵀ · user · Tbᵀ`. With the view turned by `Tf` the front lens sees directions rolled by
+    /// its picture's turn, and the back lens (whose frame mirrors the front's, turning a roll
+    /// round) by its own.
+    pub fn folded(&self, user: DMat3) -> DMat3 {
+        let [f, b] = self.turns.map(|t| crate::model::rotation(0.0, 0.0, t));
+        f.transpose() * user * b.transpose()
+    }
+
+    /// `--back-rotation`'s rotation of this back lens: [`Back::folded`] undone.
+    pub fn user_rotation(&self) -> DMat3 {
+        let [f, b] = self.turns.map(|t| crate::model::rotation(0.0, 0.0, t));
+        f * self.rotation * b
     }
 
     /// The back lens's frame direction of front-frame direction `d`.
@@ -360,10 +381,12 @@ impl Mapping {
         match &self.dual {
             None => format!("{}; {}", self.lens.describe(), self.view.describe()),
             Some(b) => {
-                let [y, p, r] = crate::model::angles(b.rotation);
+                let [y, p, r] = crate::model::angles(b.user_rotation());
                 let gains = b.gains.map_or(String::new(), |g| format!(", gains {}", g.describe()));
+                let [tf, tb] = b.turns.map(f64::to_degrees);
+                let turns = if b.turns == [0.0; 2] { String::new() } else { format!(" (pictures turned {tf:.0},{tb:.0}° in the frame)") };
                 format!(
-                    "front: {}; back: {}, turned {:.3},{:.3},{:.3}°, blend {:.2}°{gains}; {}",
+                    "front: {}; back: {}, turned {:.3},{:.3},{:.3}°{turns}, blend {:.2}°{gains}; {}",
                     self.lens.describe(),
                     b.lens.describe(),
                     y.to_degrees(),

@@ -179,6 +179,9 @@ impl ViewChoice {
     /// projection.
     pub fn check(&self) -> Result<(), ParamError> {
         let p = self.projection;
+        if let (Some(_), Some(_)) = (self.hfov_deg, p.cube_faces()) {
+            return Err(range(format!("--hfov is not for a {}: its faces cover the whole sphere", p.name())));
+        }
         if let Some(h) = self.hfov_deg {
             if !p.allows_hfov(h.to_radians()) || !h.is_finite() {
                 let allowed = match p {
@@ -215,6 +218,7 @@ impl ViewChoice {
         let p = self.projection;
         let alpha = lens.fov();
         let hfov = match (self.hfov_deg, p) {
+            _ if p.cube_faces().is_some() => 2.0 * PI,
             (Some(h), _) => h.to_radians(),
             (None, Projection::Latlong | Projection::Cylindrical) => alpha.min(2.0 * PI),
             (None, Projection::Perspective) => PI / 2.0,
@@ -222,21 +226,34 @@ impl ViewChoice {
         };
         let vfov = self.vfov_deg.map(f64::to_radians);
         let r = lens.default_radius(width, height);
-        let (w, h) = match (self.size, p) {
-            (Some(s), _) => s,
-            (None, Projection::Latlong | Projection::Cylindrical) => {
+        let (w, h) = match (self.size, p, p.cube_faces()) {
+            (Some(s), _, _) => s,
+            // A face of 90° at the lens's own scale at its centre.
+            (None, _, Some((cols, rows))) => {
+                let face = (r * (PI / 2.0) / (alpha / 2.0)).round().max(1.0) as u32;
+                (cols * face, rows * face)
+            }
+            (None, Projection::Latlong | Projection::Cylindrical, _) => {
                 let v = vfov.unwrap_or(PI);
                 let h = (2.0 * r * v / PI).round().max(1.0);
                 let w = (h * hfov / v).round().max(1.0);
                 (w as u32, h as u32)
             }
-            (None, _) => {
+            (None, _, _) => {
                 let s = (2.0 * r).round().max(1.0) as u32;
                 (s, s)
             }
         };
         if w == 0 || h == 0 {
             return Err(ParamError::ZeroSize(w, h));
+        }
+        if let (Some((cols, rows)), false) = (p.cube_faces(), p == Projection::Eac) {
+            if w % cols != 0 || h % rows != 0 {
+                return Err(range(format!(
+                    "a {} is {cols} faces across and {rows} down: its width must be a multiple of {cols} and its height of {rows}, not {w}x{h}",
+                    p.name()
+                )));
+            }
         }
         let [yaw, pitch, roll] = self.yaw_pitch_roll.map(f64::to_radians);
         let rotation = rotation(yaw, pitch, roll);
@@ -349,6 +366,10 @@ pub struct DualChoice {
     /// `--match-exposure`: estimate a gain a lens and channel from the overlap (after any
     /// alignment), on each picture or a stream's first frame.
     pub match_exposure: bool,
+    /// `--dual-turns`: how each lens's picture (front, back) is turned in the frame,
+    /// counter-clockwise, degrees (multiples of 90); `None` where not given: none, and with
+    /// `align` the back one is searched for.
+    pub turns_deg: Option<[f64; 2]>,
 }
 
 /// How a dual-fisheye frame's two lenses are given (geometry.md §11).
@@ -433,9 +454,13 @@ pub fn dual_mapping(
     let blend = blend_width(dual.blend_deg, front_lens.fov().min(back_lens.fov()))?;
     let spans = matches!(view.projection, Projection::Latlong | Projection::Cylindrical);
     let view = ViewChoice { hfov_deg: view.hfov_deg.or(spans.then_some(360.0)), ..*view };
-    let view = view.view(&front_lens, width, height)?;
+    let mut view = view.view(&front_lens, width, height)?;
     let [yaw, pitch, roll] = dual.back_rotation_deg.map(f64::to_radians);
-    let back = crate::geometry::Back { lens: back_lens, rotation: rotation(yaw, pitch, roll), blend, split, gains: None };
+    let turns = dual.turns_deg.unwrap_or([0.0; 2]).map(f64::to_radians);
+    let mut back = crate::geometry::Back { lens: back_lens, rotation: glam::DMat3::IDENTITY, blend, split, gains: None, turns };
+    back.rotation = back.folded(rotation(yaw, pitch, roll));
+    // The front lens's picture turned by t is the lens rolled by t: the view turns with it.
+    view.rotation = rotation(0.0, 0.0, turns[0]) * view.rotation;
     Ok(Mapping { lens: front_lens, view, dual: Some(back) })
 }
 
@@ -566,7 +591,8 @@ impl Job {
         let Some((choice, _)) = &self.dual else { return Ok(found) };
         let mut m = mapping.clone();
         if choice.align {
-            let a = crate::align::estimate(img, &m).map_err(EstimateError::Align)?;
+            let a = if choice.turns_deg.is_some() { crate::align::estimate(img, &m) } else { crate::align::estimate_turns(img, &m) };
+            let a = a.map_err(EstimateError::Align)?;
             m = crate::align::apply(&m, &a);
             found.alignment = Some(a);
         }

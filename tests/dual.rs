@@ -786,3 +786,51 @@ fn matching_the_lenses_exposure() {
     assert!(o.status.success() && o.stdout.len() == 2 * out.as_raw().len(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(o.stdout.chunks_exact(out.as_raw().len()).all(|f| f == out.as_raw().as_slice()), "stream --match-exposure frames against correct");
 }
+
+/// `--dual-turns`: a frame whose camera wrote each lens's picture turned in the frame (here a
+/// quarter turn each, opposite ways as a Theta-style camera does, and the same way) corrects to
+/// the sphere of the frame as rendered, within a level; without the turns given, `--align`
+/// finds the back picture's turn relative to the front one (the pair rolled as a whole, which
+/// way is up, the overlap cannot tell), and its overlap then agrees as well as with the turn
+/// given.
+#[test]
+fn pictures_turned_in_the_frame() {
+    let gpu = common::gpu();
+    let circles = (Circle::new(250.0, 250.0, 244.0), Circle::new(750.0, 250.0, 244.0));
+    let [y, p, r] = TURN_DEG.map(f64::to_radians);
+    let plain = defish::synth::render_dual(1000, 500, (&circles.0, &circles.1), 190.0, defish::model::rotation(y, p, r), &smooth, DVec3::ZERO);
+    // Each 500 x 500 half turned counter-clockwise by a multiple of 90°.
+    let turned = |front: u32, back: u32| {
+        let ccw = |half: &image::RgbImage, t: u32| match t {
+            90 => image::imageops::rotate270(half),
+            180 => image::imageops::rotate180(half),
+            270 => image::imageops::rotate90(half),
+            _ => half.clone(),
+        };
+        let mut out = image::RgbImage::new(1000, 500);
+        image::imageops::replace(&mut out, &ccw(&image::imageops::crop_imm(&plain, 0, 0, 500, 500).to_image(), front), 0, 0);
+        image::imageops::replace(&mut out, &ccw(&image::imageops::crop_imm(&plain, 500, 0, 500, 500).to_image(), back), 500, 0);
+        DynamicImage::ImageRgb8(out)
+    };
+    let sphere = |img: &DynamicImage, turns: Option<[f64; 2]>| {
+        let m = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, turns_deg: turns, ..Default::default() }, ViewChoice::default());
+        defish::still::correct(gpu, img, &m, Interp::Bilinear).unwrap().to_rgb8()
+    };
+    let want = sphere(&DynamicImage::ImageRgb8(plain.clone()), None);
+    for (f, b) in [(90, 270), (90, 90), (180, 0)] {
+        let got = sphere(&turned(f, b), Some([f64::from(f), f64::from(b)]));
+        let worst = want.as_raw().iter().zip(got.as_raw()).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+        let off = want.as_raw().iter().zip(got.as_raw()).filter(|(a, b)| a != b).count() as f64 / want.as_raw().len() as f64;
+        eprintln!("turned {f},{b}: {:.2} % of samples off the unturned sphere, by {worst} at most", off * 100.0);
+        assert!(worst <= 1 && off < 0.005, "turned {f},{b}: {worst} levels, {off}");
+    }
+    // The search: the same-way pair (90, 90) is the pair rolled by 90° with the back picture
+    // turned 180° more; from no rotation, --align finds that turn.
+    let img = turned(90, 90);
+    let start = mapping(circles, DualChoice::default(), ViewChoice::default());
+    let found = defish::align::estimate_turns(&img, &start).unwrap();
+    let unturned = defish::align::estimate(&img, &start).unwrap();
+    eprintln!("search: turns {:?}, {:.2} -> {:.2} levels rms (no turn: {:.2})", found.turns_deg, found.rms_before, found.rms_after, unturned.rms_after);
+    assert_eq!(found.turns_deg, [0.0, 180.0]);
+    assert!(found.rms_after < 0.1 * unturned.rms_after, "{} against {}", found.rms_after, unturned.rms_after);
+}

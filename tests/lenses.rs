@@ -100,20 +100,26 @@ fn ideal_lenses_through_a_turned_perspective_view() {
     }
 }
 
-/// Every projection, each turned a little, from an equidistant 190° lens.
+/// Every projection, each turned a little, from an equidistant 190° lens; the cubemaps and
+/// the equi-angular cubemap with their faces' shared edges in the interior measured (a seam
+/// there would cost the 60 dB).
 #[test]
 fn every_projection() {
     let src = source("every_projection");
     let lens = Lens::Ideal { kind: Ideal::Equidistant, circle: Circle::new(200.5, 150.0, 140.0), fov: 190f64.to_radians() };
-    for (p, hfov, vfov) in [
-        (Projection::Latlong, 190.0, Some(120.0)),
-        (Projection::Perspective, 120.0, None),
-        (Projection::Cylindrical, 180.0, None),
-        (Projection::Cylindrical, 150.0, Some(100.0)),
-        (Projection::Stereographic, 200.0, None),
-        (Projection::Fisheye, 180.0, None),
+    for (p, hfov, vfov, (w, h)) in [
+        (Projection::Latlong, 190.0, Some(120.0), (260, 200)),
+        (Projection::Perspective, 120.0, None, (260, 200)),
+        (Projection::Cylindrical, 180.0, None, (260, 200)),
+        (Projection::Cylindrical, 150.0, Some(100.0), (260, 200)),
+        (Projection::Stereographic, 200.0, None, (260, 200)),
+        (Projection::Fisheye, 180.0, None, (260, 200)),
+        (Projection::Cubemap, 360.0, None, (300, 200)),
+        (Projection::Cubemap6x1, 360.0, None, (600, 100)),
+        (Projection::Cubemap1x6, 360.0, None, (100, 600)),
+        (Projection::Eac, 360.0, None, (300, 200)),
     ] {
-        let m = Mapping { lens: lens.clone(), view: view(p, 260, 200, hfov, vfov, [10.0, 5.0, -8.0]), dual: None };
+        let m = Mapping { lens: lens.clone(), view: view(p, w, h, hfov, vfov, [10.0, 5.0, -8.0]), dual: None };
         check(&format!("{} {hfov}°", p.name()), &m, &src, 60.0);
     }
 }
@@ -548,5 +554,69 @@ fn fit_valid_and_all() {
         let out = defish(&[&["map", "-o", common::p(&tif), "--source-size", "400x300"][..], bad].concat());
         assert_eq!(out.status.code(), Some(2), "{bad:?}: {}", common::stderr(&out));
         assert!(common::stderr(&out).contains("--fit") || common::stderr(&out).contains("--hfov"), "{}", common::stderr(&out));
+    }
+}
+
+/// The cube layouts and the equi-angular cubemap against ffmpeg's v360 (`fisheye` in,
+/// `c3x2`, `c6x1`, `c1x6`, `eac` out, bilinear) on the same 190° fisheye of a smooth scene:
+/// where both have a picture, away from the lens's rim, 54.5 dB measured (the bar 53); and the
+/// same pixels have a picture in both (v360's pixel centres sit half a pixel from ours, which a smooth
+/// scene barely shows).
+#[test]
+fn cubemaps_agree_with_ffmpeg_v360() {
+    let Some(ff) = common::ffmpeg() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let smooth = |v: glam::DVec3| {
+        let v = v.normalize();
+        glam::DVec3::new(0.5 + 0.3 * (2.0 * v.x + v.y).sin(), 0.5 + 0.3 * (1.5 * v.y - v.z).cos(), 0.5 + 0.25 * (v.x * v.z * 3.0).sin())
+    };
+    let circle = Circle::new(300.0, 300.0, 300.0);
+    let input = d.join("in.png");
+    defish::synth::render(600, 600, &circle, 190.0, &smooth, glam::DVec3::ZERO).save(&input).unwrap();
+    for (v360, ours, (w, h)) in [("c3x2", &["cubemap"][..], (600, 400)), ("c6x1", &["cubemap", "--cube-layout", "6x1"][..], (1200, 200)), ("c1x6", &["cubemap", "--cube-layout", "1x6"][..], (200, 1200)), ("eac", &["eac"][..], (600, 400))] {
+        let theirs = d.join(format!("{v360}-v360.png"));
+        let filter = format!("v360=fisheye:{v360}:ih_fov=190:iv_fov=190:w={w}:h={h}:interp=linear");
+        let o = common::run(ff, &["-v", "error", "-y", "-i", common::p(&input), "-vf", &filter, common::p(&theirs)], &[]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mine = d.join(format!("{v360}.png"));
+        let size = format!("{w}x{h}");
+        let o = defish(&[&["correct", common::p(&input), "-o", common::p(&mine), "--circle", "300,300,300", "--fov", "190", "--size", &size, "--projection"][..], ours].concat());
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let (a, b) = (image::open(&theirs).unwrap().to_rgb8(), image::open(&mine).unwrap().to_rgb8());
+        assert_eq!(a.dimensions(), b.dimensions());
+        // Where the view looks within 93° of the lens's axis (its rim at 95°).
+        let choice = defish::setup::ViewChoice { projection: ours_projection(ours), size: Some((w, h)), ..Default::default() };
+        let lens = defish::setup::LensChoice::Ideal { kind: Ideal::Equidistant, fov_deg: 190.0 };
+        let m = defish::setup::mapping(&lens, &choice, Some(circle), 600, 600).unwrap();
+        let (mut x, mut y, mut mask, mut lit_differs, mut counted) = (Vec::new(), Vec::new(), Vec::new(), 0, 0);
+        for (c, r, pa) in a.enumerate_pixels() {
+            let pb = b.get_pixel(c, r);
+            let dir = m.view.direction(DVec2::new(f64::from(c) + 0.5, f64::from(r) + 0.5)).unwrap();
+            let theta = dir.truncate().length().atan2(dir.z).to_degrees();
+            let inside = theta < 93.0;
+            if theta < 93.0 || theta > 97.0 {
+                counted += 1;
+                lit_differs += usize::from((pa.0.iter().map(|&v| u32::from(v)).sum::<u32>() > 0) != (pb.0.iter().map(|&v| u32::from(v)).sum::<u32>() > 0));
+            }
+            for k in 0..3 {
+                x.push(f64::from(pa[k]));
+                y.push(f64::from(pb[k]));
+                mask.push(inside);
+            }
+        }
+        let score = psnr(&x, &y, &mask, 255.0);
+        eprintln!("{v360}: {score:.2} dB against ffmpeg's v360 over {} px; picture or none differs on {lit_differs} of {counted} px", mask.iter().filter(|&&m| m).count() / 3);
+        assert!(score >= 53.0, "{v360}: {score:.2} dB");
+        assert_eq!(lit_differs, 0, "{v360}: of {counted}");
+    }
+}
+
+fn ours_projection(args: &[&str]) -> Projection {
+    match args {
+        ["eac"] => Projection::Eac,
+        [_, _, "6x1"] => Projection::Cubemap6x1,
+        [_, _, "1x6"] => Projection::Cubemap1x6,
+        _ => Projection::Cubemap,
     }
 }

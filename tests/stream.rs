@@ -7,7 +7,7 @@ use std::io::{Read, Write};
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
-use common::{psnr, run};
+use common::{ffmpeg, psnr, run};
 use defish::geometry::{Circle, Mapping};
 use defish::raster::View;
 use defish::reference::Plane;
@@ -15,18 +15,6 @@ use defish::{reference, synth, Interp};
 use glam::DVec2;
 
 const BIN: &str = env!("CARGO_BIN_EXE_defish");
-
-/// ffmpeg, or `None` (the test is skipped) where it is absent outside CI; CI installs it, and
-/// there its absence fails the test.
-fn ffmpeg() -> Option<&'static str> {
-    let ok = Command::new("ffmpeg").arg("-version").stdout(Stdio::null()).status().is_ok_and(|s| s.success());
-    if !ok {
-        assert!(std::env::var_os("CI").is_none(), "ffmpeg is missing in CI");
-        eprintln!("skipped: no ffmpeg on PATH");
-        return None;
-    }
-    Some("ffmpeg")
-}
 
 fn ok(o: Output, what: &str) -> Vec<u8> {
     assert!(o.status.success(), "{what}: {}", String::from_utf8_lossy(&o.stderr));

@@ -180,6 +180,10 @@ pub(crate) struct ChainArgs {
     /// The output projection.
     #[arg(long, value_enum, default_value_t = defish::model::Projection::Latlong, help_heading = "View")]
     pub(crate) projection: defish::model::Projection,
+    /// How a cubemap's six faces are laid out (ffmpeg v360's c3x2, c6x1, c1x6; faces in the
+    /// order right, left, up, down, front, back).
+    #[arg(long, value_enum, value_name = "3x2|6x1|1x6", help_heading = "View")]
+    pub(crate) cube_layout: Option<CubeLayout>,
     /// Horizontal field of view of the output in degrees; default: the lens's (latlong,
     /// cylindrical), 90 (perspective), 180 (stereographic, fisheye).
     #[arg(long, value_parser = parse_angle, allow_negative_numbers = true, help_heading = "View")]
@@ -263,7 +267,14 @@ impl ChainArgs {
 
     /// The view, range-checked (usage errors).
     pub(crate) fn view_choice(&self, size: Option<(u32, u32)>) -> anyhow::Result<ViewChoice> {
-        let projection = self.projection;
+        use defish::model::Projection;
+        let projection = match (self.projection, self.cube_layout) {
+            (p, None) => p,
+            (Projection::Cubemap, Some(CubeLayout::C3x2)) => Projection::Cubemap,
+            (Projection::Cubemap, Some(CubeLayout::C6x1)) => Projection::Cubemap6x1,
+            (Projection::Cubemap, Some(CubeLayout::C1x6)) => Projection::Cubemap1x6,
+            (p, Some(_)) => return Err(usage(&format!("--cube-layout is for --projection cubemap, not {}", p.name()))),
+        };
         let view = ViewChoice {
             projection,
             hfov_deg: self.hfov,
@@ -320,6 +331,13 @@ pub(crate) struct DualArgs {
     /// hard seam. Default: the whole overlap.
     #[arg(long, value_parser = parse_angle, value_name = "DEG", requires = "dual", allow_negative_numbers = true, help_heading = "Dual fisheye")]
     pub(crate) blend: Option<f64>,
+    /// How each lens's picture lies turned in the frame: FRONT,BACK in degrees
+    /// counter-clockwise, multiples of 90 (a camera that writes each circle turned a quarter
+    /// turn, the scene's up sideways); the output comes out upright. Without it --align tries
+    /// each turn of the back lens's picture and keeps the one whose overlap agrees (-v prints
+    /// it).
+    #[arg(long, value_parser = parse_turns, value_name = "FRONT,BACK", requires = "dual", allow_hyphen_values = true, help_heading = "Dual fisheye")]
+    pub(crate) dual_turns: Option<[f64; 2]>,
     /// Estimate the back lens's rotation by making the two lenses agree in the overlap
     /// (starting from --back-rotation; a stream's first frame with a picture, kept); -v prints it for reuse
     /// as --back-rotation.
@@ -365,6 +383,7 @@ impl DualArgs {
             blend_deg: self.blend,
             align: self.align,
             match_exposure: self.match_exposure,
+            turns_deg: self.dual_turns,
         };
         Ok((lens, view, Some((choice, lenses))))
     }
@@ -382,6 +401,15 @@ pub(crate) fn parse_exposure(s: &str) -> Result<[f64; 3], String> {
         [_, _, _] => Err("the back exposure's factors are between 0 and 4".into()),
         _ => Err(format!("'{s}' is not R,G,B (three factors)")),
     }
+}
+
+pub(crate) fn parse_turns(s: &str) -> Result<[f64; 2], String> {
+    let v: Vec<f64> = s.split(',').map(parse_angle).collect::<Result<_, _>>()?;
+    let [f, b] = v[..] else { return Err(format!("'{s}' is not FRONT,BACK (two turns in degrees)")) };
+    if [f, b].iter().any(|t| t.rem_euclid(90.0) != 0.0) {
+        return Err(format!("'{s}': each lens's picture turns by a multiple of 90 degrees"));
+    }
+    Ok([f.rem_euclid(360.0), b.rem_euclid(360.0)])
 }
 
 pub(crate) fn parse_rotation(s: &str) -> Result<[f64; 3], String> {
@@ -513,6 +541,20 @@ impl ImageFormatArg {
 pub(crate) fn parse_angle(s: &str) -> Result<f64, String> {
     let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number of degrees"))?;
     if v.is_finite() { Ok(v) } else { Err(format!("{v} is not a finite angle")) }
+}
+
+/// `--cube-layout`.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum CubeLayout {
+    /// Three faces across, two down.
+    #[value(name = "3x2")]
+    C3x2,
+    /// Six across.
+    #[value(name = "6x1")]
+    C6x1,
+    /// Six down.
+    #[value(name = "1x6")]
+    C1x6,
 }
 
 /// A positive finite number.

@@ -33,8 +33,9 @@ pub(crate) fn matched(e: &defish::align::Exposure) -> String {
 /// What `--align` found, for `-v`.
 pub(crate) fn aligned(a: &defish::align::Alignment) -> String {
     let [y, p, r] = a.yaw_pitch_roll_deg;
+    let [tf, tb] = a.turns_deg;
     format!(
-        "aligned on {} directions of the overlap: --back-rotation {y:.3},{p:.3},{r:.3} (luma difference {:.2} -> {:.2} levels rms)",
+        "aligned on {} directions of the overlap: --dual-turns {tf:.0},{tb:.0} --back-rotation {y:.3},{p:.3},{r:.3} (luma difference {:.2} -> {:.2} levels rms)",
         a.samples, a.rms_before, a.rms_after
     )
 }

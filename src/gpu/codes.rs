@@ -18,12 +18,14 @@ pub const LENS: [&str; 9] = [
 ];
 
 /// The output projections (`Projection`).
-pub const PROJECTION: [&str; 5] = [
+pub const PROJECTION: [&str; 7] = [
     "PROJECTION_LATLONG",
     "PROJECTION_PERSPECTIVE",
     "PROJECTION_CYLINDRICAL",
     "PROJECTION_STEREOGRAPHIC",
     "PROJECTION_FISHEYE",
+    "PROJECTION_CUBEMAP",
+    "PROJECTION_EAC",
 ];
 
 /// The code of `name` in `table` (its index); a name the table lacks fails to compile where

@@ -34,6 +34,8 @@ pub fn projection_code(p: Projection) -> u32 {
         Projection::Cylindrical => const { codes::code(&codes::PROJECTION, "PROJECTION_CYLINDRICAL") },
         Projection::Stereographic => const { codes::code(&codes::PROJECTION, "PROJECTION_STEREOGRAPHIC") },
         Projection::Fisheye => const { codes::code(&codes::PROJECTION, "PROJECTION_FISHEYE") },
+        Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 => const { codes::code(&codes::PROJECTION, "PROJECTION_CUBEMAP") },
+        Projection::Eac => const { codes::code(&codes::PROJECTION, "PROJECTION_EAC") },
     }
 }
 
@@ -127,6 +129,11 @@ impl GpuParams {
                 Vec4::new((1.0 / (2.0 * fs)) as f32, 0.0, 0.0, 0.0)
             }
             Projection::Fisheye => Vec4::new((v.hfov / w) as f32, 0.0, 0.0, 0.0),
+            // The faces across and down.
+            Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 | Projection::Eac => {
+                let (cols, rows) = v.projection.cube_faces().expect("a cubemap");
+                Vec4::new(cols as f32, rows as f32, 0.0, 0.0)
+            }
         };
         let (plane_w, plane_h, tile) = match spec.window {
             None => (spec.width, spec.height, Vec4::ZERO),

@@ -19,12 +19,33 @@ pub enum Projection {
     Stereographic,
     /// Equidistant fisheye.
     Fisheye,
+    /// A cubemap of six 90° faces, three by two in ffmpeg v360's `c3x2` order (`rludfb`: right,
+    /// left, up; down, front, back), each face's own up its top.
+    Cubemap,
+    /// The cubemap's faces in a row, v360's `c6x1` (`--projection cubemap --cube-layout 6x1`).
+    #[cfg_attr(feature = "cli", value(skip))]
+    Cubemap6x1,
+    /// The cubemap's faces in a column, v360's `c1x6` (`--cube-layout 1x6`).
+    #[cfg_attr(feature = "cli", value(skip))]
+    Cubemap1x6,
+    /// YouTube's equi-angular cubemap as v360's `eac` lays it out: left, front, right above;
+    /// down, back, up below, turned; each face's angle even across it.
+    Eac,
 }
 
 impl Projection {
     /// Every projection.
-    pub const ALL: [Projection; 5] =
-        [Projection::Latlong, Projection::Perspective, Projection::Cylindrical, Projection::Stereographic, Projection::Fisheye];
+    pub const ALL: [Projection; 9] = [
+        Projection::Latlong,
+        Projection::Perspective,
+        Projection::Cylindrical,
+        Projection::Stereographic,
+        Projection::Fisheye,
+        Projection::Cubemap,
+        Projection::Cubemap6x1,
+        Projection::Cubemap1x6,
+        Projection::Eac,
+    ];
 
     /// The `--projection` name.
     pub fn name(self) -> &'static str {
@@ -34,6 +55,20 @@ impl Projection {
             Projection::Cylindrical => "cylindrical",
             Projection::Stereographic => "stereographic",
             Projection::Fisheye => "fisheye",
+            Projection::Cubemap => "cubemap",
+            Projection::Cubemap6x1 => "cubemap 6x1",
+            Projection::Cubemap1x6 => "cubemap 1x6",
+            Projection::Eac => "eac",
+        }
+    }
+
+    /// A cubemap's faces across and down; `None` for the other projections.
+    pub fn cube_faces(self) -> Option<(u32, u32)> {
+        match self {
+            Projection::Cubemap | Projection::Eac => Some((3, 2)),
+            Projection::Cubemap6x1 => Some((6, 1)),
+            Projection::Cubemap1x6 => Some((1, 6)),
+            _ => None,
         }
     }
 
@@ -41,6 +76,8 @@ impl Projection {
     /// stereographic, (0, 360°] for the others.
     pub fn allows_hfov(self, hfov: f64) -> bool {
         match self {
+            // A cubemap always spans the sphere.
+            _ if self.cube_faces().is_some() => false,
             Projection::Perspective => hfov > 0.0 && hfov < PI,
             Projection::Stereographic => hfov > 0.0 && hfov < 2.0 * PI,
             _ => hfov > 0.0 && hfov <= 2.0 * PI,
@@ -75,6 +112,78 @@ pub fn angles(r: DMat3) -> [f64; 3] {
     // geometry.md §9's pitch turns up, a negative turn about +x in glam's convention.
     let (yaw, pitch, roll) = r.to_euler(glam::EulerRot::YXZ);
     [yaw, -pitch, roll]
+}
+
+/// A cube face's direction (our frame) at the face's own `u` (right) and `v` (down) in
+/// [-1, 1]: faces 0-5 right, left, up, down, front, back, oriented as ffmpeg v360's (whose
+/// frame has z backward).
+fn cube_face(face: usize, u: f64, v: f64) -> DVec3 {
+    match face {
+        0 => DVec3::new(1.0, -v, -u),
+        1 => DVec3::new(-1.0, -v, u),
+        2 => DVec3::new(u, 1.0, v),
+        3 => DVec3::new(u, -1.0, -v),
+        4 => DVec3::new(u, -v, 1.0),
+        _ => DVec3::new(-u, -v, -1.0),
+    }
+}
+
+/// The inverse of [`cube_face`]: the face a direction meets and its `u`, `v` there.
+fn cube_face_of(d: DVec3) -> (usize, f64, f64) {
+    let a = d.abs();
+    if a.x >= a.y && a.x >= a.z {
+        if d.x > 0.0 { (0, -d.z / d.x, -d.y / d.x) } else { (1, -d.z / d.x, d.y / d.x) }
+    } else if a.y >= a.z {
+        if d.y > 0.0 { (2, d.x / d.y, d.z / d.y) } else { (3, -d.x / d.y, d.z / d.y) }
+    } else if d.z > 0.0 {
+        (4, d.x / d.z, -d.y / d.z)
+    } else {
+        (5, d.x / d.z, d.y / d.z)
+    }
+}
+
+/// v360's `eac` at frame fractions `(u, v)` (pixel centres), with its 2-pixel padding (`pu`,
+/// `pv` as fractions) at the frame's sides and at the top and bottom of each row, where the
+/// face's coordinate runs on linearly instead of by its angle.
+fn eac_direction(u: f64, v: f64, pu: f64, pv: f64) -> DVec3 {
+    let mut uf = 3.0 * (u - pu) / (1.0 - 2.0 * pu);
+    let u_face = if uf < 0.0 {
+        uf -= 0.5;
+        0.0
+    } else if uf >= 3.0 {
+        uf -= 2.5;
+        2.0
+    } else {
+        let f = uf.floor();
+        uf = uf - f - 0.5;
+        f
+    };
+    let v_face = (v * 2.0).floor().clamp(0.0, 1.0);
+    let vf = (v - pv - 0.5 * v_face) / (0.5 - 2.0 * pv) - 0.5;
+    let angle = |t: f64| if (-0.5..0.5).contains(&t) { (PI / 2.0 * t).tan() } else { 2.0 * t };
+    let (uf, vf) = (angle(uf), angle(vf));
+    match (u_face + 3.0 * v_face) as usize {
+        0 => DVec3::new(-1.0, -vf, uf),
+        1 => DVec3::new(uf, -vf, 1.0),
+        2 => DVec3::new(1.0, -vf, -uf),
+        3 => DVec3::new(-vf, -1.0, -uf),
+        4 => DVec3::new(-vf, uf, -1.0),
+        _ => DVec3::new(-vf, 1.0, uf),
+    }
+}
+
+/// The inverse of [`eac_direction`] inside the faces: the face and its tangent-domain `u`, `v`.
+fn eac_face_of(d: DVec3) -> (usize, f64, f64) {
+    let a = d.abs();
+    if a.x >= a.y && a.x >= a.z {
+        if d.x < 0.0 { (0, -d.z / d.x, d.y / d.x) } else { (2, -d.z / d.x, -d.y / d.x) }
+    } else if a.y >= a.z {
+        if d.y < 0.0 { (3, d.z / d.y, d.x / d.y) } else { (5, d.z / d.y, -d.x / d.y) }
+    } else if d.z > 0.0 {
+        (1, d.x / d.z, -d.y / d.z)
+    } else {
+        (4, -d.y / d.z, d.x / d.z)
+    }
 }
 
 /// An output picture: projection, size, spans and the view's rotation.
@@ -167,6 +276,14 @@ impl View {
                 }
                 radial(rho / (w / 2.0) * self.hfov / 2.0)
             }
+            Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 => {
+                let (cols, rows) = self.projection.cube_faces().expect("a cubemap");
+                let (ew, eh) = (w / f64::from(cols), h / f64::from(rows));
+                let (col, row) = ((p.x / ew).floor().clamp(0.0, f64::from(cols - 1)), (p.y / eh).floor().clamp(0.0, f64::from(rows - 1)));
+                let (u, v) = (2.0 * (p.x - col * ew) / ew - 1.0, 2.0 * (p.y - row * eh) / eh - 1.0);
+                cube_face((col + f64::from(cols) * row) as usize, u, v)
+            }
+            Projection::Eac => eac_direction(p.x / w, p.y / h, 2.0 / w, 2.0 / h),
         })
     }
 
@@ -218,6 +335,21 @@ impl View {
                 radial(2.0 * fs * (t / 2.0).tan())
             }
             Projection::Fisheye => radial(t / (self.hfov / 2.0) * (w / 2.0)),
+            Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 => {
+                let (cols, rows) = self.projection.cube_faces().expect("a cubemap");
+                let (face, u, vv) = cube_face_of(v);
+                let (col, row) = (f64::from(face as u32 % cols), f64::from(face as u32 / cols));
+                DVec2::new((col + (u + 1.0) / 2.0) * w / f64::from(cols), (row + (vv + 1.0) / 2.0) * h / f64::from(rows))
+            }
+            Projection::Eac => {
+                let (face, uf, vf) = eac_face_of(v);
+                let (u_face, v_face) = (f64::from(face as u32 % 3), f64::from(face as u32 / 3));
+                let (ua, va) = (2.0 / PI * uf.atan() + 0.5, 2.0 / PI * vf.atan() + 0.5);
+                let (u_pad, v_pad) = (2.0 / w, 2.0 / h);
+                let u = (ua + u_face) * (1.0 - 2.0 * u_pad) / 3.0 + u_pad;
+                let vv = va * (0.5 - 2.0 * v_pad) + v_pad + 0.5 * v_face;
+                DVec2::new(u * w, vv * h)
+            }
         })
     }
 
@@ -303,12 +435,16 @@ mod tests {
 
         /// Every projection, turned: position -> direction -> position.
         #[test]
-        fn projections_round_trip(which in 0usize..5, hfov_deg in 10.0..350.0f64, vfov_deg in prop::option::of(10.0..175.0f64),
+        fn projections_round_trip(which in 0usize..9, hfov_deg in 10.0..350.0f64, vfov_deg in prop::option::of(10.0..175.0f64),
                                   yaw in -3.0..3.0f64, pitch in -1.5..1.5f64, roll in -3.0..3.0f64,
                                   fx in 0.02..0.98f64, fy in 0.02..0.98f64) {
             let projection = Projection::ALL[which];
-            let hfov = hfov_deg.to_radians();
-            prop_assume!(projection.allows_hfov(hfov));
+            let cube = projection.cube_faces().is_some();
+            let hfov = if cube { 2.0 * PI } else { hfov_deg.to_radians() };
+            prop_assume!(cube || projection.allows_hfov(hfov));
+            // The equi-angular cubemap's 2-pixel padding runs on linearly, outside the faces.
+            let (px, py) = (fx * 640.0, fy * 480.0);
+            prop_assume!(projection != Projection::Eac || ((px - 2.5).min(637.5 - px) > 0.0 && (py % 240.0 - 2.5).min(237.5 - py % 240.0) > 0.0));
             let vfov = vfov_deg.map(f64::to_radians).filter(|_| projection.allows_vfov(1.0).is_some());
             let v = View { projection, width: 640, height: 480, hfov, vfov, rotation: rotation(yaw, pitch, roll), intrinsics: None };
             let p = DVec2::new(fx * 640.0, fy * 480.0);
