@@ -269,8 +269,11 @@ impl Profile {
 
     /// The lens as a calibration at the profile's size (the same as `--calib` of the profile's
     /// numbers in an OpenCV file; a picture of another size scales it as `--calib` does). A
-    /// profile whose picture the camera stretched (`digital_lens`, or the input stretches) is
-    /// refused naming the field: the stretch is not applied yet.
+    /// profile calibrated on a stretched picture (`input_horizontal_stretch`,
+    /// `input_vertical_stretch`: an anamorphic lens's footage desqueezed) is made the lens of the
+    /// file's own picture, the calibrated one shrunk by the stretches (as Gyroflow divides the
+    /// model's positions by them); a `digital_lens` profile (a non-linear stretch the camera
+    /// applied) is refused naming the field.
     pub fn calibration(&self) -> Result<Calibration, String> {
         self.calibration_in(None)
     }
@@ -285,11 +288,9 @@ impl Profile {
                 self.id, self.digital_lens
             ));
         }
-        if self.stretch != (1.0, 1.0) {
-            return Err(format!(
-                "lens profile '{}' has input_horizontal_stretch {} and input_vertical_stretch {}, which defish does not apply yet",
-                self.id, self.stretch.0, self.stretch.1
-            ));
+        let (hs, vs) = self.stretch;
+        if !(hs > 0.01 && vs > 0.01 && hs.is_finite() && vs.is_finite()) {
+            return Err(format!("lens profile '{}' has input_horizontal_stretch {hs} and input_vertical_stretch {vs}, which are not stretches", self.id));
         }
         let model = self.model();
         crate::calib::check_model(&model).map_err(|e| format!("lens profile '{}': {e}", self.id))?;
@@ -297,17 +298,24 @@ impl Profile {
         let others = db
             .into_iter()
             .flat_map(|db| &db.profiles)
-            .filter(|p| same(p) && p.size != self.size && p.digital_lens.is_empty() && p.stretch == (1.0, 1.0))
+            .filter(|p| same(p) && p.file_size() != self.file_size() && p.digital_lens.is_empty() && p.stretch.0 > 0.01 && p.stretch.1 > 0.01)
             .filter(|p| crate::calib::check_model(&p.model()).is_ok())
-            .map(|p| (p.size, p.model()))
+            .map(|p| (p.file_size(), p.model()))
             .collect();
-        Ok(Calibration { path: PathBuf::from(format!("lens profile '{}'", self.id)), format: "Gyroflow lens profile", model, size: Some(self.size), others })
+        Ok(Calibration { path: PathBuf::from(format!("lens profile '{}'", self.id)), format: "Gyroflow lens profile", model, size: Some(self.file_size()), others })
     }
 
-    /// The profile's lens at its calibrated size.
+    /// The size of the pictures the profile is for: `calib_dimension` over the stretches.
+    pub fn file_size(&self) -> (u32, u32) {
+        let (hs, vs) = self.stretch;
+        ((f64::from(self.size.0) / hs).round() as u32, (f64::from(self.size.1) / vs).round() as u32)
+    }
+
+    /// The profile's lens in its file's picture: the calibrated one, shrunk by the stretches.
     fn model(&self) -> Model {
         let [fx, skew, cx, fy, cy] = self.k;
-        Model::KannalaBrandt(KannalaBrandt { fx, fy, skew, cx, cy, k: self.d })
+        let m = Model::KannalaBrandt(KannalaBrandt { fx, fy, skew, cx, cy, k: self.d });
+        if self.stretch == (1.0, 1.0) { m } else { m.scaled(1.0 / self.stretch.0, 1.0 / self.stretch.1) }
     }
 }
 
@@ -321,6 +329,25 @@ mod tests {
         let w = |s: &str| runs(s);
         assert!(holds(&hay, &w("hero")) && holds(&hay, &w("11")) && holds(&hay, &w("lin")) && holds(&hay, &w("3840x2160")));
         assert!(!holds(&hay, &w("1198")) && !holds(&hay, &w("12")) && !holds(&hay, &w("inear")));
+    }
+
+    /// A profile calibrated on desqueezed footage (an anamorphic lens, `input_horizontal_stretch`
+    /// 1.5) is the lens of the squeezed file: its size `calib_dimension` over the stretch, and
+    /// every direction where the calibrated model puts it, divided by the stretch (Gyroflow's
+    /// `uv.x /= input_horizontal_stretch`), to 1e-9 px.
+    #[test]
+    fn a_stretched_profile_is_the_squeezed_files_lens() {
+        let db = Database::shipped().unwrap();
+        let p = db.profiles.iter().find(|p| p.stretch == (1.5, 1.0) && p.digital_lens.is_empty()).unwrap();
+        let c = p.calibration().unwrap();
+        let want = ((f64::from(p.size.0) / 1.5).round() as u32, p.size.1);
+        assert_eq!(c.size, Some(want), "{}", p.id);
+        let [fx, skew, cx, fy, cy] = p.k;
+        let stretched = Model::KannalaBrandt(KannalaBrandt { fx, fy, skew, cx, cy, k: p.d });
+        for d in [glam::DVec3::new(0.1, 0.05, 1.0), glam::DVec3::new(-0.3, 0.2, 1.0), glam::DVec3::Z] {
+            let (a, b) = (stretched.project_raw(d).unwrap() + 0.5, c.model.project_raw(d).unwrap() + 0.5);
+            assert!((a.x / 1.5 - b.x).abs() < 1e-9 && (a.y - b.y).abs() < 1e-9, "{a} against {b}");
+        }
     }
 
     /// The shipped table reads whole: as many profiles as its header says, each ID unique.
