@@ -423,6 +423,14 @@ pub fn dual_mapping(
     height: u32,
 ) -> Result<Mapping, crate::Error> {
     let split = width / 2;
+    if let Some((f, b)) = circles {
+        if f.cx >= f64::from(split) || b.cx < f64::from(split) {
+            return Err(crate::Error::Unsupported(format!(
+                "the front circle's centre ({:.1}) must lie in the frame's left half and the back one's ({:.1}) in its right half (split at {split}); a pair of files takes each file's own circle with `correct --dual FRONT BACK`",
+                f.cx, b.cx
+            )));
+        }
+    }
     let one = |lens: &LensChoice, circle: Option<Circle>, back: bool| -> Result<Lens, crate::Error> {
         Ok(match lens {
             LensChoice::Ideal { .. } => {

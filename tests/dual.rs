@@ -834,3 +834,50 @@ fn pictures_turned_in_the_frame() {
     assert_eq!(found.turns_deg, [0.0, 180.0]);
     assert!(found.rms_after < 0.1 * unturned.rms_after, "{} against {}", found.rms_after, unturned.rms_after);
 }
+
+/// `correct --dual FRONT BACK`: a camera that writes each lens to its own file (a GoPro Fusion
+/// pair) gives the bytes of the same two pictures side by side in one frame, with each file's
+/// own circle given (`--circles` in each file's coordinates, or fusion2sphere's parameter file)
+/// and with the circles detected; a back circle in a frame's front half, and two files of
+/// different sizes, are errors that say why, and write nothing.
+#[test]
+fn a_pair_of_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let circles = (Circle::new(250.0, 250.0, 244.0), Circle::new(750.0, 250.0, 244.0));
+    let [y, p, r] = TURN_DEG.map(f64::to_radians);
+    let frame = defish::synth::render_dual(1000, 500, (&circles.0, &circles.1), 190.0, defish::model::rotation(y, p, r), &smooth, DVec3::ZERO);
+    let (whole, front, back) = (d.join("frame.png"), d.join("front.png"), d.join("back.png"));
+    frame.save(&whole).unwrap();
+    image::imageops::crop_imm(&frame, 0, 0, 500, 500).to_image().save(&front).unwrap();
+    image::imageops::crop_imm(&frame, 500, 0, 500, 500).to_image().save(&back).unwrap();
+    let run = |inputs: &[&std::path::Path], out: &str, extra: &[&str]| {
+        let out = d.join(out);
+        let mut args: Vec<&str> = vec!["correct"];
+        args.extend(inputs.iter().map(|p| common::p(p)));
+        args.extend(["-o", common::p(&out), "--dual", "--back-rotation", "2,-1.5,1"]);
+        args.extend(extra);
+        let o = common::defish(&args);
+        assert!(o.status.success(), "{args:?}: {}", common::stderr(&o));
+        image::open(&out).unwrap().to_rgb8()
+    };
+    let by_frame = run(&[&whole], "a.png", &["--circles", "250,250,244:750,250,244"]);
+    let by_pair = run(&[&front, &back], "b.png", &["--circles", "250,250,244:250,250,244"]);
+    assert!(by_frame == by_pair, "a pair with each file's circle, as one frame");
+    // fusion2sphere's parameter file gives the same circles.
+    let params = d.join("params.txt");
+    std::fs::write(&params, "# left/front - 500 x 500\nIMAGE: \nRADIUS: 244\nCENTER: 250 250\nFOV: 190\n\n# right/back\nIMAGE: \nRADIUS: 244\nCENTER: 250 250\nFOV: 190\n").unwrap();
+    assert!(run(&[&front, &back], "f.png", &["--circles", common::p(&params)]) == by_pair, "the circles of a fusion2sphere file");
+    // Each file's circles given for one frame: the back one's centre lies in the front half.
+    let o = common::defish(&["correct", common::p(&whole), "-o", common::p(&d.join("y.png")), "--dual", "--circles", common::p(&params)]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(common::stderr(&o).contains("in its right half"), "{}", common::stderr(&o));
+    assert!(run(&[&whole], "c.png", &[]) == run(&[&front, &back], "e.png", &[]), "circles detected in each");
+    let small = d.join("small.png");
+    image::imageops::crop_imm(&frame, 500, 0, 400, 500).to_image().save(&small).unwrap();
+    let out = d.join("x.png");
+    let o = common::defish(&["correct", common::p(&front), common::p(&small), "-o", common::p(&out), "--dual"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(common::stderr(&o).contains("one size") && common::stderr(&o).contains("500x500") && common::stderr(&o).contains("400x500"), "{}", common::stderr(&o));
+    assert!(!out.exists());
+}

@@ -319,9 +319,11 @@ pub(crate) struct DualArgs {
     /// sphere (latlong 360x180°).
     #[arg(long, conflicts_with = "circle", help_heading = "Dual fisheye")]
     pub(crate) dual: bool,
-    /// The two image circles, front (left) then back (right), in frame coordinates; without
-    /// it (and without --calib), each is detected in its half.
-    #[arg(long, value_parser = parse_circles, value_name = "CX,CY,R:CX,CY,R", requires = "dual", conflicts_with = "calib", allow_hyphen_values = true, help_heading = "Dual fisheye")]
+    /// The two image circles, front (left) then back (right), in frame coordinates (with two
+    /// files, each in its own file's); or a fusion2sphere parameter file (CENTER and RADIUS of
+    /// each lens's own picture, for a pair of files). Without it (and without --calib), each is
+    /// detected in its half.
+    #[arg(long, value_parser = parse_circles, value_name = "CX,CY,R:CX,CY,R|FILE", requires = "dual", conflicts_with = "calib", allow_hyphen_values = true, help_heading = "Dual fisheye")]
     pub(crate) circles: Option<(Circle, Circle)>,
     /// How the back lens is turned from exactly back to back: yaw, pitch, roll in degrees (as
     /// --yaw, --pitch, --roll).
@@ -390,8 +392,37 @@ impl DualArgs {
 }
 
 pub(crate) fn parse_circles(s: &str) -> Result<(Circle, Circle), String> {
-    let (a, b) = s.split_once(':').ok_or_else(|| format!("'{s}' is not CX,CY,R:CX,CY,R (front, then back)"))?;
+    if std::path::Path::new(s).is_file() {
+        return fusion2sphere_circles(std::path::Path::new(s));
+    }
+    let (a, b) = s.split_once(':').ok_or_else(|| format!("'{s}' is not CX,CY,R:CX,CY,R (front, then back), nor a file"))?;
     Ok((parse_circle(a)?, parse_circle(b)?))
+}
+
+/// The two circles of a fusion2sphere parameter file (`CENTER: X Y` and `RADIUS: R` for the
+/// front lens's picture, then the back one's, each in its own picture's pixels).
+fn fusion2sphere_circles(path: &std::path::Path) -> Result<(Circle, Circle), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let (mut centres, mut radii) = (Vec::new(), Vec::new());
+    for line in text.lines().map(str::trim) {
+        let nums = |rest: &str| rest.split_whitespace().map(str::parse::<f64>).collect::<Result<Vec<_>, _>>();
+        let bad = || format!("{}: '{line}' is not a number", path.display());
+        if let Some(rest) = line.strip_prefix("CENTER:") {
+            match nums(rest).map_err(|_| bad())?[..] {
+                [x, y] => centres.push((x, y)),
+                _ => return Err(format!("{}: CENTER takes two numbers, X Y: '{line}'", path.display())),
+            }
+        } else if let Some(rest) = line.strip_prefix("RADIUS:") {
+            match nums(rest).map_err(|_| bad())?[..] {
+                [r] => radii.push(r),
+                _ => return Err(format!("{}: RADIUS takes one number: '{line}'", path.display())),
+            }
+        }
+    }
+    match (&centres[..], &radii[..]) {
+        ([f, b], [rf, rb]) => Ok((Circle::new(f.0, f.1, *rf), Circle::new(b.0, b.1, *rb))),
+        _ => Err(format!("{} is not a fusion2sphere parameter file: it needs CENTER and RADIUS for each of the two lenses (found {} and {})", path.display(), centres.len(), radii.len())),
+    }
 }
 
 pub(crate) fn parse_exposure(s: &str) -> Result<[f64; 3], String> {
@@ -488,7 +519,9 @@ pub(crate) struct SynthArgs {
   defish correct in.png -o view.png --projection perspective --hfov 100 --yaw 30")]
 pub(crate) struct CorrectArgs {
     /// The fisheye images (PNG, JPEG or TIFF; 8 or 16 bits a channel); `-` reads standard
-    /// input. With several, -o names an existing folder.
+    /// input. With several, -o names an existing folder; with --dual, two (FRONT BACK) are a
+    /// 360° camera's two lenses written to their own files (a GoPro Fusion pair), read side by
+    /// side as one frame.
     #[arg(required = true, num_args = 1.., value_name = "INPUT")]
     pub(crate) inputs: Vec<PathBuf>,
     /// Where to write the result; the extension names the format (.png, .jpg, .tif); `-` writes

@@ -5,7 +5,9 @@ use super::*;
 pub(crate) fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
     // Cheap checks first: the output's format, then the input's header against the device's
     // limit; decoding comes last.
-    let folder = a.inputs.len() > 1 || a.output.is_dir();
+    // `--dual FRONT BACK`: two files, one lens each (a GoPro Fusion pair), side by side.
+    let pair = a.dual.dual && a.inputs.len() == 2 && !a.output.is_dir();
+    let folder = !pair && (a.inputs.len() > 1 || a.output.is_dir());
     if !folder && a.same_circle {
         return Err(usage("--same-circle is for a batch: several inputs, or -o naming a folder"));
     }
@@ -15,7 +17,7 @@ pub(crate) fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<(
     if folder && a.format.is_some() {
         return Err(usage("in a folder each output keeps its input's format; --format is for -o -"));
     }
-    if a.inputs.len() > 1 && !a.output.is_dir() {
+    if !pair && a.inputs.len() > 1 && !a.output.is_dir() {
         return Err(usage(&format!("several inputs are written into a folder, and {} is not one (make it first)", a.output.display())));
     }
     let format = if folder { None } else { Some(output_format(&a.output, a.format)?) };
@@ -34,6 +36,14 @@ pub(crate) fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<(
         same_circle: a.same_circle.then(Default::default),
         log,
     };
+    if pair {
+        if job.auto.is_some() {
+            return Err(usage("--lens-profile auto reads one picture's EXIF; a dual pair takes its lenses from --calib or --circles"));
+        }
+        let read = job.read_pair(&a.inputs[0], &a.inputs[1], &a.output, format.expect("one output file has a format"))?;
+        let done = job.render(&remapper, read)?;
+        return job.write(done);
+    }
     if !folder {
         let input = &a.inputs[0];
         let read = job.read(input, &a.output, format.expect("one output file has a format"))?;
@@ -99,28 +109,62 @@ impl Correction<'_> {
                 &owned
             }
         };
-        let mapping_for = |circles: setup::Circles| -> anyhow::Result<Mapping> {
-            let mapping = job.mapping(&job.view, circles, w, h)?;
-            check_size("output", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
-            still::check_fits(output, format, mapping.view.width, mapping.view.height, pixel_bytes, ".png")?;
-            Ok(mapping)
-        };
         // With the circles given (or calibrated lenses) everything is checked before the
         // decode; detection needs the pixels.
-        let given = if job.detects() { None } else { Some(mapping_for(job.given())?) };
+        let given = if job.detects() { None } else { Some(checked_mapping(job, job.given(), (w, h), pixel_bytes, output, format)?) };
         let (img, metadata) = encoded.decode_with_metadata()?;
         log.say(|| format!("read {} ({w}x{h}, {:?})", encoded.name, img.color()));
+        self.finish(job, img, metadata, &encoded.name, given, output, format)
+    }
+
+    /// `correct --dual FRONT BACK`: two files of one size, a lens each, read side by side as
+    /// one dual frame (the front on the left); `--circles` gives each file's own circle.
+    pub(crate) fn read_pair(&self, front: &std::path::Path, back: &std::path::Path, output: &std::path::Path, format: image::ImageFormat) -> anyhow::Result<ReadPicture> {
+        let (f, b) = (decode::read(front, Budget::CPU)?, decode::read(back, Budget::CPU)?);
+        let (w, h) = (f.header.width, f.header.height);
+        if (b.header.width, b.header.height) != (w, h) {
+            anyhow::bail!("the two files of a dual pair are one size: {} is {w}x{h}, {} is {}x{}", f.name, b.name, b.header.width, b.header.height);
+        }
+        check_size("dual pair", 2 * w, h, MAX_STILL_SIDE)?;
+        still::check_output(front, output, format, f.header.color)?;
+        still::check_output(back, output, format, b.header.color)?;
+        let (fi, metadata) = f.decode_with_metadata()?;
+        let (bi, _) = b.decode_with_metadata()?;
+        let img = side_by_side(&fi, &bi);
+        let name = format!("{} + {}", f.name, b.name);
+        self.log.say(|| format!("read {name} ({w}x{h} each, {:?})", img.color()));
+        // Each file's circle in its own coordinates: the back one moves right by the front's width.
+        let mut job = self.job.clone();
+        if let Some((_, setup::DualLenses::Ideal(Some((_, back_circle))))) = &mut job.dual {
+            back_circle.cx += f64::from(w);
+        }
+        self.finish(&job, img, metadata, &name, None, output, format)
+    }
+
+    /// The mapping of a decoded picture (`given` where it was made before the decode): the
+    /// circles detected where needed, a dual pair's estimates made.
+    #[allow(clippy::too_many_arguments)]
+    fn finish(&self, job: &setup::Job, img: image::DynamicImage, metadata: decode::Metadata, name: &str, given: Option<Mapping>, output: &std::path::Path, format: image::ImageFormat) -> anyhow::Result<ReadPicture> {
+        let log = self.log;
+        let (w, h) = (img.width(), img.height());
+        let pixel_bytes = u64::from(img.color().bytes_per_pixel());
+        let mapping_for = |circles: setup::Circles| checked_mapping(job, circles, (w, h), pixel_bytes, output, format);
+        let given = match given {
+            Some(m) => Some(m),
+            None if !job.detects() => Some(mapping_for(job.given())?),
+            None => None,
+        };
         let mut mapping = match given {
             Some(m) => m,
             None if job.dual.is_some() => {
-                let (f, b) = find_circles(&img, &encoded.name, log)?;
+                let (f, b) = find_circles(&img, name, log)?;
                 mapping_for(setup::Circles::Two(f, b))?
             }
             None => {
                 let known = self.same_circle.as_ref().and_then(|c| *c.lock().expect("not poisoned"));
                 let circle = match known {
                     Some(c) => c,
-                    None => find_circle(&img, &encoded.name, log)?,
+                    None => find_circle(&img, name, log)?,
                 };
                 if let Some(same) = &self.same_circle {
                     *same.lock().expect("not poisoned") = Some(circle);
@@ -130,8 +174,8 @@ impl Correction<'_> {
         };
         if job.estimates() {
             let found = job.estimate(&img, &mapping, (0.0, 1.0)).map_err(|e| match e {
-                setup::EstimateError::Align(e) => anyhow::anyhow!("cannot align {}: {e}", encoded.name),
-                setup::EstimateError::Exposure(e) => anyhow::anyhow!("cannot match the exposure of {}: {e}", encoded.name),
+                setup::EstimateError::Align(e) => anyhow::anyhow!("cannot align {name}: {e}"),
+                setup::EstimateError::Exposure(e) => anyhow::anyhow!("cannot match the exposure of {name}: {e}"),
             })?;
             if let Some(a) = &found.alignment {
                 log.say(|| aligned(a));
@@ -223,4 +267,34 @@ pub(crate) fn output_format(path: &std::path::Path, given: Option<ImageFormatArg
         return Err(usage(&format!("--format does not match the extension of {}", path.display())));
     }
     Ok(format)
+}
+
+/// Two pictures of one size side by side, in the first one's pixel type.
+fn side_by_side(a: &image::DynamicImage, b: &image::DynamicImage) -> image::DynamicImage {
+    use image::DynamicImage as D;
+    fn join<P: image::Pixel>(a: &image::ImageBuffer<P, Vec<P::Subpixel>>, b: &image::ImageBuffer<P, Vec<P::Subpixel>>) -> image::ImageBuffer<P, Vec<P::Subpixel>> {
+        let mut out = image::ImageBuffer::new(a.width() + b.width(), a.height());
+        image::imageops::replace(&mut out, a, 0, 0);
+        image::imageops::replace(&mut out, b, i64::from(a.width()), 0);
+        out
+    }
+    match a {
+        D::ImageLuma8(x) => D::ImageLuma8(join(x, &b.to_luma8())),
+        D::ImageLumaA8(x) => D::ImageLumaA8(join(x, &b.to_luma_alpha8())),
+        D::ImageRgb8(x) => D::ImageRgb8(join(x, &b.to_rgb8())),
+        D::ImageRgba8(x) => D::ImageRgba8(join(x, &b.to_rgba8())),
+        D::ImageLuma16(x) => D::ImageLuma16(join(x, &b.to_luma16())),
+        D::ImageLumaA16(x) => D::ImageLumaA16(join(x, &b.to_luma_alpha16())),
+        D::ImageRgb16(x) => D::ImageRgb16(join(x, &b.to_rgb16())),
+        _ => D::ImageRgba16(join(&a.to_rgba16(), &b.to_rgba16())),
+    }
+}
+
+/// `job`'s mapping of a `width × height` picture with `circles`, its output checked against the
+/// still limits and the output format.
+fn checked_mapping(job: &setup::Job, circles: setup::Circles, (w, h): (u32, u32), pixel_bytes: u64, output: &std::path::Path, format: image::ImageFormat) -> anyhow::Result<Mapping> {
+    let mapping = job.mapping(&job.view, circles, w, h)?;
+    check_size("output", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
+    still::check_fits(output, format, mapping.view.width, mapping.view.height, pixel_bytes, ".png")?;
+    Ok(mapping)
 }
