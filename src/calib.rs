@@ -208,6 +208,46 @@ fn yaml(text: &str, camera: Option<&str>) -> Result<Parsed, String> {
     Ok(("OpenCV YAML", kannala_brandt(&k, &d)?, size))
 }
 
+/// A stereo pair's calibration: OpenCV `cv::fisheye::stereoCalibrate`'s file, `K1 D1` (left
+/// camera), `K2 D2` (right) and `R` (the right camera's frame from the left's: a point `X1`
+/// of the left camera is `R X1 + T` in the right's).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stereo {
+    /// The left camera.
+    pub left: Calibration,
+    /// The right camera.
+    pub right: Calibration,
+    /// `R` in our frame (y up): the right camera's direction of the left camera's direction
+    /// `d` is `rotation · d`.
+    pub rotation: glam::DMat3,
+}
+
+/// Reads a stereo calibration ([`Stereo`]); a missing field is named.
+pub fn load_stereo(path: &Path) -> Result<Stereo, CalibError> {
+    let content = |what: String| CalibError::Content { path: path.to_owned(), what };
+    let text = crate::read_text(path).map_err(|source| CalibError::Io { path: path.to_owned(), source })?;
+    let cleaned: String = text.lines().filter(|l| !l.starts_with("%YAML")).map(|l| format!("{l}\n")).collect();
+    check_yaml_size(&cleaned).map_err(content)?;
+    let docs = YamlLoader::load_from_str(&cleaned).map_err(|e| content(format!("not valid YAML: {e}")))?;
+    let doc = docs.first().ok_or_else(|| content("the file is empty".into()))?;
+    let size = size_of(num(&doc["image_width"]), num(&doc["image_height"]), "image_width, image_height").map_err(content)?;
+    let camera = |k: &str, d: &str| -> Result<Calibration, CalibError> {
+        let model = kannala_brandt(&matrix(&doc[k], k, 3, 3).map_err(content)?, &matrix(&doc[d], d, 4, 1).map_err(content)?).map_err(content)?;
+        check_model(&model).map_err(|e| content(format!("{k}, {d}: {e}")))?;
+        Ok(Calibration { path: path.to_owned(), format: "OpenCV stereo YAML", model, size, others: Vec::new() })
+    };
+    let r = matrix(&doc["R"], "R", 3, 3).map_err(content)?;
+    // Row-major in the file; the y-down frame's turned into ours: F R F, F = diag(1, -1, 1).
+    let cv = glam::DMat3::from_cols_array(&[r[0], r[3], r[6], r[1], r[4], r[7], r[2], r[5], r[8]]);
+    let f = glam::DMat3::from_diagonal(glam::DVec3::new(1.0, -1.0, 1.0));
+    let rotation = f * cv * f;
+    let off = (rotation * rotation.transpose() - glam::DMat3::IDENTITY).to_cols_array().iter().fold(0f64, |m, v| m.max(v.abs()));
+    if !(off < 1e-3 && (rotation.determinant() - 1.0).abs() < 1e-3) {
+        return Err(content("field 'R' is not a rotation".into()));
+    }
+    Ok(Stereo { left: camera("K1", "D1")?, right: camera("K2", "D2")?, rotation })
+}
+
 /// The most nodes a calibration file's YAML may hold with its aliases expanded (a camchain
 /// of several cameras holds a few hundred).
 const MAX_YAML_NODES: u64 = 100_000;

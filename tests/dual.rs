@@ -881,3 +881,71 @@ fn a_pair_of_files() {
     assert!(common::stderr(&o).contains("one size") && common::stderr(&o).contains("500x500") && common::stderr(&o).contains("400x500"), "{}", common::stderr(&o));
     assert!(!out.exists());
 }
+
+/// `correct --stereo`: two forward-looking lenses whose right camera is turned by a known
+/// rotation (no baseline, so that every point is "far"), with an OpenCV stereo calibration
+/// saying so: the right eye turned by `R` sees what the left eye sees, within a level of
+/// resampling; with `R` the identity it does not. One frame of both and two files give the same
+/// bytes; an odd `--size` is a usage error.
+#[test]
+fn stereo_eyes_look_the_same_way() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let circle = Circle::new(300.0, 300.0, 290.0);
+    // The right camera's turn, in our frame; OpenCV's R is F R F (F = diag(1, -1, 1)).
+    let r = defish::model::rotation(3f64.to_radians(), -2f64.to_radians(), 1.5f64.to_radians());
+    let left = defish::synth::render(600, 600, &circle, 180.0, &smooth, DVec3::ZERO);
+    let right = defish::synth::render(600, 600, &circle, 180.0, &|v: DVec3| smooth(r.transpose() * v), DVec3::ZERO);
+    let (lp, rp) = (d.join("left.png"), d.join("right.png"));
+    left.save(&lp).unwrap();
+    right.save(&rp).unwrap();
+    let f = glam::DMat3::from_diagonal(DVec3::new(1.0, -1.0, 1.0));
+    let cv = f * r * f;
+    let rows: Vec<String> = (0..3).flat_map(|i| (0..3).map(move |j| format!("{:e}", cv.row(i)[j]))).collect();
+    // The equidistant lens of the circle as Kannala-Brandt: f = R / (pi/2), k = 0, centres at integers.
+    let fpx = 290.0 / std::f64::consts::FRAC_PI_2;
+    let k = format!("!!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {fpx:e}, 0., 299.5, 0., {fpx:e}, 299.5, 0., 0., 1. ]");
+    let yaml = |rot: &str| format!("%YAML:1.0\nK1: {k}\nK2: {k}\nD1: [ 0., 0., 0., 0. ]\nD2: [ 0., 0., 0., 0. ]\nR: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {rot} ]\nT: [ -0.1, 0., 0. ]\n");
+    let (calib, flat) = (d.join("stereo.yml"), d.join("flat.yml"));
+    std::fs::write(&calib, yaml(&rows.join(", "))).unwrap();
+    std::fs::write(&flat, yaml("1., 0., 0., 0., 1., 0., 0., 0., 1.")).unwrap();
+    let run = |inputs: &[&std::path::Path], calib: &std::path::Path, out: &str| {
+        let out = d.join(out);
+        let mut args: Vec<&str> = vec!["correct", "--stereo"];
+        args.extend(inputs.iter().map(|p| common::p(p)));
+        args.extend(["-o", common::p(&out), "--calib", common::p(calib), "--size", "800x400"]);
+        let o = common::defish(&args);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        image::open(&out).unwrap().to_rgb8()
+    };
+    // The eyes against each other within 60° of the centre (clear of each lens's rim).
+    let eyes_differ = |img: &image::RgbImage| {
+        let (mut worst, mut sum, mut n) = (0u8, 0u64, 0u64);
+        for y in 67..333u32 {
+            for x in 67..333u32 {
+                let (a, b) = (img.get_pixel(x, y), img.get_pixel(x + 400, y));
+                for c in 0..3 {
+                    worst = worst.max(a[c].abs_diff(b[c]));
+                    sum += u64::from(a[c].abs_diff(b[c]));
+                    n += 1;
+                }
+            }
+        }
+        (worst, sum as f64 / n as f64)
+    };
+    let turned = run(&[&lp, &rp], &calib, "vr180.png");
+    let (worst, mean) = eyes_differ(&turned);
+    let (flat_worst, flat_mean) = eyes_differ(&run(&[&lp, &rp], &flat, "flat.png"));
+    eprintln!("stereo: the eyes differ by {mean:.3} levels on average, {worst} at most; with R the identity {flat_mean:.2}, {flat_worst}");
+    assert!(worst <= 1 && mean < 0.15, "{worst} {mean}");
+    assert!(flat_mean > 10.0 * mean.max(0.1), "{flat_mean}");
+    // One frame of both eyes gives the same bytes.
+    let frame = d.join("frame.png");
+    let mut both = image::RgbImage::new(1200, 600);
+    image::imageops::replace(&mut both, &left, 0, 0);
+    image::imageops::replace(&mut both, &right, 600, 0);
+    both.save(&frame).unwrap();
+    assert!(run(&[&frame], &calib, "one.png") == turned, "one frame as two files");
+    let o = common::defish(&["correct", "--stereo", common::p(&frame), "-o", common::p(&d.join("x.png")), "--calib", common::p(&calib), "--size", "801x400"]);
+    assert_eq!(o.status.code(), Some(2), "{}", common::stderr(&o));
+}

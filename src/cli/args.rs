@@ -319,11 +319,21 @@ pub(crate) struct DualArgs {
     /// sphere (latlong 360x180°).
     #[arg(long, conflicts_with = "circle", help_heading = "Dual fisheye")]
     pub(crate) dual: bool,
+    /// (correct) A VR180 frame: two lenses side by side looking the same way, the left eye's on
+    /// the left (or two files, left then right), out to the two eyes' 180° x 180° latlongs side
+    /// by side. --calib once takes OpenCV's fisheye stereoCalibrate file (K1 D1 K2 D2 R T),
+    /// whose R turns the right eye to look the same way as the left; --circles (or detection)
+    /// gives ideal lenses' circles (--fov, default 180).
+    #[arg(long, conflicts_with_all = ["circle", "dual"], help_heading = "Dual fisheye")]
+    pub(crate) stereo: bool,
+    /// With --stereo: the frame holds the right eye's picture on the left (Canon's dual fisheye).
+    #[arg(long, requires = "stereo", help_heading = "Dual fisheye")]
+    pub(crate) swap_eyes: bool,
     /// The two image circles, front (left) then back (right), in frame coordinates (with two
     /// files, each in its own file's); or a fusion2sphere parameter file (CENTER and RADIUS of
     /// each lens's own picture, for a pair of files). Without it (and without --calib), each is
     /// detected in its half.
-    #[arg(long, value_parser = parse_circles, value_name = "CX,CY,R:CX,CY,R|FILE", requires = "dual", conflicts_with = "calib", allow_hyphen_values = true, help_heading = "Dual fisheye")]
+    #[arg(long, value_parser = parse_circles, value_name = "CX,CY,R:CX,CY,R|FILE", conflicts_with = "calib", allow_hyphen_values = true, help_heading = "Dual fisheye")]
     pub(crate) circles: Option<(Circle, Circle)>,
     /// How the back lens is turned from exactly back to back: yaw, pitch, roll in degrees (as
     /// --yaw, --pitch, --roll).
@@ -368,6 +378,9 @@ impl DualArgs {
     /// [`DualArgs::with`] without the sampler.
     pub(crate) fn chain(&self, chain: &ChainArgs, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice, Dual)> {
         if !self.dual {
+            if self.circles.is_some() && !self.stereo {
+                return Err(usage("--circles gives a pair's two circles: with --dual or --stereo (one lens takes --circle)"));
+            }
             let (lens, view) = chain.choices(size)?;
             return Ok((lens, view, None));
         }

@@ -3,6 +3,9 @@
 use super::*;
 
 pub(crate) fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
+    if a.dual.stereo {
+        return stereo(cli, a, log);
+    }
     // Cheap checks first: the output's format, then the input's header against the device's
     // limit; decoding comes last.
     // `--dual FRONT BACK`: two files, one lens each (a GoPro Fusion pair), side by side.
@@ -270,7 +273,7 @@ pub(crate) fn output_format(path: &std::path::Path, given: Option<ImageFormatArg
 }
 
 /// Two pictures of one size side by side, in the first one's pixel type.
-fn side_by_side(a: &image::DynamicImage, b: &image::DynamicImage) -> image::DynamicImage {
+pub(crate) fn side_by_side(a: &image::DynamicImage, b: &image::DynamicImage) -> image::DynamicImage {
     use image::DynamicImage as D;
     fn join<P: image::Pixel>(a: &image::ImageBuffer<P, Vec<P::Subpixel>>, b: &image::ImageBuffer<P, Vec<P::Subpixel>>) -> image::ImageBuffer<P, Vec<P::Subpixel>> {
         let mut out = image::ImageBuffer::new(a.width() + b.width(), a.height());

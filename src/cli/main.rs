@@ -20,6 +20,7 @@ mod stream;
 mod bench;
 mod lens;
 mod profile;
+mod stereo;
 
 use args::*;
 use correct::*;
@@ -30,6 +31,7 @@ use stream::*;
 use bench::*;
 use lens::*;
 use profile::*;
+use stereo::*;
 
 /// A usage error found after parsing (options that do not go together): exit status 2, in
 /// clap's words and format.
