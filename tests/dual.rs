@@ -948,4 +948,7 @@ fn stereo_eyes_look_the_same_way() {
     assert!(run(&[&frame], &calib, "one.png") == turned, "one frame as two files");
     let o = common::defish(&["correct", "--stereo", common::p(&frame), "-o", common::p(&d.join("x.png")), "--calib", common::p(&calib), "--size", "801x400"]);
     assert_eq!(o.status.code(), Some(2), "{}", common::stderr(&o));
+    // Stills only: map and stream say so.
+    let o = common::defish(&["map", "--stereo", "-o", common::p(&d.join("x.tif")), "--source-size", "1200x600", "--calib", common::p(&calib)]);
+    assert!(o.status.code() == Some(2) && common::stderr(&o).contains("--stereo is for"), "{}", common::stderr(&o));
 }

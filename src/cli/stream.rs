@@ -3,6 +3,9 @@
 use super::*;
 
 pub(crate) fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
+    if a.dual.stereo {
+        return Err(usage("--stereo is for `defish correct` (stills) so far"));
+    }
     use defish::stream::{self, Input, Options, StreamError};
     use std::io::IsTerminal;
     let input = match a.format {
