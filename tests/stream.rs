@@ -847,3 +847,64 @@ fn deep_yuv_wide_kernels_stay_in_range() {
         assert!(off * 1000 <= got.len(), "{name}: {off} samples more than a level off");
     }
 }
+
+/// `defish video`: a clip with sound comes out corrected, every frame there, the sound copied;
+/// its first frame is `correct`'s of the input's first frame but for the encoder's loss (an odd
+/// default size loses its last row for 4:2:0; here the size is given); two
+/// clips are joined in order; clips of two sizes are refused naming both, and nothing is
+/// written.
+#[test]
+fn video_in_one_command() {
+    let Some(ff) = ffmpeg() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let still = d.join("in.png");
+    defish::synth::fisheye(W, H, &defish::geometry::Circle::new(161.5, 119.25, 112.5), 190.0).save(&still).unwrap();
+    let clip = |name: &str, size: &str| {
+        let path = d.join(name);
+        let o = run(ff, &["-v", "error", "-y", "-loop", "1", "-i", common::p(&still), "-f", "lavfi", "-i", "sine=frequency=440:duration=1", "-t", "1", "-r", "10", "-s", size, "-c:v", "libx264", "-crf", "10", "-pix_fmt", "yuv420p", "-c:a", "aac", "-shortest", common::p(&path)], &[]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        path
+    };
+    let (a, b) = (clip("a.mp4", "320x240"), clip("b.mp4", "320x240"));
+    let out = d.join("out.mp4");
+    let o = common::defish(&["video", common::p(&a), "-o", common::p(&out), "--circle", CIRCLE, "--fov", "190", "--size", "240x224"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let probe = |p: &std::path::Path| {
+        let o = run("ffprobe", &["-v", "error", "-count_frames", "-show_entries", "stream=codec_type,nb_read_frames,width,height", "-of", "csv=p=0", common::p(p)], &[]);
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let streams = probe(&out);
+    eprintln!("video: {}", streams.replace('\n', "; "));
+    assert!(streams.contains("video,") && streams.contains("audio"), "{streams}");
+    assert!(streams.lines().any(|l| l.starts_with("video") && l.ends_with(",10")), "10 frames: {streams}");
+    // The first frame against `correct` of the input's first frame.
+    let frame = |p: &std::path::Path, name: &str| {
+        let png = d.join(name);
+        let o = run(ff, &["-v", "error", "-y", "-i", common::p(p), "-frames:v", "1", common::p(&png)], &[]);
+        assert!(o.status.success());
+        png
+    };
+    let first_in = frame(&a, "first-in.png");
+    let want = d.join("want.png");
+    let o = common::defish(&["correct", common::p(&first_in), "-o", common::p(&want), "--circle", CIRCLE, "--fov", "190", "--size", "240x224"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let (x, y) = (image::open(frame(&out, "first-out.png")).unwrap().to_rgb8(), image::open(&want).unwrap().to_rgb8());
+    assert_eq!(x.dimensions(), y.dimensions());
+    let (xs, ys): (Vec<f64>, Vec<f64>) = x.as_raw().iter().zip(y.as_raw()).map(|(a, b)| (f64::from(*a), f64::from(*b))).unzip();
+    let score = psnr(&xs, &ys, &vec![true; xs.len()], 255.0);
+    eprintln!("video: first frame {score:.1} dB against correct's");
+    assert!(score >= 37.0, "{score:.1} dB (39.4 measured)");
+    // Two clips joined in order.
+    let joined = d.join("joined.mkv");
+    let o = common::defish(&["video", common::p(&a), common::p(&b), "-o", common::p(&joined), "--circle", CIRCLE, "--fov", "190"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(probe(&joined).lines().any(|l| l.starts_with("video") && l.ends_with(",20")), "{}", probe(&joined));
+    // Two sizes: refused, nothing written.
+    let c = clip("c.mp4", "160x120");
+    let bad = d.join("bad.mp4");
+    let o = common::defish(&["video", common::p(&a), common::p(&c), "-o", common::p(&bad), "--circle", CIRCLE]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(common::stderr(&o).contains("320x240") && common::stderr(&o).contains("160x120"), "{}", common::stderr(&o));
+    assert!(!bad.exists() && std::fs::read_dir(d).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().starts_with(".defish-video")));
+}

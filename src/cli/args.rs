@@ -33,6 +33,9 @@ pub(crate) enum Command {
     Detect(DetectArgs),
     /// Correct video frame by frame: raw frames or YUV4MPEG2 from stdin to stdout.
     Stream(StreamArgs),
+    /// Correct a video clip in one command: ffmpeg decodes, defish corrects, ffmpeg encodes, the
+    /// sound and subtitles copied.
+    Video(VideoArgs),
     /// Measure correction speed on generated frames (and ffmpeg's v360 with --compare).
     Bench(BenchArgs),
     /// Render a synthetic fisheye picture of a procedural scene with a known circle (demo and
@@ -127,6 +130,38 @@ pub(crate) struct StreamArgs {
     /// interpolated linearly between them and held before the first and after the last.
     #[arg(long, value_name = "FILE.csv")]
     pub(crate) view_path: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) chain: ChainArgs,
+    #[command(flatten)]
+    pub(crate) sampling: SamplingArgs,
+    #[command(flatten)]
+    pub(crate) dual: DualArgs,
+}
+
+#[derive(clap::Args)]
+#[command(after_help = "Examples:\n  \
+  defish video clip.mp4 -o latlong.mp4 --fov 190\n  \
+  defish video GH010123.MP4 GH020123.MP4 -o straight.mp4 --lens-profile ID --projection perspective\n  \
+  defish video dual.mp4 -o sphere.mp4 --dual --align")]
+pub(crate) struct VideoArgs {
+    /// The clips, joined in order (a camera's chapters); one size and frame rate.
+    #[arg(required = true, num_args = 1.., value_name = "INPUT")]
+    pub(crate) inputs: Vec<PathBuf>,
+    /// The output clip; its extension names the container (.mp4, .mov, .mkv).
+    #[arg(short, long)]
+    pub(crate) output: PathBuf,
+    /// Output frame size; default as for `correct --size`.
+    #[arg(long, value_parser = parse_size, value_name = "WxH")]
+    pub(crate) size: Option<(u32, u32)>,
+    /// The ffmpeg video encoder (default libx264 for 8-bit sources, libx265 for deeper ones).
+    #[arg(long, value_name = "NAME")]
+    pub(crate) encoder: Option<String>,
+    /// The encoder's constant rate factor (lower is better and larger).
+    #[arg(long, default_value_t = 18, value_parser = clap::value_parser!(u8).range(0..=51))]
+    pub(crate) crf: u8,
+    /// More encoder options, as ffmpeg takes them (`--encoder-args "-preset slow"`).
+    #[arg(long, value_name = "ARGS", allow_hyphen_values = true)]
+    pub(crate) encoder_args: Option<String>,
     #[command(flatten)]
     pub(crate) chain: ChainArgs,
     #[command(flatten)]

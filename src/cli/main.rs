@@ -21,6 +21,7 @@ mod bench;
 mod lens;
 mod profile;
 mod stereo;
+mod video;
 
 use args::*;
 use correct::*;
@@ -32,6 +33,7 @@ use bench::*;
 use lens::*;
 use profile::*;
 use stereo::*;
+use video::*;
 
 /// A usage error found after parsing (options that do not go together): exit status 2, in
 /// clap's words and format.
@@ -99,6 +101,7 @@ pub(crate) fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Map(a) => map(cli, a, &log),
         Command::Detect(a) => detect(a, &log),
         Command::Stream(a) => stream(cli, a, &log),
+        Command::Video(a) => video(cli, a, &log),
         Command::Bench(a) => bench(cli, a, &log),
         Command::Synth(a) => synth(a, &log),
         Command::Lens(LensCommand::Search(a)) => lens_search(a, &log),

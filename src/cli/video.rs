@@ -1,0 +1,216 @@
+//! `defish video IN... -o OUT`: a clip in one command. ffprobe reads the inputs, one ffmpeg
+//! decodes them to YUV4MPEG2 at the source's depth, the stream machinery corrects the frames in
+//! this process, and a second ffmpeg encodes them with the inputs' sound and subtitles copied,
+//! into a temporary file renamed over the output when everything succeeded.
+
+use std::io::IsTerminal;
+use std::process::{Child, Command, Stdio};
+
+use defish::stream::{self, Options};
+
+use super::*;
+
+/// What ffprobe says of an input's first video stream.
+#[derive(Debug, Clone, PartialEq)]
+struct Probe {
+    width: u32,
+    height: u32,
+    /// `r_frame_rate`, as ffprobe writes it (`30000/1001`).
+    rate: String,
+    /// Bits a sample (8 or 10 and more).
+    bits: u32,
+    /// Frames, where the container says (else from the duration).
+    frames: Option<u64>,
+    /// `color_primaries`, `color_transfer`, `color_space`, `color_range`, where known.
+    colour: [Option<String>; 4],
+}
+
+/// `tool` on PATH, or an error saying what to install.
+fn tool(name: &str) -> anyhow::Result<&str> {
+    match Command::new(name).arg("-version").stdout(Stdio::null()).stderr(Stdio::null()).status() {
+        Ok(s) if s.success() => Ok(name),
+        _ => anyhow::bail!("`defish video` runs {name}, which is not on PATH: install ffmpeg (it brings ffprobe), for example `apt-get install ffmpeg`"),
+    }
+}
+
+fn probe(ffprobe: &str, input: &std::path::Path) -> anyhow::Result<Probe> {
+    let out = Command::new(ffprobe)
+        .args(["-v", "error", "-select_streams", "v:0", "-count_packets", "-show_entries"])
+        .arg("stream=width,height,r_frame_rate,pix_fmt,bits_per_raw_sample,nb_frames,nb_read_packets,color_primaries,color_transfer,color_space,color_range")
+        .args(["-of", "json"])
+        .arg(input)
+        .output()?;
+    if !out.status.success() {
+        anyhow::bail!("ffprobe cannot read {}: {}", input.display(), String::from_utf8_lossy(&out.stderr).trim());
+    }
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+    let s = &v["streams"][0];
+    let num = |k: &str| s[k].as_u64().or_else(|| s[k].as_str().and_then(|t| t.parse().ok()));
+    let (Some(width), Some(height)) = (num("width"), num("height")) else {
+        anyhow::bail!("{} has no video stream", input.display());
+    };
+    let pix_fmt = s["pix_fmt"].as_str().unwrap_or("");
+    let deep = pix_fmt.contains("10") || pix_fmt.contains("12") || pix_fmt.contains("16");
+    let bits = num("bits_per_raw_sample").map_or(if deep { 10 } else { 8 }, |b| b as u32).max(if deep { 10 } else { 8 });
+    let text = |k: &str| s[k].as_str().filter(|t| !t.is_empty() && *t != "unknown").map(str::to_owned);
+    Ok(Probe {
+        width: width as u32,
+        height: height as u32,
+        rate: s["r_frame_rate"].as_str().unwrap_or("0/0").to_owned(),
+        bits,
+        frames: num("nb_frames").or_else(|| num("nb_read_packets")),
+        colour: [text("color_primaries"), text("color_transfer"), text("color_space"), text("color_range")],
+    })
+}
+
+/// The inputs as ffmpeg takes them: one file, or several joined in order by the concat
+/// demuxer (a list in `dir`).
+fn input_args(inputs: &[PathBuf], dir: &std::path::Path) -> anyhow::Result<Vec<std::ffi::OsString>> {
+    if let [one] = inputs {
+        return Ok(vec!["-i".into(), one.into()]);
+    }
+    let list = dir.join("inputs.txt");
+    let mut text = String::new();
+    for p in inputs {
+        let abs = std::fs::canonicalize(p).map_err(|e| anyhow::anyhow!("cannot open input {}: {e}", p.display()))?;
+        text.push_str(&format!("file '{}'\n", abs.display().to_string().replace('\'', "'\\''")));
+    }
+    std::fs::write(&list, text)?;
+    Ok(vec!["-f".into(), "concat".into(), "-safe".into(), "0".into(), "-i".into(), list.into()])
+}
+
+/// Ends the children that are still running.
+fn end(children: &mut [&mut Child]) {
+    for c in children {
+        let _ = c.kill();
+        let _ = c.wait();
+    }
+}
+
+pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
+    let (ffmpeg, ffprobe) = (tool("ffmpeg")?, tool("ffprobe")?);
+    for input in &a.inputs {
+        if std::fs::canonicalize(input).ok().is_some_and(|p| std::fs::canonicalize(&a.output).ok() == Some(p)) {
+            return Err(usage(&format!("-o {} is an input: the output is written beside it, never over it", a.output.display())));
+        }
+    }
+    let probes: Vec<Probe> = a.inputs.iter().map(|p| probe(ffprobe, p)).collect::<anyhow::Result<_>>()?;
+    let first = &probes[0];
+    for (p, path) in probes.iter().zip(&a.inputs).skip(1) {
+        if (p.width, p.height, &p.rate) != (first.width, first.height, &first.rate) {
+            anyhow::bail!(
+                "the inputs are joined in order, so they are one size and rate: {} is {}x{} at {}, {} is {}x{} at {}",
+                a.inputs[0].display(),
+                first.width,
+                first.height,
+                first.rate,
+                path.display(),
+                p.width,
+                p.height,
+                p.rate
+            );
+        }
+    }
+    let deep = first.bits > 8;
+    let frames: Option<u64> = probes.iter().map(|p| p.frames).sum();
+    log.say(|| format!("{} input{}: {}x{} at {} fps, {} bits, {} frames", a.inputs.len(), if a.inputs.len() == 1 { "" } else { "s" }, first.width, first.height, first.rate, first.bits, frames.map_or("?".into(), |f| f.to_string())));
+
+    if let Some((w, h)) = a.size.filter(|(w, h)| w % 2 != 0 || h % 2 != 0) {
+        return Err(usage(&format!("--size {w}x{h}: the video's 4:2:0 encoding takes even sides")));
+    }
+    if a.dual.stereo {
+        return Err(usage("--stereo is for `defish correct` (stills) so far"));
+    }
+    let (lens, view, sampling, dual) = a.dual.with(&a.chain, &a.sampling, a.size)?;
+    say_lens(log, &lens);
+    let opts = Options { job: setup::Job { lens, view, circle: a.chain.circle, dual }, interp: sampling, view_path: None };
+    let remapper = open_gpu(cli, log)?;
+
+    // The output: a temporary file beside it, renamed when the encoder has finished.
+    let out_dir = match a.output.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    let ext = a.output.extension().map(|e| e.to_string_lossy().to_lowercase()).unwrap_or_default();
+    let temp = tempfile::Builder::new().prefix(".defish-video-").suffix(&format!(".{ext}")).tempfile_in(&out_dir)
+        .map_err(|e| anyhow::anyhow!("cannot write beside {}: {e}", a.output.display()))?;
+    defish::interrupt::critical().register(temp.path());
+    let work = tempfile::tempdir()?;
+    let inputs = input_args(&a.inputs, work.path())?;
+
+    let mut decode = Command::new(ffmpeg);
+    decode.args(["-v", "error", "-nostdin"]).args(&inputs);
+    decode.args(["-map", "0:v:0", "-f", "yuv4mpegpipe", "-strict", "-1", "-pix_fmt", if deep { "yuv420p10le" } else { "yuv420p" }, "-"]);
+    let encoder = a.encoder.clone().unwrap_or_else(|| if deep { "libx265".into() } else { "libx264".into() });
+    let mut encode = Command::new(ffmpeg);
+    encode.args(["-v", "error", "-nostdin", "-y", "-f", "yuv4mpegpipe", "-i", "-"]).args(&inputs);
+    // The video from defish; sound and subtitles (mov_text in MP4 and MOV) and the container's
+    // metadata (creation time) from the inputs.
+    encode.args(["-map", "0:v:0", "-map", "1:a?", "-map", "1:s?", "-map_metadata", "1", "-c:a", "copy"]);
+    encode.args(["-c:s", if matches!(ext.as_str(), "mp4" | "mov" | "m4v") { "mov_text" } else { "copy" }]);
+    // 4:2:0 encoders take even sides: an odd default size loses its last column or row.
+    encode.args(["-vf", "crop=trunc(iw/2)*2:trunc(ih/2)*2:0:0"]);
+    encode.args(["-c:v", &encoder, "-crf", &a.crf.to_string(), "-pix_fmt", if deep { "yuv420p10le" } else { "yuv420p" }]);
+    for (flag, value) in ["-color_primaries", "-color_trc", "-colorspace", "-color_range"].iter().zip(&first.colour) {
+        if let Some(v) = value {
+            encode.args([flag, v.as_str()]);
+        }
+    }
+    if let Some(extra) = &a.encoder_args {
+        encode.args(extra.split_whitespace());
+    }
+    encode.arg(temp.path());
+    log.say(|| format!("decoder: {decode:?}"));
+    log.say(|| format!("encoder: {encode:?}"));
+    let mut dec = decode.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn()?;
+    let mut enc = match encode.stdin(Stdio::piped()).stderr(Stdio::piped()).spawn() {
+        Ok(c) => c,
+        Err(e) => {
+            end(&mut [&mut dec]);
+            return Err(e.into());
+        }
+    };
+    let (Some(reader), Some(writer)) = (dec.stdout.take(), enc.stdin.take()) else { unreachable!("both piped") };
+    let bar = if std::io::stderr().is_terminal() {
+        let bar = frames.map_or_else(indicatif::ProgressBar::no_length, indicatif::ProgressBar::new);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames, {per_sec}, {eta} left").expect("a valid template"),
+        );
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let result = stream::run(&remapper, stream::Input::Y4m, &opts, reader, writer, |done, _| bar.set_position(done));
+    bar.finish_and_clear();
+    let stderr_of = |c: &mut Child| {
+        let mut s = String::new();
+        if let Some(mut e) = c.stderr.take() {
+            let _ = std::io::Read::read_to_string(&mut e, &mut s);
+        }
+        s
+    };
+    let report = match result {
+        Ok(r) => r,
+        Err(e) => {
+            let (d, n) = (stderr_of(&mut dec), stderr_of(&mut enc));
+            end(&mut [&mut dec, &mut enc]);
+            defish::interrupt::critical().forget(temp.path());
+            anyhow::bail!("{e}{}{}", if d.trim().is_empty() { String::new() } else { format!("; the decoder said: {}", d.trim()) }, if n.trim().is_empty() { String::new() } else { format!("; the encoder said: {}", n.trim()) });
+        }
+    };
+    let dec_ok = dec.wait()?.success();
+    let enc_status = enc.wait()?;
+    if !dec_ok || !enc_status.success() {
+        let (d, n) = (stderr_of(&mut dec), stderr_of(&mut enc));
+        defish::interrupt::critical().forget(temp.path());
+        anyhow::bail!("ffmpeg failed ({}): {}{}", if dec_ok { "the encoder" } else { "the decoder" }, d.trim(), n.trim());
+    }
+    {
+        let mut c = defish::interrupt::critical();
+        let path = temp.path().to_owned();
+        temp.persist(&a.output).map_err(|e| anyhow::anyhow!("cannot write {}: {}", a.output.display(), e.error))?;
+        c.forget(&path);
+    }
+    log.say(|| format!("wrote {}: {} frames {}x{} -> {}x{} in {:.2} s ({:.1} frames/s)", a.output.display(), report.frames, report.in_size.0, report.in_size.1, report.out_size.0, report.out_size.1, report.seconds, report.frames as f64 / report.seconds.max(1e-9)));
+    Ok(())
+}
