@@ -37,6 +37,7 @@ pub mod profiles;
 pub mod raster;
 pub mod reference;
 pub mod setup;
+pub mod spherical;
 pub mod still;
 pub mod stream;
 pub mod synth;

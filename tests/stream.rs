@@ -849,6 +849,7 @@ fn deep_yuv_wide_kernels_stay_in_range() {
 }
 
 /// `defish video`: a clip with sound comes out corrected, every frame there, the sound copied;
+/// a dual frame's sphere carries the spherical-video metadata players read (V2 and V1);
 /// its first frame is `correct`'s of the input's first frame but for the encoder's loss (an odd
 /// default size loses its last row for 4:2:0; here the size is given); two
 /// clips are joined in order; clips of two sizes are refused naming both, and nothing is
@@ -877,7 +878,7 @@ fn video_in_one_command() {
     let streams = probe(&out);
     eprintln!("video: {}", streams.replace('\n', "; "));
     assert!(streams.contains("video,") && streams.contains("audio"), "{streams}");
-    assert!(streams.lines().any(|l| l.starts_with("video") && l.ends_with(",10")), "10 frames: {streams}");
+    assert!(streams.lines().any(|l| l.starts_with("video") && l.split(',').nth(3) == Some("10")), "10 frames: {streams}");
     // The first frame against `correct` of the input's first frame.
     let frame = |p: &std::path::Path, name: &str| {
         let png = d.join(name);
@@ -899,7 +900,26 @@ fn video_in_one_command() {
     let joined = d.join("joined.mkv");
     let o = common::defish(&["video", common::p(&a), common::p(&b), "-o", common::p(&joined), "--circle", CIRCLE, "--fov", "190"]);
     assert!(o.status.success(), "{}", common::stderr(&o));
-    assert!(probe(&joined).lines().any(|l| l.starts_with("video") && l.ends_with(",20")), "{}", probe(&joined));
+    assert!(probe(&joined).lines().any(|l| l.starts_with("video") && l.split(',').nth(3) == Some("20")), "{}", probe(&joined));
+    // A dual frame into the whole sphere is marked as a spherical video: V2's boxes (ffprobe
+    // reads them as side data) and V1's XML; every frame still decodes.
+    let dual_still = d.join("dual.png");
+    let circles = (defish::geometry::Circle::new(160.0, 160.0, 158.0), defish::geometry::Circle::new(480.0, 160.0, 158.0));
+    defish::synth::render_dual(640, 320, (&circles.0, &circles.1), 190.0, glam::DMat3::IDENTITY, &defish::synth::scene, glam::DVec3::ZERO).save(&dual_still).unwrap();
+    let dual_clip = d.join("dual.mp4");
+    let o = run(ff, &["-v", "error", "-y", "-loop", "1", "-i", common::p(&dual_still), "-t", "1", "-r", "10", "-c:v", "libx264", "-crf", "10", "-pix_fmt", "yuv420p", common::p(&dual_clip)], &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let sphere = d.join("sphere.mp4");
+    let o = common::defish(&["video", common::p(&dual_clip), "-o", common::p(&sphere), "--dual", "--circles", "160,160,158:480,160,158"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let side = run("ffprobe", &["-v", "error", "-show_entries", "stream_side_data", "-of", "json", common::p(&sphere)], &[]);
+    let side = String::from_utf8_lossy(&side.stdout);
+    assert!(side.contains("\"Spherical Mapping\"") && side.contains("\"equirectangular\"") && side.contains("\"Stereo 3D\""), "{side}");
+    assert!(String::from_utf8_lossy(&std::fs::read(&sphere).unwrap()).contains("<GSpherical:ProjectionType>equirectangular</GSpherical:ProjectionType>"));
+    assert!(probe(&sphere).lines().any(|l| l.starts_with("video") && l.split(',').nth(3) == Some("10")), "{}", probe(&sphere));
+    // Not the whole sphere: not marked.
+    let side = run("ffprobe", &["-v", "error", "-show_entries", "stream_side_data", "-of", "json", common::p(&out)], &[]);
+    assert!(!String::from_utf8_lossy(&side.stdout).contains("Spherical"));
     // Two sizes: refused, nothing written.
     let c = clip("c.mp4", "160x120");
     let bad = d.join("bad.mp4");

@@ -205,6 +205,20 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
         defish::interrupt::critical().forget(temp.path());
         anyhow::bail!("ffmpeg failed ({}): {}{}", if dec_ok { "the encoder" } else { "the decoder" }, d.trim(), n.trim());
     }
+    // A latlong of the whole sphere is marked as a spherical video, as players look for it.
+    let view = &opts.job.view;
+    let sphere = view.projection == defish::model::Projection::Latlong
+        && (view.hfov_deg == Some(360.0) || (view.hfov_deg.is_none() && opts.job.dual.is_some()))
+        && view.vfov_deg.is_none_or(|v| v == 180.0);
+    if sphere {
+        match ext.as_str() {
+            "mp4" | "mov" | "m4v" => match defish::spherical::mark_equirectangular(temp.path()) {
+                Ok(()) => log.say(|| "marked as a 360° equirectangular video (Spherical Video V1 and V2)".into()),
+                Err(e) => say!("warning: {e}"),
+            },
+            _ => say!("warning: {} is not MP4 or MOV: the 360° metadata is not written", a.output.display()),
+        }
+    }
     {
         let mut c = defish::interrupt::critical();
         let path = temp.path().to_owned();

@@ -1,0 +1,137 @@
+//! Spherical video metadata in an MP4 or MOV file, so that players show an equirectangular 360°
+//! output as a sphere: Google's Spherical Video V2 (`st3d` mono and `sv3d` with `proj` /
+//! `equi`, in the video track's sample entry) and V1 (a `uuid` box of `GSpherical` XML in the
+//! video track). The boxes go into the `moov` box, which must be the file's last top-level box
+//! (ffmpeg's default), so that no sample moves.
+
+use std::fs::OpenOptions;
+use std::io::{Read, Seek, SeekFrom, Write};
+use std::path::Path;
+
+/// V1's box type: `uuid` with this user type.
+const V1_UUID: [u8; 16] = [0xff, 0xcc, 0x82, 0x63, 0xf8, 0x55, 0x4a, 0x93, 0x88, 0x14, 0x58, 0x7a, 0x02, 0x52, 0x1f, 0xdd];
+
+/// V1's XML for a monoscopic equirectangular video.
+const V1_XML: &str = "<?xml version=\"1.0\"?><rdf:SphericalVideo xmlns:rdf=\"http://www.w3.org/1999/02/22-rdf-syntax-ns#\" xmlns:GSpherical=\"http://ns.google.com/videos/1.0/spherical/\"><GSpherical:Spherical>true</GSpherical:Spherical><GSpherical:Stitched>true</GSpherical:Stitched><GSpherical:StitchingSoftware>defish</GSpherical:StitchingSoftware><GSpherical:ProjectionType>equirectangular</GSpherical:ProjectionType></rdf:SphericalVideo>";
+
+fn boxed(kind: &[u8; 4], payload: &[u8]) -> Vec<u8> {
+    let mut b = ((payload.len() + 8) as u32).to_be_bytes().to_vec();
+    b.extend(kind);
+    b.extend(payload);
+    b
+}
+
+/// A full box (version 0, flags 0).
+fn full(kind: &[u8; 4], payload: &[u8]) -> Vec<u8> {
+    boxed(kind, &[&[0u8; 4][..], payload].concat())
+}
+
+/// V2's boxes for the sample entry: `st3d` (mono) and `sv3d` (`svhd`, `proj` with `prhd` no
+/// pose and `equi` the whole sphere).
+fn v2_boxes() -> Vec<u8> {
+    let st3d = full(b"st3d", &[0]);
+    let svhd = full(b"svhd", b"defish\0");
+    let prhd = full(b"prhd", &[0u8; 12]);
+    let equi = full(b"equi", &[0u8; 16]);
+    let proj = boxed(b"proj", &[prhd, equi].concat());
+    let sv3d = boxed(b"sv3d", &[svhd, proj].concat());
+    [st3d, sv3d].concat()
+}
+
+/// The boxes of `buf[start..end]`: type, start, size.
+fn children(buf: &[u8], start: usize, end: usize) -> Result<Vec<([u8; 4], usize, usize)>, String> {
+    let mut out = Vec::new();
+    let mut at = start;
+    while at + 8 <= end {
+        let size = u32::from_be_bytes(buf[at..at + 4].try_into().expect("four bytes")) as usize;
+        let kind: [u8; 4] = buf[at + 4..at + 8].try_into().expect("four bytes");
+        if size < 8 || at + size > end {
+            return Err(format!("a box '{}' runs past its parent", String::from_utf8_lossy(&kind)));
+        }
+        out.push((kind, at, size));
+        at += size;
+    }
+    Ok(out)
+}
+
+fn child(buf: &[u8], parent: (usize, usize), kind: &[u8; 4], skip: usize) -> Result<(usize, usize), String> {
+    children(buf, parent.0 + 8 + skip, parent.0 + parent.1)?
+        .into_iter()
+        .find(|c| &c.0 == kind)
+        .map(|c| (c.1, c.2))
+        .ok_or_else(|| format!("no '{}' box", String::from_utf8_lossy(kind)))
+}
+
+/// Inserts `bytes` at `at` of `buf`, growing each box of `ancestors` (their starts) by its length.
+fn insert(buf: &mut Vec<u8>, at: usize, bytes: &[u8], ancestors: &[usize]) {
+    buf.splice(at..at, bytes.iter().copied());
+    for &a in ancestors {
+        let size = u32::from_be_bytes(buf[a..a + 4].try_into().expect("four bytes")) + bytes.len() as u32;
+        buf[a..a + 4].copy_from_slice(&size.to_be_bytes());
+    }
+}
+
+/// Writes V1 and V2 equirectangular metadata into `path`'s video track (see the module's note).
+pub fn mark_equirectangular(path: &Path) -> Result<(), String> {
+    let err = |e: std::io::Error| format!("{}: {e}", path.display());
+    let mut f = OpenOptions::new().read(true).write(true).open(path).map_err(err)?;
+    let len = f.metadata().map_err(err)?.len();
+    // The top-level boxes, by their headers.
+    let (mut at, mut moov) = (0u64, None);
+    while at + 8 <= len {
+        let mut head = [0u8; 16];
+        f.seek(SeekFrom::Start(at)).map_err(err)?;
+        f.read_exact(&mut head[..8]).map_err(err)?;
+        let mut size = u64::from(u32::from_be_bytes(head[..4].try_into().expect("four bytes")));
+        if size == 1 {
+            f.read_exact(&mut head[8..]).map_err(err)?;
+            size = u64::from_be_bytes(head[8..].try_into().expect("eight bytes"));
+        } else if size == 0 {
+            size = len - at;
+        }
+        if size < 8 {
+            return Err(format!("{}: a top-level box of size {size}", path.display()));
+        }
+        if &head[4..8] == b"moov" {
+            moov = Some((at, size));
+        }
+        at += size;
+    }
+    let Some((start, size)) = moov else { return Err(format!("{}: no 'moov' box", path.display())) };
+    if start + size != len {
+        return Err(format!("{}: its 'moov' box is not the file's last (a fast-start file), so the spherical metadata is not written", path.display()));
+    }
+    let mut buf = vec![0u8; size as usize];
+    f.seek(SeekFrom::Start(start)).map_err(err)?;
+    f.read_exact(&mut buf).map_err(err)?;
+    if u32::from_be_bytes(buf[..4].try_into().expect("four bytes")) == 1 {
+        return Err(format!("{}: a 64-bit 'moov' box", path.display()));
+    }
+    let moov = (0usize, buf.len());
+    let name = |e: String| format!("{}: {e}", path.display());
+    // The video track: its handler is 'vide'.
+    let traks = children(&buf, 8, buf.len()).map_err(name)?.into_iter().filter(|c| &c.0 == b"trak");
+    let mut video = None;
+    for (_, t, ts) in traks {
+        let mdia = child(&buf, (t, ts), b"mdia", 0).map_err(name)?;
+        let hdlr = child(&buf, mdia, b"hdlr", 0).map_err(name)?;
+        if buf.get(hdlr.0 + 16..hdlr.0 + 20) == Some(b"vide") {
+            video = Some(((t, ts), mdia));
+            break;
+        }
+    }
+    let Some((trak, mdia)) = video else { return Err(format!("{}: no video track", path.display())) };
+    let minf = child(&buf, mdia, b"minf", 0).map_err(name)?;
+    let stbl = child(&buf, minf, b"stbl", 0).map_err(name)?;
+    let stsd = child(&buf, stbl, b"stsd", 0).map_err(name)?;
+    // stsd: a full box with an entry count, then the sample entries.
+    let entry = children(&buf, stsd.0 + 16, stsd.0 + stsd.1).map_err(name)?.into_iter().next().ok_or_else(|| name("no sample entry".into()))?;
+    // V2 at the end of the sample entry, then V1 at the end of the track.
+    insert(&mut buf, entry.1 + entry.2, &v2_boxes(), &[moov.0, trak.0, mdia.0, minf.0, stbl.0, stsd.0, entry.1]);
+    let trak_end = trak.0 + u32::from_be_bytes(buf[trak.0..trak.0 + 4].try_into().expect("four bytes")) as usize;
+    let v1 = boxed(b"uuid", &[&V1_UUID[..], V1_XML.as_bytes()].concat());
+    insert(&mut buf, trak_end, &v1, &[moov.0, trak.0]);
+    f.seek(SeekFrom::Start(start)).map_err(err)?;
+    f.write_all(&buf).map_err(err)?;
+    f.sync_all().map_err(err)
+}
