@@ -393,3 +393,53 @@ fn tiles_give_the_untiled_picture() {
         assert_eq!(differ, 0, "{name} {:?} {sampling:?}: {differ} bytes differ", view.projection);
     }
 }
+
+/// `--shard I/N`: four shards side by side, each given the inputs in another order, do every
+/// input exactly once between them (the list is sorted first); a shard out of range and
+/// `--shard` without a batch are usage errors.
+#[test]
+fn shards_share_a_batch() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let img = defish::synth::fisheye(120, 90, &defish::geometry::Circle::new(60.0, 45.0, 44.0), 180.0);
+    let inputs: Vec<std::path::PathBuf> = (0..9).map(|k| d.join(format!("in{k}.png"))).collect();
+    for p in &inputs {
+        img.save(p).unwrap();
+    }
+    let children: Vec<_> = (0..4)
+        .map(|i| {
+            let out = d.join(format!("shard{i}"));
+            std::fs::create_dir(&out).unwrap();
+            let mut order: Vec<&str> = inputs.iter().map(|p| p.to_str().unwrap()).collect();
+            order.rotate_left(i * 2);
+            if i % 2 == 1 {
+                order.reverse();
+            }
+            let shard = format!("{i}/4");
+            let mut args = vec!["correct"];
+            args.extend(order);
+            args.extend(["-o", out.to_str().unwrap(), "--circle", "60,45,44", "--shard", &shard]);
+            std::process::Command::new(common::bin()).args(&args).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().unwrap()
+        })
+        .collect();
+    for c in children {
+        let o = c.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let mut done: Vec<String> = Vec::new();
+    for i in 0..4 {
+        let names: Vec<String> = std::fs::read_dir(d.join(format!("shard{i}"))).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        assert!(names.len() == 2 || names.len() == 3, "shard {i}: {names:?}");
+        done.extend(names);
+    }
+    done.sort();
+    let want: Vec<String> = (0..9).map(|k| format!("in{k}.png")).collect();
+    assert_eq!(done, want, "every input once");
+    let out = d.join("shard0");
+    for bad in ["4/4", "1/0", "x"] {
+        let o = common::defish(&["correct", inputs[0].to_str().unwrap(), inputs[1].to_str().unwrap(), "-o", out.to_str().unwrap(), "--shard", bad]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+    }
+    let o = common::defish(&["correct", inputs[0].to_str().unwrap(), "-o", d.join("one.png").to_str().unwrap(), "--shard", "0/2"]);
+    assert_eq!(o.status.code(), Some(2));
+}

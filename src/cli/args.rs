@@ -581,6 +581,12 @@ pub(crate) struct CorrectArgs {
     /// camera).
     #[arg(long, conflicts_with_all = ["circle", "calib", "dual"])]
     pub(crate) same_circle: bool,
+    /// In a batch, only this machine's share of the inputs: I/N takes every N-th input of the
+    /// sorted list from the I-th (I from 0 to N-1), so that N machines (a Kubernetes Indexed
+    /// Job's JOB_COMPLETION_INDEX, an AWS Batch array job's AWS_BATCH_JOB_ARRAY_INDEX) share a
+    /// folder of pictures, each doing its own.
+    #[arg(long, value_parser = parse_shard, value_name = "I/N")]
+    pub(crate) shard: Option<(usize, usize)>,
     /// The output's format, for `-o -` (else the extension's).
     #[arg(long, value_enum)]
     pub(crate) format: Option<ImageFormatArg>,
@@ -636,6 +642,16 @@ pub(crate) enum CubeLayout {
     /// Six down.
     #[value(name = "1x6")]
     C1x6,
+}
+
+/// `--shard I/N`: I in 0..N.
+pub(crate) fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (i, n) = s.split_once('/').ok_or_else(|| format!("'{s}' is not I/N (this shard of N, from 0)"))?;
+    let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| format!("'{i}' is not a shard number"))?, n.trim().parse().map_err(|_| format!("'{n}' is not a number of shards"))?);
+    if n == 0 || i >= n {
+        return Err(format!("shard {i} of {n}: I runs from 0 to N-1"));
+    }
+    Ok((i, n))
 }
 
 /// A positive finite number.

@@ -20,6 +20,9 @@ pub(crate) fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<(
     if folder && a.format.is_some() {
         return Err(usage("in a folder each output keeps its input's format; --format is for -o -"));
     }
+    if a.shard.is_some() && !folder {
+        return Err(usage("--shard shares a batch's inputs: several inputs, or -o naming a folder"));
+    }
     if !pair && a.inputs.len() > 1 && !a.output.is_dir() {
         return Err(usage(&format!("several inputs are written into a folder, and {} is not one (make it first)", a.output.display())));
     }
@@ -53,7 +56,14 @@ pub(crate) fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<(
         let done = job.render(&remapper, read)?;
         return job.write(done);
     }
-    batch(&job, &remapper, &a.inputs, &a.output)
+    match a.shard {
+        None => batch(&job, &remapper, &a.inputs, &a.output),
+        Some((i, n)) => {
+            let mine = shard(&a.inputs, i, n);
+            log.say(|| format!("shard {i}/{n}: {} of {} inputs", mine.len(), a.inputs.len()));
+            batch(&job, &remapper, &mine, &a.output)
+        }
+    }
 }
 
 /// A dual-fisheye lens's default field of view (geometry.md §11).
@@ -300,4 +310,13 @@ fn checked_mapping(job: &setup::Job, circles: setup::Circles, (w, h): (u32, u32)
     check_size("output", mapping.view.width, mapping.view.height, MAX_STILL_SIDE)?;
     still::check_fits(output, format, mapping.view.width, mapping.view.height, pixel_bytes, ".png")?;
     Ok(mapping)
+}
+
+/// Shard `i` of `n` of `inputs`: every `n`-th of the list sorted by path, from the `i`-th (the
+/// same on every machine whatever order the shell listed them in).
+pub(crate) fn shard(inputs: &[PathBuf], i: usize, n: usize) -> Vec<PathBuf> {
+    let mut sorted = inputs.to_vec();
+    sorted.sort();
+    sorted.dedup();
+    sorted.into_iter().skip(i).step_by(n).collect()
 }
