@@ -17,8 +17,8 @@ ENC=(-c:v libx264 -crf 18 -pix_fmt yuv420p)
 t() { local s e; s=$(date +%s.%N); "$@" >/dev/null 2>&1; e=$(date +%s.%N); echo "$e - $s" | bc; }
 for run in $(seq "$RUNS"); do
     ff=$(t ffmpeg -v error -y -i "$D/clip.mp4" -vf "v360=fisheye:e:ih_fov=190:iv_fov=190:h_fov=190:v_fov=180:w=1352:h=1280" "${ENC[@]}" -c:a copy "$D/ff.mp4")
-    dv=$(t "$DEFISH" video "$D/clip.mp4" -o "$D/defish.mp4" --circle 640,640,640 --fov 190)
-    pipe=$(t sh -c "ffmpeg -v error -i '$D/clip.mp4' -f yuv4mpegpipe - | '$DEFISH' stream --format y4m --circle 640,640,640 --fov 190 | ffmpeg -v error -y -f yuv4mpegpipe -i - ${ENC[*]} '$D/pipe.mp4'")
+    dv=$(t "$DEFISH" video "$D/clip.mp4" -o "$D/defish.mp4" --circle 640,640,640 --fov 190 --size 1352x1280)
+    pipe=$(t sh -c "ffmpeg -v error -i '$D/clip.mp4' -f yuv4mpegpipe - | '$DEFISH' stream --format y4m --circle 640,640,640 --fov 190 --out-size 1352x1280 | ffmpeg -v error -y -f yuv4mpegpipe -i - ${ENC[*]} '$D/pipe.mp4'")
     echo "run $run: ffmpeg v360 $ff s, defish video $dv s ($(echo "scale=2; $ff / $dv" | bc)x ffmpeg's speed), pipe $pipe s ($(echo "scale=2; $ff / $pipe" | bc)x)"
 done
 echo "frames: $(ffprobe -v error -count_frames -show_entries stream=nb_read_frames -select_streams v:0 -of csv=p=0 "$D/defish.mp4") (defish), $(ffprobe -v error -count_frames -show_entries stream=nb_read_frames -select_streams v:0 -of csv=p=0 "$D/ff.mp4") (ffmpeg)"
