@@ -928,3 +928,50 @@ fn video_in_one_command() {
     assert!(common::stderr(&o).contains("320x240") && common::stderr(&o).contains("160x120"), "{}", common::stderr(&o));
     assert!(!bad.exists() && std::fs::read_dir(d).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().starts_with(".defish-video")));
 }
+
+/// A 10-bit HLG clip with stereo sound through `defish video` into a perspective view: the
+/// sound bit for bit (ffmpeg's md5 of the audio stream), the frame count and rate, the colour
+/// tags and 10 bits kept, and frame 5 `correct`'s of the input's frame 5 but for the encoder
+/// (43.9 dB at 16 bits measured; bar 42).
+#[test]
+fn video_keeps_ten_bit_hlg_and_its_sound() {
+    let Some(ff) = ffmpeg() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let still = d.join("in.png");
+    defish::synth::fisheye(W, H, &defish::geometry::Circle::new(161.5, 119.25, 112.5), 190.0).save(&still).unwrap();
+    let clip = d.join("hlg.mp4");
+    let o = run(ff, &["-v", "error", "-y", "-loop", "1", "-i", common::p(&still), "-f", "lavfi", "-i", "sine=frequency=440:duration=1", "-f", "lavfi", "-i", "sine=frequency=660:duration=1",
+        "-filter_complex", "[1:a][2:a]amerge=inputs=2[a]", "-map", "0:v", "-map", "[a]", "-t", "1", "-r", "10", "-c:v", "libx265", "-x265-params", "log-level=error", "-pix_fmt", "yuv420p10le",
+        "-color_trc", "arib-std-b67", "-color_primaries", "bt2020", "-colorspace", "bt2020nc", "-color_range", "tv", "-c:a", "aac", "-ac", "2", common::p(&clip)], &[]);
+    if !o.status.success() {
+        assert!(std::env::var_os("CI").is_none(), "CI's ffmpeg makes a 10-bit HEVC clip: {}", String::from_utf8_lossy(&o.stderr));
+        eprintln!("skipped: this ffmpeg cannot make a 10-bit HEVC clip");
+        return;
+    }
+    let out = d.join("out.mp4");
+    let view = ["--circle", CIRCLE, "--fov", "190", "--projection", "perspective", "--hfov", "100", "--size", "240x180"];
+    let o = common::defish(&[&["video", common::p(&clip), "-o", common::p(&out)][..], &view[..]].concat());
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let tags = |p: &std::path::Path| {
+        let o = run("ffprobe", &["-v", "error", "-select_streams", "v:0", "-count_frames", "-show_entries", "stream=pix_fmt,color_transfer,color_primaries,color_space,color_range,r_frame_rate,nb_read_frames", "-of", "csv=p=0", common::p(p)], &[]);
+        String::from_utf8_lossy(&o.stdout).trim().to_owned()
+    };
+    assert_eq!(tags(&out), tags(&clip), "depth, tags, rate, frames");
+    let md5 = |p: &std::path::Path| String::from_utf8_lossy(&run(ff, &["-v", "error", "-i", common::p(p), "-map", "0:a", "-f", "md5", "-"], &[]).stdout).into_owned();
+    assert_eq!(md5(&out), md5(&clip), "the sound bit for bit");
+    let frame = |p: &std::path::Path, name: &str| {
+        let png = d.join(name);
+        let o = run(ff, &["-v", "error", "-y", "-i", common::p(p), "-vf", "select=eq(n\\,5)", "-frames:v", "1", "-pix_fmt", "rgb48be", common::p(&png)], &[]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        png
+    };
+    let want = d.join("want.png");
+    let o = common::defish(&[&["correct", common::p(&frame(&clip, "in5.png")), "-o", common::p(&want)][..], &view[..]].concat());
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let (x, y) = (image::open(frame(&out, "out5.png")).unwrap().to_rgb16(), image::open(&want).unwrap().to_rgb16());
+    let (xs, ys): (Vec<f64>, Vec<f64>) = x.as_raw().iter().zip(y.as_raw()).map(|(a, b)| (f64::from(*a), f64::from(*b))).unzip();
+    let score = psnr(&xs, &ys, &vec![true; xs.len()], 65535.0);
+    eprintln!("video, 10-bit HLG: frame 5 {score:.1} dB against correct's");
+    assert!(score >= 42.0, "{score:.1} dB");
+}
