@@ -159,6 +159,11 @@ pub(crate) struct VideoArgs {
     /// The encoder's constant rate factor (lower is better and larger).
     #[arg(long, default_value_t = 18, value_parser = clap::value_parser!(u8).range(0..=51))]
     pub(crate) crf: u8,
+    /// With --dual: the two video tracks of the one input that hold the front and back lenses
+    /// (as Insta360's X-series records them), side by side as one frame; --circles gives each
+    /// track's own circle. (With --dual and two inputs, they are the front and back files.)
+    #[arg(long, value_parser = parse_tracks, value_name = "A,B", requires = "dual")]
+    pub(crate) tracks: Option<[u32; 2]>,
     /// More encoder options, as ffmpeg takes them (`--encoder-args "-preset slow"`).
     #[arg(long, value_name = "ARGS", allow_hyphen_values = true)]
     pub(crate) encoder_args: Option<String>,
@@ -642,6 +647,16 @@ pub(crate) enum CubeLayout {
     /// Six down.
     #[value(name = "1x6")]
     C1x6,
+}
+
+/// `--tracks A,B`: two video track numbers.
+pub(crate) fn parse_tracks(s: &str) -> Result<[u32; 2], String> {
+    let v: Vec<u32> = s.split(',').map(|t| t.trim().parse::<u32>().map_err(|_| format!("'{t}' is not a track number"))).collect::<Result<_, _>>()?;
+    match v[..] {
+        [a, b] if a != b => Ok([a, b]),
+        [_, _] => Err("the front and back tracks are two different tracks".into()),
+        _ => Err(format!("'{s}' is not A,B (the front track, then the back one)")),
+    }
 }
 
 /// `--shard I/N`: I in 0..N.

@@ -111,8 +111,13 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
             );
         }
     }
+    if a.tracks.is_some() && (!a.dual.dual || a.inputs.len() != 1) {
+        return Err(usage("--tracks A,B takes a dual pair's two video tracks of one input file: with --dual and one input"));
+    }
     let deep = first.bits > 8;
-    let frames: Option<u64> = probes.iter().map(|p| p.frames).sum();
+    // Chapters add up; a pair's two files are the same frames.
+    let pair_files = a.dual.dual && a.inputs.len() == 2;
+    let frames: Option<u64> = if pair_files { first.frames } else { probes.iter().map(|p| p.frames).sum() };
     log.say(|| format!("{} input{}: {}x{} at {} fps, {} bits, {} frames", a.inputs.len(), if a.inputs.len() == 1 { "" } else { "s" }, first.width, first.height, first.rate, first.bits, frames.map_or("?".into(), |f| f.to_string())));
 
     if let Some((w, h)) = a.size.filter(|(w, h)| w % 2 != 0 || h % 2 != 0) {
@@ -123,6 +128,13 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
     }
     let (lens, view, sampling, dual) = a.dual.with(&a.chain, &a.sampling, a.size)?;
     say_lens(log, &lens);
+    // A dual pair from two files (`--dual FRONT BACK`) or two tracks (`--tracks A,B`), side by
+    // side: given circles are each picture's own, the back one moves right by the front's width.
+    let pair = a.dual.dual && (a.inputs.len() == 2 || a.tracks.is_some());
+    let mut dual = dual;
+    if let (true, Some((_, setup::DualLenses::Ideal(Some((_, back)))))) = (pair, &mut dual) {
+        back.cx += f64::from(first.width);
+    }
     let opts = Options { job: setup::Job { lens, view, circle: a.chain.circle, dual }, interp: sampling, view_path: None };
     let remapper = open_gpu(cli, log)?;
 
@@ -136,14 +148,27 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
         .map_err(|e| anyhow::anyhow!("cannot write beside {}: {e}", a.output.display()))?;
     defish::interrupt::critical().register(temp.path());
     let work = tempfile::tempdir()?;
-    let inputs = input_args(&a.inputs, work.path())?;
+    let inputs = if pair && a.tracks.is_none() {
+        vec!["-i".into(), a.inputs[0].clone().into(), "-i".into(), a.inputs[1].clone().into()]
+    } else {
+        input_args(&a.inputs, work.path())?
+    };
 
     let mut decode = Command::new(ffmpeg);
     decode.args(["-v", "error", "-nostdin"]).args(&inputs);
-    decode.args(["-map", "0:v:0", "-f", "yuv4mpegpipe", "-strict", "-1", "-pix_fmt", if deep { "yuv420p10le" } else { "yuv420p" }, "-"]);
+    let video = match (pair, a.tracks) {
+        (true, Some([t0, t1])) => Some(format!("[0:v:{t0}][0:v:{t1}]hstack=inputs=2[v]")),
+        (true, None) => Some("[0:v:0][1:v:0]hstack=inputs=2[v]".to_owned()),
+        _ => None,
+    };
+    match &video {
+        Some(graph) => decode.args(["-filter_complex", graph.as_str(), "-map", "[v]"]),
+        None => decode.args(["-map", "0:v:0"]),
+    };
+    decode.args(["-f", "yuv4mpegpipe", "-strict", "-1", "-pix_fmt", if deep { "yuv420p10le" } else { "yuv420p" }, "-"]);
     let encoder = a.encoder.clone().unwrap_or_else(|| if deep { "libx265".into() } else { "libx264".into() });
     let mut encode = Command::new(ffmpeg);
-    encode.args(["-v", "error", "-nostdin", "-y", "-f", "yuv4mpegpipe", "-i", "-"]).args(&inputs);
+    encode.args(["-v", "error", "-nostdin", "-y", "-f", "yuv4mpegpipe", "-i", "-"]).args(&inputs[..if pair && a.tracks.is_none() { 2 } else { inputs.len() }]);
     // The video from defish; sound and subtitles (mov_text in MP4 and MOV) and the container's
     // metadata (creation time) from the inputs.
     encode.args(["-map", "0:v:0", "-map", "1:a?", "-map", "1:s?", "-map_metadata", "1", "-c:a", "copy"]);
