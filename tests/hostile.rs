@@ -579,3 +579,48 @@ proptest! {
         let _ = defish::y4m_header::read_line(&mut &input[..]);
     }
 }
+
+/// SIGINT halfway through `defish video`: exit 130 with one `error:` line, no output and no
+/// temporary file left beside it, and neither ffmpeg child still running a moment later.
+#[test]
+fn sigint_during_a_video_leaves_nothing() {
+    let ok = Command::new("ffmpeg").arg("-version").stdout(Stdio::null()).status().is_ok_and(|s| s.success());
+    if !ok {
+        assert!(std::env::var_os("CI").is_none(), "ffmpeg is missing in CI");
+        eprintln!("skipped: no ffmpeg on PATH");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let still = d.join("in.png");
+    synth::fisheye(640, 640, &Circle::new(320.0, 320.0, 318.0), 190.0).save(&still).unwrap();
+    let clip = d.join("clip.mp4");
+    let o = Command::new("ffmpeg").args(["-v", "error", "-y", "-loop", "1", "-i", p(&still), "-t", "20", "-r", "25", "-c:v", "libx264", "-preset", "ultrafast", "-pix_fmt", "yuv420p", p(&clip)]).output().unwrap();
+    assert!(o.status.success(), "{}", err(&o));
+    let out_dir = d.join("out");
+    std::fs::create_dir(&out_dir).unwrap();
+    let out = out_dir.join("out.mp4");
+    let child = Command::new(bin()).args(["video", p(&clip), "-o", p(&out), "--circle", "320,320,318", "--fov", "190"]).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    // Halfway: the temporary output exists and grows.
+    let start = Instant::now();
+    while std::fs::read_dir(&out_dir).unwrap().next().is_none() && start.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(800));
+    kill(child.id(), "INT");
+    let o = child.wait_with_output().unwrap();
+    let e = err(&o);
+    assert_eq!(o.status.code(), Some(130), "{e}");
+    assert!(e.starts_with("error: interrupted by SIGINT"), "{e}");
+    std::thread::sleep(Duration::from_millis(1500));
+    let left: Vec<String> = std::fs::read_dir(&out_dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+    // No ffmpeg still reading this clip.
+    let survivors: Vec<String> = std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|e| std::fs::read(e.ok()?.path().join("cmdline")).ok())
+        .map(|c| String::from_utf8_lossy(&c).replace('\0', " "))
+        .filter(|c| c.starts_with("ffmpeg") && c.contains(p(&clip)))
+        .collect();
+    assert!(survivors.is_empty(), "still running: {survivors:?}");
+}
