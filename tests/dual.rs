@@ -891,11 +891,12 @@ fn a_pair_of_files() {
 fn stereo_eyes_look_the_same_way() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let circle = Circle::new(300.0, 300.0, 290.0);
+    // The two cameras differ: their circles (so their camera matrices) too.
+    let (circle, circle2) = (Circle::new(300.0, 300.0, 290.0), Circle::new(310.0, 295.0, 280.0));
     // The right camera's turn, in our frame; OpenCV's R is F R F (F = diag(1, -1, 1)).
     let r = defish::model::rotation(3f64.to_radians(), -2f64.to_radians(), 1.5f64.to_radians());
     let left = defish::synth::render(600, 600, &circle, 180.0, &smooth, DVec3::ZERO);
-    let right = defish::synth::render(600, 600, &circle, 180.0, &|v: DVec3| smooth(r.transpose() * v), DVec3::ZERO);
+    let right = defish::synth::render(600, 600, &circle2, 180.0, &|v: DVec3| smooth(r.transpose() * v), DVec3::ZERO);
     let (lp, rp) = (d.join("left.png"), d.join("right.png"));
     left.save(&lp).unwrap();
     right.save(&rp).unwrap();
@@ -903,9 +904,12 @@ fn stereo_eyes_look_the_same_way() {
     let cv = f * r * f;
     let rows: Vec<String> = (0..3).flat_map(|i| (0..3).map(move |j| format!("{:e}", cv.row(i)[j]))).collect();
     // The equidistant lens of the circle as Kannala-Brandt: f = R / (pi/2), k = 0, centres at integers.
-    let fpx = 290.0 / std::f64::consts::FRAC_PI_2;
-    let k = format!("!!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {fpx:e}, 0., 299.5, 0., {fpx:e}, 299.5, 0., 0., 1. ]");
-    let yaml = |rot: &str| format!("%YAML:1.0\nK1: {k}\nK2: {k}\nD1: [ 0., 0., 0., 0. ]\nD2: [ 0., 0., 0., 0. ]\nR: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {rot} ]\nT: [ -0.1, 0., 0. ]\n");
+    let k = |c: &Circle| {
+        let f = c.radius / std::f64::consts::FRAC_PI_2;
+        format!("!!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {f:e}, 0., {:e}, 0., {f:e}, {:e}, 0., 0., 1. ]", c.cx - 0.5, c.cy - 0.5)
+    };
+    let (k1, k2) = (k(&circle), k(&circle2));
+    let yaml = |rot: &str| format!("%YAML:1.0\nK1: {k1}\nK2: {k2}\nD1: [ 0., 0., 0., 0. ]\nD2: [ 0., 0., 0., 0. ]\nR: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {rot} ]\nT: [ -0.1, 0., 0. ]\n");
     let (calib, flat) = (d.join("stereo.yml"), d.join("flat.yml"));
     std::fs::write(&calib, yaml(&rows.join(", "))).unwrap();
     std::fs::write(&flat, yaml("1., 0., 0., 0., 1., 0., 0., 0., 1.")).unwrap();
@@ -946,6 +950,24 @@ fn stereo_eyes_look_the_same_way() {
     image::imageops::replace(&mut both, &right, 600, 0);
     both.save(&frame).unwrap();
     assert!(run(&[&frame], &calib, "one.png") == turned, "one frame as two files");
+    // A camera that writes the right eye on the left (--swap-eyes): the same VR180 frame, the
+    // calibration's cameras and the circles, detected or given, following their pictures.
+    let swapped = d.join("swapped.png");
+    let mut other = image::RgbImage::new(1200, 600);
+    image::imageops::replace(&mut other, &right, 0, 0);
+    image::imageops::replace(&mut other, &left, 600, 0);
+    other.save(&swapped).unwrap();
+    let vr180 = |frame: &std::path::Path, extra: &[&str], out: &str| {
+        let out = d.join(out);
+        let o = common::defish(&[&["correct", "--stereo", common::p(frame), "-o", common::p(&out), "--size", "800x400"][..], extra].concat());
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        image::open(&out).unwrap().to_rgb8()
+    };
+    assert!(vr180(&swapped, &["--swap-eyes", "--calib", common::p(&calib)], "s1.png") == turned, "--swap-eyes with the calibration");
+    let detected = vr180(&frame, &[], "d0.png");
+    assert!(vr180(&swapped, &["--swap-eyes"], "d1.png") == detected, "--swap-eyes, circles detected");
+    let given = vr180(&frame, &["--circles", "300,300,290:910,295,280"], "g0.png");
+    assert!(vr180(&swapped, &["--swap-eyes", "--circles", "310,295,280:900,300,290"], "g1.png") == given, "--swap-eyes, circles given");
     let o = common::defish(&["correct", "--stereo", common::p(&frame), "-o", common::p(&d.join("x.png")), "--calib", common::p(&calib), "--size", "801x400"]);
     assert_eq!(o.status.code(), Some(2), "{}", common::stderr(&o));
     // Stills only: map and stream say so.

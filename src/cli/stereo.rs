@@ -59,24 +59,24 @@ pub(crate) fn stereo(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()
         [] => {
             let lens = LensChoice::Ideal { kind: a.chain.lens, fov_deg: fov.unwrap_or(180.0) };
             lens.check().map_err(|e| usage(&e.to_string()))?;
-            // Given for one frame in its coordinates (the right eye's moves left by a half),
-            // for two files in each file's; else detected in each picture.
+            // Given for one frame in its coordinates (the second half's moves left by a half),
+            // for two files in each file's, first then second: with --swap-eyes the second is
+            // the left eye's. Else detected in each eye's picture.
             let circles = match (a.dual.circles, a.inputs.len()) {
-                (Some((l, mut r)), 1) => {
-                    r.cx -= f64::from(w);
-                    (l, r)
+                (Some((first, mut second)), n) => {
+                    if n == 1 {
+                        second.cx -= f64::from(w);
+                    }
+                    if a.dual.swap_eyes { (second, first) } else { (first, second) }
                 }
-                (Some(c), _) => c,
                 (None, _) => (find_circle(&left, &format!("{name} (left eye)"), log)?, find_circle(&right, &format!("{name} (right eye)"), log)?),
             };
-            let (circles, lenses) = if a.dual.swap_eyes { ((circles.1, circles.0), (lens.clone(), lens)) } else { (circles, (lens.clone(), lens)) };
-            (lenses, glam::DMat3::IDENTITY, (Some(circles.0), Some(circles.1)))
+            ((lens.clone(), lens), glam::DMat3::IDENTITY, (Some(circles.0), Some(circles.1)))
         }
         [path] => {
+            // K1 is the left camera's, whichever side of the frame its picture is on.
             let s = defish::calib::load_stereo(path)?;
-            let pair = (LensChoice::Calibrated { calib: s.left, fov_deg: fov }, LensChoice::Calibrated { calib: s.right, fov_deg: fov });
-            let pair = if a.dual.swap_eyes { (pair.1, pair.0) } else { pair };
-            (pair, s.rotation, (None, None))
+            ((LensChoice::Calibrated { calib: s.left, fov_deg: fov }, LensChoice::Calibrated { calib: s.right, fov_deg: fov }), s.rotation, (None, None))
         }
         _ => return Err(usage("--stereo takes one --calib: the pair's stereo calibration (K1 D1 K2 D2 R T)")),
     };
