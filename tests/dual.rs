@@ -886,7 +886,9 @@ fn a_pair_of_files() {
 /// rotation (no baseline, so that every point is "far"), with an OpenCV stereo calibration
 /// saying so: the right eye turned by `R` sees what the left eye sees, within a level of
 /// resampling; with `R` the identity it does not. One frame of both and two files give the same
-/// bytes; an odd `--size` is a usage error.
+/// bytes, and a frame with the right eye on the left the same with `--swap-eyes` (the two
+/// cameras differ, so a lens or circle given to the wrong eye shows); an odd `--size` is a
+/// usage error.
 #[test]
 fn stereo_eyes_look_the_same_way() {
     let dir = tempfile::tempdir().unwrap();
