@@ -17,6 +17,16 @@ pub(crate) fn lensfun_db() -> anyhow::Result<Option<&'static lensfun::Database>>
     }
 }
 
+/// Gyroflow's database (the shipped one, or `--lens-db`'s, the same for the whole run), read
+/// once: a batch with `--lens-profile auto` looks in it for every picture.
+pub(crate) fn gyroflow_db(dir: Option<&std::path::Path>) -> anyhow::Result<&'static Database> {
+    static DB: OnceLock<Result<Database, String>> = OnceLock::new();
+    match DB.get_or_init(|| Database::open(dir)) {
+        Ok(db) => Ok(db),
+        Err(e) => Err(anyhow::anyhow!("{e}")),
+    }
+}
+
 /// Where to look for lensfun's database, for messages.
 pub(crate) fn lensfun_where() -> String {
     let dirs: Vec<String> = lensfun::folders().iter().map(|d| d.display().to_string()).collect();
@@ -28,12 +38,12 @@ impl ChainArgs {
     /// name at --focal (or the EXIF's, or a prime's own) for a camera of --crop-factor (or the
     /// EXIF camera's, or the calibration's own sensor where it has one).
     pub(crate) fn profile(&self, id: &str, shot: Option<&Shot>) -> anyhow::Result<Calibration> {
-        let gyroflow = Database::open(self.lens_db.as_deref()).map_err(anyhow::Error::msg)?;
+        let gyroflow = gyroflow_db(self.lens_db.as_deref())?;
         if let Ok(p) = gyroflow.get(id) {
             if self.focal.is_some() || self.crop_factor.is_some() {
                 return Err(usage(&format!("--focal and --crop-factor are for lensfun's lenses; '{id}' is a Gyroflow profile, calibrated at its own size")));
             }
-            return p.calibration_in(Some(&gyroflow)).map_err(anyhow::Error::msg);
+            return p.calibration_in(Some(gyroflow)).map_err(anyhow::Error::msg);
         }
         let lf = lensfun_db()?;
         let named = lf.map(|db| db.named(id)).unwrap_or_default();
@@ -76,8 +86,8 @@ impl ChainArgs {
         if let Some(id) = lensfun_db()?.and_then(|db| shot.lensfun_lens(db)) {
             return self.profile(id, Some(&shot));
         }
-        let gyroflow = Database::open(self.lens_db.as_deref()).map_err(anyhow::Error::msg)?;
-        let found = shot.gyroflow(&gyroflow, width, height);
+        let gyroflow = gyroflow_db(self.lens_db.as_deref())?;
+        let found = shot.gyroflow(gyroflow, width, height);
         match &found[..] {
             [one] => self.profile(&one.id, Some(&shot)),
             [] => {
