@@ -54,8 +54,8 @@ fn children(buf: &[u8], start: usize, end: usize) -> Result<Vec<([u8; 4], usize,
     Ok(out)
 }
 
-fn child(buf: &[u8], parent: (usize, usize), kind: &[u8; 4], skip: usize) -> Result<(usize, usize), String> {
-    children(buf, parent.0 + 8 + skip, parent.0 + parent.1)?
+fn child(buf: &[u8], parent: (usize, usize), kind: &[u8; 4]) -> Result<(usize, usize), String> {
+    children(buf, parent.0 + 8, parent.0 + parent.1)?
         .into_iter()
         .find(|c| &c.0 == kind)
         .map(|c| (c.1, c.2))
@@ -113,17 +113,17 @@ pub fn mark_equirectangular(path: &Path) -> Result<(), String> {
     let traks = children(&buf, 8, buf.len()).map_err(name)?.into_iter().filter(|c| &c.0 == b"trak");
     let mut video = None;
     for (_, t, ts) in traks {
-        let mdia = child(&buf, (t, ts), b"mdia", 0).map_err(name)?;
-        let hdlr = child(&buf, mdia, b"hdlr", 0).map_err(name)?;
+        let mdia = child(&buf, (t, ts), b"mdia").map_err(name)?;
+        let hdlr = child(&buf, mdia, b"hdlr").map_err(name)?;
         if buf.get(hdlr.0 + 16..hdlr.0 + 20) == Some(b"vide") {
             video = Some(((t, ts), mdia));
             break;
         }
     }
     let Some((trak, mdia)) = video else { return Err(format!("{}: no video track", path.display())) };
-    let minf = child(&buf, mdia, b"minf", 0).map_err(name)?;
-    let stbl = child(&buf, minf, b"stbl", 0).map_err(name)?;
-    let stsd = child(&buf, stbl, b"stsd", 0).map_err(name)?;
+    let minf = child(&buf, mdia, b"minf").map_err(name)?;
+    let stbl = child(&buf, minf, b"stbl").map_err(name)?;
+    let stsd = child(&buf, stbl, b"stsd").map_err(name)?;
     // stsd: a full box with an entry count, then the sample entries.
     let entry = children(&buf, stsd.0 + 16, stsd.0 + stsd.1).map_err(name)?.into_iter().next().ok_or_else(|| name("no sample entry".into()))?;
     // V2 at the end of the sample entry, then V1 at the end of the track.

@@ -19,7 +19,8 @@ struct Probe {
     rate: String,
     /// Bits a sample (8 or 10 and more).
     bits: u32,
-    /// Frames, where the container says (else from the duration).
+    /// Frames, where the container says (MP4 and MOV do; without it the progress bar has no
+    /// length).
     frames: Option<u64>,
     /// `color_primaries`, `color_transfer`, `color_space`, `color_range`, where known.
     colour: [Option<String>; 4],
@@ -35,8 +36,8 @@ fn tool(name: &str) -> anyhow::Result<&str> {
 
 fn probe(ffprobe: &str, input: &std::path::Path) -> anyhow::Result<Probe> {
     let out = Command::new(ffprobe)
-        .args(["-v", "error", "-select_streams", "v:0", "-count_packets", "-show_entries"])
-        .arg("stream=width,height,r_frame_rate,pix_fmt,bits_per_raw_sample,nb_frames,nb_read_packets,color_primaries,color_transfer,color_space,color_range")
+        .args(["-v", "error", "-select_streams", "v:0", "-show_entries"])
+        .arg("stream=width,height,r_frame_rate,pix_fmt,bits_per_raw_sample,nb_frames,color_primaries,color_transfer,color_space,color_range")
         .args(["-of", "json"])
         .arg(input)
         .output()?;
@@ -58,7 +59,7 @@ fn probe(ffprobe: &str, input: &std::path::Path) -> anyhow::Result<Probe> {
         height: height as u32,
         rate: s["r_frame_rate"].as_str().unwrap_or("0/0").to_owned(),
         bits,
-        frames: num("nb_frames").or_else(|| num("nb_read_packets")),
+        frames: num("nb_frames"),
         colour: [text("color_primaries"), text("color_transfer"), text("color_space"), text("color_range")],
     })
 }
