@@ -31,7 +31,9 @@ struct Params {
     back_lens2: vec4<f32>,        // 272
     back_coef: array<vec4<f32>, 4>, // 288
     back_rot: array<vec4<f32>, 3>,  // 352: rows of the back lens's turn (its frame from back to back)
-    dual: vec4<f32>,              // 400: the blend's width (rad), the split column (frame px)
+    dual: vec4<f32>,              // 400: the blend's width (rad), the split column (frame px); a stereo
+                                  //      pair's output column between the eyes (frame px; 0: none), 1 where
+                                  //      the front lens makes the left eye
     peak: vec4<f32>,              // 416: the largest sample value (255, 1023, 4095, 65535) in x
     gain: array<vec4<f32>, 2>,    // 432: a dual frame's exposure gains a channel, front then back lens
     centre: vec4<f32>,            // 464: a perspective view's principal point (frame px) in xy

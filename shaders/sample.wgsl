@@ -470,12 +470,20 @@ fn dual_source(id: vec2<u32>) -> DualSource {
     let qf = to_plane(sf.xy);
     let qb = to_plane(sb.xy);
     let seen = v.w != 0.0;
-    let fv = seen && sf.z <= 1.0 && in_half(qf, false);
-    let bv = seen && sb.z <= 1.0 && in_half(qb, true);
+    var fv = seen && sf.z <= 1.0 && in_half(qf, false);
+    var bv = seen && sb.z <= 1.0 && in_half(qb, true);
     let s = 0.5 * (atan2(length(db.xy), db.z) - atan2(length(d.xy), d.z));
     var w = select(0.0, 1.0, s >= 0.0);
     if params.dual.x > 0.0 {
         w = smoothstep(-0.5 * params.dual.x, 0.5 * params.dual.x, s);
+    }
+    // A stereo pair (Eyes in src/geometry.rs): each lens makes its own half of the output.
+    if params.dual.z > 0.0 {
+        let p = (vec2<f32>(id) + vec2<f32>(0.5) + params.tile.zw) * params.plane.xy + params.plane.zw;
+        let front_side = (p.x < params.dual.z) == (params.dual.w > 0.5);
+        fv = fv && front_side;
+        bv = bv && !front_side;
+        w = select(0.0, 1.0, front_side);
     }
     w = select(w, 0.0, !fv);
     w = select(w, 1.0, !bv);

@@ -160,6 +160,29 @@ pub struct Back {
     /// turned by `t` is its lens rolled by `t` about its axis): these are for turning
     /// `--back-rotation`'s angles into `rotation` and back ([`Back::user_rotation`]).
     pub turns: [f64; 2],
+    /// A stereo pair's two eyes side by side in the output (VR180), or `None` for a dual
+    /// pair's sphere: each lens makes its own half of the output, with no seam between them.
+    pub eyes: Option<Eyes>,
+}
+
+/// How a stereo pair's lenses share the output (a VR180 frame): the front lens (the left half
+/// of the source) makes the output left of `split` where `front_left`, else right of it, and
+/// the back lens the other half. The view is a 360° latlong turned so that each half is one
+/// eye's 180° (`crate::setup::stereo_mapping`): the halves meet where the lenses' hemispheres
+/// do.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Eyes {
+    /// The output column (frame px) between the eyes.
+    pub split: f64,
+    /// Whether the front lens makes the left half.
+    pub front_left: bool,
+}
+
+impl Eyes {
+    /// Whether output position `out` (frame px) is the front lens's.
+    pub fn front_at(&self, out: DVec2) -> bool {
+        (out.x < self.split) == self.front_left
+    }
 }
 
 /// The exposure gains of a dual frame's two lenses, a factor a lens and RGB channel in steps of
@@ -380,6 +403,10 @@ impl Mapping {
     pub fn describe(&self) -> String {
         match &self.dual {
             None => format!("{}; {}", self.lens.describe(), self.view.describe()),
+            Some(b) if b.eyes.is_some() => {
+                let sides = if b.eyes.is_some_and(|e| e.front_left) { ("left", "right") } else { ("right", "left") };
+                format!("stereo pair: the {} eye {}; the {} eye {}; {}, the eyes side by side", sides.0, self.lens.describe(), sides.1, b.lens.describe(), self.view.describe())
+            }
             Some(b) => {
                 let [y, p, r] = crate::model::angles(b.user_rotation());
                 let gains = b.gains.map_or(String::new(), |g| format!(", gains {}", g.describe()));
@@ -414,8 +441,10 @@ impl Mapping {
     pub fn dual_source_within(&self, out: DVec2, front_ok: impl Fn(DVec2) -> bool, back_ok: impl Fn(DVec2) -> bool) -> Option<DualSource> {
         let back = self.dual.as_ref()?;
         let d = self.view.direction(out)?;
-        let front = self.lens.project(d).filter(|&p| front_ok(p));
-        let back_pos = back.lens.project(back.direction(d)).filter(|&p| back_ok(p));
+        // A stereo pair's eyes each make their own half.
+        let (front_side, back_side) = back.eyes.map_or((true, true), |e| (e.front_at(out), !e.front_at(out)));
+        let front = self.lens.project(d).filter(|&p| front_side && front_ok(p));
+        let back_pos = back.lens.project(back.direction(d)).filter(|&p| back_side && back_ok(p));
         let front_weight = match (front, back_pos) {
             (None, None) => return None,
             (Some(_), None) => 1.0,

@@ -370,6 +370,9 @@ pub struct DualChoice {
     /// counter-clockwise, degrees (multiples of 90); `None` where not given: none, and with
     /// `align` the back one is searched for.
     pub turns_deg: Option<[f64; 2]>,
+    /// `--stereo`: the two lenses are a stereo pair, made into a VR180 frame; `None` for a
+    /// dual pair's sphere.
+    pub stereo: Option<Stereo>,
 }
 
 /// How a dual-fisheye frame's two lenses are given (geometry.md §11).
@@ -409,24 +412,33 @@ pub fn blend_width(blend_deg: Option<f64>, alpha: f64) -> Result<f64, ParamError
     }
 }
 
-/// The mapping of a dual-fisheye `width × height` frame (geometry.md §11): lens `front` in the left
-/// half and `back` in the right one, through `view`, whose latlong and cylindrical spans
-/// default to 360° (with a latlong's 180°, `W = 2H`, `H = 2R`). Ideal lenses take `circles`
-/// (frame coordinates); a calibrated one is scaled to its half, the back one's positions moved
-/// into the frame's. Both lenses take one model (the shader runs one lens model a pipeline).
-pub fn dual_mapping(
+/// A stereo pair's options (`--stereo`): two lenses side by side looking the same way, each
+/// made into one eye of a VR180 frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stereo {
+    /// How the right eye's camera is turned from the left one's (a stereo calibration's `R`:
+    /// a direction in the left camera's frame is `turn · d` in the right one's).
+    pub turn: glam::DMat3,
+    /// `--swap-eyes`: the left eye's picture is the right half of the source.
+    pub swapped: bool,
+}
+
+/// The two lenses of a frame of two pictures side by side (a dual pair's front and back, a
+/// stereo pair's left and right halves): ideal ones with their `circles` (frame coordinates,
+/// each in its half), calibrated ones scaled to their halves (the second one's positions moved
+/// into the frame's right half). Both take one model (the shader runs one lens model a
+/// pipeline).
+fn lens_pair(
     (front, back): (&LensChoice, &LensChoice),
-    view: &ViewChoice,
-    dual: &DualChoice,
     circles: Option<(Circle, Circle)>,
     width: u32,
     height: u32,
-) -> Result<Mapping, crate::Error> {
+) -> Result<(Lens, Lens), crate::Error> {
     let split = width / 2;
     if let Some((f, b)) = circles {
         if f.cx >= f64::from(split) || b.cx < f64::from(split) {
             return Err(crate::Error::Unsupported(format!(
-                "the front circle's centre ({:.1}) must lie in the frame's left half and the back one's ({:.1}) in its right half (split at {split}); a pair of files takes each file's own circle with `correct --dual FRONT BACK`",
+                "the first circle's centre ({:.1}) must lie in the frame's left half and the second one's ({:.1}) in its right half (split at {split}); a pair of files takes each file's own circle",
                 f.cx, b.cx
             )));
         }
@@ -434,7 +446,7 @@ pub fn dual_mapping(
     let one = |lens: &LensChoice, circle: Option<Circle>, back: bool| -> Result<Lens, crate::Error> {
         Ok(match lens {
             LensChoice::Ideal { .. } => {
-                let circle = circle.ok_or_else(|| crate::Error::Unsupported("ideal lenses of a dual frame need their circles".into()))?;
+                let circle = circle.ok_or_else(|| crate::Error::Unsupported("ideal lenses of a frame of two need their circles".into()))?;
                 lens.lens(Some(circle), width, height)?
             }
             LensChoice::Calibrated { .. } => {
@@ -454,22 +466,86 @@ pub fn dual_mapping(
     };
     if kind(&front_lens) != kind(&back_lens) {
         return Err(crate::Error::Unsupported(format!(
-            "the two lenses of a dual frame take one model; the front one is {}, the back one {}",
+            "the two lenses of a frame of two take one model; the first one is {}, the second one {}",
             kind(&front_lens),
             kind(&back_lens)
         )));
     }
+    Ok((front_lens, back_lens))
+}
+
+/// The mapping of a dual-fisheye `width × height` frame (geometry.md §11): lens `front` in the left
+/// half and `back` in the right one (see [`lens_pair`]), through `view`, whose latlong and
+/// cylindrical spans default to 360° (with a latlong's 180°, `W = 2H`, `H = 2R`); with
+/// `dual.stereo`, a stereo pair's VR180 frame ([`stereo_mapping`]).
+pub fn dual_mapping(
+    lenses: (&LensChoice, &LensChoice),
+    view: &ViewChoice,
+    dual: &DualChoice,
+    circles: Option<(Circle, Circle)>,
+    width: u32,
+    height: u32,
+) -> Result<Mapping, crate::Error> {
+    let (front_lens, back_lens) = lens_pair(lenses, circles, width, height)?;
+    if let Some(stereo) = &dual.stereo {
+        return stereo_mapping(front_lens, back_lens, view, stereo, width, height);
+    }
+    let split = width / 2;
     let blend = blend_width(dual.blend_deg, front_lens.fov().min(back_lens.fov()))?;
     let spans = matches!(view.projection, Projection::Latlong | Projection::Cylindrical);
     let view = ViewChoice { hfov_deg: view.hfov_deg.or(spans.then_some(360.0)), ..*view };
     let mut view = view.view(&front_lens, width, height)?;
     let [yaw, pitch, roll] = dual.back_rotation_deg.map(f64::to_radians);
     let turns = dual.turns_deg.unwrap_or([0.0; 2]).map(f64::to_radians);
-    let mut back = crate::geometry::Back { lens: back_lens, rotation: glam::DMat3::IDENTITY, blend, split, gains: None, turns };
+    let mut back = crate::geometry::Back { lens: back_lens, rotation: glam::DMat3::IDENTITY, blend, split, gains: None, turns, eyes: None };
     back.rotation = back.folded(rotation(yaw, pitch, roll));
     // The front lens's picture turned by t is the lens rolled by t: the view turns with it.
     view.rotation = rotation(0.0, 0.0, turns[0]) * view.rotation;
     Ok(Mapping { lens: front_lens, view, dual: Some(back) })
+}
+
+/// The mapping of a stereo pair's `width × height` frame (the lenses as [`lens_pair`] makes
+/// them, the left half's first) into a VR180 frame: each eye a 180° × 180° latlong (of the
+/// left eye's default size, or half of `view`'s), the left eye on the left; `view`'s rotation
+/// turns both.
+///
+/// It is a dual pair's mapping whose view is one 360° latlong of both halves, turned a quarter
+/// turn so that each half is one lens's hemisphere, and whose lenses each make their own half
+/// ([`crate::geometry::Eyes`]). With `V` the eyes' view rotation, `T` the right camera's turn,
+/// `Y(a)` a yaw by `a` and `F = diag(-1, 1, -1)` the back lens's half turn: the left half's
+/// direction `d` is the left eye's `Y(90°) d`, the right half's the right eye's `F Y(90°) d`,
+/// so the view's rotation is `V Y(90°)` and the back lens's `F V F Vᵀ Tᵀ`; with the eyes
+/// swapped the front lens is the right eye, on the right: `T V Y(-90°)` and `F T V F Vᵀ`.
+pub fn stereo_mapping(front_lens: Lens, back_lens: Lens, view: &ViewChoice, stereo: &Stereo, width: u32, height: u32) -> Result<Mapping, crate::Error> {
+    if view.projection != Projection::Latlong || view.hfov_deg.is_some() || view.vfov_deg.is_some() {
+        return Err(crate::Error::Unsupported("a stereo pair is made into a VR180 frame, each eye a 180° x 180° latlong: no other projection, --hfov or --vfov".into()));
+    }
+    let eye_size = match view.size {
+        Some((w, h)) if w % 2 == 0 => Some((w / 2, h)),
+        Some((w, h)) => return Err(ParamError::Range(format!("--size {w}x{h}: a VR180 frame is two eyes side by side, so its width is even")).into()),
+        None => None,
+    };
+    let split = width / 2;
+    // The default size is the left eye's, in its own picture (the back lens's positions moved
+    // back out of the frame's right half).
+    let (left, left_width) = match (stereo.swapped, &back_lens) {
+        (true, Lens::Calibrated { model, theta_max }) => (Lens::Calibrated { model: model.shifted(-f64::from(split)), theta_max: *theta_max }, width - split),
+        (true, l) => (l.clone(), width - split),
+        (false, _) => (front_lens.clone(), split),
+    };
+    let eye = ViewChoice { hfov_deg: Some(180.0), vfov_deg: Some(180.0), size: eye_size, ..*view }.view(&left, left_width, height)?;
+    let (v, t) = (eye.rotation, stereo.turn);
+    let f = glam::DMat3::from_diagonal(glam::DVec3::new(-1.0, 1.0, -1.0));
+    let quarter = |a: f64| rotation(a, 0.0, 0.0);
+    let (view_rotation, back_rotation) = if stereo.swapped {
+        (t * v * quarter(-PI / 2.0), f * t * v * f * v.transpose())
+    } else {
+        (v * quarter(PI / 2.0), f * v * f * v.transpose() * t.transpose())
+    };
+    let whole = crate::model::View { width: 2 * eye.width, hfov: 2.0 * PI, rotation: view_rotation, ..eye };
+    let eyes = crate::geometry::Eyes { split: f64::from(eye.width), front_left: !stereo.swapped };
+    let back = crate::geometry::Back { lens: back_lens, rotation: back_rotation, blend: 0.0, split, gains: None, turns: [0.0; 2], eyes: Some(eyes) };
+    Ok(Mapping { lens: front_lens, view: whole, dual: Some(back) })
 }
 
 /// The mapping of `lens` through `view` for a `width × height` source picture.

@@ -1,18 +1,29 @@
-//! Spherical video metadata in an MP4 or MOV file, so that players show an equirectangular 360°
-//! output as a sphere: Google's Spherical Video V2 (`st3d` mono and `sv3d` with `proj` /
-//! `equi`, in the video track's sample entry) and V1 (a `uuid` box of `GSpherical` XML in the
-//! video track). The boxes go into the `moov` box, which must be the file's last top-level box
-//! (ffmpeg's default), so that no sample moves.
+//! Spherical video metadata in an MP4 or MOV file, so that players show a 360° or VR180
+//! output as such: Google's Spherical Video V2 (`st3d`, the stereo mode, and `sv3d` with
+//! `proj` / `equi`, in the video track's sample entry) and, for a mono equirectangular video,
+//! V1 (a `uuid` box of `GSpherical` XML in the video track). The boxes go into the `moov` box,
+//! which must be the file's last top-level box (ffmpeg's default), so that no sample moves.
 
 use std::fs::OpenOptions;
 use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::Path;
 
 /// V1's box type: `uuid` with this user type.
-const V1_UUID: [u8; 16] = [0xff, 0xcc, 0x82, 0x63, 0xf8, 0x55, 0x4a, 0x93, 0x88, 0x14, 0x58, 0x7a, 0x02, 0x52, 0x1f, 0xdd];
+pub const V1_UUID: [u8; 16] = [0xff, 0xcc, 0x82, 0x63, 0xf8, 0x55, 0x4a, 0x93, 0x88, 0x14, 0x58, 0x7a, 0x02, 0x52, 0x1f, 0xdd];
 
 /// V1's XML for a monoscopic equirectangular video.
 const V1_XML: &str = "<?xml version=\"1.0\"?><rdf:SphericalVideo xmlns:rdf=\"http://www.w3.org/1999/02/22-rdf-syntax-ns#\" xmlns:GSpherical=\"http://ns.google.com/videos/1.0/spherical/\"><GSpherical:Spherical>true</GSpherical:Spherical><GSpherical:Stitched>true</GSpherical:Stitched><GSpherical:StitchingSoftware>defish</GSpherical:StitchingSoftware><GSpherical:ProjectionType>equirectangular</GSpherical:ProjectionType></rdf:SphericalVideo>";
+
+/// What a video shows, as the metadata says it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Spherical {
+    /// A mono equirectangular picture of the whole sphere (V2 and V1).
+    Sphere,
+    /// A VR180 frame: two equirectangular eyes side by side, the left one on the left, each
+    /// 180° × 180° (V2: `st3d` left-right, `equi` with a quarter of the longitudes cropped
+    /// each side; V1 has no stereo, so none).
+    Vr180,
+}
 
 fn boxed(kind: &[u8; 4], payload: &[u8]) -> Vec<u8> {
     let mut b = ((payload.len() + 8) as u32).to_be_bytes().to_vec();
@@ -26,13 +37,23 @@ fn full(kind: &[u8; 4], payload: &[u8]) -> Vec<u8> {
     boxed(kind, &[&[0u8; 4][..], payload].concat())
 }
 
-/// V2's boxes for the sample entry: `st3d` (mono) and `sv3d` (`svhd`, `proj` with `prhd` no
-/// pose and `equi` the whole sphere).
-fn v2_boxes() -> Vec<u8> {
-    let st3d = full(b"st3d", &[0]);
+/// A quarter in V2's 0.32 fixed point (the proportion of the projection cropped from an edge),
+/// as VR180 files carry it: `0x3FFFFFFF`, a quarter of `0xFFFFFFFF`, just under 2^30. ffmpeg's
+/// reader, rounding to whole pixels, takes it as a crop within a pixel of a quarter of the
+/// whole width on each side (2^30 itself it rounds a pixel further off).
+pub const QUARTER: u32 = 0x3FFF_FFFF;
+
+/// V2's boxes for the sample entry: `st3d` (its stereo mode: 0 mono, 2 left-right) and `sv3d`
+/// (`svhd`, `proj` with `prhd` no pose and `equi` with its bounds: top, bottom, left, right).
+fn v2_boxes(what: Spherical) -> Vec<u8> {
+    let (mode, bounds) = match what {
+        Spherical::Sphere => (0u8, [0u32; 4]),
+        Spherical::Vr180 => (2, [0, 0, QUARTER, QUARTER]),
+    };
+    let st3d = full(b"st3d", &[mode]);
     let svhd = full(b"svhd", b"defish\0");
     let prhd = full(b"prhd", &[0u8; 12]);
-    let equi = full(b"equi", &[0u8; 16]);
+    let equi = full(b"equi", &bounds.iter().flat_map(|b| b.to_be_bytes()).collect::<Vec<u8>>());
     let proj = boxed(b"proj", &[prhd, equi].concat());
     let sv3d = boxed(b"sv3d", &[svhd, proj].concat());
     [st3d, sv3d].concat()
@@ -71,8 +92,8 @@ fn insert(buf: &mut Vec<u8>, at: usize, bytes: &[u8], ancestors: &[usize]) {
     }
 }
 
-/// Writes V1 and V2 equirectangular metadata into `path`'s video track (see the module's note).
-pub fn mark_equirectangular(path: &Path) -> Result<(), String> {
+/// Writes the metadata of `what` into `path`'s video track (see the module's note).
+pub fn mark(path: &Path, what: Spherical) -> Result<(), String> {
     let err = |e: std::io::Error| format!("{}: {e}", path.display());
     let mut f = OpenOptions::new().read(true).write(true).open(path).map_err(err)?;
     let len = f.metadata().map_err(err)?.len();
@@ -127,10 +148,12 @@ pub fn mark_equirectangular(path: &Path) -> Result<(), String> {
     // stsd: a full box with an entry count, then the sample entries.
     let entry = children(&buf, stsd.0 + 16, stsd.0 + stsd.1).map_err(name)?.into_iter().next().ok_or_else(|| name("no sample entry".into()))?;
     // V2 at the end of the sample entry, then V1 at the end of the track.
-    insert(&mut buf, entry.1 + entry.2, &v2_boxes(), &[moov.0, trak.0, mdia.0, minf.0, stbl.0, stsd.0, entry.1]);
-    let trak_end = trak.0 + u32::from_be_bytes(buf[trak.0..trak.0 + 4].try_into().expect("four bytes")) as usize;
-    let v1 = boxed(b"uuid", &[&V1_UUID[..], V1_XML.as_bytes()].concat());
-    insert(&mut buf, trak_end, &v1, &[moov.0, trak.0]);
+    insert(&mut buf, entry.1 + entry.2, &v2_boxes(what), &[moov.0, trak.0, mdia.0, minf.0, stbl.0, stsd.0, entry.1]);
+    if what == Spherical::Sphere {
+        let trak_end = trak.0 + u32::from_be_bytes(buf[trak.0..trak.0 + 4].try_into().expect("four bytes")) as usize;
+        let v1 = boxed(b"uuid", &[&V1_UUID[..], V1_XML.as_bytes()].concat());
+        insert(&mut buf, trak_end, &v1, &[moov.0, trak.0]);
+    }
     f.seek(SeekFrom::Start(start)).map_err(err)?;
     f.write_all(&buf).map_err(err)?;
     f.sync_all().map_err(err)

@@ -886,9 +886,10 @@ fn a_pair_of_files() {
 /// rotation (no baseline, so that every point is "far"), with an OpenCV stereo calibration
 /// saying so: the right eye turned by `R` sees what the left eye sees, within a level of
 /// resampling; with `R` the identity it does not. One frame of both and two files give the same
-/// bytes, and a frame with the right eye on the left the same with `--swap-eyes` (the two
-/// cameras differ, so a lens or circle given to the wrong eye shows); an odd `--size` is a
-/// usage error.
+/// bytes, and a frame with the right eye on the left the same with `--swap-eyes` but for a
+/// level at a few samples (its f32 rotations are composed the other way; 8-11 of 960000
+/// measured; the two cameras differ, so a lens or circle given to the wrong eye shows); an odd
+/// `--size` is a usage error; `map --stereo` gives the f64 mapping's positions.
 #[test]
 fn stereo_eyes_look_the_same_way() {
     let dir = tempfile::tempdir().unwrap();
@@ -965,14 +966,103 @@ fn stereo_eyes_look_the_same_way() {
         assert!(o.status.success(), "{}", common::stderr(&o));
         image::open(&out).unwrap().to_rgb8()
     };
-    assert!(vr180(&swapped, &["--swap-eyes", "--calib", common::p(&calib)], "s1.png") == turned, "--swap-eyes with the calibration");
+    let same = |a: &image::RgbImage, b: &image::RgbImage, what: &str| {
+        let (mut worst, mut off) = (0u8, 0usize);
+        for (p, q) in a.as_raw().iter().zip(b.as_raw()) {
+            worst = worst.max(p.abs_diff(*q));
+            off += usize::from(p != q);
+        }
+        eprintln!("stereo: {what} within {worst} level at {off} of {} samples", a.as_raw().len());
+        a.dimensions() == b.dimensions() && worst <= 1 && off * 10_000 <= a.as_raw().len()
+    };
+    assert!(same(&vr180(&swapped, &["--swap-eyes", "--calib", common::p(&calib)], "s1.png"), &turned, "--swap-eyes"), "--swap-eyes with the calibration");
     let detected = vr180(&frame, &[], "d0.png");
-    assert!(vr180(&swapped, &["--swap-eyes"], "d1.png") == detected, "--swap-eyes, circles detected");
+    assert!(same(&vr180(&swapped, &["--swap-eyes"], "d1.png"), &detected, "--swap-eyes"), "--swap-eyes, circles detected");
     let given = vr180(&frame, &["--circles", "300,300,290:910,295,280"], "g0.png");
-    assert!(vr180(&swapped, &["--swap-eyes", "--circles", "310,295,280:900,300,290"], "g1.png") == given, "--swap-eyes, circles given");
+    assert!(same(&vr180(&swapped, &["--swap-eyes", "--circles", "310,295,280:900,300,290"], "g1.png"), &given, "--swap-eyes"), "--swap-eyes, circles given");
     let o = common::defish(&["correct", "--stereo", common::p(&frame), "-o", common::p(&d.join("x.png")), "--calib", common::p(&calib), "--size", "801x400"]);
     assert_eq!(o.status.code(), Some(2), "{}", common::stderr(&o));
-    // Stills only: map and stream say so.
-    let o = common::defish(&["map", "--stereo", "-o", common::p(&d.join("x.tif")), "--source-size", "1200x600", "--calib", common::p(&calib)]);
-    assert!(o.status.code() == Some(2) && common::stderr(&o).contains("--stereo is for"), "{}", common::stderr(&o));
+    // A stream of the frame (rgb24 through the stream's own route) is the still's, within a
+    // level where the routes round apart.
+    let frames = [both.as_raw().as_slice(), both.as_raw().as_slice()].concat();
+    let o = common::run(env!("CARGO_BIN_EXE_defish"), &["stream", "--stereo", "--size", "1200x600", "--pix-fmt", "rgb24", "--out-size", "800x400", "--calib", common::p(&calib)], &frames);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.stdout.len(), 2 * 800 * 400 * 3);
+    for f in o.stdout.chunks_exact(800 * 400 * 3) {
+        assert!(same(&image::RgbImage::from_raw(800, 400, f.to_vec()).unwrap(), &turned, "a stream's frame"), "the stream's frame");
+    }
+    // The STMap of the pair: every pixel's source position is the f64 mapping's, of the eye
+    // whose half it is in (and none where that eye sees nothing).
+    let stmap = d.join("vr180.exr");
+    let o = common::defish(&["map", "--stereo", "-o", common::p(&stmap), "--source-size", "1200x600", "--calib", common::p(&calib), "--size", "800x400"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let stmap = image::open(&stmap).unwrap().to_rgb32f();
+    let pair = defish::calib::load_stereo(&calib).unwrap();
+    let (l, r) = (LensChoice::Calibrated { calib: pair.left, fov_deg: None }, LensChoice::Calibrated { calib: pair.right, fov_deg: None });
+    let choice = DualChoice { stereo: Some(defish::setup::Stereo { turn: pair.rotation, swapped: false }), ..Default::default() };
+    let m = defish::setup::dual_mapping((&l, &r), &ViewChoice { size: Some((800, 400)), ..Default::default() }, &choice, None, 1200, 600).unwrap();
+    let (mut worst, mut seen) = (0f64, 0);
+    for (x, y, px) in stmap.enumerate_pixels() {
+        let s = m.dual_source(DVec2::new(f64::from(x) + 0.5, f64::from(y) + 0.5), 1200, 600);
+        let want = s.and_then(|s| if x < 400 { s.front } else { s.back });
+        match (want, px[2] > 0.5) {
+            (Some(p), true) => {
+                worst = worst.max((DVec2::new(f64::from(px[0]) * 1200.0, (1.0 - f64::from(px[1])) * 600.0) - p).length());
+                seen += 1;
+            }
+            (None, false) => {}
+            (w, _) => panic!("{x},{y}: {w:?} against {px:?}"),
+        }
+    }
+    eprintln!("stereo: the STMap within {worst:.5} px of the f64 mapping at {seen} pixels");
+    assert!(seen > 200_000 && worst < 0.002, "{seen} {worst} (0.00019 measured)");
+}
+
+/// A stereo pair's mapping (one 360° latlong over both halves, each lens making its own half)
+/// is the two eyes' own 180° x 180° mappings side by side: the left eye's through the view,
+/// the right eye's turned by the calibration's `R` as well, for the eyes in either order in
+/// the frame and any view rotation. In f64 at every 7th pixel: each position within 1e-9 px of
+/// its eye's, the other lens giving none.
+#[test]
+fn a_stereo_mapping_is_the_two_eyes_side_by_side() {
+    use defish::setup::{dual_mapping, mapping, Stereo};
+    let lens = LensChoice::Ideal { kind: defish::model::Ideal::Equidistant, fov_deg: 190.0 };
+    let (w, h) = (1600u32, 760u32);
+    let circles = (Circle::new(400.0, 380.0, 370.0), Circle::new(1205.0, 375.0, 360.0));
+    let turn = defish::model::rotation(3f64.to_radians(), -2f64.to_radians(), 1.5f64.to_radians());
+    let mut checked = 0;
+    for swapped in [false, true] {
+        for yaw_pitch_roll in [[0.0; 3], [10.0, 5.0, 3.0], [-7.0, 4.0, -2.0]] {
+            let view = ViewChoice { yaw_pitch_roll, ..Default::default() };
+            let choice = DualChoice { stereo: Some(Stereo { turn, swapped }), ..Default::default() };
+            let m = dual_mapping((&lens, &lens), &view, &choice, Some(circles), w, h).unwrap();
+            let (lc, rc) = if swapped { (circles.1, circles.0) } else { circles };
+            let eye = ViewChoice { hfov_deg: Some(180.0), vfov_deg: Some(180.0), ..view };
+            let left = mapping(&lens, &eye, Some(lc), w, h).unwrap();
+            let mut right = mapping(&lens, &ViewChoice { size: Some((left.view.width, left.view.height)), ..eye }, Some(rc), w, h).unwrap();
+            right.view.rotation = turn * right.view.rotation;
+            let ew = left.view.width;
+            assert_eq!((m.view.width, m.view.height), (2 * ew, left.view.height));
+            for y in (0..m.view.height).step_by(7) {
+                for x in (0..m.view.width).step_by(7) {
+                    let (eye_map, ex) = if x < ew { (&left, x) } else { (&right, x - ew) };
+                    let want = eye_map.source_position(DVec2::new(f64::from(ex) + 0.5, f64::from(y) + 0.5));
+                    let s = m.dual_source(DVec2::new(f64::from(x) + 0.5, f64::from(y) + 0.5), w, h);
+                    // The left half is the front lens's (the frame's left picture) unless swapped.
+                    let front = (x < ew) != swapped;
+                    let got = s.and_then(|s| {
+                        assert!(if front { s.back.is_none() && s.front_weight == 1.0 } else { s.front.is_none() && s.front_weight == 0.0 }, "{x},{y}: {s:?}");
+                        if front { s.front } else { s.back }
+                    });
+                    match (want, got) {
+                        (Some(a), Some(b)) => assert!((a - b).length() < 1e-9, "swapped {swapped}, {yaw_pitch_roll:?}, {x},{y}: {a} against {b}"),
+                        (None, None) => {}
+                        (a, b) => panic!("swapped {swapped}, {yaw_pitch_roll:?}, {x},{y}: {a:?} against {b:?}"),
+                    }
+                    checked += usize::from(want.is_some());
+                }
+            }
+        }
+    }
+    assert!(checked > 50_000, "{checked}");
 }

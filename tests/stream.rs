@@ -915,11 +915,16 @@ fn video_in_one_command() {
     let side = run("ffprobe", &["-v", "error", "-show_entries", "stream_side_data", "-of", "json", common::p(&sphere)], &[]);
     let side = String::from_utf8_lossy(&side.stdout);
     assert!(side.contains("\"Spherical Mapping\"") && side.contains("\"equirectangular\"") && side.contains("\"Stereo 3D\""), "{side}");
-    assert!(String::from_utf8_lossy(&std::fs::read(&sphere).unwrap()).contains("<GSpherical:ProjectionType>equirectangular</GSpherical:ProjectionType>"));
+    let boxes = common::spherical_boxes(&sphere);
+    let v1 = boxes.v1.expect("V1's box");
+    let v1_of = |name: &str| v1.iter().find(|(n, _)| n == name).map(|(_, v)| v.as_str());
+    assert!(v1_of("Spherical") == Some("true") && v1_of("Stitched") == Some("true") && v1_of("ProjectionType") == Some("equirectangular"), "{v1:?}");
+    assert_eq!((boxes.stereo_mode, boxes.equi_bounds), (Some(0), Some([0; 4])), "V2: mono, the whole sphere");
     assert!(probe(&sphere).lines().any(|l| l.starts_with("video") && l.split(',').nth(3) == Some("10")), "{}", probe(&sphere));
     // Not the whole sphere: not marked.
     let side = run("ffprobe", &["-v", "error", "-show_entries", "stream_side_data", "-of", "json", common::p(&out)], &[]);
     assert!(!String::from_utf8_lossy(&side.stdout).contains("Spherical"));
+    assert_eq!(common::spherical_boxes(&out), common::SphericalBoxes::default());
     // Two sizes: refused, nothing written.
     let c = clip("c.mp4", "160x120");
     let bad = d.join("bad.mp4");
@@ -974,6 +979,73 @@ fn video_keeps_ten_bit_hlg_and_its_sound() {
     let score = psnr(&xs, &ys, &vec![true; xs.len()], 65535.0);
     eprintln!("video, 10-bit HLG: frame 5 {score:.1} dB against correct's");
     assert!(score >= 42.0, "{score:.1} dB");
+}
+
+/// `defish video --stereo`: a stereo pair's clip (one frame of both eyes, or each eye's own
+/// file) comes out as a VR180 video: V2's `st3d` left-right and `equi` cropped to a half
+/// sphere, as ffprobe reads them ("side by side", "tiled equirectangular", a quarter of the
+/// whole width cropped each side) and as the boxes say (no V1, which has no stereo); the first frame is
+/// `correct --stereo`'s of the input's first frame but for the encoder's loss, and the two
+/// files give the clip of one frame.
+#[test]
+fn video_vr180_from_a_stereo_pair() {
+    let Some(ff) = ffmpeg() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let circle = |r| defish::geometry::Circle::new(160.0, 160.0, r);
+    let eye = |r| image::DynamicImage::from(defish::synth::render(320, 320, &circle(r), 180.0, &defish::synth::scene, glam::DVec3::ZERO)).to_rgb8();
+    let mut frame = image::RgbImage::new(640, 320);
+    image::imageops::replace(&mut frame, &eye(158.0), 0, 0);
+    image::imageops::replace(&mut frame, &eye(150.0), 320, 0);
+    let still = d.join("pair.png");
+    frame.save(&still).unwrap();
+    let make = |args: &[&str]| {
+        let o = run(ff, &[&["-v", "error", "-y", "-loop", "1", "-i", common::p(&still), "-t", "1", "-r", "10"][..], args].concat(), &[]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let (whole, left, right) = (d.join("whole.mp4"), d.join("left.mp4"), d.join("right.mp4"));
+    make(&["-c:v", "libx264", "-crf", "8", "-pix_fmt", "yuv420p", common::p(&whole)]);
+    make(&["-vf", "crop=320:320:0:0", "-c:v", "libx264", "-crf", "8", "-pix_fmt", "yuv420p", common::p(&left)]);
+    make(&["-vf", "crop=320:320:320:0", "-c:v", "libx264", "-crf", "8", "-pix_fmt", "yuv420p", common::p(&right)]);
+    let vr = d.join("vr.mp4");
+    let o = common::defish(&["video", "--stereo", common::p(&whole), "-o", common::p(&vr), "--circles", "160,160,158:480,160,150", "--size", "640x320"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let side = run("ffprobe", &["-v", "error", "-show_entries", "stream_side_data", "-of", "json", common::p(&vr)], &[]);
+    let side: serde_json::Value = serde_json::from_slice(&side.stdout).unwrap();
+    let list = side["streams"][0]["side_data_list"].as_array().cloned().unwrap_or_default();
+    let of = |t: &str| list.iter().find(|s| s["side_data_type"] == t).cloned().unwrap_or_default();
+    assert_eq!(of("Stereo 3D")["type"], "side by side", "{side}");
+    let map = of("Spherical Mapping");
+    // A quarter of the whole width (1280) cropped each side: ffmpeg rounds it to 320 and 319.
+    let near = |k: &str| map[k].as_u64().is_some_and(|b| b.abs_diff(320) <= 1);
+    assert!(map["projection"] == "tiled equirectangular" && near("bound_left") && near("bound_right") && map["bound_top"] == 0 && map["bound_bottom"] == 0, "{side}");
+    let boxes = common::spherical_boxes(&vr);
+    let q = defish::spherical::QUARTER;
+    assert_eq!(boxes, common::SphericalBoxes { stereo_mode: Some(2), equi_bounds: Some([0, 0, q, q]), v1: None });
+    let first = |p: &std::path::Path, name: &str| {
+        let png = d.join(name);
+        let o = run(ff, &["-v", "error", "-y", "-i", common::p(p), "-frames:v", "1", common::p(&png)], &[]);
+        assert!(o.status.success());
+        png
+    };
+    let want = d.join("want.png");
+    let o = common::defish(&["correct", "--stereo", common::p(&first(&whole, "in.png")), "-o", common::p(&want), "--circles", "160,160,158:480,160,150", "--size", "640x320"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let score = |a: &std::path::Path, b: &std::path::Path| {
+        let (x, y) = (image::open(a).unwrap().to_rgb8(), image::open(b).unwrap().to_rgb8());
+        assert_eq!(x.dimensions(), y.dimensions());
+        let (xs, ys): (Vec<f64>, Vec<f64>) = x.as_raw().iter().zip(y.as_raw()).map(|(a, b)| (f64::from(*a), f64::from(*b))).unzip();
+        psnr(&xs, &ys, &vec![true; xs.len()], 255.0)
+    };
+    let out0 = first(&vr, "out.png");
+    let against_still = score(&out0, &want);
+    let vr2 = d.join("vr2.mp4");
+    let o = common::defish(&["video", "--stereo", common::p(&left), common::p(&right), "-o", common::p(&vr2), "--circles", "160,160,158:160,160,150", "--size", "640x320"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let files = score(&first(&vr2, "out2.png"), &out0);
+    eprintln!("video --stereo: first frame {against_still:.1} dB against correct --stereo's; two files against one frame {files:.1} dB");
+    assert!(against_still >= 38.0, "{against_still:.1} dB (40.1 measured)");
+    assert!(files >= 44.0, "{files:.1} dB (46.2 measured)");
 }
 
 /// `defish video --dual` from a pair the camera wrote apart: two video tracks of one file

@@ -159,10 +159,11 @@ pub(crate) struct VideoArgs {
     /// The encoder's constant rate factor (lower is better and larger).
     #[arg(long, default_value_t = 18, value_parser = clap::value_parser!(u8).range(0..=51))]
     pub(crate) crf: u8,
-    /// With --dual: the two video tracks of the one input that hold the front and back lenses
-    /// (as Insta360's X-series records them), side by side as one frame; --circles gives each
-    /// track's own circle. (With --dual and two inputs, they are the front and back files.)
-    #[arg(long, value_parser = parse_tracks, value_name = "A,B", requires = "dual")]
+    /// With --dual or --stereo: the two video tracks of the one input that hold the two lenses
+    /// (front and back, or left and right; as Insta360's X-series records them), side by side
+    /// as one frame; --circles gives each track's own circle. (With --dual or --stereo and two
+    /// inputs, they are the two lenses' files.)
+    #[arg(long, value_parser = parse_tracks, value_name = "A,B")]
     pub(crate) tracks: Option<[u32; 2]>,
     /// More encoder options, as ffmpeg takes them (`--encoder-args "-preset slow"`).
     #[arg(long, value_name = "ARGS", allow_hyphen_values = true)]
@@ -359,9 +360,8 @@ pub(crate) struct DualArgs {
     /// sphere (latlong 360x180°).
     #[arg(long, conflicts_with = "circle", help_heading = "Dual fisheye")]
     pub(crate) dual: bool,
-    /// (correct) A VR180 frame: two lenses side by side looking the same way, the left eye's on
-    /// the left (or two files, left then right), out to the two eyes' 180° x 180° latlongs side
-    /// by side. --calib once takes OpenCV's fisheye stereoCalibrate file (K1 D1 K2 D2 R T),
+    /// A VR180 frame: two lenses side by side looking the same way, the left eye's on the left
+    /// (or two files, left then right), out to the two eyes' 180° x 180° latlongs side by side. --calib once takes OpenCV's fisheye stereoCalibrate file (K1 D1 K2 D2 R T),
     /// whose R turns the right eye to look the same way as the left; --circles (or detection)
     /// gives ideal lenses' circles (--fov, default 180).
     #[arg(long, conflicts_with_all = ["circle", "dual"], help_heading = "Dual fisheye")]
@@ -417,6 +417,9 @@ impl DualArgs {
 
     /// [`DualArgs::with`] without the sampler.
     pub(crate) fn chain(&self, chain: &ChainArgs, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice, Dual)> {
+        if self.stereo {
+            return self.stereo_chain(chain, size).map(|(lens, view, dual)| (lens, view, Some(dual)));
+        }
         if !self.dual {
             if self.circles.is_some() && !self.stereo {
                 return Err(usage("--circles gives a pair's two circles: with --dual or --stereo (one lens takes --circle)"));
@@ -439,8 +442,42 @@ impl DualArgs {
             align: self.align,
             match_exposure: self.match_exposure,
             turns_deg: self.dual_turns,
+            stereo: None,
         };
         Ok((lens, view, Some((choice, lenses))))
+    }
+
+    /// `--stereo`'s lenses (the frame's left half's first: the left eye's, or with --swap-eyes
+    /// the right eye's) and view: a stereo calibration's two cameras, or ideal lenses (--fov,
+    /// default 180) with --circles or detected.
+    fn stereo_chain(&self, chain: &ChainArgs, size: Option<(u32, u32)>) -> anyhow::Result<(LensChoice, ViewChoice, (setup::DualChoice, setup::DualLenses))> {
+        let view = chain.view_choice(size)?;
+        if view.projection != defish::model::Projection::Latlong || view.hfov_deg.is_some() || view.vfov_deg.is_some() {
+            return Err(usage("--stereo writes each eye as a 180° x 180° latlong (VR180): no --projection, --hfov or --vfov"));
+        }
+        if let Some((w, h)) = size.filter(|(w, _)| w % 2 != 0) {
+            return Err(usage(&format!("--size {w}x{h}: a VR180 frame is two eyes side by side, so its width is even")));
+        }
+        if chain.lens_profile.is_some() {
+            return Err(usage("--stereo takes its lenses from --calib (a stereo calibration) or --circles"));
+        }
+        let (lens, lenses, turn) = match &chain.calib[..] {
+            [] => {
+                let lens = LensChoice::Ideal { kind: chain.lens, fov_deg: chain.fov.unwrap_or(180.0) };
+                lens.check().map_err(|e| usage(&e.to_string()))?;
+                (lens, setup::DualLenses::Ideal(self.circles), glam::DMat3::IDENTITY)
+            }
+            [path] => {
+                // K1 is the left camera's, whichever side of the frame its picture is on.
+                let s = defish::calib::load_stereo(path)?;
+                let (left, right) = (LensChoice::Calibrated { calib: s.left, fov_deg: chain.fov }, LensChoice::Calibrated { calib: s.right, fov_deg: chain.fov });
+                let (first, second) = if self.swap_eyes { (right, left) } else { (left, right) };
+                (first, setup::DualLenses::Calibrated(second), s.rotation)
+            }
+            _ => return Err(usage("--stereo takes one --calib: the pair's stereo calibration (K1 D1 K2 D2 R T)")),
+        };
+        let choice = setup::DualChoice { stereo: Some(setup::Stereo { turn, swapped: self.swap_eyes }), ..Default::default() };
+        Ok((lens, view, (choice, lenses)))
     }
 }
 

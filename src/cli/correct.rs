@@ -3,13 +3,11 @@
 use super::*;
 
 pub(crate) fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<()> {
-    if a.dual.stereo {
-        return stereo(cli, a, log);
-    }
     // Cheap checks first: the output's format, then the input's header against the device's
     // limit; decoding comes last.
-    // `--dual FRONT BACK`: two files, one lens each (a GoPro Fusion pair), side by side.
-    let pair = a.dual.dual && a.inputs.len() == 2 && !a.output.is_dir();
+    // `--dual FRONT BACK`: two files, one lens each (a GoPro Fusion pair), side by side; or
+    // `--stereo LEFT RIGHT`, a stereo pair's two eyes.
+    let pair = (a.dual.dual || a.dual.stereo) && a.inputs.len() == 2 && !a.output.is_dir();
     let folder = !pair && (a.inputs.len() > 1 || a.output.is_dir());
     if !folder && a.same_circle {
         return Err(usage("--same-circle is for a batch: several inputs, or -o naming a folder"));
@@ -44,7 +42,7 @@ pub(crate) fn correct(cli: &Cli, a: &CorrectArgs, log: &Log) -> anyhow::Result<(
     };
     if pair {
         if job.auto.is_some() {
-            return Err(usage("--lens-profile auto reads one picture's EXIF; a dual pair takes its lenses from --calib or --circles"));
+            return Err(usage("--lens-profile auto reads one picture's EXIF; a pair takes its lenses from --calib or --circles"));
         }
         let read = job.read_pair(&a.inputs[0], &a.inputs[1], &a.output, format.expect("one output file has a format"))?;
         let done = job.render(&remapper, read)?;
@@ -130,15 +128,16 @@ impl Correction<'_> {
         self.finish(job, img, metadata, &encoded.name, given, output, format)
     }
 
-    /// `correct --dual FRONT BACK`: two files of one size, a lens each, read side by side as
-    /// one dual frame (the front on the left); `--circles` gives each file's own circle.
+    /// `correct --dual FRONT BACK` (or `--stereo LEFT RIGHT`): two files of one size, a lens
+    /// each, read side by side as one frame (the first on the left); `--circles` gives each
+    /// file's own circle.
     pub(crate) fn read_pair(&self, front: &std::path::Path, back: &std::path::Path, output: &std::path::Path, format: image::ImageFormat) -> anyhow::Result<ReadPicture> {
         let (f, b) = (decode::read(front, Budget::CPU)?, decode::read(back, Budget::CPU)?);
         let (w, h) = (f.header.width, f.header.height);
         if (b.header.width, b.header.height) != (w, h) {
-            anyhow::bail!("the two files of a dual pair are one size: {} is {w}x{h}, {} is {}x{}", f.name, b.name, b.header.width, b.header.height);
+            anyhow::bail!("the two files of a pair are one size: {} is {w}x{h}, {} is {}x{}", f.name, b.name, b.header.width, b.header.height);
         }
-        check_size("dual pair", 2 * w, h, MAX_STILL_SIDE)?;
+        check_size("the pair side by side", 2 * w, h, MAX_STILL_SIDE)?;
         still::check_output(front, output, format, f.header.color)?;
         still::check_output(back, output, format, b.header.color)?;
         let (fi, metadata) = f.decode_with_metadata()?;
@@ -206,9 +205,11 @@ impl Correction<'_> {
     pub(crate) fn render(&self, remapper: &Remapper, p: ReadPicture) -> anyhow::Result<Corrected> {
         let out = still::correct(remapper, &p.img, &p.mapping, self.sampling)?;
         self.log.say(|| "corrected on the GPU".into());
-        // Latlong outputs carry Photo Sphere XMP, so that panorama viewers open them as such.
+        // Latlong outputs carry Photo Sphere XMP, so that panorama viewers open them as such
+        // (not a VR180 frame's two eyes, which is not one panorama).
         let v = &p.mapping.view;
-        let xmp = (v.projection == defish::model::Projection::Latlong)
+        let stereo = p.mapping.dual.as_ref().is_some_and(|b| b.eyes.is_some());
+        let xmp = (v.projection == defish::model::Projection::Latlong && !stereo)
             .then(|| still::photo_sphere_xmp(v.width, v.height, v.hfov, v.vfov.unwrap_or(std::f64::consts::PI)));
         let encoding = still::Encoding { metadata: p.metadata, jpeg_quality: self.jpeg_quality, xmp };
         Ok(Corrected { img: out, encoding, output: p.output, format: p.format })

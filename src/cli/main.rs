@@ -20,7 +20,6 @@ mod stream;
 mod bench;
 mod lens;
 mod profile;
-mod stereo;
 mod video;
 
 use args::*;
@@ -32,7 +31,6 @@ use stream::*;
 use bench::*;
 use lens::*;
 use profile::*;
-use stereo::*;
 use video::*;
 
 /// A usage error found after parsing (options that do not go together): exit status 2, in

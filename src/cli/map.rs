@@ -5,9 +5,6 @@ use super::*;
 /// `defish map`: the source positions of the chain, computed on the GPU as `correct` computes
 /// them, written as an STMap in bands of rows (memory: the map and one band).
 pub(crate) fn map(cli: &Cli, a: &MapArgs, log: &Log) -> anyhow::Result<()> {
-    if a.dual.stereo {
-        return Err(usage("--stereo is for `defish correct` (stills) so far"));
-    }
     let format = match a.output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
         Some("tif" | "tiff") => image::ImageFormat::Tiff,
         Some("exr") => image::ImageFormat::OpenExr,

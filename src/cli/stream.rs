@@ -3,9 +3,6 @@
 use super::*;
 
 pub(crate) fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
-    if a.dual.stereo {
-        return Err(usage("--stereo is for `defish correct` (stills) so far"));
-    }
     use defish::stream::{self, Input, Options, StreamError};
     use std::io::IsTerminal;
     let input = match a.format {
@@ -28,6 +25,9 @@ pub(crate) fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()>
     };
     let (lens, view, sampling, dual) = a.dual.with(&a.chain, &a.sampling, a.out_size)?;
     say_lens(log, &lens);
+    if a.dual.stereo && a.view_path.is_some() {
+        return Err(usage("--view-path moves one view; a VR180 frame's eyes are fixed 180° latlongs (--yaw, --pitch and --roll turn both)"));
+    }
     let view_path = a.view_path.as_deref().map(defish::view_path::ViewPath::load).transpose().map_err(anyhow::Error::msg)?;
     let opts = Options { job: setup::Job { lens, view, circle: a.chain.circle, dual }, interp: sampling, view_path };
     let remapper = open_gpu(cli, log)?;

@@ -6,6 +6,7 @@
 use std::io::IsTerminal;
 use std::process::{Child, Command, Stdio};
 
+use defish::spherical::Spherical;
 use defish::stream::{self, Options};
 
 use super::*;
@@ -112,26 +113,25 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
             );
         }
     }
-    if a.tracks.is_some() && (!a.dual.dual || a.inputs.len() != 1) {
-        return Err(usage("--tracks A,B takes a dual pair's two video tracks of one input file: with --dual and one input"));
+    // A pair of lenses side by side: a dual pair (back to back) or a stereo pair (VR180).
+    let two = a.dual.dual || a.dual.stereo;
+    if a.tracks.is_some() && (!two || a.inputs.len() != 1) {
+        return Err(usage("--tracks A,B takes a pair's two video tracks of one input file: with --dual or --stereo and one input"));
     }
     let deep = first.bits > 8;
     // Chapters add up; a pair's two files are the same frames.
-    let pair_files = a.dual.dual && a.inputs.len() == 2;
+    let pair_files = two && a.inputs.len() == 2;
     let frames: Option<u64> = if pair_files { first.frames } else { probes.iter().map(|p| p.frames).sum() };
     log.say(|| format!("{} input{}: {}x{} at {} fps, {} bits, {} frames", a.inputs.len(), if a.inputs.len() == 1 { "" } else { "s" }, first.width, first.height, first.rate, first.bits, frames.map_or("?".into(), |f| f.to_string())));
 
     if let Some((w, h)) = a.size.filter(|(w, h)| w % 2 != 0 || h % 2 != 0) {
         return Err(usage(&format!("--size {w}x{h}: the video's 4:2:0 encoding takes even sides")));
     }
-    if a.dual.stereo {
-        return Err(usage("--stereo is for `defish correct` (stills) so far"));
-    }
     let (lens, view, sampling, dual) = a.dual.with(&a.chain, &a.sampling, a.size)?;
     say_lens(log, &lens);
     // A dual pair from two files (`--dual FRONT BACK`) or two tracks (`--tracks A,B`), side by
     // side: given circles are each picture's own, the back one moves right by the front's width.
-    let pair = a.dual.dual && (a.inputs.len() == 2 || a.tracks.is_some());
+    let pair = two && (a.inputs.len() == 2 || a.tracks.is_some());
     let mut dual = dual;
     if let (true, Some((_, setup::DualLenses::Ideal(Some((_, back)))))) = (pair, &mut dual) {
         back.cx += f64::from(first.width);
@@ -231,18 +231,21 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
         defish::interrupt::critical().forget(temp.path());
         anyhow::bail!("ffmpeg failed ({}): {}{}", if dec_ok { "the encoder" } else { "the decoder" }, d.trim(), n.trim());
     }
-    // A latlong of the whole sphere is marked as a spherical video, as players look for it.
+    // A latlong of the whole sphere, or a VR180 frame, is marked as players look for it.
     let view = &opts.job.view;
+    let stereo = opts.job.dual.as_ref().is_some_and(|(c, _)| c.stereo.is_some());
     let sphere = view.projection == defish::model::Projection::Latlong
         && (view.hfov_deg == Some(360.0) || (view.hfov_deg.is_none() && opts.job.dual.is_some()))
         && view.vfov_deg.is_none_or(|v| v == 180.0);
-    if sphere {
+    let what = if stereo { Some(Spherical::Vr180) } else { sphere.then_some(Spherical::Sphere) };
+    if let Some(what) = what {
+        let said = if stereo { "a VR180 video (Spherical Video V2, stereo left-right)" } else { "a 360° equirectangular video (Spherical Video V1 and V2)" };
         match ext.as_str() {
-            "mp4" | "mov" | "m4v" => match defish::spherical::mark_equirectangular(temp.path()) {
-                Ok(()) => log.say(|| "marked as a 360° equirectangular video (Spherical Video V1 and V2)".into()),
+            "mp4" | "mov" | "m4v" => match defish::spherical::mark(temp.path(), what) {
+                Ok(()) => log.say(|| format!("marked as {said}")),
                 Err(e) => say!("warning: {e}"),
             },
-            _ => say!("warning: {} is not MP4 or MOV: the 360° metadata is not written", a.output.display()),
+            _ => say!("warning: {} is not MP4 or MOV: the metadata of {said} is not written", a.output.display()),
         }
     }
     {

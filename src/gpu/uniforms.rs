@@ -75,7 +75,9 @@ pub struct GpuParams {
     pub back_coef: [Vec4; 4],
     /// Offset 352: the rows of the transpose of the back lens's turn.
     pub back_rot: [Vec4; 3],
-    /// Offset 400: the seam's blend width (radians), the split column (frame px), unused.
+    /// Offset 400: the seam's blend width (radians), the split column (frame px); a stereo
+    /// pair's output column between the eyes (frame px; 0 for a dual pair) and 1 where the front
+    /// lens makes the left eye.
     pub dual: Vec4,
     /// Offset 416: the largest sample value in x.
     pub peak: Vec4,
@@ -99,7 +101,11 @@ impl GpuParams {
                 let (l, l2, c) = lens_block(&b.lens);
                 let t = b.rotation.transpose();
                 let row = |i: usize| Vec4::new(t.row(i).x as f32, t.row(i).y as f32, t.row(i).z as f32, 0.0);
-                (l, l2, c, [row(0), row(1), row(2)], Vec4::new(b.blend as f32, b.split as f32, 0.0, 0.0))
+                {
+                    // A stereo pair's output split (frame px) and whether the front lens makes the left half.
+                    let (eyes, front_left) = b.eyes.map_or((0.0, 0.0), |e| (e.split as f32, if e.front_left { 1.0 } else { 0.0 }));
+                    (l, l2, c, [row(0), row(1), row(2)], Vec4::new(b.blend as f32, b.split as f32, eyes, front_left))
+                }
             }
         };
         let v = &mapping.view;

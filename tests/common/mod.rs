@@ -246,3 +246,78 @@ pub fn ffmpeg() -> Option<&'static str> {
     }
     Some("ffmpeg")
 }
+
+/// The spherical-video metadata of an MP4 or MOV file's video track, read box by box (an
+/// ISO BMFF parser of its own, apart from the writer in src/spherical.rs).
+#[derive(Debug, Default, PartialEq)]
+pub struct SphericalBoxes {
+    /// V2's `st3d` stereo mode (0 mono, 1 top-bottom, 2 left-right).
+    pub stereo_mode: Option<u8>,
+    /// V2's `sv3d` / `proj` / `equi` bounds: top, bottom, left, right (0.32 fixed point).
+    pub equi_bounds: Option<[u32; 4]>,
+    /// V1's `uuid` box's XML elements (`GSpherical:NAME` -> text), in order.
+    pub v1: Option<Vec<(String, String)>>,
+}
+
+/// The boxes of `buf`: type and payload.
+fn mp4_children(buf: &[u8]) -> Vec<([u8; 4], &[u8])> {
+    let mut out = Vec::new();
+    let mut at = 0;
+    while at + 8 <= buf.len() {
+        let size = u32::from_be_bytes(buf[at..at + 4].try_into().unwrap()) as usize;
+        let (size, head) = match size {
+            1 => (u64::from_be_bytes(buf[at + 8..at + 16].try_into().unwrap()) as usize, 16),
+            0 => (buf.len() - at, 8),
+            s => (s, 8),
+        };
+        assert!(size >= head && at + size <= buf.len(), "a box runs past its parent");
+        out.push((buf[at + 4..at + 8].try_into().unwrap(), &buf[at + head..at + size]));
+        at += size;
+    }
+    out
+}
+
+fn mp4_child<'a>(buf: &'a [u8], kind: &[u8; 4]) -> Option<&'a [u8]> {
+    mp4_children(buf).into_iter().find(|c| &c.0 == kind).map(|c| c.1)
+}
+
+/// Reads the spherical metadata of `path`'s first video track.
+pub fn spherical_boxes(path: &Path) -> SphericalBoxes {
+    let file = std::fs::read(path).unwrap();
+    let moov = mp4_child(&file, b"moov").expect("a moov box");
+    let mut found = SphericalBoxes::default();
+    for (_, trak) in mp4_children(moov).into_iter().filter(|c| &c.0 == b"trak") {
+        let mdia = mp4_child(trak, b"mdia").unwrap();
+        // hdlr: version and flags, pre-defined, then the handler type.
+        if mp4_child(mdia, b"hdlr").map(|h| &h[8..12]) != Some(b"vide") {
+            continue;
+        }
+        let stsd = mp4_child(mp4_child(mp4_child(mdia, b"minf").unwrap(), b"stbl").unwrap(), b"stsd").unwrap();
+        // stsd: version and flags, the entry count, then the first entry, whose visual sample
+        // entry fields (78 bytes) come before its boxes.
+        let entry = mp4_children(&stsd[8..]).into_iter().next().unwrap().1;
+        let boxes = &entry[78..];
+        found.stereo_mode = mp4_child(boxes, b"st3d").map(|b| b[4]);
+        found.equi_bounds = mp4_child(boxes, b"sv3d").and_then(|b| mp4_child(b, b"proj")).and_then(|b| mp4_child(b, b"equi")).map(|e| {
+            [0, 1, 2, 3].map(|i| u32::from_be_bytes(e[4 + 4 * i..8 + 4 * i].try_into().unwrap()))
+        });
+        const V1: [u8; 16] = [0xff, 0xcc, 0x82, 0x63, 0xf8, 0x55, 0x4a, 0x93, 0x88, 0x14, 0x58, 0x7a, 0x02, 0x52, 0x1f, 0xdd];
+        found.v1 = mp4_children(trak).into_iter().find(|c| &c.0 == b"uuid" && c.1.starts_with(&V1)).map(|(_, b)| {
+            let xml = std::str::from_utf8(&b[16..]).expect("V1's XML is UTF-8");
+            let mut elements = Vec::new();
+            let mut rest = xml;
+            while let Some(open) = rest.find("<GSpherical:") {
+                let tail = &rest[open + 12..];
+                let name_end = tail.find('>').unwrap();
+                let name = &tail[..name_end];
+                let close = format!("</GSpherical:{name}>");
+                let value_end = tail.find(&close).expect("each element closed");
+                elements.push((name.to_owned(), tail[name_end + 1..value_end].trim().to_owned()));
+                rest = &tail[value_end + close.len()..];
+            }
+            elements
+        });
+        return found;
+    }
+    panic!("{}: no video track", path.display())
+}
