@@ -981,6 +981,49 @@ fn video_keeps_ten_bit_hlg_and_its_sound() {
     assert!(score >= 42.0, "{score:.1} dB");
 }
 
+/// `defish video IN... -o FOLDER --shard I/N`: two shards side by side, given the clips in
+/// other orders, write each clip once into the one folder (each shard's `-v` names its
+/// clips: the two lists split the sorted inputs); without a folder `--shard` is a usage error.
+#[test]
+fn video_shards_share_a_batch() {
+    let Some(ff) = ffmpeg() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let still = d.join("in.png");
+    defish::synth::fisheye(96, 64, &defish::geometry::Circle::new(48.0, 32.0, 31.0), 180.0).save(&still).unwrap();
+    let clips: Vec<std::path::PathBuf> = (0..5).map(|k| d.join(format!("clip{k}.mp4"))).collect();
+    for c in &clips {
+        let o = run(ff, &["-v", "error", "-y", "-loop", "1", "-i", common::p(&still), "-t", "0.3", "-r", "10", "-c:v", "libx264", "-pix_fmt", "yuv420p", common::p(c)], &[]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let out = d.join("out");
+    std::fs::create_dir(&out).unwrap();
+    let children: Vec<_> = (0..2)
+        .map(|i| {
+            let mut order: Vec<&str> = clips.iter().map(|p| common::p(p)).collect();
+            order.rotate_left(i);
+            let shard = format!("{i}/2");
+            let mut args = vec!["-v", "video"];
+            args.extend(order);
+            args.extend(["-o", common::p(&out), "--circle", "48,32,31", "--shard", &shard]);
+            Command::new(BIN).args(&args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap()
+        })
+        .collect();
+    let mut said = Vec::new();
+    for c in children {
+        let o = c.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let log = String::from_utf8_lossy(&o.stderr).into_owned();
+        said.push((0..5).filter(|k| log.contains(&format!("wrote {}", common::p(&out.join(format!("clip{k}.mp4")))))).collect::<Vec<_>>());
+    }
+    assert_eq!(said, vec![vec![0, 2, 4], vec![1, 3]], "every 2nd of the sorted clips, from the shard's own");
+    let mut names: Vec<String> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    assert_eq!(names, (0..5).map(|k| format!("clip{k}.mp4")).collect::<Vec<_>>());
+    let o = common::defish(&["video", common::p(&clips[0]), "-o", common::p(&d.join("one.mp4")), "--circle", "48,32,31", "--shard", "0/2"]);
+    assert_eq!(o.status.code(), Some(2), "{}", common::stderr(&o));
+}
+
 /// `defish video --stereo`: a stereo pair's clip (one frame of both eyes, or each eye's own
 /// file) comes out as a VR180 video: V2's `st3d` left-right and `equi` cropped to a half
 /// sphere, as ffprobe reads them ("side by side", "tiled equirectangular", a quarter of the

@@ -142,14 +142,23 @@ pub(crate) struct StreamArgs {
 #[command(after_help = "Examples:\n  \
   defish video clip.mp4 -o latlong.mp4 --fov 190\n  \
   defish video GH010123.MP4 GH020123.MP4 -o straight.mp4 --lens-profile ID --projection perspective\n  \
-  defish video dual.mp4 -o sphere.mp4 --dual --align")]
+  defish video dual.mp4 -o sphere.mp4 --dual --align\n  \
+  defish video clips/*.mp4 -o corrected/ --shard $JOB_COMPLETION_INDEX/8")]
 pub(crate) struct VideoArgs {
-    /// The clips, joined in order (a camera's chapters); one size and frame rate.
+    /// The clips, joined in order (a camera's chapters); one size and frame rate. With -o
+    /// naming a folder, each its own clip there.
     #[arg(required = true, num_args = 1.., value_name = "INPUT")]
     pub(crate) inputs: Vec<PathBuf>,
-    /// The output clip; its extension names the container (.mp4, .mov, .mkv).
+    /// The output clip; its extension names the container (.mp4, .mov, .mkv). A folder: each
+    /// input is corrected into it under its own name.
     #[arg(short, long)]
     pub(crate) output: PathBuf,
+    /// With -o naming a folder: do only shard I of N of the inputs (every N-th of the list
+    /// sorted by path, from the I-th, I from 0), so that N machines share a batch
+    /// (a Kubernetes Indexed Job's JOB_COMPLETION_INDEX, an AWS Batch array job's
+    /// AWS_BATCH_JOB_ARRAY_INDEX).
+    #[arg(long, value_parser = parse_shard, value_name = "I/N")]
+    pub(crate) shard: Option<(usize, usize)>,
     /// Output frame size; default as for `correct --size`.
     #[arg(long, value_parser = parse_size, value_name = "WxH")]
     pub(crate) size: Option<(u32, u32)>,

@@ -90,19 +90,56 @@ fn end(children: &mut [&mut Child]) {
 }
 
 pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
-    let (ffmpeg, ffprobe) = (tool("ffmpeg")?, tool("ffprobe")?);
-    for input in &a.inputs {
-        if std::fs::canonicalize(input).ok().is_some_and(|p| std::fs::canonicalize(&a.output).ok() == Some(p)) {
-            return Err(usage(&format!("-o {} is an input: the output is written beside it, never over it", a.output.display())));
+    let folder = a.output.is_dir();
+    if a.shard.is_some() && !folder {
+        return Err(usage("--shard shares a batch's clips: -o naming a folder, each input its own clip there"));
+    }
+    let tools = (tool("ffmpeg")?, tool("ffprobe")?);
+    if !folder {
+        return clip(cli, a, &a.inputs, &a.output, tools, log);
+    }
+    // A batch: each input its own clip in the folder, under its own name.
+    let mine = match a.shard {
+        Some((i, n)) => {
+            let mine = shard(&a.inputs, i, n);
+            log.say(|| format!("shard {i}/{n}: {} of {} inputs", mine.len(), a.inputs.len()));
+            mine
+        }
+        None => a.inputs.clone(),
+    };
+    let mut failed = 0usize;
+    for input in &mine {
+        let Some(name) = input.file_name() else {
+            failed += 1;
+            say!("error: {} names no file", input.display());
+            continue;
+        };
+        if let Err(e) = clip(cli, a, std::slice::from_ref(input), &a.output.join(name), tools, log) {
+            failed += 1;
+            let (name, line) = (input.display().to_string(), error_line(&e));
+            say!("error: {}", if line.contains(&name) { line } else { format!("{name}: {line}") });
         }
     }
-    let probes: Vec<Probe> = a.inputs.iter().map(|p| probe(ffprobe, p)).collect::<anyhow::Result<_>>()?;
+    if failed > 0 {
+        anyhow::bail!("{failed} of {} inputs failed", mine.len());
+    }
+    Ok(())
+}
+
+/// One output clip of `inputs` (joined in order, or a pair's two files).
+fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, (ffmpeg, ffprobe): (&str, &str), log: &Log) -> anyhow::Result<()> {
+    for input in inputs {
+        if std::fs::canonicalize(input).ok().is_some_and(|p| std::fs::canonicalize(&output).ok() == Some(p)) {
+            return Err(usage(&format!("-o {} is an input: the output is written beside it, never over it", output.display())));
+        }
+    }
+    let probes: Vec<Probe> = inputs.iter().map(|p| probe(ffprobe, p)).collect::<anyhow::Result<_>>()?;
     let first = &probes[0];
-    for (p, path) in probes.iter().zip(&a.inputs).skip(1) {
+    for (p, path) in probes.iter().zip(inputs).skip(1) {
         if (p.width, p.height, &p.rate) != (first.width, first.height, &first.rate) {
             anyhow::bail!(
                 "the inputs are joined in order, so they are one size and rate: {} is {}x{} at {}, {} is {}x{} at {}",
-                a.inputs[0].display(),
+                inputs[0].display(),
                 first.width,
                 first.height,
                 first.rate,
@@ -115,14 +152,14 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
     }
     // A pair of lenses side by side: a dual pair (back to back) or a stereo pair (VR180).
     let two = a.dual.dual || a.dual.stereo;
-    if a.tracks.is_some() && (!two || a.inputs.len() != 1) {
+    if a.tracks.is_some() && (!two || inputs.len() != 1) {
         return Err(usage("--tracks A,B takes a pair's two video tracks of one input file: with --dual or --stereo and one input"));
     }
     let deep = first.bits > 8;
     // Chapters add up; a pair's two files are the same frames.
-    let pair_files = two && a.inputs.len() == 2;
+    let pair_files = two && inputs.len() == 2;
     let frames: Option<u64> = if pair_files { first.frames } else { probes.iter().map(|p| p.frames).sum() };
-    log.say(|| format!("{} input{}: {}x{} at {} fps, {} bits, {} frames", a.inputs.len(), if a.inputs.len() == 1 { "" } else { "s" }, first.width, first.height, first.rate, first.bits, frames.map_or("?".into(), |f| f.to_string())));
+    log.say(|| format!("{} input{}: {}x{} at {} fps, {} bits, {} frames", inputs.len(), if inputs.len() == 1 { "" } else { "s" }, first.width, first.height, first.rate, first.bits, frames.map_or("?".into(), |f| f.to_string())));
 
     if let Some((w, h)) = a.size.filter(|(w, h)| w % 2 != 0 || h % 2 != 0) {
         return Err(usage(&format!("--size {w}x{h}: the video's 4:2:0 encoding takes even sides")));
@@ -131,7 +168,7 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
     say_lens(log, &lens);
     // A dual pair from two files (`--dual FRONT BACK`) or two tracks (`--tracks A,B`), side by
     // side: given circles are each picture's own, the back one moves right by the front's width.
-    let pair = two && (a.inputs.len() == 2 || a.tracks.is_some());
+    let pair = two && (inputs.len() == 2 || a.tracks.is_some());
     let mut dual = dual;
     if let (true, Some((_, setup::DualLenses::Ideal(Some((_, back)))))) = (pair, &mut dual) {
         back.cx += f64::from(first.width);
@@ -140,19 +177,19 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
     let remapper = open_gpu(cli, log)?;
 
     // The output: a temporary file beside it, renamed when the encoder has finished.
-    let out_dir = match a.output.parent() {
+    let out_dir = match output.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
         _ => PathBuf::from("."),
     };
-    let ext = a.output.extension().map(|e| e.to_string_lossy().to_lowercase()).unwrap_or_default();
+    let ext = output.extension().map(|e| e.to_string_lossy().to_lowercase()).unwrap_or_default();
     let temp = tempfile::Builder::new().prefix(".defish-video-").suffix(&format!(".{ext}")).tempfile_in(&out_dir)
-        .map_err(|e| anyhow::anyhow!("cannot write beside {}: {e}", a.output.display()))?;
+        .map_err(|e| anyhow::anyhow!("cannot write beside {}: {e}", output.display()))?;
     defish::interrupt::critical().register(temp.path());
     let work = tempfile::tempdir()?;
     let inputs = if pair && a.tracks.is_none() {
-        vec!["-i".into(), a.inputs[0].clone().into(), "-i".into(), a.inputs[1].clone().into()]
+        vec!["-i".into(), inputs[0].clone().into(), "-i".into(), inputs[1].clone().into()]
     } else {
-        input_args(&a.inputs, work.path())?
+        input_args(&inputs, work.path())?
     };
 
     let mut decode = Command::new(ffmpeg);
@@ -245,15 +282,15 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
                 Ok(()) => log.say(|| format!("marked as {said}")),
                 Err(e) => say!("warning: {e}"),
             },
-            _ => say!("warning: {} is not MP4 or MOV: the metadata of {said} is not written", a.output.display()),
+            _ => say!("warning: {} is not MP4 or MOV: the metadata of {said} is not written", output.display()),
         }
     }
     {
         let mut c = defish::interrupt::critical();
         let path = temp.path().to_owned();
-        temp.persist(&a.output).map_err(|e| anyhow::anyhow!("cannot write {}: {}", a.output.display(), e.error))?;
+        temp.persist(&output).map_err(|e| anyhow::anyhow!("cannot write {}: {}", output.display(), e.error))?;
         c.forget(&path);
     }
-    log.say(|| format!("wrote {}: {} frames {}x{} -> {}x{} in {:.2} s ({:.1} frames/s)", a.output.display(), report.frames, report.in_size.0, report.in_size.1, report.out_size.0, report.out_size.1, report.seconds, report.frames as f64 / report.seconds.max(1e-9)));
+    log.say(|| format!("wrote {}: {} frames {}x{} -> {}x{} in {:.2} s ({:.1} frames/s)", output.display(), report.frames, report.in_size.0, report.in_size.1, report.out_size.0, report.out_size.1, report.seconds, report.frames as f64 / report.seconds.max(1e-9)));
     Ok(())
 }
