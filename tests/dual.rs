@@ -1066,3 +1066,67 @@ fn a_stereo_mapping_is_the_two_eyes_side_by_side() {
     }
     assert!(checked > 50_000, "{checked}");
 }
+
+/// `--dual-layout theta-s`: a frame drawn as a public Theta S converter reads the camera's raw
+/// dual-fisheye video (kozokomiya/opencv_theta_s, `ThetaConversion::makeMap`: equidistant
+/// 180° circles; a world of z up, the front lens along -x and the back along +x; in the front
+/// circle the picture's x runs along -z and its y along +y, in the back circle x along +z)
+/// corrects to the sphere of the scene, as the frame of upright pictures does, and is
+/// `--dual-turns 90,-90`; the opposite turns give it upside down.
+#[test]
+fn the_theta_s_layout() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (r, cy, cx) = (240.0, 250.0, [250.0, 750.0]);
+    // The converter's lens picture position to a direction in our front frame (x right, y up,
+    // z forward): its output's column x is longitude 2 pi x / W from the back, its row
+    // colatitude, so its world (x1, y1, z) is ours as (-y1, z, -x1).
+    let theta = image::RgbImage::from_fn(1000, 500, |x, y| {
+        let back = x >= 500;
+        let (u, v) = (f64::from(x) + 0.5 - cx[usize::from(back)], f64::from(y) + 0.5 - cy);
+        let r0 = u.hypot(v) / r;
+        if r0 > 1.0 {
+            return image::Rgb([0, 0, 0]);
+        }
+        let angle = r0 * std::f64::consts::FRAC_PI_2;
+        let (c, s) = if r0 > 0.0 { (u / (r * r0), v / (r * r0)) } else { (1.0, 0.0) };
+        // cos th2, sin th2 of the converter: front (u, v) = R r0 (cos, sin), back (-cos, sin).
+        let (cos_t, sin_t) = if back { (-c, s) } else { (c, s) };
+        let rho = angle.sin();
+        let (y1, z) = (sin_t * rho, -cos_t * rho);
+        let x1 = if back { angle.cos() } else { -angle.cos() };
+        let col = smooth(DVec3::new(-y1, z, -x1));
+        image::Rgb([0, 1, 2].map(|i| (col[i] * 255.0).round().clamp(0.0, 255.0) as u8))
+    });
+    let frame = d.join("theta.png");
+    theta.save(&frame).unwrap();
+    let sphere = |extra: &[&str], name: &str| {
+        let out = d.join(name);
+        let o = common::defish(&[&["correct", common::p(&frame), "-o", common::p(&out), "--dual", "--fov", "180", "--circles", "250,250,240:750,250,240", "--size", "720x360"][..], extra].concat());
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        image::open(&out).unwrap().to_rgb8()
+    };
+    // The scene's own sphere: the latlong's directions, clear of the seam's columns.
+    let view = ViewChoice { size: Some((720, 360)), ..Default::default() }.view(&defish::model::Lens::equidistant(Circle::new(250.0, 250.0, 240.0), std::f64::consts::PI), 1000, 500).unwrap();
+    let view = defish::model::View { hfov: 2.0 * std::f64::consts::PI, ..view };
+    let score = |img: &image::RgbImage| {
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for (x, y, p) in img.enumerate_pixels() {
+            let lon = (f64::from(x) + 0.5) / 720.0 * 360.0 - 180.0;
+            if (lon.abs() - 90.0).abs() < 4.0 {
+                continue;
+            }
+            let c = smooth(view.direction(DVec2::new(f64::from(x) + 0.5, f64::from(y) + 0.5)).unwrap());
+            for i in 0..3 {
+                a.push(f64::from(p[i]));
+                b.push(c[i] * 255.0);
+            }
+        }
+        common::psnr(&a, &b, &vec![true; a.len()], 255.0)
+    };
+    let (layout, turns, opposite) = (sphere(&["--dual-layout", "theta-s"], "a.png"), sphere(&["--dual-turns", "90,-90"], "b.png"), sphere(&["--dual-turns", "-90,90"], "c.png"));
+    assert!(layout == turns, "the layout is its turns");
+    let (good, bad) = (score(&layout), score(&opposite));
+    eprintln!("theta-s: {good:.1} dB against the scene's sphere; the opposite turns {bad:.1} dB");
+    assert!(good >= 41.0 && bad < 15.0, "{good:.1} {bad:.1} (42.8 and 9.6 measured; upright pictures: 42.4)");
+}

@@ -399,6 +399,12 @@ pub(crate) struct DualArgs {
     /// it).
     #[arg(long, value_parser = parse_turns, value_name = "FRONT,BACK", requires = "dual", allow_hyphen_values = true, help_heading = "Dual fisheye")]
     pub(crate) dual_turns: Option<[f64; 2]>,
+    /// A camera's layout of the two pictures in its frame, as --dual-turns: side-by-side
+    /// (both upright, as the Insta360 Air writes them), theta-s (Ricoh Theta S raw dual-fisheye
+    /// video: the front picture turned a quarter counter-clockwise, the back one a quarter
+    /// clockwise, 90,-90).
+    #[arg(long, value_enum, value_name = "NAME", requires = "dual", conflicts_with = "dual_turns", help_heading = "Dual fisheye")]
+    pub(crate) dual_layout: Option<DualLayout>,
     /// Estimate the back lens's rotation by making the two lenses agree in the overlap
     /// (starting from --back-rotation; a stream's first frame with a picture, kept); -v prints it for reuse
     /// as --back-rotation.
@@ -450,7 +456,7 @@ impl DualArgs {
             blend_deg: self.blend,
             align: self.align,
             match_exposure: self.match_exposure,
-            turns_deg: self.dual_turns,
+            turns_deg: self.dual_turns.or(self.dual_layout.map(DualLayout::turns)),
             stereo: None,
         };
         Ok((lens, view, Some((choice, lenses))))
@@ -679,6 +685,26 @@ impl ImageFormatArg {
 pub(crate) fn parse_angle(s: &str) -> Result<f64, String> {
     let v: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number of degrees"))?;
     if v.is_finite() { Ok(v) } else { Err(format!("{v} is not a finite angle")) }
+}
+
+/// `--dual-layout`: how a camera lays its two pictures in the frame.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum DualLayout {
+    /// Both pictures upright, the front one on the left.
+    SideBySide,
+    /// The Ricoh Theta S's raw dual-fisheye video: the front (left) picture turned a quarter
+    /// turn counter-clockwise, the back one a quarter turn clockwise.
+    ThetaS,
+}
+
+impl DualLayout {
+    /// The layout's `--dual-turns` (front, back; degrees counter-clockwise, in [0, 360)).
+    pub(crate) fn turns(self) -> [f64; 2] {
+        match self {
+            DualLayout::SideBySide => [0.0, 0.0],
+            DualLayout::ThetaS => [90.0, 270.0],
+        }
+    }
 }
 
 /// `--cube-layout`.
