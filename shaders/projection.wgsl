@@ -67,13 +67,18 @@ fn cube_face(face: u32, u: f32, v: f32) -> vec3<f32> {
     }
 }
 
-// A cubemap of proj.x faces across and proj.y down, in v360's face order.
+// A cubemap of proj.x faces across and proj.y down, in v360's face order; with proj.z the
+// up and down faces turned a half turn (Spherical Video V2's layout).
 fn cubemap_direction(p: vec2<f32>) -> vec4<f32> {
     let faces = params.proj.xy;
     let e = params.view.xy / faces;
     let cell = clamp(floor(p / e), vec2<f32>(0.0), faces - vec2<f32>(1.0));
-    let uv = 2.0 * (p - cell * e) / e - vec2<f32>(1.0);
-    return vec4<f32>(cube_face(u32(cell.x + faces.x * cell.y), uv.x, uv.y), 1.0);
+    var uv = 2.0 * (p - cell * e) / e - vec2<f32>(1.0);
+    let face = u32(cell.x + faces.x * cell.y);
+    if params.proj.z > 0.5 && (face == 2u || face == 3u) {
+        uv = -uv;
+    }
+    return vec4<f32>(cube_face(face, uv.x, uv.y), 1.0);
 }
 
 // v360's eac (src/model/view.rs, eac_direction): the faces' angle even across them, with its

@@ -1,6 +1,6 @@
 //! Spherical video metadata in an MP4 or MOV file, so that players show a 360° or VR180
 //! output as such: Google's Spherical Video V2 (`st3d`, the stereo mode, and `sv3d` with
-//! `proj` / `equi`, in the video track's sample entry) and, for a mono equirectangular video,
+//! `proj` / `equi` or `cbmp`, in the video track's sample entry) and, for a mono equirectangular video,
 //! V1 (a `uuid` box of `GSpherical` XML in the video track). The boxes go into the `moov` box,
 //! which must be the file's last top-level box (ffmpeg's default), so that no sample moves.
 
@@ -23,6 +23,10 @@ pub enum Spherical {
     /// 180° × 180° (V2: `st3d` left-right, `equi` with a quarter of the longitudes cropped
     /// each side; V1 has no stereo, so none).
     Vr180,
+    /// A mono cubemap in V2's layout 0 (`cbmp`, no padding: right, left, up above; down,
+    /// front, back below; the up face's top towards the front, the down face's towards the
+    /// back). V1 has no cubemap.
+    Cubemap,
 }
 
 fn boxed(kind: &[u8; 4], payload: &[u8]) -> Vec<u8> {
@@ -44,17 +48,20 @@ fn full(kind: &[u8; 4], payload: &[u8]) -> Vec<u8> {
 pub const QUARTER: u32 = 0x3FFF_FFFF;
 
 /// V2's boxes for the sample entry: `st3d` (its stereo mode: 0 mono, 2 left-right) and `sv3d`
-/// (`svhd`, `proj` with `prhd` no pose and `equi` with its bounds: top, bottom, left, right).
+/// (`svhd`, `proj` with `prhd` no pose and `equi` with its bounds, top, bottom, left, right,
+/// or `cbmp` with its layout and padding).
 fn v2_boxes(what: Spherical) -> Vec<u8> {
-    let (mode, bounds) = match what {
-        Spherical::Sphere => (0u8, [0u32; 4]),
-        Spherical::Vr180 => (2, [0, 0, QUARTER, QUARTER]),
+    let words = |w: &[u32]| w.iter().flat_map(|b| b.to_be_bytes()).collect::<Vec<u8>>();
+    let (mode, data) = match what {
+        Spherical::Sphere => (0u8, full(b"equi", &words(&[0; 4]))),
+        Spherical::Vr180 => (2, full(b"equi", &words(&[0, 0, QUARTER, QUARTER]))),
+        // Layout 0, padding 0.
+        Spherical::Cubemap => (0, full(b"cbmp", &words(&[0, 0]))),
     };
     let st3d = full(b"st3d", &[mode]);
     let svhd = full(b"svhd", b"defish\0");
     let prhd = full(b"prhd", &[0u8; 12]);
-    let equi = full(b"equi", &bounds.iter().flat_map(|b| b.to_be_bytes()).collect::<Vec<u8>>());
-    let proj = boxed(b"proj", &[prhd, equi].concat());
+    let proj = boxed(b"proj", &[prhd, data].concat());
     let sv3d = boxed(b"sv3d", &[svhd, proj].concat());
     [st3d, sv3d].concat()
 }

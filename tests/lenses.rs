@@ -117,6 +117,7 @@ fn every_projection() {
         (Projection::Cubemap, 360.0, None, (300, 200)),
         (Projection::Cubemap6x1, 360.0, None, (600, 100)),
         (Projection::Cubemap1x6, 360.0, None, (100, 600)),
+        (Projection::CubemapSv3d, 360.0, None, (300, 200)),
         (Projection::Eac, 360.0, None, (300, 200)),
     ] {
         let m = Mapping { lens: lens.clone(), view: view(p, w, h, hfov, vfov, [10.0, 5.0, -8.0]), dual: None };
@@ -558,7 +559,8 @@ fn fit_valid_and_all() {
 }
 
 /// The cube layouts and the equi-angular cubemap against ffmpeg's v360 (`fisheye` in,
-/// `c3x2`, `c6x1`, `c1x6`, `eac` out, bilinear) on the same 190° fisheye of a smooth scene:
+/// `c3x2`, `c6x1`, `c1x6`, `c3x2` with the up and down faces turned (Spherical Video V2's
+/// layout: `out_frot=002200`), `eac` out, bilinear) on the same 190° fisheye of a smooth scene:
 /// where both have a picture, away from the lens's rim, 54.5 dB measured (the bar 53); and the
 /// same pixels have a picture in both (v360's pixel centres sit half a pixel from ours, which a smooth
 /// scene barely shows).
@@ -574,12 +576,12 @@ fn cubemaps_agree_with_ffmpeg_v360() {
     let circle = Circle::new(300.0, 300.0, 300.0);
     let input = d.join("in.png");
     defish::synth::render(600, 600, &circle, 190.0, &smooth, glam::DVec3::ZERO).save(&input).unwrap();
-    for (v360, ours, (w, h)) in [("c3x2", &["cubemap"][..], (600, 400)), ("c6x1", &["cubemap", "--cube-layout", "6x1"][..], (1200, 200)), ("c1x6", &["cubemap", "--cube-layout", "1x6"][..], (200, 1200)), ("eac", &["eac"][..], (600, 400))] {
-        let theirs = d.join(format!("{v360}-v360.png"));
+    for (v360, ours, (w, h)) in [("c3x2", &["cubemap"][..], (600, 400)), ("c6x1", &["cubemap", "--cube-layout", "6x1"][..], (1200, 200)), ("c1x6", &["cubemap", "--cube-layout", "1x6"][..], (200, 1200)), ("c3x2:out_frot=002200", &["cubemap", "--cube-layout", "3x2-sv3d"][..], (600, 400)), ("eac", &["eac"][..], (600, 400))] {
+        let theirs = d.join(format!("{}-v360.png", v360.replace(':', "-")));
         let filter = format!("v360=fisheye:{v360}:ih_fov=190:iv_fov=190:w={w}:h={h}:interp=linear");
         let o = common::run(ff, &["-v", "error", "-y", "-i", common::p(&input), "-vf", &filter, common::p(&theirs)], &[]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let mine = d.join(format!("{v360}.png"));
+        let mine = d.join(format!("{}.png", v360.replace(':', "-")));
         let size = format!("{w}x{h}");
         let o = defish(&[&["correct", common::p(&input), "-o", common::p(&mine), "--circle", "300,300,300", "--fov", "190", "--size", &size, "--projection"][..], ours].concat());
         assert!(o.status.success(), "{}", common::stderr(&o));
@@ -617,6 +619,7 @@ fn ours_projection(args: &[&str]) -> Projection {
         ["eac"] => Projection::Eac,
         [_, _, "6x1"] => Projection::Cubemap6x1,
         [_, _, "1x6"] => Projection::Cubemap1x6,
+        [_, _, "3x2-sv3d"] => Projection::CubemapSv3d,
         _ => Projection::Cubemap,
     }
 }

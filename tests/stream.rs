@@ -921,6 +921,19 @@ fn video_in_one_command() {
     assert!(v1_of("Spherical") == Some("true") && v1_of("Stitched") == Some("true") && v1_of("ProjectionType") == Some("equirectangular"), "{v1:?}");
     assert_eq!((boxes.stereo_mode, boxes.equi_bounds), (Some(0), Some([0; 4])), "V2: mono, the whole sphere");
     assert!(probe(&sphere).lines().any(|l| l.starts_with("video") && l.split(',').nth(3) == Some("10")), "{}", probe(&sphere));
+    // A cubemap in V2's layout is marked as one (cbmp, layout 0); v360's and EAC, which V2
+    // has no form for, are not, with a warning.
+    let cube = d.join("cube.mp4");
+    let o = common::defish(&["video", common::p(&dual_clip), "-o", common::p(&cube), "--dual", "--circles", "160,160,158:480,160,158", "--projection", "cubemap", "--cube-layout", "3x2-sv3d"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let side = run("ffprobe", &["-v", "error", "-show_entries", "stream_side_data", "-of", "json", common::p(&cube)], &[]);
+    let side = String::from_utf8_lossy(&side.stdout);
+    assert!(side.contains("\"projection\": \"cubemap\""), "{side}");
+    assert_eq!(common::spherical_boxes(&cube), common::SphericalBoxes { stereo_mode: Some(0), cbmp: Some([0, 0]), ..Default::default() });
+    let eac = d.join("eac.mp4");
+    let o = common::defish(&["video", common::p(&dual_clip), "-o", common::p(&eac), "--dual", "--circles", "160,160,158:480,160,158", "--projection", "eac"]);
+    assert!(o.status.success() && common::stderr(&o).contains("not marked"), "{}", common::stderr(&o));
+    assert_eq!(common::spherical_boxes(&eac), common::SphericalBoxes::default());
     // Not the whole sphere: not marked.
     let side = run("ffprobe", &["-v", "error", "-show_entries", "stream_side_data", "-of", "json", common::p(&out)], &[]);
     assert!(!String::from_utf8_lossy(&side.stdout).contains("Spherical"));
@@ -1064,7 +1077,7 @@ fn video_vr180_from_a_stereo_pair() {
     assert!(map["projection"] == "tiled equirectangular" && near("bound_left") && near("bound_right") && map["bound_top"] == 0 && map["bound_bottom"] == 0, "{side}");
     let boxes = common::spherical_boxes(&vr);
     let q = defish::spherical::QUARTER;
-    assert_eq!(boxes, common::SphericalBoxes { stereo_mode: Some(2), equi_bounds: Some([0, 0, q, q]), v1: None });
+    assert_eq!(boxes, common::SphericalBoxes { stereo_mode: Some(2), equi_bounds: Some([0, 0, q, q]), cbmp: None, v1: None });
     let first = |p: &std::path::Path, name: &str| {
         let png = d.join(name);
         let o = run(ff, &["-v", "error", "-y", "-i", common::p(p), "-frames:v", "1", common::p(&png)], &[]);

@@ -231,8 +231,8 @@ pub(crate) struct ChainArgs {
     #[arg(long, value_enum, default_value_t = defish::model::Projection::Latlong, help_heading = "View")]
     pub(crate) projection: defish::model::Projection,
     /// How a cubemap's six faces are laid out (ffmpeg v360's c3x2, c6x1, c1x6; faces in the
-    /// order right, left, up, down, front, back).
-    #[arg(long, value_enum, value_name = "3x2|6x1|1x6", help_heading = "View")]
+    /// order right, left, up, down, front, back; 3x2-sv3d: Spherical Video V2's 3x2).
+    #[arg(long, value_enum, value_name = "3x2|6x1|1x6|3x2-sv3d", help_heading = "View")]
     pub(crate) cube_layout: Option<CubeLayout>,
     /// Horizontal field of view of the output in degrees; default: the lens's (latlong,
     /// cylindrical), 90 (perspective), 180 (stereographic, fisheye).
@@ -323,6 +323,7 @@ impl ChainArgs {
             (Projection::Cubemap, Some(CubeLayout::C3x2)) => Projection::Cubemap,
             (Projection::Cubemap, Some(CubeLayout::C6x1)) => Projection::Cubemap6x1,
             (Projection::Cubemap, Some(CubeLayout::C1x6)) => Projection::Cubemap1x6,
+            (Projection::Cubemap, Some(CubeLayout::Sv3d)) => Projection::CubemapSv3d,
             (p, Some(_)) => return Err(usage(&format!("--cube-layout is for --projection cubemap, not {}", p.name()))),
         };
         let view = ViewChoice {
@@ -719,6 +720,10 @@ pub(crate) enum CubeLayout {
     /// Six down.
     #[value(name = "1x6")]
     C1x6,
+    /// Three across, two down, as Spherical Video V2's cubemap (the up face's top towards the
+    /// front, the down face's towards the back): `defish video` marks it so.
+    #[value(name = "3x2-sv3d")]
+    Sv3d,
 }
 
 /// `--tracks A,B`: two video track numbers.

@@ -268,15 +268,28 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
         defish::interrupt::critical().forget(temp.path());
         anyhow::bail!("ffmpeg failed ({}): {}{}", if dec_ok { "the encoder" } else { "the decoder" }, d.trim(), n.trim());
     }
-    // A latlong of the whole sphere, or a VR180 frame, is marked as players look for it.
+    // A latlong of the whole sphere, a VR180 frame or a cubemap in V2's layout is marked as
+    // players look for it.
     let view = &opts.job.view;
     let stereo = opts.job.dual.as_ref().is_some_and(|(c, _)| c.stereo.is_some());
     let sphere = view.projection == defish::model::Projection::Latlong
         && (view.hfov_deg == Some(360.0) || (view.hfov_deg.is_none() && opts.job.dual.is_some()))
         && view.vfov_deg.is_none_or(|v| v == 180.0);
-    let what = if stereo { Some(Spherical::Vr180) } else { sphere.then_some(Spherical::Sphere) };
+    let what = match view.projection {
+        _ if stereo => Some(Spherical::Vr180),
+        defish::model::Projection::CubemapSv3d => Some(Spherical::Cubemap),
+        defish::model::Projection::Cubemap | defish::model::Projection::Cubemap6x1 | defish::model::Projection::Cubemap1x6 | defish::model::Projection::Eac => {
+            say!("warning: the 360° metadata players read has no form for this layout (Spherical Video V2 knows one cubemap, --cube-layout 3x2-sv3d), so {} is not marked as a spherical video", output.display());
+            None
+        }
+        _ => sphere.then_some(Spherical::Sphere),
+    };
     if let Some(what) = what {
-        let said = if stereo { "a VR180 video (Spherical Video V2, stereo left-right)" } else { "a 360° equirectangular video (Spherical Video V1 and V2)" };
+        let said = match what {
+            Spherical::Vr180 => "a VR180 video (Spherical Video V2, stereo left-right)",
+            Spherical::Cubemap => "a 360° cubemap video (Spherical Video V2)",
+            Spherical::Sphere => "a 360° equirectangular video (Spherical Video V1 and V2)",
+        };
         match ext.as_str() {
             "mp4" | "mov" | "m4v" => match defish::spherical::mark(temp.path(), what) {
                 Ok(()) => log.say(|| format!("marked as {said}")),

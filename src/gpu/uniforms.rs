@@ -34,7 +34,7 @@ pub fn projection_code(p: Projection) -> u32 {
         Projection::Cylindrical => const { codes::code(&codes::PROJECTION, "PROJECTION_CYLINDRICAL") },
         Projection::Stereographic => const { codes::code(&codes::PROJECTION, "PROJECTION_STEREOGRAPHIC") },
         Projection::Fisheye => const { codes::code(&codes::PROJECTION, "PROJECTION_FISHEYE") },
-        Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 => const { codes::code(&codes::PROJECTION, "PROJECTION_CUBEMAP") },
+        Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 | Projection::CubemapSv3d => const { codes::code(&codes::PROJECTION, "PROJECTION_CUBEMAP") },
         Projection::Eac => const { codes::code(&codes::PROJECTION, "PROJECTION_EAC") },
     }
 }
@@ -136,9 +136,10 @@ impl GpuParams {
             }
             Projection::Fisheye => Vec4::new((v.hfov / w) as f32, 0.0, 0.0, 0.0),
             // The faces across and down.
-            Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 | Projection::Eac => {
+            Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 | Projection::CubemapSv3d | Projection::Eac => {
                 let (cols, rows) = v.projection.cube_faces().expect("a cubemap");
-                Vec4::new(cols as f32, rows as f32, 0.0, 0.0)
+                // z: 1 where the up and down faces are turned a half turn (V2's layout).
+                Vec4::new(cols as f32, rows as f32, if v.projection == Projection::CubemapSv3d { 1.0 } else { 0.0 }, 0.0)
             }
         };
         let (plane_w, plane_h, tile) = match spec.window {

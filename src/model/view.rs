@@ -28,6 +28,11 @@ pub enum Projection {
     /// The cubemap's faces in a column, v360's `c1x6` (`--cube-layout 1x6`).
     #[cfg_attr(feature = "cli", value(skip))]
     Cubemap1x6,
+    /// Spherical Video V2's cubemap (its `cbmp` layout 0, `--cube-layout 3x2-sv3d`): the
+    /// faces of `c3x2`, the up face's top towards the front and the down face's towards the
+    /// back (v360's `c3x2` with `out_frot=002200`).
+    #[cfg_attr(feature = "cli", value(skip))]
+    CubemapSv3d,
     /// YouTube's equi-angular cubemap as v360's `eac` lays it out: left, front, right above;
     /// down, back, up below, turned; each face's angle even across it.
     Eac,
@@ -35,7 +40,7 @@ pub enum Projection {
 
 impl Projection {
     /// Every projection.
-    pub const ALL: [Projection; 9] = [
+    pub const ALL: [Projection; 10] = [
         Projection::Latlong,
         Projection::Perspective,
         Projection::Cylindrical,
@@ -44,6 +49,7 @@ impl Projection {
         Projection::Cubemap,
         Projection::Cubemap6x1,
         Projection::Cubemap1x6,
+        Projection::CubemapSv3d,
         Projection::Eac,
     ];
 
@@ -58,6 +64,7 @@ impl Projection {
             Projection::Cubemap => "cubemap",
             Projection::Cubemap6x1 => "cubemap 6x1",
             Projection::Cubemap1x6 => "cubemap 1x6",
+            Projection::CubemapSv3d => "cubemap 3x2-sv3d",
             Projection::Eac => "eac",
         }
     }
@@ -65,7 +72,7 @@ impl Projection {
     /// A cubemap's faces across and down; `None` for the other projections.
     pub fn cube_faces(self) -> Option<(u32, u32)> {
         match self {
-            Projection::Cubemap | Projection::Eac => Some((3, 2)),
+            Projection::Cubemap | Projection::CubemapSv3d | Projection::Eac => Some((3, 2)),
             Projection::Cubemap6x1 => Some((6, 1)),
             Projection::Cubemap1x6 => Some((1, 6)),
             _ => None,
@@ -126,6 +133,12 @@ fn cube_face(face: usize, u: f64, v: f64) -> DVec3 {
         4 => DVec3::new(u, -v, 1.0),
         _ => DVec3::new(-u, -v, -1.0),
     }
+}
+
+/// Whether face `face` of a cubemap in `projection` is turned a half turn from v360's `c3x2`
+/// (V2's up and down faces).
+fn half_turned(projection: Projection, face: usize) -> bool {
+    projection == Projection::CubemapSv3d && (face == 2 || face == 3)
 }
 
 /// The inverse of [`cube_face`]: the face a direction meets and its `u`, `v` there.
@@ -276,12 +289,14 @@ impl View {
                 }
                 radial(rho / (w / 2.0) * self.hfov / 2.0)
             }
-            Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 => {
+            Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 | Projection::CubemapSv3d => {
                 let (cols, rows) = self.projection.cube_faces().expect("a cubemap");
                 let (ew, eh) = (w / f64::from(cols), h / f64::from(rows));
                 let (col, row) = ((p.x / ew).floor().clamp(0.0, f64::from(cols - 1)), (p.y / eh).floor().clamp(0.0, f64::from(rows - 1)));
                 let (u, v) = (2.0 * (p.x - col * ew) / ew - 1.0, 2.0 * (p.y - row * eh) / eh - 1.0);
-                cube_face((col + f64::from(cols) * row) as usize, u, v)
+                let face = (col + f64::from(cols) * row) as usize;
+                let (u, v) = if half_turned(self.projection, face) { (-u, -v) } else { (u, v) };
+                cube_face(face, u, v)
             }
             Projection::Eac => eac_direction(p.x / w, p.y / h, 2.0 / w, 2.0 / h),
         })
@@ -335,9 +350,10 @@ impl View {
                 radial(2.0 * fs * (t / 2.0).tan())
             }
             Projection::Fisheye => radial(t / (self.hfov / 2.0) * (w / 2.0)),
-            Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 => {
+            Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 | Projection::CubemapSv3d => {
                 let (cols, rows) = self.projection.cube_faces().expect("a cubemap");
                 let (face, u, vv) = cube_face_of(v);
+                let (u, vv) = if half_turned(self.projection, face) { (-u, -vv) } else { (u, vv) };
                 let (col, row) = (f64::from(face as u32 % cols), f64::from(face as u32 / cols));
                 DVec2::new((col + (u + 1.0) / 2.0) * w / f64::from(cols), (row + (vv + 1.0) / 2.0) * h / f64::from(rows))
             }

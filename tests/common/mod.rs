@@ -255,6 +255,8 @@ pub struct SphericalBoxes {
     pub stereo_mode: Option<u8>,
     /// V2's `sv3d` / `proj` / `equi` bounds: top, bottom, left, right (0.32 fixed point).
     pub equi_bounds: Option<[u32; 4]>,
+    /// V2's `sv3d` / `proj` / `cbmp`: layout, padding.
+    pub cbmp: Option<[u32; 2]>,
     /// V1's `uuid` box's XML elements (`GSpherical:NAME` -> text), in order.
     pub v1: Option<Vec<(String, String)>>,
 }
@@ -298,9 +300,11 @@ pub fn spherical_boxes(path: &Path) -> SphericalBoxes {
         let entry = mp4_children(&stsd[8..]).into_iter().next().unwrap().1;
         let boxes = &entry[78..];
         found.stereo_mode = mp4_child(boxes, b"st3d").map(|b| b[4]);
-        found.equi_bounds = mp4_child(boxes, b"sv3d").and_then(|b| mp4_child(b, b"proj")).and_then(|b| mp4_child(b, b"equi")).map(|e| {
-            [0, 1, 2, 3].map(|i| u32::from_be_bytes(e[4 + 4 * i..8 + 4 * i].try_into().unwrap()))
-        });
+        let proj = mp4_child(boxes, b"sv3d").and_then(|b| mp4_child(b, b"proj"));
+        // Each a full box: version and flags, then its words.
+        let word = |b: &[u8], i: usize| u32::from_be_bytes(b[4 + 4 * i..8 + 4 * i].try_into().unwrap());
+        found.equi_bounds = proj.and_then(|b| mp4_child(b, b"equi")).map(|e| [0, 1, 2, 3].map(|i| word(e, i)));
+        found.cbmp = proj.and_then(|b| mp4_child(b, b"cbmp")).map(|e| [0, 1].map(|i| word(e, i)));
         const V1: [u8; 16] = [0xff, 0xcc, 0x82, 0x63, 0xf8, 0x55, 0x4a, 0x93, 0x88, 0x14, 0x58, 0x7a, 0x02, 0x52, 0x1f, 0xdd];
         found.v1 = mp4_children(trak).into_iter().find(|c| &c.0 == b"uuid" && c.1.starts_with(&V1)).map(|(_, b)| {
             let xml = std::str::from_utf8(&b[16..]).expect("V1's XML is UTF-8");
