@@ -1,8 +1,8 @@
 //! Spherical video metadata in an MP4 or MOV file, so that players show a 360° or VR180
 //! output as such: Google's Spherical Video V2 (`st3d`, the stereo mode, and `sv3d` with
 //! `proj` / `equi` or `cbmp`, in the video track's sample entry) and, for a mono equirectangular video,
-//! V1 (a `uuid` box of `GSpherical` XML in the video track). The boxes go into the `moov` box,
-//! which must be the file's last top-level box (ffmpeg's default), so that no sample moves.
+//! V1 (a `uuid` box of `GSpherical` XML in the video track). The boxes go into the `moov` box;
+//! where samples follow it (a fast-start file), they move on, and the chunk offsets with them.
 
 use std::fs::OpenOptions;
 use std::io::{Read, Seek, SeekFrom, Write};
@@ -99,13 +99,15 @@ fn insert(buf: &mut Vec<u8>, at: usize, bytes: &[u8], ancestors: &[usize]) {
     }
 }
 
-/// Writes the metadata of `what` into `path`'s video track (see the module's note).
+/// Writes the metadata of `what` into `path`'s video track (see the module's note). In a
+/// fast-start file, whose `moov` box comes before the samples, the boxes after it move on by
+/// the bytes added, and the chunk offsets (`stco`, `co64`) with them.
 pub fn mark(path: &Path, what: Spherical) -> Result<(), String> {
     let err = |e: std::io::Error| format!("{}: {e}", path.display());
     let mut f = OpenOptions::new().read(true).write(true).open(path).map_err(err)?;
     let len = f.metadata().map_err(err)?.len();
     // The top-level boxes, by their headers.
-    let (mut at, mut moov) = (0u64, None);
+    let (mut at, mut moov, mut fragmented) = (0u64, None, false);
     while at + 8 <= len {
         let mut head = [0u8; 16];
         f.seek(SeekFrom::Start(at)).map_err(err)?;
@@ -117,17 +119,19 @@ pub fn mark(path: &Path, what: Spherical) -> Result<(), String> {
         } else if size == 0 {
             size = len - at;
         }
-        if size < 8 {
-            return Err(format!("{}: a top-level box of size {size}", path.display()));
+        if size < 8 || at + size > len {
+            return Err(format!("{}: a top-level box of size {size} at byte {at}", path.display()));
         }
-        if &head[4..8] == b"moov" {
-            moov = Some((at, size));
+        match &head[4..8] {
+            b"moov" => moov = Some((at, size)),
+            b"moof" => fragmented = true,
+            _ => {}
         }
         at += size;
     }
     let Some((start, size)) = moov else { return Err(format!("{}: no 'moov' box", path.display())) };
-    if start + size != len {
-        return Err(format!("{}: its 'moov' box is not the file's last (a fast-start file), so the spherical metadata is not written", path.display()));
+    if fragmented {
+        return Err(format!("{}: a fragmented MP4 (its samples in 'moof' boxes), whose metadata is not written", path.display()));
     }
     let mut buf = vec![0u8; size as usize];
     f.seek(SeekFrom::Start(start)).map_err(err)?;
@@ -135,33 +139,102 @@ pub fn mark(path: &Path, what: Spherical) -> Result<(), String> {
     if u32::from_be_bytes(buf[..4].try_into().expect("four bytes")) == 1 {
         return Err(format!("{}: a 64-bit 'moov' box", path.display()));
     }
-    let moov = (0usize, buf.len());
     let name = |e: String| format!("{}: {e}", path.display());
-    // The video track: its handler is 'vide'.
-    let traks = children(&buf, 8, buf.len()).map_err(name)?.into_iter().filter(|c| &c.0 == b"trak");
-    let mut video = None;
-    for (_, t, ts) in traks {
-        let mdia = child(&buf, (t, ts), b"mdia").map_err(name)?;
-        let hdlr = child(&buf, mdia, b"hdlr").map_err(name)?;
-        if buf.get(hdlr.0 + 16..hdlr.0 + 20) == Some(b"vide") {
-            video = Some(((t, ts), mdia));
-            break;
+    add_boxes(&mut buf, what).map_err(name)?;
+    let end = start + size;
+    if end < len {
+        // Fast start: the samples follow; every chunk offset past the moov box moves on.
+        let delta = (buf.len() as u64) - size;
+        shift_chunk_offsets(&mut buf, end, delta).map_err(name)?;
+        // The rest of the file moves on by delta, from its end backwards.
+        let mut chunk = vec![0u8; 1 << 20];
+        let mut hi = len;
+        while hi > end {
+            let lo = hi.saturating_sub(chunk.len() as u64).max(end);
+            let n = (hi - lo) as usize;
+            f.seek(SeekFrom::Start(lo)).map_err(err)?;
+            f.read_exact(&mut chunk[..n]).map_err(err)?;
+            f.seek(SeekFrom::Start(lo + delta)).map_err(err)?;
+            f.write_all(&chunk[..n]).map_err(err)?;
+            hi = lo;
         }
-    }
-    let Some((trak, mdia)) = video else { return Err(format!("{}: no video track", path.display())) };
-    let minf = child(&buf, mdia, b"minf").map_err(name)?;
-    let stbl = child(&buf, minf, b"stbl").map_err(name)?;
-    let stsd = child(&buf, stbl, b"stsd").map_err(name)?;
-    // stsd: a full box with an entry count, then the sample entries.
-    let entry = children(&buf, stsd.0 + 16, stsd.0 + stsd.1).map_err(name)?.into_iter().next().ok_or_else(|| name("no sample entry".into()))?;
-    // V2 at the end of the sample entry, then V1 at the end of the track.
-    insert(&mut buf, entry.1 + entry.2, &v2_boxes(what), &[moov.0, trak.0, mdia.0, minf.0, stbl.0, stsd.0, entry.1]);
-    if what == Spherical::Sphere {
-        let trak_end = trak.0 + u32::from_be_bytes(buf[trak.0..trak.0 + 4].try_into().expect("four bytes")) as usize;
-        let v1 = boxed(b"uuid", &[&V1_UUID[..], V1_XML.as_bytes()].concat());
-        insert(&mut buf, trak_end, &v1, &[moov.0, trak.0]);
     }
     f.seek(SeekFrom::Start(start)).map_err(err)?;
     f.write_all(&buf).map_err(err)?;
     f.sync_all().map_err(err)
+}
+
+/// The video track of `moov` (a whole `moov` box in `buf`): the starts and sizes of its
+/// `trak`, `mdia`, `minf` and `stbl` boxes.
+fn video_track(buf: &[u8]) -> Result<[(usize, usize); 4], String> {
+    for (_, t, ts) in children(buf, 8, buf.len())?.into_iter().filter(|c| &c.0 == b"trak") {
+        let mdia = child(buf, (t, ts), b"mdia")?;
+        let hdlr = child(buf, mdia, b"hdlr")?;
+        if buf.get(hdlr.0 + 16..hdlr.0 + 20) == Some(b"vide") {
+            let minf = child(buf, mdia, b"minf")?;
+            return Ok([(t, ts), mdia, minf, child(buf, minf, b"stbl")?]);
+        }
+    }
+    Err("no video track".into())
+}
+
+/// Puts the boxes of `what` into the `moov` box in `buf`: V2's at the end of the video
+/// track's sample entry (before any `clap` or `pasp` box, as the V2 text asks), V1's at the
+/// end of the track.
+fn add_boxes(buf: &mut Vec<u8>, what: Spherical) -> Result<(), String> {
+    let [trak, mdia, minf, stbl] = video_track(buf)?;
+    let stsd = child(buf, stbl, b"stsd")?;
+    // stsd: a full box with an entry count, then the sample entries.
+    let entry = children(buf, stsd.0 + 16, stsd.0 + stsd.1)?.into_iter().next().ok_or("no sample entry")?;
+    // A visual sample entry's boxes follow its 8-byte header and 78 bytes of fields.
+    let boxes_at = entry.1 + 8 + 78;
+    let at = children(buf, boxes_at.min(entry.1 + entry.2), entry.1 + entry.2)?
+        .into_iter()
+        .find(|c| &c.0 == b"clap" || &c.0 == b"pasp")
+        .map_or(entry.1 + entry.2, |c| c.1);
+    insert(buf, at, &v2_boxes(what), &[0, trak.0, mdia.0, minf.0, stbl.0, stsd.0, entry.1]);
+    if what == Spherical::Sphere {
+        let trak_end = trak.0 + u32::from_be_bytes(buf[trak.0..trak.0 + 4].try_into().expect("four bytes")) as usize;
+        let v1 = boxed(b"uuid", &[&V1_UUID[..], V1_XML.as_bytes()].concat());
+        insert(buf, trak_end, &v1, &[0, trak.0]);
+    }
+    Ok(())
+}
+
+/// Adds `delta` to every chunk offset at or past `from` in each track of the `moov` box in
+/// `buf` (`stco`'s 32-bit offsets, `co64`'s 64-bit ones).
+fn shift_chunk_offsets(buf: &mut [u8], from: u64, delta: u64) -> Result<(), String> {
+    let traks: Vec<_> = children(buf, 8, buf.len())?.into_iter().filter(|c| &c.0 == b"trak").collect();
+    for (_, t, ts) in traks {
+        let mdia = child(buf, (t, ts), b"mdia")?;
+        let stbl = child(buf, child(buf, mdia, b"minf")?, b"stbl")?;
+        for (kind, at, size) in children(buf, stbl.0 + 8, stbl.0 + stbl.1)? {
+            let wide = match &kind {
+                b"stco" => false,
+                b"co64" => true,
+                _ => continue,
+            };
+            let count = u32::from_be_bytes(buf[at + 12..at + 16].try_into().expect("four bytes")) as usize;
+            let step = if wide { 8 } else { 4 };
+            if 16 + count * step > size {
+                return Err(format!("a '{}' box shorter than its {count} entries", String::from_utf8_lossy(&kind)));
+            }
+            for i in 0..count {
+                let e = at + 16 + i * step;
+                if wide {
+                    let v = u64::from_be_bytes(buf[e..e + 8].try_into().expect("eight bytes"));
+                    if v >= from {
+                        buf[e..e + 8].copy_from_slice(&(v + delta).to_be_bytes());
+                    }
+                } else {
+                    let v = u64::from(u32::from_be_bytes(buf[e..e + 4].try_into().expect("four bytes")));
+                    if v >= from {
+                        let moved = u32::try_from(v + delta).map_err(|_| "a chunk offset past 4 GiB in a 32-bit 'stco' box".to_owned())?;
+                        buf[e..e + 4].copy_from_slice(&moved.to_be_bytes());
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
 }

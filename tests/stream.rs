@@ -849,7 +849,8 @@ fn deep_yuv_wide_kernels_stay_in_range() {
 }
 
 /// `defish video`: a clip with sound comes out corrected, every frame there, the sound copied;
-/// a dual frame's sphere carries the spherical-video metadata players read (V2 and V1);
+/// a dual frame's sphere carries the spherical-video metadata players read (V2 and V1), also
+/// in a fast-start file; a cubemap in V2's layout its `cbmp`;
 /// its first frame is `correct`'s of the input's first frame but for the encoder's loss (an odd
 /// default size loses its last row for 4:2:0; here the size is given); two
 /// clips are joined in order; clips of two sizes are refused naming both, and nothing is
@@ -921,6 +922,24 @@ fn video_in_one_command() {
     assert!(v1_of("Spherical") == Some("true") && v1_of("Stitched") == Some("true") && v1_of("ProjectionType") == Some("equirectangular"), "{v1:?}");
     assert_eq!((boxes.stereo_mode, boxes.equi_bounds), (Some(0), Some([0; 4])), "V2: mono, the whole sphere");
     assert!(probe(&sphere).lines().any(|l| l.starts_with("video") && l.split(',').nth(3) == Some("10")), "{}", probe(&sphere));
+    // A fast-start file (its moov box before the samples) is marked too: the samples move on,
+    // and every frame and the boxes read back as before. The output has a new file's
+    // permissions (as a file this test writes), not a temporary file's.
+    let fast = d.join("fast.mp4");
+    let o = common::defish(&["video", common::p(&dual_clip), "-o", common::p(&fast), "--dual", "--circles", "160,160,158:480,160,158", "--encoder-args", "-movflags +faststart"]);
+    assert!(o.status.success() && !common::stderr(&o).contains("warning"), "{}", common::stderr(&o));
+    let bytes = std::fs::read(&fast).unwrap();
+    let at = |k: &[u8]| bytes.windows(4).position(|w| w == k).unwrap();
+    assert!(at(b"moov") < at(b"mdat"), "a fast-start file");
+    assert_eq!(common::spherical_boxes(&fast), common::spherical_boxes(&sphere));
+    let md5 = |p: &std::path::Path| String::from_utf8_lossy(&run(ff, &["-v", "error", "-i", common::p(p), "-map", "0:v", "-f", "md5", "-"], &[]).stdout).into_owned();
+    assert!(md5(&fast).starts_with("MD5=") && md5(&fast) == md5(&sphere), "the frames of the fast-start file");
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = |p: &std::path::Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        std::fs::write(d.join("plain"), b"").unwrap();
+        assert_eq!(mode(&fast), mode(&d.join("plain")), "a new file's permissions");
+    }
     // A cubemap in V2's layout is marked as one (cbmp, layout 0); v360's and EAC, which V2
     // has no form for, are not, with a warning.
     let cube = d.join("cube.mp4");

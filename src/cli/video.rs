@@ -182,7 +182,16 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
         _ => PathBuf::from("."),
     };
     let ext = output.extension().map(|e| e.to_string_lossy().to_lowercase()).unwrap_or_default();
-    let temp = tempfile::Builder::new().prefix(".defish-video-").suffix(&format!(".{ext}")).tempfile_in(&out_dir)
+    // A new file's permissions (0666 less the umask), not a temporary file's 0600.
+    let suffix = format!(".{ext}");
+    let mut temp = tempfile::Builder::new();
+    temp.prefix(".defish-video-").suffix(&suffix);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        temp.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let temp = temp.tempfile_in(&out_dir)
         .map_err(|e| anyhow::anyhow!("cannot write beside {}: {e}", output.display()))?;
     defish::interrupt::critical().register(temp.path());
     let work = tempfile::tempdir()?;
@@ -211,8 +220,11 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
     // metadata (creation time) from the inputs.
     encode.args(["-map", "0:v:0", "-map", "1:a?", "-map", "1:s?", "-map_metadata", "1", "-c:a", "copy"]);
     encode.args(["-c:s", if matches!(ext.as_str(), "mp4" | "mov" | "m4v") { "mov_text" } else { "copy" }]);
-    // 4:2:0 encoders take even sides: an odd default size loses its last column or row.
-    encode.args(["-vf", "crop=trunc(iw/2)*2:trunc(ih/2)*2:0:0"]);
+    // 4:2:0 encoders take even sides: an odd default size loses its last column or row (a
+    // given --size is even).
+    if a.size.is_none() {
+        encode.args(["-vf", "crop=trunc(iw/2)*2:trunc(ih/2)*2:0:0"]);
+    }
     encode.args(["-c:v", &encoder, "-crf", &a.crf.to_string(), "-pix_fmt", if deep { "yuv420p10le" } else { "yuv420p" }]);
     for (flag, value) in ["-color_primaries", "-color_trc", "-colorspace", "-color_range"].iter().zip(&first.colour) {
         if let Some(v) = value {
