@@ -1130,3 +1130,66 @@ fn the_theta_s_layout() {
     eprintln!("theta-s: {good:.1} dB against the scene's sphere; the opposite turns {bad:.1} dB");
     assert!(good >= 41.0 && bad < 15.0, "{good:.1} {bad:.1} (42.8 and 9.6 measured; upright pictures: 42.4)");
 }
+
+/// `stream --dual --second-input`: a pair written apart, each lens a stream of its own (here a
+/// file; a named pipe the same), read in step and corrected as the frame of both side by side:
+/// the same bytes as the joined stream, for 4:2:0 and 4:4:4 YUV4MPEG2 and raw rgb24, with each
+/// stream's own circles given; streams that disagree in their headers, or one that ends first,
+/// are errors that say so.
+#[test]
+fn a_pair_of_streams() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (img, _) = frame();
+    let rgb = img.to_rgb8();
+    let half = |x0: u32| image::imageops::crop_imm(&rgb, x0, 0, 500, 500).to_image();
+    let (left, right) = (half(0), half(500));
+    // A y4m stream of two frames of `img` (Y, U, V from R, G, B; chroma taken every `sub` px).
+    let y4m = |img: &image::RgbImage, colour: &str, sub: u32| {
+        let (w, h) = img.dimensions();
+        let mut out = format!("YUV4MPEG2 W{w} H{h} F25:1 Ip A1:1 C{colour}\n").into_bytes();
+        for k in 0..2u8 {
+            out.extend_from_slice(b"FRAME\n");
+            out.extend(img.pixels().map(|p| p[0].wrapping_add(k)));
+            for c in 1..3 {
+                for y in (0..h).step_by(sub as usize) {
+                    for x in (0..w).step_by(sub as usize) {
+                        out.push(img.get_pixel(x, y)[c]);
+                    }
+                }
+            }
+        }
+        out
+    };
+    let raw = |img: &image::RgbImage| [img.as_raw().as_slice(), img.as_raw().as_slice()].concat();
+    let run = |input: &[u8], extra: &[&str]| {
+        let mut args = vec!["stream", "--dual", "--blend", "0"];
+        args.extend(extra);
+        common::run(env!("CARGO_BIN_EXE_defish"), &args, input)
+    };
+    let joined_circles = ["--circles", "250,250,244:751,249,243"];
+    let own_circles = ["--circles", "250,250,244:251,249,243"];
+    for (colour, sub) in [("420jpeg", 2), ("444", 1)] {
+        let second = d.join(format!("right-{colour}.y4m"));
+        std::fs::write(&second, y4m(&right, colour, sub)).unwrap();
+        let whole = run(&y4m(&rgb, colour, sub), &[&["--format", "y4m"][..], &joined_circles].concat());
+        assert!(whole.status.success(), "{}", String::from_utf8_lossy(&whole.stderr));
+        let pair = run(&y4m(&left, colour, sub), &[&["--format", "y4m", "--second-input", common::p(&second)][..], &own_circles].concat());
+        assert!(pair.status.success(), "{}", String::from_utf8_lossy(&pair.stderr));
+        assert!(whole.stdout.len() > 1000 && pair.stdout == whole.stdout, "C{colour}: the pair's frames against the joined stream's");
+    }
+    let second = d.join("right.rgb");
+    std::fs::write(&second, raw(&right)).unwrap();
+    let whole = run(&raw(&rgb), &[&["--size", "1000x500", "--pix-fmt", "rgb24"][..], &joined_circles].concat());
+    let pair = run(&raw(&left), &[&["--size", "500x500", "--pix-fmt", "rgb24", "--second-input", common::p(&second)][..], &own_circles].concat());
+    assert!(whole.status.success() && pair.status.success(), "{}", String::from_utf8_lossy(&pair.stderr));
+    assert!(whole.stdout.len() == 2 * 3 * 976 * 488 && pair.stdout == whole.stdout, "rgb24: {} bytes", pair.stdout.len());
+    // Headers that differ; a second stream a frame short.
+    let other = d.join("other.y4m");
+    std::fs::write(&other, y4m(&image::imageops::crop_imm(&right, 0, 0, 500, 400).to_image(), "444", 1)).unwrap();
+    let o = run(&y4m(&left, "444", 1), &[&["--format", "y4m", "--second-input", common::p(&other)][..], &own_circles].concat());
+    assert!(o.status.code() == Some(1) && String::from_utf8_lossy(&o.stderr).contains("headers differ"), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::write(&second, &raw(&right)[..500 * 500 * 3]).unwrap();
+    let o = run(&raw(&left), &[&["--size", "500x500", "--pix-fmt", "rgb24", "--second-input", common::p(&second)][..], &own_circles].concat());
+    assert!(o.status.code() == Some(1) && String::from_utf8_lossy(&o.stderr).contains("ends after 1 frames"), "{}", String::from_utf8_lossy(&o.stderr));
+}

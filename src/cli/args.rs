@@ -130,6 +130,12 @@ pub(crate) struct StreamArgs {
     /// interpolated linearly between them and held before the first and after the last.
     #[arg(long, value_name = "FILE.csv")]
     pub(crate) view_path: Option<PathBuf>,
+    /// With --dual or --stereo: the pair's second lens's frames (the right half's), a file or
+    /// a named pipe of the same size and format as standard input's, read in step: each two
+    /// frames are corrected as one frame of both side by side (--circles gives each stream's
+    /// own circle).
+    #[arg(long, value_name = "PATH")]
+    pub(crate) second_input: Option<PathBuf>,
     #[command(flatten)]
     pub(crate) chain: ChainArgs,
     #[command(flatten)]

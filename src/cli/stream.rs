@@ -29,12 +29,32 @@ pub(crate) fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()>
         return Err(usage("--view-path moves one view; a VR180 frame's eyes are fixed 180° latlongs (--yaw, --pitch and --roll turn both)"));
     }
     let view_path = a.view_path.as_deref().map(defish::view_path::ViewPath::load).transpose().map_err(anyhow::Error::msg)?;
+    let mut dual = dual;
+    // A pair from two streams: joined side by side as they are read, the second's circle
+    // moving right by the first's width.
+    let pair = match &a.second_input {
+        None => None,
+        Some(_) if dual.is_none() => return Err(usage("--second-input is a pair's second lens: with --dual or --stereo")),
+        Some(path) => {
+            let file = std::fs::File::open(path).map_err(|e| anyhow::anyhow!("cannot open --second-input {}: {e}", path.display()))?;
+            let pair = stream::Pair::new(std::io::stdin(), std::io::BufReader::with_capacity(1 << 20, file), input)?;
+            if let Some((_, setup::DualLenses::Ideal(Some((_, back))))) = &mut dual {
+                back.cx += f64::from(pair.half_size().0);
+            }
+            Some(pair)
+        }
+    };
+    let input = if pair.is_some() { input.joined() } else { input };
     let opts = Options { job: setup::Job { lens, view, circle: a.chain.circle, dual }, interp: sampling, view_path };
     let remapper = open_gpu(cli, log)?;
     let tty = std::io::stderr().is_terminal();
     let mut last = 0.0;
     let show = |frames: u64, secs: f64| defish::diag::stderr(format_args!("\r{frames} frames, {:.1} frames/s ", frames as f64 / secs.max(1e-9)));
-    let result = stream::run(&remapper, input, &opts, std::io::stdin(), raw_stdout(), |frames, secs| {
+    let reader: Box<dyn std::io::Read + Send> = match pair {
+        Some(p) => Box::new(p),
+        None => Box::new(std::io::stdin()),
+    };
+    let result = stream::run(&remapper, input, &opts, reader, raw_stdout(), |frames, secs| {
         if tty && secs - last >= 0.25 {
             last = secs;
             show(frames, secs);

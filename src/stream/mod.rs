@@ -35,10 +35,12 @@ use crate::{Error, Interp, Sampling};
 
 mod format;
 mod pack;
+mod pair;
 mod source;
 
 use format::Chroma;
 pub use format::RawFormat;
+pub use pair::Pair;
 use pack::{pack_words, packs, unpack_frame};
 use source::{open, CHUNK};
 
