@@ -27,6 +27,145 @@ pub enum Spherical {
     /// front, back below; the up face's top towards the front, the down face's towards the
     /// back). V1 has no cubemap.
     Cubemap,
+    /// A mono equi-angular cubemap of this size, as v360's `eac` lays it out: V2 has no box
+    /// of its own for it, so it is V2's mesh projection (`mshp`), as YouTube serves EAC: each
+    /// face a grid of [`EAC_GRID`]² cells, every vertex's texture position the EAC frame's.
+    Eac(u32, u32),
+}
+
+/// The cells across each face of an EAC mesh.
+pub const EAC_GRID: usize = 16;
+
+/// Bits written most significant first, as V2's mesh box packs its indices.
+struct Bits {
+    bytes: Vec<u8>,
+    used: u32,
+}
+
+impl Bits {
+    fn new() -> Self {
+        Self { bytes: Vec::new(), used: 0 }
+    }
+
+    /// The low `n` bits of `v`.
+    fn put(&mut self, v: u64, n: u32) {
+        for i in (0..n).rev() {
+            if self.used % 8 == 0 {
+                self.bytes.push(0);
+            }
+            let bit = ((v >> i) & 1) as u8;
+            let last = self.bytes.last_mut().expect("a byte");
+            *last |= bit << (7 - self.used % 8);
+            self.used += 1;
+        }
+    }
+
+    /// Pads to the next byte.
+    fn align(&mut self) {
+        self.used = self.used.div_ceil(8) * 8;
+    }
+
+    fn u32(&mut self, v: u32) {
+        self.align();
+        self.put(u64::from(v), 32);
+    }
+}
+
+/// V2's zig-zag code of a delta.
+fn zigzag(d: i64) -> u64 {
+    if d >= 0 { (d as u64) * 2 } else { (-d as u64) * 2 - 1 }
+}
+
+/// Bits for values below `2 count`: `ceil(log2(count * 2))`.
+fn bits_for(count: usize) -> u32 {
+    let n = (count * 2).max(1) as u64;
+    64 - (n - 1).leading_zeros()
+}
+
+/// The mesh of a `width × height` equi-angular cubemap (v360's `eac`): each cube face a grid
+/// of `EAC_GRID` cells a side, even in angle (as EAC is), each vertex on the unit sphere in
+/// V2's frame (x right, y up, -z forward) and at its position in the EAC frame (texture
+/// coordinates from the bottom-left corner), each cell two triangles counter-clockwise as
+/// seen from the centre. Returns the vertices (x, y, z, u, v) and the triangles a face.
+pub fn eac_mesh(width: u32, height: u32) -> (Vec<[f32; 5]>, Vec<Vec<[usize; 3]>>) {
+    use glam::DVec3;
+    let view = crate::model::View { projection: crate::model::Projection::Eac, width, height, hfov: 2.0 * std::f64::consts::PI, vfov: None, rotation: glam::DMat3::IDENTITY, intrinsics: None };
+    // Each face: its axis and two tangents (our frame).
+    let faces = [(DVec3::X, DVec3::Z), (DVec3::NEG_X, DVec3::Z), (DVec3::Y, DVec3::X), (DVec3::NEG_Y, DVec3::X), (DVec3::Z, DVec3::X), (DVec3::NEG_Z, DVec3::X)];
+    let n = EAC_GRID;
+    let (mut vertices, mut triangles) = (Vec::new(), Vec::new());
+    for (axis, a) in faces {
+        let b = axis.cross(a);
+        let first = vertices.len();
+        for j in 0..=n {
+            for i in 0..=n {
+                let angle = |k: usize| (k as f64 / n as f64 - 0.5) * std::f64::consts::FRAC_PI_2;
+                let (s, t) = (angle(i).tan(), angle(j).tan());
+                let d = (axis + a * s + b * t).normalize();
+                // The texture position of this face's own picture: from a hair inside it, so
+                // that an edge shared with another face takes this face's side.
+                let inside = (axis + (a * s + b * t) * (1.0 - 1e-9)).normalize();
+                let p = view.position(inside).expect("every direction is on the cubemap");
+                vertices.push([d.x as f32, d.y as f32, -d.z as f32, (p.x / f64::from(width)) as f32, (1.0 - p.y / f64::from(height)) as f32]);
+            }
+        }
+        let at = |i: usize, j: usize| first + j * (n + 1) + i;
+        let mut face = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                for mut tri in [[at(i, j), at(i + 1, j), at(i + 1, j + 1)], [at(i, j), at(i + 1, j + 1), at(i, j + 1)]] {
+                    // Counter-clockwise seen from the centre: the normal points at it.
+                    let p = |k: usize| DVec3::new(f64::from(vertices[k][0]), f64::from(vertices[k][1]), f64::from(vertices[k][2]));
+                    let normal = (p(tri[1]) - p(tri[0])).cross(p(tri[2]) - p(tri[0]));
+                    if normal.dot(p(tri[0])) > 0.0 {
+                        tri.swap(1, 2);
+                    }
+                    face.push(tri);
+                }
+            }
+        }
+        triangles.push(face);
+    }
+    (vertices, triangles)
+}
+
+/// V2's `mshp` box of a mesh: its CRC, `raw ` (no compression), one `mesh` box (the
+/// coordinates each vertex's five, the vertices' indices into them and each face's triangle
+/// list, as zig-zag deltas in the fewest bits V2 allows).
+fn mshp(vertices: &[[f32; 5]], triangles: &[Vec<[usize; 3]>]) -> Vec<u8> {
+    let coords: Vec<f32> = vertices.iter().flatten().copied().collect();
+    let mut m = Bits::new();
+    m.u32(coords.len() as u32);
+    for c in &coords {
+        m.put(u64::from(c.to_bits()), 32);
+    }
+    m.u32(vertices.len() as u32);
+    let ccsb = bits_for(coords.len());
+    let mut last = [0i64; 5];
+    for k in 0..vertices.len() {
+        for (c, prev) in last.iter_mut().enumerate() {
+            let index = (5 * k + c) as i64;
+            m.put(zigzag(index - *prev), ccsb);
+            *prev = index;
+        }
+    }
+    m.u32(triangles.len() as u32);
+    let vcsb = bits_for(vertices.len());
+    let mut prev = 0i64;
+    for list in triangles {
+        m.align();
+        m.put(0, 8); // texture 0: this track's frames
+        m.put(0, 8); // triangles
+        m.put((list.len() * 3) as u64, 32);
+        for &k in list.iter().flatten() {
+            m.put(zigzag(k as i64 - prev), vcsb);
+            prev = k as i64;
+        }
+    }
+    m.align();
+    let mesh = boxed(b"mesh", &m.bytes);
+    let body = [&b"raw "[..], &mesh].concat();
+    full(b"mshp", &[&crc32fast::hash(&body).to_be_bytes()[..], &body].concat())
 }
 
 fn boxed(kind: &[u8; 4], payload: &[u8]) -> Vec<u8> {
@@ -57,6 +196,10 @@ fn v2_boxes(what: Spherical) -> Vec<u8> {
         Spherical::Vr180 => (2, full(b"equi", &words(&[0, 0, QUARTER, QUARTER]))),
         // Layout 0, padding 0.
         Spherical::Cubemap => (0, full(b"cbmp", &words(&[0, 0]))),
+        Spherical::Eac(w, h) => {
+            let (vertices, triangles) = eac_mesh(w, h);
+            (0, mshp(&vertices, &triangles))
+        }
     };
     let st3d = full(b"st3d", &[mode]);
     let svhd = full(b"svhd", b"defish\0");

@@ -940,8 +940,7 @@ fn video_in_one_command() {
         std::fs::write(d.join("plain"), b"").unwrap();
         assert_eq!(mode(&fast), mode(&d.join("plain")), "a new file's permissions");
     }
-    // A cubemap in V2's layout is marked as one (cbmp, layout 0); v360's and EAC, which V2
-    // has no form for, are not, with a warning.
+    // A cubemap in V2's layout is marked as one (cbmp, layout 0).
     let cube = d.join("cube.mp4");
     let o = common::defish(&["video", common::p(&dual_clip), "-o", common::p(&cube), "--dual", "--circles", "160,160,158:480,160,158", "--projection", "cubemap", "--cube-layout", "3x2-sv3d"]);
     assert!(o.status.success(), "{}", common::stderr(&o));
@@ -949,10 +948,39 @@ fn video_in_one_command() {
     let side = String::from_utf8_lossy(&side.stdout);
     assert!(side.contains("\"projection\": \"cubemap\""), "{side}");
     assert_eq!(common::spherical_boxes(&cube), common::SphericalBoxes { stereo_mode: Some(0), cbmp: Some([0, 0]), ..Default::default() });
+    // An EAC frame is V2's mesh projection, as YouTube serves EAC: every vertex's texture
+    // position is where the EAC frame shows its direction (ffmpeg 5.1 does not read meshes,
+    // so the parser here checks it).
     let eac = d.join("eac.mp4");
-    let o = common::defish(&["video", common::p(&dual_clip), "-o", common::p(&eac), "--dual", "--circles", "160,160,158:480,160,158", "--projection", "eac"]);
-    assert!(o.status.success() && common::stderr(&o).contains("not marked"), "{}", common::stderr(&o));
-    assert_eq!(common::spherical_boxes(&eac), common::SphericalBoxes::default());
+    let o = common::defish(&["video", common::p(&dual_clip), "-o", common::p(&eac), "--dual", "--circles", "160,160,158:480,160,158", "--projection", "eac", "--size", "960x640"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let boxes = common::spherical_boxes(&eac);
+    assert_eq!((boxes.stereo_mode, boxes.equi_bounds, boxes.cbmp, &boxes.v1), (Some(0), None, None, &None));
+    let mesh = boxes.mesh.expect("a mesh");
+    let view = defish::model::View { projection: defish::model::Projection::Eac, width: 960, height: 640, hfov: 2.0 * std::f64::consts::PI, vfov: None, rotation: glam::DMat3::IDENTITY, intrinsics: None };
+    let mut worst = 0f64;
+    for v in &mesh.vertices {
+        let xyz = glam::DVec3::new(f64::from(v[0]), f64::from(v[1]), -f64::from(v[2]));
+        // (An edge's vertex is at its own face's side of the edge in the frame.)
+        let p = glam::DVec2::new(f64::from(v[3]) * 960.0, (1.0 - f64::from(v[4])) * 640.0);
+        let at = view.direction(p).unwrap();
+        worst = worst.max(at.angle_between(xyz));
+    }
+    // Every triangle counter-clockwise seen from the centre, and the six faces' triangles
+    // covering the sphere once: their solid angles add up to 4 pi.
+    let mut solid = 0f64;
+    for (texture, kind, indices) in &mesh.lists {
+        assert_eq!((*texture, *kind), (0, 0), "the track's frames, triangles");
+        for t in indices.chunks_exact(3) {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|k| glam::DVec3::new(f64::from(mesh.vertices[k][0]), f64::from(mesh.vertices[k][1]), f64::from(mesh.vertices[k][2])));
+            assert!((b - a).cross(c - a).dot(a) < 0.0, "counter-clockwise from inside");
+            solid += 2.0 * a.dot(b.cross(c)).abs().atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a));
+        }
+    }
+    eprintln!("EAC mesh: {} vertices, {} lists; texture positions within {:.2e} rad of their vertices; solid angle {solid:.6} (4 pi {:.6})", mesh.vertices.len(), mesh.lists.len(), worst, 4.0 * std::f64::consts::PI);
+    assert_eq!((mesh.vertices.len(), mesh.lists.len()), (6 * 17 * 17, 6));
+    assert!(worst < 1e-6, "{worst} (1.67e-7 measured)");
+    assert!((solid - 4.0 * std::f64::consts::PI).abs() < 1e-6, "{solid}");
     // Not the whole sphere: not marked.
     let side = run("ffprobe", &["-v", "error", "-show_entries", "stream_side_data", "-of", "json", common::p(&out)], &[]);
     assert!(!String::from_utf8_lossy(&side.stdout).contains("Spherical"));
@@ -1096,7 +1124,7 @@ fn video_vr180_from_a_stereo_pair() {
     assert!(map["projection"] == "tiled equirectangular" && near("bound_left") && near("bound_right") && map["bound_top"] == 0 && map["bound_bottom"] == 0, "{side}");
     let boxes = common::spherical_boxes(&vr);
     let q = defish::spherical::QUARTER;
-    assert_eq!(boxes, common::SphericalBoxes { stereo_mode: Some(2), equi_bounds: Some([0, 0, q, q]), cbmp: None, v1: None });
+    assert_eq!(boxes, common::SphericalBoxes { stereo_mode: Some(2), equi_bounds: Some([0, 0, q, q]), cbmp: None, mesh: None, v1: None });
     let first = |p: &std::path::Path, name: &str| {
         let png = d.join(name);
         let o = run(ff, &["-v", "error", "-y", "-i", common::p(p), "-frames:v", "1", common::p(&png)], &[]);

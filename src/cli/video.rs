@@ -290,7 +290,14 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
     let what = match view.projection {
         _ if stereo => Some(Spherical::Vr180),
         defish::model::Projection::CubemapSv3d => Some(Spherical::Cubemap),
-        defish::model::Projection::Cubemap | defish::model::Projection::Cubemap6x1 | defish::model::Projection::Cubemap1x6 | defish::model::Projection::Eac => {
+        // The mesh's texture positions are the frame's as encoded: a frame cropped to even
+        // sides would move them.
+        defish::model::Projection::Eac if report.out_size.0 % 2 == 0 && report.out_size.1 % 2 == 0 => Some(Spherical::Eac(report.out_size.0, report.out_size.1)),
+        defish::model::Projection::Eac => {
+            say!("warning: the EAC frame is {}x{}, cropped to even sides for the encoder, so {} is not marked as a spherical video (give --size with even sides)", report.out_size.0, report.out_size.1, output.display());
+            None
+        }
+        defish::model::Projection::Cubemap | defish::model::Projection::Cubemap6x1 | defish::model::Projection::Cubemap1x6 => {
             say!("warning: the 360° metadata players read has no form for this layout (Spherical Video V2 knows one cubemap, --cube-layout 3x2-sv3d), so {} is not marked as a spherical video", output.display());
             None
         }
@@ -300,6 +307,7 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
         let said = match what {
             Spherical::Vr180 => "a VR180 video (Spherical Video V2, stereo left-right)",
             Spherical::Cubemap => "a 360° cubemap video (Spherical Video V2)",
+            Spherical::Eac(..) => "a 360° equi-angular cubemap video (Spherical Video V2's mesh projection)",
             Spherical::Sphere => "a 360° equirectangular video (Spherical Video V1 and V2)",
         };
         match ext.as_str() {

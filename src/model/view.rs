@@ -307,8 +307,8 @@ impl View {
         self.view_direction(p).map(|d| (self.rotation * d).normalize())
     }
 
-    /// The output position of camera-frame direction `d` (the inverse of [`View::direction`]),
-    /// for tests.
+    /// The output position of camera-frame direction `d` (the inverse of [`View::direction`]):
+    /// for tests, and an EAC video's mesh (`crate::spherical`).
     pub fn position(&self, d: DVec3) -> Option<DVec2> {
         let v = (self.rotation.transpose() * d).normalize();
         let (w, h) = (f64::from(self.width), f64::from(self.height));

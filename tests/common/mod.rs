@@ -257,6 +257,8 @@ pub struct SphericalBoxes {
     pub equi_bounds: Option<[u32; 4]>,
     /// V2's `sv3d` / `proj` / `cbmp`: layout, padding.
     pub cbmp: Option<[u32; 2]>,
+    /// V2's `sv3d` / `proj` / `mshp`, its CRC checked and its one `mesh` box decoded.
+    pub mesh: Option<Mesh>,
     /// V1's `uuid` box's XML elements (`GSpherical:NAME` -> text), in order.
     pub v1: Option<Vec<(String, String)>>,
 }
@@ -305,6 +307,7 @@ pub fn spherical_boxes(path: &Path) -> SphericalBoxes {
         let word = |b: &[u8], i: usize| u32::from_be_bytes(b[4 + 4 * i..8 + 4 * i].try_into().unwrap());
         found.equi_bounds = proj.and_then(|b| mp4_child(b, b"equi")).map(|e| [0, 1, 2, 3].map(|i| word(e, i)));
         found.cbmp = proj.and_then(|b| mp4_child(b, b"cbmp")).map(|e| [0, 1].map(|i| word(e, i)));
+        found.mesh = proj.and_then(|b| mp4_child(b, b"mshp")).map(read_mesh);
         const V1: [u8; 16] = [0xff, 0xcc, 0x82, 0x63, 0xf8, 0x55, 0x4a, 0x93, 0x88, 0x14, 0x58, 0x7a, 0x02, 0x52, 0x1f, 0xdd];
         found.v1 = mp4_children(trak).into_iter().find(|c| &c.0 == b"uuid" && c.1.starts_with(&V1)).map(|(_, b)| {
             let xml = std::str::from_utf8(&b[16..]).expect("V1's XML is UTF-8");
@@ -324,4 +327,75 @@ pub fn spherical_boxes(path: &Path) -> SphericalBoxes {
         return found;
     }
     panic!("{}: no video track", path.display())
+}
+
+/// A V2 mesh: each vertex's x, y, z, u, v, and each vertex list's texture, type and indices.
+#[derive(Debug, Default, PartialEq)]
+pub struct Mesh {
+    pub vertices: Vec<[f32; 5]>,
+    pub lists: Vec<(u8, u8, Vec<usize>)>,
+}
+
+/// Bits read most significant first.
+struct BitReader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl BitReader<'_> {
+    fn get(&mut self, n: u32) -> u64 {
+        let mut v = 0u64;
+        for _ in 0..n {
+            let bit = (self.bytes[self.at / 8] >> (7 - self.at % 8)) & 1;
+            v = (v << 1) | u64::from(bit);
+            self.at += 1;
+        }
+        v
+    }
+
+    fn align(&mut self) {
+        self.at = self.at.div_ceil(8) * 8;
+    }
+}
+
+/// The `mshp` box's payload (after its version and flags): CRC, `raw `, one `mesh` box, read
+/// as the V2 text defines it.
+fn read_mesh(b: &[u8]) -> Mesh {
+    let crc = u32::from_be_bytes(b[4..8].try_into().unwrap());
+    assert_eq!(crc, crc32fast::hash(&b[8..]), "the mesh's CRC");
+    assert_eq!(&b[8..12], b"raw ", "an uncompressed mesh");
+    let mesh = mp4_child(&b[12..], b"mesh").expect("a mesh box");
+    let mut r = BitReader { bytes: mesh, at: 0 };
+    let unzig = |v: u64| if v % 2 == 0 { (v / 2) as i64 } else { -(v.div_ceil(2) as i64) };
+    let bits = |count: usize| 64 - ((count * 2) as u64 - 1).leading_zeros();
+    let coords = r.get(32) as usize;
+    let c: Vec<f32> = (0..coords).map(|_| f32::from_bits(r.get(32) as u32)).collect();
+    let count = r.get(32) as usize;
+    let ccsb = bits(coords);
+    let mut last = [0i64; 5];
+    let mut vertices = Vec::new();
+    for _ in 0..count {
+        let mut v = [0f32; 5];
+        for k in 0..5 {
+            last[k] += unzig(r.get(ccsb));
+            v[k] = c[last[k] as usize];
+        }
+        vertices.push(v);
+    }
+    r.align();
+    let lists = r.get(32) as usize;
+    let vcsb = bits(count);
+    let mut prev = 0i64;
+    let mut out = Vec::new();
+    for _ in 0..lists {
+        r.align();
+        let (texture, kind) = (r.get(8) as u8, r.get(8) as u8);
+        let n = r.get(32) as usize;
+        let indices = (0..n).map(|_| {
+            prev += unzig(r.get(vcsb));
+            prev as usize
+        }).collect();
+        out.push((texture, kind, indices));
+    }
+    Mesh { vertices, lists: out }
 }
