@@ -4,7 +4,9 @@
 #   2. runs the test suite on that adapter (the tests pick a hardware GPU where there is one);
 #   3. runs `defish bench --compare --json` at 4096² and 8192²;
 #   4. corrects one 8192² still end to end (synth, then `correct`, timed);
-#   5. sets each stream row's frame time against the memory-bandwidth floor of the card: the
+#   5. times a clip's whole job, `defish video` and the pipe against ffmpeg's v360
+#      (benches/video_vs_ffmpeg.sh, where ffmpeg is);
+#   6. sets each stream row's frame time against the memory-bandwidth floor of the card: the
 #      bytes a frame reads and writes over the card's bandwidth (a table of common cards below,
 #      or --bandwidth GBPS).
 # Its output is one JSON file (OUT/gpu-check.json, the bench's cases inside) and a short table.
@@ -67,6 +69,12 @@ t1=$(date +%s.%N)
 still_s=$(python3 -c "print(round($t1 - $t0, 3))")
 rm -f "$OUT/still-8192.png" "$OUT/still-8192-latlong.png"
 stamp "8192x8192 PNG in, latlong PNG out: $still_s s (decode, correct, encode)"
+
+# A clip, the whole job (decode, remap, encode) against ffmpeg's own v360, where ffmpeg is.
+if command -v ffmpeg >/dev/null; then
+    stamp "a clip: defish video and the pipe against ffmpeg v360 (benches/video_vs_ffmpeg.sh)"
+    benches/video_vs_ffmpeg.sh "$DEFISH" 2 | tee "$OUT/video.txt" || true
+fi
 
 ADAPTER="$adapter" CARD="$card" BANDWIDTH="$BANDWIDTH" TESTS_STATUS="$tests_status" STILL_S="$still_s" OUT="$OUT" python3 - <<'EOF'
 import json, os, datetime
