@@ -129,7 +129,7 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
 /// One output clip of `inputs` (joined in order, or a pair's two files).
 fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, (ffmpeg, ffprobe): (&str, &str), log: &Log) -> anyhow::Result<()> {
     for input in inputs {
-        if std::fs::canonicalize(input).ok().is_some_and(|p| std::fs::canonicalize(&output).ok() == Some(p)) {
+        if std::fs::canonicalize(input).ok().is_some_and(|p| std::fs::canonicalize(output).ok() == Some(p)) {
             return Err(usage(&format!("-o {} is an input: the output is written beside it, never over it", output.display())));
         }
     }
