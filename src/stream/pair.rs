@@ -121,8 +121,8 @@ impl<A: Read, B: Read> Pair<A, B> {
     fn next_frame(&mut self) -> io::Result<bool> {
         let index = self.frames.expect("started");
         let y4m = matches!(self.input, Input::Y4m);
-        let first = read_half(&mut self.first, &mut self.halves.0, y4m)?;
-        let second = read_half(&mut self.second, &mut self.halves.1, y4m)?;
+        let first = read_half(&mut self.first, &mut self.halves.0, y4m, index, "first")?;
+        let second = read_half(&mut self.second, &mut self.halves.1, y4m, index, "second")?;
         match (first, second) {
             (false, false) => return Ok(false),
             (true, true) => {}
@@ -150,32 +150,18 @@ impl<A: Read, B: Read> Pair<A, B> {
     }
 }
 
-/// One stream's next frame into `buf` (after its FRAME line in a YUV4MPEG2 stream): false
-/// where the stream ends before it; a frame cut short is an error.
-fn read_half(r: &mut impl Read, buf: &mut [u8], y4m: bool) -> io::Result<bool> {
-    if y4m {
-        let mut line = Vec::new();
-        let mut b = [0u8];
-        loop {
-            match r.read(&mut b)? {
-                0 if line.is_empty() => return Ok(false),
-                0 => return Err(invalid("a pair's input ends inside a FRAME line".into())),
-                _ if b[0] == b'\n' => break,
-                _ => line.push(b[0]),
-            }
-            if line.len() > crate::y4m_header::MAX_LINE {
-                return Err(invalid("a pair's input has a FRAME line longer than a header may be".into()));
-            }
-        }
-        if !line.starts_with(b"FRAME") {
-            return Err(invalid("a pair's input has no FRAME line where a frame begins".into()));
-        }
+/// One stream's frame `index` into `buf` (after its FRAME line in a YUV4MPEG2 stream, read
+/// as the stream reader reads it): false where the stream ends before it; a frame cut short is
+/// an error.
+fn read_half(r: &mut impl Read, buf: &mut [u8], y4m: bool, index: u64, which: &str) -> io::Result<bool> {
+    if y4m && !super::source::frame_line(r, index, buf.len()).map_err(|e| invalid(format!("the {which} input: {e}")))? {
+        return Ok(false);
     }
     let mut got = 0;
     while got < buf.len() {
         match r.read(&mut buf[got..]) {
             Ok(0) if got == 0 && !y4m => return Ok(false),
-            Ok(0) => return Err(invalid(format!("a pair's input ends inside a frame ({got} of {} bytes)", buf.len()))),
+            Ok(0) => return Err(invalid(format!("the {which} input ends inside frame {} ({got} of {} bytes)", index + 1, buf.len()))),
             Ok(n) => got += n,
             Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
             Err(e) => return Err(e),

@@ -180,7 +180,7 @@ fn read_full(reader: &mut impl Read, buf: &mut [u8]) -> Result<usize, StreamErro
 
 /// Reads a YUV4MPEG2 frame's `FRAME` line (its parameters, if any, are not used): `Ok(false)`
 /// at a clean end of the stream, before any byte of a frame.
-fn frame_line(reader: &mut impl Read, index: u64, frame_len: usize) -> Result<bool, StreamError> {
+pub(super) fn frame_line(reader: &mut impl Read, index: u64, frame_len: usize) -> Result<bool, StreamError> {
     let mut line = Vec::new();
     let mut b = [0u8];
     // What stands where a FRAME line should be: a stream of frames of another size than its
