@@ -210,7 +210,8 @@ fn yaml(text: &str, camera: Option<&str>) -> Result<Parsed, String> {
 
 /// A stereo pair's calibration: OpenCV `cv::fisheye::stereoCalibrate`'s file, `K1 D1` (left
 /// camera), `K2 D2` (right) and `R` (the right camera's frame from the left's: a point `X1`
-/// of the left camera is `R X1 + T` in the right's).
+/// of the left camera is `R X1 + T` in the right's); or a kalibr camchain, `cam0` the left
+/// camera and `cam1` the right, whose `T_cn_cnm1` holds the same `R` and `T`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stereo {
     /// The left camera.
@@ -230,6 +231,32 @@ pub fn load_stereo(path: &Path) -> Result<Stereo, CalibError> {
     check_yaml_size(&cleaned).map_err(content)?;
     let docs = YamlLoader::load_from_str(&cleaned).map_err(|e| content(format!("not valid YAML: {e}")))?;
     let doc = docs.first().ok_or_else(|| content("the file is empty".into()))?;
+    let f = glam::DMat3::from_diagonal(glam::DVec3::new(1.0, -1.0, 1.0));
+    // A rotation read row by row, turned from the y-down frame into ours: F R F, F = diag(1, -1, 1).
+    let ours = |field: &str, r: &[f64]| -> Result<glam::DMat3, CalibError> {
+        let cv = glam::DMat3::from_cols_array(&[r[0], r[3], r[6], r[1], r[4], r[7], r[2], r[5], r[8]]);
+        let rotation = f * cv * f;
+        let off = (rotation * rotation.transpose() - glam::DMat3::IDENTITY).to_cols_array().iter().fold(0f64, |m, v| m.max(v.abs()));
+        if !(off < 1e-3 && (rotation.determinant() - 1.0).abs() < 1e-3) {
+            return Err(content(format!("field '{field}' is not a rotation")));
+        }
+        Ok(rotation)
+    };
+    if !doc["cam0"].is_badvalue() {
+        // kalibr: cam1's T_cn_cnm1 takes cam0's points into cam1's frame, rows [R | T].
+        let rows = doc["cam1"]["T_cn_cnm1"].as_vec().ok_or_else(|| content("a kalibr camchain as a stereo pair needs cam1 with field 'cam1.T_cn_cnm1' (the pair's R and T)".into()))?;
+        let mut r = Vec::new();
+        for row in rows.iter().take(3) {
+            match numbers(row, "cam1.T_cn_cnm1").map_err(content)?[..] {
+                [a, b, c, _] => r.extend([a, b, c]),
+                _ => return Err(content("field 'cam1.T_cn_cnm1' is not a 4 x 4 matrix".into())),
+            }
+        }
+        if rows.len() != 4 || r.len() != 9 {
+            return Err(content("field 'cam1.T_cn_cnm1' is not a 4 x 4 matrix".into()));
+        }
+        return Ok(Stereo { left: load(path, Some("cam0"))?, right: load(path, Some("cam1"))?, rotation: ours("cam1.T_cn_cnm1", &r)? });
+    }
     let size = size_of(num(&doc["image_width"]), num(&doc["image_height"]), "image_width, image_height").map_err(content)?;
     let camera = |k: &str, d: &str| -> Result<Calibration, CalibError> {
         let model = kannala_brandt(&matrix(&doc[k], k, 3, 3).map_err(content)?, &matrix(&doc[d], d, 4, 1).map_err(content)?).map_err(content)?;
@@ -237,15 +264,7 @@ pub fn load_stereo(path: &Path) -> Result<Stereo, CalibError> {
         Ok(Calibration { path: path.to_owned(), format: "OpenCV stereo YAML", model, size, others: Vec::new() })
     };
     let r = matrix(&doc["R"], "R", 3, 3).map_err(content)?;
-    // Row-major in the file; the y-down frame's turned into ours: F R F, F = diag(1, -1, 1).
-    let cv = glam::DMat3::from_cols_array(&[r[0], r[3], r[6], r[1], r[4], r[7], r[2], r[5], r[8]]);
-    let f = glam::DMat3::from_diagonal(glam::DVec3::new(1.0, -1.0, 1.0));
-    let rotation = f * cv * f;
-    let off = (rotation * rotation.transpose() - glam::DMat3::IDENTITY).to_cols_array().iter().fold(0f64, |m, v| m.max(v.abs()));
-    if !(off < 1e-3 && (rotation.determinant() - 1.0).abs() < 1e-3) {
-        return Err(content("field 'R' is not a rotation".into()));
-    }
-    Ok(Stereo { left: camera("K1", "D1")?, right: camera("K2", "D2")?, rotation })
+    Ok(Stereo { left: camera("K1", "D1")?, right: camera("K2", "D2")?, rotation: ours("R", &r)? })
 }
 
 /// The most nodes a calibration file's YAML may hold with its aliases expanded (a camchain

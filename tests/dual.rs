@@ -884,8 +884,9 @@ fn a_pair_of_files() {
 
 /// `correct --stereo`: two forward-looking lenses whose right camera is turned by a known
 /// rotation (no baseline, so that every point is "far"), with an OpenCV stereo calibration
-/// saying so: the right eye turned by `R` sees what the left eye sees, within a level of
-/// resampling; with `R` the identity it does not. One frame of both and two files give the same
+/// saying so (or a kalibr camchain of the same rig: the same bytes): the right eye turned by
+/// `R` sees what the left eye sees, within a level of resampling; with `R` the identity it
+/// does not. One frame of both and two files give the same
 /// bytes, and a frame with the right eye on the left the same with `--swap-eyes` but for a
 /// level at a few samples (its f32 rotations are composed the other way; 8-11 of 960000
 /// measured; the two cameras differ, so a lens or circle given to the wrong eye shows); an odd
@@ -941,6 +942,20 @@ fn stereo_eyes_look_the_same_way() {
         (worst, sum as f64 / n as f64)
     };
     let turned = run(&[&lp, &rp], &calib, "vr180.png");
+    // The same rig as a kalibr camchain (cam0 left, cam1 right with T_cn_cnm1 = [R | T]) gives
+    // the same bytes; a camchain without cam1's T_cn_cnm1 is an error naming it.
+    let cam = |c: &Circle| {
+        let f = c.radius / std::f64::consts::FRAC_PI_2;
+        format!("  camera_model: pinhole\n  distortion_model: equidistant\n  distortion_coeffs: [0.0, 0.0, 0.0, 0.0]\n  intrinsics: [{f:e}, {f:e}, {:e}, {:e}]\n  resolution: [600, 600]\n", c.cx - 0.5, c.cy - 0.5)
+    };
+    let t: Vec<String> = (0..3).map(|i| format!("  - [{:e}, {:e}, {:e}, {}]", cv.row(i)[0], cv.row(i)[1], cv.row(i)[2], if i == 0 { "-0.1" } else { "0.0" })).collect();
+    let chain = d.join("camchain.yaml");
+    std::fs::write(&chain, format!("cam0:\n{}cam1:\n{}  T_cn_cnm1:\n{}\n  - [0.0, 0.0, 0.0, 1.0]\n", cam(&circle), cam(&circle2), t.join("\n"))).unwrap();
+    assert!(run(&[&lp, &rp], &chain, "kalibr.png") == turned, "a kalibr camchain of the rig");
+    let no_t = d.join("no-t.yaml");
+    std::fs::write(&no_t, format!("cam0:\n{}cam1:\n{}", cam(&circle), cam(&circle2))).unwrap();
+    let o = common::defish(&["correct", "--stereo", common::p(&lp), common::p(&rp), "-o", common::p(&d.join("x.png")), "--calib", common::p(&no_t)]);
+    assert!(o.status.code() == Some(1) && common::stderr(&o).contains("cam1.T_cn_cnm1"), "{}", common::stderr(&o));
     let (worst, mean) = eyes_differ(&turned);
     let (flat_worst, flat_mean) = eyes_differ(&run(&[&lp, &rp], &flat, "flat.png"));
     eprintln!("stereo: the eyes differ by {mean:.3} levels on average, {worst} at most; with R the identity {flat_mean:.2}, {flat_worst}");

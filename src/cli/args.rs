@@ -378,9 +378,10 @@ pub(crate) struct DualArgs {
     pub(crate) dual: bool,
     /// A VR180 frame: two lenses side by side looking the same way, the left eye's on the left
     /// (or two files, left then right), out to the two eyes' 180° x 180° latlongs side by side.
-    /// --calib once takes OpenCV's fisheye stereoCalibrate file (K1 D1 K2 D2 R T), whose R
-    /// turns the right eye to look the same way as the left; --circles (or detection) gives
-    /// ideal lenses' circles (--fov, default 180).
+    /// --calib once takes OpenCV's fisheye stereoCalibrate file (K1 D1 K2 D2 R T) or a kalibr
+    /// camchain (cam0 left, cam1 right with T_cn_cnm1), whose R turns the right eye to look
+    /// the same way as the left; --circles (or detection) gives ideal lenses' circles (--fov,
+    /// default 180).
     #[arg(long, conflicts_with_all = ["circle", "dual"], help_heading = "Dual fisheye")]
     pub(crate) stereo: bool,
     /// With --stereo: the frame holds the right eye's picture on the left (Canon's dual fisheye).
