@@ -851,8 +851,8 @@ fn deep_yuv_wide_kernels_stay_in_range() {
 /// `defish video`: a clip with sound comes out corrected, every frame there, the sound copied;
 /// a dual frame's sphere carries the spherical-video metadata players read (V2 and V1), also
 /// in a fast-start file; a cubemap in V2's layout its `cbmp`;
-/// its first frame is `correct`'s of the input's first frame but for the encoder's loss (an odd
-/// default size loses its last row for 4:2:0; here the size is given); two
+/// its first frame is `correct`'s of the input's first frame at the default size made even
+/// (238x225 to 238x224) but for the encoder's loss; two
 /// clips are joined in order; clips of two sizes are refused naming both, and nothing is
 /// written.
 #[test]
@@ -870,7 +870,8 @@ fn video_in_one_command() {
     };
     let (a, b) = (clip("a.mp4", "320x240"), clip("b.mp4", "320x240"));
     let out = d.join("out.mp4");
-    let o = common::defish(&["video", common::p(&a), "-o", common::p(&out), "--circle", CIRCLE, "--fov", "190", "--size", "240x224"]);
+    // The default size, 238x225 for this circle, is made even for the 4:2:0 encoder: 238x224.
+    let o = common::defish(&["video", common::p(&a), "-o", common::p(&out), "--circle", CIRCLE, "--fov", "190"]);
     assert!(o.status.success(), "{}", common::stderr(&o));
     let probe = |p: &std::path::Path| {
         let o = run("ffprobe", &["-v", "error", "-count_frames", "-show_entries", "stream=codec_type,nb_read_frames,width,height", "-of", "csv=p=0", common::p(p)], &[]);
@@ -889,7 +890,7 @@ fn video_in_one_command() {
     };
     let first_in = frame(&a, "first-in.png");
     let want = d.join("want.png");
-    let o = common::defish(&["correct", common::p(&first_in), "-o", common::p(&want), "--circle", CIRCLE, "--fov", "190", "--size", "240x224"]);
+    let o = common::defish(&["correct", common::p(&first_in), "-o", common::p(&want), "--circle", CIRCLE, "--fov", "190", "--size", "238x224"]);
     assert!(o.status.success(), "{}", common::stderr(&o));
     let (x, y) = (image::open(frame(&out, "first-out.png")).unwrap().to_rgb8(), image::open(&want).unwrap().to_rgb8());
     assert_eq!(x.dimensions(), y.dimensions());

@@ -173,7 +173,8 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
     if let (true, Some((_, setup::DualLenses::Ideal(Some((_, back)))))) = (pair, &mut dual) {
         back.cx += f64::from(first.width);
     }
-    let opts = Options { job: setup::Job { lens, view, circle: a.chain.circle, dual }, interp: sampling, view_path: None };
+    // The encoders take 4:2:0 at even sides: a default size is made even.
+    let opts = Options { job: setup::Job { lens, view, circle: a.chain.circle, dual }, interp: sampling, view_path: None, even: true };
     let remapper = open_gpu(cli, log)?;
 
     // The output: a temporary file beside it, renamed when the encoder has finished.
@@ -220,11 +221,6 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
     // metadata (creation time) from the inputs.
     encode.args(["-map", "0:v:0", "-map", "1:a?", "-map", "1:s?", "-map_metadata", "1", "-c:a", "copy"]);
     encode.args(["-c:s", if matches!(ext.as_str(), "mp4" | "mov" | "m4v") { "mov_text" } else { "copy" }]);
-    // 4:2:0 encoders take even sides: an odd default size loses its last column or row (a
-    // given --size is even).
-    if a.size.is_none() {
-        encode.args(["-vf", "crop=trunc(iw/2)*2:trunc(ih/2)*2:0:0"]);
-    }
     encode.args(["-c:v", &encoder, "-crf", &a.crf.to_string(), "-pix_fmt", if deep { "yuv420p10le" } else { "yuv420p" }]);
     for (flag, value) in ["-color_primaries", "-color_trc", "-colorspace", "-color_range"].iter().zip(&first.colour) {
         if let Some(v) = value {
@@ -290,13 +286,7 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
     let what = match view.projection {
         _ if stereo => Some(Spherical::Vr180),
         defish::model::Projection::CubemapSv3d => Some(Spherical::Cubemap),
-        // The mesh's texture positions are the frame's as encoded: a frame cropped to even
-        // sides would move them.
-        defish::model::Projection::Eac if report.out_size.0 % 2 == 0 && report.out_size.1 % 2 == 0 => Some(Spherical::Eac(report.out_size.0, report.out_size.1)),
-        defish::model::Projection::Eac => {
-            say!("warning: the EAC frame is {}x{}, cropped to even sides for the encoder, so {} is not marked as a spherical video (give --size with even sides)", report.out_size.0, report.out_size.1, output.display());
-            None
-        }
+        defish::model::Projection::Eac => Some(Spherical::Eac(report.out_size.0, report.out_size.1)),
         defish::model::Projection::Cubemap | defish::model::Projection::Cubemap6x1 | defish::model::Projection::Cubemap1x6 => {
             say!("warning: the 360° metadata players read has no form for this layout (Spherical Video V2 knows one cubemap, --cube-layout 3x2-sv3d), so {} is not marked as a spherical video", output.display());
             None

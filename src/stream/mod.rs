@@ -73,6 +73,28 @@ pub struct Options {
     /// A virtual camera: the view's yaw, pitch, roll and hfov frame by frame (they replace
     /// the view's own).
     pub view_path: Option<crate::view_path::ViewPath>,
+    /// A default output size is made even on both sides (rounded down; a cubemap's and a
+    /// VR180 frame's by whole faces and eyes), as a 4:2:0 encoder takes it; a given one stays.
+    pub even: bool,
+}
+
+/// `mapping`'s output size made even on both sides, rounded down (a cubemap by whole even
+/// faces, a stereo pair by square even eyes); `None` where it is even already.
+fn even_size(mapping: &Mapping) -> Option<(u32, u32)> {
+    let (w, h) = mapping.output();
+    if w % 2 == 0 && h % 2 == 0 {
+        return None;
+    }
+    let even = |v: u32| (v - v % 2).max(2);
+    Some(if let Some((cols, rows)) = mapping.view.projection.cube_faces() {
+        let face = even(w / cols);
+        (cols * face, rows * face)
+    } else if mapping.dual.as_ref().is_some_and(|b| b.eyes.is_some()) {
+        let eye = even(h);
+        (2 * eye, eye)
+    } else {
+        (even(w), even(h))
+    })
 }
 
 impl Options {
@@ -80,7 +102,7 @@ impl Options {
     pub fn paper(circle: Option<Circle>, fov_deg: f64, out_size: Option<(u32, u32)>, interp: Interp) -> Self {
         let lens = LensChoice::Ideal { kind: crate::model::Ideal::Equidistant, fov_deg };
         let job = crate::setup::Job { lens, view: ViewChoice { size: out_size, ..Default::default() }, circle, dual: None };
-        Self { job, interp: interp.into(), view_path: None }
+        Self { job, interp: interp.into(), view_path: None, even: false }
     }
 }
 
@@ -799,6 +821,9 @@ fn upload<R: Read>(
         true => Some(make(&first_view)?),
         false => None,
     };
+    if let (true, None, Some(size)) = (opts.even, job.view.size, mapping.as_ref().and_then(even_size)) {
+        mapping = Some(make(&ViewChoice { size: Some(size), ..first_view })?);
+    }
     // --align and --match-exposure: the back lens's rotation and the lenses' gains from the
     // first frame with a picture, kept for the rest.
     let mut estimates = crate::setup::Estimates::default();
@@ -935,4 +960,32 @@ fn write_frames<W: Write>(
     w.flush().map_err(write_error)?;
     report.seconds = start.elapsed().as_secs_f64();
     Ok(Some(report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Projection;
+
+    /// A default size made even: a latlong's odd side a pixel less, a cubemap's by whole even
+    /// faces, a stereo pair's by square even eyes; an even one stays.
+    #[test]
+    fn default_sizes_made_even() {
+        let lens = LensChoice::Ideal { kind: crate::model::Ideal::Equidistant, fov_deg: 190.0 };
+        let circle = Circle::new(300.0, 300.0, 100.5);
+        let size = |projection: Projection| {
+            let m = crate::setup::mapping(&lens, &ViewChoice { projection, ..Default::default() }, Some(circle), 600, 600).unwrap();
+            (m.output(), even_size(&m))
+        };
+        assert_eq!(size(Projection::Latlong), ((212, 201), Some((212, 200))));
+        // 3x2 faces of 95 (90° of a 190° lens of radius 100.5) become 94.
+        assert_eq!(size(Projection::Cubemap), ((285, 190), Some((282, 188))));
+        assert_eq!(size(Projection::Cubemap6x1), ((570, 95), Some((564, 94))));
+        let choice = crate::setup::DualChoice { stereo: Some(crate::setup::Stereo { turn: glam::DMat3::IDENTITY, swapped: false }), ..Default::default() };
+        let circles = (Circle::new(150.0, 150.0, 100.5), Circle::new(450.0, 150.0, 100.5));
+        let m = crate::setup::dual_mapping((&lens, &lens), &ViewChoice::default(), &choice, Some(circles), 600, 300).unwrap();
+        assert_eq!((m.output(), even_size(&m)), ((402, 201), Some((400, 200))));
+        let even = crate::setup::mapping(&lens, &ViewChoice { size: Some((200, 100)), ..Default::default() }, Some(circle), 600, 600).unwrap();
+        assert_eq!(even_size(&even), None);
+    }
 }
