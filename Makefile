@@ -46,6 +46,8 @@ assets: vulkan build
 	$(DEFISH) synth assets/demo-dual.jpg --dual --canvas 1280x640 --fov 190 --back-rotation 3,-2,1
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-sphere.jpg --back-rotation 3,-2,1
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-eac.jpg --back-rotation 3,-2,1 --projection eac --size 960x640
+	ffmpeg -v error -y -i assets/demo-dual.jpg -filter_complex "[0]crop=640:640:0:0,transpose=2[f];[0]crop=640:640:640:0,transpose=1[b];[f][b]hstack" -q:v 3 assets/demo-theta.jpg
+	$(DEFISH) correct --dual assets/demo-theta.jpg -o assets/demo-theta-sphere.jpg --dual-layout theta-s --back-rotation 3,-2,1
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-unaligned.jpg
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-seam.jpg --back-rotation 3,-2,1 --projection perspective --yaw 90 --pitch -10 --hfov 40 --size 480x320
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-seam-unaligned.jpg --projection perspective --yaw 90 --pitch -10 --hfov 40 --size 480x320
