@@ -848,6 +848,13 @@ fn deep_yuv_wide_kernels_stay_in_range() {
     }
 }
 
+/// A clip of `still` repeated at 10 frames a second for `seconds`; `args` are ffmpeg's after
+/// its input (filters, encoder, the output).
+fn still_clip(ff: &str, still: &Path, seconds: &str, args: &[&str]) {
+    let o = run(ff, &[&["-v", "error", "-y", "-loop", "1", "-i", common::p(still), "-t", seconds, "-r", "10"][..], args].concat(), &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 /// `defish video`: a clip with sound comes out corrected, every frame there, the sound copied;
 /// a dual frame's sphere carries the spherical-video metadata players read (V2 and V1), also
 /// in a fast-start file; a cubemap in V2's layout its `cbmp`;
@@ -909,8 +916,7 @@ fn video_in_one_command() {
     let circles = (defish::geometry::Circle::new(160.0, 160.0, 158.0), defish::geometry::Circle::new(480.0, 160.0, 158.0));
     defish::synth::render_dual(640, 320, (&circles.0, &circles.1), 190.0, glam::DMat3::IDENTITY, &defish::synth::scene, glam::DVec3::ZERO).save(&dual_still).unwrap();
     let dual_clip = d.join("dual.mp4");
-    let o = run(ff, &["-v", "error", "-y", "-loop", "1", "-i", common::p(&dual_still), "-t", "1", "-r", "10", "-c:v", "libx264", "-crf", "10", "-pix_fmt", "yuv420p", common::p(&dual_clip)], &[]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    still_clip(ff, &dual_still, "1", &["-c:v", "libx264", "-crf", "10", "-pix_fmt", "yuv420p", common::p(&dual_clip)]);
     let sphere = d.join("sphere.mp4");
     let o = common::defish(&["video", common::p(&dual_clip), "-o", common::p(&sphere), "--dual", "--circles", "160,160,158:480,160,158"]);
     assert!(o.status.success(), "{}", common::stderr(&o));
@@ -1054,8 +1060,7 @@ fn video_shards_share_a_batch() {
     defish::synth::fisheye(96, 64, &defish::geometry::Circle::new(48.0, 32.0, 31.0), 180.0).save(&still).unwrap();
     let clips: Vec<std::path::PathBuf> = (0..5).map(|k| d.join(format!("clip{k}.mp4"))).collect();
     for c in &clips {
-        let o = run(ff, &["-v", "error", "-y", "-loop", "1", "-i", common::p(&still), "-t", "0.3", "-r", "10", "-c:v", "libx264", "-pix_fmt", "yuv420p", common::p(c)], &[]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        still_clip(ff, &still, "0.3", &["-c:v", "libx264", "-pix_fmt", "yuv420p", common::p(c)]);
     }
     let out = d.join("out");
     std::fs::create_dir(&out).unwrap();
@@ -1103,10 +1108,7 @@ fn video_vr180_from_a_stereo_pair() {
     image::imageops::replace(&mut frame, &eye(150.0), 320, 0);
     let still = d.join("pair.png");
     frame.save(&still).unwrap();
-    let make = |args: &[&str]| {
-        let o = run(ff, &[&["-v", "error", "-y", "-loop", "1", "-i", common::p(&still), "-t", "1", "-r", "10"][..], args].concat(), &[]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    };
+    let make = |args: &[&str]| still_clip(ff, &still, "1", args);
     let (whole, left, right) = (d.join("whole.mp4"), d.join("left.mp4"), d.join("right.mp4"));
     make(&["-c:v", "libx264", "-crf", "8", "-pix_fmt", "yuv420p", common::p(&whole)]);
     make(&["-vf", "crop=320:320:0:0", "-c:v", "libx264", "-crf", "8", "-pix_fmt", "yuv420p", common::p(&left)]);
@@ -1163,10 +1165,7 @@ fn video_dual_from_two_tracks_and_two_files() {
     let circles = (defish::geometry::Circle::new(160.0, 160.0, 158.0), defish::geometry::Circle::new(480.0, 160.0, 158.0));
     let still = d.join("dual.png");
     defish::synth::render_dual(640, 320, (&circles.0, &circles.1), 190.0, glam::DMat3::IDENTITY, &defish::synth::scene, glam::DVec3::ZERO).save(&still).unwrap();
-    let make = |args: &[&str]| {
-        let o = run(ff, &[&["-v", "error", "-y", "-loop", "1", "-i", common::p(&still), "-t", "1", "-r", "10"][..], args].concat(), &[]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    };
+    let make = |args: &[&str]| still_clip(ff, &still, "1", args);
     let (whole, tracks, front, back) = (d.join("whole.mp4"), d.join("tracks.mp4"), d.join("front.mp4"), d.join("back.mp4"));
     make(&["-c:v", "libx264", "-crf", "8", common::p(&whole)]);
     make(&["-filter_complex", "[0:v]crop=320:320:0:0[f];[0:v]crop=320:320:320:0[b]", "-map", "[f]", "-map", "[b]", "-c:v", "libx264", "-crf", "8", common::p(&tracks)]);
