@@ -303,19 +303,11 @@ fn reset_orientation(chunk: &mut [u8]) {
     }
 }
 
-/// The error of a decoder, with data that ends early told apart.
+/// The error of a decoder, with data that ends early told apart: by the file's own structure
+/// ([`cut_short`]), not by the decoder's words.
 fn decode_error(name: &str, bytes: &[u8], source: image::ImageError) -> Error {
     use image::ImageError as E;
-    let early = match &source {
-        E::IoError(e) => e.kind() == std::io::ErrorKind::UnexpectedEof,
-        E::Decoding(_) => {
-            let text = source.to_string().to_ascii_lowercase();
-            ["eof", "end of file", "unexpected end", "truncated", "no more data", "enough data", "chunk is missing"]
-                .iter()
-                .any(|w| text.contains(w))
-        }
-        _ => false,
-    };
+    let early = matches!(&source, E::IoError(e) if e.kind() == std::io::ErrorKind::UnexpectedEof) || cut_short(bytes);
     if early {
         Error::Truncated { name: name.to_owned() }
     } else if let E::Unsupported(u) = &source {
@@ -400,14 +392,88 @@ fn colour_space(photometric: u16) -> Option<&'static str> {
     })
 }
 
+/// Whether a PNG, JPEG or TIFF file ends before its structure does: a PNG's chunks do not run
+/// whole to IEND, a JPEG's segments or scan do not reach EOI, a TIFF's first directory or one
+/// of its strips or tiles lies past the end. Other formats: false.
+fn cut_short(b: &[u8]) -> bool {
+    match b.get(..4) {
+        Some([0x89, b'P', b'N', b'G']) => !png_whole(b),
+        Some([0xFF, 0xD8, ..]) => jpeg_scan_bytes(b).is_none(),
+        Some([0x49, 0x49, 42, 0] | [0x4D, 0x4D, 0, 42]) => !tiff_whole(b),
+        _ => false,
+    }
+}
+
+/// Whether a PNG's chunks, each its length, type, data and CRC, run whole from the signature
+/// to IEND.
+fn png_whole(b: &[u8]) -> bool {
+    let mut i = 8;
+    while let Some(len) = b.get(i..i + 4) {
+        let len = u32::from_be_bytes([len[0], len[1], len[2], len[3]]) as usize;
+        let Some(end) = (i + 12).checked_add(len).filter(|&e| e <= b.len()) else { return false };
+        if &b[i + 4..i + 8] == b"IEND" {
+            return true;
+        }
+        i = end;
+    }
+    false
+}
+
+/// Whether a TIFF's first directory and every strip or tile it points to lie inside the file.
+fn tiff_whole(b: &[u8]) -> bool {
+    let big = b[0] == 0x4D;
+    let u16_at = |at: usize| b.get(at..at + 2).map(|v| if big { u16::from_be_bytes([v[0], v[1]]) } else { u16::from_le_bytes([v[0], v[1]]) });
+    let u32_at = |at: usize| b.get(at..at + 4).map(|v| {
+        let v = [v[0], v[1], v[2], v[3]];
+        if big { u32::from_be_bytes(v) } else { u32::from_le_bytes(v) }
+    });
+    let Some(ifd) = u32_at(4).map(|o| o as usize) else { return false };
+    let Some(entries) = u16_at(ifd) else { return false };
+    // The entries and the next directory's offset.
+    if ifd + 2 + 12 * usize::from(entries) + 4 > b.len() {
+        return false;
+    }
+    // A tag's values, SHORT or LONG (`Some(None)` for other types), in the entry's value
+    // field where they fit in its four bytes, else at the offset it holds.
+    let values = |tag: u16| -> Option<Option<Vec<u64>>> {
+        let entry = (0..usize::from(entries)).map(|k| ifd + 2 + 12 * k).find(|&e| u16_at(e) == Some(tag))?;
+        let width = match u16_at(entry + 2)? {
+            3 => 2,
+            4 => 4,
+            _ => return Some(None),
+        };
+        let count = u32_at(entry + 4)? as usize;
+        let at = if count.saturating_mul(width) <= 4 { entry + 8 } else { u32_at(entry + 8)? as usize };
+        let read = |k: usize| if width == 2 { u16_at(at + 2 * k).map(u64::from) } else { u32_at(at + 4 * k).map(u64::from) };
+        // Values that lie past the end: the file is cut short.
+        Some(Some((0..count).map(read).collect::<Option<Vec<u64>>>().unwrap_or_else(|| vec![u64::MAX])))
+    };
+    for (offsets, counts) in [(273, 279), (324, 325)] {
+        match (values(offsets), values(counts)) {
+            (None, _) | (_, None) => continue,
+            // Values of other types are the decoder's to judge.
+            (Some(Some(o)), Some(Some(c))) => return o.iter().zip(&c).all(|(&o, &c)| o.saturating_add(c) <= b.len() as u64),
+            (Some(None), _) | (_, Some(None)) => return true,
+        }
+    }
+    true
+}
+
 /// Checks a JPEG's structure before decoding it, since the decoder pads data that ends early
-/// with grey: the segments from SOI to the first scan must be whole, the entropy-coded data
-/// after it must end in an EOI marker, and it must be large enough to hold the header's pixels
-/// (at least one byte a 4096 pixels: a flat grey picture with optimised Huffman tables needs
-/// about one a 300).
+/// with grey: it must reach EOI ([`jpeg_scan_bytes`]) and be large enough to hold the header's
+/// pixels (at least one byte a 4096 pixels: a flat grey picture with optimised Huffman tables
+/// needs about one a 300).
 fn check_jpeg(b: &[u8], h: &Header) -> Result<(), ()> {
+    let data = jpeg_scan_bytes(b).ok_or(())?;
+    let pixels = u64::from(h.width) * u64::from(h.height);
+    if data * 4096 >= pixels { Ok(()) } else { Err(()) }
+}
+
+/// The bytes of a JPEG's entropy-coded data, where the segments from SOI to the first scan are
+/// whole and the data after it ends in an EOI marker; `None` where the file ends first.
+fn jpeg_scan_bytes(b: &[u8]) -> Option<u64> {
     if b.len() < 4 || b[0] != 0xFF || b[1] != 0xD8 {
-        return Err(());
+        return None;
     }
     let mut i = 2;
     // Marker segments up to the first SOS (thumbnails inside APP1 are skipped whole).
@@ -415,18 +481,17 @@ fn check_jpeg(b: &[u8], h: &Header) -> Result<(), ()> {
         while i < b.len() && b[i] == 0xFF && b.get(i + 1) == Some(&0xFF) {
             i += 1; // fill bytes
         }
-        let (Some(&ff), Some(&m)) = (b.get(i), b.get(i + 1)) else { return Err(()) };
+        let (&ff, &m) = (b.get(i)?, b.get(i + 1)?);
         if ff != 0xFF {
-            return Err(());
+            return None;
         }
         if matches!(m, 0x01 | 0xD0..=0xD7) {
             i += 2;
             continue;
         }
-        let (Some(&hi), Some(&lo)) = (b.get(i + 2), b.get(i + 3)) else { return Err(()) };
-        let len = usize::from(hi) << 8 | usize::from(lo);
+        let len = usize::from(*b.get(i + 2)?) << 8 | usize::from(*b.get(i + 3)?);
         if len < 2 || i + 2 + len > b.len() {
-            return Err(());
+            return None;
         }
         i += 2 + len;
         if m == 0xDA {
@@ -435,16 +500,14 @@ fn check_jpeg(b: &[u8], h: &Header) -> Result<(), ()> {
     }
     // In entropy-coded data a 0xFF byte is followed by 0x00 (stuffing), a restart marker or
     // another marker of the picture; the picture ends at EOI.
-    let pixels = u64::from(h.width) * u64::from(h.height);
     let scan_start = i;
     while i + 1 < b.len() {
         if b[i] == 0xFF && b[i + 1] == 0xD9 {
-            let data = (i - scan_start) as u64;
-            return if data * 4096 >= pixels { Ok(()) } else { Err(()) };
+            return Some((i - scan_start) as u64);
         }
         i += 1;
     }
-    Err(())
+    None
 }
 
 #[cfg(test)]
@@ -469,6 +532,25 @@ mod tests {
         // The same data claiming far more pixels than it can hold.
         let big = Header { width: 60000, height: 60000, ..h };
         assert_eq!(check_jpeg(&b, &big), Err(()));
+    }
+
+    #[test]
+    fn files_cut_short_are_told_by_their_structure() {
+        let img = image::RgbImage::from_fn(64, 48, |i, j| image::Rgb([(i * 3) as u8, (j * 5) as u8, 90]));
+        for format in [ImageFormat::Png, ImageFormat::Jpeg, ImageFormat::Tiff] {
+            let mut b = Vec::new();
+            img.write_to(&mut Cursor::new(&mut b), format).unwrap();
+            assert!(!cut_short(&b), "{format:?} whole");
+            for cut in [b.len() - 1, b.len() * 9 / 10, b.len() / 2, b.len() / 10, 9] {
+                assert!(cut_short(&b[..cut]), "{format:?} cut at {cut} of {}", b.len());
+                // A PNG without its last byte (IEND's CRC) still holds the whole picture.
+                if format == ImageFormat::Png && cut == b.len() - 1 {
+                    continue;
+                }
+                let e = read_from("cut".into(), &mut &b[..cut], Budget::gpu(16384)).and_then(|e| e.decode()).map(drop);
+                assert!(matches!(e, Err(Error::Truncated { .. })), "{format:?} cut at {cut}: {e:?}");
+            }
+        }
     }
 
     #[test]
