@@ -229,16 +229,7 @@ impl Correction<'_> {
 pub(crate) fn batch(job: &Correction, remapper: &Remapper, inputs: &[PathBuf], folder: &std::path::Path) -> anyhow::Result<()> {
     use std::io::IsTerminal;
     let jobs = defish::batch::jobs(inputs, folder);
-    let bar = if std::io::stderr().is_terminal() && !job.log.on {
-        let bar = indicatif::ProgressBar::new(inputs.len() as u64);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} files, {per_sec}, {eta} left")
-                .expect("a valid template"),
-        );
-        bar
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let bar = progress(Some(inputs.len() as u64), "files", std::io::stderr().is_terminal() && !job.log.on);
     let mut failed = 0usize;
     defish::batch::pipeline(
         &jobs,

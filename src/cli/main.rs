@@ -33,6 +33,27 @@ use lens::*;
 use profile::*;
 use video::*;
 
+/// A progress bar of `len` pieces of work called `what` (a count, where the length is not
+/// known), with their rate and the time left; hidden where `shown` is false (off a terminal).
+pub(crate) fn progress(len: Option<u64>, what: &'static str, shown: bool) -> indicatif::ProgressBar {
+    if !shown {
+        return indicatif::ProgressBar::hidden();
+    }
+    let template = if len.is_some() { "{bar:40} {pos}/{len} {what}, {rate}, {eta} left" } else { "{spinner} {pos} {what}, {rate}, {elapsed}" };
+    let style = indicatif::ProgressStyle::with_template(template)
+        .expect("a valid template")
+        .with_key("what", move |_: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+            let _ = w.write_str(what);
+        })
+        .with_key("rate", move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+            // The average since the start (indicatif's own rate follows the last few steps).
+            let _ = write!(w, "{:.1} {what}/s", s.pos() as f64 / s.elapsed().as_secs_f64().max(1e-9));
+        });
+    let bar = len.map_or_else(indicatif::ProgressBar::new_spinner, indicatif::ProgressBar::new);
+    bar.set_style(style);
+    bar
+}
+
 /// A usage error found after parsing (options that do not go together): exit status 2, in
 /// clap's words and format.
 pub(crate) fn usage(msg: &str) -> anyhow::Error {

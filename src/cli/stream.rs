@@ -47,24 +47,20 @@ pub(crate) fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()>
     let input = if pair.is_some() { input.joined() } else { input };
     let opts = Options { job: setup::Job { lens, view, circle: a.chain.circle, dual }, interp: sampling, view_path, even: false };
     let remapper = open_gpu(cli, log)?;
-    let tty = std::io::stderr().is_terminal();
-    let mut last = 0.0;
-    let show = |frames: u64, secs: f64| defish::diag::stderr(format_args!("\r{frames} frames, {:.1} frames/s ", frames as f64 / secs.max(1e-9)));
+    // Frames so far and their rate on a terminal (the length of a stream is not known).
+    let bar = progress(None, "frames", std::io::stderr().is_terminal());
     let reader: Box<dyn std::io::Read + Send> = match pair {
         Some(p) => Box::new(p),
         None => Box::new(std::io::stdin()),
     };
-    let result = stream::run(&remapper, input, &opts, reader, raw_stdout(), |frames, secs| {
-        if tty && secs - last >= 0.25 {
-            last = secs;
-            show(frames, secs);
-        }
-    });
+    let result = stream::run(&remapper, input, &opts, reader, raw_stdout(), |frames, _| bar.set_position(frames));
     match result {
         Ok(r) => {
-            if tty && r.frames > 0 {
-                show(r.frames, r.seconds);
-                say!();
+            // The last count stays on the terminal.
+            if r.frames > 0 {
+                bar.finish();
+            } else {
+                bar.finish_and_clear();
             }
             for note in &r.notes {
                 log.say(|| format!("note: {note}"));
@@ -91,9 +87,7 @@ pub(crate) fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()>
         // The reader of our output went away (`| head`): stop quietly, as other filters do.
         Err(StreamError::Closed) => Ok(()),
         Err(e) => {
-            if tty {
-                say!();
-            }
+            bar.finish_and_clear();
             Err(e.into())
         }
     }

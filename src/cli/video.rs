@@ -23,9 +23,14 @@ struct Probe {
     /// Frames, where the container says (MP4 and MOV do; without it the progress bar has no
     /// length).
     frames: Option<u64>,
-    /// `color_primaries`, `color_transfer`, `color_space`, `color_range`, where known.
+    /// The [`COLOUR_TAGS`], where known.
     colour: [Option<String>; 4],
 }
+
+/// The colour tags kept from input to output: ffprobe's name of each and ffmpeg's option
+/// that sets it on the encoder.
+const COLOUR_TAGS: [(&str, &str); 4] =
+    [("color_primaries", "-color_primaries"), ("color_transfer", "-color_trc"), ("color_space", "-colorspace"), ("color_range", "-color_range")];
 
 /// `tool` on PATH, or an error saying what to install.
 fn tool(name: &str) -> anyhow::Result<&str> {
@@ -38,7 +43,7 @@ fn tool(name: &str) -> anyhow::Result<&str> {
 fn probe(ffprobe: &str, input: &std::path::Path) -> anyhow::Result<Probe> {
     let out = Command::new(ffprobe)
         .args(["-v", "error", "-select_streams", "v:0", "-show_entries"])
-        .arg("stream=width,height,r_frame_rate,pix_fmt,bits_per_raw_sample,nb_frames,color_primaries,color_transfer,color_space,color_range")
+        .arg(COLOUR_TAGS.iter().fold("stream=width,height,r_frame_rate,pix_fmt,bits_per_raw_sample,nb_frames".to_owned(), |list, (tag, _)| list + "," + tag))
         .args(["-of", "json"])
         .arg(input)
         .output()?;
@@ -61,7 +66,7 @@ fn probe(ffprobe: &str, input: &std::path::Path) -> anyhow::Result<Probe> {
         rate: s["r_frame_rate"].as_str().unwrap_or("0/0").to_owned(),
         bits,
         frames: num("nb_frames"),
-        colour: [text("color_primaries"), text("color_transfer"), text("color_space"), text("color_range")],
+        colour: COLOUR_TAGS.map(|(tag, _)| text(tag)),
     })
 }
 
@@ -199,7 +204,7 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
     let inputs = if pair && a.tracks.is_none() {
         vec!["-i".into(), inputs[0].clone().into(), "-i".into(), inputs[1].clone().into()]
     } else {
-        input_args(&inputs, work.path())?
+        input_args(inputs, work.path())?
     };
 
     let mut decode = Command::new(ffmpeg);
@@ -222,7 +227,7 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
     encode.args(["-map", "0:v:0", "-map", "1:a?", "-map", "1:s?", "-map_metadata", "1", "-c:a", "copy"]);
     encode.args(["-c:s", if matches!(ext.as_str(), "mp4" | "mov" | "m4v") { "mov_text" } else { "copy" }]);
     encode.args(["-c:v", &encoder, "-crf", &a.crf.to_string(), "-pix_fmt", if deep { "yuv420p10le" } else { "yuv420p" }]);
-    for (flag, value) in ["-color_primaries", "-color_trc", "-colorspace", "-color_range"].iter().zip(&first.colour) {
+    for ((_, flag), value) in COLOUR_TAGS.iter().zip(&first.colour) {
         if let Some(v) = value {
             encode.args([flag, v.as_str()]);
         }
@@ -242,15 +247,7 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
         }
     };
     let (Some(reader), Some(writer)) = (dec.stdout.take(), enc.stdin.take()) else { unreachable!("both piped") };
-    let bar = if std::io::stderr().is_terminal() {
-        let bar = frames.map_or_else(indicatif::ProgressBar::no_length, indicatif::ProgressBar::new);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} frames, {per_sec}, {eta} left").expect("a valid template"),
-        );
-        bar
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let bar = progress(frames, "frames", std::io::stderr().is_terminal());
     let result = stream::run(&remapper, stream::Input::Y4m, &opts, reader, writer, |done, _| bar.set_position(done));
     bar.finish_and_clear();
     let stderr_of = |c: &mut Child| {
