@@ -28,7 +28,7 @@ use image::{DynamicImage, GrayImage, ImageBuffer, RgbImage, RgbaImage};
 
 use crate::detect::{detect, NoCircle};
 use crate::geometry::{Circle, Mapping, ParamError};
-use crate::setup::{LensChoice, ViewChoice};
+use crate::setup::{Circles, LensChoice, ViewChoice};
 use crate::gpu::{Fill, Plan, PlaneFormat, PlaneSpec, Remapper, Route, Routing, Submitted};
 use crate::error::check_circle;
 use crate::{Error, Interp, Sampling};
@@ -42,7 +42,7 @@ use format::Chroma;
 pub use format::RawFormat;
 pub use pair::Pair;
 use pack::{pack_words, packs, unpack_frame};
-use source::{open, CHUNK};
+use source::{open, Source, CHUNK};
 
 /// What the input stream is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -291,6 +291,16 @@ impl Shape {
                 }
                 v
             }
+        }
+    }
+
+    /// Settles how the frames of an `out`-sized output go to the GPU: fields remapped apart
+    /// need at least two rows each, in and out, and are not packed; the rest packed where the
+    /// adapter gains by it ([`packs`]).
+    fn settle(&mut self, out: (u32, u32), remapper: &Remapper) {
+        if let Kind::Yuv { chroma, packed, fields, .. } = &mut self.kind {
+            *fields &= self.in_size.1 >= 4 && out.1 >= 4;
+            *packed = !*fields && packs(chroma, remapper);
         }
     }
 
@@ -717,141 +727,176 @@ pub fn run<R: Read + Send, W: Write + Send>(
     })
 }
 
-/// The uploading thread of [`run`]: opens the input, reads the first frame (and finds the
-/// circle on it), makes the plans, then fills and queues frame after frame.
-fn upload<R: Read>(
-    remapper: &Remapper,
-    input: Input,
-    opts: &Options,
-    reader: R,
-    setup_tx: SyncSender<Setup>,
-    free_rx: Receiver<usize>,
-    done_tx: SyncSender<(usize, Submitted)>,
-) -> Result<(), StreamError> {
-    let (mut shape, mut source) = open(input, reader, remapper.context().max_side())?;
-    // YUV planes take each lens's gain for luma (Gains::plane), packed ones in every channel:
-    // the mapping holds those, and -v prints them.
-    let yuv = matches!(shape.kind, Kind::Yuv { .. });
-    let plane_gains = |g: crate::geometry::Gains| if yuv { g.luma() } else { g };
-    let mut held = vec![0; shape.frame_len];
-    let any = source.next(&mut held, 0)?;
-    // Where the circle is to be found, or a dual pair's rotation or exposure estimated, frames
-    // that show nothing yet (a video's black leader, a fade from black) are held, up to
-    // LEADER_BYTES of them, and the circle is found (the pair aligned) on the first that shows
-    // a picture (`held`); all go out in order.
-    let job = &opts.job;
-    let (detecting, estimating) = (job.detects(), job.estimates());
-    let mut leader: VecDeque<Vec<u8>> = VecDeque::new();
-    // The detection on `held`: one lens's circle, or a dual frame's in its halves (with the
-    // circles given, only to tell a frame that shows nothing).
-    let (mut one, mut two) = (None, None);
-    if any && (detecting || estimating) {
-        loop {
-            let img = shape.first_image(&held);
-            let blank = if job.dual.is_some() {
-                let d = crate::detect::detect_dual(&img);
-                let blank = matches!(d, Err((_, NoCircle::NoContent)));
-                two = Some(d);
-                blank
-            } else {
-                let d = detect(&img);
-                let blank = matches!(d, Err(NoCircle::NoContent));
-                one = Some(d);
-                blank
-            };
-            let mut next = vec![0; shape.frame_len];
-            if !blank || (leader.len() + 2) * shape.frame_len > LEADER_BYTES || !source.next(&mut next, leader.len() as u64 + 1)? {
-                break;
+/// The first frame that shows a picture, found where the circle is to be detected or a dual
+/// pair's rotation or exposure estimated: frames that show nothing yet (a video's black
+/// leader, a fade from black) are held, up to [`LEADER_BYTES`] of them, and all go out in
+/// order.
+struct First {
+    /// Whether the stream has a frame at all.
+    any: bool,
+    /// The frames held back before it.
+    leader: VecDeque<Vec<u8>>,
+    /// The frame itself (the stream's first, where nothing is found on it).
+    held: Vec<u8>,
+    /// The circles detected on it (one lens's, or a dual frame's in its halves), where looked
+    /// for.
+    found: Option<Result<Circles, StreamError>>,
+}
+
+impl First {
+    /// Reads frames from `source` up to the first with a picture, or only the first where
+    /// `job` finds and estimates nothing.
+    fn read<R: Read>(shape: &Shape, source: &mut Source<R>, job: &crate::setup::Job) -> Result<Self, StreamError> {
+        let mut held = vec![0; shape.frame_len];
+        let any = source.next(&mut held, 0)?;
+        let mut leader: VecDeque<Vec<u8>> = VecDeque::new();
+        let mut found = None;
+        if any && (job.detects() || job.estimates()) {
+            loop {
+                // With the circles given, the detection only tells a frame that shows nothing.
+                let img = shape.first_image(&held);
+                let held_back = leader.len() as u64;
+                let blank = if job.dual.is_some() {
+                    let d = crate::detect::detect_dual(&img);
+                    let blank = matches!(d, Err((_, NoCircle::NoContent)));
+                    found = Some(d.map(|(f, b)| Circles::Two(f.circle, b.circle)).map_err(|(back, reason)| StreamError::NoCircles {
+                        half: if back { "right" } else { "left" },
+                        held: held_back,
+                        reason,
+                    }));
+                    blank
+                } else {
+                    let d = detect(&img);
+                    let blank = matches!(d, Err(NoCircle::NoContent));
+                    found = Some(d.map(|d| Circles::One(d.circle)).map_err(|reason| StreamError::NoCircle { held: held_back, reason }));
+                    blank
+                };
+                let mut next = vec![0; shape.frame_len];
+                if !blank || (leader.len() + 2) * shape.frame_len > LEADER_BYTES || !source.next(&mut next, held_back + 1)? {
+                    break;
+                }
+                leader.push_back(std::mem::replace(&mut held, next));
             }
-            leader.push_back(std::mem::replace(&mut held, next));
         }
+        Ok(First { any, leader, held, found })
     }
-    let first_index = leader.len() as u64;
-    // With a view path, frame 0's view; the rest change from frame to frame.
-    let view_at = |view: &ViewChoice, index: u64| -> ViewChoice {
-        match &opts.view_path {
+
+    /// The index of the frame itself.
+    fn index(&self) -> u64 {
+        self.leader.len() as u64
+    }
+}
+
+/// A stream's job resolved on its first picture: the checked mapping (none where there are no
+/// frames and no circle), and what makes each frame's mapping of a moving view.
+struct Resolved<'a> {
+    opts: &'a Options,
+    circles: Circles,
+    estimates: crate::setup::Estimates,
+    yuv: bool,
+    in_size: (u32, u32),
+    out_size: (u32, u32),
+    mapping: Option<Mapping>,
+}
+
+impl<'a> Resolved<'a> {
+    /// The circles (given, or detected on `first`), checked against the picture; the mapping of
+    /// the first frame's view (every key frame of a view path checked first); a dual pair's
+    /// estimates on `first`; and the report so far (its notes are the caller's, once the
+    /// shape is settled).
+    fn new(opts: &'a Options, shape: &Shape, first: &mut First) -> Result<(Self, Report), StreamError> {
+        let job = &opts.job;
+        let (iw, ih) = shape.in_size;
+        // YUV planes take each lens's gain for luma (Gains::plane), packed ones in every
+        // channel: the mapping holds those, and -v prints them.
+        let yuv = matches!(shape.kind, Kind::Yuv { .. });
+        let detecting = job.detects();
+        let circles = match (job.given(), first.found.take()) {
+            (Circles::None, Some(found)) if detecting => found?,
+            (given, _) => given,
+        };
+        let circle = match circles {
+            Circles::One(c) | Circles::Two(c, _) => Some(c),
+            Circles::None => None,
+        };
+        let at = first.index();
+        let detected = if job.dual.is_some() { detecting.then_some(at) } else { (detecting && circle.is_some()).then_some(at) };
+        for c in circles.each() {
+            check_circle(&c, iw, ih)?;
+        }
+        let mut r = Resolved { opts, circles, estimates: Default::default(), yuv, in_size: shape.in_size, out_size: (0, 0), mapping: None };
+        // Every key frame of a view path is a view the projection takes, checked before any
+        // frame is made (the error names the file's line), at the size the first key frame
+        // gives the stream (as `at` below makes them).
+        let can_map = circle.is_some() || !matches!(job.lens, LensChoice::Ideal { .. });
+        if let (Some(p), true) = (&opts.view_path, can_map) {
+            let mut size = job.view.size;
+            p.check_each(|k| {
+                let m = r.make(&ViewChoice { size, ..r.view_at(&job.view, k.frame) })?;
+                size = size.or(Some(m.output()));
+                Ok::<(), crate::Error>(())
+            })
+            .map_err(StreamError::Setup)?;
+        }
+        // With no frames and no circle, the (empty) output keeps the input's size.
+        let first_view = r.view_at(&job.view, 0);
+        let mut mapping = if can_map { Some(r.make(&first_view)?) } else { None };
+        if let (true, None, Some(size)) = (opts.even, job.view.size, mapping.as_ref().and_then(even_size)) {
+            mapping = Some(r.make(&ViewChoice { size: Some(size), ..first_view })?);
+        }
+        // --align and --match-exposure: the back lens's rotation and the lenses' gains from the
+        // first frame with a picture, kept for the rest.
+        if let (Some(m), true, true) = (&mapping, job.estimates(), first.any) {
+            r.estimates = job.estimate(&shape.first_image(&first.held), m, shape.levels()).map_err(|e| {
+                StreamError::Setup(match e {
+                    crate::setup::EstimateError::Align(e) => format!("cannot align {}: {e}", first_frames(at)),
+                    crate::setup::EstimateError::Exposure(e) => format!("cannot match the exposure of {}: {e}", first_frames(at)),
+                })
+            })?;
+            mapping = Some(r.estimates.apply(m, |g| r.gains(g)));
+        }
+        let out_size = mapping.as_ref().map_or(job.view.size.unwrap_or(shape.in_size), Mapping::output);
+        let estimated = if r.estimates.alignment.is_some() || r.estimates.exposure.is_some() { format!(" (estimated on frame {})", at + 1) } else { String::new() };
+        let chain = mapping.as_ref().map(|m| m.describe() + &estimated);
+        r.out_size = out_size;
+        r.mapping = mapping;
+        Ok((r, Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0, chain, notes: Vec::new() }))
+    }
+
+    /// The gains of the planes: luma's for YUV.
+    fn gains(&self, g: crate::geometry::Gains) -> crate::geometry::Gains {
+        if self.yuv { g.luma() } else { g }
+    }
+
+    /// One lens or two, through `view`.
+    fn make(&self, view: &ViewChoice) -> Result<Mapping, crate::Error> {
+        self.opts.job.mapping(view, self.circles, self.in_size.0, self.in_size.1)
+    }
+
+    /// `view` at frame `index`: with a view path its key frames' view, else `view` itself.
+    fn view_at(&self, view: &ViewChoice, index: u64) -> ViewChoice {
+        match &self.opts.view_path {
             Some(p) => {
                 let k = p.at(index);
                 ViewChoice { yaw_pitch_roll: k.yaw_pitch_roll, hfov_deg: Some(k.hfov), ..*view }
             }
             None => *view,
         }
-    };
-    let first_view = view_at(&job.view, 0);
-    let ideal = matches!(job.lens, LensChoice::Ideal { .. });
-    let (iw, ih) = shape.in_size;
-    // The circles: given, or found on the first frame with a picture (a dual stream's in its
-    // halves).
-    let circles = match (job.given(), any) {
-        (crate::setup::Circles::None, true) if detecting => match (one, two) {
-            (_, Some(d)) => {
-                let (f, b) = d.map_err(|(back, reason)| StreamError::NoCircles { half: if back { "right" } else { "left" }, held: first_index, reason })?;
-                crate::setup::Circles::Two(f.circle, b.circle)
-            }
-            (Some(d), _) => crate::setup::Circles::One(d.map_err(|reason| StreamError::NoCircle { held: first_index, reason })?.circle),
-            (None, None) => unreachable!("detected on the first frame with a picture"),
-        },
-        (given, _) => given,
-    };
-    let circle = match circles {
-        crate::setup::Circles::One(c) | crate::setup::Circles::Two(c, _) => Some(c),
-        crate::setup::Circles::None => None,
-    };
-    let detected = if job.dual.is_some() { detecting.then_some(first_index) } else { (detecting && circle.is_some()).then_some(first_index) };
-    for c in circles.each() {
-        check_circle(&c, iw, ih)?;
     }
-    // One lens or two, for a view.
-    let make = |view: &ViewChoice| job.mapping(view, circles, iw, ih);
-    // Every key frame of a view path is a view the projection takes, checked before any frame
-    // is made (the error names the file's line), at the size the first key frame gives the
-    // stream (as `mapping_at` below makes them).
-    let can_map = circle.is_some() || !ideal;
-    if let (Some(p), true) = (&opts.view_path, can_map) {
-        let mut size = job.view.size;
-        p.check_each(|k| {
-            let m = make(&ViewChoice { size, ..view_at(&job.view, k.frame) })?;
-            size = size.or(Some(m.output()));
-            Ok::<(), crate::Error>(())
-        })
-        .map_err(StreamError::Setup)?;
+
+    /// The mapping of frame `index` of a moving view, at the stream's output size.
+    fn at(&self, index: u64) -> Result<Mapping, crate::Error> {
+        let sized = ViewChoice { size: Some(self.out_size), ..self.opts.job.view };
+        Ok(self.estimates.apply(&self.make(&self.view_at(&sized, index))?, |g| self.gains(g)))
     }
-    // With no frames and no circle, the (empty) output keeps the input's size.
-    let mut mapping = match can_map {
-        true => Some(make(&first_view)?),
-        false => None,
-    };
-    if let (true, None, Some(size)) = (opts.even, job.view.size, mapping.as_ref().and_then(even_size)) {
-        mapping = Some(make(&ViewChoice { size: Some(size), ..first_view })?);
-    }
-    // --align and --match-exposure: the back lens's rotation and the lenses' gains from the
-    // first frame with a picture, kept for the rest.
-    let mut estimates = crate::setup::Estimates::default();
-    if let (Some(m), true, true) = (&mapping, estimating, any) {
-        estimates = job.estimate(&shape.first_image(&held), m, shape.levels()).map_err(|e| {
-            StreamError::Setup(match e {
-                crate::setup::EstimateError::Align(e) => format!("cannot align {}: {e}", first_frames(first_index)),
-                crate::setup::EstimateError::Exposure(e) => format!("cannot match the exposure of {}: {e}", first_frames(first_index)),
-            })
-        })?;
-        mapping = Some(estimates.apply(m, plane_gains));
-    }
-    let out_size = mapping.as_ref().map_or(job.view.size.unwrap_or(shape.in_size), Mapping::output);
-    // Two fields a plane need at least two rows each, in and out; fields are not packed.
-    if let Kind::Yuv { chroma, packed, fields, .. } = &mut shape.kind {
-        *fields &= shape.in_size.1 >= 4 && out_size.1 >= 4;
-        *packed = !*fields && packs(chroma, remapper);
-    }
+}
+
+/// The GPU side of a stream: its plans (two where they fit, so that one frame is on the GPU
+/// while the next is filled), how frames are uploaded into them and how their output becomes
+/// frames. The planes' formats are chosen here for the adapter.
+fn plans(remapper: &Remapper, shape: &Shape, mapping: &Mapping, opts: &Options) -> Result<(Arc<Vec<Plan>>, Upload, Output), StreamError> {
     let packed = matches!(shape.kind, Kind::Yuv { packed: true, .. });
-    let estimated = if estimates.alignment.is_some() || estimates.exposure.is_some() { format!(" (estimated on frame {})", first_index + 1) } else { String::new() };
-    let chain = mapping.as_ref().map(|m| m.describe() + &estimated);
-    let report = Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0, chain, notes: shape.notes() };
-    let header = shape.out_header(out_size);
-    let Some(mapping) = mapping.filter(|_| any) else {
-        let _ = setup_tx.send(Setup { report, header, frames: None });
-        return Ok(());
-    };
-    let mut planes = shape.planes(&mapping);
+    let mut planes = shape.planes(mapping);
     // rgb24 goes to the GPU as it is where a buffer route takes it (the cached route packs it
     // into words on upload, in one pass); else, like a still, as RGBA.
     if planes[0].format == PlaneFormat::Rgb8 && remapper.route_for(&planes[0], Routing::Stream) == Route::Texture {
@@ -859,9 +904,7 @@ fn upload<R: Read>(
     }
     // A moving view is made on the buffer or texture routes, whose uniforms change per frame.
     let routing = if opts.view_path.is_some() { Routing::Still } else { Routing::Stream };
-    let sized = ViewChoice { size: Some(out_size), ..job.view };
-    let mapping_at = |index: u64| Ok::<_, crate::Error>(estimates.apply(&make(&view_at(&sized, index))?, plane_gains));
-    let plan = remapper.plan(&mapping, opts.interp, &planes, routing)?;
+    let plan = remapper.plan(mapping, opts.interp, &planes, routing)?;
     let specs: Vec<PlaneSpec> = plan.planes().copied().collect();
     // Formats the GPU does not take as they are go through RGBA.
     let rgba = matches!(shape.kind, Kind::Raw(RawFormat::Gray16le | RawFormat::Rgb48le))
@@ -873,13 +916,13 @@ fn upload<R: Read>(
         kind: shape.kind.clone(),
         specs: specs.clone(),
         direct,
-        frame: vec![0; if direct { 0 } else { shape.out_len(&mapping) }],
+        frame: vec![0; if direct { 0 } else { shape.out_len(mapping) }],
         rgba: vec![0; if rgba || (packed && !plan.maps_output()) { specs[0].output_len() } else { 0 }],
     };
     // Two plans (the cached and buffer routes, frames up to 256 MiB out): frame N is on the GPU
-    // while this thread fills frame N + 1 and the calling thread writes frame N - 1. The
-    // texture route (outputs larger than a buffer) and larger frames keep one, to hold memory
-    // down; the next frame is then read into host memory while the GPU works.
+    // while one thread fills frame N + 1 and the other writes frame N - 1. The texture route
+    // (outputs larger than a buffer) and larger frames keep one, to hold memory down; the next
+    // frame is then read into host memory while the GPU works.
     let out_bytes: usize = specs.iter().map(PlaneSpec::output_len).sum();
     let depth = if plan.routes().any(|r| r == Route::Texture) || out_bytes > 256 << 20 { 1 } else { 2 };
     // The second plan shares the first's device, uniforms and map (benches/NOTES.md, step 61:
@@ -888,17 +931,42 @@ fn upload<R: Read>(
     if depth == 2 {
         plans.push(remapper.twin(&plans[0])?);
     }
-    let plans = Arc::new(plans);
+    let up = Upload { kind: shape.kind.clone(), specs, chunk: Vec::new(), converted: Vec::new() };
+    Ok((Arc::new(plans), up, output))
+}
+
+/// The uploading thread of [`run`]: opens the input, resolves the job on the first frame with
+/// a picture, makes the plans, then fills and queues frame after frame.
+fn upload<R: Read>(
+    remapper: &Remapper,
+    input: Input,
+    opts: &Options,
+    reader: R,
+    setup_tx: SyncSender<Setup>,
+    free_rx: Receiver<usize>,
+    done_tx: SyncSender<(usize, Submitted)>,
+) -> Result<(), StreamError> {
+    let (mut shape, mut source) = open(input, reader, remapper.context().max_side())?;
+    let mut first = First::read(&shape, &mut source, &opts.job)?;
+    let (resolved, mut report) = Resolved::new(opts, &shape, &mut first)?;
+    shape.settle(report.out_size, remapper);
+    report.notes = shape.notes();
+    let header = shape.out_header(report.out_size);
+    let Some(mapping) = resolved.mapping.as_ref().filter(|_| first.any) else {
+        let _ = setup_tx.send(Setup { report, header, frames: None });
+        return Ok(());
+    };
+    let (plans, mut up, output) = plans(remapper, &shape, mapping, opts)?;
     if setup_tx.send(Setup { report, header, frames: Some((plans.clone(), output)) }).is_err() {
         return Ok(());
     }
-    let mut up = Upload { kind: shape.kind.clone(), specs, chunk: Vec::new(), converted: Vec::new() };
+    let depth = plans.len();
     let mut free: VecDeque<usize> = (0..depth).collect();
     // The frames read before the plans were made (the first, after any leader held back); then
     // with one plan each frame is read into host memory, with two straight into the plan's
     // upload buffers.
-    let mut read = leader;
-    read.push_back(held);
+    let mut read = first.leader;
+    read.push_back(first.held);
     let mut buffer = Vec::new();
     for index in 0.. {
         let early = read.pop_front();
@@ -914,7 +982,7 @@ fn upload<R: Read>(
         };
         let plan = &plans[k];
         if opts.view_path.is_some() && index > 0 {
-            remapper.set_mapping(plan, &mapping_at(index)?)?;
+            remapper.set_mapping(plan, &resolved.at(index)?)?;
         }
         let mut fill = remapper.fill_begin(plan)?;
         if let Some(frame) = early {
