@@ -466,7 +466,7 @@ fn staged_queued_and_banded_transfers_agree() {
     }))
     .expect("a second device");
     assert!(!device.features().contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS));
-    let other = defish::Remapper::new(&defish::Context { adapter: ctx.adapter.clone(), device, queue }).unwrap();
+    let other = defish::Remapper::new(&defish::Context::with_device(ctx.adapter.clone(), device, queue)).unwrap();
     let mut rng = rng("staged_and_queued");
     for (w, h) in [(400, 400), (120, 90)] {
         let r = f64::from(w.min(h)) * rng.random_range(0.4..0.5);

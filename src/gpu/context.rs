@@ -14,7 +14,7 @@ pub enum AdapterPreference {
     Cpu,
 }
 
-/// An open GPU device with the adapter it came from.
+/// An open GPU device with the adapter it came from and its [`Profile`].
 #[derive(Debug, Clone)]
 pub struct Context {
     /// The adapter in use.
@@ -23,6 +23,7 @@ pub struct Context {
     pub device: wgpu::Device,
     /// Its queue.
     pub queue: wgpu::Queue,
+    profile: Profile,
 }
 
 impl Context {
@@ -38,18 +39,8 @@ impl Context {
     }
 
     async fn on(adapter: wgpu::Adapter) -> Result<Self, Error> {
-        // On a CPU adapter all memory is host memory: mapping the shader's output buffer itself
-        // saves a copy into a staging buffer and a copy out of it.
-        let mappable = wgpu::Features::MAPPABLE_PRIMARY_BUFFERS;
-        let cpu = adapter.get_info().device_type == wgpu::DeviceType::Cpu;
-        let mut required_features = wgpu::Features::empty();
-        if cpu && adapter.features().contains(mappable) {
-            required_features |= mappable;
-        }
-        // GPU timestamps between commands, for the stage times of `defish bench`.
-        if adapter.features().contains(TIMESTAMPS) {
-            required_features |= TIMESTAMPS;
-        }
+        let profile = Profile::of(&adapter.get_info());
+        let required_features = profile.features(&adapter);
         // Ask for the adapter's own limits: the defaults cap textures at 8192 px a side, while
         // lavapipe and most GPUs take 16384.
         let (device, queue) = adapter
@@ -65,7 +56,13 @@ impl Context {
         device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| {
             log_uncaptured(&e);
         }));
-        Ok(Self { adapter, device, queue })
+        Ok(Self { adapter, device, queue, profile })
+    }
+
+    /// A context on a device the caller opened on `adapter`, with the adapter's profile.
+    pub fn with_device(adapter: wgpu::Adapter, device: wgpu::Device, queue: wgpu::Queue) -> Self {
+        let profile = Profile::of(&adapter.get_info());
+        Self { adapter, device, queue, profile }
     }
 
     /// One line naming the adapter: name, kind and backend.
@@ -74,10 +71,9 @@ impl Context {
         format!("{} ({:?}, {:?})", i.name, i.device_type, i.backend)
     }
 
-    /// Whether this is a software adapter (lavapipe, llvmpipe): the one test the program makes
-    /// of it, for the CPU adapters' tuning (`routes/cached.rs`) and their timestamps.
-    pub fn is_cpu(&self) -> bool {
-        self.adapter.get_info().device_type == wgpu::DeviceType::Cpu
+    /// What defish does on this adapter: the one place a CPU adapter is told from a GPU.
+    pub fn profile(&self) -> &Profile {
+        &self.profile
     }
 
     /// The largest image side the device takes, in pixels.

@@ -21,6 +21,7 @@ mod bindings;
 /// compile. Its file is included by `build.rs` too: it holds nothing but the tables.
 pub mod codes;
 mod context;
+mod profile;
 mod pipelines;
 mod specialize;
 mod plan;
@@ -32,6 +33,7 @@ mod transfer;
 pub mod uniforms;
 
 pub use context::{AdapterPreference, Context};
+pub use profile::Profile;
 pub use plan::{Plan, Submitted};
 pub use timing::Stages;
 pub use transfer::Fill;
@@ -315,13 +317,10 @@ impl Remapper {
         let device = &ctx.device;
         let source = specialize::Source::new(REMAP_WGSL).map_err(|e| Error::Gpu(format!("compiling the remap shader: {e}")))?;
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor { label: Some("nearest"), ..Default::default() });
-        // Timestamps on GPUs. lavapipe has them, but its values do not bracket the work between
-        // them: the same 16 MB texture copy read 2.5-3 ms on one plan and 0.1 ms on another
-        // (benches/NOTES.md, step 19); there the host's timers are the measure.
+        // Timestamps where they bracket the work ([`Profile::timestamps`]);
         // DEFISH_GPU_TIMESTAMPS=1 asks for them anyway (tests of the mechanics).
-        let cpu = ctx.is_cpu();
         let forced = std::env::var_os("DEFISH_GPU_TIMESTAMPS").is_some_and(|v| v == "1");
-        let timestamps = (device.features().contains(TIMESTAMPS) && (!cpu || forced)).then(|| Timestamps::new(ctx));
+        let timestamps = (device.features().contains(TIMESTAMPS) && (ctx.profile().timestamps || forced)).then(|| Timestamps::new(ctx));
         Ok(Self { ctx: ctx.clone(), source, sampler, timestamps, pipelines: Default::default() })
     }
 

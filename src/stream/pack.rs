@@ -3,14 +3,13 @@
 use super::format::Chroma;
 use crate::gpu::Remapper;
 
-/// Whether `chroma`'s frames go to `remapper`'s GPU packed: on a CPU adapter an 8-bit sample
-/// of a plane of its own costs about 0.7 of an RGBA pixel (benches/NOTES.md, steps 53 and 57),
-/// so there 4:4:4 frames, whose three planes (four with alpha) share one grid, go as one plane
+/// Whether `chroma`'s frames go to `remapper`'s GPU packed ([`crate::gpu::Profile::packs_444`]):
+/// 4:4:4 frames, whose three planes (four with alpha) share one grid, go as one plane
 /// of (Y, U, V, 0) or (Y, U, V, A) words, packed on upload and taken apart on readback: one
 /// footprint a pixel samples them all, with the same bytes as plane by plane. (Subsampled U and V as one plane of pairs
 /// were no faster: the packing cost what the GPU saved.)
 pub(super) fn packs(chroma: &Chroma, remapper: &Remapper) -> bool {
-    remapper.context().is_cpu() && chroma.bits == 8 && chroma.planes == 2 && chroma.sub == (1, 1)
+    remapper.context().profile().packs_444 && chroma.bits == 8 && chroma.planes == 2 && chroma.sub == (1, 1)
 }
 
 /// Packs the samples of three planes of the same size, and an alpha plane if there is one,

@@ -11,10 +11,9 @@ use wgpu::util::DeviceExt;
 /// a CPU adapter has compute threads (each takes an equal share of the workgroups, and the
 /// first of a thread's workgroups takes rows as long as there are any). The cached route is
 /// the CPU adapters' (a GPU takes it only when told to, as the tests do).
-/// Whether streams take the cached route on this device: on CPU adapters. (On a GPU the chain
-/// costs less than the map's fetches; it takes the route only when told to, as the tests do.)
+/// Whether streams take the cached route on this device ([`Profile::cached_streams`]).
 pub(in crate::gpu) fn preferred(ctx: &Context) -> bool {
-    ctx.is_cpu()
+    ctx.profile().cached_streams
 }
 
 pub(in crate::gpu) const STEAL_GROUPS: u32 = 64;
