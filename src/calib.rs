@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use yaml_rust2::{Yaml, YamlLoader};
 
 use crate::model::{DoubleSphere, Eucm, KannalaBrandt, Model, Ocam};
+use crate::Error;
 
 /// A lens read from a calibration file.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,32 +30,11 @@ pub struct Calibration {
     pub others: Vec<((u32, u32), Model)>,
 }
 
-/// Why a calibration file was refused.
-#[derive(Debug, thiserror::Error)]
-pub enum CalibError {
-    /// The file could not be read.
-    #[error("cannot read calibration file {}: {source}", path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
-    /// The file's content is wrong: the message names the field.
-    #[error("calibration file {}: {what}", path.display())]
-    Content {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong, naming the field.
-        what: String,
-    },
-}
-
 /// Reads calibration file `path`; `camera` picks a camera of a kalibr camchain (default
 /// `cam0`).
-pub fn load(path: &Path, camera: Option<&str>) -> Result<Calibration, CalibError> {
-    let text = crate::read_text(path).map_err(|source| CalibError::Io { path: path.to_owned(), source })?;
-    parse(&text, camera).map_err(|what| CalibError::Content { path: path.to_owned(), what }).map(|(format, model, size)| {
+pub fn load(path: &Path, camera: Option<&str>) -> Result<Calibration, Error> {
+    let text = crate::read_text(path).map_err(|source| Error::CalibrationIo { path: path.to_owned(), source })?;
+    parse(&text, camera).map_err(|what| Error::Calibration { path: path.to_owned(), what }).map(|(format, model, size)| {
         Calibration { path: path.to_owned(), format, model, size, others: Vec::new() }
     })
 }
@@ -224,16 +204,16 @@ pub struct Stereo {
 }
 
 /// Reads a stereo calibration ([`Stereo`]); a missing field is named.
-pub fn load_stereo(path: &Path) -> Result<Stereo, CalibError> {
-    let content = |what: String| CalibError::Content { path: path.to_owned(), what };
-    let text = crate::read_text(path).map_err(|source| CalibError::Io { path: path.to_owned(), source })?;
+pub fn load_stereo(path: &Path) -> Result<Stereo, Error> {
+    let content = |what: String| Error::Calibration { path: path.to_owned(), what };
+    let text = crate::read_text(path).map_err(|source| Error::CalibrationIo { path: path.to_owned(), source })?;
     let cleaned: String = text.lines().filter(|l| !l.starts_with("%YAML")).map(|l| format!("{l}\n")).collect();
     check_yaml_size(&cleaned).map_err(content)?;
     let docs = YamlLoader::load_from_str(&cleaned).map_err(|e| content(format!("not valid YAML: {e}")))?;
     let doc = docs.first().ok_or_else(|| content("the file is empty".into()))?;
     let f = glam::DMat3::from_diagonal(glam::DVec3::new(1.0, -1.0, 1.0));
     // A rotation read row by row, turned from the y-down frame into ours: F R F, F = diag(1, -1, 1).
-    let ours = |field: &str, r: &[f64]| -> Result<glam::DMat3, CalibError> {
+    let ours = |field: &str, r: &[f64]| -> Result<glam::DMat3, Error> {
         let cv = glam::DMat3::from_cols_array(&[r[0], r[3], r[6], r[1], r[4], r[7], r[2], r[5], r[8]]);
         let rotation = f * cv * f;
         let off = (rotation * rotation.transpose() - glam::DMat3::IDENTITY).to_cols_array().iter().fold(0f64, |m, v| m.max(v.abs()));
@@ -258,7 +238,7 @@ pub fn load_stereo(path: &Path) -> Result<Stereo, CalibError> {
         return Ok(Stereo { left: load(path, Some("cam0"))?, right: load(path, Some("cam1"))?, rotation: ours("cam1.T_cn_cnm1", &r)? });
     }
     let size = size_of(num(&doc["image_width"]), num(&doc["image_height"]), "image_width, image_height").map_err(content)?;
-    let camera = |k: &str, d: &str| -> Result<Calibration, CalibError> {
+    let camera = |k: &str, d: &str| -> Result<Calibration, Error> {
         let model = kannala_brandt(&matrix(&doc[k], k, 3, 3).map_err(content)?, &matrix(&doc[d], d, 4, 1).map_err(content)?).map_err(content)?;
         check_model(&model).map_err(|e| content(format!("{k}, {d}: {e}")))?;
         Ok(Calibration { path: path.to_owned(), format: "OpenCV stereo YAML", model, size, others: Vec::new() })
@@ -539,12 +519,12 @@ impl Calibration {
     /// Where the calibration has siblings at other sizes ([`Calibration::others`]), the one of
     /// the picture's own size is taken, else the nearest in size of the picture's aspect ratio;
     /// with none of that ratio the error names every size there is.
-    pub fn for_picture(&self, width: u32, height: u32) -> Result<Model, CalibError> {
+    pub fn for_picture(&self, width: u32, height: u32) -> Result<Model, Error> {
         Ok(self.choose(width, height)?.1)
     }
 
     /// [`Calibration::for_picture`], with the size of the calibration it was made from.
-    pub fn choose(&self, width: u32, height: u32) -> Result<((u32, u32), Model), CalibError> {
+    pub fn choose(&self, width: u32, height: u32) -> Result<((u32, u32), Model), Error> {
         let Some(own) = self.size else { return Ok(((width, height), self.model.clone())) };
         let all: Vec<((u32, u32), &Model)> = std::iter::once((own, &self.model)).chain(self.others.iter().map(|(s, m)| (*s, m))).collect();
         if let Some((s, m)) = all.iter().find(|(s, _)| *s == (width, height)) {
@@ -565,13 +545,13 @@ impl Calibration {
             .min_by(|a, b| a.0.total_cmp(&b.0));
         match nearest {
             Some((_, s, m, sx, sy)) => Ok((s, m.scaled(sx, sy))),
-            None if self.others.is_empty() => Err(CalibError::Content {
+            None if self.others.is_empty() => Err(Error::Calibration {
                 path: self.path.clone(),
                 what: format!("calibrated at {}x{}, which is another aspect ratio than the {width}x{height} picture", own.0, own.1),
             }),
             None => {
                 let sizes: Vec<String> = all.iter().map(|((w, h), _)| format!("{w}x{h}")).collect();
-                Err(CalibError::Content {
+                Err(Error::Calibration {
                     path: self.path.clone(),
                     what: format!("calibrated at {}, none of them the aspect ratio of the {width}x{height} picture", sizes.join(", ")),
                 })

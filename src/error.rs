@@ -2,9 +2,10 @@
 
 use std::path::PathBuf;
 
+use crate::detect::NoCircle;
 use crate::geometry::{Circle, ParamError};
 
-/// Everything that can go wrong while correcting an image.
+/// Everything that can go wrong while correcting a picture or a stream, one kind a variant.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// No Vulkan or OpenGL adapter that can run compute shaders.
@@ -100,6 +101,89 @@ pub enum Error {
     /// The input or output cannot be handled as asked.
     #[error("{0}")]
     Unsupported(String),
+    /// `--align` found no turn of a dual pair's back lens on the picture.
+    #[error("cannot align the pair: {0}")]
+    Align(crate::align::AlignError),
+    /// `--match-exposure` found no gains on the picture.
+    #[error("cannot match the exposure of the pair: {0}")]
+    Exposure(crate::align::AlignError),
+    /// A view path file (`--view-path`) could not be read, or one of its key frames is no view
+    /// the projection takes: the message names the file, the line and the field.
+    #[error("{0}")]
+    ViewPath(String),
+    /// A video file's spherical metadata could not be written: the message names the file
+    /// and what in it stopped the writer.
+    #[error("{0}")]
+    Metadata(String),
+    /// A calibration file could not be read.
+    #[error("cannot read calibration file {}: {source}", path.display())]
+    CalibrationIo {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A calibration file's content is wrong: the message names the field.
+    #[error("calibration file {}: {what}", path.display())]
+    Calibration {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, naming the field.
+        what: String,
+    },
+    /// A stream's input ended part way through a frame; every frame before it was written.
+    #[error("input ended inside frame {frame} (got {got} of {expected} bytes)")]
+    FrameCut {
+        /// The frame's number, counting from 1.
+        frame: u64,
+        /// Bytes of it that arrived.
+        got: usize,
+        /// Bytes a frame has.
+        expected: usize,
+    },
+    /// A YUV4MPEG2 header is malformed or asks for something defish does not do.
+    #[error("bad YUV4MPEG2 stream: {0}")]
+    StreamHeader(String),
+    /// What a stream was set up with cannot be done: a view path's key frame that the
+    /// projection cannot take, a first frame that cannot be aligned.
+    #[error("{0}")]
+    Setup(String),
+    /// The reader of a stream's output went away (`| head`): not an error for the user.
+    #[error("the output was closed")]
+    Closed,
+    /// Reading a stream's input failed.
+    #[error("cannot read the input stream")]
+    StreamRead(#[source] std::io::Error),
+    /// Writing a stream's output failed.
+    #[error("cannot write the output stream")]
+    StreamWrite(#[source] std::io::Error),
+    /// No circle on a stream's first frame with a picture (after `held` frames that showed
+    /// nothing).
+    #[error("no image circle found on {}: {reason}; pass it with --circle CX,CY,R", first_frames(*held))]
+    NoCircle {
+        /// The frames before it that showed nothing.
+        held: u64,
+        /// Why.
+        reason: NoCircle,
+    },
+    /// No circle in one half of a dual-fisheye stream's first frame with a picture.
+    #[error("no image circle found in the {half} half of {}: {reason}; pass both with --circles CX,CY,R:CX,CY,R", first_frames(*held))]
+    NoCircles {
+        /// Which half ("left" or "right").
+        half: &'static str,
+        /// The frames before it that showed nothing.
+        held: u64,
+        /// Why.
+        reason: NoCircle,
+    },
+}
+
+/// The frame a circle was looked for on, after `held` frames that showed nothing.
+pub(crate) fn first_frames(held: u64) -> String {
+    match held {
+        0 => "the first frame".into(),
+        n => format!("frame {} (the {n} before it show nothing)", n + 1),
+    }
 }
 
 /// [`Error::TooLarge`] unless a `width × height` image is within `max` px a side.

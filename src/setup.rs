@@ -475,7 +475,8 @@ fn lens_pair(
 }
 
 /// The mapping of a dual-fisheye `width × height` frame (geometry.md §11): lens `front` in the left
-/// half and `back` in the right one (see [`lens_pair`]), through `view`, whose latlong and
+/// half and `back` in the right one (ideal ones with their circles, calibrated ones scaled to
+/// their halves; both of one model), through `view`, whose latlong and
 /// cylindrical spans default to 360° (with a latlong's 180°, `W = 2H`, `H = 2R`); with
 /// `dual.stereo`, a stereo pair's VR180 frame ([`stereo_mapping`]).
 pub fn dual_mapping(
@@ -504,7 +505,7 @@ pub fn dual_mapping(
     Ok(Mapping { lens: front_lens, view, dual: Some(back) })
 }
 
-/// The mapping of a stereo pair's `width × height` frame (the lenses as [`lens_pair`] makes
+/// The mapping of a stereo pair's `width × height` frame (the lenses as [`dual_mapping`] takes
 /// them, the left half's first) into a VR180 frame: each eye a 180° × 180° latlong (of the
 /// left eye's default size, or half of `view`'s), the left eye on the left; `view`'s rotation
 /// turns both.
@@ -604,15 +605,6 @@ pub struct Estimates {
     pub exposure: Option<crate::align::Exposure>,
 }
 
-/// Which estimate failed, and why.
-#[derive(Debug, Clone)]
-pub enum EstimateError {
-    /// `--align`.
-    Align(crate::align::AlignError),
-    /// `--match-exposure`.
-    Exposure(crate::align::AlignError),
-}
-
 impl Estimates {
     /// `mapping` with the estimates: the rotation, then the gains (through `gains`, which turns
     /// them into the planes' own: luma's for YUV).
@@ -670,18 +662,19 @@ impl Job {
 
     /// A dual pair's `--align` (on `mapping`) and `--match-exposure` (after it, the samples'
     /// black and white at `levels`) estimated on `img`; none for one lens.
-    pub fn estimate(&self, img: &image::DynamicImage, mapping: &Mapping, levels: (f64, f64)) -> Result<Estimates, EstimateError> {
+    /// [`crate::Error::Align`] or [`crate::Error::Exposure`] says which failed, and why.
+    pub fn estimate(&self, img: &image::DynamicImage, mapping: &Mapping, levels: (f64, f64)) -> Result<Estimates, crate::Error> {
         let mut found = Estimates::default();
         let Some((choice, _)) = &self.dual else { return Ok(found) };
         let mut m = mapping.clone();
         if choice.align {
             let a = if choice.turns_deg.is_some() { crate::align::estimate(img, &m) } else { crate::align::estimate_turns(img, &m) };
-            let a = a.map_err(EstimateError::Align)?;
+            let a = a.map_err(crate::Error::Align)?;
             m = crate::align::apply(&m, &a);
             found.alignment = Some(a);
         }
         if choice.match_exposure {
-            found.exposure = Some(crate::align::exposure(img, &m, levels).map_err(EstimateError::Exposure)?);
+            found.exposure = Some(crate::align::exposure(img, &m, levels).map_err(crate::Error::Exposure)?);
         }
         Ok(found)
     }

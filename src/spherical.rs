@@ -245,7 +245,11 @@ fn insert(buf: &mut Vec<u8>, at: usize, bytes: &[u8], ancestors: &[usize]) {
 /// Writes the metadata of `what` into `path`'s video track (see the module's note). In a
 /// fast-start file, whose `moov` box comes before the samples, the boxes after it move on by
 /// the bytes added, and the chunk offsets (`stco`, `co64`) with them.
-pub fn mark(path: &Path, what: Spherical) -> Result<(), String> {
+pub fn mark(path: &Path, what: Spherical) -> Result<(), crate::Error> {
+    mark_boxes(path, what).map_err(crate::Error::Metadata)
+}
+
+fn mark_boxes(path: &Path, what: Spherical) -> Result<(), String> {
     let err = |e: std::io::Error| format!("{}: {e}", path.display());
     let mut f = OpenOptions::new().read(true).write(true).open(path).map_err(err)?;
     let len = f.metadata().map_err(err)?.len();

@@ -4,6 +4,8 @@
 
 use std::path::Path;
 
+use crate::Error;
+
 /// One key frame: frame index (from 0) and the view there (degrees).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Key {
@@ -27,20 +29,20 @@ pub struct ViewPath {
 
 impl ViewPath {
     /// Reads a view path file.
-    pub fn load(path: &Path) -> Result<Self, String> {
-        let text = crate::read_text(path).map_err(|e| format!("cannot read view path {}: {e}", path.display()))?;
+    pub fn load(path: &Path) -> Result<Self, Error> {
+        let text = crate::read_text(path).map_err(|e| Error::ViewPath(format!("cannot read view path {}: {e}", path.display())))?;
         let source = path.display().to_string();
-        let parsed = Self::parse(&text).map_err(|e| format!("view path {source}: {e}"))?;
+        let parsed = Self::parse_text(&text).map_err(|e| Error::ViewPath(format!("view path {source}: {e}")))?;
         Ok(Self { source, ..parsed })
     }
 
     /// Runs `check` on every key frame; the first that fails is an error naming the file, the
     /// key frame's line and its frame.
-    pub fn check_each<E: std::fmt::Display>(&self, mut check: impl FnMut(&Key) -> Result<(), E>) -> Result<(), String> {
+    pub fn check_each<E: std::fmt::Display>(&self, mut check: impl FnMut(&Key) -> Result<(), E>) -> Result<(), Error> {
         for (k, line) in self.keys.iter().zip(&self.lines) {
             check(k).map_err(|e| {
                 let file = if self.source.is_empty() { String::new() } else { format!(" {}", self.source) };
-                format!("view path{file}: line {line} (frame {}): {e}", k.frame)
+                Error::ViewPath(format!("view path{file}: line {line} (frame {}): {e}", k.frame))
             })?;
         }
         Ok(())
@@ -48,7 +50,11 @@ impl ViewPath {
 
     /// Parses the CSV: the header `frame,yaw,pitch,roll,hfov`, then one key frame a line, frames
     /// rising (blank lines skipped; a spreadsheet's UTF-8 byte order mark too).
-    pub fn parse(text: &str) -> Result<Self, String> {
+    pub fn parse(text: &str) -> Result<Self, Error> {
+        Self::parse_text(text).map_err(Error::ViewPath)
+    }
+
+    fn parse_text(text: &str) -> Result<Self, String> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
         let (h, header) = lines.next().ok_or("the file is empty")?;
@@ -123,8 +129,8 @@ mod tests {
     fn checks_name_the_key_frames_line() {
         let p = ViewPath::parse("frame,yaw,pitch,roll,hfov\n\n0,0,0,0,90\n7,0,0,0,200\n").unwrap();
         let e = p.check_each(|k| if k.hfov < 180.0 { Ok(()) } else { Err("too wide") }).unwrap_err();
-        assert_eq!(e, "view path: line 4 (frame 7): too wide");
-        assert_eq!(p.check_each(|_| Ok::<(), &str>(())), Ok(()));
+        assert_eq!(e.to_string(), "view path: line 4 (frame 7): too wide");
+        assert!(p.check_each(|_| Ok::<(), &str>(())).is_ok());
     }
 
     #[test]
@@ -139,7 +145,7 @@ mod tests {
             ("frame,yaw,pitch,roll,hfov\n0,0,0,0\n", "line 2 has 4"),
             ("frame,yaw,pitch,roll,hfov\n-1,0,0,0,90\n", "frame '-1'"),
         ] {
-            let e = ViewPath::parse(text).unwrap_err();
+            let e = ViewPath::parse(text).unwrap_err().to_string();
             assert!(e.contains(needle), "{text:?}: {e}");
         }
     }

@@ -186,8 +186,9 @@ impl Correction<'_> {
         };
         if job.estimates() {
             let found = job.estimate(&img, &mapping, (0.0, 1.0)).map_err(|e| match e {
-                setup::EstimateError::Align(e) => anyhow::anyhow!("cannot align {name}: {e}"),
-                setup::EstimateError::Exposure(e) => anyhow::anyhow!("cannot match the exposure of {name}: {e}"),
+                Error::Align(e) => anyhow::anyhow!("cannot align {name}: {e}"),
+                Error::Exposure(e) => anyhow::anyhow!("cannot match the exposure of {name}: {e}"),
+                other => other.into(),
             })?;
             if let Some(a) = &found.alignment {
                 log.say(|| aligned(a));

@@ -3,7 +3,7 @@
 use super::*;
 
 pub(crate) fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()> {
-    use defish::stream::{self, Input, Options, StreamError};
+    use defish::stream::{self, Input, Options};
     use std::io::IsTerminal;
     let input = match a.format {
         FormatArg::Y4m if a.size.is_some() || a.pix_fmt.is_some() => {
@@ -28,7 +28,7 @@ pub(crate) fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()>
     if a.dual.stereo && a.view_path.is_some() {
         return Err(usage("--view-path moves one view; a VR180 frame's eyes are fixed 180° latlongs (--yaw, --pitch and --roll turn both)"));
     }
-    let view_path = a.view_path.as_deref().map(defish::view_path::ViewPath::load).transpose().map_err(anyhow::Error::msg)?;
+    let view_path = a.view_path.as_deref().map(defish::view_path::ViewPath::load).transpose()?;
     let mut dual = dual;
     // A pair from two streams: joined side by side as they are read, the second's circle
     // moving right by the first's width.
@@ -85,7 +85,7 @@ pub(crate) fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()>
             Ok(())
         }
         // The reader of our output went away (`| head`): stop quietly, as other filters do.
-        Err(StreamError::Closed) => Ok(()),
+        Err(defish::Error::Closed) => Ok(()),
         Err(e) => {
             bar.finish_and_clear();
             Err(e.into())

@@ -1,7 +1,7 @@
 //! Still images: reading them, correcting them on the GPU with their channels and bit depth
 //! kept ([`correct`], in tiles where they are large), and writing the result: encoded with the
-//! input's metadata ([`encode`]) into a file that a failure never leaves half-written
-//! ([`output`]).
+//! input's metadata ([`save_with`], `encode.rs`) into a file that a failure never leaves
+//! half-written ([`write_atomic`], `output.rs`).
 
 mod encode;
 mod output;

@@ -1,7 +1,7 @@
 //! What a stream's frames hold: the raw pixel formats (as ffmpeg names them) and the
 //! YUV4MPEG2 chroma formats, with their planes' sizes and sitings.
 
-use super::StreamError;
+use super::Error;
 use crate::gpu::PlaneFormat;
 
 /// Raw pixel formats, named as ffmpeg names them.
@@ -104,7 +104,7 @@ pub(super) struct Chroma {
 
 impl Chroma {
     /// The format a YUV4MPEG2 `C` tag names (without the `C`).
-    pub(super) fn of(tag: &str) -> Result<Self, StreamError> {
+    pub(super) fn of(tag: &str) -> Result<Self, Error> {
         // Siting as ffmpeg reads these tags: 420 and 420jpeg centred, 420mpeg2 left (co-sited
         // horizontally with the even luma column), 420paldv top-left; 4:2:2 co-sited left, and
         // 4:1:1 (NTSC DV's) co-sited with the first of its four luma columns, 1.5 luma pixels
@@ -127,7 +127,7 @@ impl Chroma {
                 (_, _, Some(b), _) => at(2, (2, 1), [-0.5, 0.0], b),
                 (.., Some(b)) => at(2, (1, 1), [0.0, 0.0], b),
                 _ => {
-                    return Err(StreamError::Header(format!(
+                    return Err(Error::StreamHeader(format!(
                         "colour format C{t} is not one defish streams (mono, 420, 420jpeg, 420mpeg2, 420paldv, 411, 422, 444, 444alpha, and mono, 420p, 422p, 444p with 9 to 16 bits)"
                     )))
                 }

@@ -27,10 +27,10 @@ use std::time::Instant;
 use image::{DynamicImage, GrayImage, ImageBuffer, RgbImage, RgbaImage};
 
 use crate::detect::{detect, NoCircle};
-use crate::geometry::{Circle, Mapping, ParamError};
+use crate::geometry::{Circle, Mapping};
 use crate::setup::{Circles, LensChoice, ViewChoice};
 use crate::gpu::{Fill, Plan, PlaneFormat, PlaneSpec, Remapper, Route, Routing, Submitted};
-use crate::error::check_circle;
+use crate::error::{check_circle, first_frames};
 use crate::{Error, Interp, Sampling};
 
 mod format;
@@ -128,72 +128,9 @@ pub struct Report {
     pub notes: Vec<String>,
 }
 
-/// The frame a circle was looked for on, after `held` frames that showed nothing.
-fn first_frames(held: u64) -> String {
-    match held {
-        0 => "the first frame".into(),
-        n => format!("frame {} (the {n} before it show nothing)", n + 1),
-    }
-}
-
 /// The most bytes of frames that show nothing (a video's black leader) a stream holds back
 /// while it waits for a picture to find the circle on.
 const LEADER_BYTES: usize = 256 << 20;
-
-/// Why a stream stopped.
-#[derive(Debug, thiserror::Error)]
-pub enum StreamError {
-    /// The input ended part way through a frame; every frame before it was written.
-    #[error("input ended inside frame {frame} (got {got} of {expected} bytes)")]
-    Truncated {
-        /// The frame's number, counting from 1.
-        frame: u64,
-        /// Bytes of it that arrived.
-        got: usize,
-        /// Bytes a frame has.
-        expected: usize,
-    },
-    /// The YUV4MPEG2 header is malformed or asks for something defish does not do.
-    #[error("bad YUV4MPEG2 stream: {0}")]
-    Header(String),
-    /// What the stream was set up with cannot be done: a view path's key frame that the
-    /// projection cannot take, a first frame that cannot be aligned.
-    #[error("{0}")]
-    Setup(String),
-    /// The reader of the output went away (`| head`): not an error for the user.
-    #[error("the output was closed")]
-    Closed,
-    /// Reading the input failed.
-    #[error("cannot read the input stream")]
-    Read(#[source] io::Error),
-    /// Writing the output failed.
-    #[error("cannot write the output stream")]
-    Write(#[source] io::Error),
-    /// No circle on the first frame with a picture (after `held` frames that showed nothing).
-    #[error("no image circle found on {}: {reason}; pass it with --circle CX,CY,R", first_frames(*held))]
-    NoCircle {
-        /// The frames before it that showed nothing.
-        held: u64,
-        /// Why.
-        reason: NoCircle,
-    },
-    /// No circle in one half of a dual-fisheye stream's first frame with a picture.
-    #[error("no image circle found in the {half} half of {}: {reason}; pass both with --circles CX,CY,R:CX,CY,R", first_frames(*held))]
-    NoCircles {
-        /// Which half ("left" or "right").
-        half: &'static str,
-        /// The frames before it that showed nothing.
-        held: u64,
-        /// Why.
-        reason: NoCircle,
-    },
-    /// Bad parameters.
-    #[error(transparent)]
-    Param(#[from] ParamError),
-    /// A GPU or size problem.
-    #[error(transparent)]
-    Gpu(#[from] Error),
-}
 
 /// The shape of the stream: frame sizes, planes, the output header.
 struct Shape {
@@ -226,7 +163,7 @@ pub struct Y4mPlanes {
 impl Y4mPlanes {
     /// The planes of frames `in_size` whose colour format is `tag` (the `C` field without the
     /// `C`, as `420jpeg` or `420p10`), remapped through `mapping` on `remapper`.
-    pub fn new(remapper: &Remapper, tag: &str, in_size: (u32, u32), mapping: &Mapping) -> Result<Self, StreamError> {
+    pub fn new(remapper: &Remapper, tag: &str, in_size: (u32, u32), mapping: &Mapping) -> Result<Self, Error> {
         let chroma = Chroma::of(tag)?;
         let packed = packs(&chroma, remapper);
         let shape = Shape { in_size, frame_len: chroma.frame_len(in_size), kind: Kind::Yuv { chroma, raw_params: None, nv12: false, packed, fields: false } };
@@ -561,7 +498,7 @@ impl Output {
         done: Submitted,
         w: &mut impl Write,
         frame_header: &[u8],
-    ) -> Result<(), StreamError> {
+    ) -> Result<(), Error> {
         // Each frame leaves whole, as soon as it is done (a pipe's reader sees it now), inside a
         // critical section: a signal waits for it instead of cutting it.
         if self.direct {
@@ -680,8 +617,8 @@ impl Output {
     }
 }
 
-fn write_error(e: io::Error) -> StreamError {
-    if e.kind() == io::ErrorKind::BrokenPipe { StreamError::Closed } else { StreamError::Write(e) }
+fn write_error(e: io::Error) -> Error {
+    if e.kind() == io::ErrorKind::BrokenPipe { Error::Closed } else { Error::StreamWrite(e) }
 }
 
 /// What the uploading thread hands the writing one once it knows the stream: the report so
@@ -695,7 +632,7 @@ struct Setup {
 
 /// Corrects a stream from `reader` to `writer`. `progress` is called after each frame with the
 /// frames done and the seconds since the start. Frames already written stay written when it
-/// fails; a closed output ends it with [`StreamError::Closed`].
+/// fails; a closed output ends it with [`Error::Closed`].
 ///
 /// Two threads: one reads each frame straight into the upload buffers of a free GPU plan and
 /// queues it (reading blocks on the input alone), this one waits for the frames in order and
@@ -708,7 +645,7 @@ pub fn run<R: Read + Send, W: Write + Send>(
     reader: R,
     writer: W,
     mut progress: impl FnMut(u64, f64),
-) -> Result<Report, StreamError> {
+) -> Result<Report, Error> {
     let start = Instant::now();
     std::thread::scope(|scope| {
         let (setup_tx, setup_rx) = sync_channel::<Setup>(1);
@@ -716,13 +653,13 @@ pub fn run<R: Read + Send, W: Write + Send>(
         let (free_tx, free_rx) = sync_channel::<usize>(2);
         let uploader = scope.spawn(move || upload(remapper, input, opts, reader, setup_tx, free_rx, done_tx));
         let written = write_frames(remapper, writer, setup_rx, done_rx, free_tx, start, &mut progress);
-        let uploaded = uploader.join().unwrap_or_else(|_| Err(StreamError::Header("the reader thread panicked".into())));
+        let uploaded = uploader.join().unwrap_or_else(|_| Err(Error::StreamHeader("the reader thread panicked".into())));
         // The reader's error (a frame cut short) comes after every complete frame was written.
         match (written, uploaded) {
             (Err(e), _) => Err(e),
             (Ok(_), Err(e)) => Err(e),
             (Ok(Some(report)), Ok(())) => Ok(report),
-            (Ok(None), Ok(())) => Err(StreamError::Header("no input".into())),
+            (Ok(None), Ok(())) => Err(Error::StreamHeader("no input".into())),
         }
     })
 }
@@ -740,13 +677,13 @@ struct First {
     held: Vec<u8>,
     /// The circles detected on it (one lens's, or a dual frame's in its halves), where looked
     /// for.
-    found: Option<Result<Circles, StreamError>>,
+    found: Option<Result<Circles, Error>>,
 }
 
 impl First {
     /// Reads frames from `source` up to the first with a picture, or only the first where
     /// `job` finds and estimates nothing.
-    fn read<R: Read>(shape: &Shape, source: &mut Source<R>, job: &crate::setup::Job) -> Result<Self, StreamError> {
+    fn read<R: Read>(shape: &Shape, source: &mut Source<R>, job: &crate::setup::Job) -> Result<Self, Error> {
         let mut held = vec![0; shape.frame_len];
         let any = source.next(&mut held, 0)?;
         let mut leader: VecDeque<Vec<u8>> = VecDeque::new();
@@ -759,7 +696,7 @@ impl First {
                 let blank = if job.dual.is_some() {
                     let d = crate::detect::detect_dual(&img);
                     let blank = matches!(d, Err((_, NoCircle::NoContent)));
-                    found = Some(d.map(|(f, b)| Circles::Two(f.circle, b.circle)).map_err(|(back, reason)| StreamError::NoCircles {
+                    found = Some(d.map(|(f, b)| Circles::Two(f.circle, b.circle)).map_err(|(back, reason)| Error::NoCircles {
                         half: if back { "right" } else { "left" },
                         held: held_back,
                         reason,
@@ -768,7 +705,7 @@ impl First {
                 } else {
                     let d = detect(&img);
                     let blank = matches!(d, Err(NoCircle::NoContent));
-                    found = Some(d.map(|d| Circles::One(d.circle)).map_err(|reason| StreamError::NoCircle { held: held_back, reason }));
+                    found = Some(d.map(|d| Circles::One(d.circle)).map_err(|reason| Error::NoCircle { held: held_back, reason }));
                     blank
                 };
                 let mut next = vec![0; shape.frame_len];
@@ -804,7 +741,7 @@ impl<'a> Resolved<'a> {
     /// the first frame's view (every key frame of a view path checked first); a dual pair's
     /// estimates on `first`; and the report so far (its notes are the caller's, once the
     /// shape is settled).
-    fn new(opts: &'a Options, shape: &Shape, first: &mut First) -> Result<(Self, Report), StreamError> {
+    fn new(opts: &'a Options, shape: &Shape, first: &mut First) -> Result<(Self, Report), Error> {
         let job = &opts.job;
         let (iw, ih) = shape.in_size;
         // YUV planes take each lens's gain for luma (Gains::plane), packed ones in every
@@ -835,8 +772,7 @@ impl<'a> Resolved<'a> {
                 let m = r.make(&ViewChoice { size, ..r.view_at(&job.view, k.frame) })?;
                 size = size.or(Some(m.output()));
                 Ok::<(), crate::Error>(())
-            })
-            .map_err(StreamError::Setup)?;
+            })?;
         }
         // With no frames and no circle, the (empty) output keeps the input's size.
         let first_view = r.view_at(&job.view, 0);
@@ -847,11 +783,10 @@ impl<'a> Resolved<'a> {
         // --align and --match-exposure: the back lens's rotation and the lenses' gains from the
         // first frame with a picture, kept for the rest.
         if let (Some(m), true, true) = (&mapping, job.estimates(), first.any) {
-            r.estimates = job.estimate(&shape.first_image(&first.held), m, shape.levels()).map_err(|e| {
-                StreamError::Setup(match e {
-                    crate::setup::EstimateError::Align(e) => format!("cannot align {}: {e}", first_frames(at)),
-                    crate::setup::EstimateError::Exposure(e) => format!("cannot match the exposure of {}: {e}", first_frames(at)),
-                })
+            r.estimates = job.estimate(&shape.first_image(&first.held), m, shape.levels()).map_err(|e| match e {
+                Error::Align(e) => Error::Setup(format!("cannot align {}: {e}", first_frames(at))),
+                Error::Exposure(e) => Error::Setup(format!("cannot match the exposure of {}: {e}", first_frames(at))),
+                other => other,
             })?;
             mapping = Some(r.estimates.apply(m, |g| r.gains(g)));
         }
@@ -894,7 +829,7 @@ impl<'a> Resolved<'a> {
 /// The GPU side of a stream: its plans (two where they fit, so that one frame is on the GPU
 /// while the next is filled), how frames are uploaded into them and how their output becomes
 /// frames. The planes' formats are chosen here for the adapter.
-fn plans(remapper: &Remapper, shape: &Shape, mapping: &Mapping, opts: &Options) -> Result<(Arc<Vec<Plan>>, Upload, Output), StreamError> {
+fn plans(remapper: &Remapper, shape: &Shape, mapping: &Mapping, opts: &Options) -> Result<(Arc<Vec<Plan>>, Upload, Output), Error> {
     let packed = matches!(shape.kind, Kind::Yuv { packed: true, .. });
     let mut planes = shape.planes(mapping);
     // rgb24 goes to the GPU as it is where a buffer route takes it (the cached route packs it
@@ -945,7 +880,7 @@ fn upload<R: Read>(
     setup_tx: SyncSender<Setup>,
     free_rx: Receiver<usize>,
     done_tx: SyncSender<(usize, Submitted)>,
-) -> Result<(), StreamError> {
+) -> Result<(), Error> {
     let (mut shape, mut source) = open(input, reader, remapper.context().max_side())?;
     let mut first = First::read(&shape, &mut source, &opts.job)?;
     let (resolved, mut report) = Resolved::new(opts, &shape, &mut first)?;
@@ -1009,7 +944,7 @@ fn write_frames<W: Write>(
     free_tx: SyncSender<usize>,
     start: Instant,
     progress: &mut impl FnMut(u64, f64),
-) -> Result<Option<Report>, StreamError> {
+) -> Result<Option<Report>, Error> {
     // No setup: the uploading thread failed, and its error says why.
     let Ok(Setup { mut report, header, frames }) = setup_rx.recv() else { return Ok(None) };
     let mut w = io::BufWriter::with_capacity(1 << 16, writer);

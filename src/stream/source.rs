@@ -5,7 +5,7 @@
 use std::io::{self, Read};
 
 use super::format::Chroma;
-use super::{Input, Kind, Shape, StreamError, Upload};
+use super::{Input, Kind, Shape, Error, Upload};
 use crate::error::check_size;
 use crate::gpu::Fill;
 
@@ -21,7 +21,7 @@ pub(super) enum Source<R: Read> {
 
 impl<R: Read> Source<R> {
     /// Fills `buf` with the next frame; `Ok(false)` at a clean end of the stream.
-    pub(super) fn next(&mut self, buf: &mut [u8], index: u64) -> Result<bool, StreamError> {
+    pub(super) fn next(&mut self, buf: &mut [u8], index: u64) -> Result<bool, Error> {
         let (more, bits) = match self {
             Source::Raw { reader, frame_len } => {
                 (read_full(reader, &mut buf[..*frame_len]).map(|g| (g, *frame_len))?, 16)
@@ -34,7 +34,7 @@ impl<R: Read> Source<R> {
                     return Ok(false);
                 }
                 match read_full(reader, &mut buf[..*frame_len])? {
-                    0 => return Err(StreamError::Truncated { frame: index + 1, got: 0, expected: *frame_len }),
+                    0 => return Err(Error::FrameCut { frame: index + 1, got: 0, expected: *frame_len }),
                     g => ((g, *frame_len), *bits),
                 }
             }
@@ -45,13 +45,13 @@ impl<R: Read> Source<R> {
                 clamp_samples(&mut buf[..len], bits);
                 Ok(true)
             }
-            (g, len) => Err(StreamError::Truncated { frame: index + 1, got: g, expected: len }),
+            (g, len) => Err(Error::FrameCut { frame: index + 1, got: g, expected: len }),
         }
     }
 
     /// Reads the next frame straight into `fill` (through `up`'s conversions); `Ok(false)` at
     /// a clean end of the stream. Raw frames go a chunk of rows at a time.
-    pub(super) fn next_into(&mut self, up: &mut Upload, fill: &mut Fill, index: u64) -> Result<bool, StreamError> {
+    pub(super) fn next_into(&mut self, up: &mut Upload, fill: &mut Fill, index: u64) -> Result<bool, Error> {
         // Whole frames (planar YUV, raw or in YUV4MPEG2) are read as `next` reads them, into
         // the source's buffer, then split into their planes.
         if let Source::Planar { buf, .. } | Source::Y4m { buf, .. } = self {
@@ -86,7 +86,7 @@ impl<R: Read> Source<R> {
             if read < buf.len() {
                 break match got {
                     0 => Ok(false),
-                    g => Err(StreamError::Truncated { frame: index + 1, got: g, expected: *frame_len }),
+                    g => Err(Error::FrameCut { frame: index + 1, got: g, expected: *frame_len }),
                 };
             }
             up.raw_rows(fill, y, buf);
@@ -99,7 +99,7 @@ impl<R: Read> Source<R> {
 
 /// Opens the input: for YUV4MPEG2, reads and checks the header (no frame buffer is made
 /// before the size has passed the device's limit).
-pub(super) fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Source<R>), StreamError> {
+pub(super) fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(Shape, Source<R>), Error> {
     match input {
         Input::Raw { width, height, format } if format.yuv().is_some() => {
             check_size("input frame", width, height, max_side)?;
@@ -122,10 +122,10 @@ pub(super) fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(S
         Input::Y4m => {
             // The header is checked field by field; the frames follow it.
             let mut reader = reader;
-            let line = crate::y4m_header::read_line(&mut reader).map_err(StreamError::Header)?;
-            let head = crate::y4m_header::parse(&line).map_err(StreamError::Header)?;
+            let line = crate::y4m_header::read_line(&mut reader).map_err(Error::StreamHeader)?;
+            let head = crate::y4m_header::parse(&line).map_err(Error::StreamHeader)?;
             if head.width > max_side || head.height > max_side {
-                return Err(StreamError::Header(format!(
+                return Err(Error::StreamHeader(format!(
                     "frame size {}x{} is beyond this GPU adapter's {max_side} px a side",
                     head.width, head.height
                 )));
@@ -165,14 +165,14 @@ fn clamp_samples(frame: &mut [u8], bits: u32) {
 pub(super) const CHUNK: usize = 256 << 10;
 
 /// Reads until `buf` is full or the input ends; the bytes read.
-fn read_full(reader: &mut impl Read, buf: &mut [u8]) -> Result<usize, StreamError> {
+fn read_full(reader: &mut impl Read, buf: &mut [u8]) -> Result<usize, Error> {
     let mut got = 0;
     while got < buf.len() {
         match reader.read(&mut buf[got..]) {
             Ok(0) => break,
             Ok(n) => got += n,
             Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
-            Err(e) => return Err(StreamError::Read(e)),
+            Err(e) => return Err(Error::StreamRead(e)),
         }
     }
     Ok(got)
@@ -180,13 +180,13 @@ fn read_full(reader: &mut impl Read, buf: &mut [u8]) -> Result<usize, StreamErro
 
 /// Reads a YUV4MPEG2 frame's `FRAME` line (its parameters, if any, are not used): `Ok(false)`
 /// at a clean end of the stream, before any byte of a frame.
-pub(super) fn frame_line(reader: &mut impl Read, index: u64, frame_len: usize) -> Result<bool, StreamError> {
+pub(super) fn frame_line(reader: &mut impl Read, index: u64, frame_len: usize) -> Result<bool, Error> {
     let mut line = Vec::new();
     let mut b = [0u8];
     // What stands where a FRAME line should be: a stream of frames of another size than its
     // header's, most likely.
     let not_a_frame_line = |line: &[u8]| {
-        StreamError::Header(format!(
+        Error::StreamHeader(format!(
             "frame {}: '{}' where a FRAME line should be (frames of another size than the header's W, H and C?)",
             index + 1,
             String::from_utf8_lossy(&line[..line.len().min(40)]).escape_debug()
@@ -197,19 +197,19 @@ pub(super) fn frame_line(reader: &mut impl Read, index: u64, frame_len: usize) -
             Ok(0) if line.is_empty() => return Ok(false),
             // The input ends inside the FRAME line, or inside bytes that are not one.
             Ok(0) if b"FRAME".starts_with(&line) || line.starts_with(b"FRAME") => {
-                return Err(StreamError::Truncated { frame: index + 1, got: 0, expected: frame_len });
+                return Err(Error::FrameCut { frame: index + 1, got: 0, expected: frame_len });
             }
             Ok(0) => return Err(not_a_frame_line(&line)),
             Ok(_) if b[0] == b'\n' => break,
             Ok(_) => line.push(b[0]),
             Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
-            Err(e) => return Err(StreamError::Read(e)),
+            Err(e) => return Err(Error::StreamRead(e)),
         }
         if line.len() > crate::y4m_header::MAX_LINE {
             if !line.starts_with(b"FRAME") {
                 return Err(not_a_frame_line(&line));
             }
-            return Err(StreamError::Header(format!("frame {}: its FRAME line is longer than {} bytes", index + 1, crate::y4m_header::MAX_LINE)));
+            return Err(Error::StreamHeader(format!("frame {}: its FRAME line is longer than {} bytes", index + 1, crate::y4m_header::MAX_LINE)));
         }
     }
     if line == b"FRAME" || line.starts_with(b"FRAME ") { Ok(true) } else { Err(not_a_frame_line(&line)) }
