@@ -275,6 +275,21 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
     })
 }
 
+impl Alignment {
+    /// What to tell a user whose pictures' turns were found (not given) and lie turned from
+    /// each other, as a Theta's raw frame's do: the relative turn is the overlap's to find,
+    /// but not which way is up.
+    pub fn turns_note(&self) -> Option<String> {
+        let [front, back] = self.turns_deg;
+        let relative = (back - front).rem_euclid(360.0);
+        (relative.round() as i64 % 360 != 0).then(|| {
+            format!(
+                "--align found the back picture turned {relative:.0}° from the front one in the frame (--dual-turns {front:.0},{back:.0}); which way is up the overlap cannot tell: if the sphere comes out on its side or upside down, give the camera's layout (--dual-layout theta-s for a Ricoh Theta S's raw frames) or both turns (--dual-turns FRONT,BACK)"
+            )
+        })
+    }
+}
+
 /// [`estimate`] for each quarter turn of the back lens's picture in the frame (the front's as
 /// `mapping` has it), from `mapping`'s back rotation: the turn whose overlap agrees best. (How
 /// the pair as a whole lies in the frame, which way is up, the overlap cannot tell.)

@@ -833,6 +833,23 @@ fn pictures_turned_in_the_frame() {
     eprintln!("search: turns {:?}, {:.2} -> {:.2} levels rms (no turn: {:.2})", found.turns_deg, found.rms_before, found.rms_after, unturned.rms_after);
     assert_eq!(found.turns_deg, [0.0, 180.0]);
     assert!(found.rms_after < 0.1 * unturned.rms_after, "{} against {}", found.rms_after, unturned.rms_after);
+    // Turns found where the pictures lie turned from each other are said at any verbosity,
+    // with what to give where up is wrong; pictures turned alike need no word.
+    let note = found.turns_note().expect("a note for a relative turn");
+    assert!(note.contains("turned 180°") && note.contains("--dual-turns 0,180") && note.contains("--dual-layout"), "{note}");
+    assert_eq!(defish::align::Alignment { turns_deg: [90.0, 90.0], ..found }.turns_note(), None);
+    let dir = tempfile::tempdir().unwrap();
+    let frame = dir.path().join("turned.png");
+    img.save(&frame).unwrap();
+    let run = |extra: &[&str]| {
+        let out = dir.path().join("s.png");
+        let o = defish(&[&["correct", "--dual", common::p(&frame), "-o", common::p(&out), "--fov", "190", "--circles", "250,250,244:750,250,244", "--align"][..], extra].concat());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let said = run(&[]);
+    assert!(said.contains("note:") && said.contains("--dual-turns 0,180"), "{said}");
+    assert!(!run(&["--dual-turns", "90,90"]).contains("note:"), "turns given: no note");
 }
 
 /// `correct --dual FRONT BACK`: a camera that writes each lens to its own file (a GoPro Fusion

@@ -192,6 +192,10 @@ impl Correction<'_> {
             })?;
             if let Some(a) = &found.alignment {
                 log.say(|| aligned(a));
+                let searched = job.dual.as_ref().is_some_and(|(choice, _)| choice.turns_deg.is_none());
+                if let Some(note) = a.turns_note().filter(|_| searched) {
+                    say!("note: {name}: {note}");
+                }
             }
             if let Some(e) = &found.exposure {
                 log.say(|| matched(e));

@@ -65,6 +65,9 @@ pub(crate) fn stream(cli: &Cli, a: &StreamArgs, log: &Log) -> anyhow::Result<()>
             for note in &r.notes {
                 log.say(|| format!("note: {note}"));
             }
+            for remark in &r.remarks {
+                say!("note: {remark}");
+            }
             log.say(|| {
                 // The chain names the circles; say where they were found, if they were.
                 let circles = if opts.job.dual.is_some() { "circles" } else { "circle" };

@@ -258,7 +258,12 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
         s
     };
     let report = match result {
-        Ok(r) => r,
+        Ok(r) => {
+            for remark in &r.remarks {
+                say!("note: {remark}");
+            }
+            r
+        }
         Err(e) => {
             let (d, n) = (stderr_of(&mut dec), stderr_of(&mut enc));
             end(&mut [&mut dec, &mut enc]);

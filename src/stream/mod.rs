@@ -126,6 +126,9 @@ pub struct Report {
     pub seconds: f64,
     /// What the output changes of the input's header, and why (for `-v`).
     pub notes: Vec<String>,
+    /// What the user should know at any verbosity: turns that `--align` found where the
+    /// pictures lie turned from each other ([`crate::align::Alignment::turns_note`]).
+    pub remarks: Vec<String>,
 }
 
 /// The most bytes of frames that show nothing (a video's black leader) a stream holds back
@@ -795,7 +798,9 @@ impl<'a> Resolved<'a> {
         let chain = mapping.as_ref().map(|m| m.describe() + &estimated);
         r.out_size = out_size;
         r.mapping = mapping;
-        Ok((r, Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0, chain, notes: Vec::new() }))
+        let searched = job.dual.as_ref().is_some_and(|(choice, _)| choice.turns_deg.is_none());
+        let remarks = r.estimates.alignment.filter(|_| searched).and_then(|a| a.turns_note()).into_iter().collect();
+        Ok((r, Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0, chain, notes: Vec::new(), remarks }))
     }
 
     /// The gains of the planes: luma's for YUV.
