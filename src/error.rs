@@ -107,6 +107,10 @@ pub enum Error {
     /// `--match-exposure` found no gains on the picture.
     #[error("cannot match the exposure of the pair: {0}")]
     Exposure(crate::align::AlignError),
+    /// A lens profile could not be found, read or made into a calibration (Gyroflow's
+    /// database or lensfun's): the message names the profile and what to do.
+    #[error("{0}")]
+    Profile(String),
     /// A view path file (`--view-path`) could not be read, or one of its key frames is no view
     /// the projection takes: the message names the file, the line and the field.
     #[error("{0}")]

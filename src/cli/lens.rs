@@ -10,7 +10,7 @@ pub(crate) fn lens_search(a: &LensSearchArgs, log: &Log) -> anyhow::Result<()> {
     let t = Instant::now();
     let (db, lf) = std::thread::scope(|s| {
         let lf = s.spawn(|| (lensfun_db(), t.elapsed()));
-        let db = defish::profiles::Database::open(a.lens_db.as_deref()).map_err(anyhow::Error::msg);
+        let db = defish::profiles::Database::open(a.lens_db.as_deref()).map_err(anyhow::Error::from);
         (db.map(|d| (d, t.elapsed())), lf.join().expect("reading lensfun's database does not panic"))
     });
     let ((db, db_time), (lf, lf_time)) = (db?, (lf.0?, lf.1));

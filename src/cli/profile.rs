@@ -10,7 +10,7 @@ use super::*;
 
 /// lensfun's installed database, read once (none where it is not installed).
 pub(crate) fn lensfun_db() -> anyhow::Result<Option<&'static lensfun::Database>> {
-    static DB: OnceLock<Result<Option<lensfun::Database>, String>> = OnceLock::new();
+    static DB: OnceLock<Result<Option<lensfun::Database>, defish::Error>> = OnceLock::new();
     match DB.get_or_init(lensfun::Database::installed) {
         Ok(db) => Ok(db.as_ref()),
         Err(e) => Err(anyhow::anyhow!("{e}")),
@@ -20,7 +20,7 @@ pub(crate) fn lensfun_db() -> anyhow::Result<Option<&'static lensfun::Database>>
 /// Gyroflow's database (the shipped one, or `--lens-db`'s, the same for the whole run), read
 /// once: a batch with `--lens-profile auto` looks in it for every picture.
 pub(crate) fn gyroflow_db(dir: Option<&std::path::Path>) -> anyhow::Result<&'static Database> {
-    static DB: OnceLock<Result<Database, String>> = OnceLock::new();
+    static DB: OnceLock<Result<Database, defish::Error>> = OnceLock::new();
     match DB.get_or_init(|| Database::open(dir)) {
         Ok(db) => Ok(db),
         Err(e) => Err(anyhow::anyhow!("{e}")),
@@ -43,7 +43,7 @@ impl ChainArgs {
             if self.focal.is_some() || self.crop_factor.is_some() {
                 return Err(usage(&format!("--focal and --crop-factor are for lensfun's lenses; '{id}' is a Gyroflow profile, calibrated at its own size")));
             }
-            return p.calibration_in(Some(gyroflow)).map_err(anyhow::Error::msg);
+            return Ok(p.calibration_in(Some(gyroflow))?);
         }
         let lf = lensfun_db()?;
         let named = lf.map(|db| db.named(id)).unwrap_or_default();
@@ -57,7 +57,7 @@ impl ChainArgs {
             (None, Some((c, why))) => (Some(c), why),
             (None, None) => (None, String::new()),
         };
-        let lens = lensfun::pick(&named, crop).map_err(anyhow::Error::msg)?;
+        let lens = lensfun::pick(&named, crop)?;
         let (crop, crop_why) = match crop {
             Some(c) => (c, crop_why),
             None => (lens.crop, "the calibration's own sensor".to_owned()),
@@ -73,7 +73,7 @@ impl ChainArgs {
             }
         };
         let (w, h) = ((1000.0 * lens.aspect).round() as u32, 1000);
-        let model = lens.model(focal, crop, w, h).map_err(anyhow::Error::msg)?;
+        let model = lens.model(focal, crop, w, h)?;
         let path = format!("lensfun lens '{id}' ({}, {} calibrated at crop factor {}) at {focal} mm, crop factor {crop} ({crop_why})", lens.file, lens.kind, lens.crop);
         Ok(Calibration { path: path.into(), format: "lensfun lens", model: model.into(), size: Some((w, h)), others: Vec::new() })
     }

@@ -23,32 +23,35 @@ pub struct Shot {
 
 impl Shot {
     /// The fields of an EXIF block (its TIFF structure, as a JPEG's APP1 or a TIFF holds it).
-    pub fn read(tiff: &[u8]) -> Result<Self, String> {
-        use exif::{In, Tag, Value};
-        let data = exif::Reader::new().read_raw(tiff.to_vec()).map_err(|e| format!("its EXIF cannot be read: {e}"))?;
-        let text = |tag: Tag| {
-            data.get_field(tag, In::PRIMARY)
-                .and_then(|f| match &f.value {
-                    Value::Ascii(v) => v.first().map(|s| String::from_utf8_lossy(s).trim_end_matches('\0').trim().to_owned()),
+    pub fn read(tiff: &[u8]) -> Result<Self, crate::Error> {
+        (|| -> Result<Self, String> {
+            use exif::{In, Tag, Value};
+            let data = exif::Reader::new().read_raw(tiff.to_vec()).map_err(|e| format!("its EXIF cannot be read: {e}"))?;
+            let text = |tag: Tag| {
+                data.get_field(tag, In::PRIMARY)
+                    .and_then(|f| match &f.value {
+                        Value::Ascii(v) => v.first().map(|s| String::from_utf8_lossy(s).trim_end_matches('\0').trim().to_owned()),
+                        _ => None,
+                    })
+                    .unwrap_or_default()
+            };
+            let number = |tag: Tag| {
+                data.get_field(tag, In::PRIMARY).and_then(|f| match &f.value {
+                    Value::Rational(v) => v.first().map(|r| r.to_f64()),
+                    Value::Short(v) => v.first().map(|&s| f64::from(s)),
                     _ => None,
                 })
-                .unwrap_or_default()
-        };
-        let number = |tag: Tag| {
-            data.get_field(tag, In::PRIMARY).and_then(|f| match &f.value {
-                Value::Rational(v) => v.first().map(|r| r.to_f64()),
-                Value::Short(v) => v.first().map(|&s| f64::from(s)),
-                _ => None,
+            };
+            Ok(Self {
+                make: text(Tag::Make),
+                model: text(Tag::Model),
+                lens_make: text(Tag::LensMake),
+                lens_model: text(Tag::LensModel),
+                focal: number(Tag::FocalLength).filter(|f| *f > 0.0 && f.is_finite()),
+                focal_35mm: number(Tag::FocalLengthIn35mmFilm).filter(|f| *f > 0.0),
             })
-        };
-        Ok(Self {
-            make: text(Tag::Make),
-            model: text(Tag::Model),
-            lens_make: text(Tag::LensMake),
-            lens_model: text(Tag::LensModel),
-            focal: number(Tag::FocalLength).filter(|f| *f > 0.0 && f.is_finite()),
-            focal_35mm: number(Tag::FocalLengthIn35mmFilm).filter(|f| *f > 0.0),
-        })
+        })()
+        .map_err(crate::Error::Profile)
     }
 
     /// What was read, for messages.

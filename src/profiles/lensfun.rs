@@ -128,7 +128,7 @@ pub fn folders() -> Vec<PathBuf> {
 impl Database {
     /// The first of [`folders`] that holds lensfun's XML files, or `None` where lensfun's
     /// database is not installed.
-    pub fn installed() -> Result<Option<Self>, String> {
+    pub fn installed() -> Result<Option<Self>, crate::Error> {
         for dir in folders() {
             let has_xml = std::fs::read_dir(&dir).map(|rd| rd.flatten().any(|e| e.path().extension().is_some_and(|x| x == "xml"))).unwrap_or(false);
             if has_xml {
@@ -139,46 +139,52 @@ impl Database {
     }
 
     /// The lenses and cameras of every `.xml` file in `dir`.
-    pub fn from_dir(dir: &Path) -> Result<Self, String> {
-        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map_err(|e| format!("cannot read lensfun database {}: {e}", dir.display()))?
-            .flatten()
-            .map(|e| e.path())
-            .filter(|p| p.extension().is_some_and(|x| x == "xml"))
-            .collect();
-        files.sort();
-        let mut db = Database { source: format!("lensfun's database in {}", dir.display()), ..Default::default() };
-        // A file that cannot be read is passed over with a warning, as lensfun does.
-        for path in &files {
-            let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            let read = crate::read_text(path).map_err(|e| e.to_string()).and_then(|text| db.read(&text, &name));
-            if let Err(e) = read {
-                log::warn!("lensfun database file {} is passed over: {e}", path.display());
+    pub fn from_dir(dir: &Path) -> Result<Self, crate::Error> {
+        (|| -> Result<Self, String> {
+            let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+                .map_err(|e| format!("cannot read lensfun database {}: {e}", dir.display()))?
+                .flatten()
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|x| x == "xml"))
+                .collect();
+            files.sort();
+            let mut db = Database { source: format!("lensfun's database in {}", dir.display()), ..Default::default() };
+            // A file that cannot be read is passed over with a warning, as lensfun does.
+            for path in &files {
+                let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                let read = crate::read_text(path).map_err(|e| e.to_string()).and_then(|text| db.read(&text, &name).map_err(|e| e.to_string()));
+                if let Err(e) = read {
+                    log::warn!("lensfun database file {} is passed over: {e}", path.display());
+                }
             }
-        }
-        Ok(db)
+            Ok(db)
+        })()
+        .map_err(crate::Error::Profile)
     }
 
     /// Adds the lenses and cameras of one file's text (none where it is not lensfun's XML).
-    pub fn read(&mut self, text: &str, file: &str) -> Result<(), String> {
-        let root = parse(text)?;
-        for el in &root.children {
-            match el.name.as_str() {
-                "lens" => {
-                    if let Some(lens) = lens(el, file) {
-                        self.lenses.push(lens);
+    pub fn read(&mut self, text: &str, file: &str) -> Result<(), crate::Error> {
+        (|| -> Result<(), String> {
+            let root = parse(text)?;
+            for el in &root.children {
+                match el.name.as_str() {
+                    "lens" => {
+                        if let Some(lens) = lens(el, file) {
+                            self.lenses.push(lens);
+                        }
                     }
-                }
-                "camera" => {
-                    let crop = el.child("cropfactor").and_then(|c| c.text.trim().parse().ok()).unwrap_or(0.0);
-                    if crop > 0.0 {
-                        self.cameras.push(Camera { makers: el.texts("maker"), models: el.texts("model"), crop });
+                    "camera" => {
+                        let crop = el.child("cropfactor").and_then(|c| c.text.trim().parse().ok()).unwrap_or(0.0);
+                        if crop > 0.0 {
+                            self.cameras.push(Camera { makers: el.texts("maker"), models: el.texts("model"), crop });
+                        }
                     }
+                    _ => {}
                 }
-                _ => {}
             }
-        }
-        Ok(())
+            Ok(())
+        })()
+        .map_err(crate::Error::Profile)
     }
 
     /// The lenses whose maker, names, type or file hold every one of `words` (as
@@ -214,22 +220,25 @@ fn squash(s: &str) -> String {
 /// Of the lenses of one name (one a sensor), the one for a camera of crop factor `crop`: the
 /// calibration's sensor the nearest at or below the camera's in size (crop factor at most the
 /// camera's), else one larger by at most 4 % (lensfun's own bound); with no crop factor, the only one.
-pub fn pick<'a>(lenses: &[&'a Lens], crop: Option<f64>) -> Result<&'a Lens, String> {
-    let crops = || lenses.iter().map(|l| format!("{}", l.crop)).collect::<Vec<_>>().join(", ");
-    let name = lenses.first().map(|l| l.models[0].as_str()).unwrap_or("");
-    let Some(crop) = crop else {
-        return match lenses {
-            [one] => Ok(one),
-            _ => Err(format!("lensfun lens '{name}' is calibrated on sensors of crop factor {}: give the camera's with --crop-factor", crops())),
+pub fn pick<'a>(lenses: &[&'a Lens], crop: Option<f64>) -> Result<&'a Lens, crate::Error> {
+    (|| -> Result<&'a Lens, String> {
+        let crops = || lenses.iter().map(|l| format!("{}", l.crop)).collect::<Vec<_>>().join(", ");
+        let name = lenses.first().map(|l| l.models[0].as_str()).unwrap_or("");
+        let Some(crop) = crop else {
+            return match lenses {
+                [one] => Ok(one),
+                _ => Err(format!("lensfun lens '{name}' is calibrated on sensors of crop factor {}: give the camera's with --crop-factor", crops())),
+            };
         };
-    };
-    let rank = |l: &Lens| {
-        let r = crop / l.crop;
-        (r < 1.0, (r.ln().abs() * 1e6) as u64)
-    };
-    lenses.iter().copied().filter(|l| crop / l.crop >= 0.96).min_by_key(|l| rank(l)).ok_or_else(|| {
-        format!("lensfun lens '{name}' is calibrated on sensors of crop factor {}, larger than the camera's {crop}: its calibration does not reach the corners", crops())
-    })
+        let rank = |l: &Lens| {
+            let r = crop / l.crop;
+            (r < 1.0, (r.ln().abs() * 1e6) as u64)
+        };
+        lenses.iter().copied().filter(|l| crop / l.crop >= 0.96).min_by_key(|l| rank(l)).ok_or_else(|| {
+            format!("lensfun lens '{name}' is calibrated on sensors of crop factor {}, larger than the camera's {crop}: its calibration does not reach the corners", crops())
+        })
+    })()
+    .map_err(crate::Error::Profile)
 }
 
 /// lensfun's spline through four values (the outer two may be missing), at `t` in [0, 1]
@@ -271,8 +280,10 @@ fn neighbours<T: Copy>(at: &[(f64, T)], focal: f64) -> Result<[Option<(f64, T)>;
 
 impl Lens {
     /// The projection, or the reason there is none defish models.
-    pub fn projection(&self) -> Result<LensfunProjection, String> {
-        LensfunProjection::from_name(&self.kind).ok_or_else(|| format!("lensfun lens '{}' is of type '{}', which is no lens projection defish models", self.models[0], self.kind))
+    pub fn projection(&self) -> Result<LensfunProjection, crate::Error> {
+        LensfunProjection::from_name(&self.kind).ok_or_else(|| {
+            crate::Error::Profile(format!("lensfun lens '{}' is of type '{}', which is no lens projection defish models", self.models[0], self.kind))
+        })
     }
 
     /// The focal lengths it was calibrated at, ascending.
@@ -318,25 +329,28 @@ impl Lens {
 
     /// The lens of a `width × height` picture taken at `focal` mm with a camera of crop factor
     /// `crop`.
-    pub fn model(&self, focal: f64, crop: f64, width: u32, height: u32) -> Result<Lensfun, String> {
-        let projection = self.projection()?;
-        let poly = self.distortion_at(focal).map_or([1.0, 0.0, 0.0, 0.0, 0.0], Distortion::poly);
-        // lensfun's modifier takes a measured real focal length over the polynomial's
-        // magnification at the centre, which its PanoTools form does not keep at 1.
-        let focal_used = self.real_focal_at(focal).map_or(focal, |r| r / poly[0]);
-        let m = Lensfun {
-            projection,
-            poly,
-            focal: focal_used,
-            lens_crop: self.crop,
-            aspect: self.aspect,
-            centre: self.centre,
-            crop,
-            size: [f64::from(width), f64::from(height)],
-            dx: 0.0,
-        };
-        crate::model::Calibrated::check(&m).map_err(|e| format!("lensfun lens '{}' at {focal} mm: {e}", self.models[0]))?;
-        Ok(m)
+    pub fn model(&self, focal: f64, crop: f64, width: u32, height: u32) -> Result<Lensfun, crate::Error> {
+        (|| -> Result<Lensfun, String> {
+            let projection = self.projection().map_err(|e| e.to_string())?;
+            let poly = self.distortion_at(focal).map_or([1.0, 0.0, 0.0, 0.0, 0.0], Distortion::poly);
+            // lensfun's modifier takes a measured real focal length over the polynomial's
+            // magnification at the centre, which its PanoTools form does not keep at 1.
+            let focal_used = self.real_focal_at(focal).map_or(focal, |r| r / poly[0]);
+            let m = Lensfun {
+                projection,
+                poly,
+                focal: focal_used,
+                lens_crop: self.crop,
+                aspect: self.aspect,
+                centre: self.centre,
+                crop,
+                size: [f64::from(width), f64::from(height)],
+                dx: 0.0,
+            };
+            crate::model::Calibrated::check(&m).map_err(|e| format!("lensfun lens '{}' at {focal} mm: {e}", self.models[0]))?;
+            Ok(m)
+        })()
+        .map_err(crate::Error::Profile)
     }
 
     /// One line for `lens search`: the ID, maker and type, the crop factor, the focal lengths,
@@ -539,7 +553,7 @@ mod tests {
         assert_eq!(pick(&all, Some(1.62)).unwrap().crop, 1.62);
         assert_eq!(pick(&all, Some(1.58)).unwrap().crop, 1.523, "the nearest smaller sensor first");
         assert_eq!(pick(&[&c], Some(1.58)).unwrap().crop, 1.62, "else one larger by 4 % at most");
-        assert!(pick(&all, None).unwrap_err().contains("--crop-factor"));
-        assert!(pick(&[&c], Some(1.2)).unwrap_err().contains("larger than the camera's"));
+        assert!(pick(&all, None).unwrap_err().to_string().contains("--crop-factor"));
+        assert!(pick(&[&c], Some(1.2)).unwrap_err().to_string().contains("larger than the camera's"));
     }
 }

@@ -63,68 +63,74 @@ pub struct Database {
 
 impl Database {
     /// The database shipped inside defish.
-    pub fn shipped() -> Result<Self, String> {
-        use std::io::Read;
-        let mut text = String::new();
-        flate2::read::GzDecoder::new(SHIPPED).read_to_string(&mut text).map_err(|e| format!("the shipped lens profiles cannot be read: {e}"))?;
-        let mut source = "Gyroflow's lens profiles (shipped)".to_owned();
-        let mut profiles = Vec::new();
-        for (n, line) in text.lines().enumerate() {
-            if let Some(head) = line.strip_prefix("# ") {
-                source = head.to_owned();
-                continue;
+    pub fn shipped() -> Result<Self, crate::Error> {
+        (|| -> Result<Self, String> {
+            use std::io::Read;
+            let mut text = String::new();
+            flate2::read::GzDecoder::new(SHIPPED).read_to_string(&mut text).map_err(|e| format!("the shipped lens profiles cannot be read: {e}"))?;
+            let mut source = "Gyroflow's lens profiles (shipped)".to_owned();
+            let mut profiles = Vec::new();
+            for (n, line) in text.lines().enumerate() {
+                if let Some(head) = line.strip_prefix("# ") {
+                    source = head.to_owned();
+                    continue;
+                }
+                profiles.push(row(line).ok_or_else(|| format!("the shipped lens profiles: line {} is not a profile", n + 1))?);
             }
-            profiles.push(row(line).ok_or_else(|| format!("the shipped lens profiles: line {} is not a profile", n + 1))?);
-        }
-        Ok(Self { profiles, source })
+            Ok(Self { profiles, source })
+        })()
+        .map_err(crate::Error::Profile)
     }
 
     /// The profiles of a checkout of Gyroflow's database (`lens_profiles`, its JSON files in
     /// folders by brand), newer than the shipped one. Files that are not OpenCV fisheye
     /// profiles are passed over.
-    pub fn from_dir(dir: &Path) -> Result<Self, String> {
-        let mut files = Vec::new();
-        let mut dirs = vec![dir.to_owned()];
-        while let Some(d) = dirs.pop() {
-            let entries = std::fs::read_dir(&d).map_err(|e| format!("cannot read lens database {}: {e}", d.display()))?;
-            for entry in entries {
-                let path = entry.map_err(|e| format!("cannot read lens database {}: {e}", d.display()))?.path();
-                if path.is_dir() {
-                    dirs.push(path);
-                } else if path.extension().is_some_and(|e| e == "json") {
-                    files.push(path);
+    pub fn from_dir(dir: &Path) -> Result<Self, crate::Error> {
+        (|| -> Result<Self, String> {
+            let mut files = Vec::new();
+            let mut dirs = vec![dir.to_owned()];
+            while let Some(d) = dirs.pop() {
+                let entries = std::fs::read_dir(&d).map_err(|e| format!("cannot read lens database {}: {e}", d.display()))?;
+                for entry in entries {
+                    let path = entry.map_err(|e| format!("cannot read lens database {}: {e}", d.display()))?.path();
+                    if path.is_dir() {
+                        dirs.push(path);
+                    } else if path.extension().is_some_and(|e| e == "json") {
+                        files.push(path);
+                    }
                 }
             }
-        }
-        files.sort();
-        let mut parsed: Vec<(String, serde_json::Value)> = Vec::new();
-        for path in &files {
-            let text = crate::read_text(path).map_err(|e| format!("cannot read lens profile {}: {e}", path.display()))?;
-            let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else { continue };
-            let rel = path.strip_prefix(dir).unwrap_or(path).to_string_lossy().into_owned();
-            parsed.push((rel, v));
-        }
-        let mut count = std::collections::HashMap::new();
-        for (_, v) in &parsed {
-            *count.entry(v["identifier"].as_str().unwrap_or("").to_owned()).or_insert(0) += 1;
-        }
-        let profiles = parsed
-            .iter()
-            .filter_map(|(rel, v)| {
-                let ident = v["identifier"].as_str().unwrap_or("");
-                let unique = !ident.is_empty() && count[ident] == 1;
-                json_profile(rel, v, if unique { ident } else { "" })
-            })
-            .collect::<Vec<_>>();
-        if profiles.is_empty() {
-            return Err(format!("lens database {} holds no OpenCV fisheye profiles (Gyroflow's JSON files)", dir.display()));
-        }
-        let source = format!("lens database {} ({} profiles)", dir.display(), profiles.len());
-        Ok(Self { profiles, source })
+            files.sort();
+            let mut parsed: Vec<(String, serde_json::Value)> = Vec::new();
+            for path in &files {
+                let text = crate::read_text(path).map_err(|e| format!("cannot read lens profile {}: {e}", path.display()))?;
+                let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else { continue };
+                let rel = path.strip_prefix(dir).unwrap_or(path).to_string_lossy().into_owned();
+                parsed.push((rel, v));
+            }
+            let mut count = std::collections::HashMap::new();
+            for (_, v) in &parsed {
+                *count.entry(v["identifier"].as_str().unwrap_or("").to_owned()).or_insert(0) += 1;
+            }
+            let profiles = parsed
+                .iter()
+                .filter_map(|(rel, v)| {
+                    let ident = v["identifier"].as_str().unwrap_or("");
+                    let unique = !ident.is_empty() && count[ident] == 1;
+                    json_profile(rel, v, if unique { ident } else { "" })
+                })
+                .collect::<Vec<_>>();
+            if profiles.is_empty() {
+                return Err(format!("lens database {} holds no OpenCV fisheye profiles (Gyroflow's JSON files)", dir.display()));
+            }
+            let source = format!("lens database {} ({} profiles)", dir.display(), profiles.len());
+            Ok(Self { profiles, source })
+        })()
+        .map_err(crate::Error::Profile)
     }
 
     /// The shipped database, or the one in `dir`.
-    pub fn open(dir: Option<&Path>) -> Result<Self, String> {
+    pub fn open(dir: Option<&Path>) -> Result<Self, crate::Error> {
         match dir {
             Some(d) => Self::from_dir(d),
             None => Self::shipped(),
@@ -147,9 +153,9 @@ impl Database {
     }
 
     /// The profile `id`, or an error that says how to find one.
-    pub fn get(&self, id: &str) -> Result<&Profile, String> {
+    pub fn get(&self, id: &str) -> Result<&Profile, crate::Error> {
         self.profiles.iter().find(|p| p.id == id).ok_or_else(|| {
-            format!("no lens profile '{id}' in {}; `defish lens search WORD...` lists the profiles and their IDs", self.source)
+            crate::Error::Profile(format!("no lens profile '{id}' in {}; `defish lens search WORD...` lists the profiles and their IDs", self.source))
         })
     }
 }
@@ -274,35 +280,38 @@ impl Profile {
     /// file's own picture, the calibrated one shrunk by the stretches (as Gyroflow divides the
     /// model's positions by them); a `digital_lens` profile (a non-linear stretch the camera
     /// applied) is refused naming the field.
-    pub fn calibration(&self) -> Result<Calibration, String> {
+    pub fn calibration(&self) -> Result<Calibration, crate::Error> {
         self.calibration_in(None)
     }
 
     /// [`Profile::calibration`], with the same camera's profiles at other sizes in `db` (the
     /// same brand, model, lens, setting and note) as its siblings: a picture of another aspect
     /// ratio takes the nearest of its own ([`Calibration::choose`]).
-    pub fn calibration_in(&self, db: Option<&Database>) -> Result<Calibration, String> {
-        if !self.digital_lens.is_empty() {
-            return Err(format!(
-                "lens profile '{}' has digital_lens '{}' (a non-linear stretch the camera applied), which defish does not apply yet",
-                self.id, self.digital_lens
-            ));
-        }
-        let (hs, vs) = self.stretch;
-        if !(hs > 0.01 && vs > 0.01 && hs.is_finite() && vs.is_finite()) {
-            return Err(format!("lens profile '{}' has input_horizontal_stretch {hs} and input_vertical_stretch {vs}, which are not stretches", self.id));
-        }
-        let model = self.model();
-        crate::calib::check_model(&model).map_err(|e| format!("lens profile '{}': {e}", self.id))?;
-        let same = |p: &Profile| (&p.brand, &p.model, &p.lens, &p.setting, &p.note) == (&self.brand, &self.model, &self.lens, &self.setting, &self.note);
-        let others = db
-            .into_iter()
-            .flat_map(|db| &db.profiles)
-            .filter(|p| same(p) && p.file_size() != self.file_size() && p.digital_lens.is_empty() && p.stretch.0 > 0.01 && p.stretch.1 > 0.01)
-            .filter(|p| crate::calib::check_model(&p.model()).is_ok())
-            .map(|p| (p.file_size(), p.model()))
-            .collect();
-        Ok(Calibration { path: PathBuf::from(format!("lens profile '{}'", self.id)), format: "Gyroflow lens profile", model, size: Some(self.file_size()), others })
+    pub fn calibration_in(&self, db: Option<&Database>) -> Result<Calibration, crate::Error> {
+        (|| -> Result<Calibration, String> {
+            if !self.digital_lens.is_empty() {
+                return Err(format!(
+                    "lens profile '{}' has digital_lens '{}' (a non-linear stretch the camera applied), which defish does not apply yet",
+                    self.id, self.digital_lens
+                ));
+            }
+            let (hs, vs) = self.stretch;
+            if !(hs > 0.01 && vs > 0.01 && hs.is_finite() && vs.is_finite()) {
+                return Err(format!("lens profile '{}' has input_horizontal_stretch {hs} and input_vertical_stretch {vs}, which are not stretches", self.id));
+            }
+            let model = self.model();
+            crate::calib::check_model(&model).map_err(|e| format!("lens profile '{}': {e}", self.id))?;
+            let same = |p: &Profile| (&p.brand, &p.model, &p.lens, &p.setting, &p.note) == (&self.brand, &self.model, &self.lens, &self.setting, &self.note);
+            let others = db
+                .into_iter()
+                .flat_map(|db| &db.profiles)
+                .filter(|p| same(p) && p.file_size() != self.file_size() && p.digital_lens.is_empty() && p.stretch.0 > 0.01 && p.stretch.1 > 0.01)
+                .filter(|p| crate::calib::check_model(&p.model()).is_ok())
+                .map(|p| (p.file_size(), p.model()))
+                .collect();
+            Ok(Calibration { path: PathBuf::from(format!("lens profile '{}'", self.id)), format: "Gyroflow lens profile", model, size: Some(self.file_size()), others })
+        })()
+        .map_err(crate::Error::Profile)
     }
 
     /// The size of the pictures the profile is for: `calib_dimension` over the stretches.
