@@ -15,8 +15,9 @@
 //! by defish itself (`source.rs`): the header checked field by field ([`crate::y4m_header`]),
 //! then each frame's `FRAME` line and its planes, at any depth ffmpeg writes (8 bits, or 9 to
 //! 16 in two little-endian bytes); a frame cut short is an error naming the frame, not the end
-//! of the stream. The formats are in `format.rs`, the packing of 4:4:4 into words for CPU
-//! adapters in `pack.rs`.
+//! of the stream. The formats are in `format.rs`; how each lays its frames out on the GPU,
+//! its upload and its readback side by side, in `layout.rs`; the packing of 4:4:4 into words
+//! for CPU adapters in `pack.rs`.
 
 use std::collections::VecDeque;
 use std::io::{self, Read, Write};
@@ -29,11 +30,12 @@ use image::{DynamicImage, GrayImage, ImageBuffer, RgbImage, RgbaImage};
 use crate::detect::{detect, NoCircle};
 use crate::geometry::{Circle, Mapping};
 use crate::setup::{Circles, LensChoice, ViewChoice};
-use crate::gpu::{Fill, Plan, PlaneFormat, PlaneSpec, Remapper, Route, Routing, Submitted};
+use crate::gpu::{Plan, PlaneFormat, PlaneSpec, Remapper, Route, Routing, Submitted};
 use crate::error::{check_circle, first_frames};
 use crate::{Error, Interp, Sampling};
 
 mod format;
+mod layout;
 mod pack;
 mod pair;
 mod source;
@@ -41,7 +43,8 @@ mod source;
 use format::Chroma;
 pub use format::RawFormat;
 pub use pair::Pair;
-use pack::{pack_words, packs, unpack_frame};
+use layout::{Layout, Output, Upload};
+use pack::{pack_words, packs};
 use source::{open, Source, CHUNK};
 
 /// What the input stream is.
@@ -351,275 +354,7 @@ fn le16(b: &[u8]) -> Vec<u16> {
     b.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect()
 }
 
-/// How input frames become the GPU's planes: raw rows converted a chunk at a time where the
-/// GPU does not take them as they are (16-bit samples, rgb24 on the texture route), YUV frames
-/// split into their planes.
-struct Upload {
-    kind: Kind,
-    /// The plan's planes.
-    specs: Vec<PlaneSpec>,
-    /// The chunk of input rows being read.
-    chunk: Vec<u8>,
-    /// The chunk's rows converted.
-    converted: Vec<u8>,
-}
-
-impl Upload {
-    /// Bytes of a row of a raw frame.
-    fn raw_line(&self) -> usize {
-        let Kind::Raw(f) = self.kind else { unreachable!("raw frames only") };
-        self.specs[0].width as usize * f.bytes_per_pixel()
-    }
-
-    /// Writes `rows` (whole rows of a raw frame, from row `first`) into `fill`.
-    fn raw_rows(&mut self, fill: &mut Fill, first: usize, rows: &[u8]) {
-        let Kind::Raw(f) = self.kind else { unreachable!("raw frames only") };
-        match f {
-            // The same RGBA data a still RGB image becomes, so that frames equal stills.
-            RawFormat::Rgb24 if self.specs[0].format == PlaneFormat::Rgba8 => {
-                self.converted.resize(rows.len() / 3 * 4, 0);
-                crate::raster::rgb_to_rgba(wgpu::WriteOnly::from_mut(&mut self.converted[..]), rows);
-                fill.write_rows(0, first, &self.converted);
-            }
-            RawFormat::Gray16le | RawFormat::Rgb48le => {
-                let ch = f.bytes_per_pixel() / 2;
-                self.converted.resize(rows.len() / (2 * ch) * 8, 0);
-                for (d, s) in self.converted.chunks_exact_mut(8).zip(rows.chunks_exact(2 * ch)) {
-                    let px = |c: usize| u16::from_le_bytes([s[2 * c], s[2 * c + 1]]);
-                    let rgb = if ch == 1 { [px(0); 3] } else { [px(0), px(1), px(2)] };
-                    for (k, v) in rgb.into_iter().chain([u16::MAX]).enumerate() {
-                        d[2 * k..2 * k + 2].copy_from_slice(&v.to_ne_bytes());
-                    }
-                }
-                fill.write_rows(0, first, &self.converted);
-            }
-            _ => fill.write_rows(0, first, rows),
-        }
-    }
-
-    /// Writes a whole frame held on the host into `fill`.
-    fn frame(&mut self, fill: &mut Fill, frame: &[u8]) {
-        match self.kind {
-            Kind::Raw(_) => {
-                let line = self.raw_line();
-                let per = (CHUNK / line).max(1);
-                for (i, rows) in frame.chunks(per * line).enumerate() {
-                    self.raw_rows(fill, i * per, rows);
-                }
-            }
-            Kind::Yuv { packed: true, chroma, .. } => {
-                // The three planes (and alpha) packed into words, a chunk of rows at a time.
-                let (width, height) = (self.specs[0].width as usize, self.specs[0].height as usize);
-                let p: Vec<&[u8]> = frame.chunks_exact(width * height).collect();
-                let per = (CHUNK / (4 * width)).max(1);
-                self.converted.resize(per * 4 * width, 0);
-                for first in (0..height).step_by(per) {
-                    let rows = first * width..(first + per).min(height) * width;
-                    let words = &mut self.converted[..4 * rows.len()];
-                    let a = chroma.alpha.then(|| &p[3][rows.clone()]);
-                    pack_words(words, [&p[0][rows.clone()], &p[1][rows.clone()], &p[2][rows]], a);
-                    fill.write_rows(0, first, words);
-                }
-            }
-            Kind::Yuv { nv12: true, chroma, .. } if chroma.bits > 8 => {
-                // p010le: the samples down to their 10 bits, U and V taken apart.
-                let (y, uv) = frame.split_at(self.specs[0].input_len());
-                let n = self.specs[1].input_len();
-                self.converted.resize(y.len() + 2 * n, 0);
-                let down = |s: &[u8]| (u16::from_le_bytes([s[0], s[1]]) >> 6).to_ne_bytes();
-                let (yc, rest) = self.converted.split_at_mut(y.len());
-                for (d, s) in yc.chunks_exact_mut(2).zip(y.chunks_exact(2)) {
-                    d.copy_from_slice(&down(s));
-                }
-                let (u, v) = rest.split_at_mut(n);
-                for ((pair, a), b) in uv.chunks_exact(4).zip(u.chunks_exact_mut(2)).zip(v.chunks_exact_mut(2)) {
-                    a.copy_from_slice(&down(&pair[..2]));
-                    b.copy_from_slice(&down(&pair[2..]));
-                }
-                fill.write_rows(0, 0, yc);
-                fill.write_rows(1, 0, u);
-                fill.write_rows(2, 0, v);
-            }
-            Kind::Yuv { nv12: true, .. } => {
-                // Y, then U and V taken apart from their interleaved plane.
-                let (y, uv) = frame.split_at(self.specs[0].input_len());
-                fill.write_rows(0, 0, y);
-                let n = self.specs[1].input_len();
-                self.converted.resize(2 * n, 0);
-                let (u, v) = self.converted.split_at_mut(n);
-                for ((pair, a), b) in uv.chunks_exact(2).zip(u.iter_mut()).zip(v.iter_mut()) {
-                    (*a, *b) = (pair[0], pair[1]);
-                }
-                fill.write_rows(1, 0, &self.converted[..n]);
-                fill.write_rows(2, 0, &self.converted[n..]);
-            }
-            Kind::Yuv { fields: true, .. } => {
-                // Each plane's even rows (the top field) and odd rows, each a plane of its own.
-                let mut rest = frame;
-                for (i, pair) in self.specs.chunks_exact(2).enumerate() {
-                    let row = pair[0].width as usize * pair[0].format.bytes_per_pixel() as usize;
-                    let (plane, tail) = rest.split_at(pair[0].input_len() + pair[1].input_len());
-                    for p in 0..2 {
-                        for (j, r) in plane.chunks_exact(row).skip(p).step_by(2).enumerate() {
-                            fill.write_rows(2 * i + p, j, r);
-                        }
-                    }
-                    rest = tail;
-                }
-            }
-            Kind::Yuv { .. } => {
-                let mut rest = frame;
-                for (i, s) in self.specs.iter().enumerate() {
-                    let (plane, tail) = rest.split_at(s.input_len());
-                    fill.write_rows(i, 0, plane);
-                    rest = tail;
-                }
-            }
-        }
-    }
-}
-
-/// How the GPU's output planes become output frames.
-struct Output {
-    kind: Kind,
-    specs: Vec<PlaneSpec>,
-    /// Written straight from the GPU's mapped output buffers, which hold the frame's planes
-    /// unpadded (8-bit planes on a buffer route); else copied out into `frame` first.
-    direct: bool,
-    frame: Vec<u8>,
-    /// The RGBA the GPU makes for rgb24 on the texture route and for 16-bit samples; the
-    /// planes of nv12 and of interlaced frames' fields before they are interleaved.
-    rgba: Vec<u8>,
-}
-
-impl Output {
-    /// Waits for `done` on `plan` and writes the frame (after `frame_header`) to `w`.
-    fn write(
-        &mut self,
-        remapper: &Remapper,
-        plan: &Plan,
-        done: Submitted,
-        w: &mut impl Write,
-        frame_header: &[u8],
-    ) -> Result<(), Error> {
-        // Each frame leaves whole, as soon as it is done (a pipe's reader sees it now), inside a
-        // critical section: a signal waits for it instead of cutting it.
-        if self.direct {
-            remapper
-                .finish_mapped(plan, done, |planes| {
-                    let _c = crate::interrupt::critical();
-                    w.write_all(frame_header)?;
-                    planes.iter().try_for_each(|p| w.write_all(p))?;
-                    w.flush()
-                })?
-                .map_err(write_error)
-        } else {
-            self.finish(remapper, plan, done)?;
-            let _c = crate::interrupt::critical();
-            w.write_all(frame_header).and_then(|_| w.write_all(&self.frame)).and_then(|_| w.flush()).map_err(write_error)
-        }
-    }
-
-    /// Waits for `done` on `plan` and copies the corrected frame into `self.frame`.
-    fn finish(&mut self, remapper: &Remapper, plan: &Plan, done: Submitted) -> Result<(), Error> {
-        let out = &mut self.frame;
-        match self.kind {
-            Kind::Raw(RawFormat::Rgb24) if !self.rgba.is_empty() => {
-                remapper.finish(plan, done, &mut [&mut self.rgba])?;
-                for (d, s) in out.chunks_exact_mut(3).zip(self.rgba.chunks_exact(4)) {
-                    d.copy_from_slice(&s[..3]);
-                }
-                Ok(())
-            }
-            Kind::Raw(f @ (RawFormat::Gray16le | RawFormat::Rgb48le)) => {
-                let ch = f.bytes_per_pixel() / 2;
-                remapper.finish(plan, done, &mut [&mut self.rgba])?;
-                for (d, s) in out.chunks_exact_mut(2 * ch).zip(self.rgba.chunks_exact(8)) {
-                    for c in 0..ch {
-                        let v = u16::from_ne_bytes([s[2 * c], s[2 * c + 1]]);
-                        d[2 * c..2 * c + 2].copy_from_slice(&v.to_le_bytes());
-                    }
-                }
-                Ok(())
-            }
-            Kind::Raw(_) => remapper.finish(plan, done, &mut [out]),
-            // Packed planes are taken apart where the GPU left them, or on the texture route
-            // after a copy.
-            Kind::Yuv { packed: true, .. } if plan.maps_output() => remapper.finish_mapped(plan, done, |planes| unpack_frame(out, planes[0])),
-            Kind::Yuv { packed: true, .. } => {
-                remapper.finish(plan, done, &mut [&mut self.rgba])?;
-                unpack_frame(out, &self.rgba);
-                Ok(())
-            }
-            Kind::Yuv { nv12: true, chroma, .. } if chroma.bits > 8 => {
-                // p010le: the samples back up to the top bits, U and V interleaved after Y.
-                let (ny, n) = (self.specs[0].output_len(), self.specs[1].output_len());
-                self.rgba.resize(ny + 2 * n, 0);
-                let (y, rest) = self.rgba.split_at_mut(ny);
-                let (u, v) = rest.split_at_mut(n);
-                remapper.finish(plan, done, &mut [&mut *y, &mut *u, &mut *v])?;
-                let up = |s: &[u8]| (u16::from_ne_bytes([s[0], s[1]]) << 6).to_le_bytes();
-                let (oy, ouv) = out.split_at_mut(ny);
-                for (d, s) in oy.chunks_exact_mut(2).zip(y.chunks_exact(2)) {
-                    d.copy_from_slice(&up(s));
-                }
-                for ((quad, a), b) in ouv.chunks_exact_mut(4).zip(u.chunks_exact(2)).zip(v.chunks_exact(2)) {
-                    quad[..2].copy_from_slice(&up(a));
-                    quad[2..].copy_from_slice(&up(b));
-                }
-                Ok(())
-            }
-            Kind::Yuv { nv12: true, .. } => {
-                // U and V come back as planes and go out interleaved after Y.
-                let (y, uv) = out.split_at_mut(self.specs[0].output_len());
-                let n = self.specs[1].output_len();
-                self.rgba.resize(2 * n, 0);
-                let (u, v) = self.rgba.split_at_mut(n);
-                remapper.finish(plan, done, &mut [y, u, v])?;
-                for ((pair, a), b) in uv.chunks_exact_mut(2).zip(u.iter()).zip(v.iter()) {
-                    pair.copy_from_slice(&[*a, *b]);
-                }
-                Ok(())
-            }
-            Kind::Yuv { fields: true, .. } => {
-                // Each plane's two fields come back one after the other and go out woven.
-                self.rgba.resize(self.specs.iter().map(PlaneSpec::output_len).sum(), 0);
-                let mut outs: Vec<&mut [u8]> = Vec::with_capacity(6);
-                let mut rest = &mut self.rgba[..];
-                for s in &self.specs {
-                    let (a, b) = rest.split_at_mut(s.output_len());
-                    outs.push(a);
-                    rest = b;
-                }
-                remapper.finish(plan, done, &mut outs)?;
-                let (mut from, mut to) = (&self.rgba[..], &mut out[..]);
-                for pair in self.specs.chunks_exact(2) {
-                    let row = pair[0].out_width as usize * pair[0].format.bytes_per_pixel() as usize;
-                    let (top, rest) = from.split_at(pair[0].output_len());
-                    let (bottom, rest) = rest.split_at(pair[1].output_len());
-                    let (plane, tail) = std::mem::take(&mut to).split_at_mut(top.len() + bottom.len());
-                    for (r, d) in plane.chunks_exact_mut(row).enumerate() {
-                        let field = if r % 2 == 0 { top } else { bottom };
-                        d.copy_from_slice(&field[r / 2 * row..(r / 2 + 1) * row]);
-                    }
-                    (from, to) = (rest, tail);
-                }
-                Ok(())
-            }
-            Kind::Yuv { .. } => {
-                let mut outs: Vec<&mut [u8]> = Vec::with_capacity(3);
-                let mut rest = &mut out[..];
-                for s in &self.specs {
-                    let (a, b) = rest.split_at_mut(s.output_len());
-                    outs.push(a);
-                    rest = b;
-                }
-                remapper.finish(plan, done, &mut outs)
-            }
-        }
-    }
-}
-
+/// A write error of the output; a reader that went away is [`Error::Closed`].
 fn write_error(e: io::Error) -> Error {
     if e.kind() == io::ErrorKind::BrokenPipe { Error::Closed } else { Error::StreamWrite(e) }
 }
@@ -835,7 +570,6 @@ impl<'a> Resolved<'a> {
 /// while the next is filled), how frames are uploaded into them and how their output becomes
 /// frames. The planes' formats are chosen here for the adapter.
 fn plans(remapper: &Remapper, shape: &Shape, mapping: &Mapping, opts: &Options) -> Result<(Arc<Vec<Plan>>, Upload, Output), Error> {
-    let packed = matches!(shape.kind, Kind::Yuv { packed: true, .. });
     let mut planes = shape.planes(mapping);
     // rgb24 goes to the GPU as it is where a buffer route takes it (the cached route packs it
     // into words on upload, in one pass); else, like a still, as RGBA.
@@ -846,18 +580,14 @@ fn plans(remapper: &Remapper, shape: &Shape, mapping: &Mapping, opts: &Options) 
     let routing = if opts.view_path.is_some() { Routing::Still } else { Routing::Stream };
     let plan = remapper.plan(mapping, opts.interp, &planes, routing)?;
     let specs: Vec<PlaneSpec> = plan.planes().copied().collect();
-    // Formats the GPU does not take as they are go through RGBA.
-    let rgba = matches!(shape.kind, Kind::Raw(RawFormat::Gray16le | RawFormat::Rgb48le))
-        || (matches!(shape.kind, Kind::Raw(RawFormat::Rgb24)) && specs[0].format == PlaneFormat::Rgba8);
-    let nv12 = matches!(shape.kind, Kind::Yuv { nv12: true, .. });
-    let fields = matches!(shape.kind, Kind::Yuv { fields: true, .. });
-    let direct = !rgba && !nv12 && !packed && !fields && plan.maps_output();
+    let layout = Layout::of(&shape.kind, &specs);
+    let direct = layout.as_planes() && plan.maps_output();
     let output = Output {
-        kind: shape.kind.clone(),
+        layout,
         specs: specs.clone(),
         direct,
         frame: vec![0; if direct { 0 } else { shape.out_len(mapping) }],
-        rgba: vec![0; if rgba || (packed && !plan.maps_output()) { specs[0].output_len() } else { 0 }],
+        rgba: vec![0; if layout.through_rgba() || (layout == Layout::Words && !plan.maps_output()) { specs[0].output_len() } else { 0 }],
     };
     // Two plans (the cached and buffer routes, frames up to 256 MiB out): frame N is on the GPU
     // while one thread fills frame N + 1 and the other writes frame N - 1. The texture route
@@ -871,7 +601,8 @@ fn plans(remapper: &Remapper, shape: &Shape, mapping: &Mapping, opts: &Options) 
     if depth == 2 {
         plans.push(remapper.twin(&plans[0])?);
     }
-    let up = Upload { kind: shape.kind.clone(), specs, chunk: Vec::new(), converted: Vec::new() };
+    let alpha = matches!(shape.kind, Kind::Yuv { chroma, .. } if chroma.alpha);
+    let up = Upload { layout, specs, alpha, chunk: Vec::new(), converted: Vec::new() };
     Ok((Arc::new(plans), up, output))
 }
 
