@@ -8,8 +8,13 @@
 2. Antialiasing at the picture's scale: the 800² synthetic scene through a 180° lens (circle
    r = 400) into its default 800² latlong, bicubic: the share of samples `--antialias` changes.
 3. Cubemaps against ffmpeg's v360: a 190° fisheye of a smooth scene (rendered here by its
-   equidistant model) into c3x2, c6x1, c1x6 and eac, bilinear both: PSNR where both have a
-   picture and the view is within 93° of the lens's axis.
+   equidistant model) into c3x2, c6x1, c1x6, eac, and Spherical Video V2's cubemap
+   (`--cube-layout 3x2-sv3d` against v360's c3x2 with `out_frot=002200`), bilinear both: PSNR
+   where both have a picture and the view is within 93° of the lens's axis.
+4. Enlarging 4x: a 320² 16-bit signal of five smooth waves through a 180° lens (circle r = 160)
+   into a turned 400² perspective view of 4 times the lens's central scale, each kernel,
+   against the signal at each output pixel's exact source position (from `defish map`), more
+   than 4 px inside the picture.
 
     python3 benches/quality.py [DEFISH]     (numpy, Pillow, ffmpeg on PATH)
 """
@@ -101,11 +106,13 @@ def cubemaps(d):
     src = os.path.join(d, 'smooth.png')
     Image.fromarray(np.round(rgb * 255).astype(np.uint8)).save(src)
     for v360, ours, (w, h) in [('c3x2', ['cubemap'], (600, 400)), ('c6x1', ['cubemap', '--cube-layout', '6x1'], (1200, 200)),
-                               ('c1x6', ['cubemap', '--cube-layout', '1x6'], (200, 1200)), ('eac', ['eac'], (600, 400))]:
-        theirs, mine = os.path.join(d, f'{v360}-v360.png'), os.path.join(d, f'{v360}.png')
+                               ('c1x6', ['cubemap', '--cube-layout', '1x6'], (200, 1200)), ('eac', ['eac'], (600, 400)),
+                               ('c3x2:out_frot=002200', ['cubemap', '--cube-layout', '3x2-sv3d'], (600, 400))]:
+        name = v360.replace(':', '-').replace('=', '-')
+        theirs, mine = os.path.join(d, f'{name}-v360.png'), os.path.join(d, f'{name}.png')
         subprocess.run(['ffmpeg', '-v', 'error', '-y', '-i', src, '-vf', f'v360=fisheye:{v360}:ih_fov=190:iv_fov=190:w={w}:h={h}:interp=linear', theirs], check=True)
         run('correct', src, '-o', mine, '--circle', '300,300,300', '--fov', '190', '--size', f'{w}x{h}', '--projection', *ours)
-        stm = os.path.join(d, f'{v360}.tif')
+        stm = os.path.join(d, f'{name}.tif')
         run('map', '-o', stm, '--source-size', f'{n}x{n}', '--circle', '300,300,300', '--fov', '190', '--size', f'{w}x{h}', '--projection', *ours)
         x, y, ok = stmap(stm, n, n)
         inside = ok & (np.hypot(x - 300, y - 300) < 300 * 93 / 95)
@@ -115,7 +122,35 @@ def cubemaps(d):
         print(f'{v360}: {psnr(a, b, m, 255):.2f} dB against ffmpeg v360 over {inside.sum()} px within 93° of the axis')
 
 
+def enlarge_4x(d):
+    n = 320
+    yy, xx = np.mgrid[0:n, 0:n] + 0.5
+    waves = [(0.71, 0.23, 0.0), (-0.31, 0.83, 1.3), (0.52, -0.47, 2.1), (0.13, 0.45, 0.7), (1.05, 0.31, 2.9)]
+    signal = lambda x, y: 32768.0 + 4900.0 * sum(np.sin(a * x + b * y + ph) for a, b, ph in waves)
+    src = os.path.join(d, 'signal.png')
+    import cv2
+    cv2.imwrite(src, np.round(signal(xx, yy)).astype(np.uint16))
+    # 102 px a radian at the lens's centre; a 400 px view whose focal length is 4 times that.
+    f = 4 * 160 / (math.pi / 2)
+    view = ['--circle', '160,160,160', '--fov', '180', '--projection', 'perspective', '--size', '400x400',
+            '--hfov', f'{math.degrees(2 * math.atan(200 / f)):.9f}', '--yaw', f'{math.degrees(0.15):.9f}', '--pitch', f'{math.degrees(-0.1):.9f}']
+    stm = os.path.join(d, 'enlarge.tif')
+    run('map', '-o', stm, '--source-size', f'{n}x{n}', *view)
+    x, y, ok = stmap(stm, n, n)
+    mask = ok & (np.minimum(np.minimum(x, y), np.minimum(n - x, n - y)) > 4)
+    truth = signal(x, y)
+    scores = {}
+    for interp in ['bilinear', 'bicubic', 'lanczos3']:
+        out = os.path.join(d, f'enlarge-{interp}.png')
+        run('correct', src, '-o', out, *view, '--interp', interp)
+        got = cv2.imread(out, cv2.IMREAD_UNCHANGED).astype(np.float64)
+        scores[interp] = psnr(got, truth, mask, 65535)
+    print('enlarging 4x: ' + ', '.join(f'{k} {v:.2f} dB' for k, v in scores.items())
+          + f' (bicubic {scores["bicubic"] - scores["bilinear"]:+.1f} dB on bilinear, lanczos3 {scores["lanczos3"] - scores["bicubic"]:+.1f} on bicubic)')
+
+
 with tempfile.TemporaryDirectory() as d:
     antialias_8x(d)
     antialias_at_scale(d)
     cubemaps(d)
+    enlarge_4x(d)
