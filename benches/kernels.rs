@@ -14,7 +14,7 @@
 
 use std::time::Instant;
 
-use defish::geometry::{Circle, Mapping};
+use defish::model::{Circle, Mapping};
 use glam::DVec2;
 use wgpu::util::DeviceExt;
 

@@ -13,7 +13,7 @@
 use glam::{DMat3, DVec2, DVec3};
 use image::DynamicImage;
 
-use crate::geometry::Mapping;
+use crate::model::Mapping;
 use crate::model::rotation;
 
 /// What [`estimate`] found.
@@ -180,7 +180,7 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
     let back_img = Luma::half(&gray, back.split, w, &back.lens);
     let used = overlap(mapping, back, w, h)?;
     let residuals = |front: &Luma, behind: &Luma, r: DMat3| -> Vec<f64> {
-        let turned = crate::geometry::Back { rotation: r, ..back.clone() };
+        let turned = crate::model::Back { rotation: r, ..back.clone() };
         used.iter()
             .map(|(d, f, _)| {
                 match back.lens.project(turned.direction(*d)) {
@@ -265,7 +265,7 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
     }
     // The angles `--back-rotation` takes: the picture's turns (folded into the rotation
     // estimated) taken out.
-    let user = crate::geometry::Back { rotation: rotation(x[0], x[1], x[2]), ..back.clone() }.user_rotation();
+    let user = crate::model::Back { rotation: rotation(x[0], x[1], x[2]), ..back.clone() }.user_rotation();
     Ok(Alignment {
         yaw_pitch_roll_deg: crate::model::angles(user).map(f64::to_degrees),
         rms_before,
@@ -316,7 +316,7 @@ pub fn estimate_turns(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Exposure {
     /// The gains (for the mapping's `Back::gains`).
-    pub gains: crate::geometry::Gains,
+    pub gains: crate::model::Gains,
     /// The mean absolute luma difference of the two lenses in the overlap (0-255 levels), before
     /// and after the gains.
     pub difference_before: f64,
@@ -360,7 +360,7 @@ pub fn exposure(img: &DynamicImage, mapping: &Mapping, (black, white): (f64, f64
             return Err(AlignError::Unlit { lens, level });
         }
     }
-    let gains = crate::geometry::Gains::meeting(mean(false), mean(true));
+    let gains = crate::model::Gains::meeting(mean(false), mean(true));
     let luma = |v: [f64; 3]| 0.299 * v[0] + 0.587 * v[1] + 0.114 * v[2];
     let gained = |v: [f64; 3], g: [f64; 3]| [0, 1, 2].map(|c| black + (v[c] - black) * g[c]);
     let difference = |gf: [f64; 3], gb: [f64; 3]| 255.0 * pairs.iter().map(|(f, b)| (luma(gained(*f, gf)) - luma(gained(*b, gb))).abs()).sum::<f64>() / n;
@@ -374,7 +374,7 @@ pub fn exposure(img: &DynamicImage, mapping: &Mapping, (black, white): (f64, f64
 
 /// The directions of a dual frame's overlap band both lenses see inside their halves of a
 /// `w × h` frame, with their front and back positions (frame coordinates).
-fn overlap(mapping: &Mapping, back: &crate::geometry::Back, w: u32, h: u32) -> Result<Vec<(DVec3, DVec2, DVec2)>, AlignError> {
+fn overlap(mapping: &Mapping, back: &crate::model::Back, w: u32, h: u32) -> Result<Vec<(DVec3, DVec2, DVec2)>, AlignError> {
     let alpha = mapping.lens.fov();
     let overlap = alpha - std::f64::consts::PI;
     if overlap <= 0.0 {
@@ -421,7 +421,7 @@ const MIN_DETAIL: f64 = 2.0;
 const MIN_DIRECTIONS: usize = 500;
 
 /// `mapping` with the lenses' exposure `gains` (a dual mapping; one lens's is returned as it is).
-pub fn with_gains(mapping: &Mapping, gains: crate::geometry::Gains) -> Mapping {
+pub fn with_gains(mapping: &Mapping, gains: crate::model::Gains) -> Mapping {
     let mut m = mapping.clone();
     if let Some(back) = &mut m.dual {
         back.gains = Some(gains);

@@ -9,7 +9,7 @@ use std::time::Instant;
 use image::DynamicImage;
 use serde_json::json;
 
-use crate::geometry::{Circle, Mapping};
+use crate::model::{Circle, Mapping};
 use crate::gpu::{PlaneFormat, PlaneSpec, Remapper, Route, Routing};
 use crate::{Error, Interp, Sampling};
 

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use crate::detect::NoCircle;
-use crate::geometry::{Circle, ParamError};
+use crate::model::{Circle, ParamError};
 
 /// Everything that can go wrong while correcting a picture or a stream, one kind a variant.
 #[derive(Debug, thiserror::Error)]

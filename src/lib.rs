@@ -3,7 +3,7 @@
 //! there (Yang & Cheng's latitude-longitude projection; the geometry is fixed in docs/geometry.md).
 //!
 //! ```no_run
-//! use defish::{geometry::{Circle, Mapping}, still, Context, Interp, Remapper};
+//! use defish::{model::{Circle, Mapping}, still, Context, Interp, Remapper};
 //!
 //! let ctx = Context::new(Default::default())?;
 //! let remapper = Remapper::new(&ctx)?;
@@ -14,7 +14,7 @@
 //! # Ok::<(), defish::Error>(())
 //! ```
 //!
-//! Modules: [`geometry`] (the f64 model), [`reference`](mod@reference) (the f64 CPU renderer the
+//! Modules: [`model`] (the f64 model of the whole chain), [`reference`](mod@reference) (the f64 CPU renderer the
 //! GPU is tested against), [`gpu`] (device, pipelines, routes), [`still`] (image files),
 //! [`stream`] (video through pipes), [`batch`] (many stills at once), [`align`] (a dual-fisheye
 //! pair's back-lens rotation), [`detect`] (the image circle), [`bench`](mod@bench) (the benchmark
@@ -28,7 +28,6 @@ pub mod decode;
 pub mod diag;
 pub mod detect;
 pub mod error;
-pub mod geometry;
 pub mod gpu;
 pub mod interrupt;
 pub(crate) mod lsq;

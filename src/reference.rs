@@ -3,7 +3,7 @@
 
 use glam::DVec2;
 
-use crate::geometry::{gained, Mapping, BLEND_STEPS};
+use crate::model::{gained, Mapping, BLEND_STEPS};
 use crate::raster::{Channel, View};
 use crate::Sampling;
 
@@ -137,10 +137,10 @@ fn footprint(source: &impl Fn(DVec2) -> Option<DVec2>, c: DVec2, q: DVec2) -> Gr
 
 /// geometry.md §11: a dual-fisheye frame, each lens sampled in its own half (a copy of it, so that its
 /// kernel clamps at the middle), with the lenses' exposure gains where there are some
-/// ([`crate::geometry::gained`], about the plane's `fill`), the two plain samples blended
+/// ([`crate::model::gained`], about the plane's `fill`), the two plain samples blended
 /// by the front lens's weight and rounded once more (as the shader's `dual_remap8` and
 /// `dual_remap16`).
-fn render_dual<T: Channel>(src: View<'_, T>, mapping: &Mapping, back: &crate::geometry::Back, sampling: Sampling, mut out: Vec<T>, plane: Plane<T>) -> Vec<T> {
+fn render_dual<T: Channel>(src: View<'_, T>, mapping: &Mapping, back: &crate::model::Back, sampling: Sampling, mut out: Vec<T>, plane: Plane<T>) -> Vec<T> {
     let Plane { out_size: (w, h), scale, offset, fill, peak } = plane;
     let (fill, peak): (f64, f64) = (fill.into(), peak.into());
     // The first column of the back lens's half, in plane coordinates.

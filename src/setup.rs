@@ -5,7 +5,7 @@
 use std::f64::consts::PI;
 
 use crate::calib::Calibration;
-use crate::geometry::{Circle, Mapping, ParamError};
+use crate::model::{Circle, Mapping, ParamError};
 use crate::model::{rotation, Ideal, Lens, Projection, View};
 
 /// The lens as the user gave it.
@@ -498,7 +498,7 @@ pub fn dual_mapping(
     let mut view = view.view(&front_lens, width, height)?;
     let [yaw, pitch, roll] = dual.back_rotation_deg.map(f64::to_radians);
     let turns = dual.turns_deg.unwrap_or([0.0; 2]).map(f64::to_radians);
-    let mut back = crate::geometry::Back { lens: back_lens, rotation: glam::DMat3::IDENTITY, blend, split, gains: None, turns, eyes: None };
+    let mut back = crate::model::Back { lens: back_lens, rotation: glam::DMat3::IDENTITY, blend, split, gains: None, turns, eyes: None };
     back.rotation = back.folded(rotation(yaw, pitch, roll));
     // The front lens's picture turned by t is the lens rolled by t: the view turns with it.
     view.rotation = rotation(0.0, 0.0, turns[0]) * view.rotation;
@@ -512,7 +512,7 @@ pub fn dual_mapping(
 ///
 /// It is a dual pair's mapping whose view is one 360° latlong of both halves, turned a quarter
 /// turn so that each half is one lens's hemisphere, and whose lenses each make their own half
-/// ([`crate::geometry::Eyes`]). With `V` the eyes' view rotation, `T` the right camera's turn,
+/// ([`crate::model::Eyes`]). With `V` the eyes' view rotation, `T` the right camera's turn,
 /// `Y(a)` a yaw by `a` and `F = diag(-1, 1, -1)` the back lens's half turn: the left half's
 /// direction `d` is the left eye's `Y(90°) d`, the right half's the right eye's `F Y(90°) d`,
 /// so the view's rotation is `V Y(90°)` and the back lens's `F V F Vᵀ Tᵀ`; with the eyes
@@ -544,8 +544,8 @@ pub fn stereo_mapping(front_lens: Lens, back_lens: Lens, view: &ViewChoice, ster
         (v * quarter(PI / 2.0), f * v * f * v.transpose() * t.transpose())
     };
     let whole = crate::model::View { width: 2 * eye.width, hfov: 2.0 * PI, rotation: view_rotation, ..eye };
-    let eyes = crate::geometry::Eyes { split: f64::from(eye.width), front_left: !stereo.swapped };
-    let back = crate::geometry::Back { lens: back_lens, rotation: back_rotation, blend: 0.0, split, gains: None, turns: [0.0; 2], eyes: Some(eyes) };
+    let eyes = crate::model::Eyes { split: f64::from(eye.width), front_left: !stereo.swapped };
+    let back = crate::model::Back { lens: back_lens, rotation: back_rotation, blend: 0.0, split, gains: None, turns: [0.0; 2], eyes: Some(eyes) };
     Ok(Mapping { lens: front_lens, view: whole, dual: Some(back) })
 }
 
@@ -608,7 +608,7 @@ pub struct Estimates {
 impl Estimates {
     /// `mapping` with the estimates: the rotation, then the gains (through `gains`, which turns
     /// them into the planes' own: luma's for YUV).
-    pub fn apply(&self, mapping: &Mapping, gains: impl Fn(crate::geometry::Gains) -> crate::geometry::Gains) -> Mapping {
+    pub fn apply(&self, mapping: &Mapping, gains: impl Fn(crate::model::Gains) -> crate::model::Gains) -> Mapping {
         let m = match &self.alignment {
             Some(a) => crate::align::apply(mapping, a),
             None => mapping.clone(),

@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use glam::{DVec2, DVec3};
 use image::RgbImage;
 
-use crate::geometry::{fisheye_to_direction, Circle};
+use crate::model::{fisheye_to_direction, Circle};
 
 /// The colour of the scene in direction `d` (camera frame: x right, y up, z forward), each
 /// channel in [0, 1].

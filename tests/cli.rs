@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::{psnr, random_image, rng};
-use defish::geometry::{Circle, Mapping};
+use defish::model::{Circle, Mapping};
 use defish::raster::View;
 use defish::{reference, synth, Interp};
 use glam::DVec2;

@@ -1,7 +1,7 @@
 //! Dual-fisheye frames (geometry.md §11): two 190° lenses back to back rendered from one scene, the
 //! back lens turned by a known small rotation, corrected into the whole sphere.
 
-use defish::geometry::{Circle, Mapping};
+use defish::model::{Circle, Mapping};
 use defish::setup::{DualChoice, LensChoice, ViewChoice};
 use defish::{Interp, Sampling};
 use glam::{DVec2, DVec3};

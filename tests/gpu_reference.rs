@@ -4,7 +4,7 @@
 mod common;
 
 use common::{diff, dump_rgba8, gpu, random_image, rng};
-use defish::geometry::{Circle, Mapping};
+use defish::model::{Circle, Mapping};
 use defish::raster::View;
 use defish::reference::Plane;
 use defish::gpu::{PlaneFormat, Route, Routing};

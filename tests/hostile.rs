@@ -12,7 +12,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use defish::decode::{self, Budget};
-use defish::geometry::Circle;
+use defish::model::Circle;
 use defish::model::Projection;
 use defish::setup::{LensChoice, ViewChoice};
 use defish::synth;

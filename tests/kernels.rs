@@ -4,7 +4,7 @@
 mod common;
 
 use common::{gpu, psnr};
-use defish::geometry::{Circle, Mapping};
+use defish::model::{Circle, Mapping};
 use defish::model::{rotation, Ideal, Lens, Projection, View as OutView};
 use defish::raster::View;
 use defish::Interp;
@@ -243,7 +243,7 @@ fn antialiasing_keeps_a_view_at_the_pictures_scale_sharp() {
             for i in 0..6 {
                 let at = DVec2::new(col + (f64::from(i) + 0.5) / 6.0, row + (f64::from(j) + 0.5) / 6.0);
                 if let Some(p) = m.source_in(at, side, side).filter(|p| (*p - DVec2::splat(r)).length() < r) {
-                    acc += defish::synth::scene(defish::geometry::fisheye_to_direction(&circle, fov, p));
+                    acc += defish::synth::scene(defish::model::fisheye_to_direction(&circle, fov, p));
                     n += 1;
                 }
             }

@@ -7,7 +7,7 @@ mod common;
 
 
 use common::{gpu, psnr, random_image, rng};
-use defish::geometry::{Circle, Mapping};
+use defish::model::{Circle, Mapping};
 use defish::gpu::{Route, Routing};
 use defish::model::{rotation, DoubleSphere, Eucm, Ideal, KannalaBrandt, Lens, Lensfun, LensfunProjection, Model, Ocam, Projection, View as OutView};
 use defish::raster::View;

@@ -10,7 +10,7 @@ mod common;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
-use defish::geometry::Circle;
+use defish::model::Circle;
 use defish::synth;
 use image::{DynamicImage, ImageEncoder};
 

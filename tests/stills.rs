@@ -4,7 +4,7 @@
 use std::io::Cursor;
 use std::path::Path;
 
-use defish::geometry::Circle;
+use defish::model::Circle;
 
 mod common;
 use image::{DynamicImage, ImageDecoder, ImageEncoder};
@@ -401,7 +401,7 @@ fn tiles_give_the_untiled_picture() {
 fn shards_share_a_batch() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let img = defish::synth::fisheye(120, 90, &defish::geometry::Circle::new(60.0, 45.0, 44.0), 180.0);
+    let img = defish::synth::fisheye(120, 90, &defish::model::Circle::new(60.0, 45.0, 44.0), 180.0);
     let inputs: Vec<std::path::PathBuf> = (0..9).map(|k| d.join(format!("in{k}.png"))).collect();
     for p in &inputs {
         img.save(p).unwrap();

@@ -8,7 +8,7 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
 use common::{ffmpeg, psnr, run};
-use defish::geometry::{Circle, Mapping};
+use defish::model::{Circle, Mapping};
 use defish::raster::View;
 use defish::reference::Plane;
 use defish::{reference, synth, Interp};
@@ -868,7 +868,7 @@ fn video_in_one_command() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let still = d.join("in.png");
-    defish::synth::fisheye(W, H, &defish::geometry::Circle::new(161.5, 119.25, 112.5), 190.0).save(&still).unwrap();
+    defish::synth::fisheye(W, H, &defish::model::Circle::new(161.5, 119.25, 112.5), 190.0).save(&still).unwrap();
     let clip = |name: &str, size: &str| {
         let path = d.join(name);
         let o = run(ff, &["-v", "error", "-y", "-loop", "1", "-i", common::p(&still), "-f", "lavfi", "-i", "sine=frequency=440:duration=1", "-t", "1", "-r", "10", "-s", size, "-c:v", "libx264", "-crf", "10", "-pix_fmt", "yuv420p", "-c:a", "aac", "-shortest", common::p(&path)], &[]);
@@ -913,7 +913,7 @@ fn video_in_one_command() {
     // A dual frame into the whole sphere is marked as a spherical video: V2's boxes (ffprobe
     // reads them as side data) and V1's XML; every frame still decodes.
     let dual_still = d.join("dual.png");
-    let circles = (defish::geometry::Circle::new(160.0, 160.0, 158.0), defish::geometry::Circle::new(480.0, 160.0, 158.0));
+    let circles = (defish::model::Circle::new(160.0, 160.0, 158.0), defish::model::Circle::new(480.0, 160.0, 158.0));
     defish::synth::render_dual(640, 320, (&circles.0, &circles.1), 190.0, glam::DMat3::IDENTITY, &defish::synth::scene, glam::DVec3::ZERO).save(&dual_still).unwrap();
     let dual_clip = d.join("dual.mp4");
     still_clip(ff, &dual_still, "1", &["-c:v", "libx264", "-crf", "10", "-pix_fmt", "yuv420p", common::p(&dual_clip)]);
@@ -1011,7 +1011,7 @@ fn video_keeps_ten_bit_hlg_and_its_sound() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let still = d.join("in.png");
-    defish::synth::fisheye(W, H, &defish::geometry::Circle::new(161.5, 119.25, 112.5), 190.0).save(&still).unwrap();
+    defish::synth::fisheye(W, H, &defish::model::Circle::new(161.5, 119.25, 112.5), 190.0).save(&still).unwrap();
     let clip = d.join("hlg.mp4");
     let o = run(ff, &["-v", "error", "-y", "-loop", "1", "-i", common::p(&still), "-f", "lavfi", "-i", "sine=frequency=440:duration=1", "-f", "lavfi", "-i", "sine=frequency=660:duration=1",
         "-filter_complex", "[1:a][2:a]amerge=inputs=2[a]", "-map", "0:v", "-map", "[a]", "-t", "1", "-r", "10", "-c:v", "libx265", "-x265-params", "log-level=error", "-pix_fmt", "yuv420p10le",
@@ -1057,7 +1057,7 @@ fn video_shards_share_a_batch() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let still = d.join("in.png");
-    defish::synth::fisheye(96, 64, &defish::geometry::Circle::new(48.0, 32.0, 31.0), 180.0).save(&still).unwrap();
+    defish::synth::fisheye(96, 64, &defish::model::Circle::new(48.0, 32.0, 31.0), 180.0).save(&still).unwrap();
     let clips: Vec<std::path::PathBuf> = (0..5).map(|k| d.join(format!("clip{k}.mp4"))).collect();
     for c in &clips {
         still_clip(ff, &still, "0.3", &["-c:v", "libx264", "-pix_fmt", "yuv420p", common::p(c)]);
@@ -1101,7 +1101,7 @@ fn video_vr180_from_a_stereo_pair() {
     let Some(ff) = ffmpeg() else { return };
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let circle = |r| defish::geometry::Circle::new(160.0, 160.0, r);
+    let circle = |r| defish::model::Circle::new(160.0, 160.0, r);
     let eye = |r| image::DynamicImage::from(defish::synth::render(320, 320, &circle(r), 180.0, &defish::synth::scene, glam::DVec3::ZERO)).to_rgb8();
     let mut frame = image::RgbImage::new(640, 320);
     image::imageops::replace(&mut frame, &eye(158.0), 0, 0);
@@ -1162,7 +1162,7 @@ fn video_dual_from_two_tracks_and_two_files() {
     let Some(ff) = ffmpeg() else { return };
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let circles = (defish::geometry::Circle::new(160.0, 160.0, 158.0), defish::geometry::Circle::new(480.0, 160.0, 158.0));
+    let circles = (defish::model::Circle::new(160.0, 160.0, 158.0), defish::model::Circle::new(480.0, 160.0, 158.0));
     let still = d.join("dual.png");
     defish::synth::render_dual(640, 320, (&circles.0, &circles.1), 190.0, glam::DMat3::IDENTITY, &defish::synth::scene, glam::DVec3::ZERO).save(&still).unwrap();
     let make = |args: &[&str]| still_clip(ff, &still, "1", args);

@@ -8,7 +8,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use defish::decode::{self, Budget};
 use defish::setup::{self, LensChoice, ViewChoice};
 use defish::error::check_size;
-use defish::geometry::{Circle, Mapping};
+use defish::model::{Circle, Mapping};
 use defish::{say, still, AdapterPreference, Context, Error, Interp, Remapper};
 
 mod args;

@@ -4,7 +4,7 @@
 use glam::DVec2;
 
 use super::Ellipse;
-use crate::geometry::Circle;
+use crate::model::Circle;
 use crate::lsq::least_squares;
 
 /// Least-squares circle (algebraic fit, then Gauss-Newton on the geometric distance).

@@ -42,7 +42,7 @@ use image::DynamicImage;
 
 pub use report::overlay;
 
-use crate::geometry::Circle;
+use crate::model::Circle;
 use fit::{ellipse_of, visible_fraction};
 use seed::seed_of;
 use surround::{binarise, readable, Pixels};

@@ -11,7 +11,7 @@ use glam::DVec2;
 use super::fit::{fit_circle, residual};
 use super::surround::{median, rgb_at, Background, Binarised, Pixels};
 use super::RAYS;
-use crate::geometry::Circle;
+use crate::model::Circle;
 
 /// The first of three consecutive samples above `tau`, marching inward from `start` to `lo`.
 fn march(at: impl Fn(f64) -> f32, tau: f32, start: f64, lo: f64, step: f64) -> Option<f64> {

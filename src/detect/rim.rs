@@ -29,7 +29,7 @@ use glam::DVec2;
 use super::fit::{fit_circle, residual};
 use super::surround::{rgb_at, Background, Pixels};
 use super::RAYS;
-use crate::geometry::Circle;
+use crate::model::Circle;
 
 /// One ray's candidate: its distance from the rays' centre, where its fall ends (the light's
 /// end beyond a soft rim or a housing ring's falloff joined to it) and its weight.

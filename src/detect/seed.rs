@@ -5,7 +5,7 @@ use glam::DVec2;
 
 use super::surround::{Binarised, Coarse};
 use super::NoCircle;
-use crate::geometry::Circle;
+use crate::model::Circle;
 use super::fit::least_squares3;
 
 /// Step 3: the tangent estimate from the region's outermost pixels in M directions. Returns

@@ -48,7 +48,7 @@ use routes::buffer::row_bytes;
 use routes::cached::{SeamList, Strips, STEAL_GROUPS};
 use timing::{Timestamps, BAND, TIMESTAMPS};
 
-use crate::geometry::Mapping;
+use crate::model::Mapping;
 use crate::raster::{Channel, View};
 use crate::error::check_size;
 use crate::{Error, Interp, Sampling};

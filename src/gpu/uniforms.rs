@@ -7,7 +7,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{UVec4, Vec4};
 
 use super::{codes, PlaneSpec};
-use crate::geometry::Mapping;
+use crate::model::Mapping;
 use crate::model::{Ideal, Lens, Projection};
 
 /// The most OCamCalib `invpol` terms the uniform block holds.

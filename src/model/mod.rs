@@ -1,9 +1,18 @@
-//! The f64 model of geometry.md §7-§9 beyond the paper's: lens models (ideal and calibrated) and
-//! output projections with the view's rotation. [`crate::geometry`] keeps the paper's own
-//! equations; the WGSL twins of everything here are in `shaders/lens.wgsl` and `shaders/projection.wgsl`.
+//! The f64 model of the whole chain, one home for the geometry the shader is tested against:
+//! the paper's own equations (`paper.rs`: the image circle, the equidistant fisheye of
+//! equations 2-4, the latitude-longitude output of equation 5), the lens models beyond it
+//! (`lens/`: ideal and calibrated), the output projections with the view's rotation
+//! (`view.rs`), and the mapping that joins them from an output pixel back to a source position
+//! (`mapping.rs`, with dual pairs). The WGSL twins are in `shaders/lens.wgsl`,
+//! `shaders/lenses/` and `shaders/projection.wgsl`; turning a command's options into a mapping
+//! is [`crate::setup`]'s.
 
 pub mod lens;
+pub mod mapping;
+pub mod paper;
 pub mod view;
 
 pub use lens::{Calibrated, DoubleSphere, Eucm, Ideal, KannalaBrandt, Lens, Lensfun, LensfunProjection, Model, Ocam};
+pub use mapping::{gained, Back, DualSource, Eyes, Gains, Mapping, ParamError, BLEND_STEPS};
+pub use paper::{direction_to_fisheye, fisheye_polar, fisheye_to_direction, phi_branch_form, Circle, LatLong};
 pub use view::{angles, rotation, Intrinsics, Projection, View};

@@ -440,7 +440,7 @@ mod tests {
     #[test]
     fn latlong_at_180_is_spec_section_3() {
         let v = View { projection: Projection::Latlong, width: 400, height: 300, hfov: 3.0, vfov: None, rotation: DMat3::IDENTITY, intrinsics: None };
-        let old = crate::geometry::LatLong { width: 400, height: 300, lon_span: 3.0 };
+        let old = crate::model::LatLong { width: 400, height: 300, lon_span: 3.0 };
         for p in [DVec2::new(0.5, 0.5), DVec2::new(123.5, 77.5), DVec2::new(399.5, 299.5)] {
             assert!((v.direction(p).unwrap() - old.direction(p)).length() < 1e-12);
         }

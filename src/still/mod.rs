@@ -13,7 +13,7 @@ use std::path::Path;
 
 use image::{DynamicImage, ImageBuffer};
 
-use crate::geometry::Mapping;
+use crate::model::Mapping;
 use crate::gpu::{GpuChannel, PlaneFormat, PlaneSpec, Remapper, Route, Routing};
 use crate::decode::{self, Budget};
 use crate::error::check_circle;

@@ -28,7 +28,7 @@ use std::time::Instant;
 use image::{DynamicImage, GrayImage, ImageBuffer, RgbImage, RgbaImage};
 
 use crate::detect::{detect, NoCircle};
-use crate::geometry::{Circle, Mapping};
+use crate::model::{Circle, Mapping};
 use crate::setup::{Circles, LensChoice, ViewChoice};
 use crate::gpu::{Plan, PlaneFormat, PlaneSpec, Remapper, Route, Routing, Submitted};
 use crate::error::{check_circle, first_frames};
@@ -539,7 +539,7 @@ impl<'a> Resolved<'a> {
     }
 
     /// The gains of the planes: luma's for YUV.
-    fn gains(&self, g: crate::geometry::Gains) -> crate::geometry::Gains {
+    fn gains(&self, g: crate::model::Gains) -> crate::model::Gains {
         if self.yuv { g.luma() } else { g }
     }
 

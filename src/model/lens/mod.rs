@@ -11,7 +11,7 @@ use std::f64::consts::PI;
 
 use glam::{DVec2, DVec3};
 
-use crate::geometry::Circle;
+use crate::model::Circle;
 
 /// The ideal lens models of geometry.md §7.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
