@@ -293,29 +293,21 @@ fn fixture(name: &str) -> Option<DynamicImage> {
 #[test]
 fn real_frames_of_six_cameras() {
     let Some(dir) = common::fixtures("real-more") else { return };
-    let cases: &[(&str, (f64, f64, f64), f64)] = &[
-        ("kb_stereo_left2_960x600.jpg", (471.2, 307.8, 384.5), 0.0),
-        ("kb_stereo_left3_960x600.jpg", (471.2, 307.8, 384.4), 0.0),
-        ("kb_stereo_left4_960x600.jpg", (471.2, 307.6, 384.6), 0.0),
-        ("kb_stereo_left5_960x600.jpg", (471.3, 307.8, 384.4), 0.0),
-        ("kb_stereo_left6_960x600.jpg", (471.3, 307.7, 384.5), 0.0),
-        ("kb_stereo_right2_960x600.jpg", (476.4, 297.9, 381.9), 0.0),
-        ("kb_stereo_right3_960x600.jpg", (476.4, 298.0, 381.9), 0.0),
-        ("kb_stereo_right4_960x600.jpg", (476.4, 297.9, 381.9), 0.0),
-        ("kb_stereo_right5_960x600.jpg", (476.3, 298.0, 382.0), 0.0),
-        ("kb_stereo_right6_960x600.jpg", (476.4, 298.0, 381.9), 0.0),
-        ("ocam190_chessboard2_752x480.jpg", (358.0, 243.0, 291.9), 0.0),
-        ("ocam190_chessboard3_752x480.jpg", (357.4, 243.0, 291.8), 0.0),
-        ("ocam190_chessboard4_752x480.jpg", (357.8, 243.4, 292.0), 0.0),
-        ("ocam_fisheye2_chessboard2_748x480.jpg", (384.5, 240.0, 289.5), 3.0),
-        ("ocam_fisheye2_chessboard3_748x480.jpg", (386.0, 240.5, 288.5), 3.0),
-        ("ocam_fisheye2_chessboard4_748x480.jpg", (385.0, 240.5, 289.0), 3.0),
-        ("ocam_fisheye2_chessboard5_748x480.jpg", (386.0, 240.0, 288.0), 3.0),
-        ("ocam_fisheye1_chessboard4_1032x778.jpg", (548.5, 373.0, 528.0), 0.0),
-        ("ring_gopro_fusion_front_3k_1568x1504.jpg", (774.0, 742.4, 764.1), 0.0),
-    ];
+    // The README's circles, in a table the bench `benches/detect_real.py` reads too; the frames
+    // not yet met are measured there, not held here.
+    let cases: Vec<(&str, (f64, f64, f64), f64)> = include_str!("data/real_circles.csv")
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("file,"))
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|f| f[5] == "1")
+        .map(|f| {
+            let n = |i: usize| f[i].parse::<f64>().expect("a number");
+            (f[0], (n(1), n(2), n(3)), n(4))
+        })
+        .collect();
+    assert_eq!(cases.len(), 19, "the held frames of tests/data/real_circles.csv");
     let mut failed = Vec::new();
-    for &(name, (x, y, r), px) in cases {
+    for &(name, (x, y, r), px) in &cases {
         let img = image::open(dir.join(name)).unwrap();
         let tol = (0.01 * r).max(px);
         match detect(&img) {
