@@ -438,13 +438,18 @@ fn lit_ring_with_halo() {
         let cast = DVec3::new(0.8, 0.62, 0.45);
         let shade = |p: DVec2| {
             let (r, phi) = polar(&c, p);
-            // The scene just inside the rim, where the halo's light comes from.
-            let edge = DVec2::new(c.cx, c.cy) + (p - DVec2::new(c.cx, c.cy)) * ((c.radius - 2.0) / r.max(1e-9));
-            let at_rim = picture(&c, fov, edge);
             let cover = 1.0 / (1.0 + ((r - c.radius) / blur).exp());
             let side = 0.5 + 0.5 * (phi - phi0).cos();
             let barrel = cast * (dim + (lit - dim) * side) / (1.0 + ((r - c.radius - ring) / 1.5).exp());
-            let glow = at_rim * halo * (-(r - c.radius).max(0.0) / reach).exp();
+            // The halo: the scene just inside the rim, where its light comes from, fading out
+            // (where `1 - cover` or its fall-off is below e^-40 it adds nothing a level shows,
+            // and the scene is not looked up there).
+            let glow = if r > c.radius - 40.0 * blur && r < c.radius + 40.0 * reach {
+                let edge = DVec2::new(c.cx, c.cy) + (p - DVec2::new(c.cx, c.cy)) * ((c.radius - 2.0) / r.max(1e-9));
+                picture(&c, fov, edge) * halo * (-(r - c.radius).max(0.0) / reach).exp()
+            } else {
+                DVec3::ZERO
+            };
             let scene = if r < c.radius + 4.0 { picture(&c, fov, p) } else { DVec3::ZERO };
             DVec3::splat(floor) + scene * cover + (barrel + glow) * (1.0 - cover)
         };
