@@ -628,7 +628,9 @@ fn a_dual_stream_that_starts_black_aligns_on_its_picture() {
     let black = vec![0u8; picture.len()];
     let leader = 3;
     let stream = |frames: &[&[u8]], extra: &[&str]| {
-        let mut args = vec!["-v", "stream", "--size", "1000x500", "--pix-fmt", "rgb24", "--dual", "--match-exposure"];
+        // The pictures are upright (`--dual-turns 0,0`): the search over their turns is
+        // `pictures_turned_in_the_frame`'s.
+        let mut args = vec!["-v", "stream", "--size", "1000x500", "--pix-fmt", "rgb24", "--dual", "--match-exposure", "--dual-turns", "0,0"];
         args.extend(extra);
         common::run(env!("CARGO_BIN_EXE_defish"), &args, &frames.concat())
     };
