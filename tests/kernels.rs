@@ -235,9 +235,10 @@ fn antialiasing_keeps_a_view_at_the_pictures_scale_sharp() {
     let fov = std::f64::consts::PI;
     let (mut truth, mut mask, mut band) = (Vec::new(), Vec::new(), Vec::new());
     let (mut same_bad, mut near_bad, mut near, mut one) = (0, 0, 0, 0);
-    for k in 0..side * side {
+    // The scene averaged over 6 x 6 points of each output pixel that reach the picture (and how
+    // many did), the rows shared among the cores.
+    let supersampled = |k: u32| {
         let (col, row) = (f64::from(k % side), f64::from(k / side));
-        let c = DVec2::new(col + 0.5, row + 0.5);
         let (mut acc, mut n) = (glam::DVec3::ZERO, 0);
         for j in 0..6 {
             for i in 0..6 {
@@ -248,6 +249,18 @@ fn antialiasing_keeps_a_view_at_the_pictures_scale_sharp() {
                 }
             }
         }
+        (acc, n)
+    };
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as u32;
+    let per = (side * side).div_ceil(threads);
+    let samples: Vec<(glam::DVec3, u32)> = std::thread::scope(|s| {
+        let parts: Vec<_> = (0..threads).map(|t| s.spawn(move || (t * per..((t + 1) * per).min(side * side)).map(supersampled).collect::<Vec<_>>())).collect();
+        parts.into_iter().flat_map(|p| p.join().unwrap()).collect()
+    });
+    for k in 0..side * side {
+        let (col, row) = (f64::from(k % side), f64::from(k / side));
+        let c = DVec2::new(col + 0.5, row + 0.5);
+        let (acc, n) = samples[k as usize];
         let t = acc / f64::from(n.max(1)) * 255.0;
         truth.extend([t.x, t.y, t.z, 255.0]);
         let inside = n == 36 && m.rim_distance(c).is_some_and(|d| d > 3.0);
