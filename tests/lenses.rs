@@ -189,7 +189,7 @@ fn calibrated_lenses() {
         (projection.name(), Model::Lensfun(m))
     });
     let all = [("kannala-brandt", kb_action_camera(0.4)), ("folding", fold), ("double sphere", ds), ("ocam", ocam), ("eucm", eucm), ("ucm", ucm)];
-    for (name, model) in all.into_iter().chain(lensfun) {
+    let each = |(name, model): (&str, Model)| {
         let theta_max = model.theta_max();
         if name == "folding" {
             assert!((theta_max - (1.0f64 / 0.36).sqrt()).abs() < 1e-9, "fold at {theta_max}");
@@ -202,7 +202,15 @@ fn calibrated_lenses() {
             let m = Mapping { lens: lens.clone(), view: v, dual: None };
             check(&format!("{name} {}", v.projection.name()), &m, &src, 60.0);
         }
-    }
+    };
+    // Two models at a time (each makes nine pipelines, which a CPU adapter compiles).
+    let models: Vec<(&str, Model)> = all.into_iter().chain(lensfun).collect();
+    let (a, b) = models.split_at(models.len() / 2);
+    std::thread::scope(|s| {
+        let other = s.spawn(|| b.iter().cloned().for_each(each));
+        a.iter().cloned().for_each(each);
+        other.join().expect("the other models pass");
+    });
 }
 
 /// geometry.md §8's last rule: where the circle is cut by the picture's edge, the output beyond it is
