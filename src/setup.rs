@@ -184,11 +184,7 @@ impl ViewChoice {
         }
         if let Some(h) = self.hfov_deg {
             if !p.allows_hfov(h.to_radians()) || !h.is_finite() {
-                let allowed = match p {
-                    Projection::Perspective => "(0, 180)",
-                    Projection::Stereographic => "(0, 360)",
-                    _ => "(0, 360]",
-                };
+                let allowed = p.unit().hfov().0;
                 return Err(range(format!("--hfov {h}° is outside {allowed} for the {} projection", p.name())));
             }
         }
@@ -196,7 +192,7 @@ impl ViewChoice {
             match p.allows_vfov(v.to_radians()) {
                 None => return Err(range(format!("--vfov is for latlong and cylindrical, not {}", p.name()))),
                 Some(false) => {
-                    let allowed = if p == Projection::Latlong { "(0, 180]" } else { "(0, 180)" };
+                    let allowed = p.unit().vfov().map_or("", |(words, _)| words);
                     return Err(range(format!("--vfov {v}° is outside {allowed} for the {} projection", p.name())));
                 }
                 Some(true) => {}
@@ -217,44 +213,19 @@ impl ViewChoice {
         self.check()?;
         let p = self.projection;
         let alpha = lens.fov();
-        let hfov = match (self.hfov_deg, p) {
+        let unit = p.unit();
+        let hfov = match self.hfov_deg {
             _ if p.cube_faces().is_some() => 2.0 * PI,
-            (Some(h), _) => h.to_radians(),
-            (None, Projection::Latlong | Projection::Cylindrical) => alpha.min(2.0 * PI),
-            (None, Projection::Perspective) => PI / 2.0,
-            (None, _) => PI,
+            Some(h) => h.to_radians(),
+            None => unit.default_hfov(alpha),
         };
         let vfov = self.vfov_deg.map(f64::to_radians);
         let r = lens.default_radius(width, height);
-        let (w, h) = match (self.size, p, p.cube_faces()) {
-            (Some(s), _, _) => s,
-            // A face of 90° at the lens's own scale at its centre.
-            (None, _, Some((cols, rows))) => {
-                let face = (r * (PI / 2.0) / (alpha / 2.0)).round().max(1.0) as u32;
-                (cols * face, rows * face)
-            }
-            (None, Projection::Latlong | Projection::Cylindrical, _) => {
-                let v = vfov.unwrap_or(PI);
-                let h = (2.0 * r * v / PI).round().max(1.0);
-                let w = (h * hfov / v).round().max(1.0);
-                (w as u32, h as u32)
-            }
-            (None, _, _) => {
-                let s = (2.0 * r).round().max(1.0) as u32;
-                (s, s)
-            }
-        };
+        let (w, h) = self.size.unwrap_or_else(|| unit.default_size(r, alpha, hfov, vfov));
         if w == 0 || h == 0 {
             return Err(ParamError::ZeroSize(w, h));
         }
-        if let (Some((cols, rows)), false) = (p.cube_faces(), p == Projection::Eac) {
-            if w % cols != 0 || h % rows != 0 {
-                return Err(range(format!(
-                    "a {} is {cols} faces across and {rows} down: its width must be a multiple of {cols} and its height of {rows}, not {w}x{h}",
-                    p.name()
-                )));
-            }
-        }
+        unit.check_size(w, h).map_err(range)?;
         let [yaw, pitch, roll] = self.yaw_pitch_roll.map(f64::to_radians);
         let rotation = rotation(yaw, pitch, roll);
         if let (Projection::Perspective, Some(fit)) = (p, self.fit) {

@@ -26,17 +26,9 @@ pub fn lens_code(lens: &Lens) -> u32 {
 }
 
 /// The shader's code of an output projection (the `PROJECTION` pipeline constant; the table
-/// is [`codes::PROJECTION`]).
+/// is [`codes::PROJECTION`]): its unit's.
 pub fn projection_code(p: Projection) -> u32 {
-    match p {
-        Projection::Latlong => const { codes::code(&codes::PROJECTION, "PROJECTION_LATLONG") },
-        Projection::Perspective => const { codes::code(&codes::PROJECTION, "PROJECTION_PERSPECTIVE") },
-        Projection::Cylindrical => const { codes::code(&codes::PROJECTION, "PROJECTION_CYLINDRICAL") },
-        Projection::Stereographic => const { codes::code(&codes::PROJECTION, "PROJECTION_STEREOGRAPHIC") },
-        Projection::Fisheye => const { codes::code(&codes::PROJECTION, "PROJECTION_FISHEYE") },
-        Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 | Projection::CubemapSv3d => const { codes::code(&codes::PROJECTION, "PROJECTION_CUBEMAP") },
-        Projection::Eac => const { codes::code(&codes::PROJECTION, "PROJECTION_EAC") },
-    }
+    p.code()
 }
 
 /// The GPU copy of a [`Mapping`] for one plane, as the shader reads it.
@@ -110,38 +102,8 @@ impl GpuParams {
         };
         let v = &mapping.view;
         let (w, h) = (f64::from(v.width), f64::from(v.height));
-        let proj = match v.projection {
-            Projection::Latlong => {
-                let vfov = v.vfov.unwrap_or(std::f64::consts::PI);
-                Vec4::new(((std::f64::consts::PI - vfov) / 2.0) as f32, vfov as f32, 0.0, 0.0)
-            }
-            // d = ((p.x - ox) a + (p.y - oy) b, -(p.y - oy) c, 1), the principal point in `centre`.
-            Projection::Perspective => match &v.intrinsics {
-                Some(k) => {
-                    let [a, b, c, _, _] = k.linear();
-                    Vec4::new(a as f32, b as f32, c as f32, 0.0)
-                }
-                None => {
-                    let s = ((v.hfov / 2.0).tan() / (w / 2.0)) as f32;
-                    Vec4::new(s, 0.0, s, 0.0)
-                }
-            },
-            Projection::Cylindrical => {
-                let scale = v.vfov.map_or(h * v.hfov / w, |vf| 2.0 * (vf / 2.0).tan());
-                Vec4::new(scale as f32, 0.0, 0.0, 0.0)
-            }
-            Projection::Stereographic => {
-                let fs = (w / 2.0) / (2.0 * (v.hfov / 4.0).tan());
-                Vec4::new((1.0 / (2.0 * fs)) as f32, 0.0, 0.0, 0.0)
-            }
-            Projection::Fisheye => Vec4::new((v.hfov / w) as f32, 0.0, 0.0, 0.0),
-            // The faces across and down.
-            Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 | Projection::CubemapSv3d | Projection::Eac => {
-                let (cols, rows) = v.projection.cube_faces().expect("a cubemap");
-                // z: 1 where the up and down faces are turned a half turn (V2's layout).
-                Vec4::new(cols as f32, rows as f32, if v.projection == Projection::CubemapSv3d { 1.0 } else { 0.0 }, 0.0)
-            }
-        };
+        // The projection's numbers, as its unit packs them.
+        let proj = v.projection.unit().uniforms(v);
         let (plane_w, plane_h, tile) = match spec.window {
             None => (spec.width, spec.height, Vec4::ZERO),
             Some(w) => {

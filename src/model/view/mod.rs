@@ -1,5 +1,6 @@
 //! Output projections and the view's rotation in f64 (geometry.md §9): an output pixel position to
-//! the direction it looks along, in the camera frame, and back.
+//! the direction it looks along, in the camera frame, and back. Each projection is a unit of its
+//! own, one file in this folder (`Unit`); `Projection::unit` registers them.
 
 use std::f64::consts::PI;
 
@@ -53,53 +54,148 @@ impl Projection {
         Projection::Eac,
     ];
 
+    /// The projection's unit (its file in this folder): the one place each projection is
+    /// registered.
+    pub(crate) fn unit(self) -> &'static dyn Unit {
+        match self {
+            Projection::Latlong => &latlong::Latlong,
+            Projection::Perspective => &perspective::Perspective,
+            Projection::Cylindrical => &cylindrical::Cylindrical,
+            Projection::Stereographic => &stereographic::Stereographic,
+            Projection::Fisheye => &fisheye::Fisheye,
+            Projection::Cubemap => &cubemap::C3X2,
+            Projection::Cubemap6x1 => &cubemap::C6X1,
+            Projection::Cubemap1x6 => &cubemap::C1X6,
+            Projection::CubemapSv3d => &cubemap::SV3D,
+            Projection::Eac => &eac::Eac,
+        }
+    }
+
     /// The `--projection` name.
     pub fn name(self) -> &'static str {
-        match self {
-            Projection::Latlong => "latlong",
-            Projection::Perspective => "perspective",
-            Projection::Cylindrical => "cylindrical",
-            Projection::Stereographic => "stereographic",
-            Projection::Fisheye => "fisheye",
-            Projection::Cubemap => "cubemap",
-            Projection::Cubemap6x1 => "cubemap 6x1",
-            Projection::Cubemap1x6 => "cubemap 1x6",
-            Projection::CubemapSv3d => "cubemap 3x2-sv3d",
-            Projection::Eac => "eac",
-        }
+        self.unit().name()
     }
 
     /// A cubemap's faces across and down; `None` for the other projections.
     pub fn cube_faces(self) -> Option<(u32, u32)> {
-        match self {
-            Projection::Cubemap | Projection::CubemapSv3d | Projection::Eac => Some((3, 2)),
-            Projection::Cubemap6x1 => Some((6, 1)),
-            Projection::Cubemap1x6 => Some((1, 6)),
-            _ => None,
-        }
+        self.unit().cube_faces()
     }
 
     /// Whether `hfov` (radians) is allowed: (0, 180°) for perspective, (0, 360°) for
-    /// stereographic, (0, 360°] for the others.
+    /// stereographic, (0, 360°] for the others; a cubemap always spans the sphere.
     pub fn allows_hfov(self, hfov: f64) -> bool {
-        match self {
-            // A cubemap always spans the sphere.
-            _ if self.cube_faces().is_some() => false,
-            Projection::Perspective => hfov > 0.0 && hfov < PI,
-            Projection::Stereographic => hfov > 0.0 && hfov < 2.0 * PI,
-            _ => hfov > 0.0 && hfov <= 2.0 * PI,
-        }
+        self.cube_faces().is_none() && (self.unit().hfov().1)(hfov)
     }
 
     /// Whether the projection takes `--vfov` (latlong and cylindrical) and which values:
     /// (0, 180°] for latlong, (0, 180°) for cylindrical (a perspective height).
     pub fn allows_vfov(self, vfov: f64) -> Option<bool> {
-        match self {
-            Projection::Latlong => Some(vfov > 0.0 && vfov <= PI),
-            Projection::Cylindrical => Some(vfov > 0.0 && vfov < PI),
-            _ => None,
+        self.unit().vfov().map(|(_, allows)| allows(vfov))
+    }
+
+    /// The shader's code of the projection (the `PROJECTION` pipeline constant; the table is
+    /// `gpu::codes::PROJECTION`).
+    pub fn code(self) -> u32 {
+        self.unit().code()
+    }
+}
+
+mod cubemap;
+mod cylindrical;
+mod eac;
+mod fisheye;
+mod latlong;
+mod perspective;
+mod stereographic;
+
+/// One output projection, a unit of its own (one file in this folder): its f64 model (an
+/// output position to the direction it looks along in the view's own frame, and back), its
+/// name, its fields of view and default size, and its numbers for the GPU's uniform block (its
+/// WGSL function is `shaders/projections/NAME.wgsl`). A new projection implements this, gets a
+/// variant of [`Projection`] and its line in [`Projection::unit`] (its registration), a name in
+/// `gpu::codes::PROJECTION` and its WGSL file.
+pub(crate) trait Unit: Sync {
+    /// The `--projection` name.
+    fn name(&self) -> &'static str;
+    /// Its shader code (a name of `gpu::codes::PROJECTION`, looked up when this compiles).
+    fn code(&self) -> u32;
+    /// A cubemap's faces across and down.
+    fn cube_faces(&self) -> Option<(u32, u32)> {
+        None
+    }
+    /// `--hfov`'s range in words, and whether an `hfov` (radians) lies in it.
+    fn hfov(&self) -> Range {
+        ("(0, 360]", |h| h > 0.0 && h <= 2.0 * PI)
+    }
+    /// `--vfov`'s range in words and its test, where the projection takes one.
+    fn vfov(&self) -> Option<Range> {
+        None
+    }
+    /// The span without `--hfov`, for a lens of field of view `alpha`: a cubemap's the sphere,
+    /// else 180°.
+    fn default_hfov(&self, _alpha: f64) -> f64 {
+        if self.cube_faces().is_some() { 2.0 * PI } else { PI }
+    }
+    /// The size without `--size`, for a lens whose image circle is `r` px for a field of view
+    /// `alpha`: a cubemap's faces of 90° at the lens's own scale at its centre; else a square of
+    /// the circle's diameter.
+    fn default_size(&self, r: f64, alpha: f64, _hfov: f64, _vfov: Option<f64>) -> (u32, u32) {
+        match self.cube_faces() {
+            Some((cols, rows)) => {
+                let face = (r * (PI / 2.0) / (alpha / 2.0)).round().max(1.0) as u32;
+                (cols * face, rows * face)
+            }
+            None => {
+                let s = (2.0 * r).round().max(1.0) as u32;
+                (s, s)
+            }
         }
     }
+    /// A size the projection cannot take, in words (a cubemap's sides not whole faces).
+    fn check_size(&self, _w: u32, _h: u32) -> Result<(), String> {
+        Ok(())
+    }
+    /// The direction (not normalised) that output position `p` looks along in the view's own
+    /// frame, or `None` where the projection has no direction (outside a fisheye disc).
+    fn direction(&self, view: &View, p: DVec2) -> Option<DVec3>;
+    /// The output position of view-frame direction `v` (unit).
+    fn position(&self, view: &View, v: DVec3) -> Option<DVec2>;
+    /// Its part of the uniform block (`proj`).
+    fn uniforms(&self, view: &View) -> glam::Vec4;
+}
+
+/// A field of view's range in words, and its test (radians).
+pub(crate) type Range = (&'static str, fn(f64) -> bool);
+
+/// A latlong's or a cylindrical view's default size: `H = 2 r vfov / 180°` (the circle's
+/// diameter at 180°), `W = H hfov / vfov`.
+fn span_size(r: f64, hfov: f64, vfov: Option<f64>) -> (u32, u32) {
+    let v = vfov.unwrap_or(PI);
+    let h = (2.0 * r * v / PI).round().max(1.0);
+    let w = (h * hfov / v).round().max(1.0);
+    (w as u32, h as u32)
+}
+
+/// The direction at angle `t(ρ)` from the view's axis towards output position `p`, `ρ` its
+/// distance from the view's centre (the radial projections).
+fn radial_direction(view: &View, p: DVec2, t: impl Fn(f64) -> f64) -> DVec3 {
+    let (w, h) = (f64::from(view.width), f64::from(view.height));
+    let q = DVec2::new(p.x - w / 2.0, h / 2.0 - p.y);
+    let rho = q.length();
+    let t = t(rho);
+    let a = if rho > 0.0 { q / rho } else { DVec2::ZERO };
+    DVec3::new(t.sin() * a.x, t.sin() * a.y, t.cos())
+}
+
+/// The output position at radius `ρ(t)` from the view's centre towards view-frame direction
+/// `v`, `t` its angle from the axis (the radial projections).
+fn radial_position(view: &View, v: DVec3, rho: impl Fn(f64) -> f64) -> DVec2 {
+    let (w, h) = (f64::from(view.width), f64::from(view.height));
+    let t = v.truncate().length().atan2(v.z);
+    let n = v.truncate().length();
+    let a = if n > 0.0 { v.truncate() / n } else { DVec2::ZERO };
+    let q = a * rho(t);
+    DVec2::new(q.x + w / 2.0, h / 2.0 - q.y)
 }
 
 /// geometry.md §9's rotation `Ry(yaw) · Rx(pitch) · Rz(roll)`, angles in radians.
@@ -119,84 +215,6 @@ pub fn angles(r: DMat3) -> [f64; 3] {
     // geometry.md §9's pitch turns up, a negative turn about +x in glam's convention.
     let (yaw, pitch, roll) = r.to_euler(glam::EulerRot::YXZ);
     [yaw, -pitch, roll]
-}
-
-/// A cube face's direction (our frame) at the face's own `u` (right) and `v` (down) in
-/// [-1, 1]: faces 0-5 right, left, up, down, front, back, oriented as ffmpeg v360's (whose
-/// frame has z backward).
-fn cube_face(face: usize, u: f64, v: f64) -> DVec3 {
-    match face {
-        0 => DVec3::new(1.0, -v, -u),
-        1 => DVec3::new(-1.0, -v, u),
-        2 => DVec3::new(u, 1.0, v),
-        3 => DVec3::new(u, -1.0, -v),
-        4 => DVec3::new(u, -v, 1.0),
-        _ => DVec3::new(-u, -v, -1.0),
-    }
-}
-
-/// Whether face `face` of a cubemap in `projection` is turned a half turn from v360's `c3x2`
-/// (V2's up and down faces).
-fn half_turned(projection: Projection, face: usize) -> bool {
-    projection == Projection::CubemapSv3d && (face == 2 || face == 3)
-}
-
-/// The inverse of [`cube_face`]: the face a direction meets and its `u`, `v` there.
-fn cube_face_of(d: DVec3) -> (usize, f64, f64) {
-    let a = d.abs();
-    if a.x >= a.y && a.x >= a.z {
-        if d.x > 0.0 { (0, -d.z / d.x, -d.y / d.x) } else { (1, -d.z / d.x, d.y / d.x) }
-    } else if a.y >= a.z {
-        if d.y > 0.0 { (2, d.x / d.y, d.z / d.y) } else { (3, -d.x / d.y, d.z / d.y) }
-    } else if d.z > 0.0 {
-        (4, d.x / d.z, -d.y / d.z)
-    } else {
-        (5, d.x / d.z, d.y / d.z)
-    }
-}
-
-/// v360's `eac` at frame fractions `(u, v)` (pixel centres), with its 2-pixel padding (`pu`,
-/// `pv` as fractions) at the frame's sides and at the top and bottom of each row, where the
-/// face's coordinate runs on linearly instead of by its angle.
-fn eac_direction(u: f64, v: f64, pu: f64, pv: f64) -> DVec3 {
-    let mut uf = 3.0 * (u - pu) / (1.0 - 2.0 * pu);
-    let u_face = if uf < 0.0 {
-        uf -= 0.5;
-        0.0
-    } else if uf >= 3.0 {
-        uf -= 2.5;
-        2.0
-    } else {
-        let f = uf.floor();
-        uf = uf - f - 0.5;
-        f
-    };
-    let v_face = (v * 2.0).floor().clamp(0.0, 1.0);
-    let vf = (v - pv - 0.5 * v_face) / (0.5 - 2.0 * pv) - 0.5;
-    let angle = |t: f64| if (-0.5..0.5).contains(&t) { (PI / 2.0 * t).tan() } else { 2.0 * t };
-    let (uf, vf) = (angle(uf), angle(vf));
-    match (u_face + 3.0 * v_face) as usize {
-        0 => DVec3::new(-1.0, -vf, uf),
-        1 => DVec3::new(uf, -vf, 1.0),
-        2 => DVec3::new(1.0, -vf, -uf),
-        3 => DVec3::new(-vf, -1.0, -uf),
-        4 => DVec3::new(-vf, uf, -1.0),
-        _ => DVec3::new(-vf, 1.0, uf),
-    }
-}
-
-/// The inverse of [`eac_direction`] inside the faces: the face and its tangent-domain `u`, `v`.
-fn eac_face_of(d: DVec3) -> (usize, f64, f64) {
-    let a = d.abs();
-    if a.x >= a.y && a.x >= a.z {
-        if d.x < 0.0 { (0, -d.z / d.x, d.y / d.x) } else { (2, -d.z / d.x, -d.y / d.x) }
-    } else if a.y >= a.z {
-        if d.y < 0.0 { (3, d.z / d.y, d.x / d.y) } else { (5, d.z / d.y, -d.x / d.y) }
-    } else if d.z > 0.0 {
-        (1, d.x / d.z, -d.y / d.z)
-    } else {
-        (4, -d.y / d.z, d.x / d.z)
-    }
 }
 
 /// An output picture: projection, size, spans and the view's rotation.
@@ -248,58 +266,7 @@ impl View {
     /// The direction (not normalised) output position `p` looks along in the view's own frame,
     /// or `None` where the projection has no direction (outside a fisheye disc).
     pub fn view_direction(&self, p: DVec2) -> Option<DVec3> {
-        let (w, h) = (f64::from(self.width), f64::from(self.height));
-        let q = DVec2::new(p.x - w / 2.0, h / 2.0 - p.y);
-        let rho = q.length();
-        let lambda = (p.x / w - 0.5) * self.hfov;
-        let radial = |t: f64| {
-            let a = if rho > 0.0 { q / rho } else { DVec2::ZERO };
-            DVec3::new(t.sin() * a.x, t.sin() * a.y, t.cos())
-        };
-        Some(match self.projection {
-            Projection::Latlong => {
-                let lat = (0.5 - p.y / h) * self.vfov.unwrap_or(PI);
-                DVec3::new(lat.cos() * lambda.sin(), lat.sin(), lat.cos() * lambda.cos())
-            }
-            Projection::Perspective => match &self.intrinsics {
-                Some(k) => {
-                    let [a, b, c, ox, oy] = k.linear();
-                    let (dx, dy) = (p.x - ox, p.y - oy);
-                    DVec3::new(dx * a + dy * b, -dy * c, 1.0)
-                }
-                None => {
-                    let f = (w / 2.0) / (self.hfov / 2.0).tan();
-                    DVec3::new(q.x / f, q.y / f, 1.0)
-                }
-            },
-            Projection::Cylindrical => {
-                let height = match self.vfov {
-                    Some(v) => (0.5 - p.y / h) * 2.0 * (v / 2.0).tan(),
-                    None => q.y * self.hfov / w,
-                };
-                DVec3::new(lambda.sin(), height, lambda.cos())
-            }
-            Projection::Stereographic => {
-                let fs = (w / 2.0) / (2.0 * (self.hfov / 4.0).tan());
-                radial(2.0 * (rho / (2.0 * fs)).atan())
-            }
-            Projection::Fisheye => {
-                if rho > w / 2.0 {
-                    return None;
-                }
-                radial(rho / (w / 2.0) * self.hfov / 2.0)
-            }
-            Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 | Projection::CubemapSv3d => {
-                let (cols, rows) = self.projection.cube_faces().expect("a cubemap");
-                let (ew, eh) = (w / f64::from(cols), h / f64::from(rows));
-                let (col, row) = ((p.x / ew).floor().clamp(0.0, f64::from(cols - 1)), (p.y / eh).floor().clamp(0.0, f64::from(rows - 1)));
-                let (u, v) = (2.0 * (p.x - col * ew) / ew - 1.0, 2.0 * (p.y - row * eh) / eh - 1.0);
-                let face = (col + f64::from(cols) * row) as usize;
-                let (u, v) = if half_turned(self.projection, face) { (-u, -v) } else { (u, v) };
-                cube_face(face, u, v)
-            }
-            Projection::Eac => eac_direction(p.x / w, p.y / h, 2.0 / w, 2.0 / h),
-        })
+        self.projection.unit().direction(self, p)
     }
 
     /// The camera-frame direction (unit) of output position `p`.
@@ -311,62 +278,7 @@ impl View {
     /// for tests, and an EAC video's mesh (`crate::spherical`).
     pub fn position(&self, d: DVec3) -> Option<DVec2> {
         let v = (self.rotation.transpose() * d).normalize();
-        let (w, h) = (f64::from(self.width), f64::from(self.height));
-        let from_q = |q: DVec2| DVec2::new(q.x + w / 2.0, h / 2.0 - q.y);
-        let lambda_x = |lambda: f64| (lambda / self.hfov + 0.5) * w;
-        let radial = |rho: f64| {
-            let n = v.truncate().length();
-            let a = if n > 0.0 { v.truncate() / n } else { DVec2::ZERO };
-            from_q(a * rho)
-        };
-        let t = v.truncate().length().atan2(v.z);
-        Some(match self.projection {
-            Projection::Latlong => {
-                let lat = v.y.clamp(-1.0, 1.0).asin();
-                DVec2::new(lambda_x(v.x.atan2(v.z)), (0.5 - lat / self.vfov.unwrap_or(PI)) * h)
-            }
-            Projection::Perspective => {
-                if v.z <= 0.0 {
-                    return None;
-                }
-                if let Some(k) = &self.intrinsics {
-                    let (x, y) = (v.x / v.z, -v.y / v.z);
-                    return Some(DVec2::new(k.fx * x + k.skew * y + k.cx, k.fy * y + k.cy));
-                }
-                let f = (w / 2.0) / (self.hfov / 2.0).tan();
-                from_q(DVec2::new(v.x / v.z * f, v.y / v.z * f))
-            }
-            Projection::Cylindrical => {
-                let n = v.x.hypot(v.z);
-                let height = v.y / n;
-                let y = match self.vfov {
-                    Some(vf) => (0.5 - height / (2.0 * (vf / 2.0).tan())) * h,
-                    None => h / 2.0 - height * w / self.hfov,
-                };
-                DVec2::new(lambda_x(v.x.atan2(v.z)), y)
-            }
-            Projection::Stereographic => {
-                let fs = (w / 2.0) / (2.0 * (self.hfov / 4.0).tan());
-                radial(2.0 * fs * (t / 2.0).tan())
-            }
-            Projection::Fisheye => radial(t / (self.hfov / 2.0) * (w / 2.0)),
-            Projection::Cubemap | Projection::Cubemap6x1 | Projection::Cubemap1x6 | Projection::CubemapSv3d => {
-                let (cols, rows) = self.projection.cube_faces().expect("a cubemap");
-                let (face, u, vv) = cube_face_of(v);
-                let (u, vv) = if half_turned(self.projection, face) { (-u, -vv) } else { (u, vv) };
-                let (col, row) = (f64::from(face as u32 % cols), f64::from(face as u32 / cols));
-                DVec2::new((col + (u + 1.0) / 2.0) * w / f64::from(cols), (row + (vv + 1.0) / 2.0) * h / f64::from(rows))
-            }
-            Projection::Eac => {
-                let (face, uf, vf) = eac_face_of(v);
-                let (u_face, v_face) = (f64::from(face as u32 % 3), f64::from(face as u32 / 3));
-                let (ua, va) = (2.0 / PI * uf.atan() + 0.5, 2.0 / PI * vf.atan() + 0.5);
-                let (u_pad, v_pad) = (2.0 / w, 2.0 / h);
-                let u = (ua + u_face) * (1.0 - 2.0 * u_pad) / 3.0 + u_pad;
-                let vv = va * (0.5 - 2.0 * v_pad) + v_pad + 0.5 * v_face;
-                DVec2::new(u * w, vv * h)
-            }
-        })
+        self.projection.unit().position(self, v)
     }
 
     /// One line for `-v`.
