@@ -1,0 +1,137 @@
+#!/usr/bin/env python3
+"""Dual-fisheye figures the docs quote, measured through the command line on a pair rendered
+here: a smooth scene (waves of a few degrees) through two 190° equidistant lenses back to back,
+circles (250, 250) r 244 and (751, 249) r 243 on a 1000 x 500 frame, the back lens turned by
+(2°, -1.5°, 1°) (geometry.md §9's yaw, pitch, roll), 3 x 3 samples a pixel. Each corrected
+sphere (the default 976 x 488 latlong) is compared with the scene in the direction of each of
+its pixels: PSNR over the sphere and over the seam band (the directions both lenses see).
+
+1. The sphere with the rotation given (`--back-rotation 2,-1.5,1`), and without it.
+2. `--align` from no rotation on a textured pair of the same turn (`defish synth --dual`: the
+   smooth scene has too little detail to align on): the rotation it finds against the truth.
+3. `--match-exposure` (the rotation given) on the frame whose back lens is 20, 15 and 10 %
+   darker in red, green and blue: the gains it finds, and the sphere against the scene at the
+   pair's geometric-mean exposure (the front by the square root of the factors, the back by its
+   inverse), against the same without `--match-exposure`.
+
+    python3 benches/dual_quality.py [DEFISH]     (numpy, Pillow)
+"""
+import math
+import os
+import re
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+from PIL import Image
+
+DEFISH = sys.argv[1] if len(sys.argv) > 1 else 'target/release/defish'
+W, H, FOV = 1000, 500, math.radians(190)
+FRONT, BACK = (250.0, 250.0, 244.0), (751.0, 249.0, 243.0)
+TURN = (2.0, -1.5, 1.0)
+CIRCLES = '250,250,244:751,249,243'
+
+
+def rotation(yaw, pitch, roll):
+    """geometry.md §9: Ry(yaw) Rx(pitch) Rz(roll), degrees."""
+    y, p, r = (math.radians(a) for a in (yaw, pitch, roll))
+    ry = np.array([[math.cos(y), 0, math.sin(y)], [0, 1, 0], [-math.sin(y), 0, math.cos(y)]])
+    rx = np.array([[1, 0, 0], [0, math.cos(p), math.sin(p)], [0, -math.sin(p), math.cos(p)]])
+    rz = np.array([[math.cos(r), -math.sin(r), 0], [math.sin(r), math.cos(r), 0], [0, 0, 1]])
+    return ry @ rx @ rz
+
+
+def smooth(d):
+    """The scene: d (..., 3) unit directions of the front lens's frame, RGB in 0-1."""
+    x, y, z = d[..., 0], d[..., 1], d[..., 2]
+    return np.stack([0.5 + 0.35 * np.sin(2 * x + 0.7 * y), 0.5 + 0.3 * np.cos(1.8 * y - 1.3 * z),
+                     0.5 + 0.3 * np.sin(2.2 * z + 1.1 * x * y)], -1)
+
+
+def fisheye_directions(px, py, circle):
+    """The equidistant lens's direction (its own frame) at positions px, py, and whether
+    they are inside its circle."""
+    cx, cy, r = circle
+    u, v = (px - cx) / r, (cy - py) / r
+    rr = np.hypot(u, v)
+    theta, phi = rr * FOV / 2, np.arctan2(v, u)
+    d = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], -1)
+    return d, rr <= 1
+
+
+def render(turn):
+    """The pair, 3 x 3 samples a pixel, as synth's dual frames are drawn."""
+    rot = rotation(*turn)
+    acc = np.zeros((H, W, 3))
+    xs, ys = np.meshgrid(np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64))
+    for sy in range(3):
+        for sx in range(3):
+            px, py = xs + (sx + 0.5) / 3, ys + (sy + 0.5) / 3
+            back = xs >= W // 2
+            df, inf = fisheye_directions(px, py, FRONT)
+            db, inb = fisheye_directions(px - 0.0, py, BACK)
+            # The back lens's direction b is the front frame's (-f.x, f.y, -f.z), f = R b.
+            f = db @ rot.T
+            fb = np.stack([-f[..., 0], f[..., 1], -f[..., 2]], -1)
+            col = np.where(back[..., None], np.where(inb[..., None], smooth(fb), 0), np.where(inf[..., None], smooth(df), 0))
+            acc += col
+    return np.clip(np.floor(acc / 9 * 255 + 0.5), 0, 255).astype(np.uint8)
+
+
+def truth_and_seam(turn, w=976, h=488):
+    """The scene at each latlong pixel of the sphere, and where both lenses see it."""
+    xs, ys = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+    lon, lat = (xs / w - 0.5) * 2 * math.pi, (0.5 - ys / h) * math.pi
+    d = np.stack([np.cos(lat) * np.sin(lon), np.sin(lat), np.cos(lat) * np.cos(lon)], -1)
+    b = np.stack([-d[..., 0], d[..., 1], -d[..., 2]], -1) @ rotation(*turn)  # R^T (-x, y, -z)
+    seam = (np.arccos(np.clip(d[..., 2], -1, 1)) <= FOV / 2) & (np.arccos(np.clip(b[..., 2], -1, 1)) <= FOV / 2)
+    return smooth(d) * 255, seam
+
+
+def psnr(a, b, mask):
+    e = np.mean((a[mask] - b[mask]) ** 2)
+    return 10 * math.log10(255 ** 2 / e)
+
+
+def correct(frame, out, *extra):
+    r = subprocess.run([DEFISH, '-v', 'correct', '--dual', frame, '-o', out, '--fov', '190', '--circles', CIRCLES, *extra],
+                       check=True, capture_output=True, text=True)
+    return np.asarray(Image.open(out).convert('RGB')).astype(np.float64), r.stderr
+
+
+def scores(img, truth, seam):
+    every = np.ones(seam.shape, bool)
+    return psnr(img, truth, every), psnr(img, truth, seam)
+
+
+with tempfile.TemporaryDirectory() as d:
+    frame = os.path.join(d, 'pair.png')
+    pair = render(TURN)
+    Image.fromarray(pair).save(frame)
+    truth, seam = truth_and_seam(TURN)
+    turn = ','.join(str(a) for a in TURN)
+    given, _ = correct(frame, os.path.join(d, 'given.png'), '--back-rotation', turn)
+    plain, _ = correct(frame, os.path.join(d, 'plain.png'))
+    print('the rotation given: sphere %.1f dB, seam band %.1f dB' % scores(given, truth, seam))
+    print('without it:         sphere %.1f dB, seam band %.1f dB' % scores(plain, truth, seam))
+    textured = os.path.join(d, 'textured.png')
+    subprocess.run([DEFISH, 'synth', textured, '--dual', '--canvas', f'{W}x{H}', '--fov', '190', '--back-rotation', turn], check=True, capture_output=True)
+    r = subprocess.run([DEFISH, '-v', 'correct', '--dual', textured, '-o', os.path.join(d, 'aligned.png'), '--fov', '190',
+                        '--circles', '250,250,250:750,250,250', '--align', '--dual-turns', '0,0'], check=True, capture_output=True, text=True)
+    line = re.search(r'aligned on .*', r.stderr).group(0)
+    found = [float(v) for v in re.search(r'--back-rotation (-?[\d.]+),(-?[\d.]+),(-?[\d.]+)', line).groups()]
+    print(f'--align on the textured pair: {line}; off the truth by {max(abs(a - b) for a, b in zip(found, TURN)):.3f}° at most')
+    # The back lens darker: as synth's expose scales the right half's samples.
+    factors = np.array([0.8, 0.85, 0.9])
+    dark = pair.astype(np.float64)
+    dark[:, W // 2:] = np.minimum(np.round(dark[:, W // 2:] * factors), 255)
+    darker = os.path.join(d, 'darker.png')
+    Image.fromarray(dark.astype(np.uint8)).save(darker)
+    at_mean = truth * np.sqrt(factors)
+    matched, said = correct(darker, os.path.join(d, 'matched.png'), '--back-rotation', turn, '--match-exposure')
+    unmatched, _ = correct(darker, os.path.join(d, 'unmatched.png'), '--back-rotation', turn)
+    gains = re.search(r'gains? .*', said)
+    print('--match-exposure: ' + (gains.group(0) if gains else 'no gains printed'))
+    print('  sphere %.1f dB, seam band %.1f dB at the geometric-mean exposure' % scores(matched, at_mean, seam))
+    print('  without it: sphere %.1f dB, seam band %.1f dB' % scores(unmatched, at_mean, seam))
