@@ -9,7 +9,10 @@ its pixels: PSNR over the sphere and over the seam band (the directions both len
 1. The sphere with the rotation given (`--back-rotation 2,-1.5,1`), and without it.
 2. `--align` from no rotation on a textured pair of the same turn (`defish synth --dual`: the
    smooth scene has too little detail to align on): the rotation it finds against the truth.
-3. `--match-exposure` (the rotation given) on the frame whose back lens is 20, 15 and 10 %
+3. `--antialias` on the pair: a scene of waves about 3 source px long (over the sphere) shrunk
+   8x into a 122 x 61 sphere, bilinear and bicubic, plain and antialiased, against its
+   box-filtered truth (the scene averaged over 8 x 8 directions of each output pixel).
+4. `--match-exposure` (the rotation given) on the frame whose back lens is 20, 15 and 10 %
    darker in red, green and blue: the gains it finds, and the sphere against the scene at the
    pair's geometric-mean exposure (the front by the square root of the factors, the back by its
    inverse), against the same without `--match-exposure`.
@@ -42,6 +45,14 @@ def rotation(yaw, pitch, roll):
     return ry @ rx @ rz
 
 
+def fine(d):
+    """Detail finer than a shrunk output: waves of about 3 source px, in directions."""
+    x, y, z = d[..., 0], d[..., 1], d[..., 2]
+    w = lambda a, b, c, ph: np.sin(a * x + b * y + c * z + ph)
+    v = (w(300, 40, 0, 0) + w(-60, 280, 90, 1.1) + w(0, 70, 310, 2.3)) / 3
+    return np.repeat((0.5 + 0.35 * v)[..., None], 3, -1)
+
+
 def smooth(d):
     """The scene: d (..., 3) unit directions of the front lens's frame, RGB in 0-1."""
     x, y, z = d[..., 0], d[..., 1], d[..., 2]
@@ -60,8 +71,10 @@ def fisheye_directions(px, py, circle):
     return d, rr <= 1
 
 
-def render(turn):
-    """The pair, 3 x 3 samples a pixel, as synth's dual frames are drawn."""
+def render(turn, scene=None):
+    """The pair of `scene` (`smooth` by default), 3 x 3 samples a pixel, as synth's dual frames
+    are drawn."""
+    scene = scene or smooth
     rot = rotation(*turn)
     acc = np.zeros((H, W, 3))
     xs, ys = np.meshgrid(np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64))
@@ -74,19 +87,27 @@ def render(turn):
             # The back lens's direction b is the front frame's (-f.x, f.y, -f.z), f = R b.
             f = db @ rot.T
             fb = np.stack([-f[..., 0], f[..., 1], -f[..., 2]], -1)
-            col = np.where(back[..., None], np.where(inb[..., None], smooth(fb), 0), np.where(inf[..., None], smooth(df), 0))
+            col = np.where(back[..., None], np.where(inb[..., None], scene(fb), 0), np.where(inf[..., None], scene(df), 0))
             acc += col
     return np.clip(np.floor(acc / 9 * 255 + 0.5), 0, 255).astype(np.uint8)
 
 
-def truth_and_seam(turn, w=976, h=488):
-    """The scene at each latlong pixel of the sphere, and where both lenses see it."""
-    xs, ys = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+def sphere_directions(xs, ys, w, h):
+    """The directions of latlong positions (the whole sphere, w x h)."""
     lon, lat = (xs / w - 0.5) * 2 * math.pi, (0.5 - ys / h) * math.pi
-    d = np.stack([np.cos(lat) * np.sin(lon), np.sin(lat), np.cos(lat) * np.cos(lon)], -1)
+    return np.stack([np.cos(lat) * np.sin(lon), np.sin(lat), np.cos(lat) * np.cos(lon)], -1)
+
+
+def truth_and_seam(turn, w=976, h=488, scene=None, n=1):
+    """The scene at each latlong pixel of the sphere (averaged over n x n directions of it), and
+    where both lenses see its centre."""
+    scene = scene or smooth
+    xs, ys = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+    truth = sum(scene(sphere_directions(xs + (i + 0.5) / n, ys + (j + 0.5) / n, w, h)) for j in range(n) for i in range(n)) / (n * n)
+    d = sphere_directions(xs + 0.5, ys + 0.5, w, h)
     b = np.stack([-d[..., 0], d[..., 1], -d[..., 2]], -1) @ rotation(*turn)  # R^T (-x, y, -z)
     seam = (np.arccos(np.clip(d[..., 2], -1, 1)) <= FOV / 2) & (np.arccos(np.clip(b[..., 2], -1, 1)) <= FOV / 2)
-    return smooth(d) * 255, seam
+    return truth * 255, seam
 
 
 def psnr(a, b, mask):
@@ -122,6 +143,15 @@ with tempfile.TemporaryDirectory() as d:
     line = re.search(r'aligned on .*', r.stderr).group(0)
     found = [float(v) for v in re.search(r'--back-rotation (-?[\d.]+),(-?[\d.]+),(-?[\d.]+)', line).groups()]
     print(f'--align on the textured pair: {line}; off the truth by {max(abs(a - b) for a, b in zip(found, TURN)):.3f}° at most')
+    finer = os.path.join(d, 'fine.png')
+    Image.fromarray(render(TURN, fine)).save(finer)
+    fine_truth, fine_seam = truth_and_seam(TURN, 122, 61, fine, 8)
+    for interp in ['bilinear', 'bicubic']:
+        row = []
+        for aa in [[], ['--antialias']]:
+            out, _ = correct(finer, os.path.join(d, 'small.png'), '--back-rotation', turn, '--size', '122x61', '--interp', interp, *aa)
+            row.append(scores(out, fine_truth, fine_seam))
+        print('shrunk 8x, %s: plain %.1f dB (seam band %.1f), --antialias %.1f dB (seam band %.1f)' % (interp, *row[0], *row[1]))
     # The back lens darker: as synth's expose scales the right half's samples.
     factors = np.array([0.8, 0.85, 0.9])
     dark = pair.astype(np.float64)
