@@ -12,7 +12,12 @@ its pixels: PSNR over the sphere and over the seam band (the directions both len
 3. `--antialias` on the pair: a scene of waves about 3 source px long (over the sphere) shrunk
    8x into a 122 x 61 sphere, bilinear and bicubic, plain and antialiased, against its
    box-filtered truth (the scene averaged over 8 x 8 directions of each output pixel).
-4. `--match-exposure` (the rotation given) on the frame whose back lens is 20, 15 and 10 %
+4. `--dual-layout theta-s`: a frame laid out as a public converter of the Ricoh Theta S's raw
+   video reads it (kozokomiya/opencv_theta_s: two 180° circles, (250, 250) and (750, 250)
+   r 240, each picture turned a quarter turn, the two opposite ways), corrected to a 720 x 360
+   sphere with the layout and with the opposite turns, against the scene (clear of the seam's
+   columns, 4° each side).
+5. `--match-exposure` (the rotation given) on the frame whose back lens is 20, 15 and 10 %
    darker in red, green and blue: the gains it finds, and the sphere against the scene at the
    pair's geometric-mean exposure (the front by the square root of the factors, the back by its
    inverse), against the same without `--match-exposure`.
@@ -152,6 +157,32 @@ with tempfile.TemporaryDirectory() as d:
             out, _ = correct(finer, os.path.join(d, 'small.png'), '--back-rotation', turn, '--size', '122x61', '--interp', interp, *aa)
             row.append(scores(out, fine_truth, fine_seam))
         print('shrunk 8x, %s: plain %.1f dB (seam band %.1f), --antialias %.1f dB (seam band %.1f)' % (interp, *row[0], *row[1]))
+    # The Theta S layout, drawn by the converter's geometry: its lens picture position to a
+    # direction of its output's world (x1, y1, z), ours as (-y1, z, -x1).
+    xs, ys = np.meshgrid(np.arange(1000) + 0.5, np.arange(500) + 0.5)
+    back = xs >= 500
+    u, v = xs - np.where(back, 750.0, 250.0), ys - 250.0
+    r0 = np.hypot(u, v) / 240
+    angle = r0 * math.pi / 2
+    c, s_ = np.where(r0 > 0, u / (240 * np.maximum(r0, 1e-12)), 1.0), np.where(r0 > 0, v / (240 * np.maximum(r0, 1e-12)), 0.0)
+    cos_t = np.where(back, -c, c)
+    rho = np.sin(angle)
+    y1, z = s_ * rho, -cos_t * rho
+    x1 = np.where(back, np.cos(angle), -np.cos(angle))
+    col = np.where((r0 <= 1)[..., None], smooth(np.stack([-y1, z, -x1], -1)), 0)
+    theta = os.path.join(d, 'theta.png')
+    Image.fromarray(np.clip(np.round(col * 255), 0, 255).astype(np.uint8)).save(theta)
+    txs, tys = np.meshgrid(np.arange(720, dtype=np.float64), np.arange(360, dtype=np.float64))
+    t_truth = smooth(sphere_directions(txs + 0.5, tys + 0.5, 720, 360)) * 255
+    lon = (txs + 0.5) / 720 * 360 - 180
+    clear = np.abs(np.abs(lon) - 90) >= 4
+    theta_scores = []
+    for turns in (['--dual-layout', 'theta-s'], ['--dual-turns', '-90,90']):
+        r = subprocess.run([DEFISH, 'correct', '--dual', theta, '-o', os.path.join(d, 'theta-sphere.png'), '--fov', '180',
+                            '--circles', '250,250,240:750,250,240', '--size', '720x360', *turns], check=True, capture_output=True)
+        got = np.asarray(Image.open(os.path.join(d, 'theta-sphere.png')).convert('RGB')).astype(np.float64)
+        theta_scores.append(psnr(got, t_truth, clear))
+    print('a Theta-S-layout frame: --dual-layout theta-s %.1f dB against the scene, the opposite turns %.1f dB' % tuple(theta_scores))
     # The back lens darker: as synth's expose scales the right half's samples.
     factors = np.array([0.8, 0.85, 0.9])
     dark = pair.astype(np.float64)
