@@ -10,6 +10,7 @@ use crate::model::{rotation, Ideal, Lens, Projection, View};
 
 /// The lens as the user gave it.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // one a job, not worth a box
 pub enum LensChoice {
     /// `--lens`, `--fov` (degrees) and the circle (given or detected).
     Ideal {

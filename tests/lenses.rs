@@ -605,7 +605,7 @@ fn cubemaps_agree_with_ffmpeg_v360() {
             let dir = m.view.direction(DVec2::new(f64::from(c) + 0.5, f64::from(r) + 0.5)).unwrap();
             let theta = dir.truncate().length().atan2(dir.z).to_degrees();
             let inside = theta < 93.0;
-            if theta < 93.0 || theta > 97.0 {
+            if !(93.0..=97.0).contains(&theta) {
                 counted += 1;
                 lit_differs += usize::from((pa.0.iter().map(|&v| u32::from(v)).sum::<u32>() > 0) != (pb.0.iter().map(|&v| u32::from(v)).sum::<u32>() > 0));
             }

@@ -313,7 +313,7 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
     {
         let mut c = defish::interrupt::critical();
         let path = temp.path().to_owned();
-        temp.persist(&output).map_err(|e| anyhow::anyhow!("cannot write {}: {}", output.display(), e.error))?;
+        temp.persist(output).map_err(|e| anyhow::anyhow!("cannot write {}: {}", output.display(), e.error))?;
         c.forget(&path);
     }
     log.say(|| format!("wrote {}: {} frames {}x{} -> {}x{} in {:.2} s ({:.1} frames/s)", output.display(), report.frames, report.in_size.0, report.in_size.1, report.out_size.0, report.out_size.1, report.seconds, report.frames as f64 / report.seconds.max(1e-9)));

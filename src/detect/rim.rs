@@ -441,7 +441,7 @@ pub(super) fn vote(rays: &Rays, reach: f64, encloses: &dyn Fn(&Circle) -> bool) 
     // the evidence does not decide between them.
     let rival = peaks
         .iter()
-        .filter(|(_, c)| !concentric(c, &circle) && !inside(c, &circle) && !(inside(&circle, c) && c.radius < 1.15 * circle.radius))
+        .filter(|(_, c)| !(concentric(c, &circle) || inside(c, &circle) || (inside(&circle, c) && c.radius < 1.15 * circle.radius)))
         .map(|(v, _)| *v)
         .fold(0f32, f32::max);
     let clear = ((1.0 - f64::from(rival / chosen_vote)) / 0.3).clamp(0.0, 1.0);
