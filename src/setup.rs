@@ -465,7 +465,7 @@ pub fn dual_mapping(
     }
     let split = width / 2;
     let blend = blend_width(dual.blend_deg, front_lens.fov().min(back_lens.fov()))?;
-    let spans = matches!(view.projection, Projection::Latlong | Projection::Cylindrical);
+    let spans = view.projection.unit().spans_longitude();
     let view = ViewChoice { hfov_deg: view.hfov_deg.or(spans.then_some(360.0)), ..*view };
     let mut view = view.view(&front_lens, width, height)?;
     let [yaw, pitch, roll] = dual.back_rotation_deg.map(f64::to_radians);

@@ -22,12 +22,8 @@ impl Unit for Latlong {
         Some(("(0, 180]", |v| v > 0.0 && v <= PI))
     }
 
-    fn default_hfov(&self, alpha: f64) -> f64 {
-        alpha.min(2.0 * PI)
-    }
-
-    fn default_size(&self, r: f64, _alpha: f64, hfov: f64, vfov: Option<f64>) -> (u32, u32) {
-        super::span_size(r, hfov, vfov)
+    fn spans_longitude(&self) -> bool {
+        true
     }
 
     fn direction(&self, view: &View, p: DVec2) -> Option<DVec3> {

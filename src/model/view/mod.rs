@@ -131,21 +131,37 @@ pub(crate) trait Unit: Sync {
     fn vfov(&self) -> Option<Range> {
         None
     }
+    /// Whether its width spans longitude (latlong, cylindrical): its default span is the
+    /// lens's field of view, and a dual pair's the whole 360°.
+    fn spans_longitude(&self) -> bool {
+        false
+    }
     /// The span without `--hfov`, for a lens of field of view `alpha`: a cubemap's the sphere,
-    /// else 180°.
-    fn default_hfov(&self, _alpha: f64) -> f64 {
-        if self.cube_faces().is_some() { 2.0 * PI } else { PI }
+    /// a span of longitude the lens's field (up to 360°), else 180°.
+    fn default_hfov(&self, alpha: f64) -> f64 {
+        match (self.cube_faces(), self.spans_longitude()) {
+            (Some(_), _) => 2.0 * PI,
+            (None, true) => alpha.min(2.0 * PI),
+            (None, false) => PI,
+        }
     }
     /// The size without `--size`, for a lens whose image circle is `r` px for a field of view
-    /// `alpha`: a cubemap's faces of 90° at the lens's own scale at its centre; else a square of
-    /// the circle's diameter.
-    fn default_size(&self, r: f64, alpha: f64, _hfov: f64, _vfov: Option<f64>) -> (u32, u32) {
-        match self.cube_faces() {
-            Some((cols, rows)) => {
+    /// `alpha`: a cubemap's faces of 90° at the lens's own scale at its centre; a span of
+    /// longitude `H = 2 r vfov / 180°` (the circle's diameter at 180°) and `W = H hfov / vfov`;
+    /// else a square of the circle's diameter.
+    fn default_size(&self, r: f64, alpha: f64, hfov: f64, vfov: Option<f64>) -> (u32, u32) {
+        match (self.cube_faces(), self.spans_longitude()) {
+            (Some((cols, rows)), _) => {
                 let face = (r * (PI / 2.0) / (alpha / 2.0)).round().max(1.0) as u32;
                 (cols * face, rows * face)
             }
-            None => {
+            (None, true) => {
+                let v = vfov.unwrap_or(PI);
+                let h = (2.0 * r * v / PI).round().max(1.0);
+                let w = (h * hfov / v).round().max(1.0);
+                (w as u32, h as u32)
+            }
+            (None, false) => {
                 let s = (2.0 * r).round().max(1.0) as u32;
                 (s, s)
             }
@@ -166,15 +182,6 @@ pub(crate) trait Unit: Sync {
 
 /// A field of view's range in words, and its test (radians).
 pub(crate) type Range = (&'static str, fn(f64) -> bool);
-
-/// A latlong's or a cylindrical view's default size: `H = 2 r vfov / 180°` (the circle's
-/// diameter at 180°), `W = H hfov / vfov`.
-fn span_size(r: f64, hfov: f64, vfov: Option<f64>) -> (u32, u32) {
-    let v = vfov.unwrap_or(PI);
-    let h = (2.0 * r * v / PI).round().max(1.0);
-    let w = (h * hfov / v).round().max(1.0);
-    (w as u32, h as u32)
-}
 
 /// The direction at angle `t(ρ)` from the view's axis towards output position `p`, `ρ` its
 /// distance from the view's centre (the radial projections).
