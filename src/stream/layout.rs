@@ -27,8 +27,9 @@ pub(super) enum Layout {
     Nv12,
     /// p010le: nv12 of 16-bit samples holding their 10 bits at the top.
     P010,
-    /// 8-bit 4:4:4 (and alpha) packed into one plane of words (CPU adapters).
-    Words,
+    /// 8-bit 4:4:4 (and alpha, where there is one) packed into one plane of words (CPU
+    /// adapters).
+    Words { alpha: bool },
     /// Interlaced frames: each plane's two fields a plane of their own.
     Fields,
 }
@@ -40,7 +41,7 @@ impl Layout {
             Kind::Raw(RawFormat::Rgb24) if specs[0].format == PlaneFormat::Rgba8 => Layout::Rgb24AsRgba,
             Kind::Raw(f @ (RawFormat::Gray16le | RawFormat::Rgb48le)) => Layout::Wide(f.bytes_per_pixel() / 2),
             Kind::Raw(_) => Layout::RawRows,
-            Kind::Yuv { packed: true, .. } => Layout::Words,
+            Kind::Yuv { packed: true, chroma, .. } => Layout::Words { alpha: chroma.alpha },
             Kind::Yuv { nv12: true, chroma, .. } if chroma.bits > 8 => Layout::P010,
             Kind::Yuv { nv12: true, .. } => Layout::Nv12,
             Kind::Yuv { fields: true, .. } => Layout::Fields,
@@ -252,8 +253,6 @@ pub(super) struct Upload {
     pub(super) layout: Layout,
     /// The plan's planes.
     pub(super) specs: Vec<PlaneSpec>,
-    /// Whether 4:4:4 words carry alpha.
-    pub(super) alpha: bool,
     /// The chunk of input rows being read.
     pub(super) chunk: Vec<u8>,
     /// The chunk's rows converted.
@@ -297,7 +296,7 @@ impl Upload {
                     self.raw_rows(fill, i * per, rows);
                 }
             }
-            Layout::Words => up_words(fill, &self.specs, self.alpha, &mut self.converted, frame),
+            Layout::Words { alpha } => up_words(fill, &self.specs, alpha, &mut self.converted, frame),
             Layout::P010 => up_p010(fill, &self.specs, &mut self.converted, frame),
             Layout::Nv12 => up_nv12(fill, &self.specs, &mut self.converted, frame),
             Layout::Fields => up_fields(fill, &self.specs, frame),
@@ -356,7 +355,7 @@ impl Output {
                 Ok(())
             }
             Layout::RawRows => remapper.finish(plan, done, &mut [out]),
-            Layout::Words => down_words(remapper, plan, done, &mut self.rgba, out),
+            Layout::Words { .. } => down_words(remapper, plan, done, &mut self.rgba, out),
             Layout::P010 => down_p010(remapper, plan, done, &self.specs, &mut self.rgba, out),
             Layout::Nv12 => down_nv12(remapper, plan, done, &self.specs, &mut self.rgba, out),
             Layout::Fields => down_fields(remapper, plan, done, &self.specs, &mut self.rgba, out),

@@ -587,7 +587,7 @@ fn plans(remapper: &Remapper, shape: &Shape, mapping: &Mapping, opts: &Options) 
         specs: specs.clone(),
         direct,
         frame: vec![0; if direct { 0 } else { shape.out_len(mapping) }],
-        rgba: vec![0; if layout.through_rgba() || (layout == Layout::Words && !plan.maps_output()) { specs[0].output_len() } else { 0 }],
+        rgba: vec![0; if layout.through_rgba() || (matches!(layout, Layout::Words { .. }) && !plan.maps_output()) { specs[0].output_len() } else { 0 }],
     };
     // Two plans (the cached and buffer routes, frames up to 256 MiB out): frame N is on the GPU
     // while one thread fills frame N + 1 and the other writes frame N - 1. The texture route
@@ -601,8 +601,7 @@ fn plans(remapper: &Remapper, shape: &Shape, mapping: &Mapping, opts: &Options) 
     if depth == 2 {
         plans.push(remapper.twin(&plans[0])?);
     }
-    let alpha = matches!(shape.kind, Kind::Yuv { chroma, .. } if chroma.alpha);
-    let up = Upload { layout, specs, alpha, chunk: Vec::new(), converted: Vec::new() };
+    let up = Upload { layout, specs, chunk: Vec::new(), converted: Vec::new() };
     Ok((Arc::new(plans), up, output))
 }
 
