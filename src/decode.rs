@@ -271,35 +271,66 @@ fn jpeg_icc(b: &[u8]) -> Option<Vec<u8>> {
 /// turned upright on decoding, and an invalid value (0, 9, 255: the decoder applies none) must
 /// not reach the output either, where a viewer would guess at it.
 fn reset_orientation(chunk: &mut [u8]) {
-    let big = match chunk.get(..4) {
-        Some([0x49, 0x49, 42, 0]) => false,
-        Some([0x4D, 0x4D, 0, 42]) => true,
+    let Some(t) = Tiff::new(chunk) else { return };
+    let big = t.big;
+    let Some(at) = t.entries().find(|&e| t.u16(e) == Some(0x0112) && t.u32(e + 4) == Some(1)) else { return };
+    // The value sits in the entry's last four bytes, at their start, in the type's width.
+    let one: Vec<u8> = match t.u16(at + 2) {
+        Some(1 | 6) => vec![1],
+        Some(3 | 8) => if big { 1u16.to_be_bytes().to_vec() } else { 1u16.to_le_bytes().to_vec() },
+        Some(4 | 9) => if big { 1u32.to_be_bytes().to_vec() } else { 1u32.to_le_bytes().to_vec() },
         _ => return,
     };
-    let u16_at = |c: &[u8], at: usize| c.get(at..at + 2).map(|b| if big { u16::from_be_bytes([b[0], b[1]]) } else { u16::from_le_bytes([b[0], b[1]]) });
-    let u32_at = |c: &[u8], at: usize| c.get(at..at + 4).map(|b| {
-        let b = [b[0], b[1], b[2], b[3]];
-        if big { u32::from_be_bytes(b) } else { u32::from_le_bytes(b) }
-    });
-    let Some(ifd) = u32_at(chunk, 4).map(|o| o as usize) else { return };
-    let Some(entries) = u16_at(chunk, ifd) else { return };
-    for i in 0..usize::from(entries) {
-        let at = ifd + 2 + 12 * i;
-        let (Some(tag), Some(kind), Some(count)) = (u16_at(chunk, at), u16_at(chunk, at + 2), u32_at(chunk, at + 4)) else { return };
-        if tag != 0x0112 || count != 1 {
-            continue;
-        }
-        // The value sits in the entry's last four bytes, at their start, in the type's width.
-        let one: Vec<u8> = match kind {
-            1 | 6 => vec![1],
-            3 | 8 => if big { 1u16.to_be_bytes().to_vec() } else { 1u16.to_le_bytes().to_vec() },
-            4 | 9 => if big { 1u32.to_be_bytes().to_vec() } else { 1u32.to_le_bytes().to_vec() },
-            _ => return,
+    if let Some(v) = chunk.get_mut(at + 8..at + 8 + one.len()) {
+        v.copy_from_slice(&one);
+    }
+}
+
+/// A TIFF structure (a TIFF file, or an EXIF block) read in its byte order: its header checked,
+/// the entries of its first directory.
+#[derive(Clone, Copy)]
+struct Tiff<'a> {
+    b: &'a [u8],
+    /// Big-endian (`MM`).
+    big: bool,
+}
+
+impl<'a> Tiff<'a> {
+    fn new(b: &'a [u8]) -> Option<Self> {
+        let big = match b.get(..4)? {
+            [0x49, 0x49, 42, 0] => false,
+            [0x4D, 0x4D, 0, 42] => true,
+            _ => return None,
         };
-        if let Some(v) = chunk.get_mut(at + 8..at + 8 + one.len()) {
-            v.copy_from_slice(&one);
-        }
-        return;
+        Some(Self { b, big })
+    }
+
+    fn u16(&self, at: usize) -> Option<u16> {
+        let v = self.b.get(at..at + 2)?;
+        Some(if self.big { u16::from_be_bytes([v[0], v[1]]) } else { u16::from_le_bytes([v[0], v[1]]) })
+    }
+
+    fn u32(&self, at: usize) -> Option<u32> {
+        let v = self.b.get(at..at + 4)?;
+        let v = [v[0], v[1], v[2], v[3]];
+        Some(if self.big { u32::from_be_bytes(v) } else { u32::from_le_bytes(v) })
+    }
+
+    /// The first directory's offset and its number of entries.
+    fn ifd(&self) -> Option<(usize, usize)> {
+        let ifd = self.u32(4)? as usize;
+        Some((ifd, usize::from(self.u16(ifd)?)))
+    }
+
+    /// Where each entry of the first directory starts (none where the directory is unreadable).
+    fn entries(&self) -> impl Iterator<Item = usize> {
+        let (ifd, n) = self.ifd().unwrap_or((0, 0));
+        (0..n).map(move |k| ifd + 2 + 12 * k)
+    }
+
+    /// Where the first directory's entry of `tag` starts.
+    fn entry(&self, tag: u16) -> Option<usize> {
+        self.entries().find(|&e| self.u16(e) == Some(tag))
     }
 }
 
@@ -338,27 +369,12 @@ fn decode_error(name: &str, bytes: &[u8], source: image::ImageError) -> Error {
 /// A TIFF's first IFD entry of `tag`: its type, its count and its value field (the value
 /// itself where it fits in four bytes, else the offset of the values), in the file's byte order.
 fn tiff_entry(b: &[u8], tag: u16) -> Option<(u16, u32, u32, bool)> {
-    let big = match b.get(..4)? {
-        [0x49, 0x49, 42, 0] => false,
-        [0x4D, 0x4D, 0, 42] => true,
-        _ => return None,
-    };
-    let u16_at = |at: usize| b.get(at..at + 2).map(|v| if big { u16::from_be_bytes([v[0], v[1]]) } else { u16::from_le_bytes([v[0], v[1]]) });
-    let u32_at = |at: usize| b.get(at..at + 4).map(|v| {
-        let v = [v[0], v[1], v[2], v[3]];
-        if big { u32::from_be_bytes(v) } else { u32::from_le_bytes(v) }
-    });
-    let ifd = u32_at(4)? as usize;
-    (0..usize::from(u16_at(ifd)?)).find_map(|i| {
-        let at = ifd + 2 + 12 * i;
-        if u16_at(at)? != tag {
-            return None;
-        }
-        let kind = u16_at(at + 2)?;
-        // A SHORT value sits in the field's first two bytes.
-        let value = if kind == 3 { u32::from(u16_at(at + 8)?) } else { u32_at(at + 8)? };
-        Some((kind, u32_at(at + 4)?, value, big))
-    })
+    let t = Tiff::new(b)?;
+    let at = t.entry(tag)?;
+    let kind = t.u16(at + 2)?;
+    // A SHORT value sits in the field's first two bytes.
+    let value = if kind == 3 { u32::from(t.u16(at + 8)?) } else { t.u32(at + 8)? };
+    Some((kind, t.u32(at + 4)?, value, t.big))
 }
 
 /// The PhotometricInterpretation (tag 262) of a TIFF's first image, where it is given.
@@ -399,7 +415,7 @@ fn cut_short(b: &[u8]) -> bool {
     match b.get(..4) {
         Some([0x89, b'P', b'N', b'G']) => !png_whole(b),
         Some([0xFF, 0xD8, ..]) => jpeg_scan_bytes(b).is_none(),
-        Some([0x49, 0x49, 42, 0] | [0x4D, 0x4D, 0, 42]) => !tiff_whole(b),
+        _ if Tiff::new(b).is_some() => !tiff_whole(b),
         _ => false,
     }
 }
@@ -421,30 +437,24 @@ fn png_whole(b: &[u8]) -> bool {
 
 /// Whether a TIFF's first directory and every strip or tile it points to lie inside the file.
 fn tiff_whole(b: &[u8]) -> bool {
-    let big = b[0] == 0x4D;
-    let u16_at = |at: usize| b.get(at..at + 2).map(|v| if big { u16::from_be_bytes([v[0], v[1]]) } else { u16::from_le_bytes([v[0], v[1]]) });
-    let u32_at = |at: usize| b.get(at..at + 4).map(|v| {
-        let v = [v[0], v[1], v[2], v[3]];
-        if big { u32::from_be_bytes(v) } else { u32::from_le_bytes(v) }
-    });
-    let Some(ifd) = u32_at(4).map(|o| o as usize) else { return false };
-    let Some(entries) = u16_at(ifd) else { return false };
+    let Some(t) = Tiff::new(b) else { return false };
+    let Some((ifd, entries)) = t.ifd() else { return false };
     // The entries and the next directory's offset.
-    if ifd + 2 + 12 * usize::from(entries) + 4 > b.len() {
+    if ifd + 2 + 12 * entries + 4 > b.len() {
         return false;
     }
     // A tag's values, SHORT or LONG (`Some(None)` for other types), in the entry's value
     // field where they fit in its four bytes, else at the offset it holds.
     let values = |tag: u16| -> Option<Option<Vec<u64>>> {
-        let entry = (0..usize::from(entries)).map(|k| ifd + 2 + 12 * k).find(|&e| u16_at(e) == Some(tag))?;
-        let width = match u16_at(entry + 2)? {
+        let entry = t.entry(tag)?;
+        let width = match t.u16(entry + 2)? {
             3 => 2,
             4 => 4,
             _ => return Some(None),
         };
-        let count = u32_at(entry + 4)? as usize;
-        let at = if count.saturating_mul(width) <= 4 { entry + 8 } else { u32_at(entry + 8)? as usize };
-        let read = |k: usize| if width == 2 { u16_at(at + 2 * k).map(u64::from) } else { u32_at(at + 4 * k).map(u64::from) };
+        let count = t.u32(entry + 4)? as usize;
+        let at = if count.saturating_mul(width) <= 4 { entry + 8 } else { t.u32(entry + 8)? as usize };
+        let read = |k: usize| if width == 2 { t.u16(at + 2 * k).map(u64::from) } else { t.u32(at + 4 * k).map(u64::from) };
         // Values that lie past the end: the file is cut short.
         Some(Some((0..count).map(read).collect::<Option<Vec<u64>>>().unwrap_or_else(|| vec![u64::MAX])))
     };

@@ -30,7 +30,7 @@ impl Variant {
             interp: sampling.interp,
             antialias: sampling.antialias,
             lens: uniforms::lens_code(&mapping.lens),
-            projection: uniforms::projection_code(mapping.view.projection),
+            projection: mapping.view.projection.code(),
             dual: mapping.dual.is_some(),
             gain: mapping.dual.as_ref().is_some_and(|b| b.gains.is_some()),
         }

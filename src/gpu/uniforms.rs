@@ -8,7 +8,7 @@ use glam::{UVec4, Vec4};
 
 use super::{codes, PlaneSpec};
 use crate::model::Mapping;
-use crate::model::{Ideal, Lens, Projection};
+use crate::model::{Ideal, Lens};
 
 /// The most OCamCalib `invpol` terms the uniform block holds.
 pub use crate::model::lens::MAX_INVPOL;
@@ -23,12 +23,6 @@ pub fn lens_code(lens: &Lens) -> u32 {
         Lens::Ideal { kind: Ideal::Orthographic, .. } => const { codes::code(&codes::LENS, "LENS_ORTHOGRAPHIC") },
         Lens::Calibrated { model, .. } => model.code(),
     }
-}
-
-/// The shader's code of an output projection (the `PROJECTION` pipeline constant; the table
-/// is [`codes::PROJECTION`]): its unit's.
-pub fn projection_code(p: Projection) -> u32 {
-    p.code()
 }
 
 /// The GPU copy of a [`Mapping`] for one plane, as the shader reads it.
