@@ -34,15 +34,20 @@ pub struct Calibration {
 /// `cam0`).
 pub fn load(path: &Path, camera: Option<&str>) -> Result<Calibration, Error> {
     let text = crate::read_text(path).map_err(|source| Error::CalibrationIo { path: path.to_owned(), source })?;
-    parse(&text, camera).map_err(|what| Error::Calibration { path: path.to_owned(), what }).map(|(format, model, size)| {
-        Calibration { path: path.to_owned(), format, model, size, others: Vec::new() }
-    })
+    parse(&text, camera, path)
+}
+
+/// Parses a calibration file's text (`path` is the file it came from, which the calibration
+/// and any error name): its format, model and calibrated size.
+pub fn parse(text: &str, camera: Option<&str>, path: &Path) -> Result<Calibration, Error> {
+    let (format, model, size) = read(text, camera).map_err(|what| Error::Calibration { path: path.to_owned(), what })?;
+    Ok(Calibration { path: path.to_owned(), format, model, size, others: Vec::new() })
 }
 
 type Parsed = (&'static str, Model, Option<(u32, u32)>);
 
-/// Parses a calibration file's text: the format's name, the model and the calibrated size.
-pub fn parse(text: &str, camera: Option<&str>) -> Result<Parsed, String> {
+/// The format's name, the model and the calibrated size, or what is wrong, naming the field.
+fn read(text: &str, camera: Option<&str>) -> Result<Parsed, String> {
     let head = text.trim_start();
     let parsed = if head.starts_with("<?xml") || head.starts_with("<opencv_storage") {
         opencv_xml(text)?
@@ -61,7 +66,7 @@ pub fn parse(text: &str, camera: Option<&str>) -> Result<Parsed, String> {
 
 /// The checks every calibration's model passes: finite numbers that fit in f32, the model's
 /// own constraints, and a radial function that images some field of view.
-pub fn check_model(m: &Model) -> Result<(), String> {
+pub(crate) fn check_model(m: &Model) -> Result<(), String> {
     check_finite(m)?;
     check_degenerate("", m)
 }
@@ -570,7 +575,7 @@ mod tests {
 
     #[test]
     fn opencv_yaml_with_its_matrix_tag() {
-        let (format, m, size) = parse(OPENCV_YAML, None).unwrap();
+        let (format, m, size) = read(OPENCV_YAML, None).unwrap();
         assert_eq!(format, "OpenCV YAML");
         assert_eq!(size, Some((1000, 750)));
         let Model::KannalaBrandt(KannalaBrandt { fx, fy, skew, cx, cy, k }) = m else { panic!("{m:?}") };
@@ -581,34 +586,34 @@ mod tests {
     #[test]
     fn missing_fields_are_named() {
         let no_d = OPENCV_YAML.split("distortion_coefficients").next().unwrap();
-        assert!(parse(no_d, None).unwrap_err().contains("distortion_coefficients"));
+        assert!(read(no_d, None).unwrap_err().contains("distortion_coefficients"));
         let short = OPENCV_YAML.replace("0., 0., 1. ]", "0., 0. ]");
-        assert!(parse(&short, None).unwrap_err().contains("camera_matrix"));
+        assert!(read(&short, None).unwrap_err().contains("camera_matrix"));
         let kalibr = "cam0:\n  camera_model: pinhole\n  distortion_model: equidistant\n  resolution: [512, 512]\n  intrinsics: [190.9, 190.9, 254.9, 256.8]\n";
-        assert!(parse(kalibr, None).unwrap_err().contains("cam0.distortion_coeffs"));
-        assert!(parse(kalibr, Some("cam3")).unwrap_err().contains("cam3"));
+        assert!(read(kalibr, None).unwrap_err().contains("cam0.distortion_coeffs"));
+        assert!(read(kalibr, Some("cam3")).unwrap_err().contains("cam3"));
         // An OpenCV file whose matrix is no matrix is not read as a camchain.
         let scalar = OPENCV_YAML.split("camera_matrix").next().unwrap().to_owned() + "camera_matrix: 5\n";
-        assert!(parse(&scalar, None).unwrap_err().contains("'camera_matrix' is not a list"), "{}", parse(&scalar, None).unwrap_err());
+        assert!(read(&scalar, None).unwrap_err().contains("'camera_matrix' is not a list"), "{}", read(&scalar, None).unwrap_err());
         let ocam = "#polynomial coefficients\n5 -206 0 0.002 0 0\n\n#polynomial inverse\n3 290 150 -11\n\n#center\n241 385\n";
-        assert!(parse(ocam, None).unwrap_err().contains("affine"));
+        assert!(read(ocam, None).unwrap_err().contains("affine"));
         // Counts past any length are wrong counts (they overflowed in the arithmetic once).
         let huge_rows = OPENCV_YAML.replacen("rows: 3", "rows: 1e30", 1);
-        assert!(parse(&huge_rows, None).unwrap_err().contains("'camera_matrix' says 1000000000000000000000000000000x3"));
+        assert!(read(&huge_rows, None).unwrap_err().contains("'camera_matrix' says 1000000000000000000000000000000x3"));
         let huge_k1 = OPENCV_YAML.replacen("3.2700000000000000e-02", "1e308", 1);
-        assert!(parse(&huge_k1, None).unwrap_err().contains("32-bit floats"));
+        assert!(read(&huge_k1, None).unwrap_err().contains("32-bit floats"));
         let huge_count = ocam.replacen("5 -206", "18446744073709551615 -206", 1) + "\n#affine\n1 0 0\n\n#size\n480 640\n";
-        assert!(parse(&huge_count, None).unwrap_err().contains("ss (the direct polynomial)"));
+        assert!(read(&huge_count, None).unwrap_err().contains("ss (the direct polynomial)"));
     }
 
     #[test]
     fn kalibr_double_sphere() {
         let text = "cam0:\n  camera_model: ds\n  distortion_model: none\n  intrinsics: [-0.2, 0.59, 156.0, 155.9, 254.9, 256.9]\n  resolution: [512, 512]\ncam1:\n  camera_model: omni\n  distortion_model: radtan\n  intrinsics: [1, 2, 3, 4, 5]\n";
-        let (format, m, size) = parse(text, None).unwrap();
+        let (format, m, size) = read(text, None).unwrap();
         assert_eq!((format, size), ("kalibr camchain", Some((512, 512))));
         assert_eq!(m, Model::DoubleSphere(DoubleSphere { xi: -0.2, alpha: 0.59, fu: 156.0, fv: 155.9, pu: 254.9, pv: 256.9 }));
         // omni with radtan distortion on top is not read.
-        assert!(parse(text, Some("cam1")).unwrap_err().contains("omni"));
+        assert!(read(text, Some("cam1")).unwrap_err().contains("omni"));
     }
 
     /// kalibr's `eucm` (alpha, beta, fu, fv, pu, pv) and `omni` without distortion (the unified
@@ -617,19 +622,19 @@ mod tests {
     #[test]
     fn kalibr_unified_models() {
         let text = "cam0:\n  camera_model: eucm\n  distortion_model: none\n  intrinsics: [0.63, 1.04, 190.5, 190.4, 254.9, 256.9]\n  resolution: [512, 512]\ncam1:\n  camera_model: omni\n  distortion_model: none\n  intrinsics: [1.0, 400.0, 398.0, 255.3, 256.1]\n  resolution: [512, 512]\ncam2:\n  camera_model: eucm\n  distortion_model: none\n  intrinsics: [0.6, 1.0, 190.0]\n";
-        assert_eq!(parse(text, None).unwrap().1, Model::Eucm(Eucm { alpha: 0.63, beta: 1.04, fu: 190.5, fv: 190.4, pu: 254.9, pv: 256.9 }));
-        assert_eq!(parse(text, Some("cam1")).unwrap().1, Model::Eucm(Eucm { alpha: 0.5, beta: 1.0, fu: 200.0, fv: 199.0, pu: 255.3, pv: 256.1 }));
-        assert!(parse(text, Some("cam2")).unwrap_err().contains("[alpha, beta, fu, fv, pu, pv]"));
+        assert_eq!(read(text, None).unwrap().1, Model::Eucm(Eucm { alpha: 0.63, beta: 1.04, fu: 190.5, fv: 190.4, pu: 254.9, pv: 256.9 }));
+        assert_eq!(read(text, Some("cam1")).unwrap().1, Model::Eucm(Eucm { alpha: 0.5, beta: 1.0, fu: 200.0, fv: 199.0, pu: 255.3, pv: 256.1 }));
+        assert!(read(text, Some("cam2")).unwrap_err().contains("[alpha, beta, fu, fv, pu, pv]"));
     }
 
     #[test]
     fn xml_character_references_and_entities() {
         let xml = |k: &str| format!("<?xml version=\"1.0\"?>\n<opencv_storage>\n<camera_matrix type_id=\"opencv-matrix\"><rows>3</rows><cols>3</cols><dt>d</dt>\n<data>{k} 0. 497.78 0. 439.6 374.3 0. 0. 1.</data></camera_matrix>\n<distortion_coefficients type_id=\"opencv-matrix\"><rows>4</rows><cols>1</cols><dt>d</dt>\n<data>0.0327 0.0512 -0.0436 0.0124</data></distortion_coefficients>\n</opencv_storage>\n");
-        let plain = parse(&xml("441.2"), None).unwrap();
-        assert_eq!(parse(&xml("&#52;41.2"), None).unwrap(), plain);
-        assert_eq!(parse(&xml("&#x34;41.2"), None).unwrap(), plain);
+        let plain = read(&xml("441.2"), None).unwrap();
+        assert_eq!(read(&xml("&#52;41.2"), None).unwrap(), plain);
+        assert_eq!(read(&xml("&#x34;41.2"), None).unwrap(), plain);
         let doctype = xml("&lol;441.2").replace("<opencv_storage>", "<!DOCTYPE d [<!ENTITY lol \"1\">]>\n<opencv_storage>");
-        let e = parse(&doctype, None).unwrap_err();
+        let e = read(&doctype, None).unwrap_err();
         assert!(e.contains("'&lol;'") && e.contains("camera_matrix"), "{e}");
     }
 
@@ -637,19 +642,19 @@ mod tests {
     fn yaml_aliases_cannot_take_all_memory() {
         // A camchain whose second camera takes the first's numbers by an alias is read.
         let shared = "cam0:\n  camera_model: ds\n  distortion_model: none\n  intrinsics: &i [-0.2, 0.59, 156.0, 155.9, 254.9, 256.9]\n  resolution: [512, 512]\ncam1:\n  camera_model: ds\n  distortion_model: none\n  intrinsics: *i\n  resolution: [512, 512]\n";
-        assert_eq!(parse(shared, Some("cam1")).unwrap().1, parse(shared, Some("cam0")).unwrap().1);
+        assert_eq!(read(shared, Some("cam1")).unwrap().1, read(shared, Some("cam0")).unwrap().1);
         // Six levels of nine aliases each expand to 9^6 values (nine levels, to tens of GiB).
         let mut bomb = String::from("a0: &a0 [1, 1, 1, 1, 1, 1, 1, 1, 1]\n");
         for i in 1..6 {
             bomb += &format!("a{i}: &a{i} [{}]\n", vec![format!("*a{}", i - 1); 9].join(", "));
         }
-        let e = parse(&(bomb + shared), None).unwrap_err();
+        let e = read(&(bomb + shared), None).unwrap_err();
         assert!(e.contains("aliases are expanded"), "{e}");
     }
 
     #[test]
     fn scaled_and_other_aspect_ratios() {
-        let c = Calibration { path: "c.yaml".into(), format: "OpenCV YAML", model: parse(OPENCV_YAML, None).unwrap().1, size: Some((1000, 750)), others: Vec::new() };
+        let c = Calibration { path: "c.yaml".into(), format: "OpenCV YAML", model: read(OPENCV_YAML, None).unwrap().1, size: Some((1000, 750)), others: Vec::new() };
         let Model::KannalaBrandt(KannalaBrandt { fx, cx, .. }) = c.for_picture(500, 375).unwrap() else { panic!() };
         assert!((fx - 441.2 / 2.0).abs() < 1e-9);
         assert!((cx - ((497.78 + 0.5) / 2.0 - 0.5)).abs() < 1e-9);
@@ -673,7 +678,7 @@ mod tests {
         let invpol = [282.743339, 180.0, 0.5, -0.25];
         let list = |v: &[f64]| v.iter().map(f64::to_string).collect::<Vec<_>>().join(" ");
         let txt = format!("#polynomial coefficients for the DIRECT mapping function\n\n5 {}\n\n#polynomial coefficients for the inverse mapping function\n\n4 {}\n\n#center: \"row\" and \"column\"\n\n240.5 380.25\n\n#affine parameters \"c\", \"d\", \"e\"\n\n0.999105 -0.0375 0.0412\n\n#image size: \"height\" and \"width\"\n\n480 748\n", list(&ss), list(&invpol));
-        let (_, want, size) = parse(&txt, None).unwrap();
+        let (_, want, size) = read(&txt, None).unwrap();
         let yaml = |ss: &[f64], invpol: &[f64]| {
             let (ss, invpol) = (list(ss).replace(' ', ", "), list(invpol).replace(' ', ", "));
             let inner = format!("image:\n  width: 748\n  height: 480\nparameter:\n  c: 0.999105\n  d: -0.0375\n  e: 0.0412\n  cx: 380.25\n  cy: 240.5\n  coefficients:\n    projection: [{invpol}]\n    unprojection: [{ss}]\n");
@@ -684,14 +689,14 @@ mod tests {
         let plus_z_invpol: Vec<f64> = invpol.iter().enumerate().map(|(i, a)| if i % 2 == 1 { -a } else { *a }).collect();
         let texts: Vec<String> = [yaml(&ss, &invpol), yaml(&plus_z_ss, &plus_z_invpol)].concat();
         for text in &texts {
-            let (format, m, s) = parse(text, None).unwrap();
+            let (format, m, s) = read(text, None).unwrap();
             assert_eq!((format, s), ("OCamCalib YAML", size));
             assert_eq!(m, want, "{text}");
         }
-        assert!(parse(&texts[0].replace("  cx: 380.25\n", ""), None).unwrap_err().contains("parameter.cx"));
+        assert!(read(&texts[0].replace("  cx: 380.25\n", ""), None).unwrap_err().contains("parameter.cx"));
         let no_projection: String = texts[0].lines().filter(|l| !l.contains("projection: [282")).map(|l| format!("{l}\n")).collect();
-        assert!(parse(&no_projection, None).unwrap_err().contains("parameter.coefficients.projection"), "{no_projection}");
-        assert!(parse(&texts[1].replace("0.999105, ", ""), None).unwrap_err().contains("parameter.affine"));
+        assert!(read(&no_projection, None).unwrap_err().contains("parameter.coefficients.projection"), "{no_projection}");
+        assert!(read(&texts[1].replace("0.999105, ", ""), None).unwrap_err().contains("parameter.affine"));
     }
 
     /// The real files of `../shared/fixtures/real/`, where present (checked by what must hold
@@ -710,7 +715,7 @@ mod tests {
         let Model::KannalaBrandt(KannalaBrandt { fx, fy, skew, cx, cy, k }) = xml.model.clone() else { panic!("{:?}", xml.model) };
         assert!(fx > 300.0 && fy > 300.0 && skew == 0.0 && (cx - 500.0).abs() < 50.0 && (cy - 375.0).abs() < 50.0, "{:?}", xml.model);
         let yaml = format!("%YAML:1.0\n---\nimage_width: 1000\nimage_height: 750\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {fx:e}, 0., {cx:e}, 0., {fy:e}, {cy:e}, 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 4\n   cols: 1\n   dt: d\n   data: [ {:e}, {:e}, {:e}, {:e} ]\n", k[0], k[1], k[2], k[3]);
-        assert_eq!(parse(&yaml, None).unwrap().1, xml.model, "the XML and the YAML written from it agree");
+        assert_eq!(read(&yaml, None).unwrap().1, xml.model, "the XML and the YAML written from it agree");
         // TUM VI's camchain: two pinhole-equidistant cameras of 512 x 512, centres near the middle.
         let kb = load(&dir.join("kb_tumvi_camchain-imucam-imucalib.yaml"), None).unwrap();
         let cam1 = load(&dir.join("kb_tumvi_camchain-imucam-imucalib.yaml"), Some("cam1")).unwrap();

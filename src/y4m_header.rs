@@ -9,6 +9,13 @@
 
 use std::io::Read;
 
+use crate::Error;
+
+/// A header's mistake, named.
+fn header(what: impl Into<String>) -> Error {
+    Error::StreamHeader(what.into())
+}
+
 /// The longest header line read (and FRAME line).
 pub const MAX_LINE: usize = 1024;
 
@@ -43,55 +50,55 @@ impl Header {
 
 /// Reads the header line (up to and without its `\n`) one byte at a time, so that nothing of
 /// the first frame is consumed.
-pub fn read_line(r: &mut impl Read) -> Result<Vec<u8>, String> {
+pub fn read_line(r: &mut impl Read) -> Result<Vec<u8>, Error> {
     let mut line = Vec::new();
     let mut b = [0u8];
     loop {
         match r.read(&mut b) {
-            Ok(0) if line.is_empty() => return Err("the input is empty".into()),
-            Ok(0) => return Err("the input ends inside the header line".into()),
+            Ok(0) if line.is_empty() => return Err(header("the input is empty")),
+            Ok(0) => return Err(header("the input ends inside the header line")),
             Ok(_) if b[0] == b'\n' => return Ok(line),
             Ok(_) => line.push(b[0]),
             Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-            Err(e) => return Err(format!("cannot read the header: {e}")),
+            Err(e) => return Err(header(format!("cannot read the header: {e}"))),
         }
         if line.len() > MAX_LINE {
             let magic = line.starts_with(b"YUV4MPEG2");
-            return Err(if magic {
+            return Err(header(if magic {
                 format!("the header line is longer than {MAX_LINE} bytes")
             } else {
                 "the input does not start with 'YUV4MPEG2'".into()
-            });
+            }));
         }
     }
 }
 
 /// Checks a header line (without its `\n`).
-pub fn parse(line: &[u8]) -> Result<Header, String> {
+pub fn parse(line: &[u8]) -> Result<Header, Error> {
     let Some(rest) = line.strip_prefix(b"YUV4MPEG2") else {
-        return Err("the input does not start with 'YUV4MPEG2'".into());
+        return Err(header("the input does not start with 'YUV4MPEG2'"));
     };
     if line.last() == Some(&b'\r') {
-        return Err("the header line ends in CR LF; YUV4MPEG2 lines end in LF alone".into());
+        return Err(header("the header line ends in CR LF; YUV4MPEG2 lines end in LF alone"));
     }
     if !rest.is_empty() && rest[0] != b' ' {
-        return Err("'YUV4MPEG2' must be followed by a space and the fields".into());
+        return Err(header("'YUV4MPEG2' must be followed by a space and the fields"));
     }
     let (mut width, mut height, mut colour, mut interlace) = (None, None, None, '?');
     let mut seen = Vec::new();
     for field in rest.split(|&b| b == b' ').skip(1) {
         let text = String::from_utf8_lossy(field);
         let Some((&tag, value)) = field.split_first() else {
-            return Err("the header has two spaces in a row (an empty field)".into());
+            return Err(header("the header has two spaces in a row (an empty field)"));
         };
         let value = String::from_utf8_lossy(value);
         if tag != b'X' {
             if seen.contains(&tag) {
-                return Err(format!("header field {} appears twice", char::from(tag)));
+                return Err(header(format!("header field {} appears twice", char::from(tag))));
             }
             seen.push(tag);
         }
-        let bad = |what: &str| format!("header field {} has value '{value}': {what}", char::from(tag));
+        let bad = |what: &str| header(format!("header field {} has value '{value}': {what}", char::from(tag)));
         match tag {
             b'W' | b'H' => {
                 let v: u32 = value.parse().ok().filter(|&v| v > 0).ok_or_else(|| bad("not a positive number of pixels"))?;
@@ -121,11 +128,11 @@ pub fn parse(line: &[u8]) -> Result<Header, String> {
                 colour = Some(value.into_owned());
             }
             b'X' => {}
-            _ => return Err(format!("header field '{text}' is not a YUV4MPEG2 field (W H F I A C X)")),
+            _ => return Err(header(format!("header field '{text}' is not a YUV4MPEG2 field (W H F I A C X)"))),
         }
     }
-    let width = width.ok_or("the header has no W field (the frame width)")?;
-    let height = height.ok_or("the header has no H field (the frame height)")?;
+    let width = width.ok_or_else(|| header("the header has no W field (the frame width)"))?;
+    let height = height.ok_or_else(|| header("the header has no H field (the frame height)"))?;
     Ok(Header { width, height, colour: colour.unwrap_or_else(|| "420jpeg".into()), interlace })
 }
 
@@ -134,7 +141,7 @@ mod tests {
     use super::*;
 
     fn err(line: &str) -> String {
-        parse(line.as_bytes()).unwrap_err()
+        parse(line.as_bytes()).unwrap_err().to_string()
     }
 
     #[test]
@@ -179,8 +186,8 @@ mod tests {
         assert_eq!(read_line(&mut r).unwrap(), b"YUV4MPEG2 W4 H4");
         assert_eq!(r, b"FRAME\n");
         let long = format!("YUV4MPEG2 X{}", "a".repeat(2000));
-        assert!(read_line(&mut long.as_bytes()).unwrap_err().contains("longer"));
-        assert!(read_line(&mut &b""[..]).unwrap_err().contains("empty"));
-        assert!(read_line(&mut &b"YUV4MPEG2 W4"[..]).unwrap_err().contains("ends inside"));
+        assert!(read_line(&mut long.as_bytes()).unwrap_err().to_string().contains("longer"));
+        assert!(read_line(&mut &b""[..]).unwrap_err().to_string().contains("empty"));
+        assert!(read_line(&mut &b"YUV4MPEG2 W4"[..]).unwrap_err().to_string().contains("ends inside"));
     }
 }

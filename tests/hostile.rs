@@ -454,9 +454,9 @@ const CALIBRATIONS: [&str; 6] = [
 fn calibration_seeds_are_read() {
     let formats = ["OpenCV YAML", "OpenCV XML", "kalibr camchain", "kalibr camchain", "OCamCalib", "OCamCalib YAML"];
     for (text, format) in CALIBRATIONS.iter().zip(formats) {
-        let (f, model, size) = defish::calib::parse(text, None).unwrap();
-        assert_eq!((f, size), (format, Some((640, 480))));
-        let lens = LensChoice::Calibrated { calib: defish::calib::Calibration { path: "seed".into(), format: f, model, size, others: Vec::new() }, fov_deg: None };
+        let calib = defish::calib::parse(text, None, "seed".as_ref()).unwrap();
+        assert_eq!((calib.format, calib.size), (format, Some((640, 480))));
+        let lens = LensChoice::Calibrated { calib, fov_deg: None };
         let view = ViewChoice { projection: Projection::Latlong, hfov_deg: None, vfov_deg: None, yaw_pitch_roll: [0.0; 3], size: Some((24, 12)), fit: None };
         let m = defish::setup::mapping(&lens, &view, None, 640, 480).unwrap();
         let seen = (0..12).flat_map(|k| (0..24).map(move |c| (c, k))).filter(|&(c, k)| m.source_in(glam::DVec2::new(f64::from(c) + 0.5, f64::from(k) + 0.5), 640, 480).is_some()).count();
@@ -516,10 +516,10 @@ proptest! {
             let c = c % (text.len() + 1);
             text.truncate((0..=c).rev().find(|&i| text.is_char_boundary(i)).unwrap_or(0));
         }
-        match defish::calib::parse(&text, None) {
-            Err(e) => prop_assert!(!e.is_empty()),
-            Ok((format, model, size)) => {
-                let calib = defish::calib::Calibration { path: "fuzz".into(), format, model, size, others: Vec::new() };
+        match defish::calib::parse(&text, None, "fuzz".as_ref()) {
+            Err(e) => prop_assert!(matches!(e, defish::Error::Calibration { ref what, .. } if !what.is_empty()), "{e}"),
+            Ok(calib) => {
+                let format = calib.format;
                 let lens = LensChoice::Calibrated { calib, fov_deg: None };
                 let view = ViewChoice { projection: Projection::Latlong, hfov_deg: None, vfov_deg: None, yaw_pitch_roll: [0.0; 3], size: Some((24, 12)), fit: None };
                 if let Ok(m) = defish::setup::mapping(&lens, &view, None, 640, 480) {
@@ -571,7 +571,7 @@ proptest! {
         let line = format!("YUV4MPEG2 {}", fields.join(" "));
         match defish::y4m_header::parse(line.as_bytes()) {
             Ok(h) => prop_assert!(h.width > 0 && h.height > 0),
-            Err(e) => prop_assert!(!e.is_empty()),
+            Err(e) => prop_assert!(matches!(e, defish::Error::StreamHeader(ref what) if !what.is_empty()), "{e}"),
         }
         let mut input = format!("{line}\n").into_bytes();
         let _ = defish::y4m_header::read_line(&mut &input[..]);

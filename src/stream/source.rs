@@ -122,8 +122,8 @@ pub(super) fn open<R: Read>(input: Input, reader: R, max_side: u32) -> Result<(S
         Input::Y4m => {
             // The header is checked field by field; the frames follow it.
             let mut reader = reader;
-            let line = crate::y4m_header::read_line(&mut reader).map_err(Error::StreamHeader)?;
-            let head = crate::y4m_header::parse(&line).map_err(Error::StreamHeader)?;
+            let line = crate::y4m_header::read_line(&mut reader)?;
+            let head = crate::y4m_header::parse(&line)?;
             if head.width > max_side || head.height > max_side {
                 return Err(Error::StreamHeader(format!(
                     "frame size {}x{} is beyond this GPU adapter's {max_side} px a side",
