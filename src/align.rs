@@ -29,8 +29,14 @@ pub struct Alignment {
     /// Directions of the overlap used.
     pub samples: usize,
     /// How each lens's picture is turned in the frame, degrees (front, back): as given, or
-    /// the back turn [`estimate_turns`] found.
+    /// as [`estimate_turns`] found them.
     pub turns_deg: [f64; 2],
+    /// The quarter turn of the whole pair that [`estimate_turns`] took for the scene's up
+    /// (degrees, counter-clockwise; 0 where the frame's own up was kept, or turns were given).
+    pub up_deg: f64,
+    /// The scene's layers on which `up_deg` was decided (about the frame's axes before it),
+    /// where the turns were searched.
+    pub layers: Option<Layers>,
 }
 
 /// Why no alignment was made.
@@ -272,27 +278,156 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
         rms_after,
         samples: used.len(),
         turns_deg: back.turns.map(f64::to_degrees),
+        up_deg: 0.0,
+        layers: None,
     })
 }
 
 impl Alignment {
     /// What to tell a user whose pictures' turns were found (not given) and lie turned from
-    /// each other, as a Theta's raw frame's do: the relative turn is the overlap's to find,
-    /// but not which way is up.
+    /// each other, as a Theta's raw frame's do, or whose pair was taken as turned a quarter
+    /// in the frame: the relative turn is the overlap's to find, up the scene's layers'.
     pub fn turns_note(&self) -> Option<String> {
-        let [front, back] = self.turns_deg;
+        let [front, back] = self.turns_deg.map(|t| t.rem_euclid(360.0));
         let relative = (back - front).rem_euclid(360.0);
-        (relative.round() as i64 % 360 != 0).then(|| {
-            format!(
-                "--align found the back picture turned {relative:.0}° from the front one in the frame (--dual-turns {front:.0},{back:.0}); which way is up the overlap cannot tell: if the sphere comes out on its side or upside down, give the camera's layout (--dual-layout theta-s for a Ricoh Theta S's raw frames) or both turns (--dual-turns FRONT,BACK)"
-            )
-        })
+        let turned = relative.round() as i64 % 360 != 0;
+        let up = self.up_deg.round() as i64 % 360 != 0;
+        let fix = "if the sphere comes out on its side or upside down, give the camera's layout (--dual-layout theta-s for a Ricoh Theta S's raw frames) or both turns (--dual-turns FRONT,BACK)";
+        match (turned, up) {
+            (_, true) => Some(format!(
+                "--align took the pair as turned {:.0}° in the frame (--dual-turns {front:.0},{back:.0}): the scene's horizon lies across the frame's up, and its smoother side was taken for the sky; {fix}",
+                self.up_deg.rem_euclid(360.0)
+            )),
+            (true, false) => Some(format!(
+                "--align found the back picture turned {relative:.0}° from the front one in the frame (--dual-turns {front:.0},{back:.0}); which way is up the overlap cannot tell: {fix}"
+            )),
+            (false, false) => None,
+        }
+    }
+
+    /// This alignment with the whole pair turned by `q` (radians) in the frame: the front
+    /// picture's turn `+q`, the back's `-q` (the back lens's frame mirrors the front's), the
+    /// back lens's rotation seen from the turned front lens (`Rz(q) · R · Rz(-q)`).
+    fn turned_by(&self, q: f64) -> Self {
+        let [y, p, r] = self.yaw_pitch_roll_deg.map(f64::to_radians);
+        let turn = rotation(0.0, 0.0, q);
+        let user = turn * rotation(y, p, r) * turn.transpose();
+        let [f, b] = self.turns_deg;
+        let qd = q.to_degrees();
+        Self {
+            yaw_pitch_roll_deg: crate::model::angles(user).map(f64::to_degrees),
+            turns_deg: [(f + qd).rem_euclid(360.0), (b - qd).rem_euclid(360.0)],
+            up_deg: (self.up_deg + qd).rem_euclid(360.0),
+            ..*self
+        }
     }
 }
 
+/// How the scene on a dual pair's sphere lies about the two axes that can be its up: the
+/// frame's own (the front picture's up) and the one a quarter turn from it. Real scenes are
+/// layered by height (sky, horizon, ground; ceiling, walls, floor): the elevation about the
+/// true up explains more of the luma's variance, and more of its texture's (a smooth sky or
+/// ceiling, a detailed ground), than about a horizontal axis, and the end above is the smoother.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Layers {
+    /// The share of the luma's variance explained by 15° bands of elevation about the frame's
+    /// up (`[0]`) and about the axis a quarter turn counter-clockwise from it (`[1]`).
+    pub explained: [f64; 2],
+    /// The same of the texture's (the log of 1 + the luma's change over 0.5°).
+    pub textured: [f64; 2],
+    /// The mean luma difference between directions 0.5° apart (levels), within 50° of the
+    /// quarter-turned axis's two ends: `[its +end, its -end]`.
+    pub texture: [f64; 2],
+    /// Directions of the sphere sampled.
+    pub samples: usize,
+}
+
+/// The least share of the luma's variance the quarter-turned axis must explain, and how many
+/// times the frame's own axis's product of the two shares its own must be, before the pair is
+/// taken as turned a quarter in the frame.
+const LAYERED: f64 = 0.1;
+const LAYERED_RATIO: f64 = 5.0;
+
+impl Layers {
+    /// The quarter turn (radians, counter-clockwise) of the pair that brings the scene's up to
+    /// the output's: a quarter turn either way where the quarter-turned axis is the layered
+    /// one (its smoother end up), else none (the frame's own up is kept, upside down or not).
+    pub fn up_turn(&self) -> f64 {
+        let [own, quarter] = [0, 1].map(|i| self.explained[i] * self.textured[i]);
+        if self.explained[1] < LAYERED || quarter < LAYERED_RATIO * own {
+            return 0.0;
+        }
+        if self.texture[0] <= self.texture[1] { std::f64::consts::FRAC_PI_2 } else { -std::f64::consts::FRAC_PI_2 }
+    }
+}
+
+/// [`Layers`] of dual frame `img` through `mapping` (aligned): a near-uniform spiral of
+/// directions over the sphere, each sampled in the lens whose axis it is nearer.
+pub fn layers(img: &DynamicImage, mapping: &Mapping) -> Result<Layers, AlignError> {
+    let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
+    let (w, h) = (img.width(), img.height());
+    let gray = img.to_luma32f();
+    let (front_img, back_img) = (Luma::half(&gray, 0, back.split, &mapping.lens), Luma::half(&gray, back.split, w, &back.lens));
+    let (split, fw, fh) = (f64::from(back.split), f64::from(w), f64::from(h));
+    let inside = |p: &DVec2, x0: f64, x1: f64| p.x >= x0 + 1.0 && p.x <= x1 - 1.0 && p.y >= 1.0 && p.y <= fh - 1.0;
+    let luma = |d: DVec3| -> Option<f64> {
+        let front = || mapping.lens.project(d).filter(|p| inside(p, 0.0, split)).map(|p| front_img.at(p));
+        let behind = || back.lens.project(back.direction(d)).filter(|p| inside(p, split, fw)).map(|p| back_img.at(p));
+        if d.z >= 0.0 { front().or_else(behind) } else { behind().or_else(front) }
+    };
+    // The two axes in the front lens's frame: the output's up turned by the front picture's
+    // turn (as the view is), and a quarter turn counter-clockwise from it.
+    let tf = back.turns[0];
+    let axes = [rotation(0.0, 0.0, tf) * DVec3::Y, rotation(0.0, 0.0, tf + std::f64::consts::FRAC_PI_2) * DVec3::Y];
+    let n = 6000;
+    let step = 0.5f64.to_radians();
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let mut seen = Vec::with_capacity(n);
+    for i in 0..n {
+        let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+        let (s, a) = ((1.0 - z * z).sqrt(), golden * i as f64);
+        let d = DVec3::new(s * a.cos(), s * a.sin(), z);
+        let Some(v) = luma(d) else { continue };
+        // The luma's change over 0.5° along two directions across `d`.
+        let t1 = d.cross(if d.x.abs() < 0.9 { DVec3::X } else { DVec3::Y }).normalize();
+        let t2 = d.cross(t1);
+        let change = [t1, t2].iter().filter_map(|&t| Some(luma((d + step * t).normalize())? - luma((d - step * t).normalize())?)).map(|g| g * g).sum::<f64>().sqrt() / 2.0;
+        seen.push((d, v, change));
+    }
+    if seen.len() < MIN_DIRECTIONS {
+        return Err(AlignError::TooFew(seen.len()));
+    }
+    // The share of the variance of `value` (of a sample) that 15° bands of elevation about
+    // `axis` explain.
+    let explained = |axis: DVec3, value: &dyn Fn(&(DVec3, f64, f64)) -> f64| {
+        let mean = seen.iter().map(value).sum::<f64>() / seen.len() as f64;
+        let total: f64 = seen.iter().map(|s| (value(s) - mean).powi(2)).sum();
+        let mut bands = [(0.0f64, 0usize); 12];
+        for s in &seen {
+            let e = s.0.dot(axis).clamp(-1.0, 1.0).asin();
+            let k = (((e + std::f64::consts::FRAC_PI_2) / std::f64::consts::PI * 12.0) as usize).min(11);
+            bands[k].0 += value(s);
+            bands[k].1 += 1;
+        }
+        let between: f64 = bands.iter().filter(|b| b.1 > 0).map(|(sum, k)| *k as f64 * (sum / *k as f64 - mean).powi(2)).sum();
+        if total > 0.0 { between / total } else { 0.0 }
+    };
+    let cap = |end: f64| {
+        let near: Vec<f64> = seen.iter().filter(|(d, _, _)| end * d.dot(axes[1]) > 40f64.to_radians().sin()).map(|s| s.2).collect();
+        near.iter().sum::<f64>() / near.len().max(1) as f64
+    };
+    Ok(Layers {
+        explained: axes.map(|a| explained(a, &|s| s.1)),
+        textured: axes.map(|a| explained(a, &|s| s.2.ln_1p())),
+        texture: [cap(1.0), cap(-1.0)],
+        samples: seen.len(),
+    })
+}
+
 /// [`estimate`] for each quarter turn of the back lens's picture in the frame (the front's as
-/// `mapping` has it), from `mapping`'s back rotation: the turn whose overlap agrees best. (How
-/// the pair as a whole lies in the frame, which way is up, the overlap cannot tell.)
+/// `mapping` has it), from `mapping`'s back rotation: the turn whose overlap agrees best. How
+/// the pair as a whole lies in the frame, which way is up, the overlap cannot tell: the
+/// scene's [`Layers`] then say whether it lies a quarter turn from the frame's up.
 pub fn estimate_turns(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, AlignError> {
     let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
     let user = back.user_rotation();
@@ -309,7 +444,11 @@ pub fn estimate_turns(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment
             Err(e) => last_error = Some(e),
         }
     }
-    best.ok_or_else(|| last_error.expect("four tries"))
+    let best = best.ok_or_else(|| last_error.expect("four tries"))?;
+    let found = layers(img, &apply(mapping, &best))?;
+    let best = Alignment { layers: Some(found), ..best };
+    let q = found.up_turn();
+    Ok(if q == 0.0 { best } else { best.turned_by(q) })
 }
 
 /// What [`exposure`] found.
@@ -434,7 +573,10 @@ pub fn apply(mapping: &Mapping, a: &Alignment) -> Mapping {
     let mut m = mapping.clone();
     if let Some(back) = &mut m.dual {
         let [y, p, r] = a.yaw_pitch_roll_deg.map(f64::to_radians);
-        back.turns[1] = a.turns_deg[1].to_radians();
+        let [front, behind] = a.turns_deg.map(f64::to_radians);
+        // A front picture turned otherwise turns the view with it (as the mapping's set-up does).
+        m.view.rotation = rotation(0.0, 0.0, front - back.turns[0]) * m.view.rotation;
+        back.turns = [front, behind];
         back.rotation = back.folded(rotation(y, p, r));
     }
     m

@@ -789,31 +789,35 @@ fn matching_the_lenses_exposure() {
     assert!(o.stdout.chunks_exact(out.as_raw().len()).all(|f| f == out.as_raw().as_slice()), "stream --match-exposure frames against correct");
 }
 
+/// `frame` (two square halves) with each half turned counter-clockwise by a multiple of 90°
+/// about its centre.
+fn turn_halves(frame: &image::RgbImage, front: u32, back: u32) -> DynamicImage {
+    let (w, h) = frame.dimensions();
+    let ccw = |half: &image::RgbImage, t: u32| match t {
+        90 => image::imageops::rotate270(half),
+        180 => image::imageops::rotate180(half),
+        270 => image::imageops::rotate90(half),
+        _ => half.clone(),
+    };
+    let mut out = image::RgbImage::new(w, h);
+    image::imageops::replace(&mut out, &ccw(&image::imageops::crop_imm(frame, 0, 0, w / 2, h).to_image(), front), 0, 0);
+    image::imageops::replace(&mut out, &ccw(&image::imageops::crop_imm(frame, w / 2, 0, w / 2, h).to_image(), back), i64::from(w / 2), 0);
+    DynamicImage::ImageRgb8(out)
+}
+
 /// `--dual-turns`: a frame whose camera wrote each lens's picture turned in the frame (here a
 /// quarter turn each, opposite ways as a Theta-style camera does, and the same way) corrects to
 /// the sphere of the frame as rendered, within a level; without the turns given, `--align`
 /// finds the back picture's turn relative to the front one (the pair rolled as a whole, which
 /// way is up, the overlap cannot tell), and its overlap then agrees as well as with the turn
-/// given.
+/// given, and a scene without layers (this smooth one) keeps the frame's up.
 #[test]
 fn pictures_turned_in_the_frame() {
     let gpu = common::gpu();
     let circles = (Circle::new(250.0, 250.0, 244.0), Circle::new(750.0, 250.0, 244.0));
     let [y, p, r] = TURN_DEG.map(f64::to_radians);
     let plain = defish::synth::render_dual(1000, 500, (&circles.0, &circles.1), 190.0, defish::model::rotation(y, p, r), &smooth, DVec3::ZERO);
-    // Each 500 x 500 half turned counter-clockwise by a multiple of 90°.
-    let turned = |front: u32, back: u32| {
-        let ccw = |half: &image::RgbImage, t: u32| match t {
-            90 => image::imageops::rotate270(half),
-            180 => image::imageops::rotate180(half),
-            270 => image::imageops::rotate90(half),
-            _ => half.clone(),
-        };
-        let mut out = image::RgbImage::new(1000, 500);
-        image::imageops::replace(&mut out, &ccw(&image::imageops::crop_imm(&plain, 0, 0, 500, 500).to_image(), front), 0, 0);
-        image::imageops::replace(&mut out, &ccw(&image::imageops::crop_imm(&plain, 500, 0, 500, 500).to_image(), back), 500, 0);
-        DynamicImage::ImageRgb8(out)
-    };
+    let turned = |front: u32, back: u32| turn_halves(&plain, front, back);
     let sphere = |img: &DynamicImage, turns: Option<[f64; 2]>| {
         let m = mapping(circles, DualChoice { back_rotation_deg: TURN_DEG, turns_deg: turns, ..Default::default() }, ViewChoice::default());
         defish::still::correct(gpu, img, &m, Interp::Bilinear).unwrap().to_rgb8()
@@ -1163,6 +1167,49 @@ fn the_theta_s_layout() {
     let (good, bad) = (score(&layout), score(&opposite));
     eprintln!("theta-s: {good:.1} dB against the scene's sphere; the opposite turns {bad:.1} dB");
     assert!(good >= 41.0 && bad < 15.0, "{good:.1} {bad:.1} (42.8 and 9.6 measured; upright pictures: 42.4)");
+}
+
+/// A pair whose two pictures lie turned a quarter in the frame as one, as a Ricoh Theta S
+/// writes them (front counter-clockwise, back clockwise), is a camera rolled by a quarter turn
+/// to the overlap; `--align` without turns takes up from the scene's layers: the street
+/// scene's pair comes out with the turns that made it (90,270 and 270,90) and upright keeps its
+/// own up; the smooth test scene, which has no up (its layers lie 4.5 times more across its x
+/// than its y, under the 5 asked), keeps the frame's. On a real frame, the Insta360 Air room
+/// laid out as the Theta S lays it, `--align` alone gives the bytes of `--dual-layout theta-s
+/// --align`, with a note naming the turns.
+#[test]
+fn up_is_found_for_a_pair_turned_a_quarter() {
+    // Small frames: the layers are the scene's, not the detail's.
+    let circles = (Circle::new(125.0, 125.0, 122.0), Circle::new(375.0, 125.0, 122.0));
+    let [y, p, r] = TURN_DEG.map(f64::to_radians);
+    let lens = LensChoice::Ideal { kind: defish::model::Ideal::Equidistant, fov_deg: 190.0 };
+    let start = defish::setup::dual_mapping((&lens, &lens), &ViewChoice::default(), &DualChoice::default(), Some(circles), 500, 250).unwrap();
+    for (name, scene, cases) in [("street", defish::synth::scene as fn(DVec3) -> DVec3, &[(0, 0), (90, 270), (270, 90)][..]), ("smooth", smooth, &[(0, 0)])] {
+        let plain = defish::synth::render_dual(500, 250, (&circles.0, &circles.1), 190.0, defish::model::rotation(y, p, r), &scene, DVec3::ZERO);
+        for &(f, b) in cases {
+            let img = turn_halves(&plain, f, b);
+            let a = defish::align::estimate_turns(&img, &start).unwrap();
+            let layers = defish::align::layers(&img, &defish::align::apply(&start, &a)).unwrap();
+            eprintln!("{name} turned {f},{b}: found {:?} (up {}), then {layers:?}", a.turns_deg, a.up_deg);
+            let want = if name == "street" { [f64::from(f), f64::from(b)] } else { [0.0, 0.0] };
+            assert_eq!(a.turns_deg, want, "{name} turned {f},{b}");
+        }
+    }
+    let Some(real) = common::fixtures("real-more") else { return };
+    // At half size (each half 480 x 480), as the detector and the alignment see it anyway.
+    let air = image::open(real.join("dual_insta360air_room_1920x960.png")).unwrap().resize_exact(960, 480, image::imageops::FilterType::Triangle).to_rgb8();
+    let dir = tempfile::tempdir().unwrap();
+    let frame = dir.path().join("theta-style.png");
+    turn_halves(&air, 90, 270).save(&frame).unwrap();
+    let run = |extra: &[&str], name: &str| {
+        let out = dir.path().join(name);
+        let o = defish(&[&["correct", "--dual", common::p(&frame), "-o", common::p(&out), "--align", "--size", "480x240"][..], extra].concat());
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        (std::fs::read(&out).unwrap(), common::stderr(&o))
+    };
+    let ((found, note), (layout, _)) = (run(&[], "a.png"), run(&["--dual-layout", "theta-s"], "b.png"));
+    assert!(note.contains("note:") && note.contains("--dual-turns 90,270"), "{note}");
+    assert!(found == layout, "--align alone and --dual-layout theta-s differ");
 }
 
 /// `stream --dual --second-input`: a pair written apart, each lens a stream of its own (here a

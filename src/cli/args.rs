@@ -404,8 +404,9 @@ pub(crate) struct DualArgs {
     /// How each lens's picture lies turned in the frame: FRONT,BACK in degrees
     /// counter-clockwise, multiples of 90 (a camera that writes each circle turned a quarter
     /// turn, the scene's up sideways); the output comes out upright. Without it --align tries
-    /// each turn of the back lens's picture and keeps the one whose overlap agrees (-v prints
-    /// it).
+    /// each turn of the back lens's picture and keeps the one whose overlap agrees, and turns
+    /// the pair a quarter where the scene lies layered (sky, horizon, ground) across the
+    /// frame's up (a note says so; -v prints the turns).
     #[arg(long, value_parser = parse_turns, value_name = "FRONT,BACK", requires = "dual", allow_hyphen_values = true, help_heading = "Dual fisheye")]
     pub(crate) dual_turns: Option<[f64; 2]>,
     /// A camera's layout of the two pictures in its frame, as --dual-turns: side-by-side

@@ -34,8 +34,14 @@ pub(crate) fn matched(e: &defish::align::Exposure) -> String {
 pub(crate) fn aligned(a: &defish::align::Alignment) -> String {
     let [y, p, r] = a.yaw_pitch_roll_deg;
     let [tf, tb] = a.turns_deg;
+    let up = a.layers.map_or(String::new(), |l| {
+        format!(
+            "; up: 15° bands of elevation explain {:.2} of the luma's variance and {:.2} of its texture's about the frame's up, {:.2} and {:.2} a quarter turn from it (the pair turned {:.0}°)",
+            l.explained[0], l.textured[0], l.explained[1], l.textured[1], a.up_deg
+        )
+    });
     format!(
-        "aligned on {} directions of the overlap: --dual-turns {tf:.0},{tb:.0} --back-rotation {y:.3},{p:.3},{r:.3} (luma difference {:.2} -> {:.2} levels rms)",
+        "aligned on {} directions of the overlap: --dual-turns {tf:.0},{tb:.0} --back-rotation {y:.3},{p:.3},{r:.3} (luma difference {:.2} -> {:.2} levels rms){up}",
         a.samples, a.rms_before, a.rms_after
     )
 }
