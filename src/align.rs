@@ -176,14 +176,41 @@ fn box_line(src: &[f64], dst: &mut [f64], r: usize) {
     }
 }
 
+/// A dual frame's two lenses' luma, sharp and blurred by each radius of the alignment's
+/// coarse-to-fine steps: made once for every turn tried (the turns change the rotation, not the
+/// pictures).
+struct Pictures {
+    width: u32,
+    height: u32,
+    front: Luma,
+    back: Luma,
+    /// Front and back blurred by 8, 4 and 2 px, coarse to fine.
+    blurred: Vec<(Luma, Luma)>,
+}
+
+impl Pictures {
+    fn new(img: &DynamicImage, mapping: &Mapping, back: &crate::model::Back) -> Self {
+        let (w, h) = (img.width(), img.height());
+        let gray = img.to_luma32f();
+        let front = Luma::half(&gray, 0, back.split, &mapping.lens);
+        let behind = Luma::half(&gray, back.split, w, &back.lens);
+        let blurred = [8, 4, 2].into_iter().map(|r| (front.blurred(r), behind.blurred(r))).collect();
+        Self { width: w, height: h, front, back: behind, blurred }
+    }
+}
+
 /// Estimates the back lens's rotation of the dual-fisheye frame `img` for `mapping` (its
 /// circles and lenses; its back rotation is the start).
 pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, AlignError> {
     let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
-    let (w, h) = (img.width(), img.height());
-    let gray = img.to_luma32f();
-    let front_img = Luma::half(&gray, 0, back.split, &mapping.lens);
-    let back_img = Luma::half(&gray, back.split, w, &back.lens);
+    estimate_on(&Pictures::new(img, mapping, back), mapping)
+}
+
+/// [`estimate`] on the frame's [`Pictures`].
+fn estimate_on(pictures: &Pictures, mapping: &Mapping) -> Result<Alignment, AlignError> {
+    let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
+    let (w, h) = (pictures.width, pictures.height);
+    let (front_img, back_img) = (&pictures.front, &pictures.back);
     let used = overlap(mapping, back, w, h)?;
     let residuals = |front: &Luma, behind: &Luma, r: DMat3| -> Vec<f64> {
         let turned = crate::model::Back { rotation: r, ..back.clone() };
@@ -211,20 +238,19 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
         }
     }
     let start = crate::model::angles(back.rotation);
-    let rms_before = rms(&residuals(&front_img, &back_img, back.rotation));
+    let rms_before = rms(&residuals(front_img, back_img, back.rotation));
     let mut x = start;
     let step = 0.02f64.to_radians();
-    for radius in [8, 4, 2] {
-        let (fb, bb) = (front_img.blurred(radius), back_img.blurred(radius));
+    for (fb, bb) in &pictures.blurred {
         for _ in 0..8 {
-            let r0 = residuals(&fb, &bb, rotation(x[0], x[1], x[2]));
+            let r0 = residuals(fb, bb, rotation(x[0], x[1], x[2]));
             let mut jac = vec![[0.0; 3]; r0.len()];
             for k in 0..3 {
                 let (mut plus, mut minus) = (x, x);
                 plus[k] += step;
                 minus[k] -= step;
-                let rp = residuals(&fb, &bb, rotation(plus[0], plus[1], plus[2]));
-                let rm = residuals(&fb, &bb, rotation(minus[0], minus[1], minus[2]));
+                let rp = residuals(fb, bb, rotation(plus[0], plus[1], plus[2]));
+                let rm = residuals(fb, bb, rotation(minus[0], minus[1], minus[2]));
                 for (j, (a, b)) in jac.iter_mut().zip(rp.iter().zip(&rm)) {
                     j[k] = (a - b) / (2.0 * step);
                 }
@@ -251,7 +277,7 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
             let mut moved = false;
             for _ in 0..6 {
                 let t = [x[0] - dx[0], x[1] - dx[1], x[2] - dx[2]];
-                if rms(&residuals(&fb, &bb, rotation(t[0], t[1], t[2]))) < now {
+                if rms(&residuals(fb, bb, rotation(t[0], t[1], t[2]))) < now {
                     x = t;
                     moved = true;
                     break;
@@ -263,7 +289,7 @@ pub fn estimate(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, Alig
             }
         }
     }
-    let mut rms_after = rms(&residuals(&front_img, &back_img, rotation(x[0], x[1], x[2])));
+    let mut rms_after = rms(&residuals(front_img, back_img, rotation(x[0], x[1], x[2])));
     // The steps made the blurred pictures agree; where the sharp ones agree less, the start
     // stands.
     if rms_after >= rms_before {
@@ -365,10 +391,14 @@ impl Layers {
 /// directions over the sphere, each sampled in the lens whose axis it is nearer.
 pub fn layers(img: &DynamicImage, mapping: &Mapping) -> Result<Layers, AlignError> {
     let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
-    let (w, h) = (img.width(), img.height());
-    let gray = img.to_luma32f();
-    let (front_img, back_img) = (Luma::half(&gray, 0, back.split, &mapping.lens), Luma::half(&gray, back.split, w, &back.lens));
-    let (split, fw, fh) = (f64::from(back.split), f64::from(w), f64::from(h));
+    layers_on(&Pictures::new(img, mapping, back), mapping)
+}
+
+/// [`layers`] on the frame's [`Pictures`].
+fn layers_on(pictures: &Pictures, mapping: &Mapping) -> Result<Layers, AlignError> {
+    let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
+    let (front_img, back_img) = (&pictures.front, &pictures.back);
+    let (split, fw, fh) = (f64::from(back.split), f64::from(pictures.width), f64::from(pictures.height));
     let inside = |p: &DVec2, x0: f64, x1: f64| p.x >= x0 + 1.0 && p.x <= x1 - 1.0 && p.y >= 1.0 && p.y <= fh - 1.0;
     let luma = |d: DVec3| -> Option<f64> {
         let front = || mapping.lens.project(d).filter(|p| inside(p, 0.0, split)).map(|p| front_img.at(p));
@@ -430,6 +460,7 @@ pub fn layers(img: &DynamicImage, mapping: &Mapping) -> Result<Layers, AlignErro
 /// scene's [`Layers`] then say whether it lies a quarter turn from the frame's up.
 pub fn estimate_turns(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment, AlignError> {
     let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
+    let pictures = Pictures::new(img, mapping, back);
     let user = back.user_rotation();
     let mut best: Option<Alignment> = None;
     let mut last_error = None;
@@ -438,14 +469,14 @@ pub fn estimate_turns(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment
         let b = m.dual.as_mut().expect("a dual mapping");
         b.turns = [back.turns[0], turn.to_radians()];
         b.rotation = b.folded(user);
-        match estimate(img, &m) {
+        match estimate_on(&pictures, &m) {
             Ok(a) if best.as_ref().is_none_or(|b| a.rms_after < b.rms_after) => best = Some(a),
             Ok(_) => {}
             Err(e) => last_error = Some(e),
         }
     }
     let best = best.ok_or_else(|| last_error.expect("four tries"))?;
-    let found = layers(img, &apply(mapping, &best))?;
+    let found = layers_on(&pictures, &apply(mapping, &best))?;
     let best = Alignment { layers: Some(found), ..best };
     let q = found.up_turn();
     Ok(if q == 0.0 { best } else { best.turned_by(q) })

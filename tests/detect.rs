@@ -522,10 +522,12 @@ fn rings(levels: impl Fn(&mut ChaCha8Rng) -> (f64, f64), tol: f64, min_confidenc
         let phi0 = rng.random_range(-3.1..3.1);
         let fov = rng.random_range(180.0..200.0);
         let shade = |p: DVec2| {
-            let (r, phi) = polar(&c, p);
+            // The angle only where the ring needs it (the same values, a third of the time).
+            let r = (p - DVec2::new(c.cx, c.cy)).length();
             if r <= inner.radius {
                 picture(&inner, fov, p)
             } else if r <= c.radius {
+                let (_, phi) = polar(&c, p);
                 let side = 0.5 + 0.5 * (phi - phi0).cos();
                 let towards = (c.radius - r) / width;
                 DVec3::splat(floor) + cast * (dim + (lit - dim) * side) * (1.0 + 1.5 * towards)
@@ -533,7 +535,9 @@ fn rings(levels: impl Fn(&mut ChaCha8Rng) -> (f64, f64), tol: f64, min_confidenc
                 DVec3::splat(floor)
             }
         };
-        let img = noisy_jpeg(synth::draw(w, h, &shade), &mut rng, 3.0, 80);
+        let drawn = synth::draw(w, h, &shade);
+        eprintln!("HASH {}", drawn.as_raw().iter().fold(0u64, |a, &b| a.wrapping_mul(1_000_003).wrapping_add(u64::from(b))));
+        let img = noisy_jpeg(drawn, &mut rng, 3.0, 80);
         let found = try_check("housing ring", &img, &inner, tol, tol, min_confidence);
         // The ring's outer edge is reported as the housing, about the same centre.
         let housing = detect(&img).ok().and_then(|d| d.housing);
