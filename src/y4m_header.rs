@@ -48,28 +48,43 @@ impl Header {
     }
 }
 
-/// Reads the header line (up to and without its `\n`) one byte at a time, so that nothing of
-/// the first frame is consumed.
-pub fn read_line(r: &mut impl Read) -> Result<Vec<u8>, Error> {
+/// A line of a YUV4MPEG2 stream as [`line`] read it.
+pub enum Line {
+    /// Its bytes, without the `\n`.
+    Whole(Vec<u8>),
+    /// The input ended before a `\n`: the bytes read (none at a clean end).
+    Ended(Vec<u8>),
+    /// Longer than [`MAX_LINE`] without a `\n`: the bytes read.
+    Long(Vec<u8>),
+}
+
+/// Reads a line (the header's, or a frame's `FRAME` line) one byte at a time, so that nothing
+/// after its `\n` is consumed.
+pub fn line(r: &mut impl Read) -> std::io::Result<Line> {
     let mut line = Vec::new();
     let mut b = [0u8];
     loop {
         match r.read(&mut b) {
-            Ok(0) if line.is_empty() => return Err(header("the input is empty")),
-            Ok(0) => return Err(header("the input ends inside the header line")),
-            Ok(_) if b[0] == b'\n' => return Ok(line),
+            Ok(0) => return Ok(Line::Ended(line)),
+            Ok(_) if b[0] == b'\n' => return Ok(Line::Whole(line)),
             Ok(_) => line.push(b[0]),
             Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-            Err(e) => return Err(header(format!("cannot read the header: {e}"))),
+            Err(e) => return Err(e),
         }
         if line.len() > MAX_LINE {
-            let magic = line.starts_with(b"YUV4MPEG2");
-            return Err(header(if magic {
-                format!("the header line is longer than {MAX_LINE} bytes")
-            } else {
-                "the input does not start with 'YUV4MPEG2'".into()
-            }));
+            return Ok(Line::Long(line));
         }
+    }
+}
+
+/// Reads the header line (up to and without its `\n`).
+pub fn read_line(r: &mut impl Read) -> Result<Vec<u8>, Error> {
+    match line(r).map_err(|e| header(format!("cannot read the header: {e}")))? {
+        Line::Whole(line) => Ok(line),
+        Line::Ended(line) if line.is_empty() => Err(header("the input is empty")),
+        Line::Ended(_) => Err(header("the input ends inside the header line")),
+        Line::Long(line) if line.starts_with(b"YUV4MPEG2") => Err(header(format!("the header line is longer than {MAX_LINE} bytes"))),
+        Line::Long(_) => Err(header("the input does not start with 'YUV4MPEG2'")),
     }
 }
 

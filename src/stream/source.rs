@@ -8,6 +8,7 @@ use super::format::Chroma;
 use super::{Input, Kind, Shape, Error, Upload};
 use crate::error::check_size;
 use crate::gpu::Fill;
+use crate::y4m_header::Line;
 
 /// Where frames come from.
 pub(super) enum Source<R: Read> {
@@ -181,8 +182,6 @@ fn read_full(reader: &mut impl Read, buf: &mut [u8]) -> Result<usize, Error> {
 /// Reads a YUV4MPEG2 frame's `FRAME` line (its parameters, if any, are not used): `Ok(false)`
 /// at a clean end of the stream, before any byte of a frame.
 pub(super) fn frame_line(reader: &mut impl Read, index: u64, frame_len: usize) -> Result<bool, Error> {
-    let mut line = Vec::new();
-    let mut b = [0u8];
     // What stands where a FRAME line should be: a stream of frames of another size than its
     // header's, most likely.
     let not_a_frame_line = |line: &[u8]| {
@@ -192,25 +191,18 @@ pub(super) fn frame_line(reader: &mut impl Read, index: u64, frame_len: usize) -
             String::from_utf8_lossy(&line[..line.len().min(40)]).escape_debug()
         ))
     };
-    loop {
-        match reader.read(&mut b) {
-            Ok(0) if line.is_empty() => return Ok(false),
-            // The input ends inside the FRAME line, or inside bytes that are not one.
-            Ok(0) if b"FRAME".starts_with(&line) || line.starts_with(b"FRAME") => {
-                return Err(Error::FrameCut { frame: index + 1, got: 0, expected: frame_len });
-            }
-            Ok(0) => return Err(not_a_frame_line(&line)),
-            Ok(_) if b[0] == b'\n' => break,
-            Ok(_) => line.push(b[0]),
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
-            Err(e) => return Err(Error::StreamRead(e)),
+    match crate::y4m_header::line(reader).map_err(Error::StreamRead)? {
+        Line::Whole(line) if line == b"FRAME" || line.starts_with(b"FRAME ") => Ok(true),
+        Line::Whole(line) => Err(not_a_frame_line(&line)),
+        Line::Ended(line) if line.is_empty() => Ok(false),
+        // The input ends inside the FRAME line, or inside bytes that are not one.
+        Line::Ended(line) if b"FRAME".starts_with(&line) || line.starts_with(b"FRAME") => {
+            Err(Error::FrameCut { frame: index + 1, got: 0, expected: frame_len })
         }
-        if line.len() > crate::y4m_header::MAX_LINE {
-            if !line.starts_with(b"FRAME") {
-                return Err(not_a_frame_line(&line));
-            }
-            return Err(Error::StreamHeader(format!("frame {}: its FRAME line is longer than {} bytes", index + 1, crate::y4m_header::MAX_LINE)));
+        Line::Ended(line) => Err(not_a_frame_line(&line)),
+        Line::Long(line) if line.starts_with(b"FRAME") => {
+            Err(Error::StreamHeader(format!("frame {}: its FRAME line is longer than {} bytes", index + 1, crate::y4m_header::MAX_LINE)))
         }
+        Line::Long(line) => Err(not_a_frame_line(&line)),
     }
-    if line == b"FRAME" || line.starts_with(b"FRAME ") { Ok(true) } else { Err(not_a_frame_line(&line)) }
 }
