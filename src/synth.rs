@@ -13,12 +13,6 @@ use crate::model::{fisheye_to_direction, Circle};
 /// channel in [0, 1].
 pub fn scene(d: DVec3) -> DVec3 {
     let d = d.normalize();
-    let lon = d.x.atan2(d.z);
-    let elev = d.y.clamp(-1.0, 1.0).asin();
-    // Skyline: 24 blocks round the horizon, heights and colours from a fixed hash.
-    let block = ((lon + PI) / (2.0 * PI) * 24.0).floor() as u32 % 24;
-    let h = hash(block);
-    let top = 0.08 + 0.3 * (h & 0xff) as f64 / 255.0;
     if d.y < 0.0 {
         // Floor plane one unit below the camera, 1-unit tiles, fading into haze far away.
         let t = -1.0 / d.y;
@@ -28,6 +22,12 @@ pub fn scene(d: DVec3) -> DVec3 {
         let haze = (1.0 - (-t / 12.0).exp()).clamp(0.0, 1.0);
         return tile.lerp(DVec3::splat(0.6), haze);
     }
+    let lon = d.x.atan2(d.z);
+    let elev = d.y.clamp(-1.0, 1.0).asin();
+    // Skyline: 24 blocks round the horizon, heights and colours from a fixed hash.
+    let block = ((lon + PI) / (2.0 * PI) * 24.0).floor() as u32 % 24;
+    let h = hash(block);
+    let top = 0.08 + 0.3 * (h & 0xff) as f64 / 255.0;
     if elev < top {
         let base = DVec3::new(
             0.3 + 0.6 * ((h >> 8) & 0xff) as f64 / 255.0,

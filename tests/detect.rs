@@ -437,6 +437,16 @@ fn lit_ring_with_halo() {
         let fov = rng.random_range(185.0..200.0);
         let cast = DVec3::new(0.8, 0.62, 0.45);
         let shade = |p: DVec2| {
+            // Deep inside the picture `cover` is 1 to the last bit, so the barrel and the halo
+            // add nothing there; far outside, past the barrel's and the halo's fall-offs (e^-40),
+            // the floor alone is left to the level (the same frames, a third of the time).
+            let r = (p - DVec2::new(c.cx, c.cy)).length();
+            if r < c.radius - 40.0 * blur {
+                return DVec3::splat(floor) + picture(&c, fov, p);
+            }
+            if r > c.radius + ring + 60.0 && r > c.radius + 40.0 * reach && r > c.radius + 40.0 * blur {
+                return DVec3::splat(floor);
+            }
             let (r, phi) = polar(&c, p);
             let cover = 1.0 / (1.0 + ((r - c.radius) / blur).exp());
             let side = 0.5 + 0.5 * (phi - phi0).cos();
