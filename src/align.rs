@@ -476,7 +476,8 @@ pub fn estimate_turns(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment
         }
     }
     let best = best.ok_or_else(|| last_error.expect("four tries"))?;
-    let found = layers_on(&pictures, &apply(mapping, &best))?;
+    // Too little of the sphere seen to tell its layers: the frame's own up stands.
+    let Ok(found) = layers_on(&pictures, &apply(mapping, &best)) else { return Ok(best) };
     let best = Alignment { layers: Some(found), ..best };
     let q = found.up_turn();
     Ok(if q == 0.0 { best } else { best.turned_by(q) })
