@@ -913,7 +913,8 @@ fn a_pair_of_files() {
 /// bytes, and a frame with the right eye on the left the same with `--swap-eyes` but for a
 /// level at a few samples (its f32 rotations are composed the other way; 8-11 of 960000
 /// measured; the two cameras differ, so a lens or circle given to the wrong eye shows); an odd
-/// `--size` is a usage error; `map --stereo` gives the f64 mapping's positions.
+/// `--size` is a usage error, as are a back-to-back pair's options (`--align`, `--match-exposure`,
+/// `--dual-turns`, `--blend`: refused, not ignored); `map --stereo` gives the f64 mapping's positions.
 #[test]
 fn stereo_eyes_look_the_same_way() {
     let dir = tempfile::tempdir().unwrap();
@@ -1020,6 +1021,12 @@ fn stereo_eyes_look_the_same_way() {
     assert!(same(&vr180(&swapped, &["--swap-eyes", "--circles", "310,295,280:900,300,290"], "g1.png"), &given, "--swap-eyes"), "--swap-eyes, circles given");
     let o = common::defish(&["correct", "--stereo", common::p(&frame), "-o", common::p(&d.join("x.png")), "--calib", common::p(&calib), "--size", "801x400"]);
     assert_eq!(o.status.code(), Some(2), "{}", common::stderr(&o));
+    // A back-to-back pair's options are refused, not ignored.
+    for extra in [&["--align"][..], &["--match-exposure"], &["--dual-turns", "90,-90"], &["--blend", "2"]] {
+        let o = common::defish(&[&["correct", "--stereo", common::p(&frame), "-o", common::p(&d.join("x.png")), "--calib", common::p(&calib)][..], extra].concat());
+        assert!(o.status.code() == Some(2) && common::stderr(&o).contains(&format!("{} is for a back-to-back pair", extra[0])), "{extra:?}: {}", common::stderr(&o));
+    }
+    assert!(!d.join("x.png").exists());
     // A stream of the frame (rgb24 through the stream's own route) is the still's, within a
     // level where the routes round apart.
     let frames = [both.as_raw().as_slice(), both.as_raw().as_slice()].concat();

@@ -486,6 +486,18 @@ impl DualArgs {
         if chain.lens_profile.is_some() {
             return Err(usage("--stereo takes its lenses from --calib (a stereo calibration) or --circles"));
         }
+        // The back-to-back pair's options have nothing to act on in a stereo pair.
+        let back_to_back = [
+            ("--align", self.align),
+            ("--match-exposure", self.match_exposure),
+            ("--dual-turns", self.dual_turns.is_some()),
+            ("--dual-layout", self.dual_layout.is_some()),
+            ("--back-rotation", self.back_rotation.is_some()),
+            ("--blend", self.blend.is_some()),
+        ];
+        if let Some((name, _)) = back_to_back.iter().find(|(_, given)| *given) {
+            return Err(usage(&format!("{name} is for a back-to-back pair (--dual); --stereo's two eyes look the same way, and the right one is turned to the left by the stereo calibration's R (--calib)")));
+        }
         let (lens, lenses, turn) = match &chain.calib[..] {
             [] => {
                 let lens = LensChoice::Ideal { kind: chain.lens, fov_deg: chain.fov.unwrap_or(180.0) };
