@@ -189,9 +189,26 @@ pub fn add_noise(img: &mut RgbImage, sigma: f64, seed: u64) {
         state ^= state << 17;
         ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
     };
-    for v in img.iter_mut() {
-        // Box-Muller.
-        let n = (-2.0 * uniform().ln()).sqrt() * (std::f64::consts::TAU * uniform()).cos();
-        *v = (f64::from(*v) + n * sigma * 255.0).round().clamp(0.0, 255.0) as u8;
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    // Blocks of samples: each sample's two uniforms drawn in turn from the one generator, then
+    // its Box-Muller normal (the costly part) on every core.
+    let mut pairs = Vec::new();
+    for block in img.chunks_mut(1 << 20) {
+        pairs.clear();
+        pairs.extend((0..block.len()).map(|_| {
+            let a = uniform();
+            (a, uniform())
+        }));
+        let per = block.len().div_ceil(threads);
+        std::thread::scope(|s| {
+            for (samples, drawn) in block.chunks_mut(per).zip(pairs.chunks(per)) {
+                s.spawn(move || {
+                    for (v, (a, b)) in samples.iter_mut().zip(drawn) {
+                        let n = (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos();
+                        *v = (f64::from(*v) + n * sigma * 255.0).round().clamp(0.0, 255.0) as u8;
+                    }
+                });
+            }
+        });
     }
 }
