@@ -20,7 +20,12 @@ fn err(d: &Detection, truth: &Circle) -> (f64, f64) {
 /// Like [`check`], but gives the failure as a message, so that a test can report every seed;
 /// and the rim points must agree at least `min_confidence` of the time.
 fn try_check(name: &str, img: &DynamicImage, truth: &Circle, centre_tol: f64, radius_tol: f64, min_confidence: f64) -> Result<(f64, f64), String> {
-    let d = detect(img).map_err(|e| format!("{name}: true {truth:?}: no circle found: {e}"))?;
+    try_found(name, &detect(img), truth, centre_tol, radius_tol, min_confidence)
+}
+
+/// [`try_check`] of a detection already made.
+fn try_found(name: &str, found: &Result<Detection, NoCircle>, truth: &Circle, centre_tol: f64, radius_tol: f64, min_confidence: f64) -> Result<(f64, f64), String> {
+    let d = found.as_ref().map_err(|e| format!("{name}: true {truth:?}: no circle found: {e}"))?;
     let (ec, er) = err(&d, truth);
     eprintln!("{name}: centre off {ec:.3}, radius off {er:.3}, confidence {:.2}", d.confidence);
     if ec <= centre_tol && er <= radius_tol && d.confidence >= min_confidence {
@@ -464,8 +469,9 @@ fn lit_ring_with_halo() {
             DVec3::splat(floor) + scene * cover + (barrel + glow) * (1.0 - cover)
         };
         let img = noisy_jpeg(synth::draw(w, h, &shade), &mut rng, 3.0, 85);
-        let found = try_check("lit ring with halo", &img, &c, 0.5, 0.5, 0.5);
-        let housing = detect(&img).ok().and_then(|d| d.housing);
+        let detected = detect(&img);
+        let found = try_found("lit ring with halo", &detected, &c, 0.5, 0.5, 0.5);
+        let housing = detected.ok().and_then(|d| d.housing);
         eprintln!("lit ring with halo: housing {housing:?}, ring's outer edge {:.1}, halo {:.1}", c.radius + ring, c.radius + ring + reach);
         let outside = match housing {
             Some(hc) if hc.radius > c.radius + 0.5 * ring && hc.radius < c.radius + ring + 2.0 * reach => Ok((0.0, 0.0)),
@@ -548,9 +554,10 @@ fn rings(levels: impl Fn(&mut ChaCha8Rng) -> (f64, f64), tol: f64, min_confidenc
         let drawn = synth::draw(w, h, &shade);
         eprintln!("HASH {}", drawn.as_raw().iter().fold(0u64, |a, &b| a.wrapping_mul(1_000_003).wrapping_add(u64::from(b))));
         let img = noisy_jpeg(drawn, &mut rng, 3.0, 80);
-        let found = try_check("housing ring", &img, &inner, tol, tol, min_confidence);
+        let detected = detect(&img);
+        let found = try_found("housing ring", &detected, &inner, tol, tol, min_confidence);
         // The ring's outer edge is reported as the housing, about the same centre.
-        let housing = detect(&img).ok().and_then(|d| d.housing);
+        let housing = detected.ok().and_then(|d| d.housing);
         let ring = match housing {
             Some(hc) if (hc.cx - c.cx).hypot(hc.cy - c.cy) <= housing_tol && (hc.radius - c.radius).abs() <= housing_tol => Ok((0.0, 0.0)),
             other => Err(format!("housing ring: housing {other:?}, the ring's outer edge {c:?}")),
