@@ -1181,9 +1181,9 @@ fn the_theta_s_layout() {
 /// to the overlap; `--align` without turns takes up from the scene's layers: the street
 /// scene's pair comes out with the turns that made it (90,270 and 270,90) and upright keeps its
 /// own up; the smooth test scene, which has no up (its layers lie 4.5 times more across its x
-/// than its y, under the 5 asked), keeps the frame's. On a real frame, the Insta360 Air room
-/// laid out as the Theta S lays it, `--align` alone gives the bytes of `--dual-layout theta-s
-/// --align`, with a note naming the turns.
+/// than its y, under the 5 asked), keeps the frame's. On a real frame, the Insta360 Air room,
+/// upright it keeps its up, and laid out as the Theta S lays it, `--align` alone gives the
+/// bytes of `--dual-layout theta-s --align`, with a note naming the turns.
 #[test]
 fn up_is_found_for_a_pair_turned_a_quarter() {
     // Small frames: the layers are the scene's, not the detail's.
@@ -1203,8 +1203,15 @@ fn up_is_found_for_a_pair_turned_a_quarter() {
         }
     }
     let Some(real) = common::fixtures("real-more") else { return };
-    // At half size (each half 480 x 480), as the detector and the alignment see it anyway.
+    // At half size (each half 480 x 480), to keep the test short.
     let air = image::open(real.join("dual_insta360air_room_1920x960.png")).unwrap().resize_exact(960, 480, image::imageops::FilterType::Triangle).to_rgb8();
+    // Upright, as the camera writes it, the room keeps its up.
+    let upright = DynamicImage::ImageRgb8(air.clone());
+    let (f, b) = defish::detect::detect_dual(&upright).unwrap();
+    let m = defish::setup::dual_mapping((&lens, &lens), &ViewChoice::default(), &DualChoice::default(), Some((f.circle, b.circle)), 960, 480).unwrap();
+    let a = defish::align::estimate_turns(&upright, &m).unwrap();
+    eprintln!("the Air room upright: found {:?}, layers {:?}", a.turns_deg, a.layers);
+    assert_eq!(a.turns_deg, [0.0, 0.0], "the Air room upright");
     let dir = tempfile::tempdir().unwrap();
     let frame = dir.path().join("theta-style.png");
     turn_halves(&air, 90, 270).save(&frame).unwrap();
