@@ -31,11 +31,8 @@ pub struct Alignment {
     /// How each lens's picture is turned in the frame, degrees (front, back): as given, or
     /// as [`estimate_turns`] found them.
     pub turns_deg: [f64; 2],
-    /// The quarter turn of the whole pair that [`estimate_turns`] took for the scene's up
-    /// (degrees, counter-clockwise; 0 where the frame's own up was kept, or turns were given).
-    pub up_deg: f64,
-    /// The scene's layers on which `up_deg` was decided (about the frame's axes before it),
-    /// where the turns were searched.
+    /// The scene's layers on which [`estimate_turns`] decided the pair's up (about the frame's
+    /// axes before it), where the turns were searched.
     pub layers: Option<Layers>,
 }
 
@@ -189,13 +186,20 @@ struct Pictures {
 }
 
 impl Pictures {
-    fn new(img: &DynamicImage, mapping: &Mapping, back: &crate::model::Back) -> Self {
+    /// The sharp pictures alone (what [`layers`] reads).
+    fn sharp(img: &DynamicImage, mapping: &Mapping, back: &crate::model::Back) -> Self {
         let (w, h) = (img.width(), img.height());
         let gray = img.to_luma32f();
         let front = Luma::half(&gray, 0, back.split, &mapping.lens);
         let behind = Luma::half(&gray, back.split, w, &back.lens);
-        let blurred = [8, 4, 2].into_iter().map(|r| (front.blurred(r), behind.blurred(r))).collect();
-        Self { width: w, height: h, front, back: behind, blurred }
+        Self { width: w, height: h, front, back: behind, blurred: Vec::new() }
+    }
+
+    /// The sharp and the blurred pictures (what [`estimate`] reads).
+    fn new(img: &DynamicImage, mapping: &Mapping, back: &crate::model::Back) -> Self {
+        let sharp = Self::sharp(img, mapping, back);
+        let blurred = [8, 4, 2].into_iter().map(|r| (sharp.front.blurred(r), sharp.back.blurred(r))).collect();
+        Self { blurred, ..sharp }
     }
 }
 
@@ -304,12 +308,17 @@ fn estimate_on(pictures: &Pictures, mapping: &Mapping) -> Result<Alignment, Alig
         rms_after,
         samples: used.len(),
         turns_deg: back.turns.map(f64::to_degrees),
-        up_deg: 0.0,
         layers: None,
     })
 }
 
 impl Alignment {
+    /// The quarter turn of the whole pair taken for the scene's up (degrees counter-clockwise,
+    /// in [0, 360); 0 where the frame's own up was kept, or the turns were given).
+    pub fn up_deg(&self) -> f64 {
+        self.layers.map_or(0.0, |l| l.up_turn().to_degrees().rem_euclid(360.0))
+    }
+
     /// What to tell a user whose pictures' turns were found (not given) and lie turned from
     /// each other, as a Theta's raw frame's do, or whose pair was taken as turned a quarter
     /// in the frame: the relative turn is the overlap's to find, up the scene's layers'.
@@ -317,12 +326,12 @@ impl Alignment {
         let [front, back] = self.turns_deg.map(|t| t.rem_euclid(360.0));
         let relative = (back - front).rem_euclid(360.0);
         let turned = relative.round() as i64 % 360 != 0;
-        let up = self.up_deg.round() as i64 % 360 != 0;
+        let up = self.up_deg().round() as i64 % 360 != 0;
         let fix = "if the sphere comes out on its side or upside down, give the camera's layout (--dual-layout theta-s for a Ricoh Theta S's raw frames) or both turns (--dual-turns FRONT,BACK)";
         match (turned, up) {
             (_, true) => Some(format!(
                 "--align took the pair as turned {:.0}° in the frame (--dual-turns {front:.0},{back:.0}): the scene's horizon lies across the frame's up, and its smoother side was taken for the sky; {fix}",
-                self.up_deg.rem_euclid(360.0)
+                self.up_deg()
             )),
             (true, false) => Some(format!(
                 "--align found the back picture turned {relative:.0}° from the front one in the frame (--dual-turns {front:.0},{back:.0}); which way is up the overlap cannot tell: {fix}"
@@ -343,7 +352,6 @@ impl Alignment {
         Self {
             yaw_pitch_roll_deg: crate::model::angles(user).map(f64::to_degrees),
             turns_deg: [(f + qd).rem_euclid(360.0), (b - qd).rem_euclid(360.0)],
-            up_deg: (self.up_deg + qd).rem_euclid(360.0),
             ..*self
         }
     }
@@ -391,7 +399,7 @@ impl Layers {
 /// directions over the sphere, each sampled in the lens whose axis it is nearer.
 pub fn layers(img: &DynamicImage, mapping: &Mapping) -> Result<Layers, AlignError> {
     let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
-    layers_on(&Pictures::new(img, mapping, back), mapping)
+    layers_on(&Pictures::sharp(img, mapping, back), mapping)
 }
 
 /// [`layers`] on the frame's [`Pictures`].

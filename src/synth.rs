@@ -92,33 +92,40 @@ pub fn draw(width: u32, height: u32, shade: &(dyn Fn(DVec2) -> DVec3 + Sync)) ->
     const N: u32 = 3;
     let mut img = RgbImage::new(width, height);
     let row_bytes = width as usize * 3;
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let rows_per = (height as usize).div_ceil(threads).max(1);
-    std::thread::scope(|s| {
-        for (t, chunk) in img.chunks_mut(rows_per * row_bytes).enumerate() {
-            s.spawn(move || {
-                for (r, row) in chunk.chunks_mut(row_bytes).enumerate() {
-                    let j = (t * rows_per + r) as u32;
-                    for (i, px) in row.chunks_exact_mut(3).enumerate() {
-                        let mut acc = DVec3::ZERO;
-                        for sy in 0..N {
-                            for sx in 0..N {
-                                acc += shade(DVec2::new(
-                                    i as f64 + (f64::from(sx) + 0.5) / f64::from(N),
-                                    f64::from(j) + (f64::from(sy) + 0.5) / f64::from(N),
-                                ));
-                            }
-                        }
-                        let c = acc / f64::from(N * N) * 255.0;
-                        for (o, v) in px.iter_mut().zip([c.x, c.y, c.z]) {
-                            *o = (v + 0.5).clamp(0.0, 255.0) as u8;
-                        }
+    on_every_core(&mut img, row_bytes, |first, rows| {
+        for (r, row) in rows.chunks_mut(row_bytes).enumerate() {
+            let j = (first + r) as u32;
+            for (i, px) in row.chunks_exact_mut(3).enumerate() {
+                let mut acc = DVec3::ZERO;
+                for sy in 0..N {
+                    for sx in 0..N {
+                        acc += shade(DVec2::new(
+                            i as f64 + (f64::from(sx) + 0.5) / f64::from(N),
+                            f64::from(j) + (f64::from(sy) + 0.5) / f64::from(N),
+                        ));
                     }
                 }
-            });
+                let c = acc / f64::from(N * N) * 255.0;
+                for (o, v) in px.iter_mut().zip([c.x, c.y, c.z]) {
+                    *o = (v + 0.5).clamp(0.0, 255.0) as u8;
+                }
+            }
         }
     });
     img
+}
+
+/// `work(first, part)` on every core, each with a part of `data` of whole units of `unit`
+/// items (rows of a picture, say) and the number of units before it.
+fn on_every_core<T: Send>(data: &mut [T], unit: usize, work: impl Fn(usize, &mut [T]) + Sync) {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let per = (data.len() / unit.max(1)).div_ceil(threads).max(1);
+    let work = &work;
+    std::thread::scope(|s| {
+        for (t, part) in data.chunks_mut(per * unit.max(1)).enumerate() {
+            s.spawn(move || work(t * per, part));
+        }
+    });
 }
 
 /// A dual-fisheye frame of `scene` (geometry.md §11): two equidistant lenses of `fov_deg`, the front
@@ -189,7 +196,6 @@ pub fn add_noise(img: &mut RgbImage, sigma: f64, seed: u64) {
         state ^= state << 17;
         ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
     };
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     // Blocks of samples: each sample's two uniforms drawn in turn from the one generator, then
     // its Box-Muller normal (the costly part) on every core.
     let mut pairs = Vec::new();
@@ -199,15 +205,11 @@ pub fn add_noise(img: &mut RgbImage, sigma: f64, seed: u64) {
             let a = uniform();
             (a, uniform())
         }));
-        let per = block.len().div_ceil(threads);
-        std::thread::scope(|s| {
-            for (samples, drawn) in block.chunks_mut(per).zip(pairs.chunks(per)) {
-                s.spawn(move || {
-                    for (v, (a, b)) in samples.iter_mut().zip(drawn) {
-                        let n = (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos();
-                        *v = (f64::from(*v) + n * sigma * 255.0).round().clamp(0.0, 255.0) as u8;
-                    }
-                });
+        let pairs = &pairs;
+        on_every_core(block, 1, |first, samples| {
+            for (v, (a, b)) in samples.iter_mut().zip(&pairs[first..]) {
+                let n = (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos();
+                *v = (f64::from(*v) + n * sigma * 255.0).round().clamp(0.0, 255.0) as u8;
             }
         });
     }

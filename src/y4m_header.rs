@@ -48,7 +48,7 @@ impl Header {
     }
 }
 
-/// A line of a YUV4MPEG2 stream as [`line`] read it.
+/// A line of a YUV4MPEG2 stream as [`line()`] read it.
 pub enum Line {
     /// Its bytes, without the `\n`.
     Whole(Vec<u8>),

@@ -26,7 +26,7 @@ fn try_check(name: &str, img: &DynamicImage, truth: &Circle, centre_tol: f64, ra
 /// [`try_check`] of a detection already made.
 fn try_found(name: &str, found: &Result<Detection, NoCircle>, truth: &Circle, centre_tol: f64, radius_tol: f64, min_confidence: f64) -> Result<(f64, f64), String> {
     let d = found.as_ref().map_err(|e| format!("{name}: true {truth:?}: no circle found: {e}"))?;
-    let (ec, er) = err(&d, truth);
+    let (ec, er) = err(d, truth);
     eprintln!("{name}: centre off {ec:.3}, radius off {er:.3}, confidence {:.2}", d.confidence);
     if ec <= centre_tol && er <= radius_tol && d.confidence >= min_confidence {
         Ok((ec, er))
@@ -444,7 +444,8 @@ fn lit_ring_with_halo() {
         let shade = |p: DVec2| {
             // Deep inside the picture `cover` is 1 to the last bit, so the barrel and the halo
             // add nothing there; far outside, past the barrel's and the halo's fall-offs (e^-40),
-            // the floor alone is left to the level (the same frames, a third of the time).
+            // the floor alone is left to the level (the drawn frames hash the same as with the
+            // whole sum everywhere).
             let r = (p - DVec2::new(c.cx, c.cy)).length();
             if r < c.radius - 40.0 * blur {
                 return DVec3::splat(floor) + picture(&c, fov, p);
@@ -538,7 +539,8 @@ fn rings(levels: impl Fn(&mut ChaCha8Rng) -> (f64, f64), tol: f64, min_confidenc
         let phi0 = rng.random_range(-3.1..3.1);
         let fov = rng.random_range(180.0..200.0);
         let shade = |p: DVec2| {
-            // The angle only where the ring needs it (the same values, a third of the time).
+            // The angle only where the ring needs it (the same values, without an atan2 for
+            // every sample).
             let r = (p - DVec2::new(c.cx, c.cy)).length();
             if r <= inner.radius {
                 picture(&inner, fov, p)
@@ -551,9 +553,7 @@ fn rings(levels: impl Fn(&mut ChaCha8Rng) -> (f64, f64), tol: f64, min_confidenc
                 DVec3::splat(floor)
             }
         };
-        let drawn = synth::draw(w, h, &shade);
-        eprintln!("HASH {}", drawn.as_raw().iter().fold(0u64, |a, &b| a.wrapping_mul(1_000_003).wrapping_add(u64::from(b))));
-        let img = noisy_jpeg(drawn, &mut rng, 3.0, 80);
+        let img = noisy_jpeg(synth::draw(w, h, &shade), &mut rng, 3.0, 80);
         let detected = detect(&img);
         let found = try_found("housing ring", &detected, &inner, tol, tol, min_confidence);
         // The ring's outer edge is reported as the housing, about the same centre.

@@ -810,7 +810,7 @@ fn turn_halves(frame: &image::RgbImage, front: u32, back: u32) -> DynamicImage {
 /// the sphere of the frame as rendered, within a level; without the turns given, `--align`
 /// finds the back picture's turn relative to the front one (the pair rolled as a whole, which
 /// way is up, the overlap cannot tell), and its overlap then agrees as well as with the turn
-/// given, and a scene without layers (this smooth one) keeps the frame's up.
+/// given, and a scene with no up (this smooth one) keeps the frame's.
 #[test]
 fn pictures_turned_in_the_frame() {
     let gpu = common::gpu();
@@ -1197,7 +1197,7 @@ fn up_is_found_for_a_pair_turned_a_quarter() {
             let img = turn_halves(&plain, f, b);
             let a = defish::align::estimate_turns(&img, &start).unwrap();
             let layers = defish::align::layers(&img, &defish::align::apply(&start, &a)).unwrap();
-            eprintln!("{name} turned {f},{b}: found {:?} (up {}), then {layers:?}", a.turns_deg, a.up_deg);
+            eprintln!("{name} turned {f},{b}: found {:?} (up {}), then {layers:?}", a.turns_deg, a.up_deg());
             let want = if name == "street" { [f64::from(f), f64::from(b)] } else { [0.0, 0.0] };
             assert_eq!(a.turns_deg, want, "{name} turned {f},{b}");
         }

@@ -37,7 +37,7 @@ pub(crate) fn aligned(a: &defish::align::Alignment) -> String {
     let up = a.layers.map_or(String::new(), |l| {
         format!(
             "; up: 15° bands of elevation explain {:.2} of the luma's variance and {:.2} of its texture's about the frame's up, {:.2} and {:.2} a quarter turn from it (the pair turned {:.0}°)",
-            l.explained[0], l.textured[0], l.explained[1], l.textured[1], a.up_deg
+            l.explained[0], l.textured[0], l.explained[1], l.textured[1], a.up_deg()
         )
     });
     format!(
