@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use glam::{DVec2, DVec3};
 use image::RgbImage;
 
-use crate::model::{fisheye_to_direction, Circle};
+use crate::model::Circle;
 
 /// The colour of the scene in direction `d` (camera frame: x right, y up, z forward), each
 /// channel in [0, 1].
@@ -21,6 +21,10 @@ pub fn scene(d: DVec3) -> DVec3 {
         let tile = if checker { DVec3::new(0.85, 0.8, 0.7) } else { DVec3::new(0.25, 0.3, 0.35) };
         let haze = (1.0 - (-t / 12.0).exp()).clamp(0.0, 1.0);
         return tile.lerp(DVec3::splat(0.6), haze);
+    }
+    // Above the tallest block (0.38 rad; asin 0.372 = 0.381) it is sky: no angles needed.
+    if d.y > 0.372 {
+        return sky(d);
     }
     let lon = d.x.atan2(d.z);
     let elev = d.y.clamp(-1.0, 1.0).asin();
@@ -40,13 +44,16 @@ pub fn scene(d: DVec3) -> DVec3 {
         let window = wx > 0.25 && wx < 0.75 && wy > 0.3 && wy < 0.8;
         return if window { base * 0.5 + DVec3::splat(0.45) } else { base * 0.8 };
     }
-    // Sky: darker blue towards the zenith, and a sun.
-    let sky = DVec3::new(0.55, 0.75, 0.95).lerp(DVec3::new(0.15, 0.3, 0.7), d.y);
+    sky(d)
+}
+
+/// The sky of [`scene`] in unit direction `d`: darker blue towards the zenith, and a sun.
+fn sky(d: DVec3) -> DVec3 {
     let sun = DVec3::new(0.5, 0.6, 0.62).normalize();
     if d.dot(sun) > 0.998 {
         return DVec3::new(1.0, 0.95, 0.7);
     }
-    sky
+    DVec3::new(0.55, 0.75, 0.95).lerp(DVec3::new(0.15, 0.3, 0.7), d.y)
 }
 
 fn hash(mut x: u32) -> u32 {
@@ -56,6 +63,24 @@ fn hash(mut x: u32) -> u32 {
     x ^= x >> 12;
     x = x.wrapping_mul(0x297a_2d39);
     x ^ (x >> 15)
+}
+
+/// The direction that an equidistant lens of field of view `fov` (radians) with image circle
+/// `circle` sees at `p`: the forward model of geometry.md §2 (as
+/// [`fisheye_to_direction`](crate::model::fisheye_to_direction), which follows the paper's
+/// equations), with the polar angle's cosine and sine taken from the position itself instead of
+/// through an arcsine and back: two of its three angle functions fewer. The two agree but in
+/// the last bits, which move a drawn level only where distant floor tiles alias (a level in
+/// about 1 pixel in 2500 of the demo picture).
+pub fn equidistant_direction(circle: &Circle, fov: f64, p: DVec2) -> DVec3 {
+    let u = (p.x - circle.cx) / circle.radius;
+    let v = (circle.cy - p.y) / circle.radius;
+    let r = (u * u + v * v).sqrt();
+    if r == 0.0 {
+        return DVec3::Z;
+    }
+    let (sin, cos) = (r * fov / 2.0).sin_cos();
+    DVec3::new(sin * (u / r), sin * (v / r), cos)
 }
 
 /// Renders [`scene`] as an equidistant fisheye of field of view `fov_deg` on a `width × height`
@@ -78,7 +103,7 @@ pub fn render(
     let fov = fov_deg.to_radians();
     draw(width, height, &|p| {
         if (p - DVec2::new(circle.cx, circle.cy)).length() <= circle.radius {
-            scene(fisheye_to_direction(circle, fov, p))
+            scene(equidistant_direction(circle, fov, p))
         } else {
             surround
         }

@@ -383,7 +383,7 @@ fn real_chessboard_photo() {
 
 /// The scene through an equidistant lens whose picture fills `c`.
 fn picture(c: &Circle, fov_deg: f64, p: DVec2) -> DVec3 {
-    synth::scene(defish::model::fisheye_to_direction(c, fov_deg.to_radians(), p))
+    synth::scene(synth::equidistant_direction(c, fov_deg.to_radians(), p))
 }
 
 /// `img` with sensor noise of `sigma` levels, through a JPEG of `quality`.

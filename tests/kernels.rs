@@ -244,7 +244,7 @@ fn antialiasing_keeps_a_view_at_the_pictures_scale_sharp() {
             for i in 0..6 {
                 let at = DVec2::new(col + (f64::from(i) + 0.5) / 6.0, row + (f64::from(j) + 0.5) / 6.0);
                 if let Some(p) = m.source_in(at, side, side).filter(|p| (*p - DVec2::splat(r)).length() < r) {
-                    acc += defish::synth::scene(defish::model::fisheye_to_direction(&circle, fov, p));
+                    acc += defish::synth::scene(defish::synth::equidistant_direction(&circle, fov, p));
                     n += 1;
                 }
             }
