@@ -198,7 +198,12 @@ impl Pictures {
     /// The sharp and the blurred pictures (what [`estimate`] reads).
     fn new(img: &DynamicImage, mapping: &Mapping, back: &crate::model::Back) -> Self {
         let sharp = Self::sharp(img, mapping, back);
-        let blurred = [8, 4, 2].into_iter().map(|r| (sharp.front.blurred(r), sharp.back.blurred(r))).collect();
+        // The six blurs on their own threads (each reads the sharp pictures alone).
+        let blurred = std::thread::scope(|s| {
+            let (front, back) = (&sharp.front, &sharp.back);
+            let pairs: Vec<_> = [8, 4, 2].into_iter().map(|r| (s.spawn(move || front.blurred(r)), s.spawn(move || back.blurred(r)))).collect();
+            pairs.into_iter().map(|(f, b)| (f.join().expect("a blur"), b.join().expect("a blur"))).collect()
+        });
         Self { blurred, ..sharp }
     }
 }
@@ -470,14 +475,25 @@ pub fn estimate_turns(img: &DynamicImage, mapping: &Mapping) -> Result<Alignment
     let back = mapping.dual.as_ref().ok_or(AlignError::NotDual)?;
     let pictures = Pictures::new(img, mapping, back);
     let user = back.user_rotation();
+    // The four turns tried side by side (each on its own thread), then compared in order.
+    let tries: Vec<Result<Alignment, AlignError>> = std::thread::scope(|s| {
+        let tries: Vec<_> = [0.0f64, 90.0, 180.0, 270.0]
+            .into_iter()
+            .map(|turn| {
+                let mut m = mapping.clone();
+                let b = m.dual.as_mut().expect("a dual mapping");
+                b.turns = [back.turns[0], turn.to_radians()];
+                b.rotation = b.folded(user);
+                let pictures = &pictures;
+                s.spawn(move || estimate_on(pictures, &m))
+            })
+            .collect();
+        tries.into_iter().map(|t| t.join().expect("a turn's alignment")).collect()
+    });
     let mut best: Option<Alignment> = None;
     let mut last_error = None;
-    for turn in [0.0f64, 90.0, 180.0, 270.0] {
-        let mut m = mapping.clone();
-        let b = m.dual.as_mut().expect("a dual mapping");
-        b.turns = [back.turns[0], turn.to_radians()];
-        b.rotation = b.folded(user);
-        match estimate_on(&pictures, &m) {
+    for tried in tries {
+        match tried {
             Ok(a) if best.as_ref().is_none_or(|b| a.rms_after < b.rms_after) => best = Some(a),
             Ok(_) => {}
             Err(e) => last_error = Some(e),
