@@ -83,7 +83,7 @@ fn exact_disc() {
     }
 }
 
-/// Case 1: a full fisheye picture on black, off-centre on a non-square canvas: within 0.5 px.
+/// A full fisheye picture on black, off-centre on a non-square canvas: within 0.5 px.
 #[test]
 fn full_circle_on_black() {
     for mut rng in rngs(4) {
@@ -104,7 +104,7 @@ fn jpeg_round_trip(img: &RgbImage, quality: u8) -> DynamicImage {
     image::load_from_memory(&bytes).unwrap()
 }
 
-/// Case 2: sensor noise (σ = 8/255) and JPEG artefacts: within 1 px on every seed.
+/// Sensor noise (σ = 8/255) and JPEG artefacts: within 1 px on every seed.
 #[test]
 fn noise_and_jpeg() {
     let mut results = Vec::new();
@@ -125,7 +125,7 @@ fn noise_and_jpeg() {
     all_pass(results);
 }
 
-/// Case 3: strong vignetting, the rim at 30 % of the centre's brightness: within 1.5 px.
+/// Strong vignetting, the rim at 30 % of the centre's brightness: within 1.5 px.
 #[test]
 fn vignetting() {
     for mut rng in rngs(4) {
@@ -138,7 +138,7 @@ fn vignetting() {
     }
 }
 
-/// Case 4: dark content touching the rim (a black floor filling the lower part of the circle):
+/// Dark content touching the rim (a black floor filling the lower part of the circle):
 /// within 2 px, resting on the rim that is visible.
 #[test]
 fn dark_floor_at_the_rim() {
@@ -151,7 +151,7 @@ fn dark_floor_at_the_rim() {
     }
 }
 
-/// Case 5: a circle clipped by the frame at top and bottom, and at all four sides: centre within
+/// A circle clipped by the frame at top and bottom, and at all four sides: centre within
 /// 1 px, radius within 1 %.
 #[test]
 fn clipped_by_the_frame() {
@@ -171,7 +171,7 @@ fn clipped_by_the_frame() {
     }
 }
 
-/// Case 6: a white or bright surround instead of black: within 1 px.
+/// A white or bright surround instead of black: within 1 px.
 #[test]
 fn bright_surround() {
     for (mut rng, level) in rngs(4).zip([1.0, 0.92, 1.0, 0.85]) {
@@ -183,7 +183,7 @@ fn bright_surround() {
     }
 }
 
-/// Case 7: bright specks and a burnt-in timestamp outside the circle: within 1 px.
+/// Bright specks and a burnt-in timestamp outside the circle: within 1 px.
 #[test]
 fn specks_and_timestamp() {
     for mut rng in rngs(4) {
@@ -218,7 +218,7 @@ fn specks_and_timestamp() {
     }
 }
 
-/// Case 8: no circle at all: an ordinary photo (a perspective view of the same scene) and a
+/// No circle at all: an ordinary photo (a perspective view of the same scene) and a
 /// full-frame fisheye (the circle larger than the frame's diagonal) are refused.
 #[test]
 fn no_circle_is_not_invented() {

@@ -162,7 +162,7 @@ fn large_maps_are_written_from_one_copy() {
     }
 }
 
-/// Item 7: a JPEG cut in half (and PNG and TIFF files cut short) is an error naming the file,
+/// A JPEG cut in half (and PNG and TIFF files cut short) is an error naming the file,
 /// for `correct` and `detect`, not a picture with a grey lower half.
 #[test]
 fn pictures_cut_short_are_errors() {
@@ -193,7 +193,7 @@ fn kill(pid: u32, sig: &str) {
     assert!(s.success());
 }
 
-/// Item 4: SIGINT, SIGTERM, SIGHUP (a closed terminal) or SIGUSR1 while `correct` writes its
+/// SIGINT, SIGTERM, SIGHUP (a closed terminal) or SIGUSR1 while `correct` writes its
 /// output: exit 128 + the signal's number with one `error:` line, and neither the output nor
 /// the hidden temporary file is left (SIGHUP and SIGUSR1 left the temporary file before).
 #[test]
@@ -204,9 +204,10 @@ fn signals_during_correct_leave_nothing() {
     DynamicImage::from(synth::fisheye(200, 200, &Circle::new(100.0, 100.0, 98.0), 180.0)).save(&input).unwrap();
     for (sig, code) in [("INT", 130), ("TERM", 143), ("HUP", 129), ("USR1", 138)] {
         let out = d.join("big.tif");
-        // A large output, so that the temporary file exists for a while as it is written.
+        // A large output, so that the temporary file exists for a while as it is written
+        // (a 6000x6000 TIFF: about 0.6 s on lavapipe, after 0.7 s of correcting).
         let mut child = Command::new(bin())
-            .args(["correct", p(&input), "-o", p(&out), "--circle", "100,100,98", "--size", "9000x9000"])
+            .args(["correct", p(&input), "-o", p(&out), "--circle", "100,100,98", "--size", "6000x6000"])
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
@@ -231,7 +232,7 @@ fn signals_during_correct_leave_nothing() {
     }
 }
 
-/// Item 5: SIGINT while a stream is flowing: exit 130, and the output is whole frames only
+/// SIGINT while a stream is flowing: exit 130, and the output is whole frames only
 /// (before, 8 of 35 tries ended inside a frame). Repeated at different moments.
 #[test]
 fn sigint_during_a_stream_keeps_whole_frames() {
@@ -275,7 +276,7 @@ fn sigint_during_a_stream_keeps_whole_frames() {
     }
 }
 
-/// Item 6: no command writes onto one of its inputs, however the output path names it (the
+/// No command writes onto one of its inputs, however the output path names it (the
 /// same path, through a symbolic link, through `..`, a hard link); the input is unchanged.
 #[test]
 fn no_command_writes_onto_its_input() {
@@ -301,7 +302,7 @@ fn no_command_writes_onto_its_input() {
     assert!(o.status.success(), "{}", err(&o));
 }
 
-/// Item 8: an output name of 245 (and 255) bytes works: the temporary name is shortened.
+/// An output name of 245 (and 255) bytes works: the temporary name is shortened.
 #[test]
 fn long_output_names_work() {
     let dir = tempfile::tempdir().unwrap();
@@ -318,7 +319,7 @@ fn long_output_names_work() {
     }
 }
 
-/// Item 9: `-` reads standard input and, with --format, writes standard output; pipes are read
+/// `-` reads standard input and, with --format, writes standard output; pipes are read
 /// as streams; `/dev/zero` is refused as what it is.
 #[test]
 fn standard_input_and_pipes() {
@@ -359,7 +360,7 @@ fn standard_input_and_pipes() {
     refused("-o - without --format", &o, 2, &["--format"]);
 }
 
-/// Item 10: every y4m header error names the field and its value; an invalid interlace tag is
+/// Every y4m header error names the field and its value; an invalid interlace tag is
 /// refused instead of copied into the output.
 #[test]
 fn y4m_header_errors_name_the_field() {
@@ -379,7 +380,7 @@ fn y4m_header_errors_name_the_field() {
     }
 }
 
-/// Item 11: options are range-checked at parse time (exit 2), and where a benchmark writes is
+/// Options are range-checked at parse time (exit 2), and where a benchmark writes is
 /// checked before it runs.
 #[test]
 fn options_are_checked_before_any_work() {
