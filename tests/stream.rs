@@ -1005,6 +1005,41 @@ fn video_in_one_command() {
 /// sound bit for bit (ffmpeg's md5 of the audio stream), the frame count and rate, the colour
 /// tags and 10 bits kept, and frame 5 `correct`'s of the input's frame 5 but for the encoder
 /// (43.9 dB at 16 bits measured; bar 42).
+/// `defish video` without ffmpeg or ffprobe on PATH (neither, or ffmpeg alone, or an ffprobe
+/// that may not be run) is an error naming the one missing and what to install, and nothing
+/// is written.
+#[test]
+fn video_says_which_tool_is_missing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (empty, half) = (d.join("empty"), d.join("half"));
+    std::fs::create_dir(&empty).unwrap();
+    std::fs::create_dir(&half).unwrap();
+    // Stand-ins that would exit 0 if run: the lookup must find them, not run them.
+    for (name, mode) in [("ffmpeg", 0o755), ("ffprobe", 0o644)] {
+        let tool = half.join(name);
+        std::fs::write(&tool, "#!/bin/sh\nexit 0\n").unwrap();
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(&tool, std::fs::Permissions::from_mode(mode)).unwrap();
+        }
+    }
+    let input = d.join("in.mp4");
+    std::fs::write(&input, b"not looked at").unwrap();
+    let out = d.join("out.mp4");
+    for (path, missing) in [(&empty, "ffmpeg"), (&half, "ffprobe")] {
+        let o = Command::new(BIN).args(["video", common::p(&input), "-o", common::p(&out), "--circle", CIRCLE]).env("PATH", path).output().unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{e}");
+        assert!(e.starts_with(&format!("error: `defish video` runs {missing}, which is not on PATH: install ffmpeg")), "{e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+    }
+    let mut left: Vec<_> = std::fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name()).collect();
+    left.sort();
+    assert_eq!(left, ["empty", "half", "in.mp4"], "nothing written");
+}
+
 #[test]
 fn video_keeps_ten_bit_hlg_and_its_sound() {
     let Some(ff) = ffmpeg() else { return };

@@ -32,11 +32,26 @@ struct Probe {
 const COLOUR_TAGS: [(&str, &str); 4] =
     [("color_primaries", "-color_primaries"), ("color_transfer", "-color_trc"), ("color_space", "-colorspace"), ("color_range", "-color_range")];
 
-/// `tool` on PATH, or an error saying what to install.
+/// `tool` on PATH (looked up there, not run: starting ffmpeg costs a tenth of a second), or
+/// an error saying what to install.
 fn tool(name: &str) -> anyhow::Result<&str> {
-    match Command::new(name).arg("-version").stdout(Stdio::null()).stderr(Stdio::null()).status() {
-        Ok(s) if s.success() => Ok(name),
-        _ => anyhow::bail!("`defish video` runs {name}, which is not on PATH: install ffmpeg (it brings ffprobe), for example `apt-get install ffmpeg`"),
+    let on_path = std::env::var_os("PATH").is_some_and(|path| std::env::split_paths(&path).any(|dir| runnable(&dir.join(name))));
+    if !on_path {
+        anyhow::bail!("`defish video` runs {name}, which is not on PATH: install ffmpeg (it brings ffprobe), for example `apt-get install ffmpeg`");
+    }
+    Ok(name)
+}
+
+/// Whether `path` is a file that may be run.
+fn runnable(path: &std::path::Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        path.metadata().is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+    }
+    #[cfg(not(unix))]
+    {
+        path.is_file() || path.with_extension("exe").is_file()
     }
 }
 
