@@ -585,10 +585,7 @@ proptest! {
 /// temporary file left beside it, and neither ffmpeg child still running a moment later.
 #[test]
 fn sigint_during_a_video_leaves_nothing() {
-    let ok = Command::new("ffmpeg").arg("-version").stdout(Stdio::null()).status().is_ok_and(|s| s.success());
-    if !ok {
-        assert!(std::env::var_os("CI").is_none(), "ffmpeg is missing in CI");
-        eprintln!("skipped: no ffmpeg on PATH");
+    if common::ffmpeg().is_none() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

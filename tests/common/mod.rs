@@ -238,7 +238,8 @@ pub fn exif_block(make: &str, model: &str, lens: &str, focal: f64) -> Vec<u8> {
 /// ffmpeg, or `None` (the test is skipped) where it is absent outside CI; CI installs it, and
 /// there its absence fails the test.
 pub fn ffmpeg() -> Option<&'static str> {
-    let ok = Command::new("ffmpeg").arg("-version").stdout(std::process::Stdio::null()).status().is_ok_and(|s| s.success());
+    static OK: OnceLock<bool> = OnceLock::new();
+    let ok = *OK.get_or_init(|| Command::new("ffmpeg").arg("-version").stdout(std::process::Stdio::null()).status().is_ok_and(|s| s.success()));
     if !ok {
         assert!(std::env::var_os("CI").is_none(), "ffmpeg is missing in CI");
         eprintln!("skipped: no ffmpeg on PATH");
