@@ -22,11 +22,16 @@ fn smooth(d: DVec3) -> DVec3 {
 
 const TURN_DEG: [f64; 3] = [2.0, -1.5, 1.0];
 
+/// The test pair: the smooth scene through two 190° lenses, the back one turned by
+/// [`TURN_DEG`] (drawn once a test binary).
 fn frame() -> (DynamicImage, (Circle, Circle)) {
+    static FRAME: std::sync::OnceLock<DynamicImage> = std::sync::OnceLock::new();
     let circles = (Circle::new(250.0, 250.0, 244.0), Circle::new(751.0, 249.0, 243.0));
-    let [y, p, r] = TURN_DEG.map(f64::to_radians);
-    let img = defish::synth::render_dual(1000, 500, (&circles.0, &circles.1), 190.0, defish::model::rotation(y, p, r), &smooth, DVec3::ZERO);
-    (img.into(), circles)
+    let img = FRAME.get_or_init(|| {
+        let [y, p, r] = TURN_DEG.map(f64::to_radians);
+        defish::synth::render_dual(1000, 500, (&circles.0, &circles.1), 190.0, defish::model::rotation(y, p, r), &smooth, DVec3::ZERO).into()
+    });
+    (img.clone(), circles)
 }
 
 fn mapping(circles: (Circle, Circle), dual: DualChoice, view: ViewChoice) -> Mapping {
