@@ -232,19 +232,19 @@ fn antialiasing_keeps_a_view_at_the_pictures_scale_sharp() {
     assert_eq!((m.view.width, m.view.height), (side, side));
     let run = |antialias| gpu().remap(view, &m, Sampling { interp: Interp::Bicubic, antialias }).unwrap();
     let (plain, aa) = (run(false), run(true));
-    let fov = std::f64::consts::PI;
     let (mut truth, mut mask, mut band) = (Vec::new(), Vec::new(), Vec::new());
     let (mut same_bad, mut near_bad, mut near, mut one) = (0, 0, 0, 0);
-    // The scene averaged over 6 x 6 points of each output pixel that reach the picture (and how
-    // many did), the rows shared among the cores.
+    // The scene averaged over 6 x 6 points of each output pixel that the lens sees (its
+    // direction in front of the lens: inside the circle, which fills the picture), and how
+    // many there were, the rows shared among the cores.
     let supersampled = |k: u32| {
         let (col, row) = (f64::from(k % side), f64::from(k / side));
         let (mut acc, mut n) = (glam::DVec3::ZERO, 0);
         for j in 0..6 {
             for i in 0..6 {
                 let at = DVec2::new(col + (f64::from(i) + 0.5) / 6.0, row + (f64::from(j) + 0.5) / 6.0);
-                if let Some(p) = m.source_in(at, side, side).filter(|p| (*p - DVec2::splat(r)).length() < r) {
-                    acc += defish::synth::scene(defish::synth::equidistant_direction(&circle, fov, p));
+                if let Some(d) = m.view.direction(at).filter(|d| d.z > 0.0) {
+                    acc += defish::synth::scene(d);
                     n += 1;
                 }
             }
