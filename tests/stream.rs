@@ -1005,9 +1005,9 @@ fn video_in_one_command() {
 /// sound bit for bit (ffmpeg's md5 of the audio stream), the frame count and rate, the colour
 /// tags and 10 bits kept, and frame 5 `correct`'s of the input's frame 5 but for the encoder
 /// (43.9 dB at 16 bits measured; bar 42).
-/// `defish video` without ffmpeg or ffprobe on PATH (neither, or ffmpeg alone, or an ffprobe
-/// that may not be run) is an error naming the one missing and what to install, and nothing
-/// is written.
+/// `defish video` without ffmpeg or ffprobe on PATH (neither, or ffmpeg beside an ffprobe that
+/// may not be run) is an error naming the one missing and what to install, and nothing is
+/// written; the tools are looked up, not run.
 #[test]
 fn video_says_which_tool_is_missing() {
     let dir = tempfile::tempdir().unwrap();
@@ -1015,10 +1015,11 @@ fn video_says_which_tool_is_missing() {
     let (empty, half) = (d.join("empty"), d.join("half"));
     std::fs::create_dir(&empty).unwrap();
     std::fs::create_dir(&half).unwrap();
-    // Stand-ins that would exit 0 if run: the lookup must find them, not run them.
+    // Stand-ins that fail if run: this ffmpeg counts as there only when it is looked up on
+    // PATH, not run.
     for (name, mode) in [("ffmpeg", 0o755), ("ffprobe", 0o644)] {
         let tool = half.join(name);
-        std::fs::write(&tool, "#!/bin/sh\nexit 0\n").unwrap();
+        std::fs::write(&tool, "#!/bin/sh\nexit 1\n").unwrap();
         #[cfg(unix)]
         {
             use std::os::unix::fs::PermissionsExt;
