@@ -7,7 +7,12 @@ hold (1 % of the radius, or the table's pixels); then the Insta360 Air dual fram
 (`detect --dual`) and the TUM VI frame, whose circle is larger than the frame and must be
 refused. Frames the table marks as not yet met are measured too.
 
-    python3 benches/detect_real.py [DEFISH]     (the fixtures beside the repository)
+With --variants, the same frames changed as other cameras and encoders change a picture
+(scaled by 0.5, 2 and 3 with Lanczos, JPEG at quality 40, Gaussian noise of 8 levels, the
+exposure halved), each against the table's circle moved with it (the bar scaled too): how
+many stay within their bar, and which do not. This needs numpy and Pillow.
+
+    python3 benches/detect_real.py [--variants] [DEFISH]     (the fixtures beside the repository)
 """
 import csv
 import json
@@ -16,7 +21,9 @@ import subprocess
 import sys
 import time
 
-DEFISH = sys.argv[1] if len(sys.argv) > 1 else 'target/release/defish'
+ARGS = [a for a in sys.argv[1:] if a != '--variants']
+VARIANTS = len(ARGS) < len(sys.argv) - 1
+DEFISH = ARGS[0] if ARGS else 'target/release/defish'
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FIXTURES = os.path.join(ROOT, '..', 'shared', 'fixtures')
 if not os.path.isdir(os.path.join(FIXTURES, 'real-more')):
@@ -32,6 +39,49 @@ def detect(path, *extra):
 
 with open(os.path.join(ROOT, 'tests', 'data', 'real_circles.csv')) as f:
     rows = list(csv.DictReader(line for line in f if not line.startswith('#')))
+
+
+def variants():
+    """The frames changed (see the module's note), each change's count within the bar."""
+    import tempfile
+    import numpy as np
+    from PIL import Image
+    rng = np.random.default_rng(1)
+    changes = [(f'scaled {s}', s, lambda a: a, 95) for s in (0.5, 2.0, 3.0)]
+    changes += [('JPEG quality 40', 1.0, lambda a: a, 40),
+                ('noise 8 levels', 1.0, lambda a: a + rng.normal(0.0, 8.0, a.shape), 95),
+                ('exposure halved', 1.0, lambda a: a * 0.5, 95)]
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, 'frame.jpg')
+        for name, scale, change, quality in changes:
+            met, off_bar = 0, []
+            for row in rows:
+                img = Image.open(os.path.join(FIXTURES, 'real-more', row['file'])).convert('RGB')
+                w, h = img.size
+                if scale != 1.0:
+                    img = img.resize((round(w * scale), round(h * scale)), Image.LANCZOS)
+                sx, sy = img.size[0] / w, img.size[1] / h
+                a = change(np.asarray(img).astype(np.float32))
+                Image.fromarray(np.clip(a + 0.5, 0, 255).astype(np.uint8)).save(path, quality=quality)
+                x, y, r, px = (float(row[k]) for k in ('cx', 'cy', 'r', 'tolerance_px'))
+                # Positions from the top-left corner scale with the picture.
+                x, y, r = x * sx, y * sy, r * sx
+                tol = max(0.01 * r, px * sx)
+                found, _ = detect(path)
+                if isinstance(found, str):
+                    off_bar.append(f"{row['file']} refused")
+                    continue
+                off = max(abs(found['cx'] - x), abs(found['cy'] - y), abs(found['radius'] - r))
+                if off <= tol:
+                    met += 1
+                else:
+                    off_bar.append(f"{row['file']} {off:.1f} px off (bar {tol:.1f})")
+            print(f"{name}: {met} of {len(rows)} within their bar; off: {'; '.join(off_bar) or 'none'}")
+
+
+if VARIANTS:
+    variants()
+    sys.exit(0)
 met = held = 0
 for row in rows:
     x, y, r, px = (float(row[k]) for k in ('cx', 'cy', 'r', 'tolerance_px'))

@@ -198,7 +198,6 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
         let rays = rim::cast(&px, &bg, b.full_sigma, &seed);
         (outer.join().expect("the outer boundary's thread panicked"), rays)
     });
-    let in_frame = rays.in_frame;
     let edge = rim::vote(&rays, 0.1, &encloses).map(|first| {
         // Rays again from the circle found where it lies away from the seed (by 2 % of the
         // radius in centre, 5 % in radius): a seed misled by content at the rim casts its rays
@@ -232,7 +231,6 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
             }
         }
     };
-    let _ = in_frame;
     let rim_visible = visible_fraction(&circle, px.width, px.height);
     if confidence < MIN_CONFIDENCE {
         return Err(NoCircle::NoRim(format!(
