@@ -3,6 +3,7 @@
 //! this process, and a second ffmpeg encodes them with the inputs' sound and subtitles copied,
 //! into a temporary file renamed over the output when everything succeeded.
 
+use std::cell::{Cell, OnceCell};
 use std::io::IsTerminal;
 use std::process::{Child, Command, Stdio};
 
@@ -115,8 +116,33 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
         return Err(usage("--shard shares a batch's clips: -o naming a folder, each input its own clip there"));
     }
     let tools = (tool("ffmpeg")?, tool("ffprobe")?);
+    // The GPU opens on its own thread while ffprobe reads the first input, once for a batch.
+    std::thread::scope(|s| {
+        let gpu = Gpu { opening: Cell::new(Some(s.spawn(|| open_gpu(cli, log)))), opened: OnceCell::new() };
+        clips(a, folder, tools, &gpu, log)
+    })
+}
+
+/// The GPU that a thread opens, waited for where the first clip needs it.
+struct Gpu<'scope> {
+    opening: Cell<Option<std::thread::ScopedJoinHandle<'scope, anyhow::Result<Remapper>>>>,
+    opened: OnceCell<Result<Remapper, String>>,
+}
+
+impl Gpu<'_> {
+    fn get(&self) -> anyhow::Result<&Remapper> {
+        let opened = self.opened.get_or_init(|| {
+            let opening = self.opening.take().expect("the GPU thread is joined once");
+            opening.join().expect("the GPU thread panicked").map_err(|e| format!("{e:#}"))
+        });
+        opened.as_ref().map_err(|e| anyhow::anyhow!("{e}"))
+    }
+}
+
+/// The clip of `a`'s inputs, or each input's own clip in the folder `a.output`.
+fn clips(a: &VideoArgs, folder: bool, tools: (&str, &str), gpu: &Gpu<'_>, log: &Log) -> anyhow::Result<()> {
     if !folder {
-        return clip(cli, a, &a.inputs, &a.output, tools, log);
+        return clip(a, &a.inputs, &a.output, tools, gpu, log);
     }
     // A batch: each input its own clip in the folder, under its own name.
     let mine = match a.shard {
@@ -134,7 +160,7 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
             say!("error: {} names no file", input.display());
             continue;
         };
-        if let Err(e) = clip(cli, a, std::slice::from_ref(input), &a.output.join(name), tools, log) {
+        if let Err(e) = clip(a, std::slice::from_ref(input), &a.output.join(name), tools, gpu, log) {
             failed += 1;
             let (name, line) = (input.display().to_string(), error_line(&e));
             say!("error: {}", if line.contains(&name) { line } else { format!("{name}: {line}") });
@@ -147,7 +173,7 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
 }
 
 /// One output clip of `inputs` (joined in order, or a pair's two files).
-fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, (ffmpeg, ffprobe): (&str, &str), log: &Log) -> anyhow::Result<()> {
+fn clip(a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, (ffmpeg, ffprobe): (&str, &str), gpu: &Gpu<'_>, log: &Log) -> anyhow::Result<()> {
     for input in inputs {
         if std::fs::canonicalize(input).ok().is_some_and(|p| std::fs::canonicalize(output).ok() == Some(p)) {
             return Err(usage(&format!("-o {} is an input: the output is written beside it, never over it", output.display())));
@@ -195,7 +221,6 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
     }
     // The encoders take 4:2:0 at even sides: a default size is made even.
     let opts = Options { job: setup::Job { lens, view, circle: a.chain.circle, dual }, interp: sampling, view_path: None, even: true };
-    let remapper = open_gpu(cli, log)?;
 
     // The output: a temporary file beside it, renamed when the encoder has finished.
     let out_dir = match output.parent() {
@@ -261,9 +286,17 @@ fn clip(cli: &Cli, a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, 
             return Err(e.into());
         }
     };
+    let remapper = match gpu.get() {
+        Ok(r) => r,
+        Err(e) => {
+            end(&mut [&mut dec, &mut enc]);
+            defish::interrupt::critical().forget(temp.path());
+            return Err(e);
+        }
+    };
     let (Some(reader), Some(writer)) = (dec.stdout.take(), enc.stdin.take()) else { unreachable!("both piped") };
     let bar = progress(frames, "frames", std::io::stderr().is_terminal());
-    let result = stream::run(&remapper, stream::Input::Y4m, &opts, reader, writer, |done, _| bar.set_position(done));
+    let result = stream::run(remapper, stream::Input::Y4m, &opts, reader, writer, |done, _| bar.set_position(done));
     bar.finish_and_clear();
     let stderr_of = |c: &mut Child| {
         let mut s = String::new();
