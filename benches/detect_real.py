@@ -9,7 +9,7 @@ refused. Frames the table marks as not yet met are measured too.
 
 With --variants, the same frames changed as other cameras and encoders change a picture
 (scaled by 0.5, 2 and 3 with Lanczos, JPEG at quality 40, Gaussian noise of 8 levels, the
-exposure halved), each against the table's circle moved with it (the bar scaled too): how
+exposure halved, the levels inverted so that the surround is white), each against the table's circle moved with it (the bar scaled too): how
 many stay within their bar, and which do not. This needs numpy and Pillow.
 
     python3 benches/detect_real.py [--variants] [DEFISH]     (the fixtures beside the repository)
@@ -50,7 +50,8 @@ def variants():
     changes = [(f'scaled {s}', s, lambda a: a, 95) for s in (0.5, 2.0, 3.0)]
     changes += [('JPEG quality 40', 1.0, lambda a: a, 40),
                 ('noise 8 levels', 1.0, lambda a: a + rng.normal(0.0, 8.0, a.shape), 95),
-                ('exposure halved', 1.0, lambda a: a * 0.5, 95)]
+                ('exposure halved', 1.0, lambda a: a * 0.5, 95),
+                ('inverted (a white surround)', 1.0, lambda a: 255.0 - a, 95)]
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, 'frame.jpg')
         for name, scale, change, quality in changes:
