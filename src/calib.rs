@@ -515,6 +515,16 @@ fn ocam_yaml(doc: &Yaml) -> Result<Parsed, String> {
     Ok(("OCamCalib YAML", Model::Ocam(Ocam { ss, invpol, xc: cy, yc: cx, c, d, e }), size))
 }
 
+/// The scales of each axis where a picture of size `to` is a resize of one of size `from` to
+/// the same aspect ratio: a resize rounds each side to whole pixels, so the two scales agree to
+/// a pixel (one pixel included: 3840x2160 to 2704x1520, whose height 1521 rounds to a size the
+/// encoder takes, is a resize).
+pub(crate) fn resize_scales((cw, ch): (u32, u32), (width, height): (u32, u32)) -> Option<(f64, f64)> {
+    let (sx, sy) = (f64::from(width) / f64::from(cw), f64::from(height) / f64::from(ch));
+    let tolerance = (1.0 + 1e-9) / f64::from(cw.min(ch)) * sx.max(sy).max(1.0);
+    ((sx - sy).abs() <= tolerance).then_some((sx, sy))
+}
+
 impl Calibration {
     /// The model for a `width × height` picture: as calibrated, or scaled where the picture is
     /// a resize of the calibrated size to the same aspect ratio (to within a pixel of rounding),
@@ -538,15 +548,9 @@ impl Calibration {
         if self.model.any_picture() {
             return Ok((own, self.model.scaled(f64::from(width) / f64::from(own.0), f64::from(height) / f64::from(own.1))));
         }
-        // A resize rounds each side to whole pixels: the two scales agree to about a pixel.
-        let scales = |(cw, ch): (u32, u32)| {
-            let (sx, sy) = (f64::from(width) / f64::from(cw), f64::from(height) / f64::from(ch));
-            let tolerance = 1.0 / f64::from(cw.min(ch)) * sx.max(sy).max(1.0);
-            ((sx - sy).abs() <= tolerance).then_some((sx, sy))
-        };
         let nearest = all
             .iter()
-            .filter_map(|(s, m)| scales(*s).map(|(sx, sy)| (sx.ln().abs(), *s, *m, sx, sy)))
+            .filter_map(|(s, m)| resize_scales(*s, (width, height)).map(|(sx, sy)| (sx.ln().abs(), *s, *m, sx, sy)))
             .min_by(|a, b| a.0.total_cmp(&b.0));
         match nearest {
             Some((_, s, m, sx, sy)) => Ok((s, m.scaled(sx, sy))),

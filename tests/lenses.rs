@@ -417,6 +417,25 @@ fn lens_profiles_by_id() {
     assert!(!d.join("x.png").exists());
 }
 
+/// The shipped table is the database it was packed from: `--lens-db` of the checkout
+/// (../shared/lens-profiles/gyroflow, where present) reads the same 11044 profiles and
+/// compatible settings, field for field, as assets/lens-profiles/pack.py wrote them.
+#[test]
+fn the_shipped_profiles_are_the_checkouts() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/lens-profiles/gyroflow");
+    if !dir.is_dir() {
+        eprintln!("skipped: {} is absent (the checkout the table was packed from)", dir.display());
+        return;
+    }
+    let shipped = defish::profiles::Database::shipped().unwrap();
+    let read = defish::profiles::Database::from_dir(&dir).unwrap();
+    assert_eq!((shipped.profiles.len(), read.profiles.len()), (11044, 11044));
+    let by_id: std::collections::HashMap<&str, &defish::profiles::Profile> = read.profiles.iter().map(|p| (p.id.as_str(), p)).collect();
+    for p in &shipped.profiles {
+        assert_eq!(Some(&p), by_id.get(p.id.as_str()), "{}", p.id);
+    }
+}
+
 /// A profiled action camera at its full 3840x2160 (the GoPro HERO11 Black Mini's linear
 /// profile), the perspective view that keeps its camera matrix: `defish map`'s positions are the
 /// f64 chain's within 0.0015 px everywhere and 0.0007 px in the central quarter (measured 0.0007

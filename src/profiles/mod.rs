@@ -31,8 +31,12 @@ pub struct Profile {
     pub setting: String,
     /// `note`.
     pub note: String,
-    /// `calib_dimension`: the size it was calibrated at.
+    /// The size of the pictures it is for: `calib_dimension`, or a compatible setting's
+    /// `width` and `height`.
     pub size: (u32, u32),
+    /// `calib_dimension`: the size its numbers were calibrated at (a compatible setting's are
+    /// its profile's, scaled to [`Profile::size`] as any calibration is).
+    pub calibrated: (u32, u32),
     /// `fps`.
     pub fps: f64,
     /// The camera matrix: fx, skew, cx, fy, cy (px, integer-centred as OpenCV's).
@@ -77,6 +81,7 @@ impl Database {
                 }
                 profiles.push(row(line).ok_or_else(|| format!("the shipped lens profiles: line {} is not a profile", n + 1))?);
             }
+            profiles.retain(Profile::a_resize);
             Ok(Self { profiles, source })
         })()
         .map_err(crate::Error::Profile)
@@ -108,18 +113,28 @@ impl Database {
                 let rel = path.strip_prefix(dir).unwrap_or(path).to_string_lossy().into_owned();
                 parsed.push((rel, v));
             }
-            let mut count = std::collections::HashMap::new();
-            for (_, v) in &parsed {
-                *count.entry(v["identifier"].as_str().unwrap_or("").to_owned()).or_insert(0) += 1;
+            // As assets/lens-profiles/pack.py packs them: a profile's identifier is its ID where
+            // no other profile has it; a compatible setting is kept where no profile and no other
+            // setting has its identifier.
+            let base: Vec<(Profile, &serde_json::Value)> = parsed.iter().filter_map(|(rel, v)| Some((json_profile(rel, v, "")?, v))).collect();
+            let mut count: std::collections::HashMap<&str, (usize, usize)> = std::collections::HashMap::new();
+            for (_, v) in &base {
+                count.entry(v["identifier"].as_str().unwrap_or("")).or_default().0 += 1;
+                for (id, _) in settings(v) {
+                    count.entry(id).or_default().1 += 1;
+                }
             }
-            let profiles = parsed
-                .iter()
-                .filter_map(|(rel, v)| {
-                    let ident = v["identifier"].as_str().unwrap_or("");
-                    let unique = !ident.is_empty() && count[ident] == 1;
-                    json_profile(rel, v, if unique { ident } else { "" })
-                })
-                .collect::<Vec<_>>();
+            let mut profiles = Vec::new();
+            for (mut p, v) in base {
+                let ident = v["identifier"].as_str().unwrap_or("");
+                if !ident.is_empty() && count[ident].0 == 1 {
+                    p.id = ident.to_owned();
+                }
+                let kept: Vec<Profile> = settings(v).filter(|(id, _)| count[id] == (0, 1)).map(|(id, c)| p.setting(id, c)).collect();
+                profiles.push(p);
+                profiles.extend(kept);
+            }
+            profiles.retain(Profile::a_resize);
             if profiles.is_empty() {
                 return Err(format!("lens database {} holds no OpenCV fisheye profiles (Gyroflow's JSON files)", dir.display()));
             }
@@ -194,7 +209,7 @@ pub(crate) fn holds(hay: &[String], w: &[String]) -> bool {
 /// One line of the packed table (see `assets/lens-profiles/pack.py` for its columns).
 fn row(line: &str) -> Option<Profile> {
     let f: Vec<&str> = line.split('\t').collect();
-    if f.len() != 25 {
+    if f.len() != 27 {
         return None;
     }
     let n = |i: usize| f[i].parse::<f64>().ok();
@@ -208,6 +223,7 @@ fn row(line: &str) -> Option<Profile> {
         setting: f[4].to_owned(),
         note: f[5].to_owned(),
         size: (f[6].parse().ok()?, f[7].parse().ok()?),
+        calibrated: (f[25].parse().ok()?, f[26].parse().ok()?),
         fps: n(8)?,
         k: [n(9)?, n(10)?, n(11)?, n(12)?, n(13)?],
         d: [n(14)?, n(15)?, n(16)?, n(17)?],
@@ -233,6 +249,7 @@ fn json_profile(rel: &str, v: &serde_json::Value, ident: &str) -> Option<Profile
     let [k1, k2, k3, k4] = d[..] else { return None };
     let text = |key: &str| v[key].as_str().map(|s| s.split_whitespace().collect::<Vec<_>>().join(" ")).unwrap_or_default();
     let dim = &v["calib_dimension"];
+    let size = (u32::try_from(dim["w"].as_u64()?).ok()?, u32::try_from(dim["h"].as_u64()?).ok()?);
     let id = if ident.is_empty() { rel.strip_suffix(".json").unwrap_or(rel).to_owned() } else { ident.to_owned() };
     Some(Profile {
         id,
@@ -241,7 +258,8 @@ fn json_profile(rel: &str, v: &serde_json::Value, ident: &str) -> Option<Profile
         lens: text("lens_model"),
         setting: text("camera_setting"),
         note: text("note"),
-        size: (u32::try_from(dim["w"].as_u64()?).ok()?, u32::try_from(dim["h"].as_u64()?).ok()?),
+        size,
+        calibrated: size,
         fps: v["fps"].as_f64().unwrap_or(0.0),
         k: [m(0, 0)?, m(0, 1)?, m(0, 2)?, m(1, 1)?, m(1, 2)?],
         d: [k1, k2, k3, k4],
@@ -257,7 +275,41 @@ fn json_profile(rel: &str, v: &serde_json::Value, ident: &str) -> Option<Profile
     })
 }
 
+/// The keys a compatible setting may have and be its profile's calibration at another size.
+const PLAIN_SETTING: [&str; 6] = ["identifier", "width", "height", "fps", "frame_readout_time", "lens_model"];
+
+/// A profile's `compatible_settings` that are its calibration at another size and frame rate
+/// (no `crop`, no `digital_lens`, nothing else), with their identifiers.
+fn settings(v: &serde_json::Value) -> impl Iterator<Item = (&str, &serde_json::Value)> {
+    v["compatible_settings"].as_array().into_iter().flatten().filter_map(|c| {
+        let o = c.as_object()?;
+        let id = o.get("identifier")?.as_str().filter(|id| !id.is_empty())?;
+        let positive = |k: &str| o.get(k).and_then(serde_json::Value::as_u64).is_some_and(|n| n > 0 && n <= u64::from(u32::MAX));
+        (o.keys().all(|k| PLAIN_SETTING.contains(&k.as_str())) && positive("width") && positive("height")).then_some((id, c))
+    })
+}
+
 impl Profile {
+    /// The compatible setting `c` of this profile, as a profile of its own: its identifier,
+    /// size, frame rate and lens name, this profile's numbers.
+    fn setting(&self, id: &str, c: &serde_json::Value) -> Profile {
+        let dim = |k: &str| c[k].as_u64().and_then(|n| u32::try_from(n).ok()).unwrap_or(0);
+        let lens = c["lens_model"].as_str().map(|s| s.split_whitespace().collect::<Vec<_>>().join(" ")).filter(|s| !s.is_empty());
+        Profile {
+            id: id.to_owned(),
+            size: (dim("width"), dim("height")),
+            fps: c["fps"].as_f64().filter(|f| *f != 0.0).unwrap_or(self.fps),
+            lens: lens.unwrap_or_else(|| self.lens.clone()),
+            ..self.clone()
+        }
+    }
+
+    /// Whether its size is its calibration's, or a resize of it (a compatible setting at
+    /// another aspect ratio, or of a stretched profile, is not kept).
+    fn a_resize(&self) -> bool {
+        self.size == self.calibrated || (self.stretch == (1.0, 1.0) && crate::calib::resize_scales(self.calibrated, self.size).is_some())
+    }
+
     /// One line for `lens search`: the ID, the camera and lens, the size, the source file.
     pub fn line(&self) -> String {
         let what = [&self.brand, &self.model, &self.lens, &self.setting, &self.note].iter().filter(|s| !s.is_empty()).map(|s| s.as_str()).collect::<Vec<_>>().join(" ");
@@ -314,10 +366,11 @@ impl Profile {
         .map_err(crate::Error::Profile)
     }
 
-    /// The size of the pictures the profile is for: `calib_dimension` over the stretches.
+    /// The size of the pictures the profile's numbers are for: `calib_dimension` over the
+    /// stretches.
     pub fn file_size(&self) -> (u32, u32) {
         let (hs, vs) = self.stretch;
-        ((f64::from(self.size.0) / hs).round() as u32, (f64::from(self.size.1) / vs).round() as u32)
+        ((f64::from(self.calibrated.0) / hs).round() as u32, (f64::from(self.calibrated.1) / vs).round() as u32)
     }
 
     /// The profile's lens in its file's picture: the calibrated one, shrunk by the stretches.
@@ -357,6 +410,37 @@ mod tests {
             let (a, b) = (stretched.project_raw(d).unwrap() + 0.5, c.model.project_raw(d).unwrap() + 0.5);
             assert!((a.x / 1.5 - b.x).abs() < 1e-9 && (a.y - b.y).abs() < 1e-9, "{a} against {b}");
         }
+    }
+
+    /// A compatible setting of a Gyroflow profile (the same calibration at another size and
+    /// frame rate) is a profile of its own, the calibration of its profile scaled to its size:
+    /// named at that size, its model is its profile's named there (the shipped table has 1234
+    /// settings, 952 of them at sizes of their own, each a resize of its profile's; the 57
+    /// HERO10 Black Wide IDs are two profiles and their 55 settings); a setting at another aspect ratio
+    /// is not kept.
+    #[test]
+    fn compatible_settings_are_their_profiles_calibration() {
+        let db = Database::shipped().unwrap();
+        let settings: Vec<&Profile> = db.profiles.iter().filter(|p| p.size != p.calibrated).collect();
+        assert_eq!(settings.len(), 952, "settings at sizes of their own");
+        assert_eq!(db.profiles.iter().filter(|p| p.id.starts_with("gopro-hero10black-wide-")).count(), 57);
+        for s in settings {
+            let base = db.profiles.iter().find(|p| p.file == s.file).unwrap();
+            assert_eq!((base.size, base.k, base.d, &base.digital_lens), (s.calibrated, s.k, s.d, &s.digital_lens), "{}", s.id);
+            if !s.digital_lens.is_empty() {
+                // Refused as its profile is.
+                assert!(s.calibration().is_err() && base.calibration().is_err(), "{}", s.id);
+                continue;
+            }
+            let at = |p: &Profile| p.calibration().unwrap().for_picture(s.size.0, s.size.1).unwrap();
+            assert_eq!(at(s), at(base), "{} at {:?}", s.id, s.size);
+        }
+        let s = db.get("gopro-hero10black-wide-1920x1080@100000-no-eis").unwrap();
+        assert_eq!((s.size, s.calibrated, s.fps, s.file.as_str()), ((1920, 1080), (3840, 2160), 100.0, "GoPro/GoPro_HERO10 Black_Wide_16by9.json"));
+        let Model::KannalaBrandt(m) = s.calibration().unwrap().for_picture(1920, 1080).unwrap() else { panic!() };
+        assert!((m.fx - 0.5 * s.k[0]).abs() < 1e-9 && (m.cx - (0.5 * (s.k[2] + 0.5) - 0.5)).abs() < 1e-9, "{m:?}");
+        let square = Profile { size: (1000, 1000), ..s.clone() };
+        assert!(s.a_resize() && !square.a_resize());
     }
 
     /// The shipped table reads whole: as many profiles as its header says, each ID unique.
