@@ -75,7 +75,7 @@ for rel, j, k, d in profiles:
         srow = list(row)
         srow[0], srow[6], srow[7] = c['identifier'], str(int(c['width'])), str(int(c['height']))
         srow[8] = num(c.get('fps') or j.get('fps') or 0)
-        if c.get('lens_model'):
+        if text(c.get('lens_model')):
             srow[3] = text(c['lens_model'])
         lines.append('\t'.join(srow))
 out = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'gyroflow.tsv.gz')

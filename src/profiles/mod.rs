@@ -116,7 +116,7 @@ impl Database {
             // As assets/lens-profiles/pack.py packs them: a profile's identifier is its ID where
             // no other profile has it; a compatible setting is kept where no profile and no other
             // setting has its identifier.
-            let base: Vec<(Profile, &serde_json::Value)> = parsed.iter().filter_map(|(rel, v)| Some((json_profile(rel, v, "")?, v))).collect();
+            let base: Vec<(Profile, &serde_json::Value)> = parsed.iter().filter_map(|(rel, v)| Some((json_profile(rel, v)?, v))).collect();
             let mut count: std::collections::HashMap<&str, (usize, usize)> = std::collections::HashMap::new();
             for (_, v) in &base {
                 count.entry(v["identifier"].as_str().unwrap_or("")).or_default().0 += 1;
@@ -237,8 +237,8 @@ fn row(line: &str) -> Option<Profile> {
 
 /// A profile of a database checkout's JSON file `rel`, where it is one of the OpenCV fisheye
 /// model (`distortion_model` null, `fisheye_params` with a camera matrix and four
-/// coefficients), with `ident` its ID where unique.
-fn json_profile(rel: &str, v: &serde_json::Value, ident: &str) -> Option<Profile> {
+/// coefficients), its ID the file's path without `.json`.
+fn json_profile(rel: &str, v: &serde_json::Value) -> Option<Profile> {
     if !v["distortion_model"].is_null() {
         return None;
     }
@@ -250,9 +250,8 @@ fn json_profile(rel: &str, v: &serde_json::Value, ident: &str) -> Option<Profile
     let text = |key: &str| v[key].as_str().map(|s| s.split_whitespace().collect::<Vec<_>>().join(" ")).unwrap_or_default();
     let dim = &v["calib_dimension"];
     let size = (u32::try_from(dim["w"].as_u64()?).ok()?, u32::try_from(dim["h"].as_u64()?).ok()?);
-    let id = if ident.is_empty() { rel.strip_suffix(".json").unwrap_or(rel).to_owned() } else { ident.to_owned() };
     Some(Profile {
-        id,
+        id: rel.strip_suffix(".json").unwrap_or(rel).to_owned(),
         brand: text("camera_brand"),
         model: text("camera_model"),
         lens: text("lens_model"),
