@@ -14,8 +14,10 @@ pub(crate) fn lens_search(a: &LensSearchArgs, log: &Log) -> anyhow::Result<()> {
         (db.map(|d| (d, t.elapsed())), lf.join().expect("reading lensfun's database does not panic"))
     });
     let ((db, db_time), (lf, lf_time)) = (db?, (lf.0?, lf.1));
+    let searching = Instant::now();
     let found = db.search(&a.words);
-    log.say(|| format!("{} of {} profiles of {} match (read in {:.1} ms)", found.len(), db.profiles.len(), db.source, db_time.as_secs_f64() * 1e3));
+    let searched = searching.elapsed();
+    log.say(|| format!("{} of {} profiles of {} match (read in {:.1} ms, searched in {:.1} ms)", found.len(), db.profiles.len(), db.source, db_time.as_secs_f64() * 1e3, searched.as_secs_f64() * 1e3));
     let lenses = lf.map(|l| l.search(&a.words)).unwrap_or_default();
     match lf {
         Some(l) => log.say(|| format!("{} of {} lenses of {} match (read in {:.1} ms)", lenses.len(), l.lenses.len(), l.source, lf_time.as_secs_f64() * 1e3)),

@@ -157,12 +157,27 @@ impl Database {
     /// runs of letters and of digits: a number matches a whole number (`11` finds `HERO11`,
     /// not `119.88 fps`), letters the start of a word (`lin` finds `Linear`).
     pub fn search(&self, words: &[String]) -> Vec<&Profile> {
+        use std::fmt::Write;
         let words: Vec<Vec<String>> = words.iter().map(|w| runs(w)).filter(|w| !w.is_empty()).collect();
+        let (mut text, mut lower) = (String::new(), String::new());
         self.profiles
             .iter()
             .filter(|p| {
-                let hay = runs(&format!("{} {} {} {} {} {} {}x{}", p.id, p.brand, p.model, p.lens, p.setting, p.note, p.size.0, p.size.1));
-                words.iter().all(|w| holds(&hay, w))
+                text.clear();
+                let _ = write!(text, "{} {} {} {} {} {} {}x{}", p.id, p.brand, p.model, p.lens, p.setting, p.note, p.size.0, p.size.1);
+                // Each run of a word is part of the lower-cased text where the profile matches:
+                // the runs are made only where that holds (a few profiles of thousands).
+                lower.clear();
+                if text.is_ascii() {
+                    lower.push_str(&text);
+                    lower.make_ascii_lowercase();
+                } else {
+                    lower.extend(text.chars().flat_map(char::to_lowercase));
+                }
+                words.iter().all(|w| w.iter().all(|r| lower.contains(r.as_str()))) && {
+                    let hay = runs(&text);
+                    words.iter().all(|w| holds(&hay, w))
+                }
             })
             .collect()
     }
@@ -390,6 +405,20 @@ mod tests {
         let w = |s: &str| runs(s);
         assert!(holds(&hay, &w("hero")) && holds(&hay, &w("11")) && holds(&hay, &w("lin")) && holds(&hay, &w("3840x2160")));
         assert!(!holds(&hay, &w("1198")) && !holds(&hay, &w("12")) && !holds(&hay, &w("inear")));
+    }
+
+    /// A search tests the lower-cased text first and the runs where it passes: a word found
+    /// inside a run but not at its start is no match, and letters beyond ASCII lower-case too.
+    #[test]
+    fn a_search_matches_runs_after_the_quick_test() {
+        let db = Database::shipped().unwrap();
+        let base = db.get("-gopro-hero11blackmini-linear-3840x2160@50000-no-eis").unwrap().clone();
+        let other = Profile { id: "x".into(), brand: "ÇAMERA".into(), model: "Ölinse 8".into(), lens: String::new(), ..base.clone() };
+        let db = Database { profiles: vec![base, other], source: String::new() };
+        let found = |words: &[&str]| db.search(&words.iter().map(|w| w.to_string()).collect::<Vec<_>>()).iter().map(|p| p.id.clone()).collect::<Vec<_>>();
+        assert_eq!(found(&["hero", "11", "lin"]), ["-gopro-hero11blackmini-linear-3840x2160@50000-no-eis"]);
+        assert_eq!(found(&["ölinse", "çam"]), ["x"]);
+        assert!(found(&["inear"]).is_empty() && found(&["1"]).is_empty() && found(&["8"]) == ["x"]);
     }
 
     /// A profile calibrated on desqueezed footage (an anamorphic lens, `input_horizontal_stretch`
