@@ -324,19 +324,25 @@ impl Profile {
         self.size == self.calibrated || (self.stretch == (1.0, 1.0) && crate::calib::resize_scales(self.calibrated, self.size).is_some())
     }
 
-    /// One line for `lens search`: the ID, the camera and lens, the size, the source file.
+    /// One line for `lens search`: the ID, the camera and lens, the size, the source file, and
+    /// a `digital_lens` profile's stretch, which defish does not apply.
     pub fn line(&self) -> String {
         let what = [&self.brand, &self.model, &self.lens, &self.setting, &self.note].iter().filter(|s| !s.is_empty()).map(|s| s.as_str()).collect::<Vec<_>>().join(" ");
-        format!("{}\t{what}\t{}x{}\t{:.2} fps\t{}", self.id, self.size.0, self.size.1, self.fps, self.file)
+        let digital = if self.digital_lens.is_empty() { String::new() } else { format!("\tdigital_lens {}: not applied", self.digital_lens) };
+        format!("{}\t{what}\t{}x{}\t{:.2} fps\t{}{digital}", self.id, self.size.0, self.size.1, self.fps, self.file)
     }
 
-    /// The profile as `lens search --json` prints it.
+    /// The profile as `lens search --json` prints it (`digital_lens` where it has one).
     pub fn json(&self) -> serde_json::Value {
-        serde_json::json!({
+        let mut v = serde_json::json!({
             "id": self.id, "brand": self.brand, "model": self.model, "lens": self.lens, "setting": self.setting,
             "note": self.note, "width": self.size.0, "height": self.size.1, "fps": self.fps, "file": self.file,
             "source": "gyroflow",
-        })
+        });
+        if !self.digital_lens.is_empty() {
+            v["digital_lens"] = self.digital_lens.clone().into();
+        }
+        v
     }
 
     /// The lens as a calibration at the profile's size (the same as `--calib` of the profile's
@@ -419,6 +425,19 @@ mod tests {
         assert_eq!(found(&["hero", "11", "lin"]), ["-gopro-hero11blackmini-linear-3840x2160@50000-no-eis"]);
         assert_eq!(found(&["ölinse", "çam"]), ["x"]);
         assert!(found(&["inear"]).is_empty() && found(&["1"]).is_empty() && found(&["8"]) == ["x"]);
+    }
+
+    /// A listing says which profiles have a stretch defish does not apply (GoPro's SuperView
+    /// and HyperView), and only those.
+    #[test]
+    fn a_digital_lens_is_said_in_the_listing() {
+        let db = Database::shipped().unwrap();
+        for p in &db.profiles {
+            let said = p.line().ends_with(&format!("\tdigital_lens {}: not applied", p.digital_lens));
+            assert_eq!((said, p.json().get("digital_lens").is_some()), (!p.digital_lens.is_empty(), !p.digital_lens.is_empty()), "{}", p.id);
+        }
+        // 16 profiles and 57 of their settings.
+        assert_eq!(db.profiles.iter().filter(|p| !p.digital_lens.is_empty()).count(), 73);
     }
 
     /// A profile calibrated on desqueezed footage (an anamorphic lens, `input_horizontal_stretch`
