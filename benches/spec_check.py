@@ -8,7 +8,9 @@ our text.
 Random option sets: the four ideal lenses at random fields of view and circles; the OpenCV XML,
 kalibr (both cameras) and OCamCalib calibrations of ../shared/fixtures/real at their size and
 resized (a half, a quarter, rounded to whole pixels); dual frames with turned back lenses; all
-five projections with random fields of view, rotations and output sizes, or their default sizes.
+five projections with random fields of view, rotations and output sizes, or their default sizes
+(a perspective view without --hfov of an OpenCV or kalibr calibration: the lens's own camera
+matrix at the picture's size, scaled with --size, as geometry.md's command-line part three says).
 Each map (its 32-bit float TIFF) is compared with the positions docs/geometry.md gives: the worst distance
 in pixels where both have a source, and the pixels where one has a source and the other not,
 leaving out those within 1e-4 rad of the lens's limit or 2e-3 px of the frame's (or a dual
@@ -36,7 +38,7 @@ def Rx(b): c, s = math.cos(b), math.sin(b); return np.array([[1, 0, 0], [0, c, s
 def Rz(c_): c, s = math.cos(c_), math.sin(c_); return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
 # ---------- views (§9): direction of each output pixel centre, (H, W, 3), and a valid mask
-def view_dirs(proj, W, H, hfov, vfov, vfov_given):
+def view_dirs(proj, W, H, hfov, vfov, vfov_given, intrinsics=None):
     c = np.arange(W) + 0.5; k = np.arange(H) + 0.5
     px, py = np.meshgrid(c, k)
     qx, qy = px - W / 2, H / 2 - py
@@ -45,6 +47,12 @@ def view_dirs(proj, W, H, hfov, vfov, vfov_given):
     if proj == "latlong":
         lam = (px / W - 0.5) * rad(hfov); lat = (0.5 - py / H) * rad(vfov)
         d = np.stack([np.cos(lat) * np.sin(lam), np.sin(lat), np.cos(lat) * np.cos(lam)], -1)
+    elif proj == "perspective" and intrinsics:
+        # §13: a calibrated lens's own camera matrix (fx, fy, skew, and the principal point in
+        # these coordinates), camera frame y down.
+        fx, fy, skew, cx, cy = intrinsics
+        y = (py - cy) / fy; x = (px - cx - skew * y) / fx
+        d = np.stack([x, -y, np.ones_like(x)], -1)
     elif proj == "perspective":
         f = (W / 2) / math.tan(rad(hfov) / 2)
         d = np.stack([qx / f, qy / f, np.ones_like(qx)], -1)
@@ -142,18 +150,24 @@ def read_calib(name, cam, W, H, fov):
         K = mat("camera_matrix"); k = mat("distortion_coefficients")
         w0 = int(re.search(r"<image_width>(\d+)", s).group(1)); h0 = int(re.search(r"<image_height>(\d+)", s).group(1))
         f, pp = kb(K[0], K[4], K[1], K[2], K[5], k, fov), (K[2] + .5, K[5] + .5)
+        pin = (K[0], K[4], K[1])
     elif name.endswith(".yaml"):
         y = yaml.safe_load(s)[cam]; w0, h0 = y["resolution"]
         fu, fv, pu, pv = y["intrinsics"]
         f, pp = kb(fu, fv, 0, pu, pv, y["distortion_coeffs"], fov), (pu + .5, pv + .5)
+        pin = (fu, fv, 0.0)
     elif name.endswith(".txt"):
         lines = [l for l in s.splitlines() if l.strip() and not l.startswith("#")]
         inv = [float(x) for x in lines[1].split()]; inv = inv[1:1 + int(inv[0])]
         xc, yc = map(float, lines[2].split()); c, dd, e = map(float, lines[3].split())
         h0, w0 = map(int, lines[4].split())
         f, pp = ocam(inv, xc, yc, c, dd, e, fov), (yc + .5, xc + .5)
+        pin = None
     sx, sy = W / w0, H / h0
-    return scaled(f, sx, sy), pp[0] * sx, pp[1] * sy
+    # The camera matrix at the picture's size (§13 keeps it for a perspective view): none for
+    # OCamCalib, which has no pinhole of its own.
+    pinhole = (pin[0] * sx, pin[1] * sy, pin[2] * sx, pp[0] * sx, pp[1] * sy) if pin else None
+    return scaled(f, sx, sy), pp[0] * sx, pp[1] * sy, pinhole
 
 CAL = {  # the calibrated sizes
     "kb_gopro3_out_camera_fisheye_data.xml": (1000, 750), "kb_tumvi_camchain-imucam-imucalib.yaml": (512, 512),
@@ -207,7 +221,7 @@ def case():
         if calib.endswith(".yaml") and R.random() < 0.5: cam = "cam1"; args += ["--camera", cam]
         args += ["--calib", os.path.join(FIX, calib)]
         if R.random() < 0.3: fov = R.choice([120, 160, 180, 200]); args += ["--fov", str(fov)]
-        lensf, ppx, ppy = read_calib(calib, cam, SW, SH, fov)
+        lensf, ppx, ppy, pinhole = read_calib(calib, cam, SW, SH, fov)
         lenses = [lensf]; Rr = min(ppx, ppy, SW - ppx, SH - ppy)
     else:
         lens = R.choice(["equidistant", "equisolid", "stereographic", "orthographic"])
@@ -247,8 +261,14 @@ def case():
     back = [0, 0, 0]
     if dual and R.random() < 0.5:
         back = [round(R.uniform(-5, 5), 3) for _ in range(3)]; args += ["--back-rotation", ",".join(map(str, back))]
+    # §13: a perspective view without --hfov of a lens with a camera matrix keeps it and the
+    # picture's size; --size scales the matrix with the output.
+    keeps = proj == "perspective" and "--hfov" not in args and calib is not None and pinhole is not None
+    intrinsics = None
     if R.random() < 0.6 or proj == "cylindrical" and not vfov_given:
         OW, OH = R.choice([(96, 64), (64, 64), (77, 51), (128, 64)]); args += ["--size", f"{OW}x{OH}"]
+    elif keeps:
+        OW, OH = SW, SH
     else:
         if proj in ("latlong", "cylindrical"):
             if dual and not ("--hfov" in args or vfov_given):
@@ -257,11 +277,14 @@ def case():
                 OH = math.floor(2 * Rr * vfov / 180 + .5); OW = math.floor(OH * hfov / vfov + .5)
         else:
             OW = OH = math.floor(2 * Rr + .5)
+    if keeps:
+        fx, fy, skew, cx, cy = pinhole; ax, ay = OW / SW, OH / SH
+        intrinsics = (fx * ax, fy * ay, skew * ax, cx * ax, cy * ay)
     return args, dict(dual=dual, lenses=lenses, proj=proj, hfov=hfov, vfov=vfov, vfov_given=vfov_given,
-                      rot=rot, back=back, SW=SW, SH=SH, OW=OW, OH=OH, fov=fov)
+                      rot=rot, back=back, SW=SW, SH=SH, OW=OW, OH=OH, fov=fov, intrinsics=intrinsics)
 
 def reference(c):
-    d, ok = view_dirs(c["proj"], c["OW"], c["OH"], c["hfov"], c["vfov"], c["vfov_given"])
+    d, ok = view_dirs(c["proj"], c["OW"], c["OH"], c["hfov"], c["vfov"], c["vfov_given"], c["intrinsics"])
     M = Ry(rad(c["rot"][0])) @ Rx(rad(c["rot"][1])) @ Rz(rad(c["rot"][2]))
     d = d.reshape(-1, 3) @ M.T
     SW, SH = c["SW"], c["SH"]
