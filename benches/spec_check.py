@@ -10,7 +10,7 @@ kalibr (both cameras) and OCamCalib calibrations of ../shared/fixtures/real at t
 resized (a half, a quarter, rounded to whole pixels); dual frames with turned back lenses; all
 five projections with random fields of view, rotations and output sizes, or their default sizes
 (a perspective view without --hfov of an OpenCV or kalibr calibration: the lens's own camera
-matrix at the picture's size, scaled with --size, as geometry.md's command-line part three says).
+matrix at the picture's size, scaled with --size, geometry.md §13).
 Each map (its 32-bit float TIFF) is compared with the positions docs/geometry.md gives: the worst distance
 in pixels where both have a source, and the pixels where one has a source and the other not,
 leaving out those within 1e-4 rad of the lens's limit or 2e-3 px of the frame's (or a dual
