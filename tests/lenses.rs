@@ -417,6 +417,42 @@ fn lens_profiles_by_id() {
     assert!(!d.join("x.png").exists());
 }
 
+/// `--lens-profile auto` on an action camera's still, from Gyroflow's profiles: a calibration's
+/// settings at other frame rates are one lens (the HERO5 Session's wide at 1280x960: seven
+/// IDs, one calibration), taken with the bytes of an ID of it named; where the camera has
+/// several lens modes at the size (the HERO10 Black at 1920x1080: 11 calibrations), an error
+/// names one ID of each with its mode.
+#[test]
+fn auto_takes_a_gopro_calibration_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let still = |name: &str, model: &str, w: u32, h: u32| {
+        use image::ImageEncoder;
+        let path = d.join(name);
+        let img = defish::synth::fisheye(w, h, &Circle::new(f64::from(w) / 2.0, f64::from(h) / 2.0, f64::from(w) / 2.0), 160.0);
+        let mut enc = image::codecs::jpeg::JpegEncoder::new_with_quality(std::fs::File::create(&path).unwrap(), 92);
+        enc.set_exif_metadata(common::exif_block("GoPro", model, "", 3.0)).unwrap();
+        img.write_with_encoder(enc).unwrap();
+        path
+    };
+    let session = still("session.jpg", "HERO5 Session", 1280, 960);
+    let view = ["--projection", "perspective", "--hfov", "100", "--size", "320x240"];
+    let (a, b) = (d.join("auto.png"), d.join("named.png"));
+    let auto = defish(&[&["correct", common::p(&session), "-o", common::p(&a), "--lens-profile", "auto", "-v"][..], &view[..]].concat());
+    assert!(auto.status.success(), "{}", common::stderr(&auto));
+    assert!(common::stderr(&auto).contains("lens: lens profile 'gopro-hero5session-wide-1280x960@"), "{}", common::stderr(&auto));
+    let named = defish(&[&["correct", common::p(&session), "-o", common::p(&b), "--lens-profile", "gopro-hero5session-wide-1280x960@59940-no-eis"][..], &view[..]].concat());
+    assert!(named.status.success(), "{}", common::stderr(&named));
+    assert_eq!(image::open(&a).unwrap().to_rgb8(), image::open(&b).unwrap().to_rgb8(), "auto and an ID of the calibration named");
+
+    let hero10 = still("hero10.jpg", "HERO10 Black", 1920, 1080);
+    let e = defish(&["correct", common::p(&hero10), "-o", common::p(&d.join("x.png")), "--lens-profile", "auto"]);
+    assert_eq!(e.status.code(), Some(1));
+    let said = common::stderr(&e);
+    assert!(said.contains("11 calibrations of GoPro HERO10 Black at 1920x1080") && said.contains("gopro-hero10black-linear-1920x1080@23976-no-eis (Linear), "), "{said}");
+    assert!(!d.join("x.png").exists());
+}
+
 /// The shipped table is the database it was packed from: `--lens-db` of the checkout
 /// (../shared/lens-profiles/gyroflow, where present) reads the same 11044 profiles and
 /// compatible settings, field for field, as assets/lens-profiles/pack.py wrote them.

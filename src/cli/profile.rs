@@ -87,7 +87,13 @@ impl ChainArgs {
             return self.profile(id, Some(&shot));
         }
         let gyroflow = gyroflow_db(self.lens_db.as_deref())?;
-        let found = shot.gyroflow(gyroflow, width, height);
+        // A calibration's settings at other frame rates are the same lens: one of each.
+        let mut found: Vec<&defish::profiles::Profile> = Vec::new();
+        for p in shot.gyroflow(gyroflow, width, height) {
+            if !found.iter().any(|q| q.same_calibration(p)) {
+                found.push(p);
+            }
+        }
         match &found[..] {
             [one] => self.profile(&one.id, Some(&shot)),
             [] => {
@@ -95,13 +101,21 @@ impl ChainArgs {
                 anyhow::bail!("no lens profile matches the EXIF of {name} ({}) in {lf} nor in {}; name one with --lens-profile ID (`defish lens search`)", shot.describe(), gyroflow.source)
             }
             many => {
-                let ids: Vec<&str> = many.iter().take(8).map(|p| p.id.as_str()).collect();
+                let modes: Vec<String> = many
+                    .iter()
+                    .take(8)
+                    .map(|p| {
+                        let what = [&p.lens, &p.setting, &p.note].iter().filter(|s| !s.is_empty()).map(|s| s.as_str()).collect::<Vec<_>>().join(" ");
+                        if what.is_empty() { p.id.clone() } else { format!("{} ({what})", p.id) }
+                    })
+                    .collect();
                 anyhow::bail!(
-                    "{} profiles of {} {} at {width}x{height} fit the EXIF of {name} (the camera's lens modes): name one with --lens-profile ID, for example {}",
+                    "{} calibrations of {} {} at {width}x{height} fit the EXIF of {name} (the camera's lens modes): name one with --lens-profile ID: {}{}",
                     many.len(),
                     shot.make,
                     shot.model,
-                    ids.join(", ")
+                    modes.join(", "),
+                    if many.len() > modes.len() { ", ..." } else { "" }
                 )
             }
         }

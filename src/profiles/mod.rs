@@ -318,6 +318,12 @@ impl Profile {
         }
     }
 
+    /// Whether `other` is the same calibration (a setting of it at another frame rate, or the
+    /// profile itself): the same numbers at the same calibrated size.
+    pub fn same_calibration(&self, other: &Profile) -> bool {
+        (self.k, self.d, self.calibrated, self.stretch, &self.digital_lens) == (other.k, other.d, other.calibrated, other.stretch, &other.digital_lens)
+    }
+
     /// Whether its size is its calibration's, or a resize of it (a compatible setting at
     /// another aspect ratio, or of a stretched profile, is not kept).
     fn a_resize(&self) -> bool {
