@@ -380,13 +380,14 @@ impl Profile {
             let model = self.model();
             crate::calib::check_model(&model).map_err(|e| format!("lens profile '{}': {e}", self.id))?;
             let same = |p: &Profile| (&p.brand, &p.model, &p.lens, &p.setting, &p.note) == (&self.brand, &self.model, &self.lens, &self.setting, &self.note);
-            let others = db
-                .into_iter()
-                .flat_map(|db| &db.profiles)
-                .filter(|p| same(p) && p.file_size() != self.file_size() && p.digital_lens.is_empty() && p.stretch.0 > 0.01 && p.stretch.1 > 0.01)
-                .filter(|p| crate::calib::check_model(&p.model()).is_ok())
-                .map(|p| (p.file_size(), p.model()))
-                .collect();
+            // Each calibration once: a sibling's settings at other frame rates are the sibling.
+            let mut siblings: Vec<&Profile> = Vec::new();
+            for p in db.into_iter().flat_map(|db| &db.profiles) {
+                if same(p) && p.file_size() != self.file_size() && p.digital_lens.is_empty() && p.stretch.0 > 0.01 && p.stretch.1 > 0.01 && !siblings.iter().any(|q| q.same_calibration(p)) {
+                    siblings.push(p);
+                }
+            }
+            let others = siblings.iter().filter(|p| crate::calib::check_model(&p.model()).is_ok()).map(|p| (p.file_size(), p.model())).collect();
             Ok(Calibration { path: PathBuf::from(format!("lens profile '{}'", self.id)), format: "Gyroflow lens profile", model, size: Some(self.file_size()), others })
         })()
         .map_err(crate::Error::Profile)
@@ -494,6 +495,10 @@ mod tests {
         assert!((m.fx - 0.5 * s.k[0]).abs() < 1e-9 && (m.cx - (0.5 * (s.k[2] + 0.5) - 0.5)).abs() < 1e-9, "{m:?}");
         let square = Profile { size: (1000, 1000), ..s.clone() };
         assert!(s.a_resize() && !square.a_resize());
+        // A sibling calibration at another size counts once, whatever its settings: the HERO10
+        // Black Linear 16:9 has the 4:3 one (24 IDs).
+        let linear = db.get("gopro-hero10black-linear-5312x2988@29970-no-eis").unwrap().calibration_in(Some(&db)).unwrap();
+        assert_eq!(linear.others.iter().map(|o| o.0).collect::<Vec<_>>(), [(5120, 3840)]);
     }
 
     /// The shipped table reads whole: as many profiles as its header says, each ID unique.
