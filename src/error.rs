@@ -127,8 +127,8 @@ pub enum Error {
         /// Why.
         source: std::io::Error,
     },
-    /// A calibration file's content is wrong: the message names the field.
-    #[error("calibration file {}: {what}", path.display())]
+    /// A calibration's content is wrong: the message names the field.
+    #[error("{}: {what}", calibration_name(path))]
     Calibration {
         /// The file.
         path: PathBuf,
@@ -205,4 +205,11 @@ pub fn check_circle(circle: &Circle, width: u32, height: u32) -> Result<(), Erro
         return Err(Error::CircleOutside { cx, cy, radius, width, height });
     }
     Ok(())
+}
+
+/// How a message names calibration `path`: a file as "calibration file PATH"; a lens profile
+/// or a lensfun lens (whose "path" is already their name) as it is.
+pub(crate) fn calibration_name(path: &std::path::Path) -> String {
+    let name = path.display().to_string();
+    if name.starts_with("lens profile '") || name.starts_with("lensfun lens '") { name } else { format!("calibration file {name}") }
 }

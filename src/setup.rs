@@ -162,14 +162,14 @@ fn check_reach(calib: &Calibration, lens: &Lens, width: u32, height: u32) -> Res
     let at = format!("its principal point ({}) at ({:.1}, {:.1})", fields, pp.x, pp.y);
     if !reaches {
         return Err(crate::Error::Unsupported(format!(
-            "calibration file {}: the lens images no direction inside the {width}x{height} picture ({at}); is it this camera's calibration?",
-            calib.path.display()
+            "{}: the lens images no direction inside the {width}x{height} picture ({at}); is it this camera's calibration?",
+            crate::error::calibration_name(&calib.path)
         )));
     }
     if !inside(pp) {
         log::warn!(
-            "calibration file {}: {at} lies outside the {width}x{height} picture; only the part of its field that reaches into the picture is corrected",
-            calib.path.display()
+            "{}: {at} lies outside the {width}x{height} picture; only the part of its field that reaches into the picture is corrected",
+            crate::error::calibration_name(&calib.path)
         );
     }
     Ok(())

@@ -405,7 +405,7 @@ fn lens_profiles_by_id() {
     defish::synth::fisheye(600, 600, &Circle::new(300.0, 300.0, 290.0), 160.0).save(&square).unwrap();
     let none = defish(&["correct", common::p(&square), "-o", common::p(&d.join("x.png")), "--lens-profile", &p.id]);
     assert_eq!(none.status.code(), Some(1));
-    assert!(common::stderr(&none).contains("calibrated at 3840x2160, 4000x3000, none of them the aspect ratio of the 600x600 picture"), "{}", common::stderr(&none));
+    assert!(common::stderr(&none).contains(&format!("error: lens profile '{}': calibrated at 3840x2160, 4000x3000, none of them the aspect ratio of the 600x600 picture", p.id)), "{}", common::stderr(&none));
 
     let stretched = db.profiles.iter().find(|p| !p.digital_lens.is_empty()).unwrap();
     let e = defish(&["correct", common::p(&input), "-o", common::p(&d.join("x.png")), "--lens-profile", &stretched.id]);
