@@ -418,10 +418,10 @@ fn lens_profiles_by_id() {
 }
 
 /// `--lens-profile auto` on an action camera's still, from Gyroflow's profiles: a calibration's
-/// settings at other frame rates are one lens (the HERO5 Session's wide at 1280x960: seven
-/// IDs, one calibration), taken with the bytes of an ID of it named; where the camera has
-/// several lens modes at the size (the HERO10 Black at 1920x1080: 11 calibrations), an error
-/// names one ID of each with its mode.
+/// settings at other frame rates are one lens (the HERO6 Black's wide at 1280x720: two IDs,
+/// one calibration, its 4K one scaled), taken with the bytes of an ID of it named; where the
+/// camera has several lens modes at the size (the HERO10 Black at 1920x1080: 11
+/// calibrations), an error names one ID of each with its mode.
 #[test]
 fn auto_takes_a_gopro_calibration_once() {
     let dir = tempfile::tempdir().unwrap();
@@ -435,13 +435,13 @@ fn auto_takes_a_gopro_calibration_once() {
         img.write_with_encoder(enc).unwrap();
         path
     };
-    let session = still("session.jpg", "HERO5 Session", 1280, 960);
+    let hero6 = still("hero6.jpg", "HERO6 Black", 1280, 720);
     let view = ["--projection", "perspective", "--hfov", "100", "--size", "320x240"];
     let (a, b) = (d.join("auto.png"), d.join("named.png"));
-    let auto = defish(&[&["correct", common::p(&session), "-o", common::p(&a), "--lens-profile", "auto", "-v"][..], &view[..]].concat());
+    let auto = defish(&[&["correct", common::p(&hero6), "-o", common::p(&a), "--lens-profile", "auto", "-v"][..], &view[..]].concat());
     assert!(auto.status.success(), "{}", common::stderr(&auto));
-    assert!(common::stderr(&auto).contains("lens: lens profile 'gopro-hero5session-wide-1280x960@"), "{}", common::stderr(&auto));
-    let named = defish(&[&["correct", common::p(&session), "-o", common::p(&b), "--lens-profile", "gopro-hero5session-wide-1280x960@59940-no-eis"][..], &view[..]].concat());
+    assert!(common::stderr(&auto).contains("lens: lens profile 'gopro-hero6black-wide-1280x720@"), "{}", common::stderr(&auto));
+    let named = defish(&[&["correct", common::p(&hero6), "-o", common::p(&b), "--lens-profile", "gopro-hero6black-wide-1280x720@59940-no-eis"][..], &view[..]].concat());
     assert!(named.status.success(), "{}", common::stderr(&named));
     assert_eq!(image::open(&a).unwrap().to_rgb8(), image::open(&b).unwrap().to_rgb8(), "auto and an ID of the calibration named");
 
