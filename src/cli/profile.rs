@@ -104,9 +104,9 @@ impl ChainArgs {
                 let modes: Vec<String> = many
                     .iter()
                     .take(8)
-                    .map(|p| {
-                        let what = [&p.lens, &p.setting, &p.note].iter().filter(|s| !s.is_empty()).map(|s| s.as_str()).collect::<Vec<_>>().join(" ");
-                        if what.is_empty() { p.id.clone() } else { format!("{} ({what})", p.id) }
+                    .map(|p| match p.mode() {
+                        what if what.is_empty() => p.id.clone(),
+                        what => format!("{} ({what})", p.id),
                     })
                     .collect();
                 anyhow::bail!(

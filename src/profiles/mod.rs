@@ -330,10 +330,15 @@ impl Profile {
         self.size == self.calibrated || (self.stretch == (1.0, 1.0) && crate::calib::resize_scales(self.calibrated, self.size).is_some())
     }
 
+    /// The camera's lens mode: the lens, setting and note, as words.
+    pub fn mode(&self) -> String {
+        [&self.lens, &self.setting, &self.note].iter().filter(|s| !s.is_empty()).map(|s| s.as_str()).collect::<Vec<_>>().join(" ")
+    }
+
     /// One line for `lens search`: the ID, the camera and lens, the size, the source file, and
     /// a `digital_lens` profile's stretch, which defish does not apply.
     pub fn line(&self) -> String {
-        let what = [&self.brand, &self.model, &self.lens, &self.setting, &self.note].iter().filter(|s| !s.is_empty()).map(|s| s.as_str()).collect::<Vec<_>>().join(" ");
+        let what = [self.brand.clone(), self.model.clone(), self.mode()].into_iter().filter(|s| !s.is_empty()).collect::<Vec<_>>().join(" ");
         let digital = if self.digital_lens.is_empty() { String::new() } else { format!("\tdigital_lens {}: not applied", self.digital_lens) };
         format!("{}\t{what}\t{}x{}\t{:.2} fps\t{}{digital}", self.id, self.size.0, self.size.1, self.fps, self.file)
     }
