@@ -23,12 +23,12 @@ fi
 echo "gpu-device: Vulkan ICD ${VK_DRIVER_FILES:-as the loader finds it}"
 B=$(mktemp -d)
 mkdir -p "$B/tests" "$B/ffmpeg"
-unxz() { python3 -c 'import lzma, shutil, sys; shutil.copyfileobj(lzma.open(sys.argv[1]), open(sys.argv[2], "wb"))' "$1" "$2"; chmod +x "$2"; }
-unxz "$P/defish.xz" "$B/defish"
+unpack() { python3 -c 'import lzma, shutil, sys; shutil.copyfileobj(lzma.open(sys.argv[1]), open(sys.argv[2], "wb"))' "$1" "$2"; chmod +x "$2"; }
+unpack "$P/defish.xz" "$B/defish"
 python3 -c '
 import sys, tarfile
 t = tarfile.open(sys.argv[1], "r:xz")
 t.extractall(sys.argv[2], **({"filter": "data"} if hasattr(tarfile, "data_filter") else {}))
 ' "$P/ffmpeg.tar.xz" "$B/ffmpeg"
-for t in "$P"/tests/*.xz; do unxz "$t" "$B/tests/$(basename "$t" .xz)"; done
+for t in "$P"/tests/*.xz; do unpack "$t" "$B/tests/$(basename "$t" .xz)"; done
 benches/gpu-check.sh --defish "$B/defish" --tests "$B/tests" --ffmpeg-dir "$B/ffmpeg" --out "${OUT:-target/gpu-check}" "$@"
