@@ -414,6 +414,50 @@ fn options_are_checked_before_any_work() {
     assert_eq!(listing(d), vec![input]);
 }
 
+/// An output that cannot be written is said before any work, naming the path the user gave
+/// (not a temporary file's): a folder that does not exist, for `correct`, `detect --overlay`
+/// and `video`; a clip with no extension or a folder named that is not there; and where ffmpeg
+/// itself refuses the output (an extension it has no container for, an encoder it lacks),
+/// ffmpeg's reason, not the broken pipe it leaves behind. Nothing is written.
+#[test]
+fn outputs_that_cannot_be_written_are_said_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let input = d.join("in.png");
+    DynamicImage::from(synth::fisheye(160, 120, &Circle::new(80.0, 60.0, 55.0), 180.0)).save(&input).unwrap();
+    let missing = p(&d.join("no/o.png")).to_owned();
+    let o = defish(&["correct", p(&input), "-o", &missing, "--circle", "80,60,55"]);
+    refused("correct into a missing folder", &o, 1, &[&missing, "does not exist"]);
+    let o = defish(&["detect", p(&input), "--overlay", &missing]);
+    refused("an overlay into a missing folder", &o, 1, &[&missing, "does not exist"]);
+    let mut want = vec![input.clone()];
+    if common::ffmpeg().is_some() {
+        let clip = d.join("clip.mp4");
+        let o = Command::new("ffmpeg").args(["-v", "error", "-y", "-loop", "1", "-i", p(&input), "-frames:v", "3", "-c:v", "libx264", "-pix_fmt", "yuv420p", p(&clip)]).output().unwrap();
+        assert!(o.status.success(), "{}", err(&o));
+        want.insert(0, clip.clone());
+        let video = |out: &str, more: &[&str]| {
+            let mut args = vec!["video", p(&clip), "-o", out, "--circle", "80,60,55"];
+            args.extend_from_slice(more);
+            defish(&args)
+        };
+        let mp4 = p(&d.join("no/o.mp4")).to_owned();
+        refused("a clip into a missing folder", &video(&mp4, &[]), 1, &[&mp4, "does not exist"]);
+        let bare = p(&d.join("o")).to_owned();
+        refused("a clip with no extension", &video(&bare, &[]), 2, &[&bare, "no extension"]);
+        let folder = format!("{}/", d.join("clips").display());
+        refused("a folder that is not there", &video(&folder, &[]), 2, &[&folder, "make it first"]);
+        let xyz = p(&d.join("o.xyz")).to_owned();
+        let o = video(&xyz, &[]);
+        refused("a container ffmpeg lacks", &o, 1, &["ffmpeg's encoder stopped", &xyz]);
+        assert!(!err(&o).contains(".defish-video-") && !err(&o).contains("Broken pipe"), "{}", err(&o));
+        let o = video(p(&d.join("o.mp4")), &["--encoder", "no-such-encoder"]);
+        refused("an encoder ffmpeg lacks", &o, 1, &["ffmpeg's encoder stopped", "no-such-encoder"]);
+        assert!(!err(&o).contains("Broken pipe"), "{}", err(&o));
+    }
+    assert_eq!(listing(d), want, "nothing written");
+}
+
 /// Mutates bytes of a small encoded picture.
 fn mutate(mut bytes: Vec<u8>, edits: &[(usize, u8)], cut: Option<usize>) -> Vec<u8> {
     for &(at, v) in edits {

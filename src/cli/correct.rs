@@ -109,6 +109,7 @@ impl Correction<'_> {
         let encoded = decode::read(input, Budget::CPU)?;
         let (w, h) = (encoded.header.width, encoded.header.height);
         still::check_output(input, output, format, encoded.header.color)?;
+        check_writable(output)?;
         let pixel_bytes = u64::from(encoded.header.color.bytes_per_pixel());
         let owned;
         let job = match self.auto {
@@ -140,6 +141,7 @@ impl Correction<'_> {
         check_size("the pair side by side", 2 * w, h, MAX_STILL_SIDE)?;
         still::check_output(front, output, format, f.header.color)?;
         still::check_output(back, output, format, b.header.color)?;
+        check_writable(output)?;
         let (fi, metadata) = f.decode_with_metadata()?;
         let (bi, _) = b.decode_with_metadata()?;
         let img = side_by_side(&fi, &bi);

@@ -72,6 +72,7 @@ pub(crate) fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
     let overlay_format = a.overlay.as_deref().map(still::output_format).transpose()?;
     if let Some(path) = &a.overlay {
         still::check_not_input(&a.input, path)?;
+        check_writable(path)?;
     }
     let input = decode::read(&a.input, Budget::CPU)?;
     let img = input.decode()?;

@@ -115,12 +115,29 @@ pub(crate) fn video(cli: &Cli, a: &VideoArgs, log: &Log) -> anyhow::Result<()> {
     if a.shard.is_some() && !folder {
         return Err(usage("--shard shares a batch's clips: -o naming a folder, each input its own clip there"));
     }
+    if !folder {
+        check_container(&a.output)?;
+    }
     let tools = (tool("ffmpeg")?, tool("ffprobe")?);
     // The GPU opens on its own thread while ffprobe reads the first input, once for a batch.
     std::thread::scope(|s| {
         let gpu = Gpu { opening: Cell::new(Some(s.spawn(|| open_gpu(cli, log)))), opened: OnceCell::new() };
         clips(a, folder, tools, &gpu, log)
     })
+}
+
+/// Fails before any work unless `output` can be a new clip: a file (not a folder that does not
+/// exist yet) in a folder that exists, with an extension that names its container, as ffmpeg
+/// picks the container by it.
+fn check_container(output: &std::path::Path) -> anyhow::Result<()> {
+    if output.as_os_str().to_string_lossy().ends_with(std::path::MAIN_SEPARATOR) {
+        return Err(usage(&format!("-o {} names a folder, and there is none (make it first)", output.display())));
+    }
+    check_writable(output)?;
+    if output.extension().is_none_or(|e| e.is_empty()) {
+        return Err(usage(&format!("-o {} has no extension, and ffmpeg picks the container by it: name it .mp4, .mov, .mkv or another that ffmpeg writes", output.display())));
+    }
+    Ok(())
 }
 
 /// The GPU that a thread opens, waited for where the first clip needs it.
@@ -298,6 +315,8 @@ fn clip(a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, (ffmpeg, ff
     let bar = progress(frames, "frames", std::io::stderr().is_terminal());
     let result = stream::run(remapper, stream::Input::Y4m, &opts, reader, writer, |done, _| bar.set_position(done));
     bar.finish_and_clear();
+    // ffmpeg's words name the output by the temporary file's name: the user's name instead.
+    let named = |said: &str| said.trim().replace(&temp.path().display().to_string(), &output.display().to_string());
     let stderr_of = |c: &mut Child| {
         let mut s = String::new();
         if let Some(mut e) = c.stderr.take() {
@@ -313,18 +332,26 @@ fn clip(a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, (ffmpeg, ff
             r
         }
         Err(e) => {
-            let (d, n) = (stderr_of(&mut dec), stderr_of(&mut enc));
+            let (d, n) = (stderr_of(&mut dec), named(&stderr_of(&mut enc)));
             end(&mut [&mut dec, &mut enc]);
             defish::interrupt::critical().forget(temp.path());
-            anyhow::bail!("{e}{}{}", if d.trim().is_empty() { String::new() } else { format!("; the decoder said: {}", d.trim()) }, if n.trim().is_empty() { String::new() } else { format!("; the encoder said: {}", n.trim()) });
+            // An encoder that stopped closed defish's output, and the decoder then its own: the
+            // encoder's words are the reason.
+            if matches!(e, defish::Error::Closed) && !n.is_empty() {
+                anyhow::bail!("ffmpeg's encoder stopped: {n}");
+            }
+            anyhow::bail!("{e}{}{}", if d.trim().is_empty() { String::new() } else { format!("; the decoder said: {}", d.trim()) }, if n.is_empty() { String::new() } else { format!("; the encoder said: {n}") });
         }
     };
     let dec_ok = dec.wait()?.success();
     let enc_status = enc.wait()?;
     if !dec_ok || !enc_status.success() {
-        let (d, n) = (stderr_of(&mut dec), stderr_of(&mut enc));
+        let (d, n) = (stderr_of(&mut dec), named(&stderr_of(&mut enc)));
         defish::interrupt::critical().forget(temp.path());
-        anyhow::bail!("ffmpeg failed ({}): {}{}", if dec_ok { "the encoder" } else { "the decoder" }, d.trim(), n.trim());
+        if dec_ok {
+            anyhow::bail!("ffmpeg's encoder stopped: {n}");
+        }
+        anyhow::bail!("ffmpeg's decoder stopped: {}{}", d.trim(), if n.is_empty() { String::new() } else { format!("; the encoder said: {n}") });
     }
     // A latlong of the whole sphere, a VR180 frame or a cubemap in V2's layout is marked as
     // players look for it.
