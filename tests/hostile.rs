@@ -458,6 +458,43 @@ fn outputs_that_cannot_be_written_are_said_first() {
     assert_eq!(listing(d), want, "nothing written");
 }
 
+/// What ffmpeg cannot read is said as ffmpeg's reason: `--tracks` naming a video track the
+/// file does not have is refused before anything runs, and a decoder that stops (a stand-in
+/// ffmpeg that fails as a decoder and encodes as the real one) is named with its words, not
+/// as the empty stream it leaves. Nothing is written.
+#[test]
+fn video_says_why_ffmpeg_cannot_read_an_input() {
+    let Some(ff) = common::ffmpeg() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let input = d.join("in.png");
+    DynamicImage::from(synth::fisheye(160, 120, &Circle::new(80.0, 60.0, 55.0), 180.0)).save(&input).unwrap();
+    let clip = d.join("clip.mp4");
+    let o = Command::new(ff).args(["-v", "error", "-y", "-loop", "1", "-i", p(&input), "-frames:v", "3", "-c:v", "libx264", "-pix_fmt", "yuv420p", p(&clip)]).output().unwrap();
+    assert!(o.status.success(), "{}", err(&o));
+    let out = p(&d.join("out.mp4")).to_owned();
+    let o = defish(&["video", p(&clip), "-o", &out, "--dual", "--tracks", "0,1"]);
+    refused("a track the clip lacks", &o, 2, &["--tracks 0,1", "has 1 video track"]);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let path = std::env::var_os("PATH").unwrap();
+        let real = |name: &str| std::env::split_paths(&path).map(|d| d.join(name)).find(|p| p.is_file()).unwrap();
+        let tools = d.join("tools");
+        std::fs::create_dir(&tools).unwrap();
+        let fake = tools.join("ffmpeg");
+        let script = format!("#!/bin/sh\ncase \" $* \" in *\" -i - \"*) exec '{}' \"$@\";; esac\necho 'clip.mp4: a damaged frame at 0.2 s' >&2\nexit 1\n", real("ffmpeg").display());
+        std::fs::write(&fake, script).unwrap();
+        std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+        std::os::unix::fs::symlink(real("ffprobe"), tools.join("ffprobe")).unwrap();
+        let o = Command::new(bin()).args(["video", p(&clip), "-o", &out, "--circle", "80,60,55"]).env("PATH", &tools).output().unwrap();
+        refused("a decoder that stops", &o, 1, &["ffmpeg's decoder stopped: clip.mp4: a damaged frame at 0.2 s"]);
+        assert_eq!(err(&o).lines().count(), 1, "{}", err(&o));
+        std::fs::remove_dir_all(&tools).unwrap();
+    }
+    assert_eq!(listing(d), vec![clip, input], "nothing written");
+}
+
 /// Mutates bytes of a small encoded picture.
 fn mutate(mut bytes: Vec<u8>, edits: &[(usize, u8)], cut: Option<usize>) -> Vec<u8> {
     for &(at, v) in edits {

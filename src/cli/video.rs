@@ -26,6 +26,8 @@ struct Probe {
     frames: Option<u64>,
     /// The [`COLOUR_TAGS`], where known.
     colour: [Option<String>; 4],
+    /// Its video streams (what `-map 0:v:N` counts).
+    video_tracks: usize,
 }
 
 /// The colour tags kept from input to output: ffprobe's name of each and ffmpeg's option
@@ -58,7 +60,7 @@ fn runnable(path: &std::path::Path) -> bool {
 
 fn probe(ffprobe: &str, input: &std::path::Path) -> anyhow::Result<Probe> {
     let out = Command::new(ffprobe)
-        .args(["-v", "error", "-select_streams", "v:0", "-show_entries"])
+        .args(["-v", "error", "-select_streams", "v", "-show_entries"])
         .arg(COLOUR_TAGS.iter().fold("stream=width,height,r_frame_rate,pix_fmt,bits_per_raw_sample,nb_frames".to_owned(), |list, (tag, _)| list + "," + tag))
         .args(["-of", "json"])
         .arg(input)
@@ -83,6 +85,7 @@ fn probe(ffprobe: &str, input: &std::path::Path) -> anyhow::Result<Probe> {
         bits,
         frames: num("nb_frames"),
         colour: COLOUR_TAGS.map(|(tag, _)| text(tag)),
+        video_tracks: v["streams"].as_array().map_or(0, Vec::len),
     })
 }
 
@@ -218,6 +221,16 @@ fn clip(a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, (ffmpeg, ff
     if a.tracks.is_some() && (!two || inputs.len() != 1) {
         return Err(usage("--tracks A,B takes a pair's two video tracks of one input file: with --dual or --stereo and one input"));
     }
+    if let Some(tracks) = a.tracks.filter(|t| t.iter().any(|&t| t as usize >= first.video_tracks)) {
+        let n = first.video_tracks;
+        return Err(usage(&format!(
+            "--tracks {},{}: {} has {n} video track{} (counted from 0), and a pair's two lenses are two of them",
+            tracks[0],
+            tracks[1],
+            inputs[0].display(),
+            if n == 1 { "" } else { "s" }
+        )));
+    }
     let deep = first.bits > 8;
     // Chapters add up; a pair's two files are the same frames.
     let pair_files = two && inputs.len() == 2;
@@ -339,6 +352,10 @@ fn clip(a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, (ffmpeg, ff
             // encoder's words are the reason.
             if matches!(e, defish::Error::Closed) && !n.is_empty() {
                 anyhow::bail!("ffmpeg's encoder stopped: {n}");
+            }
+            // A decoder that stopped left defish an empty or cut stream: its words are the reason.
+            if matches!(e, defish::Error::StreamHeader(_) | defish::Error::StreamRead(_) | defish::Error::FrameCut { .. }) && !d.trim().is_empty() {
+                anyhow::bail!("ffmpeg's decoder stopped: {}", d.trim());
             }
             anyhow::bail!("{e}{}{}", if d.trim().is_empty() { String::new() } else { format!("; the decoder said: {}", d.trim()) }, if n.is_empty() { String::new() } else { format!("; the encoder said: {n}") });
         }
