@@ -49,6 +49,9 @@ assets: vulkan build
 	ffmpeg -v error -y -i assets/demo-dual.jpg -filter_complex "[0]crop=640:640:0:0,transpose=2[f];[0]crop=640:640:640:0,transpose=1[b];[f][b]hstack" -q:v 3 assets/demo-theta.jpg
 	$(DEFISH) correct --dual assets/demo-theta.jpg -o assets/demo-theta-sphere.jpg --dual-layout theta-s --back-rotation 3,-2,1
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-unaligned.jpg
+	ffmpeg -v error -y -i assets/demo-dual.jpg -vf crop=640:640:0:0 -q:v 2 assets/demo-pair-front.jpg
+	ffmpeg -v error -y -i assets/demo-dual.jpg -vf crop=640:640:640:0 -q:v 2 assets/demo-pair-back.jpg
+	$(DEFISH) correct --dual assets/demo-pair-front.jpg assets/demo-pair-back.jpg -o assets/demo-pair-sphere.jpg --align
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-seam.jpg --back-rotation 3,-2,1 --projection perspective --yaw 90 --pitch -10 --hfov 40 --size 480x320
 	$(DEFISH) correct --dual assets/demo-dual.jpg -o assets/demo-dual-seam-unaligned.jpg --projection perspective --yaw 90 --pitch -10 --hfov 40 --size 480x320
 	$(DEFISH) synth assets/demo-dual-dim.jpg --dual --canvas 1280x640 --fov 190 --back-rotation 3,-2,1 --back-exposure 0.7,0.75,0.85
