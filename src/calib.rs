@@ -14,11 +14,29 @@ use yaml_rust2::{Yaml, YamlLoader};
 use crate::model::{DoubleSphere, Eucm, KannalaBrandt, Model, Ocam};
 use crate::Error;
 
-/// A lens read from a calibration file.
+/// Where a calibration came from, as messages name it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Origin {
+    /// A calibration file: "calibration file PATH".
+    File(PathBuf),
+    /// A lens profile or a lensfun lens, by the name messages give it (`lens profile 'ID'`).
+    Named(String),
+}
+
+impl std::fmt::Display for Origin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Origin::File(path) => write!(f, "calibration file {}", path.display()),
+            Origin::Named(name) => f.write_str(name),
+        }
+    }
+}
+
+/// A lens read from a calibration file, a lens profile or a lensfun lens.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Calibration {
-    /// The file it came from.
-    pub path: PathBuf,
+    /// Where it came from.
+    pub origin: Origin,
     /// Which format it was.
     pub format: &'static str,
     /// The model, at the calibrated size.
@@ -40,8 +58,8 @@ pub fn load(path: &Path, camera: Option<&str>) -> Result<Calibration, Error> {
 /// Parses a calibration file's text (`path` is the file it came from, which the calibration
 /// and any error name): its format, model and calibrated size.
 pub fn parse(text: &str, camera: Option<&str>, path: &Path) -> Result<Calibration, Error> {
-    let (format, model, size) = read(text, camera).map_err(|what| Error::Calibration { path: path.to_owned(), what })?;
-    Ok(Calibration { path: path.to_owned(), format, model, size, others: Vec::new() })
+    let (format, model, size) = read(text, camera).map_err(|what| Error::Calibration { origin: Origin::File(path.to_owned()), what })?;
+    Ok(Calibration { origin: Origin::File(path.to_owned()), format, model, size, others: Vec::new() })
 }
 
 type Parsed = (&'static str, Model, Option<(u32, u32)>);
@@ -210,7 +228,7 @@ pub struct Stereo {
 
 /// Reads a stereo calibration ([`Stereo`]); a missing field is named.
 pub fn load_stereo(path: &Path) -> Result<Stereo, Error> {
-    let content = |what: String| Error::Calibration { path: path.to_owned(), what };
+    let content = |what: String| Error::Calibration { origin: Origin::File(path.to_owned()), what };
     let text = crate::read_text(path).map_err(|source| Error::CalibrationIo { path: path.to_owned(), source })?;
     let cleaned: String = text.lines().filter(|l| !l.starts_with("%YAML")).map(|l| format!("{l}\n")).collect();
     check_yaml_size(&cleaned).map_err(content)?;
@@ -246,7 +264,7 @@ pub fn load_stereo(path: &Path) -> Result<Stereo, Error> {
     let camera = |k: &str, d: &str| -> Result<Calibration, Error> {
         let model = kannala_brandt(&matrix(&doc[k], k, 3, 3).map_err(content)?, &matrix(&doc[d], d, 4, 1).map_err(content)?).map_err(content)?;
         check_model(&model).map_err(|e| content(format!("{k}, {d}: {e}")))?;
-        Ok(Calibration { path: path.to_owned(), format: "OpenCV stereo YAML", model, size, others: Vec::new() })
+        Ok(Calibration { origin: Origin::File(path.to_owned()), format: "OpenCV stereo YAML", model, size, others: Vec::new() })
     };
     let r = matrix(&doc["R"], "R", 3, 3).map_err(content)?;
     Ok(Stereo { left: camera("K1", "D1")?, right: camera("K2", "D2")?, rotation: ours("R", &r)? })
@@ -555,13 +573,13 @@ impl Calibration {
         match nearest {
             Some((_, s, m, sx, sy)) => Ok((s, m.scaled(sx, sy))),
             None if self.others.is_empty() => Err(Error::Calibration {
-                path: self.path.clone(),
+                origin: self.origin.clone(),
                 what: format!("calibrated at {}x{}, which is another aspect ratio than the {width}x{height} picture", own.0, own.1),
             }),
             None => {
                 let sizes: Vec<String> = all.iter().map(|((w, h), _)| format!("{w}x{h}")).collect();
                 Err(Error::Calibration {
-                    path: self.path.clone(),
+                    origin: self.origin.clone(),
                     what: format!("calibrated at {}, none of them the aspect ratio of the {width}x{height} picture", sizes.join(", ")),
                 })
             }
@@ -658,7 +676,7 @@ mod tests {
 
     #[test]
     fn scaled_and_other_aspect_ratios() {
-        let c = Calibration { path: "c.yaml".into(), format: "OpenCV YAML", model: read(OPENCV_YAML, None).unwrap().1, size: Some((1000, 750)), others: Vec::new() };
+        let c = Calibration { origin: Origin::File("c.yaml".into()), format: "OpenCV YAML", model: read(OPENCV_YAML, None).unwrap().1, size: Some((1000, 750)), others: Vec::new() };
         let Model::KannalaBrandt(KannalaBrandt { fx, cx, .. }) = c.for_picture(500, 375).unwrap() else { panic!() };
         assert!((fx - 441.2 / 2.0).abs() < 1e-9);
         assert!((cx - ((497.78 + 0.5) / 2.0 - 0.5)).abs() < 1e-9);
@@ -668,7 +686,11 @@ mod tests {
         let sy = 188.0 / 750.0;
         assert!((fy - 439.6 * sy).abs() < 1e-9 && (cy - ((374.3 + 0.5) * sy - 0.5)).abs() < 1e-9, "{fy} {cy}");
         let e = c.for_picture(1000, 1000).unwrap_err().to_string();
-        assert!(e.contains("aspect ratio") && e.contains("1000x750"), "{e}");
+        assert!(e.starts_with("calibration file c.yaml: calibrated at 1000x750") && e.contains("aspect ratio"), "{e}");
+        // A lens profile or a lensfun lens is named by its own name, not as a file.
+        let named = Calibration { origin: Origin::Named("lensfun lens 'L'".into()), ..c };
+        let e = named.for_picture(1000, 1000).unwrap_err().to_string();
+        assert!(e.starts_with("lensfun lens 'L': calibrated at 1000x750"), "{e}");
     }
 
     /// A made-up OCamCalib calibration (an equidistant-like `invpol`, zero on the axis) as

@@ -128,10 +128,10 @@ pub enum Error {
         source: std::io::Error,
     },
     /// A calibration's content is wrong: the message names the field.
-    #[error("{}: {what}", calibration_name(path))]
+    #[error("{origin}: {what}")]
     Calibration {
-        /// The file.
-        path: PathBuf,
+        /// The file, lens profile or lensfun lens.
+        origin: crate::calib::Origin,
         /// What is wrong, naming the field.
         what: String,
     },
@@ -207,9 +207,3 @@ pub fn check_circle(circle: &Circle, width: u32, height: u32) -> Result<(), Erro
     Ok(())
 }
 
-/// How a message names calibration `path`: a file as "calibration file PATH"; a lens profile
-/// or a lensfun lens (whose "path" is already their name) as it is.
-pub(crate) fn calibration_name(path: &std::path::Path) -> String {
-    let name = path.display().to_string();
-    if name.starts_with("lens profile '") || name.starts_with("lensfun lens '") { name } else { format!("calibration file {name}") }
-}

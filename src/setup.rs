@@ -120,7 +120,7 @@ impl LensChoice {
                 if calib.size.is_some_and(|own| own != from) && !calib.others.is_empty() {
                     log::warn!(
                         "{} is calibrated at {}x{}; the {width}x{height} picture takes the same camera's calibration at {}x{}",
-                        calib.path.display(),
+                        calib.origin,
                         calib.size.map_or(0, |s| s.0),
                         calib.size.map_or(0, |s| s.1),
                         from.0,
@@ -163,13 +163,13 @@ fn check_reach(calib: &Calibration, lens: &Lens, width: u32, height: u32) -> Res
     if !reaches {
         return Err(crate::Error::Unsupported(format!(
             "{}: the lens images no direction inside the {width}x{height} picture ({at}); is it this camera's calibration?",
-            crate::error::calibration_name(&calib.path)
+            calib.origin
         )));
     }
     if !inside(pp) {
         log::warn!(
             "{}: {at} lies outside the {width}x{height} picture; only the part of its field that reaches into the picture is corrected",
-            crate::error::calibration_name(&calib.path)
+            calib.origin
         );
     }
     Ok(())

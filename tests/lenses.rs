@@ -566,7 +566,7 @@ fn lensfun_lenses_by_name_and_by_exif() {
 #[test]
 fn fit_valid_and_all() {
     use defish::setup::{Fit, LensChoice, ViewChoice};
-    let calib = defish::calib::Calibration { path: "kb".into(), format: "test", model: kb_action_camera(0.4), size: Some((400, 300)), others: Vec::new() };
+    let calib = defish::calib::Calibration { origin: defish::calib::Origin::File("kb".into()), format: "test", model: kb_action_camera(0.4), size: Some((400, 300)), others: Vec::new() };
     let lens = LensChoice::Calibrated { calib, fov_deg: None };
     let (w, h) = (400u32, 300u32);
     let view = |fit, scale: f64| {

@@ -75,7 +75,7 @@ impl ChainArgs {
         let (w, h) = ((1000.0 * lens.aspect).round() as u32, 1000);
         let model = lens.model(focal, crop, w, h)?;
         let path = format!("lensfun lens '{id}' ({}, {} calibrated at crop factor {}) at {focal} mm, crop factor {crop} ({crop_why})", lens.file, lens.kind, lens.crop);
-        Ok(Calibration { path: path.into(), format: "lensfun lens", model: model.into(), size: Some((w, h)), others: Vec::new() })
+        Ok(Calibration { origin: defish::calib::Origin::Named(path), format: "lensfun lens", model: model.into(), size: Some((w, h)), others: Vec::new() })
     }
 
     /// `--lens-profile auto`: the profile a picture's EXIF names (`exif`, its TIFF block), for a
@@ -125,6 +125,6 @@ impl ChainArgs {
 /// `-v`'s line on where a calibrated lens came from.
 pub(crate) fn say_lens(log: &Log, lens: &LensChoice) {
     if let LensChoice::Calibrated { calib, .. } = lens {
-        log.say(|| format!("lens: {} ({})", calib.path.display(), calib.format));
+        log.say(|| format!("lens: {} ({})", calib.origin, calib.format));
     }
 }

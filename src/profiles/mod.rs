@@ -7,9 +7,9 @@
 pub mod auto;
 pub mod lensfun;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use crate::calib::Calibration;
+use crate::calib::{Calibration, Origin};
 use crate::model::{KannalaBrandt, Model};
 
 /// The packed table (see `assets/lens-profiles/README.md`).
@@ -393,7 +393,7 @@ impl Profile {
                 }
             }
             let others = siblings.iter().filter(|p| crate::calib::check_model(&p.model()).is_ok()).map(|p| (p.file_size(), p.model())).collect();
-            Ok(Calibration { path: PathBuf::from(format!("lens profile '{}'", self.id)), format: "Gyroflow lens profile", model, size: Some(self.file_size()), others })
+            Ok(Calibration { origin: Origin::Named(format!("lens profile '{}'", self.id)), format: "Gyroflow lens profile", model, size: Some(self.file_size()), others })
         })()
         .map_err(crate::Error::Profile)
     }
