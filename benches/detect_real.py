@@ -10,7 +10,8 @@ refused. Frames the table marks as not yet met are measured too.
 With --variants, the same frames changed as other cameras and encoders change a picture
 (scaled by 0.5, 2 and 3 with Lanczos, JPEG at quality 40, Gaussian noise of 8 levels, the
 exposure halved, the levels inverted so that the surround is white), each against the table's circle moved with it (the bar scaled too): how
-many stay within their bar, and which do not. This needs numpy and Pillow.
+many stay within their bar, which do not and at what confidence (0.5 or more outside the bar is
+a confident wrong circle). This needs numpy and Pillow.
 
     python3 benches/detect_real.py [--variants] [DEFISH]     (the fixtures beside the repository)
 """
@@ -55,7 +56,7 @@ def variants():
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, 'frame.jpg')
         for name, scale, change, quality in changes:
-            met, off_bar = 0, []
+            met, off_bar, confident = 0, [], 0
             for row in rows:
                 img = Image.open(os.path.join(FIXTURES, 'real-more', row['file'])).convert('RGB')
                 w, h = img.size
@@ -76,8 +77,9 @@ def variants():
                 if off <= tol:
                     met += 1
                 else:
-                    off_bar.append(f"{row['file']} {off:.1f} px off (bar {tol:.1f})")
-            print(f"{name}: {met} of {len(rows)} within their bar; off: {'; '.join(off_bar) or 'none'}")
+                    confident += found['confidence'] >= 0.5
+                    off_bar.append(f"{row['file']} {off:.1f} px off (bar {tol:.1f}), confidence {found['confidence']:.2f}")
+            print(f"{name}: {met} of {len(rows)} within their bar, {confident} outside it at confidence 0.5 or more; off: {'; '.join(off_bar) or 'none'}")
 
 
 if VARIANTS:

@@ -354,6 +354,24 @@ fn real_frames_of_six_cameras() {
     assert!(failed.is_empty(), "{}", failed.join("\n"));
 }
 
+/// A soft rim is the same circle at twice the size: the chessboard camera's frame 3 (a rim
+/// that fades into a grey glow over 20-30 px) and the frame scaled by 2 (Lanczos-3) give one
+/// circle, within 0.2 % of the radius. At twice the size the rays cast again from the circle
+/// the first vote found see the same rim with less support than the first vote's; that vote had
+/// been dropped for it, below the least confidence, and the glow's end (r 554 at the original
+/// size) taken instead at confidence 0.66. Measured: 0.04 px apart (confidence 0.42 and 0.32).
+#[test]
+fn a_soft_rim_is_one_circle_at_twice_the_size() {
+    let Some(dir) = common::fixtures("real-more") else { return };
+    let img = image::open(dir.join("ocam_fisheye1_chessboard3_1032x778.jpg")).unwrap();
+    let big = DynamicImage::from(image::imageops::resize(&img.to_rgb8(), 2064, 1556, image::imageops::FilterType::Lanczos3));
+    let (one, two) = (detect(&img).unwrap(), detect(&big).unwrap());
+    let (a, b) = (one.circle, two.circle);
+    eprintln!("at 1: {a:?}, confidence {:.2}; at 2: {b:?}, confidence {:.2}", one.confidence, two.confidence);
+    let off = (b.cx / 2.0 - a.cx).abs().max((b.cy / 2.0 - a.cy).abs()).max((b.radius / 2.0 - a.radius).abs());
+    assert!(off < 0.002 * a.radius, "{off:.2} px apart: {a:?} and half of {b:?}");
+}
+
 /// The station hall: the known circle (1762, 1790) r 1695 is itself a threshold fit good to
 /// ±1 % (17 px); the detection must agree with it within that.
 #[test]

@@ -201,10 +201,15 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
     let edge = rim::vote(&rays, 0.1, &encloses).map(|first| {
         // Rays again from the circle found where it lies away from the seed (by 2 % of the
         // radius in centre, 5 % in radius): a seed misled by content at the rim casts its rays
-        // off-centre, across the rim at a slant.
+        // off-centre, across the rim at a slant. Where the rays from there find the same circle
+        // with less support (a soft rim, crossed at other points), the better-supported stands.
         let c = first.circle;
         if (c.cx - seed.cx).hypot(c.cy - seed.cy) > 0.02 * c.radius || (c.radius - seed.radius).abs() > 0.05 * c.radius {
-            rim::vote(&rim::cast(&px, &bg, b.full_sigma, &c), 0.05, &encloses).unwrap_or(first)
+            match rim::vote(&rim::cast(&px, &bg, b.full_sigma, &c), 0.05, &encloses) {
+                Some(again) if again.confidence < first.confidence && rim::same_circle(&again.circle, &c) => first,
+                Some(again) => again,
+                None => first,
+            }
         } else {
             first
         }

@@ -379,6 +379,11 @@ fn distinct(found: &[(f32, Circle)], r: f64) -> Vec<(f32, Circle)> {
     kept
 }
 
+/// Whether `a` and `b` are one circle found twice: centres and radii within 1 % of `b`'s radius.
+pub(super) fn same_circle(a: &Circle, b: &Circle) -> bool {
+    (a.cx - b.cx).hypot(a.cy - b.cy) < 0.01 * b.radius && (a.radius - b.radius).abs() < 0.01 * b.radius
+}
+
 /// Whether circles `a` and `b` share their centre (to 5 % of `a`'s radius): the same rim
 /// seen a little off-centre, or a ring about it.
 fn concentric(a: &Circle, b: &Circle) -> bool {
