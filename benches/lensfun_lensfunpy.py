@@ -85,4 +85,40 @@ for maker, model, lens_crop, crop, (w, h), focal in CASES:
     print(f'{model} ({kind}, {dist}; calibrated at crop {lens_crop}, camera {crop}) {w}x{h} at {focal} mm: '
           f'{ok.mean() * 100:.1f} % of {ok.size} points have a source; worst {worst:.5f} px, mean {err.mean():.6f} px')
 print(f'worst over all: {worst_all:.5f} px (bar 0.05)')
-sys.exit(0 if worst_all <= 0.05 else 1)
+
+# A fixed-lens camera's lens where the EXIF names none: `--lens-profile auto` on a small JPEG
+# whose EXIF holds the camera's Make and Model (and a FocalLength the lens is calibrated at),
+# against the lenses lensfun's own find_lenses(camera) gives: one lens name, or several (an
+# interchangeable mount, where auto must find none). Every camera lensfun gives one lens, and
+# every fifth of the others; two at a time.
+from concurrent.futures import ThreadPoolExecutor
+from PIL import Image, TiffImagePlugin
+
+only = lensfunpy.Database(paths=sorted(glob.glob(os.path.join(DB_DIR, '*.xml'))), load_common=False, load_bundled=False)
+cams = []
+for k, c in enumerate(only.cameras):
+    names = sorted({l.model for l in only.find_lenses(c)})
+    if len(names) == 1 or k % 5 == 0:
+        focal = next((l.min_focal for l in only.find_lenses(c) if l.min_focal), 10.0) if names else 10.0
+        cams.append((c.maker, c.model, names[0] if len(names) == 1 else None, focal))
+
+
+def auto_lens(case, d):
+    maker, model, _, focal = case
+    path = os.path.join(d, f'{abs(hash((maker, model)))}.jpg')
+    exif = Image.Exif()
+    exif[0x010F], exif[0x0110] = maker, model
+    exif.get_ifd(0x8769)[0x920A] = TiffImagePlugin.IFDRational(round(focal * 100), 100)
+    Image.new('RGB', (48, 32), (90, 90, 90)).save(path, exif=exif)
+    r = subprocess.run([DEFISH, '-v', 'correct', path, '-o', path + '.png', '--lens-profile', 'auto', '--size', '16x16'], capture_output=True, text=True)
+    said = [l for l in r.stderr.splitlines() if "lens: lensfun lens '" in l]
+    return said[0].split("lens: lensfun lens '", 1)[1].split("' (", 1)[0] if said else None
+
+
+with tempfile.TemporaryDirectory() as d, ThreadPoolExecutor(2) as pool:
+    got = list(pool.map(lambda c: auto_lens(c, d), cams))
+differ = [(c[0], c[1], c[2], g) for c, g in zip(cams, got) if c[2] != g]
+ones = sum(c[2] is not None for c in cams)
+print(f'fixed lenses: {len(cams)} of {len(only.cameras)} cameras tried ({ones} with one lens in lensfun, {len(cams) - ones} with several); '
+      f'{len(differ)} differ from lensfun{": " + "; ".join(f"{m} {n}: lensfun {w}, defish {g}" for m, n, w, g in differ[:8]) if differ else ""}')
+sys.exit(0 if worst_all <= 0.05 and not differ else 1)

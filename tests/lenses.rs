@@ -551,6 +551,23 @@ fn lensfun_lenses_by_name_and_by_exif() {
     let e = defish(&["correct", common::p(&canon), "-o", common::p(&d.join("x.png")), "--lens-profile", "Sigma 8mm f/3.5 EX DG Circular"]);
     assert_eq!(e.status.code(), Some(1));
     assert!(common::stderr(&e).contains("crop factor 1.523, 1.62, 1: give the camera's with --crop-factor"), "{}", common::stderr(&e));
+    // A fixed-lens camera names no lens: its own is the one lens on its mount, as lensfun finds
+    // it (`benches/lensfun_lensfunpy.py` compares the rule with lensfun's on every camera); an
+    // interchangeable-lens camera naming none has no such lens.
+    let drone = jpeg("drone.jpg", common::exif_block("DJI", "FC6310", "", 8.8));
+    let fixed = "FC6310 & compatibles";
+    let (a, b) = (d.join("fixed-named.png"), d.join("fixed-auto.png"));
+    let named = defish(&[&["correct", common::p(&drone), "-o", common::p(&a), "--lens-profile", fixed, "--crop-factor", "2.73"][..], &view[..]].concat());
+    assert!(named.status.success(), "{}", common::stderr(&named));
+    let auto = defish(&[&["correct", common::p(&drone), "-o", common::p(&b), "--lens-profile", "auto", "-v"][..], &view[..]].concat());
+    assert!(auto.status.success(), "{}", common::stderr(&auto));
+    let said = common::stderr(&auto);
+    assert!(said.contains(&format!("lens: lensfun lens '{fixed}'")) && said.contains("chosen by the only lens on the mount 'djiFC6310' of camera DJI FC6310"), "{said}");
+    assert_eq!(image::open(&a).unwrap().to_rgba8(), image::open(&b).unwrap().to_rgba8(), "auto and the fixed lens named");
+    let body = jpeg("body.jpg", common::exif_block("Canon", "Canon EOS 5D Mark III", "", 11.0));
+    let e = defish(&["correct", common::p(&body), "-o", common::p(&d.join("x.png")), "--lens-profile", "auto"]);
+    assert_eq!(e.status.code(), Some(1));
+    assert!(common::stderr(&e).contains("no lens profile matches the EXIF") && common::stderr(&e).contains("LensModel ''"), "{}", common::stderr(&e));
     let other = jpeg("other.jpg", common::exif_block("Acme", "Acme Cam 1", "Acme 3mm Wonder", 3.0));
     let e = defish(&["correct", common::p(&other), "-o", common::p(&d.join("x.png")), "--lens-profile", "auto"]);
     assert_eq!(e.status.code(), Some(1));

@@ -83,8 +83,12 @@ impl ChainArgs {
     pub(crate) fn auto_profile(&self, exif: Option<&[u8]>, name: &str, width: u32, height: u32) -> anyhow::Result<Calibration> {
         let Some(exif) = exif else { anyhow::bail!("{name} has no EXIF for --lens-profile auto to read the camera and lens from; name the profile (`defish lens search`)") };
         let shot = Shot::read(exif).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-        if let Some(id) = lensfun_db()?.and_then(|db| shot.lensfun_lens(db)) {
-            return self.profile(id, Some(&shot));
+        if let Some((id, why)) = lensfun_db()?.and_then(|db| shot.lensfun_lens(db)) {
+            let mut calib = self.profile(id, Some(&shot))?;
+            if let defish::calib::Origin::Named(name) = &mut calib.origin {
+                name.push_str(&format!(", chosen by {why}"));
+            }
+            return Ok(calib);
         }
         let gyroflow = gyroflow_db(self.lens_db.as_deref())?;
         // A calibration's settings at other frame rates are the same lens: one of each.

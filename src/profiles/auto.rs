@@ -78,11 +78,22 @@ impl Shot {
         }
     }
 
-    /// The name of the lensfun lens the EXIF names: the one whose maker and name, as runs of
-    /// letters and digits, all appear in the EXIF's lens maker, lens model and camera maker
-    /// (the longest such name, so that a lens's variant wins over its shorter relative); an
-    /// exact match of a name first.
-    pub fn lensfun_lens<'a>(&self, db: &'a lensfun::Database) -> Option<&'a str> {
+    /// The name of the lensfun lens the EXIF names, and why it is that one: the one whose maker
+    /// and name, as runs of letters and digits, all appear in the EXIF's lens maker, lens model
+    /// and camera maker (the longest such name, so that a lens's variant wins over its shorter
+    /// relative), an exact match of a name first; where the EXIF names no lens of the
+    /// database, a fixed-lens camera's own lens ([`lensfun::Database::fixed_lens`]).
+    pub fn lensfun_lens<'a>(&self, db: &'a lensfun::Database) -> Option<(&'a str, String)> {
+        let named = self.named_lens(db).map(|name| (name, format!("EXIF LensModel '{}'", self.lens_model)));
+        named.or_else(|| {
+            let camera = db.camera(&self.make, &self.model)?;
+            let lens = db.fixed_lens(camera)?;
+            let mount = camera.mount.as_deref().unwrap_or_default();
+            Some((lens.models[0].as_str(), format!("the only lens on the mount '{mount}' of camera {} {} (EXIF names no lens of the database)", self.make, self.model)))
+        })
+    }
+
+    fn named_lens<'a>(&self, db: &'a lensfun::Database) -> Option<&'a str> {
         if self.lens_model.is_empty() {
             return None;
         }
@@ -142,10 +153,10 @@ mod tests {
     fn the_exif_lens_name_finds_lensfuns() {
         let db = db();
         let shot = |make: &str, lens: &str| Shot { make: make.into(), model: "Canon EOS 5D Mark III".into(), lens_model: lens.into(), ..Default::default() };
-        assert_eq!(shot("Canon", "EF8-15mm f/4L FISHEYE USM").lensfun_lens(&db), Some("Canon EF 8-15mm f/4L Fisheye USM"));
-        assert_eq!(shot("Canon", "EF15mm f/2.8 Fisheye").lensfun_lens(&db), Some("Canon EF 15mm f/2.8 Fisheye"));
-        assert_eq!(shot("Canon", "Sigma 8mm f/3.5 EX DG circular fisheye").lensfun_lens(&db), Some("Sigma 8mm f/3.5 EX DG Circular"));
-        assert_eq!(shot("Canon", "EF 50mm f/1.8").lensfun_lens(&db), None);
+        assert_eq!(shot("Canon", "EF8-15mm f/4L FISHEYE USM").lensfun_lens(&db).map(|l| l.0), Some("Canon EF 8-15mm f/4L Fisheye USM"));
+        assert_eq!(shot("Canon", "EF15mm f/2.8 Fisheye").lensfun_lens(&db).map(|l| l.0), Some("Canon EF 15mm f/2.8 Fisheye"));
+        assert_eq!(shot("Canon", "Sigma 8mm f/3.5 EX DG circular fisheye").lensfun_lens(&db).map(|l| l.0), Some("Sigma 8mm f/3.5 EX DG Circular"));
+        assert_eq!(shot("Canon", "EF 50mm f/1.8").lensfun_lens(&db).map(|l| l.0), None);
         assert_eq!(shot("Canon", "").crop(&db).map(|c| c.0), Some(1.0));
     }
 }

@@ -70,6 +70,8 @@ pub struct Lens {
     pub crop: f64,
     /// `<aspect-ratio>` of that sensor, at least 1 (default 3:2).
     pub aspect: f64,
+    /// `<mount>`s it fits (a fixed-lens camera's own mount for its lens).
+    pub mounts: Vec<String>,
     /// `<center>` in normalised units.
     pub centre: [f64; 2],
     /// `<distortion>` a focal length (mm), in the file's order.
@@ -90,6 +92,8 @@ pub struct Camera {
     pub models: Vec<String>,
     /// `<cropfactor>`.
     pub crop: f64,
+    /// `<mount>`: a fixed-lens camera's is its own, which its lens alone fits.
+    pub mount: Option<String>,
 }
 
 /// lensfun's lenses and cameras and where they came from.
@@ -99,6 +103,9 @@ pub struct Database {
     pub lenses: Vec<Lens>,
     /// Every camera.
     pub cameras: Vec<Camera>,
+    /// The mounts the database declares (`<mount>`): each one's `<name>` and the mounts whose
+    /// lenses fit it too (`<compat>`: an adapter's, and `Generic` for any interchangeable mount).
+    pub mounts: Vec<(String, Vec<String>)>,
     /// Where it came from, for messages and `-v`.
     pub source: String,
 }
@@ -176,7 +183,13 @@ impl Database {
                     "camera" => {
                         let crop = el.child("cropfactor").and_then(|c| c.text.trim().parse().ok()).unwrap_or(0.0);
                         if crop > 0.0 {
-                            self.cameras.push(Camera { makers: el.texts("maker"), models: el.texts("model"), crop });
+                            let mount = el.child("mount").map(|m| m.text.trim().to_owned()).filter(|m| !m.is_empty());
+                            self.cameras.push(Camera { makers: el.texts("maker"), models: el.texts("model"), crop, mount });
+                        }
+                    }
+                    "mount" => {
+                        if let Some(name) = el.child("name").map(|n| n.text.trim().to_owned()).filter(|n| !n.is_empty()) {
+                            self.mounts.push((name, el.texts("compat")));
                         }
                     }
                     _ => {}
@@ -205,6 +218,23 @@ impl Database {
         self.lenses.iter().filter(|l| l.models[0] == id).collect()
     }
 
+    /// The lens of a fixed-lens camera, as lensfun finds a compact's lens where the picture
+    /// names none: the lenses that fit the camera (on its mount or one of the mount's
+    /// `<compat>`, calibrated on a sensor [`pick`] takes), where they are of one
+    /// name; none where several fit (an interchangeable-lens mount, which `Generic` lenses fit
+    /// too) or none does.
+    pub fn fixed_lens(&self, camera: &Camera) -> Option<&Lens> {
+        let mount = camera.mount.as_deref()?;
+        let compat: &[String] = self.mounts.iter().find(|(name, _)| name == mount).map_or(&[], |(_, c)| c);
+        let mut fits = self
+            .lenses
+            .iter()
+            .filter(|l| l.mounts.iter().any(|m| m == mount || compat.contains(m)))
+            .filter(|l| camera.crop / l.crop >= SMALLEST_SENSOR);
+        let first = fits.next()?;
+        fits.all(|l| l.models[0] == first.models[0]).then_some(first)
+    }
+
     /// The camera of an EXIF `Make` and `Model`, compared without case and spacing.
     pub fn camera(&self, make: &str, model: &str) -> Option<&Camera> {
         let same = |a: &str, b: &str| squash(a) == squash(b);
@@ -216,6 +246,10 @@ impl Database {
 fn squash(s: &str) -> String {
     s.chars().filter(|c| c.is_alphanumeric()).flat_map(char::to_lowercase).collect()
 }
+
+/// The least ratio of a camera's crop factor to a lens calibration's that the calibration
+/// serves: its sensor at most 4 % smaller than the camera's (lensfun's own bound).
+const SMALLEST_SENSOR: f64 = 0.96;
 
 /// Of the lenses of one name (one a sensor), the one for a camera of crop factor `crop`: the
 /// calibration's sensor the nearest at or below the camera's in size (crop factor at most the
@@ -234,7 +268,7 @@ pub fn pick<'a>(lenses: &[&'a Lens], crop: Option<f64>) -> Result<&'a Lens, crat
             let r = crop / l.crop;
             (r < 1.0, (r.ln().abs() * 1e6) as u64)
         };
-        lenses.iter().copied().filter(|l| crop / l.crop >= 0.96).min_by_key(|l| rank(l)).ok_or_else(|| {
+        lenses.iter().copied().filter(|l| crop / l.crop >= SMALLEST_SENSOR).min_by_key(|l| rank(l)).ok_or_else(|| {
             format!("lensfun lens '{name}' is calibrated on sensors of crop factor {}, larger than the camera's {crop}: its calibration does not reach the corners", crops())
         })
     })()
@@ -422,6 +456,7 @@ fn lens(el: &Element, file: &str) -> Option<Lens> {
         kind: el.child("type").map_or_else(|| "rectilinear".to_owned(), |t| t.text.trim().to_owned()),
         crop,
         aspect: aspect.unwrap_or(1.5),
+        mounts: el.texts("mount"),
         centre,
         distortion,
         real_focal,
@@ -545,7 +580,7 @@ mod tests {
 
     #[test]
     fn a_lens_of_several_sensors_is_picked_by_the_cameras_crop_factor() {
-        let mk = |crop: f64| Lens { maker: "S".into(), models: vec!["L".into()], kind: "equisolid".into(), crop, aspect: 1.5, centre: [0.0; 2], distortion: vec![], real_focal: vec![], file: String::new() };
+        let mk = |crop: f64| Lens { maker: "S".into(), models: vec!["L".into()], kind: "equisolid".into(), crop, aspect: 1.5, mounts: vec![], centre: [0.0; 2], distortion: vec![], real_focal: vec![], file: String::new() };
         let (a, b, c) = (mk(1.0), mk(1.523), mk(1.62));
         let all = [&a, &b, &c];
         assert_eq!(pick(&all, Some(1.6)).unwrap().crop, 1.523);
@@ -555,5 +590,28 @@ mod tests {
         assert_eq!(pick(&[&c], Some(1.58)).unwrap().crop, 1.62, "else one larger by 4 % at most");
         assert!(pick(&all, None).unwrap_err().to_string().contains("--crop-factor"));
         assert!(pick(&[&c], Some(1.2)).unwrap_err().to_string().contains("larger than the camera's"));
+    }
+
+    /// A fixed-lens camera's lens is the one that fits its mount; a mount that `Generic` lenses
+    /// fit too (an interchangeable one) has none, however few of its own lenses the database
+    /// holds; nor has a camera whose mount's only lens was calibrated on a smaller sensor.
+    #[test]
+    fn a_fixed_lens_is_the_only_one_on_its_mount() {
+        let text = r#"<lensdatabase>
+            <mount><name>Sys</name><compat>Generic</compat></mount>
+            <camera><maker>A</maker><model>Compact</model><mount>aCompact</mount><cropfactor>5.6</cropfactor></camera>
+            <camera><maker>A</maker><model>Body</model><mount>Sys</mount><cropfactor>1.5</cropfactor></camera>
+            <camera><maker>A</maker><model>Small</model><mount>aSmall</mount><cropfactor>5</cropfactor></camera>
+            <lens><maker>A</maker><model>Compact lens</model><mount>aCompact</mount><cropfactor>5.6</cropfactor></lens>
+            <lens><maker>A</maker><model>Sys lens</model><mount>Sys</mount><cropfactor>1.5</cropfactor></lens>
+            <lens><maker>Generic</maker><model>Standard</model><mount>Generic</mount><cropfactor>1</cropfactor></lens>
+            <lens><maker>A</maker><model>Small lens</model><mount>aSmall</mount><cropfactor>6</cropfactor></lens>
+            </lensdatabase>"#;
+        let mut db = Database::default();
+        db.read(text, "t.xml").unwrap();
+        let fixed = |model: &str| db.fixed_lens(db.camera("A", model).unwrap()).map(|l| l.models[0].clone());
+        assert_eq!(fixed("Compact").as_deref(), Some("Compact lens"));
+        assert_eq!(fixed("Body"), None, "Generic lenses fit an interchangeable mount too");
+        assert_eq!(fixed("Small"), None, "calibrated on a smaller sensor");
     }
 }
