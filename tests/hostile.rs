@@ -461,7 +461,8 @@ fn outputs_that_cannot_be_written_are_said_first() {
 /// What ffmpeg cannot read is said as ffmpeg's reason: `--tracks` naming a video track the
 /// file does not have is refused before anything runs, and a decoder that stops (a stand-in
 /// ffmpeg that fails as a decoder and encodes as the real one) is named with its words, not
-/// as the empty stream it leaves. Nothing is written.
+/// as the empty stream it leaves. Where defish stops the job (no circle on the first frame), its
+/// reason alone, not the broken pipes that leaves the two ffmpeg. Nothing is written.
 #[test]
 fn video_says_why_ffmpeg_cannot_read_an_input() {
     let Some(ff) = common::ffmpeg() else { return };
@@ -475,6 +476,13 @@ fn video_says_why_ffmpeg_cannot_read_an_input() {
     let out = p(&d.join("out.mp4")).to_owned();
     let o = defish(&["video", p(&clip), "-o", &out, "--dual", "--tracks", "0,1"]);
     refused("a track the clip lacks", &o, 2, &["--tracks 0,1", "has 1 video track"]);
+    let full = d.join("full.mp4");
+    let o = Command::new(ff).args(["-v", "error", "-y", "-f", "lavfi", "-i", "testsrc=size=160x120:rate=10", "-t", "0.5", "-c:v", "libx264", "-pix_fmt", "yuv420p", p(&full)]).output().unwrap();
+    assert!(o.status.success(), "{}", err(&o));
+    let o = defish(&["video", p(&full), "-o", &out, "--fov", "190"]);
+    refused("no circle on the first frame", &o, 1, &["no image circle found on the first frame"]);
+    assert!(!err(&o).contains("Broken pipe") && !err(&o).contains("decoder said"), "{}", err(&o));
+    std::fs::remove_file(&full).unwrap();
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;

@@ -869,13 +869,14 @@ fn video_in_one_command() {
     let d = dir.path();
     let still = d.join("in.png");
     defish::synth::fisheye(W, H, &defish::model::Circle::new(161.5, 119.25, 112.5), 190.0).save(&still).unwrap();
-    let clip = |name: &str, size: &str| {
+    let clip_at = |name: &str, size: &str, rate: &str| {
         let path = d.join(name);
-        let o = run(ff, &["-v", "error", "-y", "-loop", "1", "-i", common::p(&still), "-f", "lavfi", "-i", "sine=frequency=440:duration=1", "-t", "1", "-r", "10", "-s", size, "-c:v", "libx264", "-crf", "10", "-pix_fmt", "yuv420p", "-c:a", "aac", "-shortest", common::p(&path)], &[]);
+        let o = run(ff, &["-v", "error", "-y", "-loop", "1", "-i", common::p(&still), "-f", "lavfi", "-i", "sine=frequency=440:duration=1", "-t", "1", "-r", rate, "-s", size, "-c:v", "libx264", "-crf", "10", "-pix_fmt", "yuv420p", "-c:a", "aac", "-shortest", common::p(&path)], &[]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         path
     };
-    let (a, b) = (clip("a.mp4", "320x240"), clip("b.mp4", "320x240"));
+    let clip = |name: &str, size: &str| clip_at(name, size, "10");
+    let a = clip("a.mp4", "320x240");
     let out = d.join("out.mp4");
     // The default size, 238x225 for this circle, is made even for the 4:2:0 encoder: 238x224.
     let o = common::defish(&["video", common::p(&a), "-o", common::p(&out), "--circle", CIRCLE, "--fov", "190"]);
@@ -905,11 +906,14 @@ fn video_in_one_command() {
     let score = psnr(&xs, &ys, &vec![true; xs.len()], 255.0);
     eprintln!("video: first frame {score:.1} dB against correct's");
     assert!(score >= 37.0, "{score:.1} dB (39.4 measured)");
-    // Two clips joined in order.
+    // Two clips joined in order, at 30 fps: each frame once (the concat demuxer starts the
+    // whole at the AAC priming, 23 ms before the first frame, more than half a frame at this
+    // rate, and the first frame had been written twice: 61 frames).
+    let (p, q) = (clip_at("p.mp4", "320x240", "30"), clip_at("q.mp4", "320x240", "30"));
     let joined = d.join("joined.mkv");
-    let o = common::defish(&["video", common::p(&a), common::p(&b), "-o", common::p(&joined), "--circle", CIRCLE, "--fov", "190"]);
+    let o = common::defish(&["video", common::p(&p), common::p(&q), "-o", common::p(&joined), "--circle", CIRCLE, "--fov", "190"]);
     assert!(o.status.success(), "{}", common::stderr(&o));
-    assert!(probe(&joined).lines().any(|l| l.starts_with("video") && l.split(',').nth(3) == Some("20")), "{}", probe(&joined));
+    assert!(probe(&joined).lines().any(|l| l.starts_with("video") && l.split(',').nth(3) == Some("60")), "{}", probe(&joined));
     // A dual frame into the whole sphere is marked as a spherical video: V2's boxes (ffprobe
     // reads them as side data) and V1's XML; every frame still decodes.
     let dual_still = d.join("dual.png");

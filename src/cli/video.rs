@@ -271,6 +271,7 @@ fn clip(a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, (ffmpeg, ff
         .map_err(|e| anyhow::anyhow!("cannot write beside {}: {e}", output.display()))?;
     defish::interrupt::critical().register(temp.path());
     let work = tempfile::tempdir()?;
+    let inputs_joined = inputs.len() > 1 && !pair;
     let inputs = if pair && a.tracks.is_none() {
         vec!["-i".into(), inputs[0].clone().into(), "-i".into(), inputs[1].clone().into()]
     } else {
@@ -288,6 +289,13 @@ fn clip(a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, (ffmpeg, ff
         Some(graph) => decode.args(["-filter_complex", graph.as_str(), "-map", "[v]"]),
         None => decode.args(["-map", "0:v:0"]),
     };
+    // Joined inputs: the concat demuxer starts the whole at its earliest packet (an AAC
+    // encoder's priming, 20-odd ms before the first frame), and the constant-rate output would
+    // fill that with a copy of the first frame; the joined video starts at its first frame, so
+    // that each input frame is written once.
+    if video.is_none() && inputs_joined {
+        decode.args(["-vf", "setpts=PTS-STARTPTS"]);
+    }
     decode.args(["-f", "yuv4mpegpipe", "-strict", "-1", "-pix_fmt", if deep { "yuv420p10le" } else { "yuv420p" }, "-"]);
     let encoder = a.encoder.clone().unwrap_or_else(|| if deep { "libx265".into() } else { "libx264".into() });
     let mut encode = Command::new(ffmpeg);
@@ -356,6 +364,12 @@ fn clip(a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, (ffmpeg, ff
             // A decoder that stopped left defish an empty or cut stream: its words are the reason.
             if matches!(e, defish::Error::StreamHeader(_) | defish::Error::StreamRead(_) | defish::Error::FrameCut { .. }) && !d.trim().is_empty() {
                 anyhow::bail!("ffmpeg's decoder stopped: {}", d.trim());
+            }
+            // defish's own reason (no circle on the first frame, a view it cannot make) stopped
+            // both, whose words are then only the broken pipes it left.
+            let streams = matches!(e, defish::Error::Closed | defish::Error::StreamHeader(_) | defish::Error::StreamRead(_) | defish::Error::StreamWrite(_) | defish::Error::FrameCut { .. });
+            if !streams {
+                anyhow::bail!("{e}");
             }
             anyhow::bail!("{e}{}{}", if d.trim().is_empty() { String::new() } else { format!("; the decoder said: {}", d.trim()) }, if n.is_empty() { String::new() } else { format!("; the encoder said: {n}") });
         }
