@@ -36,6 +36,13 @@ fn refused(name: &str, o: &Output, code: i32, needles: &[&str]) {
     }
 }
 
+/// A 160 x 120 picture of a 180° lens, circle (80, 60) r 55, as `in.png` in `dir`.
+fn small_fisheye(dir: &Path) -> PathBuf {
+    let input = dir.join("in.png");
+    DynamicImage::from(synth::fisheye(160, 120, &Circle::new(80.0, 60.0, 55.0), 180.0)).save(&input).unwrap();
+    input
+}
+
 fn listing(dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
     v.sort();
@@ -283,8 +290,7 @@ fn no_command_writes_onto_its_input() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     std::fs::create_dir(d.join("sub")).unwrap();
-    let input = d.join("in.png");
-    DynamicImage::from(synth::fisheye(160, 120, &Circle::new(80.0, 60.0, 55.0), 180.0)).save(&input).unwrap();
+    let input = small_fisheye(d);
     let before = std::fs::read(&input).unwrap();
     #[cfg(unix)]
     std::os::unix::fs::symlink(&input, d.join("link.png")).unwrap();
@@ -307,8 +313,7 @@ fn no_command_writes_onto_its_input() {
 fn long_output_names_work() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let input = d.join("in.png");
-    DynamicImage::from(synth::fisheye(160, 120, &Circle::new(80.0, 60.0, 55.0), 180.0)).save(&input).unwrap();
+    let input = small_fisheye(d);
     for len in [245, 255] {
         let out = d.join(format!("{}.png", "n".repeat(len - 4)));
         let o = defish(&["correct", p(&input), "-o", p(&out), "--circle", "80,60,55"]);
@@ -386,8 +391,7 @@ fn y4m_header_errors_name_the_field() {
 fn options_are_checked_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let input = d.join("in.png");
-    DynamicImage::from(synth::fisheye(160, 120, &Circle::new(80.0, 60.0, 55.0), 180.0)).save(&input).unwrap();
+    let input = small_fisheye(d);
     let s = p(&d.join("s.png")).to_owned();
     let o = p(&d.join("o.png")).to_owned();
     for (name, args, needle) in [
@@ -423,8 +427,7 @@ fn options_are_checked_before_any_work() {
 fn outputs_that_cannot_be_written_are_said_first() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let input = d.join("in.png");
-    DynamicImage::from(synth::fisheye(160, 120, &Circle::new(80.0, 60.0, 55.0), 180.0)).save(&input).unwrap();
+    let input = small_fisheye(d);
     let missing = p(&d.join("no/o.png")).to_owned();
     let o = defish(&["correct", p(&input), "-o", &missing, "--circle", "80,60,55"]);
     refused("correct into a missing folder", &o, 1, &[&missing, "does not exist"]);
@@ -468,8 +471,7 @@ fn video_says_why_ffmpeg_cannot_read_an_input() {
     let Some(ff) = common::ffmpeg() else { return };
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let input = d.join("in.png");
-    DynamicImage::from(synth::fisheye(160, 120, &Circle::new(80.0, 60.0, 55.0), 180.0)).save(&input).unwrap();
+    let input = small_fisheye(d);
     let clip = d.join("clip.mp4");
     let o = Command::new(ff).args(["-v", "error", "-y", "-loop", "1", "-i", p(&input), "-frames:v", "3", "-c:v", "libx264", "-pix_fmt", "yuv420p", p(&clip)]).output().unwrap();
     assert!(o.status.success(), "{}", err(&o));

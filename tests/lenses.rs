@@ -534,15 +534,20 @@ fn lensfun_lenses_by_name_and_by_exif() {
     };
     let canon = jpeg("canon.jpg", common::exif_block("Canon", "Canon EOS 5D Mark III", "EF8-15mm f/4L FISHEYE USM", 11.0));
     let view = ["--projection", "perspective", "--size", "300x200"];
-    let (a, b) = (d.join("named.png"), d.join("auto.png"));
+    // `picture` by `--lens-profile auto` and by the lens named with `named` options: the same
+    // bytes; what -v said of auto's lens.
+    let auto_and_named = |picture: &std::path::Path, named: &[&str]| {
+        let (a, b) = (d.join("named.png"), d.join("auto.png"));
+        let by_name = defish(&[&["correct", common::p(picture), "-o", common::p(&a), "--lens-profile"][..], named, &view[..]].concat());
+        assert!(by_name.status.success(), "{}", common::stderr(&by_name));
+        let auto = defish(&[&["correct", common::p(picture), "-o", common::p(&b), "--lens-profile", "auto", "-v"][..], &view[..]].concat());
+        assert!(auto.status.success(), "{}", common::stderr(&auto));
+        assert_eq!(image::open(&a).unwrap().to_rgba8(), image::open(&b).unwrap().to_rgba8(), "auto and the lens named: {named:?}");
+        common::stderr(&auto)
+    };
     let lens = "Canon EF 8-15mm f/4L Fisheye USM";
-    let named = defish(&[&["correct", common::p(&canon), "-o", common::p(&a), "--lens-profile", lens, "--focal", "11", "--crop-factor", "1"][..], &view[..]].concat());
-    assert!(named.status.success(), "{}", common::stderr(&named));
-    let auto = defish(&[&["correct", common::p(&canon), "-o", common::p(&b), "--lens-profile", "auto", "-v"][..], &view[..]].concat());
-    assert!(auto.status.success(), "{}", common::stderr(&auto));
-    let said = common::stderr(&auto);
+    let said = auto_and_named(&canon, &[lens, "--focal", "11", "--crop-factor", "1"]);
     assert!(said.contains(&format!("lens: lensfun lens '{lens}'")) && said.contains("at 11 mm, crop factor 1 (camera Canon Canon EOS 5D Mark III"), "{said}");
-    assert_eq!(image::open(&a).unwrap().to_rgba8(), image::open(&b).unwrap().to_rgba8(), "auto and the lens named");
 
     // A zoom without its focal length, a lens of three sensors without the camera's.
     let e = defish(&["correct", common::p(&canon), "-o", common::p(&d.join("x.png")), "--lens-profile", lens]);
@@ -556,14 +561,8 @@ fn lensfun_lenses_by_name_and_by_exif() {
     // interchangeable-lens camera naming none has no such lens.
     let drone = jpeg("drone.jpg", common::exif_block("DJI", "FC6310", "", 8.8));
     let fixed = "FC6310 & compatibles";
-    let (a, b) = (d.join("fixed-named.png"), d.join("fixed-auto.png"));
-    let named = defish(&[&["correct", common::p(&drone), "-o", common::p(&a), "--lens-profile", fixed, "--crop-factor", "2.73"][..], &view[..]].concat());
-    assert!(named.status.success(), "{}", common::stderr(&named));
-    let auto = defish(&[&["correct", common::p(&drone), "-o", common::p(&b), "--lens-profile", "auto", "-v"][..], &view[..]].concat());
-    assert!(auto.status.success(), "{}", common::stderr(&auto));
-    let said = common::stderr(&auto);
+    let said = auto_and_named(&drone, &[fixed, "--crop-factor", "2.73"]);
     assert!(said.contains(&format!("lens: lensfun lens '{fixed}'")) && said.contains("chosen by the only lens on the mount 'djiFC6310' of camera DJI FC6310"), "{said}");
-    assert_eq!(image::open(&a).unwrap().to_rgba8(), image::open(&b).unwrap().to_rgba8(), "auto and the fixed lens named");
     let body = jpeg("body.jpg", common::exif_block("Canon", "Canon EOS 5D Mark III", "", 11.0));
     let e = defish(&["correct", common::p(&body), "-o", common::p(&d.join("x.png")), "--lens-profile", "auto"]);
     assert_eq!(e.status.code(), Some(1));
