@@ -356,22 +356,22 @@ fn clip(a: &VideoArgs, inputs: &[PathBuf], output: &std::path::Path, (ffmpeg, ff
             let (d, n) = (stderr_of(&mut dec), named(&stderr_of(&mut enc)));
             end(&mut [&mut dec, &mut enc]);
             defish::interrupt::critical().forget(temp.path());
-            // An encoder that stopped closed defish's output, and the decoder then its own: the
-            // encoder's words are the reason.
-            if matches!(e, defish::Error::Closed) && !n.is_empty() {
-                anyhow::bail!("ffmpeg's encoder stopped: {n}");
+            use defish::Error as E;
+            match e {
+                // An encoder that stopped closed defish's output, and the decoder then its own:
+                // the encoder's words are the reason.
+                E::Closed if !n.is_empty() => anyhow::bail!("ffmpeg's encoder stopped: {n}"),
+                // A decoder that stopped left defish an empty or cut stream: its words are.
+                E::StreamHeader(_) | E::StreamRead(_) | E::FrameCut { .. } if !d.trim().is_empty() => anyhow::bail!("ffmpeg's decoder stopped: {}", d.trim()),
+                E::Closed | E::StreamHeader(_) | E::StreamRead(_) | E::StreamWrite(_) | E::FrameCut { .. } => anyhow::bail!(
+                    "{e}{}{}",
+                    if d.trim().is_empty() { String::new() } else { format!("; the decoder said: {}", d.trim()) },
+                    if n.is_empty() { String::new() } else { format!("; the encoder said: {n}") }
+                ),
+                // defish's own reason (no circle on the first frame, a view it cannot make)
+                // stopped both, whose words are then only the broken pipes it left.
+                _ => anyhow::bail!("{e}"),
             }
-            // A decoder that stopped left defish an empty or cut stream: its words are the reason.
-            if matches!(e, defish::Error::StreamHeader(_) | defish::Error::StreamRead(_) | defish::Error::FrameCut { .. }) && !d.trim().is_empty() {
-                anyhow::bail!("ffmpeg's decoder stopped: {}", d.trim());
-            }
-            // defish's own reason (no circle on the first frame, a view it cannot make) stopped
-            // both, whose words are then only the broken pipes it left.
-            let streams = matches!(e, defish::Error::Closed | defish::Error::StreamHeader(_) | defish::Error::StreamRead(_) | defish::Error::StreamWrite(_) | defish::Error::FrameCut { .. });
-            if !streams {
-                anyhow::bail!("{e}");
-            }
-            anyhow::bail!("{e}{}{}", if d.trim().is_empty() { String::new() } else { format!("; the decoder said: {}", d.trim()) }, if n.is_empty() { String::new() } else { format!("; the encoder said: {n}") });
         }
     };
     let dec_ok = dec.wait()?.success();

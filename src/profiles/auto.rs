@@ -93,6 +93,7 @@ impl Shot {
         })
     }
 
+    /// The lensfun lens the EXIF's `LensModel` names (see [`Shot::lensfun_lens`]).
     fn named_lens<'a>(&self, db: &'a lensfun::Database) -> Option<&'a str> {
         if self.lens_model.is_empty() {
             return None;
