@@ -421,7 +421,8 @@ fn lens_profiles_by_id() {
 /// settings at other frame rates are one lens (the HERO6 Black's wide at 1280x720: two IDs,
 /// one calibration, its 4K one scaled), taken with the bytes of an ID of it named; where the
 /// camera has several lens modes at the size (the HERO10 Black at 1920x1080: 11
-/// calibrations), an error names one ID of each with its mode.
+/// calibrations), an error names one ID of each with its mode; where it has none at the size,
+/// the error names the sizes it has.
 #[test]
 fn auto_takes_a_gopro_calibration_once() {
     let dir = tempfile::tempdir().unwrap();
@@ -450,6 +451,12 @@ fn auto_takes_a_gopro_calibration_once() {
     assert_eq!(e.status.code(), Some(1));
     let said = common::stderr(&e);
     assert!(said.contains("11 calibrations of GoPro HERO10 Black at 1920x1080") && said.contains("gopro-hero10black-linear-1920x1080@23976-no-eis (Linear), "), "{said}");
+    // A still of no calibrated size (a photo mode) is not guessed at: the sizes there are named.
+    let photo = still("photo.jpg", "HERO6 Black", 1000, 750);
+    let e = defish(&["correct", common::p(&photo), "-o", common::p(&d.join("x.png")), "--lens-profile", "auto"]);
+    assert_eq!(e.status.code(), Some(1));
+    let said = common::stderr(&e);
+    assert!(said.contains("profiles of GoPro HERO6 Black are at 1280x720, 1920x1080, 1920x1440, 2704x1520, 2704x2028, 3840x2160, 4000x3000, none at the 1000x750"), "{said}");
     assert!(!d.join("x.png").exists());
 }
 

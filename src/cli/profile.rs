@@ -101,6 +101,22 @@ impl ChainArgs {
         match &found[..] {
             [one] => self.profile(&one.id, Some(&shot)),
             [] => {
+                // The camera's profiles at other sizes: a still of another mode than any
+                // calibrated (a photo mode) is not guessed at, but said.
+                let mut sizes: Vec<(u32, u32)> = shot.gyroflow_camera(gyroflow).iter().map(|p| p.size).collect();
+                sizes.sort_unstable();
+                sizes.dedup();
+                if !sizes.is_empty() {
+                    let list: Vec<String> = sizes.iter().map(|(w, h)| format!("{w}x{h}")).collect();
+                    anyhow::bail!(
+                        "Gyroflow's profiles of {} {} are at {}, none at the {width}x{height} of {name}; name one with --lens-profile ID (`defish lens search {} {}`) where the picture is that mode scaled (its aspect ratio the same)",
+                        shot.make,
+                        shot.model,
+                        list.join(", "),
+                        shot.make,
+                        shot.model
+                    );
+                }
                 let lf = lensfun_db()?.map_or_else(lensfun_where, |db| db.source.clone());
                 anyhow::bail!("no lens profile matches the EXIF of {name} ({}) in {lf} nor in {}; name one with --lens-profile ID (`defish lens search`)", shot.describe(), gyroflow.source)
             }

@@ -119,6 +119,11 @@ impl Shot {
 
     /// The Gyroflow profiles of the EXIF's camera (maker and model) at the picture's size.
     pub fn gyroflow<'a>(&self, db: &'a super::Database, width: u32, height: u32) -> Vec<&'a super::Profile> {
+        self.gyroflow_camera(db).into_iter().filter(|p| p.size == (width, height) || p.size == (height, width)).collect()
+    }
+
+    /// The Gyroflow profiles of the EXIF's camera (maker and model), at any size.
+    pub fn gyroflow_camera<'a>(&self, db: &'a super::Database) -> Vec<&'a super::Profile> {
         let squash = |s: &str| super::runs(s).concat();
         let (make, model) = (squash(&self.make), squash(&self.model));
         if make.is_empty() || model.is_empty() {
@@ -127,7 +132,6 @@ impl Shot {
         db.profiles
             .iter()
             .filter(|p| squash(&p.brand) == make && (squash(&p.model) == model || squash(&format!("{} {}", p.brand, p.model)) == model))
-            .filter(|p| p.size == (width, height) || p.size == (height, width))
             .collect()
     }
 }
