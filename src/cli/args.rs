@@ -218,7 +218,8 @@ pub(crate) struct ChainArgs {
     /// camera of Gyroflow's database (action cameras, drones, phones, cinema cameras; a picture
     /// of another size than the profile's, at its aspect ratio, scales it) or a lens of
     /// lensfun's (photo lenses; with --focal and --crop-factor). `auto` (correct): the one the
-    /// picture's EXIF names (Make, Model, LensModel, FocalLength).
+    /// picture's EXIF names (Make, Model, LensModel, FocalLength; a fixed-lens camera's own lens
+    /// where it names none).
     #[arg(long, value_name = "ID", conflicts_with_all = ["lens", "circle", "calib", "dual"], allow_hyphen_values = true, help_heading = "Lens")]
     pub(crate) lens_profile: Option<String>,
     /// With --lens-profile: a checkout of Gyroflow's lens_profiles folder to read instead of the
