@@ -43,6 +43,14 @@ fn small_fisheye(dir: &Path) -> PathBuf {
     input
 }
 
+/// Three frames of `picture` as `clip.mp4` in `dir` (H.264, 4:2:0), by `ffmpeg`.
+fn small_clip(ffmpeg: &str, dir: &Path, picture: &Path) -> PathBuf {
+    let clip = dir.join("clip.mp4");
+    let o = Command::new(ffmpeg).args(["-v", "error", "-y", "-loop", "1", "-i", p(picture), "-frames:v", "3", "-c:v", "libx264", "-pix_fmt", "yuv420p", p(&clip)]).output().unwrap();
+    assert!(o.status.success(), "{}", err(&o));
+    clip
+}
+
 fn listing(dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
     v.sort();
@@ -434,10 +442,8 @@ fn outputs_that_cannot_be_written_are_said_first() {
     let o = defish(&["detect", p(&input), "--overlay", &missing]);
     refused("an overlay into a missing folder", &o, 1, &[&missing, "does not exist"]);
     let mut want = vec![input.clone()];
-    if common::ffmpeg().is_some() {
-        let clip = d.join("clip.mp4");
-        let o = Command::new("ffmpeg").args(["-v", "error", "-y", "-loop", "1", "-i", p(&input), "-frames:v", "3", "-c:v", "libx264", "-pix_fmt", "yuv420p", p(&clip)]).output().unwrap();
-        assert!(o.status.success(), "{}", err(&o));
+    if let Some(ff) = common::ffmpeg() {
+        let clip = small_clip(ff, d, &input);
         want.insert(0, clip.clone());
         let video = |out: &str, more: &[&str]| {
             let mut args = vec!["video", p(&clip), "-o", out, "--circle", "80,60,55"];
@@ -472,9 +478,7 @@ fn video_says_why_ffmpeg_cannot_read_an_input() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let input = small_fisheye(d);
-    let clip = d.join("clip.mp4");
-    let o = Command::new(ff).args(["-v", "error", "-y", "-loop", "1", "-i", p(&input), "-frames:v", "3", "-c:v", "libx264", "-pix_fmt", "yuv420p", p(&clip)]).output().unwrap();
-    assert!(o.status.success(), "{}", err(&o));
+    let clip = small_clip(ff, d, &input);
     let out = p(&d.join("out.mp4")).to_owned();
     let o = defish(&["video", p(&clip), "-o", &out, "--dual", "--tracks", "0,1"]);
     refused("a track the clip lacks", &o, 2, &["--tracks 0,1", "has 1 video track"]);
