@@ -70,6 +70,7 @@ fn lens_position(d: vec3<f32>, back: bool) -> vec3<f32> {
         case LENS_OCAM: { return ocam_position(d, back); }
         case LENS_EUCM: { return eucm_position(d, back); }
         case LENS_LENSFUN: { return lensfun_position(d, back); }
+        case LENS_DIGITAL: { return digital_position(d, back); }
         default: { return ideal_position(d, back); } // the ideal lenses
     }
 }

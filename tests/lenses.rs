@@ -9,7 +9,7 @@ mod common;
 use common::{gpu, psnr, random_image, rng};
 use defish::model::{Circle, Mapping};
 use defish::gpu::{Route, Routing};
-use defish::model::{rotation, DoubleSphere, Eucm, Ideal, KannalaBrandt, Lens, Lensfun, LensfunProjection, Model, Ocam, Projection, View as OutView};
+use defish::model::{rotation, Digital, DoubleSphere, Eucm, Ideal, KannalaBrandt, Lens, Lensfun, LensfunProjection, Model, Ocam, Projection, Stretch, View as OutView};
 use defish::raster::View;
 use defish::{reference, Interp};
 use glam::{DMat3, DVec2};
@@ -171,8 +171,8 @@ fn ocam_polynomials_agree_inside_the_picture() {
 /// Kannala-Brandt (an action camera's lens with skew, scaled from 1000 x 750 to the 400 x 300
 /// source), a folding polynomial (nothing past its fold: fill), the double sphere, OCamCalib,
 /// the extended unified model (EUCM, alpha above a half: its valid region ends at 109° from
-/// the axis), the unified model (UCM, from kalibr's omni numbers) and lensfun's model of each
-/// projection type, each into a latlong and a turned perspective view, on every route.
+/// the axis), the unified model (UCM, from kalibr's omni numbers), lensfun's model of each
+/// projection type and a Kannala-Brandt lens through each digital lens, each into a latlong and a turned perspective view, on every route.
 #[test]
 fn calibrated_lenses() {
     let src = source("calibrated_lenses");
@@ -187,6 +187,12 @@ fn calibrated_lenses() {
         let focal = if projection == LensfunProjection::Rectilinear { 12.0 } else { 4.5 };
         let m = Lensfun { projection, poly: [1.03, -0.04, 0.02, -0.01, 0.0], focal, lens_crop: 1.5, aspect: 1.5, centre: [0.01, -0.02], crop: 1.6, size: [400.0, 300.0], dx: 0.0 };
         (projection.name(), Model::Lensfun(m))
+    });
+    // A GoPro's digital lenses: its Kannala-Brandt lens, then each stretch into the 400 x 300
+    // frame about its centre.
+    let digital = Stretch::ALL.map(|stretch| {
+        let lens = KannalaBrandt { fx: 78.0, fy: 77.6, skew: 0.0, cx: 199.5, cy: 149.5, k: [0.04, 0.012, -0.003, 0.0004] };
+        (stretch.gyroflow_name(), Model::Digital(Digital { lens, stretch, frame: [400.0, 300.0], centre: [199.5, 149.5] }))
     });
     let all = [("kannala-brandt", kb_action_camera(0.4)), ("folding", fold), ("double sphere", ds), ("ocam", ocam), ("eucm", eucm), ("ucm", ucm)];
     let each = |(name, model): (&str, Model)| {
@@ -204,7 +210,7 @@ fn calibrated_lenses() {
         }
     };
     // Two models at a time (each makes nine pipelines, which a CPU adapter compiles).
-    let models: Vec<(&str, Model)> = all.into_iter().chain(lensfun).collect();
+    let models: Vec<(&str, Model)> = all.into_iter().chain(lensfun).chain(digital).collect();
     let (a, b) = models.split_at(models.len() / 2);
     std::thread::scope(|s| {
         let other = s.spawn(|| b.iter().cloned().for_each(each));
@@ -356,7 +362,7 @@ fn real_ocam_yaml_photograph() {
 /// `--json` the same list); `--lens-profile ID` corrects a picture of half the profile's size
 /// with exactly the bytes of `--calib` given the profile's numbers as an OpenCV file; a picture
 /// of another aspect ratio takes the camera's profile of that ratio; a profile the camera
-/// stretched (`digital_lens`) and an unknown ID are errors that say why.
+/// stretched (`digital_lens`) corrects its frame; an unknown ID is an error that says why.
 #[test]
 fn lens_profiles_by_id() {
     let dir = tempfile::tempdir().unwrap();
@@ -407,10 +413,14 @@ fn lens_profiles_by_id() {
     assert_eq!(none.status.code(), Some(1));
     assert!(common::stderr(&none).contains(&format!("error: lens profile '{}': calibrated at 3840x2160, 4000x3000, none of them the aspect ratio of the 600x600 picture", p.id)), "{}", common::stderr(&none));
 
-    let stretched = db.profiles.iter().find(|p| !p.digital_lens.is_empty()).unwrap();
-    let e = defish(&["correct", common::p(&input), "-o", common::p(&d.join("x.png")), "--lens-profile", &stretched.id]);
-    assert_eq!(e.status.code(), Some(1));
-    assert!(common::stderr(&e).contains("digital_lens"), "{}", common::stderr(&e));
+    // A SuperView setting (the camera's digital lens) corrects its frame, and differs from the
+    // Wide mode's profile at the same size.
+    let (sv, wide) = (d.join("sv.png"), d.join("wide.png"));
+    for (id, out) in [("gopro-hero10black-super-1920x1080@29970-no-eis", &sv), ("gopro-hero10black-wide-1920x1080@29970-no-eis", &wide)] {
+        let o = defish(&[&["correct", common::p(&input), "-o", common::p(out), "--lens-profile", id][..], &view[..]].concat());
+        assert!(o.status.success(), "{id}: {}", common::stderr(&o));
+    }
+    assert_ne!(image::open(&sv).unwrap().to_rgb8(), image::open(&wide).unwrap().to_rgb8());
     let e = defish(&["correct", common::p(&input), "-o", common::p(&d.join("x.png")), "--lens-profile", "no-such-camera"]);
     assert_eq!(e.status.code(), Some(1));
     assert!(common::stderr(&e).contains("no lens profile 'no-such-camera'") && common::stderr(&e).contains("lens search"), "{}", common::stderr(&e));
@@ -461,7 +471,7 @@ fn auto_takes_a_gopro_calibration_once() {
 }
 
 /// The shipped table is the database it was packed from: `--lens-db` of the checkout
-/// (../shared/lens-profiles/gyroflow, where present) reads the same 11044 profiles and
+/// (../shared/lens-profiles/gyroflow, where present) reads the same 12302 profiles and
 /// compatible settings, field for field, as assets/lens-profiles/pack.py wrote them.
 #[test]
 fn the_shipped_profiles_are_the_checkouts() {
@@ -472,7 +482,7 @@ fn the_shipped_profiles_are_the_checkouts() {
     }
     let shipped = defish::profiles::Database::shipped().unwrap();
     let read = defish::profiles::Database::from_dir(&dir).unwrap();
-    assert_eq!((shipped.profiles.len(), read.profiles.len()), (11044, 11044));
+    assert_eq!((shipped.profiles.len(), read.profiles.len()), (12302, 12302));
     let by_id: std::collections::HashMap<&str, &defish::profiles::Profile> = read.profiles.iter().map(|p| (p.id.as_str(), p)).collect();
     for p in &shipped.profiles {
         assert_eq!(Some(&p), by_id.get(p.id.as_str()), "{}", p.id);

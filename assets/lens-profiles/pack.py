@@ -4,16 +4,19 @@ the compact table defish ships: gyroflow.tsv.gz, one profile a line, tab-separat
 
   id  brand  model  lens  setting  note  width  height  fps  fx  skew  cx  fy  cy  k1  k2  k3  k4
   h_stretch  v_stretch  asymmetrical  digital_lens  official  rms  file  calib_width  calib_height
+  crop
 
 `id` is the profile's `identifier` where it has a unique one, else empty, and the profile's ID
 is its file's path in the database without `.json` (most profiles have no identifier). After a
 profile come its `compatible_settings` that are the same calibration at another size and frame
-rate (those with only `identifier`, `width`, `height`, `fps`, `frame_readout_time` and
-`lens_model`; not those with a `crop` or a `digital_lens`), one a line: their own identifier,
-size, frame rate and lens name, the profile's numbers, and the profile's size as
-`calib_width`, `calib_height` (a profile's own line has its own size there); defish scales the
-numbers to the setting's size as it scales any calibration, and keeps only the settings whose
-size is a resize of the profile's. Numbers are written as Python's repr, the shortest text that
+rate, or that mode seen through a stabilisation crop (`crop`) or a digital lens (`digital_lens`,
+GoPro's SuperView and HyperView), with no other keys than `identifier`, `width`, `height`,
+`fps`, `frame_readout_time`, `lens_model`, `crop` and `digital_lens`, one a line: their own
+identifier, size, frame rate, lens name, digital lens and crop, the profile's numbers, and the
+profile's size as `calib_width`, `calib_height` (a profile's own line has its own size there);
+defish scales the numbers to the setting's size as it scales any calibration, and keeps only
+the settings whose size is a resize of the profile's (widened by the digital lens). `crop` is
+1 where the profile or setting has none. Numbers are written as Python's repr, the shortest text that
 reads back to the same f64. Usage:
 
   python3 assets/lens-profiles/pack.py PATH/TO/lens_profiles COMMIT
@@ -38,11 +41,12 @@ def fp_rms(j):
     return (j.get('fisheye_params') or {}).get('RMS_error') or 0
 
 # The keys a compatible setting may have and be the profile's calibration at another size.
-PLAIN = {'identifier', 'width', 'height', 'fps', 'frame_readout_time', 'lens_model'}
+PLAIN = {'identifier', 'width', 'height', 'fps', 'frame_readout_time', 'lens_model', 'crop', 'digital_lens'}
 
 def settings(j):
     for c in j.get('compatible_settings') or []:
-        if isinstance(c, dict) and set(c) <= PLAIN and c.get('identifier') and c.get('width') and c.get('height'):
+        if (isinstance(c, dict) and set(c) <= PLAIN and c.get('identifier') and c.get('width') and c.get('height')
+                and isinstance(c.get('digital_lens') or '', str) and isinstance(c.get('crop') or 1, (int, float))):
             yield c
 
 # A profile's identifier is its ID where no other profile has it; a setting is kept where no
@@ -67,7 +71,7 @@ for rel, j, k, d in profiles:
            num(j.get('fps') or 0), num(k[0][0]), num(k[0][1]), num(k[0][2]), num(k[1][1]), num(k[1][2]),
            *map(num, d), num(j.get('input_horizontal_stretch') or 1), num(j.get('input_vertical_stretch') or 1),
            '1' if j.get('asymmetrical') else '0', text(j.get('digital_lens')), '1' if j.get('official') else '0',
-           num(fp_rms(j)), rel, w, h]
+           num(fp_rms(j)), rel, w, h, num(j.get('crop') or 1)]
     lines.append('\t'.join(row))
     for c in settings(j):
         if setting_count[c['identifier']] != 1 or count[c['identifier']]:
@@ -77,6 +81,10 @@ for rel, j, k, d in profiles:
         srow[8] = num(c.get('fps') or j.get('fps') or 0)
         if text(c.get('lens_model')):
             srow[3] = text(c['lens_model'])
+        if 'digital_lens' in c:
+            srow[21] = text(c['digital_lens'])
+        if 'crop' in c:
+            srow[27] = num(c['crop'] or 1)
         lines.append('\t'.join(srow))
 out = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'gyroflow.tsv.gz')
 head = f'# gyroflow/lens_profiles @ {commit} (CC0 1.0), {len(lines)} profiles, packed by assets/lens-profiles/pack.py\n'

@@ -5,7 +5,7 @@
 pub const INTERP: [&str; 4] = ["INTERP_NEAREST", "INTERP_BILINEAR", "INTERP_BICUBIC", "INTERP_LANCZOS3"];
 
 /// The lens models (`Lens`): the ideal ones, then the calibrated ones.
-pub const LENS: [&str; 9] = [
+pub const LENS: [&str; 10] = [
     "LENS_EQUIDISTANT",
     "LENS_EQUISOLID",
     "LENS_STEREOGRAPHIC",
@@ -15,6 +15,7 @@ pub const LENS: [&str; 9] = [
     "LENS_OCAM",
     "LENS_EUCM",
     "LENS_LENSFUN",
+    "LENS_DIGITAL",
 ];
 
 /// The output projections (`Projection`).

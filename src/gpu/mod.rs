@@ -59,7 +59,7 @@ pub const FIXED_POINT_WGSL: &str = include_str!("../../shaders/fixed_point.wgsl"
 /// The WGSL files of the remap shader, in the order they are put together: the fixed-point
 /// sampling, the shared declarations, the projections, the lenses, the chain and samplers, then
 /// one file a route with its entry points.
-pub const REMAP_FILES: [(&str, &str); 22] = [
+pub const REMAP_FILES: [(&str, &str); 23] = [
     ("shaders/fixed_point.wgsl", include_str!("../../shaders/fixed_point.wgsl")),
     ("codes.wgsl (generated from src/gpu/codes.rs)", include_str!(concat!(env!("OUT_DIR"), "/codes.wgsl"))),
     ("shaders/params.wgsl", include_str!("../../shaders/params.wgsl")),
@@ -77,6 +77,7 @@ pub const REMAP_FILES: [(&str, &str); 22] = [
     ("shaders/lenses/ocam.wgsl", include_str!("../../shaders/lenses/ocam.wgsl")),
     ("shaders/lenses/eucm.wgsl", include_str!("../../shaders/lenses/eucm.wgsl")),
     ("shaders/lenses/lensfun.wgsl", include_str!("../../shaders/lenses/lensfun.wgsl")),
+    ("shaders/lenses/digital.wgsl", include_str!("../../shaders/lenses/digital.wgsl")),
     ("shaders/sample.wgsl", include_str!("../../shaders/sample.wgsl")),
     ("shaders/routes/texture.wgsl", include_str!("../../shaders/routes/texture.wgsl")),
     ("shaders/routes/buffer.wgsl", include_str!("../../shaders/routes/buffer.wgsl")),
@@ -119,6 +120,8 @@ pub const REMAP_WGSL: &str = concat!(
     include_str!("../../shaders/lenses/eucm.wgsl"),
     "\n",
     include_str!("../../shaders/lenses/lensfun.wgsl"),
+    "\n",
+    include_str!("../../shaders/lenses/digital.wgsl"),
     "\n",
     include_str!("../../shaders/sample.wgsl"),
     "\n",

@@ -12,7 +12,7 @@ pub mod mapping;
 pub mod paper;
 pub mod view;
 
-pub use lens::{Calibrated, DoubleSphere, Eucm, Ideal, KannalaBrandt, Lens, Lensfun, LensfunProjection, Model, Ocam};
+pub use lens::{Calibrated, Digital, DoubleSphere, Eucm, Ideal, KannalaBrandt, Lens, Lensfun, LensfunProjection, Model, Ocam, Stretch};
 pub use mapping::{gained, Back, DualSource, Eyes, Gains, Mapping, ParamError, BLEND_STEPS};
 pub use paper::{direction_to_fisheye, fisheye_polar, fisheye_to_direction, phi_branch_form, Circle, LatLong};
 pub use view::{angles, rotation, Intrinsics, Projection, View};

@@ -122,7 +122,9 @@ impl Shot {
         self.gyroflow_camera(db).into_iter().filter(|p| p.size == (width, height) || p.size == (height, width)).collect()
     }
 
-    /// The Gyroflow profiles of the EXIF's camera (maker and model), at any size.
+    /// The Gyroflow profiles of the EXIF's camera (maker and model), at any size; not the
+    /// video modes seen through a stabilisation crop or a digital lens (SuperView, HyperView),
+    /// which a still is not taken in.
     pub fn gyroflow_camera<'a>(&self, db: &'a super::Database) -> Vec<&'a super::Profile> {
         let squash = |s: &str| super::runs(s).concat();
         let (make, model) = (squash(&self.make), squash(&self.model));
@@ -132,6 +134,7 @@ impl Shot {
         db.profiles
             .iter()
             .filter(|p| squash(&p.brand) == make && (squash(&p.model) == model || squash(&format!("{} {}", p.brand, p.model)) == model))
+            .filter(|p| p.crop == 1.0 && p.digital_lens.is_empty())
             .collect()
     }
 }

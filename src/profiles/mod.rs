@@ -10,7 +10,7 @@ pub mod lensfun;
 use std::path::Path;
 
 use crate::calib::{Calibration, Origin};
-use crate::model::{KannalaBrandt, Model};
+use crate::model::{Digital, KannalaBrandt, Model, Stretch};
 
 /// The packed table (see `assets/lens-profiles/README.md`).
 const SHIPPED: &[u8] = include_bytes!("../../assets/lens-profiles/gyroflow.tsv.gz");
@@ -48,6 +48,9 @@ pub struct Profile {
     /// `digital_lens`: a further stretch the camera applied (GoPro SuperView, HyperView), or
     /// empty.
     pub digital_lens: String,
+    /// `crop`: the stabilisation's crop of a compatible setting (the picture is the middle
+    /// `crop` of the calibrated one's width and height, scaled up to the frame), 1 where none.
+    pub crop: f64,
     /// `official`.
     pub official: bool,
     /// `RMS_error` of the calibration, px.
@@ -81,6 +84,7 @@ impl Database {
                 }
                 profiles.push(row(line).ok_or_else(|| format!("the shipped lens profiles: line {} is not a profile", n + 1))?);
             }
+            profiles.iter_mut().for_each(Profile::widen);
             profiles.retain(Profile::a_resize);
             Ok(Self { profiles, source })
         })()
@@ -134,6 +138,7 @@ impl Database {
                 profiles.push(p);
                 profiles.extend(kept);
             }
+            profiles.iter_mut().for_each(Profile::widen);
             profiles.retain(Profile::a_resize);
             if profiles.is_empty() {
                 return Err(format!("lens database {} holds no OpenCV fisheye profiles (Gyroflow's JSON files)", dir.display()));
@@ -224,7 +229,7 @@ pub(crate) fn holds(hay: &[String], w: &[String]) -> bool {
 /// One line of the packed table (see `assets/lens-profiles/pack.py` for its columns).
 fn row(line: &str) -> Option<Profile> {
     let f: Vec<&str> = line.split('\t').collect();
-    if f.len() != 27 {
+    if f.len() != 28 {
         return None;
     }
     let n = |i: usize| f[i].parse::<f64>().ok();
@@ -244,6 +249,7 @@ fn row(line: &str) -> Option<Profile> {
         d: [n(14)?, n(15)?, n(16)?, n(17)?],
         stretch: (n(18)?, n(19)?),
         digital_lens: f[21].to_owned(),
+        crop: n(27)?,
         official: f[22] == "1",
         rms: n(23)?,
         file,
@@ -283,29 +289,33 @@ fn json_profile(rel: &str, v: &serde_json::Value) -> Option<Profile> {
             serde_json::Value::String(s) => s.clone(),
             other => other.to_string(),
         },
+        crop: v["crop"].as_f64().unwrap_or(1.0),
         official: v["official"].as_bool().unwrap_or(false),
         rms: fp["RMS_error"].as_f64().unwrap_or(0.0),
         file: rel.to_owned(),
     })
 }
 
-/// The keys a compatible setting may have and be its profile's calibration at another size.
-const PLAIN_SETTING: [&str; 6] = ["identifier", "width", "height", "fps", "frame_readout_time", "lens_model"];
+/// The keys a compatible setting may have and be its profile's calibration at another size,
+/// frame rate, stabilisation crop or digital lens.
+const PLAIN_SETTING: [&str; 8] = ["identifier", "width", "height", "fps", "frame_readout_time", "lens_model", "crop", "digital_lens"];
 
-/// A profile's `compatible_settings` that are its calibration at another size and frame rate
-/// (no `crop`, no `digital_lens`, nothing else), with their identifiers.
+/// A profile's `compatible_settings` that are its calibration at another size and frame rate,
+/// through a stabilisation crop or a digital lens (nothing else), with their identifiers.
 fn settings(v: &serde_json::Value) -> impl Iterator<Item = (&str, &serde_json::Value)> {
     v["compatible_settings"].as_array().into_iter().flatten().filter_map(|c| {
         let o = c.as_object()?;
         let id = o.get("identifier")?.as_str().filter(|id| !id.is_empty())?;
         let positive = |k: &str| o.get(k).and_then(serde_json::Value::as_u64).is_some_and(|n| n > 0 && n <= u64::from(u32::MAX));
-        (o.keys().all(|k| PLAIN_SETTING.contains(&k.as_str())) && positive("width") && positive("height")).then_some((id, c))
+        let kinds = matches!(o.get("digital_lens"), None | Some(serde_json::Value::Null | serde_json::Value::String(_)))
+            && matches!(o.get("crop"), None | Some(serde_json::Value::Null | serde_json::Value::Number(_)));
+        (o.keys().all(|k| PLAIN_SETTING.contains(&k.as_str())) && positive("width") && positive("height") && kinds).then_some((id, c))
     })
 }
 
 impl Profile {
     /// The compatible setting `c` of this profile, as a profile of its own: its identifier,
-    /// size, frame rate and lens name, this profile's numbers.
+    /// size, frame rate, lens name, digital lens and crop, this profile's numbers.
     fn setting(&self, id: &str, c: &serde_json::Value) -> Profile {
         let dim = |k: &str| c[k].as_u64().and_then(|n| u32::try_from(n).ok()).unwrap_or(0);
         let lens = c["lens_model"].as_str().map(|s| s.split_whitespace().collect::<Vec<_>>().join(" ")).filter(|s| !s.is_empty());
@@ -314,6 +324,14 @@ impl Profile {
             size: (dim("width"), dim("height")),
             fps: c["fps"].as_f64().filter(|f| *f != 0.0).unwrap_or(self.fps),
             lens: lens.unwrap_or_else(|| self.lens.clone()),
+            digital_lens: match c.get("digital_lens") {
+                Some(v) => v.as_str().map(|s| s.split_whitespace().collect::<Vec<_>>().join(" ")).unwrap_or_default(),
+                None => self.digital_lens.clone(),
+            },
+            crop: match c.get("crop") {
+                Some(v) => v.as_f64().filter(|c| *c != 0.0).unwrap_or(1.0),
+                None => self.crop,
+            },
             ..self.clone()
         }
     }
@@ -321,29 +339,59 @@ impl Profile {
     /// Whether `other` is the same calibration (a setting of it at another frame rate, or the
     /// profile itself): the same numbers at the same calibrated size.
     pub fn same_calibration(&self, other: &Profile) -> bool {
-        (self.k, self.d, self.calibrated, self.stretch, &self.digital_lens) == (other.k, other.d, other.calibrated, other.stretch, &other.digital_lens)
+        (self.k, self.d, self.calibrated, self.stretch, &self.digital_lens, self.crop) == (other.k, other.d, other.calibrated, other.stretch, &other.digital_lens, other.crop)
     }
 
-    /// Whether its size is its calibration's, or a resize of it (a compatible setting at
-    /// another aspect ratio, or of a stretched profile, is not kept).
+    /// Whether its size is its calibration's, or a resize of it, the calibration widened by its
+    /// digital lens (a compatible setting at another aspect ratio, or of a stretched profile, is
+    /// not kept).
     fn a_resize(&self) -> bool {
-        self.size == self.calibrated || (self.stretch == (1.0, 1.0) && crate::calib::resize_scales(self.calibrated, self.size).is_some())
+        if Stretch::from_gyroflow(&self.digital_lens).is_some() {
+            return self.digital_scales().is_some();
+        }
+        self.size == self.calibrated || (self.stretch == (1.0, 1.0) && crate::calib::resize_scales(self.file_size(), self.size).is_some())
     }
 
-    /// The camera's lens mode: the lens, setting and note, as words.
+    /// The camera's lens mode: the lens, setting and note, as words, and the digital lens and
+    /// stabilisation crop where it has them.
     pub fn mode(&self) -> String {
+        let mut words = self.named_mode();
+        for extra in self.extras() {
+            if !words.is_empty() {
+                words.push_str(", ");
+            }
+            words.push_str(&extra);
+        }
+        words
+    }
+
+    /// The lens, setting and note, as words.
+    fn named_mode(&self) -> String {
         [&self.lens, &self.setting, &self.note].iter().filter(|s| !s.is_empty()).map(|s| s.as_str()).collect::<Vec<_>>().join(" ")
     }
 
-    /// One line for `lens search`: the ID, the camera and lens, the size, the source file, and
-    /// a `digital_lens` profile's stretch, which defish does not apply.
-    pub fn line(&self) -> String {
-        let what = [self.brand.clone(), self.model.clone(), self.mode()].into_iter().filter(|s| !s.is_empty()).collect::<Vec<_>>().join(" ");
-        let digital = if self.digital_lens.is_empty() { String::new() } else { format!("\tdigital_lens {}: not applied", self.digital_lens) };
-        format!("{}\t{what}\t{}x{}\t{:.2} fps\t{}{digital}", self.id, self.size.0, self.size.1, self.fps, self.file)
+    /// `digital_lens NAME` and `crop C` where it has them.
+    fn extras(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if !self.digital_lens.is_empty() {
+            out.push(format!("digital_lens {}", self.digital_lens));
+        }
+        if self.crop != 1.0 {
+            out.push(format!("crop {}", self.crop));
+        }
+        out
     }
 
-    /// The profile as `lens search --json` prints it (`digital_lens` where it has one).
+    /// One line for `lens search`: the ID, the camera and lens, the size, the source file, and
+    /// a setting's digital lens and stabilisation crop where it has them.
+    pub fn line(&self) -> String {
+        let what = [self.brand.clone(), self.model.clone(), self.named_mode()].into_iter().filter(|s| !s.is_empty()).collect::<Vec<_>>().join(" ");
+        let extra: String = self.extras().iter().map(|e| format!("\t{e}")).collect();
+        format!("{}\t{what}\t{}x{}\t{:.2} fps\t{}{extra}", self.id, self.size.0, self.size.1, self.fps, self.file)
+    }
+
+    /// The profile as `lens search --json` prints it (`digital_lens` and `crop` where it has
+    /// them).
     pub fn json(&self) -> serde_json::Value {
         let mut v = serde_json::json!({
             "id": self.id, "brand": self.brand, "model": self.model, "lens": self.lens, "setting": self.setting,
@@ -352,6 +400,9 @@ impl Profile {
         });
         if !self.digital_lens.is_empty() {
             v["digital_lens"] = self.digital_lens.clone().into();
+        }
+        if self.crop != 1.0 {
+            v["crop"] = self.crop.into();
         }
         v
     }
@@ -372,15 +423,21 @@ impl Profile {
     /// ratio takes the nearest of its own ([`Calibration::choose`]).
     pub fn calibration_in(&self, db: Option<&Database>) -> Result<Calibration, crate::Error> {
         (|| -> Result<Calibration, String> {
-            if !self.digital_lens.is_empty() {
-                return Err(format!(
-                    "lens profile '{}' has digital_lens '{}' (a non-linear stretch the camera applied), which defish does not apply yet",
-                    self.id, self.digital_lens
-                ));
-            }
             let (hs, vs) = self.stretch;
             if !(hs > 0.01 && vs > 0.01 && hs.is_finite() && vs.is_finite()) {
                 return Err(format!("lens profile '{}' has input_horizontal_stretch {hs} and input_vertical_stretch {vs}, which are not stretches", self.id));
+            }
+            if !(self.crop > 0.01 && self.crop <= 1.0) {
+                return Err(format!("lens profile '{}' has crop {}, which is not a part of the picture (0 < crop <= 1)", self.id, self.crop));
+            }
+            if !self.digital_lens.is_empty() {
+                let known: Vec<&str> = Stretch::ALL.iter().map(|s| s.gyroflow_name()).collect();
+                if Stretch::from_gyroflow(&self.digital_lens).is_none() {
+                    return Err(format!("lens profile '{}' has digital_lens '{}', which defish does not know (it applies {})", self.id, self.digital_lens, known.join(", ")));
+                }
+                if self.stretch != (1.0, 1.0) {
+                    return Err(format!("lens profile '{}' has digital_lens '{}' and input stretches {hs}, {vs}; defish applies the one or the others", self.id, self.digital_lens));
+                }
             }
             let model = self.model();
             crate::calib::check_model(&model).map_err(|e| format!("lens profile '{}': {e}", self.id))?;
@@ -388,7 +445,9 @@ impl Profile {
             // Each calibration once: a sibling's settings at other frame rates are the sibling.
             let mut siblings: Vec<&Profile> = Vec::new();
             for p in db.into_iter().flat_map(|db| &db.profiles) {
-                if same(p) && p.file_size() != self.file_size() && p.digital_lens.is_empty() && p.stretch.0 > 0.01 && p.stretch.1 > 0.01 && !siblings.iter().any(|q| q.same_calibration(p)) {
+                let known = p.digital_lens.is_empty() || Stretch::from_gyroflow(&p.digital_lens).is_some();
+                let kind = (&p.digital_lens, p.crop) == (&self.digital_lens, self.crop);
+                if same(p) && known && kind && p.file_size() != self.file_size() && p.stretch.0 > 0.01 && p.stretch.1 > 0.01 && !siblings.iter().any(|q| q.same_calibration(p)) {
                     siblings.push(p);
                 }
             }
@@ -399,16 +458,88 @@ impl Profile {
     }
 
     /// The size of the pictures the profile's numbers are for: `calib_dimension` over the
-    /// stretches.
+    /// stretches; a digital lens's model is made at the profile's own size.
     pub fn file_size(&self) -> (u32, u32) {
+        if Stretch::from_gyroflow(&self.digital_lens).is_some() {
+            return self.size;
+        }
         let (hs, vs) = self.stretch;
         ((f64::from(self.calibrated.0) / hs).round() as u32, (f64::from(self.calibrated.1) / vs).round() as u32)
     }
 
-    /// The profile's lens in its file's picture: the calibrated one, shrunk by the stretches.
+    /// A digital lens's frame: the calibrated size, widened where it is the sensor's picture
+    /// (as Gyroflow's models do: a 4:3 calibration by 4/3 for SuperView, an 8:7 one by 14/9 for
+    /// HyperView, to the 16:9 frame; `(100 w / h) as int` tells them), rounded, and by how
+    /// much it widened.
+    fn widened(&self, stretch: Stretch) -> ((u32, u32), f64) {
+        let (w, h) = self.calibrated;
+        let (aspect, widening) = stretch.widening();
+        if (f64::from(w) / f64::from(h) * 100.0) as u32 == aspect {
+            (((f64::from(w) * widening).round() as u32, h), widening)
+        } else {
+            ((w, h), 1.0)
+        }
+    }
+
+    /// A profile calibrated on the sensor's picture and seen through a digital lens is for
+    /// the frame the lens widens it to.
+    fn widen(&mut self) {
+        if let Some(stretch) = Stretch::from_gyroflow(&self.digital_lens).filter(|_| self.size == self.calibrated) {
+            self.size = self.widened(stretch).0;
+        }
+    }
+
+    /// How a digital lens's calibration scales to its frame, as Gyroflow scales a compatible
+    /// setting's: the profile's own frame as calibrated; a setting's where its width over the
+    /// widened calibration's (unrounded) and its height over the calibration's agree to 0.001
+    /// (a resize), else `None`. As Gyroflow does, the calibration scaled by them is rounded to
+    /// even pixels and widened, and the camera matrix scaled from that size to the frame's
+    /// (5312 of 5311 for HyperView's 5312x2988 of an 8:7 5312x4648; 1 for most).
+    fn digital_scales(&self) -> Option<(f64, f64)> {
+        let stretch = Stretch::from_gyroflow(&self.digital_lens)?;
+        let (frame, widening) = self.widened(stretch);
+        if self.size == frame {
+            return Some((1.0, 1.0));
+        }
+        let (w, h) = (f64::from(self.calibrated.0), f64::from(self.calibrated.1));
+        let (sx, sy) = (f64::from(self.size.0) / (w * widening), f64::from(self.size.1) / h);
+        if (sx - sy).abs() >= 1e-3 {
+            return None;
+        }
+        let even = |v: f64| {
+            let r = v.round();
+            r - r % 2.0
+        };
+        let scaled = Profile { calibrated: (even(w * sx) as u32, even(h * sy) as u32), ..self.clone() };
+        let (gw, gh) = scaled.widened(stretch).0;
+        Some((sx * f64::from(self.size.0) / f64::from(gw), sy * f64::from(self.size.1) / f64::from(gh)))
+    }
+
+    /// The profile's lens in its file's picture: the calibrated one through the crop (its
+    /// middle `crop` scaled up to the frame), then shrunk by the stretches; or seen through
+    /// its digital lens, in the frame of its size (its calibration scaled as Gyroflow scales it), about whose centre the lens's
+    /// principal point lies (as Gyroflow takes it, not the camera matrix's cx, cy, which for
+    /// these profiles are in other frames: 1444.7 of a 3840 frame for the HERO8 Black's
+    /// official SuperView profile).
     fn model(&self) -> Model {
         let [fx, skew, cx, fy, cy] = self.k;
-        let m = Model::KannalaBrandt(KannalaBrandt { fx, fy, skew, cx, cy, k: self.d });
+        let (w, h) = (f64::from(self.calibrated.0), f64::from(self.calibrated.1));
+        let z = 1.0 / self.crop;
+        // About the calibrated picture's centre (integer pixel centres).
+        let (ox, oy) = ((w - 1.0) / 2.0, (h - 1.0) / 2.0);
+        let lens = if self.crop == 1.0 {
+            KannalaBrandt { fx, fy, skew, cx, cy, k: self.d }
+        } else {
+            KannalaBrandt { fx: fx * z, fy: fy * z, skew: skew * z, cx: ox + (cx - ox) * z, cy: oy + (cy - oy) * z, k: self.d }
+        };
+        if let Some(stretch) = Stretch::from_gyroflow(&self.digital_lens) {
+            let (fw, fh) = (f64::from(self.size.0), f64::from(self.size.1));
+            let centre = [(fw - 1.0) / 2.0, (fh - 1.0) / 2.0];
+            let (sx, sy) = self.digital_scales().unwrap_or((fw / w, fh / h));
+            let lens = KannalaBrandt { fx: lens.fx * sx, fy: lens.fy * sy, skew: lens.skew * sx, cx: centre[0], cy: centre[1], k: self.d };
+            return Model::Digital(Digital { lens, stretch, frame: [fw, fh], centre });
+        }
+        let m = Model::KannalaBrandt(lens);
         if self.stretch == (1.0, 1.0) { m } else { m.scaled(1.0 / self.stretch.0, 1.0 / self.stretch.1) }
     }
 }
@@ -439,17 +570,22 @@ mod tests {
         assert!(found(&["inear"]).is_empty() && found(&["1"]).is_empty() && found(&["8"]) == ["x"]);
     }
 
-    /// A listing says which profiles have a stretch defish does not apply (GoPro's SuperView
-    /// and HyperView), and only those.
+    /// A listing says which profiles are seen through a digital lens (GoPro's SuperView and
+    /// HyperView) or a stabilisation crop, and only those.
     #[test]
-    fn a_digital_lens_is_said_in_the_listing() {
+    fn digital_lenses_and_crops_are_said_in_the_listing() {
         let db = Database::shipped().unwrap();
         for p in &db.profiles {
-            let said = p.line().ends_with(&format!("\tdigital_lens {}: not applied", p.digital_lens));
-            assert_eq!((said, p.json().get("digital_lens").is_some()), (!p.digital_lens.is_empty(), !p.digital_lens.is_empty()), "{}", p.id);
+            let line = p.line();
+            let (digital, crop) = (line.contains(&format!("\tdigital_lens {}", p.digital_lens)), line.contains(&format!("\tcrop {}", p.crop)));
+            assert_eq!((digital, p.json().get("digital_lens").is_some()), (!p.digital_lens.is_empty(), !p.digital_lens.is_empty()), "{}", p.id);
+            assert_eq!((crop, p.json().get("crop").is_some()), (p.crop != 1.0, p.crop != 1.0), "{}", p.id);
         }
-        // 16 profiles and 57 of their settings.
-        assert_eq!(db.profiles.iter().filter(|p| !p.digital_lens.is_empty()).count(), 73);
+        // 16 profiles and 453 settings; 1090 settings through a crop, 228 of them with a digital
+        // lens too.
+        assert_eq!(db.profiles.iter().filter(|p| !p.digital_lens.is_empty()).count(), 469);
+        assert_eq!(db.profiles.iter().filter(|p| p.crop != 1.0).count(), 1090);
+        assert_eq!(db.profiles.iter().filter(|p| p.crop != 1.0 && !p.digital_lens.is_empty()).count(), 228);
     }
 
     /// A profile calibrated on desqueezed footage (an anamorphic lens, `input_horizontal_stretch`
@@ -473,26 +609,36 @@ mod tests {
 
     /// A compatible setting of a Gyroflow profile (the same calibration at another size and
     /// frame rate) is a profile of its own, the calibration of its profile scaled to its size:
-    /// named at that size, its model is its profile's named there (the shipped table has 1234
-    /// settings, 952 of them at sizes of their own, each a resize of its profile's; the 57
-    /// HERO10 Black Wide IDs are two profiles and their 55 settings); a setting at another aspect ratio
-    /// is not kept.
+    /// named at that size, its model is its profile's named there (the shipped table has 2492
+    /// settings, those through a crop or digital lens of their own included, each at its
+    /// profile's size or a resize of it; the 199 HERO10 Black Wide IDs are two profiles and
+    /// their 197 settings); a setting at another aspect ratio is not kept.
     #[test]
     fn compatible_settings_are_their_profiles_calibration() {
         let db = Database::shipped().unwrap();
-        let settings: Vec<&Profile> = db.profiles.iter().filter(|p| p.size != p.calibrated).collect();
-        assert_eq!(settings.len(), 952, "settings at sizes of their own");
-        assert_eq!(db.profiles.iter().filter(|p| p.id.starts_with("gopro-hero10black-wide-")).count(), 57);
+        // A profile's own line comes first, its settings after it.
+        let base = |s: &Profile| db.profiles.iter().find(|p| p.file == s.file).unwrap();
+        let settings: Vec<&Profile> = db.profiles.iter().filter(|s| base(s).id != s.id).collect();
+        assert_eq!(settings.len(), 2492, "settings");
+        assert_eq!(db.profiles.iter().filter(|p| p.id.starts_with("gopro-hero10black-wide-")).count(), 199);
         for s in settings {
-            let base = db.profiles.iter().find(|p| p.file == s.file).unwrap();
-            assert_eq!((base.size, base.k, base.d, &base.digital_lens), (s.calibrated, s.k, s.d, &s.digital_lens), "{}", s.id);
-            if !s.digital_lens.is_empty() {
-                // Refused as its profile is.
-                assert!(s.calibration().is_err() && base.calibration().is_err(), "{}", s.id);
+            let base = base(s);
+            assert_eq!((base.calibrated, base.k, base.d), (s.calibrated, s.k, s.d), "{}", s.id);
+            assert!(s.a_resize(), "{}", s.id);
+            if (&s.digital_lens, s.crop) != (&base.digital_lens, base.crop) || s.calibration().is_err() {
                 continue;
             }
-            let at = |p: &Profile| p.calibration().unwrap().for_picture(s.size.0, s.size.1).unwrap();
-            assert_eq!(at(s), at(base), "{} at {:?}", s.id, s.size);
+            let (w, h) = s.file_size();
+            let at = |p: &Profile| p.calibration().unwrap().for_picture(w, h).unwrap();
+            if s.digital_lens.is_empty() {
+                assert_eq!(at(s), at(base), "{} at {:?}", s.id, s.size);
+            } else if let Ok(b) = base.calibration().unwrap().for_picture(w, h) {
+                // The profile's own frame is its widened calibration rounded to whole pixels
+                // (3605 of 3605.3), a setting's scale Gyroflow's of the unrounded one (which
+                // also takes 2704x1520 of 3605x2028, 1.1 px from a resize).
+                let (a, b) = (at(s).pinhole().unwrap(), b.pinhole().unwrap());
+                assert!((a[0] / b[0] - 1.0).abs() < 2e-4 && (a[1] / b[1] - 1.0).abs() < 2e-4 && a[2..] == b[2..], "{} at {:?}: {a:?} against {b:?}", s.id, s.size);
+            }
         }
         let s = db.get("gopro-hero10black-wide-1920x1080@100000-no-eis").unwrap();
         assert_eq!((s.size, s.calibrated, s.fps, s.file.as_str()), ((1920, 1080), (3840, 2160), 100.0, "GoPro/GoPro_HERO10 Black_Wide_16by9.json"));
@@ -504,6 +650,57 @@ mod tests {
         // Black Linear 16:9 has the 4:3 one (24 IDs).
         let linear = db.get("gopro-hero10black-linear-5312x2988@29970-no-eis").unwrap().calibration_in(Some(&db)).unwrap();
         assert_eq!(linear.others.iter().map(|o| o.0).collect::<Vec<_>>(), [(5120, 3840)]);
+    }
+
+    /// A stabilisation crop (`crop`, Gyroflow's `fx / crop`) is the middle of the picture
+    /// scaled up: the focal lengths over the crop, the principal point's offset from the
+    /// picture's centre too; the picture's own size.
+    #[test]
+    fn a_crop_is_the_middle_of_the_picture_scaled_up() {
+        let db = Database::shipped().unwrap();
+        let cropped = db.profiles.iter().find(|p| p.id.starts_with("gopro-hero10black-wide-1920x1080@29970") && p.crop != 1.0).unwrap();
+        let plain = db.get("gopro-hero10black-wide-1920x1080@29970-no-eis").unwrap();
+        assert!(cropped.same_calibration(&Profile { crop: cropped.crop, ..plain.clone() }) && cropped.crop < 1.0, "{}", cropped.id);
+        let at = |p: &Profile| match p.calibration().unwrap().for_picture(1920, 1080).unwrap() {
+            Model::KannalaBrandt(m) => m,
+            other => panic!("{other:?}"),
+        };
+        let (c, m) = (at(cropped), at(plain));
+        let z = 1.0 / cropped.crop;
+        assert!((c.fx - m.fx * z).abs() < 1e-9 && (c.fy - m.fy * z).abs() < 1e-9, "{c:?} against {m:?}");
+        assert!((c.cx - 959.5 - (m.cx - 959.5) * z).abs() < 1e-9 && (c.cy - 539.5 - (m.cy - 539.5) * z).abs() < 1e-9, "{c:?} against {m:?}");
+        assert_eq!(c.k, m.k);
+    }
+
+    /// SuperView stretches the sensor's 4:3 wide picture into the 16:9 frame: the HERO10
+    /// Black's SuperView setting is its Wide 4:3 profile (5312x3984) widened by 4/3 and resized
+    /// to the frame (as Gyroflow scales it: by 0.75), its lens centred in it; and the
+    /// directions the Wide profile, its lens centred, images at the 4:3 picture's edges land on
+    /// the SuperView frame's edges: to 7 px of 5312 at the sides (6.7 px measured: Gyroflow's
+    /// fit has S(0.5, 0) = 0.501) and 0.2 px of 2988 at the top and bottom (0.1). An unknown
+    /// digital lens is refused naming it.
+    #[test]
+    fn superview_stretches_the_wide_sensor_picture() {
+        let db = Database::shipped().unwrap();
+        let wide = db.profiles.iter().find(|p| p.file == "GoPro/GoPro_HERO10 Black_Wide_4by3.json").unwrap();
+        let s = db.get("gopro-hero10black-super-5312x2988@29970-no-eis").unwrap();
+        assert_eq!((wide.size, s.size, s.digital_lens.as_str(), s.crop), ((5312, 3984), (5312, 2988), "gopro_superview", 1.0));
+        let Model::Digital(m) = s.calibration().unwrap().for_picture(5312, 2988).unwrap() else { panic!("not a digital lens") };
+        assert_eq!((m.stretch, m.frame), (Stretch::SuperView, [5312.0, 2988.0]));
+        let r = 2988.0 / 3984.0;
+        assert!((m.lens.fx - wide.k[0] * r).abs() < 1e-9 && (m.centre[0] - 2655.5).abs() < 1e-9 && (m.lens.cx, m.lens.cy) == (m.centre[0], m.centre[1]), "{m:?}");
+        let [fx, skew, _, fy, _] = wide.k;
+        let centred = KannalaBrandt { fx, fy, skew, cx: 2655.5, cy: 1991.5, k: wide.d };
+        use crate::model::Calibrated;
+        for (edge, want) in [((-0.5, 1991.5), (-0.5, 1493.5)), ((5311.5, 1991.5), (5311.5, 1493.5)), ((2655.5, -0.5), (2655.5, -0.5)), ((2655.5, 3983.5), (2655.5, 2987.5))] {
+            let d = centred.unproject_raw(glam::DVec2::from(edge)).unwrap();
+            let at = m.project_raw(d).unwrap();
+            let bar = if edge.1 == 1991.5 { 7.0 } else { 0.2 };
+            assert!((at - glam::DVec2::from(want)).length() < bar, "the 4:3 picture's edge {edge:?} lands at {at}, not {want:?}");
+        }
+        let unknown = Profile { digital_lens: "gopro_warp".into(), ..s.clone() };
+        let e = unknown.calibration().unwrap_err().to_string();
+        assert!(e.contains("digital_lens 'gopro_warp', which defish does not know (it applies gopro_superview, gopro6_superview, gopro_hyperview)"), "{e}");
     }
 
     /// The shipped table reads whole: as many profiles as its header says, each ID unique.

@@ -72,12 +72,14 @@ impl Ideal {
     }
 }
 
+mod digital;
 mod double_sphere;
 mod eucm;
 mod kannala_brandt;
 mod lensfun;
 mod ocam;
 
+pub use digital::{Digital, Stretch};
 pub use double_sphere::DoubleSphere;
 pub use eucm::Eucm;
 pub use kannala_brandt::KannalaBrandt;
@@ -146,6 +148,8 @@ pub enum Model {
     Eucm(Eucm),
     /// lensfun's database: a projection type and a PanoTools polynomial.
     Lensfun(Lensfun),
+    /// Kannala-Brandt seen through a camera's digital lens (GoPro SuperView, HyperView).
+    Digital(Digital),
 }
 
 /// `$body` with `$m` bound to the model of whichever variant `$model` is, and `$T` to its type.
@@ -158,6 +162,7 @@ macro_rules! each_model {
             $crate::model::lens::Model::Ocam($m) => { type $T = $crate::model::lens::Ocam; $body }
             $crate::model::lens::Model::Eucm($m) => { type $T = $crate::model::lens::Eucm; $body }
             $crate::model::lens::Model::Lensfun($m) => { type $T = $crate::model::lens::Lensfun; $body }
+            $crate::model::lens::Model::Digital($m) => { type $T = $crate::model::lens::Digital; $body }
         }
     };
 }
@@ -383,7 +388,8 @@ impl Lens {
                 super::view::degrees(*fov)
             ),
             Lens::Calibrated { model, theta_max } => {
-                format!("calibrated {} lens, sampled to {:.2}° from the axis", model.name(), theta_max.to_degrees())
+                let through = if let Model::Digital(d) = model { format!(" through the digital lens {}", d.stretch.gyroflow_name()) } else { String::new() };
+                format!("calibrated {} lens{through}, sampled to {:.2}° from the axis", model.name(), theta_max.to_degrees())
             }
         }
     }
