@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The pictures of docs/lenses-and-views.md's lens-profile section: a GoPro HERO11 Black Wide
 frame rendered by OpenCV's fisheye model from the demo scene, and defish's correction of it by
-the camera's Gyroflow profile, checked against OpenCV's own undistortion of the same frame; and
+the camera's Gyroflow profile, checked against OpenCV's own undistortion of the same frame; the
+same camera's SuperView frame by Gyroflow's model of GoPro's digital lens, checked likewise; and
 a Sigma 8 mm circular fisheye photo rendered by lensfun's own modifier, corrected by its lensfun
 profile and checked against lensfun's correction.
 
@@ -53,20 +54,27 @@ s = W / int(row[6])
 assert abs(H / int(row[7]) - s) < 1e-12
 K = np.array([[fx * s, skew * s, (cx + 0.5) * s - 0.5], [0, fy * s, (cy + 0.5) * s - 0.5], [0, 0, 1]])
 
-# Each pixel's direction by OpenCV's model, then its place in the demo's equidistant circle.
-u, v = np.meshgrid(np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64))
-pts = np.stack([u.ravel(), v.ravel()], axis=1).reshape(-1, 1, 2)
-und = cv2.fisheye.undistortPoints(pts, K, D, criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)).reshape(-1, 2)
-theta = np.arctan(np.hypot(und[:, 0], und[:, 1]))
-phi = np.arctan2(und[:, 1], und[:, 0])
-rho = 575.0 * theta / np.radians(95.0)
-map_x = (820.5 - 0.5 + rho * np.cos(phi)).reshape(H, W).astype(np.float32)
-map_y = (610.0 - 0.5 + rho * np.sin(phi)).reshape(H, W).astype(np.float32)
 scene = cv2.imread(os.path.join(ASSETS, 'demo-fisheye.png'))
-frame = cv2.remap(scene, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
-gopro = os.path.join(ASSETS, 'demo-gopro.jpg')
-cv2.imwrite(gopro, frame, [cv2.IMWRITE_JPEG_QUALITY, 92])
-print(f'{gopro}: {W}x{H}, the widest direction {np.degrees(theta.max()):.1f} deg from the axis')
+
+
+def render(pts, K, D, name):
+    """The frame whose pixels lie at `pts` (OpenCV pixel indices, one a pixel) of a lens of K
+    and D: each one's direction by OpenCV's model, then its place in the demo's equidistant
+    circle; written as JPEG."""
+    und = cv2.fisheye.undistortPoints(pts.reshape(-1, 1, 2), K, D, criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-12)).reshape(-1, 2)
+    theta = np.arctan(np.hypot(und[:, 0], und[:, 1]))
+    phi = np.arctan2(und[:, 1], und[:, 0])
+    rho = 575.0 * theta / np.radians(95.0)
+    map_x = (820.5 - 0.5 + rho * np.cos(phi)).reshape(H, W).astype(np.float32)
+    map_y = (610.0 - 0.5 + rho * np.sin(phi)).reshape(H, W).astype(np.float32)
+    path = os.path.join(ASSETS, name)
+    cv2.imwrite(path, cv2.remap(scene, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT), [cv2.IMWRITE_JPEG_QUALITY, 92])
+    print(f'{path}: {W}x{H}, the widest direction {np.degrees(theta.max()):.1f} deg from the axis')
+    return path
+
+
+u, v = np.meshgrid(np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64))
+gopro = render(np.stack([u, v], axis=-1), K, D, 'demo-gopro.jpg')
 
 outs = {}
 for name, more in (('demo-gopro-straight.jpg', []), ('demo-gopro-all.jpg', ['--fit', 'all'])):
@@ -85,6 +93,50 @@ got = cv2.imread(outs['demo-gopro-straight.jpg']).astype(np.float64)
 inside = (m1 > 2) & (m1 < W - 3) & (m2 > 2) & (m2 < H - 3)
 mse = ((got - want)[inside] ** 2).mean()
 print(f"defish against cv2.fisheye.initUndistortRectifyMap + remap: {10 * np.log10(255 ** 2 / mse):.1f} dB over {inside.mean() * 100:.1f} % of the view (defish's written as JPEG)")
+
+# The same camera's SuperView (its Wide 4:3 calibration through GoPro's digital lens, as
+# Gyroflow's profile setting has it), by Gyroflow's model: each pixel of the 960x540 frame
+# normalised to it, through Gyroflow's SuperView polynomial S to the wide picture (its x over
+# 4/3), that pixel a direction by cv2.fisheye.undistortPoints with the Wide calibration scaled to
+# the frame (by 540/3984, its principal point the frame's centre, as Gyroflow places it), looked
+# up in the scene. defish's correction is checked against the same model undistorting the
+# frame: each output pixel's ray through cv2.fisheye.distortPoints, S inverted by Gyroflow's
+# fixed-point steps (run to convergence), cv2.remap.
+SV = 'gopro-hero11black-super-1920x1080@29970-no-eis'
+row = next(r for r in rows if r[0] == SV)
+assert row[21] == 'gopro_superview' and (int(row[25]), int(row[26])) == (5312, 3984), row
+r = H / 3984
+Ksv = np.array([[float(row[9]) * r, 0, W / 2 - 0.5], [0, float(row[12]) * r, H / 2 - 0.5], [0, 0, 1]])
+Dsv = np.array(list(map(float, row[14:18])))
+
+
+def superview(x, y):
+    x2, y2 = x * x, y * y
+    return (x * (1.2100393 + x2 * (-1.2758402 + x2 * 1.7751845)),
+            y * (0.9364505 + (0.4465308 - 0.7683315 * y2) * y2 + (-0.3574087 + 1.1584653 * y2 + 0.3529348 * x2) * x2))
+
+
+nx, ny = (u + 0.5) / W - 0.5, (v + 0.5) / H - 0.5
+sx, sy = superview(nx, ny)
+sv = render(np.stack([(sx / (4 / 3) + 0.5) * W - 0.5, (sy + 0.5) * H - 0.5], axis=-1), Ksv, Dsv, 'demo-superview.jpg')
+out = os.path.join(ASSETS, 'demo-superview-straight.jpg')
+subprocess.run([DEFISH, 'correct', sv, '-o', out, '--lens-profile', SV, '--projection', 'perspective'], check=True)
+print(f'{out}: defish correct assets/demo-superview.jpg -o assets/demo-superview-straight.jpg --lens-profile {SV} --projection perspective')
+rays = np.stack([(u - Ksv[0, 2]) / Ksv[0, 0], (v - Ksv[1, 2]) / Ksv[1, 1]], axis=-1).reshape(-1, 1, 2)
+dist = cv2.fisheye.distortPoints(rays, Ksv, Dsv).reshape(H, W, 2)
+tx, ty = ((dist[..., 0] + 0.5) / W - 0.5) * (4 / 3), (dist[..., 1] + 0.5) / H - 0.5
+qx, qy = tx / (4 / 3), ty.copy()
+for _ in range(200):
+    sx, sy = superview(np.clip(qx, -0.5, 0.5), np.clip(qy, -0.5, 0.5))
+    sx, sy = sx + qx - np.clip(qx, -0.5, 0.5), sy + qy - np.clip(qy, -0.5, 0.5)
+    qx, qy = qx - (sx - tx), qy - (sy - ty)
+m1, m2 = ((qx + 0.5) * W - 0.5).astype(np.float32), ((qy + 0.5) * H - 0.5).astype(np.float32)
+src = cv2.imread(sv)
+want = cv2.remap(src, m1, m2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT).astype(np.float64)
+got = cv2.imread(out).astype(np.float64)
+inside = (m1 > 2) & (m1 < W - 3) & (m2 > 2) & (m2 < H - 3)
+mse = ((got - want)[inside] ** 2).mean()
+print(f"defish against Gyroflow's SuperView model + remap: {10 * np.log10(255 ** 2 / mse):.1f} dB over {inside.mean() * 100:.1f} % of the view (defish's written as JPEG)")
 
 # The Sigma 8 mm photo, by lensfun's model.
 LENS, CROP, (SW, SH) = 'Sigma 8mm f/3.5 EX DG Circular', 1.0, (1536, 1024)

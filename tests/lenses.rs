@@ -429,7 +429,9 @@ fn lens_profiles_by_id() {
 
 /// `--lens-profile auto` on an action camera's still, from Gyroflow's profiles: a calibration's
 /// settings at other frame rates are one lens (the HERO6 Black's wide at 1280x720: two IDs,
-/// one calibration, its 4K one scaled), taken with the bytes of an ID of it named; where the
+/// one calibration, its 4K one scaled; its SuperView settings at that size, video modes
+/// through a digital lens and a crop, are not a still's), taken with the bytes of an ID of it
+/// named; where the
 /// camera has several lens modes at the size (the HERO10 Black at 1920x1080: 11
 /// calibrations), an error names one ID of each with its mode; where it has none at the size,
 /// the error names the sizes it has.
