@@ -157,8 +157,8 @@ impl Database {
         }
     }
 
-    /// The profiles whose brand, model, lens, setting, note, size or ID hold every one of
-    /// `words`, case-insensitively, in the database's order. Words and texts are compared as
+    /// The profiles whose brand, model, lens, setting, note, size, digital lens or ID hold every
+    /// one of `words`, case-insensitively, in the database's order. Words and texts are compared as
     /// runs of letters and of digits: a number matches a whole number (`11` finds `HERO11`,
     /// not `119.88 fps`), letters the start of a word (`lin` finds `Linear`).
     pub fn search(&self, words: &[String]) -> Vec<&Profile> {
@@ -169,7 +169,7 @@ impl Database {
             .iter()
             .filter(|p| {
                 text.clear();
-                let _ = write!(text, "{} {} {} {} {} {} {}x{}", p.id, p.brand, p.model, p.lens, p.setting, p.note, p.size.0, p.size.1);
+                let _ = write!(text, "{} {} {} {} {} {} {}x{} {}", p.id, p.brand, p.model, p.lens, p.setting, p.note, p.size.0, p.size.1, p.digital_lens);
                 // Each run of a word is part of the lower-cased text where the profile matches:
                 // the runs are made only where that holds (a few profiles of thousands).
                 lower.clear();
@@ -571,7 +571,8 @@ mod tests {
     }
 
     /// A listing says which profiles are seen through a digital lens (GoPro's SuperView and
-    /// HyperView) or a stabilisation crop, and only those.
+    /// HyperView) or a stabilisation crop, and only those; a search finds them by the digital
+    /// lens's name.
     #[test]
     fn digital_lenses_and_crops_are_said_in_the_listing() {
         let db = Database::shipped().unwrap();
@@ -586,6 +587,11 @@ mod tests {
         assert_eq!(db.profiles.iter().filter(|p| !p.digital_lens.is_empty()).count(), 469);
         assert_eq!(db.profiles.iter().filter(|p| p.crop != 1.0).count(), 1090);
         assert_eq!(db.profiles.iter().filter(|p| p.crop != 1.0 && !p.digital_lens.is_empty()).count(), 228);
+        let found = |words: &[&str]| db.search(&words.iter().map(|w| w.to_string()).collect::<Vec<_>>()).iter().map(|p| p.digital_lens.clone()).collect::<Vec<_>>();
+        let (superview, hyperview) = (found(&["hero10", "superview"]), found(&["hyperview"]));
+        let hero10 = db.profiles.iter().filter(|p| p.model == "HERO10 Black" && p.digital_lens == "gopro_superview").count();
+        assert!(superview.len() == hero10 && hero10 == 93 && superview.iter().all(|d| d == "gopro_superview"), "{superview:?}");
+        assert!(hyperview.len() == 16 && hyperview.iter().all(|d| d == "gopro_hyperview"), "{hyperview:?}");
     }
 
     /// A profile calibrated on desqueezed footage (an anamorphic lens, `input_horizontal_stretch`
