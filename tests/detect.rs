@@ -219,7 +219,8 @@ fn specks_and_timestamp() {
 }
 
 /// No circle at all: an ordinary photo (a perspective view of the same scene) and a
-/// full-frame fisheye (the circle larger than the frame's diagonal) are refused.
+/// full-frame fisheye (the circle larger than the frame's diagonal) are refused, saying that
+/// a full-frame picture has none and how to name its lens.
 #[test]
 fn no_circle_is_not_invented() {
     let (w, h) = (640u32, 480u32);
@@ -232,7 +233,10 @@ fn no_circle_is_not_invented() {
     for (name, img) in [("photo", photo), ("full-frame fisheye", full_frame)] {
         match detect(&img.into()) {
             Ok(d) => panic!("{name}: invented a circle {:?} (confidence {:.2})", d.circle, d.confidence),
-            Err(e) => eprintln!("{name}: refused: {e}"),
+            Err(e) => {
+                eprintln!("{name}: refused: {e}");
+                assert!(e.to_string().contains("as a full-frame picture does (a full-frame fisheye has no circle: name its lens with --lens-profile or --calib)"), "{name}: {e}");
+            }
         }
     }
     let black = DynamicImage::ImageLuma8(image::GrayImage::new(300, 200));

@@ -67,5 +67,10 @@ fn tangent_estimate(region: &[bool], coarse: &Coarse, rotations: usize) -> Optio
 
 pub(super) fn seed_of(b: &Binarised, rotations: usize) -> Result<Circle, NoCircle> {
     tangent_estimate(&b.region, &b.coarse, rotations)
-        .ok_or_else(|| NoCircle::NoRim("the bright region has too few tangents inside the frame".into()))
+        .ok_or_else(|| {
+            NoCircle::NoRim(
+                "the bright region reaches the frame's edges on too many sides to have tangents inside it, as a full-frame picture does (a full-frame fisheye has no circle: name its lens with --lens-profile or --calib)"
+                    .into(),
+            )
+        })
 }
