@@ -215,8 +215,9 @@ pub(crate) struct ChainArgs {
     #[arg(long, value_name = "NAME", requires = "calib", help_heading = "Lens")]
     pub(crate) camera: Vec<String>,
     /// A lens profile instead of --lens and --circle, by the ID `defish lens search` prints: a
-    /// camera of Gyroflow's database (action cameras, drones, phones, cinema cameras; a picture
-    /// of another size than the profile's, at its aspect ratio, scales it) or a lens of
+    /// camera of Gyroflow's database (action cameras, drones, phones, cinema cameras; GoPro's
+    /// SuperView and HyperView modes and stabilisation crops are profiles of their own; a
+    /// picture of another size than the profile's, at its aspect ratio, scales it) or a lens of
     /// lensfun's (photo lenses; with --focal and --crop-factor). `auto` (correct): the one the
     /// picture's EXIF names (Make, Model, LensModel, FocalLength; a fixed-lens camera's own lens
     /// where it names none).
