@@ -51,6 +51,9 @@ pub struct Profile {
     /// `crop`: the stabilisation's crop of a compatible setting (the picture is the middle
     /// `crop` of the calibrated one's width and height, scaled up to the frame), 1 where none.
     pub crop: f64,
+    /// `asymmetrical`: the calibration's principal point is its own (Gyroflow places every
+    /// other profile's at the frame's centre).
+    pub asymmetrical: bool,
     /// `official`.
     pub official: bool,
     /// `RMS_error` of the calibration, px.
@@ -250,6 +253,7 @@ fn row(line: &str) -> Option<Profile> {
         stretch: (n(18)?, n(19)?),
         digital_lens: f[21].to_owned(),
         crop: n(27)?,
+        asymmetrical: f[20] == "1",
         official: f[22] == "1",
         rms: n(23)?,
         file,
@@ -290,6 +294,7 @@ fn json_profile(rel: &str, v: &serde_json::Value) -> Option<Profile> {
             other => other.to_string(),
         },
         crop: v["crop"].as_f64().unwrap_or(1.0),
+        asymmetrical: v["asymmetrical"].as_bool().unwrap_or(false),
         official: v["official"].as_bool().unwrap_or(false),
         rms: fp["RMS_error"].as_f64().unwrap_or(0.0),
         file: rel.to_owned(),
@@ -439,6 +444,15 @@ impl Profile {
                     return Err(format!("lens profile '{}' has digital_lens '{}' and input stretches {hs}, {vs}; defish applies the one or the others", self.id, self.digital_lens));
                 }
             }
+            if self.stray_centre() {
+                let (w, h) = self.calibrated;
+                log::warn!(
+                    "lens profile '{}' puts the principal point at ({:.1}, {:.1}), outside the middle half of its {w}x{h} frame, where no lens has it; taken at the frame's centre, as Gyroflow takes it",
+                    self.id,
+                    self.k[2],
+                    self.k[4]
+                );
+            }
             let model = self.model();
             crate::calib::check_model(&model).map_err(|e| format!("lens profile '{}': {e}", self.id))?;
             let same = |p: &Profile| (&p.brand, &p.model, &p.lens, &p.setting, &p.note) == (&self.brand, &self.model, &self.lens, &self.setting, &self.note);
@@ -479,6 +493,18 @@ impl Profile {
         } else {
             ((w, h), 1.0)
         }
+    }
+
+    /// Whether the camera matrix puts the principal point outside the middle half of the
+    /// calibrated frame (more than a quarter of its width or height from the centre), where no
+    /// lens has it, in a profile that does not say it is `asymmetrical`: such a calibration's
+    /// principal point is its fit's failure (229 profiles, mostly long lenses of cinema
+    /// cameras, some with it outside the frame), and is taken at the centre, as Gyroflow takes
+    /// every profile's that is not `asymmetrical`.
+    fn stray_centre(&self) -> bool {
+        let (w, h) = (f64::from(self.calibrated.0), f64::from(self.calibrated.1));
+        let (dx, dy) = ((self.k[2] - (w - 1.0) / 2.0).abs(), (self.k[4] - (h - 1.0) / 2.0).abs());
+        !self.asymmetrical && Stretch::from_gyroflow(&self.digital_lens).is_none() && (dx > w / 4.0 || dy > h / 4.0)
     }
 
     /// A profile calibrated on the sensor's picture and seen through a digital lens is for
@@ -527,6 +553,7 @@ impl Profile {
         let z = 1.0 / self.crop;
         // About the calibrated picture's centre (integer pixel centres).
         let (ox, oy) = ((w - 1.0) / 2.0, (h - 1.0) / 2.0);
+        let (cx, cy) = if self.stray_centre() { (ox, oy) } else { (cx, cy) };
         let lens = if self.crop == 1.0 {
             KannalaBrandt { fx, fy, skew, cx, cy, k: self.d }
         } else {
@@ -676,6 +703,26 @@ mod tests {
         assert!((c.fx - m.fx * z).abs() < 1e-9 && (c.fy - m.fy * z).abs() < 1e-9, "{c:?} against {m:?}");
         assert!((c.cx - 959.5 - (m.cx - 959.5) * z).abs() < 1e-9 && (c.cy - 539.5 - (m.cy - 539.5) * z).abs() < 1e-9, "{c:?} against {m:?}");
         assert_eq!(c.k, m.k);
+    }
+
+    /// A calibration whose principal point lies outside the middle half of its frame (a Sony
+    /// a7R III with a Tamron 28-200 mm at 3840x2160: cy 5999.8) has it at the frame's centre; one
+    /// inside it keeps its own (the HERO10 Black Wide's, 30 px off the centre of 5312), and so
+    /// does one that says it is asymmetrical.
+    #[test]
+    fn a_principal_point_outside_the_middle_half_is_the_centre() {
+        let db = Database::shipped().unwrap();
+        let pp = |p: &Profile| match p.calibration().unwrap().model {
+            Model::KannalaBrandt(m) => (m.cx, m.cy),
+            other => panic!("{other:?}"),
+        };
+        let stray = db.profiles.iter().find(|p| p.file.starts_with("Sony/Sony_a7rIII_tamron 28-200 28mm_100_4k")).unwrap();
+        assert!((stray.k[4] - 5999.82).abs() < 0.01 && !stray.asymmetrical, "{stray:?}");
+        assert_eq!(pp(stray), (1919.5, 1079.5));
+        assert_eq!(pp(&Profile { asymmetrical: true, ..stray.clone() }), (stray.k[2], stray.k[4]));
+        let wide = db.profiles.iter().find(|p| p.file == "GoPro/GoPro_HERO10 Black_Wide_4by3.json").unwrap();
+        assert_eq!(pp(wide), (wide.k[2], wide.k[4]));
+        assert_eq!(db.profiles.iter().filter(|p| p.size == p.calibrated && p.file_size() == p.calibrated && p.stray_centre()).count(), 229);
     }
 
     /// SuperView stretches the sensor's 4:3 wide picture into the 16:9 frame: the HERO10
