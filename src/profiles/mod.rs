@@ -543,10 +543,10 @@ impl Profile {
 
     /// The profile's lens in its file's picture: the calibrated one through the crop (its
     /// middle `crop` scaled up to the frame), then shrunk by the stretches; or seen through
-    /// its digital lens, in the frame of its size (its calibration scaled as Gyroflow scales it), about whose centre the lens's
-    /// principal point lies (as Gyroflow takes it, not the camera matrix's cx, cy, which for
-    /// these profiles are in other frames: 1444.7 of a 3840 frame for the HERO8 Black's
-    /// official SuperView profile).
+    /// its digital lens, in the frame of its size (its calibration scaled as Gyroflow scales
+    /// it), about whose centre the lens's principal point lies (as Gyroflow takes it, not the
+    /// camera matrix's cx, cy, which for these profiles are in other frames: 1444.7 of a 3840
+    /// frame for the HERO8 Black's official SuperView profile).
     fn model(&self) -> Model {
         let [fx, skew, cx, fy, cy] = self.k;
         let (w, h) = (f64::from(self.calibrated.0), f64::from(self.calibrated.1));
