@@ -349,10 +349,10 @@ impl Profile {
 
     /// Whether its size is its calibration's, or a resize of it, the calibration widened by its
     /// digital lens (a compatible setting at another aspect ratio, or of a stretched profile, is
-    /// not kept).
+    /// not kept). A digital lens defish does not know is kept, to be refused by name when used.
     fn a_resize(&self) -> bool {
-        if Stretch::from_gyroflow(&self.digital_lens).is_some() {
-            return self.digital_scales().is_some();
+        if !self.digital_lens.is_empty() {
+            return Stretch::from_gyroflow(&self.digital_lens).is_none() || self.digital_scales().is_some();
         }
         self.size == self.calibrated || (self.stretch == (1.0, 1.0) && crate::calib::resize_scales(self.file_size(), self.size).is_some())
     }
@@ -752,6 +752,7 @@ mod tests {
             assert!((at - glam::DVec2::from(want)).length() < bar, "the 4:3 picture's edge {edge:?} lands at {at}, not {want:?}");
         }
         let unknown = Profile { digital_lens: "gopro_warp".into(), ..s.clone() };
+        assert!(unknown.a_resize(), "kept, to say why it is refused");
         let e = unknown.calibration().unwrap_err().to_string();
         assert!(e.contains("digital_lens 'gopro_warp', which defish does not know (it applies gopro_superview, gopro6_superview, gopro_hyperview)"), "{e}");
     }
