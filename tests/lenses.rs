@@ -172,7 +172,8 @@ fn ocam_polynomials_agree_inside_the_picture() {
 /// source), a folding polynomial (nothing past its fold: fill), the double sphere, OCamCalib,
 /// the extended unified model (EUCM, alpha above a half: its valid region ends at 109° from
 /// the axis), the unified model (UCM, from kalibr's omni numbers), lensfun's model of each
-/// projection type and a Kannala-Brandt lens through each digital lens, each into a latlong and a turned perspective view, on every route.
+/// projection type and a Kannala-Brandt lens through each digital lens, each into a latlong
+/// and a turned perspective view, on every route.
 #[test]
 fn calibrated_lenses() {
     let src = source("calibrated_lenses");
