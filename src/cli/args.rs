@@ -48,10 +48,11 @@ pub(crate) enum Command {
 
 #[derive(Subcommand)]
 pub(crate) enum LensCommand {
-    /// List the lens profiles whose brand, model, lens, setting, note or ID hold every word
-    /// (case-insensitively), one a line: the ID --lens-profile takes, the camera and lens, the
-    /// calibrated size, the frame rate, the source file.
-    #[command(after_help = "Example:\n  defish lens search hero 11 linear\n  defish correct clip-frame.png -o out.png --lens-profile ID --projection perspective --hfov 100")]
+    /// List the lens profiles whose brand, model, lens, setting, note, digital lens or ID hold
+    /// every word (case-insensitively), one a line: the ID --lens-profile takes, the camera and
+    /// lens, the calibrated size, the frame rate, the source file, and a setting's digital lens
+    /// (GoPro SuperView, HyperView) and stabilisation crop where it has them.
+    #[command(after_help = "Example:\n  defish lens search hero 11 linear\n  defish lens search hero10 superview 1920x1080\n  defish correct clip-frame.png -o out.png --lens-profile ID --projection perspective --hfov 100")]
     Search(LensSearchArgs),
 }
 
