@@ -481,12 +481,11 @@ impl Profile {
         ((f64::from(self.calibrated.0) / hs).round() as u32, (f64::from(self.calibrated.1) / vs).round() as u32)
     }
 
-    /// A digital lens's frame: the calibrated size, widened where it is the sensor's picture
-    /// (as Gyroflow's models do: a 4:3 calibration by 4/3 for SuperView, an 8:7 one by 14/9 for
-    /// HyperView, to the 16:9 frame; `(100 w / h) as int` tells them), rounded, and by how
-    /// much it widened.
-    fn widened(&self, stretch: Stretch) -> ((u32, u32), f64) {
-        let (w, h) = self.calibrated;
+    /// A digital lens's frame of a calibration at `(w, h)`: widened where it is the sensor's
+    /// picture (as Gyroflow's models do: a 4:3 calibration by 4/3 for SuperView, an 8:7 one by
+    /// 14/9 for HyperView, to the 16:9 frame; `(100 w / h) as int` tells them), rounded, and by
+    /// how much it widened.
+    fn widened((w, h): (u32, u32), stretch: Stretch) -> ((u32, u32), f64) {
         let (aspect, widening) = stretch.widening();
         if (f64::from(w) / f64::from(h) * 100.0) as u32 == aspect {
             (((f64::from(w) * widening).round() as u32, h), widening)
@@ -511,7 +510,7 @@ impl Profile {
     /// the frame the lens widens it to.
     fn widen(&mut self) {
         if let Some(stretch) = Stretch::from_gyroflow(&self.digital_lens).filter(|_| self.size == self.calibrated) {
-            self.size = self.widened(stretch).0;
+            self.size = Self::widened(self.calibrated, stretch).0;
         }
     }
 
@@ -523,7 +522,7 @@ impl Profile {
     /// (5312 of 5311 for HyperView's 5312x2988 of an 8:7 5312x4648; 1 for most).
     fn digital_scales(&self) -> Option<(f64, f64)> {
         let stretch = Stretch::from_gyroflow(&self.digital_lens)?;
-        let (frame, widening) = self.widened(stretch);
+        let (frame, widening) = Self::widened(self.calibrated, stretch);
         if self.size == frame {
             return Some((1.0, 1.0));
         }
@@ -536,8 +535,7 @@ impl Profile {
             let r = v.round();
             r - r % 2.0
         };
-        let scaled = Profile { calibrated: (even(w * sx) as u32, even(h * sy) as u32), ..self.clone() };
-        let (gw, gh) = scaled.widened(stretch).0;
+        let (gw, gh) = Self::widened((even(w * sx) as u32, even(h * sy) as u32), stretch).0;
         Some((sx * f64::from(self.size.0) / f64::from(gw), sy * f64::from(self.size.1) / f64::from(gh)))
     }
 
@@ -730,8 +728,8 @@ mod tests {
     /// to the frame (as Gyroflow scales it: by 0.75), its lens centred in it; and the
     /// directions the Wide profile, its lens centred, images at the 4:3 picture's edges land on
     /// the SuperView frame's edges: to 7 px of 5312 at the sides (6.7 px measured: Gyroflow's
-    /// fit has S(0.5, 0) = 0.501) and 0.2 px of 2988 at the top and bottom (0.1). An unknown
-    /// digital lens is refused naming it.
+    /// fit has S(0.5, 0) = 0.501) and 0.2 px of 2988 at the top and bottom (0.1). A HyperView
+    /// setting is scaled with Gyroflow's rounding. An unknown digital lens is refused naming it.
     #[test]
     fn superview_stretches_the_wide_sensor_picture() {
         let db = Database::shipped().unwrap();
@@ -751,6 +749,12 @@ mod tests {
             let bar = if edge.1 == 1991.5 { 7.0 } else { 0.2 };
             assert!((at - glam::DVec2::from(want)).length() < bar, "the 4:3 picture's edge {edge:?} lands at {at}, not {want:?}");
         }
+        // HyperView of the 8:7 5312x4648 Wide: Gyroflow's 3414x2988 (3415 rounded to even)
+        // widened to 5311, its camera matrix scaled by 9/14 and then to the 5312 frame.
+        let wide87 = db.profiles.iter().find(|p| p.file == "GoPro/GoPro_HERO11 Black_Wide_8by7.json").unwrap();
+        let Model::Digital(h) = db.get("gopro-hero11black-hyper-5312x2988@29970-no-eis").unwrap().calibration().unwrap().model else { panic!("not a digital lens") };
+        let want = wide87.k[0] * 5312.0 / (5312.0 * 14.0 / 9.0) * 5312.0 / 5311.0;
+        assert!((h.lens.fx - want).abs() < 1e-9 && h.stretch == Stretch::HyperView, "{} against {want}", h.lens.fx);
         let unknown = Profile { digital_lens: "gopro_warp".into(), ..s.clone() };
         assert!(unknown.a_resize(), "kept, to say why it is refused");
         let e = unknown.calibration().unwrap_err().to_string();
