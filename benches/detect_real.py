@@ -7,11 +7,17 @@ hold (1 % of the radius, or the table's pixels); then the Insta360 Air dual fram
 (`detect --dual`) and the TUM VI frame, whose circle is larger than the frame and must be
 refused. Frames the table marks as not yet met are measured too.
 
-With --variants, the same frames changed as other cameras and encoders change a picture
-(scaled by 0.5, 2 and 3 with Lanczos, JPEG at quality 40, Gaussian noise of 8 levels, the
-exposure halved, the levels inverted so that the surround is white), each against the table's circle moved with it (the bar scaled too): how
-many stay within their bar, which do not and at what confidence (0.5 or more outside the bar is
-a confident wrong circle). This needs numpy and Pillow.
+With --variants, the same frames changed as other cameras, lenses, crops and encoders change a
+picture (scaled by 0.5, 2 and 3 with Lanczos, JPEG at quality 40, Gaussian noise of 8 levels,
+the exposure halved, the levels inverted so that the surround is white, vignetted by
+1 - 0.35 d² and 1 - 0.6 d² of the distance d from the centre in radii, cut at the top and the
+bottom to 0.9, 0.8 and 0.7 of the radius from the centre, on the left to 0.8, on the right and
+at the top to 0.85, on the left and at the bottom to 0.75), each against the table's circle
+moved with it (the bar scaled too): how many stay within their bar, which do not and at what
+confidence (0.5 or more outside the bar is a confident wrong circle); then the totals. The
+changed frames are written losslessly (PNG) but for the JPEG one. This needs numpy and Pillow
+(whose JPEG decoder differs from the image crate's by a level here and there: the tests, which
+decode with the latter, can differ from these counts on a frame whose evidence is weak).
 
     python3 benches/detect_real.py [--variants] [DEFISH]     (the fixtures beside the repository)
 """
@@ -48,14 +54,27 @@ def variants():
     import numpy as np
     from PIL import Image
     rng = np.random.default_rng(1)
-    changes = [(f'scaled {s}', s, lambda a: a, 95) for s in (0.5, 2.0, 3.0)]
-    changes += [('JPEG quality 40', 1.0, lambda a: a, 40),
-                ('noise 8 levels', 1.0, lambda a: a + rng.normal(0.0, 8.0, a.shape), 95),
-                ('exposure halved', 1.0, lambda a: a * 0.5, 95),
-                ('inverted (a white surround)', 1.0, lambda a: 255.0 - a, 95)]
+    same = lambda a, d: a
+    def vignette(k):
+        return lambda a, d: a * np.clip(1.0 - k * d ** 2, 0.2, 1.0)[..., None]
+    # (name, scale, change of the levels given the distance from the centre in radii, JPEG
+    # quality or None for PNG, the cut as (left, top, right, bottom) in radii from the centre
+    # or None for the frame's edge)
+    changes = [(f'scaled {s}', s, same, None, None) for s in (0.5, 2.0, 3.0)]
+    changes += [('JPEG quality 40', 1.0, same, 40, None),
+                ('noise 8 levels', 1.0, lambda a, d: a + rng.normal(0.0, 8.0, a.shape), None, None),
+                ('exposure halved', 1.0, lambda a, d: a * 0.5, None, None),
+                ('inverted (a white surround)', 1.0, lambda a, d: 255.0 - a, None, None),
+                ('vignetted by 1 - 0.35 d²', 1.0, vignette(0.35), None, None),
+                ('vignetted by 1 - 0.6 d²', 1.0, vignette(0.6), None, None)]
+    changes += [(f'cut at the top and the bottom to {k}', 1.0, same, None, (None, k, None, k)) for k in (0.9, 0.8, 0.7)]
+    changes += [('cut on the left to 0.8', 1.0, same, None, (0.8, None, None, None)),
+                ('cut on the right and at the top to 0.85', 1.0, same, None, (None, 0.85, 0.85, None)),
+                ('cut on the left and at the bottom to 0.75', 1.0, same, None, (0.75, None, None, 0.75))]
+    total = total_met = total_confident = 0
     with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, 'frame.jpg')
-        for name, scale, change, quality in changes:
+        for name, scale, change, quality, cut in changes:
+            path = os.path.join(tmp, 'frame.jpg' if quality else 'frame.png')
             met, off_bar, confident = 0, [], 0
             for row in rows:
                 img = Image.open(os.path.join(FIXTURES, 'real-more', row['file'])).convert('RGB')
@@ -63,12 +82,24 @@ def variants():
                 if scale != 1.0:
                     img = img.resize((round(w * scale), round(h * scale)), Image.LANCZOS)
                 sx, sy = img.size[0] / w, img.size[1] / h
-                a = change(np.asarray(img).astype(np.float32))
-                Image.fromarray(np.clip(a + 0.5, 0, 255).astype(np.uint8)).save(path, quality=quality)
                 x, y, r, px = (float(row[k]) for k in ('cx', 'cy', 'r', 'tolerance_px'))
                 # Positions from the top-left corner scale with the picture.
                 x, y, r = x * sx, y * sy, r * sx
                 tol = max(0.01 * r, px * sx)
+                a = np.asarray(img).astype(np.float32)
+                yy, xx = np.mgrid[0:a.shape[0], 0:a.shape[1]]
+                a = change(a, np.hypot(xx - x, yy - y) / r)
+                x0 = y0 = 0
+                if cut:
+                    left, top, right, bottom = cut
+                    x0 = max(0, round(x - left * r)) if left else 0
+                    y0 = max(0, round(y - top * r)) if top else 0
+                    x1 = min(a.shape[1], round(x + right * r)) if right else a.shape[1]
+                    y1 = min(a.shape[0], round(y + bottom * r)) if bottom else a.shape[0]
+                    a = a[y0:y1, x0:x1]
+                    x, y = x - x0, y - y0
+                out = Image.fromarray(np.clip(a + 0.5, 0, 255).astype(np.uint8))
+                out.save(path, **({'quality': quality} if quality else {}))
                 found, _ = detect(path)
                 if isinstance(found, str):
                     off_bar.append(f"{row['file']} refused")
@@ -79,7 +110,9 @@ def variants():
                 else:
                     confident += found['confidence'] >= 0.5
                     off_bar.append(f"{row['file']} {off:.1f} px off (bar {tol:.1f}), confidence {found['confidence']:.2f}")
+            total, total_met, total_confident = total + len(rows), total_met + met, total_confident + confident
             print(f"{name}: {met} of {len(rows)} within their bar, {confident} outside it at confidence 0.5 or more; off: {'; '.join(off_bar) or 'none'}")
+    print(f'in all: {total_met} of {total} within their bar, {total_confident} outside it at confidence 0.5 or more')
 
 
 if VARIANTS:

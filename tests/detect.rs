@@ -358,6 +358,72 @@ fn real_frames_of_six_cameras() {
     assert!(failed.is_empty(), "{}", failed.join("\n"));
 }
 
+/// The held real frames clipped further, as other sensors and crops clip a circle: cut at the
+/// top and the bottom to 0.8 of the radius from the centre, and the stereo pair's also on the
+/// right and at the top to 0.85 (about 40 % of the rim left in the frame): each circle within
+/// its bar, as at full size. Measured worst: 1.03 px (stereo, both cuts), 0.66 px (190°),
+/// 2.85 px (chessboard camera), 0.81 px (GoPro). (Before, the GoPro Fusion frame so cut kept
+/// only its sides, where the scene is darker than the lit ring and the picture's edge is a
+/// rise, not a fall: the ring's outer edge was taken, 10.7 px off at confidence 0.63; on three
+/// stereo frames cut on two sides the seed lay 60 px off and one cast of rays again did not
+/// reach the rim: up to 25.6 px off.) Not held: the room camera's frames, already cut at
+/// about 0.83 of the radius, whose rim dark objects hide: nine rows more off the top and the
+/// bottom put two of the four 3.2 and 5.9 px off their ±3 px bar, before this test as after.
+#[test]
+fn real_frames_clipped_further() {
+    let Some(dir) = common::fixtures("real-more") else { return };
+    let mut failed = Vec::new();
+    let mut worst = 0f64;
+    for line in include_str!("data/real_circles.csv").lines().filter(|l| !l.starts_with('#') && !l.starts_with("file,")) {
+        let f: Vec<&str> = line.split(',').collect();
+        if f[5] != "1" || f[0].starts_with("ocam_fisheye2") {
+            continue;
+        }
+        let n = |i: usize| f[i].parse::<f64>().expect("a number");
+        let (x, y, r, tol) = (n(1), n(2), n(3), (0.01 * n(3)).max(n(4)));
+        let img = image::open(dir.join(f[0])).unwrap();
+        let (w, h) = (f64::from(img.width()), f64::from(img.height()));
+        let mut cuts = vec![("top and bottom", 0.0, (y - 0.8 * r).round().max(0.0), w, (y + 0.8 * r).round().min(h))];
+        if f[0].starts_with("kb_stereo") {
+            cuts.push(("right and top", 0.0, (y - 0.85 * r).round().max(0.0), (x + 0.85 * r).round().min(w), h));
+        }
+        for (cut, x0, y0, x1, y1) in cuts {
+            let part = img.crop_imm(x0 as u32, y0 as u32, (x1 - x0) as u32, (y1 - y0) as u32);
+            match detect(&part) {
+                Ok(d) => {
+                    let c = d.circle;
+                    let off = (c.cx + x0 - x).abs().max((c.cy + y0 - y).abs()).max((c.radius - r).abs());
+                    eprintln!("{} cut at the {cut}: off {off:.2} px (bar {tol:.1}), confidence {:.2}", f[0], d.confidence);
+                    worst = worst.max(off / tol);
+                    if off > tol {
+                        failed.push(format!("{} cut at the {cut}: {off:.1} px off (bar {tol:.1}): {c:?}", f[0]));
+                    }
+                }
+                Err(e) => failed.push(format!("{} cut at the {cut}: refused: {e}", f[0])),
+            }
+        }
+    }
+    eprintln!("worst: {:.0} % of the bar", 100.0 * worst);
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
+}
+
+/// A short arc is no ellipse: the stereo frame cut at the left and the bottom to 0.75 of the
+/// radius keeps under a quarter of its rim, along which an ellipse's second harmonic and a
+/// shift of its centre are not told apart. No ellipse is reported (one with semi-axes of 127
+/// and -252 px was, for a circle of radius 430).
+#[test]
+fn a_short_arc_is_no_ellipse() {
+    let Some(dir) = common::fixtures("real-more") else { return };
+    let img = image::open(dir.join("kb_stereo_left4_960x600.jpg")).unwrap();
+    let (x, y, r) = (471.2f64, 307.6f64, 384.6f64);
+    let (x0, y1) = ((x - 0.75 * r).round() as u32, (y + 0.75 * r).round() as u32);
+    let part = img.crop_imm(x0, 0, img.width() - x0, y1);
+    if let Ok(d) = detect(&part) {
+        eprintln!("{:?}, confidence {:.2}, {:.0} % of the circle in the frame, ellipse {:?}", d.circle, d.confidence, 100.0 * d.rim_visible, d.ellipse);
+        assert!(d.ellipse.is_none(), "an ellipse from a short arc: {:?}", d.ellipse);
+    }
+}
+
 /// A soft rim is the same circle at twice the size: the chessboard camera's frame 3 (a rim
 /// that fades into a grey glow over 20-30 px) and the frame scaled by 2 (Lanczos-3) give one
 /// circle, within 0.2 % of the radius. At twice the size the rays cast again from the circle

@@ -40,12 +40,23 @@ pub(super) fn residual(c: &Circle, p: DVec2) -> f64 {
 /// major one at θ; the terms left out are of order m²/R, thousandths of a pixel at 0.5 %),
 /// which is linear in its five unknowns. The ellipse is reported when `m` is at least five of
 /// its standard errors, at least the points' scatter about the ellipse, and 0.05 % of R: a
-/// difference the points measure, not the noise of a soft or flared rim.
+/// difference the points measure, not the noise of a soft or flared rim. The points must go
+/// round at least half the circle (in 10° sectors), and `m` be under 5 % of R: on a shorter arc
+/// the second harmonic and the centre's shift are not told apart, and the model holds only
+/// close to a circle.
 pub(super) fn ellipse_of(points: &[DVec2], c: &Circle) -> Option<Ellipse> {
     if points.len() < 20 {
         return None;
     }
     let centre = DVec2::new(c.cx, c.cy);
+    let mut sectors = [false; 36];
+    for &p in points {
+        let d = p - centre;
+        sectors[((d.y.atan2(d.x).to_degrees() + 180.0) / 10.0) as usize % 36] = true;
+    }
+    if sectors.iter().filter(|&&s| s).count() < 18 {
+        return None;
+    }
     let (rows, rhs): (Vec<[f64; 5]>, Vec<f64>) = points
         .iter()
         .map(|&p| {
@@ -64,7 +75,7 @@ pub(super) fn ellipse_of(points: &[DVec2], c: &Circle) -> Option<Ellipse> {
         .sqrt();
     let m = x[3].hypot(x[4]);
     let sigma_m = rms * ((cov[3][3] + cov[4][4]) / 2.0).sqrt();
-    if m < 5.0 * sigma_m || m < rms || 2.0 * m < 0.0005 * x[0] {
+    if m < 5.0 * sigma_m || m < rms || 2.0 * m < 0.0005 * x[0] || m > 0.05 * x[0] {
         return None;
     }
     let angle = (x[4].atan2(x[3]) / 2.0).to_degrees().rem_euclid(180.0);

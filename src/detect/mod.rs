@@ -18,9 +18,11 @@
 //!    a halo may lie beyond it. Two searches run from the seed: the outer boundary, where the
 //!    light ends (`outer`: on each of [`RAYS`] rays the outermost sustained departure from
 //!    the surround, then a RANSAC fit), and the picture's edge by the consensus of the rays'
-//!    candidate falls (`rim`: a vote over centres and radii in which each ray counts once,
-//!    circles that leave the picture's light outside them passed over). Where the consensus
-//!    circle lies inside the outer boundary about the same centre (by more than the fits'
+//!    candidate falls, and rises into a lit ring (`rim`: a vote over centres and radii in
+//!    which each ray counts once, circles that leave the picture's light outside them passed
+//!    over; the rays cast again from the circle found, up to five times, while it lies
+//!    away from their centre). Where the consensus circle lies inside the outer boundary
+//!    about the same centre and the boundary holds it all round (by more than the fits'
 //!    scatter), it is the circle and the boundary its `housing`; where the two agree, or
 //!    differ and the boundary has the larger share of the rays, the boundary's fit stands;
 //!    where one alone is found, it does.
@@ -58,6 +60,10 @@ pub const ROTATIONS: usize = 16;
 pub const RAYS: usize = 720;
 /// The binarised copy's longest side.
 pub const COARSE_SIDE: u32 = 800;
+/// The most times the rays are cast again from the circle they found: a seed 60 px off on a
+/// stereo frame cut on two sides takes four casts to reach the rim (with three it stops 5.9 px
+/// short; `real_frames_clipped_further`).
+const ROUNDS: usize = 5;
 /// The least confidence a circle is reported with.
 const MIN_CONFIDENCE: f64 = 0.3;
 
@@ -161,6 +167,17 @@ pub fn detect_dual(img: &DynamicImage) -> Result<(Detection, Detection), (bool, 
     Ok((front, back))
 }
 
+/// Whether the outer boundary `outer` lies about the picture's edge `edge` as a housing ring or
+/// a halo does: about the same centre (within 5 % of the radius), larger by more than the
+/// fits' scatter (0.4 % of the radius, 1.5 px at least) but by less than 15 %, and holding it
+/// all round (to that scatter): an edge that crosses the boundary is another circle, not the
+/// picture inside its ring.
+fn lies_about(outer: &Circle, edge: &Circle) -> bool {
+    let off = (outer.cx - edge.cx).hypot(outer.cy - edge.cy);
+    let scatter = (0.004 * outer.radius).max(1.5);
+    off < 0.05 * outer.radius && edge.radius < outer.radius - scatter && edge.radius > 0.85 * outer.radius && edge.radius + off < outer.radius + scatter
+}
+
 /// Finds the image circle of a fisheye picture.
 pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
     let img = readable(img);
@@ -198,22 +215,30 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
         let rays = rim::cast(&px, &bg, b.full_sigma, &seed);
         (outer.join().expect("the outer boundary's thread panicked"), rays)
     });
-    let edge = rim::vote(&rays, 0.1, &encloses).map(|first| {
-        // Rays again from the circle found where it lies away from the seed (by 2 % of the
-        // radius in centre, 5 % in radius): a seed misled by content at the rim casts its rays
-        // off-centre, across the rim at a slant. Where the rays from there find the same circle
-        // with less support (a soft rim, crossed at other points), the better-supported stands.
-        let c = first.circle;
-        if (c.cx - seed.cx).hypot(c.cy - seed.cy) > 0.02 * c.radius || (c.radius - seed.radius).abs() > 0.05 * c.radius {
-            match rim::vote(&rim::cast(&px, &bg, b.full_sigma, &c), 0.05, &encloses) {
-                Some(again) if again.confidence < first.confidence && rim::same_circle(&again.circle, &c) => first,
-                Some(again) => again,
-                None => first,
+    // Rays again from the circle a vote found where it lies away from the centre the rays were
+    // cast from (by 2 % of the radius in centre, 5 % in radius): a seed misled by content at
+    // the rim, or by a disc clipped on several sides, casts its rays off-centre, across the rim
+    // at a slant; from a seed far off, each cast comes closer ([`ROUNDS`] at most). Where the
+    // rays from there find the same circle with less support (a soft rim, crossed at other
+    // points), or after the first cast any circle with less, the better-supported stands.
+    let refine = |first: rim::Rim| {
+        let mut best = first;
+        let mut from = seed;
+        for round in 0..ROUNDS {
+            let c = best.circle;
+            if (c.cx - from.cx).hypot(c.cy - from.cy) <= 0.02 * c.radius && (c.radius - from.radius).abs() <= 0.05 * c.radius {
+                break;
             }
-        } else {
-            first
+            from = c;
+            match rim::vote(&rim::cast(&px, &bg, b.full_sigma, &c), 0.05, &encloses) {
+                Some(again) if again.confidence < best.confidence && (round > 0 || rim::same_circle(&again.circle, &c)) => break,
+                Some(again) => best = again,
+                None => break,
+            }
         }
-    });
+        best
+    };
+    let edge = rim::vote(&rays, 0.1, &encloses).map(refine);
     let edge = edge.filter(|e| e.confidence >= MIN_CONFIDENCE);
     // The two weighed: the picture's edge where the outer boundary is not found, or lies about
     // it (a housing ring or a halo outside the picture, however thin, reported as the
@@ -226,8 +251,7 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
         (Ok((c, i, o, conf)), Some(e)) => {
             let off = (c.cx - e.circle.cx).hypot(c.cy - e.circle.cy);
             let agree = off < 0.01 * c.radius && (c.radius - e.circle.radius).abs() < 0.01 * c.radius;
-            let about = off < 0.05 * c.radius && e.circle.radius < c.radius - (0.004 * c.radius).max(1.5) && e.circle.radius > 0.85 * c.radius;
-            if about {
+            if lies_about(&c, &e.circle) {
                 (e.circle, e.inliers, e.outliers, e.confidence, e.housing.or(Some(c)))
             } else if agree || conf >= e.confidence {
                 (c, i, o, conf, None)
@@ -256,4 +280,22 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
     let residual = (inliers.iter().map(|&p| fit::residual(&circle, p).powi(2)).sum::<f64>() / inliers.len().max(1) as f64).sqrt();
     let ellipse = ellipse_of(&inliers, &circle);
     Ok(Detection { circle, confidence, rim_visible, seed, inliers, outliers, residual, ellipse, housing, surround: bg.colour })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A ring about the picture holds it; an edge 12 px off-centre that crosses the boundary
+    /// (a stereo frame cut on the left: the edge (319.1, 309.5) r 374.6 inside the boundary
+    /// (307.1, 309.1) r 384.2, found right) is not the picture inside its ring.
+    #[test]
+    fn a_housing_holds_the_picture() {
+        let outer = Circle::new(307.1, 309.1, 384.2);
+        assert!(lies_about(&outer, &Circle::new(307.5, 309.0, 379.5)));
+        assert!(!lies_about(&outer, &Circle::new(319.1, 309.5, 374.6)));
+        // The same circle twice, and a circle far inside, are not a picture in its ring.
+        assert!(!lies_about(&outer, &Circle::new(307.1, 309.1, 383.5)));
+        assert!(!lies_about(&outer, &Circle::new(307.1, 309.1, 300.0)));
+    }
 }

@@ -9,7 +9,10 @@
 //!    Every significant fall (inside brighter than outside, in the surround's sense) is a
 //!    candidate, weighted by its strength times how far the level beyond it has come down to
 //!    the surround: the picture's edge falls steeply and far, a fold of dark content inside the
-//!    picture or the faint outer edge of a halo less so.
+//!    picture or the faint outer edge of a halo less so. Where the scene at the rim is darker
+//!    than a lit housing ring outside it, the picture's edge is a rise into the ring: a rise
+//!    into a smooth band at most 5 % of the radius wide whose light comes down to the surround
+//!    is a candidate too, unless a stronger fall lies within that band.
 //! 2. **Consensus.** The circle is the one the candidates of the most rays support: a vote over
 //!    centres on a grid around the seed's and radii in bins of the profile's step, where each ray
 //!    gives each radius at most its best candidate's weight (a Hough transform counting rays,
@@ -86,6 +89,8 @@ pub(super) fn cast(px: &Pixels<'_>, bg: &Background, sigma: f32, seed: &Circle) 
     // How far beyond a fall the level must stay down: 8 % of the radius.
     let beyond = ((0.08 * radius / step).round() as usize).max(win);
     let threshold = (5.0 * sigma).max(LEAST_FALL);
+    // The widest lit housing ring: 5 % of the radius.
+    let ring = ((0.05 * radius / step).round() as usize).max(4);
     // One ray: its direction, whether its point at the seed's radius is inside the frame,
     // and its candidates.
     let ray = |k: usize, profile: &mut Vec<f32>| {
@@ -111,7 +116,14 @@ pub(super) fn cast(px: &Pixels<'_>, bg: &Background, sigma: f32, seed: &Circle) 
             }
             profile.push(bg.departure(rgb));
         }
-        let cands: Vec<Candidate> = candidates(profile, win, beyond, threshold, sigma).into_iter().map(|(i, end, weight)| Candidate { t: lo + step * i, end: lo + step * end, weight }).collect();
+        let mut found = candidates(profile, win, beyond, threshold, sigma);
+        // A rise into a band that ends in a stronger fall is the scene's last stretch before
+        // the picture's edge (after something darker), not a ring outside it: a lit barrel's
+        // outer edge falls less than the picture's edge rises into it.
+        let rises = ring_edges(profile, win, ring, threshold, sigma);
+        let kept: Vec<_> = rises.into_iter().filter(|&(t, end, w)| !found.iter().any(|&(f, _, fw)| f > t && f <= end && fw > w)).collect();
+        found.extend(kept);
+        let cands: Vec<Candidate> = found.into_iter().map(|(i, end, weight)| Candidate { t: lo + step * i, end: lo + step * end, weight }).collect();
         (u, in_frame, cands)
     };
     // The rays are independent, and their samples mostly miss the cache on a large photo:
@@ -227,6 +239,74 @@ fn candidates(p: &[f32], win: usize, beyond: usize, threshold: f32, noise: f32) 
             let curve = prev - 2.0 * f + next;
             let off = if curve < 0.0 { f64::from(0.5 * (prev - next) / curve) } else { 0.0 };
             out.push((j as f64 + off.clamp(-0.5, 0.5), end as f64, total * drop.min(1.0) * smooth));
+        }
+    }
+    out
+}
+
+/// The inner edges of a lit housing ring on one profile: (position in samples, where the
+/// ring's light ends, weight). Where the scene inside the picture's edge is darker than a lit
+/// barrel outside it, the edge is a rise, not a fall: a rise into a smooth band, at most
+/// `ring` samples wide, whose light then comes down to the surround. The band's roughness (its
+/// total variation beyond what one rise and one fall give, less noise's) must be small, as a
+/// ring's is and a bright object's inside the picture is not.
+fn ring_edges(p: &[f32], win: usize, ring: usize, threshold: f32, noise: f32) -> Vec<(f64, f64, f32)> {
+    const S: usize = 2;
+    let n = p.len();
+    let mut out = Vec::new();
+    if n < win + 2 * S + 8 {
+        return out;
+    }
+    let rise = |i: usize| (p[i + 1..=i + S].iter().sum::<f32>() - p[i - S..i].iter().sum::<f32>()) / S as f32;
+    let (first, last) = (win + S + 2, n - S - 3);
+    let mut i = first;
+    while i < last {
+        if rise(i) <= threshold {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        let mut steepest = (i, rise(i));
+        while i + 1 < last && rise(i + 1) > threshold {
+            i += 1;
+            if rise(i) > steepest.1 {
+                steepest = (i, rise(i));
+            }
+        }
+        let (before, after) = (start - S, i + S);
+        i += 1;
+        let inside = p[before];
+        // The band: from the rise's top to where its light has come down by three quarters
+        // of its height above the scene inside, and close to the surround (0): within the
+        // threshold or a quarter of its peak, and a quarter of the scene's level inside.
+        let mut peak = p[after];
+        let mut end = None;
+        for (k, &v) in p.iter().enumerate().take((after + ring).min(n)).skip(after) {
+            peak = peak.max(v);
+            let scene = inside.clamp(0.0, peak);
+            if v <= 0.25 * scene + threshold.min(0.25 * peak) && peak - v > 0.75 * (peak - scene) {
+                end = Some(k);
+                break;
+            }
+        }
+        let Some(end) = end else { continue };
+        // The scene inside must be darker than the ring by half the ring's light at least: a
+        // lighter patch of the scene just inside the rim is no ring.
+        let height = peak - inside;
+        if height <= threshold || height < 0.5 * peak || end < after + 3 {
+            continue;
+        }
+        let band = &p[after..=end];
+        let tv: f32 = band.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
+        let shape = (peak - band[0]) + (peak - band[band.len() - 1]);
+        let rough = ((tv - shape - noise * band.len() as f32) / peak.max(1e-3)).max(0.0);
+        let smooth = (1.0 - 2.0 * rough).max(0.0);
+        if smooth > 0.0 {
+            let (j, f) = steepest;
+            let (prev, next) = (rise(j - 1), rise(j + 1));
+            let curve = prev - 2.0 * f + next;
+            let off = if curve < 0.0 { f64::from(0.5 * (prev - next) / curve) } else { 0.0 };
+            out.push((j as f64 + off.clamp(-0.5, 0.5), end as f64, height * smooth));
         }
     }
     out
