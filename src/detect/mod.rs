@@ -61,8 +61,8 @@ pub const RAYS: usize = 720;
 /// The binarised copy's longest side.
 pub const COARSE_SIDE: u32 = 800;
 /// The most times the rays are cast again from the circle they found: a seed 60 px off on a
-/// stereo frame cut on two sides takes four casts to reach the rim (with three it stops 5.9 px
-/// short; `real_frames_clipped_further`).
+/// stereo frame cut on two sides takes more than three casts to reach the rim (with three it
+/// stops 5.9 px short; `real_frames_clipped_further`).
 const ROUNDS: usize = 5;
 /// The least confidence a circle is reported with.
 const MIN_CONFIDENCE: f64 = 0.3;
@@ -221,7 +221,7 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
     // at a slant; from a seed far off, each cast comes closer ([`ROUNDS`] at most). Where the
     // rays from there find the same circle with less support (a soft rim, crossed at other
     // points), or after the first cast any circle with less, the better-supported stands.
-    let refine = |first: rim::Rim| {
+    let edge = rim::vote(&rays, 0.1, &encloses).map(|first| {
         let mut best = first;
         let mut from = seed;
         for round in 0..ROUNDS {
@@ -237,8 +237,7 @@ pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
             }
         }
         best
-    };
-    let edge = rim::vote(&rays, 0.1, &encloses).map(refine);
+    });
     let edge = edge.filter(|e| e.confidence >= MIN_CONFIDENCE);
     // The two weighed: the picture's edge where the outer boundary is not found, or lies about
     // it (a housing ring or a halo outside the picture, however thin, reported as the

@@ -153,6 +153,14 @@ pub(super) fn cast(px: &Pixels<'_>, bg: &Background, sigma: f32, seed: &Circle) 
     Rays { centre, dirs, cands, in_frame, step, radius }
 }
 
+/// Where between samples a steepest difference `f` lies, given its neighbours' (the vertex of
+/// a parabola through the three, within half a sample).
+fn vertex(prev: f32, f: f32, next: f32) -> f64 {
+    let curve = prev - 2.0 * f + next;
+    let off = if curve < 0.0 { f64::from(0.5 * (prev - next) / curve) } else { 0.0 };
+    off.clamp(-0.5, 0.5)
+}
+
 /// The falls of one profile: (position in samples, where the fall ends, weight). A fall is a run of samples where
 /// the level comes down faster than noise does: a crisp edge in a few samples, a soft or
 /// vignetted rim over many (one fall, not many small ones), split where it pauses (content's
@@ -233,12 +241,8 @@ fn candidates(p: &[f32], win: usize, beyond: usize, threshold: f32, noise: f32) 
         let rough = ((tv - net - noise * means.len() as f32) / inside.max(1e-3)).max(0.0);
         let smooth = (1.0 - rough).max(0.0);
         if drop > LEAST_DROP && smooth > 0.0 {
-            // At the steepest difference, between samples (a parabola through three).
             let (j, f) = steepest;
-            let (prev, next) = (fall(j - 1), fall(j + 1));
-            let curve = prev - 2.0 * f + next;
-            let off = if curve < 0.0 { f64::from(0.5 * (prev - next) / curve) } else { 0.0 };
-            out.push((j as f64 + off.clamp(-0.5, 0.5), end as f64, total * drop.min(1.0) * smooth));
+            out.push((j as f64 + vertex(fall(j - 1), f, fall(j + 1)), end as f64, total * drop.min(1.0) * smooth));
         }
     }
     out
@@ -303,10 +307,7 @@ fn ring_edges(p: &[f32], win: usize, ring: usize, threshold: f32, noise: f32) ->
         let smooth = (1.0 - 2.0 * rough).max(0.0);
         if smooth > 0.0 {
             let (j, f) = steepest;
-            let (prev, next) = (rise(j - 1), rise(j + 1));
-            let curve = prev - 2.0 * f + next;
-            let off = if curve < 0.0 { f64::from(0.5 * (prev - next) / curve) } else { 0.0 };
-            out.push((j as f64 + off.clamp(-0.5, 0.5), end as f64, height * smooth));
+            out.push((j as f64 + vertex(rise(j - 1), f, rise(j + 1)), end as f64, height * smooth));
         }
     }
     out
