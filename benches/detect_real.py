@@ -56,8 +56,9 @@ def variants():
     rng = np.random.default_rng(1)
     same = lambda a, d: a
     def vignette(k):
-        return lambda a, d: a * np.clip(1.0 - k * d ** 2, 0.2, 1.0)[..., None]
-    # (name, scale, change of the levels given the distance from the centre in radii, JPEG
+        return lambda a, d: a * np.clip(1.0 - k * d() ** 2, 0.2, 1.0)[..., None]
+    # (name, scale, change of the levels given the distance from the centre in radii (a
+    # function: only the vignettes ask for it), JPEG
     # quality or None for PNG, the cut as (left, top, right, bottom) in radii from the centre
     # or None for the frame's edge)
     changes = [(f'scaled {s}', s, same, None, None) for s in (0.5, 2.0, 3.0)]
@@ -87,8 +88,10 @@ def variants():
                 x, y, r = x * sx, y * sy, r * sx
                 tol = max(0.01 * r, px * sx)
                 a = np.asarray(img).astype(np.float32)
-                yy, xx = np.mgrid[0:a.shape[0], 0:a.shape[1]]
-                a = change(a, np.hypot(xx - x, yy - y) / r)
+                def distance():
+                    yy, xx = np.mgrid[0:a.shape[0], 0:a.shape[1]]
+                    return np.hypot(xx - x, yy - y) / r
+                a = change(a, distance)
                 x0 = y0 = 0
                 if cut:
                     left, top, right, bottom = cut
