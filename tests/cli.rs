@@ -355,7 +355,55 @@ fn detect_command() {
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
     assert!(err.starts_with("error: no image circle found") && err.contains("--circle"), "{err}");
+    assert!(!err.contains("--dual"), "{err}");
     assert!(!dir.path().join("no.png").exists());
+}
+
+/// A dual-fisheye frame given as one picture: where its circles touch and no one circle is
+/// found, `detect` and `correct` say that the frame holds two side by side, with their circles
+/// (within 0.05 px of those drawn), and that it takes `--dual`; where one circle is found in
+/// its half, they take it and warn of the other.
+#[test]
+fn a_dual_frame_without_dual_is_said_to_be_one() {
+    let dir = tempfile::tempdir().unwrap();
+    // The circles said: "(CX, CY) r R and (CX, CY) r R", or the other one alone.
+    let circles = |text: &str, after: &str| -> Vec<f64> {
+        let said = text.split(after).nth(1).unwrap_or_else(|| panic!("{text}"));
+        said.split(|c: char| !(c.is_ascii_digit() || c == '.')).filter(|t| !t.is_empty()).take(6).map(|t| t.parse().unwrap()).collect()
+    };
+    let near = |got: &[f64], want: &[Circle], text: &str| {
+        let want: Vec<f64> = want.iter().flat_map(|c| [c.cx, c.cy, c.radius]).collect();
+        assert_eq!(got.len().min(want.len()), want.len(), "{text}");
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() < 0.05, "{g} for {w}: {text}");
+        }
+    };
+    for (name, front, back) in [
+        ("touching", Circle::new(250.0, 250.0, 250.0), Circle::new(750.0, 250.0, 250.0)),
+        ("apart", Circle::new(250.0, 250.0, 244.0), Circle::new(751.0, 249.0, 243.0)),
+    ] {
+        let frame = dir.path().join(format!("{name}.png"));
+        DynamicImage::from(synth::render_dual(1000, 500, (&front, &back), 190.0, glam::DMat3::IDENTITY, &synth::scene, glam::DVec3::ZERO)).save(&frame).unwrap();
+        let out = dir.path().join(format!("{name}-out.png"));
+        for cmd in [&["detect", p(&frame)][..], &["correct", p(&frame), "-o", p(&out)]] {
+            let o = defish(cmd);
+            let err = stderr(&o);
+            eprintln!("{name}: {err}");
+            if name == "touching" {
+                assert_eq!(o.status.code(), Some(1), "{cmd:?}");
+                assert!(err.starts_with("error: no image circle found") && err.contains("takes --dual"), "{err}");
+                near(&circles(&err, "side by side, "), &[front, back], &err);
+            } else {
+                assert!(o.status.success(), "{err}");
+                assert!(err.starts_with("warning: ") && err.contains("takes --dual"), "{err}");
+                near(&circles(&err, "the one taken, "), &[back], &err);
+            }
+        }
+        assert_eq!(out.exists(), name == "apart");
+        // With --dual the frame is found, and nothing is said.
+        let o = defish(&["detect", "--dual", p(&frame), "--json"]);
+        assert!(o.status.success() && o.stderr.is_empty(), "{}", stderr(&o));
+    }
 }
 
 /// `defish bench --json` writes one object a case with the fields geometry.md §6 and the bench case names,

@@ -5,7 +5,8 @@ use super::*;
 /// Detects the circle for a command that was not given one, saying what it found under `-v`.
 pub(crate) fn find_circle(img: &image::DynamicImage, name: &str, log: &Log) -> anyhow::Result<Circle> {
     let t = Instant::now();
-    let d = defish::detect::detect(img).map_err(|e| no_circle(name, e))?;
+    let d = defish::detect::detect(img).map_err(|e| no_circle(img, name, e))?;
+    beside(img, name, &d.circle);
     log.say(|| {
         format!(
             "detected circle ({:.2}, {:.2}) r {:.2}, confidence {:.2}, in {:.1} ms",
@@ -64,8 +65,43 @@ pub(crate) fn find_circles(img: &image::DynamicImage, name: &str, log: &Log) -> 
     Ok((f.circle, b.circle))
 }
 
-pub(crate) fn no_circle(name: &str, e: defish::detect::NoCircle) -> anyhow::Error {
-    anyhow::anyhow!("no image circle found in {name}: {e}; pass it with --circle CX,CY,R")
+/// No circle in `img`: the reason, how to go on, and where the frame holds two circles side by
+/// side, that it is a dual-fisheye frame.
+pub(crate) fn no_circle(img: &image::DynamicImage, name: &str, e: defish::detect::NoCircle) -> anyhow::Error {
+    let two = two_circles(img).map_or(String::new(), |(f, b)| {
+        format!(
+            "; the frame holds two circles side by side, ({:.2}, {:.2}) r {:.2} and ({:.2}, {:.2}) r {:.2}: a dual-fisheye frame takes --dual, a stereo pair --stereo",
+            f.cx, f.cy, f.radius, b.cx, b.cy, b.radius
+        )
+    });
+    anyhow::anyhow!("no image circle found in {name}: {e}; pass it with --circle CX,CY,R{two}")
+}
+
+/// Warns where the circle found lies in one half of a frame about twice as wide as tall and the
+/// other half holds another of its size: one lens of a 360° camera's pair, or of a stereo pair.
+pub(crate) fn beside(img: &image::DynamicImage, name: &str, c: &Circle) {
+    let split = f64::from(img.width()) / 2.0;
+    let in_half = c.cx + 0.95 * c.radius <= split || c.cx - 0.95 * c.radius >= split;
+    let Some((f, b)) = in_half.then(|| two_circles(img)).flatten() else { return };
+    let same = |a: &Circle| (a.cx - c.cx).hypot(a.cy - c.cy) < 0.01 * c.radius && (a.radius - c.radius).abs() < 0.01 * c.radius;
+    let other = if same(&f) { b } else if same(&b) { f } else { return };
+    say!(
+        "warning: {name} holds a second circle beside the one taken, ({:.2}, {:.2}) r {:.2}: a dual-fisheye frame takes --dual, a stereo pair --stereo",
+        other.cx, other.cy, other.radius
+    );
+}
+
+/// The two circles of a frame about twice as wide as tall (a 360° camera's two lenses side by
+/// side, 16:9 to 2.4:1) where each half shows one with confidence (0.5) and the two are within
+/// 10 % of one size: a frame in which one circle is not found may be such a pair.
+fn two_circles(img: &image::DynamicImage) -> Option<(Circle, Circle)> {
+    let aspect = f64::from(img.width()) / f64::from(img.height().max(1));
+    if !(1.7..=2.4).contains(&aspect) {
+        return None;
+    }
+    let (f, b) = defish::detect::detect_dual(img).ok()?;
+    let (rf, rb) = (f.circle.radius, b.circle.radius);
+    (f.confidence >= 0.5 && b.confidence >= 0.5 && (rf - rb).abs() <= 0.1 * rf.max(rb)).then_some((f.circle, b.circle))
 }
 
 pub(crate) fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
@@ -81,9 +117,10 @@ pub(crate) fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
         return detect_dual(a, &img, &input.name, overlay_format, log);
     }
     let t = Instant::now();
-    let d = defish::detect::detect(&img).map_err(|e| no_circle(&input.name, e))?;
+    let d = defish::detect::detect(&img).map_err(|e| no_circle(&img, &input.name, e))?;
     let ms = t.elapsed().as_secs_f64() * 1e3;
     log.say(|| format!("detected in {ms:.1} ms; seed from the tangents {:?}", d.seed));
+    beside(&img, &input.name, &d.circle);
     let c = d.circle;
     if a.json {
         let mut obj = detection_json(&d);
