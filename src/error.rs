@@ -163,12 +163,15 @@ pub enum Error {
     StreamWrite(#[source] std::io::Error),
     /// No circle on a stream's first frame with a picture (after `held` frames that showed
     /// nothing).
-    #[error("no image circle found on {}: {reason}; pass it with --circle CX,CY,R", first_frames(*held))]
+    #[error("no image circle found on {}: {reason}; pass it with --circle CX,CY,R{}", first_frames(*held), crate::detect::said_of_two(*two))]
     NoCircle {
         /// The frames before it that showed nothing.
         held: u64,
         /// Why.
         reason: NoCircle,
+        /// The two circles side by side that the frame holds, where it holds two
+        /// ([`crate::detect::two_circles`]).
+        two: Option<(crate::model::Circle, crate::model::Circle)>,
     },
     /// No circle in one half of a dual-fisheye stream's first frame with a picture.
     #[error("no image circle found in the {half} half of {}: {reason}; pass both with --circles CX,CY,R:CX,CY,R", first_frames(*held))]

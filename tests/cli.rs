@@ -360,9 +360,9 @@ fn detect_command() {
 }
 
 /// A dual-fisheye frame given as one picture: where its circles touch and no one circle is
-/// found, `detect` and `correct` say that the frame holds two side by side, with their circles
-/// (within 0.05 px of those drawn), and that it takes `--dual`; where one circle is found in
-/// its half, they take it and warn of the other.
+/// found, `detect`, `correct` and `stream` say that the frame holds two side by side, with
+/// their circles (within 0.05 px of those drawn), and that it takes `--dual`; where one circle
+/// is found in its half, they take it and say so of the other.
 #[test]
 fn a_dual_frame_without_dual_is_said_to_be_one() {
     let dir = tempfile::tempdir().unwrap();
@@ -383,7 +383,8 @@ fn a_dual_frame_without_dual_is_said_to_be_one() {
         ("apart", Circle::new(250.0, 250.0, 244.0), Circle::new(751.0, 249.0, 243.0)),
     ] {
         let frame = dir.path().join(format!("{name}.png"));
-        DynamicImage::from(synth::render_dual(1000, 500, (&front, &back), 190.0, glam::DMat3::IDENTITY, &synth::scene, glam::DVec3::ZERO)).save(&frame).unwrap();
+        let img = synth::render_dual(1000, 500, (&front, &back), 190.0, glam::DMat3::IDENTITY, &synth::scene, glam::DVec3::ZERO);
+        DynamicImage::from(img.clone()).save(&frame).unwrap();
         let out = dir.path().join(format!("{name}-out.png"));
         for cmd in [&["detect", p(&frame)][..], &["correct", p(&frame), "-o", p(&out)]] {
             let o = defish(cmd);
@@ -400,6 +401,19 @@ fn a_dual_frame_without_dual_is_said_to_be_one() {
             }
         }
         assert_eq!(out.exists(), name == "apart");
+        // A stream of two such frames: the same words about its first frame, a note where it
+        // goes on with the one circle.
+        let o = common::defish_in(&["stream", "--size", "1000x500", "--pix-fmt", "rgb24"], &[img.as_raw().as_slice(), img.as_raw()].concat());
+        let err = stderr(&o);
+        eprintln!("{name}, a stream: {err}");
+        if name == "touching" {
+            assert_eq!(o.status.code(), Some(1));
+            assert!(err.starts_with("error: no image circle found on the first frame") && err.contains("takes --dual"), "{err}");
+            near(&circles(&err, "side by side, "), &[front, back], &err);
+        } else {
+            assert!(o.status.success() && err.starts_with("note: the first frame holds a second circle") && err.contains("takes --dual"), "{err}");
+            near(&circles(&err, "the one taken, "), &[back], &err);
+        }
         // With --dual the frame is found, and nothing is said.
         let o = defish(&["detect", "--dual", p(&frame), "--json"]);
         assert!(o.status.success() && o.stderr.is_empty(), "{}", stderr(&o));

@@ -68,40 +68,18 @@ pub(crate) fn find_circles(img: &image::DynamicImage, name: &str, log: &Log) -> 
 /// No circle in `img`: the reason, how to go on, and where the frame holds two circles side by
 /// side, that it is a dual-fisheye frame.
 pub(crate) fn no_circle(img: &image::DynamicImage, name: &str, e: defish::detect::NoCircle) -> anyhow::Error {
-    let two = two_circles(img).map_or(String::new(), |(f, b)| {
-        format!(
-            "; the frame holds two circles side by side, ({:.2}, {:.2}) r {:.2} and ({:.2}, {:.2}) r {:.2}: a dual-fisheye frame takes --dual, a stereo pair --stereo",
-            f.cx, f.cy, f.radius, b.cx, b.cy, b.radius
-        )
-    });
+    let two = defish::detect::said_of_two(defish::detect::two_circles(img));
     anyhow::anyhow!("no image circle found in {name}: {e}; pass it with --circle CX,CY,R{two}")
 }
 
-/// Warns where the circle found lies in one half of a frame about twice as wide as tall and the
-/// other half holds another of its size: one lens of a 360° camera's pair, or of a stereo pair.
+/// Warns where the circle found is one of two side by side ([`defish::detect::beside`]).
 pub(crate) fn beside(img: &image::DynamicImage, name: &str, c: &Circle) {
-    let split = f64::from(img.width()) / 2.0;
-    let in_half = c.cx + 0.95 * c.radius <= split || c.cx - 0.95 * c.radius >= split;
-    let Some((f, b)) = in_half.then(|| two_circles(img)).flatten() else { return };
-    let same = |a: &Circle| (a.cx - c.cx).hypot(a.cy - c.cy) < 0.01 * c.radius && (a.radius - c.radius).abs() < 0.01 * c.radius;
-    let other = if same(&f) { b } else if same(&b) { f } else { return };
-    say!(
-        "warning: {name} holds a second circle beside the one taken, ({:.2}, {:.2}) r {:.2}: a dual-fisheye frame takes --dual, a stereo pair --stereo",
-        other.cx, other.cy, other.radius
-    );
-}
-
-/// The two circles of a frame about twice as wide as tall (a 360° camera's two lenses side by
-/// side, 16:9 to 2.4:1) where each half shows one with confidence (0.5) and the two are within
-/// 10 % of one size: a frame in which one circle is not found may be such a pair.
-fn two_circles(img: &image::DynamicImage) -> Option<(Circle, Circle)> {
-    let aspect = f64::from(img.width()) / f64::from(img.height().max(1));
-    if !(1.7..=2.4).contains(&aspect) {
-        return None;
+    if let Some(other) = defish::detect::beside(img, c) {
+        say!(
+            "warning: {name} holds a second circle beside the one taken, ({:.2}, {:.2}) r {:.2}: a dual-fisheye frame takes --dual, a stereo pair --stereo",
+            other.cx, other.cy, other.radius
+        );
     }
-    let (f, b) = defish::detect::detect_dual(img).ok()?;
-    let (rf, rb) = (f.circle.radius, b.circle.radius);
-    (f.confidence >= 0.5 && b.confidence >= 0.5 && (rf - rb).abs() <= 0.1 * rf.max(rb)).then_some((f.circle, b.circle))
 }
 
 pub(crate) fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {

@@ -167,6 +167,43 @@ pub fn detect_dual(img: &DynamicImage) -> Result<(Detection, Detection), (bool, 
     Ok((front, back))
 }
 
+/// The two circles of a frame about twice as wide as tall (16:9 to 2.4:1: a 360° camera's or a
+/// stereo rig's two lenses side by side) where each half shows one with confidence (0.5) and
+/// the two are within 10 % of one size: a frame in which one circle is not found may be such a
+/// pair.
+pub fn two_circles(img: &DynamicImage) -> Option<(Circle, Circle)> {
+    let aspect = f64::from(img.width()) / f64::from(img.height().max(1));
+    if !(1.7..=2.4).contains(&aspect) {
+        return None;
+    }
+    let (f, b) = detect_dual(img).ok()?;
+    let (rf, rb) = (f.circle.radius, b.circle.radius);
+    (f.confidence >= 0.5 && b.confidence >= 0.5 && (rf - rb).abs() <= 0.1 * rf.max(rb)).then_some((f.circle, b.circle))
+}
+
+/// The other circle of such a pair where `c`, found as the frame's one circle, lies in one half
+/// of it: `c` is then one lens of two.
+pub fn beside(img: &DynamicImage, c: &Circle) -> Option<Circle> {
+    let split = f64::from(img.width()) / 2.0;
+    let in_half = c.cx + 0.95 * c.radius <= split || c.cx - 0.95 * c.radius >= split;
+    let (f, b) = in_half.then(|| two_circles(img)).flatten()?;
+    if rim::same_circle(&f, c) {
+        Some(b)
+    } else {
+        rim::same_circle(&b, c).then_some(f)
+    }
+}
+
+/// How an error says that a frame holds two circles side by side (empty where it does not).
+pub fn said_of_two(two: Option<(Circle, Circle)>) -> String {
+    two.map_or(String::new(), |(f, b)| {
+        format!(
+            "; the frame holds two circles side by side, ({:.2}, {:.2}) r {:.2} and ({:.2}, {:.2}) r {:.2}: a dual-fisheye frame takes --dual, a stereo pair --stereo",
+            f.cx, f.cy, f.radius, b.cx, b.cy, b.radius
+        )
+    })
+}
+
 /// Whether the outer boundary `outer` lies about the picture's edge `edge` as a housing ring or
 /// a halo does: about the same centre (within 5 % of the radius), larger by more than the
 /// fits' scatter (0.4 % of the radius, 1.5 px at least) but by less than 15 %, and holding it

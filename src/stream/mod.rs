@@ -416,6 +416,9 @@ struct First {
     /// The circles detected on it (one lens's, or a dual frame's in its halves), where looked
     /// for.
     found: Option<Result<Circles, Error>>,
+    /// The second circle beside the one found, where the frame holds two side by side
+    /// ([`crate::detect::beside`]).
+    beside: Option<Circle>,
 }
 
 impl First {
@@ -426,6 +429,7 @@ impl First {
         let any = source.next(&mut held, 0)?;
         let mut leader: VecDeque<Vec<u8>> = VecDeque::new();
         let mut found = None;
+        let mut beside = None;
         if any && (job.detects() || job.estimates()) {
             loop {
                 // With the circles given, the detection only tells a frame that shows nothing.
@@ -443,7 +447,11 @@ impl First {
                 } else {
                     let d = detect(&img);
                     let blank = matches!(d, Err(NoCircle::NoContent));
-                    found = Some(d.map(|d| Circles::One(d.circle)).map_err(|reason| Error::NoCircle { held: held_back, reason }));
+                    beside = d.as_ref().ok().and_then(|d| crate::detect::beside(&img, &d.circle));
+                    found = Some(d.map(|d| Circles::One(d.circle)).map_err(|reason| {
+                        let two = if blank { None } else { crate::detect::two_circles(&img) };
+                        Error::NoCircle { held: held_back, reason, two }
+                    }));
                     blank
                 };
                 let mut next = vec![0; shape.frame_len];
@@ -453,7 +461,7 @@ impl First {
                 leader.push_back(std::mem::replace(&mut held, next));
             }
         }
-        Ok(First { any, leader, held, found })
+        Ok(First { any, leader, held, found, beside })
     }
 
     /// The index of the frame itself.
@@ -534,7 +542,16 @@ impl<'a> Resolved<'a> {
         r.out_size = out_size;
         r.mapping = mapping;
         let searched = job.dual.as_ref().is_some_and(|(choice, _)| choice.turns_deg.is_none());
-        let remarks = r.estimates.alignment.filter(|_| searched).and_then(|a| a.turns_note()).into_iter().collect();
+        let mut remarks: Vec<String> = r.estimates.alignment.filter(|_| searched).and_then(|a| a.turns_note()).into_iter().collect();
+        if let (true, Some(o)) = (detecting && job.dual.is_none(), first.beside) {
+            remarks.push(format!(
+                "{} holds a second circle beside the one taken, ({:.2}, {:.2}) r {:.2}: a dual-fisheye stream takes --dual, a stereo pair --stereo",
+                first_frames(at),
+                o.cx,
+                o.cy,
+                o.radius
+            ));
+        }
         Ok((r, Report { frames: 0, circle, detected, in_size: shape.in_size, out_size, seconds: 0.0, chain, notes: Vec::new(), remarks }))
     }
 
