@@ -359,6 +359,25 @@ fn detect_command() {
     assert!(!dir.path().join("no.png").exists());
 }
 
+/// `detect`'s report doubts a circle found on weak evidence (confidence under 0.5) and says to
+/// look at it, and only then: a disc clipped at the bottom whose dark floor hides most of the
+/// rim left in the frame (confidence 0.48 measured, the circle right) against the same disc
+/// whole in its frame (0.62).
+#[test]
+fn weak_evidence_is_said() {
+    let dir = tempfile::tempdir().unwrap();
+    let pic = dir.path().join("s.png");
+    for (canvas, circle, weak) in [("800x500", "400,200,290", true), ("800x600", "400,300,290", false)] {
+        let o = defish(&["synth", p(&pic), "--canvas", canvas, "--circle", circle, "--fov", "190", "--dark-floor"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let o = defish(&["detect", p(&pic)]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = String::from_utf8(o.stdout).unwrap();
+        eprintln!("{canvas}: {text}");
+        assert_eq!(text.contains("the evidence is weak (confidence 0.4") && text.contains("--overlay"), weak, "{text}");
+    }
+}
+
 /// A dual-fisheye frame given as one picture: where its circles touch and no one circle is
 /// found, `detect`, `correct` and `stream` say that the frame holds two side by side, with
 /// their circles (within 0.05 px of those drawn), and that it takes `--dual`; where one circle

@@ -107,8 +107,8 @@ pub(crate) fn detect(a: &DetectArgs, log: &Log) -> anyhow::Result<()> {
         print_out(&format!("{obj}\n"))?;
     } else {
         print_out(&format!(
-            "centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in the frame supports it (within {:.2} px rms), {:.0} % of the circle is in the frame\n{}{}use: --circle {:.2},{:.2},{:.2}\n",
-            c.cx, c.cy, c.radius, d.confidence * 100.0, d.residual, d.rim_visible * 100.0, ellipse_line(&d), housing_line(&d), c.cx, c.cy, c.radius
+            "centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in the frame supports it (within {:.2} px rms), {:.0} % of the circle is in the frame\n{}{}{}use: --circle {:.2},{:.2},{:.2}\n",
+            c.cx, c.cy, c.radius, d.confidence * 100.0, d.residual, d.rim_visible * 100.0, ellipse_line(&d), housing_line(&d), doubt_line(&d), c.cx, c.cy, c.radius
         ))?;
     }
     if let (Some(path), Some(format)) = (&a.overlay, overlay_format) {
@@ -166,6 +166,21 @@ pub(crate) fn ellipse_line(d: &defish::detect::Detection) -> String {
     })
 }
 
+/// The least confidence that the text report gives without a word of doubt (the outside bar
+/// of a confident circle).
+const SURE: f64 = 0.5;
+
+/// The text line that doubts a circle found on weak evidence (empty where it is not weak).
+pub(crate) fn doubt_line(d: &defish::detect::Detection) -> String {
+    if d.confidence >= SURE {
+        return String::new();
+    }
+    format!(
+        "the evidence is weak (confidence {:.2}: under half the rim in the frame supports the circle, or another fits nearly as well): look at it with --overlay before you use it\n",
+        d.confidence
+    )
+}
+
 /// The text line for a housing ring or halo seen outside the circle (empty where none is).
 pub(crate) fn housing_line(d: &defish::detect::Detection) -> String {
     d.housing.map_or_else(String::new, |h| {
@@ -186,11 +201,12 @@ pub(crate) fn detect_dual(a: &DetectArgs, img: &image::DynamicImage, name: &str,
     } else {
         let line = |which: &str, d: &defish::detect::Detection| {
             format!(
-                "{which}: centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in its half supports it\n",
+                "{which}: centre ({:.2}, {:.2}) radius {:.2}; {:.0} % of the rim in its half supports it\n{}",
                 d.circle.cx,
                 d.circle.cy,
                 d.circle.radius,
-                d.confidence * 100.0
+                d.confidence * 100.0,
+                doubt_line(d)
             )
         };
         print_out(&format!("{}{}use: --dual --circles {circles}\n", line("front (left)", &f), line("back (right)", &b)))?;
