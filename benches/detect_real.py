@@ -12,10 +12,12 @@ picture (scaled by 0.5, 2 and 3 with Lanczos, JPEG at quality 40, Gaussian noise
 the exposure halved, the levels inverted so that the surround is white, vignetted by
 1 - 0.35 d² and 1 - 0.6 d² of the distance d from the centre in radii, cut at the top and the
 bottom to 0.9, 0.8 and 0.7 of the radius from the centre, on the left to 0.8, on the right and
-at the top to 0.85, on the left and at the bottom to 0.75), each against the table's circle
-moved with it (the bar scaled too): how many stay within their bar, which do not and at what
-confidence (0.5 or more outside the bar is a confident wrong circle); then the totals. The
-changed frames are written losslessly (PNG) but for the JPEG one. This needs numpy and Pillow
+at the top to 0.85, on the left and at the bottom to 0.75; scaled by 3 and 4 with noise of 6
+and 10 levels and written as JPEG at quality 88, as a larger sensor's picture), each against
+the table's circle moved with it (the bar scaled too): how many stay within their bar, which
+do not and at what confidence (0.5 or more outside the bar is a confident wrong circle); then
+the totals. The
+changed frames are written losslessly (PNG) but for the JPEG ones. This needs numpy and Pillow
 (whose JPEG decoder differs from the image crate's by a level here and there: the tests, which
 decode with the latter, can differ from these counts on a frame whose evidence is weak).
 
@@ -72,6 +74,9 @@ def variants():
     changes += [('cut on the left to 0.8', 1.0, same, None, (0.8, None, None, None)),
                 ('cut on the right and at the top to 0.85', 1.0, same, None, (None, 0.85, 0.85, None)),
                 ('cut on the left and at the bottom to 0.75', 1.0, same, None, (0.75, None, None, 0.75))]
+    # A larger sensor's picture: scaled up, with the noise of its own pixels, as a camera's JPEG.
+    changes += [(f'scaled {s:.0f} with noise of {n:.0f} levels, JPEG quality 88', s, lambda a, d, n=n: a + rng.normal(0.0, n, a.shape), 88, None)
+                for s, n in ((3.0, 6.0), (4.0, 10.0))]
     total = total_met = total_confident = 0
     with tempfile.TemporaryDirectory() as tmp:
         for name, scale, change, quality, cut in changes:
