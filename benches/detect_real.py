@@ -14,7 +14,7 @@ the exposure halved, the levels inverted so that the surround is white, vignette
 bottom to 0.9, 0.8 and 0.7 of the radius from the centre, on the left to 0.8, on the right and
 at the top to 0.85, on the left and at the bottom to 0.75; scaled by 3 and 4 with noise of 6
 and 10 levels and written as JPEG at quality 88, as a larger sensor's picture; white beyond
-1.03 radii, the dark band between left as it was), each against
+1.03 and 1.08 radii, the dark band between left as it was), each against
 the table's circle moved with it (the bar scaled too): how many stay within their bar, which
 do not and at what confidence (0.5 or more outside the bar is a confident wrong circle); then
 the totals. The
@@ -80,7 +80,8 @@ def variants():
                 for s, n in ((3.0, 6.0), (4.0, 10.0))]
     # A white surround beyond the camera's own dark one (a print or a page the picture was
     # laid on): the dark band left between the picture's edge and the white, 3 % of the radius.
-    changes += [('white beyond 1.03 r (a dark band between)', 1.0, lambda a, d: np.where((d() > 1.03)[..., None], 245.0, a), None, None)]
+    changes += [(f'white beyond {m} r (a dark band between)', 1.0, lambda a, d, m=m: np.where((d() > m)[..., None], 245.0, a), None, None)
+                for m in (1.03, 1.08)]
     total = total_met = total_confident = 0
     with tempfile.TemporaryDirectory() as tmp:
         for name, scale, change, quality, cut in changes:

@@ -183,6 +183,39 @@ fn bright_surround() {
     }
 }
 
+/// A white surround beyond the camera's own black one (a print, a page the picture was laid
+/// on): the camera's dark band (black to a grey of 0.2, as one of the real cameras writes it)
+/// 2-8 % of the radius wide between the picture and the white. The circle
+/// is the picture's edge within 0.1 px (measured 0.006-0.046), and the white's edge is the
+/// housing within 0.1 px (measured 0.001-0.013).
+/// (Without the black surround's second look the white's edge was taken for the circle, at a
+/// confidence of 1.)
+#[test]
+fn white_beyond_a_dark_surround() {
+    let mut results = Vec::new();
+    for (mut rng, (level, dark)) in rngs(4).zip([(1.0, 0.0), (0.92, 0.2), (0.96, 0.08), (0.85, 0.12)]) {
+        let (w, h) = (rng.random_range(500..720), rng.random_range(380..480));
+        let c = random_circle(&mut rng, w, h);
+        let band = c.radius * rng.random_range(1.02..1.08);
+        let mut img = synth::render(w, h, &c, 185.0, &synth::scene, DVec3::splat(dark));
+        let white = (level * 255.0) as u8;
+        for (x, y, p) in img.enumerate_pixels_mut() {
+            if (f64::from(x) + 0.5 - c.cx).hypot(f64::from(y) + 0.5 - c.cy) > band {
+                *p = image::Rgb([white; 3]);
+            }
+        }
+        let found = detect(&noisy_jpeg(img, &mut rng, 2.0, 92));
+        results.push(try_found("white beyond a dark surround", &found, &c, 0.1, 0.1, 0.5).and_then(|e| match found.as_ref().unwrap().housing {
+            Some(h) if (h.radius - band).abs() < 0.1 => {
+                eprintln!("  the housing {:.3} px off the white's edge", (h.radius - band).abs());
+                Ok(e)
+            }
+            other => Err(format!("the white's edge r {band:.1} is not the housing: {other:?}")),
+        }));
+    }
+    all_pass(results);
+}
+
 /// Bright specks and a burnt-in timestamp outside the circle: within 1 px.
 #[test]
 fn specks_and_timestamp() {

@@ -147,7 +147,7 @@ pub(crate) fn detection_json(d: &defish::detect::Detection) -> serde_json::Value
             "cx": round(h.cx),
             "cy": round(h.cy),
             "radius": round(h.radius),
-            "note": "a lit housing ring or a halo outside the picture's edge; the circle is the edge",
+            "note": "a lit housing ring, a halo or a white surround outside the picture's edge; the circle is the edge",
         });
     }
     obj
@@ -184,7 +184,7 @@ pub(crate) fn doubt_line(d: &defish::detect::Detection) -> String {
 /// The text line for a housing ring or halo seen outside the circle (empty where none is).
 pub(crate) fn housing_line(d: &defish::detect::Detection) -> String {
     d.housing.map_or_else(String::new, |h| {
-        format!("a lit housing ring or a halo reaches radius {:.2} outside the picture's edge; the circle is the edge\n", h.radius)
+        format!("a lit housing ring, a halo or a white surround reaches radius {:.2} outside the picture's edge; the circle is the edge\n", h.radius)
     })
 }
 

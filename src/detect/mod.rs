@@ -216,7 +216,66 @@ fn lies_about(outer: &Circle, edge: &Circle) -> bool {
 }
 
 /// Finds the image circle of a fisheye picture.
+///
+/// On a white surround (a print, a page the picture was laid on) the camera's own dark
+/// surround may lie between the picture and the white: the white's edge is then the housing,
+/// and the picture's edge is found inside it against the dark band.
 pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
+    let d = detect_once(img)?;
+    let level = d.surround.iter().sum::<f32>() / 3.0;
+    let Some(band) = (level > 0.6).then(|| dark_band_inside(&readable(img), &d.circle, 0.3 * level)).flatten() else {
+        return Ok(d);
+    };
+    // The picture as the camera wrote it: black beyond the white's edge, or else (where the
+    // band is grey enough to be its own step against black) the band's colour.
+    let c = d.circle;
+    for fill in [[0.0; 3], band] {
+        let fill = image::Rgb(fill.map(|v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16));
+        let mut copy = img.to_rgb16();
+        for (x, y, p) in copy.enumerate_pixels_mut() {
+            if (f64::from(x) + 0.5 - c.cx).hypot(f64::from(y) + 0.5 - c.cy) > c.radius {
+                *p = fill;
+            }
+        }
+        match detect_once(&DynamicImage::ImageRgb16(copy)) {
+            Ok(inner)
+                if (inner.circle.cx - c.cx).hypot(inner.circle.cy - c.cy) < 0.05 * c.radius
+                    && (0.85 * c.radius..0.995 * c.radius).contains(&inner.circle.radius) =>
+            {
+                return Ok(Detection { housing: Some(c), surround: d.surround, ..inner });
+            }
+            _ => {}
+        }
+    }
+    Ok(d)
+}
+
+/// The colour of the band just inside circle `c` (96-99.5 % of its radius, the median of each
+/// channel), where it is dark all round the frame's part of it: the median level under `dark`.
+fn dark_band_inside(img: &DynamicImage, c: &Circle, dark: f32) -> Option<[f32; 3]> {
+    let px = Pixels::new(img);
+    let (w, h) = (f64::from(px.width), f64::from(px.height));
+    let mut samples: [Vec<f32>; 4] = Default::default();
+    for k in 0..360 {
+        let a = f64::from(k).to_radians();
+        for f in [0.96, 0.97, 0.98, 0.99, 0.995] {
+            let p = DVec2::new(c.cx + f * c.radius * a.cos(), c.cy + f * c.radius * a.sin());
+            if p.x > 0.5 && p.y > 0.5 && p.x < w - 0.5 && p.y < h - 0.5 {
+                let rgb = surround::rgb_at(&px, p);
+                for (v, s) in rgb.iter().chain([(rgb[0] + rgb[1] + rgb[2]) / 3.0].iter()).zip(&mut samples) {
+                    s.push(*v);
+                }
+            }
+        }
+    }
+    let [r, g, b, mut level] = samples;
+    if level.len() < 100 || surround::median(&mut level) >= dark {
+        return None;
+    }
+    Some([r, g, b].map(|mut v| surround::median(&mut v)))
+}
+
+fn detect_once(img: &DynamicImage) -> Result<Detection, NoCircle> {
     let img = readable(img);
     let px = Pixels::new(&img);
     let b = binarise(&px)?;
