@@ -17,7 +17,8 @@ and 10 levels and written as JPEG at quality 88, as a larger sensor's picture; w
 1.03 and 1.08 radii, the dark band between left as it was), each against
 the table's circle moved with it (the bar scaled too): how many stay within their bar, which
 do not and at what confidence (0.5 or more outside the bar is a confident wrong circle); then
-the totals. The
+the totals; then the frames cut to full-frame pictures inside their circles, and
+scikit-image's photographs where it is installed, which must all be refused. The
 changed frames are written losslessly (PNG) but for the JPEG ones. This needs numpy and Pillow
 (whose JPEG decoder differs from the image crate's by a level here and there: the tests, which
 decode with the latter, can differ from these counts on a frame whose evidence is weak).
@@ -128,8 +129,53 @@ def variants():
     print(f'in all: {total_met} of {total} within their bar, {total_confident} outside it at confidence 0.5 or more')
 
 
+def full_frame():
+    """Pictures with no circle, which must be refused: each frame cut to a full-frame picture
+    inside its circle (0.8 by 0.6 and 0.92 by 0.38 of the radius either side of the centre, as
+    a diagonal fisheye and a wide crop show), and the ordinary photographs that scikit-image
+    ships, where it is installed: how many are refused, given at a confidence under 0.5, or
+    given a circle at 0.5 or more (a confident invented circle)."""
+    import glob
+    import tempfile
+    from PIL import Image
+    pictures = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for row in rows:
+            img = Image.open(os.path.join(FIXTURES, 'real-more', row['file'])).convert('RGB')
+            x, y, r = (float(row[k]) for k in ('cx', 'cy', 'r'))
+            for name, (hw, hh) in (('0.8 by 0.6', (0.8, 0.6)), ('0.92 by 0.38', (0.92, 0.38))):
+                hh = min(hh * r, y - 1, img.size[1] - y - 1)
+                box = (max(0, round(x - hw * r)), round(y - hh), min(img.size[0], round(x + hw * r)), round(y + hh))
+                path = os.path.join(tmp, f"{row['file'][:-4]} cut {name}.png")
+                img.crop(box).save(path)
+                pictures.append(path)
+        try:
+            import skimage
+            data = os.path.join(os.path.dirname(skimage.__file__), 'data')
+            # The photographs (not the drawings, the micrographs, the colour wheel or the
+            # retina, which hold circles).
+            photos = ['astronaut.png', 'brick.png', 'camera.png', 'chelsea.png', 'clock_motion.png', 'coffee.png',
+                      'coins.png', 'grass.png', 'gravel.png', 'hubble_deep_field.jpg', 'moon.png', 'motorcycle_left.png',
+                      'page.png', 'rocket.jpg', 'text.png']
+            pictures += [os.path.join(data, f) for f in photos if os.path.exists(os.path.join(data, f))]
+        except ImportError:
+            print('(scikit-image is not installed: its photographs are left out)')
+        refused, weak, invented = 0, [], []
+        for path in pictures:
+            found, _ = detect(path)
+            if isinstance(found, str):
+                refused += 1
+            elif found['confidence'] < 0.5:
+                weak.append(f"{os.path.basename(path)} ({found['confidence']:.2f})")
+            else:
+                invented.append(f"{os.path.basename(path)} r {found['radius']:.1f} ({found['confidence']:.2f})")
+        print(f"no circle to find: {refused} of {len(pictures)} refused; {len(weak)} given at a confidence under 0.5: "
+              f"{'; '.join(weak) or 'none'}; {len(invented)} given at 0.5 or more: {'; '.join(invented) or 'none'}")
+
+
 if VARIANTS:
     variants()
+    full_frame()
     sys.exit(0)
 met = held = 0
 for row in rows:

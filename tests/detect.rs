@@ -138,6 +138,32 @@ fn vignetting() {
     }
 }
 
+/// A sky blown out all round the rim (a camera pointed up on a bright day) over a noisy black
+/// surround: the clipped band inside the circle has no texture and the surround's noise some,
+/// which is no sign of a scene beyond the circle. Within 0.1 px (measured 0.001-0.013), never
+/// refused (as all four were while clipped samples counted as texture).
+#[test]
+fn blown_out_sky_at_the_rim() {
+    let mut results = Vec::new();
+    for mut rng in rngs(4) {
+        let (w, h) = (rng.random_range(400..720), rng.random_range(300..480));
+        let c = random_circle(&mut rng, w, h);
+        let fov = 190f64.to_radians();
+        let sky = |d: DVec3| if d.z < 0.35 { DVec3::ONE } else { synth::scene(d) };
+        let mut img = synth::render(w, h, &c, 190.0, &sky, DVec3::ZERO);
+        add_noise(&mut img, &mut rng, 4.0 / 255.0);
+        // The sensor clips after its noise: the sky's pixels are flat white.
+        for (x, y, p) in img.enumerate_pixels_mut() {
+            let q = DVec2::new(f64::from(x) + 0.5, f64::from(y) + 0.5);
+            if (q - DVec2::new(c.cx, c.cy)).length() < c.radius - 1.0 && synth::equidistant_direction(&c, fov, q).z < 0.35 {
+                *p = image::Rgb([255; 3]);
+            }
+        }
+        results.push(try_check("blown-out sky", &img.into(), &c, 0.1, 0.1, 0.5));
+    }
+    all_pass(results);
+}
+
 /// Dark content touching the rim (a black floor filling the lower part of the circle):
 /// within 2 px, resting on the rim that is visible.
 #[test]
@@ -438,6 +464,39 @@ fn real_frames_clipped_further() {
     }
     eprintln!("worst: {:.0} % of the bar", 100.0 * worst);
     assert!(failed.is_empty(), "{}", failed.join("\n"));
+}
+
+/// No circle in a full-frame picture: every real frame cut inside its circle (0.8 by 0.6 and
+/// 0.92 by 0.38 of the radius either side of the centre, as a diagonal fisheye and a wide crop
+/// show) is refused or given at a confidence under 0.5, never at 0.5 or more. Measured: 40 of
+/// the 42 refused, two at 0.40 and 0.495 (the room camera's frame 5 cut 0.8 by 0.6; the 190°
+/// lens's frame 3 cut 0.92 by 0.38, inside whose circle the white board is clipped). (Before the
+/// texture on either side of the circle was weighed, the GoPro's overcast sky was taken for
+/// a surround and the treeline for a circle at a confidence of 0.66.)
+#[test]
+fn real_frames_cut_to_full_frame_are_refused() {
+    let Some(dir) = common::fixtures("real-more") else { return };
+    let (mut refused, mut weak, mut invented) = (0, Vec::new(), Vec::new());
+    for line in include_str!("data/real_circles.csv").lines().filter(|l| !l.starts_with('#') && !l.starts_with("file,")) {
+        let f: Vec<&str> = line.split(',').collect();
+        let n = |i: usize| f[i].parse::<f64>().expect("a number");
+        let (x, y, r) = (n(1), n(2), n(3));
+        let img = image::open(dir.join(f[0])).unwrap();
+        let (w, h) = (f64::from(img.width()), f64::from(img.height()));
+        for (hw, hh) in [(0.8, 0.6), (0.92, 0.38)] {
+            let hh = (hh * r).min(y - 1.0).min(h - y - 1.0);
+            let (x0, y0) = ((x - hw * r).round().max(0.0), (y - hh).round());
+            let (x1, y1) = ((x + hw * r).round().min(w), (y + hh).round());
+            let part = img.crop_imm(x0 as u32, y0 as u32, (x1 - x0) as u32, (y1 - y0) as u32);
+            match detect(&part) {
+                Err(_) => refused += 1,
+                Ok(d) if d.confidence < 0.5 => weak.push(format!("{} cut {hw} by {hh:.0} px: {:.2}", f[0], d.confidence)),
+                Ok(d) => invented.push(format!("{} cut {hw} by {hh:.0} px: {:?} at {:.2}", f[0], d.circle, d.confidence)),
+            }
+        }
+    }
+    eprintln!("{refused} refused; weak: {weak:?}");
+    assert!(invented.is_empty() && weak.len() <= 2, "circles in full-frame pictures:\n{}", invented.iter().chain(&weak).cloned().collect::<Vec<_>>().join("\n"));
 }
 
 /// A short arc is no ellipse: the stereo frame cut at the left and the bottom to 0.75 of the

@@ -28,9 +28,10 @@
 //!    where one alone is found, it does.
 //!    The supporting points' scatter is the fit's residual; where they show an ellipse (pixels
 //!    that are not square), it is reported beside the circle (`fit`).
-//! 5. **Refusal.** With no uniform corners, too few rim points, rim points that do not agree, or
-//!    light outside the circle found, there is no circle, and the caller is told why instead of
-//!    being given a guess.
+//! 5. **Refusal.** With no uniform corners, too few rim points, rim points that do not agree,
+//!    light outside the circle found, or more texture beyond the circle than inside it (the
+//!    edge of something in a full-frame picture's scene), there is no circle, and the caller is
+//!    told why instead of being given a guess.
 
 mod fit;
 mod outer;
@@ -221,6 +222,74 @@ fn lies_about(outer: &Circle, edge: &Circle) -> bool {
 /// surround may lie between the picture and the white: the white's edge is then the housing,
 /// and the picture's edge is found inside it against the dark band.
 pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
+    let d = picture_edge(img)?;
+    // A picture's edge has the scene inside it and a surround, a ring or a halo, all smooth,
+    // outside; where the light beyond the circle is the more textured (a full-frame picture
+    // whose sky or wall was taken for the surround), the circle is the edge of something in the
+    // scene.
+    if let Some((inside, outside)) = texture_across(&readable(img), &d.circle, d.housing.as_ref().unwrap_or(&d.circle)) {
+        if outside > TEXTURE_BEYOND * inside && outside > TEXTURE_FLOOR {
+            return Err(NoCircle::NoRim(format!(
+                "the best circle, ({:.2}, {:.2}) r {:.2}, has more texture beyond it than inside it ({:.1} against {:.1} levels a pixel): the edge of something in the scene rather than of a picture; a full-frame picture has no circle (a full-frame fisheye: name its lens with --lens-profile or --calib)",
+                d.circle.cx, d.circle.cy, d.circle.radius, outside * 255.0, inside * 255.0
+            )));
+        }
+    }
+    Ok(d)
+}
+
+/// How many times more textured than the picture inside it the light beyond a circle may be.
+const TEXTURE_BEYOND: f32 = 1.5;
+/// The texture a surround's noise gives (0–1 a pixel, along the circle): the real frames'
+/// surrounds, JPEG, show 0.13-0.27 levels of 255 beyond their circles.
+const TEXTURE_FLOOR: f32 = 0.35 / 255.0;
+
+/// The level from which a sample is taken to be clipped.
+const CLIPPED: f32 = 0.98;
+
+/// The texture just inside circle `c` (91-97 % of its radius) and just beyond `outer` (the
+/// circle itself, or the housing about it: 103-109 % of its radius): the level's change along
+/// the circle (the mean of the channels, 1 px either way; clipped samples left out), so that a
+/// concentric step (a halo's end, a ring's shading) counts for little; of 72 sectors of 5°, each the median of its
+/// samples, the median over the sectors that lie in the frame, where at least six do on both
+/// sides.
+fn texture_across(img: &DynamicImage, c: &Circle, outer: &Circle) -> Option<(f32, f32)> {
+    let px = Pixels::new(img);
+    let (w, h) = (f64::from(px.width), f64::from(px.height));
+    let level = |p: DVec2| {
+        let rgb = surround::rgb_at(&px, p);
+        (rgb[0] + rgb[1] + rgb[2]) / 3.0
+    };
+    let band = |c: &Circle, radii: [f64; 4]| {
+        let mut sectors = Vec::new();
+        for s in 0..72 {
+            let mut g = Vec::with_capacity(32);
+            for k in 0..8 {
+                let a = (f64::from(s) * 5.0 + (f64::from(k) + 0.5) * 5.0 / 8.0).to_radians();
+                let (out, along) = (DVec2::new(a.cos(), a.sin()), DVec2::new(-a.sin(), a.cos()));
+                for f in radii {
+                    let p = DVec2::new(c.cx, c.cy) + f * c.radius * out;
+                    if p.x > 1.5 && p.y > 1.5 && p.x < w - 1.5 && p.y < h - 1.5 {
+                        let (a, b) = (level(p + along), level(p - along));
+                        // A clipped highlight (a sky blown out) says nothing of texture.
+                        if a.max(b) < CLIPPED {
+                            g.push(0.5 * (a - b).abs());
+                        }
+                    }
+                }
+            }
+            if g.len() >= 16 {
+                sectors.push(surround::median(&mut g));
+            }
+        }
+        (sectors.len() >= 6).then(|| surround::median(&mut sectors))
+    };
+    Some((band(c, [0.91, 0.93, 0.95, 0.97])?, band(outer, [1.03, 1.05, 1.07, 1.09])?))
+}
+
+/// The picture's edge: [`detect_once`], and a second look where a white surround lies beyond
+/// the camera's own dark one.
+fn picture_edge(img: &DynamicImage) -> Result<Detection, NoCircle> {
     let d = detect_once(img)?;
     let level = d.surround.iter().sum::<f32>() / 3.0;
     let Some(band) = (level > 0.6).then(|| dark_band_inside(&readable(img), &d.circle, 0.3 * level)).flatten() else {
