@@ -220,7 +220,8 @@ fn lies_about(outer: &Circle, edge: &Circle) -> bool {
 ///
 /// On a white surround (a print, a page the picture was laid on) the camera's own dark
 /// surround may lie between the picture and the white: the white's edge is then the housing,
-/// and the picture's edge is found inside it against the dark band.
+/// and the picture's edge is found inside it against the dark band. A circle with more
+/// texture beyond it than inside it is refused (see [`NoCircle::NoRim`]'s reasons).
 pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
     let d = picture_edge(img)?;
     // A picture's edge has the scene inside it and a surround, a ring or a halo, all smooth,
@@ -250,9 +251,9 @@ const CLIPPED: f32 = 0.98;
 /// The texture just inside circle `c` (91-97 % of its radius) and just beyond `outer` (the
 /// circle itself, or the housing about it: 103-109 % of its radius): the level's change along
 /// the circle (the mean of the channels, 1 px either way; clipped samples left out), so that a
-/// concentric step (a halo's end, a ring's shading) counts for little; of 72 sectors of 5°, each the median of its
-/// samples, the median over the sectors that lie in the frame, where at least six do on both
-/// sides.
+/// concentric step (a halo's end, a ring's shading) counts for little; of 72 sectors of 5°,
+/// each the median of its samples, the median over the sectors that lie in the frame, where
+/// at least six do on both sides.
 fn texture_across(img: &DynamicImage, c: &Circle, outer: &Circle) -> Option<(f32, f32)> {
     let px = Pixels::new(img);
     let (w, h) = (f64::from(px.width), f64::from(px.height));
@@ -270,10 +271,10 @@ fn texture_across(img: &DynamicImage, c: &Circle, outer: &Circle) -> Option<(f32
                 for f in radii {
                     let p = DVec2::new(c.cx, c.cy) + f * c.radius * out;
                     if p.x > 1.5 && p.y > 1.5 && p.x < w - 1.5 && p.y < h - 1.5 {
-                        let (a, b) = (level(p + along), level(p - along));
+                        let (ahead, behind) = (level(p + along), level(p - along));
                         // A clipped highlight (a sky blown out) says nothing of texture.
-                        if a.max(b) < CLIPPED {
-                            g.push(0.5 * (a - b).abs());
+                        if ahead.max(behind) < CLIPPED {
+                            g.push(0.5 * (ahead - behind).abs());
                         }
                     }
                 }
@@ -344,6 +345,7 @@ fn dark_band_inside(img: &DynamicImage, c: &Circle, dark: f32) -> Option<[f32; 3
     Some([r, g, b].map(|mut v| surround::median(&mut v)))
 }
 
+/// One look for the circle: steps 1-4 of the module's note.
 fn detect_once(img: &DynamicImage) -> Result<Detection, NoCircle> {
     let img = readable(img);
     let px = Pixels::new(&img);
