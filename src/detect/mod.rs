@@ -299,15 +299,15 @@ fn picture_edge(img: &DynamicImage) -> Result<Detection, NoCircle> {
     // The picture as the camera wrote it: black beyond the white's edge, or else (where the
     // band is grey enough to be its own step against black) the band's colour.
     let c = d.circle;
+    let mut copy = DynamicImage::ImageRgb16(img.to_rgb16());
     for fill in [[0.0; 3], band] {
         let fill = image::Rgb(fill.map(|v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16));
-        let mut copy = img.to_rgb16();
-        for (x, y, p) in copy.enumerate_pixels_mut() {
+        for (x, y, p) in copy.as_mut_rgb16().expect("an RGB16 copy").enumerate_pixels_mut() {
             if (f64::from(x) + 0.5 - c.cx).hypot(f64::from(y) + 0.5 - c.cy) > c.radius {
                 *p = fill;
             }
         }
-        match detect_once(&DynamicImage::ImageRgb16(copy)) {
+        match detect_once(&copy) {
             Ok(inner)
                 if (inner.circle.cx - c.cx).hypot(inner.circle.cy - c.cy) < 0.05 * c.radius
                     && (0.85 * c.radius..0.995 * c.radius).contains(&inner.circle.radius) =>

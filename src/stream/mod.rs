@@ -447,7 +447,8 @@ impl First {
                 } else {
                     let d = detect(&img);
                     let blank = matches!(d, Err(NoCircle::NoContent));
-                    beside = d.as_ref().ok().and_then(|d| crate::detect::beside(&img, &d.circle));
+                    // Looked for only where the circle found is the one taken.
+                    beside = d.as_ref().ok().filter(|_| job.detects()).and_then(|d| crate::detect::beside(&img, &d.circle));
                     found = Some(d.map(|d| Circles::One(d.circle)).map_err(|reason| {
                         let two = if blank { None } else { crate::detect::two_circles(&img) };
                         Error::NoCircle { held: held_back, reason, two }
@@ -543,7 +544,7 @@ impl<'a> Resolved<'a> {
         r.mapping = mapping;
         let searched = job.dual.as_ref().is_some_and(|(choice, _)| choice.turns_deg.is_none());
         let mut remarks: Vec<String> = r.estimates.alignment.filter(|_| searched).and_then(|a| a.turns_note()).into_iter().collect();
-        if let (true, Some(o)) = (detecting && job.dual.is_none(), first.beside) {
+        if let Some(o) = first.beside {
             remarks.push(format!(
                 "{} holds a second circle beside the one taken, ({:.2}, {:.2}) r {:.2}: a dual-fisheye stream takes --dual, a stereo pair --stereo",
                 first_frames(at),
