@@ -516,12 +516,59 @@ fn a_short_arc_is_no_ellipse() {
     }
 }
 
+/// One camera, one circle: the chessboard camera's three frames, taken with the lens and the
+/// sensor fixed (its rim's features, a lit band and the glow's knee, lie at the same radii in
+/// each), give circles within 2 px of each other in centre and radius. Measured: 1.6 px apart
+/// at most, the radii 526.5-528.2. (Before the threshold for a fall came from the noise of
+/// the falls themselves, frame 2's corners, with the glow of its bright ceiling and a burnt-in
+/// "0.0000 fps", set it at 16 levels, three times frame 4's: the faint rim at the bottom right
+/// found no candidate, and the circle through the rest, (545.3, 360.9) r 521.8, lay 14 px
+/// inside the picture there.)
+#[test]
+fn one_camera_one_circle() {
+    let Some(dir) = common::fixtures("real-more") else { return };
+    let found: Vec<Circle> = [2, 3, 4]
+        .iter()
+        .map(|k| {
+            let name = format!("ocam_fisheye1_chessboard{k}_1032x778.jpg");
+            let d = detect(&image::open(dir.join(&name)).unwrap()).unwrap_or_else(|e| panic!("{name}: {e}"));
+            eprintln!("{name}: {:?}, confidence {:.2}", d.circle, d.confidence);
+            d.circle
+        })
+        .collect();
+    let mut apart = 0f64;
+    for a in &found {
+        for b in &found {
+            apart = apart.max((a.cx - b.cx).abs()).max((a.cy - b.cy).abs()).max((a.radius - b.radius).abs());
+        }
+    }
+    eprintln!("apart: {apart:.2} px");
+    assert!(apart <= 2.0, "one lens, three circles {apart:.1} px apart: {found:?}");
+}
+
+/// A larger sensor's picture with the noise of its own pixels: the room camera's frame 4
+/// scaled by 3 (Lanczos-3) with Gaussian noise of 6 levels on every sample, written without
+/// compression, is found within its bar (3 px at the original size, 9 here). Measured: the
+/// radius 5.4 px off, the centre 1.8 px, confidence 0.80. (When a fall had to exceed five
+/// times a single pixel's noise, which the profile's averaging across and along the ray
+/// divides several times over, only 4 % of the rays agreed and it was refused.)
+#[test]
+fn a_larger_sensors_noise() {
+    let Some(dir) = common::fixtures("real-more") else { return };
+    let img = image::open(dir.join("ocam_fisheye2_chessboard4_748x480.jpg")).unwrap().to_rgb8();
+    let mut big = image::imageops::resize(&img, 3 * 748, 3 * 480, image::imageops::FilterType::Lanczos3);
+    synth::add_noise(&mut big, 6.0 / 255.0, 7);
+    // The table's circle (385, 240.5) r 289 at three times the size (pixel centres).
+    let truth = Circle::new(3.0 * 385.0 + 1.0, 3.0 * 240.5 + 1.0, 3.0 * 289.0);
+    all_pass(vec![try_check("larger sensor", &big.into(), &truth, 9.0 * 2f64.sqrt(), 9.0, 0.5)]);
+}
+
 /// A soft rim is the same circle at twice the size: the chessboard camera's frame 3 (a rim
 /// that fades into a grey glow over 20-30 px) and the frame scaled by 2 (Lanczos-3) give one
 /// circle, within 0.2 % of the radius. At twice the size the rays cast again from the circle
 /// the first vote found see the same rim with less support than the first vote's; that vote had
 /// been dropped for it, below the least confidence, and the glow's end (r 554 at the original
-/// size) taken instead at confidence 0.66. Measured: 0.04 px apart (confidence 0.42 and 0.32).
+/// size) taken instead at confidence 0.66. Measured: 0.29 px apart (confidence 0.49 and 0.53).
 #[test]
 fn a_soft_rim_is_one_circle_at_twice_the_size() {
     let Some(dir) = common::fixtures("real-more") else { return };

@@ -6,7 +6,8 @@
 //!
 //! 1. **Candidates.** On each of [`RAYS`] rays from the seed's centre, the radial profile of the
 //!    departure from the surround (averaged across the ray) is searched over 0.7-1.3 seed radii.
-//!    Every significant fall (inside brighter than outside, in the surround's sense) is a
+//!    Every significant fall (inside brighter than outside, in the surround's sense, by five
+//!    times the noise of the same fall measured across the surround in the frame's corners) is a
 //!    candidate, weighted by its strength times how far the level beyond it has come down to
 //!    the surround: the picture's edge falls steeply and far, a fold of dark content inside the
 //!    picture or the faint outer edge of a halo less so. Where the scene at the rim is darker
@@ -30,7 +31,7 @@
 use glam::DVec2;
 
 use super::fit::{fit_circle, residual};
-use super::surround::{rgb_at, Background, Pixels};
+use super::surround::{median, rgb_at, Background, Pixels};
 use super::RAYS;
 use crate::model::Circle;
 
@@ -74,7 +75,8 @@ const LEAST_FALL: f32 = 4.0 / 255.0;
 const LEAST_DROP: f32 = 0.3;
 
 /// Casts the rays from `seed`'s centre and finds each one's candidates (see the module's note):
-/// `sigma` is the surround's noise at full resolution.
+/// `sigma` is the surround's noise at full resolution, a pixel's (what the roughness beyond a
+/// fall discounts, and the threshold's base where no corner of the frame is surround).
 pub(super) fn cast(px: &Pixels<'_>, bg: &Background, sigma: f32, seed: &Circle) -> Rays {
     let centre = DVec2::new(seed.cx, seed.cy);
     let radius = seed.radius;
@@ -88,7 +90,11 @@ pub(super) fn cast(px: &Pixels<'_>, bg: &Background, sigma: f32, seed: &Circle) 
     let win = ((0.015 * radius / step).round() as usize).max(4);
     // How far beyond a fall the level must stay down: 8 % of the radius.
     let beyond = ((0.08 * radius / step).round() as usize).max(win);
-    let threshold = (5.0 * sigma).max(LEAST_FALL);
+    // Five times the noise of a fall where there is only surround, measured as the rays
+    // measure (the single pixel's noise overstates it several times over once the profile
+    // averages across the ray and along it, and a glow or burnt-in text in a corner inflates
+    // the pixels' spread, not the falls').
+    let threshold = (5.0 * fall_noise(px, bg, step).unwrap_or(sigma)).max(LEAST_FALL);
     // The widest lit housing ring: 5 % of the radius.
     let ring = ((0.05 * radius / step).round() as usize).max(4);
     // One ray: its direction, whether its point at the seed's radius is inside the frame,
@@ -151,6 +157,50 @@ pub(super) fn cast(px: &Pixels<'_>, bg: &Background, sigma: f32, seed: &Circle) 
         cands.push(c);
     }
     Rays { centre, dirs, cands, in_frame, step, radius }
+}
+
+/// The noise of a profile's fall (see [`candidates`]) where there is nothing but surround: the
+/// robust deviation of falls measured along rows of the frame's corners, sampled as the rays
+/// sample (`step` apart, three samples across `1.5 step` apart), in the corners whose median
+/// departure is that of surround. `None` where no corner is surround or the corners are too
+/// small.
+fn fall_noise(px: &Pixels<'_>, bg: &Background, step: f64) -> Option<f32> {
+    let side = (px.width.min(px.height) / 25).clamp(8, 96).min(px.width).min(px.height);
+    let n = ((f64::from(side) - 4.0) / step) as usize;
+    if n < 8 {
+        return None;
+    }
+    let mut falls = Vec::new();
+    for (x0, y0) in [(0, 0), (px.width - side, 0), (0, px.height - side), (px.width - side, px.height - side)] {
+        let mut here = Vec::new();
+        let mut levels = Vec::new();
+        for row in (3..side.saturating_sub(3)).step_by(4) {
+            let y = f64::from(y0 + row);
+            let p: Vec<f32> = (0..n)
+                .map(|i| {
+                    let x = f64::from(x0) + 2.0 + step * i as f64;
+                    let mut rgb = [0f32; 3];
+                    for dy in [-1.5 * step, 0.0, 1.5 * step] {
+                        for (s, v) in rgb.iter_mut().zip(rgb_at(px, DVec2::new(x, y + dy))) {
+                            *s += v / 3.0;
+                        }
+                    }
+                    bg.departure(rgb)
+                })
+                .collect();
+            levels.extend_from_slice(&p);
+            here.extend((2..n - 2).map(|i| (p[i - 2] + p[i - 1] - p[i + 1] - p[i + 2]) / 2.0));
+        }
+        if !levels.is_empty() && median(&mut levels) < 0.08 {
+            falls.extend(here);
+        }
+    }
+    if falls.len() < 50 {
+        return None;
+    }
+    let mid = median(&mut falls.clone());
+    let mut dev: Vec<f32> = falls.iter().map(|f| (f - mid).abs()).collect();
+    Some(1.4826 * median(&mut dev) + 1e-4)
 }
 
 /// Where between samples a steepest difference `f` lies, given its neighbours' (the vertex of
