@@ -549,7 +549,7 @@ fn one_camera_one_circle() {
 /// A larger sensor's picture with the noise of its own pixels: the room camera's frame 4
 /// scaled by 3 (Lanczos-3) with Gaussian noise of 6 levels on every sample, written without
 /// compression, is found within its bar (3 px at the original size, 9 here). Measured: the
-/// radius 5.4 px off, the centre 1.8 px, confidence 0.80. (When a fall had to exceed five
+/// radius 5.5 px off, the centre 1.3 px, confidence 0.81. (When a fall had to exceed five
 /// times a single pixel's noise, which the profile's averaging across and along the ray
 /// divides several times over, only 4 % of the rays agreed and it was refused.)
 #[test]

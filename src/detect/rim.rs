@@ -170,11 +170,13 @@ fn fall_noise(px: &Pixels<'_>, bg: &Background, step: f64) -> Option<f32> {
     if n < 8 {
         return None;
     }
+    // Rows far enough from the frame's edge that the samples across them stay inside it.
+    let margin = (1.5 * step).ceil() as u32 + 2;
     let mut falls = Vec::new();
     for (x0, y0) in [(0, 0), (px.width - side, 0), (0, px.height - side), (px.width - side, px.height - side)] {
         let mut here = Vec::new();
         let mut levels = Vec::new();
-        for row in (3..side.saturating_sub(3)).step_by(4) {
+        for row in (margin..side.saturating_sub(margin)).step_by(2) {
             let y = f64::from(y0 + row);
             let p: Vec<f32> = (0..n)
                 .map(|i| {
