@@ -421,7 +421,7 @@ fn real_frames_of_six_cameras() {
 /// top and the bottom to 0.8 of the radius from the centre, and the stereo pair's also on the
 /// right and at the top to 0.85 (about 40 % of the rim left in the frame): each circle within
 /// its bar, as at full size. Measured worst: 1.03 px (stereo, both cuts), 0.66 px (190°),
-/// 2.85 px (chessboard camera), 0.81 px (GoPro). (Before, the GoPro Fusion frame so cut kept
+/// 2.77 px (chessboard camera), 0.81 px (GoPro). (Before, the GoPro Fusion frame so cut kept
 /// only its sides, where the scene is darker than the lit ring and the picture's edge is a
 /// rise, not a fall: the ring's outer edge was taken, 10.7 px off at confidence 0.63; on three
 /// stereo frames cut on two sides the seed lay 60 px off and one cast of rays again did not
@@ -561,6 +561,44 @@ fn a_larger_sensors_noise() {
     // The table's circle (385, 240.5) r 289 at three times the size (pixel centres).
     let truth = Circle::new(3.0 * 385.0 + 1.0, 3.0 * 240.5 + 1.0, 3.0 * 289.0);
     all_pass(vec![try_check("larger sensor", &big.into(), &truth, 9.0 * 2f64.sqrt(), 9.0, 0.5)]);
+}
+
+/// A strong vignette over dark content at the rim: the stereo pair's ten frames, their light
+/// multiplied by 1 - 0.6 d² (d the distance from the table's centre in radii; 40 % left at
+/// the rim, a fifth at least), each found within its bar (1 % of the radius). Measured: 0.83 px
+/// at worst. (With the disc binarised at the first look's threshold only, the dark desk at the
+/// bottom fell below it, the seed lay 52 px off, beyond the vote's reach, and two of the left
+/// camera's five were refused, three as Pillow decodes them.)
+#[test]
+fn a_strong_vignette_over_dark_content() {
+    let Some(dir) = common::fixtures("real-more") else { return };
+    let mut failed = Vec::new();
+    let mut worst = 0f64;
+    for line in include_str!("data/real_circles.csv").lines().filter(|l| l.starts_with("kb_stereo")) {
+        let f: Vec<&str> = line.split(',').collect();
+        let n = |i: usize| f[i].parse::<f64>().expect("a number");
+        let (x, y, r) = (n(1), n(2), n(3));
+        let mut img = image::open(dir.join(f[0])).unwrap().to_rgb8();
+        for (i, j, p) in img.enumerate_pixels_mut() {
+            let d = (f64::from(i) + 0.5 - x).hypot(f64::from(j) + 0.5 - y) / r;
+            let gain = (1.0 - 0.6 * d * d).clamp(0.2, 1.0);
+            p.0 = p.0.map(|v| (f64::from(v) * gain).round() as u8);
+        }
+        match detect(&img.into()) {
+            Ok(d) => {
+                let c = d.circle;
+                let off = (c.cx - x).abs().max((c.cy - y).abs()).max((c.radius - r).abs());
+                eprintln!("{}: off {off:.2} px, confidence {:.2}", f[0], d.confidence);
+                worst = worst.max(off);
+                if off > 0.01 * r {
+                    failed.push(format!("{}: {off:.1} px off: {c:?}", f[0]));
+                }
+            }
+            Err(e) => failed.push(format!("{}: refused: {e}", f[0])),
+        }
+    }
+    eprintln!("worst: {worst:.2} px");
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
 }
 
 /// A soft rim is the same circle at twice the size: the chessboard camera's frame 3 (a rim

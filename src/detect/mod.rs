@@ -4,7 +4,8 @@
 //!    uniform ones give the surround colour (black, or white, or anything flat) and its noise.
 //! 2. **Binarise.** Each pixel's departure from the surround colour (the largest channel
 //!    difference, the way a picture departs from that surround: see step 4) is thresholded with Otsu's method, lowered where needed so that a vignetted
-//!    rim stays bright (never below 5σ of the surround noise). This runs on a reduced copy
+//!    rim stays bright (to 0.3 of it at most, and never below 5σ of the surround noise; to
+//!    0.15 in a second look where the first finds no rim). This runs on a reduced copy
 //!    (at most [`COARSE_SIDE`] px a side); the largest connected region is the disc, which drops
 //!    specks and burnt-in text outside it.
 //! 3. **Tangents (eq. 1).** In each of [`ROTATIONS`] scan frames turned by `θ = m·90°/M`, the
@@ -48,7 +49,7 @@ pub use report::overlay;
 use crate::model::Circle;
 use fit::{ellipse_of, visible_fraction};
 use seed::seed_of;
-use surround::{binarise, readable, Pixels};
+use surround::{binarise, readable, Pixels, LOWERED};
 
 /// Scan frames for the tangent estimate (the paper's M), each turned 90°/M from the last: 2M
 /// scan directions 5.625° apart. Chosen by measurement on 12 random synthetic discs
@@ -67,6 +68,9 @@ pub const COARSE_SIDE: u32 = 800;
 const ROUNDS: usize = 5;
 /// The least confidence a circle is reported with.
 const MIN_CONFIDENCE: f64 = 0.3;
+/// How far Otsu's threshold is lowered in the look again where the first finds no rim (see
+/// [`surround::LOWERED`] for the first).
+const LOWERED_AGAIN: f32 = 0.15;
 
 /// A detected image circle with the evidence for it.
 #[derive(Debug, Clone, PartialEq)]
@@ -129,7 +133,7 @@ pub enum NoCircle {
 pub fn tangent_seed(img: &DynamicImage, rotations: usize) -> Result<Circle, NoCircle> {
     let img = readable(img);
     let px = Pixels::new(&img);
-    seed_of(&binarise(&px)?, rotations.max(1))
+    seed_of(&binarise(&px, LOWERED)?, rotations.max(1))
 }
 
 /// The image circles of a dual-fisheye frame (geometry.md §11): [`detect`] in the left half (the front
@@ -220,10 +224,19 @@ fn lies_about(outer: &Circle, edge: &Circle) -> bool {
 ///
 /// On a white surround (a print, a page the picture was laid on) the camera's own dark
 /// surround may lie between the picture and the white: the white's edge is then the housing,
-/// and the picture's edge is found inside it against the dark band. A circle with more
-/// texture beyond it than inside it is refused (see [`NoCircle::NoRim`]'s reasons).
+/// and the picture's edge is found inside it against the dark band. Where no rim is found, the
+/// picture is looked at once more with its disc binarised lower (a strong vignette over dark
+/// content at the rim). A circle with more texture beyond it than inside it is refused (see
+/// [`NoCircle::NoRim`]'s reasons).
 pub fn detect(img: &DynamicImage) -> Result<Detection, NoCircle> {
-    let d = picture_edge(img)?;
+    // Where no rim is found, the disc may have been cut short: a strong vignette over dark
+    // content at the rim leaves the region above the lowered threshold a part of the picture,
+    // and its seed tens of pixels off, beyond the vote's reach. One more look, from the region
+    // above half that threshold; the first look's reason stands if it finds nothing either.
+    let d = match picture_edge(img) {
+        Err(NoCircle::NoRim(why)) => look(img, LOWERED_AGAIN).map_err(|_| NoCircle::NoRim(why))?,
+        other => other?,
+    };
     // A picture's edge has the scene inside it and a surround, a ring or a halo, all smooth,
     // outside; where the light beyond the circle is the more textured (a full-frame picture
     // whose sky or wall was taken for the surround), the circle is the edge of something in the
@@ -347,9 +360,14 @@ fn dark_band_inside(img: &DynamicImage, c: &Circle, dark: f32) -> Option<[f32; 3
 
 /// One look for the circle: steps 1-4 of the module's note.
 fn detect_once(img: &DynamicImage) -> Result<Detection, NoCircle> {
+    look(img, LOWERED)
+}
+
+/// [`detect_once`] with Otsu's threshold lowered to the share `lowered` of it.
+fn look(img: &DynamicImage, lowered: f32) -> Result<Detection, NoCircle> {
     let img = readable(img);
     let px = Pixels::new(&img);
-    let b = binarise(&px)?;
+    let b = binarise(&px, lowered)?;
     let seed = seed_of(&b, ROTATIONS)?;
     let (coarse, bg, region, area) = (&b.coarse, b.bg, &b.region, b.area);
 

@@ -452,7 +452,12 @@ fn floor(sigma: f32) -> f32 {
     5.0 * sigma + 0.02
 }
 
-pub(super) fn binarise(px: &Pixels<'_>) -> Result<Binarised, NoCircle> {
+/// How far Otsu's threshold is lowered towards the noise floor: to this share of it at most.
+pub(super) const LOWERED: f32 = 0.3;
+
+/// Steps 1-2: the surround, and the disc's region above Otsu's threshold lowered to the share
+/// `lowered` of it (but not into the surround's noise).
+pub(super) fn binarise(px: &Pixels<'_>, lowered: f32) -> Result<Binarised, NoCircle> {
     if px.width < 16 || px.height < 16 {
         return Err(NoCircle::TooSmall(px.width, px.height));
     }
@@ -462,7 +467,7 @@ pub(super) fn binarise(px: &Pixels<'_>) -> Result<Binarised, NoCircle> {
     // vignetted rim stays above it.
     let dist: Vec<f32> = coarse.rgb.iter().map(|&c| bg.departure(c)).collect();
     let t_otsu = otsu(dist.iter().copied());
-    let tau = t_otsu.min(floor(coarse_sigma).max(0.3 * t_otsu));
+    let tau = t_otsu.min(floor(coarse_sigma).max(lowered * t_otsu));
     let mask: Vec<bool> = dist.iter().map(|&d| d > tau).collect();
     // The rays look for the outermost content, above the noise floor alone.
     let march_tau = t_otsu.min(coarse_departure.max(LEAST_DEPARTURE));
