@@ -301,10 +301,10 @@ fn texture_across(img: &DynamicImage, c: &Circle, outer: &Circle) -> Option<(f32
     Some((band(c, [0.91, 0.93, 0.95, 0.97])?, band(outer, [1.03, 1.05, 1.07, 1.09])?))
 }
 
-/// The picture's edge: [`detect_once`], and a second look where a white surround lies beyond
+/// The picture's edge: [`look`], and a second look where a white surround lies beyond
 /// the camera's own dark one.
 fn picture_edge(img: &DynamicImage) -> Result<Detection, NoCircle> {
-    let d = detect_once(img)?;
+    let d = look(img, LOWERED)?;
     let level = d.surround.iter().sum::<f32>() / 3.0;
     let Some(band) = (level > 0.6).then(|| dark_band_inside(&readable(img), &d.circle, 0.3 * level)).flatten() else {
         return Ok(d);
@@ -320,7 +320,7 @@ fn picture_edge(img: &DynamicImage) -> Result<Detection, NoCircle> {
                 *p = fill;
             }
         }
-        match detect_once(&copy) {
+        match look(&copy, LOWERED) {
             Ok(inner)
                 if (inner.circle.cx - c.cx).hypot(inner.circle.cy - c.cy) < 0.05 * c.radius
                     && (0.85 * c.radius..0.995 * c.radius).contains(&inner.circle.radius) =>
@@ -358,12 +358,8 @@ fn dark_band_inside(img: &DynamicImage, c: &Circle, dark: f32) -> Option<[f32; 3
     Some([r, g, b].map(|mut v| surround::median(&mut v)))
 }
 
-/// One look for the circle: steps 1-4 of the module's note.
-fn detect_once(img: &DynamicImage) -> Result<Detection, NoCircle> {
-    look(img, LOWERED)
-}
-
-/// [`detect_once`] with Otsu's threshold lowered to the share `lowered` of it.
+/// One look for the circle: steps 1-4 of the module's note, the disc binarised at Otsu's
+/// threshold lowered to the share `lowered` of it.
 fn look(img: &DynamicImage, lowered: f32) -> Result<Detection, NoCircle> {
     let img = readable(img);
     let px = Pixels::new(&img);
