@@ -348,36 +348,60 @@ fn fixture(name: &str) -> Option<DynamicImage> {
     Some(image::open(common::fixtures("real")?.join(name)).unwrap())
 }
 
+/// A row of `tests/data/real_circles.csv`: a real frame of `../shared/fixtures/real-more`, its
+/// README's circle, the tolerance in pixels where it is more than 1 % of the radius (0: 1 %),
+/// and whether the detector is held to it.
+struct RealCircle {
+    file: &'static str,
+    cx: f64,
+    cy: f64,
+    r: f64,
+    tol_px: f64,
+    held: bool,
+}
+
+impl RealCircle {
+    /// The frame's bar: 1 % of the radius, or the table's pixels where more.
+    fn bar(&self) -> f64 {
+        (0.01 * self.r).max(self.tol_px)
+    }
+}
+
+/// The rows of `tests/data/real_circles.csv` (the bench `benches/detect_real.py` reads it too).
+fn real_circles() -> Vec<RealCircle> {
+    include_str!("data/real_circles.csv")
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("file,"))
+        .map(|l| {
+            let f: Vec<&'static str> = l.split(',').collect();
+            let n = |i: usize| f[i].parse::<f64>().expect("a number");
+            RealCircle { file: f[0], cx: n(1), cy: n(2), r: n(3), tol_px: n(4), held: f[5] == "1" }
+        })
+        .collect()
+}
+
 /// The real frames of `../shared/fixtures/real-more` (stereo pair, 190° lens, the 180° room
 /// camera, the near-full-frame chessboard camera, a GoPro Fusion frame with a lit housing ring,
 /// the Insta360 Air's dual frame): each circle within 1 % of its radius, in centre and radius,
 /// of the README's value (its rim measured as the strongest step where the picture ends; ±3 px
 /// for the room camera, whose rim dark objects hide). Measured worst: 0.27 % (stereo), 0.53 %
-/// (190°), 2.7 px (room camera), 0.63 % (chessboard camera), 0.08 % (GoPro). The
+/// (190°), 2.7 px (room camera), 0.52 % (chessboard camera), 0.10 % (GoPro). The
 /// GoPro's ring is reported as the housing, outside the circle; the TUM VI frame, whose circle
 /// is larger than the frame, is refused. (Not met: the chessboard camera's frames 2 and 3,
-/// whose soft rim fades into a grey glow: their radius is found 1.5-2.6 % inside the README's
-/// threshold value, and frame 3's centre 6.9 px low.)
+/// whose soft rim fades into a grey glow: their radius is found 1.5 % and 0.8 % inside the
+/// README's threshold value, their centres 14.3 and 6.4 px below its; the README's three
+/// values for this one fixed camera differ among themselves by 12 px: `one_camera_one_circle`.)
 #[test]
 fn real_frames_of_six_cameras() {
     let Some(dir) = common::fixtures("real-more") else { return };
     // The README's circles, in a table the bench `benches/detect_real.py` reads too; the frames
     // not yet met are measured there, not held here.
-    let cases: Vec<(&str, (f64, f64, f64), f64)> = include_str!("data/real_circles.csv")
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("file,"))
-        .map(|l| l.split(',').collect::<Vec<_>>())
-        .filter(|f| f[5] == "1")
-        .map(|f| {
-            let n = |i: usize| f[i].parse::<f64>().expect("a number");
-            (f[0], (n(1), n(2), n(3)), n(4))
-        })
-        .collect();
+    let cases: Vec<RealCircle> = real_circles().into_iter().filter(|c| c.held).collect();
     assert_eq!(cases.len(), 19, "the held frames of tests/data/real_circles.csv");
     let mut failed = Vec::new();
-    for &(name, (x, y, r), px) in &cases {
+    for case in &cases {
+        let (name, x, y, r, tol) = (case.file, case.cx, case.cy, case.r, case.bar());
         let img = image::open(dir.join(name)).unwrap();
-        let tol = (0.01 * r).max(px);
         match detect(&img) {
             Ok(d) => {
                 let c = d.circle;
@@ -433,17 +457,12 @@ fn real_frames_clipped_further() {
     let Some(dir) = common::fixtures("real-more") else { return };
     let mut failed = Vec::new();
     let mut worst = 0f64;
-    for line in include_str!("data/real_circles.csv").lines().filter(|l| !l.starts_with('#') && !l.starts_with("file,")) {
-        let f: Vec<&str> = line.split(',').collect();
-        if f[5] != "1" || f[0].starts_with("ocam_fisheye2") {
-            continue;
-        }
-        let n = |i: usize| f[i].parse::<f64>().expect("a number");
-        let (x, y, r, tol) = (n(1), n(2), n(3), (0.01 * n(3)).max(n(4)));
-        let img = image::open(dir.join(f[0])).unwrap();
+    for case in real_circles().into_iter().filter(|c| c.held && !c.file.starts_with("ocam_fisheye2")) {
+        let (file, x, y, r, tol) = (case.file, case.cx, case.cy, case.r, case.bar());
+        let img = image::open(dir.join(file)).unwrap();
         let (w, h) = (f64::from(img.width()), f64::from(img.height()));
         let mut cuts = vec![("top and bottom", 0.0, (y - 0.8 * r).round().max(0.0), w, (y + 0.8 * r).round().min(h))];
-        if f[0].starts_with("kb_stereo") {
+        if file.starts_with("kb_stereo") {
             cuts.push(("right and top", 0.0, (y - 0.85 * r).round().max(0.0), (x + 0.85 * r).round().min(w), h));
         }
         for (cut, x0, y0, x1, y1) in cuts {
@@ -452,13 +471,13 @@ fn real_frames_clipped_further() {
                 Ok(d) => {
                     let c = d.circle;
                     let off = (c.cx + x0 - x).abs().max((c.cy + y0 - y).abs()).max((c.radius - r).abs());
-                    eprintln!("{} cut at the {cut}: off {off:.2} px (bar {tol:.1}), confidence {:.2}", f[0], d.confidence);
+                    eprintln!("{} cut at the {cut}: off {off:.2} px (bar {tol:.1}), confidence {:.2}", file, d.confidence);
                     worst = worst.max(off / tol);
                     if off > tol {
-                        failed.push(format!("{} cut at the {cut}: {off:.1} px off (bar {tol:.1}): {c:?}", f[0]));
+                        failed.push(format!("{} cut at the {cut}: {off:.1} px off (bar {tol:.1}): {c:?}", file));
                     }
                 }
-                Err(e) => failed.push(format!("{} cut at the {cut}: refused: {e}", f[0])),
+                Err(e) => failed.push(format!("{} cut at the {cut}: refused: {e}", file)),
             }
         }
     }
@@ -477,11 +496,9 @@ fn real_frames_clipped_further() {
 fn real_frames_cut_to_full_frame_are_refused() {
     let Some(dir) = common::fixtures("real-more") else { return };
     let (mut refused, mut weak, mut invented) = (0, Vec::new(), Vec::new());
-    for line in include_str!("data/real_circles.csv").lines().filter(|l| !l.starts_with('#') && !l.starts_with("file,")) {
-        let f: Vec<&str> = line.split(',').collect();
-        let n = |i: usize| f[i].parse::<f64>().expect("a number");
-        let (x, y, r) = (n(1), n(2), n(3));
-        let img = image::open(dir.join(f[0])).unwrap();
+    for case in real_circles() {
+        let (file, x, y, r) = (case.file, case.cx, case.cy, case.r);
+        let img = image::open(dir.join(file)).unwrap();
         let (w, h) = (f64::from(img.width()), f64::from(img.height()));
         for (hw, hh) in [(0.8, 0.6), (0.92, 0.38)] {
             let hh = (hh * r).min(y - 1.0).min(h - y - 1.0);
@@ -490,8 +507,8 @@ fn real_frames_cut_to_full_frame_are_refused() {
             let part = img.crop_imm(x0 as u32, y0 as u32, (x1 - x0) as u32, (y1 - y0) as u32);
             match detect(&part) {
                 Err(_) => refused += 1,
-                Ok(d) if d.confidence < 0.5 => weak.push(format!("{} cut {hw} by {hh:.0} px: {:.2}", f[0], d.confidence)),
-                Ok(d) => invented.push(format!("{} cut {hw} by {hh:.0} px: {:?} at {:.2}", f[0], d.circle, d.confidence)),
+                Ok(d) if d.confidence < 0.5 => weak.push(format!("{} cut {hw} by {hh:.0} px: {:.2}", file, d.confidence)),
+                Ok(d) => invented.push(format!("{} cut {hw} by {hh:.0} px: {:?} at {:.2}", file, d.circle, d.confidence)),
             }
         }
     }
@@ -560,7 +577,7 @@ fn a_larger_sensors_noise() {
     synth::add_noise(&mut big, 6.0 / 255.0, 7);
     // The table's circle (385, 240.5) r 289 at three times the size (pixel centres).
     let truth = Circle::new(3.0 * 385.0 + 1.0, 3.0 * 240.5 + 1.0, 3.0 * 289.0);
-    all_pass(vec![try_check("larger sensor", &big.into(), &truth, 9.0 * 2f64.sqrt(), 9.0, 0.5)]);
+    all_pass(vec![try_check("larger sensor", &big.into(), &truth, 9.0, 9.0, 0.5)]);
 }
 
 /// A strong vignette over dark content at the rim: the stereo pair's ten frames, their light
@@ -574,11 +591,9 @@ fn a_strong_vignette_over_dark_content() {
     let Some(dir) = common::fixtures("real-more") else { return };
     let mut failed = Vec::new();
     let mut worst = 0f64;
-    for line in include_str!("data/real_circles.csv").lines().filter(|l| l.starts_with("kb_stereo")) {
-        let f: Vec<&str> = line.split(',').collect();
-        let n = |i: usize| f[i].parse::<f64>().expect("a number");
-        let (x, y, r) = (n(1), n(2), n(3));
-        let mut img = image::open(dir.join(f[0])).unwrap().to_rgb8();
+    for case in real_circles().into_iter().filter(|c| c.file.starts_with("kb_stereo")) {
+        let (file, x, y, r) = (case.file, case.cx, case.cy, case.r);
+        let mut img = image::open(dir.join(file)).unwrap().to_rgb8();
         for (i, j, p) in img.enumerate_pixels_mut() {
             let d = (f64::from(i) + 0.5 - x).hypot(f64::from(j) + 0.5 - y) / r;
             let gain = (1.0 - 0.6 * d * d).clamp(0.2, 1.0);
@@ -588,13 +603,13 @@ fn a_strong_vignette_over_dark_content() {
             Ok(d) => {
                 let c = d.circle;
                 let off = (c.cx - x).abs().max((c.cy - y).abs()).max((c.radius - r).abs());
-                eprintln!("{}: off {off:.2} px, confidence {:.2}", f[0], d.confidence);
+                eprintln!("{}: off {off:.2} px, confidence {:.2}", file, d.confidence);
                 worst = worst.max(off);
                 if off > 0.01 * r {
-                    failed.push(format!("{}: {off:.1} px off: {c:?}", f[0]));
+                    failed.push(format!("{}: {off:.1} px off: {c:?}", file));
                 }
             }
-            Err(e) => failed.push(format!("{}: refused: {e}", f[0])),
+            Err(e) => failed.push(format!("{}: refused: {e}", file)),
         }
     }
     eprintln!("worst: {worst:.2} px");
